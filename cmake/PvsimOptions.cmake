@@ -1,0 +1,29 @@
+# Compiler settings shared by every pvsim target: C++17, warnings as errors on our code only.
+set(CMAKE_CXX_STANDARD 17)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+# -march is left at the distribution default so that binaries and results do not depend on the host CPU.
+set(CMAKE_CXX_FLAGS_RELEASE "-O3 -DNDEBUG")
+
+# Applies pvsim's warning policy to one of our own targets.
+function(pvsim_warnings target)
+  target_compile_options(${target} PRIVATE -Wall -Wextra -Wpedantic -Werror -Wno-error=deprecated-declarations)
+endfunction()
+
+# Declares the static library of one stage, src/<stage>/, linked to the stages it may see.
+function(pvsim_stage stage)
+  cmake_parse_arguments(ARG "" "" "SOURCES;DEPS" ${ARGN})
+  add_library(pvsim_${stage} STATIC ${ARG_SOURCES})
+  # Each stage publishes only its own folder (as a link named after it), so that including a header of a
+  # stage that is not linked, such as a later one, fails to compile.
+  set(stage_root ${PROJECT_BINARY_DIR}/stage_include/${stage})
+  file(MAKE_DIRECTORY ${stage_root})
+  file(CREATE_LINK ${PROJECT_SOURCE_DIR}/src/${stage} ${stage_root}/${stage} SYMBOLIC)
+  target_include_directories(pvsim_${stage} PUBLIC $<BUILD_INTERFACE:${stage_root}>)
+  target_link_libraries(pvsim_${stage} PUBLIC ${ARG_DEPS})
+  pvsim_warnings(pvsim_${stage})
+endfunction()

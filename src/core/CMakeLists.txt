@@ -1,0 +1,1 @@
+pvsim_stage(core SOURCES errors.cc types.cc DEPS Eigen3::Eigen)

@@ -1,0 +1,63 @@
+// Error types of pvsim: bad outside input (InputError) and broken internal preconditions (InternalError).
+#pragma once
+
+#include <sstream>
+#include <stdexcept>
+#include <string>
+
+namespace pvsim {
+
+/// Bad data from outside (spec, scene, texture, URDF, command line); what() reads "file: field: problem".
+class InputError : public std::runtime_error {
+ public:
+  /// Builds the message from the file (or "command line"), the field (may be empty) and the problem.
+  InputError(const std::string& file, const std::string& field, const std::string& problem);
+
+  const std::string& file() const { return file_; }
+  const std::string& field() const { return field_; }
+  const std::string& problem() const { return problem_; }
+
+ private:
+  std::string file_;
+  std::string field_;
+  std::string problem_;
+};
+
+/// A broken internal precondition or a failure of a library we call (GL, MuJoCo); not the user's fault.
+class InternalError : public std::runtime_error {
+ public:
+  explicit InternalError(const std::string& message) : std::runtime_error(message) {}
+};
+
+namespace internal {
+
+inline void AppendValues(std::ostringstream&) {}
+
+template <typename T, typename... Rest>
+void AppendValues(std::ostringstream& out, const T& value, const Rest&... rest) {
+  out << (out.tellp() > 0 ? ", " : "") << value;
+  AppendValues(out, rest...);
+}
+
+/// Formats and throws the InternalError of a failed PVSIM_THROW_UNLESS.
+template <typename... Values>
+[[noreturn]] void ThrowUnless(const char* condition, const char* file, int line,
+                              const Values&... values) {
+  std::ostringstream detail;
+  AppendValues(detail, values...);
+  std::ostringstream message;
+  message << "internal error: " << condition << " failed at " << file << ":" << line;
+  if (sizeof...(values) > 0) message << " (" << detail.str() << ")";
+  throw InternalError(message.str());
+}
+
+}  // namespace internal
+}  // namespace pvsim
+
+/// Always-on precondition check: throws InternalError naming the condition, the place and the values.
+#define PVSIM_THROW_UNLESS(condition, ...)                                           \
+  do {                                                                               \
+    if (!(condition)) {                                                              \
+      ::pvsim::internal::ThrowUnless(#condition, __FILE__, __LINE__, ##__VA_ARGS__); \
+    }                                                                                \
+  } while (false)

@@ -1,0 +1,39 @@
+# Unit, integration and episode tests (ctest) and the one benchmark binary, pvsim_bench.
+include(GoogleTest)
+
+# Declares tests/<stage>/<name>_test.cc, linked to that stage's library and the shared helpers.
+# Extra arguments: LABELS for ctest -L (e.g. episode), TIMEOUT in seconds.
+function(pvsim_test stage name)
+  cmake_parse_arguments(ARG "" "TIMEOUT" "LABELS;DEPS" ${ARGN})
+  set(target ${stage}_${name}_test)
+  add_executable(${target} ${CMAKE_CURRENT_SOURCE_DIR}/${name}_test.cc)
+  target_link_libraries(${target} PRIVATE pvsim_${stage} pvsim_test_support ${ARG_DEPS} GTest::gmock GTest::gtest_main)
+  pvsim_warnings(${target})
+  if(NOT ARG_TIMEOUT)
+    set(ARG_TIMEOUT 300)
+  endif()
+  gtest_discover_tests(${target}
+    WORKING_DIRECTORY ${PROJECT_SOURCE_DIR}
+    DISCOVERY_TIMEOUT 120
+    PROPERTIES LABELS "${stage};${ARG_LABELS}" TIMEOUT ${ARG_TIMEOUT})
+endfunction()
+
+add_library(pvsim_test_support INTERFACE)
+target_include_directories(pvsim_test_support INTERFACE ${CMAKE_CURRENT_SOURCE_DIR})
+target_compile_definitions(pvsim_test_support INTERFACE PVSIM_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+  PVSIM_BINARY_DIR="${PROJECT_BINARY_DIR}")
+target_link_libraries(pvsim_test_support INTERFACE pvsim_core)
+
+foreach(stage core world render vision control episode cli)
+  if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${stage}/CMakeLists.txt)
+    add_subdirectory(${stage})
+  endif()
+endforeach()
+
+# One benchmark binary for the whole project; each stage adds a tests/bench/<stage>_bench.cc.
+file(GLOB bench_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/bench/*_bench.cc)
+if(bench_sources)
+  add_executable(pvsim_bench ${bench_sources})
+  target_link_libraries(pvsim_bench PRIVATE pvsim_episode pvsim_test_support benchmark::benchmark_main)
+  pvsim_warnings(pvsim_bench)
+endif()

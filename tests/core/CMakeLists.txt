@@ -1,0 +1,2 @@
+pvsim_test(core types)
+pvsim_test(core errors)

@@ -1,0 +1,42 @@
+#!/usr/bin/env bash
+# Installs the Debian packages pvsim needs (only the missing ones), then configures and builds Release.
+# Usage: bash tools/setup.sh [BUILD_DIR]   (default: build). Run as root on Debian 12.
+set -euo pipefail
+here=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)
+build_dir=${1:-"$here/build"}
+
+packages=(
+  build-essential cmake pkg-config git
+  libmujoco-dev libosmesa6-dev liburdfdom-dev libeigen3-dev
+  libopencv-dev
+  libyaml-cpp-dev libcli11-dev nlohmann-json3-dev
+  libgtest-dev libgmock-dev libbenchmark-dev
+  python3 python3-matplotlib python3-numpy python3-skimage
+  ffmpeg parallel
+)
+
+missing=()
+for package in "${packages[@]}"; do
+  if ! dpkg-query -W -f='${Status}' "$package" 2>/dev/null | grep -q "install ok installed"; then
+    missing+=("$package")
+  fi
+done
+if ((${#missing[@]} > 0)); then
+  echo "setup: installing ${missing[*]}"
+  if [[ $(id -u) -ne 0 ]]; then
+    echo "setup: missing packages and not root; run as root or install them: ${missing[*]}" >&2
+    exit 2
+  fi
+  export DEBIAN_FRONTEND=noninteractive
+  apt-get update -qq
+  apt-get install -y -qq --no-install-recommends "${missing[@]}" >/dev/null
+fi
+
+cmake -S "$here" -B "$build_dir" -DCMAKE_BUILD_TYPE=Release >"$build_dir.configure.log" 2>&1 ||
+  { cat "$build_dir.configure.log" >&2; echo "setup: configure failed" >&2; exit 1; }
+if ! cmake --build "$build_dir" -j "$(nproc)" >"$build_dir/build.log" 2>&1; then
+  grep -E 'error|Error' "$build_dir/build.log" | head -40 >&2
+  echo "setup: build failed, full log in $build_dir/build.log" >&2
+  exit 1
+fi
+rm -f "$build_dir.configure.log"
