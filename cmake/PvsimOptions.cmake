@@ -15,9 +15,11 @@ function(pvsim_warnings target)
 endfunction()
 
 # Declares the static library of one stage, src/<stage>/, linked to the stages it may see.
+# Sources are every src/<stage>/*.cc, so adding a file needs no CMake edit.
 function(pvsim_stage stage)
-  cmake_parse_arguments(ARG "" "" "SOURCES;DEPS" ${ARGN})
-  add_library(pvsim_${stage} STATIC ${ARG_SOURCES})
+  cmake_parse_arguments(ARG "" "" "DEPS" ${ARGN})
+  file(GLOB sources CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/src/${stage}/*.cc)
+  add_library(pvsim_${stage} STATIC ${sources})
   # Each stage publishes only its own folder (as a link named after it), so that including a header of a
   # stage that is not linked, such as a later one, fails to compile.
   set(stage_root ${PROJECT_BINARY_DIR}/stage_include/${stage})

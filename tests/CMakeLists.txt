@@ -6,7 +6,7 @@ include(GoogleTest)
 function(pvsim_test stage name)
   cmake_parse_arguments(ARG "" "TIMEOUT" "LABELS;DEPS" ${ARGN})
   set(target ${stage}_${name}_test)
-  add_executable(${target} ${CMAKE_CURRENT_SOURCE_DIR}/${name}_test.cc)
+  add_executable(${target} ${PROJECT_SOURCE_DIR}/tests/${stage}/${name}_test.cc)
   target_link_libraries(${target} PRIVATE pvsim_${stage} pvsim_test_support ${ARG_DEPS} GTest::gmock GTest::gtest_main)
   pvsim_warnings(${target})
   if(NOT ARG_TIMEOUT)
@@ -18,15 +18,32 @@ function(pvsim_test stage name)
     PROPERTIES LABELS "${stage};${ARG_LABELS}" TIMEOUT ${ARG_TIMEOUT})
 endfunction()
 
+# Declares every tests/<stage>/*_test.cc; a stage's CMakeLists.txt may set <name>_DEPS, <name>_LABELS and
+# <name>_TIMEOUT first, then call this.
+macro(pvsim_stage_tests stage)
+  file(GLOB test_sources CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/tests/${stage}/*_test.cc)
+  foreach(source ${test_sources})
+    get_filename_component(file_name ${source} NAME_WE)
+    string(REGEX REPLACE "_test$" "" name ${file_name})
+    pvsim_test(${stage} ${name} DEPS ${${name}_DEPS} LABELS ${${name}_LABELS} TIMEOUT ${${name}_TIMEOUT})
+  endforeach()
+endmacro()
+
 add_library(pvsim_test_support INTERFACE)
 target_include_directories(pvsim_test_support INTERFACE ${CMAKE_CURRENT_SOURCE_DIR})
 target_compile_definitions(pvsim_test_support INTERFACE PVSIM_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
   PVSIM_BINARY_DIR="${PROJECT_BINARY_DIR}")
 target_link_libraries(pvsim_test_support INTERFACE pvsim_core)
 
+# Every tests/<stage>/<name>_test.cc is a test binary; tests/<stage>/CMakeLists.txt, when present, may add
+# DEPS, LABELS or a TIMEOUT by setting <name>_DEPS, <name>_LABELS, <name>_TIMEOUT before the glob runs.
 foreach(stage core world render vision control episode cli)
-  if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${stage}/CMakeLists.txt)
-    add_subdirectory(${stage})
+  if(TARGET pvsim_${stage})
+    if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${stage}/CMakeLists.txt)
+      add_subdirectory(${stage})
+    else()
+      pvsim_stage_tests(${stage})
+    endif()
   endif()
 endforeach()
 

@@ -1,1 +1,1 @@
-pvsim_stage(core SOURCES errors.cc types.cc DEPS Eigen3::Eigen)
+pvsim_stage(core DEPS Eigen3::Eigen)

@@ -1,2 +1,0 @@
-pvsim_test(core types)
-pvsim_test(core errors)
