@@ -5,6 +5,7 @@ project(pvsim VERSION 0.1.0 LANGUAGES C CXX)
 include(cmake/PvsimOptions.cmake)
 
 find_package(Eigen3 3.4 REQUIRED NO_MODULE)
+# The mujoco CMake target names /usr/include/libqhull_r, hence libqhull-dev in tools/setup.sh.
 find_package(mujoco REQUIRED)
 find_package(OpenCV 4 REQUIRED COMPONENTS core imgproc imgcodecs videoio)
 find_package(urdfdom REQUIRED)

@@ -1,0 +1,54 @@
+<!-- pvsim's scene: a UR10e on a pedestal above a table, the planar textured target of SPEC §7 lying on the
+     table, named lights (key, fill, spot), the headlight off, and an outside camera for videos. -->
+<mujoco model="pvsim_ur10e_target">
+  <compiler angle="radian" autolimits="true"/>
+  <option timestep="0.002" gravity="0 0 -9.81" integrator="implicit"/>
+  <statistic extent="2" center="0.5 0 -0.2"/>
+
+  <visual>
+    <!-- The off-screen buffer matches the default camera; pvsim grows it only when asked to. -->
+    <global offwidth="320" offheight="240"/>
+    <quality offsamples="0" shadowsize="2048"/>
+    <!-- znear and zfar are relative to statistic/extent: 0.01·2 m and 5·2 m. -->
+    <map znear="0.01" zfar="5"/>
+    <headlight active="0" ambient="0 0 0" diffuse="0 0 0" specular="0 0 0"/>
+  </visual>
+
+  <asset>
+    <!-- The target's texture: authored flat, replaced by the spec's `target.texture` at load. -->
+    <texture name="target" type="2d" builtin="flat" width="1200" height="860" rgb1="0.5 0.5 0.5"/>
+    <material name="target" texture="target" texrepeat="1 1" specular="0" shininess="0" reflectance="0"/>
+    <texture name="floor" type="2d" builtin="checker" width="256" height="256" rgb1="0.35 0.35 0.38"
+             rgb2="0.3 0.3 0.33"/>
+    <material name="floor" texture="floor" texrepeat="8 8" specular="0" reflectance="0"/>
+    <material name="table" rgba="0.45 0.42 0.38 1" specular="0"/>
+    <material name="pedestal" rgba="0.25 0.25 0.27 1" specular="0.1"/>
+  </asset>
+
+  <include file="../models/ur10e/ur10e.xml"/>
+
+  <worldbody>
+    <!-- Lights: the key light (directional, above), a dimmer fill light, and a spot that the
+         lighting presets move and brighten. Nominal exposure leaves headroom for brighter light. -->
+    <light name="key" directional="true" pos="0.6 0.4 2.0" dir="0 -0.2 -1" diffuse="0.55 0.55 0.55"
+           ambient="0.12 0.12 0.12" specular="0 0 0" castshadow="false"/>
+    <light name="fill" directional="true" pos="1.5 -1 1.5" dir="-0.5 0.5 -1" diffuse="0.12 0.12 0.12"
+           specular="0 0 0" castshadow="false"/>
+    <light name="spot" pos="0.75 0 0.6" dir="0 0 -1" diffuse="0 0 0" specular="0 0 0" cutoff="25"
+           exponent="10" attenuation="1 0 0" castshadow="false"/>
+
+    <geom name="floor" type="plane" pos="0 0 -1.25" size="4 4 0.1" material="floor"/>
+    <geom name="pedestal" type="cylinder" pos="0 0 -0.625" size="0.12 0.625" material="pedestal"/>
+    <geom name="table" type="box" pos="0.85 0 -0.875" size="0.45 0.6 0.375" material="table"/>
+
+    <!-- The target frame follows SPEC §2 for c*To = [I | (0, 0, Z*)]: x along the texture's width, y down
+         its rows, z into the table. The visible plane's own z points up, towards the camera. -->
+    <body name="target" pos="0.75 0 -0.499" xyaxes="0 -1 0 -1 0 0">
+      <geom name="target" type="plane" size="0.3 0.215 0.001" xyaxes="1 0 0 0 -1 0" material="target"
+            contype="0" conaffinity="0"/>
+    </body>
+
+    <!-- An outside view of the arm and the target, for videos. -->
+    <camera name="outside" pos="1.9 -1.6 0.6" xyaxes="0.64 0.77 0 -0.3 0.25 0.92" fovy="45"/>
+  </worldbody>
+</mujoco>

@@ -1,0 +1,1 @@
+pvsim_stage(render DEPS pvsim_world PkgConfig::OSMESA Threads::Threads)

@@ -1,0 +1,37 @@
+// Desired and start camera poses from the target pose and the SPEC §2 offset conventions.
+#include "world/camera_poses.h"
+
+namespace pvsim::world {
+namespace {
+
+Eigen::Matrix3d OffsetRotation(const StartOffset& offset) {
+  return offset.rotation_convention == RotationConvention::kRxyz
+             ? RotationFromRxyz(offset.rotation)
+             : RotationFromThetaU(offset.rotation);
+}
+
+}  // namespace
+
+Eigen::Isometry3d DesiredCameraPose(const Eigen::Isometry3d& w_T_o, double depth) {
+  Eigen::Isometry3d c_T_o = Eigen::Isometry3d::Identity();
+  c_T_o.translation() = Eigen::Vector3d(0.0, 0.0, depth);
+  return w_T_o * c_T_o.inverse();
+}
+
+Eigen::Isometry3d StartCameraPose(const Eigen::Isometry3d& w_T_o, double depth,
+                                  const StartOffset& offset) {
+  Eigen::Isometry3d transform = Eigen::Isometry3d::Identity();
+  transform.linear() = OffsetRotation(offset);
+  if (offset.frame == OffsetFrame::kObject) {
+    transform.translation() = offset.translation + Eigen::Vector3d(0.0, 0.0, depth);
+    return w_T_o * transform.inverse();  // transform is c0To
+  }
+  transform.translation() = offset.translation;
+  return DesiredCameraPose(w_T_o, depth) * transform;  // transform is c*Tc0
+}
+
+Eigen::Isometry3d PoseError(const Eigen::Isometry3d& w_T_desired, const Eigen::Isometry3d& w_T_current) {
+  return w_T_desired.inverse() * w_T_current;
+}
+
+}  // namespace pvsim::world

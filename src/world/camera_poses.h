@@ -1,0 +1,31 @@
+// The desired and start camera poses of SPEC §2, built from the target's pose and a start offset.
+#pragma once
+
+#include "core/types.h"
+
+namespace pvsim::world {
+
+/// How a start offset is expressed (SPEC §2).
+enum class OffsetFrame { kObject, kCamera };
+enum class RotationConvention { kRxyz, kThetaU };
+
+/// A start-pose offset: translation t (m) and rotation r (rad, read per `rotation`).
+struct StartOffset {
+  Eigen::Vector3d translation = Eigen::Vector3d::Zero();  // m
+  Eigen::Vector3d rotation = Eigen::Vector3d::Zero();     // rad
+  OffsetFrame frame = OffsetFrame::kObject;
+  RotationConvention rotation_convention = RotationConvention::kRxyz;
+};
+
+/// w_T_c* for a camera looking straight at the target centre from depth `depth` (c*To = [I | (0,0,Z*)]).
+Eigen::Isometry3d DesiredCameraPose(const Eigen::Isometry3d& w_T_o, double depth);
+
+/// w_T_c0, the start camera pose: `frame: object` places the target at c0To = [R(r) | (tx, ty, Z* + tz)];
+/// `frame: camera` places the camera at c*Tc0 = [R(r) | t].
+Eigen::Isometry3d StartCameraPose(const Eigen::Isometry3d& w_T_o, double depth,
+                                  const StartOffset& offset);
+
+/// The pose error c*Tc = c*Tw · wTc of SPEC §2.
+Eigen::Isometry3d PoseError(const Eigen::Isometry3d& w_T_desired, const Eigen::Isometry3d& w_T_current);
+
+}  // namespace pvsim::world

@@ -1,0 +1,107 @@
+// Camera-pose IK: Gauss–Newton steps with damped least squares, joint clamping and seeded restarts.
+#include "world/inverse_kinematics.h"
+
+#include <random>
+#include <sstream>
+
+namespace pvsim::world {
+namespace {
+
+Vector6d PoseError(const Eigen::Isometry3d& current, const Eigen::Isometry3d& desired) {
+  Vector6d error;
+  error.head<3>() = desired.translation() - current.translation();
+  error.tail<3>() = ThetaUFromRotation(desired.linear() * current.linear().transpose());
+  return error;
+}
+
+IkResult SolveFrom(const World& world, WorldState& state, const Eigen::Isometry3d& w_T_cam,
+                   const JointVector& q_start, const IkOptions& options, JacobianScratch& scratch) {
+  const JointVector lower = world.lower_limits().array() + options.limit_margin;
+  const JointVector upper = world.upper_limits().array() - options.limit_margin;
+  IkResult result;
+  JointVector q = q_start.cwiseMax(lower).cwiseMin(upper);
+  for (result.iterations = 0; result.iterations < options.max_iterations; ++result.iterations) {
+    state.SetJointPositions(world, q);
+    const Vector6d error = PoseError(state.CameraPose(world), w_T_cam);
+    result.position_error = error.head<3>().norm();
+    result.rotation_error = error.tail<3>().norm();
+    if (result.position_error <= options.position_tolerance &&
+        result.rotation_error <= options.rotation_tolerance) {
+      result.converged = true;
+      break;
+    }
+    const Eigen::Matrix<double, 6, kArmDof> J =
+        CameraJacobian(world, world.model(), state.data(), scratch);
+    // Damping only far from the solution keeps the final iterations quadratic.
+    const double rho = error.norm() > 1e-4 ? options.damping : 0.0;
+    const Matrix6d JJt = J * J.transpose() + rho * rho * Matrix6d::Identity();
+    JointVector step = J.transpose() * JJt.ldlt().solve(error);
+    const double largest = step.cwiseAbs().maxCoeff();
+    if (largest > 0.3) step *= 0.3 / largest;
+    q = (q + step).cwiseMax(lower).cwiseMin(upper);
+  }
+  result.q = q;
+  if (!result.converged) {
+    std::ostringstream problem;
+    problem << "camera pose not reached: " << result.position_error * 1e3 << " mm, "
+            << result.rotation_error * 180.0 / M_PI << " deg left after " << result.iterations
+            << " iterations";
+    result.problem = problem.str();
+  }
+  return result;
+}
+
+}  // namespace
+
+Eigen::Matrix<double, 6, kArmDof> CameraJacobian(const World& world, const mjModel* model,
+                                                 const mjData* data, JacobianScratch& scratch) {
+  // MuJoCo writes jacp and jacr as 3 × nv row-major blocks, i.e. one 6 × nv row-major matrix.
+  if (scratch.cols() != model->nv) scratch.resize(6, model->nv);
+  mj_jac(model, data, scratch.data(), scratch.data() + 3 * model->nv,
+         data->cam_xpos + 3 * world.camera_id(), world.camera_body_id());
+  Eigen::Matrix<double, 6, kArmDof> J;
+  for (int i = 0; i < kArmDof; ++i) J.col(i) = scratch.col(world.dof_addresses()[i]);
+  return J;
+}
+
+int CountPenetrations(const World& world, WorldState& state, std::string* first_pair) {
+  mjData* d = state.data();
+  mj_fwdPosition(world.model(), d);
+  int count = 0;
+  for (int i = 0; i < d->ncon; ++i) {
+    const mjContact& contact = d->contact[i];
+    if (contact.dist >= 0.0) continue;
+    if (count == 0 && first_pair) {
+      const char* a = mj_id2name(world.model(), mjOBJ_GEOM, contact.geom1);
+      const char* b = mj_id2name(world.model(), mjOBJ_GEOM, contact.geom2);
+      *first_pair = std::string(a ? a : "?") + " / " + (b ? b : "?");
+    }
+    ++count;
+  }
+  return count;
+}
+
+IkResult SolveCameraPose(const World& world, WorldState& state, const Eigen::Isometry3d& w_T_cam,
+                         const JointVector& q_start, const IkOptions& options) {
+  JacobianScratch scratch;
+  IkResult best = SolveFrom(world, state, w_T_cam, q_start, options, scratch);
+  std::mt19937 rng(12345);
+  std::normal_distribution<double> perturbation(0.0, 0.4);
+  for (int attempt = 0; attempt < options.restarts && !best.converged; ++attempt) {
+    JointVector start = q_start;
+    for (int i = 0; i < kArmDof; ++i) start[i] += perturbation(rng);
+    IkResult candidate = SolveFrom(world, state, w_T_cam, start, options, scratch);
+    if (candidate.converged || candidate.position_error + candidate.rotation_error <
+                                   best.position_error + best.rotation_error) {
+      best = candidate;
+    }
+  }
+  state.SetJointPositions(world, best.q);
+  std::string pair;
+  best.collision_free = CountPenetrations(world, state, &pair) == 0;
+  if (best.converged && !best.collision_free) best.problem = "collision at the solution: " + pair;
+  state.SetJointPositions(world, best.q);
+  return best;
+}
+
+}  // namespace pvsim::world

@@ -1,0 +1,238 @@
+// Loading the scene, resolving names and limits once, and the per-episode MuJoCo state.
+#include "world/world.h"
+
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
+
+#include <cmath>
+#include <filesystem>
+#include <sstream>
+
+#include "core/errors.h"
+
+namespace pvsim::world {
+namespace {
+
+std::string Join(const std::vector<std::string>& names) {
+  std::string joined;
+  for (const std::string& name : names) joined += (joined.empty() ? "" : ", ") + name;
+  return joined.empty() ? std::string("none") : joined;
+}
+
+std::vector<std::string> ObjectNames(const mjModel* model, mjtObj type, int count) {
+  std::vector<std::string> names;
+  for (int id = 0; id < count; ++id) {
+    const char* name = mj_id2name(model, type, id);
+    names.emplace_back(name ? name : "(unnamed)");
+  }
+  return names;
+}
+
+UniqueMjModel LoadModel(const std::string& path) {
+  if (!std::filesystem::is_regular_file(path)) {
+    throw InputError(path, "", "scene file not found");
+  }
+  char error[1024] = "";
+  UniqueMjModel model(mj_loadXML(path.c_str(), nullptr, error, sizeof(error)));
+  if (!model) {
+    std::string message(error);
+    for (char& c : message) {
+      if (c == '\n') c = ' ';
+    }
+    throw InputError(path, "", "MuJoCo cannot load the scene: " + message);
+  }
+  return model;
+}
+
+// Replaces the pixels of a 2-D texture with an image file, resampled to the texture's authored size.
+void ReplaceTexture(mjModel* model, int texture_id, const std::string& image_path,
+                    const std::string& spec_file) {
+  if (!std::filesystem::is_regular_file(image_path)) {
+    throw InputError(spec_file, "target.texture", "file not found: " + image_path);
+  }
+  cv::Mat image = cv::imread(image_path, cv::IMREAD_COLOR);
+  if (image.empty()) {
+    throw InputError(spec_file, "target.texture", "not a readable image: " + image_path);
+  }
+  const int width = model->tex_width[texture_id];
+  const int height = model->tex_height[texture_id];
+  cv::Mat resized;
+  const bool shrinking = image.cols > width || image.rows > height;
+  cv::resize(image, resized, cv::Size(width, height), 0, 0,
+             shrinking ? cv::INTER_AREA : cv::INTER_CUBIC);
+  cv::Mat rgb;
+  cv::cvtColor(resized, rgb, cv::COLOR_BGR2RGB);
+  unsigned char* destination = model->tex_rgb + model->tex_adr[texture_id];
+  for (int row = 0; row < height; ++row) {
+    std::copy(rgb.ptr<unsigned char>(row), rgb.ptr<unsigned char>(row) + 3 * width,
+              destination + 3 * width * row);
+  }
+}
+
+double CustomNumeric(const mjModel* model, const std::string& name, double fallback) {
+  const int id = mj_name2id(model, mjOBJ_NUMERIC, name.c_str());
+  if (id < 0 || model->numeric_size[id] < 1) return fallback;
+  return model->numeric_data[model->numeric_adr[id]];
+}
+
+}  // namespace
+
+World::World(const WorldOptions& options) : options_(options), model_(LoadModel(options.scene_path)) {
+  mjModel* m = model_.get();
+  const std::string& scene = options_.scene_path;
+  const std::string& spec = options_.spec_file.empty() ? scene : options_.spec_file;
+
+  camera_id_ = mj_name2id(m, mjOBJ_CAMERA, options_.camera_name.c_str());
+  if (camera_id_ < 0) {
+    throw InputError(spec, "camera.name",
+                     "no camera '" + options_.camera_name + "' in " + scene + " (cameras: " +
+                         Join(ObjectNames(m, mjOBJ_CAMERA, m->ncam)) + ")");
+  }
+  if (options_.width < 16 || options_.height < 16) {
+    throw InputError(spec, "camera.width", "image must be at least 16×16 px");
+  }
+  m->vis.global.offwidth = std::max(m->vis.global.offwidth, options_.min_offscreen_width);
+  m->vis.global.offheight = std::max(m->vis.global.offheight, options_.min_offscreen_height);
+  if (options_.width > m->vis.global.offwidth || options_.height > m->vis.global.offheight) {
+    std::ostringstream problem;
+    problem << options_.width << "×" << options_.height << " exceeds the off-screen buffer "
+            << m->vis.global.offwidth << "×" << m->vis.global.offheight << " of " << scene
+            << " (visual/global offwidth, offheight)";
+    throw InputError(spec, options_.width > m->vis.global.offwidth ? "camera.width" : "camera.height",
+                     problem.str());
+  }
+  if (options_.fovy_deg != 0.0) {
+    if (!(options_.fovy_deg > 0.0 && options_.fovy_deg < 170.0)) {
+      throw InputError(spec, "camera.fovy_deg", "must be in (0, 170) degrees");
+    }
+    m->cam_fovy[camera_id_] = options_.fovy_deg;
+  }
+  intrinsics_ = Intrinsics::FromFovy(options_.width, options_.height,
+                                     m->cam_fovy[camera_id_] * M_PI / 180.0);
+
+  target_body_id_ = mj_name2id(m, mjOBJ_BODY, options_.target_body.c_str());
+  if (target_body_id_ < 0) {
+    throw InputError(scene, "target", "no body named '" + options_.target_body + "'");
+  }
+  int target_geom = -1;
+  for (int g = 0; g < m->ngeom; ++g) {
+    if (m->geom_bodyid[g] == target_body_id_ &&
+        (m->geom_type[g] == mjGEOM_PLANE || m->geom_type[g] == mjGEOM_BOX)) {
+      target_geom = g;
+      break;
+    }
+  }
+  if (target_geom < 0) throw InputError(scene, "target", "the target body has no plane or box geom");
+  target_half_size_ = Eigen::Vector2d(m->geom_size[3 * target_geom], m->geom_size[3 * target_geom + 1]);
+
+  if (!options_.texture_path.empty()) {
+    const int texture_id = mj_name2id(m, mjOBJ_TEXTURE, options_.target_texture.c_str());
+    if (texture_id < 0 || m->tex_type[texture_id] != mjTEXTURE_2D) {
+      throw InputError(scene, "target", "no 2-D texture named '" + options_.target_texture + "'");
+    }
+    ReplaceTexture(m, texture_id, options_.texture_path, spec);
+  }
+
+  // The arm: the scene's hinge joints in model order (the only joints it has).
+  int found = 0;
+  for (int j = 0; j < m->njnt; ++j) {
+    if (m->jnt_type[j] != mjJNT_HINGE) {
+      throw InputError(scene, "arm", "only hinge joints are supported, joint '" +
+                                         std::string(mj_id2name(m, mjOBJ_JOINT, j)) + "' is not");
+    }
+    if (found == kArmDof) throw InputError(scene, "arm", "more than 6 joints");
+    joint_ids_[found] = j;
+    qpos_addresses_[found] = m->jnt_qposadr[j];
+    dof_addresses_[found] = m->jnt_dofadr[j];
+    const std::string name = mj_id2name(m, mjOBJ_JOINT, j) ? mj_id2name(m, mjOBJ_JOINT, j) : "";
+    if (!m->jnt_limited[j]) throw InputError(scene, "arm", "joint '" + name + "' has no range");
+    lower_limits_[found] = m->jnt_range[2 * j];
+    upper_limits_[found] = m->jnt_range[2 * j + 1];
+    velocity_limits_[found] = CustomNumeric(m, name + "_velocity_limit", M_PI);
+    actuator_ids_[found] = -1;
+    for (int a = 0; a < m->nu; ++a) {
+      if (m->actuator_trntype[a] == mjTRN_JOINT && m->actuator_trnid[2 * a] == j) {
+        actuator_ids_[found] = a;
+      }
+    }
+    ++found;
+  }
+  if (found != kArmDof) {
+    throw InputError(scene, "arm", "expected 6 hinge joints, found " + std::to_string(found));
+  }
+
+  const int home_key = mj_name2id(m, mjOBJ_KEY, "home");
+  if (home_key >= 0) {
+    for (int i = 0; i < kArmDof; ++i) home_[i] = m->key_qpos[home_key * m->nq + qpos_addresses_[i]];
+  } else {
+    home_ = 0.5 * (lower_limits_ + upper_limits_);
+  }
+}
+
+int World::FindLight(const std::string& name, const std::string& field) const {
+  const int id = mj_name2id(model_.get(), mjOBJ_LIGHT, name.c_str());
+  if (id < 0) {
+    throw InputError(options_.spec_file.empty() ? options_.scene_path : options_.spec_file, field,
+                     "no light '" + name + "' (lights: " + Join(LightNames()) + ")");
+  }
+  return id;
+}
+
+std::vector<std::string> World::LightNames() const {
+  return ObjectNames(model_.get(), mjOBJ_LIGHT, model_->nlight);
+}
+
+WorldState::WorldState(const World& world) : data_(mj_makeData(world.model())) {
+  PVSIM_THROW_UNLESS(data_ != nullptr, "mj_makeData failed");
+  SetJointPositions(world, world.home());
+}
+
+void WorldState::SetJointPositions(const World& world, const JointVector& q) {
+  mjData* d = data_.get();
+  for (int i = 0; i < kArmDof; ++i) {
+    d->qpos[world.qpos_addresses()[i]] = q[i];
+    d->qvel[world.dof_addresses()[i]] = 0.0;
+  }
+  mj_kinematics(world.model(), d);
+  mj_comPos(world.model(), d);
+  mj_camlight(world.model(), d);
+}
+
+JointVector WorldState::JointPositions(const World& world) const {
+  JointVector q;
+  for (int i = 0; i < kArmDof; ++i) q[i] = data_->qpos[world.qpos_addresses()[i]];
+  return q;
+}
+
+JointVector WorldState::JointVelocities(const World& world) const {
+  JointVector qdot;
+  for (int i = 0; i < kArmDof; ++i) qdot[i] = data_->qvel[world.dof_addresses()[i]];
+  return qdot;
+}
+
+Eigen::Isometry3d WorldState::CameraPose(const World& world) const {
+  return CvCameraPose(data_.get(), world.camera_id());
+}
+
+Eigen::Isometry3d WorldState::TargetPose(const World& world) const {
+  return BodyPose(data_.get(), world.target_body_id());
+}
+
+Eigen::Isometry3d CvCameraPose(const mjData* data, int camera_id) {
+  Eigen::Isometry3d pose = Eigen::Isometry3d::Identity();
+  const Eigen::Map<const Eigen::Matrix<double, 3, 3, Eigen::RowMajor>> R_w_mjcam(
+      data->cam_xmat + 9 * camera_id);
+  // SPEC §2: R_w_cam = R_w_mjcam · diag(1, −1, −1).
+  pose.linear() = R_w_mjcam * Eigen::Vector3d(1.0, -1.0, -1.0).asDiagonal();
+  pose.translation() = Eigen::Map<const Eigen::Vector3d>(data->cam_xpos + 3 * camera_id);
+  return pose;
+}
+
+Eigen::Isometry3d BodyPose(const mjData* data, int body_id) {
+  Eigen::Isometry3d pose = Eigen::Isometry3d::Identity();
+  pose.linear() = Eigen::Map<const Eigen::Matrix<double, 3, 3, Eigen::RowMajor>>(data->xmat + 9 * body_id);
+  pose.translation() = Eigen::Map<const Eigen::Vector3d>(data->xpos + 3 * body_id);
+  return pose;
+}
+
+}  // namespace pvsim::world

@@ -1,0 +1,125 @@
+// The simulated world: the MuJoCo scene (arm, target, lights) loaded once, and the per-episode state.
+#pragma once
+
+#include <mujoco/mujoco.h>
+
+#include <array>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "core/types.h"
+
+namespace pvsim::world {
+
+inline constexpr int kArmDof = 6;
+using JointVector = Eigen::Matrix<double, kArmDof, 1>;
+
+/// What to load and how to adapt the scene: the camera to use and its image size, the target's texture.
+struct WorldOptions {
+  std::string scene_path;                    // MJCF scene file
+  std::string camera_name = "wrist_camera";  // camera the servo loop renders
+  int width = 320;                           // px
+  int height = 240;                          // px
+  double fovy_deg = 0.0;                     // vertical field of view; 0 keeps the scene's
+  std::string texture_path;                  // image for the target; empty keeps the scene's
+  std::string target_body = "target";        // body whose frame is the target's (SPEC §2: z into it)
+  std::string target_texture = "target";     // the scene texture that `texture_path` replaces
+  int min_offscreen_width = 0;   // px; grows the off-screen buffer (benchmarks, outside views)
+  int min_offscreen_height = 0;  // px
+  std::string spec_file;         // named in input errors about camera.* and target.* fields
+};
+
+struct MjModelDeleter {
+  void operator()(mjModel* model) const { mj_deleteModel(model); }
+};
+struct MjDataDeleter {
+  void operator()(mjData* data) const { mj_deleteData(data); }
+};
+using UniqueMjModel = std::unique_ptr<mjModel, MjModelDeleter>;
+using UniqueMjData = std::unique_ptr<mjData, MjDataDeleter>;
+
+/// The constant description of the scene: the mjModel and every id and limit resolved once by name.
+class World {
+ public:
+  /// Loads the scene, applies the options and resolves names.
+  /// @throws InputError naming the scene or spec file and the field at fault.
+  explicit World(const WorldOptions& options);
+
+  World(const World&) = delete;
+  World& operator=(const World&) = delete;
+
+  const mjModel* model() const { return model_.get(); }
+  const WorldOptions& options() const { return options_; }
+  const Intrinsics& intrinsics() const { return intrinsics_; }
+  int camera_id() const { return camera_id_; }
+  int camera_body_id() const { return model_->cam_bodyid[camera_id_]; }
+  int target_body_id() const { return target_body_id_; }
+  const std::array<int, kArmDof>& joint_ids() const { return joint_ids_; }
+  const std::array<int, kArmDof>& qpos_addresses() const { return qpos_addresses_; }
+  const std::array<int, kArmDof>& dof_addresses() const { return dof_addresses_; }
+  /// Actuator driving each arm joint, or -1 when the joint has none.
+  const std::array<int, kArmDof>& actuator_ids() const { return actuator_ids_; }
+  const JointVector& lower_limits() const { return lower_limits_; }  // rad
+  const JointVector& upper_limits() const { return upper_limits_; }  // rad
+  const JointVector& velocity_limits() const { return velocity_limits_; }  // rad/s
+  /// A collision-free configuration with the camera above the target, the IK's starting point.
+  const JointVector& home() const { return home_; }
+  /// Target half-sizes along its x (width) and y (height) axes, m.
+  const Eigen::Vector2d& target_half_size() const { return target_half_size_; }
+
+  /// The id of a named light. @throws InputError naming `field` when there is none.
+  int FindLight(const std::string& name, const std::string& field) const;
+  /// Names of every light in the scene, in id order.
+  std::vector<std::string> LightNames() const;
+
+ private:
+  WorldOptions options_;
+  UniqueMjModel model_;
+  Intrinsics intrinsics_;
+  int camera_id_ = -1;
+  int target_body_id_ = -1;
+  std::array<int, kArmDof> joint_ids_{};
+  std::array<int, kArmDof> qpos_addresses_{};
+  std::array<int, kArmDof> dof_addresses_{};
+  std::array<int, kArmDof> actuator_ids_{};
+  JointVector lower_limits_ = JointVector::Zero();
+  JointVector upper_limits_ = JointVector::Zero();
+  JointVector velocity_limits_ = JointVector::Zero();
+  JointVector home_ = JointVector::Zero();
+  Eigen::Vector2d target_half_size_ = Eigen::Vector2d::Zero();
+};
+
+/// Everything that changes during an episode: one mjData (and, for light edits, a private model copy).
+class WorldState {
+ public:
+  /// Allocates the data and puts the arm at the world's home configuration.
+  explicit WorldState(const World& world);
+
+  WorldState(const WorldState&) = delete;
+  WorldState& operator=(const WorldState&) = delete;
+
+  mjData* data() { return data_.get(); }
+  const mjData* data() const { return data_.get(); }
+
+  /// Sets the arm's joint angles (rad), zeroes velocities and recomputes positions-dependent quantities.
+  void SetJointPositions(const World& world, const JointVector& q);
+  JointVector JointPositions(const World& world) const;
+  JointVector JointVelocities(const World& world) const;
+
+  /// World pose of the camera in the CV convention (x right, y down, z forward), w_T_cam.
+  Eigen::Isometry3d CameraPose(const World& world) const;
+  /// World pose of the target frame, w_T_o.
+  Eigen::Isometry3d TargetPose(const World& world) const;
+
+ private:
+  UniqueMjData data_;
+};
+
+/// World pose, CV convention, of camera `camera_id` from MuJoCo's cam_xpos/cam_xmat (−z forward, y up).
+Eigen::Isometry3d CvCameraPose(const mjData* data, int camera_id);
+
+/// Pose of a body from xpos/xmat.
+Eigen::Isometry3d BodyPose(const mjData* data, int body_id);
+
+}  // namespace pvsim::world
