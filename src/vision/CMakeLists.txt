@@ -1,0 +1,1 @@
+pvsim_stage(vision DEPS pvsim_core)

@@ -1,0 +1,129 @@
+// The feature registry: spec validation and construction of every kind (pvs, lwt).
+#include "vision/feature_factory.h"
+
+#include <sstream>
+
+#include "core/errors.h"
+#include "vision/image_gradient.h"
+#include "vision/lifting_transform.h"
+#include "vision/luminance_feature.h"
+#include "vision/lwt_feature.h"
+
+namespace pvsim::vision {
+
+namespace {
+
+constexpr const char* kSpecFile = "spec";
+
+[[noreturn]] void Fail(const std::string& field, const std::string& problem) {
+  throw InputError(kSpecFile, "features." + field, problem);
+}
+
+std::string Quoted(const std::string& value) { return "'" + value + "'"; }
+
+InteractionMode ParseInteraction(const std::string& name) {
+  if (name == "desired") return InteractionMode::kDesired;
+  if (name == "current") return InteractionMode::kCurrent;
+  if (name == "mean") return InteractionMode::kMean;
+  Fail("interaction", "unknown value " + Quoted(name) + "; valid: desired, current, mean");
+}
+
+DepthMode ParseDepth(const std::string& name) {
+  if (name == "constant") return DepthMode::kConstant;
+  if (name == "rendered") return DepthMode::kRendered;
+  Fail("depth", "unknown value " + Quoted(name) + "; valid: constant, rendered");
+}
+
+LuminanceOptions ParseLuminance(const FeatureSpec& spec, const Intrinsics& intrinsics) {
+  LuminanceOptions options;
+  if (!ParseGradientFilter(spec.gradient, &options.gradient)) {
+    Fail("gradient", "unknown filter " + Quoted(spec.gradient) + "; valid: visp, central, sobel");
+  }
+  options.depth = ParseDepth(spec.depth);
+  options.interaction = ParseInteraction(spec.interaction);
+  const int radius = GradientRadius(options.gradient);
+  if (spec.border < radius) {
+    Fail("border", "must be >= " + std::to_string(radius) + " for the " + spec.gradient +
+                       " gradient, got " + std::to_string(spec.border));
+  }
+  if (intrinsics.width - 2 * spec.border < 1 || intrinsics.height - 2 * spec.border < 1) {
+    Fail("border", "leaves no pixel of the " + std::to_string(intrinsics.width) + "x" +
+                       std::to_string(intrinsics.height) + " image, got " +
+                       std::to_string(spec.border));
+  }
+  options.border = spec.border;
+  if (!(spec.desired_depth > 0.0)) {
+    std::ostringstream value;
+    value << spec.desired_depth;
+    throw InputError(kSpecFile, "target.depth", "must be > 0, got " + value.str());
+  }
+  options.desired_depth = spec.desired_depth;
+  return options;
+}
+
+LwtOptions ParseLwt(const FeatureSpec& spec, const Intrinsics& intrinsics) {
+  LwtOptions options;
+  options.luminance = ParseLuminance(spec, intrinsics);
+  if (spec.levels < 1 || spec.levels > 5) {
+    Fail("levels", "must be in 1..5, got " + std::to_string(spec.levels));
+  }
+  options.levels = spec.levels;
+  const int multiple = 1 << spec.levels;
+  const int rows = intrinsics.height - 2 * spec.border, cols = intrinsics.width - 2 * spec.border;
+  if (rows < multiple || cols < multiple) {
+    Fail("levels", std::to_string(spec.levels) + " levels need a region of at least " +
+                       std::to_string(multiple) + " px each way, the border leaves " +
+                       std::to_string(cols) + "x" + std::to_string(rows));
+  }
+  if (!ParseLiftingFilter(spec.filter, &options.filter)) {
+    Fail("filter", "unknown filter " + Quoted(spec.filter) + "; valid: haar, cdf53, cdf97, thesis");
+  }
+  for (const SubbandSpec& entry : spec.subbands) {
+    SubbandSelection selection;
+    if (!ParseSubband(entry.name, &selection.subband)) {
+      Fail("subbands", "unknown subband " + Quoted(entry.name) +
+                           "; valid: A<J>, H<j>, V<j>, D<j> with 1 <= j <= J");
+    }
+    if (selection.subband.level > spec.levels ||
+        (selection.subband.kind == SubbandKind::kA && selection.subband.level != spec.levels)) {
+      Fail("subbands", "subband " + Quoted(entry.name) + " does not exist with levels = " +
+                           std::to_string(spec.levels) + " (A only at level J)");
+    }
+    if (!(entry.weight > 0.0)) {
+      std::ostringstream value;
+      value << entry.weight;
+      Fail("subbands", "weight of " + entry.name + " must be > 0, got " + value.str());
+    }
+    selection.weight = entry.weight;
+    options.subbands.push_back(selection);
+  }
+  options.normalise = spec.normalise;
+  return options;
+}
+
+}  // namespace
+
+std::vector<std::string> FeatureTypes() { return {"pvs", "lwt"}; }
+
+void ValidateFeatureSpec(const FeatureSpec& spec, const Intrinsics& intrinsics) {
+  if (spec.type == "pvs") {
+    ParseLuminance(spec, intrinsics);
+  } else if (spec.type == "lwt") {
+    ParseLwt(spec, intrinsics);
+  } else {
+    std::string valid;
+    for (const std::string& type : FeatureTypes()) valid += (valid.empty() ? "" : ", ") + type;
+    throw InputError(kSpecFile, "features.type",
+                     "unknown feature type " + Quoted(spec.type) + "; valid: " + valid);
+  }
+}
+
+std::unique_ptr<Feature> MakeFeature(const FeatureSpec& spec, const Intrinsics& intrinsics) {
+  ValidateFeatureSpec(spec, intrinsics);
+  if (spec.type == "pvs") {
+    return std::make_unique<LuminanceFeature>(intrinsics, ParseLuminance(spec, intrinsics));
+  }
+  return std::make_unique<LwtFeature>(intrinsics, ParseLwt(spec, intrinsics));
+}
+
+}  // namespace pvsim::vision

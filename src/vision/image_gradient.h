@@ -1,0 +1,33 @@
+// Image gradient filters of the luminance feature: ViSP's 7-tap derivative, central difference,
+// Sobel.
+#pragma once
+
+#include <string>
+
+#include "core/types.h"
+
+namespace pvsim::vision {
+
+/// The derivative filters of SPEC §3.
+enum class GradientFilter {
+  kVisp7,  ///< (2047·(I₊₁−I₋₁) + 913·(I₊₂−I₋₂) + 112·(I₊₃−I₋₃))/8418, radius 3
+  kCentral,  ///< (I₊₁ − I₋₁)/2, radius 1
+  kSobel,    ///< 3×3 Sobel divided by 8 (unit gain on a ramp), radius 1
+};
+
+/// Parses "visp", "central" or "sobel"; returns false for anything else.
+bool ParseGradientFilter(const std::string& name, GradientFilter* filter);
+
+/// The name of a filter as written in specs.
+const char* GradientFilterName(GradientFilter filter);
+
+/// How many pixels each side of the centre the filter reads.
+int GradientRadius(GradientFilter filter);
+
+/// Writes ∂I/∂u and ∂I/∂v (gray levels per px) of `count` pixels of row v starting at column u0
+/// into du[0..count) and dv[0..count); every pixel must be at least GradientRadius(filter) from the
+/// border.
+void ComputeGradientRow(const GrayImage& image, GradientFilter filter, int v, int u0, int count,
+                        double* du, double* dv);
+
+}  // namespace pvsim::vision

@@ -1,0 +1,222 @@
+// LWT feature: region cropping, seven transforms per frame, subband gathering and normalisation.
+#include "vision/lwt_feature.h"
+
+#include <algorithm>
+#include <cmath>
+#include <cstring>
+
+#include "core/errors.h"
+
+namespace pvsim::vision {
+
+namespace {
+
+constexpr double kMinSigma = 1e-12;
+
+// The image minus the border, with its size cut down to a multiple of 2^J (right and bottom
+// cropped).
+PixelRegion LwtRegion(const Intrinsics& intrinsics, int border, int levels) {
+  const int multiple = 1 << std::clamp(levels, 0, 5);
+  const int rows = std::max(intrinsics.height - 2 * border, 0);
+  const int cols = std::max(intrinsics.width - 2 * border, 0);
+  return PixelRegion{border, border, rows - rows % multiple, cols - cols % multiple};
+}
+
+std::vector<SubbandSelection> ChosenSubbands(const LwtOptions& options) {
+  return options.subbands.empty() ? AllSubbands(options.levels) : options.subbands;
+}
+
+Eigen::Index TotalSize(const LiftingTransform& transform,
+                       const std::vector<SubbandSelection>& subbands) {
+  Eigen::Index total = 0;
+  for (const SubbandSelection& selection : subbands) {
+    const SubbandBlock block = transform.Block(selection.subband);
+    total += static_cast<Eigen::Index>(block.rows) * block.cols;
+  }
+  return total;
+}
+
+// N: the sizes of the chosen subbands added up.
+int LwtDimension(const Intrinsics& intrinsics, const LwtOptions& options) {
+  const PixelRegion region = LwtRegion(intrinsics, options.luminance.border, options.levels);
+  PVSIM_THROW_UNLESS(region.rows > 0 && region.cols > 0, region.rows, region.cols, options.levels);
+  const LiftingTransform transform(region.rows, region.cols, options.levels, options.filter);
+  return static_cast<int>(TotalSize(transform, ChosenSubbands(options)));
+}
+
+}  // namespace
+
+std::vector<SubbandSelection> AllSubbands(int levels) {
+  std::vector<SubbandSelection> all;
+  all.push_back({Subband{SubbandKind::kA, levels}, 1.0});
+  for (int j = levels; j >= 1; --j) {
+    all.push_back({Subband{SubbandKind::kH, j}, 1.0});
+    all.push_back({Subband{SubbandKind::kV, j}, 1.0});
+    all.push_back({Subband{SubbandKind::kD, j}, 1.0});
+  }
+  return all;
+}
+
+bool ParseSubband(const std::string& name, Subband* subband) {
+  if (name.size() < 2) return false;
+  switch (name[0]) {
+    case 'A':
+      subband->kind = SubbandKind::kA;
+      break;
+    case 'H':
+      subband->kind = SubbandKind::kH;
+      break;
+    case 'V':
+      subband->kind = SubbandKind::kV;
+      break;
+    case 'D':
+      subband->kind = SubbandKind::kD;
+      break;
+    default:
+      return false;
+  }
+  std::size_t first = 1;
+  if (name[1] == '_') first = 2;
+  if (first >= name.size() || name.size() - first > 1) return false;
+  const char digit = name[first];
+  if (digit < '1' || digit > '9') return false;
+  subband->level = digit - '0';
+  return true;
+}
+
+std::string SubbandName(const Subband& subband) {
+  const char kinds[] = {'A', 'H', 'V', 'D'};
+  return std::string(1, kinds[static_cast<int>(subband.kind)]) + std::to_string(subband.level);
+}
+
+LwtFeature::LwtFeature(const Intrinsics& intrinsics, const LwtOptions& options)
+    : Feature(LwtDimension(intrinsics, options), options.luminance.interaction),
+      options_(options),
+      intrinsics_(intrinsics),
+      rows_(intrinsics, LwtRegion(intrinsics, options.luminance.border, options.levels),
+            options.luminance.gradient, options.luminance.depth, options.luminance.desired_depth),
+      transform_(rows_.region().rows, rows_.region().cols, options.levels, options.filter),
+      subbands_(ChosenSubbands(options)) {
+  const PixelRegion& region = rows_.region();
+  offsets_.push_back(0);
+  for (const SubbandSelection& selection : subbands_) {
+    blocks_.push_back(transform_.Block(selection.subband));
+    offsets_.push_back(offsets_.back() +
+                       static_cast<Eigen::Index>(blocks_.back().rows) * blocks_.back().cols);
+  }
+  image_coefficients_ = Image::Zero(region.rows, region.cols);
+  column_coefficients_ = Image::Zero(6 * region.rows, region.cols);
+  if (options.normalise) raw_features_ = Eigen::VectorXd::Zero(dimension_);
+}
+
+void LwtFeature::TransformImage(const GrayImage& image) {
+  PVSIM_THROW_UNLESS(image.rows() == intrinsics_.height && image.cols() == intrinsics_.width,
+                     image.rows(), image.cols());
+  const PixelRegion& region = rows_.region();
+  image_coefficients_ = image.block(region.row, region.col, region.rows, region.cols);
+  transform_.Forward(image_coefficients_.data(), region.cols);
+}
+
+void LwtFeature::TransformInteraction(const Frame& frame) {
+  const PixelRegion& region = rows_.region();
+  const Eigen::Index plane = static_cast<Eigen::Index>(region.rows) * region.cols;
+  rows_.ComputeRows(frame, 0, region.rows, column_coefficients_.data(), 1, plane);
+  for (int k = 0; k < 6; ++k)
+    transform_.Forward(column_coefficients_.data() + k * plane, region.cols);
+}
+
+void LwtFeature::GatherFeatures(Eigen::Ref<Eigen::VectorXd> s) const {
+  const Eigen::Index stride = image_coefficients_.cols();
+  for (std::size_t b = 0; b < blocks_.size(); ++b) {
+    const SubbandBlock& block = blocks_[b];
+    double* out = s.data() + offsets_[b];
+    for (int r = 0; r < block.rows; ++r) {
+      std::memcpy(out + static_cast<Eigen::Index>(r) * block.cols,
+                  image_coefficients_.data() + (block.row + r) * stride + block.col,
+                  sizeof(double) * block.cols);
+    }
+  }
+}
+
+void LwtFeature::GatherInteraction(Eigen::Ref<InteractionMatrix> L) const {
+  const Eigen::Index stride = column_coefficients_.cols();
+  const Eigen::Index plane = static_cast<Eigen::Index>(rows_.region().rows) * stride;
+  const Eigen::Index L_stride = L.outerStride();
+  for (std::size_t b = 0; b < blocks_.size(); ++b) {
+    const SubbandBlock& block = blocks_[b];
+    double* out = L.data() + offsets_[b] * L_stride;
+    for (int r = 0; r < block.rows; ++r) {
+      const double* in = column_coefficients_.data() + (block.row + r) * stride + block.col;
+      for (int c = 0; c < block.cols; ++c) {
+        for (int k = 0; k < 6; ++k) out[k] = in[k * plane + c];
+        out += L_stride;
+      }
+    }
+  }
+}
+
+void LwtFeature::NormaliseAndWeigh(Eigen::Ref<Eigen::VectorXd> s, Eigen::Ref<InteractionMatrix> L,
+                                   bool with_L) const {
+  for (std::size_t b = 0; b < blocks_.size(); ++b) {
+    const Eigen::Index first = offsets_[b];
+    const Eigen::Index n = offsets_[b + 1] - first;
+    const double weight = subbands_[b].weight;
+    auto w = s.segment(first, n);
+    if (!options_.normalise) {
+      w *= weight;
+      if (with_L) L.middleRows(first, n) *= weight;
+      continue;
+    }
+    const double mean = w.mean();
+    w.array() -= mean;
+    const double sigma = std::max(std::sqrt(w.squaredNorm() / n), kMinSigma);
+    w /= sigma;  // now z
+    if (with_L) {
+      auto L_w = L.middleRows(first, n);
+      // L_z = (L_w − 1·mean_rows(L_w) − z·(zᵀL_w)/n)/σ, with 1 × 6 fixed-size intermediates.
+      const Eigen::Matrix<double, 1, 6> column_mean = L_w.colwise().sum() / static_cast<double>(n);
+      const Eigen::Matrix<double, 1, 6> z_L = (w.transpose() * L_w) / static_cast<double>(n);
+      for (Eigen::Index i = 0; i < n; ++i) {
+        L_w.row(i) = (L_w.row(i) - column_mean - w(i) * z_L) * (weight / sigma);
+      }
+    }
+    w *= weight;
+  }
+}
+
+void LwtFeature::ComputeFeatures(const GrayImage& image, Eigen::Ref<Eigen::VectorXd> s) {
+  PVSIM_THROW_UNLESS(s.size() == dimension_, s.size(), dimension_);
+  TransformImage(image);
+  GatherFeatures(s);
+  NormaliseAndWeigh(s, Eigen::Ref<InteractionMatrix>(L_), false);
+}
+
+void LwtFeature::ComputeInteraction(const Frame& frame, Eigen::Ref<InteractionMatrix> L) {
+  PVSIM_THROW_UNLESS(L.rows() == dimension_, L.rows(), dimension_);
+  PVSIM_THROW_UNLESS(frame.gray != nullptr, "frame without a gray image");
+  TransformInteraction(frame);
+  GatherInteraction(L);
+  if (options_.normalise) {
+    TransformImage(*frame.gray);
+    GatherFeatures(raw_features_);
+    NormaliseAndWeigh(raw_features_, L, true);
+  } else {
+    for (std::size_t b = 0; b < blocks_.size(); ++b) {
+      L.middleRows(offsets_[b], offsets_[b + 1] - offsets_[b]) *= subbands_[b].weight;
+    }
+  }
+}
+
+void LwtFeature::ComputeFeaturesAndInteraction(const Frame& frame, Eigen::Ref<Eigen::VectorXd> s,
+                                               Eigen::Ref<InteractionMatrix> L) {
+  PVSIM_THROW_UNLESS(s.size() == dimension_ && L.rows() == dimension_, s.size(), L.rows(),
+                     dimension_);
+  PVSIM_THROW_UNLESS(frame.gray != nullptr, "frame without a gray image");
+  TransformImage(*frame.gray);
+  GatherFeatures(s);
+  TransformInteraction(frame);
+  GatherInteraction(L);
+  NormaliseAndWeigh(s, L, true);
+}
+
+}  // namespace pvsim::vision

@@ -1,0 +1,93 @@
+// LWT feature (LWT-PVS): weighted lifting-wavelet subbands of the image and their interaction
+// matrix.
+#pragma once
+
+#include <vector>
+
+#include "core/types.h"
+#include "vision/feature.h"
+#include "vision/lifting_transform.h"
+#include "vision/luminance_feature.h"
+
+namespace pvsim::vision {
+
+/// One subband of the feature vector and its weight.
+struct SubbandSelection {
+  Subband subband;
+  double weight = 1.0;
+};
+
+/// Options of the LWT feature.
+struct LwtOptions {
+  LuminanceOptions luminance;  // border, gradient filter, depth mode, Z*, interaction mode
+  int levels = 2;              // J, 1–5
+  LiftingFilter filter = LiftingFilter::kCdf53;
+  std::vector<SubbandSelection>
+      subbands;            // in feature order; empty: A_J, then H_j, V_j, D_j for j = J..1
+  bool normalise = false;  // per subband z = (w − mean w)/std w
+};
+
+/// Every subband of a J-level transform: A_J, then H_j, V_j, D_j from j = J down to 1, all of
+/// weight 1.
+std::vector<SubbandSelection> AllSubbands(int levels);
+
+/// Parses a subband name: "A<j>", "H<j>", "V<j>" or "D<j>" (also "A_2" style); false if malformed.
+bool ParseSubband(const std::string& name, Subband* subband);
+
+/// The name of a subband, e.g. "A2", "H1".
+std::string SubbandName(const Subband& subband);
+
+/// s = the chosen subbands of T(I) concatenated (each row-major, times its weight), where T is the
+/// J-level lifting transform of the region of interest: the image minus the border, cropped to a
+/// multiple of 2^J by dropping its last columns (right side) and last rows (bottom side). T is
+/// linear, so L = T applied to each of the six columns of L_I (viewed as images of the region),
+/// subband by subband: seven transforms per frame. With `normalise`, each subband is z = (w − μ)/σ
+/// (population σ, floored at 1e-12) and L_z = (L_w − 1·mean_rows(L_w) − z·(zᵀL_w)/n)/σ (SPEC §3),
+/// which cancels I → a·I + b, a > 0.
+class LwtFeature : public Feature {
+ public:
+  /// Sizes the transform, the seven transform images and s, L.
+  /// @throws InternalError for a subband outside the transform or a region too small for J levels.
+  LwtFeature(const Intrinsics& intrinsics, const LwtOptions& options);
+
+  const LwtOptions& options() const { return options_; }
+  /// The region of interest that is transformed (after cropping to a multiple of 2^J).
+  const PixelRegion& region() const { return rows_.region(); }
+  /// The subbands in feature order, as used (AllSubbands when none were given).
+  const std::vector<SubbandSelection>& subbands() const { return subbands_; }
+  /// First row of subband i in s and L.
+  Eigen::Index subband_offset(int i) const { return offsets_[i]; }
+
+  void ComputeFeatures(const GrayImage& image, Eigen::Ref<Eigen::VectorXd> s) override;
+  void ComputeInteraction(const Frame& frame, Eigen::Ref<InteractionMatrix> L) override;
+
+ protected:
+  void ComputeFeaturesAndInteraction(const Frame& frame, Eigen::Ref<Eigen::VectorXd> s,
+                                     Eigen::Ref<InteractionMatrix> L) override;
+
+ private:
+  // Transforms the region of `image` into image_coefficients_.
+  void TransformImage(const GrayImage& image);
+  // Transforms the six column images of L_I of `frame` into column_coefficients_.
+  void TransformInteraction(const Frame& frame);
+  // Gathers the (unweighted, unnormalised) coefficients of image_coefficients_ into s.
+  void GatherFeatures(Eigen::Ref<Eigen::VectorXd> s) const;
+  // Gathers column_coefficients_ into L (unweighted, unnormalised).
+  void GatherInteraction(Eigen::Ref<InteractionMatrix> L) const;
+  // Normalises (if asked) and weighs s, and L when `with_L`, in place, subband by subband.
+  void NormaliseAndWeigh(Eigen::Ref<Eigen::VectorXd> s, Eigen::Ref<InteractionMatrix> L,
+                         bool with_L) const;
+
+  LwtOptions options_;
+  Intrinsics intrinsics_;
+  LuminanceInteraction rows_;
+  LiftingTransform transform_;
+  std::vector<SubbandSelection> subbands_;
+  std::vector<SubbandBlock> blocks_;   // per subband: where it lies in the transformed region
+  std::vector<Eigen::Index> offsets_;  // per subband + 1: first row in s and L
+  Image image_coefficients_;           // region rows × cols: T(I)
+  Image column_coefficients_;     // 6·rows × cols: T of column k of L_I in rows [k·rows, …)
+  Eigen::VectorXd raw_features_;  // N: s of the frame in ComputeInteraction (normalised case)
+};
+
+}  // namespace pvsim::vision
