@@ -1,0 +1,1 @@
+pvsim_stage_tests(vision)
