@@ -1,4 +1,5 @@
-// Tests of the lifting transform: perfect reconstruction, linearity, vanishing moments, the thesis filter.
+// Tests of the lifting transform: perfect reconstruction, linearity, vanishing moments, the thesis
+// filter.
 #include "vision/lifting_transform.h"
 
 #include <gtest/gtest.h>
@@ -41,15 +42,16 @@ TEST_P(LiftingTransformReconstructionTest, InverseRecoversTheImage) {
   EXPECT_LE((image - original).norm() / original.norm(), 1e-12);
 }
 
-INSTANTIATE_TEST_SUITE_P(
-    EveryFilterLevelAndParity, LiftingTransformReconstructionTest,
-    ::testing::Combine(::testing::ValuesIn(kFilters), ::testing::Values(1, 2, 3, 4),
-                       ::testing::Values(48, 37), ::testing::Values(64, 53)),
-    [](const ::testing::TestParamInfo<ReconstructionParam>& info) {
-      return std::string(LiftingFilterName(std::get<0>(info.param))) + "_J" +
-             std::to_string(std::get<1>(info.param)) + "_" + std::to_string(std::get<2>(info.param)) +
-             "x" + std::to_string(std::get<3>(info.param));
-    });
+INSTANTIATE_TEST_SUITE_P(EveryFilterLevelAndParity, LiftingTransformReconstructionTest,
+                         ::testing::Combine(::testing::ValuesIn(kFilters),
+                                            ::testing::Values(1, 2, 3, 4),
+                                            ::testing::Values(48, 37), ::testing::Values(64, 53)),
+                         [](const ::testing::TestParamInfo<ReconstructionParam>& info) {
+                           return std::string(LiftingFilterName(std::get<0>(info.param))) + "_J" +
+                                  std::to_string(std::get<1>(info.param)) + "_" +
+                                  std::to_string(std::get<2>(info.param)) + "x" +
+                                  std::to_string(std::get<3>(info.param));
+                         });
 
 class LiftingTransformFilterTest : public ::testing::TestWithParam<LiftingFilter> {};
 
@@ -99,8 +101,9 @@ TEST(LiftingTransformTest, HaarAndCdf53DetailsAreExactlyZeroOnAConstant) {
       EXPECT_EQ(BlockOf(image, transform.Block(subband)).cwiseAbs().maxCoeff(), 0.0)
           << LiftingFilterName(filter) << " level " << subband.level;
     }
-    EXPECT_EQ((BlockOf(image, transform.Block({SubbandKind::kA, 3})).array() - 117.3).abs().maxCoeff(),
-              0.0);
+    EXPECT_EQ(
+        (BlockOf(image, transform.Block({SubbandKind::kA, 3})).array() - 117.3).abs().maxCoeff(),
+        0.0);
   }
 }
 
@@ -124,10 +127,11 @@ TEST(LiftingTransformTest, HaarAndCdf53DetailsAreUnchangedByAnAddedConstant) {
     transform.Forward(image);
     transform.Forward(shifted);
     for (const Subband& subband : Details(3)) {
-      EXPECT_LE((BlockOf(image, transform.Block(subband)) - BlockOf(shifted, transform.Block(subband)))
-                    .cwiseAbs()
-                    .maxCoeff(),
-                1e-11)
+      EXPECT_LE(
+          (BlockOf(image, transform.Block(subband)) - BlockOf(shifted, transform.Block(subband)))
+              .cwiseAbs()
+              .maxCoeff(),
+          1e-11)
           << LiftingFilterName(filter);
     }
   }
@@ -145,7 +149,8 @@ TEST(LiftingTransformTest, Cdf53DetailsVanishOnARampAwayFromTheBorders) {
     const Image block = BlockOf(ramp, transform.Block(subband));
     // Symmetric extension bends the ramp at the last samples only: skip two of them each way.
     const Image interior = block.block(0, 0, block.rows() - 2, block.cols() - 2);
-    EXPECT_LE(interior.cwiseAbs().maxCoeff(), 1e-11) << static_cast<int>(subband.kind) << subband.level;
+    EXPECT_LE(interior.cwiseAbs().maxCoeff(), 1e-11)
+        << static_cast<int>(subband.kind) << subband.level;
     if (subband.kind != SubbandKind::kD) {
       EXPECT_GT(block.cwiseAbs().maxCoeff(), 1e-3);  // the border samples do see the bend
     }
@@ -165,8 +170,9 @@ TEST(LiftingTransformTest, HaarOfATwoByTwoImageMatchesHandComputation) {
 }
 
 TEST(LiftingTransformTest, ThesisFilterIsAsPrintedAndDoesNotCancelAConstant) {
-  // Eqs. 3.13–3.14 with (3.60)–(3.61) on a constant c: D' = c − (c + c)/4 = c/2, A' = c + (c/2 + c/2)/2 =
-  // 3c/2; then H = A'_e − P*(A'_o) = 3c/4, A = A'_o + U*(H) = 9c/4, D = c/4, V = D'_o + U*(D) = 3c/4.
+  // Eqs. 3.13–3.14 with (3.60)–(3.61) on a constant c: D' = c − (c + c)/4 = c/2, A' = c + (c/2 +
+  // c/2)/2 = 3c/2; then H = A'_e − P*(A'_o) = 3c/4, A = A'_o + U*(H) = 9c/4, D = c/4, V = D'_o +
+  // U*(D) = 3c/4.
   const double c = 40.0;
   LiftingTransform transform(8, 10, 1, LiftingFilter::kThesis);
   Image image = Image::Constant(8, 10, c);
@@ -190,8 +196,9 @@ TEST(LiftingTransformTest, ThesisFilterPredictsEvenSamplesFromOddNeighbours) {
   transform.Forward(image);
   // Even e = (4, 2, 10), odd o = (8, 6, 0); d_k = e_k − (o_{k−1} + o_k)/4 with o_{−1} = o_0:
   // d = (4 − 4, 2 − 3.5, 10 − 1.5) = (0, −1.5, 8.5); s_k = o_k + (d_k + d_{k+1})/2 with d_3 = d_2:
-  // s = (8 − 0.75, 6 + 3.5, 0 + 8.5) = (7.25, 9.5, 8.5). Columns of two equal rows: approximation (odd
-  // row) + (detail + detail)/2 where detail = even − (odd + odd)/4 = x/2, so A = 1.5·s, V = 1.5·d.
+  // s = (8 − 0.75, 6 + 3.5, 0 + 8.5) = (7.25, 9.5, 8.5). Columns of two equal rows: approximation
+  // (odd row) + (detail + detail)/2 where detail = even − (odd + odd)/4 = x/2, so A = 1.5·s, V
+  // = 1.5·d.
   Eigen::RowVectorXd expected(6);
   expected << 1.5 * 7.25, 1.5 * 9.5, 1.5 * 8.5, 0.0, 1.5 * -1.5, 1.5 * 8.5;
   EXPECT_LE((image.row(0) - expected).cwiseAbs().maxCoeff(), 1e-12);

@@ -1,4 +1,5 @@
-// Tests of the luminance feature: s over the border-cropped image, L_I on an analytic image, the modes.
+// Tests of the luminance feature: s over the border-cropped image, L_I on an analytic image, the
+// modes.
 #include "vision/luminance_feature.h"
 
 #include <gtest/gtest.h>
@@ -64,10 +65,12 @@ TEST_P(LuminanceFeatureGradientTest, RowsMatchHandComputedReferenceOnAnalyticIma
         const double Z = mode == DepthMode::kConstant ? 0.7 : depth(v, u);
         const Vector6d reference = ReferenceRow(k, u, v, Z);
         const Vector6d row = L.row((v - 5) * 54 + (u - 5)).transpose();
-        worst = std::max(worst, (row - reference).cwiseAbs().maxCoeff() / reference.cwiseAbs().maxCoeff());
+        worst = std::max(worst,
+                         (row - reference).cwiseAbs().maxCoeff() / reference.cwiseAbs().maxCoeff());
       }
     }
-    EXPECT_LE(worst, 1e-12) << GradientFilterName(GetParam()) << " depth mode " << static_cast<int>(mode);
+    EXPECT_LE(worst, 1e-12) << GradientFilterName(GetParam()) << " depth mode "
+                            << static_cast<int>(mode);
   }
 }
 
@@ -106,10 +109,12 @@ TEST(LuminanceFeatureTest, SevenTapFilterIsVispsOnAnArbitraryImage) {
     const int u = 30 + i, v = 20;
     const double ref_u = (2047.0 * (image(v, u + 1) - image(v, u - 1)) +
                           913.0 * (image(v, u + 2) - image(v, u - 2)) +
-                          112.0 * (image(v, u + 3) - image(v, u - 3))) / 8418.0;
+                          112.0 * (image(v, u + 3) - image(v, u - 3))) /
+                         8418.0;
     const double ref_v = (2047.0 * (image(v + 1, u) - image(v - 1, u)) +
                           913.0 * (image(v + 2, u) - image(v - 2, u)) +
-                          112.0 * (image(v + 3, u) - image(v - 3, u))) / 8418.0;
+                          112.0 * (image(v + 3, u) - image(v - 3, u))) /
+                         8418.0;
     EXPECT_NEAR(du[i], ref_u, 1e-12);
     EXPECT_NEAR(dv[i], ref_v, 1e-12);
   }
@@ -138,9 +143,10 @@ TEST(LuminanceFeatureTest, UpdateGivesErrorInteractionAndNormalEquationsPerMode)
     feature.ComputeFeatures(desired, s_star);
     feature.ComputeInteraction(Frame{&current, nullptr, k}, L);
     feature.ComputeInteraction(Frame{&desired, nullptr, k}, L_star);
-    const InteractionMatrix expected_L = mode == InteractionMode::kDesired  ? L_star
-                                         : mode == InteractionMode::kCurrent ? L
-                                                                             : InteractionMatrix(0.5 * (L + L_star));
+    const InteractionMatrix expected_L = mode == InteractionMode::kDesired ? L_star
+                                         : mode == InteractionMode::kCurrent
+                                             ? L
+                                             : InteractionMatrix(0.5 * (L + L_star));
     feature.SetDesired(Frame{&desired, nullptr, k});
     feature.Update(Frame{&current, nullptr, k});
     EXPECT_EQ(feature.features(), s);

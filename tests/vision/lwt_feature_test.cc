@@ -1,4 +1,5 @@
-// Tests of the LWT feature: region cropping, subband gathering, L = T(L_I), normalisation and its L.
+// Tests of the LWT feature: region cropping, subband gathering, L = T(L_I), normalisation and its
+// L.
 #include "vision/lwt_feature.h"
 
 #include <gtest/gtest.h>
@@ -31,8 +32,8 @@ TEST(LwtFeatureTest, RegionIsTheBorderedImageCroppedRightAndBottomToAMultipleOf2
   LwtFeature feature(k, options);
   EXPECT_EQ(feature.region().row, 10);
   EXPECT_EQ(feature.region().col, 10);
-  EXPECT_EQ(feature.region().rows, 216);  // 220 → multiple of 8
-  EXPECT_EQ(feature.region().cols, 296);  // 300 → multiple of 8
+  EXPECT_EQ(feature.region().rows, 216);      // 220 → multiple of 8
+  EXPECT_EQ(feature.region().cols, 296);      // 300 → multiple of 8
   EXPECT_EQ(feature.dimension(), 216 * 296);  // every subband
   options.subbands = {{Subband{SubbandKind::kA, 3}, 1.0}, {Subband{SubbandKind::kD, 1}, 2.0}};
   LwtFeature two(k, options);
@@ -78,9 +79,9 @@ TEST(LwtFeatureTest, InteractionIsTheTransformOfEachColumnOfTheLuminanceInteract
   rows.ComputeRows(frame, 0, feature.region().rows, L_I.data(), 6, 1);
   LiftingTransform transform(100, 140, 2, LiftingFilter::kHaar);
   for (int c = 0; c < 6; ++c) {
-    Image column = Eigen::Map<const Eigen::VectorXd, 0, Eigen::InnerStride<6>>(L_I.data() + c,
-                                                                                  L_I.rows())
-                       .reshaped<Eigen::RowMajor>(100, 140);
+    Image column =
+        Eigen::Map<const Eigen::VectorXd, 0, Eigen::InnerStride<6>>(L_I.data() + c, L_I.rows())
+            .reshaped<Eigen::RowMajor>(100, 140);
     transform.Forward(column);
     EXPECT_DOUBLE_EQ(L(0, c), column(0, 0));
     EXPECT_DOUBLE_EQ(L(25 * 35 + 2, c), column(25, 2));  // first row of H2: rows 25.., cols 0..35
@@ -182,7 +183,8 @@ INSTANTIATE_TEST_SUITE_P(
                 {Subband{SubbandKind::kH, 2}, 1.0},
                 {Subband{SubbandKind::kV, 2}, 1.0},
                 {Subband{SubbandKind::kD, 2}, 1.0}},
-               false, DepthMode::kConstant},
+               false,
+               DepthMode::kConstant},
         FdCase{"all", {}, false, DepthMode::kConstant},
         FdCase{"all_rendered_depth", {}, false, DepthMode::kRendered},
         FdCase{"normalised_all", {}, true, DepthMode::kConstant},

@@ -1,4 +1,5 @@
-// An analytic planar scene for vision tests: a smooth texture on the plane Z = Z* of the desired camera.
+// An analytic planar scene for vision tests: a smooth texture on the plane Z = Z* of the desired
+// camera.
 #pragma once
 
 #include <cmath>
@@ -9,12 +10,14 @@ namespace pvsim::vision::testing {
 
 /// Gray level of the texture at point (X, Y) of the plane (m), smooth at the scale of a few pixels.
 inline double PlanarTextureGray(double X, double Y) {
-  return 128.0 + 45.0 * std::sin(95.0 * X + 40.0 * Y) + 30.0 * std::cos(-50.0 * X + 120.0 * Y + 0.3) +
+  return 128.0 + 45.0 * std::sin(95.0 * X + 40.0 * Y) +
+         30.0 * std::cos(-50.0 * X + 120.0 * Y + 0.3) +
          20.0 * std::sin(160.0 * X) * std::cos(70.0 * Y - 0.5);
 }
 
-/// Renders the texture plane (normal along the desired optical axis, at depth Z*) seen by a camera at pose
-/// c*Tc relative to the desired camera: gray and metric depth per pixel, pinhole model of SPEC §2.
+/// Renders the texture plane (normal along the desired optical axis, at depth Z*) seen by a camera
+/// at pose c*Tc relative to the desired camera: gray and metric depth per pixel, pinhole model of
+/// SPEC §2.
 inline void RenderPlanarTexture(const Intrinsics& k, double desired_depth,
                                 const Eigen::Isometry3d& cstar_T_c, GrayImage* gray,
                                 DepthImage* depth) {

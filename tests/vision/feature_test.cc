@@ -1,0 +1,151 @@
+// Tests of the Feature interface over every registered kind: steady-state updates allocate nothing,
+// the modes agree, and L predicts finite differences on an analytic plane.
+#define EIGEN_RUNTIME_NO_MALLOC
+#include "vision/feature.h"
+
+#include <gtest/gtest.h>
+
+#include <random>
+#include <string>
+
+#include "support/allocation_guard.h"
+#include "vision/feature_factory.h"
+#include "vision/planar_texture.h"
+
+PVSIM_INSTALL_ALLOCATION_COUNTER();
+
+namespace pvsim::vision {
+namespace {
+
+Intrinsics SmallCamera() { return Intrinsics::FromFovy(160, 120, 2.0 * std::atan(60.0 / 435.0)); }
+
+// Every kind of the registry in several configurations, so that a new kind is covered once listed.
+std::vector<FeatureSpec> RegistrySpecs() {
+  std::vector<FeatureSpec> specs;
+  for (const std::string& type : FeatureTypes()) {
+    for (const char* interaction : {"desired", "current", "mean"}) {
+      for (const char* depth : {"constant", "rendered"}) {
+        FeatureSpec spec;
+        spec.type = type;
+        spec.interaction = interaction;
+        spec.depth = depth;
+        specs.push_back(spec);
+      }
+    }
+  }
+  FeatureSpec normalised;
+  normalised.type = "lwt";
+  normalised.normalise = true;
+  normalised.filter = "cdf97";
+  normalised.subbands = {{"A2", 1.0}, {"D1", 0.5}};
+  specs.push_back(normalised);
+  FeatureSpec sobel;
+  sobel.gradient = "sobel";
+  sobel.border = 1;
+  specs.push_back(sobel);
+  return specs;
+}
+
+std::string SpecName(const ::testing::TestParamInfo<FeatureSpec>& info) {
+  return info.param.type + "_" + info.param.interaction + "_" + info.param.depth +
+         (info.param.normalise ? "_normalised" : "") + "_" + info.param.gradient + "_" +
+         std::to_string(info.index);
+}
+
+class FeatureRegistryTest : public ::testing::TestWithParam<FeatureSpec> {};
+
+TEST_P(FeatureRegistryTest, SteadyStateUpdatesAllocateNothing) {
+  ASSERT_TRUE(pvsim::testing::AllocationGuard::counter_installed());
+  const Intrinsics k = SmallCamera();
+  const std::unique_ptr<Feature> feature = MakeFeature(GetParam(), k);
+  GrayImage desired, current;
+  DepthImage desired_depth, current_depth;
+  testing::RenderPlanarTexture(k, 0.8, Eigen::Isometry3d::Identity(), &desired, &desired_depth);
+  Vector6d v;
+  v << 0.01, -0.005, 0.02, 0.02, -0.03, 0.05;
+  testing::RenderPlanarTexture(k, 0.8, ExpMap(v, 1.0), &current, &current_depth);
+  const Frame desired_frame{&desired, &desired_depth, k};
+  const Frame current_frame{&current, &current_depth, k};
+  feature->SetDesired(desired_frame);
+  feature->Update(current_frame);  // warm-up
+  const Matrix6d H = feature->hessian();
+  const Vector6d g = feature->gradient();
+  {
+    pvsim::testing::AllocationGuard guard;
+    for (int i = 0; i < 3; ++i) feature->Update(current_frame);
+    EXPECT_EQ(guard.allocations(), 0);
+  }
+  EXPECT_EQ(feature->hessian(), H);  // deterministic
+  EXPECT_EQ(feature->gradient(), g);
+  EXPECT_GT(H.trace(), 0.0);
+  EXPECT_GT(g.norm(), 0.0);
+  // The allocation counter does see allocations (the guard cannot pass vacuously).
+  pvsim::testing::AllocationGuard guard;
+  Eigen::internal::set_is_malloc_allowed(true);
+  const Eigen::VectorXd copy = feature->error();
+  EXPECT_GE(guard.allocations(), 1);
+  EXPECT_EQ(copy.size(), feature->dimension());
+}
+
+TEST_P(FeatureRegistryTest, InteractionPredictsFiniteDifferencesOnAnAnalyticPlane) {
+  const Intrinsics k = SmallCamera();
+  const std::unique_ptr<Feature> feature = MakeFeature(GetParam(), k);
+  GrayImage gray, gray_plus, gray_minus;
+  DepthImage depth, depth_plus, depth_minus;
+  testing::RenderPlanarTexture(k, 0.8, Eigen::Isometry3d::Identity(), &gray, &depth);
+  const int n = feature->dimension();
+  InteractionMatrix L(n, 6);
+  feature->ComputeInteraction(Frame{&gray, &depth, k}, L);
+  Eigen::VectorXd s_plus(n), s_minus(n);
+  std::mt19937 generator(17);
+  std::uniform_real_distribution<double> unit(-1.0, 1.0);
+  for (int trial = 0; trial < 9; ++trial) {
+    Vector6d v = Vector6d::Zero();
+    if (trial < 6) {
+      v(trial) = 1.0;
+    } else {
+      for (int i = 0; i < 6; ++i) v(i) = unit(generator);
+    }
+    v.head<3>() *= 0.5e-3;               // 0.5 mm
+    v.tail<3>() *= 0.05 * M_PI / 180.0;  // 0.05°
+    testing::RenderPlanarTexture(k, 0.8, ExpMap(v, 1.0), &gray_plus, &depth_plus);
+    testing::RenderPlanarTexture(k, 0.8, ExpMap(v, -1.0), &gray_minus, &depth_minus);
+    feature->ComputeFeatures(gray_plus, s_plus);
+    feature->ComputeFeatures(gray_minus, s_minus);
+    const Eigen::VectorXd measured = 0.5 * (s_plus - s_minus);
+    const Eigen::VectorXd predicted = L * v;
+    const double cosine = measured.dot(predicted) / (measured.norm() * predicted.norm());
+    const double relative = (measured - predicted).norm() / predicted.norm();
+    EXPECT_GE(cosine, 0.95) << "trial " << trial;
+    EXPECT_LE(relative, 0.15) << "trial " << trial;
+  }
+}
+
+INSTANTIATE_TEST_SUITE_P(EveryKind, FeatureRegistryTest, ::testing::ValuesIn(RegistrySpecs()),
+                         SpecName);
+
+TEST(FeatureTest, DesiredModeKeepsLAndHFixedAcrossUpdates) {
+  const Intrinsics k = SmallCamera();
+  FeatureSpec spec;
+  spec.interaction = "desired";
+  const std::unique_ptr<Feature> feature = MakeFeature(spec, k);
+  GrayImage desired, a, b;
+  DepthImage depth;
+  testing::RenderPlanarTexture(k, 0.8, Eigen::Isometry3d::Identity(), &desired, &depth);
+  Vector6d v;
+  v << 0.003, 0.0, 0.0, 0.0, 0.01, 0.0;
+  testing::RenderPlanarTexture(k, 0.8, ExpMap(v, 1.0), &a, &depth);
+  testing::RenderPlanarTexture(k, 0.8, ExpMap(v, 2.0), &b, &depth);
+  feature->SetDesired(Frame{&desired, nullptr, k});
+  feature->Update(Frame{&a, nullptr, k});
+  const Matrix6d H = feature->hessian();
+  const InteractionMatrix L = feature->interaction();
+  feature->Update(Frame{&b, nullptr, k});
+  EXPECT_EQ(feature->hessian(), H);
+  EXPECT_EQ(feature->interaction(), L);
+  const Vector6d g = L.transpose() * feature->error();
+  EXPECT_LE((feature->gradient() - g).norm(), 1e-12 * g.norm());
+}
+
+}  // namespace
+}  // namespace pvsim::vision
