@@ -1,0 +1,81 @@
+// The `pvsim import-urdf` subcommand: URDF arm + camera mount → includable MJCF, through
+// world::ImportUrdf.
+#include <iostream>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "cli/commands.h"
+#include "core/errors.h"
+#include "world/urdf_import.h"
+
+namespace pvsim::cli {
+namespace {
+
+struct ImportUrdfArguments {
+  std::string urdf_path;
+  std::string out_path;
+  std::vector<double> camera_mount;  // x y z (m) roll pitch yaw (rad)
+  world::UrdfImportOptions options;
+};
+
+void RunImportUrdf(const ImportUrdfArguments& arguments) {
+  world::UrdfImportOptions options = arguments.options;
+  if (!arguments.camera_mount.empty()) {
+    if (arguments.camera_mount.size() != 6) {
+      throw InputError("command line", "--camera-mount",
+                       "expected 6 values (x y z in m, roll pitch yaw in rad), got " +
+                           std::to_string(arguments.camera_mount.size()));
+    }
+    options.camera_position = Eigen::Vector3d(arguments.camera_mount[0], arguments.camera_mount[1],
+                                              arguments.camera_mount[2]);
+    options.camera_rpy = Eigen::Vector3d(arguments.camera_mount[3], arguments.camera_mount[4],
+                                         arguments.camera_mount[5]);
+  }
+  const world::ImportedArm arm = world::ImportUrdf(arguments.urdf_path, options);
+  world::WriteImportedArm(arm, arguments.out_path);
+  std::cout << "import-urdf: wrote " << arguments.out_path << ": " << arm.robot_name << ", "
+            << world::kImportedArmJoints << " joints from " << arm.root_link << " to "
+            << arm.tool_link << ", camera wrist_camera\n";
+}
+
+}  // namespace
+
+void AddImportUrdfCommand(CLI::App& app, CommandContext&) {
+  auto arguments = std::make_shared<ImportUrdfArguments>();
+  CLI::App* command = app.add_subcommand(
+      "import-urdf", "Convert a 6-joint URDF arm and a wrist-camera mount into MJCF with servos");
+  command->add_option("urdf", arguments->urdf_path, "URDF file of the arm")->required();
+  command
+      ->add_option("--tool", arguments->options.tool_link,
+                   "link that carries the camera (e.g. tool0)")
+      ->required();
+  command->add_option("--out", arguments->out_path, "MJCF file to write")->required();
+  command
+      ->add_option("--camera-mount", arguments->camera_mount,
+                   "CV camera frame in the tool frame: x y z (m) roll pitch yaw (rad); default 0 0 "
+                   "0.05 0 0 0")
+      ->expected(6);
+  command
+      ->add_option("--camera-fovy-deg", arguments->options.camera_fovy_deg,
+                   "vertical field of view (deg)")
+      ->capture_default_str();
+  command
+      ->add_option("--servo-hz", arguments->options.servo_bandwidth_hz,
+                   "servo natural frequency at each joint's inertia at q = 0 (Hz)")
+      ->capture_default_str();
+  command
+      ->add_option("--damping-ratio", arguments->options.servo_damping_ratio, "servo damping ratio")
+      ->capture_default_str();
+  command
+      ->add_option("--armature", arguments->options.armature,
+                   "6 armatures (kg m^2), root to tool; default 1.8e-3 s^2 x effort")
+      ->expected(6);
+  command
+      ->add_option("--damping", arguments->options.damping,
+                   "6 joint dampings (N m s/rad); default URDF <dynamics> or 0.02 s x effort")
+      ->expected(6);
+  command->callback([arguments]() { RunImportUrdf(*arguments); });
+}
+
+}  // namespace pvsim::cli

@@ -1,0 +1,87 @@
+// URDF → MJCF importer: validates a six-joint serial arm read by urdfdom and writes it as
+// includable MJCF.
+#pragma once
+
+#include <array>
+#include <string>
+#include <vector>
+
+#include "core/types.h"
+
+namespace pvsim::world {
+
+/// The number of movable joints the importer accepts between the root and the tool link.
+inline constexpr int kImportedArmJoints = 6;
+
+/// Default armature per joint: reflected rotor inertia of a harmonic-drive servo, taken as
+/// proportional to the joint's rated torque (kg·m² per N·m; gives 0.59 kg·m² at 330 N·m and 0.10
+/// kg·m² at 56 N·m).
+inline constexpr double kArmaturePerEffort = 1.8e-3;
+
+/// Default viscous joint damping per joint when the URDF has no <dynamics damping>, proportional to
+/// the rated torque (N·m·s/rad per N·m, i.e. seconds; 6.6 N·m·s/rad at 330 N·m).
+inline constexpr double kDampingPerEffort = 0.02;
+
+/// Importer settings; with tool_link = "tool0" the defaults produce the committed
+/// models/ur10e/ur10e.xml.
+struct UrdfImportOptions {
+  std::string tool_link;  // link that carries the camera (e.g. tool0); required
+  /// Origin of the CV camera frame (x right, y down, z forward) in the tool link's frame, m.
+  Eigen::Vector3d camera_position = Eigen::Vector3d(0.0, 0.0, 0.05);
+  /// Orientation of the CV camera frame in the tool frame: fixed-axis roll, pitch, yaw (rad), that
+  /// is R_tool_cv = Rz(yaw)·Ry(pitch)·Rx(roll) as in URDF; zero puts the optical axis on the tool's
+  /// +z.
+  Eigen::Vector3d camera_rpy = Eigen::Vector3d::Zero();
+  double camera_fovy_deg =
+      15.71;  // vertical field of view of the thesis camera (fy = 870 px at 240 px)
+  double servo_bandwidth_hz =
+      10.0;  // natural frequency of each position servo at its nominal inertia
+  double servo_damping_ratio = 1.0;  // damping ratio of each servo at its nominal inertia
+  std::vector<double> armature;  // kg·m², 6 values root to tool; empty: kArmaturePerEffort·effort
+  std::vector<double>
+      damping;  // N·m·s/rad, 6 values; empty: URDF dynamics or kDampingPerEffort·effort
+};
+
+/// One movable joint of the imported chain with the servo parameters written for it.
+struct ImportedJoint {
+  std::string name;
+  bool continuous = false;       // true: no position limits (range and ctrlrange left unlimited)
+  double lower = 0.0;            // rad; meaningful unless continuous
+  double upper = 0.0;            // rad
+  double effort = 0.0;           // N·m, the actuator's force limit
+  double velocity = 0.0;         // rad/s, written as the custom numeric <name>_velocity_limit
+  double armature = 0.0;         // kg·m²
+  double damping = 0.0;          // N·m·s/rad
+  double nominal_inertia = 0.0;  // kg·m², distal links about the axis at q = 0, armature included
+  double kp = 0.0;               // N·m/rad, servo stiffness (4 significant digits)
+  double kv = 0.0;               // N·m·s/rad, servo velocity gain (4 significant digits)
+};
+
+/// The result of an import: the validated chain and the MJCF text.
+struct ImportedArm {
+  std::string robot_name;
+  std::string root_link;
+  std::string tool_link;
+  std::array<ImportedJoint, kImportedArmJoints> joints;  // root to tool
+  std::string mjcf;  // a full <mujoco> document holding only the arm, for <include file=...>
+};
+
+/// Reads urdf_path with urdfdom, checks that it is one serial chain with exactly six revolute or
+/// continuous joints from the root to options.tool_link (fixed joints anywhere are kept as
+/// joint-less bodies) with finite limits, efforts and velocities, and builds its MJCF: bodies,
+/// hinge joints with range, damping and armature, inertials, primitive geoms, PD position servos
+/// ("<joint>_servo", ctrl = reference angle), the camera "wrist_camera" and the site
+/// "wrist_camera_optical_centre" on the tool link.
+/// @throws InputError naming urdf_path (or "command line" for bad options), the field and the
+/// problem.
+ImportedArm ImportUrdf(const std::string& urdf_path, const UrdfImportOptions& options);
+
+/// Writes arm.mjcf to out_path atomically (a temporary file renamed into place).
+/// @throws InputError when out_path cannot be written.
+void WriteImportedArm(const ImportedArm& arm, const std::string& out_path);
+
+/// The shortest decimal text that reads back as exactly x (at most 17 significant digits; "-0" as
+/// "0").
+std::string FormatExactNumber(double x);
+
+}  // namespace pvsim::world
