@@ -1,0 +1,1 @@
+pvsim_stage(episode DEPS pvsim_core yaml-cpp)

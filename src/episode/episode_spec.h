@@ -1,0 +1,354 @@
+// The episode spec: plain, fully defaulted value structs that describe one episode (SPEC §6).
+#pragma once
+
+#include <array>
+#include <cmath>
+#include <cstddef>
+#include <cstdint>
+#include <limits>
+#include <map>
+#include <optional>
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include <Eigen/Core>
+
+namespace pvsim {
+namespace episode {
+
+// Every enum below is written out in specs and logs as the string at its index in
+// EnumNames<E>::kNames.
+
+/// How the start offset is expressed (SPEC §2): the target in the start camera, or the start camera
+/// in c*.
+enum class StartFrame { kObject, kCamera };
+/// How start.rotation_deg is read: Rx·Ry·Rz Euler angles or a θu vector.
+enum class RotationConvention { kRxyz, kThetaU };
+/// The visual feature kind: raw luminance (PVS) or lifting-wavelet coefficients (LWT-PVS).
+enum class FeatureType { kPvs, kLwt };
+/// The image derivative filter of the interaction matrix (SPEC §3).
+enum class GradientFilter { kVisp7, kCentral, kSobel };
+/// Where the depth Z of the interaction matrix comes from: the constant Z* or the rendered depth.
+enum class DepthSource { kConstant, kRendered };
+/// Which image the interaction matrix is computed on: I*, I, or the mean of both.
+enum class InteractionSource { kDesired, kCurrent, kMean };
+/// The lifting filter of LWT-PVS.
+enum class WaveletFilter { kHaar, kCdf53, kCdf97, kThesis };
+/// The orientation of a wavelet subband: approximation, horizontal, vertical or diagonal detail.
+enum class SubbandOrientation { kA, kH, kV, kD };
+/// Levenberg–Marquardt or Gauss–Newton (μ = 0).
+enum class ControlLawKind { kLm, kGn };
+/// How λ and μ evolve (SPEC §4): fixed, ViSP's schedule, or the thesis's adaptive rule.
+enum class GainSchedule { kFixed, kVisp, kThesis };
+/// What moves the camera: a free-flying camera, the arm's kinematics, or MuJoCo dynamics.
+enum class MotionMode { kCamera, kKinematic, kDynamic };
+/// What the arm's actuators track in dynamic mode: the integrated joint reference or the joint
+/// velocity.
+enum class ServoMode { kPosition, kVelocity };
+/// Named lighting scenarios of the scene.
+enum class LightingPreset { kNominal, kThesisVariation, kDim, kFlicker, kMovingShadow };
+/// A MuJoCo light parameter that a lighting change may drive (SPEC §5).
+enum class LightField {
+  kDiffuse,
+  kAmbient,
+  kSpecular,
+  kPos,
+  kDir,
+  kAttenuation,
+  kCutoff,
+  kExponent,
+  kActive,
+  kCastShadow
+};
+/// The time profile of a lighting change.
+enum class ChangeKind { kStep, kRamp, kSine };
+
+/// The spec strings of an enum, indexed by the enum's value.
+template <typename E>
+struct EnumNames;
+
+template <>
+struct EnumNames<StartFrame> {
+  static constexpr std::array<const char*, 2> kNames = {"object", "camera"};
+};
+template <>
+struct EnumNames<RotationConvention> {
+  static constexpr std::array<const char*, 2> kNames = {"rxyz", "thetau"};
+};
+template <>
+struct EnumNames<FeatureType> {
+  static constexpr std::array<const char*, 2> kNames = {"pvs", "lwt"};
+};
+template <>
+struct EnumNames<GradientFilter> {
+  static constexpr std::array<const char*, 3> kNames = {"visp7", "central", "sobel"};
+};
+template <>
+struct EnumNames<DepthSource> {
+  static constexpr std::array<const char*, 2> kNames = {"constant", "rendered"};
+};
+template <>
+struct EnumNames<InteractionSource> {
+  static constexpr std::array<const char*, 3> kNames = {"desired", "current", "mean"};
+};
+template <>
+struct EnumNames<WaveletFilter> {
+  static constexpr std::array<const char*, 4> kNames = {"haar", "cdf53", "cdf97", "thesis"};
+};
+template <>
+struct EnumNames<SubbandOrientation> {
+  static constexpr std::array<const char*, 4> kNames = {"A", "H", "V", "D"};
+};
+template <>
+struct EnumNames<ControlLawKind> {
+  static constexpr std::array<const char*, 2> kNames = {"lm", "gn"};
+};
+template <>
+struct EnumNames<GainSchedule> {
+  static constexpr std::array<const char*, 3> kNames = {"fixed", "visp", "thesis"};
+};
+template <>
+struct EnumNames<MotionMode> {
+  static constexpr std::array<const char*, 3> kNames = {"camera", "kinematic", "dynamic"};
+};
+template <>
+struct EnumNames<ServoMode> {
+  static constexpr std::array<const char*, 2> kNames = {"position", "velocity"};
+};
+template <>
+struct EnumNames<LightingPreset> {
+  static constexpr std::array<const char*, 5> kNames = {"nominal", "thesis-variation", "dim",
+                                                        "flicker", "moving-shadow"};
+};
+template <>
+struct EnumNames<LightField> {
+  static constexpr std::array<const char*, 10> kNames = {
+      "diffuse",     "ambient", "specular", "pos",    "dir",
+      "attenuation", "cutoff",  "exponent", "active", "castshadow"};
+};
+template <>
+struct EnumNames<ChangeKind> {
+  static constexpr std::array<const char*, 3> kNames = {"step", "ramp", "sine"};
+};
+
+/// The spec string of an enum value, e.g. ToString(FeatureType::kLwt) == "lwt".
+template <typename E>
+const char* ToString(E value) {
+  return EnumNames<E>::kNames[static_cast<std::size_t>(value)];
+}
+
+/// The enum value whose spec string is `text`, or nothing.
+template <typename E>
+std::optional<E> ParseEnum(std::string_view text) {
+  const auto& names = EnumNames<E>::kNames;
+  for (std::size_t i = 0; i < names.size(); ++i) {
+    if (text == names[i]) return static_cast<E>(i);
+  }
+  return std::nullopt;
+}
+
+/// One wavelet subband, written "A2", "H1", ...: orientation and level j (1 = finest).
+struct Subband {
+  SubbandOrientation orientation = SubbandOrientation::kA;
+  int level = 1;
+
+  /// The spec name, e.g. "V2".
+  std::string name() const;
+  /// The subband named `text` ("A2", "h1" is rejected: names are upper case), or nothing.
+  static std::optional<Subband> Parse(std::string_view text);
+};
+bool operator==(const Subband& a, const Subband& b);
+inline bool operator!=(const Subband& a, const Subband& b) { return !(a == b); }
+
+/// Every subband of a `levels`-level transform, coarse to fine: A_J, H_J, V_J, D_J, ..., H_1, V_1,
+/// D_1.
+std::vector<Subband> AllSubbands(int levels);
+
+/// A closed interval [min, max] of a sweep or randomisation range.
+struct Range {
+  double min = 0.0;
+  double max = 0.0;
+};
+bool operator==(const Range& a, const Range& b);
+inline bool operator!=(const Range& a, const Range& b) { return !(a == b); }
+
+/// Number of values of a light field: 3 for colours, pos, dir and attenuation, 1 otherwise.
+int LightFieldSize(LightField field);
+
+/// True for the on/off fields (active, castshadow), whose values are 0 or 1.
+bool IsBooleanLightField(LightField field);
+
+/// True for the colour fields (diffuse, ambient, specular), whose values must be non-negative.
+bool IsColourLightField(LightField field);
+
+/// One timed change of one light parameter (SPEC §5); values have LightFieldSize(field) entries.
+struct LightChange {
+  std::string light;  // light name in the scene, or "headlight"
+  LightField field = LightField::kDiffuse;
+  ChangeKind kind = ChangeKind::kStep;
+  double start = 0.0;                                    // s, episode time when the change begins
+  double end = std::numeric_limits<double>::infinity();  // s; ramp: `to` reached; sine: stops
+  std::vector<double> value;                             // step: the value from `start` on
+  std::vector<double> from;                              // ramp: value at `start`
+  std::vector<double> to;                                // ramp: value at `end`
+  std::vector<double> amplitude;  // sine: authored + amplitude·sin(2π(t − start)/period)
+  double period = 1.0;            // s, sine only
+};
+bool operator==(const LightChange& a, const LightChange& b);
+inline bool operator!=(const LightChange& a, const LightChange& b) { return !(a == b); }
+
+/// Random perturbation of every light around its authored values; identity ranges disable a field.
+struct LightRandomization {
+  std::int64_t seed_offset = 0;  // draws use seed + seed_offset
+  Range diffuse{1.0, 1.0};       // gain on the authored colour
+  Range ambient{1.0, 1.0};       // gain
+  Range specular{1.0, 1.0};      // gain
+  Range pos{0.0, 0.0};           // m, offset per axis
+  Range dir_deg{0.0, 0.0};       // deg, tilt of the direction
+  Range attenuation{1.0, 1.0};   // gain
+  Range cutoff_deg{0.0, 0.0};    // deg, offset
+  Range exponent{1.0, 1.0};      // gain
+};
+
+/// A named controller of a sweep: dotted keys and their YAML values, applied on top of the spec.
+struct SweepController {
+  std::string name;
+  std::map<std::string, std::string> set;  // dotted key → canonical YAML text of the value
+};
+bool operator==(const SweepController& a, const SweepController& b);
+inline bool operator!=(const SweepController& a, const SweepController& b) { return !(a == b); }
+
+/// The wrist camera: the MuJoCo camera by name and the image it renders.
+struct CameraSpec {
+  std::string name = "wrist_camera";
+  int width = 320;   // px
+  int height = 240;  // px
+  // The thesis camera: fy = 870 px at 240 rows, i.e. 2·atan(120/870) ≈ 15.71°.
+  double fovy_deg = 2.0 * std::atan(120.0 / 870.0) * 180.0 / 3.14159265358979323846;
+};
+
+/// The planar textured target and the desired depth Z*.
+struct TargetSpec {
+  std::string texture = "textures/hubble.png";  // absolute once loaded
+  double depth = 0.8;                           // m, Z*
+};
+
+/// The start-pose offset (SPEC §2); the default is the "small" case of SPEC §7.
+struct StartSpec {
+  Eigen::Vector3d translation = Eigen::Vector3d(0.01, 0.01, 0.02);  // m
+  Eigen::Vector3d rotation_deg = Eigen::Vector3d(5.0, 5.0, 5.0);    // deg
+  StartFrame frame = StartFrame::kObject;
+  RotationConvention rotation = RotationConvention::kRxyz;
+};
+
+/// The visual feature and its interaction matrix (SPEC §3).
+struct FeatureSpec {
+  FeatureType type = FeatureType::kLwt;
+  int border = 10;  // px cropped on each side
+  GradientFilter gradient = GradientFilter::kVisp7;
+  DepthSource depth = DepthSource::kConstant;
+  InteractionSource interaction = InteractionSource::kCurrent;
+  int levels = 2;  // J, LWT only
+  WaveletFilter filter = WaveletFilter::kCdf53;
+  std::vector<Subband> subbands = AllSubbands(2);             // default: every subband of `levels`
+  std::vector<double> weights = std::vector<double>(7, 1.0);  // one per subband, default 1
+  bool normalize = false;                                     // z-score each subband
+};
+
+/// The control law and its gains (SPEC §4).
+struct ControlSpec {
+  ControlLawKind law = ControlLawKind::kLm;
+  GainSchedule gains = GainSchedule::kFixed;
+  double lambda = 10.0;                 // 1/s, used by `fixed` gains
+  double mu = 0.01;                     // LM damping, used by `fixed` gains with law lm
+  double period = 0.04;                 // s between control updates (and renders)
+  double max_linear_speed = 0.25;       // m/s, ‖v‖ saturation
+  double max_angular_speed_deg = 30.0;  // deg/s, ‖ω‖ saturation
+};
+
+/// How the commanded twist moves the camera (SPEC §4).
+struct MotionSpec {
+  MotionMode mode = MotionMode::kDynamic;
+  double timestep = 0.002;  // s, physics step (dynamic mode), ≤ 2 ms
+  ServoMode servo = ServoMode::kPosition;
+  bool gravity_compensation = true;
+  double dls_damping = 0.01;               // ρ of the damped least squares
+  double manipulability_threshold = 0.01;  // √det(JJᵀ) below which ρ is raised
+};
+
+/// Lighting during the episode (SPEC §5); I* always uses the nominal lighting.
+struct LightingSpec {
+  LightingPreset preset = LightingPreset::kNominal;
+  std::vector<LightChange> changes;  // applied on top of the preset, in order
+  LightRandomization randomize;
+};
+
+/// When an episode stops and with which outcome.
+struct StopSpec {
+  int max_iterations = 400;
+  double error_threshold = 0.0;     // gray levels, RMS of e; converged at or below (0 = never)
+  double min_step_mm = 0.001;       // mm per iteration; with min_step_deg: stalled/converged
+  double min_step_deg = 0.001;      // deg per iteration
+  int stagnation_window = 10;       // iterations the step must stay below the minima
+  double divergence_factor = 10.0;  // diverged when ‖e‖ exceeds this multiple of its start value
+  double min_coverage = 0.5;        // target_lost below this fraction of the image on the target
+};
+
+/// The pass criteria on the final pose error, per axis.
+struct PassSpec {
+  double translation_mm = 0.5;
+  double rotation_deg = 0.05;
+};
+
+/// The optional video of the run.
+struct VideoSpec {
+  int width = 640;  // px of the composed frame, even
+  int fps = 25;
+  int every = 1;  // control iterations per video frame
+};
+
+/// Monte-Carlo sweep settings: offset ranges and the controllers compared on the same draws.
+struct SweepSpec {
+  Range translation_mm{0.0, 50.0};  // norm of the start translation offset
+  Range rotation_deg{0.0, 20.0};    // norm of the start rotation offset
+  int levels = 1;                   // equal-width difficulty bins of the ranges, trials cycle them
+  bool random_lighting = false;     // draw lighting.randomize per trial
+  std::vector<SweepController> controllers;  // empty: the spec itself is the only controller
+};
+
+/// Where a spec came from; not part of the spec's value (operator== ignores it).
+struct SpecSource {
+  std::string path;               // the spec file as given, empty for the embedded default
+  std::vector<std::string> sets;  // the --set arguments, in order
+  std::string directory;          // absolute directory of the spec file (empty for the default)
+  std::string data_dir;           // absolute pvsim data directory used to resolve paths
+
+  /// The file name used in error messages: the path as given, or "<default>".
+  std::string label() const { return path.empty() ? std::string("<default>") : path; }
+};
+
+/// Everything that defines one episode; a value type, fully defaulted, unchanged during a run.
+struct EpisodeSpec {
+  std::int64_t seed = 1;
+  std::string scene = "scenes/ur10e_target.xml";  // absolute once loaded
+  CameraSpec camera;
+  TargetSpec target;
+  StartSpec start;
+  FeatureSpec features;
+  ControlSpec control;
+  MotionSpec motion;
+  LightingSpec lighting;
+  StopSpec stop;
+  PassSpec pass;
+  VideoSpec video;
+  SweepSpec sweep;
+  SpecSource source;  // provenance, not a key
+};
+
+/// True when every key of the key table has the same value (SpecSource is ignored).
+bool operator==(const EpisodeSpec& a, const EpisodeSpec& b);
+inline bool operator!=(const EpisodeSpec& a, const EpisodeSpec& b) { return !(a == b); }
+
+}  // namespace episode
+}  // namespace pvsim
