@@ -1,0 +1,1 @@
+pvsim_stage(control DEPS pvsim_vision pvsim_world)

@@ -1,0 +1,104 @@
+// The twist saturation and the factory of control laws, the only place that lists the kinds.
+#include "control/control_law.h"
+
+#include <cmath>
+#include <sstream>
+
+#include "control/levenberg_marquardt_law.h"
+#include "core/errors.h"
+
+namespace pvsim::control {
+namespace {
+
+std::string JoinNames(const std::vector<std::string>& names) {
+  std::string joined;
+  for (const std::string& name : names) joined += (joined.empty() ? "" : ", ") + name;
+  return joined;
+}
+
+bool Contains(const std::vector<std::string>& names, const std::string& name) {
+  for (const std::string& candidate : names) {
+    if (candidate == name) return true;
+  }
+  return false;
+}
+
+std::string Got(double value) {
+  std::ostringstream text;
+  text << value;
+  return text.str();
+}
+
+}  // namespace
+
+double SaturateTwist(const TwistLimits& limits, Vector6d& v_c) {
+  const double linear = v_c.head<3>().norm();
+  const double angular = v_c.tail<3>().norm();
+  double scale = 1.0;
+  if (linear > limits.max_linear_speed) scale = limits.max_linear_speed / linear;
+  if (angular * scale > limits.max_angular_speed) scale = limits.max_angular_speed / angular;
+  v_c *= scale;
+  return scale;
+}
+
+const std::vector<std::string>& ControlLawNames() {
+  static const std::vector<std::string> names = {"lm", "gn"};
+  return names;
+}
+
+const std::vector<std::string>& GainScheduleNames() {
+  static const std::vector<std::string> names = {"fixed", "visp", "thesis"};
+  return names;
+}
+
+std::unique_ptr<ControlLaw> MakeControlLaw(const ControlSpec& spec) {
+  const std::string& file = spec.spec_file;
+  if (!Contains(ControlLawNames(), spec.law)) {
+    throw InputError(
+        file, "control.law",
+        "unknown law '" + spec.law + "' (valid: " + JoinNames(ControlLawNames()) + ")");
+  }
+  if (!Contains(GainScheduleNames(), spec.gains)) {
+    throw InputError(file, "control.gains",
+                     "unknown gain schedule '" + spec.gains +
+                         "' (valid: " + JoinNames(GainScheduleNames()) + ")");
+  }
+  if (!(spec.lambda > 0.0) || !std::isfinite(spec.lambda)) {
+    throw InputError(file, "control.lambda", "must be > 0 and finite, got " + Got(spec.lambda));
+  }
+  if (!(spec.mu >= 0.0) || !std::isfinite(spec.mu)) {
+    throw InputError(file, "control.mu", "must be >= 0 and finite, got " + Got(spec.mu));
+  }
+  if (!(spec.period > 0.0) || !std::isfinite(spec.period)) {
+    throw InputError(file, "control.period", "must be > 0 s, got " + Got(spec.period));
+  }
+  if (!(spec.max_linear_speed > 0.0)) {
+    throw InputError(file, "control.max_linear_speed",
+                     "must be > 0 m/s (inf: no limit), got " + Got(spec.max_linear_speed));
+  }
+  if (!(spec.max_angular_speed > 0.0)) {
+    throw InputError(file, "control.max_angular_speed",
+                     "must be > 0 rad/s (inf: no limit), got " + Got(spec.max_angular_speed));
+  }
+
+  // Gauss–Newton shrinks the error by (1 − λ·Δt) per update in the linear regime: λ·Δt ≥ 2
+  // diverges.
+  if (spec.law == "gn" && spec.gains != "thesis" && spec.lambda * spec.period >= 2.0) {
+    throw InputError(file, "control.lambda",
+                     "lambda * period = " + Got(spec.lambda * spec.period) +
+                         " >= 2 makes Gauss-Newton updates diverge (lambda is per second)");
+  }
+
+  std::unique_ptr<GainSchedule> schedule;
+  if (spec.gains == "fixed") {
+    schedule = std::make_unique<FixedGains>(Gains{spec.lambda, spec.mu});
+  } else if (spec.gains == "visp") {
+    schedule = std::make_unique<VispGains>(spec.lambda, spec.mu);
+  } else {
+    schedule = std::make_unique<ThesisGains>();
+  }
+  const TwistLimits limits{spec.max_linear_speed, spec.max_angular_speed};
+  return std::make_unique<LevenbergMarquardtLaw>(std::move(schedule), spec.law == "gn", limits);
+}
+
+}  // namespace pvsim::control

@@ -1,0 +1,71 @@
+// The control-law interface (camera twist from the normal equations), its spec, and the factory of
+// laws.
+#pragma once
+
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "core/types.h"
+
+namespace pvsim::control {
+
+/// What the factory builds (SPEC §4): the law, the gain schedule, the fixed gains and the twist
+/// limits. Kinds are spec strings so that the factory is the only place that lists them.
+struct ControlSpec {
+  std::string law = "lm";         // lm | gn (Gauss–Newton: μ = 0 whatever the schedule)
+  std::string gains = "fixed";    // fixed | visp | thesis
+  double lambda = 30.0;           // 1/s; `fixed` and `visp` (its value before and after the switch)
+  double mu = 0.01;               // LM damping; `fixed`, and `visp` before update 90
+  double period = 0.04;           // s between control updates; gn needs λ·period < 2
+  double max_linear_speed = 0.5;  // m/s, ‖v‖ saturation (+inf: none)
+  double max_angular_speed = 1.0;          // rad/s, ‖ω‖ saturation (+inf: none)
+  std::string spec_file = "control spec";  // named in input errors
+};
+
+/// The gains and saturation of the last ComputeTwist call, for logs.
+struct ControlStep {
+  double lambda = 0.0;            // 1/s
+  double mu = 0.0;                // dimensionless
+  double saturation_scale = 1.0;  // factor applied to the whole twist, in (0, 1]
+  bool solved = false;            // false when H + μ·diag(H) was not positive definite
+};
+
+/// A control law: the camera twist from the normal equations H = LᵀL, g = Lᵀe of any feature.
+class ControlLaw {
+ public:
+  virtual ~ControlLaw() = default;
+
+  /// The commanded camera twist v_c = (v m/s, ω rad/s) in the camera frame, after saturation.
+  /// @param H LᵀL (6×6, symmetric positive semi-definite), @param g Lᵀe, @param error_norm ‖e‖,
+  /// @param iteration control updates since Reset(), from 0.
+  virtual Vector6d ComputeTwist(const Matrix6d& H, const Vector6d& g, double error_norm,
+                                int iteration) = 0;
+
+  /// Forgets everything learnt from earlier calls (a new episode starts).
+  virtual void Reset() = 0;
+
+  /// The gains and saturation used by the last ComputeTwist.
+  virtual const ControlStep& last_step() const = 0;
+};
+
+/// Speed limits of the camera twist.
+struct TwistLimits {
+  double max_linear_speed = 0.5;   // m/s
+  double max_angular_speed = 1.0;  // rad/s
+};
+
+/// Scales the whole twist by s = min(1, v_max/‖v‖, ω_max/‖ω‖) so that both limits hold and the
+/// direction is kept; returns s.
+double SaturateTwist(const TwistLimits& limits, Vector6d& v_c);
+
+/// The valid `law` and `gains` strings, in the factory's order.
+const std::vector<std::string>& ControlLawNames();
+const std::vector<std::string>& GainScheduleNames();
+
+/// Builds the law a spec names.
+/// @throws InputError (file = spec.spec_file, field control.law, control.gains, control.lambda, …)
+/// naming the valid kinds or the violated range.
+std::unique_ptr<ControlLaw> MakeControlLaw(const ControlSpec& spec);
+
+}  // namespace pvsim::control

@@ -1,0 +1,164 @@
+// Dynamic motion: servo references, gravity compensation and feed-forward around mj_step1/mj_step2.
+#include "control/dynamic_motion.h"
+
+#include <algorithm>
+#include <cmath>
+#include <sstream>
+
+#include "core/errors.h"
+
+namespace pvsim::control {
+namespace {
+
+constexpr double kMaxTimestep = 0.002;  // s, SPEC §4
+
+}  // namespace
+
+DynamicMotion::DynamicMotion(const world::World& world, const TwistToJointsOptions& mapping,
+                             const ServoOptions& servo)
+    : world_(world), mapping_(world, mapping), servo_(servo) {
+  const mjModel* m = world.model();
+  const std::string& scene = world.options().scene_path;
+  if (m->opt.timestep > kMaxTimestep * (1.0 + 1e-9)) {
+    std::ostringstream problem;
+    problem << "the dynamic mode needs a physics timestep <= 0.002 s, got " << m->opt.timestep;
+    throw InputError(scene, "option.timestep", problem.str());
+  }
+  PVSIM_THROW_UNLESS(servo_.max_following_error > 0.0, servo_.max_following_error);
+  for (int i = 0; i < kArmDof; ++i) {
+    const int a = world.actuator_ids()[i];
+    const char* joint = mj_id2name(m, mjOBJ_JOINT, world.joint_ids()[i]);
+    const std::string joint_name = joint ? joint : "?";
+    if (a < 0) throw InputError(scene, "actuator", "joint '" + joint_name + "' has no actuator");
+    const mjtNum* gain = m->actuator_gainprm + mjNGAIN * a;
+    const mjtNum* bias = m->actuator_biasprm + mjNBIAS * a;
+    const bool position_servo = m->actuator_dyntype[a] == mjDYN_NONE &&
+                                m->actuator_gaintype[a] == mjGAIN_FIXED &&
+                                m->actuator_biastype[a] == mjBIAS_AFFINE && gain[0] > 0.0 &&
+                                bias[0] == 0.0 && std::abs(bias[1] + gain[0]) <= 1e-12 * gain[0] &&
+                                bias[2] <= 0.0 && m->actuator_gear[6 * a] == 1.0;
+    if (!position_servo) {
+      throw InputError(scene, "actuator",
+                       "the actuator of joint '" + joint_name +
+                           "' must be a gear-1 <general> position servo: gainprm = kp, biasprm = "
+                           "(0, -kp, -kv), no dynamics");
+    }
+    actuators_[i] = a;
+    kp_[i] = gain[0];
+    kv_[i] = -bias[2];
+  }
+}
+
+void DynamicMotion::Reset(const mjModel* model, mjData* data) {
+  for (int i = 0; i < kArmDof; ++i) {
+    q_ref_[i] = data->qpos[world_.qpos_addresses()[i]];
+    data->ctrl[actuators_[i]] = q_ref_[i];
+    data->qfrc_applied[world_.dof_addresses()[i]] = 0.0;
+  }
+  qdot_cmd_.setZero();
+  UpdateKinematics(model, data);
+}
+
+JointVector DynamicMotion::GravityTorques(const mjModel* model, const mjData* data) const {
+  const Eigen::Map<const Eigen::Vector3d> gravity(model->opt.gravity);
+  JointVector torques;
+  for (int i = 0; i < kArmDof; ++i) {
+    const int j = world_.joint_ids()[i];
+    const int body = model->jnt_bodyid[j];
+    const Eigen::Map<const Eigen::Vector3d> axis(data->xaxis + 3 * j);
+    const Eigen::Map<const Eigen::Vector3d> anchor(data->xanchor + 3 * j);
+    const Eigen::Map<const Eigen::Vector3d> com(data->subtree_com + 3 * body);
+    // Gravity's generalised force on a hinge is M_subtree·g·(axis × (com − anchor)); holding needs
+    // −it.
+    torques[i] = -model->body_subtreemass[body] * axis.dot((com - anchor).cross(gravity));
+  }
+  return torques;
+}
+
+MotionReport DynamicMotion::Advance(const mjModel* model, mjData* data, const Vector6d& v_c,
+                                    double period) {
+  return Run(model, data, &v_c, nullptr, period);
+}
+
+MotionReport DynamicMotion::AdvanceJoints(const mjModel* model, mjData* data,
+                                          const JointVector& qdot_cmd, double period) {
+  return Run(model, data, nullptr, &qdot_cmd, period);
+}
+
+MotionReport DynamicMotion::Run(const mjModel* model, mjData* data, const Vector6d* v_c,
+                                const JointVector* qdot_cmd, double period) {
+  PVSIM_THROW_UNLESS(period > 0.0, period);
+  const double dt = model->opt.timestep;
+  PVSIM_THROW_UNLESS(dt > 0.0 && dt <= kMaxTimestep * (1.0 + 1e-9), dt);
+  const int steps = std::max(1, static_cast<int>(std::lround(period / dt)));
+  MotionReport report;
+  if (qdot_cmd) {
+    qdot_cmd_ = *qdot_cmd;
+    report.commanded_qdot = qdot_cmd_;
+  }
+  for (int step = 0; step < steps; ++step) {
+    // Position- and velocity-dependent quantities at the current state (kinematics for J and g(q)).
+    mj_step1(model, data);
+    if (v_c && (step == 0 || servo_.remap_every_step)) {
+      const MappingReport mapping = mapping_.Map(model, data, *v_c, qdot_cmd_);
+      if (step == 0) {
+        report.mapping = mapping;
+        report.commanded_qdot = qdot_cmd_;
+      }
+      report.min_velocity_scale = std::min(report.min_velocity_scale, mapping.velocity_scale);
+      report.joint_limit = report.joint_limit || mapping.blocked_joints > 0;
+    }
+    JointVector gravity = JointVector::Zero();
+    if (servo_.gravity_compensation) gravity = GravityTorques(model, data);
+    for (int i = 0; i < kArmDof; ++i) {
+      const int qadr = world_.qpos_addresses()[i];
+      const int dof = world_.dof_addresses()[i];
+      const double q = data->qpos[qadr];
+      const double qdot = qdot_cmd_[i];
+      const double lower = world_.lower_limits()[i];
+      const double upper = world_.upper_limits()[i];
+      double feedforward = servo_.velocity_feedforward ? kv_[i] / kp_[i] * qdot : 0.0;
+      if (servo_.velocity_servo) {
+        q_ref_[i] = q;
+        feedforward = kv_[i] / kp_[i] * qdot;
+      } else {
+        double reference = q_ref_[i] + qdot * dt;
+        if (reference < lower || reference > upper) {
+          reference = std::clamp(reference, lower, upper);
+          report.joint_limit = true;
+        }
+        q_ref_[i] =
+            std::clamp(reference, q - servo_.max_following_error, q + servo_.max_following_error);
+      }
+      // At a position limit the servo must not be pushed beyond it by the feed-forward either.
+      if ((q_ref_[i] >= upper && feedforward > 0.0) || (q_ref_[i] <= lower && feedforward < 0.0)) {
+        feedforward = 0.0;
+      }
+      data->ctrl[actuators_[i]] = q_ref_[i] + feedforward;
+      data->qfrc_applied[dof] =
+          gravity[i] + (servo_.velocity_feedforward ? model->dof_damping[dof] * qdot : 0.0);
+      report.following_error = std::max(report.following_error, std::abs(q_ref_[i] - q));
+    }
+    mj_step2(model, data);
+    for (int i = 0; i < kArmDof; ++i) {
+      const int a = actuators_[i];
+      if (model->actuator_forcelimited[a] &&
+          (data->actuator_force[a] <= model->actuator_forcerange[2 * a] * (1.0 - 1e-9) ||
+           data->actuator_force[a] >= model->actuator_forcerange[2 * a + 1] * (1.0 - 1e-9))) {
+        report.force_saturated = true;
+      }
+    }
+  }
+  report.physics_steps = steps;
+  report.time = steps * dt;
+  // mj_step2 integrated qpos after the last kinematics: bring positions, lights and camera up to
+  // date.
+  UpdateKinematics(model, data);
+  return report;
+}
+
+Eigen::Isometry3d DynamicMotion::CameraPose(const mjData* data) const {
+  return world::CvCameraPose(data, world_.camera_id());
+}
+
+}  // namespace pvsim::control

@@ -1,0 +1,74 @@
+// Dynamic motion: MuJoCo physics with force-limited joint servos tracking the commanded joint
+// velocities.
+#pragma once
+
+#include <array>
+
+#include "control/motion.h"
+
+namespace pvsim::control {
+
+/// Servo settings of the dynamic mode (see docs/actuators.md).
+struct ServoOptions {
+  bool velocity_servo = false;  // false: PD on the integrated reference; true: D on q̇_cmd only
+  bool gravity_compensation = true;  // qfrc_applied += gravity torques g(q) computed from the model
+  bool velocity_feedforward =
+      true;  // kv·q̇_cmd through the servo, damping·q̇_cmd through qfrc_applied
+  bool remap_every_step = true;      // re-map v_c at each physics step (else once per period)
+  double max_following_error = 0.2;  // rad, bound on |q_ref − q|
+};
+
+/// Steps MuJoCo at the model's timestep (≤ 2 ms) for one control period. Each arm joint's actuator
+/// is a
+/// `<general>` position servo, force = kp·ctrl − kp·q − kv·q̇, clamped to its force range (the URDF
+/// effort). Per physics step, after mj_step1 (kinematics at the current state):
+///   q̇_cmd  = TwistToJoints(v_c) (every step, or once per period),
+///   q_ref  ← clamp(q_ref + q̇_cmd·Δt, limits, q ± max_following_error),
+///   ctrl   = q_ref + (kv/kp)·q̇_cmd        (position servo; the second term is the feed-forward),
+///   ctrl   = q + (kv/kp)·q̇_cmd            (velocity servo),
+///   qfrc_applied = g(q) + damping·q̇_cmd   (gravity compensation, friction feed-forward),
+/// then mj_step2. With the feed-forward the servo has no steady-state lag at constant velocity;
+/// without it the lag is (kv + damping)·q̇/kp.
+class DynamicMotion : public Motion {
+ public:
+  /// @throws InputError (scene file, field `actuator` or `option.timestep`) when an arm joint lacks
+  /// a gear-1 `<general>` position servo or the timestep exceeds 2 ms.
+  DynamicMotion(const world::World& world, const TwistToJointsOptions& mapping,
+                const ServoOptions& servo);
+
+  void Reset(const mjModel* model, mjData* data) override;
+  MotionReport Advance(const mjModel* model, mjData* data, const Vector6d& v_c,
+                       double period) override;
+  Eigen::Isometry3d CameraPose(const mjData* data) const override;
+  const char* name() const override { return "dynamic"; }
+
+  /// Advances `period` s commanding the joint velocities `qdot_cmd` (rad/s) directly, bypassing the
+  /// twist mapping (tests, joint-space moves).
+  MotionReport AdvanceJoints(const mjModel* model, mjData* data, const JointVector& qdot_cmd,
+                             double period);
+
+  /// Gravity torques of the arm joints at the kinematics in `data` (N·m): the generalised force
+  /// that holds the arm still, −Σ_subtree m·(axis × (com − anchor))·g.
+  JointVector GravityTorques(const mjModel* model, const mjData* data) const;
+
+  /// The servo's joint reference q_ref (rad).
+  const JointVector& reference() const { return q_ref_; }
+  /// Position gains kp (N·m/rad) and velocity gains kv (N·m·s/rad) read from the actuators.
+  const JointVector& kp() const { return kp_; }
+  const JointVector& kv() const { return kv_; }
+
+ private:
+  MotionReport Run(const mjModel* model, mjData* data, const Vector6d* v_c,
+                   const JointVector* qdot_cmd, double period);
+
+  const world::World& world_;
+  TwistToJoints mapping_;
+  ServoOptions servo_;
+  std::array<int, kArmDof> actuators_{};
+  JointVector kp_ = JointVector::Zero();        // N·m/rad
+  JointVector kv_ = JointVector::Zero();        // N·m·s/rad
+  JointVector q_ref_ = JointVector::Zero();     // rad, integrated reference
+  JointVector qdot_cmd_ = JointVector::Zero();  // rad/s, the current command
+};
+
+}  // namespace pvsim::control

@@ -1,0 +1,47 @@
+// Levenberg–Marquardt step on the 6×6 normal equations, the gain schedules and the twist
+// saturation.
+#include "control/levenberg_marquardt_law.h"
+
+#include <Eigen/Cholesky>
+#include <cmath>
+
+#include "core/errors.h"
+
+namespace pvsim::control {
+
+Gains ThesisGains::At(double error_norm, int) const {
+  // Written with pow of log10 exactly as printed; Ne = 0 gives λ = μ = 0 (nothing left to correct).
+  if (!(error_norm > 0.0)) return {0.0, 0.0};
+  const double log_ne = std::log10(error_norm);
+  return {std::pow(10.0, log_ne - 7.5), std::pow(10.0, 2.0 * log_ne - 21.0)};
+}
+
+LevenbergMarquardtLaw::LevenbergMarquardtLaw(std::unique_ptr<GainSchedule> schedule,
+                                             bool gauss_newton, TwistLimits limits)
+    : schedule_(std::move(schedule)), gauss_newton_(gauss_newton), limits_(limits) {
+  PVSIM_THROW_UNLESS(schedule_ != nullptr, "no gain schedule");
+  PVSIM_THROW_UNLESS(limits_.max_linear_speed > 0.0 && limits_.max_angular_speed > 0.0,
+                     limits_.max_linear_speed, limits_.max_angular_speed);
+}
+
+Vector6d LevenbergMarquardtLaw::ComputeTwist(const Matrix6d& H, const Vector6d& g,
+                                             double error_norm, int iteration) {
+  const Gains gains = schedule_->At(error_norm, iteration);
+  last_step_.lambda = gains.lambda;
+  last_step_.mu = gauss_newton_ ? 0.0 : gains.mu;
+
+  // H + μ·diag(H): only the diagonal grows, by the factor (1 + μ).
+  Matrix6d damped = H;
+  damped.diagonal() *= 1.0 + last_step_.mu;
+  const Eigen::LDLT<Matrix6d> ldlt(damped);
+  Vector6d v_c = -last_step_.lambda * ldlt.solve(g);
+  // A singular or indefinite system (e.g. a texture-less image) must not command a random twist:
+  // the law reports it and stands still; the episode turns repeated failures into an outcome.
+  last_step_.solved = ldlt.info() == Eigen::Success && ldlt.isPositive() &&
+                      (ldlt.vectorD().array() > 0.0).all() && v_c.allFinite();
+  if (!last_step_.solved) v_c.setZero();
+  last_step_.saturation_scale = SaturateTwist(limits_, v_c);
+  return v_c;
+}
+
+}  // namespace pvsim::control

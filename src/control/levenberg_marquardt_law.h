@@ -1,0 +1,80 @@
+// Levenberg–Marquardt (and Gauss–Newton) photometric control law with its gain schedules (SPEC §4).
+#pragma once
+
+#include <memory>
+
+#include "control/control_law.h"
+
+namespace pvsim::control {
+
+/// λ (1/s) and μ (dimensionless) of one control update.
+struct Gains {
+  double lambda = 0.0;
+  double mu = 0.0;
+};
+
+/// How λ and μ evolve over an episode.
+class GainSchedule {
+ public:
+  virtual ~GainSchedule() = default;
+  /// The gains of update `iteration` (0-based) for an error of norm `error_norm` (feature units).
+  virtual Gains At(double error_norm, int iteration) const = 0;
+};
+
+/// Constant λ and μ.
+class FixedGains : public GainSchedule {
+ public:
+  explicit FixedGains(Gains gains) : gains_(gains) {}
+  Gains At(double, int) const override { return gains_; }
+
+ private:
+  Gains gains_;
+};
+
+/// ViSP's photometric servoing example: λ constant (30 s⁻¹ there), μ = `early_mu` (0.01) for
+/// updates 0…89 and 1e-4 from update 90 on (0-based, i.e. ViSP's `iter > 90` with its 1-based
+/// counter).
+class VispGains : public GainSchedule {
+ public:
+  static constexpr int kSwitchIteration = 90;
+  static constexpr double kLateMu = 1e-4;
+
+  VispGains(double lambda, double early_mu) : lambda_(lambda), early_mu_(early_mu) {}
+  Gains At(double, int iteration) const override {
+    return {lambda_, iteration < kSwitchIteration ? early_mu_ : kLateMu};
+  }
+
+ private:
+  double lambda_;
+  double early_mu_;
+};
+
+/// The thesis's adaptive gains, as printed: λ = 10^(log10(Ne) − 7.5), μ = 10^(2·log10(Ne) − 21), Ne
+/// = ‖e‖, i.e. λ = Ne·10^−7.5 and μ = Ne²·10^−21 (both depend on the scale of the features).
+class ThesisGains : public GainSchedule {
+ public:
+  Gains At(double error_norm, int iteration) const override;
+};
+
+/// v_c = −λ (H + μ·diag(H))⁻¹ g with g = Lᵀe, then saturated (SPEC §4); Gauss–Newton when μ is
+/// forced to 0. λ is a rate (1/s): over one period Δt the camera moves λ·Δt times the (damped)
+/// Gauss–Newton step, so ViSP's λ = 30 s⁻¹ at Δt = 0.04 s is a per-update gain of 1.2.
+class LevenbergMarquardtLaw : public ControlLaw {
+ public:
+  /// @param gauss_newton forces μ = 0 whatever the schedule says.
+  LevenbergMarquardtLaw(std::unique_ptr<GainSchedule> schedule, bool gauss_newton,
+                        TwistLimits limits);
+
+  Vector6d ComputeTwist(const Matrix6d& H, const Vector6d& g, double error_norm,
+                        int iteration) override;
+  void Reset() override { last_step_ = ControlStep{}; }
+  const ControlStep& last_step() const override { return last_step_; }
+
+ private:
+  std::unique_ptr<GainSchedule> schedule_;
+  bool gauss_newton_;
+  TwistLimits limits_;
+  ControlStep last_step_;
+};
+
+}  // namespace pvsim::control
