@@ -270,41 +270,59 @@ TEST(UrdfImportTest, CameraFollowsAnArbitraryMount) {
   ExpectCameraOnMount(model.get(), options.camera_position, R_tool_cv);
 }
 
-/// Holds a pose under gravity, then a 0.05 rad step on every joint, with MuJoCo's integrator
-/// `integrator`.
-void ExpectServoSettles(int integrator) {
+/// Holds random poses under gravity, then steps every joint by 0.05 rad: the servos must hold,
+/// settle back to the same gravity offset without ringing, and stay well damped (peak beyond the
+/// final value < 25 %).
+void ExpectServosSettle(int integrator, double timestep, int configurations) {
   const auto model = LoadMjcf(SourcePath(kMjcf));
   ASSERT_NE(model, nullptr);
   model->opt.integrator = integrator;
-  model->opt.timestep = 0.002;
+  model->opt.timestep = timestep;
   std::unique_ptr<mjData, DataDeleter> data(mj_makeData(model.get()));
-  const double q0[6] = {0.3, -1.3, 1.6, -1.9, -1.57, 0.2};
-  for (int j = 0; j < 6; ++j) {
-    data->qpos[model->jnt_qposadr[j]] = q0[j];
-    data->ctrl[j] = q0[j];
-  }
-  mj_forward(model.get(), data.get());
-  for (int step = 0; step < 1000; ++step) mj_step(model.get(), data.get());
-  for (int j = 0; j < 6; ++j) EXPECT_NEAR(data->qpos[model->jnt_qposadr[j]], q0[j], 5e-3) << j;
-  for (int j = 0; j < 6; ++j) data->ctrl[j] = q0[j] + 0.05;
-  double overshoot = 0.0;
-  for (int step = 0; step < 500; ++step) {
-    mj_step(model.get(), data.get());
+  constexpr double kStep = 0.05;  // rad
+  const int steps_per_second = static_cast<int>(std::lround(1.0 / timestep));
+  std::mt19937 rng(31);
+  for (int trial = 0; trial < configurations; ++trial) {
+    mj_resetData(model.get(), data.get());
+    double q0[6];
     for (int j = 0; j < 6; ++j) {
-      overshoot = std::max(overshoot, data->qpos[model->jnt_qposadr[j]] - data->ctrl[j]);
+      const double bound = j == 2 ? 2.8 : M_PI;
+      q0[j] = std::uniform_real_distribution<double>(-bound, bound)(rng);
+      data->qpos[model->jnt_qposadr[j]] = q0[j];
+      data->ctrl[j] = q0[j];
+    }
+    for (int step = 0; step < steps_per_second; ++step) mj_step(model.get(), data.get());
+    double hold_error[6];
+    for (int j = 0; j < 6; ++j) {
+      hold_error[j] = data->qpos[model->jnt_qposadr[j]] - q0[j];
+      EXPECT_LT(std::abs(hold_error[j]), 1e-2) << "trial " << trial << " joint " << j;
+      data->ctrl[j] = q0[j] + kStep;
+    }
+    double peak[6] = {-1e9, -1e9, -1e9, -1e9, -1e9, -1e9};
+    for (int step = 0; step < steps_per_second; ++step) {
+      mj_step(model.get(), data.get());
+      for (int j = 0; j < 6; ++j)
+        peak[j] = std::max(peak[j], data->qpos[model->jnt_qposadr[j]] - q0[j]);
+    }
+    for (int j = 0; j < 6; ++j) {
+      const double final_value = data->qpos[model->jnt_qposadr[j]] - q0[j];
+      EXPECT_NEAR(final_value - hold_error[j], kStep, 1e-3) << "trial " << trial << " joint " << j;
+      EXPECT_LT(std::abs(data->qvel[model->jnt_dofadr[j]]), 1e-2)
+          << "trial " << trial << " joint " << j;
+      EXPECT_LT(peak[j] - final_value, 0.25 * kStep) << "trial " << trial << " joint " << j;
     }
   }
-  for (int j = 0; j < 6; ++j) {
-    EXPECT_NEAR(data->qpos[model->jnt_qposadr[j]], data->ctrl[j], 5e-3) << j;
-    EXPECT_LT(std::abs(data->qvel[model->jnt_dofadr[j]]), 1e-2) << j;
-  }
-  EXPECT_LT(overshoot, 0.01);
 }
 
-TEST(UrdfImportTest, ServosHoldAndSettleWithEulerIntegrator) { ExpectServoSettles(mjINT_EULER); }
+// The scene's integrator: implicit handles the servos' velocity gain at MuJoCo's 2 ms step in every
+// pose.
+TEST(UrdfImportTest, ServosSettleWithImplicitIntegratorAt2ms) {
+  ExpectServosSettle(mjINT_IMPLICIT, 0.002, 20);
+}
 
-TEST(UrdfImportTest, ServosHoldAndSettleWithImplicitIntegrator) {
-  ExpectServoSettles(mjINT_IMPLICIT);
+// Semi-implicit Euler needs a shorter step: folded poses cut the shoulder-pan inertia ~10 times.
+TEST(UrdfImportTest, ServosSettleWithEulerIntegratorAtHalfAMillisecond) {
+  ExpectServosSettle(mjINT_EULER, 0.0005, 5);
 }
 
 TEST(UrdfImportTest, FormatsNumbersExactlyAndShortly) {
