@@ -1,0 +1,233 @@
+// The LM/GN law on synthetic normal equations: GN step, gradient limit, schedules, saturation,
+// factory.
+#include "control/levenberg_marquardt_law.h"
+
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <limits>
+#include <random>
+#include <tuple>
+
+#include "core/errors.h"
+
+namespace pvsim::control {
+namespace {
+
+constexpr double kInf = std::numeric_limits<double>::infinity();
+
+// A random symmetric positive-definite H with a spread of scales, as LᵀL of photometric features
+// has.
+Matrix6d RandomHessian(std::mt19937& rng) {
+  std::normal_distribution<double> normal(0.0, 1.0);
+  Eigen::Matrix<double, 20, 6> L;
+  for (int r = 0; r < L.rows(); ++r) {
+    for (int c = 0; c < 6; ++c) L(r, c) = normal(rng) * std::pow(10.0, c / 2.0);
+  }
+  return L.transpose() * L;
+}
+
+Vector6d RandomVector(std::mt19937& rng) {
+  std::normal_distribution<double> normal(0.0, 1.0);
+  Vector6d g;
+  for (int i = 0; i < 6; ++i) g[i] = normal(rng);
+  return g;
+}
+
+ControlSpec Unsaturated(const std::string& law, const std::string& gains) {
+  ControlSpec spec;
+  spec.law = law;
+  spec.gains = gains;
+  spec.max_linear_speed = kInf;
+  spec.max_angular_speed = kInf;
+  return spec;
+}
+
+TEST(LevenbergMarquardtLawTest, GaussNewtonIsMinusLambdaHInverseG) {
+  std::mt19937 rng(1);
+  ControlSpec spec = Unsaturated("gn", "fixed");
+  spec.lambda = 12.5;
+  spec.mu = 0.3;  // ignored by gn
+  const auto law = MakeControlLaw(spec);
+  for (int trial = 0; trial < 20; ++trial) {
+    const Matrix6d H = RandomHessian(rng);
+    const Vector6d g = RandomVector(rng);
+    const Vector6d expected = -spec.lambda * H.inverse() * g;
+    const Vector6d v = law->ComputeTwist(H, g, 1.0, trial);
+    EXPECT_LT((v - expected).norm(), 1e-9 * expected.norm()) << trial;
+    EXPECT_EQ(law->last_step().mu, 0.0);
+    EXPECT_TRUE(law->last_step().solved);
+  }
+}
+
+TEST(LevenbergMarquardtLawTest, LmMatchesFormula) {
+  std::mt19937 rng(2);
+  ControlSpec spec = Unsaturated("lm", "fixed");
+  spec.lambda = 7.0;
+  spec.mu = 0.25;
+  const auto law = MakeControlLaw(spec);
+  const Matrix6d H = RandomHessian(rng);
+  const Vector6d g = RandomVector(rng);
+  const Matrix6d damped = H + spec.mu * Matrix6d(H.diagonal().asDiagonal());
+  const Vector6d expected = -spec.lambda * damped.inverse() * g;
+  const Vector6d v = law->ComputeTwist(H, g, 1.0, 0);
+  EXPECT_LT((v - expected).norm(), 1e-9 * expected.norm());
+}
+
+TEST(LevenbergMarquardtLawTest, LargeMuTendsToScaledGradientDescent) {
+  std::mt19937 rng(3);
+  const Matrix6d H = RandomHessian(rng);
+  const Vector6d g = RandomVector(rng);
+  // μ → ∞: (H + μ·diag H)⁻¹ g → diag(H)⁻¹ g / μ, the diagonally scaled steepest-descent direction.
+  const Vector6d descent = -(H.diagonal().cwiseInverse().asDiagonal() * g).normalized();
+  double previous_angle = M_PI;
+  for (const double mu : {1.0, 1e2, 1e4, 1e6, 1e8}) {
+    ControlSpec spec = Unsaturated("lm", "fixed");
+    spec.mu = mu;
+    const Vector6d v = MakeControlLaw(spec)->ComputeTwist(H, g, 1.0, 0);
+    const double angle = std::acos(std::clamp(v.normalized().dot(descent), -1.0, 1.0));
+    EXPECT_LE(angle, previous_angle + 1e-12) << mu;
+    previous_angle = angle;
+  }
+  EXPECT_LT(previous_angle, 1e-6);
+}
+
+TEST(LevenbergMarquardtLawTest, ViSPScheduleSwitchesMuAtUpdate90) {
+  const VispGains visp(30.0, 0.01);
+  for (int iteration : {0, 1, 89}) {
+    EXPECT_EQ(visp.At(123.0, iteration).lambda, 30.0);
+    EXPECT_EQ(visp.At(123.0, iteration).mu, 0.01) << iteration;
+  }
+  for (int iteration : {90, 91, 500}) {
+    EXPECT_EQ(visp.At(123.0, iteration).lambda, 30.0);
+    EXPECT_EQ(visp.At(123.0, iteration).mu, 1e-4) << iteration;
+  }
+  // Through the factory with the defaults (λ = 30 s⁻¹, μ = 0.01): the law reports what it used.
+  const auto law = MakeControlLaw(Unsaturated("lm", "visp"));
+  const Matrix6d H = Matrix6d::Identity();
+  law->ComputeTwist(H, Vector6d::Ones(), 1.0, 89);
+  EXPECT_EQ(law->last_step().mu, 0.01);
+  const Vector6d late = law->ComputeTwist(H, Vector6d::Ones(), 1.0, 90);
+  EXPECT_EQ(law->last_step().mu, 1e-4);
+  EXPECT_EQ(law->last_step().lambda, 30.0);
+  EXPECT_NEAR(late[0], -30.0 / (1.0 + 1e-4), 1e-12);
+}
+
+TEST(LevenbergMarquardtLawTest, ThesisScheduleFollowsPrintedFormula) {
+  const ThesisGains thesis;
+  for (const double ne : {1.0, 10.0, 3.3e3, 1e5, 2.5e6}) {
+    const Gains gains = thesis.At(ne, 7);
+    EXPECT_NEAR(gains.lambda, ne * std::pow(10.0, -7.5), 1e-12 * gains.lambda) << ne;
+    EXPECT_NEAR(gains.mu, ne * ne * 1e-21, 1e-12 * gains.mu) << ne;
+  }
+  EXPECT_NEAR(thesis.At(1e5, 0).lambda, std::pow(10.0, -2.5), 1e-15);
+  EXPECT_NEAR(thesis.At(1e5, 0).mu, 1e-11, 1e-24);
+  EXPECT_EQ(thesis.At(0.0, 0).lambda, 0.0);
+}
+
+TEST(LevenbergMarquardtLawTest, SaturationScalesUniformlyAndKeepsDirection) {
+  const TwistLimits limits{0.1, 0.5};
+  Vector6d twist;
+  twist << 0.3, 0.0, -0.4, 0.2, 0.1, 0.0;  // ‖v‖ = 0.5 (5× over), ‖ω‖ = 0.224 (under)
+  Vector6d saturated = twist;
+  const double scale = SaturateTwist(limits, saturated);
+  EXPECT_NEAR(scale, 0.2, 1e-15);
+  EXPECT_NEAR(saturated.head<3>().norm(), 0.1, 1e-15);
+  EXPECT_LT((saturated - 0.2 * twist).norm(), 1e-15);
+
+  twist << 0.01, 0.02, 0.0, 3.0, -4.0, 0.0;  // ‖ω‖ = 5 (10× over)
+  saturated = twist;
+  EXPECT_NEAR(SaturateTwist(limits, saturated), 0.1, 1e-15);
+  EXPECT_NEAR(saturated.tail<3>().norm(), 0.5, 1e-15);
+  EXPECT_LT((saturated - 0.1 * twist).norm(), 1e-15);
+
+  twist << 1.0, 0.0, 0.0, 0.0, 2.0, 0.0;  // both over: the stricter limit wins
+  saturated = twist;
+  EXPECT_NEAR(SaturateTwist(limits, saturated), 0.1, 1e-15);
+  EXPECT_LE(saturated.tail<3>().norm(), 0.5 + 1e-15);
+  EXPECT_LE(saturated.head<3>().norm(), 0.1 + 1e-15);
+
+  twist << 0.01, 0.0, 0.0, 0.0, 0.1, 0.0;  // under both: untouched
+  saturated = twist;
+  EXPECT_EQ(SaturateTwist(limits, saturated), 1.0);
+  EXPECT_EQ(saturated, twist);
+}
+
+TEST(LevenbergMarquardtLawTest, LawSaturatesItsTwist) {
+  ControlSpec spec;
+  spec.law = "gn";
+  spec.lambda = 30.0;
+  spec.max_linear_speed = 0.05;
+  spec.max_angular_speed = kInf;
+  const auto law = MakeControlLaw(spec);
+  const Vector6d v = law->ComputeTwist(Matrix6d::Identity(), Vector6d::Ones(), 1.0, 0);
+  EXPECT_NEAR(v.head<3>().norm(), 0.05, 1e-15);
+  EXPECT_NEAR(law->last_step().saturation_scale, 0.05 / (30.0 * std::sqrt(3.0)), 1e-15);
+  EXPECT_LT((v.normalized() + Vector6d::Ones().normalized()).norm(), 1e-15);
+}
+
+TEST(LevenbergMarquardtLawTest, SingularHessianCommandsNothing) {
+  const auto law = MakeControlLaw(Unsaturated("gn", "fixed"));
+  const Vector6d v = law->ComputeTwist(Matrix6d::Zero(), Vector6d::Ones(), 1.0, 0);
+  EXPECT_FALSE(law->last_step().solved);
+  EXPECT_EQ(v, Vector6d::Zero());
+}
+
+TEST(LevenbergMarquardtLawTest, FactoryRejectsUnknownKindsNamingValidOnes) {
+  ControlSpec spec;
+  spec.spec_file = "run.yaml";
+  spec.law = "newton";
+  EXPECT_THAT([&] { MakeControlLaw(spec); },
+              ::testing::ThrowsMessage<InputError>(::testing::HasSubstr(
+                  "run.yaml: control.law: unknown law 'newton' (valid: lm, gn)")));
+  spec.law = "lm";
+  spec.gains = "adaptive";
+  EXPECT_THAT([&] { MakeControlLaw(spec); },
+              ::testing::ThrowsMessage<InputError>(::testing::HasSubstr(
+                  "control.gains: unknown gain schedule 'adaptive' (valid: fixed, visp, thesis)")));
+  spec.gains = "fixed";
+  spec.lambda = -3.0;
+  EXPECT_THAT([&] { MakeControlLaw(spec); },
+              ::testing::ThrowsMessage<InputError>(
+                  ::testing::HasSubstr("control.lambda: must be > 0 and finite, got -3")));
+  spec.lambda = 60.0;
+  spec.law = "gn";
+  EXPECT_THAT([&] { MakeControlLaw(spec); },
+              ::testing::ThrowsMessage<InputError>(::testing::HasSubstr("control.lambda: lambda")));
+}
+
+// Every law × schedule of the registry: a descent direction, zero at zero error, finite and
+// bounded.
+class EveryLawTest : public ::testing::TestWithParam<std::tuple<std::string, std::string>> {};
+
+TEST_P(EveryLawTest, DescendsAndStopsAtZeroError) {
+  ControlSpec spec;
+  spec.law = std::get<0>(GetParam());
+  spec.gains = std::get<1>(GetParam());
+  const auto law = MakeControlLaw(spec);
+  std::mt19937 rng(4);
+  for (int trial = 0; trial < 10; ++trial) {
+    const Matrix6d H = RandomHessian(rng);
+    const Vector6d g = RandomVector(rng);
+    const double error_norm = 1e4 * (trial + 1);
+    const Vector6d v = law->ComputeTwist(H, g, error_norm, trial * 20);
+    ASSERT_TRUE(v.allFinite());
+    EXPECT_LT(v.dot(g), 0.0) << "not a descent direction";
+    EXPECT_LE(v.head<3>().norm(), spec.max_linear_speed * (1.0 + 1e-12));
+    EXPECT_LE(v.tail<3>().norm(), spec.max_angular_speed * (1.0 + 1e-12));
+    EXPECT_EQ(law->ComputeTwist(H, Vector6d::Zero(), 0.0, trial), Vector6d::Zero());
+  }
+  law->Reset();
+  EXPECT_EQ(law->last_step().lambda, 0.0);
+}
+
+INSTANTIATE_TEST_SUITE_P(Registry, EveryLawTest,
+                         ::testing::Combine(::testing::ValuesIn(ControlLawNames()),
+                                            ::testing::ValuesIn(GainScheduleNames())),
+                         [](const auto& info) {
+                           return std::get<0>(info.param) + "_" + std::get<1>(info.param);
+                         });
+
+}  // namespace
+}  // namespace pvsim::control
