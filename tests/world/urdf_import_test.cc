@@ -9,6 +9,7 @@
 #include <urdf_parser/urdf_parser.h>
 
 #include <cmath>
+#include <cstdio>
 #include <filesystem>
 #include <fstream>
 #include <memory>
@@ -195,6 +196,8 @@ TEST(UrdfImportTest, ToolPoseMatchesUrdfdomAt200RandomConfigurations) {
           std::max(worst_rotation, std::min(rotation_error, 2.0 * M_PI - rotation_error));
     }
   }
+  std::printf("worst over 200 configurations and every link: %.3g m, %.3g rad\n", worst_position,
+              worst_rotation);
   EXPECT_LE(worst_position, 1e-9);
   EXPECT_LE(worst_rotation, 1e-9);
 }
@@ -366,6 +369,8 @@ struct BadUrdf {
   std::string expected;  // text the one-line message must contain after "<path>: "
 };
 
+void PrintTo(const BadUrdf& bad, std::ostream* out) { *out << bad.file; }
+
 class BadUrdfTest : public ::testing::TestWithParam<BadUrdf> {};
 
 TEST_P(BadUrdfTest, GivesOneLineNamingTheProblem) {
@@ -375,6 +380,7 @@ TEST_P(BadUrdfTest, GivesOneLineNamingTheProblem) {
     ADD_FAILURE() << GetParam().file << ": no error";
   } catch (const InputError& e) {
     const std::string message = e.what();
+    std::printf("%s\n", message.c_str());
     EXPECT_EQ(message.rfind(path + ": ", 0), 0u) << message;
     EXPECT_NE(message.find(GetParam().expected), std::string::npos) << message;
     EXPECT_EQ(message.find('\n'), std::string::npos) << message;
