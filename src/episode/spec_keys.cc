@@ -324,20 +324,23 @@ std::string SuggestKey(const std::string& name) {
   std::vector<std::string> candidates;
   for (const KeyRow& row : KeyTable()) candidates.push_back(row.name);
   for (const std::string& section : Sections()) candidates.push_back(section);
-  if (const auto suggestion = Suggest(name, candidates))
-    return " (did you mean " + *suggestion + "?)";
-  // A known key name in the wrong section, e.g. "lambda" or "camera.depth".
+  const auto closest = Suggest(name, candidates);
+  // A one-letter slip first, then a known key name in the wrong section ("lambda", "camera.depth"),
+  // then any close spelling.
+  if (closest && EditDistance(name, *closest) <= 1) return " (did you mean " + *closest + "?)";
   const std::string last = LastComponent(name);
   std::vector<std::string> same_name;
   for (const KeyRow& row : KeyTable()) {
-    if (LastComponent(row.name) == last) same_name.push_back(row.name);
+    if (LastComponent(row.name) == last && row.name != name) same_name.push_back(row.name);
   }
-  if (same_name.empty()) return "";
-  std::string text = " (did you mean ";
-  for (std::size_t i = 0; i < same_name.size(); ++i) {
-    text += (i == 0 ? "" : i + 1 == same_name.size() ? " or " : ", ") + same_name[i];
+  if (!same_name.empty()) {
+    std::string text = " (did you mean ";
+    for (std::size_t i = 0; i < same_name.size(); ++i) {
+      text += (i == 0 ? "" : i + 1 == same_name.size() ? " or " : ", ") + same_name[i];
+    }
+    return text + "?)";
   }
-  return text + "?)";
+  return closest ? " (did you mean " + *closest + "?)" : "";
 }
 
 void Flatten(const YAML::Node& node, const std::string& path, const ReadContext& context,

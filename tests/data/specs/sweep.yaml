@@ -1,0 +1,10 @@
+# A sweep comparing three controllers on the same draws (spec loader tests).
+sweep:
+  translation_mm: [0, 60]
+  controllers:
+    - name: pvs
+      set: {features.type: pvs}
+    - name: lwt-3
+      set: {features.levels: 3}
+    - name: poster
+      set: {target.texture: poster.png, control.lambda: 5}
