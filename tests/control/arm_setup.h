@@ -1,0 +1,49 @@
+// Test helpers of the control stage: the repository's UR10e scene and configurations to test it at.
+#pragma once
+
+#include <gtest/gtest.h>
+
+#include <random>
+#include <string>
+
+#include "world/camera_poses.h"
+#include "world/inverse_kinematics.h"
+#include "world/world.h"
+
+namespace pvsim::control::testing {
+
+/// The repository's scene with the thesis camera and the scene's own (flat) target texture.
+inline world::WorldOptions ArmWorldOptions() {
+  world::WorldOptions options;
+  options.scene_path = std::string(PVSIM_SOURCE_DIR) + "/scenes/ur10e_target.xml";
+  options.fovy_deg = 15.71;
+  return options;
+}
+
+/// The joint angles that put the camera at the desired pose, 0.8 m above the target centre.
+inline world::JointVector WorkingConfiguration(const world::World& world,
+                                               world::WorldState& state) {
+  const Eigen::Isometry3d desired = world::DesiredCameraPose(state.TargetPose(world), 0.8);
+  const world::IkResult ik = world::SolveCameraPose(world, state, desired, world.home());
+  EXPECT_TRUE(ik.converged) << ik.problem;
+  return ik.q;
+}
+
+/// Uniform joint angles in [−π, π] (inside every UR10e limit).
+inline world::JointVector RandomConfiguration(std::mt19937& rng) {
+  std::uniform_real_distribution<double> angle(-M_PI, M_PI);
+  world::JointVector q;
+  for (int i = 0; i < world::kArmDof; ++i) q[i] = angle(rng);
+  return q;
+}
+
+/// `center` perturbed by up to ±`spread` rad per joint.
+inline world::JointVector NearbyConfiguration(const world::JointVector& center, double spread,
+                                              std::mt19937& rng) {
+  std::uniform_real_distribution<double> offset(-spread, spread);
+  world::JointVector q = center;
+  for (int i = 0; i < world::kArmDof; ++i) q[i] += offset(rng);
+  return q;
+}
+
+}  // namespace pvsim::control::testing

@@ -1,0 +1,220 @@
+// The camera Jacobian against finite differences, and the DLS twist mapping on the UR10e scene.
+#include "control/twist_to_joints.h"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <random>
+
+#include "arm_setup.h"
+#include "control/kinematic_motion.h"
+
+namespace pvsim::control {
+namespace {
+
+using Jacobian = Eigen::Matrix<double, 6, kArmDof>;
+
+class TwistToJointsTest : public ::testing::Test {
+ protected:
+  TwistToJointsTest() : world_(testing::ArmWorldOptions()), state_(world_) {
+    working_ = testing::WorkingConfiguration(world_, state_);
+  }
+
+  Jacobian MapperJacobian(const JointVector& q) {
+    state_.SetJointPositions(world_, q);
+    TwistToJoints mapper(world_);
+    JointVector qdot;
+    mapper.Map(world_.model(), state_.data(), Vector6d::Zero(), qdot);
+    return mapper.jacobian();
+  }
+
+  world::World world_;
+  world::WorldState state_;
+  JointVector working_;
+};
+
+// Central differences of MuJoCo's camera position and orientation (θu of R(q+h)·R(q−h)ᵀ, world
+// frame).
+TEST_F(TwistToJointsTest, JacobianMatchesFiniteDifferencesAtRandomConfigurations) {
+  std::mt19937 rng(2024);
+  const double h = 1e-6;
+  double worst = 0.0;
+  for (int trial = 0; trial < 60; ++trial) {
+    const JointVector q = testing::RandomConfiguration(rng);
+    const Jacobian J = MapperJacobian(q);
+    for (int i = 0; i < kArmDof; ++i) {
+      JointVector plus = q, minus = q;
+      plus[i] += h;
+      minus[i] -= h;
+      state_.SetJointPositions(world_, plus);
+      const Eigen::Isometry3d pose_plus = state_.CameraPose(world_);
+      state_.SetJointPositions(world_, minus);
+      const Eigen::Isometry3d pose_minus = state_.CameraPose(world_);
+      Vector6d column;
+      column.head<3>() = (pose_plus.translation() - pose_minus.translation()) / (2.0 * h);
+      column.tail<3>() =
+          ThetaUFromRotation(pose_plus.linear() * pose_minus.linear().transpose()) / (2.0 * h);
+      // Every column has a unit angular part (a hinge axis), so its norm is a safe scale.
+      const double relative = (column - J.col(i)).norm() / J.col(i).norm();
+      worst = std::max(worst, relative);
+      EXPECT_LE(relative, 1e-6) << "trial " << trial << " joint " << i << " q " << q.transpose();
+    }
+  }
+  RecordProperty("worst_relative_error", worst);
+}
+
+TEST_F(TwistToJointsTest, WorkingPoseIsWellConditionedAndExact) {
+  state_.SetJointPositions(world_, working_);
+  TwistToJoints mapper(world_);
+  JointVector qdot;
+  Vector6d v_c;
+  v_c << 0.02, -0.01, 0.03, 0.1, -0.05, 0.2;
+  const MappingReport report = mapper.Map(world_.model(), state_.data(), v_c, qdot);
+  RecordProperty("manipulability_at_desired_pose", report.manipulability);
+  EXPECT_GT(report.manipulability, 2.0 * mapper.options().manipulability_threshold);
+  EXPECT_EQ(report.damping, 0.0);
+  EXPECT_EQ(report.velocity_scale, 1.0);
+  EXPECT_EQ(report.blocked_joints, 0);
+  // Exact inverse: J·q̇ = [R·v; R·ω].
+  const Eigen::Matrix3d R_w_cam = state_.CameraPose(world_).linear();
+  Vector6d v_w;
+  v_w << R_w_cam * v_c.head<3>(), R_w_cam * v_c.tail<3>();
+  EXPECT_LT((mapper.jacobian() * qdot - v_w).norm(), 1e-12);
+  EXPECT_LT(report.twist_residual, 1e-12);
+}
+
+// q += q̇·dt with a constant twist: the camera moves by ExpMap(v_c, dt) in its own frame, to first
+// order.
+TEST_F(TwistToJointsTest, KinematicStepMovesCameraByTheTwist) {
+  std::mt19937 rng(7);
+  std::normal_distribution<double> normal(0.0, 1.0);
+  KinematicMotion motion(world_, TwistToJointsOptions{});
+  double worst = 0.0;
+  for (int trial = 0; trial < 20; ++trial) {
+    const JointVector q = testing::NearbyConfiguration(working_, 0.3, rng);
+    Vector6d v_c;
+    for (int k = 0; k < 6; ++k) v_c[k] = normal(rng) * (k < 3 ? 0.05 : 0.2);
+    double errors[2];
+    const double steps[2] = {1e-3, 5e-4};
+    for (int s = 0; s < 2; ++s) {
+      state_.SetJointPositions(world_, q);
+      const Eigen::Isometry3d before = state_.CameraPose(world_);
+      motion.Advance(world_.model(), state_.data(), v_c, steps[s]);
+      const Eigen::Isometry3d after = state_.CameraPose(world_);
+      const Eigen::Isometry3d expected = before * ExpMap(v_c, steps[s]);
+      const Eigen::Isometry3d difference = expected.inverse() * after;
+      const double translation = difference.translation().norm();
+      const double rotation = ThetaUFromRotation(difference.linear()).norm();
+      EXPECT_LE(translation, 1e-6) << trial << " dt " << steps[s];
+      EXPECT_LE(rotation, 1e-6) << trial << " dt " << steps[s];
+      errors[s] = translation + rotation;
+      worst = std::max({worst, translation, rotation});
+    }
+    // The residual is the second-order term: halving dt divides it by about four.
+    EXPECT_GT(errors[0] / errors[1], 3.0) << trial;
+    EXPECT_LT(errors[0] / errors[1], 5.0) << trial;
+  }
+  RecordProperty("worst_step_error_at_1ms", worst);
+}
+
+TEST_F(TwistToJointsTest, JointVelocityLimitsScaleUniformly) {
+  state_.SetJointPositions(world_, working_);
+  TwistToJoints mapper(world_);
+  Vector6d v_c;
+  v_c << 0.8, 0.5, -0.6, 2.0, -1.5, 3.0;
+  JointVector fast, slow;
+  const MappingReport fast_report = mapper.Map(world_.model(), state_.data(), v_c, fast);
+  const double k = 1e-3;
+  const MappingReport slow_report = mapper.Map(world_.model(), state_.data(), k * v_c, slow);
+  ASSERT_EQ(slow_report.velocity_scale, 1.0);
+  ASSERT_LT(fast_report.velocity_scale, 1.0);
+  // fast = scale·(slow / k): same direction, and the limiting joint exactly at its limit.
+  EXPECT_LT((fast - fast_report.velocity_scale / k * slow).norm(), 1e-9 * fast.norm());
+  const JointVector usage = fast.cwiseAbs().cwiseQuotient(world_.velocity_limits());
+  EXPECT_NEAR(usage.maxCoeff(), 1.0, 1e-12);
+}
+
+TEST_F(TwistToJointsTest, NearWristSingularityDampingRisesAndKeepsSpeedsBounded) {
+  TwistToJoints mapper(world_);
+  const int wrist_2 = 4;
+  Vector6d v_c;
+  v_c << 0.05, 0.05, 0.0, 0.1, 0.1, 0.1;
+  double previous_rho = -1.0;
+  for (const double angle : {0.3, 0.1, 0.03, 0.01, 1e-3, 1e-5, 0.0}) {
+    JointVector q = working_;
+    q[wrist_2] = angle;
+    state_.SetJointPositions(world_, q);
+    JointVector qdot;
+    const MappingReport report = mapper.Map(world_.model(), state_.data(), v_c, qdot);
+    EXPECT_GE(report.damping, previous_rho) << angle;
+    previous_rho = report.damping;
+    ASSERT_TRUE(qdot.allFinite()) << angle;
+    // DLS bound: ‖Jᵀ(JJᵀ + ρ²I)⁻¹‖ ≤ 1/(2ρ).
+    if (report.damping > 0.0) {
+      EXPECT_LE(qdot.norm(), v_c.norm() / (2.0 * report.damping) * (1.0 + 1e-9)) << angle;
+    }
+    EXPECT_LE(qdot.cwiseAbs().cwiseQuotient(world_.velocity_limits()).maxCoeff(), 1.0 + 1e-12);
+    if (angle <= 1e-3) {
+      EXPECT_LT(report.manipulability, 0.05 * mapper.options().manipulability_threshold) << angle;
+      EXPECT_GT(report.damping, 0.9 * mapper.options().max_damping) << angle;
+      EXPECT_LT(qdot.norm(), 5.0) << angle;
+    }
+  }
+  // The undamped inverse at the same pose would command a far larger motion.
+  JointVector q = working_;
+  q[wrist_2] = 1e-3;
+  state_.SetJointPositions(world_, q);
+  TwistToJointsOptions undamped;
+  undamped.max_damping = 0.0;
+  undamped.velocity_limit_fraction = 1e6;
+  TwistToJoints exact(world_, undamped);
+  JointVector qdot_exact, qdot_damped;
+  exact.Map(world_.model(), state_.data(), v_c, qdot_exact);
+  mapper.Map(world_.model(), state_.data(), v_c, qdot_damped);
+  EXPECT_GT(qdot_exact.norm(), 10.0 * qdot_damped.norm());
+}
+
+TEST_F(TwistToJointsTest, JointAtLimitIsBlockedAndOthersResolved) {
+  // wrist_3 at its upper limit (2π is the same pose as 0), then a roll about the optical axis that
+  // wrist_3 alone would realise with q̇ > 0 (or q̇ < 0: both signs are tried).
+  const int wrist_3 = 5;
+  JointVector q = working_;
+  q[wrist_3] = world_.upper_limits()[wrist_3] - 1e-4;
+  state_.SetJointPositions(world_, q);
+  TwistToJoints mapper(world_);
+  int blocked_cases = 0;
+  for (const double sign : {1.0, -1.0}) {
+    Vector6d v_c = Vector6d::Zero();
+    v_c[5] = 0.3 * sign;
+    JointVector qdot;
+    const MappingReport report = mapper.Map(world_.model(), state_.data(), v_c, qdot);
+    EXPECT_TRUE(report.near_limit[wrist_3]);
+    TwistToJointsOptions free_options;
+    free_options.limit_margin = 0.0;
+    TwistToJoints unconstrained(world_, free_options);
+    JointVector qdot_free;
+    unconstrained.Map(world_.model(), state_.data(), v_c, qdot_free);
+    if (qdot_free[wrist_3] > 0.0) {
+      ++blocked_cases;
+      EXPECT_TRUE(report.at_limit[wrist_3]) << sign;
+      EXPECT_EQ(report.blocked_joints, 1);
+      EXPECT_EQ(qdot[wrist_3], 0.0);
+      EXPECT_GT(report.twist_residual, 1e-3);
+      // Least squares over the free joints: the residual is orthogonal to their columns.
+      const Eigen::Matrix3d R_w_cam = state_.CameraPose(world_).linear();
+      Vector6d v_w;
+      v_w << R_w_cam * v_c.head<3>(), R_w_cam * v_c.tail<3>();
+      const Vector6d residual = mapper.jacobian() * qdot - v_w;
+      for (int i = 0; i < wrist_3; ++i) {
+        EXPECT_LT(std::abs(mapper.jacobian().col(i).dot(residual)), 1e-9) << i;
+      }
+    } else {
+      EXPECT_FALSE(report.at_limit[wrist_3]) << sign;
+      EXPECT_LT((qdot - qdot_free).norm(), 1e-12);
+    }
+  }
+  EXPECT_EQ(blocked_cases, 1);
+}
+
+}  // namespace
+}  // namespace pvsim::control
