@@ -19,6 +19,7 @@ endfunction()
 function(pvsim_stage stage)
   cmake_parse_arguments(ARG "" "" "DEPS" ${ARGN})
   file(GLOB sources CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/src/${stage}/*.cc)
+  list(FILTER sources EXCLUDE REGEX "/main\\.cc$")  # an executable's entry point, not library code
   add_library(pvsim_${stage} STATIC ${sources})
   # Each stage publishes only its own folder (as a link named after it), so that including a header of a
   # stage that is not linked, such as a later one, fails to compile.

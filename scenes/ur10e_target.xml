@@ -30,25 +30,33 @@
   <worldbody>
     <!-- Lights: the key light (directional, above), a dimmer fill light, and a spot that the
          lighting presets move and brighten. Nominal exposure leaves headroom for brighter light. -->
-    <light name="key" directional="true" pos="0.6 0.4 2.0" dir="0 -0.2 -1" diffuse="0.55 0.55 0.55"
+    <light name="key" directional="true" pos="0.6 0.4 2.0" dir="0 -0.2 -1" diffuse="0.7 0.7 0.7"
            ambient="0.12 0.12 0.12" specular="0 0 0" castshadow="false"/>
     <light name="fill" directional="true" pos="1.5 -1 1.5" dir="-0.5 0.5 -1" diffuse="0.12 0.12 0.12"
            specular="0 0 0" castshadow="false"/>
-    <light name="spot" pos="0.75 0 0.6" dir="0 0 -1" diffuse="0 0 0" specular="0 0 0" cutoff="25"
+    <light name="spot" pos="0.6 0 0.6" dir="0 0 -1" diffuse="0 0 0" specular="0 0 0" cutoff="25"
            exponent="10" attenuation="1 0 0" castshadow="false"/>
 
     <geom name="floor" type="plane" pos="0 0 -1.25" size="4 4 0.1" material="floor"/>
     <geom name="pedestal" type="cylinder" pos="0 0 -0.625" size="0.12 0.625" material="pedestal"/>
-    <geom name="table" type="box" pos="0.85 0 -0.875" size="0.45 0.6 0.375" material="table"/>
+    <geom name="table" type="box" pos="0.7 0 -0.875" size="0.5 0.6 0.375" material="table"/>
 
     <!-- The target frame follows SPEC §2 for c*To = [I | (0, 0, Z*)]: x along the texture's width, y down
-         its rows, z into the table. The visible plane's own z points up, towards the camera. -->
-    <body name="target" pos="0.75 0 -0.499" xyaxes="0 -1 0 -1 0 0">
+         its rows, z into the table. The visible plane's own z points up, towards the camera. Its place
+         and heading were searched so that the desired pose and the three SPEC §7 start poses are
+         reached with joint margin, no collision and manipulability of at least 0.1. -->
+    <body name="target" pos="0.6 0 -0.499" xyaxes="-1 0 0 0 1 0">
       <geom name="target" type="plane" size="0.3 0.215 0.001" xyaxes="1 0 0 0 -1 0" material="target"
             contype="0" conaffinity="0"/>
     </body>
 
     <!-- An outside view of the arm and the target, for videos. -->
-    <camera name="outside" pos="1.9 -1.6 0.6" xyaxes="0.64 0.77 0 -0.3 0.25 0.92" fovy="45"/>
+    <camera name="outside" pos="2.0 -1.9 0.9" xyaxes="0.7550 0.6557 0 -0.2725 0.3138 0.9095" fovy="40"/>
   </worldbody>
+
+  <!-- The camera looking straight down at the target centre from Z* = 0.8 m, elbow up, wrist_2 away
+       from its singularity: the IK starts here. -->
+  <keyframe>
+    <key name="home" qpos="-0.2945 -1.5959 2.2021 -2.1770 -1.5708 1.2763"/>
+  </keyframe>
 </mujoco>

@@ -32,17 +32,18 @@ def procedural_texture(seed=2024, width=1200, height=860):
     resolution the camera sees and at every wavelet level."""
     rng = np.random.default_rng(seed)
     image = np.zeros((height, width))
-    for octave in range(1, 7):
+    for octave in range(1, 9):
         cells = 2 ** octave
         grid = rng.random((int(cells * height / width) + 2, cells + 2))
-        image += skimage.transform.resize(grid, (height, width), order=3, mode="reflect") / octave
+        # Amplitude falls slowly with frequency, so fine octaves keep visible contrast.
+        image += skimage.transform.resize(grid, (height, width), order=3, mode="reflect") / octave ** 0.5
     yy, xx = np.mgrid[0:height, 0:width]
     for _ in range(25):
         cx, cy, radius = rng.random() * width, rng.random() * height, 15 + rng.random() * 60
         image[(xx - cx) ** 2 + (yy - cy) ** 2 < radius ** 2] += rng.choice([-0.6, 0.6])
     image = (image - image.min()) / (image.max() - image.min())
     # Mid-gray exposure with headroom, so that brighter light does not saturate the target.
-    gray = (40 + 170 * image).astype(np.uint8)
+    gray = (30 + 190 * image).astype(np.uint8)
     return np.stack([gray, gray, gray], axis=-1)
 
 

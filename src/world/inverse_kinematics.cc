@@ -66,7 +66,7 @@ Eigen::Matrix<double, 6, kArmDof> CameraJacobian(const World& world, const mjMod
 
 int CountPenetrations(const World& world, WorldState& state, std::string* first_pair) {
   mjData* d = state.data();
-  mj_fwdPosition(world.model(), d);
+  mj_fwdPosition(world.collision_check_model(), d);
   int count = 0;
   for (int i = 0; i < d->ncon; ++i) {
     const mjContact& contact = d->contact[i];

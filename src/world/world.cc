@@ -93,6 +93,7 @@ World::World(const WorldOptions& options) : options_(options), model_(LoadModel(
   }
   m->vis.global.offwidth = std::max(m->vis.global.offwidth, options_.min_offscreen_width);
   m->vis.global.offheight = std::max(m->vis.global.offheight, options_.min_offscreen_height);
+  if (options_.offscreen_samples >= 0) m->vis.quality.offsamples = options_.offscreen_samples;
   if (options_.width > m->vis.global.offwidth || options_.height > m->vis.global.offheight) {
     std::ostringstream problem;
     problem << options_.width << "×" << options_.height << " exceeds the off-screen buffer "
@@ -159,6 +160,14 @@ World::World(const WorldOptions& options) : options_(options), model_(LoadModel(
   }
   if (found != kArmDof) {
     throw InputError(scene, "arm", "expected 6 hinge joints, found " + std::to_string(found));
+  }
+
+  // Geoms that collide with the world (conaffinity bit 0) are made to collide with each other too.
+  collision_check_model_.reset(mj_copyModel(nullptr, m));
+  for (int g = 0; g < m->ngeom; ++g) {
+    if (collision_check_model_->geom_contype[g] != 0) {
+      collision_check_model_->geom_conaffinity[g] |= collision_check_model_->geom_contype[g];
+    }
   }
 
   const int home_key = mj_name2id(m, mjOBJ_KEY, "home");

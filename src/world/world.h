@@ -27,6 +27,7 @@ struct WorldOptions {
   std::string target_texture = "target";     // the scene texture that `texture_path` replaces
   int min_offscreen_width = 0;   // px; grows the off-screen buffer (benchmarks, outside views)
   int min_offscreen_height = 0;  // px
+  int offscreen_samples = -1;    // multisamples of the off-screen buffer; -1 keeps the scene's (0)
   std::string spec_file;         // named in input errors about camera.* and target.* fields
 };
 
@@ -50,6 +51,9 @@ class World {
   World& operator=(const World&) = delete;
 
   const mjModel* model() const { return model_.get(); }
+  /// The model with every collision pair enabled, arm against arm included (the arm's own model
+  /// leaves self-collision off for simulation speed); for collision checks only.
+  const mjModel* collision_check_model() const { return collision_check_model_.get(); }
   const WorldOptions& options() const { return options_; }
   const Intrinsics& intrinsics() const { return intrinsics_; }
   int camera_id() const { return camera_id_; }
@@ -76,6 +80,7 @@ class World {
  private:
   WorldOptions options_;
   UniqueMjModel model_;
+  UniqueMjModel collision_check_model_;
   Intrinsics intrinsics_;
   int camera_id_ = -1;
   int target_body_id_ = -1;

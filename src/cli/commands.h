@@ -1,0 +1,25 @@
+// @file The subcommands of pvsim: each Add...Command registers one subcommand and its callback on the app.
+#pragma once
+
+#include <CLI/CLI.hpp>
+
+#include <string>
+
+namespace pvsim::cli {
+
+/// What every subcommand shares with main(): where the repo's data lives, and the exit code to return.
+struct CommandContext {
+  std::string data_dir;  // repo root holding scenes/, models/ and textures/
+  int exit_code = 0;     // set by a command: 0 passed, 1 ran but failed its pass criteria
+};
+
+/// `pvsim render ...`.
+void AddRenderCommand(CLI::App& app, CommandContext& context);
+
+/// `pvsim info ...`.
+void AddInfoCommand(CLI::App& app, CommandContext& context);
+
+/// `pvsim import-urdf ARM.urdf --tool LINK [--camera-mount x y z roll pitch yaw] --out ARM.xml`.
+void AddImportUrdfCommand(CLI::App& app, CommandContext& context);
+
+}  // namespace pvsim::cli

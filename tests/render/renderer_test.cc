@@ -1,0 +1,197 @@
+// Renderer tests against independent geometry: projected 3-D markers, the target plane's depth,
+// byte-identical repeats, light edits, and several renderers on several threads.
+#include "render/renderer.h"
+
+#include <gtest/gtest.h>
+
+#include <thread>
+
+#include "support/scene.h"
+#include "world/camera_poses.h"
+#include "world/inverse_kinematics.h"
+
+namespace pvsim::render {
+namespace {
+
+RenderRequest Request(bool gray, bool rgb, bool depth) {
+  RenderRequest request;
+  request.gray = gray;
+  request.rgb = rgb;
+  request.depth = depth;
+  return request;
+}
+
+class RendererTest : public ::testing::Test {
+ protected:
+  RendererTest()
+      : world_(testing::ThesisWorldOptions()),
+        state_(world_),
+        renderer_(world_.model()),
+        images_(world_.intrinsics().width, world_.intrinsics().height) {
+    MoveCameraTo(world::DesiredCameraPose(state_.TargetPose(world_), testing::kThesisDepth));
+  }
+
+  void MoveCameraTo(const Eigen::Isometry3d& w_T_cam) {
+    const world::IkResult result = world::SolveCameraPose(world_, state_, w_T_cam, world_.home());
+    ASSERT_TRUE(result.converged) << result.problem;
+  }
+
+  void Render(const RenderRequest& request, const std::vector<Marker>& markers = {},
+              const mjModel* model = nullptr) {
+    renderer_.Render(model ? model : world_.model(), state_.data(), world_.camera_id(), request, images_,
+                     markers);
+  }
+
+  // Mean gray over the central half of the image, which shows only the target.
+  double CentralMeanGray() const {
+    const int w = images_.width, h = images_.height;
+    return images_.gray.block(h / 4, w / 4, h / 2, w / 2).mean();
+  }
+
+  world::World world_;
+  world::WorldState state_;
+  Renderer renderer_;
+  RenderedImages images_;
+};
+
+TEST_F(RendererTest, MarkersAppearWhereIntrinsicsAndPosePredict) {
+  const Intrinsics& k = world_.intrinsics();
+  const Eigen::Isometry3d w_T_cam = state_.CameraPose(world_);
+  // Pixels spread over the image, several near the corners; the markers float between camera and target.
+  const std::vector<Eigen::Vector3d> targets_uvz = {{30.0, 25.0, 0.55},  {290.0, 22.0, 0.6},
+                                                   {25.0, 215.0, 0.65}, {293.0, 218.0, 0.5},
+                                                   {159.5, 119.5, 0.7}, {200.3, 80.7, 0.6}};
+  for (const Eigen::Vector3d& uvz : targets_uvz) {
+    const double z = uvz.z();
+    const Eigen::Vector3d p_cam((uvz.x() - k.cx) / k.fx * z, (uvz.y() - k.cy) / k.fy * z, z);
+    Marker marker;
+    marker.position = w_T_cam * p_cam;
+    marker.radius = 0.004 * z / 0.6;  // about 5.8 px, so the binary disc's centroid is sharp
+    Render(Request(false, true, false), {marker});
+    double sum_u = 0, sum_v = 0, count = 0;
+    for (int v = 0; v < images_.height; ++v) {
+      for (int u = 0; u < images_.width; ++u) {
+        const std::uint8_t* px = images_.rgb.data() + 3 * (v * images_.width + u);
+        if (px[0] > 200 && px[1] < 60 && px[2] < 60) {
+          sum_u += u;
+          sum_v += v;
+          ++count;
+        }
+      }
+    }
+    ASSERT_GT(count, 30) << "marker at " << uvz.transpose() << " not seen";
+    EXPECT_NEAR(sum_u / count, uvz.x(), 0.25) << "marker at " << uvz.transpose();
+    EXPECT_NEAR(sum_v / count, uvz.y(), 0.25) << "marker at " << uvz.transpose();
+  }
+}
+
+TEST_F(RendererTest, DepthAtDesiredPoseIsTheTargetPlane) {
+  Render(Request(false, false, true));
+  const DepthImage& depth = images_.depth;
+  const double centre = depth.block(119, 159, 2, 2).mean();
+  EXPECT_NEAR(centre, testing::kThesisDepth, 1e-3);
+  EXPECT_LT((depth.array() - testing::kThesisDepth).abs().maxCoeff(), 1e-3);
+}
+
+TEST_F(RendererTest, DepthAtTiltedStartPoseMatchesThePlane) {
+  const testing::NamedCase thesis1 = testing::ThesisCases()[1];
+  MoveCameraTo(world::StartCameraPose(state_.TargetPose(world_), testing::kThesisDepth, thesis1.offset));
+  Render(Request(false, false, true));
+  const Eigen::Isometry3d c_T_o = state_.CameraPose(world_).inverse() * state_.TargetPose(world_);
+  const Eigen::Vector3d normal = c_T_o.linear().col(2);  // target z, in the camera frame
+  const double offset = normal.dot(c_T_o.translation());
+  const Intrinsics& k = world_.intrinsics();
+  double worst = 0.0;
+  int on_target = 0;
+  for (int v = 0; v < images_.height; ++v) {
+    for (int u = 0; u < images_.width; ++u) {
+      const Eigen::Vector3d ray((u - k.cx) / k.fx, (v - k.cy) / k.fy, 1.0);
+      const double z = offset / normal.dot(ray);
+      const Eigen::Vector3d p_o = c_T_o.inverse() * (z * ray);
+      if (std::abs(p_o.x()) > 0.29 || std::abs(p_o.y()) > 0.205) continue;  // off the target
+      worst = std::max(worst, std::abs(images_.depth(v, u) - z));
+      ++on_target;
+    }
+  }
+  EXPECT_GT(on_target, images_.width * images_.height / 2);
+  EXPECT_LT(worst, 1e-3);
+}
+
+TEST_F(RendererTest, ImageIsUprightAndNotMirrored) {
+  // A marker to the camera's right (+x) and one below (+y) show up right of and below the centre.
+  const Eigen::Isometry3d w_T_cam = state_.CameraPose(world_);
+  Marker right, below;
+  right.position = w_T_cam * Eigen::Vector3d(0.05, 0.0, 0.6);
+  below.position = w_T_cam * Eigen::Vector3d(0.0, 0.05, 0.6);
+  below.rgba = Eigen::Vector4f(0.0f, 0.0f, 1.0f, 1.0f);
+  Render(Request(false, true, false), {right, below});
+  const std::uint8_t* expected_red = images_.rgb.data() + 3 * (120 * 320 + 160 + 72);
+  const std::uint8_t* expected_blue = images_.rgb.data() + 3 * ((120 + 72) * 320 + 160);
+  EXPECT_GT(expected_red[0], 200);
+  EXPECT_LT(expected_red[2], 60);
+  EXPECT_GT(expected_blue[2], 200);
+  EXPECT_LT(expected_blue[0], 60);
+}
+
+TEST_F(RendererTest, RepeatedRendersAreByteIdentical) {
+  Render(Request(true, true, true));
+  const std::vector<std::uint8_t> first_rgb = images_.rgb;
+  const GrayImage first_gray = images_.gray;
+  const DepthImage first_depth = images_.depth;
+  Render(Request(true, true, true));
+  EXPECT_EQ(first_rgb, images_.rgb);
+  EXPECT_EQ((first_gray - images_.gray).cwiseAbs().maxCoeff(), 0.0);
+  EXPECT_EQ((first_depth - images_.depth).cwiseAbs().maxCoeff(), 0.0);
+}
+
+TEST_F(RendererTest, KeyLightDiffuseRaisesAndSwitchingOffLowersTheTarget) {
+  Render({});
+  const double nominal = CentralMeanGray();
+  EXPECT_GT(images_.gray.maxCoeff(), 20.0);
+  EXPECT_LT(images_.gray.maxCoeff(), 250.0);  // headroom
+
+  world::UniqueMjModel edited(mj_copyModel(nullptr, world_.model()));
+  const int key = world_.FindLight("key", "light");
+  for (int c = 0; c < 3; ++c) edited->light_diffuse[3 * key + c] *= 1.3f;
+  Render({}, {}, edited.get());
+  const double brighter = CentralMeanGray();
+  EXPECT_GT(brighter, nominal * 1.1);
+
+  edited->light_active[key] = 0;
+  Render({}, {}, edited.get());
+  EXPECT_LT(CentralMeanGray(), nominal * 0.6);
+
+  Render({});
+  EXPECT_DOUBLE_EQ(CentralMeanGray(), nominal);  // the shared model was never touched
+}
+
+TEST(RendererThreadsTest, SeveralRenderersOnSeveralThreadsAgree) {
+  const world::World world(testing::ThesisWorldOptions());
+  std::vector<std::vector<std::uint8_t>> results(3);
+  std::vector<std::thread> threads;
+  for (int t = 0; t < 3; ++t) {
+    threads.emplace_back([&world, &results, t] {
+      world::WorldState state(world);
+      Renderer renderer(world.model());
+      RenderedImages images(world.intrinsics().width, world.intrinsics().height);
+      for (int repeat = 0; repeat < 3; ++repeat) {
+        renderer.Render(world.model(), state.data(), world.camera_id(), Request(true, true, false), images);
+      }
+      results[t] = images.rgb;
+    });
+  }
+  for (std::thread& thread : threads) thread.join();
+  EXPECT_EQ(results[0], results[1]);
+  EXPECT_EQ(results[0], results[2]);
+}
+
+TEST(MetricDepthTest, InvertsThePerspectiveDepthMapping) {
+  const double n = 0.02, f = 10.0;
+  for (double z : {0.05, 0.8, 1.1, 5.0}) {
+    const double buffer = (f / (f - n)) * (1.0 - n / z);  // glDepthRange(0, 1)
+    EXPECT_NEAR(MetricDepth(buffer, n, f), z, 1e-12 * z);
+  }
+}
+
+}  // namespace
+}  // namespace pvsim::render
