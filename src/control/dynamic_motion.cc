@@ -122,13 +122,10 @@ MotionReport DynamicMotion::Run(const mjModel* model, mjData* data, const Vector
         q_ref_[i] = q;
         feedforward = kv_[i] / kp_[i] * qdot;
       } else {
-        double reference = q_ref_[i] + qdot * dt;
-        if (reference < lower || reference > upper) {
-          reference = std::clamp(reference, lower, upper);
-          report.joint_limit = true;
-        }
+        // q_ref_ is the reference at this step's time: the servo acts on it now, and it is advanced
+        // by q̇·Δt for the next step below (at constant velocity q then equals q_ref exactly).
         q_ref_[i] =
-            std::clamp(reference, q - servo_.max_following_error, q + servo_.max_following_error);
+            std::clamp(q_ref_[i], q - servo_.max_following_error, q + servo_.max_following_error);
       }
       // At a position limit the servo must not be pushed beyond it by the feed-forward either.
       if ((q_ref_[i] >= upper && feedforward > 0.0) || (q_ref_[i] <= lower && feedforward < 0.0)) {
@@ -138,6 +135,11 @@ MotionReport DynamicMotion::Run(const mjModel* model, mjData* data, const Vector
       data->qfrc_applied[dof] =
           gravity[i] + (servo_.velocity_feedforward ? model->dof_damping[dof] * qdot : 0.0);
       report.following_error = std::max(report.following_error, std::abs(q_ref_[i] - q));
+      if (!servo_.velocity_servo) {
+        const double next = q_ref_[i] + qdot * dt;
+        q_ref_[i] = std::clamp(next, lower, upper);
+        if (q_ref_[i] != next) report.joint_limit = true;
+      }
     }
     mj_step2(model, data);
     for (int i = 0; i < kArmDof; ++i) {

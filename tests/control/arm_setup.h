@@ -4,6 +4,7 @@
 #include <gtest/gtest.h>
 
 #include <random>
+#include <sstream>
 #include <string>
 
 #include "world/camera_poses.h"
@@ -11,6 +12,14 @@
 #include "world/world.h"
 
 namespace pvsim::control::testing {
+
+/// A number with six significant digits, for RecordProperty.
+inline std::string Format(double value) {
+  std::ostringstream text;
+  text.precision(6);
+  text << value;
+  return text.str();
+}
 
 /// The repository's scene with the thesis camera and the scene's own (flat) target texture.
 inline world::WorldOptions ArmWorldOptions() {

@@ -60,7 +60,7 @@ TEST_F(TwistToJointsTest, JacobianMatchesFiniteDifferencesAtRandomConfigurations
       EXPECT_LE(relative, 1e-6) << "trial " << trial << " joint " << i << " q " << q.transpose();
     }
   }
-  RecordProperty("worst_relative_error", worst);
+  RecordProperty("worst_relative_error", testing::Format(worst));
 }
 
 TEST_F(TwistToJointsTest, WorkingPoseIsWellConditionedAndExact) {
@@ -70,7 +70,7 @@ TEST_F(TwistToJointsTest, WorkingPoseIsWellConditionedAndExact) {
   Vector6d v_c;
   v_c << 0.02, -0.01, 0.03, 0.1, -0.05, 0.2;
   const MappingReport report = mapper.Map(world_.model(), state_.data(), v_c, qdot);
-  RecordProperty("manipulability_at_desired_pose", report.manipulability);
+  RecordProperty("manipulability_at_desired_pose", testing::Format(report.manipulability));
   EXPECT_GT(report.manipulability, 2.0 * mapper.options().manipulability_threshold);
   EXPECT_EQ(report.damping, 0.0);
   EXPECT_EQ(report.velocity_scale, 1.0);
@@ -114,7 +114,7 @@ TEST_F(TwistToJointsTest, KinematicStepMovesCameraByTheTwist) {
     EXPECT_GT(errors[0] / errors[1], 3.0) << trial;
     EXPECT_LT(errors[0] / errors[1], 5.0) << trial;
   }
-  RecordProperty("worst_step_error_at_1ms", worst);
+  RecordProperty("worst_step_error_at_1ms", testing::Format(worst));
 }
 
 TEST_F(TwistToJointsTest, JointVelocityLimitsScaleUniformly) {

@@ -1,0 +1,241 @@
+// The three motion modes on the UR10e scene: free camera, kinematic arm, and servoed MuJoCo
+// dynamics.
+#include "control/motion.h"
+
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <iostream>
+#include <random>
+
+#include "arm_setup.h"
+#include "control/camera_motion.h"
+#include "control/dynamic_motion.h"
+#include "core/errors.h"
+
+namespace pvsim::control {
+namespace {
+
+constexpr double kPeriod = 0.04;  // s
+
+class MotionTest : public ::testing::Test {
+ protected:
+  MotionTest() : world_(testing::ArmWorldOptions()), state_(world_) {
+    working_ = testing::WorkingConfiguration(world_, state_);
+    state_.SetJointPositions(world_, working_);
+  }
+
+  std::unique_ptr<DynamicMotion> MakeDynamic(const ServoOptions& servo = {}) {
+    auto motion = std::make_unique<DynamicMotion>(world_, TwistToJointsOptions{}, servo);
+    motion->Reset(world_.model(), state_.data());
+    return motion;
+  }
+
+  world::World world_;
+  world::WorldState state_;
+  JointVector working_;
+};
+
+// DynamicMotion relies on mj_step1 + mj_step2 integrating as mj_step does (implicit integrator
+// included).
+TEST_F(MotionTest, SplitStepEqualsMjStep) {
+  const mjModel* m = world_.model();
+  world::WorldState other(world_);
+  other.SetJointPositions(world_, working_);
+  for (int i = 0; i < kArmDof; ++i) {
+    state_.data()->ctrl[world_.actuator_ids()[i]] = working_[i] + 0.05;
+    other.data()->ctrl[world_.actuator_ids()[i]] = working_[i] + 0.05;
+  }
+  for (int step = 0; step < 50; ++step) {
+    mj_step(m, state_.data());
+    mj_step1(m, other.data());
+    mj_step2(m, other.data());
+  }
+  EXPECT_EQ(m->opt.integrator, mjINT_IMPLICIT);
+  for (int i = 0; i < m->nq; ++i) EXPECT_EQ(state_.data()->qpos[i], other.data()->qpos[i]) << i;
+  for (int i = 0; i < m->nv; ++i) EXPECT_EQ(state_.data()->qvel[i], other.data()->qvel[i]) << i;
+}
+
+TEST_F(MotionTest, GravityTorquesEqualMuJoCoBiasAtRest) {
+  auto motion = MakeDynamic();
+  std::mt19937 rng(11);
+  for (int trial = 0; trial < 20; ++trial) {
+    state_.SetJointPositions(world_, testing::RandomConfiguration(rng));
+    mj_forward(world_.model(), state_.data());  // qvel = 0: qfrc_bias is gravity only
+    const JointVector gravity = motion->GravityTorques(world_.model(), state_.data());
+    for (int i = 0; i < kArmDof; ++i) {
+      EXPECT_NEAR(gravity[i], state_.data()->qfrc_bias[world_.dof_addresses()[i]], 1e-9)
+          << trial << " " << i;
+    }
+  }
+}
+
+TEST_F(MotionTest, DynamicArmHoldsStillWithGravityCompensationAndSagsWithout) {
+  auto motion = MakeDynamic();
+  for (int k = 0; k < 25; ++k)
+    motion->Advance(world_.model(), state_.data(), Vector6d::Zero(), kPeriod);
+  const double drift = (state_.JointPositions(world_) - working_).cwiseAbs().maxCoeff();
+  EXPECT_LT(drift, 1e-6);
+
+  state_.SetJointPositions(world_, working_);
+  ServoOptions no_gravity;
+  no_gravity.gravity_compensation = false;
+  auto sagging = MakeDynamic(no_gravity);
+  for (int k = 0; k < 25; ++k)
+    sagging->Advance(world_.model(), state_.data(), Vector6d::Zero(), kPeriod);
+  const double sag = (state_.JointPositions(world_) - working_).cwiseAbs().maxCoeff();
+  RecordProperty("hold_drift_rad", testing::Format(drift));
+  RecordProperty("sag_without_gravity_compensation_rad", testing::Format(sag));
+  EXPECT_GT(sag, 1e-4);
+}
+
+// A constant commanded joint velocity: the servo reaches it and, with the feed-forward, has no lag.
+TEST_F(MotionTest, DynamicServoTracksConstantJointVelocity) {
+  JointVector qdot_cmd;
+  qdot_cmd << 0.1, -0.1, 0.15, 0.2, -0.2, 0.3;
+  struct Variant {
+    const char* name;
+    bool feedforward;
+    bool velocity_servo;
+  };
+  for (const Variant& variant :
+       {Variant{"position+ff", true, false}, Variant{"position", false, false},
+        Variant{"velocity", true, true}}) {
+    state_.SetJointPositions(world_, working_);
+    ServoOptions servo;
+    servo.velocity_feedforward = variant.feedforward;
+    servo.velocity_servo = variant.velocity_servo;
+    auto motion = MakeDynamic(servo);
+    MotionReport report;
+    for (int k = 0; k < 25; ++k)
+      report = motion->AdvanceJoints(world_.model(), state_.data(), qdot_cmd, kPeriod);
+    EXPECT_EQ(report.physics_steps, 20);
+    EXPECT_FALSE(report.force_saturated) << variant.name;
+    const JointVector velocity_error = state_.JointVelocities(world_) - qdot_cmd;
+    const JointVector lag = motion->reference() - state_.JointPositions(world_);
+    RecordProperty(std::string(variant.name) + "_velocity_error_rad_s",
+                   testing::Format(velocity_error.cwiseAbs().maxCoeff()));
+    RecordProperty(std::string(variant.name) + "_position_lag_rad",
+                   testing::Format(lag.cwiseAbs().maxCoeff()));
+    std::cout << variant.name << ": |q̇ − q̇_cmd| max " << velocity_error.cwiseAbs().maxCoeff()
+              << " rad/s, q_ref − q " << lag.transpose() << " rad\n";
+    EXPECT_LT(velocity_error.cwiseAbs().maxCoeff(), variant.velocity_servo ? 1e-3 : 1e-5)
+        << variant.name;
+    if (variant.velocity_servo) continue;
+    if (variant.feedforward) {
+      EXPECT_LT(lag.cwiseAbs().maxCoeff(), 2e-5) << variant.name;
+    } else {
+      // Without feed-forward the servo lags by (kv + damping)·q̇/kp, up to Coriolis and the inertia.
+      for (int i = 0; i < kArmDof; ++i) {
+        const double damping = world_.model()->dof_damping[world_.dof_addresses()[i]];
+        const double predicted = (motion->kv()[i] + damping) * qdot_cmd[i] / motion->kp()[i];
+        EXPECT_NEAR(lag[i], predicted, 0.1 * std::abs(predicted) + 1e-4) << i;
+      }
+    }
+  }
+}
+
+// A commanded twist moves the physical camera along it, close to the ideal ExpMap motion.
+TEST_F(MotionTest, DynamicTwistMovesCameraInCommandedDirection) {
+  for (int axis = 0; axis < 6; ++axis) {
+    state_.SetJointPositions(world_, working_);
+    auto motion = MakeDynamic();
+    Vector6d v_c = Vector6d::Zero();
+    v_c[axis] = axis < 3 ? 0.05 : 0.2;
+    const Eigen::Isometry3d start = state_.CameraPose(world_);
+    const int periods = 10;
+    for (int k = 0; k < periods; ++k) motion->Advance(world_.model(), state_.data(), v_c, kPeriod);
+    const Eigen::Isometry3d moved = start.inverse() * state_.CameraPose(world_);
+    const Eigen::Isometry3d ideal = ExpMap(v_c, periods * kPeriod);
+    Vector6d displacement;
+    displacement << moved.translation(), ThetaUFromRotation(moved.linear());
+    Vector6d expected;
+    expected << ideal.translation(), ThetaUFromRotation(ideal.linear());
+    const double relative = (displacement - expected).norm() / expected.norm();
+    std::cout << "axis " << axis << ": relative deviation from ExpMap " << relative << "\n";
+    RecordProperty("twist_axis_" + std::to_string(axis) + "_relative_deviation",
+                   testing::Format(relative));
+    EXPECT_GT(displacement.dot(expected), 0.95 * expected.squaredNorm()) << axis;
+    EXPECT_LT(relative, 5e-3) << axis;
+  }
+}
+
+TEST_F(MotionTest, CameraModeIntegratesExpMapAndPlacesTheRenderCamera) {
+  CameraMotion motion(world_, TwistToJointsOptions{}, 2);
+  motion.Reset(world_.model(), state_.data());
+  Eigen::Isometry3d expected = state_.CameraPose(world_);
+  Vector6d v_c;
+  v_c << 0.02, -0.01, 0.05, 0.1, -0.2, 0.3;
+  MotionReport report;
+  for (int k = 0; k < 10; ++k) {
+    report = motion.Advance(world_.model(), state_.data(), v_c, kPeriod);
+    expected = expected * ExpMap(v_c, kPeriod);
+  }
+  const Eigen::Isometry3d free_pose = motion.CameraPose(state_.data());
+  EXPECT_LT((free_pose.matrix() - expected.matrix()).norm(), 1e-12);
+  // The render camera is at the free pose (cam_xpos / cam_xmat), whatever the arm did.
+  EXPECT_LT((state_.CameraPose(world_).matrix() - expected.matrix()).norm(), 1e-12);
+  // The arm followed closely, and the gap is what the report says.
+  EXPECT_LT(report.camera_offset_position, 1e-4);
+  EXPECT_LT(report.camera_offset_rotation, 1e-4);
+  // After something recomputes the cameras (e.g. a light edit's mj_camlight), PrepareRender
+  // restores it.
+  mj_camlight(world_.model(), state_.data());
+  motion.PrepareRender(state_.data());
+  EXPECT_LT((state_.CameraPose(world_).matrix() - expected.matrix()).norm(), 1e-12);
+}
+
+TEST_F(MotionTest, KinematicModeClampsAtJointLimits) {
+  MotionOptions options;
+  options.mode = "kinematic";
+  options.mapping.limit_margin = 0.0;  // let the integration reach the limit
+  auto motion = MakeMotion(options, world_);
+  JointVector q = working_;
+  q[5] = world_.upper_limits()[5] - 1e-3;
+  state_.SetJointPositions(world_, q);
+  Vector6d v_c = Vector6d::Zero();
+  v_c[5] = 0.5;
+  MotionReport first = motion->Advance(world_.model(), state_.data(), v_c, kPeriod);
+  if (first.commanded_qdot[5] < 0.0) {
+    v_c[5] = -0.5;
+    state_.SetJointPositions(world_, q);
+    first = motion->Advance(world_.model(), state_.data(), v_c, kPeriod);
+  }
+  EXPECT_TRUE(first.joint_limit);
+  EXPECT_EQ(state_.JointPositions(world_)[5], world_.upper_limits()[5]);
+}
+
+TEST_F(MotionTest, FactoryBuildsEveryModeAndRejectsUnknownOnes) {
+  for (const std::string& mode : MotionModeNames()) {
+    MotionOptions options;
+    options.mode = mode;
+    auto motion = MakeMotion(options, world_);
+    EXPECT_EQ(motion->name(), mode);
+    state_.SetJointPositions(world_, working_);
+    motion->Reset(world_.model(), state_.data());
+    const Eigen::Isometry3d before = motion->CameraPose(state_.data());
+    Vector6d v_c = Vector6d::Zero();
+    v_c[2] = 0.05;
+    const MotionReport report = motion->Advance(world_.model(), state_.data(), v_c, kPeriod);
+    EXPECT_NEAR(report.time, kPeriod, 1e-12) << mode;
+    const Eigen::Vector3d forward =
+        (before.inverse() * motion->CameraPose(state_.data())).translation();
+    EXPECT_GT(forward.z(), 0.5 * 0.05 * kPeriod) << mode;
+  }
+  MotionOptions options;
+  options.spec_file = "run.yaml";
+  options.mode = "teleport";
+  EXPECT_THAT(
+      [&] { MakeMotion(options, world_); },
+      ::testing::ThrowsMessage<InputError>(::testing::HasSubstr(
+          "run.yaml: motion.mode: unknown mode 'teleport' (valid: camera, kinematic, dynamic)")));
+  options.mode = "dynamic";
+  options.servo = "torque";
+  EXPECT_THAT([&] { MakeMotion(options, world_); },
+              ::testing::ThrowsMessage<InputError>(::testing::HasSubstr(
+                  "motion.servo: unknown servo 'torque' (valid: position, velocity)")));
+}
+
+}  // namespace
+}  // namespace pvsim::control
