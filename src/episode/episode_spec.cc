@@ -1,6 +1,7 @@
 // Helpers of the episode spec values: subband names, light field shapes and key-by-key equality.
 #include "episode/episode_spec.h"
 
+#include <algorithm>
 #include <charconv>
 
 #include "episode/spec_keys.h"
@@ -81,10 +82,9 @@ bool operator==(const SweepController& a, const SweepController& b) {
 }
 
 bool operator==(const EpisodeSpec& a, const EpisodeSpec& b) {
-  for (const internal::KeyRow& row : internal::KeyTable()) {
-    if (!row.equal(a, b)) return false;
-  }
-  return true;
+  const std::vector<internal::KeyRow>& table = internal::KeyTable();
+  return std::all_of(table.begin(), table.end(),
+                     [&](const internal::KeyRow& row) { return row.equal(a, b); });
 }
 
 }  // namespace episode

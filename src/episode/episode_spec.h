@@ -323,6 +323,7 @@ struct SpecSource {
   std::vector<std::string> sets;  // the --set arguments, in order
   std::string directory;          // absolute directory of the spec file (empty for the default)
   std::string data_dir;           // absolute pvsim data directory used to resolve paths
+  std::string controller;         // the sweep controller applied on top, if any
 
   /// The file name used in error messages: the path as given, or "<default>".
   std::string label() const { return path.empty() ? std::string("<default>") : path; }

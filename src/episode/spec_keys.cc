@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <climits>
+#include <iterator>
 #include <optional>
 #include <set>
 #include <type_traits>
@@ -312,18 +313,18 @@ const std::vector<KeyRow>& KeyTable() {
 }
 
 const KeyRow* FindKey(const std::string& name) {
-  for (const KeyRow& row : KeyTable()) {
-    if (row.name == name) return &row;
-  }
-  return nullptr;
+  const std::vector<KeyRow>& table = KeyTable();
+  const auto found =
+      std::find_if(table.begin(), table.end(), [&](const KeyRow& row) { return row.name == name; });
+  return found == table.end() ? nullptr : &*found;
 }
 
 bool IsSection(const std::string& name) { return Sections().count(name) > 0; }
 
 std::string SuggestKey(const std::string& name) {
-  std::vector<std::string> candidates;
-  for (const KeyRow& row : KeyTable()) candidates.push_back(row.name);
-  for (const std::string& section : Sections()) candidates.push_back(section);
+  std::vector<std::string> candidates(Sections().begin(), Sections().end());
+  std::transform(KeyTable().begin(), KeyTable().end(), std::back_inserter(candidates),
+                 [](const KeyRow& row) { return row.name; });
   const auto closest = Suggest(name, candidates);
   // A one-letter slip first, then a known key name in the wrong section ("lambda", "camera.depth"),
   // then any close spelling.

@@ -333,7 +333,7 @@ EpisodeSpec ApplyController(const EpisodeSpec& spec, const SweepController& cont
     Flatten(YAML::Load(text), key, ReadContext{origin.file, prefix, origin.bases}, entries);
   }
   EpisodeSpec result = ApplyEntries(spec, entries, origin, /*check_controllers=*/false);
-  result.source.sets.push_back("controller " + controller.name);
+  result.source.controller = controller.name;
   return result;
 }
 
@@ -367,6 +367,7 @@ std::string WriteResolvedSpec(const EpisodeSpec& spec) {
   header += "# source: " +
             (spec.source.path.empty() ? std::string("embedded default") : spec.source.path) + "\n";
   for (const std::string& set : spec.source.sets) header += "# --set " + set + "\n";
+  if (!spec.source.controller.empty()) header += "# controller: " + spec.source.controller + "\n";
   return header + out.c_str() + "\n";
 }
 

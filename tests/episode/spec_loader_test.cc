@@ -274,7 +274,7 @@ TEST(ApplyOverridesTest, LevelsOfAResolvedSpecStillCarryTheSubbands) {
 
 TEST(SweepControllerTest, ControllersApplyOnTopOfTheSpec) {
   const EpisodeSpec spec = LoadSpec(kSpecsDir + "/sweep.yaml", {"control.lambda=2"}, kDataDir);
-  ASSERT_EQ(spec.sweep.controllers.size(), 3u);
+  ASSERT_EQ(spec.sweep.controllers.size(), 4u);
   const EpisodeSpec pvs = ApplyController(spec, spec.sweep.controllers[0]);
   EXPECT_EQ(pvs.features.type, FeatureType::kPvs);
   EXPECT_EQ(pvs.control.lambda, 2.0);
@@ -287,6 +287,11 @@ TEST(SweepControllerTest, ControllersApplyOnTopOfTheSpec) {
   EXPECT_EQ(poster.control.lambda, 5.0);
   // The stored value is canonical: the absolute path.
   EXPECT_EQ(spec.sweep.controllers[2].set.at("target.texture"), "\"" + kSpecsDir + "/poster.png\"");
+  const EpisodeSpec dimming = ApplyController(spec, spec.sweep.controllers[3]);
+  ASSERT_EQ(dimming.lighting.changes.size(), 1u);
+  EXPECT_EQ(dimming.lighting.changes[0].to, std::vector<double>(3, 0.5));
+  EXPECT_EQ(dimming.source.controller, "dimming");
+  EXPECT_TRUE(spec.lighting.changes.empty());
 }
 
 TEST(DescribeKeysTest, ListsEveryKeyWithTypeAndDefault) {

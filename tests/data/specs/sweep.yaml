@@ -1,4 +1,4 @@
-# A sweep comparing three controllers on the same draws (spec loader tests).
+# A sweep comparing four controllers on the same draws (spec loader tests).
 sweep:
   translation_mm: [0, 60]
   controllers:
@@ -8,3 +8,7 @@ sweep:
       set: {features.levels: 3}
     - name: poster
       set: {target.texture: poster.png, control.lambda: 5}
+    - name: dimming
+      set:
+        lighting.changes:
+          - {light: key, field: diffuse, kind: ramp, end: 2, from: [1, 1, 1], to: [0.5, 0.5, 0.5]}
