@@ -1,0 +1,64 @@
+// Steady-state control calls allocate nothing: the law, the mapping and every motion mode.
+#define EIGEN_RUNTIME_NO_MALLOC
+#include "support/allocation_guard.h"
+
+#include <gtest/gtest.h>
+
+#include "arm_setup.h"
+#include "control/control_law.h"
+#include "control/motion.h"
+#include "control/twist_to_joints.h"
+
+PVSIM_INSTALL_ALLOCATION_COUNTER();
+
+namespace pvsim::control {
+namespace {
+
+TEST(ControlAllocationTest, CounterIsInstalled) {
+  EXPECT_TRUE(pvsim::testing::AllocationGuard::counter_installed());
+}
+
+TEST(ControlAllocationTest, LawAndMappingDoNotAllocate) {
+  const auto law = MakeControlLaw(ControlSpec{});
+  world::World world(testing::ArmWorldOptions());
+  world::WorldState state(world);
+  state.SetJointPositions(world, testing::WorkingConfiguration(world, state));
+  TwistToJoints mapper(world);
+  Matrix6d H = Matrix6d::Identity();
+  H(0, 1) = H(1, 0) = 0.3;
+  Vector6d g = Vector6d::Constant(0.01);
+  JointVector qdot;
+  law->ComputeTwist(H, g, 100.0, 0);
+  mapper.Map(world.model(), state.data(), g, qdot);
+  pvsim::testing::AllocationGuard guard;
+  for (int k = 0; k < 10; ++k) {
+    const Vector6d v_c = law->ComputeTwist(H, g, 100.0, k);
+    mapper.Map(world.model(), state.data(), v_c, qdot);
+  }
+  EXPECT_EQ(guard.allocations(), 0);
+}
+
+class MotionAllocationTest : public ::testing::TestWithParam<std::string> {};
+
+TEST_P(MotionAllocationTest, AdvanceDoesNotAllocate) {
+  world::World world(testing::ArmWorldOptions());
+  world::WorldState state(world);
+  state.SetJointPositions(world, testing::WorkingConfiguration(world, state));
+  MotionOptions options;
+  options.mode = GetParam();
+  const auto motion = MakeMotion(options, world);
+  motion->Reset(world.model(), state.data());
+  Vector6d v_c;
+  v_c << 0.01, 0.0, 0.02, 0.0, 0.05, 0.1;
+  motion->Advance(world.model(), state.data(), v_c, 0.04);
+  pvsim::testing::AllocationGuard guard;
+  for (int k = 0; k < 5; ++k) motion->Advance(world.model(), state.data(), v_c, 0.04);
+  motion->PrepareRender(state.data());
+  EXPECT_EQ(guard.allocations(), 0) << GetParam();
+}
+
+INSTANTIATE_TEST_SUITE_P(EveryMode, MotionAllocationTest, ::testing::ValuesIn(MotionModeNames()),
+                         [](const auto& info) { return info.param; });
+
+}  // namespace
+}  // namespace pvsim::control
