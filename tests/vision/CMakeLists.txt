@@ -1,1 +1,4 @@
+# Vision tests; the rendered finite-difference test also needs the arm, the scene and the renderer.
+set(interaction_render_DEPS pvsim_render)
+set(interaction_render_TIMEOUT 600)
 pvsim_stage_tests(vision)

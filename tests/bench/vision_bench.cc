@@ -1,0 +1,93 @@
+// Cost of one control iteration's vision work (no rendering): features, L, H = LᵀL, g = Lᵀe, LM
+// solve.
+#include <benchmark/benchmark.h>
+
+#include <Eigen/Cholesky>
+#include <cmath>
+#include <memory>
+
+#include "vision/feature_factory.h"
+#include "vision/planar_texture.h"
+
+namespace pvsim::vision {
+namespace {
+
+// The thesis camera (fx = fy = 870 px at 320×240) scaled to width×(3/4·width).
+Intrinsics Camera(int width) {
+  const int height = width * 3 / 4;
+  const double fy = 870.0 * height / 240.0;
+  return Intrinsics::FromFovy(width, height, 2.0 * std::atan(0.5 * height / fy));
+}
+
+// Args: image width; the spec: type, interaction mode.
+void RunIteration(benchmark::State& state, const FeatureSpec& spec) {
+  const Intrinsics k = Camera(static_cast<int>(state.range(0)));
+  const std::unique_ptr<Feature> feature = MakeFeature(spec, k);
+  GrayImage desired, current;
+  DepthImage desired_depth, current_depth;
+  testing::RenderPlanarTexture(k, 0.8, Eigen::Isometry3d::Identity(), &desired, &desired_depth);
+  Vector6d offset;
+  offset << 0.004, -0.003, 0.01, 0.01, -0.015, 0.02;
+  testing::RenderPlanarTexture(k, 0.8, ExpMap(offset, 1.0), &current, &current_depth);
+  feature->SetDesired(Frame{&desired, &desired_depth, k});
+  const Frame frame{&current, &current_depth, k};
+  const double mu = 0.01, lambda = 1.0;
+  Vector6d v_c = Vector6d::Zero();
+  for (auto _ : state) {
+    feature->Update(frame);
+    const Matrix6d& H = feature->hessian();
+    Matrix6d damped = H;
+    damped.diagonal() *= 1.0 + mu;
+    v_c.noalias() = -lambda * damped.ldlt().solve(feature->gradient());
+    benchmark::DoNotOptimize(v_c.data());
+    benchmark::ClobberMemory();
+  }
+  state.counters["rows"] = feature->dimension();
+  state.counters["ns_per_row"] = benchmark::Counter(
+      static_cast<double>(feature->dimension()) * static_cast<double>(state.iterations()),
+      benchmark::Counter::kIsRate | benchmark::Counter::kInvert);
+}
+
+// (a) PVS, gradient and L at the current image: s, e, L, H, g and the 6×6 LM solve.
+void BM_PvsCurrent(benchmark::State& state) {
+  FeatureSpec spec;
+  spec.interaction = "current";
+  RunIteration(state, spec);
+}
+
+// (b) LWT-PVS, J = 2, every subband, L at the current image (seven transforms).
+void BM_LwtCurrentJ2All(benchmark::State& state) {
+  FeatureSpec spec;
+  spec.type = "lwt";
+  spec.levels = 2;
+  spec.interaction = "current";
+  RunIteration(state, spec);
+}
+
+// (c) PVS with L and H computed once at the desired image: s, e, g and the solve.
+void BM_PvsDesired(benchmark::State& state) {
+  FeatureSpec spec;
+  spec.interaction = "desired";
+  RunIteration(state, spec);
+}
+
+// LWT-PVS normalised, for comparison with (b).
+void BM_LwtCurrentJ2AllNormalised(benchmark::State& state) {
+  FeatureSpec spec;
+  spec.type = "lwt";
+  spec.normalise = true;
+  RunIteration(state, spec);
+}
+
+BENCHMARK(BM_PvsCurrent)->Arg(160)->Arg(320)->Arg(640)->Arg(1280)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_LwtCurrentJ2All)
+    ->Arg(160)
+    ->Arg(320)
+    ->Arg(640)
+    ->Arg(1280)
+    ->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_PvsDesired)->Arg(160)->Arg(320)->Arg(640)->Arg(1280)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_LwtCurrentJ2AllNormalised)->Arg(320)->Unit(benchmark::kMillisecond);
+
+}  // namespace
+}  // namespace pvsim::vision
