@@ -50,6 +50,14 @@
             contype="0" conaffinity="0"/>
     </body>
 
+    <!-- The occluder of the moving-shadow lighting preset: a mocap body that the preset flies through the
+         key light's path, so that its shadow crosses the target while the box stays out of the wrist
+         camera's view and the arm's way. Parked below the floor (hidden) otherwise; it never collides. -->
+    <body name="occluder" mocap="true" pos="0.6 0.1 -2">
+      <geom name="occluder" type="box" size="0.02 0.02 0.02" rgba="0.2 0.2 0.2 1" contype="0"
+            conaffinity="0"/>
+    </body>
+
     <!-- An outside view of the arm and the target, for videos. -->
     <camera name="outside" pos="2.0 -1.9 0.9" xyaxes="0.7550 0.6557 0 -0.2725 0.3138 0.9095" fovy="40"/>
   </worldbody>
