@@ -23,6 +23,9 @@ MotionReport CameraMotion::Advance(const mjModel* model, mjData* data, const Vec
   MotionReport report;
   w_T_cam_ = w_T_cam_ * ExpMap(v_c, period);
 
+  // cam_xpos/cam_xmat hold the free camera since the last PrepareRender: recompute the arm's own
+  // camera.
+  UpdateKinematics(model, data);
   JointVector q_start;
   for (int i = 0; i < kArmDof; ++i) q_start[i] = data->qpos[world_.qpos_addresses()[i]];
   JointVector step;

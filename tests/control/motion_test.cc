@@ -179,6 +179,12 @@ TEST_F(MotionTest, CameraModeIntegratesExpMapAndPlacesTheRenderCamera) {
   // The arm followed closely, and the gap is what the report says.
   EXPECT_LT(report.camera_offset_position, 1e-4);
   EXPECT_LT(report.camera_offset_rotation, 1e-4);
+  world::WorldState arm(world_);
+  arm.SetJointPositions(world_, state_.JointPositions(world_));
+  const Eigen::Isometry3d arm_pose = arm.CameraPose(world_);
+  EXPECT_NEAR((arm_pose.translation() - expected.translation()).norm(),
+              report.camera_offset_position, 1e-12);
+  EXPECT_LT(report.camera_offset_position + report.camera_offset_rotation, 1e-6);
   // After something recomputes the cameras (e.g. a light edit's mj_camlight), PrepareRender
   // restores it.
   mj_camlight(world_.model(), state_.data());
