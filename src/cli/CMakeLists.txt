@@ -1,6 +1,7 @@
 pvsim_stage(cli DEPS pvsim_episode CLI11::CLI11)
 add_executable(pvsim main.cc)
 target_link_libraries(pvsim PRIVATE pvsim_cli)
-target_compile_definitions(pvsim_cli PRIVATE PVSIM_DATA_DIR="${PROJECT_SOURCE_DIR}" PVSIM_VERSION="${PROJECT_VERSION}")
+# The data directory (scenes, models, textures) is the source tree: pvsim runs from its build.
+target_compile_definitions(pvsim PRIVATE PVSIM_DATA_DIR="${PROJECT_SOURCE_DIR}" PVSIM_VERSION="${PROJECT_VERSION}")
 set_target_properties(pvsim PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR})
 pvsim_warnings(pvsim)

@@ -13,6 +13,9 @@ struct CommandContext {
   int exit_code = 0;     // set by a command: 0 passed, 1 ran but failed its pass criteria
 };
 
+/// `pvsim run [SPEC] [--set key=value]... [--out DIR] [--video] [--quiet]`.
+void AddRunCommand(CLI::App& app, CommandContext& context);
+
 /// `pvsim render ...`.
 void AddRenderCommand(CLI::App& app, CommandContext& context);
 

@@ -13,6 +13,7 @@ int main(int argc, char** argv) {
   app.set_version_flag("--version", PVSIM_VERSION);
   pvsim::cli::CommandContext context;
   context.data_dir = PVSIM_DATA_DIR;
+  pvsim::cli::AddRunCommand(app, context);
   pvsim::cli::AddRenderCommand(app, context);
   pvsim::cli::AddInfoCommand(app, context);
   pvsim::cli::AddImportUrdfCommand(app, context);

@@ -230,7 +230,7 @@ struct CameraSpec {
 
 /// The planar textured target and the desired depth Z*.
 struct TargetSpec {
-  std::string texture = "textures/hubble.png";  // absolute once loaded
+  std::string texture = "textures/chelsea.png";  // absolute once loaded
   double depth = 0.8;                           // m, Z*
 };
 
@@ -259,8 +259,9 @@ struct FeatureSpec {
 /// The control law and its gains (SPEC §4).
 struct ControlSpec {
   ControlLawKind law = ControlLawKind::kLm;
-  GainSchedule gains = GainSchedule::kFixed;
-  double lambda = 10.0;                 // 1/s, used by `fixed` gains
+  // ViSP's schedule by default: it converges on every small case in camera and dynamic mode.
+  GainSchedule gains = GainSchedule::kVisp;
+  double lambda = 30.0;                 // 1/s, used by `fixed` and `visp` gains
   double mu = 0.01;                     // LM damping, used by `fixed` gains with law lm
   double period = 0.04;                 // s between control updates (and renders)
   double max_linear_speed = 0.25;       // m/s, ‖v‖ saturation

@@ -62,7 +62,7 @@ std::string LoadError(const std::string& path, const std::vector<std::string>& s
 EpisodeSpec ResolvedDefaults() {
   EpisodeSpec spec;
   spec.scene = kDataDir + "/scenes/ur10e_target.xml";
-  spec.target.texture = kDataDir + "/textures/hubble.png";
+  spec.target.texture = kDataDir + "/textures/chelsea.png";
   return spec;
 }
 
@@ -70,7 +70,7 @@ TEST(LoadSpecTest, DefaultIsTheSmallThesisCase) {
   const EpisodeSpec spec = LoadSpec("", {}, kDataDir);
   EXPECT_EQ(spec.seed, 1);
   EXPECT_EQ(spec.scene, kDataDir + "/scenes/ur10e_target.xml");
-  EXPECT_EQ(spec.target.texture, kDataDir + "/textures/hubble.png");
+  EXPECT_EQ(spec.target.texture, kDataDir + "/textures/chelsea.png");
   EXPECT_EQ(spec.camera.name, "wrist_camera");
   EXPECT_EQ(spec.camera.width, 320);
   EXPECT_EQ(spec.camera.height, 240);
@@ -227,7 +227,7 @@ TEST(LoadSpecTest, ResolvedSpecListsEveryKeyWithItsSource) {
   std::vector<internal::FlatEntry> entries;
   internal::Flatten(YAML::Load(text), "", internal::ReadContext{"resolved", "", {}}, entries);
   EXPECT_EQ(entries.size(), internal::KeyTable().size());
-  EXPECT_THAT(text, HasSubstr("\ncontrol:\n  law: gn\n  gains: visp\n  lambda: 5\n"));
+  EXPECT_THAT(text, HasSubstr("\ncontrol:\n  law: gn\n  gains: thesis\n  lambda: 5\n"));
 }
 
 TEST(LoadSpecTest, EqualityComparesEveryKeyButNotTheSource) {
@@ -299,7 +299,7 @@ TEST(DescribeKeysTest, ListsEveryKeyWithTypeAndDefault) {
   for (const internal::KeyRow& row : internal::KeyTable()) {
     EXPECT_THAT(text, HasSubstr("\n" + row.name + " ")) << row.name;
   }
-  EXPECT_THAT(text, ::testing::ContainsRegex("\ncontrol\\.lambda +number > 0 +10 +gain lambda"));
+  EXPECT_THAT(text, ::testing::ContainsRegex("\ncontrol\\.lambda +number > 0 +30 +gain lambda"));
   EXPECT_THAT(text, ::testing::ContainsRegex("\nfeatures\\.type +one of pvs\\|lwt +lwt "));
   EXPECT_THAT(text, ::testing::ContainsRegex("\ncamera\\.fovy_deg .* 15\\.7066266039564"));
 }

@@ -27,8 +27,8 @@ features:
   normalize: true
 control:
   law: gn
-  gains: visp
-  lambda: 30
+  gains: thesis
+  lambda: 12
   mu: 0.001
   period: 0.02
   max_linear_speed: 0.1

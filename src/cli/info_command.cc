@@ -1,0 +1,73 @@
+// `pvsim info SPEC`: the model, the joint limits, the intrinsics and whether the spec's poses are reachable.
+#include <cstdio>
+#include <memory>
+
+#include "cli/commands.h"
+#include "episode/scenario.h"
+#include "episode/spec_loader.h"
+
+namespace pvsim::cli {
+namespace {
+
+struct InfoArguments {
+  std::string spec_path;
+  std::vector<std::string> sets;
+};
+
+void PrintReachability(const char* label, const world::IkResult& result) {
+  if (result.converged && result.collision_free) {
+    std::printf("  %-8s reachable: residual %.2g mm, %.2g deg after %d IK iterations\n", label,
+                result.position_error * 1e3, result.rotation_error * 180.0 / M_PI, result.iterations);
+  } else {
+    std::printf("  %-8s NOT reachable: %s\n", label, result.problem.c_str());
+  }
+}
+
+int RunInfo(const InfoArguments& arguments, const CommandContext& context) {
+  const episode::EpisodeSpec spec = episode::LoadSpec(arguments.spec_path, arguments.sets, context.data_dir);
+  const world::World world(episode::MakeWorldOptions(spec));
+  const mjModel* m = world.model();
+  std::printf("scene    %s\n", spec.scene.c_str());
+  std::printf("model    %d bodies, %d joints, %d actuators, %d geoms, %d lights, %d cameras; timestep %g s\n",
+              m->nbody, m->njnt, m->nu, m->ngeom, m->nlight, m->ncam, m->opt.timestep);
+  std::printf("joints   %-22s %9s %9s %10s %9s\n", "name", "min deg", "max deg", "max deg/s", "max N·m");
+  for (int i = 0; i < world::kArmDof; ++i) {
+    const int joint = world.joint_ids()[i];
+    const int actuator = world.actuator_ids()[i];
+    const double effort = actuator >= 0 ? m->actuator_forcerange[2 * actuator + 1] : 0.0;
+    std::printf("         %-22s %9.1f %9.1f %10.1f %9.1f\n", mj_id2name(m, mjOBJ_JOINT, joint),
+                world.lower_limits()[i] * 180.0 / M_PI, world.upper_limits()[i] * 180.0 / M_PI,
+                world.velocity_limits()[i] * 180.0 / M_PI, effort);
+  }
+  const Intrinsics& k = world.intrinsics();
+  std::printf("camera   %s: %d×%d px, fovy %.4f deg, fx = fy = %.3f px, cx = %.1f, cy = %.1f\n",
+              spec.camera.name.c_str(), k.width, k.height, m->cam_fovy[world.camera_id()], k.fx, k.cx, k.cy);
+  std::printf("lights  ");
+  for (const std::string& name : world.LightNames()) std::printf(" %s", name.c_str());
+  std::printf("\n");
+
+  world::WorldState state(world);
+  const Eigen::Isometry3d w_T_target = state.TargetPose(world);
+  const Eigen::Isometry3d w_T_desired = world::DesiredCameraPose(w_T_target, spec.target.depth);
+  const Eigen::Isometry3d w_T_start =
+      world::StartCameraPose(w_T_target, spec.target.depth, episode::MakeStartOffset(spec.start));
+  std::printf("poses    (target depth Z* = %.3f m)\n", spec.target.depth);
+  const world::IkResult desired = world::SolveCameraPose(world, state, w_T_desired, world.home());
+  PrintReachability("desired", desired);
+  const world::IkResult start = world::SolveCameraPose(world, state, w_T_start, desired.q);
+  PrintReachability("start", start);
+  const bool reachable = desired.converged && desired.collision_free && start.converged && start.collision_free;
+  return reachable ? 0 : 1;
+}
+
+}  // namespace
+
+void AddInfoCommand(CLI::App& app, CommandContext& context) {
+  auto arguments = std::make_shared<InfoArguments>();
+  CLI::App* command = app.add_subcommand("info", "Model summary, joint limits, intrinsics and pose reachability");
+  command->add_option("spec", arguments->spec_path, "Episode spec (YAML); default: the embedded one");
+  command->add_option("--set", arguments->sets, "Override a spec key: key=value (YAML value)");
+  command->callback([arguments, &context] { context.exit_code = RunInfo(*arguments, context); });
+}
+
+}  // namespace pvsim::cli

@@ -1,0 +1,71 @@
+// `pvsim render SPEC --pose desired|start --out IMG.png [--depth DEPTH.exr]`: one wrist-camera image.
+#include <opencv2/core.hpp>
+#include <opencv2/imgcodecs.hpp>
+
+#include <cstdio>
+#include <cstdlib>
+#include <memory>
+
+#include "cli/commands.h"
+#include "core/errors.h"
+#include "episode/atomic_file.h"
+#include "episode/scenario.h"
+#include "episode/spec_loader.h"
+#include "render/renderer.h"
+
+namespace pvsim::cli {
+namespace {
+
+struct RenderArguments {
+  std::string spec_path;
+  std::vector<std::string> sets;
+  std::string pose = "desired";
+  std::string out;
+  std::string depth_out;
+};
+
+int RunRender(const RenderArguments& arguments, const CommandContext& context) {
+  const episode::EpisodeSpec spec =
+      episode::LoadSpec(arguments.spec_path, arguments.sets, context.data_dir);
+  const world::World world(episode::MakeWorldOptions(spec));
+  world::WorldState state(world);
+  const episode::Scenario scenario = episode::SolveScenario(spec, world, state);
+  state.SetJointPositions(world, arguments.pose == "start" ? scenario.start.q : scenario.desired.q);
+
+  render::Renderer renderer(world.model());
+  render::RenderedImages images(world.intrinsics().width, world.intrinsics().height);
+  render::RenderRequest request;
+  request.depth = !arguments.depth_out.empty();
+  renderer.Render(world.model(), state.data(), world.camera_id(), request, images);
+
+  cv::Mat gray(images.height, images.width, CV_64F, images.gray.data());
+  cv::Mat gray8;
+  gray.convertTo(gray8, CV_8U);  // rounds to nearest
+  episode::WriteImageAtomically(arguments.out, gray8, "--out");
+  std::printf("wrote %s (%s pose, %d×%d)\n", arguments.out.c_str(), arguments.pose.c_str(),
+              images.width, images.height);
+  if (!arguments.depth_out.empty()) {
+    cv::Mat depth64(images.height, images.width, CV_64F, images.depth.data());
+    cv::Mat depth32;
+    depth64.convertTo(depth32, CV_32F);
+    episode::WriteImageAtomically(arguments.depth_out, depth32, "--depth");
+    std::printf("wrote %s (metric depth, m)\n", arguments.depth_out.c_str());
+  }
+  return 0;
+}
+
+}  // namespace
+
+void AddRenderCommand(CLI::App& app, CommandContext& context) {
+  auto arguments = std::make_shared<RenderArguments>();
+  CLI::App* command = app.add_subcommand("render", "Render the wrist camera at the desired or start pose");
+  command->add_option("spec", arguments->spec_path, "Episode spec (YAML)")->required();
+  command->add_option("--pose", arguments->pose, "desired or start")
+      ->check(CLI::IsMember({"desired", "start"}));
+  command->add_option("--out", arguments->out, "Gray image to write (PNG)")->required();
+  command->add_option("--depth", arguments->depth_out, "Metric depth to write (EXR, float, m)");
+  command->add_option("--set", arguments->sets, "Override a spec key: key=value (YAML value)");
+  command->callback([arguments, &context] { context.exit_code = RunRender(*arguments, context); });
+}
+
+}  // namespace pvsim::cli

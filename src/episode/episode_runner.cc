@@ -1,0 +1,378 @@
+// The closed loop of one episode and its stop rules; the only per-iteration work is computing.
+#include "episode/episode_runner.h"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <vector>
+
+#include "core/errors.h"
+#include "vision/feature_factory.h"
+
+namespace pvsim::episode {
+namespace {
+
+using Clock = std::chrono::steady_clock;
+
+double Milliseconds(Clock::time_point from, Clock::time_point to) {
+  return std::chrono::duration<double, std::milli>(to - from).count();
+}
+
+constexpr double kRadToDeg = 180.0 / M_PI;
+
+std::vector<std::string> LogColumns() {
+  std::vector<std::string> columns = {"iteration", "time_s", "error_norm", "error_rms", "cost",
+                                      "lambda",    "mu",     "v_x",        "v_y",       "v_z",
+                                      "w_x",       "w_y",    "w_z"};
+  for (const char* prefix : {"q_", "qdot_cmd_", "qdot_"}) {
+    for (int i = 1; i <= world::kArmDof; ++i) columns.push_back(prefix + std::to_string(i));
+  }
+  for (const char* name : {"t_x_mm", "t_y_mm", "t_z_mm", "t_norm_mm", "r_x_deg", "r_y_deg",
+                           "r_z_deg", "r_norm_deg", "coverage", "manipulability",
+                           "velocity_scale", "following_error"}) {
+    columns.push_back(name);
+  }
+  return columns;
+}
+
+// Column offsets of LogColumns(), in order.
+enum LogColumn : int {
+  kIteration,
+  kTime,
+  kErrorNorm,
+  kErrorRms,
+  kCost,
+  kLambda,
+  kMu,
+  kTwist,
+  kJoints = kTwist + 6,
+  kCommandedJointVelocities = kJoints + world::kArmDof,
+  kJointVelocities = kCommandedJointVelocities + world::kArmDof,
+  kTranslation = kJointVelocities + world::kArmDof,
+  kTranslationNorm = kTranslation + 3,
+  kRotation,
+  kRotationNorm = kRotation + 3,
+  kCoverage,
+  kManipulability,
+  kVelocityScale,
+  kFollowingError,
+  kColumnCount
+};
+
+double Median(std::vector<double>& values, int count) {
+  if (count <= 0) return 0.0;
+  const auto middle = values.begin() + count / 2;
+  std::nth_element(values.begin(), middle, values.begin() + count);
+  return *middle;
+}
+
+bool PassesCriteria(const PoseErrorReport& error, const PassSpec& pass) {
+  return (error.translation_mm.array().abs() <= pass.translation_mm).all() &&
+         (error.rotation_deg.array().abs() <= pass.rotation_deg).all();
+}
+
+}  // namespace
+
+PoseErrorReport MakePoseErrorReport(const Eigen::Isometry3d& w_T_desired,
+                                    const Eigen::Isometry3d& w_T_current) {
+  const Eigen::Isometry3d c_star_T_c = world::PoseError(w_T_desired, w_T_current);
+  PoseErrorReport report;
+  report.translation_mm = c_star_T_c.translation() * 1e3;
+  report.rotation_deg = ThetaUFromRotation(c_star_T_c.linear()) * kRadToDeg;
+  report.translation_norm_mm = report.translation_mm.norm();
+  report.rotation_norm_deg = report.rotation_deg.norm();
+  return report;
+}
+
+vision::FeatureSpec MakeVisionFeatureSpec(const EpisodeSpec& spec) {
+  const FeatureSpec& features = spec.features;
+  vision::FeatureSpec vision_spec;
+  vision_spec.type = ToString(features.type);
+  vision_spec.border = features.border;
+  vision_spec.gradient =
+      features.gradient == GradientFilter::kVisp7 ? "visp" : ToString(features.gradient);
+  vision_spec.depth = ToString(features.depth);
+  vision_spec.interaction = ToString(features.interaction);
+  vision_spec.desired_depth = spec.target.depth;
+  vision_spec.levels = features.levels;
+  vision_spec.filter = ToString(features.filter);
+  for (std::size_t i = 0; i < features.subbands.size(); ++i) {
+    vision_spec.subbands.push_back(
+        {features.subbands[i].name(), i < features.weights.size() ? features.weights[i] : 1.0});
+  }
+  vision_spec.normalise = features.normalize;
+  return vision_spec;
+}
+
+control::ControlSpec MakeControlSpec(const EpisodeSpec& spec) {
+  control::ControlSpec control_spec;
+  control_spec.law = ToString(spec.control.law);
+  control_spec.gains = ToString(spec.control.gains);
+  control_spec.lambda = spec.control.lambda;
+  control_spec.mu = spec.control.mu;
+  control_spec.period = spec.control.period;
+  control_spec.max_linear_speed = spec.control.max_linear_speed;
+  control_spec.max_angular_speed = spec.control.max_angular_speed_deg / kRadToDeg;
+  control_spec.spec_file = spec.source.label();
+  return control_spec;
+}
+
+control::MotionOptions MakeMotionOptions(const EpisodeSpec& spec) {
+  control::MotionOptions options;
+  options.mode = ToString(spec.motion.mode);
+  options.servo = ToString(spec.motion.servo);
+  options.gravity_compensation = spec.motion.gravity_compensation;
+  options.mapping.manipulability_threshold = spec.motion.manipulability_threshold;
+  options.mapping.max_damping = spec.motion.dls_damping;
+  options.spec_file = spec.source.label();
+  return options;
+}
+
+Episode::Episode(const EpisodeSpec& spec, const world::World& world, render::Renderer& renderer)
+    : spec_(spec),
+      world_(world),
+      renderer_(renderer),
+      state_(world),
+      model_(mj_copyModel(nullptr, world.model())),
+      scenario_(SolveScenario(spec, world, state_)),
+      feature_(vision::MakeFeature(MakeVisionFeatureSpec(spec), world.intrinsics())),
+      law_(control::MakeControlLaw(MakeControlSpec(spec))),
+      motion_(control::MakeMotion(MakeMotionOptions(spec), world)),
+      desired_(world.intrinsics().width, world.intrinsics().height),
+      current_(world.intrinsics().width, world.intrinsics().height),
+      log_(LogColumns(), spec.stop.max_iterations + 1) {
+  PVSIM_THROW_UNLESS(model_ != nullptr, "mj_copyModel failed");
+  PVSIM_THROW_UNLESS(static_cast<int>(log_.columns().size()) == kColumnCount, log_.columns().size());
+  request_.gray = true;
+  request_.depth = spec.features.depth == DepthSource::kRendered;
+
+  // I* under the scene's nominal lighting (the World's model), at the desired joint angles.
+  state_.SetJointPositions(world_, scenario_.desired.q);
+  renderer_.Render(world_.model(), state_.data(), world_.camera_id(), request_, desired_);
+  vision::Frame desired_frame;
+  desired_frame.gray = &desired_.gray;
+  desired_frame.depth = request_.depth ? &desired_.depth : nullptr;
+  desired_frame.intrinsics = world_.intrinsics();
+  feature_->SetDesired(desired_frame);
+}
+
+Episode::~Episode() = default;
+
+double Episode::TargetCoverage(const Eigen::Isometry3d& w_T_cam) const {
+  // Rays through a coarse pixel grid, intersected with the target plane (target z = its normal).
+  const Eigen::Isometry3d o_T_c = scenario_.w_T_target.inverse() * w_T_cam;
+  const Intrinsics& k = world_.intrinsics();
+  const Eigen::Vector2d& half = world_.target_half_size();
+  constexpr int kColumns = 32;
+  constexpr int kRows = 24;
+  int hits = 0;
+  for (int row = 0; row < kRows; ++row) {
+    for (int column = 0; column < kColumns; ++column) {
+      const double u = (column + 0.5) * k.width / kColumns - 0.5;
+      const double v = (row + 0.5) * k.height / kRows - 0.5;
+      const Eigen::Vector3d ray = o_T_c.linear() * Eigen::Vector3d((u - k.cx) / k.fx, (v - k.cy) / k.fy, 1.0);
+      const Eigen::Vector3d& origin = o_T_c.translation();
+      if (std::abs(ray.z()) < 1e-12) continue;
+      const double distance = -origin.z() / ray.z();
+      if (distance <= 0.0) continue;
+      const Eigen::Vector3d hit = origin + distance * ray;
+      if (std::abs(hit.x()) <= half.x() && std::abs(hit.y()) <= half.y()) ++hits;
+    }
+  }
+  return static_cast<double>(hits) / (kColumns * kRows);
+}
+
+EpisodeResult Episode::Run(EpisodeObserver* observer, const std::atomic<bool>* interrupt) {
+  const Clock::time_point run_start = Clock::now();
+  mjData* data = state_.data();
+  const StopSpec& stop = spec_.stop;
+  const double period = spec_.control.period;
+
+  state_.SetJointPositions(world_, scenario_.start.q);
+  law_->Reset();
+  motion_->Reset(model_.get(), data);
+
+  vision::Frame frame;
+  frame.gray = &current_.gray;
+  frame.depth = request_.depth ? &current_.depth : nullptr;
+  frame.intrinsics = world_.intrinsics();
+
+  const int capacity = stop.max_iterations + 1;
+  std::vector<double> render_ms(capacity), features_ms(capacity), control_ms(capacity),
+      physics_ms(capacity), total_ms(capacity);
+
+  EpisodeResult result;
+  Eigen::Isometry3d previous_pose = motion_->CameraPose(data);
+  int settled_iterations = 0;
+  int blocked_iterations = 0;
+  double best_error = std::numeric_limits<double>::infinity();
+  int iterations_since_best = 0;
+  const int stagnation_limit = 4 * stop.stagnation_window;
+  control::MotionReport report;
+  bool stopped = false;
+
+  for (int k = 0; !stopped; ++k) {
+    const Clock::time_point t0 = Clock::now();
+    const double time = k * period;
+    motion_->PrepareRender(data);
+    renderer_.Render(model_.get(), data, world_.camera_id(), request_, current_);
+    const Clock::time_point t1 = Clock::now();
+    feature_->Update(frame);
+    const Clock::time_point t2 = Clock::now();
+
+    const Eigen::VectorXd& e = feature_->error();
+    const double error_norm = e.norm();
+    const Eigen::Isometry3d w_T_cam = motion_->CameraPose(data);
+    const PoseErrorReport pose_error = MakePoseErrorReport(scenario_.w_T_desired, w_T_cam);
+    const double coverage = TargetCoverage(w_T_cam);
+    if (k == 0) {
+      result.initial_error = pose_error;
+      result.initial_error_norm = error_norm;
+    }
+
+    // Stop rules, on what the servo itself can know: the image error and its own motion.
+    const double step_mm = (w_T_cam.translation() - previous_pose.translation()).norm() * 1e3;
+    const double step_deg =
+        ThetaUFromRotation(previous_pose.linear().transpose() * w_T_cam.linear()).norm() * kRadToDeg;
+    previous_pose = w_T_cam;
+    if (k > 0 && step_mm < stop.min_step_mm && step_deg < stop.min_step_deg) {
+      ++settled_iterations;
+    } else {
+      settled_iterations = 0;
+    }
+    if (error_norm < best_error * 0.995) {
+      best_error = error_norm;
+      iterations_since_best = 0;
+    } else {
+      ++iterations_since_best;
+    }
+    blocked_iterations = report.joint_limit ? blocked_iterations + 1 : 0;
+    const double error_rms = error_norm / std::sqrt(std::max<Eigen::Index>(1, e.size()));
+
+    if (!std::isfinite(error_norm)) {
+      result.outcome = Outcome::kNumericalFailure;
+      result.detail = "the feature error is not finite";
+      stopped = true;
+    } else if (coverage < stop.min_coverage) {
+      result.outcome = Outcome::kTargetLost;
+      result.detail = "the target covers " + std::to_string(coverage) + " of the image";
+      stopped = true;
+    } else if (k > 0 && result.initial_error_norm > 0.0 &&
+               error_norm > stop.divergence_factor * result.initial_error_norm) {
+      result.outcome = Outcome::kDiverged;
+      result.detail = "the error grew past stop.divergence_factor times its start";
+      stopped = true;
+    } else if (stop.error_threshold > 0.0 && error_rms <= stop.error_threshold) {
+      result.outcome = Outcome::kConverged;
+      result.detail = "the RMS error reached stop.error_threshold";
+      stopped = true;
+    } else if (settled_iterations >= stop.stagnation_window) {
+      result.outcome = Outcome::kConverged;
+      result.detail = "the camera settled (steps below stop.min_step_mm and stop.min_step_deg)";
+      stopped = true;
+    } else if (blocked_iterations >= stop.stagnation_window) {
+      result.outcome = Outcome::kJointLimit;
+      result.detail = "a joint stayed blocked at a position limit";
+      stopped = true;
+    } else if (iterations_since_best >= stagnation_limit) {
+      result.outcome = Outcome::kStalled;
+      result.detail = "the error stopped decreasing while the camera kept moving";
+      stopped = true;
+    } else if (interrupt && interrupt->load()) {
+      result.outcome = Outcome::kInterrupted;
+      result.detail = "interrupted";
+      stopped = true;
+    } else if (k >= stop.max_iterations) {
+      result.outcome = Outcome::kMaxIterations;
+      result.detail = "stop.max_iterations reached";
+      stopped = true;
+    }
+
+    Vector6d v_c = Vector6d::Zero();
+    const Clock::time_point t3 = Clock::now();
+    if (!stopped) {
+      v_c = law_->ComputeTwist(feature_->hessian(), feature_->gradient(), error_norm, k);
+      if (!v_c.allFinite()) {
+        result.outcome = Outcome::kNumericalFailure;
+        result.detail = "the control law returned a non-finite twist";
+        v_c.setZero();
+        stopped = true;
+      }
+    }
+    const Clock::time_point t4 = Clock::now();
+    if (!stopped) report = motion_->Advance(model_.get(), data, v_c, period);
+    const Clock::time_point t5 = Clock::now();
+    if (!stopped && !Eigen::Map<const Eigen::VectorXd>(data->qpos, world_.model()->nq).allFinite()) {
+      result.outcome = Outcome::kNumericalFailure;
+      result.detail = "the simulation state is not finite";
+      stopped = true;
+    }
+
+    double* row = log_.AppendRow();
+    row[kIteration] = k;
+    row[kTime] = time;
+    row[kErrorNorm] = error_norm;
+    row[kErrorRms] = error_rms;
+    row[kCost] = 0.5 * error_norm * error_norm;
+    row[kLambda] = law_->last_step().lambda;
+    row[kMu] = law_->last_step().mu;
+    for (int i = 0; i < 6; ++i) row[kTwist + i] = v_c[i];
+    const world::JointVector q = state_.JointPositions(world_);
+    const world::JointVector qdot = state_.JointVelocities(world_);
+    for (int i = 0; i < world::kArmDof; ++i) {
+      row[kJoints + i] = q[i];
+      row[kCommandedJointVelocities + i] = stopped ? 0.0 : report.commanded_qdot[i];
+      row[kJointVelocities + i] = qdot[i];
+    }
+    for (int i = 0; i < 3; ++i) {
+      row[kTranslation + i] = pose_error.translation_mm[i];
+      row[kRotation + i] = pose_error.rotation_deg[i];
+    }
+    row[kTranslationNorm] = pose_error.translation_norm_mm;
+    row[kRotationNorm] = pose_error.rotation_norm_deg;
+    row[kCoverage] = coverage;
+    row[kManipulability] = report.mapping.manipulability;
+    row[kVelocityScale] = report.min_velocity_scale;
+    row[kFollowingError] = report.following_error;
+
+    const Clock::time_point t6 = Clock::now();
+    render_ms[k] = Milliseconds(t0, t1);
+    features_ms[k] = Milliseconds(t1, t2);
+    control_ms[k] = Milliseconds(t3, t4);
+    physics_ms[k] = Milliseconds(t4, t5);
+    total_ms[k] = Milliseconds(t0, t6);
+
+    if (stopped) {
+      result.iterations = k;
+      result.final_error = pose_error;
+      result.final_error_norm = error_norm;
+    }
+    if (observer) {
+      IterationView view;
+      view.iteration = k;
+      view.time = time;
+      view.current = &current_;
+      view.desired = &desired_.gray;
+      view.error_norm = error_norm;
+      view.pose_error = pose_error;
+      view.final = stopped;
+      view.outcome = result.outcome;
+      view.model = model_.get();
+      view.data = data;
+      observer->OnIteration(view);
+    }
+  }
+
+  // Medians over the iterations that ran every stage (the last one only rendered).
+  const int measured = std::max(1, result.iterations);
+  result.timing_ms.render = Median(render_ms, measured);
+  result.timing_ms.features = Median(features_ms, measured);
+  result.timing_ms.control = Median(control_ms, measured);
+  result.timing_ms.physics = Median(physics_ms, measured);
+  result.timing_ms.total = Median(total_ms, measured);
+  result.passed = PassesCriteria(result.final_error, spec_.pass);
+  result.wall_time_s = std::chrono::duration<double>(Clock::now() - run_start).count();
+  return result;
+}
+
+}  // namespace pvsim::episode

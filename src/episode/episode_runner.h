@@ -1,0 +1,117 @@
+// One closed-loop episode: render, features, control law, twist to joints, motion; log, stop rules, result.
+#pragma once
+
+#include <atomic>
+#include <memory>
+#include <string>
+
+#include "control/control_law.h"
+#include "control/motion.h"
+#include "episode/episode_log.h"
+#include "episode/episode_spec.h"
+#include "episode/outcome.h"
+#include "episode/scenario.h"
+#include "render/renderer.h"
+#include "vision/feature.h"
+#include "vision/feature_factory.h"
+#include "world/world.h"
+
+namespace pvsim::episode {
+
+/// The pose error c*Tc in human units (SPEC §2): translation in mm, θu rotation in degrees.
+struct PoseErrorReport {
+  Eigen::Vector3d translation_mm = Eigen::Vector3d::Zero();
+  Eigen::Vector3d rotation_deg = Eigen::Vector3d::Zero();
+  double translation_norm_mm = 0.0;
+  double rotation_norm_deg = 0.0;
+};
+
+/// The pose error of `w_T_current` with respect to `w_T_desired`.
+PoseErrorReport MakePoseErrorReport(const Eigen::Isometry3d& w_T_desired,
+                                    const Eigen::Isometry3d& w_T_current);
+
+/// Per-iteration medians of the loop's stages, ms.
+struct StageTimings {
+  double render = 0.0;
+  double features = 0.0;
+  double control = 0.0;
+  double physics = 0.0;
+  double total = 0.0;
+};
+
+/// What an episode did: its outcome, the pass verdict on the final pose error, and the timing split.
+struct EpisodeResult {
+  Outcome outcome = Outcome::kMaxIterations;
+  bool passed = false;
+  int iterations = 0;  // control updates made (log rows − 1: the last row is the final state)
+  PoseErrorReport initial_error;
+  PoseErrorReport final_error;
+  double initial_error_norm = 0.0;  // ‖e‖ at the start
+  double final_error_norm = 0.0;    // ‖e‖ at the end
+  StageTimings timing_ms;
+  double wall_time_s = 0.0;
+  std::string detail;  // one sentence on why the episode stopped
+};
+
+/// What observers (video, progress) see after each iteration's render and features.
+struct IterationView {
+  int iteration = 0;
+  double time = 0.0;  // s of episode time
+  const render::RenderedImages* current = nullptr;
+  const GrayImage* desired = nullptr;
+  double error_norm = 0.0;
+  PoseErrorReport pose_error;
+  bool final = false;  // the last view; `outcome` is set
+  Outcome outcome = Outcome::kMaxIterations;
+  const mjModel* model = nullptr;  // the episode's model (lights as rendered)
+  mjData* data = nullptr;          // the state as rendered; observers must not change it
+};
+
+/// Receives every iteration, e.g. to write a video or print progress; must not change the episode.
+class EpisodeObserver {
+ public:
+  virtual ~EpisodeObserver() = default;
+  virtual void OnIteration(const IterationView& view) = 0;
+};
+
+/// Everything one episode needs, sized at construction; Run() then allocates nothing per iteration.
+class Episode {
+ public:
+  /// Solves the desired and start poses, renders I* under nominal light, builds the feature, the law and
+  /// the motion. `world` and `renderer` (made from world.model()) must outlive the episode.
+  /// @throws InputError when a pose is unreachable or a spec value does not fit the scene.
+  Episode(const EpisodeSpec& spec, const world::World& world, render::Renderer& renderer);
+  ~Episode();
+
+  /// Runs the loop to its outcome. `interrupt`, when set during the run, ends it as interrupted.
+  EpisodeResult Run(EpisodeObserver* observer = nullptr, const std::atomic<bool>* interrupt = nullptr);
+
+  const EpisodeLog& log() const { return log_; }
+  const GrayImage& desired_image() const { return desired_.gray; }
+  const Scenario& scenario() const { return scenario_; }
+  const vision::Feature& feature() const { return *feature_; }
+
+ private:
+  double TargetCoverage(const Eigen::Isometry3d& w_T_cam) const;
+
+  EpisodeSpec spec_;
+  const world::World& world_;
+  render::Renderer& renderer_;
+  world::WorldState state_;
+  world::UniqueMjModel model_;  // the episode's own copy: light edits go here, never to the World
+  Scenario scenario_;
+  std::unique_ptr<vision::Feature> feature_;
+  std::unique_ptr<control::ControlLaw> law_;
+  std::unique_ptr<control::Motion> motion_;
+  render::RenderedImages desired_;  // I* and its depth, nominal light
+  render::RenderedImages current_;  // I of the current iteration
+  render::RenderRequest request_;
+  EpisodeLog log_;
+};
+
+/// Converts the spec's feature, control and motion blocks into the stages' own option types.
+vision::FeatureSpec MakeVisionFeatureSpec(const EpisodeSpec& spec);
+control::ControlSpec MakeControlSpec(const EpisodeSpec& spec);
+control::MotionOptions MakeMotionOptions(const EpisodeSpec& spec);
+
+}  // namespace pvsim::episode

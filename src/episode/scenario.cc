@@ -1,0 +1,56 @@
+// Building the world options of a spec and solving its desired and start poses by IK.
+#include "episode/scenario.h"
+
+#include <sstream>
+
+#include "core/errors.h"
+
+namespace pvsim::episode {
+
+world::WorldOptions MakeWorldOptions(const EpisodeSpec& spec, int min_offscreen_width,
+                                     int min_offscreen_height) {
+  world::WorldOptions options;
+  options.scene_path = spec.scene;
+  options.camera_name = spec.camera.name;
+  options.width = spec.camera.width;
+  options.height = spec.camera.height;
+  options.fovy_deg = spec.camera.fovy_deg;
+  options.texture_path = spec.target.texture;
+  options.min_offscreen_width = min_offscreen_width;
+  options.min_offscreen_height = min_offscreen_height;
+  options.spec_file = spec.source.label();
+  return options;
+}
+
+world::StartOffset MakeStartOffset(const StartSpec& start) {
+  world::StartOffset offset;
+  offset.translation = start.translation;
+  offset.rotation = start.rotation_deg * (M_PI / 180.0);
+  offset.frame = start.frame == StartFrame::kObject ? world::OffsetFrame::kObject
+                                                    : world::OffsetFrame::kCamera;
+  offset.rotation_convention = start.rotation == RotationConvention::kRxyz
+                                   ? world::RotationConvention::kRxyz
+                                   : world::RotationConvention::kThetaU;
+  return offset;
+}
+
+Scenario SolveScenario(const EpisodeSpec& spec, const world::World& world, world::WorldState& scratch) {
+  Scenario scenario;
+  scenario.w_T_target = scratch.TargetPose(world);
+  scenario.w_T_desired = world::DesiredCameraPose(scenario.w_T_target, spec.target.depth);
+  scenario.w_T_start =
+      world::StartCameraPose(scenario.w_T_target, spec.target.depth, MakeStartOffset(spec.start));
+  scenario.desired = world::SolveCameraPose(world, scratch, scenario.w_T_desired, world.home());
+  if (!scenario.desired.converged || !scenario.desired.collision_free) {
+    throw InputError(spec.source.label(), "target.depth",
+                     "desired pose unreachable: " + scenario.desired.problem);
+  }
+  scenario.start = world::SolveCameraPose(world, scratch, scenario.w_T_start, scenario.desired.q);
+  if (!scenario.start.converged || !scenario.start.collision_free) {
+    throw InputError(spec.source.label(), "start.translation",
+                     "start pose unreachable: " + scenario.start.problem);
+  }
+  return scenario;
+}
+
+}  // namespace pvsim::episode
