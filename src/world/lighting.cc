@@ -92,10 +92,12 @@ void Write3(const std::array<double, 3>& values, T* destination) {
 void ClampField(LightField field, double* values) {
   const int n = LightFieldSize(field);
   for (int k = 0; k < n; ++k) {
-    if (IsColour(field) || field == LightField::kAttenuation || field == LightField::kExponent) {
+    if (IsColour(field) || field == LightField::kAttenuation) {
       values[k] = std::max(values[k], 0.0);
     } else if (field == LightField::kCutoff) {
       values[k] = std::clamp(values[k], 0.0, 180.0);
+    } else if (field == LightField::kExponent) {
+      values[k] = std::clamp(values[k], 0.0, kMaxSpotExponent);
     } else if (IsOnOff(field)) {
       values[k] = values[k] >= 0.5 ? 1.0 : 0.0;
     }
@@ -129,9 +131,12 @@ void CheckValues(const LightChange& change, const std::vector<double>& values,
   if (IsColour(change.field) && negative) {
     throw InputError(spec_file, field, "colours must be >= 0, got " + FormatValues(values));
   }
-  if ((change.field == LightField::kAttenuation || change.field == LightField::kExponent) &&
-      negative) {
-    throw InputError(spec_file, field, field_name + " must be >= 0, got " + FormatValues(values));
+  if (change.field == LightField::kAttenuation && negative) {
+    throw InputError(spec_file, field, "attenuation must be >= 0, got " + FormatValues(values));
+  }
+  if (change.field == LightField::kExponent && (values[0] < 0.0 || values[0] > kMaxSpotExponent)) {
+    throw InputError(spec_file, field,
+                     "exponent must be in [0, 128] (OpenGL's range), got " + FormatValues(values));
   }
   if (change.field == LightField::kCutoff && (values[0] < 0.0 || values[0] > 180.0)) {
     throw InputError(spec_file, field,
@@ -341,7 +346,7 @@ std::vector<std::string> LightValueNames(const mjModel* model) {
 }
 
 void CurrentLightValues(const mjModel* model, const mjData* data, std::vector<double>& values) {
-  const std::size_t count = 20 * static_cast<std::size_t>(model->nlight) + 10 + 3 * model->nmocap;
+  const std::size_t count = 22 * static_cast<std::size_t>(model->nlight) + 10 + 3 * model->nmocap;
   if (values.size() != count) values.resize(count);
   double* out = values.data();
   auto put3 = [&out](const auto* source) {
@@ -575,7 +580,7 @@ void ApplyLightDraws(const std::vector<LightDraw>& draws, LightValues& values) {
     // OpenGL takes a spot cutoff in [0, 90] or exactly 180 (no cone), which stays as authored.
     if (light.cutoff != 180.0)
       light.cutoff = std::clamp(light.cutoff + draw.cutoff_offset_deg, 0.0, 90.0);
-    light.exponent *= draw.exponent_gain;
+    light.exponent = std::min(light.exponent * draw.exponent_gain, kMaxSpotExponent);
   }
 }
 

@@ -91,7 +91,7 @@ struct LightRandomization {
   ValueRange dir_deg{0.0, 0.0};      // deg, tilt of the direction about a random perpendicular axis
   ValueRange attenuation{1.0, 1.0};  // gain on the three coefficients
   ValueRange cutoff_deg{0.0, 0.0};   // deg, offset (the result is kept in [0, 90])
-  ValueRange exponent{1.0, 1.0};     // gain
+  ValueRange exponent{1.0, 1.0};     // gain (the result is kept at most kMaxSpotExponent)
 };
 
 /// What an episode does to the lights; mirrors episode::LightingSpec.
@@ -100,6 +100,10 @@ struct LightingOptions {
   std::vector<LightChange> changes;  // applied on top of the preset, in order
   LightRandomization randomize;
 };
+
+/// OpenGL's largest spot exponent; larger values are an error that leaves the previous exponent in
+/// use.
+inline constexpr double kMaxSpotExponent = 128.0;
 
 /// The editable parameters of one light (or of the headlight, which uses colours and `active`).
 struct LightParameters {
@@ -110,7 +114,7 @@ struct LightParameters {
   std::array<double, 3> dir{};          // unit vector, in the light's body frame
   std::array<double, 3> attenuation{};  // constant, linear, quadratic coefficients
   double cutoff = 0.0;                  // deg, spot half-angle
-  double exponent = 0.0;                // spot exponent
+  double exponent = 0.0;                // spot exponent, in [0, kMaxSpotExponent]
   double active = 1.0;                  // 0 or 1
   double castshadow = 0.0;              // 0 or 1
 
@@ -156,11 +160,11 @@ class LightSchedule {
   /// `key` + "[i]." + the offending field, e.g. "lighting.changes[2].value".
   /// @throws InputError(spec_file, key[i].field, problem) for an unknown light or a field the
   /// target
-  ///   lacks, a wrong number of values, a negative colour, attenuation or exponent, a cutoff
-  ///   outside [0, 180], an on/off value other than 0 or 1, a zero direction, a non-step change of
-  ///   an on/off field, a negative or non-finite start, a ramp that does not end after it starts, a
-  ///   sine with a non-positive period or an end before its start, or a gain on a field that takes
-  ///   none.
+  ///   lacks, a wrong number of values, a negative colour or attenuation, an exponent outside
+  ///   [0, 128], a cutoff outside [0, 180], an on/off value other than 0 or 1, a zero direction, a
+  ///   non-step change of an on/off field, a negative or non-finite start, a ramp that does not end
+  ///   after it starts, a sine with a non-positive period or an end before its start, or a gain on
+  ///   a field that takes none.
   void Append(const mjModel* model, const std::vector<LightChange>& changes,
               const std::string& spec_file, const std::string& key = "lighting.changes");
 
@@ -231,9 +235,9 @@ std::vector<LightChange> PresetChanges(const World& world, LightingPreset preset
 /// The key light's diffuse gain the thesis-variation preset reaches.
 inline constexpr double kThesisVariationKeyGain = 1.3;
 /// The spot's diffuse colour (r = g = b) under the thesis-variation preset.
-inline constexpr double kThesisVariationSpotDiffuse = 0.25;
+inline constexpr double kThesisVariationSpotDiffuse = 0.15;
 /// The spot's exponent under the thesis-variation preset (higher: a narrower bright patch).
-inline constexpr double kThesisVariationSpotExponent = 10.0;
+inline constexpr double kThesisVariationSpotExponent = 100.0;
 /// The spot's height above the target (m) and the half-length of its sweep along the target's x
 /// (m).
 inline constexpr double kThesisVariationSpotHeight = 1.1;

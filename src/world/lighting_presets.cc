@@ -79,7 +79,6 @@ std::vector<LightChange> PresetChanges(const World& world, LightingPreset preset
       changes.push_back(Step("spot", LightField::kDiffuse, {d, d, d}, false));
       changes.push_back(Step("spot", LightField::kActive, {1.0}, false));
       changes.push_back(Step("spot", LightField::kExponent, {kThesisVariationSpotExponent}, false));
-      changes.push_back(Step("spot", LightField::kDir, {0.0, 0.0, -1.0}, false));
       // The spot's centre sweeps the target along its width, at a fixed height above it.
       const double half = kThesisVariationSpotSweep;
       changes.push_back(Ramp("spot", LightField::kPos, 0.0, duration,
@@ -108,11 +107,26 @@ std::vector<LightChange> PresetChanges(const World& world, LightingPreset preset
       Require(world, preset, "key", false, spec_file);
       Require(world, preset, kOccluderName, true, spec_file);
       changes.push_back(Step("key", LightField::kCastShadow, {1.0}, false));
+      // MuJoCo's shadow also removes the shadowing light's ambient term, which no occluder blocks:
+      // the key's ambient moves to the headlight (ambient only), so that only its direct light is
+      // shadowed.
+      const mjModel* m = world.model();
+      const int key = mj_name2id(m, mjOBJ_LIGHT, "key");
+      std::vector<double> ambient(3), black = {0.0, 0.0, 0.0};
+      for (int c = 0; c < 3; ++c) {
+        ambient[c] = m->light_ambient[3 * key + c] +
+                     (m->vis.headlight.active ? m->vis.headlight.ambient[c] : 0.0);
+      }
+      changes.push_back(Step("key", LightField::kAmbient, black, false));
+      changes.push_back(Step(kHeadlightName, LightField::kAmbient, ambient, false));
+      if (!m->vis.headlight.active) {
+        changes.push_back(Step(kHeadlightName, LightField::kDiffuse, black, false));
+        changes.push_back(Step(kHeadlightName, LightField::kSpecular, black, false));
+        changes.push_back(Step(kHeadlightName, LightField::kActive, {1.0}, false));
+      }
       // The occluder flies at a fixed height through the key light's path, offset against the
       // light's tilt so that it stays outside the camera's view while its shadow crosses the
       // target.
-      const mjModel* m = world.model();
-      const int key = mj_name2id(m, mjOBJ_LIGHT, "key");
       const Eigen::Vector3d dir = Eigen::Vector3d(m->light_dir[3 * key], m->light_dir[3 * key + 1],
                                                   m->light_dir[3 * key + 2])
                                       .normalized();
