@@ -16,7 +16,7 @@
 
   <asset>
     <!-- The target's texture: authored flat, replaced by the spec's `target.texture` at load. -->
-    <texture name="target" type="2d" builtin="flat" width="1200" height="860" rgb1="0.5 0.5 0.5"/>
+    <texture name="target" type="2d" builtin="flat" width="480" height="344" rgb1="0.5 0.5 0.5"/>
     <material name="target" texture="target" texrepeat="1 1" specular="0" shininess="0" reflectance="0"/>
     <texture name="floor" type="2d" builtin="checker" width="256" height="256" rgb1="0.35 0.35 0.38"
              rgb2="0.3 0.3 0.33"/>
@@ -29,10 +29,12 @@
 
   <worldbody>
     <!-- Lights: the key light (directional, above), a dimmer fill light, and a spot that the
-         lighting presets move and brighten. Nominal exposure leaves headroom for brighter light. -->
-    <light name="key" directional="true" pos="0.6 0.4 2.0" dir="0 -0.2 -1" diffuse="0.7 0.7 0.7"
-           ambient="0.12 0.12 0.12" specular="0 0 0" castshadow="false"/>
-    <light name="fill" directional="true" pos="1.5 -1 1.5" dir="-0.5 0.5 -1" diffuse="0.12 0.12 0.12"
+         lighting presets move and brighten. MuJoCo's fixed-function lighting clamps the summed light at 1
+         before it multiplies the texture, so the nominal sum on the target (0.10 + 0.52·0.98 + 0.10·0.82
+         ≈ 0.69) leaves headroom for the thesis variation (key ×1.3 plus the spot, ≤ 1). -->
+    <light name="key" directional="true" pos="0.6 0.4 2.0" dir="0 -0.2 -1" diffuse="0.52 0.52 0.52"
+           ambient="0.1 0.1 0.1" specular="0 0 0" castshadow="false"/>
+    <light name="fill" directional="true" pos="1.5 -1 1.5" dir="-0.5 0.5 -1" diffuse="0.1 0.1 0.1"
            specular="0 0 0" castshadow="false"/>
     <light name="spot" pos="0.6 0 0.6" dir="0 0 -1" diffuse="0 0 0" specular="0 0 0" cutoff="25"
            exponent="10" attenuation="1 0 0" castshadow="false"/>
