@@ -220,13 +220,17 @@ std::vector<LightDraw> DrawLightRandomization(int light_count,
 /// and exponent, offsets on pos and cutoff, the tilt on dir.
 void ApplyLightDraws(const std::vector<LightDraw>& draws, LightValues& values);
 
-/// The changes of a preset for `model` (lights "key" and "spot", mocap body "occluder" as needed)
-/// and an episode of `duration` s, relative to the values before them (so they compose with
-/// randomisation). nominal: none. thesis-variation: key diffuse gain ramping 1 → 1.3 over the first
-/// 30 % of the episode, the spot switched on and swept across the target over the whole episode.
-/// dim: key diffuse and ambient at 50 %. flicker: key diffuse gain 1 ± 0.15 at 3 Hz. moving-shadow:
-/// the key light casts shadows and the occluder crosses the light's path so that its shadow sweeps
-/// the target.
+/// The changes of a preset for `world`'s scene (lights "key" and "spot", mocap body "occluder" as
+/// needed) and an episode of `duration` s. Gains and steps act on the values before them, so
+/// presets compose with randomisation, except where a value is set outright (the spot's colour and
+/// path, the occluder's path). nominal: none. thesis-variation: key diffuse gain ramping 1 → 1.3
+/// over the first 30 % of the episode; the spot lit (diffuse 0.15, exponent 100) and swept at 1.1 m
+/// above the target along its x from −0.15 m to +0.15 m over the whole episode (calibrated: at
+/// most 1.0 of light, so no clipping). dim: key diffuse and ambient at 50 %. flicker: key diffuse
+/// gain 1 ± 0.15 at 3 Hz. moving-shadow: the key light casts shadows (its ambient moves to the
+/// headlight, which MuJoCo does not shadow) and the occluder flies 0.5 m above the target through
+/// the key's light, out of the camera's view, so that its shadow crosses the target along x over
+/// the whole episode.
 /// @throws InputError(spec_file, "lighting.preset", problem) when the scene lacks what the preset
 /// needs.
 std::vector<LightChange> PresetChanges(const World& world, LightingPreset preset, double duration,

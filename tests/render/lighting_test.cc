@@ -1007,5 +1007,45 @@ TEST(LightingPresetTest, MovingShadowCrossesTheTargetWithTheOccluderOutOfView) {
   EXPECT_GE(crossings, 20);  // the shadow crosses the image during most of the episode
 }
 
+TEST(LightingPresetTest, OccluderStaysOutOfViewAndReachFromTheStartPoses) {
+  const World& world = Textured().world;
+  const mjModel* m = world.model();
+  WorldState state(world);
+  const int occluder_body = mj_name2id(m, mjOBJ_BODY, kOccluderName);
+  const int occluder_geom = m->body_geomadr[occluder_body];
+  const Eigen::Vector3d half(m->geom_size + 3 * occluder_geom);
+  EpisodeLighting lighting(world, Preset(LightingPreset::kMovingShadow), kDuration, 1, kSpec);
+  for (const testing::NamedCase& start : testing::ThesisCases()) {
+    const IkResult ik = SolveCameraPose(
+        world, state, StartCameraPose(state.TargetPose(world), testing::kThesisDepth, start.offset),
+        world.home());
+    ASSERT_TRUE(ik.converged) << start.name << ": " << ik.problem;
+    const Eigen::Isometry3d c_T_w = state.CameraPose(world).inverse();
+    const Intrinsics& k = world.intrinsics();
+    double closest = 1e9;
+    for (double t = 0.0; t <= kDuration; t += kDuration / 40) {
+      lighting.Update(t, state.data());
+      const Eigen::Vector3d centre(state.data()->mocap_pos);
+      for (int corner = 0; corner < 8; ++corner) {
+        const Eigen::Vector3d p_c =
+            c_T_w * (centre + Eigen::Vector3d((corner & 1 ? 1 : -1) * half.x(),
+                                              (corner & 2 ? 1 : -1) * half.y(),
+                                              (corner & 4 ? 1 : -1) * half.z()));
+        const double u = k.fx * p_c.x() / p_c.z() + k.cx, v = k.fy * p_c.y() / p_c.z() + k.cy;
+        EXPECT_FALSE(p_c.z() > 0 && u > -0.5 && u < 319.5 && v > -0.5 && v < 239.5)
+            << start.name << ": occluder corner in view at t = " << t;
+      }
+      for (int g = 0; g < m->ngeom; ++g) {
+        const int body = m->geom_bodyid[g];
+        if (body == occluder_body || m->body_rootid[body] == 0) continue;
+        closest =
+            std::min(closest, (Eigen::Vector3d(state.data()->geom_xpos + 3 * g) - centre).norm() -
+                                  m->geom_rbound[g] - m->geom_rbound[occluder_geom]);
+      }
+    }
+    EXPECT_GT(closest, 0.1) << start.name << ": bounding spheres of the arm and the occluder";
+  }
+}
+
 }  // namespace
 }  // namespace pvsim::world
