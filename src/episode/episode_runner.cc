@@ -207,6 +207,8 @@ EpisodeResult Episode::Run(EpisodeObserver* observer, const std::atomic<bool>* i
   int blocked_iterations = 0;
   double best_error = std::numeric_limits<double>::infinity();
   int iterations_since_best = 0;
+  double largest_step_since_best_mm = 0.0;  // how much the camera moved while the error did not improve
+  double largest_step_since_best_deg = 0.0;
   const int stagnation_limit = 4 * stop.stagnation_window;
   control::MotionReport report;
   bool stopped = false;
@@ -243,9 +245,16 @@ EpisodeResult Episode::Run(EpisodeObserver* observer, const std::atomic<bool>* i
     if (error_norm < best_error * 0.995) {
       best_error = error_norm;
       iterations_since_best = 0;
+      largest_step_since_best_mm = 0.0;
+      largest_step_since_best_deg = 0.0;
     } else {
       ++iterations_since_best;
+      largest_step_since_best_mm = std::max(largest_step_since_best_mm, step_mm);
+      largest_step_since_best_deg = std::max(largest_step_since_best_deg, step_deg);
     }
+    // At the image-noise floor the camera jitters by a few steps' minimum while the error stays put.
+    const bool at_noise_floor = largest_step_since_best_mm < 10.0 * stop.min_step_mm &&
+                                largest_step_since_best_deg < 10.0 * stop.min_step_deg;
     blocked_iterations = report.joint_limit ? blocked_iterations + 1 : 0;
     const double error_rms = error_norm / std::sqrt(std::max<Eigen::Index>(1, e.size()));
 
@@ -273,6 +282,10 @@ EpisodeResult Episode::Run(EpisodeObserver* observer, const std::atomic<bool>* i
     } else if (blocked_iterations >= stop.stagnation_window) {
       result.outcome = Outcome::kJointLimit;
       result.detail = "a joint stayed blocked at a position limit";
+      stopped = true;
+    } else if (iterations_since_best >= stagnation_limit && at_noise_floor) {
+      result.outcome = Outcome::kConverged;
+      result.detail = "the error reached its noise floor (camera steps below 10× the step minima)";
       stopped = true;
     } else if (iterations_since_best >= stagnation_limit) {
       result.outcome = Outcome::kStalled;

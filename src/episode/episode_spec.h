@@ -289,8 +289,9 @@ struct LightingSpec {
 struct StopSpec {
   int max_iterations = 400;
   double error_threshold = 0.0;     // gray levels, RMS of e; converged at or below (0 = never)
-  double min_step_mm = 0.001;       // mm per iteration; with min_step_deg: stalled/converged
-  double min_step_deg = 0.001;      // deg per iteration
+  double min_step_mm = 0.005;       // mm per iteration; camera steps below both minima: settled
+                                    // (10× them while the error stays put: its noise floor)
+  double min_step_deg = 0.0005;     // deg per iteration
   int stagnation_window = 10;       // iterations the step must stay below the minima
   double divergence_factor = 10.0;  // diverged when ‖e‖ exceeds this multiple of its start value
   double min_coverage = 0.5;        // target_lost below this fraction of the image on the target

@@ -60,7 +60,7 @@ lighting:
 stop:
   max_iterations: 250
   error_threshold: 0.5
-  min_step_mm: 0.01
+  min_step_mm: 0.02
   min_step_deg: 0.002
   stagnation_window: 20
   divergence_factor: 4

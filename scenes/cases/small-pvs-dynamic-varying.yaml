@@ -1,0 +1,23 @@
+# SPEC §7 case small: classical PVS (raw luminance), the UR10e with joint dynamics, the thesis's lighting variation (key light ×1.3, a moving spot).
+# The thesis camera (320×240, fx = fy = 870 px), Z* = 0.8 m, start offset in the object frame (rxyz).
+scene: scenes/ur10e_target.xml
+target:
+  texture: textures/chelsea.png
+  depth: 0.8
+start:
+  translation: [0.01, 0.01, 0.02]
+  rotation_deg: [5, 5, 5]
+  frame: object
+  rotation: rxyz
+features:
+  type: pvs
+control:
+  # ViSP's schedule at half its gain: λ·T = 0.6 per update keeps the arm's servos out of torque limits.
+  gains: visp
+  lambda: 15
+motion:
+  mode: dynamic
+lighting:
+  preset: thesis-variation
+stop:
+  max_iterations: 300

@@ -1,0 +1,21 @@
+# SPEC §7 case thesis-1: classical PVS (raw luminance), a free-flying camera (the thesis and ViSP set-up), nominal lighting.
+# The thesis camera (320×240, fx = fy = 870 px), Z* = 0.8 m, start offset in the object frame (rxyz).
+scene: scenes/ur10e_target.xml
+target:
+  texture: textures/chelsea.png
+  depth: 0.8
+start:
+  translation: [0.03, 0.03, 0.10]
+  rotation_deg: [-30, -25, 20]
+  frame: object
+  rotation: rxyz
+features:
+  type: pvs
+control:
+  gains: visp
+motion:
+  mode: camera
+lighting:
+  preset: nominal
+stop:
+  max_iterations: 800

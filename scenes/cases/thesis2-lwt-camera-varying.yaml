@@ -1,0 +1,21 @@
+# SPEC §7 case thesis-2: LWT-PVS (cdf53, J = 2, all subbands), a free-flying camera (the thesis and ViSP set-up), the thesis's lighting variation (key light ×1.3, a moving spot).
+# The thesis camera (320×240, fx = fy = 870 px), Z* = 0.8 m, start offset in the object frame (rxyz).
+scene: scenes/ur10e_target.xml
+target:
+  texture: textures/chelsea.png
+  depth: 0.8
+start:
+  translation: [0.05, -0.05, 0.30]
+  rotation_deg: [-40, 35, 30]
+  frame: object
+  rotation: rxyz
+features:
+  type: lwt
+control:
+  gains: visp
+motion:
+  mode: camera
+lighting:
+  preset: thesis-variation
+stop:
+  max_iterations: 800

@@ -1,0 +1,23 @@
+# SPEC §7 case thesis-2: LWT-PVS (cdf53, J = 2, all subbands), the UR10e with joint dynamics, nominal lighting.
+# The thesis camera (320×240, fx = fy = 870 px), Z* = 0.8 m, start offset in the object frame (rxyz).
+scene: scenes/ur10e_target.xml
+target:
+  texture: textures/chelsea.png
+  depth: 0.8
+start:
+  translation: [0.05, -0.05, 0.30]
+  rotation_deg: [-40, 35, 30]
+  frame: object
+  rotation: rxyz
+features:
+  type: lwt
+control:
+  # ViSP's schedule at half its gain: λ·T = 0.6 per update keeps the arm's servos out of torque limits.
+  gains: visp
+  lambda: 15
+motion:
+  mode: dynamic
+lighting:
+  preset: nominal
+stop:
+  max_iterations: 800

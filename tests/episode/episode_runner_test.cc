@@ -1,0 +1,106 @@
+// Closed-loop episodes on the real scene: the small cases pass their criteria in camera and dynamic mode,
+// forced failures end with the right outcome, and equal specs give byte-identical logs.
+#include "episode/episode_runner.h"
+
+#include <gtest/gtest.h>
+
+#include "core/errors.h"
+#include "episode/scenario.h"
+#include "episode/spec_loader.h"
+#include "support/scene.h"
+
+namespace pvsim::episode {
+namespace {
+
+struct RunOutput {
+  EpisodeResult result;
+  std::string log_csv;
+};
+
+RunOutput RunSpec(const std::string& spec_path, const std::vector<std::string>& sets = {}) {
+  const EpisodeSpec spec = LoadSpec(spec_path.empty() ? "" : testing::SourcePath(spec_path), sets,
+                                    PVSIM_SOURCE_DIR);
+  const world::World world(MakeWorldOptions(spec));
+  render::Renderer renderer(world.model());
+  Episode episode(spec, world, renderer);
+  RunOutput output;
+  output.result = episode.Run();
+  output.log_csv = episode.log().ToCsv();
+  return output;
+}
+
+void ExpectPassedWithin(const EpisodeResult& result, double translation_mm, double rotation_deg) {
+  EXPECT_TRUE(result.passed) << ToString(result.outcome) << ": " << result.detail;
+  EXPECT_EQ(result.outcome, Outcome::kConverged) << result.detail;
+  for (int i = 0; i < 3; ++i) {
+    EXPECT_LE(std::abs(result.final_error.translation_mm[i]), translation_mm) << "axis " << i;
+    EXPECT_LE(std::abs(result.final_error.rotation_deg[i]), rotation_deg) << "axis " << i;
+  }
+  // The start really was away from the goal: about 100 mm and 9 degrees.
+  EXPECT_GT(result.initial_error.translation_norm_mm, 50.0);
+  EXPECT_GT(result.initial_error.rotation_norm_deg, 5.0);
+}
+
+TEST(EpisodeRunnerTest, SmallPvsCameraWithVispGainsConverges) {
+  ExpectPassedWithin(RunSpec("scenes/cases/small-pvs-camera.yaml").result, 0.1, 0.01);
+}
+
+TEST(EpisodeRunnerTest, SmallLwtCameraConverges) {
+  ExpectPassedWithin(RunSpec("scenes/cases/small-lwt-camera.yaml").result, 0.1, 0.01);
+}
+
+TEST(EpisodeRunnerTest, SmallPvsDynamicConverges) {
+  ExpectPassedWithin(RunSpec("scenes/cases/small-pvs-dynamic.yaml").result, 0.5, 0.05);
+}
+
+TEST(EpisodeRunnerTest, SmallLwtDynamicConverges) {
+  ExpectPassedWithin(RunSpec("scenes/cases/small-lwt-dynamic.yaml").result, 0.5, 0.05);
+}
+
+TEST(EpisodeRunnerTest, TooFewIterationsFailsAsMaxIterations) {
+  const EpisodeResult result =
+      RunSpec("scenes/cases/small-lwt-dynamic.yaml", {"stop.max_iterations=5"}).result;
+  EXPECT_FALSE(result.passed);
+  EXPECT_EQ(result.outcome, Outcome::kMaxIterations);
+  EXPECT_EQ(result.iterations, 5);
+}
+
+TEST(EpisodeRunnerTest, StartLookingPastTheTargetIsTargetLost) {
+  // The camera starts 0.35 m to the side of the desired pose: most of its view misses the target.
+  const EpisodeResult result = RunSpec("", {"start.frame=camera", "start.translation=[0.35, 0, 0]",
+                                            "start.rotation_deg=[0, 0, 0]", "motion.mode=kinematic"})
+                                   .result;
+  EXPECT_FALSE(result.passed);
+  EXPECT_EQ(result.outcome, Outcome::kTargetLost);
+  EXPECT_EQ(result.iterations, 0);
+}
+
+TEST(EpisodeRunnerTest, UnreachableStartIsAnInputError) {
+  try {
+    RunSpec("", {"start.frame=camera", "start.translation=[0, 0, -1.5]"});
+    FAIL() << "no error";
+  } catch (const InputError& error) {
+    EXPECT_EQ(error.field(), "start.translation");
+    EXPECT_NE(std::string(error.what()).find("start pose unreachable"), std::string::npos) << error.what();
+  }
+}
+
+TEST(EpisodeRunnerTest, SameSpecAndSeedGiveByteIdenticalLogs) {
+  const std::vector<std::string> sets = {"stop.max_iterations=25"};
+  const RunOutput first = RunSpec("scenes/cases/small-lwt-dynamic.yaml", sets);
+  const RunOutput second = RunSpec("scenes/cases/small-lwt-dynamic.yaml", sets);
+  EXPECT_EQ(first.log_csv, second.log_csv);
+  EXPECT_GT(std::count(first.log_csv.begin(), first.log_csv.end(), '\n'), 25);
+}
+
+TEST(EpisodeRunnerTest, LogRowsHoldTheTwistJointsAndPoseError) {
+  const RunOutput output = RunSpec("scenes/cases/small-pvs-dynamic.yaml", {"stop.max_iterations=3"});
+  const std::string header = output.log_csv.substr(0, output.log_csv.find('\n'));
+  for (const char* column : {"time_s", "error_norm", "cost", "v_x", "w_z", "q_1", "qdot_cmd_6", "qdot_6",
+                             "t_x_mm", "r_z_deg", "coverage"}) {
+    EXPECT_NE(header.find(column), std::string::npos) << column;
+  }
+}
+
+}  // namespace
+}  // namespace pvsim::episode
