@@ -20,7 +20,7 @@ double Milliseconds(Clock::time_point from, Clock::time_point to) {
 
 constexpr double kRadToDeg = 180.0 / M_PI;
 
-std::vector<std::string> LogColumns() {
+std::vector<std::string> LogColumns(const mjModel* model) {
   std::vector<std::string> columns = {"iteration", "time_s", "error_norm", "error_rms", "cost",
                                       "lambda",    "mu",     "v_x",        "v_y",       "v_z",
                                       "w_x",       "w_y",    "w_z"};
@@ -32,6 +32,7 @@ std::vector<std::string> LogColumns() {
                            "velocity_scale", "following_error"}) {
     columns.push_back(name);
   }
+  for (const std::string& name : world::LightValueNames(model)) columns.push_back("light." + name);
   return columns;
 }
 
@@ -56,8 +57,16 @@ enum LogColumn : int {
   kManipulability,
   kVelocityScale,
   kFollowingError,
-  kColumnCount
+  kLightValues  // then one column per light value
 };
+
+template <typename To, typename From>
+To ByName(From value, const char* (*to_name)(To), int count) {
+  for (int i = 0; i < count; ++i) {
+    if (std::string(to_name(static_cast<To>(i))) == ToString(value)) return static_cast<To>(i);
+  }
+  PVSIM_THROW_UNLESS(false, "no counterpart of", ToString(value));
+}
 
 double Median(std::vector<double>& values, int count) {
   if (count <= 0) return 0.0;
@@ -128,21 +137,54 @@ control::MotionOptions MakeMotionOptions(const EpisodeSpec& spec) {
   return options;
 }
 
+world::LightingOptions MakeLightingOptions(const EpisodeSpec& spec) {
+  const LightingSpec& lighting = spec.lighting;
+  world::LightingOptions options;
+  options.preset = ByName<world::LightingPreset>(lighting.preset, world::LightingPresetName, 5);
+  for (const LightChange& change : lighting.changes) {
+    world::LightChange world_change;
+    world_change.light = change.light;
+    world_change.field = ByName<world::LightField>(change.field, world::LightFieldName, world::kLightFieldCount);
+    world_change.kind = ByName<world::ChangeKind>(change.kind, world::ChangeKindName, 3);
+    world_change.start = change.start;
+    world_change.end = change.end;
+    world_change.value = change.value;
+    world_change.from = change.from;
+    world_change.to = change.to;
+    world_change.amplitude = change.amplitude;
+    world_change.period = change.period;
+    options.changes.push_back(world_change);
+  }
+  const LightRandomization& random = lighting.randomize;
+  world::LightRandomization& draws = options.randomize;
+  draws.seed_offset = random.seed_offset;
+  draws.diffuse = {random.diffuse.min, random.diffuse.max};
+  draws.ambient = {random.ambient.min, random.ambient.max};
+  draws.specular = {random.specular.min, random.specular.max};
+  draws.pos = {random.pos.min, random.pos.max};
+  draws.dir_deg = {random.dir_deg.min, random.dir_deg.max};
+  draws.attenuation = {random.attenuation.min, random.attenuation.max};
+  draws.cutoff_deg = {random.cutoff_deg.min, random.cutoff_deg.max};
+  draws.exponent = {random.exponent.min, random.exponent.max};
+  return options;
+}
+
 Episode::Episode(const EpisodeSpec& spec, const world::World& world, render::Renderer& renderer)
     : spec_(spec),
       world_(world),
       renderer_(renderer),
       state_(world),
-      model_(mj_copyModel(nullptr, world.model())),
       scenario_(SolveScenario(spec, world, state_)),
+      lighting_(world, MakeLightingOptions(spec), spec.stop.max_iterations * spec.control.period,
+                static_cast<std::uint64_t>(spec.seed), spec.source.label()),
       feature_(vision::MakeFeature(MakeVisionFeatureSpec(spec), world.intrinsics())),
       law_(control::MakeControlLaw(MakeControlSpec(spec))),
       motion_(control::MakeMotion(MakeMotionOptions(spec), world)),
       desired_(world.intrinsics().width, world.intrinsics().height),
       current_(world.intrinsics().width, world.intrinsics().height),
-      log_(LogColumns(), spec.stop.max_iterations + 1) {
-  PVSIM_THROW_UNLESS(model_ != nullptr, "mj_copyModel failed");
-  PVSIM_THROW_UNLESS(static_cast<int>(log_.columns().size()) == kColumnCount, log_.columns().size());
+      log_(LogColumns(world.model()), spec.stop.max_iterations + 1) {
+  world::CurrentLightValues(lighting_.model(), state_.data(), light_values_);
+  PVSIM_THROW_UNLESS(log_.columns().size() == kLightValues + light_values_.size(), log_.columns().size());
   request_.gray = true;
   request_.depth = spec.features.depth == DepthSource::kRendered;
 
@@ -190,7 +232,7 @@ EpisodeResult Episode::Run(EpisodeObserver* observer, const std::atomic<bool>* i
 
   state_.SetJointPositions(world_, scenario_.start.q);
   law_->Reset();
-  motion_->Reset(model_.get(), data);
+  motion_->Reset(lighting_.model(), data);
 
   vision::Frame frame;
   frame.gray = &current_.gray;
@@ -216,8 +258,9 @@ EpisodeResult Episode::Run(EpisodeObserver* observer, const std::atomic<bool>* i
   for (int k = 0; !stopped; ++k) {
     const Clock::time_point t0 = Clock::now();
     const double time = k * period;
+    lighting_.Update(time, data);  // recomputes the kinematics, hence PrepareRender after it
     motion_->PrepareRender(data);
-    renderer_.Render(model_.get(), data, world_.camera_id(), request_, current_);
+    renderer_.Render(lighting_.model(), data, world_.camera_id(), request_, current_);
     const Clock::time_point t1 = Clock::now();
     feature_->Update(frame);
     const Clock::time_point t2 = Clock::now();
@@ -313,7 +356,7 @@ EpisodeResult Episode::Run(EpisodeObserver* observer, const std::atomic<bool>* i
       }
     }
     const Clock::time_point t4 = Clock::now();
-    if (!stopped) report = motion_->Advance(model_.get(), data, v_c, period);
+    if (!stopped) report = motion_->Advance(lighting_.model(), data, v_c, period);
     const Clock::time_point t5 = Clock::now();
     if (!stopped && !Eigen::Map<const Eigen::VectorXd>(data->qpos, world_.model()->nq).allFinite()) {
       result.outcome = Outcome::kNumericalFailure;
@@ -347,6 +390,8 @@ EpisodeResult Episode::Run(EpisodeObserver* observer, const std::atomic<bool>* i
     row[kManipulability] = report.mapping.manipulability;
     row[kVelocityScale] = report.min_velocity_scale;
     row[kFollowingError] = report.following_error;
+    world::CurrentLightValues(lighting_.model(), data, light_values_);
+    std::copy(light_values_.begin(), light_values_.end(), row + kLightValues);
 
     const Clock::time_point t6 = Clock::now();
     render_ms[k] = Milliseconds(t0, t1);
@@ -370,7 +415,7 @@ EpisodeResult Episode::Run(EpisodeObserver* observer, const std::atomic<bool>* i
       view.pose_error = pose_error;
       view.final = stopped;
       view.outcome = result.outcome;
-      view.model = model_.get();
+      view.model = lighting_.model();
       view.data = data;
       observer->OnIteration(view);
     }

@@ -14,6 +14,7 @@
 #include "render/renderer.h"
 #include "vision/feature.h"
 #include "vision/feature_factory.h"
+#include "world/lighting.h"
 #include "world/world.h"
 
 namespace pvsim::episode {
@@ -98,14 +99,15 @@ class Episode {
   const world::World& world_;
   render::Renderer& renderer_;
   world::WorldState state_;
-  world::UniqueMjModel model_;  // the episode's own copy: light edits go here, never to the World
   Scenario scenario_;
+  world::EpisodeLighting lighting_;  // owns the episode's model copy: light edits never reach the World
   std::unique_ptr<vision::Feature> feature_;
   std::unique_ptr<control::ControlLaw> law_;
   std::unique_ptr<control::Motion> motion_;
   render::RenderedImages desired_;  // I* and its depth, nominal light
   render::RenderedImages current_;  // I of the current iteration
   render::RenderRequest request_;
+  std::vector<double> light_values_;  // the lights in force, logged each iteration
   EpisodeLog log_;
 };
 
@@ -113,5 +115,6 @@ class Episode {
 vision::FeatureSpec MakeVisionFeatureSpec(const EpisodeSpec& spec);
 control::ControlSpec MakeControlSpec(const EpisodeSpec& spec);
 control::MotionOptions MakeMotionOptions(const EpisodeSpec& spec);
+world::LightingOptions MakeLightingOptions(const EpisodeSpec& spec);
 
 }  // namespace pvsim::episode
