@@ -22,6 +22,9 @@ void AddRenderCommand(CLI::App& app, CommandContext& context);
 /// `pvsim info ...`.
 void AddInfoCommand(CLI::App& app, CommandContext& context);
 
+/// `pvsim report RUN_DIR`: a one-screen summary of a run; an input error (exit 2) on a non-run folder.
+void AddReportCommand(CLI::App& app, CommandContext& context);
+
 /// `pvsim import-urdf ARM.urdf --tool LINK [--camera-mount x y z roll pitch yaw] --out ARM.xml`.
 void AddImportUrdfCommand(CLI::App& app, CommandContext& context);
 

@@ -17,6 +17,7 @@ int main(int argc, char** argv) {
   pvsim::cli::AddRenderCommand(app, context);
   pvsim::cli::AddInfoCommand(app, context);
   pvsim::cli::AddImportUrdfCommand(app, context);
+  pvsim::cli::AddReportCommand(app, context);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& error) {

@@ -11,6 +11,7 @@
 #include "episode/episode_runner.h"
 #include "episode/run_directory.h"
 #include "episode/spec_loader.h"
+#include "episode/video_writer.h"
 
 namespace pvsim::cli {
 namespace {
@@ -25,6 +26,21 @@ struct RunArguments {
   std::string out;
   bool video = false;
   bool quiet = false;
+};
+
+/// Passes every iteration to each of two observers (either may be null).
+class ObserverPair : public episode::EpisodeObserver {
+ public:
+  ObserverPair(episode::EpisodeObserver* first, episode::EpisodeObserver* second)
+      : first_(first), second_(second) {}
+  void OnIteration(const episode::IterationView& view) override {
+    if (first_) first_->OnIteration(view);
+    if (second_) second_->OnIteration(view);
+  }
+
+ private:
+  episode::EpisodeObserver* first_;
+  episode::EpisodeObserver* second_;
 };
 
 /// A one-line progress display, redrawn in place on a terminal.
@@ -49,7 +65,7 @@ std::string DefaultOutDir(const std::string& spec_path) {
 }
 
 void PrintSummary(const episode::EpisodeSpec& spec, const episode::EpisodeResult& result,
-                  const std::string& out_dir) {
+                  const std::string& out_dir, const episode::VideoWriter* video) {
   const episode::PoseErrorReport& error = result.final_error;
   std::printf("pvsim run: %s, %s features, %s motion, %s lighting\n", spec.source.label().c_str(),
               ToString(spec.features.type), ToString(spec.motion.mode), ToString(spec.lighting.preset));
@@ -66,7 +82,13 @@ void PrintSummary(const episode::EpisodeSpec& spec, const episode::EpisodeResult
               "wall %.1f s\n",
               result.timing_ms.total, result.timing_ms.render, result.timing_ms.features, result.timing_ms.control,
               result.timing_ms.physics, result.wall_time_s);
-  std::printf("  outputs     %s/{spec.yaml, log.csv, summary.json}\n", out_dir.c_str());
+  std::printf("  outputs     %s/{spec.yaml, log.csv, summary.json%s}\n", out_dir.c_str(),
+              video ? ", video.mp4" : "");
+  if (video) {
+    std::printf("  video       %d frames, %dx%d px, %d fps, %s\n", video->frames_written(),
+                video->layout().frame_width, video->layout().frame_height, spec.video.fps,
+                video->codec().c_str());
+  }
 }
 
 int RunEpisodeCommand(const RunArguments& arguments, const CommandContext& context) {
@@ -74,21 +96,33 @@ int RunEpisodeCommand(const RunArguments& arguments, const CommandContext& conte
   const std::string out_dir = arguments.out.empty() ? DefaultOutDir(arguments.spec_path) : arguments.out;
   episode::RunDirectory run_directory(out_dir);  // removed again unless the run completes
 
-  const world::World world(episode::MakeWorldOptions(spec));
+  // The video's outside view is rendered by the same renderer at panel size: grow its off-screen buffer.
+  const episode::VideoLayout layout =
+      episode::MakeVideoLayout(spec.video, spec.camera.width, spec.camera.height);
+  const world::World world(
+      arguments.video ? episode::MakeWorldOptions(spec, layout.panel_width, layout.panel_height)
+                      : episode::MakeWorldOptions(spec));
   render::Renderer renderer(world.model());
   episode::Episode episode(spec, world, renderer);
+  std::unique_ptr<episode::VideoWriter> video;
+  if (arguments.video) {
+    video = std::make_unique<episode::VideoWriter>(run_directory.PathOf("video.mp4"), spec.video,
+                                                   world, renderer, episode.scenario());
+  }
 
   std::signal(SIGINT, OnInterrupt);
   ProgressLine progress(spec.stop.max_iterations);
   const bool show_progress = !arguments.quiet && ::isatty(STDERR_FILENO);
-  const episode::EpisodeResult result = episode.Run(show_progress ? &progress : nullptr, &interrupted);
+  ObserverPair observers(show_progress ? &progress : nullptr, video.get());
+  const episode::EpisodeResult result = episode.Run(&observers, &interrupted);
   std::signal(SIGINT, SIG_DFL);
+  if (video) video->Close();
 
   run_directory.WriteText("spec.yaml", episode::WriteResolvedSpec(spec));
   run_directory.WriteText("log.csv", episode.log().ToCsv());
   run_directory.WriteText("summary.json", episode::SummaryJson(spec, result, renderer.gl_renderer()));
   run_directory.Publish();
-  if (!arguments.quiet) PrintSummary(spec, result, run_directory.out_dir());
+  if (!arguments.quiet) PrintSummary(spec, result, run_directory.out_dir(), video.get());
   return result.passed ? 0 : 1;
 }
 
