@@ -1,6 +1,8 @@
 // Row-at-a-time derivative filters, written as plain loops over contiguous rows so they vectorise.
 #include "vision/image_gradient.h"
 
+#include "vision/simd.h"
+
 namespace pvsim::vision {
 
 bool ParseGradientFilter(const std::string& name, GradientFilter* filter) {
@@ -30,8 +32,9 @@ const char* GradientFilterName(GradientFilter filter) {
 
 int GradientRadius(GradientFilter filter) { return filter == GradientFilter::kVisp7 ? 3 : 1; }
 
-void ComputeGradientRow(const GrayImage& image, GradientFilter filter, int v, int u0, int count,
-                        double* __restrict du, double* __restrict dv) {
+PVSIM_CLONES_AVX2 void ComputeGradientRow(const GrayImage& image, GradientFilter filter, int v,
+                                          int u0, int count, double* __restrict du,
+                                          double* __restrict dv) {
   const Eigen::Index stride = image.outerStride();
   const double* c = image.data() + v * stride + u0;  // the first pixel of the run
   switch (filter) {

@@ -15,7 +15,7 @@ PixelRegion BorderRegion(const Intrinsics& intrinsics, int border) {
   return PixelRegion{border, border, intrinsics.height - 2 * border, intrinsics.width - 2 * border};
 }
 
-void CheckFrame(const Frame& frame, const Intrinsics& intrinsics, DepthMode depth) {
+void CheckFrameSizes(const Frame& frame, const Intrinsics& intrinsics, DepthMode depth) {
   PVSIM_THROW_UNLESS(frame.gray != nullptr, "frame without a gray image");
   PVSIM_THROW_UNLESS(
       frame.gray->rows() == intrinsics.height && frame.gray->cols() == intrinsics.width,
@@ -26,26 +26,6 @@ void CheckFrame(const Frame& frame, const Intrinsics& intrinsics, DepthMode dept
         frame.depth->rows() == intrinsics.height && frame.depth->cols() == intrinsics.width,
         frame.depth->rows(), frame.depth->cols());
   }
-}
-
-// The six entries of L_I for one pixel; c = 1/Z.
-template <bool kRowMajor>
-inline void WriteRow(double* out, Eigen::Index column_stride, double Ix, double Iy, double x,
-                     double y, double c) {
-  const double xy = x * y;
-  const double l0 = Ix * c;
-  const double l1 = Iy * c;
-  const double l2 = -(x * Ix + y * Iy) * c;
-  const double l3 = -xy * Ix - (1.0 + y * y) * Iy;
-  const double l4 = (1.0 + x * x) * Ix + xy * Iy;
-  const double l5 = x * Iy - y * Ix;
-  const Eigen::Index s = kRowMajor ? 1 : column_stride;
-  out[0] = l0;
-  out[s] = l1;
-  out[2 * s] = l2;
-  out[3 * s] = l3;
-  out[4 * s] = l4;
-  out[5 * s] = l5;
 }
 
 }  // namespace
@@ -59,8 +39,12 @@ LuminanceInteraction::LuminanceInteraction(const Intrinsics& intrinsics, const P
       depth_(depth),
       inverse_desired_depth_(1.0 / desired_depth),
       x_(region.cols > 0 ? region.cols : 0),
-      du_(x_.size()),
-      dv_(x_.size()) {
+      x2_(x_.size()),
+      x3_(x_.size()),
+      x4_(x_.size()),
+      ix_(x_.size()),
+      iy_(x_.size()),
+      inverse_depth_(depth == DepthMode::kRendered ? x_.size() : 0) {
   const int radius = GradientRadius(gradient);
   PVSIM_THROW_UNLESS(region.rows > 0 && region.cols > 0, region.rows, region.cols);
   PVSIM_THROW_UNLESS(region.row >= radius && region.col >= radius &&
@@ -69,37 +53,55 @@ LuminanceInteraction::LuminanceInteraction(const Intrinsics& intrinsics, const P
                      region.row, region.col, region.rows, region.cols, radius);
   PVSIM_THROW_UNLESS(desired_depth > 0.0, desired_depth);
   PVSIM_THROW_UNLESS(intrinsics.fx > 0.0 && intrinsics.fy > 0.0, intrinsics.fx, intrinsics.fy);
-  for (int i = 0; i < region.cols; ++i) x_[i] = (region.col + i - intrinsics.cx) / intrinsics.fx;
+  for (int i = 0; i < region.cols; ++i) {
+    const double x = (region.col + i - intrinsics.cx) / intrinsics.fx;
+    x_[i] = x;
+    x2_[i] = x * x;
+    x3_[i] = x * x * x;
+    x4_[i] = (x * x) * (x * x);
+  }
+}
+
+void LuminanceInteraction::CheckFrame(const Frame& frame) const {
+  CheckFrameSizes(frame, intrinsics_, depth_);
+}
+
+void LuminanceInteraction::LoadRow(const Frame& frame, int r) {
+  const int v = region_.row + r;
+  const int cols = region_.cols;
+  y_ = (v - intrinsics_.cy) / intrinsics_.fy;
+  ComputeGradientRow(*frame.gray, gradient_, v, region_.col, cols, ix_.data(), iy_.data());
+  const double fx = intrinsics_.fx, fy = intrinsics_.fy;
+  double* __restrict ix = ix_.data();
+  double* __restrict iy = iy_.data();
+  for (int i = 0; i < cols; ++i) {
+    ix[i] *= fx;
+    iy[i] *= fy;
+  }
+  if (depth_ == DepthMode::kRendered) {
+    const double* depth = frame.depth->data() + v * frame.depth->outerStride() + region_.col;
+    for (int i = 0; i < cols; ++i) {
+      const double z = depth[i];
+      inverse_depth_[i] = z > 0.0 && std::isfinite(z) ? 1.0 / z : inverse_desired_depth_;
+    }
+  }
+}
+
+void LuminanceInteraction::WriteLoadedRow(double* out, Eigen::Index pixel_stride,
+                                          Eigen::Index column_stride) const {
+  kernels::LuminanceRows(ix_.data(), iy_.data(), x_.data(), inverse_depth(), inverse_desired_depth_,
+                         y_, region_.cols, out, pixel_stride, column_stride);
 }
 
 void LuminanceInteraction::ComputeRows(const Frame& frame, int first, int count, double* out,
                                        Eigen::Index pixel_stride, Eigen::Index column_stride) {
-  CheckFrame(frame, intrinsics_, depth_);
+  CheckFrame(frame);
   PVSIM_THROW_UNLESS(first >= 0 && count >= 0 && first + count <= region_.rows, first, count);
-  const bool row_major = pixel_stride == 6 && column_stride == 1;
-  const double fx = intrinsics_.fx, fy = intrinsics_.fy;
   const int cols = region_.cols;
   for (int r = first; r < first + count; ++r) {
-    const int v = region_.row + r;
-    const double y = (v - intrinsics_.cy) / fy;
-    ComputeGradientRow(*frame.gray, gradient_, v, region_.col, cols, du_.data(), dv_.data());
-    double* row_out = out + static_cast<Eigen::Index>(r - first) * cols * pixel_stride;
-    const double* depth = depth_ == DepthMode::kRendered
-                              ? frame.depth->data() + v * frame.depth->outerStride() + region_.col
-                              : nullptr;
-    for (int i = 0; i < cols; ++i) {
-      double c = inverse_desired_depth_;
-      if (depth != nullptr) {
-        const double z = depth[i];
-        if (z > 0.0 && std::isfinite(z)) c = 1.0 / z;
-      }
-      double* o = row_out + i * pixel_stride;
-      if (row_major) {
-        WriteRow<true>(o, 1, fx * du_[i], fy * dv_[i], x_[i], y, c);
-      } else {
-        WriteRow<false>(o, column_stride, fx * du_[i], fy * dv_[i], x_[i], y, c);
-      }
-    }
+    LoadRow(frame, r);
+    WriteLoadedRow(out + static_cast<Eigen::Index>(r - first) * cols * pixel_stride, pixel_stride,
+                   column_stride);
   }
 }
 
@@ -111,7 +113,9 @@ LuminanceFeature::LuminanceFeature(const Intrinsics& intrinsics, const Luminance
       options_(options),
       intrinsics_(intrinsics),
       rows_(intrinsics, BorderRegion(intrinsics, options.border), options.gradient, options.depth,
-            options.desired_depth) {}
+            options.desired_depth),
+      planes_(options.depth == DepthMode::kRendered ? 6 * static_cast<std::size_t>(region().cols)
+                                                    : 0) {}
 
 void LuminanceFeature::ComputeFeatures(const GrayImage& image, Eigen::Ref<Eigen::VectorXd> s) {
   PVSIM_THROW_UNLESS(image.rows() == intrinsics_.height && image.cols() == intrinsics_.width,
@@ -135,25 +139,35 @@ void LuminanceFeature::ComputeInteraction(const Frame& frame, Eigen::Ref<Interac
 }
 
 void LuminanceFeature::UpdateCurrentMode(const Frame& current) {
-  CheckFrame(current, intrinsics_, options_.depth);
+  rows_.CheckFrame(current);
   const PixelRegion& region = rows_.region();
   const GrayImage& image = *current.gray;
-  NormalEquationsAccumulator accumulator;
+  const bool constant_depth = rows_.depth_mode() == DepthMode::kConstant;
+  const Eigen::Index plane = region.cols;
+  double H_upper[21] = {}, g[6] = {};
   for (int r = 0; r < region.rows; ++r) {
     const Eigen::Index first = static_cast<Eigen::Index>(r) * region.cols;
     const double* pixels = image.data() + (region.row + r) * image.outerStride() + region.col;
-    double* s = s_.data() + first;
-    double* e = e_.data() + first;
+    double* __restrict s = s_.data() + first;
+    double* __restrict e = e_.data() + first;
     const double* s_star = s_star_.data() + first;
     for (int i = 0; i < region.cols; ++i) {
       s[i] = pixels[i];
       e[i] = pixels[i] - s_star[i];
     }
-    double* L_rows = L_.data() + 6 * first;
-    rows_.ComputeRows(current, r, 1, L_rows, 6, 1);
-    accumulator.AddRows(L_rows, e, region.cols);
+    rows_.LoadRow(current, r);
+    rows_.WriteLoadedRow(L_.data() + 6 * first, 6, 1);
+    if (constant_depth) {
+      kernels::RowMoments moments;
+      kernels::LuminanceRowMoments(rows_.ix(), rows_.iy(), e, rows_.powers(), region.cols,
+                                   &moments);
+      kernels::AddRowMoments(moments, rows_.loaded_y(), rows_.inverse_desired_depth(), H_upper, g);
+    } else {
+      rows_.WriteLoadedRow(planes_.data(), 1, plane);
+      kernels::AccumulatePlanes(planes_.data(), plane, e, region.cols, H_upper, g);
+    }
   }
-  accumulator.Finish(&H_, &g_);
+  kernels::Unpack(H_upper, g, &H_, &g_);
 }
 
 }  // namespace pvsim::vision

@@ -6,6 +6,7 @@
 #include "core/types.h"
 #include "vision/feature.h"
 #include "vision/image_gradient.h"
+#include "vision/kernels.h"
 
 namespace pvsim::vision {
 
@@ -53,15 +54,50 @@ class LuminanceInteraction {
   void ComputeRows(const Frame& frame, int first, int count, double* out, Eigen::Index pixel_stride,
                    Eigen::Index column_stride);
 
+  /// Checks the frame's sizes and depth for this region.
+  /// @throws InternalError as ComputeRows does.
+  void CheckFrame(const Frame& frame) const;
+
+  /// Loads region row r of a checked frame into the row buffers: ix(), iy() and, with rendered
+  /// depth, inverse_depth(). Per-pixel work only; no checks beyond debug asserts.
+  void LoadRow(const Frame& frame, int r);
+
+  /// Writes the L_I rows of the loaded row (region.cols of them) to out, laid out as in
+  /// ComputeRows.
+  void WriteLoadedRow(double* out, Eigen::Index pixel_stride, Eigen::Index column_stride) const;
+
+  /// Ix = fx·∂I/∂u of the loaded row (region.cols, gray levels).
+  const double* ix() const { return ix_.data(); }
+  /// Iy = fy·∂I/∂v of the loaded row (region.cols, gray levels).
+  const double* iy() const { return iy_.data(); }
+  /// 1/Z of each pixel of the loaded row (region.cols, 1/m) with rendered depth; null with constant
+  /// depth, where every pixel has inverse_desired_depth().
+  const double* inverse_depth() const {
+    return depth_ == DepthMode::kRendered ? inverse_depth_.data() : nullptr;
+  }
+  /// 1/Z* (1/m).
+  double inverse_desired_depth() const { return inverse_desired_depth_; }
+  /// Normalised y of the loaded row.
+  double loaded_y() const { return y_; }
+  /// Powers x, x², x³, x⁴ of each region column's normalised x.
+  kernels::ColumnPowers powers() const { return {x_.data(), x2_.data(), x3_.data(), x4_.data()}; }
+  /// The depth mode.
+  DepthMode depth_mode() const { return depth_; }
+
  private:
   Intrinsics intrinsics_;
   PixelRegion region_;
   GradientFilter gradient_;
   DepthMode depth_;
-  double inverse_desired_depth_;  // 1/Z* (1/m)
-  std::vector<double> x_;         // region.cols: normalised x of each column
-  std::vector<double> du_;        // region.cols: ∂I/∂u of the current row (gray levels/px)
-  std::vector<double> dv_;        // region.cols: ∂I/∂v of the current row (gray levels/px)
+  double inverse_desired_depth_;       // 1/Z* (1/m)
+  double y_ = 0.0;                     // normalised y of the loaded row
+  std::vector<double> x_;              // region.cols: normalised x of each column
+  std::vector<double> x2_;             // region.cols: x²
+  std::vector<double> x3_;             // region.cols: x³
+  std::vector<double> x4_;             // region.cols: x⁴
+  std::vector<double> ix_;             // region.cols: fx·∂I/∂u of the loaded row (gray levels)
+  std::vector<double> iy_;             // region.cols: fy·∂I/∂v of the loaded row (gray levels)
+  std::vector<double> inverse_depth_;  // region.cols: 1/Z of the loaded row (1/m), rendered depth
 };
 
 /// Classical photometric feature: s = I over the image minus a border of b pixels (row-major), N =
@@ -80,14 +116,16 @@ class LuminanceFeature : public Feature {
   void ComputeInteraction(const Frame& frame, Eigen::Ref<InteractionMatrix> L) override;
 
  protected:
-  /// One pass over the image rows: s, e, L of a row, then its contribution to H and g while in
-  /// cache.
+  /// One pass over the image rows: s, e, the L_I rows of an image row, then its contribution to H
+  /// and g while in cache (in closed form from row moments with constant depth, from the row's L_I
+  /// with rendered depth).
   void UpdateCurrentMode(const Frame& current) override;
 
  private:
   LuminanceOptions options_;
   Intrinsics intrinsics_;
   LuminanceInteraction rows_;
+  std::vector<double> planes_;  // 6·region.cols: the L_I columns of one row (rendered depth)
 };
 
 }  // namespace pvsim::vision

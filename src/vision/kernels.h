@@ -1,0 +1,73 @@
+// The per-pixel kernels of the vision features (L_I rows, row moments, normal-equation sums,
+// plane-to-row gathers), each with a baseline and an AVX2 + FMA version chosen by
+// simd::ActiveLevel.
+#pragma once
+
+#include <Eigen/Core>
+
+#include "core/types.h"
+
+namespace pvsim::vision::kernels {
+
+/// Sums over one image row of constant-depth pixels that give that row's H and g in closed form
+/// (see AddRowMoments): with Ix, Iy the scaled gradient (gray levels), e the error (gray levels)
+/// and x the normalised column coordinate, p[k] = Σ Ix²·xᵏ, q[k] = Σ Ix·Iy·xᵏ, r[k] = Σ Iy²·xᵏ,
+/// ex[k] = Σ e·Ix·xᵏ, ey[k] = Σ e·Iy·xᵏ.
+struct RowMoments {
+  double p[5];
+  double q[4];
+  double r[3];
+  double ex[3];
+  double ey[2];
+};
+
+/// Per-column powers of the normalised coordinate x (each `n` doubles).
+struct ColumnPowers {
+  const double* x;
+  const double* x2;
+  const double* x3;
+  const double* x4;
+};
+
+/// Computes the moments of n pixels of one row from ix, iy, e (n each).
+void LuminanceRowMoments(const double* ix, const double* iy, const double* e,
+                         const ColumnPowers& powers, int n, RowMoments* moments);
+
+/// Adds to H (upper triangle, 21 entries row by row) and g (6) the contribution of a row at
+/// normalised y whose L_I rows all have inverse depth c (1/m): the moments are exact polynomials
+/// of x, so H = Σ lᵢᵀlᵢ needs no L.
+void AddRowMoments(const RowMoments& moments, double y, double c, double* H_upper, double* g);
+
+/// Writes n rows of L_I (SPEC §3) at normalised y: entry (pixel i, column k) goes to
+/// out[i·pixel_stride + k·column_stride]. inverse_depth (n values, 1/m) may be null: then every
+/// pixel uses c. AVX2 is used for the row-major (6, 1) and planar (1, any) layouts.
+void LuminanceRows(const double* ix, const double* iy, const double* x, const double* inverse_depth,
+                   double c, double y, int n, double* out, Eigen::Index pixel_stride,
+                   Eigen::Index column_stride);
+
+/// Adds Σ cᵢᵀcᵢ to H (upper triangle, 21) and Σ cᵢᵀeᵢ to g (6), where cᵢ = (column0[i],
+/// column0[plane + i], …, column0[5·plane + i]) are n rows stored as six planes.
+void AccumulatePlanes(const double* column0, Eigen::Index plane, const double* e, int n,
+                      double* H_upper, double* g);
+
+/// Writes weight·cᵢ (cᵢ as in AccumulatePlanes) as n row-major rows of 6 to out.
+void GatherPlanes(const double* column0, Eigen::Index plane, int n, double weight, double* out);
+
+/// Fills the symmetric H from its upper triangle (21) and g from its 6 values.
+void Unpack(const double* H_upper, const double* g_values, Matrix6d* H, Vector6d* g);
+
+namespace avx2 {
+// The AVX2 + FMA versions (kernels_avx2.cc); call only when simd::ActiveLevel() says so.
+void LuminanceRowMoments(const double* ix, const double* iy, const double* e,
+                         const ColumnPowers& powers, int n, RowMoments* moments);
+void LuminanceRowsRowMajor(const double* ix, const double* iy, const double* x,
+                           const double* inverse_depth, double c, double y, int n, double* out);
+void LuminanceRowsPlanar(const double* ix, const double* iy, const double* x,
+                         const double* inverse_depth, double c, double y, int n, double* out,
+                         Eigen::Index plane);
+void AccumulatePlanes(const double* column0, Eigen::Index plane, const double* e, int n,
+                      double* H_upper, double* g);
+void GatherPlanes(const double* column0, Eigen::Index plane, int n, double weight, double* out);
+}  // namespace avx2
+
+}  // namespace pvsim::vision::kernels
