@@ -5,6 +5,7 @@
 #include <cstring>
 
 #include "core/errors.h"
+#include "vision/simd.h"
 
 namespace pvsim::vision {
 
@@ -18,16 +19,19 @@ constexpr double kCdf97Delta = 0.443506852043971;
 constexpr double kCdf97K = 1.230174104914001;
 
 // t[c] += a·s0[c] + b·s1[c] for c < width.
-inline void AddTwo(double* __restrict t, const double* s0, const double* s1, double a, double b,
-                   int width) {
+PVSIM_CLONES_AVX2 void AddTwo(double* __restrict t, const double* s0, const double* s1, double a,
+                              double b, int width) {
   for (int c = 0; c < width; ++c) t[c] += a * s0[c] + b * s1[c];
 }
 
 // One lifting step on a pair of channels whose samples are `width` contiguous doubles (width 1 for
-// the row pass, a whole image row for the column pass). Neighbours beyond either end are mirrored,
-// which is whole-sample symmetric extension of the interleaved signal: e[ne] = e[ne−1] (n even),
-// o[−1] = o[0], o[no] = o[no−1] (n odd).
-void ApplyStep(bool on_odd, double a, double b, double* e, int ne, double* o, int no, int width) {
+// the row pass, a whole image row for the column pass), sample k of a channel starting at
+// k·spacing. Neighbours beyond either end are mirrored, which is whole-sample symmetric extension
+// of the interleaved signal: e[ne] = e[ne−1] (n even), o[−1] = o[0], o[no] = o[no−1] (n odd).
+// The channels may be the two halves of one row (width 1); each output sample depends only on the
+// other channel, so that is safe.
+PVSIM_CLONES_AVX2 void ApplyStep(bool on_odd, double a, double b, double* e, int ne, double* o,
+                                 int no, int width, Eigen::Index spacing) {
   if (width == 1) {
     if (on_odd) {
       const int k_max = std::min(no, ne - 1);
@@ -41,7 +45,7 @@ void ApplyStep(bool on_odd, double a, double b, double* e, int ne, double* o, in
     }
     return;
   }
-  const Eigen::Index w = width;
+  const Eigen::Index w = spacing;
   if (on_odd) {
     for (int k = 0; k < no; ++k) {
       AddTwo(o + k * w, e + k * w, e + std::min(k + 1, ne - 1) * w, a, b, width);
@@ -157,6 +161,45 @@ void LiftingTransform::Inverse(double* data, Eigen::Index row_stride) {
   }
 }
 
+int LiftingTransform::SplitPosition(int i, int n) const {
+  const int na = ApproxLength(n);
+  const bool in_approx = (i % 2 == 1) == approx_is_odd_;
+  return in_approx ? i / 2 : na + i / 2;
+}
+
+void LiftingTransform::ForwardSplit(double* data, Eigen::Index row_stride) {
+  // Level 1 in place: the channels are already apart, so each lifting step runs on contiguous
+  // halves of the rows, then on the top and bottom halves of the rows, with no copy.
+  const int rows = rows_, cols = cols_;
+  {
+    const int ne = (cols + 1) / 2, no = cols / 2;
+    const int e_first = approx_is_odd_ ? no : 0, o_first = approx_is_odd_ ? 0 : ne;
+    for (int r = 0; r < rows; ++r) {
+      double* row = data + r * row_stride;
+      for (int s = 0; s < step_count_; ++s) {
+        ApplyStep(steps_[s].on_odd, steps_[s].a, steps_[s].b, row + e_first, ne, row + o_first, no,
+                  1, 1);
+      }
+      Scale(row + e_first, ne, even_scale_);
+      Scale(row + o_first, no, odd_scale_);
+    }
+  }
+  {
+    const int ne = (rows + 1) / 2, no = rows / 2;
+    double* e = data + (approx_is_odd_ ? no : 0) * row_stride;
+    double* o = data + (approx_is_odd_ ? 0 : ne) * row_stride;
+    for (int s = 0; s < step_count_; ++s) {
+      ApplyStep(steps_[s].on_odd, steps_[s].a, steps_[s].b, e, ne, o, no, cols, row_stride);
+    }
+    for (int k = 0; k < ne; ++k) Scale(e + k * row_stride, cols, even_scale_);
+    for (int k = 0; k < no; ++k) Scale(o + k * row_stride, cols, odd_scale_);
+  }
+  for (int j = 2; j <= levels_; ++j) {
+    ForwardRows(data, row_stride, level_rows_[j - 1], level_cols_[j - 1]);
+    ForwardColumns(data, row_stride, level_rows_[j - 1], level_cols_[j - 1]);
+  }
+}
+
 void LiftingTransform::ForwardRows(double* data, Eigen::Index stride, int rows, int cols) {
   const int ne = (cols + 1) / 2, no = cols / 2;
   double* e = even_.data();
@@ -172,7 +215,7 @@ void LiftingTransform::ForwardRows(double* data, Eigen::Index stride, int rows, 
     }
     if (ne > no) e[ne - 1] = row[cols - 1];
     for (int s = 0; s < step_count_; ++s) {
-      ApplyStep(steps_[s].on_odd, steps_[s].a, steps_[s].b, e, ne, o, no, 1);
+      ApplyStep(steps_[s].on_odd, steps_[s].a, steps_[s].b, e, ne, o, no, 1, 1);
     }
     Scale(e, ne, even_scale_);
     Scale(o, no, odd_scale_);
@@ -195,7 +238,7 @@ void LiftingTransform::InverseRows(double* data, Eigen::Index stride, int rows, 
     Scale(e, ne, 1.0 / even_scale_);
     Scale(o, no, 1.0 / odd_scale_);
     for (int s = step_count_ - 1; s >= 0; --s) {
-      ApplyStep(steps_[s].on_odd, -steps_[s].a, -steps_[s].b, e, ne, o, no, 1);
+      ApplyStep(steps_[s].on_odd, -steps_[s].a, -steps_[s].b, e, ne, o, no, 1, 1);
     }
     for (int k = 0; k < no; ++k) {
       row[2 * k] = e[k];
@@ -215,7 +258,7 @@ void LiftingTransform::ForwardColumns(double* data, Eigen::Index stride, int row
     std::memcpy(o + k * w, data + (2 * k + 1) * stride, sizeof(double) * w);
   }
   for (int s = 0; s < step_count_; ++s) {
-    ApplyStep(steps_[s].on_odd, steps_[s].a, steps_[s].b, e, ne, o, no, cols);
+    ApplyStep(steps_[s].on_odd, steps_[s].a, steps_[s].b, e, ne, o, no, cols, w);
   }
   Scale(e, ne * w, even_scale_);
   Scale(o, no * w, odd_scale_);
@@ -243,7 +286,7 @@ void LiftingTransform::InverseColumns(double* data, Eigen::Index stride, int row
   Scale(e, ne * w, 1.0 / even_scale_);
   Scale(o, no * w, 1.0 / odd_scale_);
   for (int s = step_count_ - 1; s >= 0; --s) {
-    ApplyStep(steps_[s].on_odd, -steps_[s].a, -steps_[s].b, e, ne, o, no, cols);
+    ApplyStep(steps_[s].on_odd, -steps_[s].a, -steps_[s].b, e, ne, o, no, cols, w);
   }
   for (int k = 0; k < ne; ++k) std::memcpy(data + (2 * k) * stride, e + k * w, sizeof(double) * w);
   for (int k = 0; k < no; ++k) {

@@ -75,6 +75,15 @@ class LiftingTransform {
   /// Inverts Forward(data, row_stride) in place.
   void Inverse(double* data, Eigen::Index row_stride);
 
+  /// Where sample i of an n-sample signal (n = rows() or cols()) is stored for ForwardSplit: the
+  /// first level's approximation channel first, in order, then its detail channel.
+  int SplitPosition(int i, int n) const;
+
+  /// The same result as Forward(data, row_stride), for an image whose pixel (r, c) the caller has
+  /// stored at (SplitPosition(r, rows()), SplitPosition(c, cols())): the first level then lifts in
+  /// place without splitting or copying (for producers that can write that layout for free).
+  void ForwardSplit(double* data, Eigen::Index row_stride);
+
   /// Where a subband lies in the transformed image.
   /// @throws InternalError for A below the coarsest level or a level outside 1..levels().
   SubbandBlock Block(const Subband& subband) const;

@@ -6,6 +6,8 @@
 #include <cstring>
 
 #include "core/errors.h"
+#include "vision/kernels.h"
+#include "vision/simd.h"
 
 namespace pvsim::vision {
 
@@ -42,6 +44,20 @@ int LwtDimension(const Intrinsics& intrinsics, const LwtOptions& options) {
   PVSIM_THROW_UNLESS(region.rows > 0 && region.cols > 0, region.rows, region.cols, options.levels);
   const LiftingTransform transform(region.rows, region.cols, options.levels, options.filter);
   return static_cast<int>(TotalSize(transform, ChosenSubbands(options)));
+}
+
+// Writes src[0..n) with the approximation channel of the first lifting level first (the even
+// samples, or the odd ones when `approx_is_odd`), then the other channel: ForwardSplit's order.
+PVSIM_CLONES_AVX2 void Deinterleave(const double* __restrict src, int n, bool approx_is_odd,
+                                    double* __restrict dst) {
+  const int ne = (n + 1) / 2, no = n / 2;
+  double* __restrict even = dst + (approx_is_odd ? no : 0);
+  double* __restrict odd = dst + (approx_is_odd ? 0 : ne);
+  for (int k = 0; k < no; ++k) {
+    even[k] = src[2 * k];
+    odd[k] = src[2 * k + 1];
+  }
+  if (ne > no) even[ne - 1] = src[n - 1];
 }
 
 }  // namespace
@@ -107,22 +123,50 @@ LwtFeature::LwtFeature(const Intrinsics& intrinsics, const LwtOptions& options)
   image_coefficients_ = Image::Zero(region.rows, region.cols);
   column_coefficients_ = Image::Zero(6 * region.rows, region.cols);
   if (options.normalise) raw_features_ = Eigen::VectorXd::Zero(dimension_);
+  split_row_.resize(region.rows);
+  for (int r = 0; r < region.rows; ++r) split_row_[r] = transform_.SplitPosition(r, region.rows);
+  split_x_.resize(region.cols);
+  Deinterleave(rows_.powers().x, region.cols, options.filter == LiftingFilter::kThesis,
+               split_x_.data());
+  split_ix_.resize(region.cols);
+  split_iy_.resize(region.cols);
+  if (options.luminance.depth == DepthMode::kRendered) split_inverse_depth_.resize(region.cols);
 }
 
 void LwtFeature::TransformImage(const GrayImage& image) {
   PVSIM_THROW_UNLESS(image.rows() == intrinsics_.height && image.cols() == intrinsics_.width,
                      image.rows(), image.cols());
   const PixelRegion& region = rows_.region();
-  image_coefficients_ = image.block(region.row, region.col, region.rows, region.cols);
-  transform_.Forward(image_coefficients_.data(), region.cols);
+  const bool approx_is_odd = options_.filter == LiftingFilter::kThesis;
+  for (int r = 0; r < region.rows; ++r) {
+    Deinterleave(image.data() + (region.row + r) * image.outerStride() + region.col, region.cols,
+                 approx_is_odd, image_coefficients_.data() + split_row_[r] * region.cols);
+  }
+  transform_.ForwardSplit(image_coefficients_.data(), region.cols);
 }
 
 void LwtFeature::TransformInteraction(const Frame& frame) {
+  rows_.CheckFrame(frame);
   const PixelRegion& region = rows_.region();
   const Eigen::Index plane = static_cast<Eigen::Index>(region.rows) * region.cols;
-  rows_.ComputeRows(frame, 0, region.rows, column_coefficients_.data(), 1, plane);
+  const bool approx_is_odd = options_.filter == LiftingFilter::kThesis;
+  const bool rendered = rows_.inverse_depth() != nullptr;
+  // L_I is written straight into the split layout of ForwardSplit, so its first level copies
+  // nothing.
+  for (int r = 0; r < region.rows; ++r) {
+    rows_.LoadRow(frame, r);
+    Deinterleave(rows_.ix(), region.cols, approx_is_odd, split_ix_.data());
+    Deinterleave(rows_.iy(), region.cols, approx_is_odd, split_iy_.data());
+    if (rendered) {
+      Deinterleave(rows_.inverse_depth(), region.cols, approx_is_odd, split_inverse_depth_.data());
+    }
+    kernels::LuminanceRows(split_ix_.data(), split_iy_.data(), split_x_.data(),
+                           rendered ? split_inverse_depth_.data() : nullptr,
+                           rows_.inverse_desired_depth(), rows_.loaded_y(), region.cols,
+                           column_coefficients_.data() + split_row_[r] * region.cols, 1, plane);
+  }
   for (int k = 0; k < 6; ++k)
-    transform_.Forward(column_coefficients_.data() + k * plane, region.cols);
+    transform_.ForwardSplit(column_coefficients_.data() + k * plane, region.cols);
 }
 
 void LwtFeature::GatherFeatures(Eigen::Ref<Eigen::VectorXd> s) const {
@@ -138,17 +182,23 @@ void LwtFeature::GatherFeatures(Eigen::Ref<Eigen::VectorXd> s) const {
   }
 }
 
-void LwtFeature::GatherInteraction(Eigen::Ref<InteractionMatrix> L) const {
+void LwtFeature::GatherInteraction(Eigen::Ref<InteractionMatrix> L, bool weighted) const {
   const Eigen::Index stride = column_coefficients_.cols();
   const Eigen::Index plane = static_cast<Eigen::Index>(rows_.region().rows) * stride;
   const Eigen::Index L_stride = L.outerStride();
   for (std::size_t b = 0; b < blocks_.size(); ++b) {
     const SubbandBlock& block = blocks_[b];
+    const double weight = weighted ? subbands_[b].weight : 1.0;
     double* out = L.data() + offsets_[b] * L_stride;
     for (int r = 0; r < block.rows; ++r) {
       const double* in = column_coefficients_.data() + (block.row + r) * stride + block.col;
+      if (L_stride == 6) {
+        kernels::GatherPlanes(in, plane, block.cols, weight, out);
+        out += 6 * block.cols;
+        continue;
+      }
       for (int c = 0; c < block.cols; ++c) {
-        for (int k = 0; k < 6; ++k) out[k] = in[k * plane + c];
+        for (int k = 0; k < 6; ++k) out[k] = weight * in[k * plane + c];
         out += L_stride;
       }
     }
@@ -195,15 +245,11 @@ void LwtFeature::ComputeInteraction(const Frame& frame, Eigen::Ref<InteractionMa
   PVSIM_THROW_UNLESS(L.rows() == dimension_, L.rows(), dimension_);
   PVSIM_THROW_UNLESS(frame.gray != nullptr, "frame without a gray image");
   TransformInteraction(frame);
-  GatherInteraction(L);
+  GatherInteraction(L, !options_.normalise);
   if (options_.normalise) {
     TransformImage(*frame.gray);
     GatherFeatures(raw_features_);
     NormaliseAndWeigh(raw_features_, L, true);
-  } else {
-    for (std::size_t b = 0; b < blocks_.size(); ++b) {
-      L.middleRows(offsets_[b], offsets_[b + 1] - offsets_[b]) *= subbands_[b].weight;
-    }
   }
 }
 
@@ -215,8 +261,39 @@ void LwtFeature::ComputeFeaturesAndInteraction(const Frame& frame, Eigen::Ref<Ei
   TransformImage(*frame.gray);
   GatherFeatures(s);
   TransformInteraction(frame);
-  GatherInteraction(L);
+  GatherInteraction(L, false);
   NormaliseAndWeigh(s, L, true);
+}
+
+void LwtFeature::UpdateCurrentMode(const Frame& current) {
+  if (options_.normalise) {
+    Feature::UpdateCurrentMode(current);
+    return;
+  }
+  PVSIM_THROW_UNLESS(current.gray != nullptr, "frame without a gray image");
+  TransformImage(*current.gray);
+  GatherFeatures(s_);
+  NormaliseAndWeigh(s_, Eigen::Ref<InteractionMatrix>(L_), false);
+  e_.noalias() = s_ - s_star_;
+  TransformInteraction(current);
+  const Eigen::Index stride = column_coefficients_.cols();
+  const Eigen::Index plane = static_cast<Eigen::Index>(rows_.region().rows) * stride;
+  double H_upper[21] = {}, g[6] = {};
+  for (std::size_t b = 0; b < blocks_.size(); ++b) {
+    const SubbandBlock& block = blocks_[b];
+    const double weight = subbands_[b].weight;
+    double H_block[21] = {}, g_block[6] = {};
+    for (int r = 0; r < block.rows; ++r) {
+      const double* in = column_coefficients_.data() + (block.row + r) * stride + block.col;
+      const Eigen::Index first = offsets_[b] + static_cast<Eigen::Index>(r) * block.cols;
+      kernels::GatherPlanes(in, plane, block.cols, weight, L_.data() + 6 * first);
+      kernels::AccumulatePlanes(in, plane, e_.data() + first, block.cols, H_block, g_block);
+    }
+    // Rows of L are weight·c, so H gains weight²·Σcᵀc and g gains weight·Σcᵀe.
+    for (int k = 0; k < 21; ++k) H_upper[k] += weight * weight * H_block[k];
+    for (int k = 0; k < 6; ++k) g[k] += weight * g_block[k];
+  }
+  kernels::Unpack(H_upper, g, &H_, &g_);
 }
 
 }  // namespace pvsim::vision

@@ -65,6 +65,10 @@ class LwtFeature : public Feature {
   void ComputeFeaturesAndInteraction(const Frame& frame, Eigen::Ref<Eigen::VectorXd> s,
                                      Eigen::Ref<InteractionMatrix> L) override;
 
+  /// Without normalisation: s, e, then the seven transforms, and each subband row of L gathered
+  /// from the transformed column images straight into L_ while its H and g terms are summed.
+  void UpdateCurrentMode(const Frame& current) override;
+
  private:
   // Transforms the region of `image` into image_coefficients_.
   void TransformImage(const GrayImage& image);
@@ -72,8 +76,8 @@ class LwtFeature : public Feature {
   void TransformInteraction(const Frame& frame);
   // Gathers the (unweighted, unnormalised) coefficients of image_coefficients_ into s.
   void GatherFeatures(Eigen::Ref<Eigen::VectorXd> s) const;
-  // Gathers column_coefficients_ into L (unweighted, unnormalised).
-  void GatherInteraction(Eigen::Ref<InteractionMatrix> L) const;
+  // Gathers column_coefficients_ into L, times each subband's weight when `weighted`.
+  void GatherInteraction(Eigen::Ref<InteractionMatrix> L, bool weighted) const;
   // Normalises (if asked) and weighs s, and L when `with_L`, in place, subband by subband.
   void NormaliseAndWeigh(Eigen::Ref<Eigen::VectorXd> s, Eigen::Ref<InteractionMatrix> L,
                          bool with_L) const;
@@ -88,6 +92,11 @@ class LwtFeature : public Feature {
   Image image_coefficients_;           // region rows × cols: T(I)
   Image column_coefficients_;     // 6·rows × cols: T of column k of L_I in rows [k·rows, …)
   Eigen::VectorXd raw_features_;  // N: s of the frame in ComputeInteraction (normalised case)
+  std::vector<int> split_row_;    // region rows: where each region row is stored for ForwardSplit
+  std::vector<double> split_x_;   // region cols: normalised x in ForwardSplit's column order
+  std::vector<double> split_ix_;  // region cols: Ix of the loaded row in that order
+  std::vector<double> split_iy_;  // region cols: Iy of the loaded row in that order
+  std::vector<double> split_inverse_depth_;  // region cols: 1/Z in that order (rendered depth)
 };
 
 }  // namespace pvsim::vision
