@@ -25,6 +25,12 @@ void AddInfoCommand(CLI::App& app, CommandContext& context);
 /// `pvsim report RUN_DIR`: a one-screen summary of a run; an input error (exit 2) on a non-run folder.
 void AddReportCommand(CLI::App& app, CommandContext& context);
 
+/// `pvsim sweep SPEC --trials N --seed S [--jobs J] [--shard i/n] --out DIR`: a resumable Monte-Carlo sweep.
+void AddSweepCommand(CLI::App& app, CommandContext& context);
+
+/// `pvsim merge DIR... --out MERGED`: joins sweep shards into one result set.
+void AddMergeCommand(CLI::App& app, CommandContext& context);
+
 /// `pvsim import-urdf ARM.urdf --tool LINK [--camera-mount x y z roll pitch yaw] --out ARM.xml`.
 void AddImportUrdfCommand(CLI::App& app, CommandContext& context);
 

@@ -18,6 +18,8 @@ int main(int argc, char** argv) {
   pvsim::cli::AddInfoCommand(app, context);
   pvsim::cli::AddImportUrdfCommand(app, context);
   pvsim::cli::AddReportCommand(app, context);
+  pvsim::cli::AddSweepCommand(app, context);
+  pvsim::cli::AddMergeCommand(app, context);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& error) {

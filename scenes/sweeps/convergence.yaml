@@ -1,0 +1,30 @@
+# Convergence sweep: classical PVS against LWT-PVS on the same random start offsets, from zero up to
+# the thesis-1 magnitude (‖t‖ = 108.6 mm, rotation angle 46.4°, SPEC §7), in five equal levels.
+# The thesis camera (320×240, fx = fy = 870 px), Z* = 0.8 m; offsets in the object frame (SPEC §2),
+# drawn rotations are θu vectors (pvsim sweep sets start.rotation = thetau). Free-flying camera and
+# nominal light here; docs/sweeps.md gives the --set lines for dynamic mode and the varying light.
+scene: scenes/ur10e_target.xml
+target:
+  texture: textures/chelsea.png
+  depth: 0.8
+start:
+  frame: object
+features:
+  type: lwt
+control:
+  gains: visp
+motion:
+  mode: camera
+lighting:
+  preset: nominal
+stop:
+  max_iterations: 400
+sweep:
+  translation_mm: [0, 110]
+  rotation_deg: [0, 47]
+  levels: 5
+  controllers:
+    - name: pvs
+      set: {features.type: pvs}
+    - name: lwt-pvs
+      set: {features.type: lwt}

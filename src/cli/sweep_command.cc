@@ -1,0 +1,165 @@
+// `pvsim sweep SPEC --trials N --seed S [--jobs J] [--shard i/n] --out DIR`: Monte-Carlo episodes
+// over random start offsets (and lighting), every controller on the same draws, resumable.
+#include <unistd.h>
+
+#include <atomic>
+#include <chrono>
+#include <cmath>
+#include <csignal>
+#include <cstdio>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "cli/commands.h"
+#include "core/errors.h"
+#include "episode/spec_loader.h"
+#include "episode/sweep_runner.h"
+
+namespace pvsim::cli {
+namespace {
+
+std::atomic<bool> sweep_interrupted{false};
+
+void OnSweepSignal(int) { sweep_interrupted.store(true); }
+
+struct SweepArguments {
+  std::string spec_path;
+  std::vector<std::string> sets;
+  int trials = 0;
+  long long seed = -1;
+  int jobs = 1;
+  std::string shard = "0/1";
+  std::string out;
+  int limit = 0;
+  bool quiet = false;
+};
+
+std::string Clock(double seconds) {
+  if (!std::isfinite(seconds)) return "--:--";
+  const long total = std::lround(seconds);
+  char text[32];
+  if (total >= 3600) {
+    std::snprintf(text, sizeof(text), "%ld:%02ld:%02ld", total / 3600, total / 60 % 60, total % 60);
+  } else {
+    std::snprintf(text, sizeof(text), "%ld:%02ld", total / 60, total % 60);
+  }
+  return text;
+}
+
+/// A progress bar redrawn in place on a terminal, or a plain line every 30 s (logs, batch jobs).
+class SweepProgressDisplay : public episode::SweepProgressObserver {
+ public:
+  explicit SweepProgressDisplay(bool terminal) : terminal_(terminal) {}
+
+  void OnProgress(const episode::SweepProgress& p) override {
+    const bool last = p.run_now == p.to_run;
+    if (terminal_) {
+      constexpr int kWidth = 30;
+      const int filled = p.total > 0 ? kWidth * p.done / p.total : kWidth;
+      const std::string bar = std::string(filled, '#') + std::string(kWidth - filled, '.');
+      std::fprintf(stderr, "\r  [%s] %d/%d episodes  %.2f/s  passed %d/%d  left %s ", bar.c_str(),
+                   p.done, p.total, p.rate, p.passed, p.run_now, Clock(p.remaining_s).c_str());
+      if (last) std::fprintf(stderr, "\n");
+      return;
+    }
+    const auto now = std::chrono::steady_clock::now();
+    if (!last && now - last_line_ < std::chrono::seconds(30)) return;
+    last_line_ = now;
+    std::fprintf(stderr, "pvsim sweep: %d/%d episodes, %.2f/s, passed %d/%d, elapsed %s, left %s\n",
+                 p.done, p.total, p.rate, p.passed, p.run_now, Clock(p.elapsed_s).c_str(),
+                 Clock(p.remaining_s).c_str());
+  }
+
+ private:
+  bool terminal_;
+  std::chrono::steady_clock::time_point last_line_ = std::chrono::steady_clock::now();
+};
+
+/// Reads "i/n" (0 ≤ i < n). @throws InputError("command line", "--shard", ...).
+void ParseShard(const std::string& text, int& index, int& count) {
+  const std::size_t slash = text.find('/');
+  std::size_t used_index = 0, used_count = 0;
+  try {
+    if (slash == std::string::npos) throw std::invalid_argument("no slash");
+    index = std::stoi(text.substr(0, slash), &used_index);
+    count = std::stoi(text.substr(slash + 1), &used_count);
+  } catch (const std::exception&) {
+    throw InputError("command line", "--shard",
+                     "expected i/n with 0 ≤ i < n (e.g. 0/4), got '" + text + "'");
+  }
+  if (used_index != slash || used_count != text.size() - slash - 1) {
+    throw InputError("command line", "--shard",
+                     "expected i/n with 0 ≤ i < n (e.g. 0/4), got '" + text + "'");
+  }
+}
+
+int RunSweepCommand(const SweepArguments& arguments, const CommandContext& context) {
+  episode::SweepOptions options;
+  options.trials = arguments.trials;
+  options.seed = arguments.seed;
+  options.jobs = arguments.jobs;
+  ParseShard(arguments.shard, options.shard_index, options.shard_count);
+  options.out_dir = arguments.out;
+  options.limit = arguments.limit;
+  episode::CheckSweepOptions(options);  // before the spec loads, so flag errors come first
+  const episode::EpisodeSpec spec =
+      episode::LoadSpec(arguments.spec_path, arguments.sets, context.data_dir);
+
+  SweepProgressDisplay display(::isatty(STDERR_FILENO) != 0);
+  std::signal(SIGINT, OnSweepSignal);
+  std::signal(SIGTERM, OnSweepSignal);  // Slurm's time limit: stop cleanly, resume later
+  const episode::SweepReport report =
+      episode::RunSweep(spec, options, arguments.quiet ? nullptr : &display, &sweep_interrupted);
+  std::signal(SIGINT, SIG_DFL);
+  std::signal(SIGTERM, SIG_DFL);
+
+  if (!arguments.quiet) {
+    std::printf("pvsim sweep: %s, seed %lld, trials %d-%d of %d (shard %d/%d), controllers:",
+                spec.source.label().c_str(), static_cast<long long>(options.seed),
+                report.shard_trials.first, report.shard_trials.second - 1, options.trials,
+                options.shard_index, options.shard_count);
+    for (const std::string& name : report.controllers) std::printf(" %s", name.c_str());
+    std::printf("\n  episodes    %d ran now, %d from earlier runs, %d of %d recorded%s; %.1f s\n",
+                report.ran, report.skipped, report.ran + report.skipped, report.episodes,
+                report.complete ? "" : " (incomplete: rerun the same command to resume)",
+                report.wall_time_s);
+    std::printf(
+        "  outputs     %s/{sweep.json, spec.yaml, trials.jsonl, trials.csv, results.csv, "
+        "results.json, "
+        "results.md}\n\n%s",
+        arguments.out.c_str(), episode::ResultsMarkdown(report.results).c_str());
+  }
+  return report.complete ? 0 : 1;
+}
+
+}  // namespace
+
+void AddSweepCommand(CLI::App& app, CommandContext& context) {
+  auto arguments = std::make_shared<SweepArguments>();
+  CLI::App* command = app.add_subcommand("sweep",
+                                         "Monte-Carlo episodes from random start offsets; exit 0 "
+                                         "complete, 1 stopped early, 2 bad input");
+  command->add_option("spec", arguments->spec_path, "Sweep spec (YAML, with a sweep: section)")
+      ->required();
+  command->add_option("--set", arguments->sets,
+                      "Override a spec key: key=value (value read as YAML)");
+  command->add_option("--trials", arguments->trials, "Trials of the whole sweep (levels cycle)")
+      ->required();
+  command->add_option("--seed", arguments->seed, "Seed of the draws (replaces the spec's seed)")
+      ->required();
+  command->add_option("--jobs", arguments->jobs,
+                      "Worker threads, each with its own renderer (default 1)");
+  command->add_option("--shard", arguments->shard,
+                      "Run shard i of n (0-based, contiguous trials; default 0/1)");
+  command
+      ->add_option("--out", arguments->out,
+                   "Sweep folder (created, or resumed with the same arguments)")
+      ->required();
+  command->add_option("--limit", arguments->limit, "Run at most this many episodes now (0: all)");
+  command->add_flag("--quiet", arguments->quiet, "No progress and no summary");
+  command->callback(
+      [arguments, &context] { context.exit_code = RunSweepCommand(*arguments, context); });
+}
+
+}  // namespace pvsim::cli
