@@ -1,8 +1,13 @@
 // OSMesa context set-up, MuJoCo off-screen rendering and readback into top-row-first images.
 #include "render/renderer.h"
 
+#define GL_GLEXT_PROTOTYPES 1
+#include <GL/gl.h>
+#include <GL/glext.h>
 #include <GL/osmesa.h>
 
+#include <algorithm>
+#include <cmath>
 #include <cstdio>
 #include <mutex>
 #include <string>
@@ -34,7 +39,24 @@ double MetricDepth(double buffer_depth, double z_near, double z_far) {
   return z_near * z_far / (z_far - buffer_depth * (z_far - z_near));
 }
 
-Renderer::Renderer(const mjModel* model) : context_(std::make_unique<Context>()) {
+namespace {
+
+// Reflects an index into [0, n) about the edge samples (…, 2, 1, 0, 1, 2, …), as OpenCV's default
+// border.
+int Reflect(int i, int n) {
+  if (n == 1) return 0;
+  while (i < 0 || i >= n) i = i < 0 ? -i : 2 * (n - 1) - i;
+  return i;
+}
+
+}  // namespace
+
+Renderer::Renderer(const mjModel* model) : Renderer(model, RendererOptions{}) {}
+
+Renderer::Renderer(const mjModel* model, const RendererOptions& options)
+    : context_(std::make_unique<Context>()), options_(options) {
+  PVSIM_THROW_UNLESS(options.supersampling >= 1 && options.supersampling <= 8,
+                     options.supersampling);
   Context& c = *context_;
   c.buffer_width = model->vis.global.offwidth;
   c.buffer_height = model->vis.global.offheight;
@@ -54,10 +76,61 @@ Renderer::Renderer(const mjModel* model) : context_(std::make_unique<Context>())
   const unsigned char* renderer_name = glGetString(GL_RENDERER);
   gl_renderer_ = renderer_name ? reinterpret_cast<const char*>(renderer_name) : "unknown";
   static std::once_flag logged;
-  std::call_once(logged, [this] { std::fprintf(stderr, "pvsim: GL renderer: %s\n", gl_renderer_.c_str()); });
+  std::call_once(
+      logged, [this] { std::fprintf(stderr, "pvsim: GL renderer: %s\n", gl_renderer_.c_str()); });
 
-  rgb_buffer_.resize(static_cast<std::size_t>(3) * c.buffer_width * c.buffer_height);
-  depth_buffer_.resize(static_cast<std::size_t>(c.buffer_width) * c.buffer_height);
+  const int k = options_.supersampling;
+  if (k > 1 || options_.float_colour)
+    ResizeOffscreenBuffers(k * c.buffer_width, k * c.buffer_height);
+
+  const std::size_t samples = static_cast<std::size_t>(k) * k * c.buffer_width * c.buffer_height;
+  const std::size_t pixels = static_cast<std::size_t>(c.buffer_width) * c.buffer_height;
+  if (options_.float_colour) {
+    float_rgb_buffer_.resize(3 * samples);
+  } else {
+    rgb_buffer_.resize(3 * samples);
+  }
+  depth_buffer_.resize(samples);
+  linear_rgb_.resize(3 * pixels);
+  psf_scratch_.resize(pixels);
+}
+
+void Renderer::ResizeOffscreenBuffers(int width, int height) {
+  mjrContext& mjr = context_->mjr;
+  GLint max_size = 0;
+  glGetIntegerv(GL_MAX_RENDERBUFFER_SIZE, &max_size);
+  PVSIM_THROW_UNLESS(width <= max_size && height <= max_size, width, height, max_size);
+  // Redefines the storage of MuJoCo's own renderbuffers (same ids, so its FBOs and mjr_readPixels
+  // keep working), keeping each one's format except colour when float_colour asks for floats.
+  auto redefine = [&](unsigned int renderbuffer, bool colour, int samples) {
+    glBindRenderbuffer(GL_RENDERBUFFER, renderbuffer);
+    GLint format = 0;
+    glGetRenderbufferParameteriv(GL_RENDERBUFFER, GL_RENDERBUFFER_INTERNAL_FORMAT, &format);
+    if (colour && options_.float_colour) format = GL_RGBA32F;
+    if (samples > 0) {
+      glRenderbufferStorageMultisample(GL_RENDERBUFFER, samples, static_cast<GLenum>(format), width,
+                                       height);
+    } else {
+      glRenderbufferStorage(GL_RENDERBUFFER, static_cast<GLenum>(format), width, height);
+    }
+  };
+  redefine(mjr.offColor, true, mjr.offSamples);
+  redefine(mjr.offDepthStencil, false, mjr.offSamples);
+  if (mjr.offSamples > 0) {
+    redefine(mjr.offColor_r, true, 0);
+    redefine(mjr.offDepthStencil_r, false, 0);
+  }
+  glBindRenderbuffer(GL_RENDERBUFFER, 0);
+  for (unsigned int fbo : {mjr.offFBO, mjr.offSamples > 0 ? mjr.offFBO_r : mjr.offFBO}) {
+    glBindFramebuffer(GL_FRAMEBUFFER, fbo);
+    const GLenum status = glCheckFramebufferStatus(GL_FRAMEBUFFER);
+    PVSIM_THROW_UNLESS(status == GL_FRAMEBUFFER_COMPLETE, "resized off-screen buffer incomplete",
+                       status, width, height);
+  }
+  mjr.offWidth = width;
+  mjr.offHeight = height;
+  mjr_restoreBuffer(&mjr);
+  PVSIM_THROW_UNLESS(glGetError() == GL_NO_ERROR, "GL error while resizing the off-screen buffer");
 }
 
 Renderer::~Renderer() {
@@ -76,8 +149,9 @@ void Renderer::MakeCurrent() {
   PVSIM_THROW_UNLESS(ok, "OSMesaMakeCurrent failed");
 }
 
-void Renderer::Render(const mjModel* model, mjData* data, int camera_id, const RenderRequest& request,
-                      RenderedImages& out, const std::vector<Marker>& markers) {
+void Renderer::Render(const mjModel* model, mjData* data, int camera_id,
+                      const RenderRequest& request, RenderedImages& out,
+                      const std::vector<Marker>& markers) {
   Context& c = *context_;
   PVSIM_THROW_UNLESS(out.width <= c.buffer_width && out.height <= c.buffer_height, out.width,
                      out.height, c.buffer_width, c.buffer_height);
@@ -87,6 +161,8 @@ void Renderer::Render(const mjModel* model, mjData* data, int camera_id, const R
   c.camera.type = mjCAMERA_FIXED;
   c.camera.fixedcamid = camera_id;
   mjv_updateScene(model, data, &c.option, nullptr, &c.camera, mjCAT_ALL, &c.scene);
+  culled_geoms_ = 0;
+  if (options_.cull_outside_frustum) CullOutsideFrustum(out.width, out.height);
   for (const Marker& marker : markers) {
     if (c.scene.ngeom >= c.scene.maxgeom) break;
     mjvGeom* geom = c.scene.geoms + c.scene.ngeom++;
@@ -96,36 +172,195 @@ void Renderer::Render(const mjModel* model, mjData* data, int camera_id, const R
     mjv_initGeom(geom, mjGEOM_SPHERE, size, position, nullptr, rgba);
     geom->emission = 1.0f;  // flat colour, so the centroid does not depend on the lights
   }
-  const mjrRect viewport = {0, 0, out.width, out.height};
+  const int k = options_.supersampling;
+  const mjrRect viewport = {0, 0, k * out.width, k * out.height};
   mjr_render(viewport, &c.scene, &c.mjr);
 
   const bool want_colour = request.gray || request.rgb;
-  mjr_readPixels(want_colour ? rgb_buffer_.data() : nullptr,
-                 request.depth ? depth_buffer_.data() : nullptr, viewport, &c.mjr);
+  if (want_colour && options_.float_colour) ReadColour(viewport);
+  if (request.depth || (want_colour && !options_.float_colour)) {
+    mjr_readPixels(want_colour && !options_.float_colour ? rgb_buffer_.data() : nullptr,
+                   request.depth ? depth_buffer_.data() : nullptr, viewport, &c.mjr);
+  }
 
   const int width = out.width;
   const int height = out.height;
-  for (int row = 0; row < height; ++row) {
-    const int gl_row = height - 1 - row;  // GL reads bottom-up
-    if (want_colour) {
-      const std::uint8_t* source = rgb_buffer_.data() + static_cast<std::size_t>(3) * width * gl_row;
-      if (request.rgb) {
-        std::copy(source, source + 3 * width, out.rgb.data() + static_cast<std::size_t>(3) * width * row);
-      }
+  if (want_colour) {
+    IntegratePixels(width, height);
+    const double* linear = linear_rgb_.data();
+    for (int i = 0; i < width * height; ++i) {
       if (request.gray) {
-        double* gray_row = out.gray.data() + static_cast<std::ptrdiff_t>(width) * row;
-        for (int u = 0; u < width; ++u) {
-          gray_row[u] = 0.299 * source[3 * u] + 0.587 * source[3 * u + 1] + 0.114 * source[3 * u + 2];
+        out.gray.data()[i] =
+            0.299 * linear[3 * i] + 0.587 * linear[3 * i + 1] + 0.114 * linear[3 * i + 2];
+      }
+      if (request.rgb) {
+        for (int ch = 0; ch < 3; ++ch) {
+          out.rgb[3 * i + ch] =
+              static_cast<std::uint8_t>(std::lround(std::clamp(linear[3 * i + ch], 0.0, 255.0)));
         }
       }
     }
-    if (request.depth) {
-      const double extent = model->stat.extent;
-      const double z_near = model->vis.map.znear * extent;
-      const double z_far = model->vis.map.zfar * extent;
-      const float* source = depth_buffer_.data() + static_cast<std::size_t>(width) * gl_row;
+    if (request.gray && request.psf_sigma_px > 0.0)
+      ApplyPsf(request.psf_sigma_px, width, height, out.gray);
+  }
+  if (request.depth) {
+    const double extent = model->stat.extent;
+    const double z_near = model->vis.map.znear * extent;
+    const double z_far = model->vis.map.zfar * extent;
+    const int buffer_width = k * width;
+    const double weight = 1.0 / (k * k);
+    for (int row = 0; row < height; ++row) {
       double* depth_row = out.depth.data() + static_cast<std::ptrdiff_t>(width) * row;
-      for (int u = 0; u < width; ++u) depth_row[u] = MetricDepth(source[u], z_near, z_far);
+      for (int u = 0; u < width; ++u) {
+        double sum = 0.0;
+        for (int dy = 0; dy < k; ++dy) {
+          const int gl_row = k * (height - 1 - row) + dy;  // GL reads bottom-up
+          const float* source =
+              depth_buffer_.data() + static_cast<std::size_t>(buffer_width) * gl_row + k * u;
+          for (int dx = 0; dx < k; ++dx) sum += MetricDepth(source[dx], z_near, z_far);
+        }
+        depth_row[u] = sum * weight;
+      }
+    }
+  }
+}
+
+void Renderer::CullOutsideFrustum(int width, int height) {
+  mjvScene& scene = context_->scene;
+  // Geoms outside the view still show through shadows and reflections: keep everything then.
+  if (scene.flags[mjRND_SHADOW]) {
+    for (int i = 0; i < scene.nlight; ++i) {
+      if (scene.lights[i].castshadow) return;
+    }
+  }
+  if (scene.flags[mjRND_REFLECTION]) {
+    for (int i = 0; i < scene.ngeom; ++i) {
+      if (scene.geoms[i].reflectance > 0.0f) return;
+    }
+  }
+  const mjvGLCamera& camera = scene.camera[0];
+  const Eigen::Vector3d position(camera.pos[0], camera.pos[1], camera.pos[2]);
+  const Eigen::Vector3d forward(camera.forward[0], camera.forward[1], camera.forward[2]);
+  const Eigen::Vector3d up(camera.up[0], camera.up[1], camera.up[2]);
+  const Eigen::Vector3d right = forward.cross(up);
+  // The frustum MuJoCo's projection uses: vertical [bottom, top] and horizontal centre ±
+  // aspect·half height at the near distance (its left and right follow the viewport's aspect).
+  const double near = camera.frustum_near, far = camera.frustum_far;
+  const double half_width = 0.5 * (camera.frustum_top - camera.frustum_bottom) * width / height;
+  const double left = camera.frustum_center - half_width,
+               right_edge = camera.frustum_center + half_width;
+  const double bottom = camera.frustum_bottom, top = camera.frustum_top;
+  // Signed distance of (lateral, depth) beyond the side plane through the eye and edge e at `near`.
+  auto beyond = [near](double lateral, double depth, double edge, double sign) {
+    return sign * (lateral * near - edge * depth) / std::hypot(near, edge);
+  };
+  int kept = 0;
+  for (int i = 0; i < scene.ngeom; ++i) {
+    const mjvGeom& geom = scene.geoms[i];
+    double radius = geom.modelrbound;
+    if (geom.type == mjGEOM_PLANE) {
+      radius = geom.size[0] > 0 && geom.size[1] > 0 ? std::hypot(geom.size[0], geom.size[1]) : 0.0;
+    }
+    bool outside = false;
+    if (geom.objtype == mjOBJ_GEOM && radius > 0.0) {
+      const Eigen::Vector3d p = Eigen::Vector3d(geom.pos[0], geom.pos[1], geom.pos[2]) - position;
+      const double x = p.dot(right), y = p.dot(up), z = p.dot(forward);
+      outside = z < near - radius || z > far + radius || beyond(x, z, right_edge, 1.0) > radius ||
+                beyond(x, z, left, -1.0) > radius || beyond(y, z, top, 1.0) > radius ||
+                beyond(y, z, bottom, -1.0) > radius;
+    }
+    if (outside) {
+      ++culled_geoms_;
+    } else {
+      scene.geoms[kept++] = geom;
+    }
+  }
+  scene.ngeom = kept;
+}
+
+void Renderer::ReadColour(const mjrRect& viewport) {
+  const mjrContext& mjr = context_->mjr;
+  if (mjr.offSamples > 0) {
+    glBindFramebuffer(GL_READ_FRAMEBUFFER, mjr.offFBO);
+    glBindFramebuffer(GL_DRAW_FRAMEBUFFER, mjr.offFBO_r);
+    glBlitFramebuffer(viewport.left, viewport.bottom, viewport.left + viewport.width,
+                      viewport.bottom + viewport.height, viewport.left, viewport.bottom,
+                      viewport.left + viewport.width, viewport.bottom + viewport.height,
+                      GL_COLOR_BUFFER_BIT, GL_NEAREST);
+    glBindFramebuffer(GL_READ_FRAMEBUFFER, mjr.offFBO_r);
+  } else {
+    glBindFramebuffer(GL_READ_FRAMEBUFFER, mjr.offFBO);
+  }
+  glReadBuffer(GL_COLOR_ATTACHMENT0);
+  glPixelStorei(GL_PACK_ALIGNMENT, 1);
+  glReadPixels(viewport.left, viewport.bottom, viewport.width, viewport.height, GL_RGB, GL_FLOAT,
+               float_rgb_buffer_.data());
+  mjr_restoreBuffer(&mjr);
+}
+
+void Renderer::IntegratePixels(int width, int height) {
+  // Averages each k×k block of the bottom-up GL buffer into linear_rgb_ (top row first, [0, 255]).
+  const int k = options_.supersampling;
+  const int buffer_width = k * width;
+  const double scale = options_.float_colour ? 255.0 / (k * k) : 1.0 / (k * k);
+  for (int row = 0; row < height; ++row) {
+    double* target = linear_rgb_.data() + static_cast<std::size_t>(3) * width * row;
+    for (int u = 0; u < width; ++u) {
+      double sum[3] = {0.0, 0.0, 0.0};
+      for (int dy = 0; dy < k; ++dy) {
+        const std::size_t offset =
+            static_cast<std::size_t>(3) *
+            (static_cast<std::size_t>(buffer_width) * (k * (height - 1 - row) + dy) + k * u);
+        for (int dx = 0; dx < 3 * k; dx += 3) {
+          for (int ch = 0; ch < 3; ++ch) {
+            sum[ch] += options_.float_colour
+                           ? static_cast<double>(float_rgb_buffer_[offset + dx + ch])
+                           : static_cast<double>(rgb_buffer_[offset + dx + ch]);
+          }
+        }
+      }
+      for (int ch = 0; ch < 3; ++ch) target[3 * u + ch] = sum[ch] * scale;
+    }
+  }
+}
+
+void Renderer::ApplyPsf(double sigma_px, int width, int height, GrayImage& gray) {
+  if (sigma_px != psf_sigma_) {
+    const int radius = static_cast<int>(std::ceil(3.0 * sigma_px));
+    psf_kernel_.assign(2 * radius + 1, 0.0);
+    double total = 0.0;
+    for (int i = -radius; i <= radius; ++i) {
+      psf_kernel_[i + radius] = std::exp(-0.5 * i * i / (sigma_px * sigma_px));
+      total += psf_kernel_[i + radius];
+    }
+    for (double& tap : psf_kernel_) tap /= total;
+    psf_sigma_ = sigma_px;
+  }
+  const int radius = static_cast<int>(psf_kernel_.size() / 2);
+  const double* kernel = psf_kernel_.data() + radius;
+  double* image = gray.data();
+  // Separable: rows into the scratch image, then columns back into `gray`.
+  for (int row = 0; row < height; ++row) {
+    const double* in = image + static_cast<std::ptrdiff_t>(width) * row;
+    double* mid = psf_scratch_.data() + static_cast<std::ptrdiff_t>(width) * row;
+    for (int u = 0; u < width; ++u) {
+      double sum = 0.0;
+      if (u >= radius && u + radius < width) {
+        for (int i = -radius; i <= radius; ++i) sum += kernel[i] * in[u + i];
+      } else {
+        for (int i = -radius; i <= radius; ++i) sum += kernel[i] * in[Reflect(u + i, width)];
+      }
+      mid[u] = sum;
+    }
+  }
+  for (int row = 0; row < height; ++row) {
+    double* result = image + static_cast<std::ptrdiff_t>(width) * row;
+    std::fill(result, result + width, 0.0);
+    for (int i = -radius; i <= radius; ++i) {
+      const double* mid =
+          psf_scratch_.data() + static_cast<std::ptrdiff_t>(width) * Reflect(row + i, height);
+      const double tap = kernel[i];
+      for (int u = 0; u < width; ++u) result[u] += tap * mid[u];
     }
   }
 }

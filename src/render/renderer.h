@@ -19,54 +19,102 @@ struct RenderedImages {
 
   int width = 0;
   int height = 0;
-  GrayImage gray;                  // height x width, 0.299 R + 0.587 G + 0.114 B in [0, 255]
-  DepthImage depth;                // height x width, metric distance along the optical axis, m
-  std::vector<std::uint8_t> rgb;   // height x width x 3, row-major, row 0 at the top
+  GrayImage gray;                 // height x width, 0.299 R + 0.587 G + 0.114 B in [0, 255]
+  DepthImage depth;               // height x width, metric distance along the optical axis, m
+  std::vector<std::uint8_t> rgb;  // height x width x 3, row-major, row 0 at the top
 };
+
+/// Standard deviation of the default camera point-spread function, px (see docs/rendering.md).
+inline constexpr double kDefaultPsfSigmaPx = 2.0;
 
 /// What to read back after rendering; depth and colour readbacks each cost time.
 struct RenderRequest {
   bool gray = true;
   bool rgb = false;
   bool depth = false;
+  /// The camera's point-spread function: a Gaussian of this standard deviation (output px) blurs
+  /// the gray and RGB images after pixel-area integration, as a lens does; 0 leaves them sharp.
+  /// Depth is never blurred.
+  double psf_sigma_px = kDefaultPsfSigmaPx;
 };
 
-/// A small sphere added to the rendered scene only (not to the model), e.g. to test the camera model.
+/// How the camera turns the scene into pixels; fixed at construction because it sizes the GL
+/// buffers.
+struct RendererOptions {
+  /// k: renders k·W × k·H and averages each k×k block, integrating light over each pixel's area as
+  /// a sensor does (1: one sample at each pixel centre).
+  int supersampling = 1;
+  /// Renders colour into a 32-bit float buffer, so gray levels are not quantised to 8 bits
+  /// (MuJoCo's own buffer is RGBA8); RGB output stays 8-bit.
+  bool float_colour = false;
+  /// Leaves out of the GL scene every model geom whose bounding sphere lies wholly outside the
+  /// camera's view frustum (MuJoCo submits them all). The image does not change: culling is skipped
+  /// while a light casts shadows or a geom reflects, since geoms out of view then still show.
+  bool cull_outside_frustum = true;
+};
+
+/// A small sphere added to the rendered scene only (not to the model), e.g. to test the camera
+/// model.
 struct Marker {
   Eigen::Vector3d position;  // world frame, m
   double radius = 0.002;     // m
   Eigen::Vector4f rgba = Eigen::Vector4f(1.0f, 0.0f, 0.0f, 1.0f);
 };
 
-/// An OSMesa context and MuJoCo's off-screen renderer for one model; use each Renderer from one thread.
-/// Several renderers may live in one process, one per thread.
+/// An OSMesa context and MuJoCo's off-screen renderer for one model; use each Renderer from one
+/// thread. Several renderers may live in one process, one per thread.
 class Renderer {
  public:
   /// Creates the GL context and uploads the model's meshes and textures.
   /// @throws InternalError when OSMesa or MuJoCo's renderer cannot be set up.
   explicit Renderer(const mjModel* model);
+  /// As above, with the camera's sampling options; the off-screen buffer grows to k·offwidth ×
+  /// k·offheight.
+  /// @throws InternalError when OSMesa or MuJoCo's renderer cannot be set up or the options are
+  /// invalid.
+  Renderer(const mjModel* model, const RendererOptions& options);
   ~Renderer();
 
   Renderer(const Renderer&) = delete;
   Renderer& operator=(const Renderer&) = delete;
 
-  /// Renders camera `camera_id` of (model, data) into `out` (already sized). `model` may be a copy of the
-  /// one given at construction with different lights; its meshes and textures must be the same.
-  /// Positions in `data` must be current (mj_kinematics and mj_camlight, or mj_forward).
+  /// Renders camera `camera_id` of (model, data) into `out` (already sized). `model` may be a copy
+  /// of the one given at construction with different lights; its meshes and textures must be the
+  /// same. Positions in `data` must be current (mj_kinematics and mj_camlight, or mj_forward).
   void Render(const mjModel* model, mjData* data, int camera_id, const RenderRequest& request,
               RenderedImages& out, const std::vector<Marker>& markers = {});
 
   /// The GL_RENDERER string of this context, e.g. "llvmpipe (LLVM 15.0.6, 256 bits)".
   const std::string& gl_renderer() const { return gl_renderer_; }
 
+  /// How many geoms the last Render left out of the GL scene by frustum culling.
+  int culled_geoms() const { return culled_geoms_; }
+
+  /// The options this renderer was built with.
+  const RendererOptions& options() const { return options_; }
+
  private:
   void MakeCurrent();
+  void CullOutsideFrustum(int width, int height);
+  void ResizeOffscreenBuffers(int width, int height);
+  void ReadColour(const mjrRect& viewport);
+  void IntegratePixels(int width, int height);
+  void ApplyPsf(double sigma_px, int width, int height, GrayImage& gray);
 
   struct Context;
   std::unique_ptr<Context> context_;
+  RendererOptions options_;
   std::string gl_renderer_;
-  std::vector<std::uint8_t> rgb_buffer_;  // offheight x offwidth x 3, bottom row first (GL order)
-  std::vector<float> depth_buffer_;       // offheight x offwidth, GL depth in [0, 1], bottom row first
+  int culled_geoms_ = 0;
+  std::vector<std::uint8_t>
+      rgb_buffer_;  // (k·offheight) x (k·offwidth) x 3, bottom row first (GL order)
+  std::vector<float> float_rgb_buffer_;  // as rgb_buffer_, linear [0, 1], when float_colour
+  std::vector<float>
+      depth_buffer_;  // (k·offheight) x (k·offwidth), GL depth in [0, 1], bottom row first
+  std::vector<double> linear_rgb_;   // offheight x offwidth x 3, [0, 255], row 0 at the top
+  std::vector<double> psf_kernel_;   // 2r+1 taps of the normalised Gaussian, for psf_sigma_
+  double psf_sigma_ = -1.0;          // px; the sigma psf_kernel_ holds
+  std::vector<double> psf_scratch_;  // offheight x offwidth, the row pass of the separable blur
 };
 
 /// Converts OpenGL's depth-buffer value in [0, 1] into metric depth for the given clip planes (m).

@@ -1,9 +1,12 @@
 // Renderer tests against independent geometry: projected 3-D markers, the target plane's depth,
-// byte-identical repeats, light edits, and several renderers on several threads.
+// byte-identical repeats, light edits, several renderers on several threads, and the camera model
+// (point-spread function against OpenCV's Gaussian, supersampling, float colour, frustum culling).
 #include "render/renderer.h"
 
 #include <gtest/gtest.h>
 
+#include <cmath>
+#include <opencv2/imgproc.hpp>
 #include <thread>
 
 #include "support/scene.h"
@@ -38,8 +41,8 @@ class RendererTest : public ::testing::Test {
 
   void Render(const RenderRequest& request, const std::vector<Marker>& markers = {},
               const mjModel* model = nullptr) {
-    renderer_.Render(model ? model : world_.model(), state_.data(), world_.camera_id(), request, images_,
-                     markers);
+    renderer_.Render(model ? model : world_.model(), state_.data(), world_.camera_id(), request,
+                     images_, markers);
   }
 
   // Mean gray over the central half of the image, which shows only the target.
@@ -57,10 +60,11 @@ class RendererTest : public ::testing::Test {
 TEST_F(RendererTest, MarkersAppearWhereIntrinsicsAndPosePredict) {
   const Intrinsics& k = world_.intrinsics();
   const Eigen::Isometry3d w_T_cam = state_.CameraPose(world_);
-  // Pixels spread over the image, several near the corners; the markers float between camera and target.
+  // Pixels spread over the image, several near the corners; the markers float between camera and
+  // target.
   const std::vector<Eigen::Vector3d> targets_uvz = {{30.0, 25.0, 0.55},  {290.0, 22.0, 0.6},
-                                                   {25.0, 215.0, 0.65}, {293.0, 218.0, 0.5},
-                                                   {159.5, 119.5, 0.7}, {200.3, 80.7, 0.6}};
+                                                    {25.0, 215.0, 0.65}, {293.0, 218.0, 0.5},
+                                                    {159.5, 119.5, 0.7}, {200.3, 80.7, 0.6}};
   for (const Eigen::Vector3d& uvz : targets_uvz) {
     const double z = uvz.z();
     const Eigen::Vector3d p_cam((uvz.x() - k.cx) / k.fx * z, (uvz.y() - k.cy) / k.fy * z, z);
@@ -95,7 +99,8 @@ TEST_F(RendererTest, DepthAtDesiredPoseIsTheTargetPlane) {
 
 TEST_F(RendererTest, DepthAtTiltedStartPoseMatchesThePlane) {
   const testing::NamedCase thesis1 = testing::ThesisCases()[1];
-  MoveCameraTo(world::StartCameraPose(state_.TargetPose(world_), testing::kThesisDepth, thesis1.offset));
+  MoveCameraTo(
+      world::StartCameraPose(state_.TargetPose(world_), testing::kThesisDepth, thesis1.offset));
   Render(Request(false, false, true));
   const Eigen::Isometry3d c_T_o = state_.CameraPose(world_).inverse() * state_.TargetPose(world_);
   const Eigen::Vector3d normal = c_T_o.linear().col(2);  // target z, in the camera frame
@@ -175,7 +180,8 @@ TEST(RendererThreadsTest, SeveralRenderersOnSeveralThreadsAgree) {
       Renderer renderer(world.model());
       RenderedImages images(world.intrinsics().width, world.intrinsics().height);
       for (int repeat = 0; repeat < 3; ++repeat) {
-        renderer.Render(world.model(), state.data(), world.camera_id(), Request(true, true, false), images);
+        renderer.Render(world.model(), state.data(), world.camera_id(), Request(true, true, false),
+                        images);
       }
       results[t] = images.rgb;
     });
@@ -183,6 +189,131 @@ TEST(RendererThreadsTest, SeveralRenderersOnSeveralThreadsAgree) {
   for (std::thread& thread : threads) thread.join();
   EXPECT_EQ(results[0], results[1]);
   EXPECT_EQ(results[0], results[2]);
+}
+
+// Projects markers spread over the image (several near the corners) and checks that the centroid of
+// each rendered red disc is within 0.25 px of the predicted pixel.
+void ExpectMarkersWherePredicted(const world::World& world, world::WorldState& state,
+                                 Renderer& renderer, RenderedImages& images) {
+  const Intrinsics& k = world.intrinsics();
+  const Eigen::Isometry3d w_T_cam = state.CameraPose(world);
+  for (const Eigen::Vector3d& uvz : std::vector<Eigen::Vector3d>{
+           {30.0, 25.0, 0.55}, {293.0, 218.0, 0.5}, {159.5, 119.5, 0.7}, {200.3, 80.7, 0.6}}) {
+    const double z = uvz.z();
+    Marker marker;
+    marker.position =
+        w_T_cam * Eigen::Vector3d((uvz.x() - k.cx) / k.fx * z, (uvz.y() - k.cy) / k.fy * z, z);
+    marker.radius = 0.004 * z / 0.6;
+    renderer.Render(world.model(), state.data(), world.camera_id(), Request(false, true, false),
+                    images, {marker});
+    double sum_u = 0, sum_v = 0, count = 0;
+    for (int v = 0; v < images.height; ++v) {
+      for (int u = 0; u < images.width; ++u) {
+        const std::uint8_t* px = images.rgb.data() + 3 * (v * images.width + u);
+        if (px[0] > 200 && px[1] < 60 && px[2] < 60) {
+          sum_u += u;
+          sum_v += v;
+          ++count;
+        }
+      }
+    }
+    ASSERT_GT(count, 30) << "marker at " << uvz.transpose() << " not seen";
+    EXPECT_NEAR(sum_u / count, uvz.x(), 0.25) << "marker at " << uvz.transpose();
+    EXPECT_NEAR(sum_v / count, uvz.y(), 0.25) << "marker at " << uvz.transpose();
+  }
+}
+
+TEST_F(RendererTest, PsfIsTheGaussianOfTheSharpImage) {
+  RenderRequest sharp = Request(true, true, true);
+  sharp.psf_sigma_px = 0.0;
+  Render(sharp);
+  const GrayImage sharp_gray = images_.gray;
+  const DepthImage sharp_depth = images_.depth;
+  const std::vector<std::uint8_t> sharp_rgb = images_.rgb;
+  for (double sigma : {0.7, 1.5, 2.5}) {
+    RenderRequest blurred = sharp;
+    blurred.psf_sigma_px = sigma;
+    Render(blurred);
+    const int ksize = 2 * static_cast<int>(std::ceil(3.0 * sigma)) + 1;
+    GrayImage expected(images_.height, images_.width);
+    const cv::Mat source(images_.height, images_.width, CV_64F,
+                         const_cast<double*>(sharp_gray.data()));
+    cv::Mat target(images_.height, images_.width, CV_64F, expected.data());
+    cv::GaussianBlur(source, target, cv::Size(ksize, ksize), sigma, sigma, cv::BORDER_REFLECT_101);
+    EXPECT_LT((images_.gray - expected).cwiseAbs().maxCoeff(), 1e-9) << "sigma " << sigma;
+    EXPECT_GT((images_.gray - sharp_gray).cwiseAbs().maxCoeff(), 5.0) << "sigma " << sigma;
+    EXPECT_EQ((images_.depth - sharp_depth).cwiseAbs().maxCoeff(), 0.0) << "depth is never blurred";
+    EXPECT_EQ(images_.rgb, sharp_rgb) << "the RGB image stays sharp";
+  }
+}
+
+TEST_F(RendererTest, FrustumCullingLeavesEveryImageUnchanged) {
+  RendererOptions options;
+  options.cull_outside_frustum = false;
+  Renderer unculled(world_.model(), options);
+  RenderedImages reference(images_.width, images_.height);
+  const Eigen::Isometry3d w_T_o = state_.TargetPose(world_);
+  std::vector<Eigen::Isometry3d> poses = {world::DesiredCameraPose(w_T_o, testing::kThesisDepth)};
+  for (const testing::NamedCase& named : testing::ThesisCases()) {
+    poses.push_back(world::StartCameraPose(w_T_o, testing::kThesisDepth, named.offset));
+  }
+  int culled = 0;
+  for (const Eigen::Isometry3d& pose : poses) {
+    MoveCameraTo(pose);
+    Render(Request(true, true, true));
+    culled = std::max(culled, renderer_.culled_geoms());
+    unculled.Render(world_.model(), state_.data(), world_.camera_id(), Request(true, true, true),
+                    reference);
+    EXPECT_EQ(unculled.culled_geoms(), 0);
+    EXPECT_EQ(images_.rgb, reference.rgb);
+    EXPECT_EQ((images_.depth - reference.depth).cwiseAbs().maxCoeff(), 0.0);
+  }
+  EXPECT_GT(culled, 5) << "the arm behind the wrist camera should be left out";
+  // The outside camera sees the whole arm: nothing of it may be culled.
+  const int outside = mj_name2id(world_.model(), mjOBJ_CAMERA, "outside");
+  ASSERT_GE(outside, 0);
+  renderer_.Render(world_.model(), state_.data(), outside, Request(false, true, false), images_);
+  unculled.Render(world_.model(), state_.data(), outside, Request(false, true, false), reference);
+  EXPECT_EQ(images_.rgb, reference.rgb);
+  // With a shadow-casting light, geoms out of view may shade the target: culling stands down.
+  world::UniqueMjModel edited(mj_copyModel(nullptr, world_.model()));
+  edited->light_castshadow[world_.FindLight("key", "light")] = 1;
+  Render(Request(true, false, false), {}, edited.get());
+  EXPECT_EQ(renderer_.culled_geoms(), 0);
+}
+
+TEST_F(RendererTest, SupersamplingKeepsTheCameraModel) {
+  for (int k : {2, 3}) {
+    RendererOptions options;
+    options.supersampling = k;
+    Renderer supersampled(world_.model(), options);
+    ExpectMarkersWherePredicted(world_, state_, supersampled, images_);
+    RenderRequest sharp = Request(true, false, true);
+    sharp.psf_sigma_px = 0.0;
+    supersampled.Render(world_.model(), state_.data(), world_.camera_id(), sharp, images_);
+    EXPECT_LT((images_.depth.array() - testing::kThesisDepth).abs().maxCoeff(), 1e-3) << "k " << k;
+    const GrayImage integrated = images_.gray;
+    Render(sharp);
+    // Averaging the k×k samples leaves the mean gray level and removes sharp detail.
+    EXPECT_NEAR(integrated.mean(), images_.gray.mean(), 0.5) << "k " << k;
+    EXPECT_GT((integrated - images_.gray).cwiseAbs().maxCoeff(), 2.0) << "k " << k;
+  }
+}
+
+TEST_F(RendererTest, FloatColourIsTheUnquantisedImage) {
+  Render(Request(true, false, false));
+  const GrayImage quantised = images_.gray;
+  RendererOptions options;
+  options.float_colour = true;
+  Renderer precise(world_.model(), options);
+  precise.Render(world_.model(), state_.data(), world_.camera_id(), Request(true, false, false),
+                 images_);
+  const Eigen::ArrayXXd difference = (images_.gray - quantised).array().abs();
+  // Each 8-bit channel is the float value rounded, so gray differs by at most half a level.
+  EXPECT_LE(difference.maxCoeff(), 0.5 + 1e-6);
+  EXPECT_GT((difference > 0.05).cast<double>().mean(), 0.2)
+      << "the float image should be off the 8-bit grid";
+  ExpectMarkersWherePredicted(world_, state_, precise, images_);
 }
 
 TEST(MetricDepthTest, InvertsThePerspectiveDepthMapping) {
