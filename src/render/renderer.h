@@ -24,8 +24,11 @@ struct RenderedImages {
   std::vector<std::uint8_t> rgb;  // height x width x 3, row-major, row 0 at the top
 };
 
-/// Standard deviation of the default camera point-spread function, px (see docs/rendering.md).
-inline constexpr double kDefaultPsfSigmaPx = 2.0;
+/// Standard deviation of the camera point-spread function the servo pipeline uses by default (the
+/// episode's `camera.psf_sigma_px`), px. With it, the rendered change of PVS and A_J exceeds L·v by
+/// at most 4 % (ViSP's derivative filter underestimates sharper images: 7 % at 1 px, 20–30 % at 0);
+/// docs/rendering.md has the measurements.
+inline constexpr double kDefaultCameraPsfSigmaPx = 2.0;
 
 /// What to read back after rendering; depth and colour readbacks each cost time.
 struct RenderRequest {
@@ -33,9 +36,9 @@ struct RenderRequest {
   bool rgb = false;
   bool depth = false;
   /// The camera's point-spread function: a Gaussian of this standard deviation (output px) blurs
-  /// the gray and RGB images after pixel-area integration, as a lens does; 0 leaves them sharp.
-  /// Depth is never blurred.
-  double psf_sigma_px = kDefaultPsfSigmaPx;
+  /// the gray image after pixel-area integration, as a lens does; 0 (the renderer's default) leaves
+  /// it sharp. The RGB image (videos, display) and depth are never blurred.
+  double psf_sigma_px = 0.0;
 };
 
 /// How the camera turns the scene into pixels; fixed at construction because it sizes the GL

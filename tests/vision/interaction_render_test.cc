@@ -51,7 +51,7 @@ class InteractionRenderTest : public ::testing::Test {
                                                        world_->intrinsics().height);
     const Eigen::Isometry3d w_T_desired =
         world::DesiredCameraPose(state_->TargetPose(*world_), pvsim::testing::kThesisDepth);
-    RenderAt(w_T_desired, true, render::kDefaultPsfSigmaPx);
+    RenderAt(w_T_desired, true, render::kDefaultCameraPsfSigmaPx);
     desired_gray_ = images_->gray;
     desired_depth_ = images_->depth;
     RenderAt(w_T_desired, false, kWidePsfSigmaPx);
@@ -72,9 +72,9 @@ class InteractionRenderTest : public ::testing::Test {
       motion.v *= kMeanDisplacementPx / MeanDisplacementPx(motion.v);
       const Eigen::Isometry3d w_T_plus = w_T_desired * ExpMap(motion.v, 1.0);
       const Eigen::Isometry3d w_T_minus = w_T_desired * ExpMap(motion.v, -1.0);
-      RenderAt(w_T_plus, false, render::kDefaultPsfSigmaPx);
+      RenderAt(w_T_plus, false, render::kDefaultCameraPsfSigmaPx);
       motion.gray_plus = images_->gray;
-      RenderAt(w_T_minus, false, render::kDefaultPsfSigmaPx);
+      RenderAt(w_T_minus, false, render::kDefaultCameraPsfSigmaPx);
       motion.gray_minus = images_->gray;
       RenderAt(w_T_plus, false, kWidePsfSigmaPx);
       motion.wide_gray_plus = images_->gray;
