@@ -11,6 +11,7 @@
 #include "support/allocation_guard.h"
 #include "vision/feature_factory.h"
 #include "vision/planar_texture.h"
+#include "vision/simd.h"
 
 PVSIM_INSTALL_ALLOCATION_COUNTER();
 
@@ -119,6 +120,59 @@ TEST_P(FeatureRegistryTest, InteractionPredictsFiniteDifferencesOnAnAnalyticPlan
     EXPECT_GE(cosine, 0.95) << "trial " << trial;
     EXPECT_LE(relative, 0.15) << "trial " << trial;
   }
+}
+
+// The fused update paths (closed-form moments, planes summed while gathered) must give the normal
+// equations of the very L and e they report, on either kernel level.
+TEST_P(FeatureRegistryTest, UpdateGivesTheNormalEquationsOfItsOwnLAndE) {
+  const Intrinsics k = SmallCamera();
+  GrayImage desired, current;
+  DepthImage desired_depth, current_depth;
+  testing::RenderPlanarTexture(k, 0.8, Eigen::Isometry3d::Identity(), &desired, &desired_depth);
+  Vector6d v;
+  v << 0.01, -0.005, 0.02, 0.02, -0.03, 0.05;
+  testing::RenderPlanarTexture(k, 0.8, ExpMap(v, 1.0), &current, &current_depth);
+  for (simd::Level level : {simd::Level::kBaseline, simd::DetectedLevel()}) {
+    simd::ForceLevel(level);
+    const std::unique_ptr<Feature> feature = MakeFeature(GetParam(), k);
+    feature->SetDesired(Frame{&desired, &desired_depth, k});
+    feature->Update(Frame{&current, &current_depth, k});
+    const InteractionMatrix& L = feature->interaction();
+    const Matrix6d H = L.transpose() * L;
+    const Vector6d g = L.transpose() * feature->error();
+    EXPECT_LE((feature->hessian() - H).norm(), 1e-12 * H.norm()) << simd::LevelName(level);
+    EXPECT_LE((feature->gradient() - g).norm(), 1e-12 * g.norm()) << simd::LevelName(level);
+    EXPECT_EQ(feature->hessian(), feature->hessian().transpose());
+  }
+  simd::ResetLevel();
+}
+
+// The AVX2 + FMA kernels and the baseline ones compute the same quantities up to rounding.
+TEST_P(FeatureRegistryTest, KernelLevelsAgree) {
+  if (simd::DetectedLevel() == simd::Level::kBaseline) GTEST_SKIP() << "no AVX2 + FMA here";
+  const Intrinsics k = SmallCamera();
+  GrayImage desired, current;
+  DepthImage desired_depth, current_depth;
+  testing::RenderPlanarTexture(k, 0.8, Eigen::Isometry3d::Identity(), &desired, &desired_depth);
+  Vector6d v;
+  v << -0.01, 0.006, -0.02, 0.03, 0.02, -0.04;
+  testing::RenderPlanarTexture(k, 0.8, ExpMap(v, 1.0), &current, &current_depth);
+  Matrix6d H[2];
+  Vector6d g[2];
+  InteractionMatrix L[2];
+  for (int i = 0; i < 2; ++i) {
+    simd::ForceLevel(i == 0 ? simd::Level::kBaseline : simd::Level::kAvx2);
+    const std::unique_ptr<Feature> feature = MakeFeature(GetParam(), k);
+    feature->SetDesired(Frame{&desired, &desired_depth, k});
+    feature->Update(Frame{&current, &current_depth, k});
+    H[i] = feature->hessian();
+    g[i] = feature->gradient();
+    L[i] = feature->interaction();
+  }
+  simd::ResetLevel();
+  EXPECT_LE((H[1] - H[0]).norm(), 1e-12 * H[0].norm());
+  EXPECT_LE((g[1] - g[0]).norm(), 1e-12 * g[0].norm());
+  EXPECT_LE((L[1] - L[0]).norm(), 1e-12 * L[0].norm());
 }
 
 INSTANTIATE_TEST_SUITE_P(EveryKind, FeatureRegistryTest, ::testing::ValuesIn(RegistrySpecs()),

@@ -42,6 +42,22 @@ TEST_P(LiftingTransformReconstructionTest, InverseRecoversTheImage) {
   EXPECT_LE((image - original).norm() / original.norm(), 1e-12);
 }
 
+// ForwardSplit on the image stored in its split layout gives exactly Forward's coefficients.
+TEST_P(LiftingTransformReconstructionTest, ForwardSplitEqualsForward) {
+  const auto [filter, levels, rows, cols] = GetParam();
+  LiftingTransform transform(rows, cols, levels, filter);
+  Image image = RandomImage(rows, cols, 11u + rows + cols * 7u + levels);
+  Image split(rows, cols);
+  for (int r = 0; r < rows; ++r) {
+    for (int c = 0; c < cols; ++c) {
+      split(transform.SplitPosition(r, rows), transform.SplitPosition(c, cols)) = image(r, c);
+    }
+  }
+  transform.Forward(image);
+  transform.ForwardSplit(split.data(), split.outerStride());
+  EXPECT_EQ(split, image);
+}
+
 INSTANTIATE_TEST_SUITE_P(EveryFilterLevelAndParity, LiftingTransformReconstructionTest,
                          ::testing::Combine(::testing::ValuesIn(kFilters),
                                             ::testing::Values(1, 2, 3, 4),
