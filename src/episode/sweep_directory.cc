@@ -13,6 +13,7 @@
 #include <fstream>
 #include <map>
 #include <sstream>
+#include <vector>
 
 #include <nlohmann/json.hpp>
 
@@ -56,20 +57,14 @@ std::string ManifestJson(const SweepManifest& manifest) {
   return document.dump(2) + "\n";
 }
 
-// The first line where two texts differ, for a message that shows what changed.
-std::string FirstDifference(const std::string& a, const std::string& b) {
-  std::istringstream left(a), right(b);
-  std::string x, y;
-  for (int line = 1;; ++line) {
-    const bool more_left = static_cast<bool>(std::getline(left, x));
-    const bool more_right = static_cast<bool>(std::getline(right, y));
-    if (!more_left && !more_right) return "identical";
-    if (!more_left) x = "(end)";
-    if (!more_right) y = "(end)";
-    if (x != y || !more_left || !more_right) {
-      return "line " + std::to_string(line) + ": '" + x + "' vs '" + y + "'";
-    }
+// The spec's lines without the comments, which record where the spec came from, not what it is.
+std::vector<std::string> SpecLines(const std::string& text) {
+  std::vector<std::string> lines;
+  std::istringstream in(text);
+  for (std::string line; std::getline(in, line);) {
+    if (line.rfind('#', 0) != 0) lines.push_back(line);
   }
+  return lines;
 }
 
 std::string ShardText(int index, int count) {
@@ -100,6 +95,17 @@ std::string CsvOf(const std::vector<TrialRecord>& records) {
 }
 
 }  // namespace
+
+std::string SpecDifference(const std::string& spec_yaml, const std::string& other_spec_yaml) {
+  const std::vector<std::string> a = SpecLines(spec_yaml);
+  const std::vector<std::string> b = SpecLines(other_spec_yaml);
+  for (std::size_t i = 0; i < std::max(a.size(), b.size()); ++i) {
+    const std::string x = i < a.size() ? a[i] : "(end)";
+    const std::string y = i < b.size() ? b[i] : "(end)";
+    if (x != y) return "line " + std::to_string(i + 1) + ": '" + x + "' vs '" + y + "'";
+  }
+  return "";
+}
 
 std::pair<int, int> ShardTrials(int trials, int index, int count) {
   PVSIM_THROW_UNLESS(trials >= 0 && count >= 1 && index >= 0 && index < count, trials, index,
@@ -217,11 +223,9 @@ SweepDirectory::SweepDirectory(const std::string& dir, const SweepManifest& mani
                      "cannot create folder " + dir_ + ": " + error.message());
   }
   const std::string lock_path = PathIn(dir_, ".lock");
-  lock_fd_ = ::open(lock_path.c_str(), O_RDWR | O_CREAT | O_CLOEXEC, 0644);
-  if (lock_fd_ < 0) throw InputError("command line", "--out", "cannot write into " + dir_);
-  if (::flock(lock_fd_, LOCK_EX | LOCK_NB) != 0) {
-    ::close(lock_fd_);
-    lock_fd_ = -1;
+  lock_.Reset(::open(lock_path.c_str(), O_RDWR | O_CREAT | O_CLOEXEC, 0644));
+  if (lock_.get() < 0) throw InputError("command line", "--out", "cannot write into " + dir_);
+  if (::flock(lock_.get(), LOCK_EX | LOCK_NB) != 0) {
     throw InputError("command line", "--out", dir_ + " is in use by another pvsim sweep");
   }
 
@@ -229,10 +233,11 @@ SweepDirectory::SweepDirectory(const std::string& dir, const SweepManifest& mani
   if (fs::exists(manifest_path)) {
     const SweepManifest old = ReadManifest(dir_);
     const std::string use_another = "; resume with the same arguments or use another --out";
-    if (old.spec_yaml != manifest.spec_yaml) {
-      throw InputError("command line", "--out",
-                       dir_ + " holds a sweep of another spec (resolved spec " +
-                           FirstDifference(old.spec_yaml, manifest.spec_yaml) + ")" + use_another);
+    const std::string difference = SpecDifference(old.spec_yaml, manifest.spec_yaml);
+    if (!difference.empty()) {
+      throw InputError(
+          "command line", "--out",
+          dir_ + " holds a sweep of another spec (resolved spec " + difference + ")" + use_another);
     }
     if (old.seed != manifest.seed) {
       throw InputError("command line", "--seed",
@@ -276,29 +281,29 @@ SweepDirectory::SweepDirectory(const std::string& dir, const SweepManifest& mani
     // Written last: the manifest is what makes the folder a sweep.
     WriteFileAtomically(manifest_path, ManifestJson(manifest_), "--out");
   }
-  jsonl_fd_ = OpenForAppend(PathIn(dir_, "trials.jsonl"));
-  csv_fd_ = OpenForAppend(PathIn(dir_, "trials.csv"));
+  jsonl_.Reset(OpenForAppend(PathIn(dir_, "trials.jsonl")));
+  csv_.Reset(OpenForAppend(PathIn(dir_, "trials.csv")));
 }
 
-SweepDirectory::~SweepDirectory() {
-  CloseLogs();
-  if (lock_fd_ >= 0) ::close(lock_fd_);
+SweepDirectory::~SweepDirectory() = default;
+
+void SweepDirectory::Descriptor::Close() {
+  if (fd_ >= 0) ::close(fd_);
+  fd_ = -1;
 }
 
 void SweepDirectory::CloseLogs() {
-  if (jsonl_fd_ >= 0) ::close(jsonl_fd_);
-  if (csv_fd_ >= 0) ::close(csv_fd_);
-  jsonl_fd_ = -1;
-  csv_fd_ = -1;
+  jsonl_.Close();
+  csv_.Close();
 }
 
 void SweepDirectory::Append(const TrialRecord& record) {
   const std::string json_line = TrialJsonLine(record);
   const std::string csv_row = TrialCsvRow(record);
   std::lock_guard<std::mutex> lock(mutex_);
-  PVSIM_THROW_UNLESS(jsonl_fd_ >= 0, "Append after Finish");
-  WriteAll(jsonl_fd_, json_line, PathIn(dir_, "trials.jsonl"));
-  WriteAll(csv_fd_, csv_row, PathIn(dir_, "trials.csv"));
+  PVSIM_THROW_UNLESS(jsonl_.get() >= 0, "Append after Finish");
+  WriteAll(jsonl_.get(), json_line, PathIn(dir_, "trials.jsonl"));
+  WriteAll(csv_.get(), csv_row, PathIn(dir_, "trials.csv"));
   appended_.push_back(record);
 }
 

@@ -35,6 +35,10 @@ struct SweepManifest {
 /// @throws InternalError unless 0 ≤ index < count and trials ≥ 0.
 std::pair<int, int> ShardTrials(int trials, int index, int count);
 
+/// The first line where two resolved specs differ, comment lines (source, --set) ignored, e.g.
+/// "line 12: '  lambda: 30' vs '  lambda: 20'"; empty when they describe the same spec.
+std::string SpecDifference(const std::string& spec_yaml, const std::string& other_spec_yaml);
+
 /// Reads DIR/sweep.json.
 /// @throws InputError naming the file when it is missing or malformed.
 SweepManifest ReadManifest(const std::string& dir);
@@ -91,10 +95,28 @@ class SweepDirectory {
   SweepManifest manifest_;
   std::vector<TrialRecord> previous_;
   std::vector<TrialRecord> appended_;
+  /// A POSIX file descriptor closed on destruction (also when the constructor throws).
+  class Descriptor {
+   public:
+    Descriptor() = default;
+    ~Descriptor() { Close(); }
+    Descriptor(const Descriptor&) = delete;
+    Descriptor& operator=(const Descriptor&) = delete;
+    void Reset(int fd) {
+      Close();
+      fd_ = fd;
+    }
+    void Close();
+    int get() const { return fd_; }
+
+   private:
+    int fd_ = -1;
+  };
+
   mutable std::mutex mutex_;  // guards appended_ and the two log descriptors
-  int lock_fd_ = -1;
-  int jsonl_fd_ = -1;
-  int csv_fd_ = -1;
+  Descriptor lock_;           // DIR/.lock, held with flock(LOCK_EX) while the folder is open
+  Descriptor jsonl_;          // DIR/trials.jsonl, O_APPEND
+  Descriptor csv_;            // DIR/trials.csv, O_APPEND
 };
 
 }  // namespace pvsim::episode

@@ -24,9 +24,11 @@ void CheckSameSweep(const SweepManifest& first, const std::string& first_dir,
                     const SweepManifest& other, const std::string& dir) {
   const std::string file = (fs::path(dir) / "sweep.json").string();
   const std::string versus = " than " + first_dir;
-  if (other.spec_yaml != first.spec_yaml) {
+  const std::string difference = SpecDifference(first.spec_yaml, other.spec_yaml);
+  if (!difference.empty()) {
     throw InputError(file, "spec_yaml",
-                     "a different spec" + versus + ": these are not shards of one sweep");
+                     "a different spec" + versus + " (resolved spec " + difference +
+                         "): these are not shards of one sweep");
   }
   if (other.seed != first.seed) {
     throw InputError(file, "seed",
