@@ -167,36 +167,104 @@ int LiftingTransform::SplitPosition(int i, int n) const {
   return in_approx ? i / 2 : na + i / 2;
 }
 
-void LiftingTransform::ForwardSplit(double* data, Eigen::Index row_stride) {
-  // Level 1 in place: the channels are already apart, so each lifting step runs on contiguous
-  // halves of the rows, then on the top and bottom halves of the rows, with no copy.
-  const int rows = rows_, cols = cols_;
-  {
-    const int ne = (cols + 1) / 2, no = cols / 2;
-    const int e_first = approx_is_odd_ ? no : 0, o_first = approx_is_odd_ ? 0 : ne;
-    for (int r = 0; r < rows; ++r) {
-      double* row = data + r * row_stride;
-      for (int s = 0; s < step_count_; ++s) {
-        ApplyStep(steps_[s].on_odd, steps_[s].a, steps_[s].b, row + e_first, ne, row + o_first, no,
-                  1, 1);
-      }
-      Scale(row + e_first, ne, even_scale_);
-      Scale(row + o_first, no, odd_scale_);
-    }
+void LiftingTransform::LiftSplitRow(double* row) const {
+  const int ne = (cols_ + 1) / 2, no = cols_ / 2;
+  double* e = row + (approx_is_odd_ ? no : 0);
+  double* o = row + (approx_is_odd_ ? 0 : ne);
+  for (int s = 0; s < step_count_; ++s) {
+    ApplyStep(steps_[s].on_odd, steps_[s].a, steps_[s].b, e, ne, o, no, 1, 1);
   }
-  {
-    const int ne = (rows + 1) / 2, no = rows / 2;
-    double* e = data + (approx_is_odd_ ? no : 0) * row_stride;
-    double* o = data + (approx_is_odd_ ? 0 : ne) * row_stride;
-    for (int s = 0; s < step_count_; ++s) {
-      ApplyStep(steps_[s].on_odd, steps_[s].a, steps_[s].b, e, ne, o, no, cols, row_stride);
-    }
-    for (int k = 0; k < ne; ++k) Scale(e + k * row_stride, cols, even_scale_);
-    for (int k = 0; k < no; ++k) Scale(o + k * row_stride, cols, odd_scale_);
+  Scale(e, ne, even_scale_);
+  Scale(o, no, odd_scale_);
+}
+
+void LiftingTransform::AdvanceSplitColumns(double* data, Eigen::Index row_stride, int rows_ready,
+                                           int* sweep_time) const {
+  const int ne = (rows_ + 1) / 2, no = rows_ / 2;
+  double* e = data + (approx_is_odd_ ? no : 0) * row_stride;
+  double* o = data + (approx_is_odd_ ? 0 : ne) * row_stride;
+  const int t_end = SweepEnd(ne, no);
+  // Time t reads image rows up to 2t + 2 (its first step reads e[t + 1] or o[t]); the later steps
+  // lag behind and read fewer.
+  while (*sweep_time < t_end && (rows_ready >= rows_ || 2 * *sweep_time + 3 <= rows_ready)) {
+    SweepTime(e, ne, o, no, cols_, row_stride, *sweep_time);
+    ++*sweep_time;
+  }
+}
+
+void LiftingTransform::FinishSplit(double* data, Eigen::Index row_stride) {
+  const int ne = (rows_ + 1) / 2, no = rows_ / 2;
+  double* e = data + (approx_is_odd_ ? no : 0) * row_stride;
+  double* o = data + (approx_is_odd_ ? 0 : ne) * row_stride;
+  if (even_scale_ != 1.0) {
+    for (int k = 0; k < ne; ++k) Scale(e + k * row_stride, cols_, even_scale_);
+  }
+  if (odd_scale_ != 1.0) {
+    for (int k = 0; k < no; ++k) Scale(o + k * row_stride, cols_, odd_scale_);
   }
   for (int j = 2; j <= levels_; ++j) {
     ForwardRows(data, row_stride, level_rows_[j - 1], level_cols_[j - 1]);
     ForwardColumns(data, row_stride, level_rows_[j - 1], level_cols_[j - 1]);
+  }
+}
+
+void LiftingTransform::ForwardSplitColumns(double* data, Eigen::Index row_stride) {
+  int sweep_time = 0;
+  AdvanceSplitColumns(data, row_stride, rows_, &sweep_time);
+  FinishSplit(data, row_stride);
+}
+
+void LiftingTransform::ForwardSplit(double* data, Eigen::Index row_stride) {
+  for (int r = 0; r < rows_; ++r) LiftSplitRow(data + r * row_stride);
+  ForwardSplitColumns(data, row_stride);
+}
+
+// All steps run in one sweep down the rows, so each row is read and written once while in cache
+// rather than once per step. Step s handles sample k = t − lag(s) at time t. A step on the odd
+// channel reads e[k], e[k+1], so it lags the previous step by one; a step on the even channel reads
+// o[k−1], o[k] and may run at the same k. Within a time the steps run in order, so a step never
+// reads a sample that a later step has already changed (the later step is at least one sample
+// behind what the earlier one reads). Each sample sees the same operations in the same order as
+// step-by-step lifting, hence the same bits.
+int LiftingTransform::Lag(int s) const {
+  int lag = 0;
+  for (int i = 1; i <= s; ++i) lag += steps_[i].on_odd ? 1 : 0;
+  return lag;
+}
+
+int LiftingTransform::SweepEnd(int ne, int no) const {
+  int t_end = 0;
+  for (int s = 0; s < step_count_; ++s) {
+    t_end = std::max(t_end, (steps_[s].on_odd ? no : ne) + Lag(s));
+  }
+  return t_end;
+}
+
+void LiftingTransform::SweepTime(double* e, int ne, double* o, int no, int width,
+                                 Eigen::Index spacing, int t) const {
+  for (int s = 0; s < step_count_; ++s) {
+    const int k = t - Lag(s);
+    const Step& step = steps_[s];
+    if (k < 0 || k >= (step.on_odd ? no : ne)) continue;
+    if (step.on_odd) {
+      AddTwo(o + k * spacing, e + k * spacing, e + std::min(k + 1, ne - 1) * spacing, step.a,
+             step.b, width);
+    } else {
+      AddTwo(e + k * spacing, o + std::max(k - 1, 0) * spacing, o + std::min(k, no - 1) * spacing,
+             step.a, step.b, width);
+    }
+  }
+}
+
+void LiftingTransform::LiftColumns(double* e, int ne, double* o, int no, int width,
+                                   Eigen::Index spacing) const {
+  const int t_end = SweepEnd(ne, no);
+  for (int t = 0; t < t_end; ++t) SweepTime(e, ne, o, no, width, spacing, t);
+  if (even_scale_ != 1.0) {
+    for (int k = 0; k < ne; ++k) Scale(e + k * spacing, width, even_scale_);
+  }
+  if (odd_scale_ != 1.0) {
+    for (int k = 0; k < no; ++k) Scale(o + k * spacing, width, odd_scale_);
   }
 }
 
@@ -257,11 +325,7 @@ void LiftingTransform::ForwardColumns(double* data, Eigen::Index stride, int row
   for (int k = 0; k < no; ++k) {
     std::memcpy(o + k * w, data + (2 * k + 1) * stride, sizeof(double) * w);
   }
-  for (int s = 0; s < step_count_; ++s) {
-    ApplyStep(steps_[s].on_odd, steps_[s].a, steps_[s].b, e, ne, o, no, cols, w);
-  }
-  Scale(e, ne * w, even_scale_);
-  Scale(o, no * w, odd_scale_);
+  LiftColumns(e, ne, o, no, cols, w);
   const double* approx = approx_is_odd_ ? o : e;
   const double* detail = approx_is_odd_ ? e : o;
   const int na = approx_is_odd_ ? no : ne;

@@ -84,6 +84,24 @@ class LiftingTransform {
   /// place without splitting or copying (for producers that can write that layout for free).
   void ForwardSplit(double* data, Eigen::Index row_stride);
 
+  /// The first-level row lifting of ForwardSplit for one split row (cols() doubles), in place: a
+  /// producer calls it on each row it has just written, while the row is in cache.
+  void LiftSplitRow(double* row) const;
+
+  /// The rest of ForwardSplit once LiftSplitRow has run on every row: the first level's columns,
+  /// then the other levels.
+  void ForwardSplitColumns(double* data, Eigen::Index row_stride);
+
+  /// ForwardSplitColumns for a producer that writes the split image row by row in image-row order:
+  /// after image row r is written (at SplitPosition(r, rows())) and lifted by LiftSplitRow, call
+  /// AdvanceSplitColumns(data, row_stride, r + 1, &sweep_time) (sweep_time starts at 0), so that
+  /// the first level's column steps run on rows still in cache; after the last row, FinishSplit.
+  void AdvanceSplitColumns(double* data, Eigen::Index row_stride, int rows_ready,
+                           int* sweep_time) const;
+
+  /// Ends a transform fed through AdvanceSplitColumns: first-level scaling and the other levels.
+  void FinishSplit(double* data, Eigen::Index row_stride);
+
   /// Where a subband lies in the transformed image.
   /// @throws InternalError for A below the coarsest level or a level outside 1..levels().
   SubbandBlock Block(const Subband& subband) const;
@@ -99,6 +117,16 @@ class LiftingTransform {
   void InverseRows(double* data, Eigen::Index stride, int rows, int cols);
   void ForwardColumns(double* data, Eigen::Index stride, int rows, int cols);
   void InverseColumns(double* data, Eigen::Index stride, int rows, int cols);
+  // How many samples step s runs behind step 0 in a sweep.
+  int Lag(int s) const;
+  // Number of times in a sweep of channels of ne and no samples.
+  int SweepEnd(int ne, int no) const;
+  // Time t of a sweep: each step on its sample t − Lag(step).
+  void SweepTime(double* e, int ne, double* o, int no, int width, Eigen::Index spacing,
+                 int t) const;
+  // Every lifting step, then the scaling, on channels of `width`-sample rows (sample k of a channel
+  // at k·spacing), in one sweep.
+  void LiftColumns(double* e, int ne, double* o, int no, int width, Eigen::Index spacing) const;
   // Length of the approximation channel of an n-sample signal.
   int ApproxLength(int n) const;
 

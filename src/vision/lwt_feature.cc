@@ -138,11 +138,15 @@ void LwtFeature::TransformImage(const GrayImage& image) {
                      image.rows(), image.cols());
   const PixelRegion& region = rows_.region();
   const bool approx_is_odd = options_.filter == LiftingFilter::kThesis;
+  int sweep_time = 0;
   for (int r = 0; r < region.rows; ++r) {
+    double* row = image_coefficients_.data() + split_row_[r] * region.cols;
     Deinterleave(image.data() + (region.row + r) * image.outerStride() + region.col, region.cols,
-                 approx_is_odd, image_coefficients_.data() + split_row_[r] * region.cols);
+                 approx_is_odd, row);
+    transform_.LiftSplitRow(row);
+    transform_.AdvanceSplitColumns(image_coefficients_.data(), region.cols, r + 1, &sweep_time);
   }
-  transform_.ForwardSplit(image_coefficients_.data(), region.cols);
+  transform_.FinishSplit(image_coefficients_.data(), region.cols);
 }
 
 void LwtFeature::TransformInteraction(const Frame& frame) {
@@ -152,7 +156,8 @@ void LwtFeature::TransformInteraction(const Frame& frame) {
   const bool approx_is_odd = options_.filter == LiftingFilter::kThesis;
   const bool rendered = rows_.inverse_depth() != nullptr;
   // L_I is written straight into the split layout of ForwardSplit, so its first level copies
-  // nothing.
+  // nothing, and is lifted (its row, then the column sweep) while the rows are in cache.
+  int sweep_times[6] = {0, 0, 0, 0, 0, 0};
   for (int r = 0; r < region.rows; ++r) {
     rows_.LoadRow(frame, r);
     Deinterleave(rows_.ix(), region.cols, approx_is_odd, split_ix_.data());
@@ -164,9 +169,15 @@ void LwtFeature::TransformInteraction(const Frame& frame) {
                            rendered ? split_inverse_depth_.data() : nullptr,
                            rows_.inverse_desired_depth(), rows_.loaded_y(), region.cols,
                            column_coefficients_.data() + split_row_[r] * region.cols, 1, plane);
+    for (int k = 0; k < 6; ++k) {
+      double* column = column_coefficients_.data() + k * plane;
+      transform_.LiftSplitRow(column + split_row_[r] * region.cols);
+      transform_.AdvanceSplitColumns(column, region.cols, r + 1, &sweep_times[k]);
+    }
   }
-  for (int k = 0; k < 6; ++k)
-    transform_.ForwardSplit(column_coefficients_.data() + k * plane, region.cols);
+  for (int k = 0; k < 6; ++k) {
+    transform_.FinishSplit(column_coefficients_.data() + k * plane, region.cols);
+  }
 }
 
 void LwtFeature::GatherFeatures(Eigen::Ref<Eigen::VectorXd> s) const {

@@ -53,9 +53,20 @@ TEST_P(LiftingTransformReconstructionTest, ForwardSplitEqualsForward) {
       split(transform.SplitPosition(r, rows), transform.SplitPosition(c, cols)) = image(r, c);
     }
   }
+  Image streamed = Image::Zero(rows, cols);
   transform.Forward(image);
+  // Row by row, as a producer feeds it: lift each row and advance the column sweep as it arrives.
+  int sweep_time = 0;
+  for (int r = 0; r < rows; ++r) {
+    const int row = transform.SplitPosition(r, rows);
+    streamed.row(row) = split.row(row);
+    transform.LiftSplitRow(streamed.data() + row * streamed.outerStride());
+    transform.AdvanceSplitColumns(streamed.data(), streamed.outerStride(), r + 1, &sweep_time);
+  }
+  transform.FinishSplit(streamed.data(), streamed.outerStride());
   transform.ForwardSplit(split.data(), split.outerStride());
   EXPECT_EQ(split, image);
+  EXPECT_EQ(streamed, image);
 }
 
 INSTANTIATE_TEST_SUITE_P(EveryFilterLevelAndParity, LiftingTransformReconstructionTest,
