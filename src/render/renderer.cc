@@ -70,7 +70,19 @@ Renderer::Renderer(const mjModel* model, const RendererOptions& options)
   mjv_defaultCamera(&c.camera);
   mjr_defaultContext(&c.mjr);
   mjv_makeScene(model, &c.scene, 2000);
-  mjr_makeContext(model, &c.mjr, mjFONTSCALE_100);
+  if (options_.min_plane_grid_m > 0.0) {
+    // MuJoCo builds each plane's triangles once, here, from geom_size[2]: hand it a coarser copy.
+    world::UniqueMjModel coarse(mj_copyModel(nullptr, model));
+    PVSIM_THROW_UNLESS(coarse != nullptr, "mj_copyModel failed");
+    for (int g = 0; g < coarse->ngeom; ++g) {
+      mjtNum& grid = coarse->geom_size[3 * g + 2];
+      if (coarse->geom_type[g] == mjGEOM_PLANE)
+        grid = std::max(grid, mjtNum{options_.min_plane_grid_m});
+    }
+    mjr_makeContext(coarse.get(), &c.mjr, mjFONTSCALE_100);
+  } else {
+    mjr_makeContext(model, &c.mjr, mjFONTSCALE_100);
+  }
   mjr_setBuffer(mjFB_OFFSCREEN, &c.mjr);
   PVSIM_THROW_UNLESS(c.mjr.currentBuffer == mjFB_OFFSCREEN, "MuJoCo off-screen buffer unavailable");
   const unsigned char* renderer_name = glGetString(GL_RENDERER);

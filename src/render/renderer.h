@@ -54,6 +54,13 @@ struct RendererOptions {
   /// camera's view frustum (MuJoCo submits them all). The image does not change: culling is skipped
   /// while a light casts shadows or a geom reflects, since geoms out of view then still show.
   bool cull_outside_frustum = true;
+  /// Smallest grid spacing (m) of the triangles MuJoCo builds for each plane geom (a plane's third
+  /// size, used only for rendering; lighting is per vertex). The scene's 1-mm target grid is 516 k
+  /// triangles, most of a frame's cost on llvmpipe. At 3 mm (3.3 px at Z*) the fronto-parallel view
+  /// is byte-identical, tilted views differ by at most one gray level on < 0.1 % of pixels, and the
+  /// spot's cone keeps its place and area (lighting_test); at 1 cm the cone's edge visibly moves.
+  /// 0 keeps the model's spacing.
+  double min_plane_grid_m = 0.003;
 };
 
 /// A small sphere added to the rendered scene only (not to the model), e.g. to test the camera

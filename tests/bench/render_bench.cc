@@ -1,4 +1,6 @@
-// Rendering cost: gray + depth readback of the wrist camera at several sizes, with and without multisampling.
+// Rendering cost: gray + depth readback of the wrist camera at several sizes, with and without
+// multisampling and frustum culling, and the cost of the camera model (PSF, supersampling, float
+// colour).
 #include <benchmark/benchmark.h>
 
 #include "render/renderer.h"
@@ -9,33 +11,71 @@
 namespace pvsim::render {
 namespace {
 
-// Args: image width (height = 3/4 of it), off-screen multisamples.
+// The wrist camera at the desired pose, at `width` × 3/4 `width`, and a renderer with `options`.
+struct BenchScene {
+  BenchScene(int width, int samples)
+      : world(Options(width, samples)), state(world), images(width, width * 3 / 4) {
+    world::SolveCameraPose(world, state,
+                           world::DesiredCameraPose(state.TargetPose(world), testing::kThesisDepth),
+                           world.home());
+  }
+  static world::WorldOptions Options(int width, int samples) {
+    world::WorldOptions options = testing::ThesisWorldOptions();
+    options.width = width;
+    options.height = width * 3 / 4;
+    options.min_offscreen_width = width;
+    options.min_offscreen_height = width * 3 / 4;
+    options.offscreen_samples = samples;
+    return options;
+  }
+  world::World world;
+  world::WorldState state;
+  RenderedImages images;
+};
+
+// Args: image width (height = 3/4 of it), off-screen multisamples, frustum culling (0/1).
 void BM_RenderGrayAndDepth(benchmark::State& state) {
-  const int width = static_cast<int>(state.range(0));
-  const int height = width * 3 / 4;
-  world::WorldOptions options = testing::ThesisWorldOptions();
-  options.width = width;
-  options.height = height;
-  options.min_offscreen_width = width;
-  options.min_offscreen_height = height;
-  options.offscreen_samples = static_cast<int>(state.range(1));
-  const world::World world(options);
-  world::WorldState world_state(world);
-  world::SolveCameraPose(world, world_state,
-                         world::DesiredCameraPose(world_state.TargetPose(world), testing::kThesisDepth),
-                         world.home());
-  Renderer renderer(world.model());
-  RenderedImages images(width, height);
+  BenchScene scene(static_cast<int>(state.range(0)), static_cast<int>(state.range(1)));
+  RendererOptions options;
+  options.cull_outside_frustum = state.range(2) != 0;
+  Renderer renderer(scene.world.model(), options);
   RenderRequest request;
   request.depth = true;
   for (auto _ : state) {
-    renderer.Render(world.model(), world_state.data(), world.camera_id(), request, images);
-    benchmark::DoNotOptimize(images.gray.data());
+    renderer.Render(scene.world.model(), scene.state.data(), scene.world.camera_id(), request,
+                    scene.images);
+    benchmark::DoNotOptimize(scene.images.gray.data());
   }
-  state.counters["pixels"] = width * height;
+  state.counters["pixels"] = scene.images.width * scene.images.height;
 }
 BENCHMARK(BM_RenderGrayAndDepth)
-    ->ArgsProduct({{320, 640, 1280}, {0, 4}})
+    ->ArgsProduct({{320, 640, 1280}, {0, 4}, {0, 1}})
+    ->Unit(benchmark::kMillisecond)
+    ->UseRealTime();
+
+// The servo pipeline's camera at 320×240: gray (+ depth) with the default PSF; args: supersampling
+// k, float colour (0/1), depth (0/1).
+void BM_RenderCameraModel(benchmark::State& state) {
+  BenchScene scene(320, 0);
+  RendererOptions options;
+  options.supersampling = static_cast<int>(state.range(0));
+  options.float_colour = state.range(1) != 0;
+  Renderer renderer(scene.world.model(), options);
+  RenderRequest request;
+  request.depth = state.range(2) != 0;
+  request.psf_sigma_px = kDefaultCameraPsfSigmaPx;
+  for (auto _ : state) {
+    renderer.Render(scene.world.model(), scene.state.data(), scene.world.camera_id(), request,
+                    scene.images);
+    benchmark::DoNotOptimize(scene.images.gray.data());
+  }
+}
+BENCHMARK(BM_RenderCameraModel)
+    ->Args({1, 0, 0})
+    ->Args({1, 0, 1})
+    ->Args({1, 1, 0})
+    ->Args({2, 0, 0})
+    ->Args({3, 0, 0})
     ->Unit(benchmark::kMillisecond)
     ->UseRealTime();
 

@@ -282,6 +282,50 @@ TEST_F(RendererTest, FrustumCullingLeavesEveryImageUnchanged) {
   EXPECT_EQ(renderer_.culled_geoms(), 0);
 }
 
+TEST_F(RendererTest, CoarsePlaneGridKeepsImagesToTheGrayLevel) {
+  RendererOptions options;
+  options.min_plane_grid_m = 0.0;  // the scene's own 1-mm grid on the target
+  Renderer fine(world_.model(), options);
+  RenderedImages reference(images_.width, images_.height);
+  // The spot, off-centre, puts a lighting gradient on the target: the case tessellation could
+  // change.
+  world::UniqueMjModel spot_lit(mj_copyModel(nullptr, world_.model()));
+  const int spot = world_.FindLight("spot", "light");
+  for (int c = 0; c < 3; ++c) spot_lit->light_diffuse[3 * spot + c] = 0.5f;
+  spot_lit->light_pos[3 * spot] += 0.1;
+  const Eigen::Isometry3d w_T_o = state_.TargetPose(world_);
+  std::vector<Eigen::Isometry3d> poses = {world::DesiredCameraPose(w_T_o, testing::kThesisDepth)};
+  for (const testing::NamedCase& named : testing::ThesisCases()) {
+    poses.push_back(world::StartCameraPose(w_T_o, testing::kThesisDepth, named.offset));
+  }
+  for (const mjModel* model : {world_.model(), static_cast<const mjModel*>(spot_lit.get())}) {
+    for (const Eigen::Isometry3d& pose : poses) {
+      MoveCameraTo(pose);
+      Render(Request(true, true, true), {}, model);
+      fine.Render(model, state_.data(), world_.camera_id(), Request(true, true, true), reference);
+      int worst = 0, differing = 0;
+      for (std::size_t i = 0; i < images_.rgb.size(); ++i) {
+        const int d = std::abs(images_.rgb[i] - reference.rgb[i]);
+        worst = std::max(worst, d);
+        differing += d > 0;
+      }
+      // Tilted views differ only by rasterisation rounding along the triangles' edges.
+      EXPECT_LE(worst, 1);
+      EXPECT_LT(differing, static_cast<int>(images_.rgb.size() / 1000));
+      EXPECT_LT((images_.depth - reference.depth).cwiseAbs().maxCoeff(), 1e-4);
+      if (&pose == &poses[0]) {
+        EXPECT_EQ(images_.rgb, reference.rgb) << "fronto-parallel view";
+      }
+    }
+  }
+  // The spot does light the target (so the comparison above means something).
+  MoveCameraTo(poses[0]);
+  Render(Request(true, false, false));
+  const double unlit = CentralMeanGray();
+  Render(Request(true, false, false), {}, spot_lit.get());
+  EXPECT_GT(CentralMeanGray(), unlit + 10.0);
+}
+
 TEST_F(RendererTest, SupersamplingKeepsTheCameraModel) {
   for (int k : {2, 3}) {
     RendererOptions options;
