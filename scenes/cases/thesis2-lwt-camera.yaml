@@ -12,7 +12,9 @@ start:
 features:
   type: lwt
 control:
+  # ViSP's schedule with ViSP's gain: λ = 30/s at T = 0.04 s, μ = 0.01 then 1e-4 from update 90.
   gains: visp
+  lambda: 30
 motion:
   mode: camera
 lighting:

@@ -15,6 +15,7 @@ EpisodeLog::EpisodeLog(std::vector<std::string> columns, int max_rows)
 
 double* EpisodeLog::AppendRow() {
   PVSIM_THROW_UNLESS(rows_ < table_.rows(), rows_, table_.rows());
+  table_.row(rows_).setZero();
   return table_.row(rows_++).data();
 }
 

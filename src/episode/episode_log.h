@@ -18,6 +18,9 @@ class EpisodeLog {
   /// @throws InternalError when the table is full.
   double* AppendRow();
 
+  /// Forgets every row (the storage stays).
+  void Clear() { rows_ = 0; }
+
   int rows() const { return rows_; }
   int max_rows() const { return static_cast<int>(table_.rows()); }
   const std::vector<std::string>& columns() const { return columns_; }

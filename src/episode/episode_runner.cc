@@ -230,6 +230,7 @@ EpisodeResult Episode::Run(EpisodeObserver* observer, const std::atomic<bool>* i
   const StopSpec& stop = spec_.stop;
   const double period = spec_.control.period;
 
+  log_.Clear();
   state_.SetJointPositions(world_, scenario_.start.q);
   law_->Reset();
   motion_->Reset(lighting_.model(), data);

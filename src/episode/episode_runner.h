@@ -84,7 +84,8 @@ class Episode {
   Episode(const EpisodeSpec& spec, const world::World& world, render::Renderer& renderer);
   ~Episode();
 
-  /// Runs the loop to its outcome. `interrupt`, when set during the run, ends it as interrupted.
+  /// Runs the loop to its outcome from the start pose; runs again from the start when called again.
+  /// `interrupt`, when set during the run, ends it as interrupted.
   EpisodeResult Run(EpisodeObserver* observer = nullptr, const std::atomic<bool>* interrupt = nullptr);
 
   const EpisodeLog& log() const { return log_; }

@@ -259,9 +259,10 @@ struct FeatureSpec {
 /// The control law and its gains (SPEC §4).
 struct ControlSpec {
   ControlLawKind law = ControlLawKind::kLm;
-  // ViSP's schedule by default: it converges on every small case in camera and dynamic mode.
+  // ViSP's schedule by default, at half ViSP's λ = 30/s: λ·T = 0.6 per update keeps the arm's servos out
+  // of their torque limits in dynamic mode (the camera-mode cases set ViSP's 30).
   GainSchedule gains = GainSchedule::kVisp;
-  double lambda = 30.0;                 // 1/s, used by `fixed` and `visp` gains
+  double lambda = 15.0;                 // 1/s, used by `fixed` and `visp` gains
   double mu = 0.01;                     // LM damping, used by `fixed` gains with law lm
   double period = 0.04;                 // s between control updates (and renders)
   double max_linear_speed = 0.25;       // m/s, ‖v‖ saturation

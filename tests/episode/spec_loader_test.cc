@@ -299,7 +299,7 @@ TEST(DescribeKeysTest, ListsEveryKeyWithTypeAndDefault) {
   for (const internal::KeyRow& row : internal::KeyTable()) {
     EXPECT_THAT(text, HasSubstr("\n" + row.name + " ")) << row.name;
   }
-  EXPECT_THAT(text, ::testing::ContainsRegex("\ncontrol\\.lambda +number > 0 +30 +gain lambda"));
+  EXPECT_THAT(text, ::testing::ContainsRegex("\ncontrol\\.lambda +number > 0 +15 +gain lambda"));
   EXPECT_THAT(text, ::testing::ContainsRegex("\nfeatures\\.type +one of pvs\\|lwt +lwt "));
   EXPECT_THAT(text, ::testing::ContainsRegex("\ncamera\\.fovy_deg .* 15\\.7066266039564"));
 }
