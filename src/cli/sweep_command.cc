@@ -126,9 +126,11 @@ int RunSweepCommand(const SweepArguments& arguments, const CommandContext& conte
                 report.wall_time_s);
     std::printf(
         "  outputs     %s/{sweep.json, spec.yaml, trials.jsonl, trials.csv, results.csv, "
-        "results.json, "
-        "results.md}\n\n%s",
-        arguments.out.c_str(), episode::ResultsMarkdown(report.results).c_str());
+        "results.json, results.md}\n",
+        arguments.out.c_str());
+    // One shard's table is a fraction of the sweep's: pvsim merge prints the whole one.
+    if (options.shard_count == 1)
+      std::printf("\n%s", episode::ResultsMarkdown(report.results).c_str());
   }
   return report.complete ? 0 : 1;
 }
