@@ -58,6 +58,22 @@ constexpr int Upper(int j, int k) { return j * 6 - j * (j - 1) / 2 + (k - j); }
 
 }  // namespace
 
+void Visp7GradientRow(const double* c, Eigen::Index stride, int n, double fx, double fy,
+                      double* __restrict ix, double* __restrict iy) {
+  if (UseAvx2()) {
+    avx2::Visp7GradientRow(c, stride, n, fx, fy, ix, iy);
+    return;
+  }
+  constexpr double k1 = 2047.0 / 8418.0, k2 = 913.0 / 8418.0, k3 = 112.0 / 8418.0;
+  for (int i = 0; i < n; ++i) {
+    ix[i] =
+        fx * (k1 * (c[i + 1] - c[i - 1]) + k2 * (c[i + 2] - c[i - 2]) + k3 * (c[i + 3] - c[i - 3]));
+    iy[i] =
+        fy * (k1 * (c[i + stride] - c[i - stride]) + k2 * (c[i + 2 * stride] - c[i - 2 * stride]) +
+              k3 * (c[i + 3 * stride] - c[i - 3 * stride]));
+  }
+}
+
 void LuminanceRowMoments(const double* ix, const double* iy, const double* e,
                          const ColumnPowers& powers, int n, RowMoments* moments) {
   if (UseAvx2()) {

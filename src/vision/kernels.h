@@ -29,6 +29,12 @@ struct ColumnPowers {
   const double* x4;
 };
 
+/// Writes Ix = fx·∂I/∂u and Iy = fy·∂I/∂v (gray levels) of n pixels with ViSP's 7-tap filter
+/// (SPEC §3), the first centred at `first`, in an image of row stride `stride` (doubles); every
+/// pixel must be at least 3 px from the border.
+void Visp7GradientRow(const double* first, Eigen::Index stride, int n, double fx, double fy,
+                      double* ix, double* iy);
+
 /// Computes the moments of n pixels of one row from ix, iy, e (n each).
 void LuminanceRowMoments(const double* ix, const double* iy, const double* e,
                          const ColumnPowers& powers, int n, RowMoments* moments);
@@ -58,6 +64,8 @@ void Unpack(const double* H_upper, const double* g_values, Matrix6d* H, Vector6d
 
 namespace avx2 {
 // The AVX2 + FMA versions (kernels_avx2.cc); call only when simd::ActiveLevel() says so.
+void Visp7GradientRow(const double* first, Eigen::Index stride, int n, double fx, double fy,
+                      double* ix, double* iy);
 void LuminanceRowMoments(const double* ix, const double* iy, const double* e,
                          const ColumnPowers& powers, int n, RowMoments* moments);
 void LuminanceRowsRowMajor(const double* ix, const double* iy, const double* x,

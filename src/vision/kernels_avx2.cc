@@ -105,6 +105,36 @@ void AccumulatePass(const double* column0, Eigen::Index plane, const double* e, 
 
 }  // namespace
 
+void Visp7GradientRow(const double* c, Eigen::Index stride, int n, double fx, double fy, double* ix,
+                      double* iy) {
+  constexpr double k1 = 2047.0 / 8418.0, k2 = 913.0 / 8418.0, k3 = 112.0 / 8418.0;
+  const __m256d K1 = _mm256_set1_pd(k1), K2 = _mm256_set1_pd(k2), K3 = _mm256_set1_pd(k3);
+  const __m256d FX = _mm256_set1_pd(fx), FY = _mm256_set1_pd(fy);
+  const int n4 = n & ~3;
+  for (int i = 0; i < n4; i += 4) {
+    const double* p = c + i;
+    __m256d du = _mm256_mul_pd(K1, _mm256_sub_pd(Load(p + 1), Load(p - 1)));
+    du = _mm256_fmadd_pd(K2, _mm256_sub_pd(Load(p + 2), Load(p - 2)), du);
+    du = _mm256_fmadd_pd(K3, _mm256_sub_pd(Load(p + 3), Load(p - 3)), du);
+    __m256d dv = _mm256_mul_pd(K1, _mm256_sub_pd(Load(p + stride), Load(p - stride)));
+    dv = _mm256_fmadd_pd(K2, _mm256_sub_pd(Load(p + 2 * stride), Load(p - 2 * stride)), dv);
+    dv = _mm256_fmadd_pd(K3, _mm256_sub_pd(Load(p + 3 * stride), Load(p - 3 * stride)), dv);
+    _mm256_storeu_pd(ix + i, _mm256_mul_pd(FX, du));
+    _mm256_storeu_pd(iy + i, _mm256_mul_pd(FY, dv));
+  }
+  for (int i = n4; i < n; ++i) {
+    const double* p = c + i;
+    double du = k1 * (p[1] - p[-1]);
+    du = __builtin_fma(k2, p[2] - p[-2], du);
+    du = __builtin_fma(k3, p[3] - p[-3], du);
+    double dv = k1 * (p[stride] - p[-stride]);
+    dv = __builtin_fma(k2, p[2 * stride] - p[-2 * stride], dv);
+    dv = __builtin_fma(k3, p[3 * stride] - p[-3 * stride], dv);
+    ix[i] = fx * du;
+    iy[i] = fy * dv;
+  }
+}
+
 void LuminanceRowMoments(const double* ix, const double* iy, const double* e,
                          const ColumnPowers& powers, int n, RowMoments* moments) {
   const int n4 = n & ~3;

@@ -18,10 +18,19 @@ constexpr double kCdf97Gamma = 0.882911075530934;
 constexpr double kCdf97Delta = 0.443506852043971;
 constexpr double kCdf97K = 1.230174104914001;
 
-// t[c] += a·s0[c] + b·s1[c] for c < width.
+// t[c] += a·s0[c] + b·s1[c] for c < width. Every filter's steps have a = b (one product: a·(s0 +
+// s1)) or one zero weight, so the general form is kept only for completeness.
 PVSIM_CLONES_AVX2 void AddTwo(double* __restrict t, const double* s0, const double* s1, double a,
                               double b, int width) {
-  for (int c = 0; c < width; ++c) t[c] += a * s0[c] + b * s1[c];
+  if (a == b) {
+    for (int c = 0; c < width; ++c) t[c] += a * (s0[c] + s1[c]);
+  } else if (b == 0.0) {
+    for (int c = 0; c < width; ++c) t[c] += a * s0[c];
+  } else if (a == 0.0) {
+    for (int c = 0; c < width; ++c) t[c] += b * s1[c];
+  } else {
+    for (int c = 0; c < width; ++c) t[c] += a * s0[c] + b * s1[c];
+  }
 }
 
 // One lifting step on a pair of channels whose samples are `width` contiguous doubles (width 1 for
@@ -33,14 +42,23 @@ PVSIM_CLONES_AVX2 void AddTwo(double* __restrict t, const double* s0, const doub
 PVSIM_CLONES_AVX2 void ApplyStep(bool on_odd, double a, double b, double* e, int ne, double* o,
                                  int no, int width, Eigen::Index spacing) {
   if (width == 1) {
+    // The channels may share one row here (no restrict); the same weight rule as AddTwo.
     if (on_odd) {
       const int k_max = std::min(no, ne - 1);
-      for (int k = 0; k < k_max; ++k) o[k] += a * e[k] + b * e[k + 1];
+      if (a == b) {
+        for (int k = 0; k < k_max; ++k) o[k] += a * (e[k] + e[k + 1]);
+      } else {
+        for (int k = 0; k < k_max; ++k) o[k] += a * e[k] + b * e[k + 1];
+      }
       for (int k = k_max; k < no; ++k) o[k] += (a + b) * e[ne - 1];
     } else {
       e[0] += (a + b) * o[0];
       const int k_max = std::min(ne, no);
-      for (int k = 1; k < k_max; ++k) e[k] += a * o[k - 1] + b * o[k];
+      if (a == b) {
+        for (int k = 1; k < k_max; ++k) e[k] += a * (o[k - 1] + o[k]);
+      } else {
+        for (int k = 1; k < k_max; ++k) e[k] += a * o[k - 1] + b * o[k];
+      }
       for (int k = k_max; k < ne; ++k) e[k] += (a + b) * o[no - 1];
     }
     return;

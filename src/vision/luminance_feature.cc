@@ -70,13 +70,19 @@ void LuminanceInteraction::LoadRow(const Frame& frame, int r) {
   const int v = region_.row + r;
   const int cols = region_.cols;
   y_ = (v - intrinsics_.cy) / intrinsics_.fy;
-  ComputeGradientRow(*frame.gray, gradient_, v, region_.col, cols, ix_.data(), iy_.data());
   const double fx = intrinsics_.fx, fy = intrinsics_.fy;
-  double* __restrict ix = ix_.data();
-  double* __restrict iy = iy_.data();
-  for (int i = 0; i < cols; ++i) {
-    ix[i] *= fx;
-    iy[i] *= fy;
+  if (gradient_ == GradientFilter::kVisp7) {
+    const GrayImage& image = *frame.gray;
+    kernels::Visp7GradientRow(image.data() + v * image.outerStride() + region_.col,
+                              image.outerStride(), cols, fx, fy, ix_.data(), iy_.data());
+  } else {
+    ComputeGradientRow(*frame.gray, gradient_, v, region_.col, cols, ix_.data(), iy_.data());
+    double* __restrict ix = ix_.data();
+    double* __restrict iy = iy_.data();
+    for (int i = 0; i < cols; ++i) {
+      ix[i] *= fx;
+      iy[i] *= fy;
+    }
   }
   if (depth_ == DepthMode::kRendered) {
     const double* depth = frame.depth->data() + v * frame.depth->outerStride() + region_.col;

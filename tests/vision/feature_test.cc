@@ -172,7 +172,9 @@ TEST_P(FeatureRegistryTest, KernelLevelsAgree) {
   simd::ResetLevel();
   EXPECT_LE((H[1] - H[0]).norm(), 1e-12 * H[0].norm());
   EXPECT_LE((g[1] - g[0]).norm(), 1e-12 * g[0].norm());
-  EXPECT_LE((L[1] - L[0]).norm(), 1e-12 * L[0].norm());
+  // L to 1e-11: normalisation subtracts each subband's mean row and z-projection from L_w, which
+  // cancels most of it and lifts the relative rounding (measured 1.2e-12 for cdf97 A2 + D1).
+  EXPECT_LE((L[1] - L[0]).norm(), 1e-11 * L[0].norm());
 }
 
 INSTANTIATE_TEST_SUITE_P(EveryKind, FeatureRegistryTest, ::testing::ValuesIn(RegistrySpecs()),

@@ -7,6 +7,7 @@
 #include <random>
 #include <vector>
 
+#include "vision/image_gradient.h"
 #include "vision/simd.h"
 
 namespace pvsim::vision::kernels {
@@ -116,6 +117,25 @@ TEST_P(KernelsTest, RowMajorPlanarAndGatheredRowsAreTheSameBits) {
       const Vector6d g_ref = L.transpose() * Eigen::Map<const Eigen::VectorXd>(row.e.data(), n);
       EXPECT_LE((H - H_ref).norm(), 1e-13 * H_ref.norm()) << simd::LevelName(level);
       EXPECT_LE((g - g_ref).norm(), 1e-13 * g_ref.norm()) << simd::LevelName(level);
+    }
+  }
+}
+
+TEST_P(KernelsTest, SevenTapGradientIsTheScaledFilterOfImageGradient) {
+  const int n = GetParam();
+  std::mt19937 generator(9u + n);
+  std::uniform_real_distribution<double> gray(0.0, 255.0);
+  GrayImage image(12, n + 8);
+  for (Eigen::Index i = 0; i < image.size(); ++i) image.data()[i] = gray(generator);
+  std::vector<double> du(n), dv(n), ix(n), iy(n);
+  ComputeGradientRow(image, GradientFilter::kVisp7, 5, 4, n, du.data(), dv.data());
+  for (simd::Level level : Levels()) {
+    simd::ForceLevel(level);
+    Visp7GradientRow(image.data() + 5 * image.outerStride() + 4, image.outerStride(), n, 870.0,
+                     860.0, ix.data(), iy.data());
+    for (int i = 0; i < n; ++i) {
+      EXPECT_NEAR(ix[i], 870.0 * du[i], 1e-12 * 870.0 * 255.0) << i << simd::LevelName(level);
+      EXPECT_NEAR(iy[i], 860.0 * dv[i], 1e-12 * 860.0 * 255.0) << i << simd::LevelName(level);
     }
   }
 }
