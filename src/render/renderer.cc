@@ -351,17 +351,23 @@ void Renderer::ApplyPsf(double sigma_px, int width, int height, GrayImage& gray)
   const int radius = static_cast<int>(psf_kernel_.size() / 2);
   const double* kernel = psf_kernel_.data() + radius;
   double* image = gray.data();
-  // Separable: rows into the scratch image, then columns back into `gray`.
+  // Separable: rows into the scratch image, then columns back into `gray`. The inner loops run
+  // along rows so that they vectorise; only the `radius` pixels at each end reflect.
   for (int row = 0; row < height; ++row) {
     const double* in = image + static_cast<std::ptrdiff_t>(width) * row;
     double* mid = psf_scratch_.data() + static_cast<std::ptrdiff_t>(width) * row;
+    const int first = std::min(radius, width), last = std::max(first, width - radius);
+    std::fill(mid + first, mid + last, 0.0);
+    for (int i = -radius; i <= radius; ++i) {
+      const double tap = kernel[i];
+      const double* shifted = in + i;
+      for (int u = first; u < last; ++u) mid[u] += tap * shifted[u];
+    }
     for (int u = 0; u < width; ++u) {
+      if (u == first) u = last;
+      if (u >= width) break;
       double sum = 0.0;
-      if (u >= radius && u + radius < width) {
-        for (int i = -radius; i <= radius; ++i) sum += kernel[i] * in[u + i];
-      } else {
-        for (int i = -radius; i <= radius; ++i) sum += kernel[i] * in[Reflect(u + i, width)];
-      }
+      for (int i = -radius; i <= radius; ++i) sum += kernel[i] * in[Reflect(u + i, width)];
       mid[u] = sum;
     }
   }

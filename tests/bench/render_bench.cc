@@ -33,11 +33,13 @@ struct BenchScene {
   RenderedImages images;
 };
 
-// Args: image width (height = 3/4 of it), off-screen multisamples, frustum culling (0/1).
+// Args: image width (height = 3/4 of it), off-screen multisamples, renderer speed-ups (0: none, as
+// before docs/rendering.md, 1: the defaults, frustum culling and the 3-mm plane grid).
 void BM_RenderGrayAndDepth(benchmark::State& state) {
   BenchScene scene(static_cast<int>(state.range(0)), static_cast<int>(state.range(1)));
   RendererOptions options;
   options.cull_outside_frustum = state.range(2) != 0;
+  if (state.range(2) == 0) options.min_plane_grid_m = 0.0;
   Renderer renderer(scene.world.model(), options);
   RenderRequest request;
   request.depth = true;

@@ -22,10 +22,11 @@ namespace {
 // differences). Each motion is scaled so that the mean image displacement over the region is 1 px
 // (0.92 mm for vx, 8.0 mm for vz, 0.066° for wx, 0.57° for wz). Scaling by the mean, not the
 // largest, displacement gives every DoF the same signal: the flow of vz and wz vanishes at the
-// centre. Measured with the float colour buffer, which removes 8-bit framebuffer rounding: below
-// 0.5 px the rounding left in llvmpipe's 8-bit texture filtering dominates the error (PVS relative
-// error 0.20 at 0.25 px, 0.12 at 0.5 px, 0.08 at 1 px, the gain g = mᵀp/pᵀp staying at 1.03–1.05),
-// while at 1 px the finite-difference bias sin(ωδ)/(ωδ) − 1 is about −2 % for the blurred image.
+// centre. The size comes from a sweep at σ = 2 px with the float colour buffer (no 8-bit
+// framebuffer rounding; the test itself uses the pipeline's 8-bit camera): below 0.5 px the
+// rounding left in llvmpipe's 8-bit texture filtering dominates the error (PVS relative error 0.20
+// at 0.25 px, 0.12 at 0.5 px, 0.08 at 1 px, the gain g = mᵀp/pᵀp staying at 1.03–1.05), while at 1
+// px the finite-difference bias sin(ωδ)/(ωδ) − 1 is about −2 % for the blurred image.
 constexpr double kMeanDisplacementPx = 1.0;
 
 // The camera point-spread function of the diagnostic cases, px: wide enough that the image has
