@@ -187,6 +187,7 @@ Episode::Episode(const EpisodeSpec& spec, const world::World& world, render::Ren
   PVSIM_THROW_UNLESS(log_.columns().size() == kLightValues + light_values_.size(), log_.columns().size());
   request_.gray = true;
   request_.depth = spec.features.depth == DepthSource::kRendered;
+  request_.psf_sigma_px = spec.camera.psf_sigma_px;
 
   // I* under the scene's nominal lighting (the World's model), at the desired joint angles.
   state_.SetJointPositions(world_, scenario_.desired.q);

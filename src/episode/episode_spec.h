@@ -226,6 +226,9 @@ struct CameraSpec {
   int height = 240;  // px
   // The thesis camera: fy = 870 px at 240 rows, i.e. 2·atan(120/870) ≈ 15.71°.
   double fovy_deg = 2.0 * std::atan(120.0 / 870.0) * 180.0 / 3.14159265358979323846;
+  // The lens blur that makes the rendered image's motion match L·v (docs/rendering.md); equal to
+  // render::kDefaultCameraPsfSigmaPx (a test checks).
+  double psf_sigma_px = 2.0;
 };
 
 /// The planar textured target and the desired depth Z*.

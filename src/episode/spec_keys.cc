@@ -70,6 +70,8 @@ std::vector<KeyRow> BuildTable() {
       PVSIM_SPEC_KEY(camera.height, Int(16, 4096), "image height (px)"),
       PVSIM_SPEC_KEY(camera.fovy_deg, Real({0.0, 180.0, true, true}),
                      "vertical field of view (deg); default: fy = 870 px at 240 rows"),
+      PVSIM_SPEC_KEY(camera.psf_sigma_px, Real(Limits::Closed(0.0, 10.0)),
+                     "std of the camera's Gaussian point-spread function (px); 0: sharp"),
       PVSIM_SPEC_KEY(target.texture, ExistingFile(), "image on the planar target"),
       PVSIM_SPEC_KEY(target.depth, Real(positive),
                      "Z*, depth of the target in the desired camera (m)"),

@@ -41,6 +41,10 @@ void ExpectPassedWithin(const EpisodeResult& result, double translation_mm, doub
   EXPECT_GT(result.initial_error.rotation_norm_deg, 5.0);
 }
 
+TEST(EpisodeRunnerTest, SpecDefaultCameraBlurIsTheRenderersServoDefault) {
+  EXPECT_EQ(CameraSpec{}.psf_sigma_px, render::kDefaultCameraPsfSigmaPx);
+}
+
 TEST(EpisodeRunnerTest, SmallPvsCameraWithVispGainsConverges) {
   ExpectPassedWithin(RunSpec("scenes/cases/small-pvs-camera.yaml").result, 0.1, 0.01);
 }

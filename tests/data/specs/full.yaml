@@ -6,6 +6,7 @@ camera:
   width: 640
   height: 480
   fovy_deg: 30
+  psf_sigma_px: 1.5
 target:
   texture: poster.png            # beside this file
   depth: 0.6
