@@ -7,7 +7,9 @@
 #include <memory>
 
 #include "vision/feature_factory.h"
+#include "vision/lifting_transform.h"
 #include "vision/planar_texture.h"
+#include "vision/simd.h"
 
 namespace pvsim::vision {
 namespace {
@@ -79,6 +81,43 @@ void BM_LwtCurrentJ2AllNormalised(benchmark::State& state) {
   RunIteration(state, spec);
 }
 
+// (a) on the baseline (SSE2) kernels, for the gain of the AVX2 + FMA ones.
+void BM_PvsCurrentBaselineKernels(benchmark::State& state) {
+  simd::ForceLevel(simd::Level::kBaseline);
+  FeatureSpec spec;
+  spec.interaction = "current";
+  RunIteration(state, spec);
+  simd::ResetLevel();
+}
+
+// (b) on the baseline kernels.
+void BM_LwtCurrentJ2AllBaselineKernels(benchmark::State& state) {
+  simd::ForceLevel(simd::Level::kBaseline);
+  FeatureSpec spec;
+  spec.type = "lwt";
+  spec.levels = 2;
+  spec.interaction = "current";
+  RunIteration(state, spec);
+  simd::ResetLevel();
+}
+
+// One J = 2 cdf53 forward transform of the LWT region (width − 20)×(3/4·width − 20) through the
+// public Forward (which splits and copies each level; the LWT feature writes its input split and
+// skips the first level's copies), plus one copy of the region: (b) does seven transforms.
+void BM_LiftingForwardJ2(benchmark::State& state) {
+  const int width = static_cast<int>(state.range(0));
+  const int rows = width * 3 / 4 - 20, cols = width - 20;
+  LiftingTransform transform(rows - rows % 4, cols - cols % 4, 2, LiftingFilter::kCdf53);
+  const Image source = Image::Random(transform.rows(), transform.cols());
+  Image image = source;
+  for (auto _ : state) {
+    image = source;
+    transform.Forward(image);
+    benchmark::DoNotOptimize(image.data());
+    benchmark::ClobberMemory();
+  }
+}
+
 BENCHMARK(BM_PvsCurrent)->Arg(160)->Arg(320)->Arg(640)->Arg(1280)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_LwtCurrentJ2All)
     ->Arg(160)
@@ -88,6 +127,9 @@ BENCHMARK(BM_LwtCurrentJ2All)
     ->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_PvsDesired)->Arg(160)->Arg(320)->Arg(640)->Arg(1280)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_LwtCurrentJ2AllNormalised)->Arg(320)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_PvsCurrentBaselineKernels)->Arg(320)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_LwtCurrentJ2AllBaselineKernels)->Arg(320)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_LiftingForwardJ2)->Arg(320)->Unit(benchmark::kMillisecond);
 
 }  // namespace
 }  // namespace pvsim::vision
