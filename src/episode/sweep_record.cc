@@ -154,6 +154,7 @@ std::string TrialJsonLine(const TrialRecord& record) {
                        {"physics", record.timing_ms.physics},
                        {"total", record.timing_ms.total}};
   line["detail"] = record.detail;
+  line["run_set"] = record.run_sets;
   return line.dump() + "\n";
 }
 
@@ -190,6 +191,8 @@ TrialRecord ParseTrialJson(const std::string& line, const std::string& file, int
     record.timing_ms.physics = ReadNumber(timing.at("physics"));
     record.timing_ms.total = ReadNumber(timing.at("total"));
     record.detail = value.at("detail").get<std::string>();
+    if (value.contains("run_set"))
+      record.run_sets = value.at("run_set").get<std::vector<std::string>>();
     if (draw.trial < 0) throw InputError(file, field, "negative trial index");
     return record;
   } catch (const json::exception& error) {

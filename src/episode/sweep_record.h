@@ -3,6 +3,7 @@
 
 #include <cstdint>
 #include <string>
+#include <vector>
 
 #include "episode/episode_runner.h"
 #include "episode/sweep_draws.h"
@@ -28,6 +29,9 @@ struct TrialRecord {
   double wall_time_s = 0.0;            // s, the episode's Run() (0 when unreachable)
   StageTimings timing_ms;              // ms per iteration, medians
   std::string detail;                  // why the episode stopped, or why the start is unreachable
+  /// `pvsim run SPEC --set ...` arguments that repeat this episode on the sweep's spec: the draw's
+  /// (TrialSetArguments) then the controller's keys. Informational: not part of the result.
+  std::vector<std::string> run_sets;
 };
 
 /// The record of a trial that ran under `controller`.

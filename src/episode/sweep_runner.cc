@@ -147,6 +147,11 @@ SweepReport RunSweep(const EpisodeSpec& spec, const SweepOptions& options,
     work.resize(static_cast<std::size_t>(options.limit));
   }
 
+  // The controllers' keys, for the records' `pvsim run --set` lines.
+  std::vector<std::map<std::string, std::string>> controller_sets(controllers.size());
+  for (std::size_t c = 0; c < spec.sweep.controllers.size(); ++c)
+    controller_sets[c] = spec.sweep.controllers[c].set;
+
   std::vector<TrialDraw> draws;
   for (int trial = begin; trial < end; ++trial)
     draws.push_back(DrawTrial(spec.sweep, options.seed, trial));
@@ -213,6 +218,9 @@ SweepReport RunSweep(const EpisodeSpec& spec, const SweepOptions& options,
           if (result.outcome == Outcome::kInterrupted) break;  // not a result: left for a rerun
           record = MakeTrialRecord(options.seed, name, draw, result);
         }
+        record.run_sets = TrialSetArguments(options.seed, draw);
+        for (const auto& [key, value] : controller_sets[item.controller])
+          record.run_sets.push_back(key + "=" + value);
         directory.Append(record);
 
         const std::lock_guard<std::mutex> lock(progress_mutex);

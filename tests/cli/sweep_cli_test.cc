@@ -13,6 +13,8 @@
 #include <thread>
 #include <vector>
 
+#include <nlohmann/json.hpp>
+
 #include "cli/command_runner.h"
 #include "episode/sweep_directory.h"
 #include "episode/sweep_record.h"
@@ -199,6 +201,27 @@ TEST_F(SweepCliTest, AKilledSweepResumesToTheSameResults) {
   EXPECT_NE(rerun.out.find(" from earlier runs, 8 of 8 recorded"), std::string::npos) << rerun.out;
   ExpectSameRecords(Dir("reference") + "/trials.jsonl", out + "/trials.jsonl");
   EXPECT_EQ(CountLines(out + "/trials.csv"), 9);
+}
+
+TEST_F(SweepCliTest, ATrialRepeatsExactlyWithPvsimRunAndItsSetLines) {
+  const std::vector<episode::TrialRecord> records =
+      episode::ReadTrialRecords(Dir("reference") + "/trials.jsonl", false);
+  ASSERT_GE(records.size(), 4u);
+  const episode::TrialRecord& record = records[3];  // trial 1, the second controller
+  ASSERT_FALSE(record.run_sets.empty());
+  std::string command =
+      PvsimBinary() + " run " + kSpec + " " + kSets + " --quiet --out '" + Dir("repeat") + "'";
+  for (const std::string& set : record.run_sets) command += " --set '" + set + "'";
+  const CommandOutput output = RunCommand(command);
+  ASSERT_NE(output.exit_code, 2) << output.err;
+  const nlohmann::json summary =
+      nlohmann::json::parse(testing::ReadFileText(Dir("repeat") + "/summary.json"));
+  EXPECT_EQ(summary["outcome"], record.outcome);
+  EXPECT_EQ(summary["iterations"], record.iterations);
+  EXPECT_EQ(summary["final_error"]["translation_norm_mm"].get<double>(),
+            record.final_error.translation_norm_mm);
+  EXPECT_EQ(summary["final_error"]["rotation_norm_deg"].get<double>(),
+            record.final_error.rotation_norm_deg);
 }
 
 TEST_F(SweepCliTest, ParallelScriptShardsMergeToTheUnshardedSweep) {

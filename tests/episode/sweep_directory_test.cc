@@ -48,6 +48,7 @@ TrialRecord ExampleRecord(int trial, const std::string& controller) {
   record.wall_time_s = 1.25;
   record.timing_ms.render = 6.5;
   record.detail = "the camera settled, \"quoted\", with a comma";
+  record.run_sets = {"seed=3", "features.type=pvs"};
   return record;
 }
 
@@ -103,6 +104,7 @@ TEST_F(SweepDirectoryTest, JsonLineRoundTripsEveryValueExactly) {
   EXPECT_EQ(back.wall_time_s, 1.25);
   EXPECT_EQ(back.timing_ms.render, 6.5);
   EXPECT_EQ(back.detail, record.detail);
+  EXPECT_EQ(back.run_sets, record.run_sets);
 
   TrialRecord changed = record;
   changed.iterations += 1;
