@@ -51,14 +51,14 @@ void RunIteration(benchmark::State& state, const FeatureSpec& spec) {
 }
 
 // (a) PVS, gradient and L at the current image: s, e, L, H, g and the 6×6 LM solve.
-void BM_PvsCurrent(benchmark::State& state) {
+void BM_VisionPvsCurrent(benchmark::State& state) {
   FeatureSpec spec;
   spec.interaction = "current";
   RunIteration(state, spec);
 }
 
 // (b) LWT-PVS, J = 2, every subband, L at the current image (seven transforms).
-void BM_LwtCurrentJ2All(benchmark::State& state) {
+void BM_VisionLwtCurrentJ2All(benchmark::State& state) {
   FeatureSpec spec;
   spec.type = "lwt";
   spec.levels = 2;
@@ -67,14 +67,14 @@ void BM_LwtCurrentJ2All(benchmark::State& state) {
 }
 
 // (c) PVS with L and H computed once at the desired image: s, e, g and the solve.
-void BM_PvsDesired(benchmark::State& state) {
+void BM_VisionPvsDesired(benchmark::State& state) {
   FeatureSpec spec;
   spec.interaction = "desired";
   RunIteration(state, spec);
 }
 
 // LWT-PVS normalised, for comparison with (b).
-void BM_LwtCurrentJ2AllNormalised(benchmark::State& state) {
+void BM_VisionLwtCurrentJ2AllNormalised(benchmark::State& state) {
   FeatureSpec spec;
   spec.type = "lwt";
   spec.normalise = true;
@@ -82,7 +82,7 @@ void BM_LwtCurrentJ2AllNormalised(benchmark::State& state) {
 }
 
 // (a) on the baseline (SSE2) kernels, for the gain of the AVX2 + FMA ones.
-void BM_PvsCurrentBaselineKernels(benchmark::State& state) {
+void BM_VisionPvsCurrentBaselineKernels(benchmark::State& state) {
   simd::ForceLevel(simd::Level::kBaseline);
   FeatureSpec spec;
   spec.interaction = "current";
@@ -91,7 +91,7 @@ void BM_PvsCurrentBaselineKernels(benchmark::State& state) {
 }
 
 // (b) on the baseline kernels.
-void BM_LwtCurrentJ2AllBaselineKernels(benchmark::State& state) {
+void BM_VisionLwtCurrentJ2AllBaselineKernels(benchmark::State& state) {
   simd::ForceLevel(simd::Level::kBaseline);
   FeatureSpec spec;
   spec.type = "lwt";
@@ -104,7 +104,7 @@ void BM_LwtCurrentJ2AllBaselineKernels(benchmark::State& state) {
 // One J = 2 cdf53 forward transform of the LWT region (width − 20)×(3/4·width − 20) through the
 // public Forward (which splits and copies each level; the LWT feature writes its input split and
 // skips the first level's copies), plus one copy of the region: (b) does seven transforms.
-void BM_LiftingForwardJ2(benchmark::State& state) {
+void BM_VisionLiftingForwardJ2(benchmark::State& state) {
   const int width = static_cast<int>(state.range(0));
   const int rows = width * 3 / 4 - 20, cols = width - 20;
   LiftingTransform transform(rows - rows % 4, cols - cols % 4, 2, LiftingFilter::kCdf53);
@@ -118,18 +118,28 @@ void BM_LiftingForwardJ2(benchmark::State& state) {
   }
 }
 
-BENCHMARK(BM_PvsCurrent)->Arg(160)->Arg(320)->Arg(640)->Arg(1280)->Unit(benchmark::kMillisecond);
-BENCHMARK(BM_LwtCurrentJ2All)
+BENCHMARK(BM_VisionPvsCurrent)
     ->Arg(160)
     ->Arg(320)
     ->Arg(640)
     ->Arg(1280)
     ->Unit(benchmark::kMillisecond);
-BENCHMARK(BM_PvsDesired)->Arg(160)->Arg(320)->Arg(640)->Arg(1280)->Unit(benchmark::kMillisecond);
-BENCHMARK(BM_LwtCurrentJ2AllNormalised)->Arg(320)->Unit(benchmark::kMillisecond);
-BENCHMARK(BM_PvsCurrentBaselineKernels)->Arg(320)->Unit(benchmark::kMillisecond);
-BENCHMARK(BM_LwtCurrentJ2AllBaselineKernels)->Arg(320)->Unit(benchmark::kMillisecond);
-BENCHMARK(BM_LiftingForwardJ2)->Arg(320)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_VisionLwtCurrentJ2All)
+    ->Arg(160)
+    ->Arg(320)
+    ->Arg(640)
+    ->Arg(1280)
+    ->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_VisionPvsDesired)
+    ->Arg(160)
+    ->Arg(320)
+    ->Arg(640)
+    ->Arg(1280)
+    ->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_VisionLwtCurrentJ2AllNormalised)->Arg(320)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_VisionPvsCurrentBaselineKernels)->Arg(320)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_VisionLwtCurrentJ2AllBaselineKernels)->Arg(320)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_VisionLiftingForwardJ2)->Arg(320)->Unit(benchmark::kMillisecond);
 
 }  // namespace
 }  // namespace pvsim::vision
