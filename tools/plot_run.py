@@ -282,8 +282,10 @@ def plot_sweep(sweep_dir, out_path):
         curves = sweep_from_trials(trials)
     if not curves:
         raise PlotError(f"{sweep_dir}: no sweep level to plot")
-    rates = [point[2] for points in curves.values() for point in points]
-    scale = 1.0 if max(rates) > 1.0 + 1e-9 else 100.0  # rates given in [0, 1] are shown in %
+    rates = np.array([point[2] for points in curves.values() for point in points], dtype=float)
+    if not np.any(np.isfinite(rates)):
+        raise PlotError(f"{sweep_dir}: no level has a convergence rate (no episode ran)")
+    scale = 1.0 if np.nanmax(rates) > 1.0 + 1e-9 else 100.0  # rates given in [0, 1] are shown in %
     figure, (by_translation, by_rotation) = plt.subplots(1, 2, figsize=(10, 4), sharey=True)
     for controller, points in sorted(curves.items()):
         points = sorted(points)

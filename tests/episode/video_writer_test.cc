@@ -94,7 +94,8 @@ class VideoWriterTest : public ::testing::Test {
     if (!directory_.empty()) fs::remove_all(directory_, error);
   }
 
-  // Renders camera `camera_id` with the arm at `q` under the scene's nominal lights.
+  // Renders camera `camera_id` with the arm at `q` under the scene's nominal lights (the wrist
+  // camera with the episode's lens blur).
   render::RenderedImages RenderAt(const world::JointVector& q, int camera_id, int width, int height,
                                   bool rgb) {
     world::WorldState state(*world_);
@@ -103,6 +104,8 @@ class VideoWriterTest : public ::testing::Test {
     render::RenderRequest request;
     request.gray = !rgb;
     request.rgb = rgb;
+    request.psf_sigma_px =
+        rgb ? 0.0 : spec_.camera.psf_sigma_px;  // the episode's wrist camera; outside: sharp
     renderer_->Render(world_->model(), state.data(), camera_id, request, images);
     return images;
   }
