@@ -11,6 +11,9 @@ start:
   rotation: rxyz
 features:
   type: lwt
+  # pvsim's illumination compensation (beyond the thesis): a cubic gain field I ≈ g·I* is fitted and
+  # divided out of each image first; without it every varying case fails (docs/RESULTS.md).
+  illumination: cubic
 control:
   # ViSP's schedule with ViSP's gain: λ = 30/s at T = 0.04 s, μ = 0.01 then 1e-4 from update 90.
   gains: visp

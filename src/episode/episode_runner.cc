@@ -197,6 +197,14 @@ Episode::Episode(const EpisodeSpec& spec, const world::World& world, render::Ren
   desired_frame.depth = request_.depth ? &desired_.depth : nullptr;
   desired_frame.intrinsics = world_.intrinsics();
   feature_->SetDesired(desired_frame);
+
+  if (spec.features.illumination != IlluminationModel::kNone) {
+    // The enum lists the models by polynomial degree, none first.
+    const int degree = static_cast<int>(spec.features.illumination) - 1;
+    compensation_ = std::make_unique<vision::IlluminationCompensation>(world_.intrinsics(), degree,
+                                                                       spec.features.border);
+    compensated_ = GrayImage::Zero(world_.intrinsics().height, world_.intrinsics().width);
+  }
 }
 
 Episode::~Episode() = default;
@@ -237,7 +245,7 @@ EpisodeResult Episode::Run(EpisodeObserver* observer, const std::atomic<bool>* i
   motion_->Reset(lighting_.model(), data);
 
   vision::Frame frame;
-  frame.gray = &current_.gray;
+  frame.gray = compensation_ ? &compensated_ : &current_.gray;
   frame.depth = request_.depth ? &current_.depth : nullptr;
   frame.intrinsics = world_.intrinsics();
 
@@ -264,6 +272,7 @@ EpisodeResult Episode::Run(EpisodeObserver* observer, const std::atomic<bool>* i
     motion_->PrepareRender(data);
     renderer_.Render(lighting_.model(), data, world_.camera_id(), request_, current_);
     const Clock::time_point t1 = Clock::now();
+    if (compensation_) compensation_->Compensate(current_.gray, desired_.gray, compensated_);
     feature_->Update(frame);
     const Clock::time_point t2 = Clock::now();
 

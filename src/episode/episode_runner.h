@@ -14,6 +14,7 @@
 #include "render/renderer.h"
 #include "vision/feature.h"
 #include "vision/feature_factory.h"
+#include "vision/illumination_compensation.h"
 #include "world/lighting.h"
 #include "world/world.h"
 
@@ -107,6 +108,8 @@ class Episode {
   std::unique_ptr<control::Motion> motion_;
   render::RenderedImages desired_;  // I* and its depth, nominal light
   render::RenderedImages current_;  // I of the current iteration
+  std::unique_ptr<vision::IlluminationCompensation> compensation_;  // null: features see I itself
+  GrayImage compensated_;  // height x width: I with the fitted gain field divided out
   render::RenderRequest request_;
   std::vector<double> light_values_;  // the lights in force, logged each iteration
   EpisodeLog log_;

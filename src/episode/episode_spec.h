@@ -37,6 +37,9 @@ enum class InteractionSource { kDesired, kCurrent, kMean };
 enum class WaveletFilter { kHaar, kCdf53, kCdf97, kThesis };
 /// The orientation of a wavelet subband: approximation, horizontal, vertical or diagonal detail.
 enum class SubbandOrientation { kA, kH, kV, kD };
+/// The illumination model divided out of the current image before its features: none, or a gain field
+/// I ≈ g ⊙ I* that is constant, planar, quadratic or cubic over the image.
+enum class IlluminationModel { kNone, kGain, kPlanar, kQuadratic, kCubic };
 /// Levenberg–Marquardt or Gauss–Newton (μ = 0).
 enum class ControlLawKind { kLm, kGn };
 /// How λ and μ evolve (SPEC §4): fixed, ViSP's schedule, or the thesis's adaptive rule.
@@ -99,6 +102,10 @@ struct EnumNames<WaveletFilter> {
 template <>
 struct EnumNames<SubbandOrientation> {
   static constexpr std::array<const char*, 4> kNames = {"A", "H", "V", "D"};
+};
+template <>
+struct EnumNames<IlluminationModel> {
+  static constexpr std::array<const char*, 5> kNames = {"none", "gain", "planar", "quadratic", "cubic"};
 };
 template <>
 struct EnumNames<ControlLawKind> {
@@ -257,6 +264,7 @@ struct FeatureSpec {
   std::vector<Subband> subbands = AllSubbands(2);             // default: every subband of `levels`
   std::vector<double> weights = std::vector<double>(7, 1.0);  // one per subband, default 1
   bool normalize = false;                                     // z-score each subband
+  IlluminationModel illumination = IlluminationModel::kNone;  // gain field divided out first
 };
 
 /// The control law and its gains (SPEC §4).

@@ -61,6 +61,27 @@ TEST(EpisodeRunnerTest, SmallLwtDynamicConverges) {
   ExpectPassedWithin(RunSpec("scenes/cases/small-lwt-dynamic.yaml").result, 0.5, 0.05);
 }
 
+// The thesis's lighting variation (key ×1.3, a moving spot) with pvsim's illumination compensation.
+TEST(EpisodeRunnerTest, SmallLwtCameraVaryingPasses) {
+  const EpisodeResult result = RunSpec("scenes/cases/small-lwt-camera-varying.yaml").result;
+  EXPECT_TRUE(result.passed) << ToString(result.outcome) << ": " << result.detail;
+  EXPECT_LE(result.final_error.translation_mm.cwiseAbs().maxCoeff(), 0.5);
+  EXPECT_LE(result.final_error.rotation_deg.cwiseAbs().maxCoeff(), 0.05);
+}
+
+TEST(EpisodeRunnerTest, SmallCasesUnderVaryingLightPassWithCompensation) {
+  for (const char* name : {"small-pvs-camera-varying", "small-lwt-dynamic-varying", "small-pvs-dynamic-varying"}) {
+    const EpisodeResult result = RunSpec(std::string("scenes/cases/") + name + ".yaml").result;
+    EXPECT_TRUE(result.passed) << name << ": " << ToString(result.outcome) << ": " << result.detail;
+  }
+}
+
+TEST(EpisodeRunnerTest, VaryingLightWithoutCompensationFails) {
+  const EpisodeResult result =
+      RunSpec("scenes/cases/small-lwt-camera-varying.yaml", {"features.illumination=none"}).result;
+  EXPECT_FALSE(result.passed) << "the lighting change no longer matters: the test lost its meaning";
+}
+
 TEST(EpisodeRunnerTest, TooFewIterationsFailsAsMaxIterations) {
   const EpisodeResult result =
       RunSpec("scenes/cases/small-lwt-dynamic.yaml", {"stop.max_iterations=5"}).result;

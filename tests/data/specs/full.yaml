@@ -26,6 +26,7 @@ features:
   subbands: [A3, H3, V1]
   weights: [2, 1, 0.5]
   normalize: true
+  illumination: planar
 control:
   law: gn
   gains: thesis

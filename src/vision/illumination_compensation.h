@@ -1,0 +1,38 @@
+// Illumination compensation: a smooth multiplicative gain field fitted between the current and the
+// desired image, divided out of the current image before its features are computed.
+#pragma once
+
+#include "core/types.h"
+
+namespace pvsim::vision {
+
+/// Fits I ≈ g ⊙ I* with g(x, y) a polynomial of normalised image coordinates (degree 0: one gain; 1:
+/// planar; 2: quadratic; 3: cubic) by least squares over the region inside `border`, then writes I / g. Lighting
+/// multiplies the albedo, so a brighter key light is a constant gain and a spot adds a smooth gain field:
+/// both leave I / g equal to the nominal-light image at the right pose, restoring brightness constancy.
+/// Sized at construction; Compensate allocates nothing.
+class IlluminationCompensation {
+ public:
+  static constexpr int kMaxTerms = 10;  // the monomials of degree ≤ 3
+  using GainMatrix = Eigen::Matrix<double, kMaxTerms, kMaxTerms>;
+  using GainVector = Eigen::Matrix<double, kMaxTerms, 1>;
+
+  /// @param degree 0 to 3. @param border px left out of the fit on each side.
+  IlluminationCompensation(const Intrinsics& intrinsics, int degree, int border);
+
+  /// Writes the compensated `current` into `compensated` (same size); `desired` is I*.
+  void Compensate(const GrayImage& current, const GrayImage& desired, GrayImage& compensated);
+
+  /// The gain coefficients of the last fit (1 + 0·x + … when nothing changed), in the order
+  /// 1, x, y, x², x·y, y², x³, x²y, xy², y³.
+  const GainVector& coefficients() const { return coefficients_; }
+  int terms() const { return terms_; }
+
+ private:
+  Intrinsics intrinsics_;
+  int terms_;
+  int border_;
+  GainVector coefficients_ = GainVector::Zero();
+};
+
+}  // namespace pvsim::vision

@@ -1,0 +1,102 @@
+// Illumination compensation: an image lit by a polynomial gain field is restored to the reference exactly,
+// a gain the model cannot represent is reduced, and the per-frame call allocates nothing.
+#include "vision/illumination_compensation.h"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <functional>
+#include <random>
+
+#include "support/allocation_guard.h"
+
+PVSIM_INSTALL_ALLOCATION_COUNTER();
+
+namespace pvsim::vision {
+namespace {
+
+Intrinsics TestCamera() { return Intrinsics::FromFovy(80, 60, 0.5); }
+
+GrayImage RandomTexture(const Intrinsics& k, unsigned seed) {
+  std::mt19937 rng(seed);
+  std::uniform_real_distribution<double> gray(20.0, 200.0);
+  GrayImage image(k.height, k.width);
+  for (Eigen::Index i = 0; i < image.size(); ++i) image.data()[i] = gray(rng);
+  return image;
+}
+
+// I = g ⊙ I* for a gain field g given as a function of normalised coordinates.
+template <typename Gain>
+GrayImage Relit(const GrayImage& reference, const Intrinsics& k, Gain gain) {
+  GrayImage lit = reference;
+  for (int v = 0; v < k.height; ++v) {
+    for (int u = 0; u < k.width; ++u) lit(v, u) *= gain((u - k.cx) / k.fx, (v - k.cy) / k.fy);
+  }
+  return lit;
+}
+
+double RmsDifference(const GrayImage& a, const GrayImage& b, int border) {
+  const Eigen::Index rows = a.rows() - 2 * border, cols = a.cols() - 2 * border;
+  return std::sqrt((a.block(border, border, rows, cols) - b.block(border, border, rows, cols)).squaredNorm() /
+                   static_cast<double>(rows * cols));
+}
+
+TEST(IlluminationCompensationTest, EachDegreeUndoesItsOwnGainField) {
+  const Intrinsics k = TestCamera();
+  const GrayImage reference = RandomTexture(k, 1);
+  const std::vector<std::function<double(double, double)>> gains = {
+      [](double, double) { return 1.3; },
+      [](double x, double y) { return 1.2 + 0.8 * x - 0.5 * y; },
+      [](double x, double y) { return 1.1 + 0.3 * x + 0.2 * y + 2.0 * x * x - 1.0 * x * y + 1.5 * y * y; },
+      [](double x, double y) { return 1.0 + 0.2 * x + 3.0 * x * x * y - 4.0 * y * y * y + 2.0 * x * y * y; }};
+  for (int degree = 0; degree <= 3; ++degree) {
+    IlluminationCompensation compensation(k, degree, 4);
+    GrayImage compensated(k.height, k.width);
+    compensation.Compensate(Relit(reference, k, gains[degree]), reference, compensated);
+    EXPECT_LT(RmsDifference(compensated, reference, 0), 1e-9) << "degree " << degree;
+  }
+}
+
+TEST(IlluminationCompensationTest, UnchangedLightingIsLeftAlone) {
+  const Intrinsics k = TestCamera();
+  const GrayImage reference = RandomTexture(k, 2);
+  IlluminationCompensation compensation(k, 3, 4);
+  GrayImage compensated(k.height, k.width);
+  compensation.Compensate(reference, reference, compensated);
+  EXPECT_LT(RmsDifference(compensated, reference, 0), 1e-9);
+  EXPECT_NEAR(compensation.coefficients()[0], 1.0, 1e-12);
+}
+
+TEST(IlluminationCompensationTest, HigherDegreesTrackASpotLikeBumpBetter) {
+  const Intrinsics k = TestCamera();
+  const GrayImage reference = RandomTexture(k, 3);
+  const auto spot = [](double x, double y) {
+    return 1.0 + 0.3 * std::exp(-((x - 0.05) * (x - 0.05) + y * y) / (2 * 0.1 * 0.1));
+  };
+  const GrayImage lit = Relit(reference, k, spot);
+  double previous = RmsDifference(lit, reference, 4);
+  for (int degree = 0; degree <= 3; ++degree) {
+    IlluminationCompensation compensation(k, degree, 4);
+    GrayImage compensated(k.height, k.width);
+    compensation.Compensate(lit, reference, compensated);
+    const double residual = RmsDifference(compensated, reference, 4);
+    EXPECT_LT(residual, previous) << "degree " << degree;
+    previous = residual;
+  }
+}
+
+TEST(IlluminationCompensationTest, CompensateAllocatesNothing) {
+  const Intrinsics k = TestCamera();
+  const GrayImage reference = RandomTexture(k, 4);
+  const GrayImage lit = Relit(reference, k, [](double x, double) { return 1.2 + x; });
+  IlluminationCompensation compensation(k, 3, 4);
+  GrayImage compensated(k.height, k.width);
+  compensation.Compensate(lit, reference, compensated);
+  ASSERT_TRUE(testing::AllocationGuard::counter_installed());
+  testing::AllocationGuard guard;
+  compensation.Compensate(lit, reference, compensated);
+  EXPECT_EQ(guard.allocations(), 0);
+}
+
+}  // namespace
+}  // namespace pvsim::vision
