@@ -22,6 +22,7 @@ const cv::Scalar kStripBackground(20, 20, 20);
 const cv::Scalar kSuccessColour(90, 220, 90);
 const cv::Scalar kFailureColour(80, 80, 240);
 constexpr int kFont = cv::FONT_HERSHEY_SIMPLEX;
+constexpr int kQueueLength = 4;  // frames composed ahead of the encoder
 
 // Header over an Eigen row-major double image; OpenCV only reads it here.
 cv::Mat MatOf(const GrayImage& image) {
@@ -88,7 +89,9 @@ VideoWriter::VideoWriter(const std::string& path, const VideoSpec& video, const 
 
   const int camera_width = world_.intrinsics().width;
   const int camera_height = world_.intrinsics().height;
-  frame_ = cv::Mat(layout_.frame_height, layout_.frame_width, CV_8UC3, kStripBackground);
+  for (int i = 0; i < kQueueLength; ++i) {
+    slots_.emplace_back(layout_.frame_height, layout_.frame_width, CV_8UC3, kStripBackground);
+  }
   gray_ = cv::Mat(camera_height, camera_width, CV_8U);
   gray_panel_ = cv::Mat(layout_.panel_height, layout_.panel_width, CV_8U);
   error_ = cv::Mat(camera_height, camera_width, CV_64F);
@@ -105,10 +108,36 @@ VideoWriter::VideoWriter(const std::string& path, const VideoSpec& video, const 
   }
   PVSIM_THROW_UNLESS(writer_.isOpened(), "OpenCV could not open a video writer (avc1 or mp4v)",
                      path_);
+  encoder_ = std::thread([this] { EncodeFrames(); });
 }
 
 VideoWriter::~VideoWriter() {
+  StopEncoder();
   if (!closed_) writer_.release();
+}
+
+void VideoWriter::EncodeFrames() {
+  std::unique_lock<std::mutex> lock(mutex_);
+  for (;;) {
+    changed_.wait(lock, [this] { return queued_ > 0 || stopping_; });
+    if (queued_ == 0) return;  // stopping, and every frame is written
+    const cv::Mat& frame = slots_[first_queued_];
+    lock.unlock();
+    writer_.write(frame);
+    lock.lock();
+    first_queued_ = (first_queued_ + 1) % kQueueLength;
+    --queued_;
+    changed_.notify_all();
+  }
+}
+
+void VideoWriter::StopEncoder() {
+  {
+    const std::lock_guard<std::mutex> lock(mutex_);
+    stopping_ = true;
+  }
+  changed_.notify_all();
+  if (encoder_.joinable()) encoder_.join();
 }
 
 void VideoWriter::RenderOutside(const mjModel* model, mjData* data, int iteration) {
@@ -140,8 +169,20 @@ void VideoWriter::OnIteration(const IterationView& view) {
     // Normally taken one call early; the fallback only runs when the last iteration is not a due
     // one.
     if (outside_iteration_ != view.iteration) RenderOutside(view.model, view.data, view.iteration);
+    int slot = 0;
+    {
+      // Wait for a free slot; the encoder only reads the queued ones.
+      std::unique_lock<std::mutex> lock(mutex_);
+      changed_.wait(lock, [this] { return queued_ < kQueueLength; });
+      slot = (first_queued_ + queued_) % kQueueLength;
+    }
+    frame_ = slots_[slot];  // a header: the slot's pixels, no copy
     ComposeFrame(view);
-    writer_.write(frame_);
+    {
+      const std::lock_guard<std::mutex> lock(mutex_);
+      ++queued_;
+    }
+    changed_.notify_all();
     ++frames_written_;
   }
   // `view.data` is now the state the next iteration renders: take its outside view if that frame is
@@ -218,6 +259,7 @@ void VideoWriter::ComposeFrame(const IterationView& view) {
 
 void VideoWriter::Close() {
   if (closed_) return;
+  StopEncoder();
   writer_.release();
   closed_ = true;
   PVSIM_THROW_UNLESS(frames_written_ > 0, "no video frame was written", path_);

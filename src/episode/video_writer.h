@@ -5,7 +5,10 @@
 #include <opencv2/core.hpp>
 #include <opencv2/videoio.hpp>
 
+#include <condition_variable>
+#include <mutex>
 #include <string>
+#include <thread>
 #include <vector>
 
 #include "episode/episode_runner.h"
@@ -82,6 +85,8 @@ class VideoWriter : public EpisodeObserver {
  private:
   void RenderOutside(const mjModel* model, mjData* data, int iteration);
   void ComposeFrame(const IterationView& view);
+  void EncodeFrames();  // the encoder thread: writes queued frames in order
+  void StopEncoder();
 
   VideoSpec video_;
   const world::World& world_;
@@ -97,8 +102,17 @@ class VideoWriter : public EpisodeObserver {
   render::RenderedImages outside_;  // panel_height x panel_width RGB, the pending outside view
   int outside_iteration_ = -1;      // the iteration whose state `outside_` shows
   std::vector<render::Marker>
-      markers_;         // the desired camera's optical centre, drawn in the outside view
-  cv::Mat frame_;       // frame_height x frame_width, BGR 8-bit
+      markers_;    // the desired camera's optical centre, drawn in the outside view
+  cv::Mat frame_;  // the slot being composed: frame_height x frame_width, BGR 8-bit
+  // Composed frames wait here for the encoder thread, so that encoding overlaps the next
+  // iterations.
+  std::vector<cv::Mat> slots_;  // kQueueLength frames, frame_height x frame_width, BGR 8-bit
+  int first_queued_ = 0;        // slot of the oldest frame not yet encoded
+  int queued_ = 0;              // frames waiting for the encoder
+  bool stopping_ = false;       // no more frames will come
+  std::mutex mutex_;
+  std::condition_variable changed_;
+  std::thread encoder_;
   cv::Mat gray_;        // camera height x width, 8-bit: I, I* or the error image
   cv::Mat gray_panel_;  // panel_height x panel_width, 8-bit
   cv::Mat error_;       // camera height x width, double: (I − I* + 255)/2
