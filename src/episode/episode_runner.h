@@ -55,7 +55,7 @@ struct EpisodeResult {
   std::string detail;  // one sentence on why the episode stopped
 };
 
-/// What observers (video, progress) see after each iteration's render and features.
+/// What observers (video, progress) see at the end of each iteration: its images and errors as rendered.
 struct IterationView {
   int iteration = 0;
   double time = 0.0;  // s of episode time
@@ -66,7 +66,9 @@ struct IterationView {
   bool final = false;  // the last view; `outcome` is set
   Outcome outcome = Outcome::kMaxIterations;
   const mjModel* model = nullptr;  // the episode's model (lights as rendered)
-  mjData* data = nullptr;          // the state as rendered; observers must not change it
+  // The state after this iteration's motion, i.e. what the next iteration renders (the last view: the
+  // final state). Observers must not change it.
+  mjData* data = nullptr;
 };
 
 /// Receives every iteration, e.g. to write a video or print progress; must not change the episode.
