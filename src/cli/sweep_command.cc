@@ -53,26 +53,50 @@ class SweepProgressDisplay : public episode::SweepProgressObserver {
   explicit SweepProgressDisplay(bool terminal) : terminal_(terminal) {}
 
   void OnProgress(const episode::SweepProgress& p) override {
+    last_ = p;
     const bool last = p.run_now == p.to_run;
     if (terminal_) {
-      constexpr int kWidth = 30;
-      const int filled = p.total > 0 ? kWidth * p.done / p.total : kWidth;
-      const std::string bar = std::string(filled, '#') + std::string(kWidth - filled, '.');
-      std::fprintf(stderr, "\r  [%s] %d/%d episodes  %.2f/s  passed %d/%d  left %s ", bar.c_str(),
-                   p.done, p.total, p.rate, p.passed, p.run_now, Clock(p.remaining_s).c_str());
+      Draw(p);
       if (last) std::fprintf(stderr, "\n");
+      open_line_ = !last;
       return;
     }
     const auto now = std::chrono::steady_clock::now();
-    if (!last && now - last_line_ < std::chrono::seconds(30)) return;
+    if (!last && now - last_line_ < std::chrono::seconds(30)) {
+      pending_ = true;
+      return;
+    }
     last_line_ = now;
+    Print(p);
+  }
+
+  /// Ends the display of a run that stopped early: closes the bar's line, or prints the last state.
+  void Finish() {
+    if (open_line_) std::fprintf(stderr, "\n");
+    if (pending_ && !terminal_) Print(last_);
+    open_line_ = pending_ = false;
+  }
+
+ private:
+  static void Draw(const episode::SweepProgress& p) {
+    constexpr int kWidth = 30;
+    const int filled = p.total > 0 ? kWidth * p.done / p.total : kWidth;
+    const std::string bar = std::string(filled, '#') + std::string(kWidth - filled, '.');
+    std::fprintf(stderr, "\r  [%s] %d/%d episodes  %.2f/s  passed %d/%d  left %s ", bar.c_str(),
+                 p.done, p.total, p.rate, p.passed, p.run_now, Clock(p.remaining_s).c_str());
+  }
+
+  void Print(const episode::SweepProgress& p) {
+    pending_ = false;
     std::fprintf(stderr, "pvsim sweep: %d/%d episodes, %.2f/s, passed %d/%d, elapsed %s, left %s\n",
                  p.done, p.total, p.rate, p.passed, p.run_now, Clock(p.elapsed_s).c_str(),
                  Clock(p.remaining_s).c_str());
   }
 
- private:
   bool terminal_;
+  bool open_line_ = false;  // the bar is drawn without its newline
+  bool pending_ = false;    // a state not printed yet (plain lines)
+  episode::SweepProgress last_;
   std::chrono::steady_clock::time_point last_line_ = std::chrono::steady_clock::now();
 };
 
@@ -113,6 +137,7 @@ int RunSweepCommand(const SweepArguments& arguments, const CommandContext& conte
       episode::RunSweep(spec, options, arguments.quiet ? nullptr : &display, &sweep_interrupted);
   std::signal(SIGINT, SIG_DFL);
   std::signal(SIGTERM, SIG_DFL);
+  if (!arguments.quiet) display.Finish();
 
   if (!arguments.quiet) {
     std::printf("pvsim sweep: %s, seed %lld, trials %d-%d of %d (shard %d/%d), controllers:",
