@@ -61,7 +61,7 @@
     </body>
 
     <!-- An outside view of the arm and the target, for videos. -->
-    <camera name="outside" pos="2.0 -1.9 0.9" xyaxes="0.7550 0.6557 0 -0.2725 0.3138 0.9095" fovy="40"/>
+    <camera name="outside" pos="2.3 -2.2 1.3" xyaxes="0.7399 0.6727 0 -0.2949 0.3243 0.8988" fovy="40"/>
   </worldbody>
 
   <!-- The camera looking straight down at the target centre from Z* = 0.8 m, elbow up, wrist_2 away
