@@ -137,9 +137,8 @@ int RunSweepCommand(const SweepArguments& arguments, const CommandContext& conte
       episode::RunSweep(spec, options, arguments.quiet ? nullptr : &display, &sweep_interrupted);
   std::signal(SIGINT, SIG_DFL);
   std::signal(SIGTERM, SIG_DFL);
-  if (!arguments.quiet) display.Finish();
-
   if (!arguments.quiet) {
+    display.Finish();
     std::printf("pvsim sweep: %s, seed %lld, trials %d-%d of %d (shard %d/%d), controllers:",
                 spec.source.label().c_str(), static_cast<long long>(options.seed),
                 report.shard_trials.first, report.shard_trials.second - 1, options.trials,

@@ -270,11 +270,12 @@ SweepDirectory::SweepDirectory(const std::string& dir, const SweepManifest& mani
     // The CSV follows the JSON lines, which are the record of what finished.
     WriteFileAtomically(PathIn(dir_, "trials.csv"), CsvOf(previous_), "--out");
   } else {
-    for (const auto& entry : fs::directory_iterator(dir_)) {
-      if (entry.path().filename() != ".lock") {
-        throw InputError("command line", "--out",
-                         dir_ + " is not empty and holds no sweep.json: not a sweep folder");
-      }
+    const bool foreign = std::any_of(
+        fs::directory_iterator(dir_), fs::directory_iterator(),
+        [](const fs::directory_entry& entry) { return entry.path().filename() != ".lock"; });
+    if (foreign) {
+      throw InputError("command line", "--out",
+                       dir_ + " is not empty and holds no sweep.json: not a sweep folder");
     }
     WriteFileAtomically(PathIn(dir_, "spec.yaml"), manifest_.spec_yaml, "--out");
     WriteFileAtomically(PathIn(dir_, "trials.csv"), TrialCsvHeader(), "--out");

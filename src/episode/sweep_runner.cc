@@ -130,7 +130,9 @@ SweepReport RunSweep(const EpisodeSpec& spec, const SweepOptions& options,
   SweepReport report;
   report.shard_trials = manifest.ShardTrials();
   report.controllers = manifest.controllers;
-  const auto [begin, end] = report.shard_trials;
+  // Plain ints, not a structured binding: the workers' lambda captures them (C++17).
+  const int begin = report.shard_trials.first;
+  const int end = report.shard_trials.second;
   report.episodes = (end - begin) * static_cast<int>(controllers.size());
 
   std::set<std::pair<int, std::string>> finished;
