@@ -12,10 +12,13 @@ function(pvsim_test stage name)
   if(NOT ARG_TIMEOUT)
     set(ARG_TIMEOUT 300)
   endif()
+  # One label per test (gtest_discover_tests cannot pass a list): the stage, joined with any extra label
+  # ("cli-episode_run"), so that `ctest -L episode_run` and `ctest -L cli` both select it (-L is a regex).
+  string(JOIN "-" labels ${stage} ${ARG_LABELS})
   gtest_discover_tests(${target}
     WORKING_DIRECTORY ${PROJECT_SOURCE_DIR}
     DISCOVERY_TIMEOUT 120
-    PROPERTIES LABELS "${stage};${ARG_LABELS}" TIMEOUT ${ARG_TIMEOUT})
+    PROPERTIES LABELS "${labels}" TIMEOUT ${ARG_TIMEOUT})
 endfunction()
 
 # Declares every tests/<stage>/*_test.cc; a stage's CMakeLists.txt may set <name>_DEPS, <name>_LABELS and

@@ -1,4 +1,5 @@
-// @file The subcommands of pvsim: each Add...Command registers one subcommand and its callback on the app.
+// @file The subcommands of pvsim: each Add...Command registers one subcommand and its callback on
+// the app.
 #pragma once
 
 #include <CLI/CLI.hpp>
@@ -7,7 +8,8 @@
 
 namespace pvsim::cli {
 
-/// What every subcommand shares with main(): where the repo's data lives, and the exit code to return.
+/// What every subcommand shares with main(): where the repo's data lives, and the exit code to
+/// return.
 struct CommandContext {
   std::string data_dir;  // repo root holding scenes/, models/ and textures/
   int exit_code = 0;     // set by a command: 0 passed, 1 ran but failed its pass criteria
@@ -22,10 +24,12 @@ void AddRenderCommand(CLI::App& app, CommandContext& context);
 /// `pvsim info ...`.
 void AddInfoCommand(CLI::App& app, CommandContext& context);
 
-/// `pvsim report RUN_DIR`: a one-screen summary of a run; an input error (exit 2) on a non-run folder.
+/// `pvsim report RUN_DIR`: a one-screen summary of a run; an input error (exit 2) on a non-run
+/// folder.
 void AddReportCommand(CLI::App& app, CommandContext& context);
 
-/// `pvsim sweep SPEC --trials N --seed S [--jobs J] [--shard i/n] --out DIR`: a resumable Monte-Carlo sweep.
+/// `pvsim sweep SPEC --trials N --seed S [--jobs J] [--shard i/n] --out DIR`: a resumable
+/// Monte-Carlo sweep.
 void AddSweepCommand(CLI::App& app, CommandContext& context);
 
 /// `pvsim merge DIR... --out MERGED`: joins sweep shards into one result set.

@@ -1,4 +1,5 @@
-// `pvsim info SPEC`: the model, the joint limits, the intrinsics and whether the spec's poses are reachable.
+// `pvsim info SPEC`: the model, the joint limits, the intrinsics and whether the spec's poses are
+// reachable.
 #include <cstdio>
 #include <memory>
 
@@ -17,20 +18,25 @@ struct InfoArguments {
 void PrintReachability(const char* label, const world::IkResult& result) {
   if (result.converged && result.collision_free) {
     std::printf("  %-8s reachable: residual %.2g mm, %.2g deg after %d IK iterations\n", label,
-                result.position_error * 1e3, result.rotation_error * 180.0 / M_PI, result.iterations);
+                result.position_error * 1e3, result.rotation_error * 180.0 / M_PI,
+                result.iterations);
   } else {
     std::printf("  %-8s NOT reachable: %s\n", label, result.problem.c_str());
   }
 }
 
 int RunInfo(const InfoArguments& arguments, const CommandContext& context) {
-  const episode::EpisodeSpec spec = episode::LoadSpec(arguments.spec_path, arguments.sets, context.data_dir);
+  const episode::EpisodeSpec spec =
+      episode::LoadSpec(arguments.spec_path, arguments.sets, context.data_dir);
   const world::World world(episode::MakeWorldOptions(spec));
   const mjModel* m = world.model();
   std::printf("scene    %s\n", spec.scene.c_str());
-  std::printf("model    %d bodies, %d joints, %d actuators, %d geoms, %d lights, %d cameras; timestep %g s\n",
-              m->nbody, m->njnt, m->nu, m->ngeom, m->nlight, m->ncam, m->opt.timestep);
-  std::printf("joints   %-22s %9s %9s %10s %9s\n", "name", "min deg", "max deg", "max deg/s", "max N·m");
+  std::printf(
+      "model    %d bodies, %d joints, %d actuators, %d geoms, %d lights, %d cameras; timestep %g "
+      "s\n",
+      m->nbody, m->njnt, m->nu, m->ngeom, m->nlight, m->ncam, m->opt.timestep);
+  std::printf("joints   %-22s %9s %9s %10s %9s\n", "name", "min deg", "max deg", "max deg/s",
+              "max N·m");
   for (int i = 0; i < world::kArmDof; ++i) {
     const int joint = world.joint_ids()[i];
     const int actuator = world.actuator_ids()[i];
@@ -41,7 +47,8 @@ int RunInfo(const InfoArguments& arguments, const CommandContext& context) {
   }
   const Intrinsics& k = world.intrinsics();
   std::printf("camera   %s: %d×%d px, fovy %.4f deg, fx = fy = %.3f px, cx = %.1f, cy = %.1f\n",
-              spec.camera.name.c_str(), k.width, k.height, m->cam_fovy[world.camera_id()], k.fx, k.cx, k.cy);
+              spec.camera.name.c_str(), k.width, k.height, m->cam_fovy[world.camera_id()], k.fx,
+              k.cx, k.cy);
   std::printf("lights  ");
   for (const std::string& name : world.LightNames()) std::printf(" %s", name.c_str());
   std::printf("\n");
@@ -56,7 +63,8 @@ int RunInfo(const InfoArguments& arguments, const CommandContext& context) {
   PrintReachability("desired", desired);
   const world::IkResult start = world::SolveCameraPose(world, state, w_T_start, desired.q);
   PrintReachability("start", start);
-  const bool reachable = desired.converged && desired.collision_free && start.converged && start.collision_free;
+  const bool reachable =
+      desired.converged && desired.collision_free && start.converged && start.collision_free;
   return reachable ? 0 : 1;
 }
 
@@ -64,8 +72,10 @@ int RunInfo(const InfoArguments& arguments, const CommandContext& context) {
 
 void AddInfoCommand(CLI::App& app, CommandContext& context) {
   auto arguments = std::make_shared<InfoArguments>();
-  CLI::App* command = app.add_subcommand("info", "Model summary, joint limits, intrinsics and pose reachability");
-  command->add_option("spec", arguments->spec_path, "Episode spec (YAML); default: the embedded one");
+  CLI::App* command =
+      app.add_subcommand("info", "Model summary, joint limits, intrinsics and pose reachability");
+  command->add_option("spec", arguments->spec_path,
+                      "Episode spec (YAML); default: the embedded one");
   command->add_option("--set", arguments->sets, "Override a spec key: key=value (YAML value)");
   command->callback([arguments, &context] { context.exit_code = RunInfo(*arguments, context); });
 }

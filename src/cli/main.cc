@@ -1,4 +1,5 @@
-// pvsim's entry point: parses the subcommand, runs it, and turns every error into one line and exit 2.
+// pvsim's entry point: parses the subcommand, runs it, and turns every error into one line and
+// exit 2.
 #include <CLI/CLI.hpp>
 
 #include <cstdio>

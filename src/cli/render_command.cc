@@ -1,4 +1,5 @@
-// `pvsim render SPEC --pose desired|start --out IMG.png [--depth DEPTH.exr]`: one wrist-camera image.
+// `pvsim render SPEC --pose desired|start --out IMG.png [--depth DEPTH.exr]`: one wrist-camera
+// image.
 #include <opencv2/core.hpp>
 #include <opencv2/imgcodecs.hpp>
 
@@ -58,7 +59,8 @@ int RunRender(const RenderArguments& arguments, const CommandContext& context) {
 
 void AddRenderCommand(CLI::App& app, CommandContext& context) {
   auto arguments = std::make_shared<RenderArguments>();
-  CLI::App* command = app.add_subcommand("render", "Render the wrist camera at the desired or start pose");
+  CLI::App* command =
+      app.add_subcommand("render", "Render the wrist camera at the desired or start pose");
   command->add_option("spec", arguments->spec_path, "Episode spec (YAML)")->required();
   command->add_option("--pose", arguments->pose, "desired or start")
       ->check(CLI::IsMember({"desired", "start"}));

@@ -1,4 +1,5 @@
-// `pvsim run [SPEC] [--set key=value]... [--out DIR] [--video] [--quiet]`: one episode and its run directory.
+// `pvsim run [SPEC] [--set key=value]... [--out DIR] [--video] [--quiet]`: one episode and its run
+// directory.
 #include <unistd.h>
 
 #include <atomic>
@@ -49,7 +50,8 @@ class ProgressLine : public episode::EpisodeObserver {
   explicit ProgressLine(int max_iterations) : max_iterations_(max_iterations) {}
   void OnIteration(const episode::IterationView& view) override {
     if (view.iteration % 5 != 0 && !view.final) return;
-    std::fprintf(stderr, "\r  iteration %4d/%d  t = %6.2f s  |e| = %10.4g  error %8.3f mm %7.3f deg ",
+    std::fprintf(stderr,
+                 "\r  iteration %4d/%d  t = %6.2f s  |e| = %10.4g  error %8.3f mm %7.3f deg ",
                  view.iteration, max_iterations_, view.time, view.error_norm,
                  view.pose_error.translation_norm_mm, view.pose_error.rotation_norm_deg);
     if (view.final) std::fprintf(stderr, "\n");
@@ -60,7 +62,8 @@ class ProgressLine : public episode::EpisodeObserver {
 };
 
 std::string DefaultOutDir(const std::string& spec_path) {
-  const std::string stem = spec_path.empty() ? "default" : std::filesystem::path(spec_path).stem().string();
+  const std::string stem =
+      spec_path.empty() ? "default" : std::filesystem::path(spec_path).stem().string();
   return "runs/" + stem;
 }
 
@@ -68,20 +71,24 @@ void PrintSummary(const episode::EpisodeSpec& spec, const episode::EpisodeResult
                   const std::string& out_dir, const episode::VideoWriter* video) {
   const episode::PoseErrorReport& error = result.final_error;
   std::printf("pvsim run: %s, %s features, %s motion, %s lighting\n", spec.source.label().c_str(),
-              ToString(spec.features.type), ToString(spec.motion.mode), ToString(spec.lighting.preset));
-  std::printf("  outcome     %s after %d iterations (%s)\n", ToString(result.outcome), result.iterations,
-              result.detail.c_str());
+              ToString(spec.features.type), ToString(spec.motion.mode),
+              ToString(spec.lighting.preset));
+  std::printf("  outcome     %s after %d iterations (%s)\n", ToString(result.outcome),
+              result.iterations, result.detail.c_str());
   std::printf("  start error %8.3f mm  %8.4f deg\n", result.initial_error.translation_norm_mm,
               result.initial_error.rotation_norm_deg);
-  std::printf("  final error t = [%.4f, %.4f, %.4f] mm  θu = [%.5f, %.5f, %.5f] deg\n", error.translation_mm.x(),
-              error.translation_mm.y(), error.translation_mm.z(), error.rotation_deg.x(), error.rotation_deg.y(),
-              error.rotation_deg.z());
-  std::printf("  pass        %s (per axis ≤ %g mm and ≤ %g deg)\n", result.passed ? "PASSED" : "FAILED",
-              spec.pass.translation_mm, spec.pass.rotation_deg);
-  std::printf("  timing      %.2f ms per iteration (render %.2f, features %.2f, control %.3f, physics %.2f); "
-              "wall %.1f s\n",
-              result.timing_ms.total, result.timing_ms.render, result.timing_ms.features, result.timing_ms.control,
-              result.timing_ms.physics, result.wall_time_s);
+  std::printf("  final error t = [%.4f, %.4f, %.4f] mm  θu = [%.5f, %.5f, %.5f] deg\n",
+              error.translation_mm.x(), error.translation_mm.y(), error.translation_mm.z(),
+              error.rotation_deg.x(), error.rotation_deg.y(), error.rotation_deg.z());
+  std::printf("  pass        %s (per axis ≤ %g mm and ≤ %g deg)\n",
+              result.passed ? "PASSED" : "FAILED", spec.pass.translation_mm,
+              spec.pass.rotation_deg);
+  std::printf(
+      "  timing      %.2f ms per iteration (render %.2f, features %.2f, control %.3f, physics "
+      "%.2f); "
+      "wall %.1f s\n",
+      result.timing_ms.total, result.timing_ms.render, result.timing_ms.features,
+      result.timing_ms.control, result.timing_ms.physics, result.wall_time_s);
   std::printf("  outputs     %s/{spec.yaml, log.csv, summary.json%s}\n", out_dir.c_str(),
               video ? ", video.mp4" : "");
   if (video) {
@@ -92,11 +99,14 @@ void PrintSummary(const episode::EpisodeSpec& spec, const episode::EpisodeResult
 }
 
 int RunEpisodeCommand(const RunArguments& arguments, const CommandContext& context) {
-  const episode::EpisodeSpec spec = episode::LoadSpec(arguments.spec_path, arguments.sets, context.data_dir);
-  const std::string out_dir = arguments.out.empty() ? DefaultOutDir(arguments.spec_path) : arguments.out;
+  const episode::EpisodeSpec spec =
+      episode::LoadSpec(arguments.spec_path, arguments.sets, context.data_dir);
+  const std::string out_dir =
+      arguments.out.empty() ? DefaultOutDir(arguments.spec_path) : arguments.out;
   episode::RunDirectory run_directory(out_dir);  // removed again unless the run completes
 
-  // The video's outside view is rendered by the same renderer at panel size: grow its off-screen buffer.
+  // The video's outside view is rendered by the same renderer at panel size: grow its off-screen
+  // buffer.
   const episode::VideoLayout layout =
       episode::MakeVideoLayout(spec.video, spec.camera.width, spec.camera.height);
   const world::World world(
@@ -120,7 +130,8 @@ int RunEpisodeCommand(const RunArguments& arguments, const CommandContext& conte
 
   run_directory.WriteText("spec.yaml", episode::WriteResolvedSpec(spec));
   run_directory.WriteText("log.csv", episode.log().ToCsv());
-  run_directory.WriteText("summary.json", episode::SummaryJson(spec, result, renderer.gl_renderer()));
+  run_directory.WriteText("summary.json",
+                          episode::SummaryJson(spec, result, renderer.gl_renderer()));
   run_directory.Publish();
   if (!arguments.quiet) PrintSummary(spec, result, run_directory.out_dir(), video.get());
   return result.passed ? 0 : 1;
@@ -130,13 +141,17 @@ int RunEpisodeCommand(const RunArguments& arguments, const CommandContext& conte
 
 void AddRunCommand(CLI::App& app, CommandContext& context) {
   auto arguments = std::make_shared<RunArguments>();
-  CLI::App* command = app.add_subcommand("run", "Run one episode; exit 0 passed, 1 failed its criteria, 2 bad input");
-  command->add_option("spec", arguments->spec_path, "Episode spec (YAML); default: the embedded small case");
-  command->add_option("--set", arguments->sets, "Override a spec key: key=value (value read as YAML)");
+  CLI::App* command = app.add_subcommand(
+      "run", "Run one episode; exit 0 passed, 1 failed its criteria, 2 bad input");
+  command->add_option("spec", arguments->spec_path,
+                      "Episode spec (YAML); default: the embedded small case");
+  command->add_option("--set", arguments->sets,
+                      "Override a spec key: key=value (value read as YAML)");
   command->add_option("--out", arguments->out, "Run directory to write (default runs/<spec name>)");
   command->add_flag("--video", arguments->video, "Also write video.mp4");
   command->add_flag("--quiet", arguments->quiet, "No progress line and no summary");
-  command->callback([arguments, &context] { context.exit_code = RunEpisodeCommand(*arguments, context); });
+  command->callback(
+      [arguments, &context] { context.exit_code = RunEpisodeCommand(*arguments, context); });
 }
 
 }  // namespace pvsim::cli

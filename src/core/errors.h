@@ -1,4 +1,5 @@
-// Error types of pvsim: bad outside input (InputError) and broken internal preconditions (InternalError).
+// Error types of pvsim: bad outside input (InputError) and broken internal preconditions
+// (InternalError).
 #pragma once
 
 #include <sstream>
@@ -7,10 +8,12 @@
 
 namespace pvsim {
 
-/// Bad data from outside (spec, scene, texture, URDF, command line); what() reads "file: field: problem".
+/// Bad data from outside (spec, scene, texture, URDF, command line); what() reads "file: field:
+/// problem".
 class InputError : public std::runtime_error {
  public:
-  /// Builds the message from the file (or "command line"), the field (may be empty) and the problem.
+  /// Builds the message from the file (or "command line"), the field (may be empty) and the
+  /// problem.
   InputError(const std::string& file, const std::string& field, const std::string& problem);
 
   const std::string& file() const { return file_; }
@@ -23,7 +26,8 @@ class InputError : public std::runtime_error {
   std::string problem_;
 };
 
-/// A broken internal precondition or a failure of a library we call (GL, MuJoCo); not the user's fault.
+/// A broken internal precondition or a failure of a library we call (GL, MuJoCo); not the user's
+/// fault.
 class InternalError : public std::runtime_error {
  public:
   explicit InternalError(const std::string& message) : std::runtime_error(message) {}
@@ -54,7 +58,8 @@ template <typename... Values>
 }  // namespace internal
 }  // namespace pvsim
 
-/// Always-on precondition check: throws InternalError naming the condition, the place and the values.
+/// Always-on precondition check: throws InternalError naming the condition, the place and the
+/// values.
 #define PVSIM_THROW_UNLESS(condition, ...)                                           \
   do {                                                                               \
     if (!(condition)) {                                                              \

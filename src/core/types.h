@@ -9,7 +9,8 @@ namespace pvsim {
 using Vector6d = Eigen::Matrix<double, 6, 1>;
 using Matrix6d = Eigen::Matrix<double, 6, 6>;
 
-/// A gray or depth image, row 0 at the top, (row v, column u); gray levels in [0, 255], depth in metres.
+/// A gray or depth image, row 0 at the top, (row v, column u); gray levels in [0, 255], depth in
+/// metres.
 using Image = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;
 using GrayImage = Image;
 using DepthImage = Image;
@@ -26,7 +27,8 @@ struct Intrinsics {
   double cx = 0.0;  // px
   double cy = 0.0;  // px
 
-  /// The intrinsics of a W×H camera with vertical field of view fovy (rad), principal point at the centre.
+  /// The intrinsics of a W×H camera with vertical field of view fovy (rad), principal point at the
+  /// centre.
   static Intrinsics FromFovy(int width, int height, double fovy_rad);
 
   /// The 3×3 matrix K.
@@ -42,7 +44,8 @@ Eigen::Vector3d ThetaUFromRotation(const Eigen::Matrix3d& R);
 /// Rx(rx)·Ry(ry)·Rz(rz) for angles in radians.
 Eigen::Matrix3d RotationFromRxyz(const Eigen::Vector3d& r);
 
-/// The rigid motion exp([v; ω]·dt) of a body moving with constant twist (v, ω) expressed in its own frame.
+/// The rigid motion exp([v; ω]·dt) of a body moving with constant twist (v, ω) expressed in its own
+/// frame.
 Eigen::Isometry3d ExpMap(const Vector6d& twist, double dt);
 
 }  // namespace pvsim

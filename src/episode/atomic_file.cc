@@ -43,7 +43,8 @@ void Publish(const std::string& temporary, const std::string& path, const std::s
 
 }  // namespace
 
-void WriteFileAtomically(const std::string& path, const std::string& content, const std::string& field) {
+void WriteFileAtomically(const std::string& path, const std::string& content,
+                         const std::string& field) {
   CheckFolder(path, field);
   const std::string temporary = TemporarySibling(path);
   {

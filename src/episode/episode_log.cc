@@ -37,7 +37,8 @@ std::string EpisodeLog::ToCsv() const {
       if (std::isfinite(value)) {
         std::snprintf(number, sizeof(number), "%.10g", value);
       } else {
-        std::snprintf(number, sizeof(number), "%s", std::isnan(value) ? "nan" : (value > 0 ? "inf" : "-inf"));
+        std::snprintf(number, sizeof(number), "%s",
+                      std::isnan(value) ? "nan" : (value > 0 ? "inf" : "-inf"));
       }
       if (column) csv += ',';
       csv += number;

@@ -1,4 +1,5 @@
-// The per-iteration log of an episode: a preallocated table of named numeric columns, written as CSV.
+// The per-iteration log of an episode: a preallocated table of named numeric columns, written as
+// CSV.
 #pragma once
 
 #include <string>
@@ -28,13 +29,14 @@ class EpisodeLog {
   int Column(const std::string& name) const;
   double value(int row, int column) const { return table_(row, column); }
 
-  /// The table as CSV: a header line, then one line per row; numbers with 10 significant digits so that
-  /// equal runs give byte-identical files.
+  /// The table as CSV: a header line, then one line per row; numbers with 10 significant digits so
+  /// that equal runs give byte-identical files.
   std::string ToCsv() const;
 
  private:
   std::vector<std::string> columns_;
-  Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor> table_;  // max_rows x columns
+  Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>
+      table_;  // max_rows x columns
   int rows_ = 0;
 };
 

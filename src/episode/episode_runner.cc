@@ -27,9 +27,9 @@ std::vector<std::string> LogColumns(const mjModel* model) {
   for (const char* prefix : {"q_", "qdot_cmd_", "qdot_"}) {
     for (int i = 1; i <= world::kArmDof; ++i) columns.push_back(prefix + std::to_string(i));
   }
-  for (const char* name : {"t_x_mm", "t_y_mm", "t_z_mm", "t_norm_mm", "r_x_deg", "r_y_deg",
-                           "r_z_deg", "r_norm_deg", "coverage", "manipulability",
-                           "velocity_scale", "following_error"}) {
+  for (const char* name :
+       {"t_x_mm", "t_y_mm", "t_z_mm", "t_norm_mm", "r_x_deg", "r_y_deg", "r_z_deg", "r_norm_deg",
+        "coverage", "manipulability", "velocity_scale", "following_error"}) {
     columns.push_back(name);
   }
   for (const std::string& name : world::LightValueNames(model)) columns.push_back("light." + name);
@@ -144,7 +144,8 @@ world::LightingOptions MakeLightingOptions(const EpisodeSpec& spec) {
   for (const LightChange& change : lighting.changes) {
     world::LightChange world_change;
     world_change.light = change.light;
-    world_change.field = ByName<world::LightField>(change.field, world::LightFieldName, world::kLightFieldCount);
+    world_change.field =
+        ByName<world::LightField>(change.field, world::LightFieldName, world::kLightFieldCount);
     world_change.kind = ByName<world::ChangeKind>(change.kind, world::ChangeKindName, 3);
     world_change.start = change.start;
     world_change.end = change.end;
@@ -184,7 +185,8 @@ Episode::Episode(const EpisodeSpec& spec, const world::World& world, render::Ren
       current_(world.intrinsics().width, world.intrinsics().height),
       log_(LogColumns(world.model()), spec.stop.max_iterations + 1) {
   world::CurrentLightValues(lighting_.model(), state_.data(), light_values_);
-  PVSIM_THROW_UNLESS(log_.columns().size() == kLightValues + light_values_.size(), log_.columns().size());
+  PVSIM_THROW_UNLESS(log_.columns().size() == kLightValues + light_values_.size(),
+                     log_.columns().size());
   request_.gray = true;
   request_.depth = spec.features.depth == DepthSource::kRendered;
   request_.psf_sigma_px = spec.camera.psf_sigma_px;
@@ -221,7 +223,8 @@ double Episode::TargetCoverage(const Eigen::Isometry3d& w_T_cam) const {
     for (int column = 0; column < kColumns; ++column) {
       const double u = (column + 0.5) * k.width / kColumns - 0.5;
       const double v = (row + 0.5) * k.height / kRows - 0.5;
-      const Eigen::Vector3d ray = o_T_c.linear() * Eigen::Vector3d((u - k.cx) / k.fx, (v - k.cy) / k.fy, 1.0);
+      const Eigen::Vector3d ray =
+          o_T_c.linear() * Eigen::Vector3d((u - k.cx) / k.fx, (v - k.cy) / k.fy, 1.0);
       const Eigen::Vector3d& origin = o_T_c.translation();
       if (std::abs(ray.z()) < 1e-12) continue;
       const double distance = -origin.z() / ray.z();
@@ -259,7 +262,8 @@ EpisodeResult Episode::Run(EpisodeObserver* observer, const std::atomic<bool>* i
   int blocked_iterations = 0;
   double best_error = std::numeric_limits<double>::infinity();
   int iterations_since_best = 0;
-  double largest_step_since_best_mm = 0.0;  // how much the camera moved while the error did not improve
+  double largest_step_since_best_mm =
+      0.0;  // how much the camera moved while the error did not improve
   double largest_step_since_best_deg = 0.0;
   const int stagnation_limit = 4 * stop.stagnation_window;
   control::MotionReport report;
@@ -289,7 +293,8 @@ EpisodeResult Episode::Run(EpisodeObserver* observer, const std::atomic<bool>* i
     // Stop rules, on what the servo itself can know: the image error and its own motion.
     const double step_mm = (w_T_cam.translation() - previous_pose.translation()).norm() * 1e3;
     const double step_deg =
-        ThetaUFromRotation(previous_pose.linear().transpose() * w_T_cam.linear()).norm() * kRadToDeg;
+        ThetaUFromRotation(previous_pose.linear().transpose() * w_T_cam.linear()).norm() *
+        kRadToDeg;
     previous_pose = w_T_cam;
     if (k > 0 && step_mm < stop.min_step_mm && step_deg < stop.min_step_deg) {
       ++settled_iterations;
@@ -306,7 +311,8 @@ EpisodeResult Episode::Run(EpisodeObserver* observer, const std::atomic<bool>* i
       largest_step_since_best_mm = std::max(largest_step_since_best_mm, step_mm);
       largest_step_since_best_deg = std::max(largest_step_since_best_deg, step_deg);
     }
-    // At the image-noise floor the camera jitters by a few steps' minimum while the error stays put.
+    // At the image-noise floor the camera jitters by a few steps' minimum while the error stays
+    // put.
     const bool at_noise_floor = largest_step_since_best_mm < 10.0 * stop.min_step_mm &&
                                 largest_step_since_best_deg < 10.0 * stop.min_step_deg;
     blocked_iterations = report.joint_limit ? blocked_iterations + 1 : 0;
@@ -369,7 +375,8 @@ EpisodeResult Episode::Run(EpisodeObserver* observer, const std::atomic<bool>* i
     const Clock::time_point t4 = Clock::now();
     if (!stopped) report = motion_->Advance(lighting_.model(), data, v_c, period);
     const Clock::time_point t5 = Clock::now();
-    if (!stopped && !Eigen::Map<const Eigen::VectorXd>(data->qpos, world_.model()->nq).allFinite()) {
+    if (!stopped &&
+        !Eigen::Map<const Eigen::VectorXd>(data->qpos, world_.model()->nq).allFinite()) {
       result.outcome = Outcome::kNumericalFailure;
       result.detail = "the simulation state is not finite";
       stopped = true;

@@ -1,4 +1,5 @@
-// One closed-loop episode: render, features, control law, twist to joints, motion; log, stop rules, result.
+// One closed-loop episode: render, features, control law, twist to joints, motion; log, stop rules,
+// result.
 #pragma once
 
 #include <atomic>
@@ -41,7 +42,8 @@ struct StageTimings {
   double total = 0.0;
 };
 
-/// What an episode did: its outcome, the pass verdict on the final pose error, and the timing split.
+/// What an episode did: its outcome, the pass verdict on the final pose error, and the timing
+/// split.
 struct EpisodeResult {
   Outcome outcome = Outcome::kMaxIterations;
   bool passed = false;
@@ -55,7 +57,8 @@ struct EpisodeResult {
   std::string detail;  // one sentence on why the episode stopped
 };
 
-/// What observers (video, progress) see at the end of each iteration: its images and errors as rendered.
+/// What observers (video, progress) see at the end of each iteration: its images and errors as
+/// rendered.
 struct IterationView {
   int iteration = 0;
   double time = 0.0;  // s of episode time
@@ -66,8 +69,8 @@ struct IterationView {
   bool final = false;  // the last view; `outcome` is set
   Outcome outcome = Outcome::kMaxIterations;
   const mjModel* model = nullptr;  // the episode's model (lights as rendered)
-  // The state after this iteration's motion, i.e. what the next iteration renders (the last view: the
-  // final state). Observers must not change it.
+  // The state after this iteration's motion, i.e. what the next iteration renders (the last view:
+  // the final state). Observers must not change it.
   mjData* data = nullptr;
 };
 
@@ -81,15 +84,16 @@ class EpisodeObserver {
 /// Everything one episode needs, sized at construction; Run() then allocates nothing per iteration.
 class Episode {
  public:
-  /// Solves the desired and start poses, renders I* under nominal light, builds the feature, the law and
-  /// the motion. `world` and `renderer` (made from world.model()) must outlive the episode.
+  /// Solves the desired and start poses, renders I* under nominal light, builds the feature, the
+  /// law and the motion. `world` and `renderer` (made from world.model()) must outlive the episode.
   /// @throws InputError when a pose is unreachable or a spec value does not fit the scene.
   Episode(const EpisodeSpec& spec, const world::World& world, render::Renderer& renderer);
   ~Episode();
 
   /// Runs the loop to its outcome from the start pose; runs again from the start when called again.
   /// `interrupt`, when set during the run, ends it as interrupted.
-  EpisodeResult Run(EpisodeObserver* observer = nullptr, const std::atomic<bool>* interrupt = nullptr);
+  EpisodeResult Run(EpisodeObserver* observer = nullptr,
+                    const std::atomic<bool>* interrupt = nullptr);
 
   const EpisodeLog& log() const { return log_; }
   const GrayImage& desired_image() const { return desired_.gray; }
@@ -104,7 +108,8 @@ class Episode {
   render::Renderer& renderer_;
   world::WorldState state_;
   Scenario scenario_;
-  world::EpisodeLighting lighting_;  // owns the episode's model copy: light edits never reach the World
+  world::EpisodeLighting
+      lighting_;  // owns the episode's model copy: light edits never reach the World
   std::unique_ptr<vision::Feature> feature_;
   std::unique_ptr<control::ControlLaw> law_;
   std::unique_ptr<control::Motion> motion_;

@@ -37,8 +37,8 @@ enum class InteractionSource { kDesired, kCurrent, kMean };
 enum class WaveletFilter { kHaar, kCdf53, kCdf97, kThesis };
 /// The orientation of a wavelet subband: approximation, horizontal, vertical or diagonal detail.
 enum class SubbandOrientation { kA, kH, kV, kD };
-/// The illumination model divided out of the current image before its features: none, or a gain field
-/// I ≈ g ⊙ I* that is constant, planar, quadratic or cubic over the image.
+/// The illumination model divided out of the current image before its features: none, or a gain
+/// field I ≈ g ⊙ I* that is constant, planar, quadratic or cubic over the image.
 enum class IlluminationModel { kNone, kGain, kPlanar, kQuadratic, kCubic };
 /// Levenberg–Marquardt or Gauss–Newton (μ = 0).
 enum class ControlLawKind { kLm, kGn };
@@ -105,7 +105,8 @@ struct EnumNames<SubbandOrientation> {
 };
 template <>
 struct EnumNames<IlluminationModel> {
-  static constexpr std::array<const char*, 5> kNames = {"none", "gain", "planar", "quadratic", "cubic"};
+  static constexpr std::array<const char*, 5> kNames = {"none", "gain", "planar", "quadratic",
+                                                        "cubic"};
 };
 template <>
 struct EnumNames<ControlLawKind> {
@@ -241,7 +242,7 @@ struct CameraSpec {
 /// The planar textured target and the desired depth Z*.
 struct TargetSpec {
   std::string texture = "textures/chelsea.png";  // absolute once loaded
-  double depth = 0.8;                           // m, Z*
+  double depth = 0.8;                            // m, Z*
 };
 
 /// The start-pose offset (SPEC §2); the default is the "small" case of SPEC §7.
@@ -270,8 +271,8 @@ struct FeatureSpec {
 /// The control law and its gains (SPEC §4).
 struct ControlSpec {
   ControlLawKind law = ControlLawKind::kLm;
-  // ViSP's schedule by default, at half ViSP's λ = 30/s: λ·T = 0.6 per update keeps the arm's servos out
-  // of their torque limits in dynamic mode (the camera-mode cases set ViSP's 30).
+  // ViSP's schedule by default, at half ViSP's λ = 30/s: λ·T = 0.6 per update keeps the arm's
+  // servos out of their torque limits in dynamic mode (the camera-mode cases set ViSP's 30).
   GainSchedule gains = GainSchedule::kVisp;
   double lambda = 15.0;                 // 1/s, used by `fixed` and `visp` gains
   double mu = 0.01;                     // LM damping, used by `fixed` gains with law lm

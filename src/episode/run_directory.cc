@@ -15,15 +15,18 @@ namespace {
 namespace fs = std::filesystem;
 
 nlohmann::json PoseErrorJson(const PoseErrorReport& error) {
-  return {{"translation_mm", {error.translation_mm.x(), error.translation_mm.y(), error.translation_mm.z()}},
-          {"rotation_deg", {error.rotation_deg.x(), error.rotation_deg.y(), error.rotation_deg.z()}},
-          {"translation_norm_mm", error.translation_norm_mm},
-          {"rotation_norm_deg", error.rotation_norm_deg}};
+  return {
+      {"translation_mm",
+       {error.translation_mm.x(), error.translation_mm.y(), error.translation_mm.z()}},
+      {"rotation_deg", {error.rotation_deg.x(), error.rotation_deg.y(), error.rotation_deg.z()}},
+      {"translation_norm_mm", error.translation_norm_mm},
+      {"rotation_norm_deg", error.rotation_norm_deg}};
 }
 
 }  // namespace
 
-std::string SummaryJson(const EpisodeSpec& spec, const EpisodeResult& result, const std::string& gl_renderer) {
+std::string SummaryJson(const EpisodeSpec& spec, const EpisodeResult& result,
+                        const std::string& gl_renderer) {
   nlohmann::json summary;
   summary["version"] = PVSIM_VERSION_STRING;
   summary["seed"] = spec.seed;
@@ -33,12 +36,16 @@ std::string SummaryJson(const EpisodeSpec& spec, const EpisodeResult& result, co
   summary["iterations"] = result.iterations;
   summary["final_error"] = PoseErrorJson(result.final_error);
   summary["initial_error"] = PoseErrorJson(result.initial_error);
-  summary["feature_error_norm"] = {{"initial", result.initial_error_norm}, {"final", result.final_error_norm}};
-  summary["timing_ms"] = {{"render", result.timing_ms.render},     {"features", result.timing_ms.features},
-                          {"control", result.timing_ms.control},   {"physics", result.timing_ms.physics},
+  summary["feature_error_norm"] = {{"initial", result.initial_error_norm},
+                                   {"final", result.final_error_norm}};
+  summary["timing_ms"] = {{"render", result.timing_ms.render},
+                          {"features", result.timing_ms.features},
+                          {"control", result.timing_ms.control},
+                          {"physics", result.timing_ms.physics},
                           {"total", result.timing_ms.total}};
   summary["wall_time_s"] = result.wall_time_s;
-  summary["pass"] = {{"translation_mm", spec.pass.translation_mm}, {"rotation_deg", spec.pass.rotation_deg}};
+  summary["pass"] = {{"translation_mm", spec.pass.translation_mm},
+                     {"rotation_deg", spec.pass.rotation_deg}};
   summary["features"] = ToString(spec.features.type);
   summary["motion"] = ToString(spec.motion.mode);
   summary["lighting"] = ToString(spec.lighting.preset);
@@ -56,10 +63,13 @@ RunDirectory::RunDirectory(const std::string& out_dir) : out_dir_(out_dir) {
     throw InputError("command line", "--out", "cannot create folder " + parent.string());
   }
   out_dir_ = target.string();
-  staging_dir_ = (parent / ("." + target.filename().string() + ".partial-" + std::to_string(::getpid()))).string();
+  staging_dir_ =
+      (parent / ("." + target.filename().string() + ".partial-" + std::to_string(::getpid())))
+          .string();
   fs::remove_all(staging_dir_, error);
   if (!fs::create_directory(staging_dir_, error)) {
-    throw InputError("command line", "--out", "cannot create " + staging_dir_ + ": " + error.message());
+    throw InputError("command line", "--out",
+                     "cannot create " + staging_dir_ + ": " + error.message());
   }
 }
 
@@ -69,7 +79,9 @@ RunDirectory::~RunDirectory() {
   fs::remove_all(staging_dir_, error);
 }
 
-std::string RunDirectory::PathOf(const std::string& name) const { return (fs::path(staging_dir_) / name).string(); }
+std::string RunDirectory::PathOf(const std::string& name) const {
+  return (fs::path(staging_dir_) / name).string();
+}
 
 void RunDirectory::WriteText(const std::string& name, const std::string& content) const {
   WriteFileAtomically(PathOf(name), content, "--out");
@@ -81,13 +93,17 @@ void RunDirectory::Publish() {
     // The old run moves aside first, so a crash here leaves either run whole, never a mixture.
     const std::string retired = staging_dir_ + ".old";
     fs::rename(out_dir_, retired, error);
-    if (error) throw InputError("command line", "--out", "cannot replace " + out_dir_ + ": " + error.message());
+    if (error)
+      throw InputError("command line", "--out",
+                       "cannot replace " + out_dir_ + ": " + error.message());
     fs::rename(staging_dir_, out_dir_, error);
     fs::remove_all(retired);
   } else {
     fs::rename(staging_dir_, out_dir_, error);
   }
-  if (error) throw InputError("command line", "--out", "cannot publish " + out_dir_ + ": " + error.message());
+  if (error)
+    throw InputError("command line", "--out",
+                     "cannot publish " + out_dir_ + ": " + error.message());
   published_ = true;
 }
 

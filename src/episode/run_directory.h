@@ -1,4 +1,5 @@
-// A run directory (SPEC §6): resolved spec, log.csv, summary.json and optional extras, published atomically.
+// A run directory (SPEC §6): resolved spec, log.csv, summary.json and optional extras, published
+// atomically.
 #pragma once
 
 #include <string>
@@ -10,10 +11,11 @@
 namespace pvsim::episode {
 
 /// The summary.json text of a finished episode (SPEC §6 fields and a few more).
-std::string SummaryJson(const EpisodeSpec& spec, const EpisodeResult& result, const std::string& gl_renderer);
+std::string SummaryJson(const EpisodeSpec& spec, const EpisodeResult& result,
+                        const std::string& gl_renderer);
 
-/// Builds a run directory under a temporary sibling name and renames it into place when complete, so
-/// that `out_dir` is never a half-written run. An older run at `out_dir` is replaced.
+/// Builds a run directory under a temporary sibling name and renames it into place when complete,
+/// so that `out_dir` is never a half-written run. An older run at `out_dir` is replaced.
 class RunDirectory {
  public:
   /// Creates the temporary sibling of `out_dir` (and missing parent folders).

@@ -34,7 +34,8 @@ world::StartOffset MakeStartOffset(const StartSpec& start) {
   return offset;
 }
 
-Scenario SolveScenario(const EpisodeSpec& spec, const world::World& world, world::WorldState& scratch) {
+Scenario SolveScenario(const EpisodeSpec& spec, const world::World& world,
+                       world::WorldState& scratch) {
   Scenario scenario;
   scenario.w_T_target = scratch.TargetPose(world);
   scenario.w_T_desired = world::DesiredCameraPose(scenario.w_T_target, spec.target.depth);

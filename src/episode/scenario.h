@@ -26,6 +26,7 @@ struct Scenario {
 
 /// Solves the desired and start poses by IK (the start from the desired solution).
 /// @throws InputError naming target.depth or start.* when a pose is unreachable or in collision.
-Scenario SolveScenario(const EpisodeSpec& spec, const world::World& world, world::WorldState& scratch);
+Scenario SolveScenario(const EpisodeSpec& spec, const world::World& world,
+                       world::WorldState& scratch);
 
 }  // namespace pvsim::episode

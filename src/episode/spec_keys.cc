@@ -98,8 +98,9 @@ std::vector<KeyRow> BuildTable() {
                      "weight per subband, as many as features.subbands; default: all 1"),
       PVSIM_SPEC_KEY(features.normalize, Bool(),
                      "z-score each subband (cancels light gain/offset)"),
-      PVSIM_SPEC_KEY(features.illumination, Enum<IlluminationModel>(),
-                     "gain field I = g*I* divided out of I first: none, gain, planar, quadratic, cubic"),
+      PVSIM_SPEC_KEY(
+          features.illumination, Enum<IlluminationModel>(),
+          "gain field I = g*I* divided out of I first: none, gain, planar, quadratic, cubic"),
       PVSIM_SPEC_KEY(control.law, Enum<ControlLawKind>(),
                      "lm: Levenberg-Marquardt; gn: Gauss-Newton (mu = 0)"),
       PVSIM_SPEC_KEY(control.gains, Enum<GainSchedule>(),

@@ -31,7 +31,8 @@ int TermsOfDegree(int degree) {
 
 }  // namespace
 
-IlluminationCompensation::IlluminationCompensation(const Intrinsics& intrinsics, int degree, int border)
+IlluminationCompensation::IlluminationCompensation(const Intrinsics& intrinsics, int degree,
+                                                   int border)
     : intrinsics_(intrinsics), terms_(TermsOfDegree(degree)), border_(border) {
   PVSIM_THROW_UNLESS(2 * border < intrinsics.width && 2 * border < intrinsics.height, border);
   coefficients_[0] = 1.0;
@@ -39,8 +40,8 @@ IlluminationCompensation::IlluminationCompensation(const Intrinsics& intrinsics,
 
 void IlluminationCompensation::Compensate(const GrayImage& current, const GrayImage& desired,
                                           GrayImage& compensated) {
-  PVSIM_THROW_UNLESS(current.rows() == desired.rows() && current.cols() == desired.cols(), current.rows(),
-                     desired.rows(), current.cols(), desired.cols());
+  PVSIM_THROW_UNLESS(current.rows() == desired.rows() && current.cols() == desired.cols(),
+                     current.rows(), desired.rows(), current.cols(), desired.cols());
   PVSIM_THROW_UNLESS(compensated.rows() == current.rows() && compensated.cols() == current.cols(),
                      compensated.rows(), compensated.cols());
   const Intrinsics& k = intrinsics_;

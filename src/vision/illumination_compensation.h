@@ -6,11 +6,11 @@
 
 namespace pvsim::vision {
 
-/// Fits I ≈ g ⊙ I* with g(x, y) a polynomial of normalised image coordinates (degree 0: one gain; 1:
-/// planar; 2: quadratic; 3: cubic) by least squares over the region inside `border`, then writes I / g. Lighting
-/// multiplies the albedo, so a brighter key light is a constant gain and a spot adds a smooth gain field:
-/// both leave I / g equal to the nominal-light image at the right pose, restoring brightness constancy.
-/// Sized at construction; Compensate allocates nothing.
+/// Fits I ≈ g ⊙ I* with g(x, y) a polynomial of normalised image coordinates (degree 0: one gain;
+/// 1: planar; 2: quadratic; 3: cubic) by least squares over the region inside `border`, then writes
+/// I / g. Lighting multiplies the albedo, so a brighter key light is a constant gain and a spot
+/// adds a smooth gain field: both leave I / g equal to the nominal-light image at the right pose,
+/// restoring brightness constancy. Sized at construction; Compensate allocates nothing.
 class IlluminationCompensation {
  public:
   static constexpr int kMaxTerms = 10;  // the monomials of degree ≤ 3

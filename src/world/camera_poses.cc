@@ -30,7 +30,8 @@ Eigen::Isometry3d StartCameraPose(const Eigen::Isometry3d& w_T_o, double depth,
   return DesiredCameraPose(w_T_o, depth) * transform;  // transform is c*Tc0
 }
 
-Eigen::Isometry3d PoseError(const Eigen::Isometry3d& w_T_desired, const Eigen::Isometry3d& w_T_current) {
+Eigen::Isometry3d PoseError(const Eigen::Isometry3d& w_T_desired,
+                            const Eigen::Isometry3d& w_T_current) {
   return w_T_desired.inverse() * w_T_current;
 }
 

@@ -17,15 +17,17 @@ struct StartOffset {
   RotationConvention rotation_convention = RotationConvention::kRxyz;
 };
 
-/// w_T_c* for a camera looking straight at the target centre from depth `depth` (c*To = [I | (0,0,Z*)]).
+/// w_T_c* for a camera looking straight at the target centre from depth `depth` (c*To = [I |
+/// (0,0,Z*)]).
 Eigen::Isometry3d DesiredCameraPose(const Eigen::Isometry3d& w_T_o, double depth);
 
-/// w_T_c0, the start camera pose: `frame: object` places the target at c0To = [R(r) | (tx, ty, Z* + tz)];
-/// `frame: camera` places the camera at c*Tc0 = [R(r) | t].
+/// w_T_c0, the start camera pose: `frame: object` places the target at c0To = [R(r) | (tx, ty, Z* +
+/// tz)]; `frame: camera` places the camera at c*Tc0 = [R(r) | t].
 Eigen::Isometry3d StartCameraPose(const Eigen::Isometry3d& w_T_o, double depth,
                                   const StartOffset& offset);
 
 /// The pose error c*Tc = c*Tw · wTc of SPEC §2.
-Eigen::Isometry3d PoseError(const Eigen::Isometry3d& w_T_desired, const Eigen::Isometry3d& w_T_current);
+Eigen::Isometry3d PoseError(const Eigen::Isometry3d& w_T_desired,
+                            const Eigen::Isometry3d& w_T_current);
 
 }  // namespace pvsim::world

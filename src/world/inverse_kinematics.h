@@ -9,23 +9,23 @@ namespace pvsim::world {
 
 /// Tolerances and limits of the camera-pose IK.
 struct IkOptions {
-  double position_tolerance = 1e-9;   // m
-  double rotation_tolerance = 1e-9;   // rad
-  double limit_margin = 0.05;         // rad kept from each joint limit
+  double position_tolerance = 1e-9;  // m
+  double rotation_tolerance = 1e-9;  // rad
+  double limit_margin = 0.05;        // rad kept from each joint limit
   int max_iterations = 400;
-  int restarts = 8;                   // further seeded starts when the first one fails
-  double damping = 1e-3;              // DLS ρ (m or rad)
+  int restarts = 8;       // further seeded starts when the first one fails
+  double damping = 1e-3;  // DLS ρ (m or rad)
 };
 
 /// The outcome of one IK solve.
 struct IkResult {
-  bool converged = false;        // pose reached within tolerance, inside the limits with margin
-  bool collision_free = false;   // no penetrating contact at q
+  bool converged = false;       // pose reached within tolerance, inside the limits with margin
+  bool collision_free = false;  // no penetrating contact at q
   JointVector q = JointVector::Zero();
-  double position_error = 0.0;   // m
-  double rotation_error = 0.0;   // rad
+  double position_error = 0.0;  // m
+  double rotation_error = 0.0;  // rad
   int iterations = 0;
-  std::string problem;           // why it failed, empty on success
+  std::string problem;  // why it failed, empty on success
 };
 
 /// Finds joint angles that put the camera (CV convention) at `w_T_cam`, starting from `q_start`.
@@ -33,11 +33,12 @@ struct IkResult {
 IkResult SolveCameraPose(const World& world, WorldState& state, const Eigen::Isometry3d& w_T_cam,
                          const JointVector& q_start, const IkOptions& options = {});
 
-/// Storage for MuJoCo's full 6 × nv camera Jacobian, kept by the caller so repeated calls allocate nothing.
+/// Storage for MuJoCo's full 6 × nv camera Jacobian, kept by the caller so repeated calls allocate
+/// nothing.
 using JacobianScratch = Eigen::Matrix<double, 6, Eigen::Dynamic, Eigen::RowMajor>;
 
-/// The 6×6 Jacobian [jacp; jacr] of the camera's optical centre, world-aligned, over the arm's joints.
-/// Needs current kinematics in `data` (mj_kinematics and mj_comPos).
+/// The 6×6 Jacobian [jacp; jacr] of the camera's optical centre, world-aligned, over the arm's
+/// joints. Needs current kinematics in `data` (mj_kinematics and mj_comPos).
 Eigen::Matrix<double, 6, kArmDof> CameraJacobian(const World& world, const mjModel* model,
                                                  const mjData* data, JacobianScratch& scratch);
 

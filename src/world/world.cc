@@ -44,7 +44,8 @@ UniqueMjModel LoadModel(const std::string& path) {
   return model;
 }
 
-// Replaces the pixels of a 2-D texture with an image file, resampled to the texture's authored size.
+// Replaces the pixels of a 2-D texture with an image file, resampled to the texture's authored
+// size.
 void ReplaceTexture(mjModel* model, int texture_id, const std::string& image_path,
                     const std::string& spec_file) {
   if (!std::filesystem::is_regular_file(image_path)) {
@@ -77,7 +78,8 @@ double CustomNumeric(const mjModel* model, const std::string& name, double fallb
 
 }  // namespace
 
-World::World(const WorldOptions& options) : options_(options), model_(LoadModel(options.scene_path)) {
+World::World(const WorldOptions& options)
+    : options_(options), model_(LoadModel(options.scene_path)) {
   mjModel* m = model_.get();
   const std::string& scene = options_.scene_path;
   const std::string& spec = options_.spec_file.empty() ? scene : options_.spec_file;
@@ -85,8 +87,8 @@ World::World(const WorldOptions& options) : options_(options), model_(LoadModel(
   camera_id_ = mj_name2id(m, mjOBJ_CAMERA, options_.camera_name.c_str());
   if (camera_id_ < 0) {
     throw InputError(spec, "camera.name",
-                     "no camera '" + options_.camera_name + "' in " + scene + " (cameras: " +
-                         Join(ObjectNames(m, mjOBJ_CAMERA, m->ncam)) + ")");
+                     "no camera '" + options_.camera_name + "' in " + scene +
+                         " (cameras: " + Join(ObjectNames(m, mjOBJ_CAMERA, m->ncam)) + ")");
   }
   if (options_.width < 16 || options_.height < 16) {
     throw InputError(spec, "camera.width", "image must be at least 16×16 px");
@@ -99,7 +101,8 @@ World::World(const WorldOptions& options) : options_(options), model_(LoadModel(
     problem << options_.width << "×" << options_.height << " exceeds the off-screen buffer "
             << m->vis.global.offwidth << "×" << m->vis.global.offheight << " of " << scene
             << " (visual/global offwidth, offheight)";
-    throw InputError(spec, options_.width > m->vis.global.offwidth ? "camera.width" : "camera.height",
+    throw InputError(spec,
+                     options_.width > m->vis.global.offwidth ? "camera.width" : "camera.height",
                      problem.str());
   }
   if (options_.fovy_deg != 0.0) {
@@ -108,8 +111,8 @@ World::World(const WorldOptions& options) : options_(options), model_(LoadModel(
     }
     m->cam_fovy[camera_id_] = options_.fovy_deg;
   }
-  intrinsics_ = Intrinsics::FromFovy(options_.width, options_.height,
-                                     m->cam_fovy[camera_id_] * M_PI / 180.0);
+  intrinsics_ =
+      Intrinsics::FromFovy(options_.width, options_.height, m->cam_fovy[camera_id_] * M_PI / 180.0);
 
   target_body_id_ = mj_name2id(m, mjOBJ_BODY, options_.target_body.c_str());
   if (target_body_id_ < 0) {
@@ -123,8 +126,10 @@ World::World(const WorldOptions& options) : options_(options), model_(LoadModel(
       break;
     }
   }
-  if (target_geom < 0) throw InputError(scene, "target", "the target body has no plane or box geom");
-  target_half_size_ = Eigen::Vector2d(m->geom_size[3 * target_geom], m->geom_size[3 * target_geom + 1]);
+  if (target_geom < 0)
+    throw InputError(scene, "target", "the target body has no plane or box geom");
+  target_half_size_ =
+      Eigen::Vector2d(m->geom_size[3 * target_geom], m->geom_size[3 * target_geom + 1]);
 
   if (!options_.texture_path.empty()) {
     const int texture_id = mj_name2id(m, mjOBJ_TEXTURE, options_.target_texture.c_str());
@@ -138,8 +143,9 @@ World::World(const WorldOptions& options) : options_(options), model_(LoadModel(
   int found = 0;
   for (int j = 0; j < m->njnt; ++j) {
     if (m->jnt_type[j] != mjJNT_HINGE) {
-      throw InputError(scene, "arm", "only hinge joints are supported, joint '" +
-                                         std::string(mj_id2name(m, mjOBJ_JOINT, j)) + "' is not");
+      throw InputError(scene, "arm",
+                       "only hinge joints are supported, joint '" +
+                           std::string(mj_id2name(m, mjOBJ_JOINT, j)) + "' is not");
     }
     if (found == kArmDof) throw InputError(scene, "arm", "more than 6 joints");
     joint_ids_[found] = j;
@@ -229,8 +235,8 @@ Eigen::Isometry3d WorldState::TargetPose(const World& world) const {
 
 Eigen::Isometry3d CvCameraPose(const mjData* data, int camera_id) {
   Eigen::Isometry3d pose = Eigen::Isometry3d::Identity();
-  const Eigen::Map<const Eigen::Matrix<double, 3, 3, Eigen::RowMajor>> R_w_mjcam(
-      data->cam_xmat + 9 * camera_id);
+  const Eigen::Map<const Eigen::Matrix<double, 3, 3, Eigen::RowMajor>> R_w_mjcam(data->cam_xmat +
+                                                                                 9 * camera_id);
   // SPEC §2: R_w_cam = R_w_mjcam · diag(1, −1, −1).
   pose.linear() = R_w_mjcam * Eigen::Vector3d(1.0, -1.0, -1.0).asDiagonal();
   pose.translation() = Eigen::Map<const Eigen::Vector3d>(data->cam_xpos + 3 * camera_id);
@@ -239,7 +245,8 @@ Eigen::Isometry3d CvCameraPose(const mjData* data, int camera_id) {
 
 Eigen::Isometry3d BodyPose(const mjData* data, int body_id) {
   Eigen::Isometry3d pose = Eigen::Isometry3d::Identity();
-  pose.linear() = Eigen::Map<const Eigen::Matrix<double, 3, 3, Eigen::RowMajor>>(data->xmat + 9 * body_id);
+  pose.linear() =
+      Eigen::Map<const Eigen::Matrix<double, 3, 3, Eigen::RowMajor>>(data->xmat + 9 * body_id);
   pose.translation() = Eigen::Map<const Eigen::Vector3d>(data->xpos + 3 * body_id);
   return pose;
 }

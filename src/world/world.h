@@ -1,4 +1,5 @@
-// The simulated world: the MuJoCo scene (arm, target, lights) loaded once, and the per-episode state.
+// The simulated world: the MuJoCo scene (arm, target, lights) loaded once, and the per-episode
+// state.
 #pragma once
 
 #include <mujoco/mujoco.h>
@@ -15,7 +16,8 @@ namespace pvsim::world {
 inline constexpr int kArmDof = 6;
 using JointVector = Eigen::Matrix<double, kArmDof, 1>;
 
-/// What to load and how to adapt the scene: the camera to use and its image size, the target's texture.
+/// What to load and how to adapt the scene: the camera to use and its image size, the target's
+/// texture.
 struct WorldOptions {
   std::string scene_path;                    // MJCF scene file
   std::string camera_name = "wrist_camera";  // camera the servo loop renders
@@ -23,8 +25,8 @@ struct WorldOptions {
   int height = 240;                          // px
   double fovy_deg = 0.0;                     // vertical field of view; 0 keeps the scene's
   std::string texture_path;                  // image for the target; empty keeps the scene's
-  std::string target_body = "target";        // body whose frame is the target's (SPEC §2: z into it)
-  std::string target_texture = "target";     // the scene texture that `texture_path` replaces
+  std::string target_body = "target";     // body whose frame is the target's (SPEC §2: z into it)
+  std::string target_texture = "target";  // the scene texture that `texture_path` replaces
   int min_offscreen_width = 0;   // px; grows the off-screen buffer (benchmarks, outside views)
   int min_offscreen_height = 0;  // px
   int offscreen_samples = -1;    // multisamples of the off-screen buffer; -1 keeps the scene's (0)
@@ -64,8 +66,8 @@ class World {
   const std::array<int, kArmDof>& dof_addresses() const { return dof_addresses_; }
   /// Actuator driving each arm joint, or -1 when the joint has none.
   const std::array<int, kArmDof>& actuator_ids() const { return actuator_ids_; }
-  const JointVector& lower_limits() const { return lower_limits_; }  // rad
-  const JointVector& upper_limits() const { return upper_limits_; }  // rad
+  const JointVector& lower_limits() const { return lower_limits_; }        // rad
+  const JointVector& upper_limits() const { return upper_limits_; }        // rad
   const JointVector& velocity_limits() const { return velocity_limits_; }  // rad/s
   /// A collision-free configuration with the camera above the target, the IK's starting point.
   const JointVector& home() const { return home_; }
@@ -95,7 +97,8 @@ class World {
   Eigen::Vector2d target_half_size_ = Eigen::Vector2d::Zero();
 };
 
-/// Everything that changes during an episode: one mjData (and, for light edits, a private model copy).
+/// Everything that changes during an episode: one mjData (and, for light edits, a private model
+/// copy).
 class WorldState {
  public:
   /// Allocates the data and puts the arm at the world's home configuration.
@@ -107,7 +110,8 @@ class WorldState {
   mjData* data() { return data_.get(); }
   const mjData* data() const { return data_.get(); }
 
-  /// Sets the arm's joint angles (rad), zeroes velocities and recomputes positions-dependent quantities.
+  /// Sets the arm's joint angles (rad), zeroes velocities and recomputes positions-dependent
+  /// quantities.
   void SetJointPositions(const World& world, const JointVector& q);
   JointVector JointPositions(const World& world) const;
   JointVector JointVelocities(const World& world) const;
@@ -121,7 +125,8 @@ class WorldState {
   UniqueMjData data_;
 };
 
-/// World pose, CV convention, of camera `camera_id` from MuJoCo's cam_xpos/cam_xmat (−z forward, y up).
+/// World pose, CV convention, of camera `camera_id` from MuJoCo's cam_xpos/cam_xmat (−z forward, y
+/// up).
 Eigen::Isometry3d CvCameraPose(const mjData* data, int camera_id);
 
 /// Pose of a body from xpos/xmat.

@@ -7,12 +7,13 @@
 namespace pvsim::episode {
 namespace {
 
-// Each benchmark iteration runs 40 control iterations of the small case (LWT-PVS, dynamic mode unless the
-// argument selects PVS); ms_per_iteration is the closed-loop period's cost.
+// Each benchmark iteration runs 40 control iterations of the small case (LWT-PVS, dynamic mode
+// unless the argument selects PVS); ms_per_iteration is the closed-loop period's cost.
 void BM_ClosedLoopIteration(benchmark::State& state) {
   const bool pvs = state.range(0) == 1;
-  const EpisodeSpec spec = LoadSpec("", {"stop.max_iterations=40", pvs ? "features.type=pvs" : "features.type=lwt"},
-                                    PVSIM_SOURCE_DIR);
+  const EpisodeSpec spec =
+      LoadSpec("", {"stop.max_iterations=40", pvs ? "features.type=pvs" : "features.type=lwt"},
+               PVSIM_SOURCE_DIR);
   const world::World world(MakeWorldOptions(spec));
   render::Renderer renderer(world.model());
   Episode episode(spec, world, renderer);

@@ -1,5 +1,5 @@
-// `pvsim run` as a user meets it: malformed specs and options exit 2 with one line naming the file and
-// field and leave no run directory; a failing episode exits 1 with a complete run directory.
+// `pvsim run` as a user meets it: malformed specs and options exit 2 with one line naming the file
+// and field and leave no run directory; a failing episode exits 1 with a complete run directory.
 #include <gtest/gtest.h>
 #include <sys/wait.h>
 

@@ -1,4 +1,5 @@
-// Tests of the shared value types: intrinsics of SPEC §2 and the rotation and twist parameterisations.
+// Tests of the shared value types: intrinsics of SPEC §2 and the rotation and twist
+// parameterisations.
 #include "core/types.h"
 
 #include <gtest/gtest.h>

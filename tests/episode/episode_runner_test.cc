@@ -1,5 +1,5 @@
-// Closed-loop episodes on the real scene: the small cases pass their criteria in camera and dynamic mode,
-// forced failures end with the right outcome, and equal specs give byte-identical logs.
+// Closed-loop episodes on the real scene: the small cases pass their criteria in camera and dynamic
+// mode, forced failures end with the right outcome, and equal specs give byte-identical logs.
 #include "episode/episode_runner.h"
 
 #include <gtest/gtest.h>
@@ -18,8 +18,8 @@ struct RunOutput {
 };
 
 RunOutput RunSpec(const std::string& spec_path, const std::vector<std::string>& sets = {}) {
-  const EpisodeSpec spec = LoadSpec(spec_path.empty() ? "" : testing::SourcePath(spec_path), sets,
-                                    PVSIM_SOURCE_DIR);
+  const EpisodeSpec spec =
+      LoadSpec(spec_path.empty() ? "" : testing::SourcePath(spec_path), sets, PVSIM_SOURCE_DIR);
   const world::World world(MakeWorldOptions(spec));
   render::Renderer renderer(world.model());
   Episode episode(spec, world, renderer);
@@ -70,7 +70,8 @@ TEST(EpisodeRunnerTest, SmallLwtCameraVaryingPasses) {
 }
 
 TEST(EpisodeRunnerTest, SmallCasesUnderVaryingLightPassWithCompensation) {
-  for (const char* name : {"small-pvs-camera-varying", "small-lwt-dynamic-varying", "small-pvs-dynamic-varying"}) {
+  for (const char* name :
+       {"small-pvs-camera-varying", "small-lwt-dynamic-varying", "small-pvs-dynamic-varying"}) {
     const EpisodeResult result = RunSpec(std::string("scenes/cases/") + name + ".yaml").result;
     EXPECT_TRUE(result.passed) << name << ": " << ToString(result.outcome) << ": " << result.detail;
   }
@@ -92,9 +93,10 @@ TEST(EpisodeRunnerTest, TooFewIterationsFailsAsMaxIterations) {
 
 TEST(EpisodeRunnerTest, StartLookingPastTheTargetIsTargetLost) {
   // The camera starts 0.35 m to the side of the desired pose: most of its view misses the target.
-  const EpisodeResult result = RunSpec("", {"start.frame=camera", "start.translation=[0.35, 0, 0]",
-                                            "start.rotation_deg=[0, 0, 0]", "motion.mode=kinematic"})
-                                   .result;
+  const EpisodeResult result =
+      RunSpec("", {"start.frame=camera", "start.translation=[0.35, 0, 0]",
+                   "start.rotation_deg=[0, 0, 0]", "motion.mode=kinematic"})
+          .result;
   EXPECT_FALSE(result.passed);
   EXPECT_EQ(result.outcome, Outcome::kTargetLost);
   EXPECT_EQ(result.iterations, 0);
@@ -106,7 +108,8 @@ TEST(EpisodeRunnerTest, UnreachableStartIsAnInputError) {
     FAIL() << "no error";
   } catch (const InputError& error) {
     EXPECT_EQ(error.field(), "start.translation");
-    EXPECT_NE(std::string(error.what()).find("start pose unreachable"), std::string::npos) << error.what();
+    EXPECT_NE(std::string(error.what()).find("start pose unreachable"), std::string::npos)
+        << error.what();
   }
 }
 
@@ -119,10 +122,11 @@ TEST(EpisodeRunnerTest, SameSpecAndSeedGiveByteIdenticalLogs) {
 }
 
 TEST(EpisodeRunnerTest, LogRowsHoldTheTwistJointsAndPoseError) {
-  const RunOutput output = RunSpec("scenes/cases/small-pvs-dynamic.yaml", {"stop.max_iterations=3"});
+  const RunOutput output =
+      RunSpec("scenes/cases/small-pvs-dynamic.yaml", {"stop.max_iterations=3"});
   const std::string header = output.log_csv.substr(0, output.log_csv.find('\n'));
-  for (const char* column : {"time_s", "error_norm", "cost", "v_x", "w_z", "q_1", "qdot_cmd_6", "qdot_6",
-                             "t_x_mm", "r_z_deg", "coverage"}) {
+  for (const char* column : {"time_s", "error_norm", "cost", "v_x", "w_z", "q_1", "qdot_cmd_6",
+                             "qdot_6", "t_x_mm", "r_z_deg", "coverage"}) {
     EXPECT_NE(header.find(column), std::string::npos) << column;
   }
 }

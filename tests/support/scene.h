@@ -1,4 +1,5 @@
-// Test helpers: the repository's scene with the thesis camera, and the three start cases of SPEC §7.
+// Test helpers: the repository's scene with the thesis camera, and the three start cases of SPEC
+// §7.
 #pragma once
 
 #include <cmath>

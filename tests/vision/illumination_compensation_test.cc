@@ -1,5 +1,5 @@
-// Illumination compensation: an image lit by a polynomial gain field is restored to the reference exactly,
-// a gain the model cannot represent is reduced, and the per-frame call allocates nothing.
+// Illumination compensation: an image lit by a polynomial gain field is restored to the reference
+// exactly, a gain the model cannot represent is reduced, and the per-frame call allocates nothing.
 #include "vision/illumination_compensation.h"
 
 #include <gtest/gtest.h>
@@ -37,8 +37,9 @@ GrayImage Relit(const GrayImage& reference, const Intrinsics& k, Gain gain) {
 
 double RmsDifference(const GrayImage& a, const GrayImage& b, int border) {
   const Eigen::Index rows = a.rows() - 2 * border, cols = a.cols() - 2 * border;
-  return std::sqrt((a.block(border, border, rows, cols) - b.block(border, border, rows, cols)).squaredNorm() /
-                   static_cast<double>(rows * cols));
+  return std::sqrt(
+      (a.block(border, border, rows, cols) - b.block(border, border, rows, cols)).squaredNorm() /
+      static_cast<double>(rows * cols));
 }
 
 TEST(IlluminationCompensationTest, EachDegreeUndoesItsOwnGainField) {
@@ -47,8 +48,12 @@ TEST(IlluminationCompensationTest, EachDegreeUndoesItsOwnGainField) {
   const std::vector<std::function<double(double, double)>> gains = {
       [](double, double) { return 1.3; },
       [](double x, double y) { return 1.2 + 0.8 * x - 0.5 * y; },
-      [](double x, double y) { return 1.1 + 0.3 * x + 0.2 * y + 2.0 * x * x - 1.0 * x * y + 1.5 * y * y; },
-      [](double x, double y) { return 1.0 + 0.2 * x + 3.0 * x * x * y - 4.0 * y * y * y + 2.0 * x * y * y; }};
+      [](double x, double y) {
+        return 1.1 + 0.3 * x + 0.2 * y + 2.0 * x * x - 1.0 * x * y + 1.5 * y * y;
+      },
+      [](double x, double y) {
+        return 1.0 + 0.2 * x + 3.0 * x * x * y - 4.0 * y * y * y + 2.0 * x * y * y;
+      }};
   for (int degree = 0; degree <= 3; ++degree) {
     IlluminationCompensation compensation(k, degree, 4);
     GrayImage compensated(k.height, k.width);

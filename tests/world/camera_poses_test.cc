@@ -1,4 +1,5 @@
-// Tests of the SPEC §2 pose conventions: desired pose, both start-offset frames, both rotation conventions.
+// Tests of the SPEC §2 pose conventions: desired pose, both start-offset frames, both rotation
+// conventions.
 #include "world/camera_poses.h"
 
 #include <gtest/gtest.h>
@@ -28,9 +29,10 @@ TEST(CameraPosesTest, ObjectFrameOffsetPlacesTargetInStartCamera) {
   const Eigen::Isometry3d c0_T_o = StartCameraPose(w_T_o, 0.8, offset).inverse() * w_T_o;
   EXPECT_LT((c0_T_o.translation() - Eigen::Vector3d(0.03, 0.03, 0.9)).norm(), 1e-14);
   // rxyz is Rx·Ry·Rz: rotating Rz first leaves the z axis' image equal to Rx·Ry·ẑ.
-  const Eigen::Matrix3d expected = Eigen::AngleAxisd(-30 * M_PI / 180, Eigen::Vector3d::UnitX()) *
-                                   Eigen::AngleAxisd(-25 * M_PI / 180, Eigen::Vector3d::UnitY()) *
-                                   Eigen::AngleAxisd(20 * M_PI / 180, Eigen::Vector3d::UnitZ()).matrix();
+  const Eigen::Matrix3d expected =
+      Eigen::AngleAxisd(-30 * M_PI / 180, Eigen::Vector3d::UnitX()) *
+      Eigen::AngleAxisd(-25 * M_PI / 180, Eigen::Vector3d::UnitY()) *
+      Eigen::AngleAxisd(20 * M_PI / 180, Eigen::Vector3d::UnitZ()).matrix();
   EXPECT_LT((c0_T_o.linear() - expected).norm(), 1e-14);
 }
 
@@ -52,7 +54,8 @@ TEST(CameraPosesTest, ZeroOffsetIsTheDesiredPose) {
   for (OffsetFrame frame : {OffsetFrame::kObject, OffsetFrame::kCamera}) {
     StartOffset offset;
     offset.frame = frame;
-    const Eigen::Isometry3d error = PoseError(DesiredCameraPose(w_T_o, 0.8), StartCameraPose(w_T_o, 0.8, offset));
+    const Eigen::Isometry3d error =
+        PoseError(DesiredCameraPose(w_T_o, 0.8), StartCameraPose(w_T_o, 0.8, offset));
     EXPECT_LT(error.translation().norm(), 1e-14);
     EXPECT_LT(ThetaUFromRotation(error.linear()).norm(), 1e-14);
   }

@@ -1,4 +1,5 @@
-// Reachability of the desired pose and the three SPEC §7 start poses by the camera IK, inside the limits.
+// Reachability of the desired pose and the three SPEC §7 start poses by the camera IK, inside the
+// limits.
 #include "world/inverse_kinematics.h"
 
 #include <gtest/gtest.h>
@@ -22,8 +23,10 @@ class InverseKinematicsTest : public ::testing::Test {
     EXPECT_LT(ThetaUFromRotation(error.linear()).norm(), 1e-6) << what;
     const JointVector q = state_.JointPositions(world_);
     // Reached with margin: at least 0.05 rad from every limit.
-    EXPECT_TRUE(((q - world_.lower_limits()).array() >= 0.05 - 1e-12).all()) << what << ": " << q.transpose();
-    EXPECT_TRUE(((world_.upper_limits() - q).array() >= 0.05 - 1e-12).all()) << what << ": " << q.transpose();
+    EXPECT_TRUE(((q - world_.lower_limits()).array() >= 0.05 - 1e-12).all())
+        << what << ": " << q.transpose();
+    EXPECT_TRUE(((world_.upper_limits() - q).array() >= 0.05 - 1e-12).all())
+        << what << ": " << q.transpose();
   }
 
   World world_;
@@ -36,7 +39,8 @@ TEST_F(InverseKinematicsTest, ReachesDesiredPose) {
 
 TEST_F(InverseKinematicsTest, ReachesEveryThesisStartPose) {
   for (const testing::NamedCase& named : testing::ThesisCases()) {
-    ExpectReached(StartCameraPose(state_.TargetPose(world_), testing::kThesisDepth, named.offset), named.name);
+    ExpectReached(StartCameraPose(state_.TargetPose(world_), testing::kThesisDepth, named.offset),
+                  named.name);
   }
 }
 
@@ -52,7 +56,8 @@ TEST_F(InverseKinematicsTest, CameraJacobianMatchesFiniteDifferences) {
   JacobianScratch scratch;
   const JointVector q = world_.home();
   state_.SetJointPositions(world_, q);
-  const Eigen::Matrix<double, 6, kArmDof> J = CameraJacobian(world_, world_.model(), state_.data(), scratch);
+  const Eigen::Matrix<double, 6, kArmDof> J =
+      CameraJacobian(world_, world_.model(), state_.data(), scratch);
   const double h = 1e-6;
   for (int i = 0; i < kArmDof; ++i) {
     JointVector plus = q, minus = q;
@@ -64,7 +69,8 @@ TEST_F(InverseKinematicsTest, CameraJacobianMatchesFiniteDifferences) {
     const Eigen::Isometry3d pose_minus = state_.CameraPose(world_);
     Vector6d numeric;
     numeric.head<3>() = (pose_plus.translation() - pose_minus.translation()) / (2 * h);
-    numeric.tail<3>() = ThetaUFromRotation(pose_plus.linear() * pose_minus.linear().transpose()) / (2 * h);
+    numeric.tail<3>() =
+        ThetaUFromRotation(pose_plus.linear() * pose_minus.linear().transpose()) / (2 * h);
     EXPECT_LT((numeric - J.col(i)).norm(), 1e-6 * std::max(1.0, J.col(i).norm())) << "joint " << i;
   }
 }

@@ -1,4 +1,5 @@
-// Tests of scene loading: names resolved, the thesis intrinsics, and input errors that name the field.
+// Tests of scene loading: names resolved, the thesis intrinsics, and input errors that name the
+// field.
 #include "world/world.h"
 
 #include <gmock/gmock.h>
@@ -35,7 +36,8 @@ TEST(WorldTest, LoadsSceneWithSixJointArmAndThesisCamera) {
   EXPECT_DOUBLE_EQ(world.target_half_size().y(), 0.215);
   EXPECT_EQ(world.model()->vis.headlight.active, 0);
   EXPECT_EQ(world.model()->vis.quality.offsamples, 0);
-  for (const std::string light : {"key", "fill", "spot"}) EXPECT_GE(world.FindLight(light, "light"), 0);
+  for (const std::string light : {"key", "fill", "spot"})
+    EXPECT_GE(world.FindLight(light, "light"), 0);
 }
 
 TEST(WorldTest, UnknownCameraNamesFieldAndChoices) {
@@ -50,7 +52,8 @@ TEST(WorldTest, ImageLargerThanOffscreenBufferIsAnError) {
   WorldOptions options = testing::ThesisWorldOptions();
   options.width = 640;
   options.spec_file = "run.yaml";
-  EXPECT_THAT(LoadError(options), HasSubstr("run.yaml: camera.width: 640×240 exceeds the off-screen buffer 320×240"));
+  EXPECT_THAT(LoadError(options),
+              HasSubstr("run.yaml: camera.width: 640×240 exceeds the off-screen buffer 320×240"));
   options.min_offscreen_width = 640;
   options.min_offscreen_height = 480;
   EXPECT_EQ(LoadError(options), "no error");
@@ -60,7 +63,8 @@ TEST(WorldTest, MissingTextureAndSceneAreNamed) {
   WorldOptions options = testing::ThesisWorldOptions();
   options.texture_path = "/nonexistent/texture.png";
   options.spec_file = "run.yaml";
-  EXPECT_THAT(LoadError(options), HasSubstr("run.yaml: target.texture: file not found: /nonexistent/texture.png"));
+  EXPECT_THAT(LoadError(options),
+              HasSubstr("run.yaml: target.texture: file not found: /nonexistent/texture.png"));
   options = testing::ThesisWorldOptions();
   options.scene_path = "/nonexistent/scene.xml";
   EXPECT_THAT(LoadError(options), HasSubstr("/nonexistent/scene.xml: scene file not found"));
@@ -72,7 +76,8 @@ TEST(WorldTest, UnknownLightListsTheLights) {
     world.FindLight("sun", "lighting.changes[0].light");
     FAIL();
   } catch (const InputError& error) {
-    EXPECT_THAT(error.what(), HasSubstr("lighting.changes[0].light: no light 'sun' (lights: key, fill, spot"));
+    EXPECT_THAT(error.what(),
+                HasSubstr("lighting.changes[0].light: no light 'sun' (lights: key, fill, spot"));
   }
 }
 
@@ -83,9 +88,12 @@ TEST(WorldTest, CameraPoseFollowsComputerVisionConvention) {
   const mjData* d = state.data();
   const int cam = world.camera_id();
   // MuJoCo's camera looks along its −z with y up: CV z = −mj z, CV y = −mj y, CV x = mj x.
-  const Eigen::Vector3d mj_x(d->cam_xmat[9 * cam + 0], d->cam_xmat[9 * cam + 3], d->cam_xmat[9 * cam + 6]);
-  const Eigen::Vector3d mj_y(d->cam_xmat[9 * cam + 1], d->cam_xmat[9 * cam + 4], d->cam_xmat[9 * cam + 7]);
-  const Eigen::Vector3d mj_z(d->cam_xmat[9 * cam + 2], d->cam_xmat[9 * cam + 5], d->cam_xmat[9 * cam + 8]);
+  const Eigen::Vector3d mj_x(d->cam_xmat[9 * cam + 0], d->cam_xmat[9 * cam + 3],
+                             d->cam_xmat[9 * cam + 6]);
+  const Eigen::Vector3d mj_y(d->cam_xmat[9 * cam + 1], d->cam_xmat[9 * cam + 4],
+                             d->cam_xmat[9 * cam + 7]);
+  const Eigen::Vector3d mj_z(d->cam_xmat[9 * cam + 2], d->cam_xmat[9 * cam + 5],
+                             d->cam_xmat[9 * cam + 8]);
   EXPECT_LT((pose.linear().col(0) - mj_x).norm(), 1e-15);
   EXPECT_LT((pose.linear().col(1) + mj_y).norm(), 1e-15);
   EXPECT_LT((pose.linear().col(2) + mj_z).norm(), 1e-15);
