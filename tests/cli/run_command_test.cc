@@ -1,66 +1,38 @@
 // `pvsim run` as a user meets it: malformed specs and options exit 2 with one line naming the file
 // and field and leave no run directory; a failing episode exits 1 with a complete run directory.
 #include <gtest/gtest.h>
-#include <sys/wait.h>
 
-#include <array>
-#include <cstdio>
+#include <algorithm>
 #include <filesystem>
 #include <fstream>
 #include <string>
+#include <vector>
+
+#include "cli/command_runner.h"
 
 namespace pvsim::cli {
 namespace {
 
 namespace fs = std::filesystem;
+using testing::CommandOutput;
+using testing::PvsimBinary;
+using testing::ReadFileText;
+using testing::RunCommand;
+using testing::TemporaryFolder;
 
-struct CommandResult {
-  int exit_code = -1;
-  std::string output;  // stderr followed by stdout
-};
-
-CommandResult RunPvsim(const std::string& arguments) {
-  const std::string command = std::string(PVSIM_BINARY_DIR) + "/pvsim " + arguments + " 2>&1";
-  CommandResult result;
-  FILE* pipe = ::popen(command.c_str(), "r");
-  if (!pipe) return result;
-  std::array<char, 4096> buffer;
-  while (std::fgets(buffer.data(), buffer.size(), pipe)) result.output += buffer.data();
-  const int status = ::pclose(pipe);
-  result.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-  return result;
-}
-
-// Lines that are not the GL renderer's one-time log line.
-std::string ErrorLines(const std::string& output) {
-  std::string lines;
-  std::size_t start = 0;
-  while (start < output.size()) {
-    const std::size_t end = output.find('\n', start);
-    const std::string line = output.substr(start, end - start);
-    if (line.rfind("pvsim: GL renderer:", 0) != 0 && !line.empty()) lines += line + "\n";
-    if (end == std::string::npos) break;
-    start = end + 1;
-  }
-  return lines;
+CommandOutput RunPvsim(const std::string& arguments) {
+  return RunCommand(PvsimBinary() + " " + arguments);
 }
 
 class RunCommandTest : public ::testing::Test {
  protected:
-  void SetUp() override {
-    scratch_ = fs::temp_directory_path() / ("pvsim_run_command_test_" + std::to_string(::getpid()));
-    fs::remove_all(scratch_);
-    fs::create_directories(scratch_);
-  }
-  void TearDown() override { fs::remove_all(scratch_); }
-
   std::string WriteSpec(const std::string& name, const std::string& text) {
-    const fs::path path = scratch_ / name;
+    const std::string path = scratch_ / name;
     std::ofstream(path) << text;
-    return path.string();
+    return path;
   }
 
-  fs::path scratch_;
+  TemporaryFolder scratch_{"run_command_test"};
 };
 
 struct MalformedCase {
@@ -112,9 +84,9 @@ TEST_F(RunCommandTest, MalformedSpecsExitTwoNamingTheFieldAndLeaveNoRunDirectory
     std::string arguments = "run ";
     if (!malformed.spec_text.empty()) arguments += WriteSpec("bad.yaml", malformed.spec_text) + " ";
     arguments += malformed.sets + " --out " + out.string() + " --quiet";
-    const CommandResult result = RunPvsim(arguments);
-    EXPECT_EQ(result.exit_code, 2) << malformed.what << "\n" << result.output;
-    const std::string errors = ErrorLines(result.output);
+    const CommandOutput result = RunPvsim(arguments);
+    EXPECT_EQ(result.exit_code, 2) << malformed.what << "\n" << result.err << result.out;
+    const std::string& errors = result.err;
     EXPECT_EQ(std::count(errors.begin(), errors.end(), '\n'), 1)
         << malformed.what << ": " << errors;
     EXPECT_NE(errors.find(malformed.expected), std::string::npos)
@@ -123,7 +95,7 @@ TEST_F(RunCommandTest, MalformedSpecsExitTwoNamingTheFieldAndLeaveNoRunDirectory
       EXPECT_NE(errors.find("bad.yaml"), std::string::npos) << malformed.what << ": " << errors;
     }
     EXPECT_FALSE(fs::exists(out)) << malformed.what;
-    for (const fs::directory_entry& entry : fs::directory_iterator(scratch_)) {
+    for (const fs::directory_entry& entry : fs::directory_iterator(scratch_.path())) {
       EXPECT_EQ(entry.path().filename().string().find(".run.partial"), std::string::npos)
           << malformed.what;
     }
@@ -132,9 +104,9 @@ TEST_F(RunCommandTest, MalformedSpecsExitTwoNamingTheFieldAndLeaveNoRunDirectory
 
 TEST_F(RunCommandTest, FailedEpisodeExitsOneWithACompleteRunDirectory) {
   const fs::path out = scratch_ / "failed";
-  const CommandResult result =
+  const CommandOutput result =
       RunPvsim("run --set stop.max_iterations=3 --out " + out.string() + " --quiet");
-  EXPECT_EQ(result.exit_code, 1) << result.output;
+  EXPECT_EQ(result.exit_code, 1) << result.err;
   for (const char* file : {"spec.yaml", "log.csv", "summary.json"})
     EXPECT_TRUE(fs::exists(out / file)) << file;
   std::ifstream summary(out / "summary.json");
@@ -147,16 +119,13 @@ TEST_F(RunCommandTest, FailedEpisodeExitsOneWithACompleteRunDirectory) {
 
 TEST_F(RunCommandTest, DefaultEpisodePassesAndItsResolvedSpecReruns) {
   const fs::path out = scratch_ / "default";
-  const CommandResult result = RunPvsim("run --out " + out.string() + " --quiet");
-  EXPECT_EQ(result.exit_code, 0) << result.output;
+  const CommandOutput result = RunPvsim("run --out " + out.string() + " --quiet");
+  EXPECT_EQ(result.exit_code, 0) << result.err;
   const fs::path again = scratch_ / "again";
-  const CommandResult rerun =
+  const CommandOutput rerun =
       RunPvsim("run " + (out / "spec.yaml").string() + " --out " + again.string() + " --quiet");
-  EXPECT_EQ(rerun.exit_code, 0) << rerun.output;
-  std::ifstream first(out / "log.csv"), second(again / "log.csv");
-  const std::string a((std::istreambuf_iterator<char>(first)), std::istreambuf_iterator<char>());
-  const std::string b((std::istreambuf_iterator<char>(second)), std::istreambuf_iterator<char>());
-  EXPECT_EQ(a, b);
+  EXPECT_EQ(rerun.exit_code, 0) << rerun.err;
+  EXPECT_EQ(ReadFileText(out / "log.csv"), ReadFileText(again / "log.csv"));
 }
 
 }  // namespace
