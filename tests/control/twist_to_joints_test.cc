@@ -8,6 +8,7 @@
 
 #include "arm_setup.h"
 #include "control/kinematic_motion.h"
+#include "support/finite_difference.h"
 
 namespace pvsim::control {
 namespace {
@@ -42,18 +43,10 @@ TEST_F(TwistToJointsTest, JacobianMatchesFiniteDifferencesAtRandomConfigurations
   for (int trial = 0; trial < 60; ++trial) {
     const JointVector q = testing::RandomConfiguration(rng);
     const Jacobian J = MapperJacobian(q);
+    const Jacobian numeric =
+        pvsim::testing::CameraJacobianByFiniteDifferences(world_, state_, q, h);
     for (int i = 0; i < kArmDof; ++i) {
-      JointVector plus = q, minus = q;
-      plus[i] += h;
-      minus[i] -= h;
-      state_.SetJointPositions(world_, plus);
-      const Eigen::Isometry3d pose_plus = state_.CameraPose(world_);
-      state_.SetJointPositions(world_, minus);
-      const Eigen::Isometry3d pose_minus = state_.CameraPose(world_);
-      Vector6d column;
-      column.head<3>() = (pose_plus.translation() - pose_minus.translation()) / (2.0 * h);
-      column.tail<3>() =
-          ThetaUFromRotation(pose_plus.linear() * pose_minus.linear().transpose()) / (2.0 * h);
+      const Vector6d column = numeric.col(i);
       // Every column has a unit angular part (a hinge axis), so its norm is a safe scale.
       const double relative = (column - J.col(i)).norm() / J.col(i).norm();
       worst = std::max(worst, relative);

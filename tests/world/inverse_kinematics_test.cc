@@ -4,6 +4,7 @@
 
 #include <gtest/gtest.h>
 
+#include "support/finite_difference.h"
 #include "support/scene.h"
 #include "world/camera_poses.h"
 
@@ -58,20 +59,11 @@ TEST_F(InverseKinematicsTest, CameraJacobianMatchesFiniteDifferences) {
   state_.SetJointPositions(world_, q);
   const Eigen::Matrix<double, 6, kArmDof> J =
       CameraJacobian(world_, world_.model(), state_.data(), scratch);
-  const double h = 1e-6;
+  const Eigen::Matrix<double, 6, kArmDof> numeric =
+      testing::CameraJacobianByFiniteDifferences(world_, state_, q, 1e-6);
   for (int i = 0; i < kArmDof; ++i) {
-    JointVector plus = q, minus = q;
-    plus[i] += h;
-    minus[i] -= h;
-    state_.SetJointPositions(world_, plus);
-    const Eigen::Isometry3d pose_plus = state_.CameraPose(world_);
-    state_.SetJointPositions(world_, minus);
-    const Eigen::Isometry3d pose_minus = state_.CameraPose(world_);
-    Vector6d numeric;
-    numeric.head<3>() = (pose_plus.translation() - pose_minus.translation()) / (2 * h);
-    numeric.tail<3>() =
-        ThetaUFromRotation(pose_plus.linear() * pose_minus.linear().transpose()) / (2 * h);
-    EXPECT_LT((numeric - J.col(i)).norm(), 1e-6 * std::max(1.0, J.col(i).norm())) << "joint " << i;
+    EXPECT_LT((numeric.col(i) - J.col(i)).norm(), 1e-6 * std::max(1.0, J.col(i).norm()))
+        << "joint " << i;
   }
 }
 
