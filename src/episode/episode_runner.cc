@@ -60,14 +60,6 @@ enum LogColumn : int {
   kLightValues  // then one column per light value
 };
 
-template <typename To, typename From>
-To ByName(From value, const char* (*to_name)(To), int count) {
-  for (int i = 0; i < count; ++i) {
-    if (std::string(to_name(static_cast<To>(i))) == ToString(value)) return static_cast<To>(i);
-  }
-  PVSIM_THROW_UNLESS(false, "no counterpart of", ToString(value));
-}
-
 double Median(std::vector<double>& values, int count) {
   if (count <= 0) return 0.0;
   const auto middle = values.begin() + count / 2;
@@ -140,13 +132,12 @@ control::MotionOptions MakeMotionOptions(const EpisodeSpec& spec) {
 world::LightingOptions MakeLightingOptions(const EpisodeSpec& spec) {
   const LightingSpec& lighting = spec.lighting;
   world::LightingOptions options;
-  options.preset = ByName<world::LightingPreset>(lighting.preset, world::LightingPresetName, 5);
+  options.preset = lighting.preset;
   for (const LightChange& change : lighting.changes) {
     world::LightChange world_change;
     world_change.light = change.light;
-    world_change.field =
-        ByName<world::LightField>(change.field, world::LightFieldName, world::kLightFieldCount);
-    world_change.kind = ByName<world::ChangeKind>(change.kind, world::ChangeKindName, 3);
+    world_change.field = change.field;
+    world_change.kind = change.kind;
     world_change.start = change.start;
     world_change.end = change.end;
     world_change.value = change.value;

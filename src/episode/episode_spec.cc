@@ -44,24 +44,6 @@ std::vector<Subband> AllSubbands(int levels) {
 
 bool operator==(const Range& a, const Range& b) { return a.min == b.min && a.max == b.max; }
 
-int LightFieldSize(LightField field) {
-  switch (field) {
-    case LightField::kDiffuse:
-    case LightField::kAmbient:
-    case LightField::kSpecular:
-    case LightField::kPos:
-    case LightField::kDir:
-    case LightField::kAttenuation:
-      return 3;
-    case LightField::kCutoff:
-    case LightField::kExponent:
-    case LightField::kActive:
-    case LightField::kCastShadow:
-      return 1;
-  }
-  return 1;
-}
-
 bool IsBooleanLightField(LightField field) {
   return field == LightField::kActive || field == LightField::kCastShadow;
 }

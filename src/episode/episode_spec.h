@@ -14,6 +14,8 @@
 
 #include <Eigen/Core>
 
+#include "world/lighting.h"
+
 namespace pvsim {
 namespace episode {
 
@@ -49,23 +51,11 @@ enum class MotionMode { kCamera, kKinematic, kDynamic };
 /// What the arm's actuators track in dynamic mode: the integrated joint reference or the joint
 /// velocity.
 enum class ServoMode { kPosition, kVelocity };
-/// Named lighting scenarios of the scene.
-enum class LightingPreset { kNominal, kThesisVariation, kDim, kFlicker, kMovingShadow };
-/// A MuJoCo light parameter that a lighting change may drive (SPEC §5).
-enum class LightField {
-  kDiffuse,
-  kAmbient,
-  kSpecular,
-  kPos,
-  kDir,
-  kAttenuation,
-  kCutoff,
-  kExponent,
-  kActive,
-  kCastShadow
-};
-/// The time profile of a lighting change.
-enum class ChangeKind { kStep, kRamp, kSine };
+// The lighting enums are the world stage's own, so a spec's lighting block needs no translation.
+using world::ChangeKind;
+using world::LightField;
+using world::LightFieldSize;
+using world::LightingPreset;
 
 /// The spec strings of an enum, indexed by the enum's value.
 template <typename E>
@@ -180,9 +170,6 @@ struct Range {
 };
 bool operator==(const Range& a, const Range& b);
 inline bool operator!=(const Range& a, const Range& b) { return !(a == b); }
-
-/// Number of values of a light field: 3 for colours, pos, dir and attenuation, 1 otherwise.
-int LightFieldSize(LightField field);
 
 /// True for the on/off fields (active, castshadow), whose values are 0 or 1.
 bool IsBooleanLightField(LightField field);
