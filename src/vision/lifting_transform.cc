@@ -75,6 +75,91 @@ PVSIM_CLONES_AVX2 void ApplyStep(bool on_odd, double a, double b, double* e, int
   }
 }
 
+// Four doubles (GCC/Clang vector extension): one AVX register in the avx2 clones, two SSE2 ones in
+// the baseline clones. The helpers taking and returning them are always inlined into the clones, so
+// the ABI note of -Wpsabi (how a 32-byte vector is passed without AVX) concerns no real call; GCC
+// reports it at the end of the file, so it is silenced for this file.
+#pragma GCC diagnostic ignored "-Wpsabi"
+typedef double Double4 __attribute__((vector_size(32)));
+
+__attribute__((always_inline)) inline Double4 Load4(const double* p) {
+  Double4 v;
+  std::memcpy(&v, p, sizeof(v));
+  return v;
+}
+
+__attribute__((always_inline)) inline void Store4(double* p, Double4 v) {
+  std::memcpy(p, &v, sizeof(v));
+}
+
+// The weighted sum of one step, a·(s0 + s1) or its one- or two-weight forms, as AddTwo rounds it.
+inline double StepTerm(double s0, double s1, double a, double b) {
+  if (a == b) return a * (s0 + s1);
+  if (b == 0.0) return a * s0;
+  if (a == 0.0) return b * s1;
+  return a * s0 + b * s1;
+}
+
+__attribute__((always_inline)) inline Double4 StepTerm4(Double4 s0, Double4 s1, double a,
+                                                        double b) {
+  if (a == b) return a * (s0 + s1);
+  if (b == 0.0) return a * s0;
+  if (a == 0.0) return b * s1;
+  return a * s0 + b * s1;
+}
+
+// Both steps of a two-step filter whose first step is on the odd channel (haar, cdf53) on one
+// split row (e: ne samples, o: no samples), in one pass: o[k] is final before e[k] needs it, and
+// e[k + 1] is still unchanged when o[k] reads it. Each sample gets ApplyStep's operations, so the
+// same bits as the two ApplyStep calls.
+PVSIM_CLONES_AVX2 void LiftRowOddFirst(double a0, double b0, double a1, double b1, double* e,
+                                       int ne, double* o, int no) {
+  const int k_max = std::min(no, ne - 1);  // o[k] with both even neighbours inside
+  int k = 0;
+  if (k_max > 0) {
+    o[0] += StepTerm(e[0], e[1], a0, b0);
+    e[0] += (a1 + b1) * o[0];
+    k = 1;
+    Double4 previous = {o[0], o[0], o[0], o[0]};  // lane 3: o[k − 1]
+    for (; k + 4 <= k_max; k += 4) {
+      const Double4 ev = Load4(e + k);
+      const Double4 ov = Load4(o + k) + StepTerm4(ev, Load4(e + k + 1), a0, b0);
+      Store4(o + k, ov);
+      const Double4 shifted = __builtin_shufflevector(previous, ov, 3, 4, 5, 6);
+      Store4(e + k, ev + StepTerm4(shifted, ov, a1, b1));
+      previous = ov;
+    }
+  }
+  // The rest, sample by sample as in ApplyStep.
+  for (; k < ne; ++k) {
+    if (k < no) o[k] += k < k_max ? StepTerm(e[k], e[k + 1], a0, b0) : (a0 + b0) * e[ne - 1];
+    if (k == 0) {
+      e[0] += (a1 + b1) * o[0];
+    } else if (k < std::min(ne, no)) {
+      e[k] += StepTerm(o[k - 1], o[k], a1, b1);
+    } else {
+      e[k] += (a1 + b1) * o[no - 1];
+    }
+  }
+}
+
+// Two lifting steps on rows of `width` samples at once, the second after the first column by
+// column, so that the second may read the first's target (t1's sources may be t0; t1 may be one of
+// t0's sources): t0 += a0·s0 + b0·s1, then t1 += a1·u0 + b1·u1, each rounded as AddTwo.
+PVSIM_CLONES_AVX2 void AddTwoTwice(double* t0, const double* s0, const double* s1, double a0,
+                                   double b0, double* t1, const double* u0, const double* u1,
+                                   double a1, double b1, int width) {
+  int c = 0;
+  for (; c + 4 <= width; c += 4) {
+    Store4(t0 + c, Load4(t0 + c) + StepTerm4(Load4(s0 + c), Load4(s1 + c), a0, b0));
+    Store4(t1 + c, Load4(t1 + c) + StepTerm4(Load4(u0 + c), Load4(u1 + c), a1, b1));
+  }
+  for (; c < width; ++c) {
+    t0[c] += StepTerm(s0[c], s1[c], a0, b0);
+    t1[c] += StepTerm(u0[c], u1[c], a1, b1);
+  }
+}
+
 inline void Scale(double* x, Eigen::Index n, double factor) {
   if (factor == 1.0) return;
   for (Eigen::Index i = 0; i < n; ++i) x[i] *= factor;
@@ -185,12 +270,18 @@ int LiftingTransform::SplitPosition(int i, int n) const {
   return in_approx ? i / 2 : na + i / 2;
 }
 
-void LiftingTransform::LiftSplitRow(double* row) const {
-  const int ne = (cols_ + 1) / 2, no = cols_ / 2;
+void LiftingTransform::LiftSplitRow(double* row) const { LiftRow(row, cols_); }
+
+void LiftingTransform::LiftRow(double* row, int n) const {
+  const int ne = (n + 1) / 2, no = n / 2;
   double* e = row + (approx_is_odd_ ? no : 0);
   double* o = row + (approx_is_odd_ ? 0 : ne);
-  for (int s = 0; s < step_count_; ++s) {
-    ApplyStep(steps_[s].on_odd, steps_[s].a, steps_[s].b, e, ne, o, no, 1, 1);
+  if (step_count_ == 2 && steps_[0].on_odd && !steps_[1].on_odd) {
+    LiftRowOddFirst(steps_[0].a, steps_[0].b, steps_[1].a, steps_[1].b, e, ne, o, no);
+  } else {
+    for (int s = 0; s < step_count_; ++s) {
+      ApplyStep(steps_[s].on_odd, steps_[s].a, steps_[s].b, e, ne, o, no, 1, 1);
+    }
   }
   Scale(e, ne, even_scale_);
   Scale(o, no, odd_scale_);
@@ -393,6 +484,144 @@ SubbandBlock LiftingTransform::Block(const Subband& subband) const {
       return {r_a, c_a, r_in - r_a, c_in - c_a};
   }
   return {};
+}
+
+LiftingStream::LiftingStream(int rows, int cols, int levels, LiftingFilter filter, int planes)
+    : transform_(rows, cols, levels, filter), planes_(planes) {
+  PVSIM_THROW_UNLESS(planes >= 1, planes);
+  int max_lag = 0;
+  for (int s = 0; s < transform_.step_count_; ++s) {
+    const int lag = transform_.Lag(s);
+    max_lag = std::max(max_lag, lag);
+    (transform_.steps_[s].on_odd ? last_odd_lag_ : last_even_lag_) = lag;
+  }
+  // Before image row r is written, every sweep time t with 2t + 3 <= r has run; the next time
+  // reads no row below 2t − 2·max_lag − 1 >= r − 2·max_lag − 3, so a ring of 2·max_lag + 4 rows
+  // never overwrites a row still needed.
+  ring_rows_ = 2 * max_lag + 4;
+  levels_.resize(levels);
+  for (int j = 1; j <= levels; ++j) {
+    Level& level = levels_[j - 1];
+    level.rows = transform_.LevelRows(j);
+    level.cols = transform_.LevelCols(j);
+    level.ne = (level.rows + 1) / 2;
+    level.no = level.rows / 2;
+    level.t_end = transform_.SweepEnd(level.ne, level.no);
+    level.ring.assign(static_cast<std::size_t>(ring_rows_) * planes * level.cols, 0.0);
+  }
+}
+
+void LiftingStream::Begin() {
+  for (Level& level : levels_) {
+    level.rows_ready = 0;
+    level.sweep_time = 0;
+  }
+}
+
+double* LiftingStream::Slot(Level& level, int image_row) const {
+  return level.ring.data() +
+         static_cast<std::size_t>(image_row % ring_rows_) * planes_ * level.cols;
+}
+
+double* LiftingStream::InputRow() {
+  Level& level = levels_[0];
+  PVSIM_THROW_UNLESS(level.rows_ready < level.rows, level.rows_ready, level.rows);
+  return Slot(level, level.rows_ready);
+}
+
+void LiftingStream::PushRow(LiftingRowSink* sink) {
+  PVSIM_THROW_UNLESS(levels_[0].rows_ready < levels_[0].rows, levels_[0].rows_ready);
+  Take(1, sink);
+}
+
+void LiftingStream::Take(int j, LiftingRowSink* sink) {
+  Level& level = levels_[j - 1];
+  double* row = Slot(level, level.rows_ready);
+  for (int p = 0; p < planes_; ++p) transform_.LiftRow(row + p * level.cols, level.cols);
+  ++level.rows_ready;
+  Advance(j, sink);
+}
+
+void LiftingStream::Advance(int j, LiftingRowSink* sink) {
+  Level& level = levels_[j - 1];
+  const int ne = level.ne, no = level.no;
+  const int width = planes_ * level.cols;
+  const bool approx_is_odd = transform_.approx_is_odd_;
+  while (level.sweep_time < level.t_end &&
+         (level.rows_ready >= level.rows || 2 * level.sweep_time + 3 <= level.rows_ready)) {
+    const int t = level.sweep_time;
+    // SweepTime of LiftingTransform, with even sample k at image row 2k and odd sample k at 2k + 1;
+    // with two steps both active, in one pass over the row (AddTwoTwice).
+    double* targets[4];
+    const double* first[4];
+    const double* second[4];
+    int active = 0;
+    int step_of[4];
+    for (int s = 0; s < transform_.step_count_; ++s) {
+      const LiftingTransform::Step& step = transform_.steps_[s];
+      const int k = t - transform_.Lag(s);
+      if (k < 0 || k >= (step.on_odd ? no : ne)) continue;
+      if (step.on_odd) {
+        targets[active] = Slot(level, 2 * k + 1);
+        first[active] = Slot(level, 2 * k);
+        second[active] = Slot(level, 2 * std::min(k + 1, ne - 1));
+      } else {
+        targets[active] = Slot(level, 2 * k);
+        first[active] = Slot(level, 2 * std::max(k - 1, 0) + 1);
+        second[active] = Slot(level, 2 * std::min(k, no - 1) + 1);
+      }
+      step_of[active++] = s;
+    }
+    int i = 0;
+    if (active == 2 && transform_.step_count_ == 2) {
+      const LiftingTransform::Step& s0 = transform_.steps_[step_of[0]];
+      const LiftingTransform::Step& s1 = transform_.steps_[step_of[1]];
+      AddTwoTwice(targets[0], first[0], second[0], s0.a, s0.b, targets[1], first[1], second[1],
+                  s1.a, s1.b, width);
+      i = 2;
+    }
+    for (; i < active; ++i) {
+      const LiftingTransform::Step& step = transform_.steps_[step_of[i]];
+      AddTwo(targets[i], first[i], second[i], step.a, step.b, width);
+    }
+    ++level.sweep_time;
+    // The samples whose last step has just run.
+    for (int channel = 0; channel < 2; ++channel) {
+      const bool odd = channel == 1;
+      const int k = t - (odd ? last_odd_lag_ : last_even_lag_);
+      if (k < 0 || k >= (odd ? no : ne)) continue;
+      const bool detail = odd != approx_is_odd;
+      const double scale = odd ? transform_.odd_scale_ : transform_.even_scale_;
+      const double* row = Slot(level, odd ? 2 * k + 1 : 2 * k);
+      sink->OnRow(j, detail, k, row, level.cols, scale);
+      if (detail || j == static_cast<int>(levels_.size())) continue;
+      // The approximation row (its first LevelCols(j + 1) columns, scaled) is the next level's
+      // image row k, written in that level's split layout.
+      Level& next = levels_[j];
+      double* in = Slot(next, next.rows_ready);
+      const int n = next.cols, n_even = (n + 1) / 2, n_odd = n / 2;
+      for (int p = 0; p < planes_; ++p) {
+        const double* src = row + p * level.cols;
+        double* dst = in + p * n;
+        double* even = dst + (approx_is_odd ? n_odd : 0);
+        double* odd_out = dst + (approx_is_odd ? 0 : n_even);
+        if (scale == 1.0) {
+          for (int i = 0; i < n_odd; ++i) {
+            even[i] = src[2 * i];
+            odd_out[i] = src[2 * i + 1];
+          }
+          if (n_even > n_odd) even[n_even - 1] = src[n - 1];
+        } else {
+          for (int i = 0; i < n_odd; ++i) {
+            even[i] = src[2 * i] * scale;
+            odd_out[i] = src[2 * i + 1] * scale;
+          }
+          if (n_even > n_odd) even[n_even - 1] = src[n - 1] * scale;
+        }
+      }
+      Take(j + 1, sink);
+    }
+  }
 }
 
 }  // namespace pvsim::vision

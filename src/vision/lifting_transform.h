@@ -106,13 +106,22 @@ class LiftingTransform {
   /// @throws InternalError for A below the coarsest level or a level outside 1..levels().
   SubbandBlock Block(const Subband& subband) const;
 
+  /// Rows of the approximation entering level j (j = 1..levels()), or of A_J for j = levels() + 1.
+  int LevelRows(int j) const { return level_rows_[j - 1]; }
+  /// Columns of the approximation entering level j, as LevelRows.
+  int LevelCols(int j) const { return level_cols_[j - 1]; }
+
  private:
+  friend class LiftingStream;
+
   struct Step {
     bool on_odd;  // true: o[k] += a·e[k] + b·e[k+1]; false: e[k] += a·o[k−1] + b·o[k]
     double a;
     double b;
   };
 
+  // LiftSplitRow for a split row of n samples.
+  void LiftRow(double* row, int n) const;
   void ForwardRows(double* data, Eigen::Index stride, int rows, int cols);
   void InverseRows(double* data, Eigen::Index stride, int rows, int cols);
   void ForwardColumns(double* data, Eigen::Index stride, int rows, int cols);
@@ -144,6 +153,75 @@ class LiftingTransform {
   std::vector<int> level_cols_;  // levels+1: the same for columns
   std::vector<double> even_;     // max(rows, cols)/2 + 1 samples × cols: even channel scratch
   std::vector<double> odd_;      // the same for the odd channel
+};
+
+/// Receives the finished rows of a LiftingStream.
+class LiftingRowSink {
+ public:
+  virtual ~LiftingRowSink() = default;
+
+  /// Row `index` of the approximation (`detail` false) or detail channel of level `level`'s column
+  /// lifting, i.e. Mallat row `index` of that level's A_j/V_j rows or of its H_j/D_j rows: `planes`
+  /// rows of `width` doubles (plane p at row + p·width), each with the level's row approximation
+  /// first, then its row detail. The transform's coefficients are `scale` times these values (the
+  /// column channel's scaling, 1 for every filter but cdf97). Valid during the call only.
+  virtual void OnRow(int level, bool detail, int index, const double* row, int width,
+                     double scale) = 0;
+};
+
+/// The J-level transform of LiftingTransform computed as a stream, for `planes` images of the same
+/// size at once: the producer writes one image row of every plane at a time (in the split layout of
+/// LiftingTransform::SplitPosition) and each level lifts it across, runs the column steps it makes
+/// possible and hands every finished row to a sink (the approximation rows also feed the next
+/// level). Only a few rows per level are kept (a ring), so the whole transform works within the
+/// caches and never stores a transformed image. Every coefficient gets the same operations in the
+/// same order as LiftingTransform::Forward, hence the same bits. Allocates in the constructor only.
+class LiftingStream {
+ public:
+  /// Prepares the stream of `planes` rows×cols images with `levels` levels (1–5).
+  /// @throws InternalError as LiftingTransform's constructor, or for planes < 1.
+  LiftingStream(int rows, int cols, int levels, LiftingFilter filter, int planes);
+
+  /// The transform that is streamed (sizes, blocks, split positions).
+  const LiftingTransform& transform() const { return transform_; }
+  int planes() const { return planes_; }
+
+  /// Starts a new set of images: the next input row is image row 0.
+  void Begin();
+
+  /// Where the producer writes the next image row: planes() rows of cols() doubles (plane p at
+  /// +p·cols()), pixel c of each at SplitPosition(c, cols()).
+  double* InputRow();
+
+  /// Takes the row written at InputRow(): lifts it across, runs the column steps it allows and
+  /// passes every row that is finished to `sink`; after the last image row, every remaining row of
+  /// every level.
+  void PushRow(LiftingRowSink* sink);
+
+ private:
+  struct Level {
+    int rows = 0;
+    int cols = 0;
+    int ne = 0;  // even rows
+    int no = 0;  // odd rows
+    int t_end = 0;
+    int rows_ready = 0;
+    int sweep_time = 0;
+    std::vector<double> ring;  // ring_rows × planes × cols: image row i in slot i mod ring_rows
+  };
+
+  double* Slot(Level& level, int image_row) const;
+  // Lifts the newest row of level j across, then advances its column sweep.
+  void Take(int j, LiftingRowSink* sink);
+  // Runs every sweep time of level j that its rows allow, handing out the finished rows.
+  void Advance(int j, LiftingRowSink* sink);
+
+  LiftingTransform transform_;
+  int planes_;
+  int ring_rows_;
+  int last_even_lag_ = 0;  // lag of the last step on the even channel
+  int last_odd_lag_ = 0;   // lag of the last step on the odd channel
+  std::vector<Level> levels_;
 };
 
 }  // namespace pvsim::vision

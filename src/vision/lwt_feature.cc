@@ -112,7 +112,8 @@ LwtFeature::LwtFeature(const Intrinsics& intrinsics, const LwtOptions& options)
       rows_(intrinsics, LwtRegion(intrinsics, options.luminance.border, options.levels),
             options.luminance.gradient, options.luminance.depth, options.luminance.desired_depth),
       transform_(rows_.region().rows, rows_.region().cols, options.levels, options.filter),
-      subbands_(ChosenSubbands(options)) {
+      subbands_(ChosenSubbands(options)),
+      stream_(rows_.region().rows, rows_.region().cols, options.levels, options.filter, 7) {
   const PixelRegion& region = rows_.region();
   offsets_.push_back(0);
   for (const SubbandSelection& selection : subbands_) {
@@ -131,6 +132,14 @@ LwtFeature::LwtFeature(const Intrinsics& intrinsics, const LwtOptions& options)
   split_ix_.resize(region.cols);
   split_iy_.resize(region.cols);
   if (options.luminance.depth == DepthMode::kRendered) split_inverse_depth_.resize(region.cols);
+  row_subbands_.resize(2 * static_cast<std::size_t>(options.levels));
+  for (std::size_t b = 0; b < subbands_.size(); ++b) {
+    const Subband& subband = subbands_[b].subband;
+    const bool detail = subband.kind == SubbandKind::kH || subband.kind == SubbandKind::kD;
+    row_subbands_[2 * (subband.level - 1) + (detail ? 1 : 0)].push_back(static_cast<int>(b));
+  }
+  sums_.assign(27 * subbands_.size(), 0.0);
+  scaled_row_.assign(7 * static_cast<std::size_t>(region.cols), 0.0);
 }
 
 void LwtFeature::TransformImage(const GrayImage& image) {
@@ -282,29 +291,68 @@ void LwtFeature::UpdateCurrentMode(const Frame& current) {
     return;
   }
   PVSIM_THROW_UNLESS(current.gray != nullptr, "frame without a gray image");
-  TransformImage(*current.gray);
-  GatherFeatures(s_);
-  NormaliseAndWeigh(s_, Eigen::Ref<InteractionMatrix>(L_), false);
-  e_.noalias() = s_ - s_star_;
-  TransformInteraction(current);
-  const Eigen::Index stride = column_coefficients_.cols();
-  const Eigen::Index plane = static_cast<Eigen::Index>(rows_.region().rows) * stride;
-  double H_upper[21] = {}, g[6] = {};
-  for (std::size_t b = 0; b < blocks_.size(); ++b) {
-    const SubbandBlock& block = blocks_[b];
-    const double weight = subbands_[b].weight;
-    double H_block[21] = {}, g_block[6] = {};
-    for (int r = 0; r < block.rows; ++r) {
-      const double* in = column_coefficients_.data() + (block.row + r) * stride + block.col;
-      const Eigen::Index first = offsets_[b] + static_cast<Eigen::Index>(r) * block.cols;
-      kernels::GatherPlanes(in, plane, block.cols, weight, L_.data() + 6 * first);
-      kernels::AccumulatePlanes(in, plane, e_.data() + first, block.cols, H_block, g_block);
+  const GrayImage& image = *current.gray;
+  PVSIM_THROW_UNLESS(image.rows() == intrinsics_.height && image.cols() == intrinsics_.width,
+                     image.rows(), image.cols());
+  rows_.CheckFrame(current);
+  const PixelRegion& region = rows_.region();
+  const bool approx_is_odd = options_.filter == LiftingFilter::kThesis;
+  const bool rendered = rows_.inverse_depth() != nullptr;
+  std::fill(sums_.begin(), sums_.end(), 0.0);
+  stream_.Begin();
+  for (int r = 0; r < region.rows; ++r) {
+    double* in = stream_.InputRow();
+    Deinterleave(image.data() + (region.row + r) * image.outerStride() + region.col, region.cols,
+                 approx_is_odd, in);
+    rows_.LoadRow(current, r);
+    Deinterleave(rows_.ix(), region.cols, approx_is_odd, split_ix_.data());
+    Deinterleave(rows_.iy(), region.cols, approx_is_odd, split_iy_.data());
+    if (rendered) {
+      Deinterleave(rows_.inverse_depth(), region.cols, approx_is_odd, split_inverse_depth_.data());
     }
-    // Rows of L are weight·c, so H gains weight²·Σcᵀc and g gains weight·Σcᵀe.
-    for (int k = 0; k < 21; ++k) H_upper[k] += weight * weight * H_block[k];
-    for (int k = 0; k < 6; ++k) g[k] += weight * g_block[k];
+    kernels::LuminanceRows(split_ix_.data(), split_iy_.data(), split_x_.data(),
+                           rendered ? split_inverse_depth_.data() : nullptr,
+                           rows_.inverse_desired_depth(), rows_.loaded_y(), region.cols,
+                           in + region.cols, 1, region.cols);
+    stream_.PushRow(this);
+  }
+  // Rows of L are weight·c, so H gains weight²·Σcᵀc and g gains weight·Σcᵀe, subband by subband.
+  double H_upper[21] = {}, g[6] = {};
+  for (std::size_t b = 0; b < subbands_.size(); ++b) {
+    const double weight = subbands_[b].weight;
+    const double* sums = sums_.data() + 27 * b;
+    for (int k = 0; k < 21; ++k) H_upper[k] += weight * weight * sums[k];
+    for (int k = 0; k < 6; ++k) g[k] += weight * sums[21 + k];
   }
   kernels::Unpack(H_upper, g, &H_, &g_);
+}
+
+void LwtFeature::OnRow(int level, bool detail, int index, const double* row, int width,
+                       double scale) {
+  const std::vector<int>& chosen = row_subbands_[2 * (level - 1) + (detail ? 1 : 0)];
+  if (chosen.empty()) return;
+  if (scale != 1.0) {
+    for (int i = 0; i < 7 * width; ++i) scaled_row_[i] = row[i] * scale;
+    row = scaled_row_.data();
+  }
+  for (const int b : chosen) {
+    const SubbandBlock& block = blocks_[b];
+    if (index >= block.rows) continue;
+    const double weight = subbands_[b].weight;
+    const Eigen::Index first = offsets_[b] + static_cast<Eigen::Index>(index) * block.cols;
+    const double* coefficients = row + block.col;
+    double* __restrict s = s_.data() + first;
+    double* __restrict e = e_.data() + first;
+    const double* s_star = s_star_.data() + first;
+    for (int c = 0; c < block.cols; ++c) {
+      s[c] = weight * coefficients[c];
+      e[c] = s[c] - s_star[c];
+    }
+    const double* columns = row + width + block.col;
+    double* sums = sums_.data() + 27 * b;
+    kernels::GatherPlanes(columns, width, block.cols, weight, L_.data() + 6 * first);
+    kernels::AccumulatePlanes(columns, width, e, block.cols, sums, sums + 21);
+  }
 }
 
 }  // namespace pvsim::vision

@@ -44,7 +44,7 @@ std::string SubbandName(const Subband& subband);
 /// subband by subband: seven transforms per frame. With `normalise`, each subband is z = (w − μ)/σ
 /// (population σ, floored at 1e-12) and L_z = (L_w − 1·mean_rows(L_w) − z·(zᵀL_w)/n)/σ (SPEC §3),
 /// which cancels I → a·I + b, a > 0.
-class LwtFeature : public Feature {
+class LwtFeature : public Feature, private LiftingRowSink {
  public:
   /// Sizes the transform, the seven transform images and s, L.
   /// @throws InternalError for a subband outside the transform or a region too small for J levels.
@@ -65,8 +65,11 @@ class LwtFeature : public Feature {
   void ComputeFeaturesAndInteraction(const Frame& frame, Eigen::Ref<Eigen::VectorXd> s,
                                      Eigen::Ref<InteractionMatrix> L) override;
 
-  /// Without normalisation: s, e, then the seven transforms, and each subband row of L gathered
-  /// from the transformed column images straight into L_ while its H and g terms are summed.
+  /// Without normalisation, one pass over the image rows: the image row and the six L_I rows of
+  /// each image row go into a seven-plane LiftingStream, and every finished subband row gives its
+  /// part of s, e and L and its H and g terms while it is in cache (no transformed image is
+  /// stored). The same bits as ComputeFeaturesAndInteraction and ComputeNormalEquations up to the
+  /// order of the sums in H and g. With normalisation, the general path of Feature.
   void UpdateCurrentMode(const Frame& current) override;
 
  private:
@@ -81,6 +84,10 @@ class LwtFeature : public Feature {
   // Normalises (if asked) and weighs s, and L when `with_L`, in place, subband by subband.
   void NormaliseAndWeigh(Eigen::Ref<Eigen::VectorXd> s, Eigen::Ref<InteractionMatrix> L,
                          bool with_L) const;
+
+  // LiftingRowSink: the subband rows of a finished row of the stream into s_, e_, L_ and the sums.
+  void OnRow(int level, bool detail, int index, const double* row, int width,
+             double scale) override;
 
   LwtOptions options_;
   Intrinsics intrinsics_;
@@ -97,6 +104,11 @@ class LwtFeature : public Feature {
   std::vector<double> split_ix_;  // region cols: Ix of the loaded row in that order
   std::vector<double> split_iy_;  // region cols: Iy of the loaded row in that order
   std::vector<double> split_inverse_depth_;  // region cols: 1/Z in that order (rendered depth)
+  LiftingStream stream_;                     // seven planes: the image, then the six columns of L_I
+  std::vector<std::vector<int>> row_subbands_;  // per level j and channel, 2(j−1) + detail: the
+                                                // chosen subbands whose rows that channel gives
+  std::vector<double> sums_;        // 27 per subband: Σcᵀc (upper, 21), Σcᵀe (6), unweighted
+  std::vector<double> scaled_row_;  // 7·region cols: a stream row times its scale (cdf97)
 };
 
 }  // namespace pvsim::vision

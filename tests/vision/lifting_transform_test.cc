@@ -6,8 +6,10 @@
 
 #include "core/errors.h"
 
+#include <cmath>
 #include <random>
 #include <tuple>
+#include <vector>
 
 namespace pvsim::vision {
 namespace {
@@ -67,6 +69,75 @@ TEST_P(LiftingTransformReconstructionTest, ForwardSplitEqualsForward) {
   transform.ForwardSplit(split.data(), split.outerStride());
   EXPECT_EQ(split, image);
   EXPECT_EQ(streamed, image);
+}
+
+// Writes the rows a LiftingStream hands out into one Mallat-layout image per plane, scaled, and
+// counts them.
+class MallatSink : public LiftingRowSink {
+ public:
+  MallatSink(const LiftingTransform& transform, int planes)
+      : transform_(transform),
+        images_(planes, Image::Constant(transform.rows(), transform.cols(), std::nan(""))) {}
+
+  void OnRow(int level, bool detail, int index, const double* row, int width,
+             double scale) override {
+    EXPECT_EQ(width, transform_.LevelCols(level));
+    const int approx_rows = transform_.LevelRows(level + 1);
+    const int mallat_row = detail ? approx_rows + index : index;
+    ASSERT_LT(mallat_row, transform_.LevelRows(level));
+    // The approximation rows of every level but the last are transformed further: only their
+    // detail columns (V_j) are final.
+    const bool last = level == transform_.levels();
+    const int first_col = detail || last ? 0 : transform_.LevelCols(level + 1);
+    for (std::size_t p = 0; p < images_.size(); ++p) {
+      for (int c = first_col; c < width; ++c) {
+        EXPECT_TRUE(std::isnan(images_[p](mallat_row, c))) << "level " << level << " row " << index;
+        images_[p](mallat_row, c) = scale * row[p * width + c];
+      }
+    }
+    ++rows_;
+  }
+
+  const Image& image(int p) const { return images_[p]; }
+  int rows() const { return rows_; }
+
+ private:
+  const LiftingTransform& transform_;
+  std::vector<Image> images_;
+  int rows_ = 0;
+};
+
+// A LiftingStream of three planes, fed row by row in the split layout, hands out every row of
+// every level once, and together they are exactly Forward's coefficients of each plane.
+TEST_P(LiftingTransformReconstructionTest, StreamEqualsForward) {
+  const auto [filter, levels, rows, cols] = GetParam();
+  constexpr int kPlanes = 3;
+  LiftingStream stream(rows, cols, levels, filter, kPlanes);
+  const LiftingTransform& transform = stream.transform();
+  LiftingTransform reference(rows, cols, levels, filter);
+  std::vector<Image> images, expected;
+  for (int p = 0; p < kPlanes; ++p) {
+    images.push_back(RandomImage(rows, cols, 13u + rows + cols * 3u + levels * 5u + p));
+    expected.push_back(images.back());
+    reference.Forward(expected.back());
+  }
+  for (int pass = 0; pass < 2; ++pass) {  // a second image set reuses the stream after Begin
+    MallatSink sink(transform, kPlanes);
+    stream.Begin();
+    for (int r = 0; r < rows; ++r) {
+      double* in = stream.InputRow();
+      for (int p = 0; p < kPlanes; ++p) {
+        for (int c = 0; c < cols; ++c)
+          in[p * cols + transform.SplitPosition(c, cols)] = images[p](r, c);
+      }
+      stream.PushRow(&sink);
+    }
+    int expected_rows = 0;
+    for (int j = 1; j <= levels; ++j) expected_rows += transform.LevelRows(j);
+    EXPECT_EQ(sink.rows(), expected_rows);
+    for (int p = 0; p < kPlanes; ++p) EXPECT_EQ(sink.image(p), expected[p]) << "plane " << p;
+  }
+  EXPECT_THROW(stream.InputRow(), InternalError);  // every row was taken
 }
 
 INSTANTIATE_TEST_SUITE_P(EveryFilterLevelAndParity, LiftingTransformReconstructionTest,
