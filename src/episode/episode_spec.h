@@ -30,7 +30,7 @@ enum class RotationConvention { kRxyz, kThetaU };
 /// The visual feature kind: raw luminance (PVS) or lifting-wavelet coefficients (LWT-PVS).
 enum class FeatureType { kPvs, kLwt };
 /// The image derivative filter of the interaction matrix (SPEC §3).
-enum class GradientFilter { kVisp7, kCentral, kSobel };
+enum class GradientFilter { kVisp7, kCentral, kSobel, kCentral8 };
 /// Where the depth Z of the interaction matrix comes from: the constant Z* or the rendered depth.
 enum class DepthSource { kConstant, kRendered };
 /// Which image the interaction matrix is computed on: I*, I, or the mean of both.
@@ -75,7 +75,7 @@ struct EnumNames<FeatureType> {
 };
 template <>
 struct EnumNames<GradientFilter> {
-  static constexpr std::array<const char*, 3> kNames = {"visp7", "central", "sobel"};
+  static constexpr std::array<const char*, 4> kNames = {"visp7", "central", "sobel", "central8"};
 };
 template <>
 struct EnumNames<DepthSource> {

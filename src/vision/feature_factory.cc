@@ -37,7 +37,8 @@ DepthMode ParseDepth(const std::string& name) {
 LuminanceOptions ParseLuminance(const FeatureSpec& spec, const Intrinsics& intrinsics) {
   LuminanceOptions options;
   if (!ParseGradientFilter(spec.gradient, &options.gradient)) {
-    Fail("gradient", "unknown filter " + Quoted(spec.gradient) + "; valid: visp, central, sobel");
+    Fail("gradient",
+         "unknown filter " + Quoted(spec.gradient) + "; valid: visp, central, sobel, central8");
   }
   options.depth = ParseDepth(spec.depth);
   options.interaction = ParseInteraction(spec.interaction);

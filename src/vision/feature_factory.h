@@ -19,10 +19,10 @@ struct SubbandSpec {
 
 /// The features.* keys of a spec, as plain values with their defaults.
 struct FeatureSpec {
-  std::string type = "pvs";             // features.type: "pvs" | "lwt"
-  int border = 10;                      // features.border (px)
-  std::string gradient = "visp";        // features.gradient: "visp" | "central" | "sobel"
-  std::string depth = "constant";       // features.depth: "constant" (Z*) | "rendered"
+  std::string type = "pvs";        // features.type: "pvs" | "lwt"
+  int border = 10;                 // features.border (px)
+  std::string gradient = "visp";   // features.gradient: "visp" | "central" | "sobel" | "central8"
+  std::string depth = "constant";  // features.depth: "constant" (Z*) | "rendered"
   std::string interaction = "current";  // features.interaction: "desired" | "current" | "mean"
   double desired_depth = 0.8;           // Z* (m); the episode fills it from target.depth
   int levels = 2;                       // features.levels: J, 1–5 (lwt)

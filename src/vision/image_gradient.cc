@@ -12,6 +12,8 @@ bool ParseGradientFilter(const std::string& name, GradientFilter* filter) {
     *filter = GradientFilter::kCentral;
   } else if (name == "sobel") {
     *filter = GradientFilter::kSobel;
+  } else if (name == "central8") {
+    *filter = GradientFilter::kCentral8;
   } else {
     return false;
   }
@@ -26,11 +28,24 @@ const char* GradientFilterName(GradientFilter filter) {
       return "central";
     case GradientFilter::kSobel:
       return "sobel";
+    case GradientFilter::kCentral8:
+      return "central8";
   }
   return "unknown";
 }
 
-int GradientRadius(GradientFilter filter) { return filter == GradientFilter::kVisp7 ? 3 : 1; }
+int GradientRadius(GradientFilter filter) {
+  switch (filter) {
+    case GradientFilter::kVisp7:
+      return 3;
+    case GradientFilter::kCentral8:
+      return 4;
+    case GradientFilter::kCentral:
+    case GradientFilter::kSobel:
+      return 1;
+  }
+  return 1;
+}
 
 PVSIM_CLONES_AVX2 void ComputeGradientRow(const GrayImage& image, GradientFilter filter, int v,
                                           int u0, int count, double* __restrict du,
@@ -38,6 +53,18 @@ PVSIM_CLONES_AVX2 void ComputeGradientRow(const GrayImage& image, GradientFilter
   const Eigen::Index stride = image.outerStride();
   const double* c = image.data() + v * stride + u0;  // the first pixel of the run
   switch (filter) {
+    case GradientFilter::kCentral8: {
+      constexpr double k1 = 4.0 / 5.0, k2 = -1.0 / 5.0, k3 = 4.0 / 105.0, k4 = -1.0 / 280.0;
+      const double* up[4] = {c - stride, c - 2 * stride, c - 3 * stride, c - 4 * stride};
+      const double* dn[4] = {c + stride, c + 2 * stride, c + 3 * stride, c + 4 * stride};
+      for (int i = 0; i < count; ++i) {
+        du[i] = k1 * (c[i + 1] - c[i - 1]) + k2 * (c[i + 2] - c[i - 2]) +
+                k3 * (c[i + 3] - c[i - 3]) + k4 * (c[i + 4] - c[i - 4]);
+        dv[i] = k1 * (dn[0][i] - up[0][i]) + k2 * (dn[1][i] - up[1][i]) +
+                k3 * (dn[2][i] - up[2][i]) + k4 * (dn[3][i] - up[3][i]);
+      }
+      break;
+    }
     case GradientFilter::kVisp7: {
       constexpr double k1 = 2047.0 / 8418.0, k2 = 913.0 / 8418.0, k3 = 112.0 / 8418.0;
       const double* up1 = c - stride;

@@ -13,9 +13,13 @@ enum class GradientFilter {
   kVisp7,  ///< (2047·(I₊₁−I₋₁) + 913·(I₊₂−I₋₂) + 112·(I₊₃−I₋₃))/8418, radius 3
   kCentral,  ///< (I₊₁ − I₋₁)/2, radius 1
   kSobel,    ///< 3×3 Sobel divided by 8 (unit gain on a ramp), radius 1
+  /// Eighth-order central difference (4/5, −1/5, 4/105, −1/280 on I₊ₖ − I₋ₖ), radius 4: within
+  /// 1 % of the true derivative up to 1.3 rad/px where ViSP's filter reads 40 % short, so the
+  /// interaction matrix of the detail subbands is not underestimated.
+  kCentral8,
 };
 
-/// Parses "visp", "central" or "sobel"; returns false for anything else.
+/// Parses "visp", "central", "sobel" or "central8"; returns false for anything else.
 bool ParseGradientFilter(const std::string& name, GradientFilter* filter);
 
 /// The name of a filter as written in specs.

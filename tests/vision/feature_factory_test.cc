@@ -51,7 +51,8 @@ TEST(FeatureFactoryTest, BadFieldsNameTheFieldAndTheProblem) {
   FeatureSpec spec;
   spec.gradient = "prewitt";
   ExpectInputError(
-      spec, "spec: features.gradient: unknown filter 'prewitt'; valid: visp, central, sobel");
+      spec,
+      "spec: features.gradient: unknown filter 'prewitt'; valid: visp, central, sobel, central8");
   spec = FeatureSpec();
   spec.depth = "stereo";
   ExpectInputError(spec, "spec: features.depth: unknown value 'stereo'; valid: constant, rendered");

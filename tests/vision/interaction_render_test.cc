@@ -3,6 +3,9 @@
 // and LWT features, plain and normalised (docs/rendering.md explains the camera model).
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <array>
+#include <cmath>
 #include <cstdio>
 #include <memory>
 #include <random>
@@ -18,27 +21,25 @@
 namespace pvsim::vision {
 namespace {
 
-// One camera motion v (for unit time) and the images rendered after +v and −v (central
-// differences). Each motion is scaled so that the mean image displacement over the region is 1 px
-// (0.92 mm for vx, 8.0 mm for vz, 0.066° for wx, 0.57° for wz). Scaling by the mean, not the
-// largest, displacement gives every DoF the same signal: the flow of vz and wz vanishes at the
-// centre. The size comes from a sweep at σ = 2 px with the float colour buffer (no 8-bit
-// framebuffer rounding; the test itself uses the pipeline's 8-bit camera): below 0.5 px the
-// rounding left in llvmpipe's 8-bit texture filtering dominates the error (PVS relative error 0.20
-// at 0.25 px, 0.12 at 0.5 px, 0.08 at 1 px, the gain g = mᵀp/pᵀp staying at 1.03–1.05), while at 1
-// px the finite-difference bias sin(ωδ)/(ωδ) − 1 is about −2 % for the blurred image.
+// One camera motion v (for unit time) and the images rendered after ±v and ±2v. Each motion is
+// scaled so that the mean image displacement over the region is 1 px (0.92 mm for vx, 8.0 mm for
+// vz, 0.066° for wx, 0.57° for wz). Scaling by the mean, not the largest, displacement gives every
+// DoF the same signal: the flow of vz and wz vanishes at the centre. The measured change is the
+// Richardson extrapolation (4·D(v) − D(2v))/3 of the central differences D(h) = (s(+h) − s(−h))/2h,
+// which cancels their O(h²) bias: a central difference over a 1-px shift reads a sinusoid of ω
+// rad/px short by sin ω/ω (−7 % at 0.65 rad/px, where the detail subbands hold most energy), enough
+// to hide a derivative filter that is itself short. Smaller steps do not help: below 0.5 px the
+// rounding left in llvmpipe's 8-bit texture filtering dominates (PVS relative error 0.20 at 0.25
+// px, 0.12 at 0.5 px, 0.08 at 1 px, measured with the plain difference).
 constexpr double kMeanDisplacementPx = 1.0;
-
-// The camera point-spread function of the diagnostic cases, px: wide enough that the image has
-// almost no energy where ViSP's derivative filter underestimates the derivative by more than 5 %.
-constexpr double kWidePsfSigmaPx = 3.0;
 
 struct RenderedMotion {
   std::string name;
   Vector6d v;
-  GrayImage gray_plus, gray_minus;            // the pipeline's default camera
-  GrayImage wide_gray_plus, wide_gray_minus;  // with the kWidePsfSigmaPx point-spread function
+  std::array<GrayImage, 4> gray;  // after +v, −v, +2v, −2v, with the pipeline's default camera
 };
+
+constexpr std::array<double, 4> kSteps = {1.0, -1.0, 2.0, -2.0};
 
 // Renders the desired view and the views after each motion once for the whole suite.
 class InteractionRenderTest : public ::testing::Test {
@@ -55,8 +56,6 @@ class InteractionRenderTest : public ::testing::Test {
     RenderAt(w_T_desired, true, render::kDefaultCameraPsfSigmaPx);
     desired_gray_ = images_->gray;
     desired_depth_ = images_->depth;
-    RenderAt(w_T_desired, false, kWidePsfSigmaPx);
-    wide_desired_gray_ = images_->gray;
     const char* names[] = {"vx", "vy", "vz", "wx", "wy", "wz"};
     std::mt19937 generator(2024);
     std::uniform_real_distribution<double> unit(-1.0, 1.0);
@@ -71,16 +70,11 @@ class InteractionRenderTest : public ::testing::Test {
         motion.name = "random" + std::to_string(trial - 6);
       }
       motion.v *= kMeanDisplacementPx / MeanDisplacementPx(motion.v);
-      const Eigen::Isometry3d w_T_plus = w_T_desired * ExpMap(motion.v, 1.0);
-      const Eigen::Isometry3d w_T_minus = w_T_desired * ExpMap(motion.v, -1.0);
-      RenderAt(w_T_plus, false, render::kDefaultCameraPsfSigmaPx);
-      motion.gray_plus = images_->gray;
-      RenderAt(w_T_minus, false, render::kDefaultCameraPsfSigmaPx);
-      motion.gray_minus = images_->gray;
-      RenderAt(w_T_plus, false, kWidePsfSigmaPx);
-      motion.wide_gray_plus = images_->gray;
-      RenderAt(w_T_minus, false, kWidePsfSigmaPx);
-      motion.wide_gray_minus = images_->gray;
+      for (std::size_t i = 0; i < kSteps.size(); ++i) {
+        const Eigen::Isometry3d w_T_moved = w_T_desired * ExpMap(motion.v, kSteps[i]);
+        RenderAt(w_T_moved, false, render::kDefaultCameraPsfSigmaPx);
+        motion.gray[i] = images_->gray;
+      }
       motions_.push_back(motion);
     }
   }
@@ -127,19 +121,15 @@ class InteractionRenderTest : public ::testing::Test {
 
   // Checks every motion: cosine(measured, L·v) ≥ 0.95 and relative error ≤ 15 %; prints each
   // motion's cosine / relative error / gain g = mᵀp/pᵀp (g > 1: L underestimates the change).
-  void ExpectInteractionMatchesRendering(const FeatureSpec& spec, bool wide_psf = false) {
+  void ExpectInteractionMatchesRendering(const FeatureSpec& spec) {
     const Intrinsics& k = world_->intrinsics();
     const std::unique_ptr<Feature> feature = MakeFeature(spec, k);
     const int n = feature->dimension();
     InteractionMatrix L(n, 6);
-    const GrayImage& desired = wide_psf ? wide_desired_gray_ : desired_gray_;
-    feature->ComputeInteraction(Frame{&desired, &desired_depth_, k}, L);
-    Eigen::VectorXd s_plus(n), s_minus(n);
+    feature->ComputeInteraction(Frame{&desired_gray_, &desired_depth_, k}, L);
     std::string summary;
     for (const RenderedMotion& motion : motions_) {
-      feature->ComputeFeatures(wide_psf ? motion.wide_gray_plus : motion.gray_plus, s_plus);
-      feature->ComputeFeatures(wide_psf ? motion.wide_gray_minus : motion.gray_minus, s_minus);
-      const Eigen::VectorXd measured = 0.5 * (s_plus - s_minus);
+      const Eigen::VectorXd measured = MeasuredChange(*feature, motion.gray);
       const Eigen::VectorXd predicted = L * motion.v;
       const double cosine = measured.dot(predicted) / (measured.norm() * predicted.norm());
       const double relative = (measured - predicted).norm() / predicted.norm();
@@ -156,14 +146,44 @@ class InteractionRenderTest : public ::testing::Test {
     std::printf("cosine/relative/gain:%s\n", summary.c_str());
   }
 
-  static FeatureSpec Lwt(std::vector<SubbandSpec> subbands, bool normalise, const char* depth) {
+  static FeatureSpec Lwt(std::vector<SubbandSpec> subbands, bool normalise, const char* depth,
+                         const char* gradient = "visp") {
     FeatureSpec spec;
     spec.type = "lwt";
+    spec.gradient = gradient;
     spec.levels = 2;
     spec.subbands = std::move(subbands);
     spec.normalise = normalise;
     spec.depth = depth;
     return spec;
+  }
+
+  // The feature change per unit time along a motion: Richardson's (4·D(v) − D(2v))/3 from the
+  // images after +v, −v, +2v, −2v.
+  static Eigen::VectorXd MeasuredChange(Feature& feature, const std::array<GrayImage, 4>& gray) {
+    std::array<Eigen::VectorXd, 4> s;
+    for (std::size_t i = 0; i < s.size(); ++i) {
+      s[i].resize(feature.dimension());
+      feature.ComputeFeatures(gray[i], s[i]);
+    }
+    return (4.0 * 0.5 * (s[0] - s[1]) - 0.25 * (s[2] - s[3])) / 3.0;
+  }
+
+  // The median over the motions of g = mᵀp/pᵀp (g > 1: L underestimates the change).
+  double MedianGain(const FeatureSpec& spec) {
+    const Intrinsics& k = world_->intrinsics();
+    const std::unique_ptr<Feature> feature = MakeFeature(spec, k);
+    const int n = feature->dimension();
+    InteractionMatrix L(n, 6);
+    feature->ComputeInteraction(Frame{&desired_gray_, &desired_depth_, k}, L);
+    std::vector<double> gains;
+    for (const RenderedMotion& motion : motions_) {
+      const Eigen::VectorXd predicted = L * motion.v;
+      gains.push_back(MeasuredChange(*feature, motion.gray).dot(predicted) /
+                      predicted.squaredNorm());
+    }
+    std::nth_element(gains.begin(), gains.begin() + gains.size() / 2, gains.end());
+    return gains[gains.size() / 2];
   }
 
   static FeatureSpec Pvs(const char* depth) {
@@ -181,7 +201,6 @@ class InteractionRenderTest : public ::testing::Test {
   static std::unique_ptr<render::Renderer> renderer_;
   static std::unique_ptr<render::RenderedImages> images_;
   static GrayImage desired_gray_;
-  static GrayImage wide_desired_gray_;
   static DepthImage desired_depth_;
   static std::vector<RenderedMotion> motions_;
 };
@@ -191,14 +210,13 @@ std::unique_ptr<world::WorldState> InteractionRenderTest::state_;
 std::unique_ptr<render::Renderer> InteractionRenderTest::renderer_;
 std::unique_ptr<render::RenderedImages> InteractionRenderTest::images_;
 GrayImage InteractionRenderTest::desired_gray_;
-GrayImage InteractionRenderTest::wide_desired_gray_;
 DepthImage InteractionRenderTest::desired_depth_;
 std::vector<RenderedMotion> InteractionRenderTest::motions_;
 
 // At the default camera (PSF σ = 2 px, 8-bit), worst over the nine motions, cosine / relative
-// error: PVS 0.998/0.083, A2 0.997/0.086, all subbands 0.996/0.106, normalised A2 0.997/0.086;
-// constant and rendered depth agree (the target is fronto-parallel at Z*). Without the PSF the same
-// cases reach 0.16–0.34 (PVS) and 0.3–0.8 (details): see docs/rendering.md.
+// error / median gain with ViSP's filter: PVS 0.996/0.110/1.05, A2 0.995/0.116/1.06, all subbands
+// 0.993/0.143/1.07, normalised A2 0.995/0.116/1.06; constant and rendered depth agree (the target
+// is fronto-parallel at Z*). Without the PSF the same cases fail by far (docs/rendering.md).
 TEST_F(InteractionRenderTest, PvsConstantDepth) {
   ExpectInteractionMatchesRendering(Pvs("constant"));
 }
@@ -224,50 +242,54 @@ TEST_F(InteractionRenderTest, NormalisedLwtA2RenderedDepth) {
   ExpectInteractionMatchesRendering(Lwt({{"A2", 1.0}}, true, "rendered"));
 }
 
-// KNOWN FAILURE at the default camera (PSF σ = 2 px), disabled so that ctest stays green; run with
-// --gtest_also_run_disabled_tests. Cosine / relative error / gain g = mᵀp/pᵀp, same for both
-// depths:
-//   details:               vx..wy 0.996/0.15/1.12, vz wz 0.990/0.165/1.06, random 0.989/0.19/1.10
-//   normalised details:    vx..wy 0.995/0.18/1.14, vz wz 0.985/0.19/1.05, random 0.987/0.21/1.11
-//   normalised all (its six detail subbands outweigh A2 after z-scoring): as normalised details.
-// The direction is right (cosine ≥ 0.985) but L is 10–14 % short: ViSP's 7-tap filter is a
-// smoothing derivative, response ω(1 − 0.49ω² + …) (−5 % at 0.33 rad/px, −26 % at π/4), and the
-// detail subbands weight exactly the high frequencies it underestimates. With a PSF wide enough to
-// remove them (σ = 3 px, the WidePsf cases below) the same features pass, so the cause is the
-// filter, not the rendering; the remedy belongs to the vision stage (a derivative filter accurate
-// up to the detail bands) or to a camera that blurry. See docs/rendering.md.
-TEST_F(InteractionRenderTest, DISABLED_LwtDetailsConstantDepth) {
-  ExpectInteractionMatchesRendering(Lwt(Details(), false, "constant"));
+// The detail subbands with ViSP's 7-tap filter fall short (cosine / relative error / gain g =
+// mᵀp/pᵀp, same for both depths): details vx..wy 0.996/0.15/1.12, vz wz 0.990/0.165/1.06, random
+// 0.989/0.19/1.10; normalised details and normalised all (whose six detail subbands outweigh A2
+// after z-scoring) 0.985–0.995/0.18–0.21/1.05–1.14. The direction is right but L is 10–14 % short:
+// ViSP's filter is a smoothing derivative (response −12 % at 0.5 rad/px, −39 % at 1 rad/px) and the
+// detail subbands weight exactly the frequencies it underestimates. The eighth-order central
+// difference (features.gradient: central8) reads them within 1 %, and these features pass with it:
+// details 0.994/0.109/0.99, normalised details and normalised all 0.991/0.134/0.99, all subbands
+// 0.997/0.078/1.00, A2 0.997/0.071/1.00 (the worst cases are always vz and wz, whose flow is twice
+// the mean at the image edges, so the O(h⁴) remainder of the extrapolation is largest there).
+TEST_F(InteractionRenderTest, LwtDetailsConstantDepth) {
+  ExpectInteractionMatchesRendering(Lwt(Details(), false, "constant", "central8"));
 }
-TEST_F(InteractionRenderTest, DISABLED_LwtDetailsRenderedDepth) {
-  ExpectInteractionMatchesRendering(Lwt(Details(), false, "rendered"));
+TEST_F(InteractionRenderTest, LwtDetailsRenderedDepth) {
+  ExpectInteractionMatchesRendering(Lwt(Details(), false, "rendered", "central8"));
 }
-TEST_F(InteractionRenderTest, DISABLED_NormalisedLwtDetails) {
-  ExpectInteractionMatchesRendering(Lwt(Details(), true, "constant"));
+TEST_F(InteractionRenderTest, NormalisedLwtDetails) {
+  ExpectInteractionMatchesRendering(Lwt(Details(), true, "constant", "central8"));
 }
-TEST_F(InteractionRenderTest, DISABLED_NormalisedLwtDetailsRenderedDepth) {
-  ExpectInteractionMatchesRendering(Lwt(Details(), true, "rendered"));
+TEST_F(InteractionRenderTest, NormalisedLwtDetailsRenderedDepth) {
+  ExpectInteractionMatchesRendering(Lwt(Details(), true, "rendered", "central8"));
 }
-TEST_F(InteractionRenderTest, DISABLED_NormalisedLwtAllSubbands) {
-  ExpectInteractionMatchesRendering(Lwt({}, true, "constant"));
+TEST_F(InteractionRenderTest, NormalisedLwtAllSubbands) {
+  ExpectInteractionMatchesRendering(Lwt({}, true, "constant", "central8"));
 }
-TEST_F(InteractionRenderTest, DISABLED_NormalisedLwtAllSubbandsRenderedDepth) {
-  ExpectInteractionMatchesRendering(Lwt({}, true, "rendered"));
+TEST_F(InteractionRenderTest, NormalisedLwtAllSubbandsRenderedDepth) {
+  ExpectInteractionMatchesRendering(Lwt({}, true, "rendered", "central8"));
+}
+TEST_F(InteractionRenderTest, LwtAllSubbandsEighthOrderDifference) {
+  ExpectInteractionMatchesRendering(Lwt({}, false, "constant", "central8"));
+}
+TEST_F(InteractionRenderTest, PvsEighthOrderDifference) {
+  FeatureSpec spec = Pvs("constant");
+  spec.gradient = "central8";
+  ExpectInteractionMatchesRendering(spec);
+}
+TEST_F(InteractionRenderTest, LwtA2EighthOrderDifference) {
+  ExpectInteractionMatchesRendering(Lwt({{"A2", 1.0}}, false, "rendered", "central8"));
 }
 
-// Diagnostic: the failing kinds above under a camera PSF of σ = 3 px, whose image holds almost no
-// energy where the derivative filter is more than 5 % short (details 0.08–0.11, g 1.03–1.08).
-TEST_F(InteractionRenderTest, WidePsfLwtDetails) {
-  ExpectInteractionMatchesRendering(Lwt(Details(), false, "constant"), true);
+// The guard on the diagnosis: ViSP's filter on the details is short by more than the error bound
+// allows, so the cases above would fail with it (a change that made it pass would need a look).
+TEST_F(InteractionRenderTest, VispFilterUnderestimatesTheDetailSubbands) {
+  const double gain = MedianGain(Lwt(Details(), false, "constant"));
+  EXPECT_GE(gain, 1.05);
+  const double central8_gain = MedianGain(Lwt(Details(), false, "constant", "central8"));
+  EXPECT_LT(std::abs(central8_gain - 1.0), std::abs(gain - 1.0));
 }
-TEST_F(InteractionRenderTest, WidePsfNormalisedLwtDetails) {
-  ExpectInteractionMatchesRendering(Lwt(Details(), true, "rendered"), true);
-}
-TEST_F(InteractionRenderTest, WidePsfNormalisedLwtAllSubbands) {
-  ExpectInteractionMatchesRendering(Lwt({}, true, "constant"), true);
-}
-TEST_F(InteractionRenderTest, WidePsfPvs) {
-  ExpectInteractionMatchesRendering(Pvs("constant"), true);
-}
+
 }  // namespace
 }  // namespace pvsim::vision

@@ -4,7 +4,10 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <cmath>
 #include <random>
+#include <vector>
 
 #include "core/errors.h"
 
@@ -76,7 +79,7 @@ TEST_P(LuminanceFeatureGradientTest, RowsMatchHandComputedReferenceOnAnalyticIma
 
 INSTANTIATE_TEST_SUITE_P(EveryFilter, LuminanceFeatureGradientTest,
                          ::testing::Values(GradientFilter::kVisp7, GradientFilter::kCentral,
-                                           GradientFilter::kSobel),
+                                           GradientFilter::kSobel, GradientFilter::kCentral8),
                          [](const ::testing::TestParamInfo<GradientFilter>& info) {
                            return std::string(GradientFilterName(info.param));
                          });
@@ -117,6 +120,38 @@ TEST(LuminanceFeatureTest, SevenTapFilterIsVispsOnAnArbitraryImage) {
                          8418.0;
     EXPECT_NEAR(du[i], ref_u, 1e-12);
     EXPECT_NEAR(dv[i], ref_v, 1e-12);
+  }
+}
+
+// The detail subbands of LWT-PVS live at 0.5–1.5 rad/px; there the eighth-order difference must
+// read the derivative of a sinusoid almost exactly, where ViSP's smoothing filter is far short.
+TEST(LuminanceFeatureTest, EighthOrderDifferenceIsExactIntoTheDetailBands) {
+  const Intrinsics k = TestIntrinsics();
+  for (double omega : {0.25, 0.5, 1.0, 1.25}) {
+    GrayImage image(k.height, k.width);
+    for (int v = 0; v < k.height; ++v) {
+      for (int u = 0; u < k.width; ++u) {
+        image(v, u) = 100.0 + 50.0 * std::sin(omega * u + 0.3) + 40.0 * std::cos(omega * v - 0.7);
+      }
+    }
+    std::vector<double> du(40), dv(40), visp_du(40), visp_dv(40);
+    const int row = 24, u0 = 12;
+    ComputeGradientRow(image, GradientFilter::kCentral8, row, u0, 40, du.data(), dv.data());
+    ComputeGradientRow(image, GradientFilter::kVisp7, row, u0, 40, visp_du.data(), visp_dv.data());
+    double worst = 0.0, visp_worst = 0.0;
+    for (int i = 0; i < 40; ++i) {
+      const int u = u0 + i;
+      const double exact_u = 50.0 * omega * std::cos(omega * u + 0.3);
+      const double exact_v = -40.0 * omega * std::sin(omega * row - 0.7);
+      worst = std::max({worst, std::abs(du[i] - exact_u) / (50.0 * omega),
+                        std::abs(dv[i] - exact_v) / (40.0 * omega)});
+      visp_worst = std::max(visp_worst, std::abs(visp_du[i] - exact_u) / (50.0 * omega));
+    }
+    // 1 − H(ω)/ω of the eighth-order difference: 6e-5 at 0.5, 1.2e-3 at 1, 6e-3 at 1.25 rad/px.
+    EXPECT_LE(worst, omega <= 1.0 ? 2e-3 : 7e-3) << "omega " << omega;
+    if (omega >= 0.5) {
+      EXPECT_GE(visp_worst, 0.1) << "omega " << omega;
+    }
   }
 }
 
