@@ -76,6 +76,16 @@ void LuminanceRowsPlanar(const double* ix, const double* iy, const double* x,
 void AccumulatePlanes(const double* column0, Eigen::Index plane, const double* e, int n,
                       double* H_upper, double* g);
 void GatherPlanes(const double* column0, Eigen::Index plane, int n, double weight, double* out);
+// Both steps of a two-step lifting filter with symmetric weights whose first step is on the odd
+// channel (cdf53): o[k] += a0·(e[k] + e[k+1]), then e[k] += a1·(o[k−1] + o[k]), mirrored at the
+// ends, on one split row in one pass, each step one FMA (the same bits as LiftingTransform's
+// multiply and add when a0 and a1 are powers of two).
+void LiftRowSymmetricOddFirst(double a0, double a1, double* e, int ne, double* o, int no);
+// t0 += a0·(s0 + s1), then t1 += a1·(u0 + u1), column by column over `width` samples (t1's sources
+// may be t0, t1 may be one of t0's), each with one FMA.
+void LiftColumnsSymmetricTwice(double* t0, const double* s0, const double* s1, double a0,
+                               double* t1, const double* u0, const double* u1, double a1,
+                               int width);
 }  // namespace avx2
 
 }  // namespace pvsim::vision::kernels

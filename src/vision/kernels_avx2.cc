@@ -255,6 +255,59 @@ void GatherPlanes(const double* column0, Eigen::Index plane, int n, double weigh
   }
 }
 
+void LiftRowSymmetricOddFirst(double a0, double a1, double* e, int ne, double* o, int no) {
+  const int k_max = no < ne - 1 ? no : ne - 1;  // o[k] with both even neighbours inside
+  const double a1_twice = a1 + a1;
+  int k = 0;
+  if (k_max > 0) {
+    o[0] = __builtin_fma(a0, e[0] + e[1], o[0]);
+    e[0] = __builtin_fma(a1_twice, o[0], e[0]);
+    k = 1;
+    const __m256d A0 = _mm256_set1_pd(a0), A1 = _mm256_set1_pd(a1);
+    __m256d previous = _mm256_set1_pd(o[0]);  // lane 3: o[k − 1]
+    for (; k + 4 <= k_max; k += 4) {
+      const __m256d ev = Load(e + k);
+      const __m256d ov = _mm256_fmadd_pd(A0, _mm256_add_pd(ev, Load(e + k + 1)), Load(o + k));
+      _mm256_storeu_pd(o + k, ov);
+      // (o[k−1], o[k], o[k+1], o[k+2]) from the previous vector's last lane and this one.
+      const __m256d shifted =
+          _mm256_shuffle_pd(_mm256_permute2f128_pd(previous, ov, 0x21), ov, 0x5);
+      _mm256_storeu_pd(e + k, _mm256_fmadd_pd(A1, _mm256_add_pd(shifted, ov), ev));
+      previous = ov;
+    }
+  }
+  for (; k < ne; ++k) {
+    if (k < no) {
+      o[k] = k < k_max ? __builtin_fma(a0, e[k] + e[k + 1], o[k])
+                       : __builtin_fma(a0 + a0, e[ne - 1], o[k]);
+    }
+    if (k == 0) {
+      e[0] = __builtin_fma(a1_twice, o[0], e[0]);
+    } else if (k < ne && k < no) {
+      e[k] = __builtin_fma(a1, o[k - 1] + o[k], e[k]);
+    } else {
+      e[k] = __builtin_fma(a1_twice, o[no - 1], e[k]);
+    }
+  }
+}
+
+void LiftColumnsSymmetricTwice(double* t0, const double* s0, const double* s1, double a0,
+                               double* t1, const double* u0, const double* u1, double a1,
+                               int width) {
+  const __m256d A0 = _mm256_set1_pd(a0), A1 = _mm256_set1_pd(a1);
+  int c = 0;
+  for (; c + 4 <= width; c += 4) {
+    _mm256_storeu_pd(t0 + c,
+                     _mm256_fmadd_pd(A0, _mm256_add_pd(Load(s0 + c), Load(s1 + c)), Load(t0 + c)));
+    _mm256_storeu_pd(t1 + c,
+                     _mm256_fmadd_pd(A1, _mm256_add_pd(Load(u0 + c), Load(u1 + c)), Load(t1 + c)));
+  }
+  for (; c < width; ++c) {
+    t0[c] = __builtin_fma(a0, s0[c] + s1[c], t0[c]);
+    t1[c] = __builtin_fma(a1, u0[c] + u1[c], t1[c]);
+  }
+}
+
 }  // namespace pvsim::vision::kernels::avx2
 
 #pragma GCC pop_options

@@ -2,9 +2,11 @@
 #include "vision/lifting_transform.h"
 
 #include <algorithm>
+#include <cmath>
 #include <cstring>
 
 #include "core/errors.h"
+#include "vision/kernels.h"
 #include "vision/simd.h"
 
 namespace pvsim::vision {
@@ -157,6 +159,28 @@ PVSIM_CLONES_AVX2 void AddTwoTwice(double* t0, const double* s0, const double* s
   for (; c < width; ++c) {
     t0[c] += StepTerm(s0[c], s1[c], a0, b0);
     t1[c] += StepTerm(u0[c], u1[c], a1, b1);
+  }
+}
+
+// Copies the first n samples of src into dst in the split layout (the approximation channel first:
+// the even samples, or the odd ones when `approx_is_odd`), times `scale`.
+PVSIM_CLONES_AVX2 void SplitCopy(const double* __restrict src, int n, bool approx_is_odd,
+                                 double scale, double* __restrict dst) {
+  const int n_even = (n + 1) / 2, n_odd = n / 2;
+  double* __restrict even = dst + (approx_is_odd ? n_odd : 0);
+  double* __restrict odd = dst + (approx_is_odd ? 0 : n_even);
+  if (scale == 1.0) {
+    for (int i = 0; i < n_odd; ++i) {
+      even[i] = src[2 * i];
+      odd[i] = src[2 * i + 1];
+    }
+    if (n_even > n_odd) even[n_even - 1] = src[n - 1];
+  } else {
+    for (int i = 0; i < n_odd; ++i) {
+      even[i] = src[2 * i] * scale;
+      odd[i] = src[2 * i + 1] * scale;
+    }
+    if (n_even > n_odd) even[n_even - 1] = src[n - 1] * scale;
   }
 }
 
@@ -499,6 +523,17 @@ LiftingStream::LiftingStream(int rows, int cols, int levels, LiftingFilter filte
   // reads no row below 2t − 2·max_lag − 1 >= r − 2·max_lag − 3, so a ring of 2·max_lag + 4 rows
   // never overwrites a row still needed.
   ring_rows_ = 2 * max_lag + 4;
+  const auto& steps = transform_.steps_;
+  // A power-of-two weight makes a·(s0 + s1) exact, so the FMA kernels give LiftingTransform's bits.
+  const auto power_of_two = [](double a) {
+    int exponent = 0;
+    return std::fabs(std::frexp(a, &exponent)) == 0.5;
+  };
+  symmetric_odd_first_ = transform_.step_count_ == 2 && steps[0].on_odd && !steps[1].on_odd &&
+                         steps[0].a == steps[0].b && steps[1].a == steps[1].b &&
+                         power_of_two(steps[0].a) && power_of_two(steps[1].a) &&
+                         transform_.even_scale_ == 1.0 && transform_.odd_scale_ == 1.0 &&
+                         !transform_.approx_is_odd_;
   levels_.resize(levels);
   for (int j = 1; j <= levels; ++j) {
     Level& level = levels_[j - 1];
@@ -511,7 +546,21 @@ LiftingStream::LiftingStream(int rows, int cols, int levels, LiftingFilter filte
   }
 }
 
+void LiftingStream::LiftRow(double* row, int n) const {
+  if (!fma_) {
+    transform_.LiftRow(row, n);
+    return;
+  }
+#if defined(__x86_64__) || defined(__i386__)
+  kernels::avx2::LiftRowSymmetricOddFirst(transform_.steps_[0].a, transform_.steps_[1].a, row,
+                                          (n + 1) / 2, row + (n + 1) / 2, n / 2);
+#endif
+}
+
 void LiftingStream::Begin() {
+#if defined(__x86_64__) || defined(__i386__)
+  fma_ = symmetric_odd_first_ && simd::ActiveLevel() == simd::Level::kAvx2;
+#endif
   for (Level& level : levels_) {
     level.rows_ready = 0;
     level.sweep_time = 0;
@@ -537,7 +586,7 @@ void LiftingStream::PushRow(LiftingRowSink* sink) {
 void LiftingStream::Take(int j, LiftingRowSink* sink) {
   Level& level = levels_[j - 1];
   double* row = Slot(level, level.rows_ready);
-  for (int p = 0; p < planes_; ++p) transform_.LiftRow(row + p * level.cols, level.cols);
+  for (int p = 0; p < planes_; ++p) LiftRow(row + p * level.cols, level.cols);
   ++level.rows_ready;
   Advance(j, sink);
 }
@@ -576,8 +625,15 @@ void LiftingStream::Advance(int j, LiftingRowSink* sink) {
     if (active == 2 && transform_.step_count_ == 2) {
       const LiftingTransform::Step& s0 = transform_.steps_[step_of[0]];
       const LiftingTransform::Step& s1 = transform_.steps_[step_of[1]];
-      AddTwoTwice(targets[0], first[0], second[0], s0.a, s0.b, targets[1], first[1], second[1],
-                  s1.a, s1.b, width);
+      if (fma_) {
+#if defined(__x86_64__) || defined(__i386__)
+        kernels::avx2::LiftColumnsSymmetricTwice(targets[0], first[0], second[0], s0.a, targets[1],
+                                                 first[1], second[1], s1.a, width);
+#endif
+      } else {
+        AddTwoTwice(targets[0], first[0], second[0], s0.a, s0.b, targets[1], first[1], second[1],
+                    s1.a, s1.b, width);
+      }
       i = 2;
     }
     for (; i < active; ++i) {
@@ -599,25 +655,8 @@ void LiftingStream::Advance(int j, LiftingRowSink* sink) {
       // image row k, written in that level's split layout.
       Level& next = levels_[j];
       double* in = Slot(next, next.rows_ready);
-      const int n = next.cols, n_even = (n + 1) / 2, n_odd = n / 2;
       for (int p = 0; p < planes_; ++p) {
-        const double* src = row + p * level.cols;
-        double* dst = in + p * n;
-        double* even = dst + (approx_is_odd ? n_odd : 0);
-        double* odd_out = dst + (approx_is_odd ? 0 : n_even);
-        if (scale == 1.0) {
-          for (int i = 0; i < n_odd; ++i) {
-            even[i] = src[2 * i];
-            odd_out[i] = src[2 * i + 1];
-          }
-          if (n_even > n_odd) even[n_even - 1] = src[n - 1];
-        } else {
-          for (int i = 0; i < n_odd; ++i) {
-            even[i] = src[2 * i] * scale;
-            odd_out[i] = src[2 * i + 1] * scale;
-          }
-          if (n_even > n_odd) even[n_even - 1] = src[n - 1] * scale;
-        }
+        SplitCopy(row + p * level.cols, next.cols, approx_is_odd, scale, in + p * next.cols);
       }
       Take(j + 1, sink);
     }

@@ -175,7 +175,9 @@ class LiftingRowSink {
 /// possible and hands every finished row to a sink (the approximation rows also feed the next
 /// level). Only a few rows per level are kept (a ring), so the whole transform works within the
 /// caches and never stores a transformed image. Every coefficient gets the same operations in the
-/// same order as LiftingTransform::Forward, hence the same bits. Allocates in the constructor only.
+/// same order as LiftingTransform::Forward, hence the same bits (with the AVX2 + FMA kernels
+/// active at Begin, cdf53's steps are single FMAs, but its weights are powers of two, so a·(s0 +
+/// s1) is exact and the FMA rounds as the multiply-add does). Allocates in the constructor only.
 class LiftingStream {
  public:
   /// Prepares the stream of `planes` rows×cols images with `levels` levels (1–5).
@@ -216,11 +218,16 @@ class LiftingStream {
   // Runs every sweep time of level j that its rows allow, handing out the finished rows.
   void Advance(int j, LiftingRowSink* sink);
 
+  // Lifts one split row of n samples across: LiftingTransform::LiftRow, or the FMA kernel.
+  void LiftRow(double* row, int n) const;
+
   LiftingTransform transform_;
   int planes_;
   int ring_rows_;
-  int last_even_lag_ = 0;  // lag of the last step on the even channel
-  int last_odd_lag_ = 0;   // lag of the last step on the odd channel
+  bool symmetric_odd_first_ = false;  // two symmetric power-of-two steps, odd first (cdf53)
+  bool fma_ = false;                  // this set of images uses the AVX2 + FMA kernels
+  int last_even_lag_ = 0;             // lag of the last step on the even channel
+  int last_odd_lag_ = 0;              // lag of the last step on the odd channel
   std::vector<Level> levels_;
 };
 

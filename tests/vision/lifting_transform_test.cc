@@ -5,6 +5,7 @@
 #include <gtest/gtest.h>
 
 #include "core/errors.h"
+#include "vision/simd.h"
 
 #include <cmath>
 #include <random>
@@ -108,7 +109,8 @@ class MallatSink : public LiftingRowSink {
 };
 
 // A LiftingStream of three planes, fed row by row in the split layout, hands out every row of
-// every level once, and together they are exactly Forward's coefficients of each plane.
+// every level once, and together they are exactly Forward's coefficients of each plane, on the
+// baseline kernels and on AVX2 + FMA (whose cdf53 steps are FMAs with power-of-two weights).
 TEST_P(LiftingTransformReconstructionTest, StreamEqualsForward) {
   const auto [filter, levels, rows, cols] = GetParam();
   constexpr int kPlanes = 3;
@@ -121,7 +123,9 @@ TEST_P(LiftingTransformReconstructionTest, StreamEqualsForward) {
     expected.push_back(images.back());
     reference.Forward(expected.back());
   }
-  for (int pass = 0; pass < 2; ++pass) {  // a second image set reuses the stream after Begin
+  // Baseline, then the detected level; a second image set reuses the stream after Begin.
+  for (int pass = 0; pass < 2; ++pass) {
+    if (pass == 0) simd::ForceLevel(simd::Level::kBaseline);
     MallatSink sink(transform, kPlanes);
     stream.Begin();
     for (int r = 0; r < rows; ++r) {
@@ -132,6 +136,7 @@ TEST_P(LiftingTransformReconstructionTest, StreamEqualsForward) {
       }
       stream.PushRow(&sink);
     }
+    simd::ResetLevel();
     int expected_rows = 0;
     for (int j = 1; j <= levels; ++j) expected_rows += transform.LevelRows(j);
     EXPECT_EQ(sink.rows(), expected_rows);
