@@ -1,16 +1,20 @@
 #!/usr/bin/python3
-"""Runs case specs with pvsim and writes docs/RESULTS.md from their run directories.
+"""Runs case specs with pvsim and writes docs/RESULTS.md from their run directories and sweep results.
 
-The table is generated from each run's summary.json, never typed by hand, next to the thesis's published
-numbers (SPEC §7). Usage:
+The tables are generated from each run's summary.json and each sweep's results.csv, never typed by hand,
+next to the thesis's published numbers (SPEC §7). Usage:
 
   tools/make_results.py [--pvsim build/pvsim] [--runs runs/results] [--out docs/RESULTS.md]
-                        [--no-run] [--jobs 2] [SPEC.yaml ...]
+                        [--sweeps docs/sweeps] [--no-run] [--jobs 2] [SPEC.yaml ...]
 
 Without SPEC arguments it takes every scenes/cases/*.yaml. --no-run tabulates existing run directories.
+The convergence section comes from the sweep folders under --sweeps (tools/run_convergence_sweeps.sh
+makes them; they are kept in the repository because they take an hour to run); its figure is written
+beside the output as sweeps/convergence.png (docs/sweeps/convergence.png for docs/RESULTS.md).
 """
 import argparse
 import concurrent.futures
+import csv
 import datetime
 import glob
 import json
@@ -53,12 +57,140 @@ def row_for(name, run_dir):
             f"{fmt_vector(error['rotation_deg'], 4)} | {summary['wall_time_s']:.1f} |")
 
 
+# The four sweeps of the PVS / LWT-PVS comparison (tools/run_convergence_sweeps.sh), in table order.
+SWEEPS = [
+    ("camera-nominal", "camera, nominal light"),
+    ("camera-varying", "camera, varying light"),
+    ("dynamic-nominal", "dynamic arm, nominal light"),
+    ("dynamic-varying", "dynamic arm, varying light"),
+]
+CONTROLLER_TITLES = {"pvs": "PVS", "lwt-pvs": "LWT-PVS"}
+
+
+def read_sweep(folder):
+    """(sweep.json, {(controller, level): results.csv row}) of one sweep folder, or None if it is absent."""
+    results = os.path.join(folder, "results.csv")
+    if not os.path.isfile(results):
+        return None
+    with open(os.path.join(folder, "sweep.json")) as f:
+        identity = json.load(f)
+    with open(results, newline="") as f:
+        rows = {(row["controller"], row["level"]): row for row in csv.DictReader(f)}
+    return identity, rows
+
+
+def rate_cell(row):
+    if row is None or int(row["ran"]) == 0:
+        return "—"
+    return (f"{100 * float(row['rate']):.0f} ({100 * float(row['rate_low95']):.0f}–"
+            f"{100 * float(row['rate_high95']):.0f})")
+
+
+def level_label(row):
+    return (f"{float(row['t_min_mm']):.0f}–{float(row['t_max_mm']):.0f} mm, "
+            f"{float(row['r_min_deg']):.1f}–{float(row['r_max_deg']):.1f}°")
+
+
+def plot_convergence(sweeps, controllers, levels, path):
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    columns = min(2, len(sweeps))
+    rows_of_panels = (len(sweeps) + columns - 1) // columns
+    figure, axes = plt.subplots(rows_of_panels, columns, figsize=(5 * columns, 3.6 * rows_of_panels),
+                                sharex=True, sharey=True, squeeze=False)
+    for panel in axes.flat[len(sweeps):]:
+        panel.set_visible(False)
+    for panel, (name, title, (_, rows)) in zip(axes.flat, sweeps):
+        for controller in controllers:
+            points = [rows.get((controller, level)) for level in levels]
+            x = [0.5 * (float(p["t_min_mm"]) + float(p["t_max_mm"])) for p in points if p]
+            rate = [100 * float(p["rate"]) for p in points if p]
+            low = [100 * float(p["rate_low95"]) for p in points if p]
+            high = [100 * float(p["rate_high95"]) for p in points if p]
+            line, = panel.plot(x, rate, marker="o", label=CONTROLLER_TITLES.get(controller, controller))
+            panel.fill_between(x, low, high, color=line.get_color(), alpha=0.15)
+        panel.set_title(title, fontsize=10)
+        panel.set_xlabel("start offset ‖t‖ (mm); ‖θu‖ grows with it")
+        panel.set_ylim(-2, 102)
+        panel.grid(True, alpha=0.3)
+    for row in axes:
+        row[0].set_ylabel("converged (%), 95 % interval")
+    axes[0][0].legend(loc="best", fontsize=8)
+    figure.tight_layout()
+    temporary = path + ".partial.png"
+    figure.savefig(temporary, dpi=110)
+    plt.close(figure)
+    os.replace(temporary, path)
+
+
+def convergence_section(sweeps_dir, out_path):
+    """The markdown lines of the PVS / LWT-PVS convergence comparison, and writes its figure."""
+    sweeps = []
+    for name, title in SWEEPS:
+        sweep = read_sweep(os.path.join(sweeps_dir, name))
+        if sweep is not None:
+            sweeps.append((name, title, sweep))
+    if not sweeps:
+        return []
+    identity = sweeps[0][2][0]
+    controllers = identity["controllers"]
+    levels = [str(level) for level in range(identity["sweep"]["levels"])]
+    figure_path = os.path.join(os.path.dirname(os.path.abspath(out_path)), "sweeps", "convergence.png")
+    os.makedirs(os.path.dirname(figure_path), exist_ok=True)
+    plot_convergence(sweeps, controllers, levels, figure_path)
+    relative_figure = os.path.relpath(figure_path, os.path.dirname(out_path))
+    lines = [
+        "", "## Convergence against the start offset (`pvsim sweep`)", "",
+        f"`{identity['spec_path']}` with `--seed {identity['seed']} --trials {identity['trials']}`: "
+        f"{identity['sweep']['levels']} levels of the start offset (‖t‖ and the rotation angle ‖θu‖ both "
+        "uniform in the level's bin, directions uniform; the last level is thesis-1-sized), every trial run "
+        "by each controller from the same draw. Made by `tools/run_convergence_sweeps.sh`; the sweep folders "
+        f"are under `{os.path.relpath(sweeps_dir, ROOT)}/` (trials.csv holds every episode with the "
+        "`pvsim run` line that repeats it). Rate = passed (≤ 0.5 mm and ≤ 0.05° per axis) / episodes whose "
+        "start the arm can reach, with its 95 % Wilson interval. Varying light: the thesis-variation preset "
+        "with pvsim's cubic illumination compensation for both controllers; dynamic: λ = 15.",
+        "", f"![convergence rate]({relative_figure})", "",
+    ]
+    def title(controller):
+        return CONTROLLER_TITLES.get(controller, controller)
+
+    header = " | ".join(f"{name} {title(c)}" for name, _, _ in sweeps for c in controllers)
+    lines += ["Convergence rate in % (95 % interval) per level; n = reachable starts of the level (the same "
+              "draws, so the same n, in every column):", "",
+              f"| level | start offset | n | {header} |", "|---|---|---|" + "---|" * (len(sweeps) * len(controllers))]
+    for level in levels + ["all"]:
+        first = sweeps[0][2][1].get((controllers[0], level))
+        if first is None:
+            continue
+        label = "all levels" if level == "all" else level_label(first)
+        cells = [rate_cell(rows.get((c, level))) for _, _, (_, rows) in sweeps for c in controllers]
+        lines.append(f"| {level} | {label} | {first['ran']} | " + " | ".join(cells) + " |")
+    lines.append("")
+    lines += ["Median final error of the passed and failed episodes together, and median iterations, per "
+              "sweep and controller (all levels):", "",
+              "| sweep | controller | ‖t‖ median / p95 (mm) | ‖θu‖ median / p95 (deg) | iterations median "
+              "| wall median (s) | outcomes |", "|---|---|---|---|---|---|---|"]
+    for name, _, (_, rows) in sweeps:
+        for controller in controllers:
+            row = rows.get((controller, "all"))
+            if row is None:
+                continue
+            lines.append(f"| {name} | {CONTROLLER_TITLES.get(controller, controller)} | "
+                         f"{float(row['t_err_median_mm']):.3g} / {float(row['t_err_p95_mm']):.3g} | "
+                         f"{float(row['r_err_median_deg']):.3g} / {float(row['r_err_p95_deg']):.3g} | "
+                         f"{float(row['iterations_median']):.0f} | {float(row['wall_median_s']):.2f} | "
+                         f"{row['outcomes']} |")
+    return lines
+
+
 def main():
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("specs", nargs="*")
     parser.add_argument("--pvsim", default=os.path.join(ROOT, "build", "pvsim"))
     parser.add_argument("--runs", default=os.path.join(ROOT, "runs", "results"))
     parser.add_argument("--out", default=os.path.join(ROOT, "docs", "RESULTS.md"))
+    parser.add_argument("--sweeps", default=os.path.join(ROOT, "docs", "sweeps"))
     parser.add_argument("--no-run", action="store_true")
     parser.add_argument("--jobs", type=int, default=1)
     args = parser.parse_args()
@@ -95,6 +227,7 @@ def main():
               "| case | translation (mm) | rotation (deg) |", "|---|---|---|"]
     for case, (t, r) in THESIS.items():
         lines.append(f"| {case} | {fmt_vector(t, 3)} | {fmt_vector(r, 3)} |")
+    lines += convergence_section(args.sweeps, args.out)
     os.makedirs(os.path.dirname(args.out), exist_ok=True)
     temporary = args.out + ".partial"
     with open(temporary, "w") as f:

@@ -1,0 +1,156 @@
+// tools/make_results.py on the committed convergence sweeps: every rate it prints in
+// docs/RESULTS.md's comparison table is recounted here from the sweeps' own trials.csv, and its
+// figure is a real PNG.
+#include <gtest/gtest.h>
+
+#include <opencv2/core.hpp>
+#include <opencv2/imgcodecs.hpp>
+
+#include <cstdio>
+#include <filesystem>
+#include <map>
+#include <sstream>
+#include <string>
+#include <utility>
+#include <vector>
+
+#include "cli/command_runner.h"
+
+namespace pvsim::cli {
+namespace {
+
+namespace fs = std::filesystem;
+using testing::ReadFileText;
+using testing::RunCommand;
+using testing::TemporaryFolder;
+
+const char* const kSweepsFolder = "docs/sweeps";
+
+// Splits one CSV line; fields may be double-quoted and hold commas.
+std::vector<std::string> SplitCsvLine(const std::string& line) {
+  std::vector<std::string> fields(1);
+  bool quoted = false;
+  for (std::size_t i = 0; i < line.size(); ++i) {
+    const char c = line[i];
+    if (c == '"') {
+      if (quoted && i + 1 < line.size() && line[i + 1] == '"') {
+        fields.back() += '"';
+        ++i;
+      } else {
+        quoted = !quoted;
+      }
+    } else if (c == ',' && !quoted) {
+      fields.emplace_back();
+    } else {
+      fields.back() += c;
+    }
+  }
+  return fields;
+}
+
+// Splits a markdown table row "| a | b |" into its trimmed cells.
+std::vector<std::string> SplitTableRow(const std::string& line) {
+  std::vector<std::string> cells;
+  std::stringstream stream(line.substr(1));
+  std::string cell;
+  while (std::getline(stream, cell, '|')) {
+    const auto first = cell.find_first_not_of(' ');
+    const auto last = cell.find_last_not_of(' ');
+    cells.push_back(first == std::string::npos ? "" : cell.substr(first, last - first + 1));
+  }
+  return cells;
+}
+
+struct Tally {
+  int ran = 0;
+  int passed = 0;
+};
+
+// {(controller, level or "all"): tally} counted from a sweep's trials.csv.
+std::map<std::pair<std::string, std::string>, Tally> CountTrials(const fs::path& trials_csv) {
+  std::stringstream text(ReadFileText(trials_csv));
+  std::string line;
+  std::getline(text, line);
+  const std::vector<std::string> header = SplitCsvLine(line);
+  std::map<std::string, std::size_t> column;
+  for (std::size_t i = 0; i < header.size(); ++i) column[header[i]] = i;
+  std::map<std::pair<std::string, std::string>, Tally> tallies;
+  while (std::getline(text, line)) {
+    const std::vector<std::string> fields = SplitCsvLine(line);
+    if (fields.size() != header.size() || fields[column.at("outcome")] == "unreachable") continue;
+    const std::string& controller = fields[column.at("controller")];
+    const bool passed = fields[column.at("passed")] == "1";
+    for (const std::string& level : {fields[column.at("level")], std::string("all")}) {
+      Tally& tally = tallies[{controller, level}];
+      ++tally.ran;
+      tally.passed += passed ? 1 : 0;
+    }
+  }
+  return tallies;
+}
+
+std::string RatePercent(const Tally& tally) {
+  char text[16];
+  std::snprintf(text, sizeof text, "%.0f",
+                100.0 * static_cast<double>(tally.passed) / static_cast<double>(tally.ran));
+  return text;
+}
+
+TEST(MakeResultsTest, ConvergenceTableRecountsEveryRateFromTheTrials) {
+  const std::vector<std::pair<std::string, std::string>> controllers = {{"pvs", "PVS"},
+                                                                        {"lwt-pvs", "LWT-PVS"}};
+  ASSERT_TRUE(fs::is_directory(kSweepsFolder));
+  TemporaryFolder folder("make_results_test");
+  const fs::path out = folder.path() / "RESULTS.md";
+  const auto result =
+      RunCommand("tools/make_results.py --no-run --runs " + (folder.path() / "runs").string() +
+                 " --sweeps " + kSweepsFolder + " --out " + out.string());
+  ASSERT_EQ(result.exit_code, 0) << result.err;
+  const std::string markdown = ReadFileText(out);
+
+  // The comparison table: its header names "<sweep> <controller>" columns.
+  std::stringstream lines(markdown);
+  std::string line;
+  std::vector<std::string> header;
+  std::vector<std::vector<std::string>> rows;
+  while (std::getline(lines, line)) {
+    if (line.rfind("| level | start offset | n |", 0) == 0) {
+      header = SplitTableRow(line);
+    } else if (!header.empty() && line.rfind("| ", 0) == 0) {
+      rows.push_back(SplitTableRow(line));
+    } else if (!header.empty() && !rows.empty()) {
+      break;
+    }
+  }
+  ASSERT_FALSE(header.empty()) << markdown;
+  int checked = 0;
+  for (const fs::directory_entry& sweep : fs::directory_iterator(kSweepsFolder)) {
+    if (!fs::is_regular_file(sweep.path() / "trials.csv")) continue;
+    const auto tallies = CountTrials(sweep.path() / "trials.csv");
+    for (const auto& [controller, title] : controllers) {
+      const std::string name = sweep.path().filename().string() + " " + title;
+      std::size_t index = 0;
+      while (index < header.size() && header[index] != name) ++index;
+      ASSERT_LT(index, header.size()) << "no column " << name;
+      for (const std::vector<std::string>& row : rows) {
+        ASSERT_EQ(row.size(), header.size());
+        SCOPED_TRACE(name + " level " + row[0]);
+        const Tally& tally = tallies.at({controller, row[0]});
+        EXPECT_EQ(row[2], std::to_string(tally.ran));
+        EXPECT_EQ(row[index].substr(0, row[index].find(' ')), RatePercent(tally));
+        ++checked;
+      }
+    }
+  }
+  EXPECT_GE(checked, 2 * 6);  // at least one sweep, five levels and "all", two controllers
+
+  const fs::path figure = folder.path() / "sweeps" / "convergence.png";
+  const cv::Mat image = cv::imread(figure.string(), cv::IMREAD_GRAYSCALE);
+  ASSERT_FALSE(image.empty()) << figure;
+  cv::Scalar mean, deviation;
+  cv::meanStdDev(image, mean, deviation);
+  EXPECT_GT(deviation[0], 5.0);  // axes, curves and text on a white background
+}
+
+}  // namespace
+}  // namespace pvsim::cli
