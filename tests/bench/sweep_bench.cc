@@ -1,0 +1,48 @@
+// Sweep throughput: episodes per second of `pvsim sweep` at one and two worker threads, on the
+// convergence spec's easiest level (camera mode, LWT-PVS), so that every episode converges.
+#include <benchmark/benchmark.h>
+
+#include <unistd.h>
+
+#include <filesystem>
+#include <string>
+
+#include "episode/spec_loader.h"
+#include "episode/sweep_runner.h"
+
+namespace pvsim::episode {
+namespace {
+
+// Each benchmark iteration sweeps 8 fresh trials with state.range(0) worker threads. Run it in a
+// process of its own with LP_NUM_THREADS=1 (docs/sweeps.md): llvmpipe reads it once, at the
+// process's first renderer, and one rasteriser thread per worker is what `pvsim sweep --jobs 2`
+// uses.
+void BM_SweepThroughput(benchmark::State& state) {
+  constexpr int kTrials = 8;
+  const EpisodeSpec spec =
+      LoadSpec(std::string(PVSIM_SOURCE_DIR) + "/scenes/sweeps/convergence.yaml",
+               {"sweep.translation_mm=[0, 22]", "sweep.rotation_deg=[0, 9.4]", "sweep.levels=1",
+                "sweep.controllers=[{name: lwt-pvs, set: {features.type: lwt}}]"},
+               PVSIM_SOURCE_DIR);
+  const std::filesystem::path out =
+      std::filesystem::temp_directory_path() / ("pvsim_sweep_bench_" + std::to_string(::getpid()));
+  double episode_s = 0.0;
+  for (auto _ : state) {
+    std::filesystem::remove_all(out);
+    SweepOptions options;
+    options.trials = kTrials;
+    options.seed = 1;
+    options.jobs = static_cast<int>(state.range(0));
+    options.out_dir = out.string();
+    const SweepReport report = RunSweep(spec, options);
+    benchmark::DoNotOptimize(report.ran);
+    episode_s += report.results.groups.back().wall_time_s.median;
+  }
+  std::filesystem::remove_all(out);
+  state.SetItemsProcessed(state.iterations() * kTrials);
+  state.counters["episode_median_s"] = episode_s / static_cast<double>(state.iterations());
+}
+BENCHMARK(BM_SweepThroughput)->Arg(1)->Arg(2)->Unit(benchmark::kSecond)->UseRealTime();
+
+}  // namespace
+}  // namespace pvsim::episode
