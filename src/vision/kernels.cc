@@ -12,7 +12,9 @@ namespace {
 Level Detect() {
 #if defined(__x86_64__) || defined(__i386__)
   __builtin_cpu_init();
-  if (__builtin_cpu_supports("avx2") && __builtin_cpu_supports("fma")) return Level::kAvx2;
+  if (__builtin_cpu_supports("avx2") && __builtin_cpu_supports("fma")) {
+    return __builtin_cpu_supports("avx512f") ? Level::kAvx512 : Level::kAvx2;
+  }
 #endif
   return Level::kBaseline;
 }
@@ -37,7 +39,17 @@ void ForceLevel(Level level) {
 
 void ResetLevel() { Active() = DetectedLevel(); }
 
-const char* LevelName(Level level) { return level == Level::kAvx2 ? "avx2" : "baseline"; }
+const char* LevelName(Level level) {
+  switch (level) {
+    case Level::kAvx512:
+      return "avx512";
+    case Level::kAvx2:
+      return "avx2";
+    case Level::kBaseline:
+      break;
+  }
+  return "baseline";
+}
 
 }  // namespace simd
 
@@ -47,7 +59,15 @@ namespace {
 
 bool UseAvx2() {
 #if defined(__x86_64__) || defined(__i386__)
-  return simd::ActiveLevel() == simd::Level::kAvx2;
+  return simd::ActiveLevel() != simd::Level::kBaseline;
+#else
+  return false;
+#endif
+}
+
+bool UseAvx512() {
+#if defined(__x86_64__) || defined(__i386__)
+  return simd::ActiveLevel() == simd::Level::kAvx512;
 #else
   return false;
 #endif
@@ -160,6 +180,10 @@ void LuminanceRows(const double* ix, const double* iy, const double* x, const do
 
 void AccumulatePlanes(const double* column0, Eigen::Index plane, const double* e, int n, double* H,
                       double* g) {
+  if (UseAvx512()) {
+    avx512::AccumulatePlanes(column0, plane, e, n, H, g);
+    return;
+  }
   if (UseAvx2()) {
     avx2::AccumulatePlanes(column0, plane, e, n, H, g);
     return;

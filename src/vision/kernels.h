@@ -1,6 +1,6 @@
 // The per-pixel kernels of the vision features (L_I rows, row moments, normal-equation sums,
 // plane-to-row gathers), each with a baseline and an AVX2 + FMA version chosen by
-// simd::ActiveLevel.
+// simd::ActiveLevel (and an AVX-512F one of the plane sums).
 #pragma once
 
 #include <Eigen/Core>
@@ -87,5 +87,11 @@ void LiftColumnsSymmetricTwice(double* t0, const double* s0, const double* s1, d
                                double* t1, const double* u0, const double* u1, double a1,
                                int width);
 }  // namespace avx2
+
+namespace avx512 {
+// The AVX-512F versions (kernels_avx512.cc); call only when simd::ActiveLevel() is kAvx512.
+void AccumulatePlanes(const double* column0, Eigen::Index plane, const double* e, int n,
+                      double* H_upper, double* g);
+}  // namespace avx512
 
 }  // namespace pvsim::vision::kernels

@@ -559,7 +559,7 @@ void LiftingStream::LiftRow(double* row, int n) const {
 
 void LiftingStream::Begin() {
 #if defined(__x86_64__) || defined(__i386__)
-  fma_ = symmetric_odd_first_ && simd::ActiveLevel() == simd::Level::kAvx2;
+  fma_ = symmetric_odd_first_ && simd::ActiveLevel() != simd::Level::kBaseline;
 #endif
   for (Level& level : levels_) {
     level.rows_ready = 0;

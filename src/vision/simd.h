@@ -42,6 +42,7 @@ inline Double2 Swap(Double2 v) { return __builtin_shufflevector(v, v, 1, 0); }
 enum class Level {
   kBaseline,  ///< portable C++ (SSE2 on x86-64)
   kAvx2,      ///< AVX2 + FMA, 4 doubles per register
+  kAvx512,    ///< kAvx2, plus AVX-512F (8 doubles per register) for the sums of H and g from planes
 };
 
 /// The best level this CPU supports.
@@ -57,7 +58,7 @@ void ForceLevel(Level level);
 /// Returns to DetectedLevel().
 void ResetLevel();
 
-/// The name of a level: "baseline" or "avx2".
+/// The name of a level: "baseline", "avx2" or "avx512".
 const char* LevelName(Level level);
 
 }  // namespace pvsim::vision::simd

@@ -38,9 +38,12 @@ Row RandomRow(int n, unsigned seed) {
   return row;
 }
 
+// Every level this CPU has.
 std::vector<simd::Level> Levels() {
   std::vector<simd::Level> levels = {simd::Level::kBaseline};
-  if (simd::DetectedLevel() != simd::Level::kBaseline) levels.push_back(simd::DetectedLevel());
+  for (simd::Level level : {simd::Level::kAvx2, simd::Level::kAvx512}) {
+    if (static_cast<int>(level) <= static_cast<int>(simd::DetectedLevel())) levels.push_back(level);
+  }
   return levels;
 }
 
@@ -144,8 +147,12 @@ TEST_P(KernelsTest, SevenTapGradientIsTheScaledFilterOfImageGradient) {
 INSTANTIATE_TEST_SUITE_P(RowLengths, KernelsTest, ::testing::Values(1, 3, 4, 7, 300, 301, 303));
 
 TEST(SimdTest, ForcedLevelIsClampedToTheCpu) {
-  simd::ForceLevel(simd::Level::kAvx2);
+  simd::ForceLevel(simd::Level::kAvx512);
   EXPECT_EQ(simd::ActiveLevel(), simd::DetectedLevel());
+  simd::ForceLevel(simd::Level::kAvx2);
+  EXPECT_EQ(simd::ActiveLevel(), simd::DetectedLevel() == simd::Level::kBaseline
+                                     ? simd::Level::kBaseline
+                                     : simd::Level::kAvx2);
   simd::ForceLevel(simd::Level::kBaseline);
   EXPECT_EQ(simd::ActiveLevel(), simd::Level::kBaseline);
   simd::ResetLevel();
