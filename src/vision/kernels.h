@@ -89,9 +89,19 @@ void LiftColumnsSymmetricTwice(double* t0, const double* s0, const double* s1, d
 }  // namespace avx2
 
 namespace avx512 {
-// The AVX-512F versions (kernels_avx512.cc); call only when simd::ActiveLevel() is kAvx512.
+// The AVX-512F versions (kernels_avx512.cc); call only when simd::ActiveLevel() is kAvx512. All but
+// AccumulatePlanes give the AVX2 versions' bits.
+void Visp7GradientRow(const double* first, Eigen::Index stride, int n, double fx, double fy,
+                      double* ix, double* iy);
+void LuminanceRowsPlanar(const double* ix, const double* iy, const double* x,
+                         const double* inverse_depth, double c, double y, int n, double* out,
+                         Eigen::Index plane);
 void AccumulatePlanes(const double* column0, Eigen::Index plane, const double* e, int n,
                       double* H_upper, double* g);
+void LiftRowSymmetricOddFirst(double a0, double a1, double* e, int ne, double* o, int no);
+void LiftColumnsSymmetricTwice(double* t0, const double* s0, const double* s1, double a0,
+                               double* t1, const double* u0, const double* u1, double a1,
+                               int width);
 }  // namespace avx512
 
 }  // namespace pvsim::vision::kernels

@@ -3,6 +3,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdint>
 #include <cstring>
 
 #include "core/errors.h"
@@ -542,7 +543,11 @@ LiftingStream::LiftingStream(int rows, int cols, int levels, LiftingFilter filte
     level.ne = (level.rows + 1) / 2;
     level.no = level.rows / 2;
     level.t_end = transform_.SweepEnd(level.ne, level.no);
-    level.ring.assign(static_cast<std::size_t>(ring_rows_) * planes * level.cols, 0.0);
+    // Each slot starts on a 64-byte line, so that the column steps' loads split no cache line.
+    level.slot_stride = (static_cast<std::size_t>(planes) * level.cols + 7) / 8 * 8;
+    level.ring.assign(static_cast<std::size_t>(ring_rows_) * level.slot_stride + 8, 0.0);
+    const std::size_t misalignment = reinterpret_cast<std::uintptr_t>(level.ring.data()) % 64;
+    level.first_slot = misalignment == 0 ? 0 : (64 - misalignment) / sizeof(double);
   }
 }
 
@@ -552,14 +557,19 @@ void LiftingStream::LiftRow(double* row, int n) const {
     return;
   }
 #if defined(__x86_64__) || defined(__i386__)
-  kernels::avx2::LiftRowSymmetricOddFirst(transform_.steps_[0].a, transform_.steps_[1].a, row,
-                                          (n + 1) / 2, row + (n + 1) / 2, n / 2);
+  const double a0 = transform_.steps_[0].a, a1 = transform_.steps_[1].a;
+  if (avx512_) {
+    kernels::avx512::LiftRowSymmetricOddFirst(a0, a1, row, (n + 1) / 2, row + (n + 1) / 2, n / 2);
+  } else {
+    kernels::avx2::LiftRowSymmetricOddFirst(a0, a1, row, (n + 1) / 2, row + (n + 1) / 2, n / 2);
+  }
 #endif
 }
 
 void LiftingStream::Begin() {
 #if defined(__x86_64__) || defined(__i386__)
   fma_ = symmetric_odd_first_ && simd::ActiveLevel() != simd::Level::kBaseline;
+  avx512_ = fma_ && simd::ActiveLevel() == simd::Level::kAvx512;
 #endif
   for (Level& level : levels_) {
     level.rows_ready = 0;
@@ -568,8 +578,8 @@ void LiftingStream::Begin() {
 }
 
 double* LiftingStream::Slot(Level& level, int image_row) const {
-  return level.ring.data() +
-         static_cast<std::size_t>(image_row % ring_rows_) * planes_ * level.cols;
+  return level.ring.data() + level.first_slot +
+         static_cast<std::size_t>(image_row % ring_rows_) * level.slot_stride;
 }
 
 double* LiftingStream::InputRow() {
@@ -627,8 +637,13 @@ void LiftingStream::Advance(int j, LiftingRowSink* sink) {
       const LiftingTransform::Step& s1 = transform_.steps_[step_of[1]];
       if (fma_) {
 #if defined(__x86_64__) || defined(__i386__)
-        kernels::avx2::LiftColumnsSymmetricTwice(targets[0], first[0], second[0], s0.a, targets[1],
-                                                 first[1], second[1], s1.a, width);
+        if (avx512_) {
+          kernels::avx512::LiftColumnsSymmetricTwice(targets[0], first[0], second[0], s0.a,
+                                                     targets[1], first[1], second[1], s1.a, width);
+        } else {
+          kernels::avx2::LiftColumnsSymmetricTwice(targets[0], first[0], second[0], s0.a,
+                                                   targets[1], first[1], second[1], s1.a, width);
+        }
 #endif
       } else {
         AddTwoTwice(targets[0], first[0], second[0], s0.a, s0.b, targets[1], first[1], second[1],

@@ -209,7 +209,10 @@ class LiftingStream {
     int t_end = 0;
     int rows_ready = 0;
     int sweep_time = 0;
-    std::vector<double> ring;  // ring_rows × planes × cols: image row i in slot i mod ring_rows
+    std::vector<double>
+        ring;  // ring_rows slots of planes × cols: image row i in slot i mod ring_rows
+    std::size_t slot_stride = 0;  // doubles from one slot to the next (a multiple of 8)
+    std::size_t first_slot = 0;   // where slot 0 starts in `ring` (a 64-byte boundary)
   };
 
   double* Slot(Level& level, int image_row) const;
@@ -226,6 +229,7 @@ class LiftingStream {
   int ring_rows_;
   bool symmetric_odd_first_ = false;  // two symmetric power-of-two steps, odd first (cdf53)
   bool fma_ = false;                  // this set of images uses the AVX2 + FMA kernels
+  bool avx512_ = false;               // … in their AVX-512F versions
   int last_even_lag_ = 0;             // lag of the last step on the even channel
   int last_odd_lag_ = 0;              // lag of the last step on the odd channel
   std::vector<Level> levels_;

@@ -109,8 +109,8 @@ class MallatSink : public LiftingRowSink {
 };
 
 // A LiftingStream of three planes, fed row by row in the split layout, hands out every row of
-// every level once, and together they are exactly Forward's coefficients of each plane, on the
-// baseline kernels and on AVX2 + FMA (whose cdf53 steps are FMAs with power-of-two weights).
+// every level once, and together they are exactly Forward's coefficients of each plane, on every
+// kernel level (the AVX2 and AVX-512 cdf53 steps are FMAs with power-of-two weights).
 TEST_P(LiftingTransformReconstructionTest, StreamEqualsForward) {
   const auto [filter, levels, rows, cols] = GetParam();
   constexpr int kPlanes = 3;
@@ -123,9 +123,9 @@ TEST_P(LiftingTransformReconstructionTest, StreamEqualsForward) {
     expected.push_back(images.back());
     reference.Forward(expected.back());
   }
-  // Baseline, then the detected level; a second image set reuses the stream after Begin.
-  for (int pass = 0; pass < 2; ++pass) {
-    if (pass == 0) simd::ForceLevel(simd::Level::kBaseline);
+  // Each kernel level (clamped to the CPU's); every set after the first reuses the stream.
+  for (simd::Level level : {simd::Level::kBaseline, simd::Level::kAvx2, simd::Level::kAvx512}) {
+    simd::ForceLevel(level);
     MallatSink sink(transform, kPlanes);
     stream.Begin();
     for (int r = 0; r < rows; ++r) {
@@ -140,7 +140,9 @@ TEST_P(LiftingTransformReconstructionTest, StreamEqualsForward) {
     int expected_rows = 0;
     for (int j = 1; j <= levels; ++j) expected_rows += transform.LevelRows(j);
     EXPECT_EQ(sink.rows(), expected_rows);
-    for (int p = 0; p < kPlanes; ++p) EXPECT_EQ(sink.image(p), expected[p]) << "plane " << p;
+    for (int p = 0; p < kPlanes; ++p) {
+      EXPECT_EQ(sink.image(p), expected[p]) << "plane " << p << " " << simd::LevelName(level);
+    }
   }
   EXPECT_THROW(stream.InputRow(), InternalError);  // every row was taken
 }
