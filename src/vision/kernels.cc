@@ -80,10 +80,6 @@ constexpr int Upper(int j, int k) { return j * 6 - j * (j - 1) / 2 + (k - j); }
 
 void Visp7GradientRow(const double* c, Eigen::Index stride, int n, double fx, double fy,
                       double* __restrict ix, double* __restrict iy) {
-  if (UseAvx512()) {
-    avx512::Visp7GradientRow(c, stride, n, fx, fy, ix, iy);
-    return;
-  }
   if (UseAvx2()) {
     avx2::Visp7GradientRow(c, stride, n, fx, fy, ix, iy);
     return;

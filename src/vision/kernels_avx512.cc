@@ -81,27 +81,6 @@ void AccumulatePass(const double* column0, Eigen::Index plane, const double* e, 
 
 }  // namespace
 
-void Visp7GradientRow(const double* c, Eigen::Index stride, int n, double fx, double fy, double* ix,
-                      double* iy) {
-  // kernels_avx2.cc's operations, eight pixels at a time: the same bits.
-  constexpr double k1 = 2047.0 / 8418.0, k2 = 913.0 / 8418.0, k3 = 112.0 / 8418.0;
-  const __m512d K1 = _mm512_set1_pd(k1), K2 = _mm512_set1_pd(k2), K3 = _mm512_set1_pd(k3);
-  const __m512d FX = _mm512_set1_pd(fx), FY = _mm512_set1_pd(fy);
-  for (int i = 0; i < n; i += 8) {
-    const __mmask8 m = TailMask(n - i);
-    const double* p = c + i;
-    const auto at = [m](const double* q) { return LoadTail(m, q); };
-    __m512d du = _mm512_mul_pd(K1, _mm512_sub_pd(at(p + 1), at(p - 1)));
-    du = _mm512_fmadd_pd(K2, _mm512_sub_pd(at(p + 2), at(p - 2)), du);
-    du = _mm512_fmadd_pd(K3, _mm512_sub_pd(at(p + 3), at(p - 3)), du);
-    __m512d dv = _mm512_mul_pd(K1, _mm512_sub_pd(at(p + stride), at(p - stride)));
-    dv = _mm512_fmadd_pd(K2, _mm512_sub_pd(at(p + 2 * stride), at(p - 2 * stride)), dv);
-    dv = _mm512_fmadd_pd(K3, _mm512_sub_pd(at(p + 3 * stride), at(p - 3 * stride)), dv);
-    StoreTail(ix + i, m, _mm512_mul_pd(FX, du));
-    StoreTail(iy + i, m, _mm512_mul_pd(FY, dv));
-  }
-}
-
 void LuminanceRowsPlanar(const double* ix, const double* iy, const double* x,
                          const double* inverse_depth, double c, double y, int n, double* out,
                          Eigen::Index plane) {

@@ -101,6 +101,18 @@ void BM_VisionLwtCurrentJ2AllBaselineKernels(benchmark::State& state) {
   simd::ResetLevel();
 }
 
+// (b) on the AVX2 kernels, for the gain of the AVX-512 ones (the same as (b) on a CPU without
+// AVX-512).
+void BM_VisionLwtCurrentJ2AllAvx2Kernels(benchmark::State& state) {
+  simd::ForceLevel(simd::Level::kAvx2);
+  FeatureSpec spec;
+  spec.type = "lwt";
+  spec.levels = 2;
+  spec.interaction = "current";
+  RunIteration(state, spec);
+  simd::ResetLevel();
+}
+
 // One J = 2 cdf53 forward transform of the LWT region (width − 20)×(3/4·width − 20) through the
 // public Forward (which splits and copies each level; the LWT feature writes its input split and
 // skips the first level's copies), plus one copy of the region: (b) does seven transforms.
@@ -139,6 +151,7 @@ BENCHMARK(BM_VisionPvsDesired)
 BENCHMARK(BM_VisionLwtCurrentJ2AllNormalised)->Arg(320)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_VisionPvsCurrentBaselineKernels)->Arg(320)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_VisionLwtCurrentJ2AllBaselineKernels)->Arg(320)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_VisionLwtCurrentJ2AllAvx2Kernels)->Arg(320)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_VisionLiftingForwardJ2)->Arg(320)->Unit(benchmark::kMillisecond);
 
 }  // namespace

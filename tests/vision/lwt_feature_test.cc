@@ -4,10 +4,15 @@
 
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <random>
+#include <string>
+#include <tuple>
+#include <vector>
 
 #include "core/errors.h"
 #include "vision/planar_texture.h"
+#include "vision/simd.h"
 
 namespace pvsim::vision {
 namespace {
@@ -128,6 +133,88 @@ TEST(LwtFeatureTest, NormalisedInteractionKeepsEachSubbandCentredAndOfUnitVarian
               1e-9 * scale * n);
   }
 }
+
+// The current-mode Update (the one-pass stream of every filter, non-normalised; the general path
+// of Feature when normalised) against the unfused reference: ComputeFeatures and
+// ComputeInteraction (the whole-image transforms) of the same frame, e = s − s*, H = LᵀL and
+// g = Lᵀe by Eigen, on random images of odd and even sizes, J = 1..4, every filter, every kernel
+// level, constant and rendered depth, all subbands or a weighted subset.
+using StreamParam = std::tuple<LiftingFilter, int, bool>;  // filter, J, odd image size
+
+class LwtFeatureStreamTest : public ::testing::TestWithParam<StreamParam> {
+ protected:
+  void TearDown() override { simd::ResetLevel(); }
+};
+
+TEST_P(LwtFeatureStreamTest, UpdateEqualsTheUnfusedReference) {
+  const auto [filter, levels, odd] = GetParam();
+  const Intrinsics k = odd ? ThesisCamera(147, 113) : ThesisCamera(180, 136);
+  std::mt19937 generator(17u + levels);
+  std::uniform_real_distribution<double> depth_value(0.5, 1.5);
+  DepthImage depth(k.height, k.width);
+  for (Eigen::Index i = 0; i < depth.size(); ++i) depth.data()[i] = depth_value(generator);
+  const GrayImage desired = RandomImage(k, 21u + levels), current = RandomImage(k, 22u + levels);
+  for (const bool normalise : {false, true}) {
+    for (const DepthMode depth_mode : {DepthMode::kConstant, DepthMode::kRendered}) {
+      for (const bool subset : {false, true}) {
+        for (simd::Level level :
+             {simd::Level::kBaseline, simd::Level::kAvx2, simd::Level::kAvx512}) {
+          simd::ForceLevel(level);
+          LwtOptions options;
+          options.levels = levels;
+          options.filter = filter;
+          options.normalise = normalise;
+          if (subset) {  // weighted, out of order, both channels of the first and last levels
+            options.subbands.push_back({Subband{SubbandKind::kD, 1}, 0.5});
+            options.subbands.push_back({Subband{SubbandKind::kA, levels}, 2.0});
+            options.subbands.push_back({Subband{SubbandKind::kH, levels}, 1.5});
+            options.subbands.push_back({Subband{SubbandKind::kV, 1}, 0.25});
+          }
+          options.luminance.depth = depth_mode;
+          options.luminance.interaction = InteractionMode::kCurrent;
+          LwtFeature feature(k, options), reference(k, options);
+          const Frame desired_frame{&desired, &depth, k}, frame{&current, &depth, k};
+          feature.SetDesired(desired_frame);
+          feature.Update(frame);
+          feature.Update(frame);  // a second pass through the stream gives the same
+          const int n = feature.dimension();
+          Eigen::VectorXd s_star(n), s(n);
+          InteractionMatrix L(n, 6);
+          reference.ComputeFeatures(desired, s_star);
+          reference.ComputeFeatures(current, s);
+          reference.ComputeInteraction(frame, L);
+          const Eigen::VectorXd e = s - s_star;
+          const Matrix6d H = L.transpose() * L;
+          const Vector6d g = L.transpose() * e;
+          const std::string what = std::string(LiftingFilterName(filter)) + " J" +
+                                   std::to_string(levels) + (normalise ? " normalised" : "") +
+                                   (depth_mode == DepthMode::kRendered ? " rendered" : "") +
+                                   (subset ? " subset " : " all ") + simd::LevelName(level);
+          EXPECT_LE((feature.features() - s).norm(), 1e-12 * s.norm()) << what;
+          EXPECT_LE((feature.error() - e).norm(), 1e-12 * e.norm()) << what;
+          EXPECT_LE((feature.interaction() - L).norm(), 1e-12 * L.norm()) << what;
+          EXPECT_LE((feature.gradient() - g).norm(), 1e-12 * g.norm()) << what;
+          for (int a = 0; a < 6; ++a) {
+            for (int b = 0; b < 6; ++b) {
+              EXPECT_NEAR(feature.hessian()(a, b), H(a, b), 1e-12 * std::sqrt(H(a, a) * H(b, b)))
+                  << what << " H(" << a << "," << b << ")";
+            }
+          }
+        }
+      }
+    }
+  }
+}
+
+INSTANTIATE_TEST_SUITE_P(
+    EveryFilterLevelAndParity, LwtFeatureStreamTest,
+    ::testing::Combine(::testing::Values(LiftingFilter::kHaar, LiftingFilter::kCdf53,
+                                         LiftingFilter::kCdf97, LiftingFilter::kThesis),
+                       ::testing::Values(1, 2, 3, 4), ::testing::Bool()),
+    [](const ::testing::TestParamInfo<StreamParam>& info) {
+      return std::string(LiftingFilterName(std::get<0>(info.param))) + "_J" +
+             std::to_string(std::get<1>(info.param)) + (std::get<2>(info.param) ? "_odd" : "_even");
+    });
 
 // Finite differences on the analytic plane: central differences of s along each DoF against L·v.
 struct FdCase {
