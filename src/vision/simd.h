@@ -1,5 +1,6 @@
 // Two-lane double vectors (GCC/Clang vector extensions) for the hot loops, and the choice of the
-// instruction set the vision kernels run with (baseline or AVX2 + FMA, picked once at run time).
+// instruction set the vision kernels run with (baseline, AVX2 + FMA or AVX-512F, picked once at run
+// time).
 #pragma once
 
 #include <cstring>
@@ -37,12 +38,14 @@ inline Double2 Swap(Double2 v) { return __builtin_shufflevector(v, v, 1, 0); }
 
 /// The instruction sets the vision kernels are written for. The build targets the x86-64 baseline
 /// (SSE2); the AVX2 + FMA kernels are compiled with function target attributes and chosen at run
-/// time when the CPU has both, so results are deterministic on a given machine but may differ in
-/// the last bits between machines with and without AVX2 (FMA rounds once).
+/// time when the CPU has both (and the AVX-512F ones when it has that too), so results are
+/// deterministic on a given machine but may differ in the last bits between machines of different
+/// levels (FMA rounds once; wider registers sum in another order).
 enum class Level {
   kBaseline,  ///< portable C++ (SSE2 on x86-64)
   kAvx2,      ///< AVX2 + FMA, 4 doubles per register
-  kAvx512,    ///< kAvx2, plus AVX-512F (8 doubles per register) for the sums of H and g from planes
+  kAvx512,    ///< kAvx2, plus AVX-512F (8 doubles per register) for the plane sums of H and g, the
+              ///< planar L_I rows and the cdf53 stream lifting
 };
 
 /// The best level this CPU supports.
