@@ -288,11 +288,17 @@ struct LightingSpec {
 /// When an episode stops and with which outcome.
 struct StopSpec {
   int max_iterations = 400;
-  double error_threshold = 0.0;     // gray levels, RMS of e; converged at or below (0 = never)
-  double min_step_mm = 0.005;       // mm per iteration; camera steps below both minima: settled
-                                    // (10× them while the error stays put: its noise floor)
-  double min_step_deg = 0.0005;     // deg per iteration
-  int stagnation_window = 10;       // iterations the step must stay below the minima
+  double error_threshold = 0.0;  // gray levels, RMS of e; converged at or below (0 = never)
+  double min_step_mm = 0.005;    // mm per iteration; camera steps below both minima: settled
+                                 // (10× them while the error stays put: its noise floor)
+  double min_step_deg = 0.0005;  // deg per iteration
+  int stagnation_window = 10;    // iterations the step must stay below the minima
+  // The servo's own estimate of the pose error left, the undamped Gauss–Newton correction H⁻¹Lᵀe,
+  // must be below both of these for still steps to count as converged: LM's damping can throttle
+  // a weakly observed direction (a translation the image confuses with a rotation) until the
+  // camera crawls, and a crawling camera has not settled.
+  double settle_correction_mm = 0.05;    // mm
+  double settle_correction_deg = 0.005;  // deg
   double divergence_factor = 10.0;  // diverged when ‖e‖ exceeds this multiple of its start value
   double min_coverage = 0.5;        // target_lost below this fraction of the image on the target
 };

@@ -150,6 +150,11 @@ std::vector<KeyRow> BuildTable() {
                      "camera rotation per iteration (deg) below which the step counts as still"),
       PVSIM_SPEC_KEY(stop.stagnation_window, Int(1, INT_MAX),
                      "iterations of still steps that end the episode"),
+      PVSIM_SPEC_KEY(stop.settle_correction_mm, Real(non_negative),
+                     "still steps end the episode only if the Gauss-Newton correction H^-1 L^T e "
+                     "is below this (mm) and settle_correction_deg"),
+      PVSIM_SPEC_KEY(stop.settle_correction_deg, Real(non_negative),
+                     "the rotation part of that bound (deg)"),
       PVSIM_SPEC_KEY(stop.divergence_factor, Real({1.0, Limits().hi, true, false}),
                      "diverged when |e| exceeds this multiple of its initial value"),
       PVSIM_SPEC_KEY(stop.min_coverage, Real(Limits::AboveAtMost(0.0, 1.0)),

@@ -65,6 +65,8 @@ stop:
   min_step_mm: 0.02
   min_step_deg: 0.002
   stagnation_window: 20
+  settle_correction_mm: 0.08
+  settle_correction_deg: 0.007
   divergence_factor: 4
   min_coverage: 0.3
 pass:
