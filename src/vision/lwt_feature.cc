@@ -158,26 +158,32 @@ void LwtFeature::TransformImage(const GrayImage& image) {
   transform_.FinishSplit(image_coefficients_.data(), region.cols);
 }
 
+void LwtFeature::WriteSplitInteractionRow(const Frame& frame, int r, double* out,
+                                          Eigen::Index column_stride) {
+  const int cols = rows_.region().cols;
+  const bool approx_is_odd = options_.filter == LiftingFilter::kThesis;
+  const bool rendered = rows_.inverse_depth() != nullptr;
+  rows_.LoadRow(frame, r);
+  Deinterleave(rows_.ix(), cols, approx_is_odd, split_ix_.data());
+  Deinterleave(rows_.iy(), cols, approx_is_odd, split_iy_.data());
+  if (rendered)
+    Deinterleave(rows_.inverse_depth(), cols, approx_is_odd, split_inverse_depth_.data());
+  kernels::LuminanceRows(split_ix_.data(), split_iy_.data(), split_x_.data(),
+                         rendered ? split_inverse_depth_.data() : nullptr,
+                         rows_.inverse_desired_depth(), rows_.loaded_y(), cols, out, 1,
+                         column_stride);
+}
+
 void LwtFeature::TransformInteraction(const Frame& frame) {
   rows_.CheckFrame(frame);
   const PixelRegion& region = rows_.region();
   const Eigen::Index plane = static_cast<Eigen::Index>(region.rows) * region.cols;
-  const bool approx_is_odd = options_.filter == LiftingFilter::kThesis;
-  const bool rendered = rows_.inverse_depth() != nullptr;
   // L_I is written straight into the split layout of ForwardSplit, so its first level copies
   // nothing, and is lifted (its row, then the column sweep) while the rows are in cache.
   int sweep_times[6] = {0, 0, 0, 0, 0, 0};
   for (int r = 0; r < region.rows; ++r) {
-    rows_.LoadRow(frame, r);
-    Deinterleave(rows_.ix(), region.cols, approx_is_odd, split_ix_.data());
-    Deinterleave(rows_.iy(), region.cols, approx_is_odd, split_iy_.data());
-    if (rendered) {
-      Deinterleave(rows_.inverse_depth(), region.cols, approx_is_odd, split_inverse_depth_.data());
-    }
-    kernels::LuminanceRows(split_ix_.data(), split_iy_.data(), split_x_.data(),
-                           rendered ? split_inverse_depth_.data() : nullptr,
-                           rows_.inverse_desired_depth(), rows_.loaded_y(), region.cols,
-                           column_coefficients_.data() + split_row_[r] * region.cols, 1, plane);
+    WriteSplitInteractionRow(frame, r, column_coefficients_.data() + split_row_[r] * region.cols,
+                             plane);
     for (int k = 0; k < 6; ++k) {
       double* column = column_coefficients_.data() + k * plane;
       transform_.LiftSplitRow(column + split_row_[r] * region.cols);
@@ -297,23 +303,13 @@ void LwtFeature::UpdateCurrentMode(const Frame& current) {
   rows_.CheckFrame(current);
   const PixelRegion& region = rows_.region();
   const bool approx_is_odd = options_.filter == LiftingFilter::kThesis;
-  const bool rendered = rows_.inverse_depth() != nullptr;
   std::fill(sums_.begin(), sums_.end(), 0.0);
   stream_.Begin();
   for (int r = 0; r < region.rows; ++r) {
     double* in = stream_.InputRow();
     Deinterleave(image.data() + (region.row + r) * image.outerStride() + region.col, region.cols,
                  approx_is_odd, in);
-    rows_.LoadRow(current, r);
-    Deinterleave(rows_.ix(), region.cols, approx_is_odd, split_ix_.data());
-    Deinterleave(rows_.iy(), region.cols, approx_is_odd, split_iy_.data());
-    if (rendered) {
-      Deinterleave(rows_.inverse_depth(), region.cols, approx_is_odd, split_inverse_depth_.data());
-    }
-    kernels::LuminanceRows(split_ix_.data(), split_iy_.data(), split_x_.data(),
-                           rendered ? split_inverse_depth_.data() : nullptr,
-                           rows_.inverse_desired_depth(), rows_.loaded_y(), region.cols,
-                           in + region.cols, 1, region.cols);
+    WriteSplitInteractionRow(current, r, in + region.cols, region.cols);
     stream_.PushRow(this);
   }
   // Rows of L are weight·c, so H gains weight²·Σcᵀc and g gains weight·Σcᵀe, subband by subband.

@@ -77,6 +77,9 @@ class LwtFeature : public Feature, private LiftingRowSink {
   void TransformImage(const GrayImage& image);
   // Transforms the six column images of L_I of `frame` into column_coefficients_.
   void TransformInteraction(const Frame& frame);
+  // Writes the six L_I values of region row r of `frame`, each row in ForwardSplit's column order,
+  // to out[k·column_stride + i] for column k and sample i.
+  void WriteSplitInteractionRow(const Frame& frame, int r, double* out, Eigen::Index column_stride);
   // Gathers the (unweighted, unnormalised) coefficients of image_coefficients_ into s.
   void GatherFeatures(Eigen::Ref<Eigen::VectorXd> s) const;
   // Gathers column_coefficients_ into L, times each subband's weight when `weighted`.

@@ -57,14 +57,17 @@ void BM_VisionPvsCurrent(benchmark::State& state) {
   RunIteration(state, spec);
 }
 
-// (b) LWT-PVS, J = 2, every subband, L at the current image (seven transforms).
-void BM_VisionLwtCurrentJ2All(benchmark::State& state) {
+// (b)'s feature: LWT-PVS, J = 2, every subband, L at the current image (seven transforms).
+FeatureSpec LwtCurrentJ2All() {
   FeatureSpec spec;
   spec.type = "lwt";
   spec.levels = 2;
   spec.interaction = "current";
-  RunIteration(state, spec);
+  return spec;
 }
+
+// (b) on the best kernels this CPU has.
+void BM_VisionLwtCurrentJ2All(benchmark::State& state) { RunIteration(state, LwtCurrentJ2All()); }
 
 // (c) PVS with L and H computed once at the desired image: s, e, g and the solve.
 void BM_VisionPvsDesired(benchmark::State& state) {
@@ -93,11 +96,7 @@ void BM_VisionPvsCurrentBaselineKernels(benchmark::State& state) {
 // (b) on the baseline kernels.
 void BM_VisionLwtCurrentJ2AllBaselineKernels(benchmark::State& state) {
   simd::ForceLevel(simd::Level::kBaseline);
-  FeatureSpec spec;
-  spec.type = "lwt";
-  spec.levels = 2;
-  spec.interaction = "current";
-  RunIteration(state, spec);
+  RunIteration(state, LwtCurrentJ2All());
   simd::ResetLevel();
 }
 
@@ -105,11 +104,7 @@ void BM_VisionLwtCurrentJ2AllBaselineKernels(benchmark::State& state) {
 // AVX-512).
 void BM_VisionLwtCurrentJ2AllAvx2Kernels(benchmark::State& state) {
   simd::ForceLevel(simd::Level::kAvx2);
-  FeatureSpec spec;
-  spec.type = "lwt";
-  spec.levels = 2;
-  spec.interaction = "current";
-  RunIteration(state, spec);
+  RunIteration(state, LwtCurrentJ2All());
   simd::ResetLevel();
 }
 

@@ -122,15 +122,12 @@ class InteractionRenderTest : public ::testing::Test {
   // Checks every motion: cosine(measured, L·v) ≥ 0.95 and relative error ≤ 15 %; prints each
   // motion's cosine / relative error / gain g = mᵀp/pᵀp (g > 1: L underestimates the change).
   void ExpectInteractionMatchesRendering(const FeatureSpec& spec) {
-    const Intrinsics& k = world_->intrinsics();
-    const std::unique_ptr<Feature> feature = MakeFeature(spec, k);
-    const int n = feature->dimension();
-    InteractionMatrix L(n, 6);
-    feature->ComputeInteraction(Frame{&desired_gray_, &desired_depth_, k}, L);
+    const std::vector<Change> changes = MeasuredAndPredicted(spec);
     std::string summary;
-    for (const RenderedMotion& motion : motions_) {
-      const Eigen::VectorXd measured = MeasuredChange(*feature, motion.gray);
-      const Eigen::VectorXd predicted = L * motion.v;
+    for (std::size_t i = 0; i < motions_.size(); ++i) {
+      const RenderedMotion& motion = motions_[i];
+      const Eigen::VectorXd& measured = changes[i].measured;
+      const Eigen::VectorXd& predicted = changes[i].predicted;
       const double cosine = measured.dot(predicted) / (measured.norm() * predicted.norm());
       const double relative = (measured - predicted).norm() / predicted.norm();
       const double gain = measured.dot(predicted) / predicted.squaredNorm();
@@ -158,6 +155,23 @@ class InteractionRenderTest : public ::testing::Test {
     return spec;
   }
 
+  struct Change {
+    Eigen::VectorXd measured, predicted;
+  };
+
+  // Per motion: the rendered feature change (MeasuredChange) and L·v, with L at the desired view.
+  std::vector<Change> MeasuredAndPredicted(const FeatureSpec& spec) const {
+    const Intrinsics& k = world_->intrinsics();
+    const std::unique_ptr<Feature> feature = MakeFeature(spec, k);
+    InteractionMatrix L(feature->dimension(), 6);
+    feature->ComputeInteraction(Frame{&desired_gray_, &desired_depth_, k}, L);
+    std::vector<Change> changes;
+    for (const RenderedMotion& motion : motions_) {
+      changes.push_back({MeasuredChange(*feature, motion.gray), L * motion.v});
+    }
+    return changes;
+  }
+
   // The feature change per unit time along a motion: Richardson's (4·D(v) − D(2v))/3 from the
   // images after +v, −v, +2v, −2v.
   static Eigen::VectorXd MeasuredChange(Feature& feature, const std::array<GrayImage, 4>& gray) {
@@ -171,16 +185,9 @@ class InteractionRenderTest : public ::testing::Test {
 
   // The median over the motions of g = mᵀp/pᵀp (g > 1: L underestimates the change).
   double MedianGain(const FeatureSpec& spec) {
-    const Intrinsics& k = world_->intrinsics();
-    const std::unique_ptr<Feature> feature = MakeFeature(spec, k);
-    const int n = feature->dimension();
-    InteractionMatrix L(n, 6);
-    feature->ComputeInteraction(Frame{&desired_gray_, &desired_depth_, k}, L);
     std::vector<double> gains;
-    for (const RenderedMotion& motion : motions_) {
-      const Eigen::VectorXd predicted = L * motion.v;
-      gains.push_back(MeasuredChange(*feature, motion.gray).dot(predicted) /
-                      predicted.squaredNorm());
+    for (const Change& change : MeasuredAndPredicted(spec)) {
+      gains.push_back(change.measured.dot(change.predicted) / change.predicted.squaredNorm());
     }
     std::nth_element(gains.begin(), gains.begin() + gains.size() / 2, gains.end());
     return gains[gains.size() / 2];
