@@ -79,6 +79,23 @@ def read_sweep(folder):
     return identity, rows
 
 
+def passed_alone(trials_csv, controllers):
+    """{controller: trials it passed while every other controller failed} from a sweep's trials.csv."""
+    if not os.path.isfile(trials_csv):
+        return {}
+    passed = {}
+    with open(trials_csv, newline="") as f:
+        for row in csv.DictReader(f):
+            if row["outcome"] != "unreachable":
+                passed.setdefault(row["trial"], {})[row["controller"]] = row["passed"] == "1"
+    counts = {controller: 0 for controller in controllers}
+    for by_controller in passed.values():
+        winners = [c for c in controllers if by_controller.get(c)]
+        if len(winners) == 1:
+            counts[winners[0]] += 1
+    return counts
+
+
 def rate_cell(row):
     if row is None or int(row["ran"]) == 0:
         return "—"
@@ -168,15 +185,18 @@ def convergence_section(sweeps_dir, out_path):
         lines.append(f"| {level} | {label} | {first['ran']} | " + " | ".join(cells) + " |")
     lines.append("")
     lines += ["Median final error of the passed and failed episodes together, and median iterations, per "
-              "sweep and controller (all levels):", "",
-              "| sweep | controller | ‖t‖ median / p95 (mm) | ‖θu‖ median / p95 (deg) | iterations median "
-              "| wall median (s) | outcomes |", "|---|---|---|---|---|---|---|"]
+              "sweep and controller (all levels); *passed alone* counts the trials this controller passed "
+              "and the other failed, from the same start (the paired comparison):", "",
+              "| sweep | controller | passed alone | ‖t‖ median / p95 (mm) | ‖θu‖ median / p95 (deg) | "
+              "iterations median | wall median (s) | outcomes |", "|---|---|---|---|---|---|---|---|"]
     for name, _, (_, rows) in sweeps:
+        alone = passed_alone(os.path.join(sweeps_dir, name, "trials.csv"), controllers)
         for controller in controllers:
             row = rows.get((controller, "all"))
             if row is None:
                 continue
             lines.append(f"| {name} | {CONTROLLER_TITLES.get(controller, controller)} | "
+                         f"{alone.get(controller, '—')} | "
                          f"{float(row['t_err_median_mm']):.3g} / {float(row['t_err_p95_mm']):.3g} | "
                          f"{float(row['r_err_median_deg']):.3g} / {float(row['r_err_p95_deg']):.3g} | "
                          f"{float(row['iterations_median']):.0f} | {float(row['wall_median_s']):.2f} | "

@@ -13,12 +13,12 @@
 namespace pvsim::episode {
 namespace {
 
-// Each benchmark iteration sweeps 8 fresh trials with state.range(0) worker threads. Run it in a
+// Each benchmark iteration sweeps 24 fresh trials with state.range(0) worker threads. Run it in a
 // process of its own with LP_NUM_THREADS=1 (docs/sweeps.md): llvmpipe reads it once, at the
 // process's first renderer, and one rasteriser thread per worker is what `pvsim sweep --jobs 2`
 // uses.
 void BM_SweepThroughput(benchmark::State& state) {
-  constexpr int kTrials = 8;
+  constexpr int kTrials = 24;
   const EpisodeSpec spec =
       LoadSpec(std::string(PVSIM_SOURCE_DIR) + "/scenes/sweeps/convergence.yaml",
                {"sweep.translation_mm=[0, 22]", "sweep.rotation_deg=[0, 9.4]", "sweep.levels=1",

@@ -62,6 +62,8 @@ stop:
   min_step_mm: 0.005
   min_step_deg: 0.0005
   stagnation_window: 10
+  settle_correction_mm: 0.05
+  settle_correction_deg: 0.005
   divergence_factor: 10
   min_coverage: 0.5
 pass:
