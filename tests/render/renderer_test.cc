@@ -57,25 +57,25 @@ class RendererTest : public ::testing::Test {
   RenderedImages images_;
 };
 
-TEST_F(RendererTest, MarkersAppearWhereIntrinsicsAndPosePredict) {
-  const Intrinsics& k = world_.intrinsics();
-  const Eigen::Isometry3d w_T_cam = state_.CameraPose(world_);
-  // Pixels spread over the image, several near the corners; the markers float between camera and
-  // target.
-  const std::vector<Eigen::Vector3d> targets_uvz = {{30.0, 25.0, 0.55},  {290.0, 22.0, 0.6},
-                                                    {25.0, 215.0, 0.65}, {293.0, 218.0, 0.5},
-                                                    {159.5, 119.5, 0.7}, {200.3, 80.7, 0.6}};
+// Renders one small red marker at each (u, v, depth) of `targets_uvz`, floating between camera and
+// target, and checks that the centroid of each rendered red disc is within 0.25 px of (u, v).
+void ExpectMarkersWherePredicted(const world::World& world, world::WorldState& state,
+                                 Renderer& renderer, RenderedImages& images,
+                                 const std::vector<Eigen::Vector3d>& targets_uvz) {
+  const Intrinsics& k = world.intrinsics();
+  const Eigen::Isometry3d w_T_cam = state.CameraPose(world);
   for (const Eigen::Vector3d& uvz : targets_uvz) {
     const double z = uvz.z();
-    const Eigen::Vector3d p_cam((uvz.x() - k.cx) / k.fx * z, (uvz.y() - k.cy) / k.fy * z, z);
     Marker marker;
-    marker.position = w_T_cam * p_cam;
+    marker.position =
+        w_T_cam * Eigen::Vector3d((uvz.x() - k.cx) / k.fx * z, (uvz.y() - k.cy) / k.fy * z, z);
     marker.radius = 0.004 * z / 0.6;  // about 5.8 px, so the binary disc's centroid is sharp
-    Render(Request(false, true, false), {marker});
+    renderer.Render(world.model(), state.data(), world.camera_id(), Request(false, true, false),
+                    images, {marker});
     double sum_u = 0, sum_v = 0, count = 0;
-    for (int v = 0; v < images_.height; ++v) {
-      for (int u = 0; u < images_.width; ++u) {
-        const std::uint8_t* px = images_.rgb.data() + 3 * (v * images_.width + u);
+    for (int v = 0; v < images.height; ++v) {
+      for (int u = 0; u < images.width; ++u) {
+        const std::uint8_t* px = images.rgb.data() + 3 * (v * images.width + u);
         if (px[0] > 200 && px[1] < 60 && px[2] < 60) {
           sum_u += u;
           sum_v += v;
@@ -87,6 +87,21 @@ TEST_F(RendererTest, MarkersAppearWhereIntrinsicsAndPosePredict) {
     EXPECT_NEAR(sum_u / count, uvz.x(), 0.25) << "marker at " << uvz.transpose();
     EXPECT_NEAR(sum_v / count, uvz.y(), 0.25) << "marker at " << uvz.transpose();
   }
+}
+
+// Four of those pixels, two near opposite corners, for the camera options' checks.
+const std::vector<Eigen::Vector3d> kSomeMarkerPixels = {
+    {30.0, 25.0, 0.55}, {293.0, 218.0, 0.5}, {159.5, 119.5, 0.7}, {200.3, 80.7, 0.6}};
+
+TEST_F(RendererTest, MarkersAppearWhereIntrinsicsAndPosePredict) {
+  // Pixels spread over the image, several near the corners.
+  ExpectMarkersWherePredicted(world_, state_, renderer_, images_,
+                              {{30.0, 25.0, 0.55},
+                               {290.0, 22.0, 0.6},
+                               {25.0, 215.0, 0.65},
+                               {293.0, 218.0, 0.5},
+                               {159.5, 119.5, 0.7},
+                               {200.3, 80.7, 0.6}});
 }
 
 TEST_F(RendererTest, DepthAtDesiredPoseIsTheTargetPlane) {
@@ -189,38 +204,6 @@ TEST(RendererThreadsTest, SeveralRenderersOnSeveralThreadsAgree) {
   for (std::thread& thread : threads) thread.join();
   EXPECT_EQ(results[0], results[1]);
   EXPECT_EQ(results[0], results[2]);
-}
-
-// Projects markers spread over the image (several near the corners) and checks that the centroid of
-// each rendered red disc is within 0.25 px of the predicted pixel.
-void ExpectMarkersWherePredicted(const world::World& world, world::WorldState& state,
-                                 Renderer& renderer, RenderedImages& images) {
-  const Intrinsics& k = world.intrinsics();
-  const Eigen::Isometry3d w_T_cam = state.CameraPose(world);
-  for (const Eigen::Vector3d& uvz : std::vector<Eigen::Vector3d>{
-           {30.0, 25.0, 0.55}, {293.0, 218.0, 0.5}, {159.5, 119.5, 0.7}, {200.3, 80.7, 0.6}}) {
-    const double z = uvz.z();
-    Marker marker;
-    marker.position =
-        w_T_cam * Eigen::Vector3d((uvz.x() - k.cx) / k.fx * z, (uvz.y() - k.cy) / k.fy * z, z);
-    marker.radius = 0.004 * z / 0.6;
-    renderer.Render(world.model(), state.data(), world.camera_id(), Request(false, true, false),
-                    images, {marker});
-    double sum_u = 0, sum_v = 0, count = 0;
-    for (int v = 0; v < images.height; ++v) {
-      for (int u = 0; u < images.width; ++u) {
-        const std::uint8_t* px = images.rgb.data() + 3 * (v * images.width + u);
-        if (px[0] > 200 && px[1] < 60 && px[2] < 60) {
-          sum_u += u;
-          sum_v += v;
-          ++count;
-        }
-      }
-    }
-    ASSERT_GT(count, 30) << "marker at " << uvz.transpose() << " not seen";
-    EXPECT_NEAR(sum_u / count, uvz.x(), 0.25) << "marker at " << uvz.transpose();
-    EXPECT_NEAR(sum_v / count, uvz.y(), 0.25) << "marker at " << uvz.transpose();
-  }
 }
 
 TEST_F(RendererTest, PsfIsTheGaussianOfTheSharpImage) {
@@ -331,7 +314,7 @@ TEST_F(RendererTest, SupersamplingKeepsTheCameraModel) {
     RendererOptions options;
     options.supersampling = k;
     Renderer supersampled(world_.model(), options);
-    ExpectMarkersWherePredicted(world_, state_, supersampled, images_);
+    ExpectMarkersWherePredicted(world_, state_, supersampled, images_, kSomeMarkerPixels);
     RenderRequest sharp = Request(true, false, true);
     sharp.psf_sigma_px = 0.0;
     supersampled.Render(world_.model(), state_.data(), world_.camera_id(), sharp, images_);
@@ -357,7 +340,7 @@ TEST_F(RendererTest, FloatColourIsTheUnquantisedImage) {
   EXPECT_LE(difference.maxCoeff(), 0.5 + 1e-6);
   EXPECT_GT((difference > 0.05).cast<double>().mean(), 0.2)
       << "the float image should be off the 8-bit grid";
-  ExpectMarkersWherePredicted(world_, state_, precise, images_);
+  ExpectMarkersWherePredicted(world_, state_, precise, images_, kSomeMarkerPixels);
 }
 
 TEST(MetricDepthTest, InvertsThePerspectiveDepthMapping) {
