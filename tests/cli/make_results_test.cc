@@ -3,9 +3,6 @@
 // figure is a real PNG.
 #include <gtest/gtest.h>
 
-#include <opencv2/core.hpp>
-#include <opencv2/imgcodecs.hpp>
-
 #include <cstdio>
 #include <filesystem>
 #include <map>
@@ -15,11 +12,13 @@
 #include <vector>
 
 #include "cli/command_runner.h"
+#include "cli/png_check.h"
 
 namespace pvsim::cli {
 namespace {
 
 namespace fs = std::filesystem;
+using testing::ExpectValidPng;
 using testing::ReadFileText;
 using testing::RunCommand;
 using testing::TemporaryFolder;
@@ -144,12 +143,7 @@ TEST(MakeResultsTest, ConvergenceTableRecountsEveryRateFromTheTrials) {
   }
   EXPECT_GE(checked, 2 * 6);  // at least one sweep, five levels and "all", two controllers
 
-  const fs::path figure = folder.path() / "sweeps" / "convergence.png";
-  const cv::Mat image = cv::imread(figure.string(), cv::IMREAD_GRAYSCALE);
-  ASSERT_FALSE(image.empty()) << figure;
-  cv::Scalar mean, deviation;
-  cv::meanStdDev(image, mean, deviation);
-  EXPECT_GT(deviation[0], 5.0);  // axes, curves and text on a white background
+  ExpectValidPng(folder.path() / "sweeps" / "convergence.png");
 }
 
 }  // namespace

@@ -3,9 +3,6 @@
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
-#include <opencv2/core.hpp>
-#include <opencv2/imgcodecs.hpp>
-
 #include <algorithm>
 #include <filesystem>
 #include <fstream>
@@ -13,13 +10,16 @@
 #include <string>
 
 #include "cli/command_runner.h"
+#include "cli/png_check.h"
 
 namespace pvsim::cli {
 namespace {
 
 namespace fs = std::filesystem;
 using testing::CommandOutput;
+using testing::ExpectValidPng;
 using ::testing::HasSubstr;
+using testing::LineCount;
 using testing::PvsimBinary;
 using testing::ReadFileText;
 using testing::RunCommand;
@@ -29,26 +29,6 @@ const char* const kRunPlots[] = {"velocity.png", "pose_error.png", "feature_erro
 
 CommandOutput Plot(const std::string& arguments) {
   return RunCommand("tools/plot_run.py " + arguments);
-}
-
-// A PNG that decodes to a picture with some content (not one flat colour).
-void ExpectValidPng(const fs::path& path) {
-  SCOPED_TRACE(path.string());
-  ASSERT_TRUE(fs::is_regular_file(path));
-  const std::string bytes = ReadFileText(path);
-  ASSERT_GT(bytes.size(), 8u);
-  EXPECT_EQ(bytes.substr(0, 8), std::string("\x89PNG\r\n\x1a\n", 8));
-  const cv::Mat image = cv::imread(path.string(), cv::IMREAD_GRAYSCALE);
-  ASSERT_FALSE(image.empty());
-  EXPECT_GE(image.cols, 300);
-  EXPECT_GE(image.rows, 200);
-  cv::Scalar mean, deviation;
-  cv::meanStdDev(image, mean, deviation);
-  EXPECT_GT(deviation[0], 5.0);  // axes, lines and text on a white background
-}
-
-int LineCount(const std::string& text) {
-  return static_cast<int>(std::count(text.begin(), text.end(), '\n'));
 }
 
 class PlotRunTest : public ::testing::Test {

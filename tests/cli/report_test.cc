@@ -20,14 +20,11 @@ namespace {
 namespace fs = std::filesystem;
 using testing::CommandOutput;
 using ::testing::HasSubstr;
+using testing::LineCount;
 using testing::PvsimBinary;
 using testing::ReadFileText;
 using testing::RunCommand;
 using testing::TemporaryFolder;
-
-int LineCount(const std::string& text) {
-  return static_cast<int>(std::count(text.begin(), text.end(), '\n'));
-}
 
 class ReportTest : public ::testing::Test {
  protected:
