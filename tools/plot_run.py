@@ -113,6 +113,21 @@ def run_title(run_dir, summary):
     return text + (f": {outcome}" if outcome else "")
 
 
+def plot_xyz_pair(k, top, bottom, symbols, ylabels, title, path):
+    """Two stacked plots over the iterations k, of three curves each (x, y, z), saved to path."""
+    figure, panels = plt.subplots(2, 1, figsize=(7, 6), sharex=True)
+    for panel, curves, symbol, ylabel in zip(panels, (top, bottom), symbols, ylabels):
+        for axis, values in zip(("x", "y", "z"), curves):
+            panel.plot(k, values, label=f"{symbol}_{axis}")
+        panel.set_ylabel(ylabel)
+        panel.grid(True, alpha=0.3)
+        panel.legend(loc="best", fontsize=8)
+    panels[1].set_xlabel("iteration")
+    panels[0].set_title(title, fontsize=9)
+    figure.tight_layout()
+    save(figure, path)
+
+
 def plot_run(run_dir):
     """The thesis's three plots of one run, as PNGs in the run directory."""
     log = read_log(run_dir)
@@ -121,33 +136,13 @@ def plot_run(run_dir):
     k = log["iteration"]
     axes_names = ("x", "y", "z")
 
-    figure, (linear, angular) = plt.subplots(2, 1, figsize=(7, 6), sharex=True)
-    for axis in axes_names:
-        linear.plot(k, log[f"v_{axis}"], label=f"v_{axis}")
-        angular.plot(k, log[f"w_{axis}"], label=f"ω_{axis}")
-    linear.set_ylabel("v (m/s)")
-    angular.set_ylabel("ω (rad/s)")
-    angular.set_xlabel("iteration")
-    linear.set_title(f"camera velocity — {title}", fontsize=9)
-    for axes in (linear, angular):
-        axes.grid(True, alpha=0.3)
-        axes.legend(loc="best", fontsize=8)
-    figure.tight_layout()
-    save(figure, os.path.join(run_dir, "velocity.png"))
-
-    figure, (translation, rotation) = plt.subplots(2, 1, figsize=(7, 6), sharex=True)
-    for axis in axes_names:
-        translation.plot(k, log[f"t_{axis}_mm"] * 1e-3, label=f"t_{axis}")
-        rotation.plot(k, np.radians(log[f"r_{axis}_deg"]), label=f"θu_{axis}")
-    translation.set_ylabel("translation error (m)")
-    rotation.set_ylabel("rotation error θu (rad)")
-    rotation.set_xlabel("iteration")
-    translation.set_title(f"pose error c*Tc — {title}", fontsize=9)
-    for axes in (translation, rotation):
-        axes.grid(True, alpha=0.3)
-        axes.legend(loc="best", fontsize=8)
-    figure.tight_layout()
-    save(figure, os.path.join(run_dir, "pose_error.png"))
+    plot_xyz_pair(k, [log[f"v_{a}"] for a in axes_names], [log[f"w_{a}"] for a in axes_names],
+                  ("v", "ω"), ("v (m/s)", "ω (rad/s)"), f"camera velocity — {title}",
+                  os.path.join(run_dir, "velocity.png"))
+    plot_xyz_pair(k, [log[f"t_{a}_mm"] * 1e-3 for a in axes_names],
+                  [np.radians(log[f"r_{a}_deg"]) for a in axes_names], ("t", "θu"),
+                  ("translation error (m)", "rotation error θu (rad)"), f"pose error c*Tc — {title}",
+                  os.path.join(run_dir, "pose_error.png"))
 
     figure, axes = plt.subplots(figsize=(7, 3.5))
     axes.plot(k, log["error_norm"], color="tab:purple")
