@@ -53,20 +53,31 @@ std::string SpecName(const ::testing::TestParamInfo<FeatureSpec>& info) {
          std::to_string(info.index);
 }
 
+// The planar texture seen from Z = 0.8 m (the desired view) and after the camera motion v for 1 s.
+struct DesiredAndMoved {
+  GrayImage desired, current;
+  DepthImage desired_depth, current_depth;
+};
+
+DesiredAndMoved RenderDesiredAndMoved(const Intrinsics& k, const Vector6d& v) {
+  DesiredAndMoved views;
+  testing::RenderPlanarTexture(k, 0.8, Eigen::Isometry3d::Identity(), &views.desired,
+                               &views.desired_depth);
+  testing::RenderPlanarTexture(k, 0.8, ExpMap(v, 1.0), &views.current, &views.current_depth);
+  return views;
+}
+
 class FeatureRegistryTest : public ::testing::TestWithParam<FeatureSpec> {};
 
 TEST_P(FeatureRegistryTest, SteadyStateUpdatesAllocateNothing) {
   ASSERT_TRUE(pvsim::testing::AllocationGuard::counter_installed());
   const Intrinsics k = SmallCamera();
   const std::unique_ptr<Feature> feature = MakeFeature(GetParam(), k);
-  GrayImage desired, current;
-  DepthImage desired_depth, current_depth;
-  testing::RenderPlanarTexture(k, 0.8, Eigen::Isometry3d::Identity(), &desired, &desired_depth);
   Vector6d v;
   v << 0.01, -0.005, 0.02, 0.02, -0.03, 0.05;
-  testing::RenderPlanarTexture(k, 0.8, ExpMap(v, 1.0), &current, &current_depth);
-  const Frame desired_frame{&desired, &desired_depth, k};
-  const Frame current_frame{&current, &current_depth, k};
+  const DesiredAndMoved views = RenderDesiredAndMoved(k, v);
+  const Frame desired_frame{&views.desired, &views.desired_depth, k};
+  const Frame current_frame{&views.current, &views.current_depth, k};
   feature->SetDesired(desired_frame);
   feature->Update(current_frame);  // warm-up
   const Matrix6d H = feature->hessian();
@@ -126,17 +137,14 @@ TEST_P(FeatureRegistryTest, InteractionPredictsFiniteDifferencesOnAnAnalyticPlan
 // equations of the very L and e they report, on either kernel level.
 TEST_P(FeatureRegistryTest, UpdateGivesTheNormalEquationsOfItsOwnLAndE) {
   const Intrinsics k = SmallCamera();
-  GrayImage desired, current;
-  DepthImage desired_depth, current_depth;
-  testing::RenderPlanarTexture(k, 0.8, Eigen::Isometry3d::Identity(), &desired, &desired_depth);
   Vector6d v;
   v << 0.01, -0.005, 0.02, 0.02, -0.03, 0.05;
-  testing::RenderPlanarTexture(k, 0.8, ExpMap(v, 1.0), &current, &current_depth);
+  const DesiredAndMoved views = RenderDesiredAndMoved(k, v);
   for (simd::Level level : {simd::Level::kBaseline, simd::DetectedLevel()}) {
     simd::ForceLevel(level);
     const std::unique_ptr<Feature> feature = MakeFeature(GetParam(), k);
-    feature->SetDesired(Frame{&desired, &desired_depth, k});
-    feature->Update(Frame{&current, &current_depth, k});
+    feature->SetDesired(Frame{&views.desired, &views.desired_depth, k});
+    feature->Update(Frame{&views.current, &views.current_depth, k});
     const InteractionMatrix& L = feature->interaction();
     const Matrix6d H = L.transpose() * L;
     const Vector6d g = L.transpose() * feature->error();
@@ -151,20 +159,17 @@ TEST_P(FeatureRegistryTest, UpdateGivesTheNormalEquationsOfItsOwnLAndE) {
 TEST_P(FeatureRegistryTest, KernelLevelsAgree) {
   if (simd::DetectedLevel() == simd::Level::kBaseline) GTEST_SKIP() << "no AVX2 + FMA here";
   const Intrinsics k = SmallCamera();
-  GrayImage desired, current;
-  DepthImage desired_depth, current_depth;
-  testing::RenderPlanarTexture(k, 0.8, Eigen::Isometry3d::Identity(), &desired, &desired_depth);
   Vector6d v;
   v << -0.01, 0.006, -0.02, 0.03, 0.02, -0.04;
-  testing::RenderPlanarTexture(k, 0.8, ExpMap(v, 1.0), &current, &current_depth);
+  const DesiredAndMoved views = RenderDesiredAndMoved(k, v);
   Matrix6d H[2];
   Vector6d g[2];
   InteractionMatrix L[2];
   for (int i = 0; i < 2; ++i) {
     simd::ForceLevel(i == 0 ? simd::Level::kBaseline : simd::Level::kAvx2);
     const std::unique_ptr<Feature> feature = MakeFeature(GetParam(), k);
-    feature->SetDesired(Frame{&desired, &desired_depth, k});
-    feature->Update(Frame{&current, &current_depth, k});
+    feature->SetDesired(Frame{&views.desired, &views.desired_depth, k});
+    feature->Update(Frame{&views.current, &views.current_depth, k});
     H[i] = feature->hessian();
     g[i] = feature->gradient();
     L[i] = feature->interaction();
