@@ -62,15 +62,6 @@ std::string CsvNumber(double value) {
   return text;
 }
 
-std::string CsvText(const std::string& text) {
-  std::string quoted = "\"";
-  for (char c : text) {
-    if (c == '"') quoted += '"';
-    quoted += c == '\n' ? ' ' : c;
-  }
-  return quoted + "\"";
-}
-
 bool SameVector(const Eigen::Vector3d& a, const Eigen::Vector3d& b) {
   for (int i = 0; i < 3; ++i) {
     if (!(a[i] == b[i]) && !(std::isnan(a[i]) && std::isnan(b[i]))) return false;
@@ -202,6 +193,16 @@ TrialRecord ParseTrialJson(const std::string& line, const std::string& file, int
   }
 }
 
+std::string CsvField(const std::string& text, bool always_quote) {
+  if (!always_quote && text.find_first_of(",\"\n") == std::string::npos) return text;
+  std::string quoted = "\"";
+  for (char c : text) {
+    if (c == '"') quoted += '"';
+    quoted += c == '\n' ? ' ' : c;
+  }
+  return quoted + "\"";
+}
+
 std::string TrialCsvHeader() {
   return "trial,controller,level,seed,offset_t_x_mm,offset_t_y_mm,offset_t_z_mm,offset_t_norm_mm,"
          "offset_r_x_deg,offset_r_y_deg,offset_r_z_deg,offset_r_norm_deg,lighting_seed_offset,"
@@ -213,7 +214,7 @@ std::string TrialCsvHeader() {
 
 std::string TrialCsvRow(const TrialRecord& record) {
   const TrialDraw& draw = record.draw;
-  std::string row = std::to_string(draw.trial) + "," + CsvText(record.controller) + "," +
+  std::string row = std::to_string(draw.trial) + "," + CsvField(record.controller, true) + "," +
                     std::to_string(draw.level) + "," + std::to_string(record.seed);
   auto add = [&row](double value) { row += "," + CsvNumber(value); };
   for (int i = 0; i < 3; ++i) add(draw.translation_m[i] * 1e3);
@@ -234,7 +235,7 @@ std::string TrialCsvRow(const TrialRecord& record) {
   add(record.wall_time_s);
   add(record.timing_ms.total);
   add(record.timing_ms.render);
-  return row + "," + CsvText(record.detail) + "\n";
+  return row + "," + CsvField(record.detail, true) + "\n";
 }
 
 bool SameResult(const TrialRecord& a, const TrialRecord& b) {

@@ -53,6 +53,10 @@ TrialRecord ParseTrialJson(const std::string& line, const std::string& file, int
 /// The header line of trials.csv, ending in '\n'.
 std::string TrialCsvHeader();
 
+/// `text` as one CSV field: quotes doubled and newlines folded to spaces inside double quotes,
+/// which enclose it when `always_quote` or when it holds a comma, a quote or a newline.
+std::string CsvField(const std::string& text, bool always_quote);
+
 /// One row of trials.csv, ending in '\n'.
 std::string TrialCsvRow(const TrialRecord& record);
 

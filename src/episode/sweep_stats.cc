@@ -38,16 +38,6 @@ std::string Format(const char* format, double value) {
 
 std::string LevelName(int level) { return level < 0 ? std::string("all") : std::to_string(level); }
 
-std::string CsvText(const std::string& text) {
-  if (text.find_first_of(",\"") == std::string::npos) return text;
-  std::string quoted = "\"";
-  for (char c : text) {
-    if (c == '"') quoted += '"';
-    quoted += c;
-  }
-  return quoted + "\"";
-}
-
 std::string OutcomesText(const std::map<std::string, int>& outcomes) {
   std::string text;
   for (const auto& [outcome, count] : outcomes) {
@@ -153,7 +143,7 @@ std::string ResultsCsv(const SweepResults& results) {
       "rate_low95,rate_high95,t_err_median_mm,t_err_p95_mm,r_err_median_deg,r_err_p95_deg,"
       "iterations_median,iterations_p95,wall_median_s,wall_p95_s,outcomes\n";
   for (const GroupResult& g : results.groups) {
-    csv += CsvText(g.controller) + "," + LevelName(g.level);
+    csv += CsvField(g.controller, false) + "," + LevelName(g.level);
     for (double value :
          {g.translation_mm.min, g.translation_mm.max, g.rotation_deg.min, g.rotation_deg.max}) {
       csv += "," + Format("%.10g", value);

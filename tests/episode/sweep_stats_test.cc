@@ -163,5 +163,16 @@ TEST(SweepStatsTest, TablesHoldOneRowPerGroupAndWriteMissingValuesAsEmpty) {
   EXPECT_NE(md.find("| a | 1 | 50–100 | 20–40 | 0 | 1 | 0 | — |"), std::string::npos) << md;
 }
 
+// trials.csv quotes every text field, results.csv only those that need it; both keep a field on
+// one line and double its quotes.
+TEST(CsvFieldTest, QuotesAlwaysOrWhenNeeded) {
+  EXPECT_EQ(CsvField("lwt-pvs", false), "lwt-pvs");
+  EXPECT_EQ(CsvField("lwt-pvs", true), "\"lwt-pvs\"");
+  EXPECT_EQ(CsvField("a,b", false), "\"a,b\"");
+  EXPECT_EQ(CsvField("say \"hi\"", false), "\"say \"\"hi\"\"\"");
+  EXPECT_EQ(CsvField("two\nlines", false), "\"two lines\"");
+  EXPECT_EQ(CsvField("two\nlines", true), "\"two lines\"");
+}
+
 }  // namespace
 }  // namespace pvsim::episode
