@@ -307,12 +307,14 @@ EpisodeResult Episode::Run(EpisodeObserver* observer, const std::atomic<bool>* i
     const bool at_noise_floor = largest_step_since_best_mm < 10.0 * stop.min_step_mm &&
                                 largest_step_since_best_deg < 10.0 * stop.min_step_deg;
     // Still steps mean converged only when the servo's linear model agrees that little is left:
-    // the undamped Gauss–Newton correction H⁻¹Lᵀe (m and rad). A singular H tells nothing, so it
-    // does not hold the camera back.
-    const Vector6d correction = feature_->hessian().ldlt().solve(feature_->gradient());
-    const bool little_left = !correction.allFinite() ||
-                             (correction.head<3>().norm() * 1e3 < stop.settle_correction_mm &&
-                              correction.tail<3>().norm() * kRadToDeg < stop.settle_correction_deg);
+    // the undamped Gauss–Newton correction H⁻¹Lᵀe (m and rad), solved only when steps are still. A
+    // singular H tells nothing, so it does not hold the camera back.
+    const auto little_left = [&] {
+      const Vector6d correction = feature_->hessian().ldlt().solve(feature_->gradient());
+      return !correction.allFinite() ||
+             (correction.head<3>().norm() * 1e3 < stop.settle_correction_mm &&
+              correction.tail<3>().norm() * kRadToDeg < stop.settle_correction_deg);
+    };
     blocked_iterations = report.joint_limit ? blocked_iterations + 1 : 0;
     const double error_rms = error_norm / std::sqrt(std::max<Eigen::Index>(1, e.size()));
 
@@ -333,7 +335,7 @@ EpisodeResult Episode::Run(EpisodeObserver* observer, const std::atomic<bool>* i
       result.outcome = Outcome::kConverged;
       result.detail = "the RMS error reached stop.error_threshold";
       stopped = true;
-    } else if (settled_iterations >= stop.stagnation_window && little_left) {
+    } else if (settled_iterations >= stop.stagnation_window && little_left()) {
       result.outcome = Outcome::kConverged;
       result.detail = "the camera settled (steps below stop.min_step_mm and stop.min_step_deg)";
       stopped = true;
@@ -341,7 +343,7 @@ EpisodeResult Episode::Run(EpisodeObserver* observer, const std::atomic<bool>* i
       result.outcome = Outcome::kJointLimit;
       result.detail = "a joint stayed blocked at a position limit";
       stopped = true;
-    } else if (iterations_since_best >= stagnation_limit && at_noise_floor && little_left) {
+    } else if (iterations_since_best >= stagnation_limit && at_noise_floor && little_left()) {
       result.outcome = Outcome::kConverged;
       result.detail = "the error reached its noise floor (camera steps below 10× the step minima)";
       stopped = true;
