@@ -83,6 +83,29 @@ TEST(EpisodeRunnerTest, VaryingLightWithoutCompensationFails) {
   EXPECT_FALSE(result.passed) << "the lighting change no longer matters: the test lost its meaning";
 }
 
+// A start 0.5 mm / 0.2° away that the image barely sees: a y translation and an x rotation that
+// nearly cancel at Z*. LM's damping slows the camera to a crawl along that direction, so its steps
+// fall below the step minima long before it arrives; only the Gauss–Newton check keeps it going.
+TEST(EpisodeRunnerTest, CrawlingCameraIsNotSettled) {
+  const std::vector<std::string> start = {
+      "start.translation=[-0.000224165, -0.000456858, 0.0000605167]",
+      "start.rotation_deg=[-0.175685, -0.0710567, 0.0647597]", "start.rotation=thetau",
+      "features.type=pvs"};
+  const EpisodeResult guarded = RunSpec("scenes/sweeps/convergence.yaml", start).result;
+  EXPECT_TRUE(guarded.passed) << ToString(guarded.outcome) << ": " << guarded.detail;
+  EXPECT_EQ(guarded.outcome, Outcome::kConverged);
+  EXPECT_LE(guarded.final_error.translation_norm_mm, 0.1);
+  // Without the check (bounds no correction can exceed), the same start stops early and far off.
+  std::vector<std::string> unguarded_sets = start;
+  unguarded_sets.push_back("stop.settle_correction_mm=1e12");
+  unguarded_sets.push_back("stop.settle_correction_deg=1e12");
+  const EpisodeResult unguarded = RunSpec("scenes/sweeps/convergence.yaml", unguarded_sets).result;
+  EXPECT_FALSE(unguarded.passed);
+  EXPECT_EQ(unguarded.outcome, Outcome::kConverged);
+  EXPECT_LT(unguarded.iterations, guarded.iterations / 2);
+  EXPECT_GT(unguarded.final_error.translation_norm_mm, 1.0);
+}
+
 TEST(EpisodeRunnerTest, TooFewIterationsFailsAsMaxIterations) {
   const EpisodeResult result =
       RunSpec("scenes/cases/small-lwt-dynamic.yaml", {"stop.max_iterations=5"}).result;
