@@ -98,7 +98,8 @@ std::unique_ptr<ControlLaw> MakeControlLaw(const ControlSpec& spec) {
     schedule = std::make_unique<ThesisGains>();
   }
   const TwistLimits limits{spec.max_linear_speed, spec.max_angular_speed};
-  return std::make_unique<LevenbergMarquardtLaw>(std::move(schedule), spec.law == "gn", limits);
+  return std::make_unique<LevenbergMarquardtLaw>(std::move(schedule), spec.law == "gn", limits,
+                                                 spec.chatter_damping);
 }
 
 }  // namespace pvsim::control

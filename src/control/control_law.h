@@ -20,6 +20,7 @@ struct ControlSpec {
   double period = 0.04;           // s between control updates; gn needs λ·period < 2
   double max_linear_speed = 0.5;  // m/s, ‖v‖ saturation (+inf: none)
   double max_angular_speed = 1.0;          // rad/s, ‖ω‖ saturation (+inf: none)
+  bool chatter_damping = false;            // halve λ while the twist keeps reversing
   std::string spec_file = "control spec";  // named in input errors
 };
 

@@ -3,6 +3,7 @@
 #include "control/levenberg_marquardt_law.h"
 
 #include <Eigen/Cholesky>
+#include <algorithm>
 #include <cmath>
 
 #include "core/errors.h"
@@ -17,8 +18,12 @@ Gains ThesisGains::At(double error_norm, int) const {
 }
 
 LevenbergMarquardtLaw::LevenbergMarquardtLaw(std::unique_ptr<GainSchedule> schedule,
-                                             bool gauss_newton, TwistLimits limits)
-    : schedule_(std::move(schedule)), gauss_newton_(gauss_newton), limits_(limits) {
+                                             bool gauss_newton, TwistLimits limits,
+                                             bool chatter_damping)
+    : schedule_(std::move(schedule)),
+      gauss_newton_(gauss_newton),
+      limits_(limits),
+      chatter_damping_(chatter_damping) {
   PVSIM_THROW_UNLESS(schedule_ != nullptr, "no gain schedule");
   PVSIM_THROW_UNLESS(limits_.max_linear_speed > 0.0 && limits_.max_angular_speed > 0.0,
                      limits_.max_linear_speed, limits_.max_angular_speed);
@@ -40,7 +45,14 @@ Vector6d LevenbergMarquardtLaw::ComputeTwist(const Matrix6d& H, const Vector6d& 
   last_step_.solved = ldlt.info() == Eigen::Success && ldlt.isPositive() &&
                       (ldlt.vectorD().array() > 0.0).all() && v_c.allFinite();
   if (!last_step_.solved) v_c.setZero();
+  if (chatter_damping_) {
+    gain_scale_ = v_c.dot(previous_twist_) < 0.0 ? std::max(kMinGainScale, 0.5 * gain_scale_)
+                                                 : std::min(1.0, kGainRecovery * gain_scale_);
+    v_c *= gain_scale_;
+    last_step_.lambda *= gain_scale_;
+  }
   last_step_.saturation_scale = SaturateTwist(limits_, v_c);
+  previous_twist_ = v_c;
   return v_c;
 }
 

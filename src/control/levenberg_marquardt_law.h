@@ -60,20 +60,34 @@ class ThesisGains : public GainSchedule {
 /// Gauss–Newton step, so ViSP's λ = 30 s⁻¹ at Δt = 0.04 s is a per-update gain of 1.2.
 class LevenbergMarquardtLaw : public ControlLaw {
  public:
+  /// A twist that reverses the previous one (negative dot product) means the step overshot the
+  /// cost's valley: with chatter damping the gain then halves, down to kMinGainScale of λ, and
+  /// recovers by kGainRecovery per agreeing update, so that the twist cannot flip sign at the
+  /// speed limit from update to update.
+  static constexpr double kMinGainScale = 1.0 / 16.0;
+  static constexpr double kGainRecovery = 1.25;
+
   /// @param gauss_newton forces μ = 0 whatever the schedule says.
   LevenbergMarquardtLaw(std::unique_ptr<GainSchedule> schedule, bool gauss_newton,
-                        TwistLimits limits);
+                        TwistLimits limits, bool chatter_damping = false);
 
   Vector6d ComputeTwist(const Matrix6d& H, const Vector6d& g, double error_norm,
                         int iteration) override;
-  void Reset() override { last_step_ = ControlStep{}; }
+  void Reset() override {
+    last_step_ = ControlStep{};
+    previous_twist_.setZero();
+    gain_scale_ = 1.0;
+  }
   const ControlStep& last_step() const override { return last_step_; }
 
  private:
   std::unique_ptr<GainSchedule> schedule_;
   bool gauss_newton_;
   TwistLimits limits_;
+  bool chatter_damping_;
   ControlStep last_step_;
+  Vector6d previous_twist_ = Vector6d::Zero();
+  double gain_scale_ = 1.0;  // in [kMinGainScale, 1]: the chatter damping's share of λ
 };
 
 }  // namespace pvsim::control

@@ -6,6 +6,7 @@
 #include <cmath>
 #include <vector>
 
+#include "control/levenberg_marquardt_law.h"
 #include "core/errors.h"
 #include "vision/feature_factory.h"
 
@@ -21,9 +22,9 @@ double Milliseconds(Clock::time_point from, Clock::time_point to) {
 constexpr double kRadToDeg = 180.0 / M_PI;
 
 std::vector<std::string> LogColumns(const mjModel* model) {
-  std::vector<std::string> columns = {"iteration", "time_s", "error_norm", "error_rms", "cost",
-                                      "lambda",    "mu",     "v_x",        "v_y",       "v_z",
-                                      "w_x",       "w_y",    "w_z"};
+  std::vector<std::string> columns = {"iteration", "time_s", "error_norm",    "error_rms", "cost",
+                                      "lambda",    "mu",     "blur_sigma_px", "v_x",       "v_y",
+                                      "v_z",       "w_x",    "w_y",           "w_z"};
   for (const char* prefix : {"q_", "qdot_cmd_", "qdot_"}) {
     for (int i = 1; i <= world::kArmDof; ++i) columns.push_back(prefix + std::to_string(i));
   }
@@ -45,6 +46,7 @@ enum LogColumn : int {
   kCost,
   kLambda,
   kMu,
+  kBlurSigma,
   kTwist,
   kJoints = kTwist + 6,
   kCommandedJointVelocities = kJoints + world::kArmDof,
@@ -114,6 +116,7 @@ control::ControlSpec MakeControlSpec(const EpisodeSpec& spec) {
   control_spec.period = spec.control.period;
   control_spec.max_linear_speed = spec.control.max_linear_speed;
   control_spec.max_angular_speed = spec.control.max_angular_speed_deg / kRadToDeg;
+  control_spec.chatter_damping = spec.control.chatter_damping;
   control_spec.spec_file = spec.source.label();
   return control_spec;
 }
@@ -174,6 +177,7 @@ Episode::Episode(const EpisodeSpec& spec, const world::World& world, render::Ren
       motion_(control::MakeMotion(MakeMotionOptions(spec), world)),
       desired_(world.intrinsics().width, world.intrinsics().height),
       current_(world.intrinsics().width, world.intrinsics().height),
+      schedule_(spec.schedule),
       log_(LogColumns(world.model()), spec.stop.max_iterations + 1) {
   world::CurrentLightValues(lighting_.model(), state_.data(), light_values_);
   PVSIM_THROW_UNLESS(log_.columns().size() == kLightValues + light_values_.size(),
@@ -181,15 +185,14 @@ Episode::Episode(const EpisodeSpec& spec, const world::World& world, render::Ren
   request_.gray = true;
   request_.depth = spec.features.depth == DepthSource::kRendered;
   request_.psf_sigma_px = spec.camera.psf_sigma_px;
+  if (spec.schedule.blur_sigma_px.front() > 0.0) {
+    blurred_feature_ = vision::MakeBlurredFeature(MakeVisionFeatureSpec(spec), world.intrinsics());
+  }
 
   // I* under the scene's nominal lighting (the World's model), at the desired joint angles.
   state_.SetJointPositions(world_, scenario_.desired.q);
   renderer_.Render(world_.model(), state_.data(), world_.camera_id(), request_, desired_);
-  vision::Frame desired_frame;
-  desired_frame.gray = &desired_.gray;
-  desired_frame.depth = request_.depth ? &desired_.depth : nullptr;
-  desired_frame.intrinsics = world_.intrinsics();
-  feature_->SetDesired(desired_frame);
+  BeginStage();
 
   if (spec.features.illumination != IlluminationModel::kNone) {
     // The enum lists the models by polynomial degree, none first.
@@ -227,40 +230,109 @@ double Episode::TargetCoverage(const Eigen::Isometry3d& w_T_cam) const {
   return static_cast<double>(hits) / (kColumns * kRows);
 }
 
+void Episode::BeginStage() {
+  const double sigma = schedule_.sigma_px();
+  active_feature_ = feature_.get();
+  if (sigma > 0.0) {
+    blurred_feature_->set_sigma_px(sigma);
+    active_feature_ = blurred_feature_.get();
+  }
+  vision::Frame desired_frame;
+  desired_frame.gray = &desired_.gray;
+  desired_frame.depth = request_.depth ? &desired_.depth : nullptr;
+  desired_frame.intrinsics = world_.intrinsics();
+  active_feature_->SetDesired(desired_frame);
+}
+
+void Episode::ComputeFeatures() {
+  vision::Frame frame;
+  frame.gray = compensation_ ? &compensated_ : &current_.gray;
+  frame.depth = request_.depth ? &current_.depth : nullptr;
+  frame.intrinsics = world_.intrinsics();
+  active_feature_->Update(frame);
+}
+
+NearEvidence Episode::Near() const {
+  NearEvidence near;
+  const Vector6d correction = active_feature_->hessian().ldlt().solve(active_feature_->gradient());
+  near.correction_mm = correction.head<3>().norm() * 1e3;
+  near.correction_deg = correction.tail<3>().norm() * kRadToDeg;
+  const Eigen::VectorXd& s = active_feature_->features();
+  const Eigen::VectorXd& s_star = active_feature_->desired_features();
+  const double mean = s.mean();
+  const double star_mean = s_star.mean();
+  double cross = 0.0;
+  double own = 0.0;
+  double star = 0.0;
+  for (Eigen::Index i = 0; i < s.size(); ++i) {
+    const double a = s[i] - mean;
+    const double b = s_star[i] - star_mean;
+    cross += a * b;
+    own += a * a;
+    star += b * b;
+  }
+  near.similarity = own > 0.0 && star > 0.0 ? cross / std::sqrt(own * star) : 0.0;
+  return near;
+}
+
+void Episode::WriteLogRow(const IterationRecord& record) {
+  mjData* data = state_.data();
+  double* row = log_.AppendRow();
+  row[kIteration] = record.iteration;
+  row[kTime] = record.time;
+  row[kErrorNorm] = record.error_norm;
+  row[kErrorRms] = record.error_rms;
+  row[kCost] = 0.5 * record.error_norm * record.error_norm;
+  row[kLambda] = law_->last_step().lambda;
+  row[kMu] = law_->last_step().mu;
+  row[kBlurSigma] = schedule_.sigma_px();
+  for (int i = 0; i < 6; ++i) row[kTwist + i] = record.twist[i];
+  const world::JointVector q = state_.JointPositions(world_);
+  const world::JointVector qdot = state_.JointVelocities(world_);
+  for (int i = 0; i < world::kArmDof; ++i) {
+    row[kJoints + i] = q[i];
+    row[kCommandedJointVelocities + i] = record.final ? 0.0 : motion_report_.commanded_qdot[i];
+    row[kJointVelocities + i] = qdot[i];
+  }
+  for (int i = 0; i < 3; ++i) {
+    row[kTranslation + i] = record.pose_error.translation_mm[i];
+    row[kRotation + i] = record.pose_error.rotation_deg[i];
+  }
+  row[kTranslationNorm] = record.pose_error.translation_norm_mm;
+  row[kRotationNorm] = record.pose_error.rotation_norm_deg;
+  row[kCoverage] = record.coverage;
+  row[kManipulability] = motion_report_.mapping.manipulability;
+  row[kVelocityScale] = motion_report_.min_velocity_scale;
+  row[kFollowingError] = motion_report_.following_error;
+  world::CurrentLightValues(lighting_.model(), data, light_values_);
+  std::copy(light_values_.begin(), light_values_.end(), row + kLightValues);
+}
+
 EpisodeResult Episode::Run(EpisodeObserver* observer, const std::atomic<bool>* interrupt) {
   const Clock::time_point run_start = Clock::now();
   mjData* data = state_.data();
-  const StopSpec& stop = spec_.stop;
   const double period = spec_.control.period;
 
   log_.Clear();
   state_.SetJointPositions(world_, scenario_.start.q);
   law_->Reset();
   motion_->Reset(lighting_.model(), data);
+  motion_report_ = control::MotionReport{};
+  schedule_.Reset();
+  BeginStage();
 
-  vision::Frame frame;
-  frame.gray = compensation_ ? &compensated_ : &current_.gray;
-  frame.depth = request_.depth ? &current_.depth : nullptr;
-  frame.intrinsics = world_.intrinsics();
-
-  const int capacity = stop.max_iterations + 1;
+  const int capacity = spec_.stop.max_iterations + 1;
   std::vector<double> render_ms(capacity), features_ms(capacity), control_ms(capacity),
       physics_ms(capacity), total_ms(capacity);
 
   EpisodeResult result;
   Eigen::Isometry3d previous_pose = motion_->CameraPose(data);
-  int settled_iterations = 0;
-  int blocked_iterations = 0;
-  double best_error = std::numeric_limits<double>::infinity();
-  int iterations_since_best = 0;
-  double largest_step_since_best_mm =
-      0.0;  // how much the camera moved while the error did not improve
-  double largest_step_since_best_deg = 0.0;
-  const int stagnation_limit = 4 * stop.stagnation_window;
-  control::MotionReport report;
-  bool stopped = false;
+  Vector6d previous_step = Vector6d::Zero();
+  StopHistory history;
+  StopDecision decision;
 
-  for (int k = 0; !stopped; ++k) {
+  for (int k = 0; !decision.stop; ++k) {
+    // Phase 1: the lights of this instant, the render, the features at the stage's blur.
     const Clock::time_point t0 = Clock::now();
     const double time = k * period;
     lighting_.Update(time, data);  // recomputes the kinematics, hence PrepareRender after it
@@ -268,175 +340,90 @@ EpisodeResult Episode::Run(EpisodeObserver* observer, const std::atomic<bool>* i
     renderer_.Render(lighting_.model(), data, world_.camera_id(), request_, current_);
     const Clock::time_point t1 = Clock::now();
     if (compensation_) compensation_->Compensate(current_.gray, desired_.gray, compensated_);
-    feature_->Update(frame);
+    ComputeFeatures();
+    // Phase 2: the scale space moves to its next stage when the servo is done with this one.
+    bool phase_began = false;
+    if (schedule_.Advance(active_feature_->error().norm(), previous_step)) {
+      BeginStage();
+      ComputeFeatures();
+      schedule_.Advance(active_feature_->error().norm(), Vector6d::Zero());
+      law_->Reset();
+      phase_began = true;
+    }
+    const int law_iteration = schedule_.stage_iteration() - 1;
+    phase_began = phase_began || (spec_.control.gains == GainSchedule::kVisp &&
+                                  law_iteration == control::VispGains::kSwitchIteration);
     const Clock::time_point t2 = Clock::now();
 
-    const Eigen::VectorXd& e = feature_->error();
-    const double error_norm = e.norm();
+    // Phase 3: what the servo knows, and the stop rules on it.
+    IterationRecord record;
+    record.iteration = k;
+    record.time = time;
+    record.error_norm = active_feature_->error().norm();
+    record.error_rms =
+        record.error_norm / std::sqrt(std::max<Eigen::Index>(1, active_feature_->error().size()));
     const Eigen::Isometry3d w_T_cam = motion_->CameraPose(data);
-    const PoseErrorReport pose_error = MakePoseErrorReport(scenario_.w_T_desired, w_T_cam);
-    const double coverage = TargetCoverage(w_T_cam);
+    record.pose_error = MakePoseErrorReport(scenario_.w_T_desired, w_T_cam);
+    record.coverage = TargetCoverage(w_T_cam);
     if (k == 0) {
-      result.initial_error = pose_error;
-      result.initial_error_norm = error_norm;
+      result.initial_error = record.pose_error;
+      result.initial_error_norm = record.error_norm;
     }
-
-    // Stop rules, on what the servo itself can know: the image error and its own motion.
-    const double step_mm = (w_T_cam.translation() - previous_pose.translation()).norm() * 1e3;
-    const double step_deg =
+    ServoSample sample;
+    sample.iteration = k;
+    sample.error_norm = record.error_norm;
+    sample.error_rms = record.error_rms;
+    sample.coverage = record.coverage;
+    sample.step_mm = (w_T_cam.translation() - previous_pose.translation()).norm() * 1e3;
+    sample.step_deg =
         ThetaUFromRotation(previous_pose.linear().transpose() * w_T_cam.linear()).norm() *
         kRadToDeg;
+    sample.joint_blocked = motion_report_.joint_limit;
+    sample.phase_began = phase_began;
+    sample.final_stage = schedule_.final_stage();
+    sample.interrupted = interrupt && interrupt->load();
     previous_pose = w_T_cam;
-    if (k > 0 && step_mm < stop.min_step_mm && step_deg < stop.min_step_deg) {
-      ++settled_iterations;
-    } else {
-      settled_iterations = 0;
-    }
-    if (error_norm < best_error * 0.995) {
-      best_error = error_norm;
-      iterations_since_best = 0;
-      largest_step_since_best_mm = 0.0;
-      largest_step_since_best_deg = 0.0;
-    } else {
-      ++iterations_since_best;
-      largest_step_since_best_mm = std::max(largest_step_since_best_mm, step_mm);
-      largest_step_since_best_deg = std::max(largest_step_since_best_deg, step_deg);
-    }
-    // At the image-noise floor the camera jitters by a few steps' minimum while the error stays
-    // put.
-    const bool at_noise_floor = largest_step_since_best_mm < 10.0 * stop.min_step_mm &&
-                                largest_step_since_best_deg < 10.0 * stop.min_step_deg;
-    // Still steps mean converged only when the servo's linear model agrees that little is left:
-    // the undamped Gauss–Newton correction H⁻¹Lᵀe (m and rad), solved only when steps are still. A
-    // singular H tells nothing, so it does not hold the camera back.
-    const auto little_left = [&] {
-      const Vector6d correction = feature_->hessian().ldlt().solve(feature_->gradient());
-      return !correction.allFinite() ||
-             (correction.head<3>().norm() * 1e3 < stop.settle_correction_mm &&
-              correction.tail<3>().norm() * kRadToDeg < stop.settle_correction_deg);
-    };
-    blocked_iterations = report.joint_limit ? blocked_iterations + 1 : 0;
-    const double error_rms = error_norm / std::sqrt(std::max<Eigen::Index>(1, e.size()));
+    Record(spec_.stop, sample, history);
+    decision = EvaluateStopRules(spec_.stop, history, sample, [this] { return Near(); });
 
-    if (!std::isfinite(error_norm)) {
-      result.outcome = Outcome::kNumericalFailure;
-      result.detail = "the feature error is not finite";
-      stopped = true;
-    } else if (coverage < stop.min_coverage) {
-      result.outcome = Outcome::kTargetLost;
-      result.detail = "the target covers " + std::to_string(coverage) + " of the image";
-      stopped = true;
-    } else if (k > 0 && result.initial_error_norm > 0.0 &&
-               error_norm > stop.divergence_factor * result.initial_error_norm) {
-      result.outcome = Outcome::kDiverged;
-      result.detail = "the error grew past stop.divergence_factor times its start";
-      stopped = true;
-    } else if (stop.error_threshold > 0.0 && error_rms <= stop.error_threshold) {
-      result.outcome = Outcome::kConverged;
-      result.detail = "the RMS error reached stop.error_threshold";
-      stopped = true;
-    } else if (settled_iterations >= stop.stagnation_window && little_left()) {
-      result.outcome = Outcome::kConverged;
-      result.detail = "the camera settled (steps below stop.min_step_mm and stop.min_step_deg)";
-      stopped = true;
-    } else if (blocked_iterations >= stop.stagnation_window) {
-      result.outcome = Outcome::kJointLimit;
-      result.detail = "a joint stayed blocked at a position limit";
-      stopped = true;
-    } else if (iterations_since_best >= stagnation_limit && at_noise_floor && little_left()) {
-      result.outcome = Outcome::kConverged;
-      result.detail = "the error reached its noise floor (camera steps below 10× the step minima)";
-      stopped = true;
-    } else if (iterations_since_best >= stagnation_limit && !at_noise_floor) {
-      result.outcome = Outcome::kStalled;
-      result.detail = "the error stopped decreasing while the camera kept moving";
-      stopped = true;
-    } else if (interrupt && interrupt->load()) {
-      result.outcome = Outcome::kInterrupted;
-      result.detail = "interrupted";
-      stopped = true;
-    } else if (k >= stop.max_iterations) {
-      result.outcome = Outcome::kMaxIterations;
-      result.detail = "stop.max_iterations reached";
-      stopped = true;
-    }
-
-    Vector6d v_c = Vector6d::Zero();
+    // Phase 4: the law's twist, and the motion that follows it over one period.
     const Clock::time_point t3 = Clock::now();
-    if (!stopped) {
-      v_c = law_->ComputeTwist(feature_->hessian(), feature_->gradient(), error_norm, k);
-      if (!v_c.allFinite()) {
-        result.outcome = Outcome::kNumericalFailure;
-        result.detail = "the control law returned a non-finite twist";
-        v_c.setZero();
-        stopped = true;
+    if (!decision.stop) {
+      record.twist = law_->ComputeTwist(active_feature_->hessian(), active_feature_->gradient(),
+                                        record.error_norm, law_iteration);
+      if (!record.twist.allFinite()) {
+        decision = {true, Outcome::kNumericalFailure,
+                    "the control law returned a non-finite twist"};
+        record.twist.setZero();
       }
     }
+    previous_step = record.twist * period;
     const Clock::time_point t4 = Clock::now();
-    if (!stopped) report = motion_->Advance(lighting_.model(), data, v_c, period);
+    if (!decision.stop)
+      motion_report_ = motion_->Advance(lighting_.model(), data, record.twist, period);
     const Clock::time_point t5 = Clock::now();
-    if (!stopped &&
+    if (!decision.stop &&
         !Eigen::Map<const Eigen::VectorXd>(data->qpos, world_.model()->nq).allFinite()) {
-      result.outcome = Outcome::kNumericalFailure;
-      result.detail = "the simulation state is not finite";
-      stopped = true;
+      decision = {true, Outcome::kNumericalFailure, "the simulation state is not finite"};
     }
 
-    double* row = log_.AppendRow();
-    row[kIteration] = k;
-    row[kTime] = time;
-    row[kErrorNorm] = error_norm;
-    row[kErrorRms] = error_rms;
-    row[kCost] = 0.5 * error_norm * error_norm;
-    row[kLambda] = law_->last_step().lambda;
-    row[kMu] = law_->last_step().mu;
-    for (int i = 0; i < 6; ++i) row[kTwist + i] = v_c[i];
-    const world::JointVector q = state_.JointPositions(world_);
-    const world::JointVector qdot = state_.JointVelocities(world_);
-    for (int i = 0; i < world::kArmDof; ++i) {
-      row[kJoints + i] = q[i];
-      row[kCommandedJointVelocities + i] = stopped ? 0.0 : report.commanded_qdot[i];
-      row[kJointVelocities + i] = qdot[i];
-    }
-    for (int i = 0; i < 3; ++i) {
-      row[kTranslation + i] = pose_error.translation_mm[i];
-      row[kRotation + i] = pose_error.rotation_deg[i];
-    }
-    row[kTranslationNorm] = pose_error.translation_norm_mm;
-    row[kRotationNorm] = pose_error.rotation_norm_deg;
-    row[kCoverage] = coverage;
-    row[kManipulability] = report.mapping.manipulability;
-    row[kVelocityScale] = report.min_velocity_scale;
-    row[kFollowingError] = report.following_error;
-    world::CurrentLightValues(lighting_.model(), data, light_values_);
-    std::copy(light_values_.begin(), light_values_.end(), row + kLightValues);
-
+    // Phase 5: the log row, the timings, the observers.
+    record.final = decision.stop;
+    WriteLogRow(record);
     const Clock::time_point t6 = Clock::now();
     render_ms[k] = Milliseconds(t0, t1);
     features_ms[k] = Milliseconds(t1, t2);
     control_ms[k] = Milliseconds(t3, t4);
     physics_ms[k] = Milliseconds(t4, t5);
     total_ms[k] = Milliseconds(t0, t6);
-
-    if (stopped) {
+    if (decision.stop) {
+      result.outcome = decision.outcome;
+      result.detail = decision.detail;
       result.iterations = k;
-      result.final_error = pose_error;
-      result.final_error_norm = error_norm;
+      result.final_error = record.pose_error;
+      result.final_error_norm = record.error_norm;
     }
-    if (observer) {
-      IterationView view;
-      view.iteration = k;
-      view.time = time;
-      view.current = &current_;
-      view.desired = &desired_.gray;
-      view.error_norm = error_norm;
-      view.pose_error = pose_error;
-      view.final = stopped;
-      view.outcome = result.outcome;
-      view.model = lighting_.model();
-      view.data = data;
-      observer->OnIteration(view);
-    }
+    if (observer) Notify(*observer, record, result.outcome);
   }
 
   // Medians over the iterations that ran every stage (the last one only rendered).
@@ -449,6 +436,21 @@ EpisodeResult Episode::Run(EpisodeObserver* observer, const std::atomic<bool>* i
   result.passed = PassesCriteria(result.final_error, spec_.pass);
   result.wall_time_s = std::chrono::duration<double>(Clock::now() - run_start).count();
   return result;
+}
+
+void Episode::Notify(EpisodeObserver& observer, const IterationRecord& record, Outcome outcome) {
+  IterationView view;
+  view.iteration = record.iteration;
+  view.time = record.time;
+  view.current = &current_;
+  view.desired = &desired_.gray;
+  view.error_norm = record.error_norm;
+  view.pose_error = record.pose_error;
+  view.final = record.final;
+  view.outcome = outcome;
+  view.model = lighting_.model();
+  view.data = state_.data();
+  observer.OnIteration(view);
 }
 
 }  // namespace pvsim::episode

@@ -11,8 +11,11 @@
 #include "episode/episode_log.h"
 #include "episode/episode_spec.h"
 #include "episode/outcome.h"
+#include "episode/scale_schedule.h"
 #include "episode/scenario.h"
+#include "episode/stop_rules.h"
 #include "render/renderer.h"
+#include "vision/blurred_feature.h"
 #include "vision/feature.h"
 #include "vision/feature_factory.h"
 #include "vision/illumination_compensation.h"
@@ -98,10 +101,31 @@ class Episode {
   const EpisodeLog& log() const { return log_; }
   const GrayImage& desired_image() const { return desired_.gray; }
   const Scenario& scenario() const { return scenario_; }
-  const vision::Feature& feature() const { return *feature_; }
+  /// The features in force: the last stage's once the episode ran.
+  const vision::Feature& feature() const { return *active_feature_; }
 
  private:
+  // What one iteration logged and showed.
+  struct IterationRecord {
+    int iteration = 0;
+    double time = 0.0;
+    double error_norm = 0.0;
+    double error_rms = 0.0;
+    double coverage = 0.0;
+    PoseErrorReport pose_error;
+    Vector6d twist = Vector6d::Zero();
+    bool final = false;
+  };
+
   double TargetCoverage(const Eigen::Isometry3d& w_T_cam) const;
+  // s* at the blur of the schedule's current stage.
+  void BeginStage();
+  // s, e, L, H, g of the current image (compensated, then blurred as the stage says).
+  void ComputeFeatures();
+  // The servo's own evidence of being near the goal, from the last features.
+  NearEvidence Near() const;
+  void WriteLogRow(const IterationRecord& record);
+  void Notify(EpisodeObserver& observer, const IterationRecord& record, Outcome outcome);
 
   EpisodeSpec spec_;
   const world::World& world_;
@@ -118,6 +142,11 @@ class Episode {
   std::unique_ptr<vision::IlluminationCompensation> compensation_;  // null: features see I itself
   GrayImage compensated_;  // height x width: I with the fitted gain field divided out
   render::RenderRequest request_;
+  control::MotionReport motion_report_;  // of the last motion step
+  ScaleSchedule schedule_;
+  // The features of the blurred stages (null without any), and the stage's own.
+  std::unique_ptr<vision::BlurredFeature> blurred_feature_;
+  vision::Feature* active_feature_ = nullptr;
   std::vector<double> light_values_;  // the lights in force, logged each iteration
   EpisodeLog log_;
 };

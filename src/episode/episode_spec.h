@@ -266,6 +266,7 @@ struct ControlSpec {
   double period = 0.04;                 // s between control updates (and renders)
   double max_linear_speed = 0.25;       // m/s, ‖v‖ saturation
   double max_angular_speed_deg = 30.0;  // deg/s, ‖ω‖ saturation
+  bool chatter_damping = false;         // halve λ while the twist keeps reversing
 };
 
 /// How the commanded twist moves the camera (SPEC §4).
@@ -285,6 +286,18 @@ struct LightingSpec {
   LightRandomization randomize;
 };
 
+/// The Gaussian scale space annealed during the episode (docs/wide-basin.md): both images are
+/// blurred by G_σ before their features, σ running through `blur_sigma_px` coarse to fine. A stage
+/// ends when the servo is done with it: its commanded step is small, its cost stopped falling, or
+/// it ran its cap. [0] is the thesis's plain servo.
+struct ScheduleSpec {
+  std::vector<double> blur_sigma_px = {0.0};  // px, strictly decreasing, ending at 0
+  double switch_step_mm = 0.1;                // mm per update: a commanded step below this and
+  double switch_step_deg = 0.01;              // deg per update: below this ends the stage
+  int switch_patience = 16;        // updates without the cost falling below 0.999× the stage best
+  int stage_max_iterations = 250;  // updates at most in a stage that is not the last
+};
+
 /// When an episode stops and with which outcome.
 struct StopSpec {
   int max_iterations = 400;
@@ -293,6 +306,13 @@ struct StopSpec {
                                  // (10× them while the error stays put: its noise floor)
   double min_step_deg = 0.0005;  // deg per iteration
   int stagnation_window = 10;    // iterations the step must stay below the minima
+  // Iterations of a phase (a scale-space stage, or a phase of the gain schedule) in which the
+  // error may fail to improve by 0.5 % before the servo counts as stalled: a servo damped by LM
+  // crawls through its weakly observed directions for tens of updates before the error moves.
+  int stall_window = 100;
+  // Still steps mean converged only while s and s* correlate at least this well (zero-mean
+  // normalised): a camera at rest in a far local minimum sees another image.
+  double min_similarity = 0.8;
   // The servo's own estimate of the pose error left, the undamped Gauss–Newton correction H⁻¹Lᵀe,
   // must be below both of these for still steps to count as converged: LM's damping can throttle
   // a weakly observed direction (a translation the image confuses with a rotation) until the
@@ -348,6 +368,7 @@ struct EpisodeSpec {
   ControlSpec control;
   MotionSpec motion;
   LightingSpec lighting;
+  ScheduleSpec schedule;
   StopSpec stop;
   PassSpec pass;
   VideoSpec video;

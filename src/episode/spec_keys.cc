@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <climits>
+#include <functional>
 #include <iterator>
 #include <optional>
 #include <set>
@@ -59,6 +60,19 @@ Codec<int> EvenInt(int min, int max) {
 
 Codec<std::vector<SweepController>> Controllers();
 
+Codec<std::vector<double>> BlurSchedule() {
+  Codec<std::vector<double>> codec = Numbers(Limits::Closed(0.0, 64.0));
+  codec.type += ", strictly decreasing, ending at 0";
+  codec.decode = [plain = codec.decode](const YAML::Node& node, const ReadContext& context) {
+    std::vector<double> sigmas = plain(node, context);
+    if (sigmas.back() != 0.0) context.Fail("must end at 0 (the sharp image), got " + Echo(node));
+    if (std::adjacent_find(sigmas.begin(), sigmas.end(), std::less_equal<>()) != sigmas.end())
+      context.Fail("must be strictly decreasing, got " + Echo(node));
+    return sigmas;
+  };
+  return codec;
+}
+
 std::vector<KeyRow> BuildTable() {
   const Limits positive = Limits::Positive();
   const Limits non_negative = Limits::NonNegative();
@@ -110,6 +124,8 @@ std::vector<KeyRow> BuildTable() {
       PVSIM_SPEC_KEY(control.period, Real(positive), "time between control updates/renders (s)"),
       PVSIM_SPEC_KEY(control.max_linear_speed, Real(positive), "saturation of |v| (m/s)"),
       PVSIM_SPEC_KEY(control.max_angular_speed_deg, Real(positive), "saturation of |w| (deg/s)"),
+      PVSIM_SPEC_KEY(control.chatter_damping, Bool(),
+                     "halve lambda while the twist reverses from one update to the next"),
       PVSIM_SPEC_KEY(motion.mode, Enum<MotionMode>(),
                      "camera: free-flying; kinematic: q += qdot*dt; dynamic: MuJoCo physics"),
       PVSIM_SPEC_KEY(motion.timestep, Real(Limits::AboveAtMost(0.0, 0.002)),
@@ -141,6 +157,17 @@ std::vector<KeyRow> BuildTable() {
                      "offset range of spot cutoffs (deg)"),
       PVSIM_SPEC_KEY(lighting.randomize.exponent, RangeOf(non_negative),
                      "gain range on spot exponents"),
+      PVSIM_SPEC_KEY(schedule.blur_sigma_px, BlurSchedule(),
+                     "Gaussian blur (px) of I and I* per stage, coarse to fine, ending at 0; "
+                     "[0]: no scale space"),
+      PVSIM_SPEC_KEY(schedule.switch_step_mm, Real(non_negative),
+                     "a stage ends when the commanded step is below this (mm) and switch_step_deg"),
+      PVSIM_SPEC_KEY(schedule.switch_step_deg, Real(non_negative),
+                     "the rotation part of that bound (deg)"),
+      PVSIM_SPEC_KEY(schedule.switch_patience, Int(1, INT_MAX),
+                     "a stage ends after this many updates without its cost falling 0.1 %"),
+      PVSIM_SPEC_KEY(schedule.stage_max_iterations, Int(1, INT_MAX),
+                     "updates at most in every stage but the last"),
       PVSIM_SPEC_KEY(stop.max_iterations, Int(1, INT_MAX), "control iterations at most"),
       PVSIM_SPEC_KEY(stop.error_threshold, Real(non_negative),
                      "converged when the RMS gray level of e is at or below this (0: never)"),
@@ -150,6 +177,11 @@ std::vector<KeyRow> BuildTable() {
                      "camera rotation per iteration (deg) below which the step counts as still"),
       PVSIM_SPEC_KEY(stop.stagnation_window, Int(1, INT_MAX),
                      "iterations of still steps that end the episode"),
+      PVSIM_SPEC_KEY(stop.stall_window, Int(1, INT_MAX),
+                     "stalled after this many iterations of a phase without a 0.5 % better error"),
+      PVSIM_SPEC_KEY(stop.min_similarity, Real(Limits::Closed(-1.0, 1.0)),
+                     "still steps end the episode as converged only if s and s* correlate at "
+                     "least this well (zero-mean normalised cross-correlation)"),
       PVSIM_SPEC_KEY(stop.settle_correction_mm, Real(non_negative),
                      "still steps end the episode only if the Gauss-Newton correction H^-1 L^T e "
                      "is below this (mm) and settle_correction_deg"),

@@ -127,4 +127,22 @@ std::unique_ptr<Feature> MakeFeature(const FeatureSpec& spec, const Intrinsics& 
   return std::make_unique<LwtFeature>(intrinsics, ParseLwt(spec, intrinsics));
 }
 
+std::unique_ptr<BlurredFeature> MakeBlurredFeature(const FeatureSpec& spec,
+                                                   const Intrinsics& intrinsics) {
+  std::unique_ptr<Feature> inner = MakeFeature(spec, intrinsics);
+  if (spec.normalise) {
+    throw InputError(kSpecFile, "features.normalise",
+                     "a scale space (schedule.blur_sigma_px) needs features linear in the image; "
+                     "normalised subbands are not");
+  }
+  const LuminanceOptions luminance = ParseLuminance(spec, intrinsics);
+  if (luminance.border < GradientRadius(luminance.gradient)) {
+    throw InputError(kSpecFile, "features.border",
+                     "a scale space (schedule.blur_sigma_px) needs a border of at least the "
+                     "gradient filter's radius, " +
+                         std::to_string(GradientRadius(luminance.gradient)) + " px");
+  }
+  return std::make_unique<BlurredFeature>(std::move(inner), intrinsics, luminance);
+}
+
 }  // namespace pvsim::vision

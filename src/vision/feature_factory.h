@@ -7,6 +7,7 @@
 #include <vector>
 
 #include "core/types.h"
+#include "vision/blurred_feature.h"
 #include "vision/feature.h"
 
 namespace pvsim::vision {
@@ -41,5 +42,12 @@ void ValidateFeatureSpec(const FeatureSpec& spec, const Intrinsics& intrinsics);
 /// Builds the feature the spec names for images of the given intrinsics.
 /// @throws InputError as ValidateFeatureSpec does, e.g. for an unknown features.type.
 std::unique_ptr<Feature> MakeFeature(const FeatureSpec& spec, const Intrinsics& intrinsics);
+
+/// The same feature of Gaussian-blurred images with its exact interaction matrix (BlurredFeature),
+/// for the scale space of the wide-basin schedule.
+/// @throws InputError as ValidateFeatureSpec does, and for normalised LWT (not linear in the
+/// image) or a border below the gradient filter's radius.
+std::unique_ptr<BlurredFeature> MakeBlurredFeature(const FeatureSpec& spec,
+                                                   const Intrinsics& intrinsics);
 
 }  // namespace pvsim::vision
