@@ -15,15 +15,16 @@ features:
   # divided out of each image first; without it every varying case fails (docs/RESULTS.md).
   illumination: cubic
 control:
-  # ViSP's schedule with ViSP's gain: λ = 30/s at T = 0.04 s, μ = 0.01 then 1e-4 from update 90.
+  # ViSP's schedule at half its gain (pvsim's default, every mode): λ = 15/s at T = 0.04 s, μ = 0.01
+  # then 1e-4 from update 90 of each phase.
   gains: visp
-  lambda: 30
+  lambda: 15
 motion:
   mode: camera
 lighting:
   preset: thesis-variation
 stop:
-  max_iterations: 300
+  max_iterations: 1000
 pass:
   translation_mm: 0.5
   rotation_deg: 0.05

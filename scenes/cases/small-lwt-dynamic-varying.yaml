@@ -23,4 +23,4 @@ motion:
 lighting:
   preset: thesis-variation
 stop:
-  max_iterations: 300
+  max_iterations: 1000

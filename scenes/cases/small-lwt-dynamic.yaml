@@ -20,4 +20,4 @@ motion:
 lighting:
   preset: nominal
 stop:
-  max_iterations: 300
+  max_iterations: 1000

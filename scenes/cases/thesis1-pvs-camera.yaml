@@ -12,12 +12,16 @@ start:
 features:
   type: pvs
 control:
-  # ViSP's schedule with ViSP's gain: λ = 30/s at T = 0.04 s, μ = 0.01 then 1e-4 from update 90.
+  # ViSP's schedule at half its gain (pvsim's default, every mode): λ = 15/s at T = 0.04 s, μ = 0.01
+  # then 1e-4 from update 90 of each phase.
   gains: visp
-  lambda: 30
+  lambda: 15
+schedule:
+  # Classical PVS: the sharp image only, no scale space.
+  blur_sigma_px: [0]
 motion:
   mode: camera
 lighting:
   preset: nominal
 stop:
-  max_iterations: 800
+  max_iterations: 1000

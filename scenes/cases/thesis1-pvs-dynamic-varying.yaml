@@ -18,9 +18,12 @@ control:
   # ViSP's schedule at half its gain: λ·T = 0.6 per update keeps the arm's servos out of torque limits.
   gains: visp
   lambda: 15
+schedule:
+  # Classical PVS: the sharp image only, no scale space.
+  blur_sigma_px: [0]
 motion:
   mode: dynamic
 lighting:
   preset: thesis-variation
 stop:
-  max_iterations: 800
+  max_iterations: 1000

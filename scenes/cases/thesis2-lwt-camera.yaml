@@ -12,12 +12,13 @@ start:
 features:
   type: lwt
 control:
-  # ViSP's schedule with ViSP's gain: λ = 30/s at T = 0.04 s, μ = 0.01 then 1e-4 from update 90.
+  # ViSP's schedule at half its gain (pvsim's default, every mode): λ = 15/s at T = 0.04 s, μ = 0.01
+  # then 1e-4 from update 90 of each phase.
   gains: visp
-  lambda: 30
+  lambda: 15
 motion:
   mode: camera
 lighting:
   preset: nominal
 stop:
-  max_iterations: 800
+  max_iterations: 1000

@@ -20,4 +20,4 @@ motion:
 lighting:
   preset: nominal
 stop:
-  max_iterations: 800
+  max_iterations: 1000

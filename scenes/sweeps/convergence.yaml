@@ -1,4 +1,4 @@
-# Convergence sweep: classical PVS against LWT-PVS on the same random start offsets, from zero up to
+# Convergence sweep: classical PVS, the thesis's LWT-PVS and pvsim's default LWT-PVS on the same random start offsets, from zero up to
 # the thesis-1 magnitude (‖t‖ = 108.6 mm, rotation angle 46.4°, SPEC §7), in five equal levels.
 # The thesis camera (320×240, fx = fy = 870 px), Z* = 0.8 m; offsets in the object frame (SPEC §2),
 # drawn rotations are θu vectors (pvsim sweep sets start.rotation = thetau). Free-flying camera and
@@ -18,13 +18,17 @@ motion:
 lighting:
   preset: nominal
 stop:
-  max_iterations: 400
+  max_iterations: 1000
 sweep:
   translation_mm: [0, 110]
   rotation_deg: [0, 47]
   levels: 5
   controllers:
+    # Classical PVS and the thesis's plain LWT-PVS: the sharp image only.
     - name: pvs
-      set: {features.type: pvs}
-    - name: lwt-pvs
+      set: {features.type: pvs, schedule.blur_sigma_px: [0]}
+    - name: lwt-thesis
+      set: {features.type: lwt, schedule.blur_sigma_px: [0]}
+    # pvsim's default LWT-PVS: the same features annealed through the Gaussian scale space.
+    - name: lwt
       set: {features.type: lwt}

@@ -199,6 +199,10 @@ Episode::Episode(const EpisodeSpec& spec, const world::World& world, render::Ren
     const int degree = static_cast<int>(spec.features.illumination) - 1;
     compensation_ = std::make_unique<vision::IlluminationCompensation>(world_.intrinsics(), degree,
                                                                        spec.features.border);
+    // At a blurred stage a polynomial gain field would absorb the image itself (little but its
+    // low frequencies is left), so those stages divide out one constant gain only.
+    blurred_compensation_ = std::make_unique<vision::IlluminationCompensation>(
+        world_.intrinsics(), 0, spec.features.border);
     compensated_ = GrayImage::Zero(world_.intrinsics().height, world_.intrinsics().width);
   }
 }
@@ -245,6 +249,11 @@ void Episode::BeginStage() {
 }
 
 void Episode::ComputeFeatures() {
+  if (compensation_) {
+    vision::IlluminationCompensation& fit =
+        schedule_.sigma_px() > 0.0 ? *blurred_compensation_ : *compensation_;
+    fit.Compensate(current_.gray, desired_.gray, compensated_);
+  }
   vision::Frame frame;
   frame.gray = compensation_ ? &compensated_ : &current_.gray;
   frame.depth = request_.depth ? &current_.depth : nullptr;
@@ -339,7 +348,6 @@ EpisodeResult Episode::Run(EpisodeObserver* observer, const std::atomic<bool>* i
     motion_->PrepareRender(data);
     renderer_.Render(lighting_.model(), data, world_.camera_id(), request_, current_);
     const Clock::time_point t1 = Clock::now();
-    if (compensation_) compensation_->Compensate(current_.gray, desired_.gray, compensated_);
     ComputeFeatures();
     // Phase 2: the scale space moves to its next stage when the servo is done with this one.
     bool phase_began = false;

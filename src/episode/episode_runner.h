@@ -140,6 +140,7 @@ class Episode {
   render::RenderedImages desired_;  // I* and its depth, nominal light
   render::RenderedImages current_;  // I of the current iteration
   std::unique_ptr<vision::IlluminationCompensation> compensation_;  // null: features see I itself
+  std::unique_ptr<vision::IlluminationCompensation> blurred_compensation_;  // one gain
   GrayImage compensated_;  // height x width: I with the fitted gain field divided out
   render::RenderRequest request_;
   control::MotionReport motion_report_;  // of the last motion step
