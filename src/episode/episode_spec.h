@@ -291,7 +291,7 @@ struct LightingSpec {
 /// ends when the servo is done with it: its commanded step is small, its cost stopped falling, or
 /// it ran its cap. [0] is the thesis's plain servo.
 struct ScheduleSpec {
-  std::vector<double> blur_sigma_px = {32.0, 24.0, 16.0, 8.0, 4.0, 2.0, 1.0, 0.0};  // px
+  std::vector<double> blur_sigma_px = {24.0, 16.0, 8.0, 4.0, 2.0, 1.0, 0.0};  // px
   double switch_step_mm = 0.1;                // mm per update: a commanded step below this and
   double switch_step_deg = 0.01;              // deg per update: below this ends the stage
   int switch_patience = 16;        // updates without the cost falling below 0.999× the stage best
