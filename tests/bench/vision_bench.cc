@@ -9,6 +9,7 @@
 #include "vision/feature_factory.h"
 #include "vision/lifting_transform.h"
 #include "vision/planar_texture.h"
+#include "vision/scale_space.h"
 #include "vision/simd.h"
 
 namespace pvsim::vision {
@@ -21,10 +22,9 @@ Intrinsics Camera(int width) {
   return Intrinsics::FromFovy(width, height, 2.0 * std::atan(0.5 * height / fy));
 }
 
-// Args: image width; the spec: type, interaction mode.
-void RunIteration(benchmark::State& state, const FeatureSpec& spec) {
+// Args: image width; the feature, made for Camera(width).
+void RunIteration(benchmark::State& state, const std::unique_ptr<Feature>& feature) {
   const Intrinsics k = Camera(static_cast<int>(state.range(0)));
-  const std::unique_ptr<Feature> feature = MakeFeature(spec, k);
   GrayImage desired, current;
   DepthImage desired_depth, current_depth;
   testing::RenderPlanarTexture(k, 0.8, Eigen::Isometry3d::Identity(), &desired, &desired_depth);
@@ -48,6 +48,11 @@ void RunIteration(benchmark::State& state, const FeatureSpec& spec) {
   state.counters["ns_per_row"] = benchmark::Counter(
       static_cast<double>(feature->dimension()) * static_cast<double>(state.iterations()),
       benchmark::Counter::kIsRate | benchmark::Counter::kInvert);
+}
+
+// Args: image width; the spec: type, interaction mode.
+void RunIteration(benchmark::State& state, const FeatureSpec& spec) {
+  RunIteration(state, MakeFeature(spec, Camera(static_cast<int>(state.range(0)))));
 }
 
 // (a) PVS, gradient and L at the current image: s, e, L, H, g and the 6×6 LM solve.
@@ -74,6 +79,28 @@ void BM_VisionPvsDesired(benchmark::State& state) {
   FeatureSpec spec;
   spec.interaction = "desired";
   RunIteration(state, spec);
+}
+
+// (b) at a blurred stage of the scale space (Args: width, σ px): the image and the six L_I columns
+// blurred, seven LWT transforms of the blurred planes.
+void BM_VisionLwtBlurredStage(benchmark::State& state) {
+  std::unique_ptr<BlurredFeature> blurred =
+      MakeBlurredFeature(LwtCurrentJ2All(), Camera(static_cast<int>(state.range(0))));
+  blurred->set_sigma_px(static_cast<double>(state.range(1)));
+  RunIteration(state, std::unique_ptr<Feature>(std::move(blurred)));
+}
+
+// One Gaussian blur of a width×(3/4·width) image at σ px (Args: width, σ).
+void BM_VisionScaleSpaceBlur(benchmark::State& state) {
+  const Intrinsics k = Camera(static_cast<int>(state.range(0)));
+  ScaleSpaceBlur blur(k.width, k.height);
+  const Image source = 128.0 * (Image::Random(k.height, k.width).array() + 1.0);
+  Image out(k.height, k.width);
+  for (auto _ : state) {
+    blur.Apply(source, static_cast<double>(state.range(1)), out);
+    benchmark::DoNotOptimize(out.data());
+    benchmark::ClobberMemory();
+  }
 }
 
 // LWT-PVS normalised, for comparison with (b).
@@ -143,6 +170,8 @@ BENCHMARK(BM_VisionPvsDesired)
     ->Arg(640)
     ->Arg(1280)
     ->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_VisionLwtBlurredStage)->Args({320, 24})->Args({320, 2})->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_VisionScaleSpaceBlur)->Args({320, 24})->Args({320, 2})->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_VisionLwtCurrentJ2AllNormalised)->Arg(320)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_VisionPvsCurrentBaselineKernels)->Arg(320)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_VisionLwtCurrentJ2AllBaselineKernels)->Arg(320)->Unit(benchmark::kMillisecond);

@@ -106,6 +106,24 @@ TEST(EpisodeRunnerTest, CrawlingCameraIsNotSettled) {
   EXPECT_GT(unguarded.final_error.translation_norm_mm, 1.0);
 }
 
+// The thesis-1 start (3, 3, 10 cm / -30, -25, 20 deg in the object frame: 566 mm and 46 deg seen
+// from the camera): the default LWT-PVS anneals its scale space within the one episode and
+// converges to the thesis's precision; the thesis's plain LWT-PVS from the same start does not.
+TEST(EpisodeRunnerTest, Thesis1LwtCameraConvergesThroughTheScaleSpace) {
+  const EpisodeResult result = RunSpec("scenes/cases/thesis1-lwt-camera.yaml").result;
+  ExpectPassedWithin(result, 0.1, 0.01);
+  EXPECT_GT(result.initial_error.translation_norm_mm, 500.0);
+  const EpisodeResult plain =
+      RunSpec("scenes/cases/thesis1-lwt-camera.yaml", {"schedule.blur_sigma_px=[0]"}).result;
+  EXPECT_FALSE(plain.passed) << "plain LWT-PVS converged: the test lost its meaning";
+}
+
+// The stop rules wait through ViSP's damped phase: classical PVS from the thesis-1 start crawls for
+// tens of updates before its error moves, and converges if it is not stopped.
+TEST(EpisodeRunnerTest, Thesis1PvsCameraConvergesWithTheDefaultStopRules) {
+  ExpectPassedWithin(RunSpec("scenes/cases/thesis1-pvs-camera.yaml").result, 0.1, 0.01);
+}
+
 TEST(EpisodeRunnerTest, TooFewIterationsFailsAsMaxIterations) {
   const EpisodeResult result =
       RunSpec("scenes/cases/small-lwt-dynamic.yaml", {"stop.max_iterations=5"}).result;

@@ -93,7 +93,7 @@ TEST(LoadSpecTest, DefaultIsTheSmallThesisCase) {
   EXPECT_EQ(spec.motion.mode, MotionMode::kDynamic);
   EXPECT_EQ(spec.lighting.preset, LightingPreset::kNominal);
   EXPECT_TRUE(spec.lighting.changes.empty());
-  EXPECT_EQ(spec.stop.max_iterations, 400);
+  EXPECT_EQ(spec.stop.max_iterations, 1000);
   EXPECT_EQ(spec.pass.translation_mm, 0.5);
   EXPECT_EQ(spec.pass.rotation_deg, 0.05);
   EXPECT_EQ(spec.source.label(), "<default>");

@@ -5,7 +5,6 @@
 
 #include <gtest/gtest.h>
 
-#include <random>
 #include <string>
 
 #include "support/allocation_guard.h"
@@ -102,35 +101,10 @@ TEST_P(FeatureRegistryTest, SteadyStateUpdatesAllocateNothing) {
 TEST_P(FeatureRegistryTest, InteractionPredictsFiniteDifferencesOnAnAnalyticPlane) {
   const Intrinsics k = SmallCamera();
   const std::unique_ptr<Feature> feature = MakeFeature(GetParam(), k);
-  GrayImage gray, gray_plus, gray_minus;
-  DepthImage depth, depth_plus, depth_minus;
-  testing::RenderPlanarTexture(k, 0.8, Eigen::Isometry3d::Identity(), &gray, &depth);
-  const int n = feature->dimension();
-  InteractionMatrix L(n, 6);
-  feature->ComputeInteraction(Frame{&gray, &depth, k}, L);
-  Eigen::VectorXd s_plus(n), s_minus(n);
-  std::mt19937 generator(17);
-  std::uniform_real_distribution<double> unit(-1.0, 1.0);
-  for (int trial = 0; trial < 9; ++trial) {
-    Vector6d v = Vector6d::Zero();
-    if (trial < 6) {
-      v(trial) = 1.0;
-    } else {
-      for (int i = 0; i < 6; ++i) v(i) = unit(generator);
-    }
-    v.head<3>() *= 0.5e-3;               // 0.5 mm
-    v.tail<3>() *= 0.05 * M_PI / 180.0;  // 0.05°
-    testing::RenderPlanarTexture(k, 0.8, ExpMap(v, 1.0), &gray_plus, &depth_plus);
-    testing::RenderPlanarTexture(k, 0.8, ExpMap(v, -1.0), &gray_minus, &depth_minus);
-    feature->ComputeFeatures(gray_plus, s_plus);
-    feature->ComputeFeatures(gray_minus, s_minus);
-    const Eigen::VectorXd measured = 0.5 * (s_plus - s_minus);
-    const Eigen::VectorXd predicted = L * v;
-    const double cosine = measured.dot(predicted) / (measured.norm() * predicted.norm());
-    const double relative = (measured - predicted).norm() / predicted.norm();
-    EXPECT_GE(cosine, 0.95) << "trial " << trial;
-    EXPECT_LE(relative, 0.15) << "trial " << trial;
-  }
+  const testing::FiniteDifferenceAgreement agreement =
+      testing::CompareWithFiniteDifferences(*feature, k);
+  EXPECT_GE(agreement.cosine, 0.95);
+  EXPECT_LE(agreement.relative, 0.15);
 }
 
 // The fused update paths (closed-form moments, planes summed while gathered) must give the normal

@@ -2,9 +2,12 @@
 // camera.
 #pragma once
 
+#include <algorithm>
 #include <cmath>
+#include <random>
 
 #include "core/types.h"
+#include "vision/feature.h"
 
 namespace pvsim::vision::testing {
 
@@ -34,6 +37,47 @@ inline void RenderPlanarTexture(const Intrinsics& k, double desired_depth,
       (*depth)(v, u) = lambda;
     }
   }
+}
+
+/// The worst agreement of L·v with central differences of s over nine motions: the six axes, then
+/// three random twists, each of 0.5 mm and 0.05° per unit, L taken at the desired view.
+struct FiniteDifferenceAgreement {
+  double cosine = 1.0;    // least cosine between measured and predicted
+  double relative = 0.0;  // largest ‖measured − predicted‖ / ‖predicted‖
+};
+
+inline FiniteDifferenceAgreement CompareWithFiniteDifferences(Feature& feature,
+                                                              const Intrinsics& k) {
+  GrayImage gray, gray_plus, gray_minus;
+  DepthImage depth, depth_plus, depth_minus;
+  RenderPlanarTexture(k, 0.8, Eigen::Isometry3d::Identity(), &gray, &depth);
+  const int n = feature.dimension();
+  InteractionMatrix L(n, 6);
+  feature.ComputeInteraction(Frame{&gray, &depth, k}, L);
+  Eigen::VectorXd s_plus(n), s_minus(n);
+  std::mt19937 generator(17);
+  std::uniform_real_distribution<double> unit(-1.0, 1.0);
+  FiniteDifferenceAgreement worst;
+  for (int trial = 0; trial < 9; ++trial) {
+    Vector6d v = Vector6d::Zero();
+    if (trial < 6) {
+      v(trial) = 1.0;
+    } else {
+      for (int i = 0; i < 6; ++i) v(i) = unit(generator);
+    }
+    v.head<3>() *= 0.5e-3;               // 0.5 mm
+    v.tail<3>() *= 0.05 * M_PI / 180.0;  // 0.05°
+    RenderPlanarTexture(k, 0.8, ExpMap(v, 1.0), &gray_plus, &depth_plus);
+    RenderPlanarTexture(k, 0.8, ExpMap(v, -1.0), &gray_minus, &depth_minus);
+    feature.ComputeFeatures(gray_plus, s_plus);
+    feature.ComputeFeatures(gray_minus, s_minus);
+    const Eigen::VectorXd measured = 0.5 * (s_plus - s_minus);
+    const Eigen::VectorXd predicted = L * v;
+    worst.cosine =
+        std::min(worst.cosine, measured.dot(predicted) / (measured.norm() * predicted.norm()));
+    worst.relative = std::max(worst.relative, (measured - predicted).norm() / predicted.norm());
+  }
+  return worst;
 }
 
 }  // namespace pvsim::vision::testing

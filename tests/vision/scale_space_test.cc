@@ -4,8 +4,6 @@
 
 #include <gtest/gtest.h>
 
-#include <random>
-
 #include "core/errors.h"
 #include "vision/blurred_feature.h"
 #include "vision/feature_factory.h"
@@ -72,45 +70,6 @@ TEST(ScaleSpaceBlurTest, ConstantImageStaysConstantUpToTheBorders) {
 
 Intrinsics SmallCamera() { return Intrinsics::FromFovy(160, 120, 2.0 * std::atan(60.0 / 435.0)); }
 
-// Worst cosine and relative error of L·v against central differences of s over nine motions.
-struct Agreement {
-  double cosine = 1.0;
-  double relative = 0.0;
-};
-
-Agreement CompareWithFiniteDifferences(Feature& feature, const Intrinsics& k) {
-  GrayImage gray, gray_plus, gray_minus;
-  DepthImage depth, depth_plus, depth_minus;
-  testing::RenderPlanarTexture(k, 0.8, Eigen::Isometry3d::Identity(), &gray, &depth);
-  const int n = feature.dimension();
-  InteractionMatrix L(n, 6);
-  feature.ComputeInteraction(Frame{&gray, &depth, k}, L);
-  Eigen::VectorXd s_plus(n), s_minus(n);
-  std::mt19937 generator(17);
-  std::uniform_real_distribution<double> unit(-1.0, 1.0);
-  Agreement worst;
-  for (int trial = 0; trial < 9; ++trial) {
-    Vector6d v = Vector6d::Zero();
-    if (trial < 6) {
-      v(trial) = 1.0;
-    } else {
-      for (int i = 0; i < 6; ++i) v(i) = unit(generator);
-    }
-    v.head<3>() *= 0.5e-3;
-    v.tail<3>() *= 0.05 * M_PI / 180.0;
-    testing::RenderPlanarTexture(k, 0.8, ExpMap(v, 1.0), &gray_plus, &depth_plus);
-    testing::RenderPlanarTexture(k, 0.8, ExpMap(v, -1.0), &gray_minus, &depth_minus);
-    feature.ComputeFeatures(gray_plus, s_plus);
-    feature.ComputeFeatures(gray_minus, s_minus);
-    const Eigen::VectorXd measured = 0.5 * (s_plus - s_minus);
-    const Eigen::VectorXd predicted = L * v;
-    worst.cosine =
-        std::min(worst.cosine, measured.dot(predicted) / (measured.norm() * predicted.norm()));
-    worst.relative = std::max(worst.relative, (measured - predicted).norm() / predicted.norm());
-  }
-  return worst;
-}
-
 class BlurredFeatureTest : public ::testing::TestWithParam<const char*> {};
 
 TEST_P(BlurredFeatureTest, InteractionPredictsFiniteDifferencesAtEveryScale) {
@@ -120,7 +79,8 @@ TEST_P(BlurredFeatureTest, InteractionPredictsFiniteDifferencesAtEveryScale) {
   const std::unique_ptr<BlurredFeature> feature = MakeBlurredFeature(spec, k);
   for (double sigma : {0.0, 2.0, 8.0, 16.0}) {
     feature->set_sigma_px(sigma);
-    const Agreement agreement = CompareWithFiniteDifferences(*feature, k);
+    const testing::FiniteDifferenceAgreement agreement =
+        testing::CompareWithFiniteDifferences(*feature, k);
     EXPECT_GE(agreement.cosine, 0.99) << "sigma " << sigma;
     EXPECT_LE(agreement.relative, 0.1) << "sigma " << sigma;
   }

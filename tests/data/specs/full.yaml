@@ -35,6 +35,7 @@ control:
   period: 0.02
   max_linear_speed: 0.1
   max_angular_speed_deg: 15
+  chatter_damping: true
 motion:
   mode: kinematic
   timestep: 0.001
@@ -59,12 +60,20 @@ lighting:
     attenuation: [0.9, 1.1]
     cutoff_deg: [-5, 5]
     exponent: [0.5, 2]
+schedule:
+  blur_sigma_px: [12, 3, 0]
+  switch_step_mm: 0.2
+  switch_step_deg: 0.02
+  switch_patience: 12
+  stage_max_iterations: 300
 stop:
   max_iterations: 250
   error_threshold: 0.5
   min_step_mm: 0.02
   min_step_deg: 0.002
   stagnation_window: 20
+  stall_window: 150
+  min_similarity: 0.7
   settle_correction_mm: 0.08
   settle_correction_deg: 0.007
   divergence_factor: 4
