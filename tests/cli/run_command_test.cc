@@ -1,5 +1,11 @@
 // `pvsim run` as a user meets it: malformed specs and options exit 2 with one line naming the file
-// and field and leave no run directory; a failing episode exits 1 with a complete run directory.
+// and field and leave no run directory; a --out that is not an earlier run is refused, untouched; a
+// failing episode exits 1 with a complete run directory.
+#include <fcntl.h>
+#include <sys/file.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -100,6 +106,98 @@ TEST_F(RunCommandTest, MalformedSpecsExitTwoNamingTheFieldAndLeaveNoRunDirectory
           << malformed.what;
     }
   }
+}
+
+// One line on stderr that names `path`, exit 2: the refusal of a --out that pvsim must not touch.
+void ExpectRefusalNaming(const CommandOutput& result, const std::string& path,
+                         const std::string& problem) {
+  EXPECT_EQ(result.exit_code, 2) << result.err << result.out;
+  EXPECT_EQ(testing::LineCount(result.err), 1) << result.err;
+  EXPECT_NE(result.err.find(path), std::string::npos) << result.err;
+  EXPECT_NE(result.err.find(problem), std::string::npos) << result.err;
+}
+
+// The entries of `dir` whose names start with `prefix`.
+std::vector<std::string> EntriesStartingWith(const fs::path& dir, const std::string& prefix) {
+  std::vector<std::string> names;
+  for (const fs::directory_entry& entry : fs::directory_iterator(dir)) {
+    const std::string name = entry.path().filename().string();
+    if (name.rfind(prefix, 0) == 0) names.push_back(name);
+  }
+  return names;
+}
+
+TEST_F(RunCommandTest, OutThatIsNotAnEarlierRunIsRefusedAndLeftAsItWas) {
+  const std::string quick = "run --set stop.max_iterations=1 --quiet --out ";
+  const std::string file = WriteSpec("notes.txt", "the user's notes\n");
+  ExpectRefusalNaming(RunPvsim(quick + file), file, "is a file");
+  EXPECT_EQ(ReadFileText(file), "the user's notes\n");
+
+  const fs::path folder = scratch_ / "thesis";
+  fs::create_directories(folder / "chapter1");
+  std::ofstream(folder / "chapter1" / "draft.tex") << "text";
+  ExpectRefusalNaming(RunPvsim(quick + folder.string()), folder.string(), "chapter1");
+  EXPECT_EQ(ReadFileText(folder / "chapter1" / "draft.tex"), "text");
+
+  // A run the user added a file to is theirs too now.
+  const fs::path run = scratch_ / "run";
+  ASSERT_EQ(RunPvsim(quick + run.string()).exit_code, 1);
+  std::ofstream(run / "notes.md") << "why this run matters";
+  ExpectRefusalNaming(RunPvsim(quick + run.string()), run.string(), "notes.md");
+  EXPECT_EQ(ReadFileText(run / "notes.md"), "why this run matters");
+
+  const fs::path link = scratch_ / "link";
+  fs::create_directory_symlink(folder, link);
+  ExpectRefusalNaming(RunPvsim(quick + link.string()), link.string(), "symbolic link");
+  EXPECT_TRUE(fs::is_symlink(link));
+  EXPECT_TRUE(EntriesStartingWith(scratch_.path(), ".").empty());
+}
+
+TEST_F(RunCommandTest, EarlierRunWithItsVideoAndPlotsIsReplaced) {
+  const fs::path run = scratch_ / "run";
+  const std::string quick = "run --set stop.max_iterations=1 --quiet --out " + run.string();
+  ASSERT_EQ(RunPvsim(quick).exit_code, 1);
+  std::ofstream(run / "velocity.png") << "plot";
+  std::ofstream(run / "video.mp4") << "video";
+  const CommandOutput again = RunPvsim(quick);
+  EXPECT_EQ(again.exit_code, 1) << again.err;
+  EXPECT_TRUE(fs::exists(run / "summary.json"));
+  EXPECT_FALSE(fs::exists(run / "velocity.png"));
+  EXPECT_TRUE(EntriesStartingWith(scratch_.path(), ".").empty());
+}
+
+TEST_F(RunCommandTest, SecondRunOnTheSameOutIsRefusedWhileTheFirstHoldsIt) {
+  const fs::path run = scratch_ / "run";
+  // What a run in progress holds (see RunDirectory): the lock beside its --out.
+  const std::string lock_path = (scratch_.path() / ".run.lock").string();
+  const int fd = ::open(lock_path.c_str(), O_RDWR | O_CREAT, 0644);
+  ASSERT_GE(fd, 0);
+  ASSERT_EQ(::flock(fd, LOCK_EX), 0);
+  const CommandOutput result =
+      RunPvsim("run --set stop.max_iterations=1 --quiet --out " + run.string());
+  ::close(fd);
+  ExpectRefusalNaming(result, run.string(), "in use by another pvsim run");
+  EXPECT_FALSE(fs::exists(run));
+}
+
+TEST_F(RunCommandTest, StagingFoldersOfDeadRunsAreRemovedThoseOfLiveOnesKept) {
+  const pid_t child = ::fork();
+  if (child == 0) ::_exit(0);
+  ASSERT_GT(child, 0);
+  ASSERT_EQ(::waitpid(child, nullptr, 0), child);  // a process id that is no longer alive
+  const std::string dead = ".run.partial-" + std::to_string(child);
+  const std::string live = ".run.partial-" + std::to_string(::getpid());
+  fs::create_directories(scratch_.path() / dead / "sub");
+  fs::create_directories(scratch_.path() / (dead + ".old"));
+  fs::create_directories(scratch_.path() / live);
+  const std::string other = ".other.partial-" + std::to_string(child);
+  fs::create_directories(scratch_.path() / other);
+  const fs::path run = scratch_ / "run";
+  EXPECT_EQ(RunPvsim("run --set stop.max_iterations=1 --quiet --out " + run.string()).exit_code, 1);
+  EXPECT_FALSE(fs::exists(scratch_.path() / dead));
+  EXPECT_FALSE(fs::exists(scratch_.path() / (dead + ".old")));
+  EXPECT_TRUE(fs::exists(scratch_.path() / live));
+  EXPECT_TRUE(fs::exists(scratch_.path() / other));
 }
 
 TEST_F(RunCommandTest, FailedEpisodeExitsOneWithACompleteRunDirectory) {
