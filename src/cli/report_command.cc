@@ -3,6 +3,7 @@
 #include <nlohmann/json.hpp>
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <cstdarg>
 #include <cstdio>
@@ -13,6 +14,8 @@
 #include <memory>
 #include <sstream>
 #include <string>
+#include <type_traits>
+#include <utility>
 #include <vector>
 
 #include "cli/commands.h"
@@ -53,7 +56,15 @@ LogTable ReadLog(const fs::path& path) {
   if (!std::getline(in, line))
     throw InputError(path.string(), "", "is empty (expected a header line)");
   table.names = SplitCsvLine(line);
-  for (const std::string& name : table.names) table.columns[name];
+  for (std::size_t i = 0; i < table.names.size(); ++i) {
+    const std::string& name = table.names[i];
+    const std::string column = "column " + std::to_string(i + 1);
+    if (name.empty()) throw InputError(path.string(), column, "has no name in the header");
+    // A repeated name would merge two columns into one twice as long as the others.
+    if (!table.columns.emplace(name, std::vector<double>()).second) {
+      throw InputError(path.string(), column, "repeats the column name '" + name + "'");
+    }
+  }
   int line_number = 1;
   while (std::getline(in, line)) {
     ++line_number;
@@ -80,26 +91,63 @@ LogTable ReadLog(const fs::path& path) {
   return table;
 }
 
-nlohmann::json ReadSummary(const fs::path& path) {
+nlohmann::json ReadSummary(const std::string& path) {
   std::ifstream in(path);
-  if (!in) throw InputError(path.string(), "", "cannot be read");
+  if (!in) throw InputError(path, "", "cannot be read");
   try {
     return nlohmann::json::parse(in);
   } catch (const nlohmann::json::exception& error) {
-    throw InputError(path.string(), "", std::string("not valid JSON: ") + error.what());
+    throw InputError(path, "", std::string("not valid JSON: ") + error.what());
   }
 }
 
-// A value of the summary, or `fallback` when the key is missing or has another type.
-template <typename T>
-T Get(const nlohmann::json& object, const char* key, const T& fallback) {
-  if (!object.is_object() || !object.contains(key)) return fallback;
-  try {
-    return object.at(key).get<T>();
-  } catch (const nlohmann::json::exception&) {
-    return fallback;
+// A value of summary.json with its file and dotted name, so that a wrongly typed field is reported
+// by both. A missing or null field reads as the fallback (NaN is written as null).
+class SummaryField {
+ public:
+  SummaryField(const nlohmann::json* value, std::string file, std::string name)
+      : value_(value), file_(std::move(file)), name_(std::move(name)) {}
+
+  bool missing() const { return !value_ || value_->is_null(); }
+  const nlohmann::json& json() const { return *value_; }
+
+  SummaryField operator[](const char* key) const {
+    const std::string name = name_.empty() ? key : name_ + "." + key;
+    if (missing()) return {nullptr, file_, name};
+    if (!value_->is_object()) Fail("an object");
+    const auto found = value_->find(key);
+    return {found == value_->end() ? nullptr : &*found, file_, name};
   }
-}
+
+  // Element `i` of an array field.
+  SummaryField At(std::size_t i) const {
+    return {&value_->at(i), file_, name_ + "[" + std::to_string(i) + "]"};
+  }
+
+  template <typename T>
+  T As(const T& fallback) const {
+    if (missing()) return fallback;
+    if constexpr (std::is_same_v<T, bool>) {
+      if (!value_->is_boolean()) Fail("true or false");
+    } else if constexpr (std::is_same_v<T, std::string>) {
+      if (!value_->is_string()) Fail("a string");
+    } else if constexpr (std::is_integral_v<T>) {
+      if (!value_->is_number_integer()) Fail("an integer");
+    } else {
+      if (!value_->is_number()) Fail("a number");
+    }
+    return value_->get<T>();
+  }
+
+  [[noreturn]] void Fail(const std::string& expected) const {
+    throw InputError(file_, name_, "expected " + expected + ", got " + value_->type_name());
+  }
+
+ private:
+  const nlohmann::json* value_;
+  std::string file_;
+  std::string name_;
+};
 
 // printf-style formatting into a string (checked by the compiler like printf).
 __attribute__((format(printf, 1, 2))) std::string Format(const char* format, ...) {
@@ -111,14 +159,13 @@ __attribute__((format(printf, 1, 2))) std::string Format(const char* format, ...
   return text;
 }
 
-double Number(const nlohmann::json& value) {
-  return value.is_number() ? value.get<double>() : std::numeric_limits<double>::quiet_NaN();
-}
-
-std::string Vector3Text(const nlohmann::json& values, int decimals) {
-  if (!values.is_array() || values.size() != 3) return "[?]";
-  return Format("[%.*f, %.*f, %.*f]", decimals, Number(values[0]), decimals, Number(values[1]),
-                decimals, Number(values[2]));
+std::string Vector3Text(const SummaryField& field, int decimals) {
+  if (field.missing()) return "[?]";
+  if (!field.json().is_array() || field.json().size() != 3) field.Fail("a list of 3 numbers");
+  std::array<double, 3> values;
+  for (std::size_t i = 0; i < values.size(); ++i) values[i] = field.At(i).As(std::nan(""));
+  return Format("[%.*f, %.*f, %.*f]", decimals, values[0], decimals, values[1], decimals,
+                values[2]);
 }
 
 // The largest Euclidean norm over the rows of three columns, or NaN when a column is missing.
@@ -126,9 +173,10 @@ double MaxNorm3(const LogTable& log, const char* x, const char* y, const char* z
   const std::vector<double>* a = log.Find(x);
   const std::vector<double>* b = log.Find(y);
   const std::vector<double>* c = log.Find(z);
-  if (!a || !b || !c || a->empty()) return std::numeric_limits<double>::quiet_NaN();
+  const std::size_t rows = a && b && c ? std::min({a->size(), b->size(), c->size()}) : 0;
+  if (rows == 0) return std::numeric_limits<double>::quiet_NaN();
   double largest = 0.0;
-  for (std::size_t i = 0; i < a->size(); ++i) {
+  for (std::size_t i = 0; i < rows; ++i) {
     largest =
         std::max(largest, std::sqrt((*a)[i] * (*a)[i] + (*b)[i] * (*b)[i] + (*c)[i] * (*c)[i]));
   }
@@ -157,65 +205,63 @@ std::string FormatReport(const fs::path& run_dir) {
           "not a run directory (missing; a run holds spec.yaml, log.csv and summary.json)");
     }
   }
-  const nlohmann::json summary = ReadSummary(run_dir / "summary.json");
-  if (!summary.is_object() || !summary.contains("outcome")) {
-    throw InputError((run_dir / "summary.json").string(), "outcome",
-                     "missing: not a pvsim run summary");
+  const std::string summary_path = (run_dir / "summary.json").string();
+  const nlohmann::json document = ReadSummary(summary_path);
+  if (!document.is_object() || !document.contains("outcome")) {
+    throw InputError(summary_path, "outcome", "missing: not a pvsim run summary");
   }
+  const SummaryField summary(&document, summary_path, "");
   const LogTable log = ReadLog(run_dir / "log.csv");
+  const double nan = std::nan("");
 
   std::ostringstream out;
   out << Format("pvsim report: %s\n", run_dir.string().c_str());
   out << Format("  run         pvsim %s, seed %lld, %s features, %s motion, %s lighting\n",
-                Get<std::string>(summary, "version", "?").c_str(),
-                Get<long long>(summary, "seed", 0),
-                Get<std::string>(summary, "features", "?").c_str(),
-                Get<std::string>(summary, "motion", "?").c_str(),
-                Get<std::string>(summary, "lighting", "?").c_str());
-  const bool passed = Get(summary, "passed", false);
+                summary["version"].As<std::string>("?").c_str(), summary["seed"].As<long long>(0),
+                summary["features"].As<std::string>("?").c_str(),
+                summary["motion"].As<std::string>("?").c_str(),
+                summary["lighting"].As<std::string>("?").c_str());
+  const bool passed = summary["passed"].As(false);
   out << Format("  outcome     %s after %d iterations: %s\n",
-                Get<std::string>(summary, "outcome", "?").c_str(), Get(summary, "iterations", 0),
-                Get<std::string>(summary, "detail", "").c_str());
-  const nlohmann::json pass = summary.value("pass", nlohmann::json::object());
+                summary["outcome"].As<std::string>("?").c_str(), summary["iterations"].As(0),
+                summary["detail"].As<std::string>("").c_str());
   out << Format("  verdict     %s (per axis <= %g mm and <= %g deg)\n",
-                passed ? "PASSED" : "FAILED", Get(pass, "translation_mm", std::nan("")),
-                Get(pass, "rotation_deg", std::nan("")));
+                passed ? "PASSED" : "FAILED", summary["pass"]["translation_mm"].As(nan),
+                summary["pass"]["rotation_deg"].As(nan));
 
   for (const char* which : {"initial_error", "final_error"}) {
-    const nlohmann::json error = summary.value(which, nlohmann::json::object());
-    out << Format("  %s t = %s mm (|t| %.4f)  θu = %s deg (|θu| %.5f)\n",
-                  std::string(which) == "initial_error" ? "start error" : "final error",
-                  Vector3Text(error.value("translation_mm", nlohmann::json()), 4).c_str(),
-                  Get(error, "translation_norm_mm", std::nan("")),
-                  Vector3Text(error.value("rotation_deg", nlohmann::json()), 5).c_str(),
-                  Get(error, "rotation_norm_deg", std::nan("")));
+    const SummaryField error = summary[which];
+    out << Format(
+        "  %s t = %s mm (|t| %.4f)  θu = %s deg (|θu| %.5f)\n",
+        std::string(which) == "initial_error" ? "start error" : "final error",
+        Vector3Text(error["translation_mm"], 4).c_str(), error["translation_norm_mm"].As(nan),
+        Vector3Text(error["rotation_deg"], 5).c_str(), error["rotation_norm_deg"].As(nan));
   }
-  const nlohmann::json norms = summary.value("feature_error_norm", nlohmann::json::object());
-  const double initial_norm = Get(norms, "initial", std::nan(""));
-  const double final_norm = Get(norms, "final", std::nan(""));
+  const double initial_norm = summary["feature_error_norm"]["initial"].As(nan);
+  const double final_norm = summary["feature_error_norm"]["final"].As(nan);
   out << Format("  |s - s*|    %.6g -> %.6g (x %.3g)\n", initial_norm, final_norm,
-                initial_norm > 0.0 ? final_norm / initial_norm : std::nan(""));
+                initial_norm > 0.0 ? final_norm / initial_norm : nan);
 
   const std::vector<double>* time = log.Find("time_s");
   const double episode_time = time && !time->empty() ? time->back() : std::nan("");
   out << Format("  episode     %.2f s simulated in %d log rows, wall %.2f s\n", episode_time,
-                log.rows, Get(summary, "wall_time_s", std::nan("")));
+                log.rows, summary["wall_time_s"].As(nan));
   out << Format(
       "  motion      peak |v| %.4f m/s, peak |ω| %.3f deg/s, min coverage %.3f, min manipulability "
       "%.4g\n",
       MaxNorm3(log, "v_x", "v_y", "v_z"), MaxNorm3(log, "w_x", "w_y", "w_z") * kRadToDeg,
       MinOf(log, "coverage"), MinOf(log, "manipulability"));
 
-  const nlohmann::json timing = summary.value("timing_ms", nlohmann::json::object());
-  const double total = Get(timing, "total", std::nan(""));
+  const SummaryField timing = summary["timing_ms"];
+  const double total = timing["total"].As(nan);
   std::string split;
   for (const char* stage : {"render", "features", "control", "physics"}) {
-    const double ms = Get(timing, stage, std::nan(""));
+    const double ms = timing[stage].As(nan);
     split += Format("%s%s %.3f (%.0f%%)", split.empty() ? "" : ", ", stage, ms,
                     total > 0.0 ? 100.0 * ms / total : std::nan(""));
   }
   out << Format("  timing      %.3f ms per iteration (median): %s\n", total, split.c_str());
-  out << Format("  renderer    %s\n", Get<std::string>(summary, "gl_renderer", "?").c_str());
+  out << Format("  renderer    %s\n", summary["gl_renderer"].As<std::string>("?").c_str());
 
   std::vector<fs::path> files;
   for (const fs::directory_entry& entry : fs::directory_iterator(run_dir)) {

@@ -11,6 +11,8 @@
 #include <fstream>
 #include <memory>
 #include <string>
+#include <utility>
+#include <vector>
 
 #include "cli/command_runner.h"
 
@@ -115,6 +117,68 @@ TEST_F(ReportTest, RejectsACorruptSummary) {
   EXPECT_EQ(report.exit_code, 2);
   EXPECT_EQ(LineCount(report.err), 1);
   EXPECT_THAT(report.err, HasSubstr("summary.json: not valid JSON"));
+}
+
+// A copy of the plain run whose `name` is replaced by `content`.
+std::string BrokenCopy(const TemporaryFolder& folder, const std::string& plain, const char* name,
+                       const std::string& content) {
+  for (const char* file : {"spec.yaml", "log.csv", "summary.json"})
+    fs::copy_file(plain + "/" + file, folder / file);
+  std::ofstream(folder / name, std::ios::trunc) << content;
+  return folder.path().string();
+}
+
+TEST_F(ReportTest, RejectsALogWithARepeatedOrNamelessColumn) {
+  ASSERT_TRUE(plain_exit_ == 0 || plain_exit_ == 1);
+  const std::string plain = *folder_ / "plain";
+  const std::string header = ReadFileText(plain + "/log.csv").substr(0, 200);
+  ASSERT_THAT(header, HasSubstr("v_x,v_y,v_z"));
+  // Rows of the real width under a header naming v_x twice: the column would be twice as long.
+  std::string log = ReadFileText(plain + "/log.csv");
+  std::string repeated = log;
+  repeated.replace(repeated.find("v_y"), 3, "v_x");
+  std::string nameless = log;
+  nameless.replace(nameless.find("v_y"), 3, "");
+  for (const auto& [content, expected] : {std::pair{repeated, "repeats the column name 'v_x'"},
+                                          std::pair{nameless, "has no name in the header"}}) {
+    const TemporaryFolder broken("report_test_columns");
+    const CommandOutput report = Report(BrokenCopy(broken, plain, "log.csv", content));
+    EXPECT_EQ(report.exit_code, 2) << report.err << report.out;
+    EXPECT_EQ(report.out, "");
+    EXPECT_EQ(LineCount(report.err), 1) << report.err;
+    EXPECT_THAT(report.err, HasSubstr("log.csv: column "));
+    EXPECT_THAT(report.err, HasSubstr(expected));
+  }
+}
+
+TEST_F(ReportTest, RejectsASummaryFieldOfTheWrongTypeByName) {
+  ASSERT_TRUE(plain_exit_ == 0 || plain_exit_ == 1);
+  const std::string plain = *folder_ / "plain";
+  const nlohmann::json summary = nlohmann::json::parse(ReadFileText(plain + "/summary.json"));
+  const std::vector<std::pair<std::string, nlohmann::json>> cases = {
+      {"final_error", 5},
+      {"iterations", "ten"},
+      {"timing_ms", nlohmann::json::array({1, 2})},
+      {"passed", "yes"},
+  };
+  for (const auto& [field, value] : cases) {
+    nlohmann::json changed = summary;
+    changed[field] = value;
+    const TemporaryFolder broken("report_test_types");
+    const CommandOutput report = Report(BrokenCopy(broken, plain, "summary.json", changed.dump()));
+    EXPECT_EQ(report.exit_code, 2) << field << ": " << report.err << report.out;
+    EXPECT_EQ(LineCount(report.err), 1) << field << ": " << report.err;
+    EXPECT_THAT(report.err, HasSubstr("summary.json: " + field + ": expected")) << field;
+    EXPECT_THAT(report.err, ::testing::Not(HasSubstr("json.exception"))) << field;
+  }
+  nlohmann::json nested = summary;
+  nested["final_error"]["translation_mm"] = {1, "two", 3};
+  const TemporaryFolder broken("report_test_nested");
+  const CommandOutput report = Report(BrokenCopy(broken, plain, "summary.json", nested.dump()));
+  EXPECT_EQ(report.exit_code, 2);
+  EXPECT_THAT(
+      report.err,
+      HasSubstr("summary.json: final_error.translation_mm[1]: expected a number, got string"));
 }
 
 }  // namespace
