@@ -90,7 +90,9 @@ MotionReport DynamicMotion::Run(const mjModel* model, mjData* data, const Vector
   PVSIM_THROW_UNLESS(period > 0.0, period);
   const double dt = model->opt.timestep;
   PVSIM_THROW_UNLESS(dt > 0.0 && dt <= kMaxTimestep * (1.0 + 1e-9), dt);
-  const int steps = std::max(1, static_cast<int>(std::lround(period / dt)));
+  const double whole_steps = std::max(1.0, std::round(period / dt));
+  PVSIM_THROW_UNLESS(whole_steps <= kMaxPhysicsStepsPerPeriod, period, dt);
+  const int steps = static_cast<int>(whole_steps);
   MotionReport report;
   if (qdot_cmd) {
     qdot_cmd_ = *qdot_cmd;

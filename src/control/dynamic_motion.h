@@ -8,6 +8,11 @@
 
 namespace pvsim::control {
 
+/// The most physics steps one control period may take (control.period / motion.timestep): far above
+/// any realistic spec (the default is 0.04 s / 2 ms = 20; 1 s at 0.1 ms is 10 000), and small
+/// enough that one iteration stays within seconds and the count within an int.
+inline constexpr int kMaxPhysicsStepsPerPeriod = 10000;
+
 /// Servo settings of the dynamic mode (see docs/actuators.md).
 struct ServoOptions {
   bool velocity_servo = false;  // false: PD on the integrated reference; true: D on q̇_cmd only

@@ -18,6 +18,7 @@ world::WorldOptions MakeWorldOptions(const EpisodeSpec& spec, int min_offscreen_
   options.texture_path = spec.target.texture;
   options.min_offscreen_width = min_offscreen_width;
   options.min_offscreen_height = min_offscreen_height;
+  options.timestep = spec.motion.timestep;
   options.spec_file = spec.source.label();
   return options;
 }

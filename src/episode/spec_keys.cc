@@ -113,7 +113,8 @@ std::vector<KeyRow> BuildTable() {
       PVSIM_SPEC_KEY(motion.mode, Enum<MotionMode>(),
                      "camera: free-flying; kinematic: q += qdot*dt; dynamic: MuJoCo physics"),
       PVSIM_SPEC_KEY(motion.timestep, Real(Limits::AboveAtMost(0.0, 0.002)),
-                     "physics timestep (s) in dynamic mode"),
+                     "physics timestep (s) in dynamic mode; control.period is a whole multiple "
+                     "of it, at most 10000"),
       PVSIM_SPEC_KEY(motion.servo, Enum<ServoMode>(),
                      "actuators track the integrated joint reference or the joint velocity"),
       PVSIM_SPEC_KEY(motion.gravity_compensation, Bool(), "compensate gravity in the actuators"),

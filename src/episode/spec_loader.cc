@@ -10,6 +10,7 @@
 #include <initializer_list>
 #include <sstream>
 
+#include "control/dynamic_motion.h"
 #include "core/errors.h"
 #include "episode/spec_codecs.h"
 #include "episode/spec_keys.h"
@@ -156,11 +157,18 @@ void Validate(const EpisodeSpec& spec, const Provenance& provenance) {
   }
   if (spec.motion.mode == MotionMode::kDynamic) {
     const double ratio = spec.control.period / spec.motion.timestep;
+    const std::string periods = "control.period (" + FormatNumber(spec.control.period) + " s)";
+    const std::string steps = "motion.timestep (" + FormatNumber(spec.motion.timestep) + " s)";
     if (ratio < 1.0 - 1e-9 || std::abs(ratio - std::round(ratio)) > 1e-6 * ratio) {
       provenance.Blame({"control.period", "motion.timestep", "motion.mode"})
-          .Fail("control.period (" + FormatNumber(spec.control.period) +
-                " s) must be a whole multiple of motion.timestep (" +
-                FormatNumber(spec.motion.timestep) + " s) in dynamic mode");
+          .Fail(periods + " must be a whole multiple of " + steps + " in dynamic mode");
+    }
+    // Every physics step of a period runs before the next interrupt check.
+    if (ratio > control::kMaxPhysicsStepsPerPeriod) {
+      provenance.Blame({"control.period", "motion.timestep", "motion.mode"})
+          .Fail(periods + " is " + FormatNumber(std::round(ratio)) + " steps of " + steps +
+                "; at most " + std::to_string(control::kMaxPhysicsStepsPerPeriod) +
+                " per period in dynamic mode");
     }
   }
 }

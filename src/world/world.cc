@@ -96,6 +96,12 @@ World::World(const WorldOptions& options)
   m->vis.global.offwidth = std::max(m->vis.global.offwidth, options_.min_offscreen_width);
   m->vis.global.offheight = std::max(m->vis.global.offheight, options_.min_offscreen_height);
   if (options_.offscreen_samples >= 0) m->vis.quality.offsamples = options_.offscreen_samples;
+  if (options_.timestep != 0.0) {
+    if (!(options_.timestep > 0.0 && std::isfinite(options_.timestep))) {
+      throw InputError(spec, "motion.timestep", "must be > 0 s");
+    }
+    m->opt.timestep = options_.timestep;
+  }
   if (options_.width > m->vis.global.offwidth || options_.height > m->vis.global.offheight) {
     std::ostringstream problem;
     problem << options_.width << "×" << options_.height << " exceeds the off-screen buffer "

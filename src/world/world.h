@@ -30,6 +30,7 @@ struct WorldOptions {
   int min_offscreen_width = 0;   // px; grows the off-screen buffer (benchmarks, outside views)
   int min_offscreen_height = 0;  // px
   int offscreen_samples = -1;    // multisamples of the off-screen buffer; -1 keeps the scene's (0)
+  double timestep = 0.0;         // s, physics step (option.timestep); 0 keeps the scene's
   std::string spec_file;         // named in input errors about camera.* and target.* fields
 };
 

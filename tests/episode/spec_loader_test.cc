@@ -498,6 +498,21 @@ INSTANTIATE_TEST_SUITE_P(
                   {},
                   "{file}: control.period: control.period (0.041 s) must be a whole multiple of "
                   "motion.timestep (0.002 s) in dynamic mode"},
+        Malformed{"PeriodOfTooManyPhysicsSteps",
+                  "control:\n  period: 100\n",
+                  {},
+                  "{file}: control.period: control.period (100 s) is 50000 steps of "
+                  "motion.timestep (0.002 s); at most 10000 per period in dynamic mode"},
+        Malformed{"TimestepOfTooManyPhysicsSteps",
+                  "motion:\n  timestep: 1.0e-9\n",
+                  {},
+                  "{file}: motion.timestep: control.period (0.04 s) is 40000000 steps of "
+                  "motion.timestep (1e-09 s); at most 10000 per period in dynamic mode"},
+        Malformed{"SetPeriodBeyondAnInt",
+                  "",
+                  {"control.period=1e12"},
+                  "--set: control.period: control.period (1000000000000 s) is 500000000000000 "
+                  "steps of motion.timestep (0.002 s); at most 10000 per period in dynamic mode"},
         Malformed{"TimestepTooLong",
                   "motion:\n  timestep: 0.005\n",
                   {},
