@@ -205,12 +205,25 @@ EpisodeSpec ApplyEntries(const EpisodeSpec& base, const std::vector<FlatEntry>& 
 
 std::string ReadSpecFile(const std::string& path) {
   std::error_code error;
-  if (fs::is_directory(path, error)) throw InputError(path, "", "is a directory, not a spec file");
+  const fs::file_status status = fs::status(path, error);
+  if (fs::is_directory(status)) throw InputError(path, "", "is a directory, not a spec file");
+  // A FIFO would block the open and a device (/dev/zero) never end: only regular files are read.
+  if (fs::exists(status) && !fs::is_regular_file(status)) {
+    throw InputError(path, "", "is not a regular file (a device, FIFO or socket), not a spec file");
+  }
   std::ifstream in(path, std::ios::binary);
   if (!in) throw InputError(path, "", "cannot open the spec file");
-  std::ostringstream text;
-  text << in.rdbuf();
-  return text.str();
+  std::string text;
+  std::array<char, 1 << 16> buffer;
+  while (in.read(buffer.data(), buffer.size()) || in.gcount() > 0) {
+    text.append(buffer.data(), static_cast<std::size_t>(in.gcount()));
+    if (text.size() > kMaxSpecBytes) {
+      throw InputError(path, "",
+                       "is larger than " + std::to_string(kMaxSpecBytes >> 20) +
+                           " MiB, too large for a spec file");
+    }
+  }
+  return text;
 }
 
 YAML::Node ParseDocument(const std::string& text, const std::string& label) {

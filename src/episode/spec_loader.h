@@ -2,6 +2,7 @@
 // back.
 #pragma once
 
+#include <cstddef>
 #include <map>
 #include <string>
 #include <utility>
@@ -18,11 +19,15 @@ namespace episode {
 /// lighting.
 const std::string& DefaultSpecYaml();
 
+/// The largest spec file LoadSpec reads (bytes); real specs are a few kB.
+inline constexpr std::size_t kMaxSpecBytes = std::size_t{16} << 20;
+
 /// Loads a spec: the YAML file at `path` (empty: the embedded default), then each "key=value" of
 /// `sets` in order, every other key defaulted. Relative paths resolve against the spec file's
 /// directory, then `data_dir` (for --set: the working directory, then `data_dir`) and must exist;
 /// the result holds absolute paths and records its source.
-/// @throws InputError naming the file ("--set" for overrides), the dotted field and the problem.
+/// @throws InputError naming the file ("--set" for overrides), the dotted field and the problem;
+/// also when the file is not a regular file (FIFO, device) or holds more than kMaxSpecBytes.
 EpisodeSpec LoadSpec(const std::string& path, const std::vector<std::string>& sets,
                      const std::string& data_dir);
 

@@ -3,6 +3,7 @@
 // failing episode exits 1 with a complete run directory.
 #include <fcntl.h>
 #include <sys/file.h>
+#include <sys/stat.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -12,6 +13,7 @@
 #include <filesystem>
 #include <fstream>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "cli/command_runner.h"
@@ -198,6 +200,30 @@ TEST_F(RunCommandTest, StagingFoldersOfDeadRunsAreRemovedThoseOfLiveOnesKept) {
   EXPECT_FALSE(fs::exists(scratch_.path() / (dead + ".old")));
   EXPECT_TRUE(fs::exists(scratch_.path() / live));
   EXPECT_TRUE(fs::exists(scratch_.path() / other));
+}
+
+TEST_F(RunCommandTest, SpecThatIsADeviceAFifoOrHugeIsRefusedWithoutReadingIt) {
+  const std::string fifo = scratch_ / "spec.fifo";
+  ASSERT_EQ(::mkfifo(fifo.c_str(), 0644), 0);
+  const std::string huge = scratch_ / "huge.yaml";
+  {
+    std::ofstream out(huge);
+    const std::string comment(1023, '#');
+    for (int i = 0; i < 16 * 1024 + 1; ++i) out << comment << '\n';
+  }
+  const std::vector<std::pair<std::string, std::string>> cases = {
+      {"/dev/zero", "is not a regular file"},
+      {fifo, "is not a regular file"},
+      {huge, "is larger than 16 MiB"},
+  };
+  for (const auto& [spec, problem] : cases) {
+    // Before the bound, /dev/zero read without end and the FIFO blocked: `timeout` keeps a hang a
+    // failure.
+    const CommandOutput result = RunCommand("timeout 20 " + PvsimBinary() + " run " + spec +
+                                            " --quiet --out " + (scratch_ / "run"));
+    ExpectRefusalNaming(result, spec, problem);
+  }
+  EXPECT_FALSE(fs::exists(scratch_ / "run"));
 }
 
 TEST_F(RunCommandTest, FailedEpisodeExitsOneWithACompleteRunDirectory) {
