@@ -7,6 +7,7 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <array>
 #include <cerrno>
 #include <cstring>
 #include <filesystem>
@@ -81,11 +82,37 @@ void WriteAll(int fd, const std::string& text, const std::string& path) {
   }
 }
 
+// O_NOFOLLOW: a symbolic link planted in the folder must not lead a write outside it.
 int OpenForAppend(const std::string& path) {
-  const int fd = ::open(path.c_str(), O_WRONLY | O_APPEND | O_CREAT | O_CLOEXEC, 0644);
+  const int fd = ::open(path.c_str(), O_WRONLY | O_APPEND | O_CREAT | O_CLOEXEC | O_NOFOLLOW, 0644);
   if (fd < 0)
     throw InputError(path, "", std::string("cannot open for appending: ") + std::strerror(errno));
   return fd;
+}
+
+// Files that the sweep opens in place (the others are replaced by rename, which never follows a
+// link).
+constexpr std::array<const char*, 3> kFilesWrittenInPlace = {".lock", "trials.jsonl", "trials.csv"};
+
+// Refused before anything is opened: resizing or appending would follow a link out of the folder.
+void RefuseSymlinks(const std::string& dir) {
+  for (const char* name : kFilesWrittenInPlace) {
+    const std::string path = PathIn(dir, name);
+    std::error_code error;
+    if (fs::is_symlink(fs::symlink_status(path, error))) {
+      throw InputError(path, "",
+                       "is a symbolic link; a sweep folder's logs must be files of its own");
+    }
+  }
+}
+
+// Cuts `path` to `size` bytes without following a symbolic link.
+void TruncateFile(const std::string& path, std::size_t size) {
+  const int fd = ::open(path.c_str(), O_WRONLY | O_CLOEXEC | O_NOFOLLOW);
+  const bool cut = fd >= 0 && ::ftruncate(fd, static_cast<off_t>(size)) == 0;
+  const std::string problem = std::strerror(errno);
+  if (fd >= 0) ::close(fd);
+  if (!cut) throw InputError(path, "", "cannot cut the unfinished last line: " + problem);
 }
 
 std::string CsvOf(const std::vector<TrialRecord>& records) {
@@ -165,7 +192,7 @@ std::vector<TrialRecord> ReadTrialRecords(const std::string& path, bool repair) 
   if (whole < text.size()) {
     // A write cut short: the line was never finished, so its episode counts as not run.
     text.resize(whole);
-    if (repair) fs::resize_file(path, whole);
+    if (repair) TruncateFile(path, whole);
   }
   std::map<std::pair<int, std::string>, std::size_t> seen;
   std::istringstream lines(text);
@@ -222,8 +249,9 @@ SweepDirectory::SweepDirectory(const std::string& dir, const SweepManifest& mani
     throw InputError("command line", "--out",
                      "cannot create folder " + dir_ + ": " + error.message());
   }
+  RefuseSymlinks(dir_);
   const std::string lock_path = PathIn(dir_, ".lock");
-  lock_.Reset(::open(lock_path.c_str(), O_RDWR | O_CREAT | O_CLOEXEC, 0644));
+  lock_.Reset(::open(lock_path.c_str(), O_RDWR | O_CREAT | O_CLOEXEC | O_NOFOLLOW, 0644));
   if (lock_.get() < 0) throw InputError("command line", "--out", "cannot write into " + dir_);
   if (::flock(lock_.get(), LOCK_EX | LOCK_NB) != 0) {
     throw InputError("command line", "--out", dir_ + " is in use by another pvsim sweep");

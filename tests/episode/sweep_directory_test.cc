@@ -1,5 +1,6 @@
 // Sweep records and folders: lossless JSON lines, a cut-off last line dropped on resume, folders of
-// another sweep refused with a message naming the flag, and the shard split.
+// another sweep refused with a message naming the flag, logs that are symbolic links refused, and
+// the shard split.
 #include "episode/sweep_directory.h"
 
 #include <gtest/gtest.h>
@@ -247,6 +248,28 @@ TEST_F(SweepDirectoryTest, AFolderInUseIsRefused) {
   SweepDirectory first(Dir("run"), ExampleManifest());
   EXPECT_NE(OpenError(Dir("run"), ExampleManifest()).find("in use by another pvsim sweep"),
             std::string::npos);
+}
+
+TEST_F(SweepDirectoryTest, AResumeRefusesLogsThatAreSymbolicLinksAndLeavesTheirTargetsAlone) {
+  const SweepManifest manifest = ExampleManifest();
+  for (const char* name : {"trials.jsonl", "trials.csv", ".lock"}) {
+    const std::string dir = Dir(std::string("run") + name);
+    {
+      SweepDirectory directory(dir, manifest);
+      directory.Append(ExampleRecord(0, "pvs"));
+    }
+    // The user's file, with an unfinished last line that a resume would cut from trials.jsonl.
+    const std::string outside = Dir(std::string("outside") + name);
+    const std::string precious = "the user's data, no newline at the end";
+    std::ofstream(outside) << precious;
+    const std::string log = dir + "/" + name;
+    fs::remove(log);
+    fs::create_symlink(outside, log);
+    const std::string error = OpenError(dir, manifest);
+    EXPECT_NE(error.find(log + ": is a symbolic link"), std::string::npos) << name << ": " << error;
+    EXPECT_EQ(ReadText(outside), precious) << name;
+    EXPECT_TRUE(fs::is_symlink(log)) << name;
+  }
 }
 
 }  // namespace
