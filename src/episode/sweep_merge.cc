@@ -2,6 +2,7 @@
 // agree.
 #include "episode/sweep_merge.h"
 
+#include <cstdint>
 #include <filesystem>
 #include <map>
 
@@ -115,7 +116,10 @@ MergeReport MergeSweeps(const std::vector<std::string>& dirs, const std::string&
     if (!previous.count({record.draw.trial, record.controller})) out.Append(record);
   }
   report.records = static_cast<int>(records.size());
-  report.complete = report.records == first.trials * static_cast<int>(first.controllers.size());
+  // In 64 bits: a manifest may claim up to 2^31 - 1 trials, times every controller.
+  report.complete =
+      static_cast<std::int64_t>(report.records) ==
+      static_cast<std::int64_t>(first.trials) * static_cast<std::int64_t>(first.controllers.size());
   report.results =
       SummarizeSweep(out.Records(), first.sweep, first.controllers, first.seed, first.trials);
   out.Finish(report.results);

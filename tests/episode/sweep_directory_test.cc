@@ -1,6 +1,6 @@
 // Sweep records and folders: lossless JSON lines, a cut-off last line dropped on resume, folders of
-// another sweep refused with a message naming the flag, logs that are symbolic links refused, and
-// the shard split.
+// another sweep refused with a message naming the flag, logs that are symbolic links refused, the
+// shard split, and the merge's completeness count.
 #include "episode/sweep_directory.h"
 
 #include <gtest/gtest.h>
@@ -12,6 +12,7 @@
 #include <sstream>
 
 #include "core/errors.h"
+#include "episode/sweep_merge.h"
 
 namespace pvsim::episode {
 namespace {
@@ -270,6 +271,21 @@ TEST_F(SweepDirectoryTest, AResumeRefusesLogsThatAreSymbolicLinksAndLeavesTheirT
     EXPECT_EQ(ReadText(outside), precious) << name;
     EXPECT_TRUE(fs::is_symlink(log)) << name;
   }
+}
+
+TEST_F(SweepDirectoryTest, MergeCountsTrialsTimesControllersWithoutOverflow) {
+  SweepManifest manifest = ExampleManifest();
+  manifest.trials = (1 << 30) + 1;  // × 4 controllers is 2^32 + 4, which wraps to 4 in an int
+  manifest.controllers = {"a", "b", "c", "d"};
+  {
+    SweepDirectory shard(Dir("shard"), manifest);
+    for (const std::string& controller : manifest.controllers) {
+      shard.Append(ExampleRecord(0, controller));
+    }
+  }
+  const MergeReport report = MergeSweeps({Dir("shard")}, Dir("merged"));
+  EXPECT_EQ(report.records, 4);
+  EXPECT_FALSE(report.complete);
 }
 
 }  // namespace
