@@ -228,7 +228,14 @@ std::string ReadSpecFile(const std::string& path) {
 
 YAML::Node ParseDocument(const std::string& text, const std::string& label) {
   try {
-    return YAML::Load(text);
+    // YAML::Load would read the first document and silently drop the rest.
+    const std::vector<YAML::Node> documents = YAML::LoadAll(text);
+    if (documents.size() > 1) {
+      throw InputError(label, "",
+                       "holds " + std::to_string(documents.size()) +
+                           " YAML documents (separated by '---'); a spec is one document");
+    }
+    return documents.empty() ? YAML::Node() : documents.front();
   } catch (const YAML::ParserException& error) {
     throw InputError(label, "",
                      "YAML syntax error at line " + std::to_string(error.mark.line + 1) +

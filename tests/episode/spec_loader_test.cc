@@ -469,6 +469,10 @@ INSTANTIATE_TEST_SUITE_P(
                   {},
                   "{file}: lighting.changes[0].amplitude: missing (a sine change takes light, "
                   "field, kind, amplitude, period, start, end)"},
+        Malformed{"SecondDocument",
+                  "control:\n  lambda: 3\n---\ncontrol:\n  lambda: 5\n",
+                  {},
+                  "{file}: holds 2 YAML documents (separated by '---'); a spec is one document"},
         Malformed{"SyntaxError",
                   "camera:\n  width: 320\nstart: [0.01, 0\nseed: 3\n",
                   {},
