@@ -120,12 +120,19 @@ int RunEpisodeCommand(const RunArguments& arguments, const CommandContext& conte
                                                    world, renderer, episode.scenario());
   }
 
+  // SIGTERM (kill, a batch system's time limit) stops the episode as Ctrl-C does, so that the run
+  // directory is still written.
   std::signal(SIGINT, OnInterrupt);
+  std::signal(SIGTERM, OnInterrupt);
   ProgressLine progress(spec.stop.max_iterations);
   const bool show_progress = !arguments.quiet && ::isatty(STDERR_FILENO);
   ObserverPair observers(show_progress ? &progress : nullptr, video.get());
-  const episode::EpisodeResult result = episode.Run(&observers, &interrupted);
+  episode::EpisodeResult result = episode.Run(&observers, &interrupted);
   std::signal(SIGINT, SIG_DFL);
+  std::signal(SIGTERM, SIG_DFL);
+  // The pose may lie within the criteria when the user stops a run, but the episode did not finish:
+  // exit 0 would tell scripts that it passed.
+  if (result.outcome == episode::Outcome::kInterrupted) result.passed = false;
   if (video) video->Close();
 
   run_directory.WriteText("spec.yaml", episode::WriteResolvedSpec(spec));

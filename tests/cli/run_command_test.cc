@@ -226,6 +226,25 @@ TEST_F(RunCommandTest, SpecThatIsADeviceAFifoOrHugeIsRefusedWithoutReadingIt) {
   EXPECT_FALSE(fs::exists(scratch_ / "run"));
 }
 
+TEST_F(RunCommandTest, InterruptOrTerminateEndsARunAsInterruptedNotPassed) {
+  // Criteria every pose meets and stop rules that never fire: only the signal ends the episode.
+  const std::string endless =
+      " run --quiet --set motion.mode=camera --set stop.max_iterations=1000000"
+      " --set stop.error_threshold=0 --set stop.min_step_mm=0 --set stop.min_step_deg=0"
+      " --set stop.stagnation_window=1000000"
+      " --set pass.translation_mm=1e6 --set pass.rotation_deg=1e3 --out ";
+  for (const char* signal : {"INT", "TERM"}) {
+    const fs::path out = scratch_ / (std::string("run_") + signal);
+    const CommandOutput result =
+        RunCommand(PvsimBinary() + endless + out.string() + " & pid=$!; sleep 4; kill -" + signal +
+                   " $pid; wait $pid; echo $?");
+    EXPECT_EQ(result.out, "1\n") << signal << ": " << result.err;
+    const std::string summary = ReadFileText(out / "summary.json");
+    EXPECT_NE(summary.find("\"outcome\": \"interrupted\""), std::string::npos) << signal;
+    EXPECT_NE(summary.find("\"passed\": false"), std::string::npos) << signal << summary;
+  }
+}
+
 TEST_F(RunCommandTest, FailedEpisodeExitsOneWithACompleteRunDirectory) {
   const fs::path out = scratch_ / "failed";
   const CommandOutput result =
