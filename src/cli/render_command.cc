@@ -6,6 +6,7 @@
 #include <cstdio>
 #include <cstdlib>
 #include <memory>
+#include <vector>
 
 #include "cli/commands.h"
 #include "core/errors.h"
@@ -42,14 +43,20 @@ int RunRender(const RenderArguments& arguments, const CommandContext& context) {
   cv::Mat gray(images.height, images.width, CV_64F, images.gray.data());
   cv::Mat gray8;
   gray.convertTo(gray8, CV_8U);  // rounds to nearest
-  episode::WriteImageAtomically(arguments.out, gray8, "--out");
-  std::printf("wrote %s (%s pose, %d×%d)\n", arguments.out.c_str(), arguments.pose.c_str(),
-              images.width, images.height);
+  // Both encoded, then written together: a bad --depth must not leave a new --out behind.
+  std::vector<episode::OutputFile> files = {
+      {arguments.out, episode::EncodeImage(arguments.out, gray8, "--out"), "--out"}};
   if (!arguments.depth_out.empty()) {
     cv::Mat depth64(images.height, images.width, CV_64F, images.depth.data());
     cv::Mat depth32;
     depth64.convertTo(depth32, CV_32F);
-    episode::WriteImageAtomically(arguments.depth_out, depth32, "--depth");
+    files.push_back({arguments.depth_out,
+                     episode::EncodeImage(arguments.depth_out, depth32, "--depth"), "--depth"});
+  }
+  episode::WriteFilesAtomically(files);
+  std::printf("wrote %s (%s pose, %d×%d)\n", arguments.out.c_str(), arguments.pose.c_str(),
+              images.width, images.height);
+  if (!arguments.depth_out.empty()) {
     std::printf("wrote %s (metric depth, m)\n", arguments.depth_out.c_str());
   }
   return 0;

@@ -32,49 +32,54 @@ void CheckFolder(const std::string& path, const std::string& field) {
   }
 }
 
-void Publish(const std::string& temporary, const std::string& path, const std::string& field) {
-  std::error_code error;
-  fs::rename(temporary, path, error);
-  if (error) {
-    fs::remove(temporary, error);
-    throw InputError(path, field, "cannot write: " + error.message());
-  }
-}
-
 }  // namespace
 
 void WriteFileAtomically(const std::string& path, const std::string& content,
                          const std::string& field) {
-  CheckFolder(path, field);
-  const std::string temporary = TemporarySibling(path);
-  {
-    std::ofstream out(temporary, std::ios::binary | std::ios::trunc);
-    out << content;
-    out.flush();
-    if (!out) {
-      std::remove(temporary.c_str());
-      throw InputError(path, field, "cannot write the file");
-    }
-  }
-  Publish(temporary, path, field);
+  WriteFilesAtomically({OutputFile{path, content, field}});
 }
 
-void WriteImageAtomically(const std::string& path, const cv::Mat& image, const std::string& field) {
-  CheckFolder(path, field);
+void WriteFilesAtomically(const std::vector<OutputFile>& files) {
+  for (const OutputFile& file : files) CheckFolder(file.path, file.field);
+  std::vector<std::string> temporaries;
+  auto remove_temporaries = [&temporaries] {
+    for (const std::string& temporary : temporaries) std::remove(temporary.c_str());
+  };
+  for (const OutputFile& file : files) {
+    temporaries.push_back(TemporarySibling(file.path));
+    std::ofstream out(temporaries.back(), std::ios::binary | std::ios::trunc);
+    out << file.content;
+    out.flush();
+    if (!out) {
+      remove_temporaries();
+      throw InputError(file.path, file.field, "cannot write the file");
+    }
+  }
+  for (std::size_t i = 0; i < files.size(); ++i) {
+    std::error_code error;
+    fs::rename(temporaries[i], files[i].path, error);
+    if (error) {
+      temporaries.erase(temporaries.begin(), temporaries.begin() + static_cast<std::ptrdiff_t>(i));
+      remove_temporaries();
+      throw InputError(files[i].path, files[i].field, "cannot write: " + error.message());
+    }
+  }
+}
+
+std::string EncodeImage(const std::string& path, const cv::Mat& image, const std::string& field) {
   const std::string extension = fs::path(path).extension().string();
   if (extension == ".exr") ::setenv("OPENCV_IO_ENABLE_OPENEXR", "1", 0);
-  const std::string temporary = TemporarySibling(path);
-  bool written = false;
+  std::vector<unsigned char> bytes;
+  bool encoded = false;
   try {
-    written = cv::imwrite(temporary, image);
-  } catch (const cv::Exception& error) {
-    written = false;
+    encoded = !extension.empty() && cv::imencode(extension, image, bytes);
+  } catch (const cv::Exception&) {
+    encoded = false;
   }
-  if (!written) {
-    std::remove(temporary.c_str());
+  if (!encoded) {
     throw InputError(path, field, "cannot write an image with extension '" + extension + "'");
   }
-  Publish(temporary, path, field);
+  return std::string(bytes.begin(), bytes.end());
 }
 
 }  // namespace pvsim::episode

@@ -4,6 +4,7 @@
 #include <opencv2/core.hpp>
 
 #include <string>
+#include <vector>
 
 namespace pvsim::episode {
 
@@ -12,7 +13,20 @@ namespace pvsim::episode {
 void WriteFileAtomically(const std::string& path, const std::string& content,
                          const std::string& field);
 
-/// Writes an image (format from the extension: .png, .exr, ...) atomically, as WriteFileAtomically.
-void WriteImageAtomically(const std::string& path, const cv::Mat& image, const std::string& field);
+/// One file of WriteFilesAtomically.
+struct OutputFile {
+  std::string path;
+  std::string content;
+  std::string field;  // named in the errors about this file
+};
+
+/// Writes each file as WriteFileAtomically does, but every folder is checked and every file
+/// written under its temporary name before the first is renamed into place: a failure leaves none
+/// of them new.
+void WriteFilesAtomically(const std::vector<OutputFile>& files);
+
+/// `image` encoded in the format of `path`'s extension (.png, .exr, ...), for WriteFilesAtomically.
+/// @throws InputError naming `field` when no format of that extension can hold the image.
+std::string EncodeImage(const std::string& path, const cv::Mat& image, const std::string& field);
 
 }  // namespace pvsim::episode
