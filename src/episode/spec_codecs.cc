@@ -26,9 +26,12 @@ bool ParsesAsNumber(const std::string& text) {
   return end == text.c_str() + text.size();
 }
 
+// `!!str 320` is the string "320": YAML's explicit tag outranks how the text looks.
+bool TaggedAsString(const YAML::Node& node) { return node.Tag() == "tag:yaml.org,2002:str"; }
+
 /// The number held by a scalar node, or nothing when it is not a number.
 std::optional<double> AsNumber(const YAML::Node& node) {
-  if (!node.IsScalar() || node.Scalar().empty()) return std::nullopt;
+  if (!node.IsScalar() || node.Scalar().empty() || TaggedAsString(node)) return std::nullopt;
   try {
     return node.as<double>();
   } catch (const YAML::Exception&) {
@@ -39,6 +42,19 @@ std::optional<double> AsNumber(const YAML::Node& node) {
 std::string DescribeIntRange(std::int64_t min, std::int64_t max) {
   if (max == std::numeric_limits<std::int64_t>::max()) return ">= " + std::to_string(min);
   return "in [" + std::to_string(min) + ", " + std::to_string(max) + "]";
+}
+
+// `text` cut to 80 bytes and on one line, so that an error quoting a value stays one short line
+// whatever the value (a list of a million items, a block of text).
+std::string OneShortLine(const std::string& text) {
+  constexpr std::size_t kMaxBytes = 80;
+  std::size_t cut = std::min(text.size(), kMaxBytes);
+  while (cut > 0 && cut < text.size() && (static_cast<unsigned char>(text[cut]) & 0xC0) == 0x80) {
+    --cut;  // not inside a UTF-8 sequence
+  }
+  std::string line;
+  for (std::size_t i = 0; i < cut; ++i) line += text[i] == '\n' ? "\\n" : text.substr(i, 1);
+  return cut < text.size() ? line + "..." : line;
 }
 
 }  // namespace
@@ -73,20 +89,31 @@ std::string Echo(const YAML::Node& node) {
   if (!node.IsDefined() || node.IsNull()) return "nothing";
   if (node.IsScalar()) {
     const std::string& text = node.Scalar();
-    const bool plain = node.Tag() != "!";
-    if (plain && (ParsesAsNumber(text) || text == "true" || text == "false")) return text;
+    const bool plain = node.Tag() != "!" && !TaggedAsString(node);
+    if (plain && (ParsesAsNumber(text) || text == "true" || text == "false")) {
+      return OneShortLine(text);
+    }
     std::string quoted = "\"";
     for (const char c : text) {
       if (c == '"' || c == '\\') quoted += '\\';
       quoted += c;
     }
-    return quoted + "\"";
+    return OneShortLine(quoted + "\"");
   }
+  // Only the first items of a long list are emitted: emitting two million takes seconds.
+  constexpr std::size_t kMaxItems = 16;
   YAML::Emitter out;
   out.SetSeqFormat(YAML::Flow);
   out.SetMapFormat(YAML::Flow);
-  out << node;
-  return out.c_str();
+  if (node.IsSequence() && node.size() > kMaxItems) {
+    YAML::Node head(YAML::NodeType::Sequence);  // a new node: assigning to a copy would alias
+    for (std::size_t i = 0; i < kMaxItems; ++i) head.push_back(node[i]);
+    head.push_back("...");
+    out << head;
+  } else {
+    out << node;
+  }
+  return OneShortLine(out.c_str());
 }
 
 std::string FormatNumber(double value) {
@@ -173,7 +200,8 @@ Codec<std::int64_t> Int64(std::int64_t min, std::int64_t max) {
   codec.type = "integer " + DescribeIntRange(min, max);
   codec.decode = [min, max](const YAML::Node& node, const ReadContext& context) {
     std::int64_t value = 0;
-    const std::string text = node.IsScalar() ? node.Scalar() : std::string();
+    const std::string text =
+        node.IsScalar() && !TaggedAsString(node) ? node.Scalar() : std::string();
     const char* first = text.data();
     const char* last = text.data() + text.size();
     const auto [end, error] = std::from_chars(first, last, value);
@@ -216,7 +244,7 @@ Codec<bool> Bool() {
   Codec<bool> codec;
   codec.type = "true|false";
   codec.decode = [](const YAML::Node& node, const ReadContext& context) {
-    if (node.IsScalar()) {
+    if (node.IsScalar() && !TaggedAsString(node)) {
       try {
         return node.as<bool>();
       } catch (const YAML::Exception&) {

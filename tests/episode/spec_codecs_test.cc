@@ -56,6 +56,25 @@ TEST(EchoTest, QuotesStringsOnly) {
   EXPECT_EQ(Echo(YAML::Load("")), "nothing");
 }
 
+TEST(EchoTest, StaysOneShortLineWhateverTheValue) {
+  std::string list = "[0";
+  for (int i = 1; i < 100000; ++i) list += ", " + std::to_string(i);
+  EXPECT_EQ(Echo(YAML::Load(list + "]")),
+            "[0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15, ...]");
+  EXPECT_EQ(Echo(YAML::Load("|\n  two\n  lines\n")), "\"two\\nlines\\n\"");
+  const std::string long_text(500, 'x');
+  EXPECT_EQ(Echo(YAML::Load(long_text)), "\"" + std::string(79, 'x') + "...");
+  EXPECT_EQ(Echo(YAML::Load("!!str 320")), "\"320\"");
+}
+
+TEST(CodecTest, StrTaggedScalarsAreStringsNotNumbersOrBooleans) {
+  const ReadContext context{"run.yaml", "x", {}};
+  EXPECT_THROW(Real(Limits::Positive()).decode(YAML::Load("!!str 2.5"), context), InputError);
+  EXPECT_THROW(Int(1, 500).decode(YAML::Load("!!str 320"), context), InputError);
+  EXPECT_THROW(Bool().decode(YAML::Load("!!str true"), context), InputError);
+  EXPECT_EQ(Int(1, 500).decode(YAML::Load("!!int 320"), context), 320);
+}
+
 TEST(LimitsTest, DescribesEachShape) {
   EXPECT_EQ(Limits::Positive().Describe(), "> 0");
   EXPECT_EQ(Limits::NonNegative().Describe(), ">= 0");
