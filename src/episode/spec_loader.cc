@@ -12,6 +12,7 @@
 
 #include "control/dynamic_motion.h"
 #include "core/errors.h"
+#include "episode/episode_runner.h"
 #include "episode/spec_codecs.h"
 #include "episode/spec_keys.h"
 
@@ -154,6 +155,17 @@ void Validate(const EpisodeSpec& spec, const Provenance& provenance) {
     provenance.Blame({"features.levels", "features.border", "camera.width", "camera.height"})
         .Fail(std::to_string(features.levels) + " levels shrink the " + std::to_string(crop_width) +
               "x" + std::to_string(crop_height) + " px feature image below 2 px");
+  }
+  // The feature kind's own checks (the gradient filter's border, ...) run here too, so that their
+  // errors name the spec file and the layer that set the field, not a generic "spec".
+  Intrinsics image;
+  image.width = spec.camera.width;
+  image.height = spec.camera.height;
+  try {
+    vision::ValidateFeatureSpec(MakeVisionFeatureSpec(spec), image);
+  } catch (const InputError& error) {
+    provenance.Blame({error.field().c_str(), "features.type", "features.gradient"})
+        .Fail(error.problem());
   }
   if (spec.motion.mode == MotionMode::kDynamic) {
     const double ratio = spec.control.period / spec.motion.timestep;
