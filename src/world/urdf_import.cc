@@ -16,6 +16,7 @@
 #include <sstream>
 
 #include "core/errors.h"
+#include "world/world.h"
 
 namespace pvsim::world {
 namespace {
@@ -608,6 +609,7 @@ class Importer {
     const int index = mj_findFileVFS(&vfs, name);
     std::copy(mjcf.begin(), mjcf.end(), static_cast<char*>(vfs.filedata[index]));
     char error[1024] = "";
+    InstallMujocoMessageHandlers();
     mjModel* model = mj_loadXML(name, &vfs, error, sizeof(error));
     mj_deleteVFS(&vfs);
     if (!model) {

@@ -4,8 +4,12 @@
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 
+#include <atomic>
 #include <cmath>
+#include <cstdio>
+#include <cstdlib>
 #include <filesystem>
+#include <mutex>
 #include <sstream>
 
 #include "core/errors.h"
@@ -28,12 +32,43 @@ std::vector<std::string> ObjectNames(const mjModel* model, mjtObj type, int coun
   return names;
 }
 
+// Set while this thread loads a scene: the first MuJoCo warning of the load.
+thread_local std::string* load_warning = nullptr;
+
+void OnMujocoWarning(const char* message) {
+  if (load_warning) {
+    if (load_warning->empty()) *load_warning = message;
+    return;
+  }
+  // An unstable simulation warns at every step: the first few say it.
+  constexpr int kShown = 5;
+  static std::atomic<int> count{0};
+  const int seen = count.fetch_add(1);
+  if (seen < kShown) std::fprintf(stderr, "pvsim: MuJoCo warning: %s\n", message);
+  if (seen == kShown) std::fprintf(stderr, "pvsim: further MuJoCo warnings are not shown\n");
+}
+
+[[noreturn]] void OnMujocoError(const char* message) {
+  std::fprintf(stderr, "pvsim: MuJoCo error: %s\n", message);
+  std::_Exit(2);  // MuJoCo cannot continue after an error, and C frames cannot carry an exception
+}
+
 UniqueMjModel LoadModel(const std::string& path) {
   if (!std::filesystem::is_regular_file(path)) {
     throw InputError(path, "", "scene file not found");
   }
+  InstallMujocoMessageHandlers();
   char error[1024] = "";
+  std::string warning;
+  load_warning = &warning;
   UniqueMjModel model(mj_loadXML(path.c_str(), nullptr, error, sizeof(error)));
+  load_warning = nullptr;
+  // MuJoCo reads a NaN in the XML, warns, and simulates NaN from then on.
+  if (model && warning.find("NaN") != std::string::npos) {
+    throw InputError(path, "", "MuJoCo: " + warning);
+  }
+  if (model && !warning.empty())
+    std::fprintf(stderr, "pvsim: MuJoCo warning: %s\n", warning.c_str());
   if (!model) {
     std::string message(error);
     for (char& c : message) {
@@ -77,6 +112,14 @@ double CustomNumeric(const mjModel* model, const std::string& name, double fallb
 }
 
 }  // namespace
+
+void InstallMujocoMessageHandlers() {
+  static std::once_flag once;
+  std::call_once(once, [] {
+    mju_user_warning = OnMujocoWarning;
+    mju_user_error = OnMujocoError;
+  });
+}
 
 World::World(const WorldOptions& options)
     : options_(options), model_(LoadModel(options.scene_path)) {

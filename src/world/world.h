@@ -34,6 +34,11 @@ struct WorldOptions {
   std::string spec_file;         // named in input errors about camera.* and target.* fields
 };
 
+/// Routes MuJoCo's warnings and errors to stderr (errors then exit 2) instead of its defaults,
+/// which print to stdout and write MUJOCO_LOG.TXT into the working directory. Idempotent; World
+/// calls it.
+void InstallMujocoMessageHandlers();
+
 struct MjModelDeleter {
   void operator()(mjModel* model) const { mj_deleteModel(model); }
 };

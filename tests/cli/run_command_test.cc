@@ -245,6 +245,18 @@ TEST_F(RunCommandTest, InterruptOrTerminateEndsARunAsInterruptedNotPassed) {
   }
 }
 
+TEST_F(RunCommandTest, SceneWithANanIsRefusedAndMujocoWritesNoLogHere) {
+  const std::string scene = WriteSpec(
+      "nan.xml", "<mujoco>\n  <option gravity=\"0 0 nan\"/>\n  <worldbody/>\n</mujoco>\n");
+  const fs::path cwd = scratch_.path() / "cwd";
+  fs::create_directories(cwd);
+  const CommandOutput result = RunCommand("cd '" + cwd.string() + "' && " + PvsimBinary() +
+                                          " run --quiet --set scene=" + scene + " --out run");
+  ExpectRefusalNaming(result, scene, "NaN");
+  EXPECT_EQ(result.out, "");
+  EXPECT_TRUE(fs::is_empty(cwd)) << "MuJoCo wrote into the working directory";
+}
+
 TEST_F(RunCommandTest, FailedEpisodeExitsOneWithACompleteRunDirectory) {
   const fs::path out = scratch_ / "failed";
   const CommandOutput result =
