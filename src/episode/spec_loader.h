@@ -19,8 +19,9 @@ namespace episode {
 /// lighting.
 const std::string& DefaultSpecYaml();
 
-/// The largest spec file LoadSpec reads (bytes); real specs are a few kB.
-inline constexpr std::size_t kMaxSpecBytes = std::size_t{16} << 20;
+/// The largest spec file LoadSpec reads (bytes). Real specs are a few kB; YAML parsing takes about
+/// 2 s per MB, so that a larger bound would let one file keep pvsim busy for many seconds.
+inline constexpr std::size_t kMaxSpecBytes = std::size_t{1} << 20;
 
 /// Loads a spec: the YAML file at `path` (empty: the embedded default), then each "key=value" of
 /// `sets` in order, every other key defaulted. Relative paths resolve against the spec file's

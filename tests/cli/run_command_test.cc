@@ -209,12 +209,12 @@ TEST_F(RunCommandTest, SpecThatIsADeviceAFifoOrHugeIsRefusedWithoutReadingIt) {
   {
     std::ofstream out(huge);
     const std::string comment(1023, '#');
-    for (int i = 0; i < 16 * 1024 + 1; ++i) out << comment << '\n';
+    for (int i = 0; i < 1024 + 1; ++i) out << comment << '\n';
   }
   const std::vector<std::pair<std::string, std::string>> cases = {
       {"/dev/zero", "is not a regular file"},
       {fifo, "is not a regular file"},
-      {huge, "is larger than 16 MiB"},
+      {huge, "is larger than 1 MiB"},
   };
   for (const auto& [spec, problem] : cases) {
     // Before the bound, /dev/zero read without end and the FIFO blocked: `timeout` keeps a hang a
