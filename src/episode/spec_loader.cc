@@ -10,7 +10,9 @@
 #include <initializer_list>
 #include <sstream>
 
+#include "control/dynamic_motion.h"
 #include "core/errors.h"
+#include "episode/episode_runner.h"
 #include "episode/spec_codecs.h"
 #include "episode/spec_keys.h"
 
@@ -154,13 +156,31 @@ void Validate(const EpisodeSpec& spec, const Provenance& provenance) {
         .Fail(std::to_string(features.levels) + " levels shrink the " + std::to_string(crop_width) +
               "x" + std::to_string(crop_height) + " px feature image below 2 px");
   }
+  // The feature kind's own checks (the gradient filter's border, ...) run here too, so that their
+  // errors name the spec file and the layer that set the field, not a generic "spec".
+  Intrinsics image;
+  image.width = spec.camera.width;
+  image.height = spec.camera.height;
+  try {
+    vision::ValidateFeatureSpec(MakeVisionFeatureSpec(spec), image);
+  } catch (const InputError& error) {
+    provenance.Blame({error.field().c_str(), "features.type", "features.gradient"})
+        .Fail(error.problem());
+  }
   if (spec.motion.mode == MotionMode::kDynamic) {
     const double ratio = spec.control.period / spec.motion.timestep;
+    const std::string periods = "control.period (" + FormatNumber(spec.control.period) + " s)";
+    const std::string steps = "motion.timestep (" + FormatNumber(spec.motion.timestep) + " s)";
     if (ratio < 1.0 - 1e-9 || std::abs(ratio - std::round(ratio)) > 1e-6 * ratio) {
       provenance.Blame({"control.period", "motion.timestep", "motion.mode"})
-          .Fail("control.period (" + FormatNumber(spec.control.period) +
-                " s) must be a whole multiple of motion.timestep (" +
-                FormatNumber(spec.motion.timestep) + " s) in dynamic mode");
+          .Fail(periods + " must be a whole multiple of " + steps + " in dynamic mode");
+    }
+    // Every physics step of a period runs before the next interrupt check.
+    if (ratio > control::kMaxPhysicsStepsPerPeriod) {
+      provenance.Blame({"control.period", "motion.timestep", "motion.mode"})
+          .Fail(periods + " is " + FormatNumber(std::round(ratio)) + " steps of " + steps +
+                "; at most " + std::to_string(control::kMaxPhysicsStepsPerPeriod) +
+                " per period in dynamic mode");
     }
   }
 }
@@ -197,17 +217,37 @@ EpisodeSpec ApplyEntries(const EpisodeSpec& base, const std::vector<FlatEntry>& 
 
 std::string ReadSpecFile(const std::string& path) {
   std::error_code error;
-  if (fs::is_directory(path, error)) throw InputError(path, "", "is a directory, not a spec file");
+  const fs::file_status status = fs::status(path, error);
+  if (fs::is_directory(status)) throw InputError(path, "", "is a directory, not a spec file");
+  // A FIFO would block the open and a device (/dev/zero) never end: only regular files are read.
+  if (fs::exists(status) && !fs::is_regular_file(status)) {
+    throw InputError(path, "", "is not a regular file (a device, FIFO or socket), not a spec file");
+  }
   std::ifstream in(path, std::ios::binary);
   if (!in) throw InputError(path, "", "cannot open the spec file");
-  std::ostringstream text;
-  text << in.rdbuf();
-  return text.str();
+  std::string text;
+  std::array<char, 1 << 16> buffer;
+  while (in.read(buffer.data(), buffer.size()) || in.gcount() > 0) {
+    text.append(buffer.data(), static_cast<std::size_t>(in.gcount()));
+    if (text.size() > kMaxSpecBytes) {
+      throw InputError(path, "",
+                       "is larger than " + std::to_string(kMaxSpecBytes >> 20) +
+                           " MiB, too large for a spec file");
+    }
+  }
+  return text;
 }
 
 YAML::Node ParseDocument(const std::string& text, const std::string& label) {
   try {
-    return YAML::Load(text);
+    // YAML::Load would read the first document and silently drop the rest.
+    const std::vector<YAML::Node> documents = YAML::LoadAll(text);
+    if (documents.size() > 1) {
+      throw InputError(label, "",
+                       "holds " + std::to_string(documents.size()) +
+                           " YAML documents (separated by '---'); a spec is one document");
+    }
+    return documents.empty() ? YAML::Node() : documents.front();
   } catch (const YAML::ParserException& error) {
     throw InputError(label, "",
                      "YAML syntax error at line " + std::to_string(error.mark.line + 1) +

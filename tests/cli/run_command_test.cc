@@ -1,11 +1,19 @@
 // `pvsim run` as a user meets it: malformed specs and options exit 2 with one line naming the file
-// and field and leave no run directory; a failing episode exits 1 with a complete run directory.
+// and field and leave no run directory; a --out that is not an earlier run is refused, untouched; a
+// failing episode exits 1 with a complete run directory.
+#include <fcntl.h>
+#include <sys/file.h>
+#include <sys/stat.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
 #include <gtest/gtest.h>
 
 #include <algorithm>
 #include <filesystem>
 #include <fstream>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "cli/command_runner.h"
@@ -100,6 +108,153 @@ TEST_F(RunCommandTest, MalformedSpecsExitTwoNamingTheFieldAndLeaveNoRunDirectory
           << malformed.what;
     }
   }
+}
+
+// One line on stderr that names `path`, exit 2: the refusal of a --out that pvsim must not touch.
+void ExpectRefusalNaming(const CommandOutput& result, const std::string& path,
+                         const std::string& problem) {
+  EXPECT_EQ(result.exit_code, 2) << result.err << result.out;
+  EXPECT_EQ(testing::LineCount(result.err), 1) << result.err;
+  EXPECT_NE(result.err.find(path), std::string::npos) << result.err;
+  EXPECT_NE(result.err.find(problem), std::string::npos) << result.err;
+}
+
+// The entries of `dir` whose names start with `prefix`.
+std::vector<std::string> EntriesStartingWith(const fs::path& dir, const std::string& prefix) {
+  std::vector<std::string> names;
+  for (const fs::directory_entry& entry : fs::directory_iterator(dir)) {
+    const std::string name = entry.path().filename().string();
+    if (name.rfind(prefix, 0) == 0) names.push_back(name);
+  }
+  return names;
+}
+
+TEST_F(RunCommandTest, OutThatIsNotAnEarlierRunIsRefusedAndLeftAsItWas) {
+  const std::string quick = "run --set stop.max_iterations=1 --quiet --out ";
+  const std::string file = WriteSpec("notes.txt", "the user's notes\n");
+  ExpectRefusalNaming(RunPvsim(quick + file), file, "is a file");
+  EXPECT_EQ(ReadFileText(file), "the user's notes\n");
+
+  const fs::path folder = scratch_ / "thesis";
+  fs::create_directories(folder / "chapter1");
+  std::ofstream(folder / "chapter1" / "draft.tex") << "text";
+  ExpectRefusalNaming(RunPvsim(quick + folder.string()), folder.string(), "chapter1");
+  EXPECT_EQ(ReadFileText(folder / "chapter1" / "draft.tex"), "text");
+
+  // A run the user added a file to is theirs too now.
+  const fs::path run = scratch_ / "run";
+  ASSERT_EQ(RunPvsim(quick + run.string()).exit_code, 1);
+  std::ofstream(run / "notes.md") << "why this run matters";
+  ExpectRefusalNaming(RunPvsim(quick + run.string()), run.string(), "notes.md");
+  EXPECT_EQ(ReadFileText(run / "notes.md"), "why this run matters");
+
+  const fs::path link = scratch_ / "link";
+  fs::create_directory_symlink(folder, link);
+  ExpectRefusalNaming(RunPvsim(quick + link.string()), link.string(), "symbolic link");
+  EXPECT_TRUE(fs::is_symlink(link));
+  EXPECT_TRUE(EntriesStartingWith(scratch_.path(), ".").empty());
+}
+
+TEST_F(RunCommandTest, EarlierRunWithItsVideoAndPlotsIsReplaced) {
+  const fs::path run = scratch_ / "run";
+  const std::string quick = "run --set stop.max_iterations=1 --quiet --out " + run.string();
+  ASSERT_EQ(RunPvsim(quick).exit_code, 1);
+  std::ofstream(run / "velocity.png") << "plot";
+  std::ofstream(run / "video.mp4") << "video";
+  const CommandOutput again = RunPvsim(quick);
+  EXPECT_EQ(again.exit_code, 1) << again.err;
+  EXPECT_TRUE(fs::exists(run / "summary.json"));
+  EXPECT_FALSE(fs::exists(run / "velocity.png"));
+  EXPECT_TRUE(EntriesStartingWith(scratch_.path(), ".").empty());
+}
+
+TEST_F(RunCommandTest, SecondRunOnTheSameOutIsRefusedWhileTheFirstHoldsIt) {
+  const fs::path run = scratch_ / "run";
+  // What a run in progress holds (see RunDirectory): the lock beside its --out.
+  const std::string lock_path = (scratch_.path() / ".run.lock").string();
+  const int fd = ::open(lock_path.c_str(), O_RDWR | O_CREAT, 0644);
+  ASSERT_GE(fd, 0);
+  ASSERT_EQ(::flock(fd, LOCK_EX), 0);
+  const CommandOutput result =
+      RunPvsim("run --set stop.max_iterations=1 --quiet --out " + run.string());
+  ::close(fd);
+  ExpectRefusalNaming(result, run.string(), "in use by another pvsim run");
+  EXPECT_FALSE(fs::exists(run));
+}
+
+TEST_F(RunCommandTest, StagingFoldersOfDeadRunsAreRemovedThoseOfLiveOnesKept) {
+  const pid_t child = ::fork();
+  if (child == 0) ::_exit(0);
+  ASSERT_GT(child, 0);
+  ASSERT_EQ(::waitpid(child, nullptr, 0), child);  // a process id that is no longer alive
+  const std::string dead = ".run.partial-" + std::to_string(child);
+  const std::string live = ".run.partial-" + std::to_string(::getpid());
+  fs::create_directories(scratch_.path() / dead / "sub");
+  fs::create_directories(scratch_.path() / (dead + ".old"));
+  fs::create_directories(scratch_.path() / live);
+  const std::string other = ".other.partial-" + std::to_string(child);
+  fs::create_directories(scratch_.path() / other);
+  const fs::path run = scratch_ / "run";
+  EXPECT_EQ(RunPvsim("run --set stop.max_iterations=1 --quiet --out " + run.string()).exit_code, 1);
+  EXPECT_FALSE(fs::exists(scratch_.path() / dead));
+  EXPECT_FALSE(fs::exists(scratch_.path() / (dead + ".old")));
+  EXPECT_TRUE(fs::exists(scratch_.path() / live));
+  EXPECT_TRUE(fs::exists(scratch_.path() / other));
+}
+
+TEST_F(RunCommandTest, SpecThatIsADeviceAFifoOrHugeIsRefusedWithoutReadingIt) {
+  const std::string fifo = scratch_ / "spec.fifo";
+  ASSERT_EQ(::mkfifo(fifo.c_str(), 0644), 0);
+  const std::string huge = scratch_ / "huge.yaml";
+  {
+    std::ofstream out(huge);
+    const std::string comment(1023, '#');
+    for (int i = 0; i < 1024 + 1; ++i) out << comment << '\n';
+  }
+  const std::vector<std::pair<std::string, std::string>> cases = {
+      {"/dev/zero", "is not a regular file"},
+      {fifo, "is not a regular file"},
+      {huge, "is larger than 1 MiB"},
+  };
+  for (const auto& [spec, problem] : cases) {
+    // Before the bound, /dev/zero read without end and the FIFO blocked: `timeout` keeps a hang a
+    // failure.
+    const CommandOutput result = RunCommand("timeout 20 " + PvsimBinary() + " run " + spec +
+                                            " --quiet --out " + (scratch_ / "run"));
+    ExpectRefusalNaming(result, spec, problem);
+  }
+  EXPECT_FALSE(fs::exists(scratch_ / "run"));
+}
+
+TEST_F(RunCommandTest, InterruptOrTerminateEndsARunAsInterruptedNotPassed) {
+  // Criteria every pose meets and stop rules that never fire: only the signal ends the episode.
+  const std::string endless =
+      " run --quiet --set motion.mode=camera --set stop.max_iterations=1000000"
+      " --set stop.error_threshold=0 --set stop.min_step_mm=0 --set stop.min_step_deg=0"
+      " --set stop.stagnation_window=1000000"
+      " --set pass.translation_mm=1e6 --set pass.rotation_deg=1e3 --out ";
+  for (const char* signal : {"INT", "TERM"}) {
+    const fs::path out = scratch_ / (std::string("run_") + signal);
+    const CommandOutput result =
+        RunCommand(PvsimBinary() + endless + out.string() + " & pid=$!; sleep 4; kill -" + signal +
+                   " $pid; wait $pid; echo $?");
+    EXPECT_EQ(result.out, "1\n") << signal << ": " << result.err;
+    const std::string summary = ReadFileText(out / "summary.json");
+    EXPECT_NE(summary.find("\"outcome\": \"interrupted\""), std::string::npos) << signal;
+    EXPECT_NE(summary.find("\"passed\": false"), std::string::npos) << signal << summary;
+  }
+}
+
+TEST_F(RunCommandTest, SceneWithANanIsRefusedAndMujocoWritesNoLogHere) {
+  const std::string scene = WriteSpec(
+      "nan.xml", "<mujoco>\n  <option gravity=\"0 0 nan\"/>\n  <worldbody/>\n</mujoco>\n");
+  const fs::path cwd = scratch_.path() / "cwd";
+  fs::create_directories(cwd);
+  const CommandOutput result = RunCommand("cd '" + cwd.string() + "' && " + PvsimBinary() +
+                                          " run --quiet --set scene=" + scene + " --out run");
+  ExpectRefusalNaming(result, scene, "NaN");
+  EXPECT_EQ(result.out, "");
+  EXPECT_TRUE(fs::is_empty(cwd)) << "MuJoCo wrote into the working directory";
 }
 
 TEST_F(RunCommandTest, FailedEpisodeExitsOneWithACompleteRunDirectory) {
