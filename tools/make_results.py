@@ -57,14 +57,16 @@ def row_for(name, run_dir):
             f"{fmt_vector(error['rotation_deg'], 4)} | {summary['wall_time_s']:.1f} |")
 
 
-# The four sweeps of the PVS / LWT-PVS comparison (tools/run_convergence_sweeps.sh), in table order.
+# The convergence sweeps (tools/run_convergence_sweeps.sh), in table order: chelsea at 100 trials per level,
+# the other textures and the other modes on fewer.
 SWEEPS = [
-    ("camera-nominal", "camera, nominal light"),
-    ("camera-varying", "camera, varying light"),
-    ("dynamic-nominal", "dynamic arm, nominal light"),
-    ("dynamic-varying", "dynamic arm, varying light"),
+    ("camera-nominal-chelsea", "camera, nominal light, chelsea"),
+    ("camera-nominal-astronaut", "camera, nominal light, astronaut"),
+    ("camera-nominal-procedural", "camera, nominal light, procedural"),
+    ("camera-varying-chelsea", "camera, varying light, chelsea"),
+    ("dynamic-nominal-chelsea", "dynamic arm, nominal light, chelsea"),
 ]
-CONTROLLER_TITLES = {"pvs": "PVS", "lwt-pvs": "LWT-PVS"}
+CONTROLLER_TITLES = {"pvs": "PVS", "lwt-thesis": "LWT-PVS (thesis)", "lwt": "LWT-PVS (default)"}
 
 
 def read_sweep(folder):
@@ -79,21 +81,25 @@ def read_sweep(folder):
     return identity, rows
 
 
-def passed_alone(trials_csv, controllers):
-    """{controller: trials it passed while every other controller failed} from a sweep's trials.csv."""
-    if not os.path.isfile(trials_csv):
-        return {}
+def passed_by_trial(trials_csv):
+    """{trial: {controller: passed}} over the reachable starts of a sweep's trials.csv."""
     passed = {}
-    with open(trials_csv, newline="") as f:
-        for row in csv.DictReader(f):
-            if row["outcome"] != "unreachable":
-                passed.setdefault(row["trial"], {})[row["controller"]] = row["passed"] == "1"
-    counts = {controller: 0 for controller in controllers}
-    for by_controller in passed.values():
-        winners = [c for c in controllers if by_controller.get(c)]
-        if len(winners) == 1:
-            counts[winners[0]] += 1
-    return counts
+    if os.path.isfile(trials_csv):
+        with open(trials_csv, newline="") as f:
+            for row in csv.DictReader(f):
+                if row["outcome"] != "unreachable":
+                    passed.setdefault(row["trial"], {})[row["controller"]] = row["passed"] == "1"
+    return passed
+
+
+def paired(trials_csv, a, b):
+    """(trials a passed and b failed, trials b passed and a failed), from the same starts."""
+    only_a = only_b = 0
+    for by_controller in passed_by_trial(trials_csv).values():
+        if a in by_controller and b in by_controller:
+            only_a += by_controller[a] and not by_controller[b]
+            only_b += by_controller[b] and not by_controller[a]
+    return only_a, only_b
 
 
 def rate_cell(row):
@@ -166,37 +172,40 @@ def convergence_section(sweeps_dir, out_path):
         f"are under `{os.path.relpath(sweeps_dir, ROOT)}/` (trials.csv holds every episode with the "
         "`pvsim run` line that repeats it). Rate = passed (≤ 0.5 mm and ≤ 0.05° per axis) / episodes whose "
         "start the arm can reach, with its 95 % Wilson interval. Varying light: the thesis-variation preset "
-        "with pvsim's cubic illumination compensation for both controllers; dynamic: λ = 15.",
+        "with pvsim's cubic illumination compensation for every controller; λ = 15 everywhere.",
         "", f"![convergence rate]({relative_figure})", "",
     ]
     def title(controller):
         return CONTROLLER_TITLES.get(controller, controller)
 
-    header = " | ".join(f"{name} {title(c)}" for name, _, _ in sweeps for c in controllers)
     lines += ["Convergence rate in % (95 % interval) per level; n = reachable starts of the level (the same "
-              "draws, so the same n, in every column):", "",
-              f"| level | start offset | n | {header} |", "|---|---|---|" + "---|" * (len(sweeps) * len(controllers))]
-    for level in levels + ["all"]:
-        first = sweeps[0][2][1].get((controllers[0], level))
-        if first is None:
-            continue
-        label = "all levels" if level == "all" else level_label(first)
-        cells = [rate_cell(rows.get((c, level))) for _, _, (_, rows) in sweeps for c in controllers]
-        lines.append(f"| {level} | {label} | {first['ran']} | " + " | ".join(cells) + " |")
-    lines.append("")
-    lines += ["Median final error of the passed and failed episodes together, and median iterations, per "
-              "sweep and controller (all levels); *passed alone* counts the trials this controller passed "
-              "and the other failed, from the same start (the paired comparison):", "",
-              "| sweep | controller | passed alone | ‖t‖ median / p95 (mm) | ‖θu‖ median / p95 (deg) | "
+              "draws, so the same n, for every controller). *Paired* counts, from the same starts, the trials the "
+              "default LWT-PVS passed and PVS failed / PVS passed and the default LWT-PVS failed.", ""]
+    for name, sweep_title, (sweep_identity, rows) in sweeps:
+        lines += [f"### {sweep_title} (`{name}`: --trials {sweep_identity['trials']}, --seed "
+                  f"{sweep_identity['seed']})", "",
+                  "| level | start offset | n | " + " | ".join(title(c) for c in controllers) + " |",
+                  "|---|---|---|" + "---|" * len(controllers)]
+        for level in levels + ["all"]:
+            first = rows.get((controllers[0], level))
+            if first is None:
+                continue
+            label = "all levels" if level == "all" else level_label(first)
+            cells = [rate_cell(rows.get((c, level))) for c in controllers]
+            lines.append(f"| {level} | {label} | {first['ran']} | " + " | ".join(cells) + " |")
+        lines.append("")
+    lines += ["Median final error of the passed and failed episodes together, median iterations and wall time "
+              "per episode, per sweep and controller (all levels):", "",
+              "| sweep | controller | paired (LWT default / PVS) | ‖t‖ median / p95 (mm) | ‖θu‖ median / p95 (deg) | "
               "iterations median | wall median (s) | outcomes |", "|---|---|---|---|---|---|---|---|"]
     for name, _, (_, rows) in sweeps:
-        alone = passed_alone(os.path.join(sweeps_dir, name, "trials.csv"), controllers)
+        lwt_only, pvs_only = paired(os.path.join(sweeps_dir, name, "trials.csv"), "lwt", "pvs")
         for controller in controllers:
             row = rows.get((controller, "all"))
             if row is None:
                 continue
-            lines.append(f"| {name} | {CONTROLLER_TITLES.get(controller, controller)} | "
-                         f"{alone.get(controller, '—')} | "
+            pair = f"{lwt_only} / {pvs_only}" if controller == "lwt" else ""
+            lines.append(f"| {name} | {title(controller)} | {pair} | "
                          f"{float(row['t_err_median_mm']):.3g} / {float(row['t_err_p95_mm']):.3g} | "
                          f"{float(row['r_err_median_deg']):.3g} / {float(row['r_err_p95_deg']):.3g} | "
                          f"{float(row['iterations_median']):.0f} | {float(row['wall_median_s']):.2f} | "

@@ -1,6 +1,8 @@
 #!/bin/bash
-# Runs the four PVS / LWT-PVS convergence sweeps behind docs/RESULTS.md (camera and dynamic modes, nominal and
-# varying light), 100 trials per level, into OUT/<mode>-<light>/; rerunning resumes them.
+# Runs the convergence sweeps behind docs/RESULTS.md (PVS, the thesis's LWT-PVS and the default LWT-PVS on the
+# same draws): camera mode and nominal light on chelsea at 100 trials per level, on astronaut and procedural and
+# under the varying light on chelsea at 10, the dynamic arm on chelsea at 5; into OUT/<mode>-<light>-<texture>/.
+# Rerunning resumes them. ~1.2 h on 2 cores.
 #
 #   tools/run_convergence_sweeps.sh [-p PVSIM] [-j JOBS] [OUT]      (OUT defaults to docs/sweeps)
 #
@@ -20,15 +22,15 @@ shift $((OPTIND - 1))
 out=$(realpath -m "${1:-$root/docs/sweeps}")
 spec=scenes/sweeps/convergence.yaml  # relative: sweep.json records it as given
 varying=(--set lighting.preset=thesis-variation --set features.illumination=cubic)
-dynamic=(--set motion.mode=dynamic --set control.lambda=15)
 
 sweep() {
-  local name=$1
-  shift
-  "$pvsim" sweep "$spec" --trials 500 --seed 1 --jobs "$jobs" --out "$out/$name" "$@"
+  local name=$1 trials=$2
+  shift 2
+  "$pvsim" sweep "$spec" --trials "$trials" --seed 1 --jobs "$jobs" --out "$out/$name" "$@"
 }
 cd "$root"
-sweep camera-nominal
-sweep camera-varying "${varying[@]}"
-sweep dynamic-nominal "${dynamic[@]}"
-sweep dynamic-varying "${dynamic[@]}" "${varying[@]}"
+sweep camera-nominal-chelsea 500
+sweep camera-nominal-astronaut 50 --set target.texture=textures/astronaut.png
+sweep camera-nominal-procedural 50 --set target.texture=textures/procedural.png
+sweep camera-varying-chelsea 50 "${varying[@]}"
+sweep dynamic-nominal-chelsea 25 --set motion.mode=dynamic

@@ -22,7 +22,7 @@ enum class InteractionMode {
 ///
 ///     feature.SetDesired(desired_frame);          // s*, and L*, H* when the mode needs them
 ///     for (...) { feature.Update(frame);          // s, e = s − s*, L, H = LᵀL, g = Lᵀe
-///                 v_c = law(feature.e(), feature.H(), feature.g()); }
+///                 v_c = law(feature.hessian(), feature.gradient(), feature.error().norm()); }
 ///
 /// The control law only sees e, L, H and g, never the kind.
 class Feature {

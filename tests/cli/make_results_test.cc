@@ -1,5 +1,5 @@
 // tools/make_results.py on the committed convergence sweeps: every rate it prints in
-// docs/RESULTS.md's comparison table is recounted here from the sweeps' own trials.csv, and its
+// docs/RESULTS.md's comparison tables is recounted here from the sweeps' own trials.csv, and its
 // figure is a real PNG.
 #include <gtest/gtest.h>
 
@@ -95,9 +95,9 @@ std::string RatePercent(const Tally& tally) {
   return text;
 }
 
-TEST(MakeResultsTest, ConvergenceTableRecountsEveryRateFromTheTrials) {
-  const std::vector<std::pair<std::string, std::string>> controllers = {{"pvs", "PVS"},
-                                                                        {"lwt-pvs", "LWT-PVS"}};
+TEST(MakeResultsTest, ConvergenceTablesRecountEveryRateFromTheTrials) {
+  const std::map<std::string, std::string> controllers = {
+      {"PVS", "pvs"}, {"LWT-PVS (thesis)", "lwt-thesis"}, {"LWT-PVS (default)", "lwt"}};
   ASSERT_TRUE(fs::is_directory(kSweepsFolder));
   TemporaryFolder folder("make_results_test");
   const fs::path out = folder.path() / "RESULTS.md";
@@ -107,41 +107,45 @@ TEST(MakeResultsTest, ConvergenceTableRecountsEveryRateFromTheTrials) {
   ASSERT_EQ(result.exit_code, 0) << result.err;
   const std::string markdown = ReadFileText(out);
 
-  // The comparison table: its header names "<sweep> <controller>" columns.
+  // One table per sweep, under a heading that names its folder as (`NAME`: ...).
   std::stringstream lines(markdown);
   std::string line;
+  std::string sweep;
   std::vector<std::string> header;
-  std::vector<std::vector<std::string>> rows;
-  while (std::getline(lines, line)) {
-    if (line.rfind("| level | start offset | n |", 0) == 0) {
-      header = SplitTableRow(line);
-    } else if (!header.empty() && line.rfind("| ", 0) == 0) {
-      rows.push_back(SplitTableRow(line));
-    } else if (!header.empty() && !rows.empty()) {
-      break;
-    }
-  }
-  ASSERT_FALSE(header.empty()) << markdown;
+  std::map<std::pair<std::string, std::string>, Tally> tallies;
   int checked = 0;
-  for (const fs::directory_entry& sweep : fs::directory_iterator(kSweepsFolder)) {
-    if (!fs::is_regular_file(sweep.path() / "trials.csv")) continue;
-    const auto tallies = CountTrials(sweep.path() / "trials.csv");
-    for (const auto& [controller, title] : controllers) {
-      const std::string name = sweep.path().filename().string() + " " + title;
-      std::size_t index = 0;
-      while (index < header.size() && header[index] != name) ++index;
-      ASSERT_LT(index, header.size()) << "no column " << name;
-      for (const std::vector<std::string>& row : rows) {
-        ASSERT_EQ(row.size(), header.size());
-        SCOPED_TRACE(name + " level " + row[0]);
-        const Tally& tally = tallies.at({controller, row[0]});
+  int sweeps = 0;
+  while (std::getline(lines, line)) {
+    if (line.rfind("### ", 0) == 0) {
+      const std::size_t open = line.find("(`");
+      const std::size_t close = line.find("`:", open);
+      ASSERT_NE(close, std::string::npos) << line;
+      sweep = line.substr(open + 2, close - open - 2);
+      tallies = CountTrials(fs::path(kSweepsFolder) / sweep / "trials.csv");
+      header.clear();
+      ++sweeps;
+    } else if (!sweep.empty() && line.rfind("| level | start offset | n |", 0) == 0) {
+      header = SplitTableRow(line);
+    } else if (line.rfind("|---", 0) == 0) {
+      continue;
+    } else if (!header.empty() && line.rfind("| ", 0) == 0) {
+      const std::vector<std::string> row = SplitTableRow(line);
+      ASSERT_EQ(row.size(), header.size());
+      for (std::size_t index = 3; index < header.size(); ++index) {
+        SCOPED_TRACE(sweep + " " + header[index] + " level " + row[0]);
+        ASSERT_EQ(controllers.count(header[index]), 1u) << "unknown column " << header[index];
+        const Tally& tally = tallies.at({controllers.at(header[index]), row[0]});
         EXPECT_EQ(row[2], std::to_string(tally.ran));
         EXPECT_EQ(row[index].substr(0, row[index].find(' ')), RatePercent(tally));
         ++checked;
       }
+    } else if (!header.empty()) {
+      header.clear();
+      sweep.clear();
     }
   }
-  EXPECT_GE(checked, 2 * 6);  // at least one sweep, five levels and "all", two controllers
+  EXPECT_GE(sweeps, 1) << markdown;
+  EXPECT_GE(checked, 3 * 6);  // at least one sweep, five levels and "all", three controllers
 
   ExpectValidPng(folder.path() / "sweeps" / "convergence.png");
 }

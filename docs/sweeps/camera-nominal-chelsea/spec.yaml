@@ -36,6 +36,7 @@ control:
   period: 0.04
   max_linear_speed: 0.25
   max_angular_speed_deg: 30
+  chatter_damping: false
 motion:
   mode: camera
   timestep: 0.002
@@ -56,12 +57,20 @@ lighting:
     attenuation: [1, 1]
     cutoff_deg: [0, 0]
     exponent: [1, 1]
+schedule:
+  blur_sigma_px: [24, 16, 8, 4, 2, 1, 0]
+  switch_step_mm: 0.1
+  switch_step_deg: 0.01
+  switch_patience: 16
+  stage_max_iterations: 250
 stop:
-  max_iterations: 400
+  max_iterations: 1000
   error_threshold: 0
   min_step_mm: 0.005
   min_step_deg: 0.0005
   stagnation_window: 10
+  stall_window: 100
+  min_similarity: 0.8
   settle_correction_mm: 0.05
   settle_correction_deg: 0.005
   divergence_factor: 10
@@ -82,6 +91,6 @@ sweep:
     - name: "pvs"
       set:
         features.type: pvs
-    - name: "lwt-pvs"
-      set:
-        features.type: lwt
+        schedule.blur_sigma_px: [0]
+    - {name: "lwt-thesis", set: {features.type: lwt, schedule.blur_sigma_px: [0]}}
+    - {name: "lwt", set: {features.type: lwt}}
