@@ -1,19 +1,25 @@
 // The whole closed-loop iteration (render + features + control + physics) of the default episode.
 #include <benchmark/benchmark.h>
 
+#include <string>
+#include <vector>
+
 #include "episode/episode_runner.h"
 #include "episode/spec_loader.h"
 
 namespace pvsim::episode {
 namespace {
 
-// Each benchmark iteration runs 40 control iterations of the small case (LWT-PVS, dynamic mode
-// unless the argument selects PVS); ms_per_iteration is the closed-loop period's cost.
+// Each benchmark iteration runs 40 control iterations of the small case in dynamic mode; the
+// argument selects LWT-PVS on the sharp image (0), PVS on the sharp image (1), or the default
+// LWT-PVS, whose first 40 iterations are blurred stages of its scale space (2).
+// ms_per_iteration is the closed-loop period's cost.
 void BM_ClosedLoopIteration(benchmark::State& state) {
-  const bool pvs = state.range(0) == 1;
-  const EpisodeSpec spec =
-      LoadSpec("", {"stop.max_iterations=40", pvs ? "features.type=pvs" : "features.type=lwt"},
-               PVSIM_SOURCE_DIR);
+  const int variant = static_cast<int>(state.range(0));
+  std::vector<std::string> sets = {"stop.max_iterations=40",
+                                   variant == 1 ? "features.type=pvs" : "features.type=lwt"};
+  if (variant != 2) sets.push_back("schedule.blur_sigma_px=[0]");
+  const EpisodeSpec spec = LoadSpec("", sets, PVSIM_SOURCE_DIR);
   const world::World world(MakeWorldOptions(spec));
   render::Renderer renderer(world.model());
   Episode episode(spec, world, renderer);
@@ -32,7 +38,12 @@ void BM_ClosedLoopIteration(benchmark::State& state) {
   state.counters["features_ms"] = features_ms / runs;
   state.counters["physics_ms"] = physics_ms / runs;
 }
-BENCHMARK(BM_ClosedLoopIteration)->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK(BM_ClosedLoopIteration)
+    ->Arg(0)
+    ->Arg(1)
+    ->Arg(2)
+    ->Unit(benchmark::kMillisecond)
+    ->UseRealTime();
 
 }  // namespace
 }  // namespace pvsim::episode
