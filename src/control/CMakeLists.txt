@@ -1,1 +1,1 @@
-pvsim_stage(control DEPS pvsim_vision pvsim_world)
+pvsim_stage(control DEPS pvsim_world)

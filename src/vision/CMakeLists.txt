@@ -1,1 +1,1 @@
-pvsim_stage(vision DEPS pvsim_render)
+pvsim_stage(vision DEPS pvsim_core)

@@ -106,16 +106,16 @@ CommandOutput* SweepCliTest::reference_ = nullptr;
 
 TEST_F(SweepCliTest, ACompleteSweepExitsZeroAndPrintsTheTable) {
   EXPECT_EQ(reference_->exit_code, 0) << reference_->err;
-  EXPECT_NE(reference_->out.find("8 ran now, 0 from earlier runs, 8 of 8 recorded"),
+  EXPECT_NE(reference_->out.find("12 ran now, 0 from earlier runs, 12 of 12 recorded"),
             std::string::npos)
       << reference_->out;
   EXPECT_NE(reference_->out.find("| pvs | all |"), std::string::npos) << reference_->out;
-  EXPECT_NE(reference_->out.find("| lwt-pvs | all |"), std::string::npos) << reference_->out;
+  EXPECT_NE(reference_->out.find("| lwt | all |"), std::string::npos) << reference_->out;
   // Not a terminal: a plain progress line, at least the last one.
-  EXPECT_NE(reference_->err.find("pvsim sweep: 8/8 episodes"), std::string::npos)
+  EXPECT_NE(reference_->err.find("pvsim sweep: 12/12 episodes"), std::string::npos)
       << reference_->err;
-  EXPECT_EQ(CountLines(Dir("reference") + "/trials.jsonl"), 8);
-  EXPECT_EQ(CountLines(Dir("reference") + "/trials.csv"), 9);
+  EXPECT_EQ(CountLines(Dir("reference") + "/trials.jsonl"), 12);
+  EXPECT_EQ(CountLines(Dir("reference") + "/trials.csv"), 13);
 }
 
 TEST_F(SweepCliTest, BadInputExitsTwoWithOneLineNamingTheFlag) {
@@ -183,7 +183,7 @@ TEST_F(SweepCliTest, AKilledSweepResumesToTheSameResults) {
   const int after_kill =
       static_cast<int>(episode::ReadTrialRecords(out + "/trials.jsonl", false).size());
   EXPECT_GE(after_kill, 1);
-  EXPECT_LT(after_kill, 8);
+  EXPECT_LT(after_kill, 12);
 
   // SIGTERM (Slurm's time limit): the running episodes stop, the finished ones stay, exit 1.
   pid = StartPvsim(arguments);
@@ -198,9 +198,11 @@ TEST_F(SweepCliTest, AKilledSweepResumesToTheSameResults) {
 
   const CommandOutput rerun = RunCommand(SweepCommand(out));
   EXPECT_EQ(rerun.exit_code, 0) << rerun.err;
-  EXPECT_NE(rerun.out.find(" from earlier runs, 8 of 8 recorded"), std::string::npos) << rerun.out;
+  // 4 trials under the spec's 3 controllers.
+  EXPECT_NE(rerun.out.find(" from earlier runs, 12 of 12 recorded"), std::string::npos)
+      << rerun.out;
   ExpectSameRecords(Dir("reference") + "/trials.jsonl", out + "/trials.jsonl");
-  EXPECT_EQ(CountLines(out + "/trials.csv"), 9);
+  EXPECT_EQ(CountLines(out + "/trials.csv"), 13);
 }
 
 TEST_F(SweepCliTest, ATrialRepeatsExactlyWithPvsimRunAndItsSetLines) {

@@ -21,6 +21,8 @@ namespace {
 namespace fs = std::filesystem;
 
 constexpr int kTrials = 5;
+// scenes/sweeps/convergence.yaml's controllers, in order: pvs, lwt-thesis, lwt.
+constexpr int kControllers = 3;
 constexpr std::int64_t kSeed = 17;
 
 // The convergence sweep, cut to a few iterations per episode.
@@ -95,16 +97,17 @@ std::vector<TrialRecord>* SweepRunnerTest::reference_records_ = nullptr;
 
 TEST_F(SweepRunnerTest, ReferenceSweepRecordsEveryTrialUnderEveryController) {
   EXPECT_TRUE(reference_->complete);
-  EXPECT_EQ(reference_->episodes, 2 * kTrials);
-  EXPECT_EQ(reference_->ran, 2 * kTrials);
-  ASSERT_EQ(reference_records_->size(), 2u * kTrials);
+  EXPECT_EQ(reference_->episodes, kControllers * kTrials);
+  EXPECT_EQ(reference_->ran, kControllers * kTrials);
+  ASSERT_EQ(reference_records_->size(), std::size_t{kControllers} * kTrials);
   for (int trial = 0; trial < kTrials; ++trial) {
-    const TrialRecord& pvs = (*reference_records_)[2 * trial];
-    const TrialRecord& lwt = (*reference_records_)[2 * trial + 1];
+    const TrialRecord& pvs = (*reference_records_)[kControllers * trial];
+    const TrialRecord& lwt = (*reference_records_)[kControllers * trial + kControllers - 1];
     EXPECT_EQ(pvs.controller, "pvs");
-    EXPECT_EQ(lwt.controller, "lwt-pvs");
+    EXPECT_EQ((*reference_records_)[kControllers * trial + 1].controller, "lwt-thesis");
+    EXPECT_EQ(lwt.controller, "lwt");
     EXPECT_EQ(pvs.draw.trial, trial);
-    // Both controllers start from the same draw, hence the same initial pose error.
+    // Every controller starts from the same draw, hence the same initial pose error.
     EXPECT_EQ(pvs.draw.translation_m, lwt.draw.translation_m);
     EXPECT_NEAR(pvs.initial_error.translation_norm_mm, lwt.initial_error.translation_norm_mm, 1e-9);
     EXPECT_EQ(pvs.draw.level, trial % 5);
@@ -128,7 +131,7 @@ TEST_F(SweepRunnerTest, ThreeShardsMergedEqualTheUnshardedSweep) {
     EXPECT_TRUE(report.complete);
     episodes += report.episodes;
   }
-  EXPECT_EQ(episodes, 2 * kTrials);
+  EXPECT_EQ(episodes, kControllers * kTrials);
   const MergeReport merged = MergeSweeps(shards, Dir("merged"));
   EXPECT_TRUE(merged.complete);
   EXPECT_EQ(merged.duplicates, 0);
@@ -171,7 +174,7 @@ TEST_F(SweepRunnerTest, ALimitedSweepResumesToTheSameResults) {
   const SweepReport second = RunSweep(TinySpec(), options);
   EXPECT_TRUE(second.complete);
   EXPECT_EQ(second.skipped, 3);
-  EXPECT_EQ(second.ran, 2 * kTrials - 3);
+  EXPECT_EQ(second.ran, kControllers * kTrials - 3);
   ExpectSameRecords(*reference_records_, ReadTrialRecords(Dir("limited/trials.jsonl"), false));
 }
 
@@ -182,7 +185,7 @@ TEST_F(SweepRunnerTest, AnInterruptedSweepKeepsOnlyFinishedEpisodesAndResumes) {
       RunSweep(TinySpec(), Options(Dir("interrupted"), 2), &observer, &interrupt);
   EXPECT_FALSE(first.complete);
   EXPECT_GE(first.ran, 2);
-  EXPECT_LT(first.ran, 2 * kTrials);
+  EXPECT_LT(first.ran, kControllers * kTrials);
   const std::vector<TrialRecord> partial = ReadTrialRecords(Dir("interrupted/trials.jsonl"), false);
   EXPECT_EQ(static_cast<int>(partial.size()), first.ran);
   for (const TrialRecord& record : partial) EXPECT_NE(record.outcome, "interrupted");
@@ -261,7 +264,7 @@ TEST_F(SweepRunnerTest, UnreachableStartsAreRecordedAsTheirOwnOutcome) {
                Options(Dir("unreachable")));
   EXPECT_TRUE(report.complete);
   const std::vector<TrialRecord> records = ReadTrialRecords(Dir("unreachable/trials.jsonl"), false);
-  ASSERT_EQ(records.size(), 2u * kTrials);
+  ASSERT_EQ(records.size(), std::size_t{kControllers} * kTrials);
   int unreachable = 0;
   for (const TrialRecord& record : records) {
     if (record.outcome != kUnreachableOutcome) continue;
@@ -273,7 +276,7 @@ TEST_F(SweepRunnerTest, UnreachableStartsAreRecordedAsTheirOwnOutcome) {
   EXPECT_GE(unreachable, 2);
   const GroupResult& all = report.results.groups[1];  // pvs, all levels
   EXPECT_EQ(all.unreachable + all.ran, kTrials);
-  EXPECT_EQ(all.outcomes.at(kUnreachableOutcome), unreachable / 2);
+  EXPECT_EQ(all.outcomes.at(kUnreachableOutcome), unreachable / kControllers);
 }
 
 TEST_F(SweepRunnerTest, RandomLightingDrawsOtherLightPerTrial) {
