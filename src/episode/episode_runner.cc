@@ -349,12 +349,14 @@ EpisodeResult Episode::Run(EpisodeObserver* observer, const std::atomic<bool>* i
     renderer_.Render(lighting_.model(), data, world_.camera_id(), request_, current_);
     const Clock::time_point t1 = Clock::now();
     ComputeFeatures();
+    double error_norm = active_feature_->error().norm();
     // Phase 2: the scale space moves to its next stage when the servo is done with this one.
     bool phase_began = false;
-    if (schedule_.Advance(active_feature_->error().norm(), previous_step)) {
+    if (schedule_.Advance(error_norm, previous_step)) {
       BeginStage();
       ComputeFeatures();
-      schedule_.Advance(active_feature_->error().norm(), Vector6d::Zero());
+      error_norm = active_feature_->error().norm();
+      schedule_.Advance(error_norm, Vector6d::Zero());
       law_->Reset();
       phase_began = true;
     }
@@ -367,7 +369,7 @@ EpisodeResult Episode::Run(EpisodeObserver* observer, const std::atomic<bool>* i
     IterationRecord record;
     record.iteration = k;
     record.time = time;
-    record.error_norm = active_feature_->error().norm();
+    record.error_norm = error_norm;
     record.error_rms =
         record.error_norm / std::sqrt(std::max<Eigen::Index>(1, active_feature_->error().size()));
     const Eigen::Isometry3d w_T_cam = motion_->CameraPose(data);

@@ -21,18 +21,15 @@ BlurredFeature::BlurredFeature(std::unique_ptr<Feature> inner, const Intrinsics&
       interaction_rows_(intrinsics, GradientRegion(intrinsics, luminance), luminance.gradient,
                         luminance.depth, luminance.desired_depth),
       blur_(interaction_rows_.region().cols, interaction_rows_.region().rows),
-      region_in_(interaction_rows_.region().rows, interaction_rows_.region().cols),
-      region_out_(interaction_rows_.region().rows, interaction_rows_.region().cols),
       columns_(6 * interaction_rows_.region().rows, interaction_rows_.region().cols),
       blurred_(GrayImage::Zero(intrinsics.height, intrinsics.width)),
       column_(inner_->dimension()) {}
 
 void BlurredFeature::BlurImage(const GrayImage& image) {
+  // Only the region is written: f's own border, at least the filter radius, never reads the margin.
   const PixelRegion& region = interaction_rows_.region();
-  blurred_ = image;  // the margin outside the region is cropped by f's own border
-  region_in_ = image.block(region.row, region.col, region.rows, region.cols);
-  blur_.Apply(region_in_, sigma_px_, region_out_);
-  blurred_.block(region.row, region.col, region.rows, region.cols) = region_out_;
+  blur_.Apply(image.block(region.row, region.col, region.rows, region.cols), sigma_px_,
+              blurred_.block(region.row, region.col, region.rows, region.cols));
 }
 
 void BlurredFeature::ComputeFeatures(const GrayImage& image, Eigen::Ref<Eigen::VectorXd> s) {
@@ -45,8 +42,7 @@ void BlurredFeature::ComputeInteraction(const Frame& frame, Eigen::Ref<Interacti
   interaction_rows_.ComputeRows(frame, 0, region.rows, columns_.data(), 1, region.size());
   for (int k = 0; k < 6; ++k) {
     blur_.Apply(columns_.middleRows(static_cast<Eigen::Index>(k) * region.rows, region.rows),
-                sigma_px_, region_out_);
-    blurred_.block(region.row, region.col, region.rows, region.cols) = region_out_;
+                sigma_px_, blurred_.block(region.row, region.col, region.rows, region.cols));
     inner_->ComputeFeatures(blurred_, column_);
     L.col(k) = column_;
   }

@@ -35,15 +35,13 @@ class BlurredFeature : public Feature {
   void ComputeInteraction(const Frame& frame, Eigen::Ref<InteractionMatrix> L) override;
 
  private:
-  // blurred_ = the image with its L_I region blurred by σ.
+  // The L_I region of blurred_ = that region of the image, blurred by σ.
   void BlurImage(const GrayImage& image);
 
   std::unique_ptr<Feature> inner_;
   LuminanceInteraction interaction_rows_;
   ScaleSpaceBlur blur_;
   double sigma_px_ = 0.0;
-  Image region_in_;         // region rows × cols: the region of one image or one L_I column
-  Image region_out_;        // the same, blurred
   Image columns_;           // 6·region rows × region cols: the six L_I columns as planes
   GrayImage blurred_;       // H×W: what f sees
   Eigen::VectorXd column_;  // N: f of one blurred L_I column
