@@ -185,8 +185,10 @@ Episode::Episode(const EpisodeSpec& spec, const world::World& world, render::Ren
   request_.gray = true;
   request_.depth = spec.features.depth == DepthSource::kRendered;
   request_.psf_sigma_px = spec.camera.psf_sigma_px;
-  if (spec.schedule.blur_sigma_px.front() > 0.0) {
-    blurred_feature_ = vision::MakeBlurredFeature(MakeVisionFeatureSpec(spec), world.intrinsics());
+  for (const double sigma : spec.schedule.blur_sigma_px) {
+    stage_features_.push_back(sigma > 0.0 ? vision::MakeBlurredFeature(MakeVisionFeatureSpec(spec),
+                                                                       world.intrinsics(), sigma)
+                                          : nullptr);
   }
 
   // I* under the scene's nominal lighting (the World's model), at the desired joint angles.
@@ -235,12 +237,8 @@ double Episode::TargetCoverage(const Eigen::Isometry3d& w_T_cam) const {
 }
 
 void Episode::BeginStage() {
-  const double sigma = schedule_.sigma_px();
-  active_feature_ = feature_.get();
-  if (sigma > 0.0) {
-    blurred_feature_->set_sigma_px(sigma);
-    active_feature_ = blurred_feature_.get();
-  }
+  vision::Feature* blurred = stage_features_[schedule_.stage()].get();
+  active_feature_ = blurred ? blurred : feature_.get();
   vision::Frame desired_frame;
   desired_frame.gray = &desired_.gray;
   desired_frame.depth = request_.depth ? &desired_.depth : nullptr;

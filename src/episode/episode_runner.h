@@ -145,8 +145,9 @@ class Episode {
   render::RenderRequest request_;
   control::MotionReport motion_report_;  // of the last motion step
   ScaleSchedule schedule_;
-  // The features of the blurred stages (null without any), and the stage's own.
-  std::unique_ptr<vision::BlurredFeature> blurred_feature_;
+  // Per stage of the schedule, its blurred features on their own grid (null for σ = 0, which is
+  // feature_), and the current stage's.
+  std::vector<std::unique_ptr<vision::BlurredFeature>> stage_features_;
   vision::Feature* active_feature_ = nullptr;
   std::vector<double> light_values_;  // the lights in force, logged each iteration
   EpisodeLog log_;

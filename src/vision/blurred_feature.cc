@@ -1,49 +1,119 @@
 #include "vision/blurred_feature.h"
 
+#include <algorithm>
+#include <cmath>
+
 #include "core/errors.h"
-#include "vision/image_gradient.h"
 
 namespace pvsim::vision {
 namespace {
 
-PixelRegion GradientRegion(const Intrinsics& intrinsics, const LuminanceOptions& options) {
-  const int radius = GradientRadius(options.gradient);
-  PVSIM_THROW_UNLESS(options.border >= radius, options.border, radius);
-  return PixelRegion{radius, radius, intrinsics.height - 2 * radius, intrinsics.width - 2 * radius};
+// out[j] = scale · Σ_{u<d} in[j·d + u] for j < count: a row of d summed rows into its block row.
+void SumBlocks(const double* in, int block, int count, double scale, double* out) {
+  for (int j = 0; j < count; ++j) {
+    double sum = 0.0;
+    for (int u = 0; u < block; ++u) sum += in[j * block + u];
+    out[j] = scale * sum;
+  }
 }
 
 }  // namespace
 
+BlurredGrid BlurredGrid::For(const Intrinsics& intrinsics, const PixelRegion& region,
+                             double sigma_px, int border_px, int min_coarse_px) {
+  PVSIM_THROW_UNLESS(sigma_px > 0.0 && region.rows > 0 && region.cols > 0, sigma_px, region.rows,
+                     region.cols);
+  BlurredGrid grid;
+  grid.region = region;
+  const auto coarse_border = [&](int d) { return std::max(1, (border_px + d - 1) / d); };
+  const auto fits = [&](int d) {
+    const int inside = std::min(region.rows, region.cols) / d - 2 * coarse_border(d);
+    return inside >= std::max(kMinCoarseSamples, min_coarse_px);
+  };
+  int block = std::max(1, static_cast<int>(std::floor(kBlockPerSigma * sigma_px)));
+  while (block > 1 && !fits(block)) --block;
+  grid.block_px = block;
+  grid.coarse_border = coarse_border(block);
+  grid.coarse_rows = region.rows / block;
+  grid.coarse_cols = region.cols / block;
+  const double box_variance = (block * block - 1) / 12.0;
+  grid.coarse_sigma_px = std::sqrt(std::max(0.0, sigma_px * sigma_px - box_variance)) / block;
+  // Coarse sample (i, j) averages the pixels from region.col + j·d to region.col + j·d + d − 1,
+  // so it sits at their centre.
+  Intrinsics& coarse = grid.coarse_intrinsics;
+  coarse.width = grid.coarse_cols;
+  coarse.height = grid.coarse_rows;
+  coarse.fx = intrinsics.fx / block;
+  coarse.fy = intrinsics.fy / block;
+  coarse.cx = (intrinsics.cx - region.col - 0.5 * (block - 1)) / block;
+  coarse.cy = (intrinsics.cy - region.row - 0.5 * (block - 1)) / block;
+  return grid;
+}
+
 BlurredFeature::BlurredFeature(std::unique_ptr<Feature> inner, const Intrinsics& intrinsics,
-                               const LuminanceOptions& luminance)
+                               const LuminanceOptions& luminance, double sigma_px,
+                               const BlurredGrid& grid)
     : Feature(inner->dimension(), inner->interaction_mode()),
       inner_(std::move(inner)),
-      interaction_rows_(intrinsics, GradientRegion(intrinsics, luminance), luminance.gradient,
-                        luminance.depth, luminance.desired_depth),
-      blur_(interaction_rows_.region().cols, interaction_rows_.region().rows),
-      columns_(6 * interaction_rows_.region().rows, interaction_rows_.region().cols),
-      blurred_(GrayImage::Zero(intrinsics.height, intrinsics.width)),
-      column_(inner_->dimension()) {}
+      interaction_rows_(intrinsics, grid.region, luminance.gradient, luminance.depth,
+                        luminance.desired_depth),
+      sigma_px_(sigma_px),
+      grid_(grid),
+      blur_(grid.coarse_cols, grid.coarse_rows),
+      row_planes_(6, grid.region.cols),
+      row_sums_(6, grid.region.cols),
+      block_columns_(6 * grid.coarse_rows, grid.coarse_cols),
+      block_sums_(grid.coarse_rows, grid.coarse_cols),
+      coarse_(GrayImage::Zero(grid.coarse_rows, grid.coarse_cols)),
+      column_(inner_->dimension()) {
+  const int radius = GradientRadius(luminance.gradient);
+  PVSIM_THROW_UNLESS(grid.region.row == radius && grid.region.col == radius &&
+                         grid.region.rows == intrinsics.height - 2 * radius &&
+                         grid.region.cols == intrinsics.width - 2 * radius,
+                     grid.region.row, grid.region.col, radius);
+}
 
-void BlurredFeature::BlurImage(const GrayImage& image) {
-  // Only the region is written: f's own border, at least the filter radius, never reads the margin.
-  const PixelRegion& region = interaction_rows_.region();
-  blur_.Apply(image.block(region.row, region.col, region.rows, region.cols), sigma_px_,
-              blurred_.block(region.row, region.col, region.rows, region.cols));
+void BlurredFeature::AverageBlocks(const Eigen::Ref<const Image>& plane) {
+  const int d = grid_.block_px;
+  const double scale = 1.0 / (d * d);
+  auto row_sum = row_sums_.row(0);
+  for (int i = 0; i < grid_.coarse_rows; ++i) {
+    row_sum = plane.row(i * d);
+    for (int t = 1; t < d; ++t) row_sum += plane.row(i * d + t);
+    SumBlocks(row_sum.data(), d, grid_.coarse_cols, scale, &block_sums_(i, 0));
+  }
 }
 
 void BlurredFeature::ComputeFeatures(const GrayImage& image, Eigen::Ref<Eigen::VectorXd> s) {
-  BlurImage(image);
-  inner_->ComputeFeatures(blurred_, s);
+  const PixelRegion& region = grid_.region;
+  AverageBlocks(image.block(region.row, region.col, region.rows, region.cols));
+  blur_.Apply(block_sums_, grid_.coarse_sigma_px, coarse_);
+  inner_->ComputeFeatures(coarse_, s);
 }
 
 void BlurredFeature::ComputeInteraction(const Frame& frame, Eigen::Ref<InteractionMatrix> L) {
-  const PixelRegion& region = interaction_rows_.region();
-  interaction_rows_.ComputeRows(frame, 0, region.rows, columns_.data(), 1, region.size());
+  // Row by row, so the six L_I planes never exist at full resolution: each region row's L_I
+  // columns are summed into the block row they fall in.
+  const int d = grid_.block_px;
+  const int cols = grid_.region.cols;
+  const double scale = 1.0 / (d * d);
+  for (int i = 0; i < grid_.coarse_rows; ++i) {
+    // The d rows of block row i summed first (whole rows, which vectorise), then grouped.
+    interaction_rows_.ComputeRows(frame, i * d, 1, row_sums_.data(), 1, cols);
+    for (int t = 1; t < d; ++t) {
+      interaction_rows_.ComputeRows(frame, i * d + t, 1, row_planes_.data(), 1, cols);
+      row_sums_ += row_planes_;
+    }
+    for (int k = 0; k < 6; ++k) {
+      SumBlocks(&row_sums_(k, 0), d, grid_.coarse_cols, scale,
+                &block_columns_(k * grid_.coarse_rows + i, 0));
+    }
+  }
   for (int k = 0; k < 6; ++k) {
-    blur_.Apply(columns_.middleRows(static_cast<Eigen::Index>(k) * region.rows, region.rows),
-                sigma_px_, blurred_.block(region.row, region.col, region.rows, region.cols));
-    inner_->ComputeFeatures(blurred_, column_);
+    blur_.Apply(block_columns_.middleRows(static_cast<Eigen::Index>(k) * grid_.coarse_rows,
+                                          grid_.coarse_rows),
+                grid_.coarse_sigma_px, coarse_);
+    inner_->ComputeFeatures(coarse_, column_);
     L.col(k) = column_;
   }
 }

@@ -11,40 +11,69 @@
 
 namespace pvsim::vision {
 
-/// s = f(G_σ ∗ I) for a feature f that is linear in the image (PVS, or LWT without
-/// normalisation), and L = f(G_σ ∗ L_I) column by column: under brightness constancy
-/// d(G∗I)/dt = G∗(L_I·v), so blurring the six full-resolution L_I columns gives the exact Jacobian
-/// of the blurred features. The gradient of the blurred image would not: near the image edge the
-/// blur sees replicated pixels that do not move with the scene, and the error grows with σ. Both
-/// blurs act on the region where L_I exists (the image minus the gradient filter's radius), with
-/// replicated borders, and f then crops its own border from the result. σ = 0 is f itself.
-/// Sized at construction; nothing allocates per frame.
+/// Where a blurred stage samples its image. A blur of σ px leaves nothing finer than σ, so the
+/// stage need not look at every pixel: the L_I region (the image minus the gradient filter's
+/// radius) is averaged in blocks of d×d pixels, a box of variance (d² − 1)/12 px², and a Gaussian
+/// on that coarse grid supplies the rest of σ².
+struct BlurredGrid {
+  /// The coarse grid never gets fewer samples than this across its shorter side.
+  static constexpr int kMinCoarseSamples = 24;
+  /// Blocks up to 1.5σ wide: the Gaussian left on the grid is then below 1 coarse sample, and what
+  /// aliases is a few percent of the signal. The Jacobian stays exact whatever the grid.
+  static constexpr double kBlockPerSigma = 1.5;
+
+  PixelRegion region;            // full-resolution pixels where L_I exists
+  int block_px = 1;              // d
+  int coarse_rows = 0;           // ⌊region rows / d⌋
+  int coarse_cols = 0;           // ⌊region cols / d⌋
+  int coarse_border = 1;         // f's border on the coarse grid, coarse px
+  double coarse_sigma_px = 0.0;  // the Gaussian on the coarse grid, coarse px
+  Intrinsics coarse_intrinsics;  // the pinhole that the coarse grid's samples sit on
+
+  /// d = ⌊kBlockPerSigma·σ⌋ (at least 1), lowered until, inside f's border (`border_px`
+  /// full-resolution pixels beyond the region, rounded up to coarse samples, at least one), the
+  /// coarse grid keeps kMinCoarseSamples and `min_coarse_px` (a transform's 2^J, say) across its
+  /// shorter side.
+  static BlurredGrid For(const Intrinsics& intrinsics, const PixelRegion& region, double sigma_px,
+                         int border_px, int min_coarse_px);
+};
+
+/// s = f(A·I) and L = f(A·L_I) for a feature f that is linear in the image (PVS, or LWT without
+/// normalisation) and A = G_σc ∘ (d×d block average) ∘ (L_I region): under brightness constancy
+/// d(A·I)/dt = A·(L_I·v), so taking the six L_I columns through the same A gives the exact
+/// Jacobian of the blurred features. The gradient of the blurred image would not: near the image
+/// edge the blur sees replicated pixels that do not move with the scene, and the x, y factors of
+/// L_I do not commute with the blur. f is built for the coarse grid (BlurredGrid); its dimension is
+/// the feature's. Sized at construction; nothing allocates per frame.
 class BlurredFeature : public Feature {
  public:
-  /// @param inner the linear feature f; @param luminance its border, gradient filter, depth mode,
-  /// Z* and interaction mode (the border must be at least the gradient filter's radius).
-  /// @throws InternalError for a border smaller than the gradient filter's radius.
+  /// @param inner f on the coarse grid of `grid`; @param luminance the full-resolution gradient
+  /// filter, depth mode, Z* and interaction mode; @param sigma_px the blur, px.
+  /// @throws InternalError if the grid's region is not that of the gradient filter.
   BlurredFeature(std::unique_ptr<Feature> inner, const Intrinsics& intrinsics,
-                 const LuminanceOptions& luminance);
+                 const LuminanceOptions& luminance, double sigma_px, const BlurredGrid& grid);
 
-  /// The blur of the next frames and desired frames, px.
-  void set_sigma_px(double sigma_px) { sigma_px_ = sigma_px; }
   double sigma_px() const { return sigma_px_; }
+  const BlurredGrid& grid() const { return grid_; }
 
   void ComputeFeatures(const GrayImage& image, Eigen::Ref<Eigen::VectorXd> s) override;
   void ComputeInteraction(const Frame& frame, Eigen::Ref<InteractionMatrix> L) override;
 
  private:
-  // The L_I region of blurred_ = that region of the image, blurred by σ.
-  void BlurImage(const GrayImage& image);
+  // block_sums_ = the d×d block averages of one plane of full-resolution values.
+  void AverageBlocks(const Eigen::Ref<const Image>& plane);
 
   std::unique_ptr<Feature> inner_;
   LuminanceInteraction interaction_rows_;
+  double sigma_px_;
+  BlurredGrid grid_;
   ScaleSpaceBlur blur_;
-  double sigma_px_ = 0.0;
-  Image columns_;           // 6·region rows × region cols: the six L_I columns as planes
-  GrayImage blurred_;       // H×W: what f sees
-  Eigen::VectorXd column_;  // N: f of one blurred L_I column
+  Image row_planes_;        // 6 × region cols: the L_I columns of one region row
+  Image row_sums_;          // 6 × region cols: those of the d rows of one block row, summed
+  Image block_columns_;     // 6·coarse rows × coarse cols: the block averages of the L_I columns
+  Image block_sums_;        // coarse rows × coarse cols
+  GrayImage coarse_;        // coarse rows × coarse cols: what f sees
+  Eigen::VectorXd column_;  // N: f of one column of A·L_I
 };
 
 }  // namespace pvsim::vision

@@ -1,6 +1,7 @@
 // The feature registry: spec validation and construction of every kind (pvs, lwt).
 #include "vision/feature_factory.h"
 
+#include <algorithm>
 #include <sstream>
 
 #include "core/errors.h"
@@ -128,21 +129,33 @@ std::unique_ptr<Feature> MakeFeature(const FeatureSpec& spec, const Intrinsics& 
 }
 
 std::unique_ptr<BlurredFeature> MakeBlurredFeature(const FeatureSpec& spec,
-                                                   const Intrinsics& intrinsics) {
-  std::unique_ptr<Feature> inner = MakeFeature(spec, intrinsics);
+                                                   const Intrinsics& intrinsics, double sigma_px) {
+  ValidateFeatureSpec(spec, intrinsics);
   if (spec.normalise) {
     throw InputError(kSpecFile, "features.normalise",
                      "a scale space (schedule.blur_sigma_px) needs features linear in the image; "
                      "normalised subbands are not");
   }
   const LuminanceOptions luminance = ParseLuminance(spec, intrinsics);
-  if (luminance.border < GradientRadius(luminance.gradient)) {
+  const int radius = GradientRadius(luminance.gradient);
+  if (luminance.border < radius) {
     throw InputError(kSpecFile, "features.border",
                      "a scale space (schedule.blur_sigma_px) needs a border of at least the "
                      "gradient filter's radius, " +
-                         std::to_string(GradientRadius(luminance.gradient)) + " px");
+                         std::to_string(radius) + " px");
   }
-  return std::make_unique<BlurredFeature>(std::move(inner), intrinsics, luminance);
+  const PixelRegion region{radius, radius, intrinsics.height - 2 * radius,
+                           intrinsics.width - 2 * radius};
+  const int min_coarse = spec.type == "lwt" ? 1 << spec.levels : 1;
+  const BlurredGrid grid =
+      BlurredGrid::For(intrinsics, region, sigma_px, luminance.border - radius, min_coarse);
+  // f never differentiates the coarse grid, so the central filter (radius 1, the least border
+  // ParseLuminance takes) satisfies its check.
+  FeatureSpec coarse = spec;
+  coarse.gradient = "central";
+  coarse.border = grid.coarse_border;
+  return std::make_unique<BlurredFeature>(MakeFeature(coarse, grid.coarse_intrinsics), intrinsics,
+                                          luminance, sigma_px, grid);
 }
 
 }  // namespace pvsim::vision

@@ -43,11 +43,11 @@ void ValidateFeatureSpec(const FeatureSpec& spec, const Intrinsics& intrinsics);
 /// @throws InputError as ValidateFeatureSpec does, e.g. for an unknown features.type.
 std::unique_ptr<Feature> MakeFeature(const FeatureSpec& spec, const Intrinsics& intrinsics);
 
-/// The same feature of Gaussian-blurred images with its exact interaction matrix (BlurredFeature),
-/// for the scale space of the wide-basin schedule.
+/// The same feature of images blurred by σ px (> 0), on the coarse grid that σ allows, with its
+/// exact interaction matrix (BlurredFeature): one stage of the wide-basin schedule's scale space.
 /// @throws InputError as ValidateFeatureSpec does, and for normalised LWT (not linear in the
 /// image) or a border below the gradient filter's radius.
 std::unique_ptr<BlurredFeature> MakeBlurredFeature(const FeatureSpec& spec,
-                                                   const Intrinsics& intrinsics);
+                                                   const Intrinsics& intrinsics, double sigma_px);
 
 }  // namespace pvsim::vision

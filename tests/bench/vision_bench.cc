@@ -85,8 +85,8 @@ void BM_VisionPvsDesired(benchmark::State& state) {
 // blurred, seven LWT transforms of the blurred planes.
 void BM_VisionLwtBlurredStage(benchmark::State& state) {
   std::unique_ptr<BlurredFeature> blurred =
-      MakeBlurredFeature(LwtCurrentJ2All(), Camera(static_cast<int>(state.range(0))));
-  blurred->set_sigma_px(static_cast<double>(state.range(1)));
+      MakeBlurredFeature(LwtCurrentJ2All(), Camera(static_cast<int>(state.range(0))),
+                         static_cast<double>(state.range(1)));
   RunIteration(state, std::unique_ptr<Feature>(std::move(blurred)));
 }
 
@@ -170,7 +170,13 @@ BENCHMARK(BM_VisionPvsDesired)
     ->Arg(640)
     ->Arg(1280)
     ->Unit(benchmark::kMillisecond);
-BENCHMARK(BM_VisionLwtBlurredStage)->Args({320, 24})->Args({320, 2})->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_VisionLwtBlurredStage)
+    ->Args({320, 24})
+    ->Args({320, 16})
+    ->Args({320, 8})
+    ->Args({320, 4})
+    ->Args({320, 2})
+    ->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_VisionScaleSpaceBlur)->Args({320, 24})->Args({320, 2})->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_VisionLwtCurrentJ2AllNormalised)->Arg(320)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_VisionPvsCurrentBaselineKernels)->Arg(320)->Unit(benchmark::kMillisecond);

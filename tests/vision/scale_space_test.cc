@@ -4,6 +4,8 @@
 
 #include <gtest/gtest.h>
 
+#include <cmath>
+
 #include "core/errors.h"
 #include "vision/blurred_feature.h"
 #include "vision/feature_factory.h"
@@ -76,9 +78,8 @@ TEST_P(BlurredFeatureTest, InteractionPredictsFiniteDifferencesAtEveryScale) {
   const Intrinsics k = SmallCamera();
   FeatureSpec spec;
   spec.type = GetParam();
-  const std::unique_ptr<BlurredFeature> feature = MakeBlurredFeature(spec, k);
-  for (double sigma : {0.0, 2.0, 8.0, 16.0}) {
-    feature->set_sigma_px(sigma);
+  for (double sigma : {1.0, 2.0, 8.0, 16.0}) {
+    const std::unique_ptr<BlurredFeature> feature = MakeBlurredFeature(spec, k, sigma);
     const testing::FiniteDifferenceAgreement agreement =
         testing::CompareWithFiniteDifferences(*feature, k);
     EXPECT_GE(agreement.cosine, 0.99) << "sigma " << sigma;
@@ -92,7 +93,61 @@ TEST(BlurredFeatureFactoryTest, NormalisedSubbandsAreRefused) {
   FeatureSpec spec;
   spec.type = "lwt";
   spec.normalise = true;
-  EXPECT_THROW(MakeBlurredFeature(spec, SmallCamera()), pvsim::InputError);
+  EXPECT_THROW(MakeBlurredFeature(spec, SmallCamera(), 8.0), pvsim::InputError);
+}
+
+TEST(BlurredGridTest, BlocksAsWideAsSigmaWhileTheGridKeepsItsSamples) {
+  const Intrinsics k = Intrinsics::FromFovy(320, 240, 2.0 * std::atan(120.0 / 870.0));
+  const PixelRegion region{3, 3, 234, 314};
+  const BlurredGrid two = BlurredGrid::For(k, region, 2.0, 7, 4);
+  EXPECT_EQ(two.block_px, 3);
+  EXPECT_EQ(two.coarse_rows, 78);
+  EXPECT_EQ(two.coarse_cols, 104);
+  EXPECT_EQ(two.coarse_border, 3);
+  // 36 px blocks would leave 234 / 36 = 6 rows: the blocks shrink until 24 samples remain inside
+  // f's border of one.
+  const BlurredGrid wide = BlurredGrid::For(k, region, 24.0, 7, 4);
+  EXPECT_EQ(wide.block_px, 9);
+  EXPECT_EQ(wide.coarse_rows - 2 * wide.coarse_border, 24);
+  EXPECT_EQ(BlurredGrid::For(k, region, 1.5, 7, 4).block_px, 2);
+  EXPECT_EQ(BlurredGrid::For(k, region, 0.5, 7, 4).block_px, 1);
+  // A transform that needs 32 samples keeps the blocks smaller still.
+  EXPECT_EQ(BlurredGrid::For(k, region, 24.0, 7, 32).block_px, 6);
+  for (const double sigma : {0.5, 1.5, 2.0, 5.5, 24.0}) {
+    const BlurredGrid grid = BlurredGrid::For(k, region, sigma, 7, 4);
+    const double d = grid.block_px;
+    const double variance = (d * d - 1.0) / 12.0 + std::pow(grid.coarse_sigma_px * d, 2);
+    EXPECT_NEAR(std::sqrt(variance), sigma, 1e-12) << sigma;
+    // The coarse pinhole projects a point where the full one does, in coarse samples.
+    const double x = 0.07;
+    const double u = k.fx * x + k.cx;
+    const double coarse_u = (u - region.col - 0.5 * (d - 1.0)) / d;
+    EXPECT_NEAR(grid.coarse_intrinsics.fx * x + grid.coarse_intrinsics.cx, coarse_u, 1e-12);
+  }
+}
+
+TEST(BlurredFeatureTest, CoarseGridSeesTheBlockAveragesOfTheImage) {
+  // A linear ramp survives block averaging and a Gaussian unchanged away from the edges (both are
+  // symmetric with unit mass), so each coarse sample of PVS (no f border beyond one sample) is the
+  // ramp at its block's centre.
+  const Intrinsics k = SmallCamera();
+  FeatureSpec spec;
+  spec.border = 4;
+  const std::unique_ptr<BlurredFeature> feature = MakeBlurredFeature(spec, k, 2.0);
+  const BlurredGrid& grid = feature->grid();
+  ASSERT_EQ(grid.block_px, 3);
+  GrayImage ramp(k.height, k.width);
+  for (int v = 0; v < k.height; ++v) {
+    for (int u = 0; u < k.width; ++u) ramp(v, u) = 20.0 + 0.5 * u + 0.25 * v;
+  }
+  Eigen::VectorXd s(feature->dimension());
+  feature->ComputeFeatures(ramp, s);
+  const int inside_cols = grid.coarse_cols - 2 * grid.coarse_border;
+  ASSERT_EQ(s.size(), inside_cols * (grid.coarse_rows - 2 * grid.coarse_border));
+  const int i = grid.coarse_rows / 2, j = grid.coarse_cols / 2;
+  const double u = grid.region.col + j * 3 + 1.0, v = grid.region.row + i * 3 + 1.0;
+  const int index = (i - grid.coarse_border) * inside_cols + (j - grid.coarse_border);
+  EXPECT_NEAR(s[index], 20.0 + 0.5 * u + 0.25 * v, 1e-9);
 }
 
 }  // namespace
