@@ -7,7 +7,7 @@ build_dir=${1:-"$here/build"}
 
 packages=(
   build-essential cmake pkg-config git
-  libmujoco-dev libqhull-dev libosmesa6-dev liburdfdom-dev libeigen3-dev
+  libmujoco-dev libqhull-dev libosmesa6-dev liburdfdom-dev libassimp-dev libeigen3-dev
   libopencv-dev
   libyaml-cpp-dev libcli11-dev nlohmann-json3-dev
   libgtest-dev libgmock-dev libbenchmark-dev

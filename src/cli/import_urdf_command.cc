@@ -1,5 +1,7 @@
-// The `pvsim import-urdf` subcommand: URDF arm + camera mount → includable MJCF, through
-// world::ImportUrdf.
+// The `pvsim import-urdf` subcommand: URDF arm + camera mount → includable MJCF and its meshes,
+// through world::ImportUrdf.
+#include <cstdlib>
+#include <filesystem>
 #include <iostream>
 #include <memory>
 #include <string>
@@ -15,9 +17,25 @@ namespace {
 struct ImportUrdfArguments {
   std::string urdf_path;
   std::string out_path;
-  std::vector<double> camera_mount;  // x y z (m) roll pitch yaw (rad)
+  std::vector<double> camera_mount;   // x y z (m) roll pitch yaw (rad)
+  std::vector<std::string> packages;  // NAME=DIR
+  std::string scene_dir;              // folder of the scene that will include the MJCF
   world::UrdfImportOptions options;
 };
+
+/// NAME=DIR pairs of --package, in the order given.
+std::vector<std::pair<std::string, std::string>> ParsePackages(
+    const std::vector<std::string>& packages) {
+  std::vector<std::pair<std::string, std::string>> parsed;
+  for (const std::string& package : packages) {
+    const size_t equals = package.find('=');
+    if (equals == 0 || equals == std::string::npos || equals + 1 == package.size()) {
+      throw InputError("command line", "--package", "expected NAME=DIR, got '" + package + "'");
+    }
+    parsed.emplace_back(package.substr(0, equals), package.substr(equals + 1));
+  }
+  return parsed;
+}
 
 void RunImportUrdf(const ImportUrdfArguments& arguments) {
   world::UrdfImportOptions options = arguments.options;
@@ -32,25 +50,61 @@ void RunImportUrdf(const ImportUrdfArguments& arguments) {
     options.camera_rpy = Eigen::Vector3d(arguments.camera_mount[3], arguments.camera_mount[4],
                                          arguments.camera_mount[5]);
   }
+  options.packages.packages = ParsePackages(arguments.packages);
+  if (const char* ros_package_path = std::getenv("ROS_PACKAGE_PATH")) {
+    options.packages.ros_package_path = ros_package_path;
+  }
+  // Meshes go to a folder named after the MJCF, so that two arms can share a folder.
+  options.mesh_directory = std::filesystem::path(arguments.out_path).stem().string() + "_meshes";
+  if (!arguments.scene_dir.empty()) {
+    namespace fs = std::filesystem;
+    std::error_code error;
+    const fs::path meshes =
+        fs::weakly_canonical(fs::absolute(arguments.out_path, error).parent_path(), error) /
+        options.mesh_directory;
+    const fs::path scene = fs::weakly_canonical(fs::absolute(arguments.scene_dir, error), error);
+    if (error) throw InputError("command line", "--scene-dir", "cannot resolve the folder");
+    options.mesh_reference_directory = meshes.lexically_relative(scene).generic_string();
+  }
   const world::ImportedArm arm = world::ImportUrdf(arguments.urdf_path, options);
   world::WriteImportedArm(arm, arguments.out_path);
-  std::cout << "import-urdf: wrote " << arguments.out_path << ": " << arm.robot_name << ", "
-            << world::kImportedArmJoints << " joints from " << arm.root_link << " to "
-            << arm.tool_link << ", camera wrist_camera\n";
+  for (const std::string& note : arm.notes) std::cout << "import-urdf: " << note << "\n";
+  std::cout << "import-urdf: wrote " << arguments.out_path;
+  if (!arm.meshes.empty()) {
+    std::cout << " and " << arm.meshes.size() << " meshes in " << options.mesh_directory << "/";
+  }
+  std::cout << ": " << arm.robot_name << ", " << world::kImportedArmJoints << " joints from "
+            << arm.root_link << " to " << arm.tool_link << ", camera wrist_camera\n";
 }
 
 }  // namespace
 
 void AddImportUrdfCommand(CLI::App& app, CommandContext&) {
   auto arguments = std::make_shared<ImportUrdfArguments>();
-  CLI::App* command = app.add_subcommand(
-      "import-urdf", "Convert a 6-joint URDF arm and a wrist-camera mount into MJCF with servos");
+  CLI::App* command = app.add_subcommand("import-urdf",
+                                         "Convert a 6-joint URDF arm (meshes, package:// paths) "
+                                         "and a wrist-camera mount into MJCF with servos");
   command->add_option("urdf", arguments->urdf_path, "URDF file of the arm")->required();
   command
       ->add_option("--tool", arguments->options.tool_link,
                    "link that carries the camera (e.g. tool0)")
       ->required();
-  command->add_option("--out", arguments->out_path, "MJCF file to write")->required();
+  command
+      ->add_option("--out", arguments->out_path,
+                   "MJCF file to write; meshes go to OUT_STEM_meshes/ beside it")
+      ->required();
+  command
+      ->add_option("--package", arguments->packages,
+                   "NAME=DIR: where package://NAME/ points (repeatable; before ROS_PACKAGE_PATH "
+                   "and the package.xml above the URDF)")
+      ->allow_extra_args(false);
+  command->add_option("--scene-dir", arguments->scene_dir,
+                      "folder of the scene that will include the MJCF (MuJoCo reads mesh files "
+                      "relative to it); default: the MJCF's own folder");
+  command
+      ->add_option("--continuous-range", arguments->options.continuous_range,
+                   "range ±RAD given to continuous joints")
+      ->capture_default_str();
   command
       ->add_option("--camera-mount", arguments->camera_mount,
                    "CV camera frame in the tool frame: x y z (m) roll pitch yaw (rad); default 0 0 "

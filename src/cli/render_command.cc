@@ -1,5 +1,5 @@
-// `pvsim render SPEC --pose desired|start --out IMG.png [--depth DEPTH.exr]`: one wrist-camera
-// image.
+// `pvsim render SPEC --pose desired|start --out IMG.png [--depth DEPTH.exr] [--view CAMERA]`: one
+// wrist-camera image, or the view of another scene camera with the arm at that pose.
 #include <opencv2/core.hpp>
 #include <opencv2/imgcodecs.hpp>
 
@@ -24,6 +24,7 @@ struct RenderArguments {
   std::string pose = "desired";
   std::string out;
   std::string depth_out;
+  std::string view;  // a scene camera to render instead of the servo's; empty: the servo's
 };
 
 int RunRender(const RenderArguments& arguments, const CommandContext& context) {
@@ -38,7 +39,15 @@ int RunRender(const RenderArguments& arguments, const CommandContext& context) {
   render::RenderedImages images(world.intrinsics().width, world.intrinsics().height);
   render::RenderRequest request;
   request.depth = !arguments.depth_out.empty();
-  renderer.Render(world.model(), state.data(), world.camera_id(), request, images);
+  int camera_id = world.camera_id();
+  if (!arguments.view.empty()) {
+    camera_id = mj_name2id(world.model(), mjOBJ_CAMERA, arguments.view.c_str());
+    if (camera_id < 0) {
+      throw InputError("command line", "--view",
+                       "no camera '" + arguments.view + "' in the scene " + spec.scene);
+    }
+  }
+  renderer.Render(world.model(), state.data(), camera_id, request, images);
 
   cv::Mat gray(images.height, images.width, CV_64F, images.gray.data());
   cv::Mat gray8;
@@ -66,14 +75,17 @@ int RunRender(const RenderArguments& arguments, const CommandContext& context) {
 
 void AddRenderCommand(CLI::App& app, CommandContext& context) {
   auto arguments = std::make_shared<RenderArguments>();
-  CLI::App* command =
-      app.add_subcommand("render", "Render the wrist camera at the desired or start pose");
+  CLI::App* command = app.add_subcommand(
+      "render", "Render the wrist camera (or another scene camera) at the desired or start pose");
   command->add_option("spec", arguments->spec_path, "Episode spec (YAML)")->required();
   command->add_option("--pose", arguments->pose, "desired or start")
       ->check(CLI::IsMember({"desired", "start"}));
   command->add_option("--out", arguments->out, "Gray image to write (PNG)")->required();
   command->add_option("--depth", arguments->depth_out, "Metric depth to write (EXR, float, m)");
   command->add_option("--set", arguments->sets, "Override a spec key: key=value (YAML value)");
+  command->add_option("--view", arguments->view,
+                      "Render this scene camera (e.g. outside) instead of the servo's, the arm "
+                      "posed for the servo's camera");
   command->callback([arguments, &context] { context.exit_code = RunRender(*arguments, context); });
 }
 

@@ -1,12 +1,14 @@
-// URDF → MJCF importer: validates a six-joint serial arm read by urdfdom and writes it as
-// includable MJCF.
+// URDF → MJCF importer: validates the six-joint arm of a URDF read by urdfdom (meshes, package://
+// paths, fixed side links) and writes it as includable MJCF with its meshes.
 #pragma once
 
 #include <array>
+#include <cmath>
 #include <string>
 #include <vector>
 
 #include "core/types.h"
+#include "world/urdf_resources.h"
 
 namespace pvsim::world {
 
@@ -40,13 +42,21 @@ struct UrdfImportOptions {
   std::vector<double> armature;  // kg·m², 6 values root to tool; empty: kArmaturePerEffort·effort
   std::vector<double>
       damping;  // N·m·s/rad, 6 values; empty: URDF dynamics or kDampingPerEffort·effort
+  PackageLocations packages;  // where package://NAME/... mesh addresses are looked up
+  /// Folder of the mesh files, relative to the MJCF's folder (MuJoCo resolves mesh files against
+  /// the folder of the main model file, so a scene including the arm must sit beside it).
+  std::string mesh_directory = "meshes";
+  /// The same folder as the scene that includes the MJCF will see it (its `file` attributes);
+  /// empty: mesh_directory, i.e. the scene sits beside the MJCF.
+  std::string mesh_reference_directory;
+  double continuous_range = 2.0 * M_PI;  // rad; a continuous joint gets the range ±this
 };
 
 /// One movable joint of the imported chain with the servo parameters written for it.
 struct ImportedJoint {
   std::string name;
-  bool continuous = false;       // true: no position limits (range and ctrlrange left unlimited)
-  double lower = 0.0;            // rad; meaningful unless continuous
+  bool continuous = false;       // true: a URDF continuous joint, given ±continuous_range
+  double lower = 0.0;            // rad
   double upper = 0.0;            // rad
   double effort = 0.0;           // N·m, the actuator's force limit
   double velocity = 0.0;         // rad/s, written as the custom numeric <name>_velocity_limit
@@ -57,27 +67,39 @@ struct ImportedJoint {
   double kv = 0.0;               // N·m·s/rad, servo velocity gain (4 significant digits)
 };
 
-/// The result of an import: the validated chain and the MJCF text.
+/// A mesh file the MJCF refers to, to be written beside it.
+struct ImportedMesh {
+  std::string path;   // relative to the MJCF's folder: mesh_directory/NAME.stl or .obj
+  std::string bytes;  // the file's content
+};
+
+/// The result of an import: the validated chain, the MJCF text and its meshes.
 struct ImportedArm {
   std::string robot_name;
   std::string root_link;
   std::string tool_link;
   std::array<ImportedJoint, kImportedArmJoints> joints;  // root to tool
   std::string mjcf;  // a full <mujoco> document holding only the arm, for <include file=...>
+  std::vector<ImportedMesh> meshes;  // every mesh asset of the MJCF, each file once
+  std::vector<std::string> notes;    // one-line remarks for the user (ignored tags, merged links)
 };
 
-/// Reads urdf_path with urdfdom, checks that it is one serial chain with exactly six revolute or
-/// continuous joints from the root to options.tool_link (fixed joints anywhere are kept as
-/// joint-less bodies) with finite limits, efforts and velocities, and builds its MJCF: bodies,
-/// hinge joints with range, damping and armature, inertials, primitive geoms, PD position servos
-/// ("<joint>_servo", ctrl = reference angle), the camera "wrist_camera" and the site
-/// "wrist_camera_optical_centre" on the tool link.
-/// @throws InputError naming urdf_path (or "command line" for bad options), the field and the
-/// problem.
+/// Reads urdf_path with urdfdom, checks that the path from the root to options.tool_link holds
+/// exactly six revolute or continuous joints with finite limits, efforts and velocities and that
+/// every other joint is fixed (side branches and links beyond the tool are kept as joint-less
+/// bodies; a root link named "world" stands for MuJoCo's world body), and builds its MJCF: bodies,
+/// hinge joints with range, damping and armature, inertials (a link on a fixed joint without mass
+/// or with a singular inertia is merged into its parent), primitive and mesh geoms (meshes read,
+/// or converted from COLLADA, by ReadMeshForMujoco), PD position servos ("<joint>_servo", ctrl =
+/// reference angle), the camera "wrist_camera" and the site "wrist_camera_optical_centre" on the
+/// tool link. Top-level tags other than link, joint and material are ignored with a note.
+/// @throws InputError naming urdf_path (or "command line" for bad options), the field (the link or
+/// joint) and the problem; mesh problems name the mesh's address and file.
 ImportedArm ImportUrdf(const std::string& urdf_path, const UrdfImportOptions& options);
 
-/// Writes arm.mjcf to out_path atomically (a temporary file renamed into place).
-/// @throws InputError when out_path cannot be written.
+/// Writes arm.meshes into the folder of out_path, then arm.mjcf to out_path, each file atomically
+/// (a temporary file renamed into place), so the MJCF never refers to a mesh not yet written.
+/// @throws InputError when a file cannot be written.
 void WriteImportedArm(const ImportedArm& arm, const std::string& out_path);
 
 /// The shortest decimal text that reads back as exactly x (at most 17 significant digits; "-0" as

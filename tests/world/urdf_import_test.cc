@@ -12,6 +12,7 @@
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <map>
 #include <memory>
 #include <random>
 #include <sstream>
@@ -51,8 +52,8 @@ UrdfImportOptions DefaultOptions() {
 class TemporaryDirectory {
  public:
   TemporaryDirectory()
-      : path_(fs::temp_directory_path() /
-              ("pvsim_urdf_import_test_" + std::to_string(::getpid()))) {
+      : path_(fs::temp_directory_path() / ("pvsim_urdf_import_test_" + std::to_string(::getpid()) +
+                                           "_" + std::to_string(count_++))) {
     fs::create_directories(path_);
   }
   ~TemporaryDirectory() {
@@ -62,6 +63,7 @@ class TemporaryDirectory {
   std::string File(const std::string& name) const { return (path_ / name).string(); }
 
  private:
+  static inline int count_ = 0;  // several directories may live at once
   fs::path path_;
 };
 
@@ -79,52 +81,57 @@ std::unique_ptr<mjModel, ModelDeleter> LoadMjcf(const std::string& path) {
   return std::unique_ptr<mjModel, ModelDeleter>(model);
 }
 
-/// The URDF's serial chain, root to tool, composed only from urdfdom's joint origins and axes.
+/// The URDF's kinematics composed only from urdfdom's joint origins and axes: the movable joints
+/// from the root to the tool, and the pose of every link.
 class UrdfChain {
  public:
   UrdfChain(const std::string& path, const std::string& tool) : model_(urdf::parseURDFFile(path)) {
     PVSIM_THROW_UNLESS(model_ != nullptr, path);
     for (urdf::LinkConstSharedPtr link = model_->getLink(tool); link && link->parent_joint;
          link = link->getParent()) {
-      joints_.insert(joints_.begin(), link->parent_joint);
+      if (link->parent_joint->type != urdf::Joint::FIXED) {
+        movable_.insert(movable_.begin(), link->parent_joint);
+      }
     }
   }
 
   /// Names and limits of the movable joints, root to tool.
-  std::vector<urdf::JointConstSharedPtr> MovableJoints() const {
-    std::vector<urdf::JointConstSharedPtr> movable;
-    for (const auto& joint : joints_) {
-      if (joint->type != urdf::Joint::FIXED) movable.push_back(joint);
-    }
-    return movable;
-  }
+  const std::vector<urdf::JointConstSharedPtr>& MovableJoints() const { return movable_; }
 
-  /// Pose of every link after each joint (by child link name) for the movable-joint angles q (rad).
+  /// Pose of every link but the root, for the movable-joint angles q (rad, root to tool).
   std::vector<std::pair<std::string, Eigen::Isometry3d>> LinkPoses(
       const std::vector<double>& q) const {
+    std::map<std::string, double> angles;
+    for (size_t k = 0; k < movable_.size(); ++k) angles[movable_[k]->name] = q[k];
+    std::vector<urdf::LinkSharedPtr> links;
+    model_->getLinks(links);
     std::vector<std::pair<std::string, Eigen::Isometry3d>> poses;
-    Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
-    size_t k = 0;
-    for (const auto& joint : joints_) {
-      const urdf::Pose& origin = joint->parent_to_joint_origin_transform;
-      Eigen::Isometry3d O = Eigen::Isometry3d::Identity();
-      O.linear() = Eigen::Quaterniond(origin.rotation.w, origin.rotation.x, origin.rotation.y,
-                                      origin.rotation.z)
-                       .toRotationMatrix();
-      O.translation() = Eigen::Vector3d(origin.position.x, origin.position.y, origin.position.z);
-      T = T * O;
-      if (joint->type != urdf::Joint::FIXED) {
-        const Eigen::Vector3d axis(joint->axis.x, joint->axis.y, joint->axis.z);
-        T = T * Eigen::AngleAxisd(q[k++], axis.normalized());
-      }
-      poses.emplace_back(joint->child_link_name, T);
+    for (const auto& link : links) {
+      if (link->parent_joint) poses.emplace_back(link->name, Pose(*link, angles));
     }
     return poses;
   }
 
  private:
+  Eigen::Isometry3d Pose(const urdf::Link& link, const std::map<std::string, double>& q) const {
+    if (!link.parent_joint) return Eigen::Isometry3d::Identity();
+    const urdf::Joint& joint = *link.parent_joint;
+    const urdf::Pose& origin = joint.parent_to_joint_origin_transform;
+    Eigen::Isometry3d O = Eigen::Isometry3d::Identity();
+    O.linear() = Eigen::Quaterniond(origin.rotation.w, origin.rotation.x, origin.rotation.y,
+                                    origin.rotation.z)
+                     .toRotationMatrix();
+    O.translation() = Eigen::Vector3d(origin.position.x, origin.position.y, origin.position.z);
+    Eigen::Isometry3d T = Pose(*link.getParent(), q) * O;
+    if (joint.type != urdf::Joint::FIXED) {
+      const Eigen::Vector3d axis(joint.axis.x, joint.axis.y, joint.axis.z);
+      T = T * Eigen::AngleAxisd(q.at(joint.name), axis.normalized());
+    }
+    return T;
+  }
+
   urdf::ModelInterfaceSharedPtr model_;
-  std::vector<urdf::JointConstSharedPtr> joints_;  // root to tool
+  std::vector<urdf::JointConstSharedPtr> movable_;  // root to tool
 };
 
 Eigen::Matrix3d BodyRotation(const mjData* d, int body) {
@@ -162,29 +169,34 @@ TEST(UrdfImportTest, ReadsTheUr10eChainAndLimits) {
   }
 }
 
-TEST(UrdfImportTest, ToolPoseMatchesUrdfdomAt200RandomConfigurations) {
-  const UrdfChain chain(SourcePath(kUrdf), "tool0");
-  const auto model = LoadMjcf(SourcePath(kMjcf));
-  ASSERT_NE(model, nullptr);
-  std::unique_ptr<mjData, DataDeleter> data(mj_makeData(model.get()));
-  const std::vector<urdf::JointConstSharedPtr> joints = chain.MovableJoints();
+/// Sets 200 random configurations within the limits and compares every link's pose in MuJoCo
+/// (the root link named "world" is MuJoCo's world) with urdfdom's composition.
+void ExpectKinematicsMatchUrdfdom(const std::string& urdf_path, const mjModel* model) {
+  const UrdfChain chain(urdf_path, "tool0");
+  std::unique_ptr<mjData, DataDeleter> data(mj_makeData(model));
+  const std::vector<urdf::JointConstSharedPtr>& joints = chain.MovableJoints();
   ASSERT_EQ(joints.size(), 6u);
   std::mt19937 rng(20240611);
   double worst_position = 0.0;
   double worst_rotation = 0.0;
+  int bodies = 0;
   for (int trial = 0; trial < 200; ++trial) {
     std::vector<double> q;
     for (const auto& joint : joints) {
+      const bool continuous = joint->type == urdf::Joint::CONTINUOUS;
       q.push_back(
-          std::uniform_real_distribution<double>(joint->limits->lower, joint->limits->upper)(rng));
-      const int id = mj_name2id(model.get(), mjOBJ_JOINT, joint->name.c_str());
+          std::uniform_real_distribution<double>(continuous ? -M_PI : joint->limits->lower,
+                                                 continuous ? M_PI : joint->limits->upper)(rng));
+      const int id = mj_name2id(model, mjOBJ_JOINT, joint->name.c_str());
       ASSERT_GE(id, 0) << joint->name;
       data->qpos[model->jnt_qposadr[id]] = q.back();
     }
-    mj_kinematics(model.get(), data.get());
+    mj_kinematics(model, data.get());
+    bodies = 0;
     for (const auto& [link, T] : chain.LinkPoses(q)) {
-      const int body = mj_name2id(model.get(), mjOBJ_BODY, link.c_str());
+      const int body = mj_name2id(model, mjOBJ_BODY, link.c_str());
       ASSERT_GE(body, 0) << link;
+      ++bodies;
       const Eigen::Vector3d p_mj(data->xpos + 3 * body);
       const Eigen::Quaterniond q_mj(data->xquat[4 * body], data->xquat[4 * body + 1],
                                     data->xquat[4 * body + 2], data->xquat[4 * body + 3]);
@@ -196,10 +208,16 @@ TEST(UrdfImportTest, ToolPoseMatchesUrdfdomAt200RandomConfigurations) {
           std::max(worst_rotation, std::min(rotation_error, 2.0 * M_PI - rotation_error));
     }
   }
-  std::printf("worst over 200 configurations and every link: %.3g m, %.3g rad\n", worst_position,
-              worst_rotation);
+  std::printf("%s: worst over 200 configurations and all %d links: %.3g m, %.3g rad\n",
+              fs::path(urdf_path).filename().c_str(), bodies, worst_position, worst_rotation);
   EXPECT_LE(worst_position, 1e-9);
   EXPECT_LE(worst_rotation, 1e-9);
+}
+
+TEST(UrdfImportTest, ToolPoseMatchesUrdfdomAt200RandomConfigurations) {
+  const auto model = LoadMjcf(SourcePath(kMjcf));
+  ASSERT_NE(model, nullptr);
+  ExpectKinematicsMatchUrdfdom(SourcePath(kUrdf), model.get());
 }
 
 TEST(UrdfImportTest, ReachIsAtLeast1200mm) {
@@ -393,9 +411,8 @@ INSTANTIATE_TEST_SUITE_P(
         BadUrdf{"five_joints.urdf",
                 "chain: 5 revolute or continuous joints from base_link to tool0, expected 6"},
         BadUrdf{"branch.urdf",
-                "link upper_arm_link: branch (2 child joints: elbow_joint, upper_arm-sensor), "
-                "expected one "
-                "serial chain"},
+                "joint upper_arm-sensor: revolute joint on a side branch off the chain from "
+                "base_link to tool0, expected only fixed joints off the chain"},
         BadUrdf{"prismatic.urdf",
                 "joint wrist_3_joint: prismatic joint, expected revolute or continuous"},
         BadUrdf{"missing_limits.urdf",
@@ -428,19 +445,27 @@ int RunCommand(const std::string& command_line, const std::string& stderr_path,
   return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
 }
 
+/// Runs `pvsim import-urdf URDF --tool tool0 --out DIR/a.xml`, expects exit 2 and nothing
+/// written (neither a.xml nor a_meshes/), and returns the stderr lines.
+std::vector<std::string> FailedCliImport(const std::string& pvsim, const std::string& urdf) {
+  TemporaryDirectory directory;
+  std::vector<std::string> lines;
+  const int code =
+      RunCommand(pvsim + " import-urdf " + urdf + " --tool tool0 --out " + directory.File("a.xml"),
+                 directory.File("stderr.txt"), lines);
+  EXPECT_EQ(code, 2);
+  EXPECT_FALSE(fs::exists(directory.File("a.xml")));
+  EXPECT_FALSE(fs::exists(directory.File("a_meshes")));
+  return lines;
+}
+
 TEST_P(BadUrdfTest, CliExitsWith2AndOneLine) {
   const std::string pvsim = PvsimBinary();
   if (pvsim.empty()) GTEST_SKIP() << "pvsim is not built";
-  TemporaryDirectory directory;
-  const std::string path = SourcePath("tests/data/urdf/" + GetParam().file);
-  std::vector<std::string> lines;
-  const int code =
-      RunCommand(pvsim + " import-urdf " + path + " --tool tool0 --out " + directory.File("a.xml"),
-                 directory.File("stderr.txt"), lines);
-  EXPECT_EQ(code, 2);
+  const std::vector<std::string> lines =
+      FailedCliImport(pvsim, SourcePath("tests/data/urdf/" + GetParam().file));
   ASSERT_EQ(lines.size(), 1u);
   EXPECT_NE(lines[0].find(GetParam().expected), std::string::npos) << lines[0];
-  EXPECT_FALSE(fs::exists(directory.File("a.xml")));
 }
 
 TEST(UrdfImportCliTest, RegeneratesTheCommittedMjcf) {
@@ -455,6 +480,353 @@ TEST(UrdfImportCliTest, RegeneratesTheCommittedMjcf) {
   EXPECT_TRUE(lines.empty());
   EXPECT_TRUE(ReadText(directory.File("ur10e.xml")) == ReadText(SourcePath(kMjcf)))
       << "regenerate with: " << kRegenerate;
+}
+
+// ---- Vendor-style descriptions: meshes, package:// and relative paths, side links, ignored tags
+
+constexpr char kVendorPackage[] = "tests/data/urdf/ur5e_description";
+constexpr int kVendorMeshLinks = 7;  // base_link_inertia and the six moving links
+
+std::string VendorUrdf(const std::string& variant) {
+  return SourcePath(kVendorPackage) + "/urdf/ur5e_" + variant + ".urdf";
+}
+
+/// Imports a vendor variant into directory/arm.xml and arm_meshes/ as the CLI would.
+ImportedArm ImportVendorInto(const std::string& urdf_path, const TemporaryDirectory& directory,
+                             UrdfImportOptions options = DefaultOptions()) {
+  options.mesh_directory = "arm_meshes";
+  ImportedArm arm = ImportUrdf(urdf_path, options);
+  WriteImportedArm(arm, directory.File("arm.xml"));
+  return arm;
+}
+
+int CountMeshGeoms(const mjModel* m, int group) {
+  int count = 0;
+  for (int g = 0; g < m->ngeom; ++g)
+    count += m->geom_type[g] == mjGEOM_MESH && m->geom_group[g] == group;
+  return count;
+}
+
+/// World-frame bounding box (min, max) of a mesh geom's vertices after mj_kinematics.
+std::pair<Eigen::Vector3d, Eigen::Vector3d> MeshGeomBox(const mjModel* m, const mjData* d, int g) {
+  const int mesh = m->geom_dataid[g];
+  Eigen::Vector3d low = Eigen::Vector3d::Constant(1e9);
+  Eigen::Vector3d high = Eigen::Vector3d::Constant(-1e9);
+  const Eigen::Map<const Eigen::Matrix<double, 3, 3, Eigen::RowMajor>> R(d->geom_xmat + 9 * g);
+  const Eigen::Vector3d p(d->geom_xpos + 3 * g);
+  for (int v = 0; v < m->mesh_vertnum[mesh]; ++v) {
+    const float* vertex = m->mesh_vert + 3 * (m->mesh_vertadr[mesh] + v);
+    const Eigen::Vector3d w = p + R * Eigen::Vector3d(vertex[0], vertex[1], vertex[2]);
+    low = low.cwiseMin(w);
+    high = high.cwiseMax(w);
+  }
+  return {low, high};
+}
+
+class VendorUrdfTest : public ::testing::TestWithParam<std::string> {};
+
+TEST_P(VendorUrdfTest, ImportsWithMeshesSideLinksAndIgnoredTags) {
+  TemporaryDirectory directory;
+  const ImportedArm arm = ImportVendorInto(VendorUrdf(GetParam()), directory);
+  EXPECT_EQ(arm.root_link, "world");
+  EXPECT_EQ(arm.joints[0].name, "shoulder_pan_joint");
+  EXPECT_EQ(arm.joints[5].name, "wrist_3_joint");
+  EXPECT_EQ(arm.meshes.size(), 2u * kVendorMeshLinks);  // one visual and one collision file each
+  ASSERT_FALSE(arm.notes.empty());
+  EXPECT_NE(arm.notes[0].find("ignored 2 <gazebo>, 1 <ros2_control>, 6 <transmission>"),
+            std::string::npos)
+      << arm.notes[0];
+  // The continuous wrist joint gets the default range ±2π.
+  EXPECT_TRUE(arm.joints[5].continuous);
+  EXPECT_EQ(arm.joints[5].lower, -2.0 * M_PI);
+  EXPECT_EQ(arm.joints[5].upper, 2.0 * M_PI);
+  for (const ImportedMesh& mesh : arm.meshes) {
+    EXPECT_EQ(mesh.path.rfind("arm_meshes/", 0), 0u) << mesh.path;
+    EXPECT_TRUE(fs::is_regular_file(directory.File(mesh.path))) << mesh.path;
+  }
+  const auto model = LoadMjcf(directory.File("arm.xml"));
+  ASSERT_NE(model, nullptr);
+  EXPECT_EQ(mj_name2id(model.get(), mjOBJ_BODY, "world"), 0);  // MuJoCo's own world body
+  const int base = mj_name2id(model.get(), mjOBJ_BODY, "base");
+  ASSERT_GE(base, 0);
+  EXPECT_EQ(model->body_parentid[base], mj_name2id(model.get(), mjOBJ_BODY, "base_link"));
+  EXPECT_EQ(CountMeshGeoms(model.get(), 2), kVendorMeshLinks);
+  EXPECT_EQ(CountMeshGeoms(model.get(), 3), kVendorMeshLinks);
+  for (int g = 0; g < model->ngeom; ++g) {
+    if (model->geom_type[g] != mjGEOM_MESH) continue;
+    const bool visual = model->geom_group[g] == 2;
+    EXPECT_EQ(model->geom_contype[g], visual ? 0 : 2);
+    EXPECT_EQ(model->geom_conaffinity[g], visual ? 0 : 1);
+  }
+  const int wrist_3 = mj_name2id(model.get(), mjOBJ_JOINT, "wrist_3_joint");
+  EXPECT_TRUE(model->jnt_limited[wrist_3]);
+  EXPECT_EQ(model->jnt_range[2 * wrist_3 + 1], 2.0 * M_PI);
+}
+
+TEST_P(VendorUrdfTest, EveryLinkPoseMatchesUrdfdomAt200RandomConfigurations) {
+  TemporaryDirectory directory;
+  ImportVendorInto(VendorUrdf(GetParam()), directory);
+  const auto model = LoadMjcf(directory.File("arm.xml"));
+  ASSERT_NE(model, nullptr);
+  ExpectKinematicsMatchUrdfdom(VendorUrdf(GetParam()), model.get());
+}
+
+TEST_P(VendorUrdfTest, VisualMeshesMatchTheBinaryStlVariantInTheWorld) {
+  // The STL variant's binary files are the reference: the COLLADA variant (millimetres, a node
+  // translation, Z_UP) and the OBJ variant (one file in millimetres scaled by 0.001) must place the
+  // same surfaces, to float precision.
+  TemporaryDirectory directory;
+  ImportVendorInto(VendorUrdf(GetParam()), directory);
+  const auto model = LoadMjcf(directory.File("arm.xml"));
+  TemporaryDirectory reference_directory;
+  ImportVendorInto(VendorUrdf("stl"), reference_directory);
+  const auto reference = LoadMjcf(reference_directory.File("arm.xml"));
+  ASSERT_NE(model, nullptr);
+  ASSERT_NE(reference, nullptr);
+  std::unique_ptr<mjData, DataDeleter> data(mj_makeData(model.get()));
+  std::unique_ptr<mjData, DataDeleter> reference_data(mj_makeData(reference.get()));
+  mj_kinematics(model.get(), data.get());
+  mj_kinematics(reference.get(), reference_data.get());
+  int compared = 0;
+  for (int g = 0; g < model->ngeom; ++g) {
+    if (model->geom_type[g] != mjGEOM_MESH) continue;
+    const char* name = mj_id2name(model.get(), mjOBJ_GEOM, g);
+    const int r = mj_name2id(reference.get(), mjOBJ_GEOM, name);
+    ASSERT_GE(r, 0) << name;
+    const auto [low, high] = MeshGeomBox(model.get(), data.get(), g);
+    const auto [reference_low, reference_high] =
+        MeshGeomBox(reference.get(), reference_data.get(), r);
+    EXPECT_LE((low - reference_low).norm(), 1e-5) << name;
+    EXPECT_LE((high - reference_high).norm(), 1e-5) << name;
+    EXPECT_GT((high - low).minCoeff(), 0.05) << name;  // a solid, not a point
+    ++compared;
+  }
+  EXPECT_EQ(compared, 2 * kVendorMeshLinks);
+}
+
+INSTANTIATE_TEST_SUITE_P(Variants, VendorUrdfTest, ::testing::Values("dae", "obj", "stl"));
+
+TEST(UrdfImportTest, MergesAZeroInertiaToolLinkIntoItsParent) {
+  // The OBJ variant's tool0 carries <mass value="0"/> and a zero tensor, as some vendors write it.
+  const ImportedArm arm = ImportUrdf(VendorUrdf("obj"), DefaultOptions());
+  ASSERT_EQ(arm.notes.size(), 2u);
+  EXPECT_NE(arm.notes[1].find("tool0 into flange"), std::string::npos) << arm.notes[1];
+  const ImportedArm without = ImportUrdf(VendorUrdf("stl"), DefaultOptions());
+  EXPECT_EQ(without.notes.size(), 1u);
+}
+
+/// A copy of the vendor package in a temporary folder, its URDF rewritten by `edit`.
+class PackageCopy {
+ public:
+  PackageCopy() {
+    fs::copy(SourcePath(kVendorPackage), root_.File("ur5e_description"),
+             fs::copy_options::recursive);
+  }
+  std::string Folder() const { return root_.File("ur5e_description"); }
+  std::string Parent() const { return root_.File(""); }
+  /// Writes urdf/NAME from the `variant` URDF with `from` replaced by `to` (once), returns its
+  /// path.
+  std::string WriteUrdf(const std::string& name, const std::string& variant,
+                        const std::string& from, const std::string& to) const {
+    std::string text = ReadText(VendorUrdf(variant));
+    const size_t at = text.find(from);
+    PVSIM_THROW_UNLESS(at != std::string::npos, from);
+    text.replace(at, from.size(), to);
+    const std::string path = Folder() + "/urdf/" + name;
+    std::ofstream(path, std::ios::binary) << text;
+    return path;
+  }
+
+ private:
+  TemporaryDirectory root_;
+};
+
+std::string ImportError(const std::string& urdf_path, const UrdfImportOptions& options) {
+  try {
+    ImportUrdf(urdf_path, options);
+  } catch (const InputError& e) {
+    return e.what();
+  }
+  return "no error";
+}
+
+TEST(UrdfImportTest, FindsPackagesByOptionThenRosPackagePathThenPackageXmlAbove) {
+  PackageCopy copy;
+  // A URDF outside any package: package:// needs --package or ROS_PACKAGE_PATH.
+  const std::string outside = copy.Parent() + "/outside.urdf";
+  std::ofstream(outside, std::ios::binary) << ReadText(VendorUrdf("dae"));
+  EXPECT_NE(ImportError(outside, DefaultOptions())
+                .find(outside + ": link base_link_inertia: mesh package://ur5e_description/"
+                                "meshes/visual/base.dae: package ur5e_description not found"),
+            std::string::npos)
+      << ImportError(outside, DefaultOptions());
+  UrdfImportOptions by_option = DefaultOptions();
+  by_option.packages.packages = {{"other", "/nonexistent"}, {"ur5e_description", copy.Folder()}};
+  EXPECT_EQ(ImportUrdf(outside, by_option).meshes.size(), 2u * kVendorMeshLinks);
+  UrdfImportOptions by_path = DefaultOptions();
+  by_path.packages.ros_package_path = "/nonexistent:" + copy.Parent();
+  EXPECT_EQ(ImportUrdf(outside, by_path).meshes.size(), 2u * kVendorMeshLinks);
+
+  // --package wins over the package.xml above the URDF: the committed URDF, pointed at the copy
+  // whose base.dae is gone, fails naming the copy's file.
+  fs::remove(copy.Folder() + "/meshes/visual/base.dae");
+  const std::string message = ImportError(VendorUrdf("dae"), by_option);
+  EXPECT_NE(message.find("(" + copy.Folder() + "/meshes/visual/base.dae): no such file"),
+            std::string::npos)
+      << message;
+  EXPECT_EQ(ImportUrdf(VendorUrdf("dae"), DefaultOptions()).meshes.size(), 2u * kVendorMeshLinks);
+}
+
+TEST(UrdfImportTest, ReadsFileUrls) {
+  PackageCopy copy;
+  const std::string stl = copy.Folder() + "/meshes/visual/base.stl";
+  const std::string urdf = copy.WriteUrdf(
+      "file_url.urdf", "stl", "package://ur5e_description/meshes/visual/base.stl", "file://" + stl);
+  const ImportedArm arm = ImportUrdf(urdf, DefaultOptions());
+  EXPECT_EQ(arm.meshes.front().bytes, ReadText(stl));
+}
+
+struct BadMesh {
+  std::string name;     // test name
+  std::string address;  // replaces the base link's visual mesh address in the DAE variant
+  std::string problem;  // expected after "link base_link_inertia: mesh ADDRESS"
+};
+
+void PrintTo(const BadMesh& bad, std::ostream* out) { *out << bad.name; }
+
+class BadMeshTest : public ::testing::TestWithParam<BadMesh> {
+ protected:
+  /// The URDF with the bad address, next to the bad files it names.
+  std::string WriteBadUrdf() const {
+    const std::string visual = copy_.Folder() + "/meshes/visual/";
+    std::ofstream(visual + "empty.stl", std::ios::binary).flush();
+    std::string no_triangles(84, '\0');
+    std::ofstream(visual + "no_triangles.stl", std::ios::binary) << no_triangles;
+    std::ofstream(visual + "garbage.dae", std::ios::binary) << "this is not COLLADA\n";
+    std::ofstream(visual + "no_faces.obj", std::ios::binary) << "v 0 0 0\nv 1 0 0\nv 0 1 0\n";
+    fs::create_directories(visual + "folder.stl");
+    return copy_.WriteUrdf("bad.urdf", "dae", "package://ur5e_description/meshes/visual/base.dae",
+                           GetParam().address);
+  }
+  PackageCopy copy_;
+};
+
+TEST_P(BadMeshTest, GivesOneLineNamingTheUrdfTheLinkAndTheFile) {
+  const std::string urdf = WriteBadUrdf();
+  const std::string message = ImportError(urdf, DefaultOptions());
+  std::printf("%s\n", message.c_str());
+  EXPECT_EQ(message.rfind(urdf + ": link base_link_inertia: mesh " + GetParam().address, 0), 0u)
+      << message;
+  EXPECT_NE(message.find(GetParam().problem), std::string::npos) << message;
+  EXPECT_EQ(message.find('\n'), std::string::npos) << message;
+}
+
+TEST_P(BadMeshTest, CliExitsWith2AndOneLineAndWritesNothing) {
+  const std::string pvsim = PvsimBinary();
+  if (pvsim.empty()) GTEST_SKIP() << "pvsim is not built";
+  const std::string urdf = WriteBadUrdf();
+  const std::vector<std::string> lines = FailedCliImport(pvsim, urdf);
+  ASSERT_EQ(lines.size(), 1u);
+  EXPECT_NE(lines[0].find(urdf + ": link base_link_inertia: mesh " + GetParam().address),
+            std::string::npos)
+      << lines[0];
+  EXPECT_NE(lines[0].find(GetParam().problem), std::string::npos) << lines[0];
+}
+
+INSTANTIATE_TEST_SUITE_P(
+    Cases, BadMeshTest,
+    ::testing::Values(
+        BadMesh{"Missing", "package://ur5e_description/meshes/visual/missing.dae",
+                "meshes/visual/missing.dae): no such file"},
+        BadMesh{"Empty", "../meshes/visual/empty.stl", "empty.stl): the file is empty"},
+        BadMesh{"NoTriangles", "../meshes/visual/no_triangles.stl",
+                "no_triangles.stl): the mesh has no triangles"},
+        BadMesh{"ObjWithoutFaces", "../meshes/visual/no_faces.obj", "no_faces.obj): "},
+        BadMesh{"NotCollada", "../meshes/visual/garbage.dae",
+                "garbage.dae): Assimp cannot read it"},
+        BadMesh{"Folder", "../meshes/visual/folder.stl", "folder.stl): not a regular file"},
+        BadMesh{"UnknownPackage", "package://no_such_package/meshes/base.stl",
+                ": package no_such_package not found"},
+        BadMesh{"MalformedPackageUrl", "package://ur5e_description",
+                ": expected package://NAME/PATH"},
+        BadMesh{"HttpUrl", "http://example.org/base.stl", ": unsupported address scheme http://"},
+        BadMesh{"OtherFormat", "../meshes/visual/base.ply",
+                "base.ply): unsupported mesh format '.ply' (STL, OBJ and COLLADA .dae are)"}),
+    [](const ::testing::TestParamInfo<BadMesh>& info) { return info.param.name; });
+
+TEST(UrdfImportTest, UnreadableMeshIsAnInputError) {
+  if (::geteuid() == 0) GTEST_SKIP() << "root reads files whatever their mode";
+  PackageCopy copy;
+  const std::string mesh = copy.Folder() + "/meshes/visual/base.stl";
+  fs::permissions(mesh, fs::perms::none);
+  const std::string urdf = copy.WriteUrdf("unreadable.urdf", "stl", "ur5e_stl", "ur5e_stl");
+  const std::string message = ImportError(urdf, DefaultOptions());
+  EXPECT_NE(message.find("base.stl): cannot read it"), std::string::npos) << message;
+}
+
+// ---- Issue 13's URDF robustness cases
+
+TEST(UrdfImportTest, DeepNestingIsRefusedBeforeTinyXmlRecurses) {
+  TemporaryDirectory directory;
+  std::string text = "<robot name=\"deep\">";
+  for (int i = 0; i < 100000; ++i) text += "<a>";
+  for (int i = 0; i < 100000; ++i) text += "</a>";
+  text += "</robot>";
+  std::ofstream(directory.File("deep.urdf"), std::ios::binary) << text;
+  EXPECT_EQ(ImportError(directory.File("deep.urdf"), DefaultOptions()),
+            directory.File("deep.urdf") + ": xml: elements nest deeper than 200 levels");
+}
+
+/// Message of importing valid_6r.urdf with `geometry` as an extra visual of wrist_1_link.
+std::string ErrorWithVisual(const std::string& geometry) {
+  TemporaryDirectory directory;
+  std::string text = ReadText(SourcePath("tests/data/urdf/valid_6r.urdf"));
+  const std::string link = "<link name=\"wrist_1_link\">";
+  text.replace(text.find(link), link.size(),
+               link + "<visual><geometry>" + geometry + "</geometry></visual>");
+  const std::string path = directory.File("bad_geometry.urdf");
+  std::ofstream(path, std::ios::binary) << text;
+  const std::string message = ImportError(path, DefaultOptions());
+  std::printf("%s\n", message.c_str());
+  EXPECT_EQ(message.rfind(path + ": ", 0), 0u) << message;
+  return message.substr(std::min(message.size(), path.size() + 2));
+}
+
+TEST(UrdfImportTest, NegativeOrNanGeometryIsAnInputErrorNotADroppedGeom) {
+  // urdfdom drops a visual whose length is NaN (with a console message) and keeps the model.
+  EXPECT_EQ(ErrorWithVisual("<cylinder radius=\"-0.05\" length=\"nan\"/>"),
+            "xml: urdfdom: length [nan] is not a valid float; Could not parse visual element for "
+            "Link [wrist_1_link]");
+  // urdfdom accepts a negative radius: the importer refuses it.
+  EXPECT_EQ(ErrorWithVisual("<cylinder radius=\"-0.05\" length=\"0.1\"/>"),
+            "link wrist_1_link: cylinder radius and length must be finite and > 0, got radius "
+            "-0.05, length 0.1");
+  EXPECT_EQ(ErrorWithVisual("<box size=\"0.1 0 0.1\"/>"),
+            "link wrist_1_link: box size must be finite and > 0");
+  EXPECT_EQ(ErrorWithVisual("<mesh filename=\"x.stl\" scale=\"1 -1 1\"/>"),
+            "link wrist_1_link: mesh x.stl: scale must be finite and > 0");
+}
+
+TEST(UrdfImportCliTest, PrintsTheIgnoredTagsAndWritesMeshesBesideTheMjcf) {
+  const std::string pvsim = PvsimBinary();
+  if (pvsim.empty()) GTEST_SKIP() << "pvsim is not built";
+  TemporaryDirectory directory;
+  const std::string out = directory.File("ur5e.xml");
+  const int status =
+      std::system((pvsim + " import-urdf " + VendorUrdf("dae") + " --tool tool0 --out " + out +
+                   " >" + directory.File("out.txt") + " 2>&1")
+                      .c_str());
+  EXPECT_EQ(WEXITSTATUS(status), 0) << ReadText(directory.File("out.txt"));
+  const std::string printed = ReadText(directory.File("out.txt"));
+  EXPECT_NE(printed.find("ignored 2 <gazebo>, 1 <ros2_control>, 6 <transmission>"),
+            std::string::npos)
+      << printed;
+  EXPECT_NE(printed.find("14 meshes in ur5e_meshes/"), std::string::npos) << printed;
+  // The folder moves as a whole: the MJCF names its meshes relative to itself.
+  TemporaryDirectory elsewhere;
+  fs::copy(directory.File(""), elsewhere.File("moved"), fs::copy_options::recursive);
+  fs::remove_all(directory.File("ur5e_meshes"));
+  EXPECT_NE(LoadMjcf(elsewhere.File("moved/ur5e.xml")), nullptr);
 }
 
 }  // namespace

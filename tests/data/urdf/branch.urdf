@@ -1,5 +1,5 @@
 <?xml version="1.0"?>
-<!-- Bad: upper_arm_link has two child joints (a second, camera-like link). -->
+<!-- Bad: upper_arm_link has a second, movable child joint (a side branch that is not fixed). -->
 <robot name="bad_arm">
   <link name="base_link"/>
   <joint name="shoulder_pan_joint" type="revolute">
@@ -86,10 +86,12 @@
     <origin xyz="0 0 0.1" rpy="0 0 0"/>
   </joint>
   <link name="tool0"/>
-  <joint name="upper_arm-sensor" type="fixed">
+  <joint name="upper_arm-sensor" type="revolute">
     <parent link="upper_arm_link"/>
     <child link="sensor_link"/>
     <origin xyz="0 0 0.1" rpy="0 0 0"/>
+    <axis xyz="0 0 1"/>
+    <limit lower="-1" upper="1" effort="5" velocity="1"/>
   </joint>
   <link name="sensor_link"/>
 </robot>
