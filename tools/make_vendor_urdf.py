@@ -56,6 +56,9 @@ SHAPES = {
     "wrist2": [(0.045, (0, 0, -0.06), (0, 0, 0.06))],
     "wrist3": [(0.04, (0, 0, -0.05), (0, 0, 0.0))],
 }
+# Collision meshes: one cylinder of each shape (MuJoCo collides with a mesh's convex hull, and the hull
+# of a whole link would reach into the links two joints away).
+COLLISION_PART = {"upperarm": 1}
 LINK_SHAPE = {"base_link_inertia": "base", "shoulder_link": "shoulder", "upper_arm_link": "upperarm",
               "forearm_link": "forearm", "wrist_1_link": "wrist1", "wrist_2_link": "wrist2",
               "wrist_3_link": "wrist3"}
@@ -105,6 +108,11 @@ def shape_triangles(name, segments):
     for radius, start, end in SHAPES[name]:
         triangles += cylinder(radius, start, end, segments)
     return triangles
+
+
+def collision_triangles(name, segments):
+    radius, start, end = SHAPES[name][COLLISION_PART.get(name, 0)]
+    return cylinder(radius, start, end, segments)
 
 
 def write_binary_stl(path, triangles):
@@ -334,7 +342,8 @@ def main():
         write_binary_stl(os.path.join(visual_dir, shape + ".stl"), visual)
         write_obj(os.path.join(visual_dir, shape + ".obj"), visual)
         write_collada(os.path.join(visual_dir, shape + ".dae"), shape, visual)
-        write_binary_stl(os.path.join(out, "meshes", "collision", shape + ".stl"), shape_triangles(shape, 8))
+        write_binary_stl(os.path.join(out, "meshes", "collision", shape + ".stl"),
+                         collision_triangles(shape, 8))
     write_obj(os.path.join(out, "meshes", "visual", "base_mm.obj"), shape_triangles("base", 24), 1000.0)
     write_ascii_stl(os.path.join(out, "meshes", "visual", "wrist1_ascii.stl"), shape_triangles("wrist1", 24))
     for variant in ("dae", "obj", "stl"):

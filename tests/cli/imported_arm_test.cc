@@ -1,0 +1,133 @@
+// An imported vendor arm in pvsim's standard scene, as a user would run it: its visual meshes show
+// in `pvsim render`, its collision meshes stay out of the images, and SPEC §7's small case passes
+// on it in dynamic mode.
+#include <gtest/gtest.h>
+
+#include <opencv2/core.hpp>
+#include <opencv2/imgcodecs.hpp>
+
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+#include <string>
+
+#include "cli/command_runner.h"
+
+namespace pvsim::cli {
+namespace {
+
+namespace fs = std::filesystem;
+using testing::CommandOutput;
+using testing::PvsimBinary;
+using testing::ReadFileText;
+using testing::RunCommand;
+using testing::TemporaryFolder;
+
+constexpr char kVendorUrdf[] = "tests/data/urdf/ur5e_description/urdf/ur5e_dae.urdf";
+constexpr char kStandardInclude[] = "<include file=\"../models/ur10e/ur10e.xml\"/>";
+
+std::string Replace(std::string text, const std::string& from, const std::string& to) {
+  const size_t at = text.find(from);
+  EXPECT_NE(at, std::string::npos) << from;
+  if (at != std::string::npos) text.replace(at, from.size(), to);
+  return text;
+}
+
+/// The lines of `mjcf` rewritten by `edit` (a line it returns empty is dropped).
+template <typename Edit>
+std::string EditLines(const std::string& mjcf, Edit edit) {
+  std::istringstream in(mjcf);
+  std::string out;
+  for (std::string line; std::getline(in, line);) {
+    line = edit(line);
+    if (!line.empty()) out += line + "\n";
+  }
+  return out;
+}
+
+/// The COLLADA variant imported into FOLDER/models/ with --scene-dir FOLDER/scenes, the standard
+/// scene including it from FOLDER/scenes/, and the small dynamic case pointed at that scene.
+class ImportedArmTest : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    fs::create_directories(folder_ / "models");
+    fs::create_directories(folder_ / "scenes");
+    const CommandOutput imported =
+        RunCommand(PvsimBinary() + " import-urdf " + kVendorUrdf + " --tool tool0 --out " +
+                   (folder_ / "models/ur5e.xml") + " --scene-dir " + (folder_ / "scenes"));
+    ASSERT_EQ(imported.exit_code, 0) << imported.err;
+    WriteScene("scene.xml", ReadFileText(folder_ / "models/ur5e.xml"));
+    spec_ = folder_ / "small.yaml";
+    std::ofstream(spec_) << Replace(ReadFileText("scenes/cases/small-lwt-dynamic.yaml"),
+                                    "scene: scenes/ur10e_target.xml",
+                                    "scene: " + (folder_ / "scenes/scene.xml"));
+  }
+
+  /// Writes scenes/NAME: the standard scene with the arm `mjcf` (saved as models/NAME.arm.xml).
+  void WriteScene(const std::string& name, const std::string& mjcf) const {
+    const std::string arm = "models/" + name + ".arm.xml";
+    std::ofstream(folder_ / arm) << mjcf;
+    std::ofstream(folder_ / ("scenes/" + name))
+        << Replace(ReadFileText("scenes/ur10e_target.xml"), kStandardInclude,
+                   "<include file=\"../" + arm + "\"/>");
+  }
+
+  /// The outside view (gray) at the desired pose of the spec with scene `scene`.
+  cv::Mat RenderOutside(const std::string& scene) const {
+    const std::string image = folder_ / (scene + ".png");
+    const CommandOutput rendered =
+        RunCommand(PvsimBinary() + " render " + spec_ +
+                   " --pose desired --view outside --set scene=" + (folder_ / ("scenes/" + scene)) +
+                   " --out " + image);
+    EXPECT_EQ(rendered.exit_code, 0) << rendered.err;
+    return cv::imread(image, cv::IMREAD_GRAYSCALE);
+  }
+
+  TemporaryFolder folder_{"imported_arm_test"};
+  std::string spec_;
+};
+
+TEST_F(ImportedArmTest, VisualMeshesShowInTheOutsideViewAndCollisionMeshesDoNot) {
+  const std::string mjcf = ReadFileText(folder_ / "models/ur5e.xml");
+  // The same arm with its visual meshes moved to a hidden geom group, and with its collision geoms
+  // removed.
+  WriteScene("hidden_visuals.xml", EditLines(mjcf, [](std::string line) {
+               if (line.find("_visual_") != std::string::npos &&
+                   line.find("type=\"mesh\"") != std::string::npos) {
+                 line = Replace(line, "group=\"2\"", "group=\"5\"");
+               }
+               return line;
+             }));
+  WriteScene("no_collisions.xml", EditLines(mjcf, [](const std::string& line) {
+               return line.find("_collision_") != std::string::npos &&
+                              line.find("<geom") != std::string::npos
+                          ? std::string()
+                          : line;
+             }));
+  const cv::Mat full = RenderOutside("scene.xml");
+  const cv::Mat hidden = RenderOutside("hidden_visuals.xml");
+  const cv::Mat without_collisions = RenderOutside("no_collisions.xml");
+  ASSERT_FALSE(full.empty());
+  ASSERT_FALSE(hidden.empty());
+  ASSERT_FALSE(without_collisions.empty());
+  cv::Mat difference;
+  cv::absdiff(full, hidden, difference);
+  const int mesh_pixels = cv::countNonZero(difference > 8);
+  std::printf("outside view %dx%d: %d pixels change when the visual meshes are hidden\n", full.cols,
+              full.rows, mesh_pixels);
+  EXPECT_GT(mesh_pixels, 500);  // the arm spans a few thousand pixels of the 320×240 view
+  cv::absdiff(full, without_collisions, difference);
+  EXPECT_EQ(cv::countNonZero(difference), 0) << "collision geoms show in the image";
+}
+
+TEST_F(ImportedArmTest, SmallCasePassesInDynamicMode) {
+  const std::string run = folder_ / "run";
+  const CommandOutput result = RunCommand(PvsimBinary() + " run " + spec_ + " --out " + run);
+  std::printf("%s", result.out.c_str());
+  EXPECT_EQ(result.exit_code, 0) << result.err;
+  const std::string summary = ReadFileText(run + "/summary.json");
+  EXPECT_NE(summary.find("\"passed\": true"), std::string::npos) << summary;
+}
+
+}  // namespace
+}  // namespace pvsim::cli
