@@ -31,14 +31,6 @@ int RunRender(const RenderArguments& arguments, const CommandContext& context) {
   const episode::EpisodeSpec spec =
       episode::LoadSpec(arguments.spec_path, arguments.sets, context.data_dir);
   const world::World world(episode::MakeWorldOptions(spec));
-  world::WorldState state(world);
-  const episode::Scenario scenario = episode::SolveScenario(spec, world, state);
-  state.SetJointPositions(world, arguments.pose == "start" ? scenario.start.q : scenario.desired.q);
-
-  render::Renderer renderer(world.model());
-  render::RenderedImages images(world.intrinsics().width, world.intrinsics().height);
-  render::RenderRequest request;
-  request.depth = !arguments.depth_out.empty();
   int camera_id = world.camera_id();
   if (!arguments.view.empty()) {
     camera_id = mj_name2id(world.model(), mjOBJ_CAMERA, arguments.view.c_str());
@@ -47,6 +39,14 @@ int RunRender(const RenderArguments& arguments, const CommandContext& context) {
                        "no camera '" + arguments.view + "' in the scene " + spec.scene);
     }
   }
+  world::WorldState state(world);
+  const episode::Scenario scenario = episode::SolveScenario(spec, world, state);
+  state.SetJointPositions(world, arguments.pose == "start" ? scenario.start.q : scenario.desired.q);
+
+  render::Renderer renderer(world.model());
+  render::RenderedImages images(world.intrinsics().width, world.intrinsics().height);
+  render::RenderRequest request;
+  request.depth = !arguments.depth_out.empty();
   renderer.Render(world.model(), state.data(), camera_id, request, images);
 
   cv::Mat gray(images.height, images.width, CV_64F, images.gray.data());

@@ -50,5 +50,21 @@ TEST(RenderCommandTest, ABadDepthPathLeavesTheImageAsItWas) {
   EXPECT_EQ(entries, 1);
 }
 
+TEST(RenderCommandTest, ViewRendersAnotherSceneCameraAndRefusesAnUnknownOne) {
+  const TemporaryFolder folder("render_command_test_view");
+  ASSERT_EQ(Render("--out " + (folder / "wrist.png")).exit_code, 0);
+  const CommandOutput outside = Render("--view outside --out " + (folder / "outside.png"));
+  ASSERT_EQ(outside.exit_code, 0) << outside.err;
+  EXPECT_GT(fs::file_size(folder / "outside.png"), 1000u);
+  EXPECT_NE(ReadFileText(folder / "outside.png"), ReadFileText(folder / "wrist.png"));
+  const CommandOutput unknown = Render("--view nope --out " + (folder / "nope.png"));
+  EXPECT_EQ(unknown.exit_code, 2);
+  EXPECT_EQ(LineCount(unknown.err), 1) << unknown.err;
+  EXPECT_NE(unknown.err.find("command line: --view: no camera 'nope' in the scene "),
+            std::string::npos)
+      << unknown.err;
+  EXPECT_FALSE(fs::exists(folder / "nope.png"));
+}
+
 }  // namespace
 }  // namespace pvsim::cli
