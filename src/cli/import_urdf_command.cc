@@ -73,7 +73,7 @@ void RunImportUrdf(const ImportUrdfArguments& arguments) {
   if (!arm.meshes.empty()) {
     std::cout << " and " << arm.meshes.size() << " meshes in " << options.mesh_directory << "/";
   }
-  std::cout << ": " << arm.robot_name << ", " << world::kImportedArmJoints << " joints from "
+  std::cout << ": " << arm.robot_name << ", " << arm.joints.size() << " joints from "
             << arm.root_link << " to " << arm.tool_link << ", camera wrist_camera\n";
 }
 
@@ -123,12 +123,12 @@ void AddImportUrdfCommand(CLI::App& app, CommandContext&) {
       ->capture_default_str();
   command
       ->add_option("--armature", arguments->options.armature,
-                   "6 armatures (kg m^2), root to tool; default 1.8e-3 s^2 x effort")
-      ->expected(6);
+                   "one armature per joint (kg m^2), root to tool; default 1.8e-3 s^2 x effort")
+      ->expected(1, 64);
   command
       ->add_option("--damping", arguments->options.damping,
-                   "6 joint dampings (N m s/rad); default URDF <dynamics> or 0.02 s x effort")
-      ->expected(6);
+                   "one damping per joint (N m s/rad); default URDF <dynamics> or 0.02 s x effort")
+      ->expected(1, 64);
   command->callback([arguments]() { RunImportUrdf(*arguments); });
 }
 

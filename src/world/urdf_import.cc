@@ -320,15 +320,18 @@ class Importer {
       throw InputError(kCommandLine, "mesh directory",
                        "must be a relative folder name without '..', got '" + directory + "'");
     }
-    CheckPerJoint(options_.armature, "--armature");
-    CheckPerJoint(options_.damping, "--damping");
+    CheckPerJoint(options_.armature, "--armature", -1);
+    CheckPerJoint(options_.damping, "--damping", -1);
   }
 
-  static void CheckPerJoint(const std::vector<double>& values, const std::string& field) {
+  /// Checks per-joint option values; `joints` < 0 checks the values alone (the chain is not known
+  /// yet).
+  static void CheckPerJoint(const std::vector<double>& values, const std::string& field,
+                            int joints) {
     if (values.empty()) return;
-    if (values.size() != static_cast<size_t>(kImportedArmJoints)) {
+    if (joints >= 0 && values.size() != static_cast<size_t>(joints)) {
       throw InputError(kCommandLine, field,
-                       "expected " + std::to_string(kImportedArmJoints) + " values, got " +
+                       "expected " + std::to_string(joints) + " values (one per joint), got " +
                            std::to_string(values.size()));
     }
     for (double v : values) {
@@ -485,12 +488,15 @@ class Importer {
       movable_joints_.push_back(joint);
     }
     const size_t count = movable_joints_.size();
-    if (count != static_cast<size_t>(kImportedArmJoints)) {
+    if (count < static_cast<size_t>(kMinImportedArmJoints)) {
       Fail("chain", std::to_string(count) + " revolute or continuous joints from " +
-                        arm_.root_link + " to " + arm_.tool_link + ", expected " +
-                        std::to_string(kImportedArmJoints));
+                        arm_.root_link + " to " + arm_.tool_link + ", expected at least " +
+                        std::to_string(kMinImportedArmJoints));
     }
-    for (int i = 0; i < kImportedArmJoints; ++i) {
+    CheckPerJoint(options_.armature, "--armature", static_cast<int>(count));
+    CheckPerJoint(options_.damping, "--damping", static_cast<int>(count));
+    arm_.joints.resize(count);
+    for (size_t i = 0; i < count; ++i) {
       const urdf::Joint& joint = *movable_joints_[i];
       const std::string field = "joint " + joint.name;
       ImportedJoint& out = arm_.joints[i];
@@ -705,8 +711,8 @@ class Importer {
       const urdf::Joint& joint = *nodes_[i].link->parent_joint;
       if (!IsMovable(joint)) continue;
       joint_index = -1;
-      for (int j = 0; j < kImportedArmJoints; ++j) {
-        if (arm_.joints[j].name == joint.name) joint_index = j;
+      for (size_t j = 0; j < arm_.joints.size(); ++j) {
+        if (arm_.joints[j].name == joint.name) joint_index = static_cast<int>(j);
       }
       PVSIM_THROW_UNLESS(joint_index >= 0, joint.name);
       const Eigen::Isometry3d& pose = nodes_[i].zero_pose;

@@ -1,5 +1,5 @@
-// URDF → MJCF importer: validates the six-joint arm of a URDF read by urdfdom (meshes, package://
-// paths, fixed side links) and writes it as includable MJCF with its meshes.
+// URDF → MJCF importer: validates the arm (six or more joints) of a URDF read by urdfdom (meshes,
+// package:// paths, fixed side links) and writes it as includable MJCF with its meshes.
 #pragma once
 
 #include <array>
@@ -12,8 +12,9 @@
 
 namespace pvsim::world {
 
-/// The number of movable joints the importer accepts between the root and the tool link.
-inline constexpr int kImportedArmJoints = 6;
+/// The fewest movable joints the importer accepts between the root and the tool link (a 6-DoF
+/// camera pose needs six; more are redundant).
+inline constexpr int kMinImportedArmJoints = 6;
 
 /// Default armature per joint: reflected rotor inertia of a harmonic-drive servo, taken as
 /// proportional to the joint's rated torque (kg·m² per N·m; gives 0.59 kg·m² at 330 N·m and 0.10
@@ -39,9 +40,10 @@ struct UrdfImportOptions {
   double servo_bandwidth_hz =
       10.0;  // natural frequency of each position servo at its nominal inertia
   double servo_damping_ratio = 1.0;  // damping ratio of each servo at its nominal inertia
-  std::vector<double> armature;  // kg·m², 6 values root to tool; empty: kArmaturePerEffort·effort
   std::vector<double>
-      damping;  // N·m·s/rad, 6 values; empty: URDF dynamics or kDampingPerEffort·effort
+      armature;  // kg·m², one per joint root to tool; empty: kArmaturePerEffort·effort
+  std::vector<double>
+      damping;  // N·m·s/rad, one per joint; empty: URDF dynamics or kDampingPerEffort·effort
   PackageLocations packages;  // where package://NAME/... mesh addresses are looked up
   /// Folder of the mesh files, relative to the MJCF's folder (MuJoCo resolves mesh files against
   /// the folder of the main model file, so a scene including the arm must sit beside it).
@@ -78,14 +80,14 @@ struct ImportedArm {
   std::string robot_name;
   std::string root_link;
   std::string tool_link;
-  std::array<ImportedJoint, kImportedArmJoints> joints;  // root to tool
+  std::vector<ImportedJoint> joints;  // root to tool, at least kMinImportedArmJoints
   std::string mjcf;  // a full <mujoco> document holding only the arm, for <include file=...>
   std::vector<ImportedMesh> meshes;  // every mesh asset of the MJCF, each file once
   std::vector<std::string> notes;    // one-line remarks for the user (ignored tags, merged links)
 };
 
 /// Reads urdf_path with urdfdom, checks that the path from the root to options.tool_link holds
-/// exactly six revolute or continuous joints with finite limits, efforts and velocities and that
+/// six or more revolute or continuous joints with finite limits, efforts and velocities and that
 /// every other joint is fixed (side branches and links beyond the tool are kept as joint-less
 /// bodies; a root link named "world" stands for MuJoCo's world body), and builds its MJCF: bodies,
 /// hinge joints with range, damping and armature, inertials (a link on a fixed joint without mass

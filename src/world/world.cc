@@ -196,7 +196,11 @@ World::World(const WorldOptions& options)
                        "only hinge joints are supported, joint '" +
                            std::string(mj_id2name(m, mjOBJ_JOINT, j)) + "' is not");
     }
-    if (found == kArmDof) throw InputError(scene, "arm", "more than 6 joints");
+    if (found == kArmDof) {
+      throw InputError(scene, "arm",
+                       "more than 6 hinge joints: the servo loop drives 6-joint arms only "
+                       "(world::kArmDof)");
+    }
     joint_ids_[found] = j;
     qpos_addresses_[found] = m->jnt_qposadr[j];
     dof_addresses_[found] = m->jnt_dofadr[j];

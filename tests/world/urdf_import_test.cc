@@ -154,7 +154,8 @@ TEST(UrdfImportTest, ReadsTheUr10eChainAndLimits) {
                                           "elbow_joint",        "wrist_1_joint",
                                           "wrist_2_joint",      "wrist_3_joint"};
   const std::vector<double> efforts = {330, 330, 150, 56, 56, 56};
-  for (int i = 0; i < kImportedArmJoints; ++i) {
+  ASSERT_EQ(arm.joints.size(), 6u);
+  for (int i = 0; i < 6; ++i) {
     const ImportedJoint& joint = arm.joints[i];
     EXPECT_EQ(joint.name, names[i]);
     EXPECT_EQ(joint.effort, efforts[i]);
@@ -175,7 +176,7 @@ void ExpectKinematicsMatchUrdfdom(const std::string& urdf_path, const mjModel* m
   const UrdfChain chain(urdf_path, "tool0");
   std::unique_ptr<mjData, DataDeleter> data(mj_makeData(model));
   const std::vector<urdf::JointConstSharedPtr>& joints = chain.MovableJoints();
-  ASSERT_EQ(joints.size(), 6u);
+  ASSERT_GE(joints.size(), 6u);
   std::mt19937 rng(20240611);
   double worst_position = 0.0;
   double worst_rotation = 0.0;
@@ -372,7 +373,8 @@ TEST(UrdfImportTest, RejectsAMissingToolLinkAndBadOptions) {
     ImportUrdf(SourcePath(kUrdf), options);
     ADD_FAILURE() << "no error";
   } catch (const InputError& e) {
-    EXPECT_EQ(std::string(e.what()), "command line: --armature: expected 6 values, got 5");
+    EXPECT_EQ(std::string(e.what()),
+              "command line: --armature: expected 6 values (one per joint), got 5");
   }
 }
 
@@ -408,8 +410,9 @@ TEST_P(BadUrdfTest, GivesOneLineNamingTheProblem) {
 INSTANTIATE_TEST_SUITE_P(
     Files, BadUrdfTest,
     ::testing::Values(
-        BadUrdf{"five_joints.urdf",
-                "chain: 5 revolute or continuous joints from base_link to tool0, expected 6"},
+        BadUrdf{
+            "five_joints.urdf",
+            "chain: 5 revolute or continuous joints from base_link to tool0, expected at least 6"},
         BadUrdf{"branch.urdf",
                 "joint upper_arm-sensor: revolute joint on a side branch off the chain from "
                 "base_link to tool0, expected only fixed joints off the chain"},
@@ -762,6 +765,27 @@ TEST(UrdfImportTest, UnreadableMeshIsAnInputError) {
   const std::string urdf = copy.WriteUrdf("unreadable.urdf", "stl", "ur5e_stl", "ur5e_stl");
   const std::string message = ImportError(urdf, DefaultOptions());
   EXPECT_NE(message.find("base.stl): cannot read it"), std::string::npos) << message;
+}
+
+// ---- Redundant arms
+
+TEST(UrdfImportTest, ImportsASevenJointPandaLikeArmWithMatchingKinematics) {
+  const std::string urdf = SourcePath("tests/data/urdf/panda_like.urdf");
+  const ImportedArm arm = ImportUrdf(urdf, DefaultOptions());
+  ASSERT_EQ(arm.joints.size(), 7u);
+  EXPECT_EQ(arm.joints[6].name, "panda_joint7");
+  EXPECT_EQ(arm.joints[3].upper, -0.0698);
+  TemporaryDirectory directory;
+  WriteImportedArm(arm, directory.File("panda.xml"));
+  const auto model = LoadMjcf(directory.File("panda.xml"));
+  ASSERT_NE(model, nullptr);
+  EXPECT_EQ(model->njnt, 7);
+  EXPECT_EQ(model->nu, 7);
+  ExpectKinematicsMatchUrdfdom(urdf, model.get());
+  UrdfImportOptions options = DefaultOptions();
+  options.armature = {0.1, 0.1, 0.1, 0.1, 0.1, 0.1};
+  EXPECT_EQ(ImportError(urdf, options),
+            "command line: --armature: expected 7 values (one per joint), got 6");
 }
 
 // ---- Issue 13's URDF robustness cases
