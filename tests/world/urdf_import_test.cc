@@ -689,6 +689,26 @@ TEST(UrdfImportTest, ReadsFileUrls) {
   EXPECT_EQ(arm.meshes.front().bytes, ReadText(stl));
 }
 
+TEST(UrdfImportTest, AMeshUsedTwiceIsOneFileAndADifferentScaleAnother) {
+  PackageCopy copy;
+  const std::string collision = "../meshes/collision/shoulder.stl";
+  std::string urdf =
+      copy.WriteUrdf("shared.urdf", "stl", "../meshes/collision/wrist2.stl", collision);
+  const ImportedArm arm = ImportUrdf(urdf, DefaultOptions());
+  EXPECT_EQ(arm.meshes.size(), 2u * kVendorMeshLinks - 1);
+  EXPECT_NE(arm.mjcf.find("name=\"wrist_2_link_collision_0\" type=\"mesh\" "
+                          "mesh=\"shoulder_link_collision_0\""),
+            std::string::npos);
+  urdf = copy.WriteUrdf("scaled.urdf", "stl", "../meshes/collision/wrist2.stl",
+                        collision + "\" scale=\"2 2 2");
+  const ImportedArm scaled = ImportUrdf(urdf, DefaultOptions());
+  EXPECT_EQ(scaled.meshes.size(), 2u * kVendorMeshLinks);
+  EXPECT_NE(scaled.mjcf.find("<mesh name=\"wrist_2_link_collision_0\" "
+                             "file=\"meshes/wrist_2_link_collision_0.stl\" scale=\"2 2 2\"/>"),
+            std::string::npos)
+      << scaled.mjcf;
+}
+
 struct BadMesh {
   std::string name;     // test name
   std::string address;  // replaces the base link's visual mesh address in the DAE variant
