@@ -11,6 +11,8 @@ start:
   rotation: rxyz
 features:
   type: pvs
+  # ViSP's classical PVS: L at the current image (pvsim's default is the mean of I's and I*'s).
+  interaction: current
 control:
   # ViSP's schedule at half its gain (pvsim's default, every mode): λ = 15/s at T = 0.04 s, μ = 0.01
   # then 1e-4 from update 90 of each phase.

@@ -11,6 +11,8 @@ start:
   rotation: rxyz
 features:
   type: pvs
+  # ViSP's classical PVS: L at the current image (pvsim's default is the mean of I's and I*'s).
+  interaction: current
   # pvsim's illumination compensation (beyond the thesis): a cubic gain field I ≈ g·I* is fitted and
   # divided out of each image first; without it every varying case fails (docs/RESULTS.md).
   illumination: cubic

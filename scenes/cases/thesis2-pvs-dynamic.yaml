@@ -11,6 +11,8 @@ start:
   rotation: rxyz
 features:
   type: pvs
+  # ViSP's classical PVS: L at the current image (pvsim's default is the mean of I's and I*'s).
+  interaction: current
 control:
   # ViSP's schedule at half its gain: λ·T = 0.6 per update keeps the arm's servos out of torque limits.
   gains: visp

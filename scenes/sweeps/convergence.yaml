@@ -24,11 +24,13 @@ sweep:
   rotation_deg: [0, 47]
   levels: 5
   controllers:
-    # Classical PVS and the thesis's plain LWT-PVS: the sharp image only.
+    # Classical PVS and the thesis's plain LWT-PVS as ViSP and the thesis run them: the sharp image
+    # only, L at the current image.
     - name: pvs
-      set: {features.type: pvs, schedule.blur_sigma_px: [0]}
+      set: {features.type: pvs, schedule.blur_sigma_px: [0], features.interaction: current}
     - name: lwt-thesis
-      set: {features.type: lwt, schedule.blur_sigma_px: [0]}
-    # pvsim's default LWT-PVS: the same features annealed through the Gaussian scale space.
+      set: {features.type: lwt, schedule.blur_sigma_px: [0], features.interaction: current}
+    # pvsim's default LWT-PVS: the same features annealed through the Gaussian scale space, L the
+    # mean of the current and desired images'.
     - name: lwt
       set: {features.type: lwt}

@@ -186,9 +186,10 @@ Episode::Episode(const EpisodeSpec& spec, const world::World& world, render::Ren
   request_.depth = spec.features.depth == DepthSource::kRendered;
   request_.psf_sigma_px = spec.camera.psf_sigma_px;
   for (const double sigma : spec.schedule.blur_sigma_px) {
-    stage_features_.push_back(sigma > 0.0 ? vision::MakeBlurredFeature(MakeVisionFeatureSpec(spec),
-                                                                       world.intrinsics(), sigma)
-                                          : nullptr);
+    stage_features_.push_back(
+        sigma > 0.0 ? vision::MakeBlurredFeature(MakeVisionFeatureSpec(spec), world.intrinsics(),
+                                                 sigma, spec.schedule.block_per_sigma)
+                    : nullptr);
   }
 
   // I* under the scene's nominal lighting (the World's model), at the desired joint angles.

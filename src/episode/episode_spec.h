@@ -246,7 +246,9 @@ struct FeatureSpec {
   int border = 10;  // px cropped on each side
   GradientFilter gradient = GradientFilter::kVisp7;
   DepthSource depth = DepthSource::kConstant;
-  InteractionSource interaction = InteractionSource::kCurrent;
+  // The mean of L(I) and L(I*): from far starts the scale space lands in the goal's basin more often
+  // with it (docs/wide-basin.md); ViSP's classical PVS uses the current image's.
+  InteractionSource interaction = InteractionSource::kMean;
   int levels = 2;  // J, LWT only
   WaveletFilter filter = WaveletFilter::kCdf53;
   std::vector<Subband> subbands = AllSubbands(2);             // default: every subband of `levels`
@@ -291,16 +293,17 @@ struct LightingSpec {
 /// ends when the servo is done with it: its commanded step is small, its cost stopped falling, or
 /// it ran its cap. [0] is the thesis's plain servo.
 struct ScheduleSpec {
-  std::vector<double> blur_sigma_px = {24.0, 16.0, 8.0, 4.0, 2.0, 1.0, 0.0};  // px
-  double switch_step_mm = 0.1;                // mm per update: a commanded step below this and
-  double switch_step_deg = 0.01;              // deg per update: below this ends the stage
+  std::vector<double> blur_sigma_px = {24.0, 16.0, 8.0, 4.0, 0.0};  // px
+  double switch_step_mm = 0.1;     // mm per update: a commanded step below this and
+  double switch_step_deg = 0.01;   // deg per update: below this ends the stage
   int switch_patience = 16;        // updates without the cost falling below 0.999× the stage best
   int stage_max_iterations = 250;  // updates at most in a stage that is not the last
+  double block_per_sigma = 1.0;  // a blurred stage's grid: blocks of ⌊this·σ⌋ px (0: every px)
 };
 
 /// When an episode stops and with which outcome.
 struct StopSpec {
-  int max_iterations = 1000;  // the scale space's stages take 250-450 updates from far starts
+  int max_iterations = 1000;     // the scale space's stages take 250-450 updates from far starts
   double error_threshold = 0.0;  // gray levels, RMS of e; converged at or below (0 = never)
   double min_step_mm = 0.005;    // mm per iteration; camera steps below both minima: settled
                                  // (10× them while the error stays put: its noise floor)
@@ -311,8 +314,9 @@ struct StopSpec {
   // crawls through its weakly observed directions for tens of updates before the error moves.
   int stall_window = 100;
   // Still steps mean converged only while s and s* correlate at least this well (zero-mean
-  // normalised): a camera at rest in a far local minimum sees another image.
-  double min_similarity = 0.8;
+  // normalised): a camera at rest in a far local minimum sees another image. Every passed episode
+  // of the committed sweeps ended above 0.9995; far minima 500–680 mm away reached 0.95–0.964.
+  double min_similarity = 0.99;
   // The servo's own estimate of the pose error left, the undamped Gauss–Newton correction H⁻¹Lᵀe,
   // must be below both of these for still steps to count as converged: LM's damping can throttle
   // a weakly observed direction (a translation the image confuses with a rotation) until the

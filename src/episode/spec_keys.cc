@@ -171,6 +171,8 @@ std::vector<KeyRow> BuildTable() {
                      "a stage ends after this many updates without its cost falling 0.1 %"),
       PVSIM_SPEC_KEY(schedule.stage_max_iterations, Int(1, INT_MAX),
                      "updates at most in every stage but the last"),
+      PVSIM_SPEC_KEY(schedule.block_per_sigma, Real(Limits::Closed(0.0, 4.0)),
+                     "a blurred stage samples blocks of this times its sigma (px); 0: every pixel"),
       PVSIM_SPEC_KEY(stop.max_iterations, Int(1, INT_MAX), "control iterations at most"),
       PVSIM_SPEC_KEY(stop.error_threshold, Real(non_negative),
                      "converged when the RMS gray level of e is at or below this (0: never)"),

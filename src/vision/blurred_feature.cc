@@ -20,7 +20,8 @@ void SumBlocks(const double* in, int block, int count, double scale, double* out
 }  // namespace
 
 BlurredGrid BlurredGrid::For(const Intrinsics& intrinsics, const PixelRegion& region,
-                             double sigma_px, int border_px, int min_coarse_px) {
+                             double sigma_px, int border_px, int min_coarse_px,
+                             double block_per_sigma) {
   PVSIM_THROW_UNLESS(sigma_px > 0.0 && region.rows > 0 && region.cols > 0, sigma_px, region.rows,
                      region.cols);
   BlurredGrid grid;
@@ -30,7 +31,7 @@ BlurredGrid BlurredGrid::For(const Intrinsics& intrinsics, const PixelRegion& re
     const int inside = std::min(region.rows, region.cols) / d - 2 * coarse_border(d);
     return inside >= std::max(kMinCoarseSamples, min_coarse_px);
   };
-  int block = std::max(1, static_cast<int>(std::floor(kBlockPerSigma * sigma_px)));
+  int block = std::max(1, static_cast<int>(std::floor(block_per_sigma * sigma_px)));
   while (block > 1 && !fits(block)) --block;
   grid.block_px = block;
   grid.coarse_border = coarse_border(block);

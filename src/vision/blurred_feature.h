@@ -18,9 +18,9 @@ namespace pvsim::vision {
 struct BlurredGrid {
   /// The coarse grid never gets fewer samples than this across its shorter side.
   static constexpr int kMinCoarseSamples = 24;
-  /// Blocks up to 1.5σ wide: the Gaussian left on the grid is then below 1 coarse sample, and what
-  /// aliases is a few percent of the signal. The Jacobian stays exact whatever the grid.
-  static constexpr double kBlockPerSigma = 1.5;
+  /// Blocks σ wide: the grid samples the blurred image at its own scale, and what aliases is below
+  /// 1 % of the signal. The Jacobian stays exact whatever the grid.
+  static constexpr double kBlockPerSigma = 1.0;
 
   PixelRegion region;            // full-resolution pixels where L_I exists
   int block_px = 1;              // d
@@ -30,12 +30,12 @@ struct BlurredGrid {
   double coarse_sigma_px = 0.0;  // the Gaussian on the coarse grid, coarse px
   Intrinsics coarse_intrinsics;  // the pinhole that the coarse grid's samples sit on
 
-  /// d = ⌊kBlockPerSigma·σ⌋ (at least 1), lowered until, inside f's border (`border_px`
+  /// d = ⌊block_per_sigma·σ⌋ (at least 1), lowered until, inside f's border (`border_px`
   /// full-resolution pixels beyond the region, rounded up to coarse samples, at least one), the
   /// coarse grid keeps kMinCoarseSamples and `min_coarse_px` (a transform's 2^J, say) across its
   /// shorter side.
   static BlurredGrid For(const Intrinsics& intrinsics, const PixelRegion& region, double sigma_px,
-                         int border_px, int min_coarse_px);
+                         int border_px, int min_coarse_px, double block_per_sigma = kBlockPerSigma);
 };
 
 /// s = f(A·I) and L = f(A·L_I) for a feature f that is linear in the image (PVS, or LWT without

@@ -129,7 +129,8 @@ std::unique_ptr<Feature> MakeFeature(const FeatureSpec& spec, const Intrinsics& 
 }
 
 std::unique_ptr<BlurredFeature> MakeBlurredFeature(const FeatureSpec& spec,
-                                                   const Intrinsics& intrinsics, double sigma_px) {
+                                                   const Intrinsics& intrinsics, double sigma_px,
+                                                   double block_per_sigma) {
   ValidateFeatureSpec(spec, intrinsics);
   if (spec.normalise) {
     throw InputError(kSpecFile, "features.normalise",
@@ -147,8 +148,8 @@ std::unique_ptr<BlurredFeature> MakeBlurredFeature(const FeatureSpec& spec,
   const PixelRegion region{radius, radius, intrinsics.height - 2 * radius,
                            intrinsics.width - 2 * radius};
   const int min_coarse = spec.type == "lwt" ? 1 << spec.levels : 1;
-  const BlurredGrid grid =
-      BlurredGrid::For(intrinsics, region, sigma_px, luminance.border - radius, min_coarse);
+  const BlurredGrid grid = BlurredGrid::For(intrinsics, region, sigma_px, luminance.border - radius,
+                                            min_coarse, block_per_sigma);
   // f never differentiates the coarse grid, so the central filter (radius 1, the least border
   // ParseLuminance takes) satisfies its check.
   FeatureSpec coarse = spec;

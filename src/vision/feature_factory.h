@@ -47,7 +47,8 @@ std::unique_ptr<Feature> MakeFeature(const FeatureSpec& spec, const Intrinsics& 
 /// exact interaction matrix (BlurredFeature): one stage of the wide-basin schedule's scale space.
 /// @throws InputError as ValidateFeatureSpec does, and for normalised LWT (not linear in the
 /// image) or a border below the gradient filter's radius.
-std::unique_ptr<BlurredFeature> MakeBlurredFeature(const FeatureSpec& spec,
-                                                   const Intrinsics& intrinsics, double sigma_px);
+std::unique_ptr<BlurredFeature> MakeBlurredFeature(
+    const FeatureSpec& spec, const Intrinsics& intrinsics, double sigma_px,
+    double block_per_sigma = BlurredGrid::kBlockPerSigma);
 
 }  // namespace pvsim::vision

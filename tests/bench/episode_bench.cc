@@ -11,14 +11,17 @@ namespace pvsim::episode {
 namespace {
 
 // Each benchmark iteration runs 40 control iterations of the small case in dynamic mode; the
-// argument selects LWT-PVS on the sharp image (0), PVS on the sharp image (1), or the default
-// LWT-PVS, whose first 40 iterations are blurred stages of its scale space (2).
+// argument selects the thesis's LWT-PVS (sharp image, L at the current one; 0), ViSP's PVS (1), or
+// the default LWT-PVS, whose first 40 iterations are blurred stages of its scale space (2).
 // ms_per_iteration is the closed-loop period's cost.
 void BM_ClosedLoopIteration(benchmark::State& state) {
   const int variant = static_cast<int>(state.range(0));
   std::vector<std::string> sets = {"stop.max_iterations=40",
                                    variant == 1 ? "features.type=pvs" : "features.type=lwt"};
-  if (variant != 2) sets.push_back("schedule.blur_sigma_px=[0]");
+  if (variant != 2) {
+    sets.push_back("schedule.blur_sigma_px=[0]");
+    sets.push_back("features.interaction=current");
+  }
   const EpisodeSpec spec = LoadSpec("", sets, PVSIM_SOURCE_DIR);
   const world::World world(MakeWorldOptions(spec));
   render::Renderer renderer(world.model());

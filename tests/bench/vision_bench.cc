@@ -81,13 +81,14 @@ void BM_VisionPvsDesired(benchmark::State& state) {
   RunIteration(state, spec);
 }
 
-// (b) at a blurred stage of the scale space (Args: width, σ px): the image and the six L_I columns
-// blurred, seven LWT transforms of the blurred planes.
+// (b) at a blurred stage of the scale space (Args: width, σ px, block_per_sigma × 100): the image
+// and the six L_I columns block-averaged onto the stage's grid and blurred there, seven LWT
+// transforms of the coarse planes.
 void BM_VisionLwtBlurredStage(benchmark::State& state) {
-  std::unique_ptr<BlurredFeature> blurred =
-      MakeBlurredFeature(LwtCurrentJ2All(), Camera(static_cast<int>(state.range(0))),
-                         static_cast<double>(state.range(1)));
-  RunIteration(state, std::unique_ptr<Feature>(std::move(blurred)));
+  RunIteration(state,
+               MakeBlurredFeature(LwtCurrentJ2All(), Camera(static_cast<int>(state.range(0))),
+                                  static_cast<double>(state.range(1)),
+                                  static_cast<double>(state.range(2)) / 100.0));
 }
 
 // One Gaussian blur of a width×(3/4·width) image at σ px (Args: width, σ).
@@ -170,12 +171,11 @@ BENCHMARK(BM_VisionPvsDesired)
     ->Arg(640)
     ->Arg(1280)
     ->Unit(benchmark::kMillisecond);
+// Args: width, σ (px), schedule.block_per_sigma × 100 (0: every pixel).
 BENCHMARK(BM_VisionLwtBlurredStage)
-    ->Args({320, 24})
-    ->Args({320, 16})
-    ->Args({320, 8})
-    ->Args({320, 4})
-    ->Args({320, 2})
+    ->ArgsProduct({{320}, {24, 16, 8, 4, 2, 1}, {100, 150}})
+    ->Args({320, 24, 0})
+    ->Args({320, 2, 0})
     ->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_VisionScaleSpaceBlur)->Args({320, 24})->Args({320, 2})->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_VisionLwtCurrentJ2AllNormalised)->Arg(320)->Unit(benchmark::kMillisecond);

@@ -108,13 +108,16 @@ TEST(EpisodeRunnerTest, CrawlingCameraIsNotSettled) {
 
 // The thesis-1 start (3, 3, 10 cm / -30, -25, 20 deg in the object frame: 566 mm and 46 deg seen
 // from the camera): the default LWT-PVS anneals its scale space within the one episode and
-// converges to the thesis's precision; the thesis's plain LWT-PVS from the same start does not.
+// converges to the thesis's precision; the thesis's plain LWT-PVS (sharp image, L at the current
+// one) from the same start does not.
 TEST(EpisodeRunnerTest, Thesis1LwtCameraConvergesThroughTheScaleSpace) {
   const EpisodeResult result = RunSpec("scenes/cases/thesis1-lwt-camera.yaml").result;
   ExpectPassedWithin(result, 0.1, 0.01);
   EXPECT_GT(result.initial_error.translation_norm_mm, 500.0);
   const EpisodeResult plain =
-      RunSpec("scenes/cases/thesis1-lwt-camera.yaml", {"schedule.blur_sigma_px=[0]"}).result;
+      RunSpec("scenes/cases/thesis1-lwt-camera.yaml",
+              {"schedule.blur_sigma_px=[0]", "features.interaction=current"})
+          .result;
   EXPECT_FALSE(plain.passed) << "plain LWT-PVS converged: the test lost its meaning";
 }
 

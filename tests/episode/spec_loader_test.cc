@@ -86,7 +86,7 @@ TEST(LoadSpecTest, DefaultIsTheSmallThesisCase) {
   EXPECT_EQ(spec.features.type, FeatureType::kLwt);
   EXPECT_EQ(spec.features.levels, 2);
   EXPECT_EQ(spec.features.filter, WaveletFilter::kCdf53);
-  EXPECT_EQ(spec.features.interaction, InteractionSource::kCurrent);
+  EXPECT_EQ(spec.features.interaction, InteractionSource::kMean);
   EXPECT_EQ(spec.features.subbands, AllSubbands(2));
   EXPECT_EQ(spec.features.weights, std::vector<double>(7, 1.0));
   EXPECT_EQ(spec.control.law, ControlLawKind::kLm);

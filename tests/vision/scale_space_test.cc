@@ -100,16 +100,17 @@ TEST(BlurredGridTest, BlocksAsWideAsSigmaWhileTheGridKeepsItsSamples) {
   const Intrinsics k = Intrinsics::FromFovy(320, 240, 2.0 * std::atan(120.0 / 870.0));
   const PixelRegion region{3, 3, 234, 314};
   const BlurredGrid two = BlurredGrid::For(k, region, 2.0, 7, 4);
-  EXPECT_EQ(two.block_px, 3);
-  EXPECT_EQ(two.coarse_rows, 78);
-  EXPECT_EQ(two.coarse_cols, 104);
-  EXPECT_EQ(two.coarse_border, 3);
-  // 36 px blocks would leave 234 / 36 = 6 rows: the blocks shrink until 24 samples remain inside
+  EXPECT_EQ(two.block_px, 2);
+  EXPECT_EQ(two.coarse_rows, 117);
+  EXPECT_EQ(two.coarse_cols, 157);
+  EXPECT_EQ(two.coarse_border, 4);
+  // 24 px blocks would leave 234 / 24 = 9 rows: the blocks shrink until 24 samples remain inside
   // f's border of one.
   const BlurredGrid wide = BlurredGrid::For(k, region, 24.0, 7, 4);
   EXPECT_EQ(wide.block_px, 9);
   EXPECT_EQ(wide.coarse_rows - 2 * wide.coarse_border, 24);
-  EXPECT_EQ(BlurredGrid::For(k, region, 1.5, 7, 4).block_px, 2);
+  EXPECT_EQ(BlurredGrid::For(k, region, 1.5, 7, 4).block_px, 1);
+  EXPECT_EQ(BlurredGrid::For(k, region, 1.5, 7, 4, 1.5).block_px, 2);
   EXPECT_EQ(BlurredGrid::For(k, region, 0.5, 7, 4).block_px, 1);
   // A transform that needs 32 samples keeps the blocks smaller still.
   EXPECT_EQ(BlurredGrid::For(k, region, 24.0, 7, 32).block_px, 6);
@@ -135,7 +136,7 @@ TEST(BlurredFeatureTest, CoarseGridSeesTheBlockAveragesOfTheImage) {
   spec.border = 4;
   const std::unique_ptr<BlurredFeature> feature = MakeBlurredFeature(spec, k, 2.0);
   const BlurredGrid& grid = feature->grid();
-  ASSERT_EQ(grid.block_px, 3);
+  ASSERT_EQ(grid.block_px, 2);
   GrayImage ramp(k.height, k.width);
   for (int v = 0; v < k.height; ++v) {
     for (int u = 0; u < k.width; ++u) ramp(v, u) = 20.0 + 0.5 * u + 0.25 * v;
@@ -145,7 +146,7 @@ TEST(BlurredFeatureTest, CoarseGridSeesTheBlockAveragesOfTheImage) {
   const int inside_cols = grid.coarse_cols - 2 * grid.coarse_border;
   ASSERT_EQ(s.size(), inside_cols * (grid.coarse_rows - 2 * grid.coarse_border));
   const int i = grid.coarse_rows / 2, j = grid.coarse_cols / 2;
-  const double u = grid.region.col + j * 3 + 1.0, v = grid.region.row + i * 3 + 1.0;
+  const double u = grid.region.col + j * 2 + 0.5, v = grid.region.row + i * 2 + 0.5;
   const int index = (i - grid.coarse_border) * inside_cols + (j - grid.coarse_border);
   EXPECT_NEAR(s[index], 20.0 + 0.5 * u + 0.25 * v, 1e-9);
 }

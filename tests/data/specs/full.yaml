@@ -20,7 +20,7 @@ features:
   border: 12
   gradient: sobel
   depth: rendered
-  interaction: mean
+  interaction: desired
   levels: 3
   filter: cdf97
   subbands: [A3, H3, V1]
@@ -66,6 +66,7 @@ schedule:
   switch_step_deg: 0.02
   switch_patience: 12
   stage_max_iterations: 300
+  block_per_sigma: 0.5
 stop:
   max_iterations: 250
   error_threshold: 0.5
