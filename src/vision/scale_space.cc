@@ -69,14 +69,22 @@ void ScaleSpaceBlur::BoxColumns(const ConstView& in, int radius, View out) {
 }
 
 void ScaleSpaceBlur::GaussianColumns(const ConstView& in, View out) {
+  // Raw rows: the coarse grids of the wide-basin stages are a few dozen samples wide, where an
+  // expression per tap and row costs more than its arithmetic.
   const int rows = static_cast<int>(in.rows());
+  const Eigen::Index cols = in.cols();
   const int radius = static_cast<int>(gaussian_.size() / 2);
+  const auto row_of = [&](int i) { return in.data() + i * in.outerStride(); };
   for (int i = 0; i < rows; ++i) {
-    auto row = out.row(i);
-    row = gaussian_[radius] * in.row(i);
+    double* target = out.data() + i * out.outerStride();
+    const double* centre = row_of(i);
+    const double centre_tap = gaussian_[radius];
+    for (Eigen::Index j = 0; j < cols; ++j) target[j] = centre_tap * centre[j];
     for (int t = 1; t <= radius; ++t) {
-      row +=
-          gaussian_[radius + t] * (in.row(std::max(i - t, 0)) + in.row(std::min(i + t, rows - 1)));
+      const double* above = row_of(std::max(i - t, 0));
+      const double* below = row_of(std::min(i + t, rows - 1));
+      const double tap = gaussian_[radius + t];
+      for (Eigen::Index j = 0; j < cols; ++j) target[j] += tap * (above[j] + below[j]);
     }
   }
 }
