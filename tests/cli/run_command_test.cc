@@ -231,7 +231,7 @@ TEST_F(RunCommandTest, InterruptOrTerminateEndsARunAsInterruptedNotPassed) {
   const std::string endless =
       " run --quiet --set motion.mode=camera --set stop.max_iterations=1000000"
       " --set stop.error_threshold=0 --set stop.min_step_mm=0 --set stop.min_step_deg=0"
-      " --set stop.stagnation_window=1000000"
+      " --set stop.stagnation_window=1000000 --set stop.stall_window=1000000"
       " --set pass.translation_mm=1e6 --set pass.rotation_deg=1e3 --out ";
   for (const char* signal : {"INT", "TERM"}) {
     const fs::path out = scratch_ / (std::string("run_") + signal);
