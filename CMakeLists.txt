@@ -16,9 +16,9 @@ find_package(PkgConfig REQUIRED)
 pkg_check_modules(OSMESA REQUIRED IMPORTED_TARGET osmesa)
 find_package(Threads REQUIRED)
 
-add_subdirectory(src)
-
 include(CTest)
+add_subdirectory(src)
+add_subdirectory(python)
 if(BUILD_TESTING)
   find_package(GTest REQUIRED)
   find_package(benchmark REQUIRED)

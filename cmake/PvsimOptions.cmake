@@ -8,6 +8,11 @@ if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
 endif()
 # -march is left at the distribution default so that binaries and results do not depend on the host CPU.
 set(CMAKE_CXX_FLAGS_RELEASE "-O3 -DNDEBUG")
+# The stage libraries are also linked into the Python module (python/), a shared object: position-
+# independent code, without semantic interposition so that calls inside a library still inline as in
+# the -fPIE default.
+set(CMAKE_POSITION_INDEPENDENT_CODE ON)
+add_compile_options($<$<COMPILE_LANGUAGE:CXX>:-fno-semantic-interposition>)
 
 # Applies pvsim's warning policy to one of our own targets.
 function(pvsim_warnings target)

@@ -9,10 +9,9 @@
 #include <memory>
 
 #include "cli/commands.h"
+#include "cli/run_episode.h"
 #include "episode/episode_runner.h"
-#include "episode/run_directory.h"
 #include "episode/spec_loader.h"
-#include "episode/video_writer.h"
 
 namespace pvsim::cli {
 namespace {
@@ -27,21 +26,6 @@ struct RunArguments {
   std::string out;
   bool video = false;
   bool quiet = false;
-};
-
-/// Passes every iteration to each of two observers (either may be null).
-class ObserverPair : public episode::EpisodeObserver {
- public:
-  ObserverPair(episode::EpisodeObserver* first, episode::EpisodeObserver* second)
-      : first_(first), second_(second) {}
-  void OnIteration(const episode::IterationView& view) override {
-    if (first_) first_->OnIteration(view);
-    if (second_) second_->OnIteration(view);
-  }
-
- private:
-  episode::EpisodeObserver* first_;
-  episode::EpisodeObserver* second_;
 };
 
 /// A one-line progress display, redrawn in place on a terminal.
@@ -67,8 +51,8 @@ std::string DefaultOutDir(const std::string& spec_path) {
   return "runs/" + stem;
 }
 
-void PrintSummary(const episode::EpisodeSpec& spec, const episode::EpisodeResult& result,
-                  const std::string& out_dir, const episode::VideoWriter* video) {
+void PrintSummary(const episode::EpisodeSpec& spec, const EpisodeRunOutput& output) {
+  const episode::EpisodeResult& result = output.result;
   const episode::PoseErrorReport& error = result.final_error;
   std::printf("pvsim run: %s, %s features, %s motion, %s lighting\n", spec.source.label().c_str(),
               ToString(spec.features.type), ToString(spec.motion.mode),
@@ -89,12 +73,13 @@ void PrintSummary(const episode::EpisodeSpec& spec, const episode::EpisodeResult
       "wall %.1f s\n",
       result.timing_ms.total, result.timing_ms.render, result.timing_ms.features,
       result.timing_ms.control, result.timing_ms.physics, result.wall_time_s);
-  std::printf("  outputs     %s/{spec.yaml, log.csv, summary.json%s}\n", out_dir.c_str(),
+  const bool video = output.video_frames > 0;
+  std::printf("  outputs     %s/{spec.yaml, log.csv, summary.json%s}\n", output.out_dir.c_str(),
               video ? ", video.mp4" : "");
   if (video) {
-    std::printf("  video       %d frames, %dx%d px, %d fps, %s\n", video->frames_written(),
-                video->layout().frame_width, video->layout().frame_height, spec.video.fps,
-                video->codec().c_str());
+    std::printf("  video       %d frames, %dx%d px, %d fps, %s\n", output.video_frames,
+                output.video_width, output.video_height, spec.video.fps,
+                output.video_codec.c_str());
   }
 }
 
@@ -103,45 +88,18 @@ int RunEpisodeCommand(const RunArguments& arguments, const CommandContext& conte
       episode::LoadSpec(arguments.spec_path, arguments.sets, context.data_dir);
   const std::string out_dir =
       arguments.out.empty() ? DefaultOutDir(arguments.spec_path) : arguments.out;
-  episode::RunDirectory run_directory(out_dir);  // removed again unless the run completes
-
-  // The video's outside view is rendered by the same renderer at panel size: grow its off-screen
-  // buffer.
-  const episode::VideoLayout layout =
-      episode::MakeVideoLayout(spec.video, spec.camera.width, spec.camera.height);
-  const world::World world(
-      arguments.video ? episode::MakeWorldOptions(spec, layout.panel_width, layout.panel_height)
-                      : episode::MakeWorldOptions(spec));
-  render::Renderer renderer(world.model());
-  episode::Episode episode(spec, world, renderer);
-  std::unique_ptr<episode::VideoWriter> video;
-  if (arguments.video) {
-    video = std::make_unique<episode::VideoWriter>(run_directory.PathOf("video.mp4"), spec.video,
-                                                   world, renderer, episode.scenario());
-  }
-
   // SIGTERM (kill, a batch system's time limit) stops the episode as Ctrl-C does, so that the run
   // directory is still written.
   std::signal(SIGINT, OnInterrupt);
   std::signal(SIGTERM, OnInterrupt);
   ProgressLine progress(spec.stop.max_iterations);
   const bool show_progress = !arguments.quiet && ::isatty(STDERR_FILENO);
-  ObserverPair observers(show_progress ? &progress : nullptr, video.get());
-  episode::EpisodeResult result = episode.Run(&observers, &interrupted);
+  const EpisodeRunOutput output =
+      RunEpisode(spec, out_dir, arguments.video, show_progress ? &progress : nullptr, &interrupted);
   std::signal(SIGINT, SIG_DFL);
   std::signal(SIGTERM, SIG_DFL);
-  // The pose may lie within the criteria when the user stops a run, but the episode did not finish:
-  // exit 0 would tell scripts that it passed.
-  if (result.outcome == episode::Outcome::kInterrupted) result.passed = false;
-  if (video) video->Close();
-
-  run_directory.WriteText("spec.yaml", episode::WriteResolvedSpec(spec));
-  run_directory.WriteText("log.csv", episode.log().ToCsv());
-  run_directory.WriteText("summary.json",
-                          episode::SummaryJson(spec, result, renderer.gl_renderer()));
-  run_directory.Publish();
-  if (!arguments.quiet) PrintSummary(spec, result, run_directory.out_dir(), video.get());
-  return result.passed ? 0 : 1;
+  if (!arguments.quiet) PrintSummary(spec, output);
+  return output.result.passed ? 0 : 1;
 }
 
 }  // namespace

@@ -318,9 +318,16 @@ void Episode::WriteLogRow(const IterationRecord& record) {
 }
 
 EpisodeResult Episode::Run(EpisodeObserver* observer, const std::atomic<bool>* interrupt) {
-  const Clock::time_point run_start = Clock::now();
+  Reset(observer, interrupt);
+  while (!done()) Step();
+  return result();
+}
+
+void Episode::Reset(EpisodeObserver* observer, const std::atomic<bool>* interrupt) {
+  loop_.start = Clock::now();
+  loop_.observer = observer;
+  loop_.interrupt = interrupt;
   mjData* data = state_.data();
-  const double period = spec_.control.period;
 
   log_.Clear();
   state_.SetJointPositions(world_, scenario_.start.q);
@@ -330,122 +337,155 @@ EpisodeResult Episode::Run(EpisodeObserver* observer, const std::atomic<bool>* i
   schedule_.Reset();
   BeginStage();
 
-  const int capacity = spec_.stop.max_iterations + 1;
-  std::vector<double> render_ms(capacity), features_ms(capacity), control_ms(capacity),
-      physics_ms(capacity), total_ms(capacity);
-
-  EpisodeResult result;
-  Eigen::Isometry3d previous_pose = motion_->CameraPose(data);
-  Vector6d previous_step = Vector6d::Zero();
-  StopHistory history;
-  StopDecision decision;
-
-  for (int k = 0; !decision.stop; ++k) {
-    // Phase 1: the lights of this instant, the render, the features at the stage's blur.
-    const Clock::time_point t0 = Clock::now();
-    const double time = k * period;
-    lighting_.Update(time, data);  // recomputes the kinematics, hence PrepareRender after it
-    motion_->PrepareRender(data);
-    renderer_.Render(lighting_.model(), data, world_.camera_id(), request_, current_);
-    const Clock::time_point t1 = Clock::now();
-    ComputeFeatures();
-    double error_norm = active_feature_->error().norm();
-    // Phase 2: the scale space moves to its next stage when the servo is done with this one.
-    bool phase_began = false;
-    if (schedule_.Advance(error_norm, previous_step)) {
-      BeginStage();
-      ComputeFeatures();
-      error_norm = active_feature_->error().norm();
-      schedule_.Advance(error_norm, Vector6d::Zero());
-      law_->Reset();
-      phase_began = true;
-    }
-    const int law_iteration = schedule_.stage_iteration() - 1;
-    phase_began = phase_began || (spec_.control.gains == GainSchedule::kVisp &&
-                                  law_iteration == control::VispGains::kSwitchIteration);
-    const Clock::time_point t2 = Clock::now();
-
-    // Phase 3: what the servo knows, and the stop rules on it.
-    IterationRecord record;
-    record.iteration = k;
-    record.time = time;
-    record.error_norm = error_norm;
-    record.error_rms =
-        record.error_norm / std::sqrt(std::max<Eigen::Index>(1, active_feature_->error().size()));
-    const Eigen::Isometry3d w_T_cam = motion_->CameraPose(data);
-    record.pose_error = MakePoseErrorReport(scenario_.w_T_desired, w_T_cam);
-    record.coverage = TargetCoverage(w_T_cam);
-    if (k == 0) {
-      result.initial_error = record.pose_error;
-      result.initial_error_norm = record.error_norm;
-    }
-    ServoSample sample;
-    sample.iteration = k;
-    sample.error_norm = record.error_norm;
-    sample.error_rms = record.error_rms;
-    sample.coverage = record.coverage;
-    sample.step_mm = (w_T_cam.translation() - previous_pose.translation()).norm() * 1e3;
-    sample.step_deg =
-        ThetaUFromRotation(previous_pose.linear().transpose() * w_T_cam.linear()).norm() *
-        kRadToDeg;
-    sample.joint_blocked = motion_report_.joint_limit;
-    sample.phase_began = phase_began;
-    sample.final_stage = schedule_.final_stage();
-    sample.interrupted = interrupt && interrupt->load();
-    previous_pose = w_T_cam;
-    Record(spec_.stop, sample, history);
-    decision = EvaluateStopRules(spec_.stop, history, sample, [this] { return Near(); });
-
-    // Phase 4: the law's twist, and the motion that follows it over one period.
-    const Clock::time_point t3 = Clock::now();
-    if (!decision.stop) {
-      record.twist = law_->ComputeTwist(active_feature_->hessian(), active_feature_->gradient(),
-                                        record.error_norm, law_iteration);
-      if (!record.twist.allFinite()) {
-        decision = {true, Outcome::kNumericalFailure,
-                    "the control law returned a non-finite twist"};
-        record.twist.setZero();
-      }
-    }
-    previous_step = record.twist * period;
-    const Clock::time_point t4 = Clock::now();
-    if (!decision.stop)
-      motion_report_ = motion_->Advance(lighting_.model(), data, record.twist, period);
-    const Clock::time_point t5 = Clock::now();
-    if (!decision.stop &&
-        !Eigen::Map<const Eigen::VectorXd>(data->qpos, world_.model()->nq).allFinite()) {
-      decision = {true, Outcome::kNumericalFailure, "the simulation state is not finite"};
-    }
-
-    // Phase 5: the log row, the timings, the observers.
-    record.final = decision.stop;
-    WriteLogRow(record);
-    const Clock::time_point t6 = Clock::now();
-    render_ms[k] = Milliseconds(t0, t1);
-    features_ms[k] = Milliseconds(t1, t2);
-    control_ms[k] = Milliseconds(t3, t4);
-    physics_ms[k] = Milliseconds(t4, t5);
-    total_ms[k] = Milliseconds(t0, t6);
-    if (decision.stop) {
-      result.outcome = decision.outcome;
-      result.detail = decision.detail;
-      result.iterations = k;
-      result.final_error = record.pose_error;
-      result.final_error_norm = record.error_norm;
-    }
-    if (observer) Notify(*observer, record, result.outcome);
+  // Sized by the first Reset only: later ones reuse the storage.
+  for (std::vector<double>* times : {&loop_.render_ms, &loop_.features_ms, &loop_.control_ms,
+                                     &loop_.physics_ms, &loop_.total_ms}) {
+    times->assign(spec_.stop.max_iterations + 1, 0.0);
   }
+  loop_.started = true;
+  loop_.k = 0;
+  loop_.result = EpisodeResult{};
+  loop_.previous_pose = motion_->CameraPose(data);
+  loop_.previous_step.setZero();
+  loop_.history = StopHistory{};
+  loop_.decision = StopDecision{};
+  Sense();
+}
 
-  // Medians over the iterations that ran every stage (the last one only rendered).
-  const int measured = std::max(1, result.iterations);
-  result.timing_ms.render = Median(render_ms, measured);
-  result.timing_ms.features = Median(features_ms, measured);
-  result.timing_ms.control = Median(control_ms, measured);
-  result.timing_ms.physics = Median(physics_ms, measured);
-  result.timing_ms.total = Median(total_ms, measured);
-  result.passed = PassesCriteria(result.final_error, spec_.pass);
-  result.wall_time_s = std::chrono::duration<double>(Clock::now() - run_start).count();
-  return result;
+Eigen::Isometry3d Episode::CameraPose() const { return motion_->CameraPose(state_.data()); }
+
+void Episode::Sense() {
+  mjData* data = state_.data();
+  const int k = loop_.k;
+  // Phase 1: the lights of this instant, the render, the features at the stage's blur.
+  const Clock::time_point t0 = Clock::now();
+  const double time = k * spec_.control.period;
+  lighting_.Update(time, data);  // recomputes the kinematics, hence PrepareRender after it
+  motion_->PrepareRender(data);
+  renderer_.Render(lighting_.model(), data, world_.camera_id(), request_, current_);
+  const Clock::time_point t1 = Clock::now();
+  ComputeFeatures();
+  double error_norm = active_feature_->error().norm();
+  // Phase 2: the scale space moves to its next stage when the servo is done with this one.
+  bool phase_began = false;
+  if (schedule_.Advance(error_norm, loop_.previous_step)) {
+    BeginStage();
+    ComputeFeatures();
+    error_norm = active_feature_->error().norm();
+    schedule_.Advance(error_norm, Vector6d::Zero());
+    law_->Reset();
+    phase_began = true;
+  }
+  loop_.law_iteration = schedule_.stage_iteration() - 1;
+  phase_began = phase_began || (spec_.control.gains == GainSchedule::kVisp &&
+                                loop_.law_iteration == control::VispGains::kSwitchIteration);
+  const Clock::time_point t2 = Clock::now();
+
+  // Phase 3: what the servo knows, and the stop rules on it.
+  IterationRecord& record = loop_.record;
+  record = IterationRecord{};
+  record.iteration = k;
+  record.time = time;
+  record.error_norm = error_norm;
+  record.error_rms =
+      record.error_norm / std::sqrt(std::max<Eigen::Index>(1, active_feature_->error().size()));
+  const Eigen::Isometry3d w_T_cam = motion_->CameraPose(data);
+  record.pose_error = MakePoseErrorReport(scenario_.w_T_desired, w_T_cam);
+  record.coverage = TargetCoverage(w_T_cam);
+  if (k == 0) {
+    loop_.result.initial_error = record.pose_error;
+    loop_.result.initial_error_norm = record.error_norm;
+  }
+  ServoSample sample;
+  sample.iteration = k;
+  sample.error_norm = record.error_norm;
+  sample.error_rms = record.error_rms;
+  sample.coverage = record.coverage;
+  const Eigen::Isometry3d& previous_pose = loop_.previous_pose;
+  sample.step_mm = (w_T_cam.translation() - previous_pose.translation()).norm() * 1e3;
+  sample.step_deg =
+      ThetaUFromRotation(previous_pose.linear().transpose() * w_T_cam.linear()).norm() * kRadToDeg;
+  sample.joint_blocked = motion_report_.joint_limit;
+  sample.phase_began = phase_began;
+  sample.final_stage = schedule_.final_stage();
+  sample.interrupted = loop_.interrupt && loop_.interrupt->load();
+  loop_.previous_pose = w_T_cam;
+  Record(spec_.stop, sample, loop_.history);
+  loop_.decision = EvaluateStopRules(spec_.stop, loop_.history, sample, [this] { return Near(); });
+  const Clock::time_point t3 = Clock::now();
+  loop_.render_ms[k] = Milliseconds(t0, t1);
+  loop_.features_ms[k] = Milliseconds(t1, t2);
+  loop_.sense_ms = Milliseconds(t0, t3);
+  if (loop_.decision.stop) EndIteration(0.0, 0.0, 0.0);
+}
+
+bool Episode::Step(const Vector6d* v_c) {
+  PVSIM_THROW_UNLESS(!done(), "Step() before Reset() or after the episode stopped", loop_.k);
+  mjData* data = state_.data();
+  const double period = spec_.control.period;
+  IterationRecord& record = loop_.record;
+  StopDecision& decision = loop_.decision;
+
+  // Phase 4: the law's twist (or the caller's), and the motion that follows it over one period.
+  const Clock::time_point t3 = Clock::now();
+  if (v_c) {
+    record.twist = *v_c;
+  } else {
+    record.twist = law_->ComputeTwist(active_feature_->hessian(), active_feature_->gradient(),
+                                      record.error_norm, loop_.law_iteration);
+  }
+  if (!record.twist.allFinite()) {
+    decision = {
+        true, Outcome::kNumericalFailure,
+        v_c ? "the twist given was not finite" : "the control law returned a non-finite twist"};
+    record.twist.setZero();
+  }
+  loop_.previous_step = record.twist * period;
+  const Clock::time_point t4 = Clock::now();
+  if (!decision.stop)
+    motion_report_ = motion_->Advance(lighting_.model(), data, record.twist, period);
+  const Clock::time_point t5 = Clock::now();
+  if (!decision.stop &&
+      !Eigen::Map<const Eigen::VectorXd>(data->qpos, world_.model()->nq).allFinite()) {
+    decision = {true, Outcome::kNumericalFailure, "the simulation state is not finite"};
+  }
+  EndIteration(Milliseconds(t3, t4), Milliseconds(t4, t5), Milliseconds(t3, Clock::now()));
+  if (!decision.stop) {
+    ++loop_.k;
+    Sense();
+  }
+  return decision.stop;
+}
+
+void Episode::EndIteration(double control_ms, double physics_ms, double act_ms) {
+  // Phase 5: the log row, the timings, the observers.
+  const Clock::time_point t5 = Clock::now();
+  const int k = loop_.k;
+  IterationRecord& record = loop_.record;
+  const StopDecision& decision = loop_.decision;
+  EpisodeResult& result = loop_.result;
+  record.final = decision.stop;
+  WriteLogRow(record);
+  loop_.control_ms[k] = control_ms;
+  loop_.physics_ms[k] = physics_ms;
+  loop_.total_ms[k] = loop_.sense_ms + act_ms + Milliseconds(t5, Clock::now());
+  if (decision.stop) {
+    result.outcome = decision.outcome;
+    result.detail = decision.detail;
+    result.iterations = k;
+    result.final_error = record.pose_error;
+    result.final_error_norm = record.error_norm;
+    // Medians over the iterations that ran every stage (the last one only rendered).
+    const int measured = std::max(1, result.iterations);
+    result.timing_ms.render = Median(loop_.render_ms, measured);
+    result.timing_ms.features = Median(loop_.features_ms, measured);
+    result.timing_ms.control = Median(loop_.control_ms, measured);
+    result.timing_ms.physics = Median(loop_.physics_ms, measured);
+    result.timing_ms.total = Median(loop_.total_ms, measured);
+    result.passed = PassesCriteria(result.final_error, spec_.pass);
+    result.wall_time_s = std::chrono::duration<double>(Clock::now() - loop_.start).count();
+  }
+  if (loop_.observer) Notify(*loop_.observer, record, result.outcome);
 }
 
 void Episode::Notify(EpisodeObserver& observer, const IterationRecord& record, Outcome outcome) {

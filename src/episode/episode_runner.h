@@ -3,8 +3,10 @@
 #pragma once
 
 #include <atomic>
+#include <chrono>
 #include <memory>
 #include <string>
+#include <vector>
 
 #include "control/control_law.h"
 #include "control/motion.h"
@@ -94,9 +96,44 @@ class Episode {
   ~Episode();
 
   /// Runs the loop to its outcome from the start pose; runs again from the start when called again.
-  /// `interrupt`, when set during the run, ends it as interrupted.
+  /// `interrupt`, when set during the run, ends it as interrupted. The same as Reset(), then Step()
+  /// until it returns true, then result().
   EpisodeResult Run(EpisodeObserver* observer = nullptr,
                     const std::atomic<bool>* interrupt = nullptr);
+
+  /// Starts the loop from the start pose and senses iteration 0: lights, render, features, the
+  /// scale-space stage and the stop rules (which may already stop it). Step-wise driving, e.g.
+  /// from Python: Reset(), then Step() until it returns true.
+  void Reset(EpisodeObserver* observer = nullptr, const std::atomic<bool>* interrupt = nullptr);
+
+  /// Acts on the sensed iteration k with the law's twist or, when `v_c` is given, with that camera
+  /// twist (camera frame, m/s and rad/s; mapped to the joints by the motion mode): moves one
+  /// control period, logs row k, then senses iteration k + 1.
+  /// @returns true once a stop rule fired (result() is then final).
+  /// @throws InternalError before Reset() or after the episode stopped.
+  bool Step(const Vector6d* v_c = nullptr);
+
+  /// Whether the episode stopped (or was never Reset).
+  bool done() const { return !loop_.started || loop_.decision.stop; }
+  /// The outcome, errors and timings; complete once done().
+  const EpisodeResult& result() const { return loop_.result; }
+  /// The iteration sensed last (0 after Reset).
+  int iteration() const { return loop_.k; }
+  /// Episode time of the iteration sensed last, s.
+  double time() const { return loop_.record.time; }
+  /// The pose error of the camera at the iteration sensed last.
+  const PoseErrorReport& pose_error() const { return loop_.record.pose_error; }
+  /// The iteration of the gain schedule in the current phase (what the law is given).
+  int law_iteration() const { return loop_.law_iteration; }
+  /// The images of the iteration sensed last (gray, and depth when the features use it).
+  const render::RenderedImages& current_images() const { return current_; }
+  /// The camera pose wTc (CV frame) of the episode's state, as rendered.
+  Eigen::Isometry3d CameraPose() const;
+  /// The episode's MuJoCo model (its own lights) and state; callers must not change them.
+  const mjModel* model() const { return lighting_.model(); }
+  const world::WorldState& state() const { return state_; }
+  /// The blur of the scale-space stage in force, px (0: the sharp image).
+  double blur_sigma_px() const { return schedule_.sigma_px(); }
 
   const EpisodeLog& log() const { return log_; }
   const GrayImage& desired_image() const { return desired_.gray; }
@@ -117,6 +154,29 @@ class Episode {
     bool final = false;
   };
 
+  // The state of a loop between Reset() and its stop, kept across Step() calls.
+  struct LoopState {
+    bool started = false;
+    std::chrono::steady_clock::time_point start;
+    EpisodeObserver* observer = nullptr;
+    const std::atomic<bool>* interrupt = nullptr;
+    int k = 0;               // the iteration sensed last
+    IterationRecord record;  // of iteration k
+    int law_iteration = 0;
+    Eigen::Isometry3d previous_pose = Eigen::Isometry3d::Identity();
+    Vector6d previous_step = Vector6d::Zero();
+    StopHistory history;
+    StopDecision decision;
+    double sense_ms = 0.0;  // phases 1–3 of iteration k
+    EpisodeResult result;
+    // Per iteration, ms (max_iterations + 1 each, allocated at construction).
+    std::vector<double> render_ms, features_ms, control_ms, physics_ms, total_ms;
+  };
+
+  // Phases 1–3 of iteration loop_.k; when a stop rule fires, also its log row (phase 5).
+  void Sense();
+  // Phase 5: the log row of iteration k, its timings, the result on a stop, the observer.
+  void EndIteration(double control_ms, double physics_ms, double act_ms);
   double TargetCoverage(const Eigen::Isometry3d& w_T_cam) const;
   // s* at the blur of the schedule's current stage.
   void BeginStage();
@@ -150,6 +210,7 @@ class Episode {
   vision::Feature* active_feature_ = nullptr;
   std::vector<double> light_values_;  // the lights in force, logged each iteration
   EpisodeLog log_;
+  LoopState loop_;
 };
 
 /// Converts the spec's feature, control and motion blocks into the stages' own option types.

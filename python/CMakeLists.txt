@@ -1,0 +1,29 @@
+# The `pvsim` Python module (pybind11), built into build/python with the plain-Python helpers beside it:
+# PYTHONPATH=build/python /usr/bin/python3 -c 'import pvsim'.
+# Debian's interpreter, whose numpy, matplotlib and pytest the module and its tests use; never a pyenv or
+# virtualenv python first on PATH.
+set(Python_EXECUTABLE /usr/bin/python3 CACHE FILEPATH "Python the pvsim module is built for")
+find_package(Python 3.11 EXACT REQUIRED COMPONENTS Interpreter Development.Module)
+set(PYBIND11_FINDPYTHON ON)
+find_package(pybind11 2.10 CONFIG REQUIRED)
+
+pybind11_add_module(pvsim_python MODULE pvsim_module.cc)
+set_target_properties(pvsim_python PROPERTIES OUTPUT_NAME pvsim LIBRARY_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/python)
+target_link_libraries(pvsim_python PRIVATE pvsim_cli)
+target_compile_definitions(pvsim_python PRIVATE PVSIM_DATA_DIR="${PROJECT_SOURCE_DIR}" PVSIM_VERSION="${PROJECT_VERSION}")
+pvsim_warnings(pvsim_python)
+
+# The plain-Python parts sit beside the module, so that one PYTHONPATH entry serves both.
+foreach(script pvsim_gym.py)
+  add_custom_command(TARGET pvsim_python POST_BUILD
+    COMMAND ${CMAKE_COMMAND} -E copy_if_different ${CMAKE_CURRENT_SOURCE_DIR}/${script} ${PROJECT_BINARY_DIR}/python/${script})
+endforeach()
+
+if(BUILD_TESTING)
+  add_test(NAME python_api
+    COMMAND ${Python_EXECUTABLE} -m pytest -q -p no:cacheprovider ${CMAKE_CURRENT_SOURCE_DIR}/tests
+    WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
+  set_tests_properties(python_api PROPERTIES
+    ENVIRONMENT "PYTHONPATH=${PROJECT_BINARY_DIR}/python;PVSIM_BINARY=${PROJECT_BINARY_DIR}/pvsim"
+    LABELS python-episode_run TIMEOUT 900)
+endif()

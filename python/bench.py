@@ -1,0 +1,119 @@
+#!/usr/bin/python3
+"""Benchmark of the Python API against pvsim run's own loop, side by side in one run.
+
+    PYTHONPATH=build/python /usr/bin/python3 python/bench.py [--spec SPEC] [--repetitions N]
+
+For each repetition, in turn: `build/pvsim run SPEC` (the command line; its summary's wall_time_s is the
+loop Episode::Run, from the start pose to the outcome), pvsim.run(spec) in this process (the same C++
+loop) and an episode stepped from Python with the built-in law (reset(), then step() until an outcome,
+each step returning its observation). Medians of the loop's wall time per iteration and their ratio are
+printed with the machine's load; then two episodes one after the other against two threads.
+"""
+
+import argparse
+import json
+import os
+import pathlib
+import statistics
+import subprocess
+import tempfile
+import threading
+import time
+
+import pvsim
+
+REPO = pathlib.Path(__file__).resolve().parents[1]
+
+
+def load_average():
+    return " ".join(pathlib.Path("/proc/loadavg").read_text().split()[:3])
+
+
+def cli_loop_seconds(binary, spec_path, sets, folder):
+    command = [binary, "run", spec_path, "--out", folder, "--quiet"]
+    for key, value in sets.items():
+        command += ["--set", f"{key}={value}"]
+    subprocess.run(command, check=False, cwd=REPO)
+    summary = json.loads((pathlib.Path(folder) / "summary.json").read_text())
+    return summary["wall_time_s"], summary["iterations"]
+
+
+def stepped_loop_seconds(episode):
+    start = time.perf_counter()
+    episode.reset()
+    while episode.step()[1] is None:
+        pass
+    return time.perf_counter() - start, episode.result()["iterations"]
+
+
+def drive(episode):
+    """Runs `episode` from its start to its outcome with the built-in law."""
+    episode.reset()
+    while episode.step()[1] is None:
+        pass
+
+
+def drive_in_threads(episodes):
+    """Drives each episode in a thread of its own; returns the wall time, s."""
+    threads = [threading.Thread(target=drive, args=(ep,)) for ep in episodes]
+    start = time.perf_counter()
+    for thread in threads:
+        thread.start()
+    for thread in threads:
+        thread.join()
+    return time.perf_counter() - start
+
+
+def main():
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--spec", default="scenes/cases/small-pvs-camera.yaml")
+    parser.add_argument("--set", action="append", default=[], help="key=value override")
+    parser.add_argument("--repetitions", type=int, default=5)
+    parser.add_argument("--binary", default=str(REPO / "build" / "pvsim"))
+    arguments = parser.parse_args()
+    os.chdir(REPO)
+    sets = dict(item.split("=", 1) for item in arguments.set)
+    spec = pvsim.load_spec(arguments.spec, set=sets)
+
+    print(f"pvsim {pvsim.__version__}, {arguments.spec} {sets or ''}, {arguments.repetitions} "
+          f"repetitions; load average before: {load_average()}")
+    per_iteration = {"pvsim run (CLI)": [], "pvsim.run()": [], "Episode.step() from Python": []}
+    iterations = None
+    episode = pvsim.Episode(spec)
+    with tempfile.TemporaryDirectory() as folder:
+        for repetition in range(arguments.repetitions):
+            seconds, iterations = cli_loop_seconds(arguments.binary, arguments.spec, sets,
+                                                   f"{folder}/run{repetition}")
+            per_iteration["pvsim run (CLI)"].append(seconds / (iterations + 1))
+            summary = pvsim.run(spec)
+            per_iteration["pvsim.run()"].append(summary["wall_time_s"] / (summary["iterations"] + 1))
+            seconds, stepped = stepped_loop_seconds(episode)
+            assert stepped == iterations, (stepped, iterations)
+            per_iteration["Episode.step() from Python"].append(seconds / (stepped + 1))
+    episode.close()
+    reference = statistics.median(per_iteration["pvsim run (CLI)"])
+    print(f"loop wall time per iteration ({iterations} iterations + the final render), median:")
+    for name, values in per_iteration.items():
+        median = statistics.median(values)
+        print(f"  {name:28s} {median * 1e3:7.3f} ms   x{median / reference:.3f} of pvsim run   "
+              f"(min {min(values) * 1e3:.3f}, max {max(values) * 1e3:.3f})")
+
+    episodes = [pvsim.Episode(spec), pvsim.Episode(spec)]
+    sequential, parallel = [], []
+    for _ in range(max(1, arguments.repetitions // 2)):
+        start = time.perf_counter()
+        for ep in episodes:
+            drive(ep)
+        sequential.append(time.perf_counter() - start)
+        parallel.append(drive_in_threads(episodes))
+    for ep in episodes:
+        ep.close()
+    s, p = statistics.median(sequential), statistics.median(parallel)
+    print(f"two episodes: one after the other {s:.3f} s, two threads {p:.3f} s (median of "
+          f"{len(sequential)}): speed-up x{s / p:.2f} (LP_NUM_THREADS="
+          f"{os.environ.get('LP_NUM_THREADS', 'unset')})")
+    print(f"load average after: {load_average()}")
+
+
+if __name__ == "__main__":
+    main()

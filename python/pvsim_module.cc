@@ -1,0 +1,613 @@
+// The `pvsim` Python module: specs, whole runs, sweeps and step-wise episodes over the C++ stages.
+#include <pybind11/eigen.h>
+#include <pybind11/numpy.h>
+#include <pybind11/pybind11.h>
+#include <pybind11/stl.h>
+
+#include <unistd.h>
+
+#include <cmath>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <memory>
+#include <optional>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include <yaml-cpp/yaml.h>
+
+#include "cli/run_episode.h"
+#include "core/errors.h"
+#include "episode/episode_runner.h"
+#include "episode/scenario.h"
+#include "episode/spec_loader.h"
+#include "episode/sweep_directory.h"
+#include "episode/sweep_record.h"
+#include "episode/sweep_runner.h"
+#include "render/renderer.h"
+#include "world/camera_poses.h"
+#include "world/world.h"
+
+namespace py = pybind11;
+
+namespace pvsim::python {
+namespace {
+
+constexpr const char* kDataDir = PVSIM_DATA_DIR;
+
+// ---- Python values → spec overrides ----
+
+// A Python value as the YAML text `--set key=VALUE` would carry, so that overrides given from
+// Python meet exactly the command line's parsing and messages.
+std::string YamlText(const py::handle& value) {
+  if (value.is_none()) return "null";
+  if (py::isinstance<py::bool_>(value)) return value.cast<bool>() ? "true" : "false";
+  if (py::isinstance<py::int_>(value)) return py::str(value).cast<std::string>();
+  if (py::isinstance<py::float_>(value)) {
+    const double number = value.cast<double>();
+    if (std::isnan(number)) return ".nan";
+    if (std::isinf(number)) return number > 0 ? ".inf" : "-.inf";
+    return py::repr(value).cast<std::string>();
+  }
+  if (py::isinstance<py::str>(value)) return value.cast<std::string>();
+  if (py::hasattr(value, "tolist")) return YamlText(value.attr("tolist")());  // numpy
+  if (py::isinstance<py::dict>(value)) {
+    std::string text = "{";
+    for (const auto& item : value.cast<py::dict>()) {
+      if (text.size() > 1) text += ", ";
+      text += py::str(item.first).cast<std::string>() + ": " + YamlText(item.second);
+    }
+    return text + "}";
+  }
+  if (py::isinstance<py::sequence>(value)) {
+    std::string text = "[";
+    for (const py::handle item : value.cast<py::sequence>()) {
+      if (text.size() > 1) text += ", ";
+      text += YamlText(item);
+    }
+    return text + "]";
+  }
+  return py::str(value).cast<std::string>();
+}
+
+// `set` as --set arguments: a dict {key: value} or an iterable of "key=value" strings.
+std::vector<std::string> SetArguments(const py::object& set) {
+  std::vector<std::string> arguments;
+  if (set.is_none()) return arguments;
+  if (py::isinstance<py::dict>(set)) {
+    for (const auto& item : set.cast<py::dict>()) {
+      arguments.push_back(py::str(item.first).cast<std::string>() + "=" + YamlText(item.second));
+    }
+    return arguments;
+  }
+  if (py::isinstance<py::str>(set)) return {set.cast<std::string>()};
+  for (const py::handle item : set) arguments.push_back(py::str(item).cast<std::string>());
+  return arguments;
+}
+
+// ---- YAML and JSON → Python ----
+
+py::object FromYaml(const YAML::Node& node) {
+  switch (node.Type()) {
+    case YAML::NodeType::Map: {
+      py::dict dict;
+      for (const auto& item : node) dict[py::str(item.first.Scalar())] = FromYaml(item.second);
+      return std::move(dict);
+    }
+    case YAML::NodeType::Sequence: {
+      py::list list;
+      for (const auto& item : node) list.append(FromYaml(item));
+      return std::move(list);
+    }
+    case YAML::NodeType::Scalar: {
+      // The resolved spec writes booleans, integers and reals plainly; everything else is text.
+      const std::string& text = node.Scalar();
+      if (node.Tag() != "!") {
+        bool flag = false;
+        if (YAML::convert<bool>::decode(node, flag) && text != "y" && text != "n") {
+          return py::bool_(flag);
+        }
+        long long integer = 0;
+        if (YAML::convert<long long>::decode(node, integer)) return py::int_(integer);
+        double real = 0.0;
+        if (YAML::convert<double>::decode(node, real)) return py::float_(real);
+      }
+      return py::str(text);
+    }
+    default:
+      return py::none();
+  }
+}
+
+py::object JsonLoads(const std::string& text) {
+  return py::module_::import("json").attr("loads")(text);
+}
+
+// ---- Arrays ----
+
+py::array_t<float> Float32Image(const Image& image) {
+  py::array_t<float> array({image.rows(), image.cols()});
+  auto view = array.mutable_unchecked<2>();
+  for (Eigen::Index row = 0; row < image.rows(); ++row) {
+    for (Eigen::Index column = 0; column < image.cols(); ++column) {
+      view(row, column) = static_cast<float>(image(row, column));
+    }
+  }
+  return array;
+}
+
+Eigen::Matrix4d Matrix(const Eigen::Isometry3d& pose) { return pose.matrix(); }
+
+py::dict PoseErrorDict(const episode::PoseErrorReport& report) {
+  py::dict dict;
+  dict["translation_mm"] = Eigen::Vector3d(report.translation_mm);
+  dict["rotation_deg"] = Eigen::Vector3d(report.rotation_deg);
+  dict["translation_norm_mm"] = report.translation_norm_mm;
+  dict["rotation_norm_deg"] = report.rotation_norm_deg;
+  return dict;
+}
+
+py::dict ResultDict(const episode::EpisodeResult& result) {
+  py::dict dict;
+  dict["outcome"] = std::string(episode::ToString(result.outcome));
+  dict["passed"] = result.passed;
+  dict["iterations"] = result.iterations;
+  dict["detail"] = result.detail;
+  dict["initial_error"] = PoseErrorDict(result.initial_error);
+  dict["final_error"] = PoseErrorDict(result.final_error);
+  dict["initial_error_norm"] = result.initial_error_norm;
+  dict["final_error_norm"] = result.final_error_norm;
+  py::dict timing;
+  timing["render"] = result.timing_ms.render;
+  timing["features"] = result.timing_ms.features;
+  timing["control"] = result.timing_ms.control;
+  timing["physics"] = result.timing_ms.physics;
+  timing["total"] = result.timing_ms.total;
+  dict["timing_ms"] = timing;
+  dict["wall_time_s"] = result.wall_time_s;
+  return dict;
+}
+
+Vector6d TwistFromPython(const py::object& twist) {
+  const py::array_t<double, py::array::c_style | py::array::forcecast> array(twist);
+  if (array.size() != 6) {
+    throw py::value_error("twist: expected 6 values (v_x, v_y, v_z, w_x, w_y, w_z), got " +
+                          std::to_string(array.size()));
+  }
+  Vector6d v_c;
+  for (int i = 0; i < 6; ++i) v_c[i] = array.data()[i];
+  return v_c;
+}
+
+// ---- Specs ----
+
+episode::EpisodeSpec LoadSpec(const std::optional<std::string>& path, const py::object& set) {
+  const std::vector<std::string> arguments = SetArguments(set);
+  return episode::LoadSpec(path.value_or(""), arguments, kDataDir);
+}
+
+episode::EpisodeSpec WithSet(const episode::EpisodeSpec& spec, const py::object& set) {
+  std::map<std::string, YAML::Node> overrides;
+  for (const std::string& argument : SetArguments(set)) {
+    std::pair<std::string, YAML::Node> parsed = episode::ParseSetArgument(argument);
+    overrides[parsed.first] = parsed.second;
+  }
+  return episode::ApplyOverrides(spec, overrides);
+}
+
+py::object SpecValue(const episode::EpisodeSpec& spec, const std::string& key) {
+  YAML::Node node = YAML::Load(episode::WriteResolvedSpec(spec));
+  std::stringstream parts(key);
+  std::string part;
+  while (std::getline(parts, part, '.')) {
+    if (!node.IsMap() || !node[part]) throw py::key_error(key);
+    node = node[part];
+  }
+  return FromYaml(node);
+}
+
+// ---- Episodes ----
+
+/// One episode with its own world, renderer (OSMesa context) and state.
+class PyEpisode {
+ public:
+  explicit PyEpisode(const episode::EpisodeSpec& spec) : spec_(spec) {
+    py::gil_scoped_release release;
+    world_ = std::make_unique<world::World>(episode::MakeWorldOptions(spec_));
+    renderer_ = std::make_unique<render::Renderer>(world_->model());
+    episode_ = std::make_unique<episode::Episode>(spec_, *world_, *renderer_);
+    scratch_ = std::make_unique<world::WorldState>(*world_);
+    extra_ = render::RenderedImages(world_->intrinsics().width, world_->intrinsics().height);
+  }
+
+  void Reset(const std::optional<std::int64_t>& seed) {
+    Open();
+    py::gil_scoped_release release;
+    if (seed && *seed != spec_.seed) {
+      // The seed drives the episode's own draws (lighting): a new one needs a new episode.
+      spec_.seed = *seed;
+      episode_.reset();
+      started_ = false;
+      episode_ = std::make_unique<episode::Episode>(spec_, *world_, *renderer_);
+    }
+    episode_->Reset();
+    started_ = true;
+  }
+
+  py::tuple Step(const py::object& twist) {
+    Started();
+    if (episode_->done()) {
+      throw std::runtime_error("the episode has stopped (" +
+                               std::string(episode::ToString(episode_->result().outcome)) +
+                               "): call reset() to start again");
+    }
+    std::optional<Vector6d> v_c;
+    if (!twist.is_none()) v_c = TwistFromPython(twist);
+    bool stopped = false;
+    {
+      py::gil_scoped_release release;
+      stopped = episode_->Step(v_c ? &*v_c : nullptr);
+    }
+    py::object outcome = py::none();
+    if (stopped) outcome = py::str(episode::ToString(episode_->result().outcome));
+    return py::make_tuple(Observe(false), outcome);
+  }
+
+  py::dict Observe(bool depth) {
+    Started();
+    const render::RenderedImages& images = episode_->current_images();
+    py::dict observation;
+    observation["image"] = Float32Image(images.gray);
+    // The episode renders depth only when its features use it; otherwise one depth-only render.
+    if (spec_.features.depth == episode::DepthSource::kRendered) {
+      observation["depth"] = Float32Image(images.depth);
+    } else if (depth) {
+      observation["depth"] = RenderDepth();
+    } else {
+      observation["depth"] = py::none();
+    }
+    const Eigen::Isometry3d w_T_cam = episode_->CameraPose();
+    observation["camera_pose"] = Matrix(w_T_cam);
+    observation["pose_error"] = Matrix(world::PoseError(episode_->scenario().w_T_desired, w_T_cam));
+    const episode::PoseErrorReport& report = episode_->pose_error();
+    observation["translation_error_mm"] = Eigen::Vector3d(report.translation_mm);
+    observation["rotation_error_deg"] = Eigen::Vector3d(report.rotation_deg);
+    observation["q"] = Eigen::VectorXd(episode_->state().JointPositions(*world_));
+    observation["qdot"] = Eigen::VectorXd(episode_->state().JointVelocities(*world_));
+    observation["time"] = episode_->time();
+    observation["iteration"] = episode_->iteration();
+    return observation;
+  }
+
+  py::dict Features() {
+    Started();
+    const vision::Feature& feature = episode_->feature();
+    py::dict features;
+    features["s"] = Eigen::VectorXd(feature.features());
+    features["s_star"] = Eigen::VectorXd(feature.desired_features());
+    features["e"] = Eigen::VectorXd(feature.error());
+    features["L"] = Eigen::MatrixXd(feature.interaction());
+    features["law_iteration"] = episode_->law_iteration();
+    features["blur_sigma_px"] = episode_->blur_sigma_px();
+    return features;
+  }
+
+  py::array_t<float> Render(const py::object& pose) {
+    Open();
+    const mjModel* model = episode_->model();
+    mjData* data = scratch_->data();
+    if (py::isinstance<py::str>(pose)) {
+      const std::string name = pose.cast<std::string>();
+      if (name != "desired" && name != "start") {
+        throw py::value_error("pose: expected 'desired', 'start' or a 4x4 wTc, got '" + name + "'");
+      }
+      const episode::Scenario& scenario = episode_->scenario();
+      py::gil_scoped_release release;
+      scratch_->SetJointPositions(*world_, name == "start" ? scenario.start.q : scenario.desired.q);
+      mj_kinematics(model, data);
+      mj_camlight(model, data);
+      RenderScratch(model, data, nullptr);
+    } else {
+      const Eigen::Matrix4d matrix = pose.cast<Eigen::Matrix4d>();
+      Eigen::Isometry3d w_T_cam;
+      w_T_cam.matrix() = matrix;
+      py::gil_scoped_release release;
+      // A free camera at the pose: the arm stays where the episode's state has it.
+      std::copy(episode_->state().data()->qpos, episode_->state().data()->qpos + model->nq,
+                data->qpos);
+      mj_kinematics(model, data);
+      mj_camlight(model, data);
+      RenderScratch(model, data, &w_T_cam);
+    }
+    return Float32Image(extra_.gray);
+  }
+
+  py::dict Result() const {
+    Started();
+    return ResultDict(episode_->result());
+  }
+
+  std::string LogCsv() const {
+    Started();
+    return episode_->log().ToCsv();
+  }
+
+  void Close() {
+    started_ = false;
+    py::gil_scoped_release release;
+    episode_.reset();
+    scratch_.reset();
+    renderer_.reset();
+    world_.reset();
+  }
+
+  bool closed() const { return !episode_; }
+  const episode::EpisodeSpec& spec() const { return spec_; }
+  bool done() const { return !episode_ || episode_->done(); }
+  std::pair<int, int> image_size() const {
+    return {world_->intrinsics().height, world_->intrinsics().width};
+  }
+
+ private:
+  void Open() const {
+    if (!episode_) throw std::runtime_error("the episode is closed");
+  }
+  void Started() const {
+    Open();
+    if (!started_) throw std::runtime_error("call reset() first");
+  }
+
+  py::array_t<float> RenderDepth() {
+    {
+      py::gil_scoped_release release;
+      const mjModel* model = episode_->model();
+      mjData* data = scratch_->data();
+      const mjData* state = episode_->state().data();
+      std::copy(state->qpos, state->qpos + model->nq, data->qpos);
+      mj_kinematics(model, data);
+      mj_camlight(model, data);
+      const Eigen::Isometry3d w_T_cam = episode_->CameraPose();  // the free camera's, too
+      render::RenderRequest request;
+      request.gray = false;
+      request.depth = true;
+      PlaceCamera(data, w_T_cam);
+      renderer_->Render(model, data, world_->camera_id(), request, extra_);
+    }
+    return Float32Image(extra_.depth);
+  }
+
+  void PlaceCamera(mjData* data, const Eigen::Isometry3d& w_T_cam) const {
+    const int id = world_->camera_id();
+    Eigen::Map<Eigen::Vector3d>(data->cam_xpos + 3 * id) = w_T_cam.translation();
+    // SPEC §2: R_w_mjcam = R_w_cam · diag(1, −1, −1).
+    Eigen::Map<Eigen::Matrix<double, 3, 3, Eigen::RowMajor>>(data->cam_xmat + 9 * id) =
+        w_T_cam.linear() * Eigen::Vector3d(1.0, -1.0, -1.0).asDiagonal();
+  }
+
+  void RenderScratch(const mjModel* model, mjData* data, const Eigen::Isometry3d* w_T_cam) {
+    if (w_T_cam) PlaceCamera(data, *w_T_cam);
+    render::RenderRequest request;
+    request.psf_sigma_px = spec_.camera.psf_sigma_px;
+    renderer_->Render(model, data, world_->camera_id(), request, extra_);
+  }
+
+  episode::EpisodeSpec spec_;
+  std::unique_ptr<world::World> world_;
+  std::unique_ptr<render::Renderer> renderer_;
+  std::unique_ptr<episode::Episode> episode_;
+  std::unique_ptr<world::WorldState> scratch_;  // renders away from the episode's state
+  render::RenderedImages extra_;                // what render() and the extra depth render fill
+  bool started_ = false;                        // reset() was called on this episode
+};
+
+// ---- Whole runs and sweeps ----
+
+py::dict Run(const episode::EpisodeSpec& spec, const std::optional<std::string>& out, bool video) {
+  cli::EpisodeRunOutput output;
+  {
+    py::gil_scoped_release release;
+    output = cli::RunEpisode(spec, out.value_or(""), video);
+  }
+  py::dict summary = JsonLoads(output.summary_json);
+  if (!output.out_dir.empty()) summary["out_dir"] = output.out_dir;
+  return summary;
+}
+
+std::string TemporaryFolder() {
+  std::string pattern = (std::filesystem::temp_directory_path() / "pvsim-sweep-XXXXXX").string();
+  if (::mkdtemp(pattern.data()) == nullptr) {
+    throw std::runtime_error("cannot create a temporary folder for the sweep");
+  }
+  return pattern;
+}
+
+py::list Sweep(const episode::EpisodeSpec& spec, int trials, std::int64_t seed, int jobs,
+               const std::optional<std::string>& out, const std::string& shard) {
+  episode::SweepOptions options;
+  options.trials = trials;
+  options.seed = seed;
+  options.jobs = jobs;
+  const std::size_t slash = shard.find('/');
+  try {
+    if (slash == std::string::npos) throw std::invalid_argument("no slash");
+    options.shard_index = std::stoi(shard.substr(0, slash));
+    options.shard_count = std::stoi(shard.substr(slash + 1));
+  } catch (const std::exception&) {
+    throw InputError("sweep", "shard",
+                     "expected i/n with 0 ≤ i < n (e.g. 0/4), got '" + shard + "'");
+  }
+  const bool temporary = !out.has_value();
+  options.out_dir = temporary ? TemporaryFolder() + "/sweep" : *out;
+  std::vector<episode::TrialRecord> records;
+  try {
+    py::gil_scoped_release release;
+    episode::CheckSweepOptions(options);
+    const episode::SweepReport report = episode::RunSweep(spec, options);
+    records = episode::ReadTrialRecords(options.out_dir + "/trials.jsonl", false);
+    episode::SortRecords(records, report.controllers);
+  } catch (...) {
+    if (temporary)
+      std::filesystem::remove_all(std::filesystem::path(options.out_dir).parent_path());
+    throw;
+  }
+  if (temporary) std::filesystem::remove_all(std::filesystem::path(options.out_dir).parent_path());
+  py::list list;
+  for (const episode::TrialRecord& record : records) {
+    list.append(JsonLoads(episode::TrialJsonLine(record)));
+  }
+  return list;
+}
+
+}  // namespace
+}  // namespace pvsim::python
+
+PYBIND11_MODULE(pvsim, m) {
+  using namespace pvsim;
+  using namespace pvsim::python;
+  m.doc() =
+      "pvsim: photometric visual servoing of a simulated 6-DoF arm (MuJoCo + OSMesa), from "
+      "Python.\n\n"
+      "load_spec() reads a YAML spec as `pvsim run` does; run() runs one episode to its outcome; "
+      "Episode steps one, with the built-in law or a twist of your own; sweep() runs a Monte-Carlo "
+      "sweep. Units: metres, radians, seconds (mm and degrees where a name says so); camera frame "
+      "x right, y down, z forward; twists (v, w) in the camera frame.";
+  m.attr("__version__") = PVSIM_VERSION;
+  m.attr("DATA_DIR") = kDataDir;
+
+  static py::object input_error = py::reinterpret_borrow<py::object>(
+      PyErr_NewExceptionWithDoc("pvsim.InputError",
+                                "Bad input (spec, scene, texture, override): the message reads "
+                                "'file: field: problem', as the command line prints it; the "
+                                "attributes file, field and problem hold the parts.",
+                                PyExc_ValueError, nullptr));
+  m.attr("InputError") = input_error;
+  py::register_exception_translator([](std::exception_ptr pointer) {
+    try {
+      if (pointer) std::rethrow_exception(pointer);
+    } catch (const InputError& error) {
+      py::object instance = input_error(error.what());
+      instance.attr("file") = error.file();
+      instance.attr("field") = error.field();
+      instance.attr("problem") = error.problem();
+      PyErr_SetObject(input_error.ptr(), instance.ptr());
+    }
+  });
+
+  py::class_<episode::EpisodeSpec>(
+      m, "Spec",
+      "A resolved episode spec (every default filled in), as load_spec() returns it. "
+      "spec['control.lambda'] reads a dotted key; with_set() gives a changed copy; to_yaml() is "
+      "the text `pvsim run` writes as spec.yaml.")
+      .def("to_yaml", &episode::WriteResolvedSpec, "The resolved spec as YAML text.")
+      .def(
+          "to_dict",
+          [](const episode::EpisodeSpec& spec) {
+            return FromYaml(YAML::Load(episode::WriteResolvedSpec(spec)));
+          },
+          "The resolved spec as nested dicts.")
+      .def("__getitem__", &SpecValue, py::arg("key"), "The value of a dotted key, e.g. 'seed'.")
+      .def("with_set", &WithSet, py::arg("set"),
+           "A copy with overrides applied ({key: value} or ['key=value', ...]), validated as "
+           "--set is.\n\nRaises InputError naming '--set', the key and the problem.")
+      .def_property_readonly(
+          "source", [](const episode::EpisodeSpec& spec) { return spec.source.label(); },
+          "Where the spec came from: its file, or '<default>'.")
+      .def_property_readonly(
+          "seed", [](const episode::EpisodeSpec& spec) { return spec.seed; }, "The spec's seed.")
+      .def("__repr__", [](const episode::EpisodeSpec& spec) {
+        return "<pvsim.Spec " + spec.source.label() + ", " +
+               std::string(episode::ToString(spec.features.type)) + " features, " +
+               std::string(episode::ToString(spec.motion.mode)) + " motion>";
+      });
+
+  m.def(
+      "load_spec", &LoadSpec, py::arg("path") = py::none(), py::arg("set") = py::none(),
+      "load_spec(path=None, set=None) -> Spec\n\n"
+      "Loads a spec as `pvsim run [path] --set key=value...` does: the YAML file at `path` (None: "
+      "the embedded default), then each override of `set` ({key: value}, values read as YAML "
+      "after conversion, or ['key=value', ...]). Relative paths resolve against the spec's "
+      "folder, then the repository.\n\n"
+      "Raises InputError with the command line's message (file, field and problem as "
+      "attributes).");
+
+  m.def("run", &Run, py::arg("spec"), py::arg("out") = py::none(), py::arg("video") = false,
+        "run(spec, out=None, video=False) -> dict\n\n"
+        "Runs one episode to its outcome as `pvsim run` does (the same code) and returns "
+        "summary.json as a dict (outcome, passed, iterations, final_error, timing_ms, ...). With "
+        "`out`, writes the run directory there (spec.yaml, log.csv, summary.json; video.mp4 with "
+        "video=True) and adds 'out_dir'. The GIL is released while it runs.");
+
+  m.def("sweep", &Sweep, py::arg("spec"), py::arg("trials"), py::arg("seed"), py::arg("jobs") = 1,
+        py::arg("out") = py::none(), py::arg("shard") = "0/1",
+        "sweep(spec, trials, seed, jobs=1, out=None, shard='0/1') -> list of dict\n\n"
+        "Runs a Monte-Carlo sweep as `pvsim sweep` does (every controller of spec's sweep section "
+        "on the same draws) and returns the trial records (the lines of trials.jsonl) sorted by "
+        "trial and controller. With `out` the sweep folder is kept there (and a rerun resumes "
+        "it); without, it is written to a temporary folder and removed. The GIL is released.");
+
+  py::class_<PyEpisode>(
+      m, "Episode",
+      "Episode(spec): one closed-loop episode, driven step by step.\n\n"
+      "It owns its world, state and off-screen renderer (an OSMesa context); several may live in "
+      "one process, each used by one thread at a time. Rendering, features and physics release "
+      "the GIL, so episodes in different threads run in parallel.\n\n"
+      "    with pvsim.Episode(pvsim.load_spec('scenes/cases/small-pvs-camera.yaml')) as ep:\n"
+      "        ep.reset()\n"
+      "        outcome = None\n"
+      "        while outcome is None:\n"
+      "            f = ep.features()            # s, s_star, e, L of the spec's feature\n"
+      "            v = my_law(f['L'], f['e'])   # camera twist (v, w), camera frame\n"
+      "            obs, outcome = ep.step(v)    # or ep.step() for the built-in law\n"
+      "        print(ep.result()['final_error'])\n\n"
+      "reset() senses iteration 0 (render, features, stop rules); each step() acts on the "
+      "iteration sensed last, moves one control period (control.period) and senses the next.")
+      .def(py::init<const episode::EpisodeSpec&>(), py::arg("spec"),
+           "Solves the desired and start poses, renders I* under nominal light and builds the "
+           "feature, the law and the motion.\n\nRaises InputError when a pose is unreachable.")
+      .def("reset", &PyEpisode::Reset, py::arg("seed") = py::none(),
+           "reset(seed=None) -> None\n\nPuts the arm (or camera) at the start pose and senses "
+           "iteration 0. A seed other than the spec's rebuilds the episode with it (it drives "
+           "the lighting draws).")
+      .def(
+          "step", &PyEpisode::Step, py::arg("twist") = py::none(),
+          "step(twist=None) -> (observation, outcome)\n\n"
+          "Acts on the iteration sensed last: twist=None runs the built-in control law; a "
+          "6-vector (v_x, v_y, v_z in m/s, w_x, w_y, w_z in rad/s, camera frame) is mapped through "
+          "the arm's Jacobian and the spec's motion mode (camera, kinematic, dynamic). Moves one "
+          "control period, then senses the next iteration. Returns observe(depth=False) and the "
+          "outcome string once a stop rule fired (else None).")
+      .def("observe", &PyEpisode::Observe, py::arg("depth") = true,
+           "observe(depth=True) -> dict\n\n"
+           "The iteration sensed last: 'image' (HxW float32 gray levels in [0, 255], as the servo "
+           "sees it), 'depth' (HxW float32 metric depth, m; None when depth=False and the episode "
+           "does not render it), 'camera_pose' (4x4 wTc, CV camera frame), 'pose_error' (4x4 "
+           "c*Tc), 'translation_error_mm', 'rotation_error_deg' (theta-u), 'q' and 'qdot' (6 arm "
+           "joints, rad and rad/s), 'time' (s) and 'iteration'.")
+      .def("features", &PyEpisode::Features,
+           "features() -> dict\n\n"
+           "The spec's feature at the iteration sensed last (at the scale-space stage in force): "
+           "'s', 's_star', 'e' = s - s_star (N), 'L' (Nx6 interaction matrix, e_dot = L v), "
+           "'law_iteration' (the gain schedule's iteration in this phase) and 'blur_sigma_px'.")
+      .def("render", &PyEpisode::Render, py::arg("pose") = "desired",
+           "render(pose='desired') -> HxW float32\n\n"
+           "The wrist camera's gray image under the episode's current lights and camera PSF, "
+           "away from the episode's state: pose 'desired' or 'start' (the arm at those joint "
+           "angles) or a 4x4 wTc (a free camera there).")
+      .def("result", &PyEpisode::Result,
+           "result() -> dict\n\nOutcome, passed, iterations, initial and final pose errors, "
+           "feature error norms and per-iteration timing medians; final once step() returned an "
+           "outcome.")
+      .def("log_csv", &PyEpisode::LogCsv,
+           "log_csv() -> str\n\nThe episode's log.csv so far (one row per iteration).")
+      .def("close", &PyEpisode::Close,
+           "close() -> None\n\nFrees the renderer (OSMesa context), state and world now.")
+      .def_property_readonly("closed", &PyEpisode::closed)
+      .def_property_readonly("done", &PyEpisode::done,
+                             "True once a stop rule fired (or before reset()).")
+      .def_property_readonly("spec", &PyEpisode::spec, "The episode's spec (with its seed).")
+      .def_property_readonly("image_shape", &PyEpisode::image_size, "(H, W) of the camera.")
+      .def("__enter__", [](PyEpisode& episode) -> PyEpisode& { return episode; })
+      .def("__exit__", [](PyEpisode& episode, const py::args&) { episode.Close(); });
+}

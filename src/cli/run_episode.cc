@@ -1,0 +1,81 @@
+// One episode as `pvsim run` runs it: world, renderer, episode, optional video and run directory.
+#include "cli/run_episode.h"
+
+#include <memory>
+#include <optional>
+
+#include "core/errors.h"
+#include "episode/run_directory.h"
+#include "episode/scenario.h"
+#include "episode/spec_loader.h"
+#include "episode/video_writer.h"
+
+namespace pvsim::cli {
+namespace {
+
+/// Passes every iteration to each of two observers (either may be null).
+class ObserverPair : public episode::EpisodeObserver {
+ public:
+  ObserverPair(episode::EpisodeObserver* first, episode::EpisodeObserver* second)
+      : first_(first), second_(second) {}
+  void OnIteration(const episode::IterationView& view) override {
+    if (first_) first_->OnIteration(view);
+    if (second_) second_->OnIteration(view);
+  }
+
+ private:
+  episode::EpisodeObserver* first_;
+  episode::EpisodeObserver* second_;
+};
+
+}  // namespace
+
+EpisodeRunOutput RunEpisode(const episode::EpisodeSpec& spec, const std::string& out_dir,
+                            bool video, episode::EpisodeObserver* progress,
+                            const std::atomic<bool>* interrupt) {
+  if (video && out_dir.empty()) {
+    throw InputError("run", "video", "needs a run directory (out) to write video.mp4 into");
+  }
+  std::optional<episode::RunDirectory> run_directory;  // removed again unless the run completes
+  if (!out_dir.empty()) run_directory.emplace(out_dir);
+
+  // The video's outside view is rendered by the same renderer at panel size: grow its off-screen
+  // buffer.
+  const episode::VideoLayout layout =
+      episode::MakeVideoLayout(spec.video, spec.camera.width, spec.camera.height);
+  const world::World world(
+      video ? episode::MakeWorldOptions(spec, layout.panel_width, layout.panel_height)
+            : episode::MakeWorldOptions(spec));
+  render::Renderer renderer(world.model());
+  episode::Episode episode(spec, world, renderer);
+  std::unique_ptr<episode::VideoWriter> video_writer;
+  if (video) {
+    video_writer = std::make_unique<episode::VideoWriter>(
+        run_directory->PathOf("video.mp4"), spec.video, world, renderer, episode.scenario());
+  }
+
+  ObserverPair observers(progress, video_writer.get());
+  EpisodeRunOutput output;
+  output.result = episode.Run(&observers, interrupt);
+  // The pose may lie within the criteria when the user stops a run, but the episode did not finish:
+  // exit 0 would tell scripts that it passed.
+  if (output.result.outcome == episode::Outcome::kInterrupted) output.result.passed = false;
+  if (video_writer) {
+    video_writer->Close();
+    output.video_frames = video_writer->frames_written();
+    output.video_width = video_writer->layout().frame_width;
+    output.video_height = video_writer->layout().frame_height;
+    output.video_codec = video_writer->codec();
+  }
+  output.summary_json = episode::SummaryJson(spec, output.result, renderer.gl_renderer());
+  if (run_directory) {
+    run_directory->WriteText("spec.yaml", episode::WriteResolvedSpec(spec));
+    run_directory->WriteText("log.csv", episode.log().ToCsv());
+    run_directory->WriteText("summary.json", output.summary_json);
+    run_directory->Publish();
+    output.out_dir = run_directory->out_dir();
+  }
+  return output;
+}
+
+}  // namespace pvsim::cli
