@@ -4,10 +4,12 @@
     PYTHONPATH=build/python /usr/bin/python3 python/bench.py [--spec SPEC] [--repetitions N]
 
 For each repetition, in turn: `build/pvsim run SPEC` (the command line; its summary's wall_time_s is the
-loop Episode::Run, from the start pose to the outcome), pvsim.run(spec) in this process (the same C++
-loop) and an episode stepped from Python with the built-in law (reset(), then step() until an outcome,
-each step returning its observation). Medians of the loop's wall time per iteration and their ratio are
-printed with the machine's load; then two episodes one after the other against two threads.
+loop Episode::Run, from the start pose to the outcome, and timing_ms.total the median iteration),
+pvsim.run(spec) in this process (the same C++ loop) and an episode stepped from Python with the
+built-in law (reset(), then step() until an outcome, each step returning its observation; the median
+step() call). Medians over the repetitions and their ratios to pvsim run are printed with the machine's
+load; then two episodes one after the other against two threads. Set LP_NUM_THREADS=1 (llvmpipe's
+rasteriser threads) to let two threads share the cores.
 """
 
 import argparse
@@ -29,21 +31,30 @@ def load_average():
     return " ".join(pathlib.Path("/proc/loadavg").read_text().split()[:3])
 
 
-def cli_loop_seconds(binary, spec_path, sets, folder):
+def cli_summary(binary, spec_path, sets, folder):
     command = [binary, "run", spec_path, "--out", folder, "--quiet"]
     for key, value in sets.items():
         command += ["--set", f"{key}={value}"]
     subprocess.run(command, check=False, cwd=REPO)
-    summary = json.loads((pathlib.Path(folder) / "summary.json").read_text())
-    return summary["wall_time_s"], summary["iterations"]
+    return json.loads((pathlib.Path(folder) / "summary.json").read_text())
 
 
-def stepped_loop_seconds(episode):
+def stepped_loop(episode):
+    """Loop wall time, iterations, the median step() call and the C++ loop's own median iteration
+    within it (timing_ms.total; what the call adds is the binding and the observation), s."""
+    steps = []
     start = time.perf_counter()
     episode.reset()
-    while episode.step()[1] is None:
-        pass
-    return time.perf_counter() - start, episode.result()["iterations"]
+    while True:
+        before = time.perf_counter()
+        outcome = episode.step()[1]
+        steps.append(time.perf_counter() - before)
+        if outcome is not None:
+            break
+    loop = time.perf_counter() - start
+    # The last step only renders (the stop rule fires there): left out, as the C++ medians do.
+    return (loop, episode.result()["iterations"], statistics.median(steps[:-1]),
+            episode.result()["timing_ms"]["total"] / 1e3)
 
 
 def drive(episode):
@@ -77,26 +88,39 @@ def main():
 
     print(f"pvsim {pvsim.__version__}, {arguments.spec} {sets or ''}, {arguments.repetitions} "
           f"repetitions; load average before: {load_average()}")
-    per_iteration = {"pvsim run (CLI)": [], "pvsim.run()": [], "Episode.step() from Python": []}
+    loop = {"pvsim run (CLI)": [], "pvsim.run()": [], "Episode.step() from Python": []}
+    iteration = {name: [] for name in loop}  # medians of one iteration within each episode
+    iteration["  its C++ part"] = []
     iterations = None
     episode = pvsim.Episode(spec)
     with tempfile.TemporaryDirectory() as folder:
         for repetition in range(arguments.repetitions):
-            seconds, iterations = cli_loop_seconds(arguments.binary, arguments.spec, sets,
-                                                   f"{folder}/run{repetition}")
-            per_iteration["pvsim run (CLI)"].append(seconds / (iterations + 1))
+            summary = cli_summary(arguments.binary, arguments.spec, sets, f"{folder}/{repetition}")
+            iterations = summary["iterations"]
+            loop["pvsim run (CLI)"].append(summary["wall_time_s"] / (iterations + 1))
+            iteration["pvsim run (CLI)"].append(summary["timing_ms"]["total"] / 1e3)
             summary = pvsim.run(spec)
-            per_iteration["pvsim.run()"].append(summary["wall_time_s"] / (summary["iterations"] + 1))
-            seconds, stepped = stepped_loop_seconds(episode)
+            loop["pvsim.run()"].append(summary["wall_time_s"] / (summary["iterations"] + 1))
+            iteration["pvsim.run()"].append(summary["timing_ms"]["total"] / 1e3)
+            seconds, stepped, step_median, cxx_median = stepped_loop(episode)
+            iteration["  its C++ part"].append(cxx_median)
             assert stepped == iterations, (stepped, iterations)
-            per_iteration["Episode.step() from Python"].append(seconds / (stepped + 1))
+            loop["Episode.step() from Python"].append(seconds / (stepped + 1))
+            iteration["Episode.step() from Python"].append(step_median)
     episode.close()
-    reference = statistics.median(per_iteration["pvsim run (CLI)"])
-    print(f"loop wall time per iteration ({iterations} iterations + the final render), median:")
-    for name, values in per_iteration.items():
-        median = statistics.median(values)
-        print(f"  {name:28s} {median * 1e3:7.3f} ms   x{median / reference:.3f} of pvsim run   "
-              f"(min {min(values) * 1e3:.3f}, max {max(values) * 1e3:.3f})")
+    loop_overheads = [step / cxx for step, cxx in zip(iteration["Episode.step() from Python"],
+                                                       iteration["  its C++ part"])]
+    for title, table in [("episode wall time / (iterations + 1)", loop),
+                         ("one iteration (C++: timing_ms.total; Python: a step() call)", iteration)]:
+        reference = statistics.median(table["pvsim run (CLI)"])
+        print(f"{title}, median of {arguments.repetitions} ({iterations} iterations):")
+        for name, values in table.items():
+            median = statistics.median(values)
+            print(f"  {name:28s} {median * 1e3:7.3f} ms   x{median / reference:.3f} of pvsim run"
+                  f"   (min {min(values) * 1e3:.3f}, max {max(values) * 1e3:.3f})")
+
+    print(f"a step() call / its own C++ iteration, same episode: x{statistics.median(loop_overheads):.3f}"
+          f" (median of {len(loop_overheads)})")
 
     episodes = [pvsim.Episode(spec), pvsim.Episode(spec)]
     sequential, parallel = [], []

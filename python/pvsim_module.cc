@@ -4,12 +4,11 @@
 #include <pybind11/pybind11.h>
 #include <pybind11/stl.h>
 
-#include <unistd.h>
-
+#include <algorithm>
 #include <cmath>
 #include <cstdlib>
 #include <filesystem>
-#include <fstream>
+#include <iterator>
 #include <memory>
 #include <optional>
 #include <sstream>
@@ -76,14 +75,16 @@ std::string YamlText(const py::handle& value) {
 std::vector<std::string> SetArguments(const py::object& set) {
   std::vector<std::string> arguments;
   if (set.is_none()) return arguments;
+  if (py::isinstance<py::str>(set)) return {set.cast<std::string>()};
   if (py::isinstance<py::dict>(set)) {
-    for (const auto& item : set.cast<py::dict>()) {
-      arguments.push_back(py::str(item.first).cast<std::string>() + "=" + YamlText(item.second));
-    }
+    const py::dict dict = set.cast<py::dict>();
+    std::transform(dict.begin(), dict.end(), std::back_inserter(arguments), [](const auto& item) {
+      return py::str(item.first).cast<std::string>() + "=" + YamlText(item.second);
+    });
     return arguments;
   }
-  if (py::isinstance<py::str>(set)) return {set.cast<std::string>()};
-  for (const py::handle item : set) arguments.push_back(py::str(item).cast<std::string>());
+  std::transform(set.begin(), set.end(), std::back_inserter(arguments),
+                 [](const py::handle item) { return py::str(item).cast<std::string>(); });
   return arguments;
 }
 
@@ -466,40 +467,45 @@ py::list Sweep(const episode::EpisodeSpec& spec, int trials, std::int64_t seed, 
 PYBIND11_MODULE(pvsim, m) {
   using namespace pvsim;
   using namespace pvsim::python;
-  m.doc() =
-      "pvsim: photometric visual servoing of a simulated 6-DoF arm (MuJoCo + OSMesa), from "
-      "Python.\n\n"
-      "load_spec() reads a YAML spec as `pvsim run` does; run() runs one episode to its outcome; "
-      "Episode steps one, with the built-in law or a twist of your own; sweep() runs a Monte-Carlo "
-      "sweep. Units: metres, radians, seconds (mm and degrees where a name says so); camera frame "
-      "x right, y down, z forward; twists (v, w) in the camera frame.";
+  m.doc() = R"doc(pvsim: photometric visual servoing of a simulated 6-DoF arm (MuJoCo + OSMesa).
+
+load_spec() reads a YAML spec as `pvsim run` does; run() runs one episode to its
+outcome; Episode steps one, with the built-in law or a twist of your own; sweep()
+runs a Monte-Carlo sweep. Units: metres, radians, seconds (mm and degrees where a
+name says so); camera frame x right, y down, z forward; twists (v, w) in the
+camera frame. docs/python.md has the whole API.)doc";
   m.attr("__version__") = PVSIM_VERSION;
   m.attr("DATA_DIR") = kDataDir;
 
-  static py::object input_error = py::reinterpret_borrow<py::object>(
+  // A bare pointer, never released: a static py::object would be destroyed after the interpreter.
+  static PyObject* const input_error =
       PyErr_NewExceptionWithDoc("pvsim.InputError",
-                                "Bad input (spec, scene, texture, override): the message reads "
-                                "'file: field: problem', as the command line prints it; the "
-                                "attributes file, field and problem hold the parts.",
-                                PyExc_ValueError, nullptr));
-  m.attr("InputError") = input_error;
+                                R"doc(Bad input: a spec, scene, texture or override.
+
+str(error) reads 'file: field: problem', as `pvsim` prints it (after 'pvsim: ');
+the attributes file, field and problem hold the parts.)doc",
+                                PyExc_ValueError, nullptr);
+  if (input_error == nullptr) throw py::error_already_set();
+  m.attr("InputError") = py::reinterpret_borrow<py::object>(input_error);
   py::register_exception_translator([](std::exception_ptr pointer) {
     try {
       if (pointer) std::rethrow_exception(pointer);
     } catch (const InputError& error) {
-      py::object instance = input_error(error.what());
+      py::object instance = py::reinterpret_borrow<py::object>(input_error)(error.what());
       instance.attr("file") = error.file();
       instance.attr("field") = error.field();
       instance.attr("problem") = error.problem();
-      PyErr_SetObject(input_error.ptr(), instance.ptr());
+      PyErr_SetObject(input_error, instance.ptr());
     }
   });
 
-  py::class_<episode::EpisodeSpec>(
-      m, "Spec",
-      "A resolved episode spec (every default filled in), as load_spec() returns it. "
-      "spec['control.lambda'] reads a dotted key; with_set() gives a changed copy; to_yaml() is "
-      "the text `pvsim run` writes as spec.yaml.")
+  py::class_<episode::EpisodeSpec>(m, "Spec",
+                                   R"doc(A resolved episode spec: every default filled in.
+
+    spec = pvsim.load_spec('scenes/cases/small-pvs-camera.yaml')
+    spec['control.lambda']                  # a dotted key -> 15
+    faster = spec.with_set({'control.lambda': 30})
+    text = spec.to_yaml()                    # what `pvsim run` writes as spec.yaml)doc")
       .def("to_yaml", &episode::WriteResolvedSpec, "The resolved spec as YAML text.")
       .def(
           "to_dict",
@@ -507,13 +513,16 @@ PYBIND11_MODULE(pvsim, m) {
             return FromYaml(YAML::Load(episode::WriteResolvedSpec(spec)));
           },
           "The resolved spec as nested dicts.")
-      .def("__getitem__", &SpecValue, py::arg("key"), "The value of a dotted key, e.g. 'seed'.")
-      .def("with_set", &WithSet, py::arg("set"),
-           "A copy with overrides applied ({key: value} or ['key=value', ...]), validated as "
-           "--set is.\n\nRaises InputError naming '--set', the key and the problem.")
+      .def("__getitem__", &SpecValue, py::arg("key"),
+           "The value of a dotted key, e.g. spec['start.translation'].")
+      .def("with_set", &WithSet, py::arg("set"), R"doc(A copy with overrides applied.
+
+`set` is {key: value} or ['key=value', ...], validated as `--set` is; relative
+paths resolve against the working directory, then the repository.
+Raises InputError naming '--set', the key and the problem.)doc")
       .def_property_readonly(
           "source", [](const episode::EpisodeSpec& spec) { return spec.source.label(); },
-          "Where the spec came from: its file, or '<default>'.")
+          "Where the spec came from: its file, or the embedded default.")
       .def_property_readonly(
           "seed", [](const episode::EpisodeSpec& spec) { return spec.seed; }, "The spec's seed.")
       .def("__repr__", [](const episode::EpisodeSpec& spec) {
@@ -522,92 +531,106 @@ PYBIND11_MODULE(pvsim, m) {
                std::string(episode::ToString(spec.motion.mode)) + " motion>";
       });
 
-  m.def(
-      "load_spec", &LoadSpec, py::arg("path") = py::none(), py::arg("set") = py::none(),
-      "load_spec(path=None, set=None) -> Spec\n\n"
-      "Loads a spec as `pvsim run [path] --set key=value...` does: the YAML file at `path` (None: "
-      "the embedded default), then each override of `set` ({key: value}, values read as YAML "
-      "after conversion, or ['key=value', ...]). Relative paths resolve against the spec's "
-      "folder, then the repository.\n\n"
-      "Raises InputError with the command line's message (file, field and problem as "
-      "attributes).");
+  m.def("load_spec", &LoadSpec, py::arg("path") = py::none(), py::arg("set") = py::none(),
+        R"doc(Loads a spec as `pvsim run [path] --set key=value ...` does.
+
+path: a YAML spec (None: the embedded default episode).
+set:  overrides, {key: value} (each value written as YAML, e.g. [0.01, 0, 0]) or
+      ['key=value', ...]; applied in order, every other key defaulted.
+Relative paths resolve against the spec's folder, then the repository.
+Raises InputError with the command line's message (file, field, problem).)doc");
 
   m.def("run", &Run, py::arg("spec"), py::arg("out") = py::none(), py::arg("video") = false,
-        "run(spec, out=None, video=False) -> dict\n\n"
-        "Runs one episode to its outcome as `pvsim run` does (the same code) and returns "
-        "summary.json as a dict (outcome, passed, iterations, final_error, timing_ms, ...). With "
-        "`out`, writes the run directory there (spec.yaml, log.csv, summary.json; video.mp4 with "
-        "video=True) and adds 'out_dir'. The GIL is released while it runs.");
+        R"doc(Runs one episode to its outcome, as `pvsim run` does (the same code).
+
+Returns summary.json as a dict: outcome, passed, iterations, final_error
+{translation_mm, rotation_deg, ...}, timing_ms, wall_time_s, ...
+out:   a run directory to write (spec.yaml, log.csv, summary.json; 'out_dir'
+       is added to the dict); None writes nothing.
+video: also write video.mp4 (needs out).
+The GIL is released while the episode runs.)doc");
 
   m.def("sweep", &Sweep, py::arg("spec"), py::arg("trials"), py::arg("seed"), py::arg("jobs") = 1,
         py::arg("out") = py::none(), py::arg("shard") = "0/1",
-        "sweep(spec, trials, seed, jobs=1, out=None, shard='0/1') -> list of dict\n\n"
-        "Runs a Monte-Carlo sweep as `pvsim sweep` does (every controller of spec's sweep section "
-        "on the same draws) and returns the trial records (the lines of trials.jsonl) sorted by "
-        "trial and controller. With `out` the sweep folder is kept there (and a rerun resumes "
-        "it); without, it is written to a temporary folder and removed. The GIL is released.");
+        R"doc(Runs a Monte-Carlo sweep, as `pvsim sweep` does; returns its trial records.
 
-  py::class_<PyEpisode>(
-      m, "Episode",
-      "Episode(spec): one closed-loop episode, driven step by step.\n\n"
-      "It owns its world, state and off-screen renderer (an OSMesa context); several may live in "
-      "one process, each used by one thread at a time. Rendering, features and physics release "
-      "the GIL, so episodes in different threads run in parallel.\n\n"
-      "    with pvsim.Episode(pvsim.load_spec('scenes/cases/small-pvs-camera.yaml')) as ep:\n"
-      "        ep.reset()\n"
-      "        outcome = None\n"
-      "        while outcome is None:\n"
-      "            f = ep.features()            # s, s_star, e, L of the spec's feature\n"
-      "            v = my_law(f['L'], f['e'])   # camera twist (v, w), camera frame\n"
-      "            obs, outcome = ep.step(v)    # or ep.step() for the built-in law\n"
-      "        print(ep.result()['final_error'])\n\n"
-      "reset() senses iteration 0 (render, features, stop rules); each step() acts on the "
-      "iteration sensed last, moves one control period (control.period) and senses the next.")
+Every controller of the spec's sweep section runs on the same draws of start
+offsets (and lighting); the records (the lines of trials.jsonl, as dicts) come
+sorted by trial, then controller.
+out:   the sweep folder to keep (a rerun with the same arguments resumes it);
+       None: a temporary folder, removed afterwards.
+jobs:  worker threads, each with its own renderer.  shard: 'i/n'.
+The GIL is released while the sweep runs.)doc");
+
+  py::class_<PyEpisode>(m, "Episode",
+                        R"doc(One closed-loop episode, driven step by step from Python.
+
+    with pvsim.Episode(pvsim.load_spec('scenes/cases/small-pvs-camera.yaml')) as ep:
+        ep.reset()
+        outcome = None
+        while outcome is None:
+            f = ep.features()            # s, s_star, e, L of the spec's feature
+            v = my_law(f['L'], f['e'])   # camera twist (v, w), camera frame
+            obs, outcome = ep.step(v)    # or ep.step() for the built-in law
+        print(ep.result()['final_error'])
+
+reset() senses iteration 0 (lights, render, features, stop rules); each step()
+acts on the iteration sensed last, moves one control period and senses the
+next, exactly as `pvsim run` does (with step() its log.csv is the same).
+An Episode owns its world, state and off-screen renderer (an OSMesa context):
+several may live in one process, each used by one thread at a time; rendering,
+features and physics release the GIL, so episodes in threads run in parallel.)doc")
       .def(py::init<const episode::EpisodeSpec&>(), py::arg("spec"),
-           "Solves the desired and start poses, renders I* under nominal light and builds the "
-           "feature, the law and the motion.\n\nRaises InputError when a pose is unreachable.")
+           R"doc(Solves the desired and start poses, renders I* under nominal light and
+builds the feature, the law and the motion. Raises InputError when a pose is
+unreachable.)doc")
       .def("reset", &PyEpisode::Reset, py::arg("seed") = py::none(),
-           "reset(seed=None) -> None\n\nPuts the arm (or camera) at the start pose and senses "
-           "iteration 0. A seed other than the spec's rebuilds the episode with it (it drives "
-           "the lighting draws).")
-      .def(
-          "step", &PyEpisode::Step, py::arg("twist") = py::none(),
-          "step(twist=None) -> (observation, outcome)\n\n"
-          "Acts on the iteration sensed last: twist=None runs the built-in control law; a "
-          "6-vector (v_x, v_y, v_z in m/s, w_x, w_y, w_z in rad/s, camera frame) is mapped through "
-          "the arm's Jacobian and the spec's motion mode (camera, kinematic, dynamic). Moves one "
-          "control period, then senses the next iteration. Returns observe(depth=False) and the "
-          "outcome string once a stop rule fired (else None).")
+           R"doc(Puts the arm (or camera) at the start pose and senses iteration 0.
+
+A seed other than the episode's rebuilds it with that seed (it drives the
+lighting draws); None keeps the seed.)doc")
+      .def("step", &PyEpisode::Step, py::arg("twist") = py::none(),
+           R"doc(Acts on the iteration sensed last, moves one period, senses the next.
+
+twist: None runs the built-in control law; a 6-vector (v_x, v_y, v_z in m/s,
+       w_x, w_y, w_z in rad/s, camera frame) is mapped through the arm's
+       Jacobian and the spec's motion mode (camera, kinematic or dynamic).
+Returns (observation, outcome): observe(depth=False) of the new iteration, and
+the outcome string ('converged', 'max_iterations', ...) once a stop rule fired,
+else None. Raises RuntimeError before reset() and after the stop.)doc")
       .def("observe", &PyEpisode::Observe, py::arg("depth") = true,
-           "observe(depth=True) -> dict\n\n"
-           "The iteration sensed last: 'image' (HxW float32 gray levels in [0, 255], as the servo "
-           "sees it), 'depth' (HxW float32 metric depth, m; None when depth=False and the episode "
-           "does not render it), 'camera_pose' (4x4 wTc, CV camera frame), 'pose_error' (4x4 "
-           "c*Tc), 'translation_error_mm', 'rotation_error_deg' (theta-u), 'q' and 'qdot' (6 arm "
-           "joints, rad and rad/s), 'time' (s) and 'iteration'.")
+           R"doc(The iteration sensed last, as a dict.
+
+image       HxW float32 gray levels in [0, 255] (the servo's camera, its PSF)
+depth       HxW float32 metric depth along the optical axis, m (depth=False:
+            None unless the features render it anyway)
+camera_pose 4x4 wTc, world frame, CV camera axes
+pose_error  4x4 c*Tc; translation_error_mm and rotation_error_deg (theta-u)
+q, qdot     the 6 arm joints, rad and rad/s
+time        s of episode time; iteration: its index)doc")
       .def("features", &PyEpisode::Features,
-           "features() -> dict\n\n"
-           "The spec's feature at the iteration sensed last (at the scale-space stage in force): "
-           "'s', 's_star', 'e' = s - s_star (N), 'L' (Nx6 interaction matrix, e_dot = L v), "
-           "'law_iteration' (the gain schedule's iteration in this phase) and 'blur_sigma_px'.")
+           R"doc(The spec's feature at the iteration sensed last, as a dict.
+
+s, s_star, e = s - s_star (N values), L (N x 6 interaction matrix, de/dt = L v),
+law_iteration (the gain schedule's iteration in the current phase) and
+blur_sigma_px (the scale-space stage in force; 0: the sharp image).)doc")
       .def("render", &PyEpisode::Render, py::arg("pose") = "desired",
-           "render(pose='desired') -> HxW float32\n\n"
-           "The wrist camera's gray image under the episode's current lights and camera PSF, "
-           "away from the episode's state: pose 'desired' or 'start' (the arm at those joint "
-           "angles) or a 4x4 wTc (a free camera there).")
+           R"doc(The wrist camera's gray image (HxW float32) at another pose.
+
+pose: 'desired' or 'start' (the arm at those joint angles), or a 4x4 wTc (a
+free camera there). Under the episode's current lights and camera PSF; the
+episode's own state is left as it is.)doc")
       .def("result", &PyEpisode::Result,
-           "result() -> dict\n\nOutcome, passed, iterations, initial and final pose errors, "
-           "feature error norms and per-iteration timing medians; final once step() returned an "
-           "outcome.")
-      .def("log_csv", &PyEpisode::LogCsv,
-           "log_csv() -> str\n\nThe episode's log.csv so far (one row per iteration).")
-      .def("close", &PyEpisode::Close,
-           "close() -> None\n\nFrees the renderer (OSMesa context), state and world now.")
-      .def_property_readonly("closed", &PyEpisode::closed)
+           R"doc(The episode's result: outcome, passed, iterations, initial and final
+pose errors, feature error norms and per-iteration timing medians; final once
+step() returned an outcome.)doc")
+      .def("log_csv", &PyEpisode::LogCsv, "The episode's log.csv so far, one row per iteration.")
+      .def("close", &PyEpisode::Close, "Frees the renderer (OSMesa context), state and world now.")
+      .def_property_readonly("closed", &PyEpisode::closed, "Whether close() was called.")
       .def_property_readonly("done", &PyEpisode::done,
                              "True once a stop rule fired (or before reset()).")
       .def_property_readonly("spec", &PyEpisode::spec, "The episode's spec (with its seed).")
-      .def_property_readonly("image_shape", &PyEpisode::image_size, "(H, W) of the camera.")
-      .def("__enter__", [](PyEpisode& episode) -> PyEpisode& { return episode; })
+      .def_property_readonly("image_shape", &PyEpisode::image_size, "(H, W) of the camera image.")
+      .def("__enter__", [](py::object self) { return self; })
       .def("__exit__", [](PyEpisode& episode, const py::args&) { episode.Close(); });
 }

@@ -3,9 +3,11 @@
 
     PYTHONPATH=build/python /usr/bin/python3 python/examples/compare_laws.py [--out compare.png]
 
-Classical PVS with the built-in law, the same features under the numpy law of numpy_pvs_law.py with
-Gauss-Newton steps (mu = 0), and pvsim's default LWT-PVS, each from SPEC section 7's small case with a
-free-flying camera; the figure shows the translation and rotation error norms on a log scale.
+Classical PVS with the built-in Levenberg-Marquardt law, the same features under the numpy law of
+numpy_pvs_law.py with Gauss-Newton steps (fixed gains, mu = 0: from this start they drive the camera away,
+as the built-in `control.law: gn` does, which is why PVS damps), and pvsim's default LWT-PVS, each from
+SPEC section 7's small case with a free-flying camera; the figure shows the translation and rotation
+error norms per iteration on a log scale.
 """
 
 import argparse
@@ -47,7 +49,8 @@ def main():
     pvs = pvsim.load_spec("scenes/cases/small-pvs-camera.yaml")
     runs = {
         "PVS, built-in LM": trajectory(pvs),
-        "PVS, numpy Gauss-Newton": trajectory(pvs.with_set({"control.mu": 0.0}), lm_twist),
+        "PVS, numpy Gauss-Newton": trajectory(
+            pvs.with_set({"control.gains": "fixed", "control.mu": 0.0}), lm_twist),
         "LWT-PVS (default), built-in": trajectory(pvsim.load_spec(
             "scenes/cases/small-lwt-camera.yaml")),
     }

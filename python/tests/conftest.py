@@ -6,6 +6,11 @@ import sys
 
 import pytest
 
+# One rasteriser thread per llvmpipe context, as `pvsim sweep --jobs` sets it: two episodes in two
+# threads then share the cores instead of four rasteriser threads fighting over two (read when the
+# process's first renderer is made, so here, before any test makes one).
+os.environ.setdefault("LP_NUM_THREADS", "1")
+
 REPO = pathlib.Path(__file__).resolve().parents[2]
 EXAMPLES = REPO / "python" / "examples"
 sys.path.insert(0, str(EXAMPLES))

@@ -4,6 +4,9 @@
 
 #include <gtest/gtest.h>
 
+#include <memory>
+#include <string>
+
 #include "core/errors.h"
 #include "episode/scenario.h"
 #include "episode/spec_loader.h"
@@ -170,6 +173,62 @@ TEST(EpisodeRunnerTest, LogRowsHoldTheTwistJointsAndPoseError) {
                              "qdot_6", "t_x_mm", "r_z_deg", "coverage"}) {
     EXPECT_NE(header.find(column), std::string::npos) << column;
   }
+}
+
+TEST(EpisodeRunnerTest, SteppingWithAnOutsideLawRepeatsRun) {
+  // Classical PVS (one phase, so the law is never reset) in dynamic mode.
+  const EpisodeSpec spec = LoadSpec(testing::SourcePath("scenes/cases/small-pvs-dynamic.yaml"),
+                                    {"stop.max_iterations=20"}, PVSIM_SOURCE_DIR);
+  const world::World world(MakeWorldOptions(spec));
+  render::Renderer renderer(world.model());
+  Episode episode(spec, world, renderer);
+  const EpisodeResult run = episode.Run();
+  const EpisodeLog run_log = episode.log();
+
+  // The same law outside, fed from the public accessors alone: the same episode.
+  const std::unique_ptr<control::ControlLaw> law = control::MakeControlLaw(MakeControlSpec(spec));
+  episode.Reset();
+  EXPECT_EQ(episode.iteration(), 0);
+  int steps = 0;
+  Vector6d v_c;
+  do {
+    const vision::Feature& feature = episode.feature();
+    v_c = law->ComputeTwist(feature.hessian(), feature.gradient(), feature.error().norm(),
+                            episode.law_iteration());
+    ++steps;
+  } while (!episode.Step(&v_c));
+  EXPECT_EQ(steps, run.iterations);
+  EXPECT_EQ(episode.result().outcome, Outcome::kMaxIterations);
+  // Every logged value but the gains, which log the built-in law's (0: it never ran).
+  const EpisodeLog& log = episode.log();
+  ASSERT_EQ(log.rows(), run_log.rows());
+  for (int row = 0; row < log.rows(); ++row) {
+    for (int column = 0; column < static_cast<int>(log.columns().size()); ++column) {
+      if (log.columns()[column] == "lambda" || log.columns()[column] == "mu") {
+        EXPECT_EQ(log.value(row, column), 0.0);
+        continue;
+      }
+      EXPECT_EQ(log.value(row, column), run_log.value(row, column))
+          << "row " << row << ", " << log.columns()[column];
+    }
+  }
+  EXPECT_THROW(episode.Step(), InternalError);
+}
+
+TEST(EpisodeRunnerTest, AZeroTwistFromOutsideLeavesTheCameraStill) {
+  const EpisodeSpec spec = LoadSpec(testing::SourcePath("scenes/cases/small-pvs-camera.yaml"),
+                                    {"stop.max_iterations=5"}, PVSIM_SOURCE_DIR);
+  const world::World world(MakeWorldOptions(spec));
+  render::Renderer renderer(world.model());
+  Episode episode(spec, world, renderer);
+  episode.Reset();
+  const Eigen::Isometry3d start = episode.CameraPose();
+  const Vector6d zero = Vector6d::Zero();
+  EXPECT_FALSE(episode.Step(&zero));
+  EXPECT_EQ(episode.iteration(), 1);
+  EXPECT_DOUBLE_EQ(episode.time(), spec.control.period);
+  EXPECT_TRUE(episode.CameraPose().isApprox(start, 1e-12));
+  EXPECT_EQ(episode.pose_error().translation_mm, episode.result().initial_error.translation_mm);
 }
 
 }  // namespace
