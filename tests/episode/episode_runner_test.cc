@@ -32,6 +32,20 @@ RunOutput RunSpec(const std::string& spec_path, const std::vector<std::string>& 
   return output;
 }
 
+// An episode of a repository spec with its world and renderer, for step-wise driving.
+struct LoadedEpisode {
+  LoadedEpisode(const std::string& spec_path, const std::vector<std::string>& sets)
+      : spec(LoadSpec(testing::SourcePath(spec_path), sets, PVSIM_SOURCE_DIR)),
+        world(MakeWorldOptions(spec)),
+        renderer(world.model()),
+        episode(spec, world, renderer) {}
+
+  const EpisodeSpec spec;
+  const world::World world;
+  render::Renderer renderer;
+  Episode episode;
+};
+
 void ExpectPassedWithin(const EpisodeResult& result, double translation_mm, double rotation_deg) {
   EXPECT_TRUE(result.passed) << ToString(result.outcome) << ": " << result.detail;
   EXPECT_EQ(result.outcome, Outcome::kConverged) << result.detail;
@@ -177,16 +191,14 @@ TEST(EpisodeRunnerTest, LogRowsHoldTheTwistJointsAndPoseError) {
 
 TEST(EpisodeRunnerTest, SteppingWithAnOutsideLawRepeatsRun) {
   // Classical PVS (one phase, so the law is never reset) in dynamic mode.
-  const EpisodeSpec spec = LoadSpec(testing::SourcePath("scenes/cases/small-pvs-dynamic.yaml"),
-                                    {"stop.max_iterations=20"}, PVSIM_SOURCE_DIR);
-  const world::World world(MakeWorldOptions(spec));
-  render::Renderer renderer(world.model());
-  Episode episode(spec, world, renderer);
+  LoadedEpisode loaded("scenes/cases/small-pvs-dynamic.yaml", {"stop.max_iterations=20"});
+  Episode& episode = loaded.episode;
   const EpisodeResult run = episode.Run();
   const EpisodeLog run_log = episode.log();
 
   // The same law outside, fed from the public accessors alone: the same episode.
-  const std::unique_ptr<control::ControlLaw> law = control::MakeControlLaw(MakeControlSpec(spec));
+  const std::unique_ptr<control::ControlLaw> law =
+      control::MakeControlLaw(MakeControlSpec(loaded.spec));
   episode.Reset();
   EXPECT_EQ(episode.iteration(), 0);
   int steps = 0;
@@ -216,17 +228,14 @@ TEST(EpisodeRunnerTest, SteppingWithAnOutsideLawRepeatsRun) {
 }
 
 TEST(EpisodeRunnerTest, AZeroTwistFromOutsideLeavesTheCameraStill) {
-  const EpisodeSpec spec = LoadSpec(testing::SourcePath("scenes/cases/small-pvs-camera.yaml"),
-                                    {"stop.max_iterations=5"}, PVSIM_SOURCE_DIR);
-  const world::World world(MakeWorldOptions(spec));
-  render::Renderer renderer(world.model());
-  Episode episode(spec, world, renderer);
+  LoadedEpisode loaded("scenes/cases/small-pvs-camera.yaml", {"stop.max_iterations=5"});
+  Episode& episode = loaded.episode;
   episode.Reset();
   const Eigen::Isometry3d start = episode.CameraPose();
   const Vector6d zero = Vector6d::Zero();
   EXPECT_FALSE(episode.Step(&zero));
   EXPECT_EQ(episode.iteration(), 1);
-  EXPECT_DOUBLE_EQ(episode.time(), spec.control.period);
+  EXPECT_DOUBLE_EQ(episode.time(), loaded.spec.control.period);
   EXPECT_TRUE(episode.CameraPose().isApprox(start, 1e-12));
   EXPECT_EQ(episode.pose_error().translation_mm, episode.result().initial_error.translation_mm);
 }
