@@ -66,7 +66,12 @@ def drive(episode):
 
 def drive_in_threads(episodes):
     """Drives each episode in a thread of its own; returns the wall time, s."""
-    threads = [threading.Thread(target=drive, args=(ep,)) for ep in episodes]
+    return in_threads([lambda ep=ep: drive(ep) for ep in episodes])
+
+
+def in_threads(calls):
+    """Runs each call in a thread of its own; returns the wall time, s."""
+    threads = [threading.Thread(target=call) for call in calls]
     start = time.perf_counter()
     for thread in threads:
         thread.start()
@@ -122,20 +127,28 @@ def main():
     print(f"a step() call / its own C++ iteration, same episode: x{statistics.median(loop_overheads):.3f}"
           f" (median of {len(loop_overheads)})")
 
+    # Two episodes one after the other, then in two threads: stepped from Python, and as two whole
+    # pvsim.run() calls (C++ throughout), the machine's own parallelism at this moment.
     episodes = [pvsim.Episode(spec), pvsim.Episode(spec)]
-    sequential, parallel = [], []
-    for _ in range(max(1, arguments.repetitions // 2)):
+    times = {"stepped": ([], []), "pvsim.run()": ([], [])}
+    for _ in range(max(3, arguments.repetitions)):
         start = time.perf_counter()
         for ep in episodes:
             drive(ep)
-        sequential.append(time.perf_counter() - start)
-        parallel.append(drive_in_threads(episodes))
+        times["stepped"][0].append(time.perf_counter() - start)
+        times["stepped"][1].append(drive_in_threads(episodes))
+        start = time.perf_counter()
+        pvsim.run(spec)
+        pvsim.run(spec)
+        times["pvsim.run()"][0].append(time.perf_counter() - start)
+        times["pvsim.run()"][1].append(in_threads([lambda: pvsim.run(spec)] * 2))
     for ep in episodes:
         ep.close()
-    s, p = statistics.median(sequential), statistics.median(parallel)
-    print(f"two episodes: one after the other {s:.3f} s, two threads {p:.3f} s (median of "
-          f"{len(sequential)}): speed-up x{s / p:.2f} (LP_NUM_THREADS="
-          f"{os.environ.get('LP_NUM_THREADS', 'unset')})")
+    for name, (sequential, parallel) in times.items():
+        s, p = statistics.median(sequential), statistics.median(parallel)
+        print(f"two episodes, {name:11s}: one after the other {s:.3f} s, two threads {p:.3f} s "
+              f"(median of {len(sequential)}): speed-up x{s / p:.2f}")
+    print(f"LP_NUM_THREADS={os.environ.get('LP_NUM_THREADS', 'unset')}")
     print(f"load average after: {load_average()}")
 
 
