@@ -5,7 +5,9 @@
 #include <pybind11/stl.h>
 
 #include <algorithm>
+#include <atomic>
 #include <cmath>
+#include <csignal>
 #include <cstdlib>
 #include <filesystem>
 #include <iterator>
@@ -405,12 +407,57 @@ class PyEpisode {
 
 // ---- Whole runs and sweeps ----
 
+std::atomic<bool> sigint_received{false};
+
+void OnSigint(int) { sigint_received.store(true); }
+
+/// While alive on Python's main thread, Ctrl-C stops the run in progress as it stops `pvsim run`
+/// (Python's own handler cannot run while the call holds no GIL); Raise() then turns it into
+/// KeyboardInterrupt. Elsewhere it does nothing: only the main thread receives Python's signals.
+class CtrlC {
+ public:
+  CtrlC() {
+    const py::module_ threading = py::module_::import("threading");
+    active_ = threading.attr("current_thread")().is(threading.attr("main_thread")());
+    if (active_) {
+      sigint_received.store(false);
+      previous_ = std::signal(SIGINT, OnSigint);
+    }
+  }
+  ~CtrlC() { Restore(); }
+  CtrlC(const CtrlC&) = delete;
+  CtrlC& operator=(const CtrlC&) = delete;
+
+  /// The flag the C++ loop watches (null when inactive).
+  const std::atomic<bool>* flag() const { return active_ ? &sigint_received : nullptr; }
+
+  /// Puts Python's handler back and raises KeyboardInterrupt if Ctrl-C came.
+  void Raise() {
+    Restore();
+    if (sigint_received.exchange(false)) {
+      PyErr_SetNone(PyExc_KeyboardInterrupt);
+      throw py::error_already_set();
+    }
+  }
+
+ private:
+  void Restore() {
+    if (active_) std::signal(SIGINT, previous_);
+    active_ = false;
+  }
+
+  bool active_ = false;
+  void (*previous_)(int) = SIG_DFL;
+};
+
 py::dict Run(const episode::EpisodeSpec& spec, const std::optional<std::string>& out, bool video) {
   cli::EpisodeRunOutput output;
+  CtrlC ctrl_c;
   {
     py::gil_scoped_release release;
-    output = cli::RunEpisode(spec, out.value_or(""), video);
+    output = cli::RunEpisode(spec, out.value_or(""), video, nullptr, ctrl_c.flag());
   }
+  ctrl_c.Raise();  // after the run directory is written, as pvsim run writes it
   py::dict summary = JsonLoads(output.summary_json);
   if (!output.out_dir.empty()) summary["out_dir"] = output.out_dir;
   return summary;
@@ -441,19 +488,26 @@ py::list Sweep(const episode::EpisodeSpec& spec, int trials, std::int64_t seed, 
   }
   const bool temporary = !out.has_value();
   options.out_dir = temporary ? TemporaryFolder() + "/sweep" : *out;
-  std::vector<episode::TrialRecord> records;
-  try {
-    py::gil_scoped_release release;
-    episode::CheckSweepOptions(options);
-    const episode::SweepReport report = episode::RunSweep(spec, options);
-    records = episode::ReadTrialRecords(options.out_dir + "/trials.jsonl", false);
-    episode::SortRecords(records, report.controllers);
-  } catch (...) {
+  const auto remove_temporary = [&] {
     if (temporary)
       std::filesystem::remove_all(std::filesystem::path(options.out_dir).parent_path());
+  };
+  std::vector<episode::TrialRecord> records;
+  CtrlC ctrl_c;
+  try {
+    {
+      py::gil_scoped_release release;
+      episode::CheckSweepOptions(options);
+      const episode::SweepReport report = episode::RunSweep(spec, options, nullptr, ctrl_c.flag());
+      records = episode::ReadTrialRecords(options.out_dir + "/trials.jsonl", false);
+      episode::SortRecords(records, report.controllers);
+    }
+    ctrl_c.Raise();  // the finished episodes stay recorded in `out`, for a rerun to resume
+  } catch (...) {
+    remove_temporary();
     throw;
   }
-  if (temporary) std::filesystem::remove_all(std::filesystem::path(options.out_dir).parent_path());
+  remove_temporary();
   py::list list;
   for (const episode::TrialRecord& record : records) {
     list.append(JsonLoads(episode::TrialJsonLine(record)));

@@ -3,7 +3,9 @@
 import json
 import math
 import pathlib
+import signal
 import subprocess
+import sys
 import threading
 import time
 
@@ -282,3 +284,19 @@ def test_sweep_returns_the_records_pvsim_sweep_writes(pvsim_binary, tmp_path):
     key = lambda record: (record["trial"], record["controller"])  # noqa: E731
     assert len(records) == len(written) == 2 * 3
     assert sorted(map(result_of, records), key=key) == sorted(map(result_of, written), key=key)
+
+
+def test_ctrl_c_stops_a_run_as_it_stops_pvsim_run(tmp_path):
+    script = ("import sys, pvsim\n"
+              "spec = pvsim.load_spec('scenes/cases/thesis1-lwt-camera.yaml')\n"
+              "print('running', flush=True)\n"
+              "pvsim.run(spec, out=sys.argv[1])\n")
+    run = subprocess.Popen([sys.executable, "-c", script, str(tmp_path / "run")],
+                           stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    assert run.stdout.readline() == "running\n"
+    time.sleep(1.0)  # into the episode: thesis-1 takes hundreds of iterations to converge
+    run.send_signal(signal.SIGINT)
+    _, err = run.communicate(timeout=60)
+    assert run.returncode != 0 and err.rstrip().endswith("KeyboardInterrupt"), err
+    summary = json.loads((tmp_path / "run" / "summary.json").read_text())
+    assert summary["outcome"] == "interrupted" and not summary["passed"]
