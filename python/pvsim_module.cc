@@ -602,7 +602,8 @@ Returns summary.json as a dict: outcome, passed, iterations, final_error
 out:   a run directory to write (spec.yaml, log.csv, summary.json; 'out_dir'
        is added to the dict); None writes nothing.
 video: also write video.mp4 (needs out).
-The GIL is released while the episode runs.)doc");
+The GIL is released while the episode runs. Ctrl-C ends it as 'interrupted'
+(the run directory is still written), then raises KeyboardInterrupt.)doc");
 
   m.def("sweep", &Sweep, py::arg("spec"), py::arg("trials"), py::arg("seed"), py::arg("jobs") = 1,
         py::arg("out") = py::none(), py::arg("shard") = "0/1",
@@ -614,7 +615,8 @@ sorted by trial, then controller.
 out:   the sweep folder to keep (a rerun with the same arguments resumes it);
        None: a temporary folder, removed afterwards.
 jobs:  worker threads, each with its own renderer.  shard: 'i/n'.
-The GIL is released while the sweep runs.)doc");
+The GIL is released while the sweep runs. Ctrl-C keeps the finished episodes
+(in out, for a rerun) and raises KeyboardInterrupt.)doc");
 
   py::class_<PyEpisode>(m, "Episode",
                         R"doc(One closed-loop episode, driven step by step from Python.
