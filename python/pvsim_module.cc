@@ -229,11 +229,13 @@ class PyEpisode {
     Open();
     py::gil_scoped_release release;
     if (seed && *seed != spec_.seed) {
-      // The seed drives the episode's own draws (lighting): a new one needs a new episode.
-      spec_.seed = *seed;
-      episode_.reset();
-      started_ = false;
-      episode_ = std::make_unique<episode::Episode>(spec_, *world_, *renderer_);
+      // The seed drives the episode's own draws (lighting): a new one needs a new episode. Built
+      // before the old one goes, so that an error leaves the episode as it was.
+      episode::EpisodeSpec seeded = spec_;
+      seeded.seed = *seed;
+      auto fresh = std::make_unique<episode::Episode>(seeded, *world_, *renderer_);
+      episode_ = std::move(fresh);
+      spec_ = seeded;
     }
     episode_->Reset();
     started_ = true;
@@ -350,6 +352,7 @@ class PyEpisode {
   const episode::EpisodeSpec& spec() const { return spec_; }
   bool done() const { return !episode_ || episode_->done(); }
   std::pair<int, int> image_size() const {
+    Open();
     return {world_->intrinsics().height, world_->intrinsics().width};
   }
 
