@@ -4,6 +4,9 @@
 
 #include <gtest/gtest.h>
 
+#include <memory>
+#include <string>
+
 #include "core/errors.h"
 #include "episode/scenario.h"
 #include "episode/spec_loader.h"
@@ -28,6 +31,20 @@ RunOutput RunSpec(const std::string& spec_path, const std::vector<std::string>& 
   output.log_csv = episode.log().ToCsv();
   return output;
 }
+
+// An episode of a repository spec with its world and renderer, for step-wise driving.
+struct LoadedEpisode {
+  LoadedEpisode(const std::string& spec_path, const std::vector<std::string>& sets)
+      : spec(LoadSpec(testing::SourcePath(spec_path), sets, PVSIM_SOURCE_DIR)),
+        world(MakeWorldOptions(spec)),
+        renderer(world.model()),
+        episode(spec, world, renderer) {}
+
+  const EpisodeSpec spec;
+  const world::World world;
+  render::Renderer renderer;
+  Episode episode;
+};
 
 void ExpectPassedWithin(const EpisodeResult& result, double translation_mm, double rotation_deg) {
   EXPECT_TRUE(result.passed) << ToString(result.outcome) << ": " << result.detail;
@@ -173,6 +190,57 @@ TEST(EpisodeRunnerTest, LogRowsHoldTheTwistJointsAndPoseError) {
                              "qdot_6", "t_x_mm", "r_z_deg", "coverage"}) {
     EXPECT_NE(header.find(column), std::string::npos) << column;
   }
+}
+
+TEST(EpisodeRunnerTest, SteppingWithAnOutsideLawRepeatsRun) {
+  // Classical PVS (one phase, so the law is never reset) in dynamic mode.
+  LoadedEpisode loaded("scenes/cases/small-pvs-dynamic.yaml", {"stop.max_iterations=20"});
+  Episode& episode = loaded.episode;
+  const EpisodeResult run = episode.Run();
+  const EpisodeLog run_log = episode.log();
+
+  // The same law outside, fed from the public accessors alone: the same episode.
+  const std::unique_ptr<control::ControlLaw> law =
+      control::MakeControlLaw(MakeControlSpec(loaded.spec));
+  episode.Reset();
+  EXPECT_EQ(episode.iteration(), 0);
+  int steps = 0;
+  Vector6d v_c;
+  do {
+    const vision::Feature& feature = episode.feature();
+    v_c = law->ComputeTwist(feature.hessian(), feature.gradient(), feature.error().norm(),
+                            episode.law_iteration());
+    ++steps;
+  } while (!episode.Step(&v_c));
+  EXPECT_EQ(steps, run.iterations);
+  EXPECT_EQ(episode.result().outcome, Outcome::kMaxIterations);
+  // Every logged value but the gains, which log the built-in law's (0: it never ran).
+  const EpisodeLog& log = episode.log();
+  ASSERT_EQ(log.rows(), run_log.rows());
+  for (int row = 0; row < log.rows(); ++row) {
+    for (int column = 0; column < static_cast<int>(log.columns().size()); ++column) {
+      if (log.columns()[column] == "lambda" || log.columns()[column] == "mu") {
+        EXPECT_EQ(log.value(row, column), 0.0);
+        continue;
+      }
+      EXPECT_EQ(log.value(row, column), run_log.value(row, column))
+          << "row " << row << ", " << log.columns()[column];
+    }
+  }
+  EXPECT_THROW(episode.Step(), InternalError);
+}
+
+TEST(EpisodeRunnerTest, AZeroTwistFromOutsideLeavesTheCameraStill) {
+  LoadedEpisode loaded("scenes/cases/small-pvs-camera.yaml", {"stop.max_iterations=5"});
+  Episode& episode = loaded.episode;
+  episode.Reset();
+  const Eigen::Isometry3d start = episode.CameraPose();
+  const Vector6d zero = Vector6d::Zero();
+  EXPECT_FALSE(episode.Step(&zero));
+  EXPECT_EQ(episode.iteration(), 1);
+  EXPECT_DOUBLE_EQ(episode.time(), loaded.spec.control.period);
+  EXPECT_TRUE(episode.CameraPose().isApprox(start, 1e-12));
+  EXPECT_EQ(episode.pose_error().translation_mm, episode.result().initial_error.translation_mm);
 }
 
 }  // namespace
