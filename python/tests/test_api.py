@@ -74,14 +74,12 @@ def test_run_writes_the_run_directory_pvsim_run_writes(pvsim_binary, tmp_path):
 
 
 def test_observed_image_is_the_image_pvsim_render_writes(pvsim_binary, tmp_path):
-    # pvsim render has no point-spread function: compare with the sharp camera.
-    sharp = {"camera.psf_sigma_px": 0}
+    # Both with the spec's point-spread function (camera.psf_sigma_px, 2 px): what the servo sees.
     png = tmp_path / "start.png"
-    result = cli(pvsim_binary, "render", SMALL_PVS, "--pose", "start", "--out", str(png), "--set",
-                 "camera.psf_sigma_px=0")
+    result = cli(pvsim_binary, "render", SMALL_PVS, "--pose", "start", "--out", str(png))
     assert result.returncode == 0, result.stderr
     written = np.asarray(Image.open(png))
-    with pvsim.Episode(pvsim.load_spec(SMALL_PVS, set=sharp)) as ep:
+    with pvsim.Episode(pvsim.load_spec(SMALL_PVS)) as ep:
         ep.reset()
         image = ep.observe()["image"]
         assert image.dtype == np.float32 and image.shape == written.shape == (240, 320)

@@ -47,6 +47,9 @@ int RunRender(const RenderArguments& arguments, const CommandContext& context) {
   render::RenderedImages images(world.intrinsics().width, world.intrinsics().height);
   render::RenderRequest request;
   request.depth = !arguments.depth_out.empty();
+  // The servo's camera as the servo sees it, its optics' blur included; another view is a
+  // pinhole.
+  request.psf_sigma_px = arguments.view.empty() ? spec.camera.psf_sigma_px : 0.0;
   renderer.Render(world.model(), state.data(), camera_id, request, images);
 
   cv::Mat gray(images.height, images.width, CV_64F, images.gray.data());
