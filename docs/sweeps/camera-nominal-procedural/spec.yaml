@@ -22,7 +22,7 @@ features:
   border: 10
   gradient: visp7
   depth: constant
-  interaction: current
+  interaction: mean
   levels: 2
   filter: cdf53
   subbands: [A2, H2, V2, D2, H1, V1, D1]
@@ -59,11 +59,12 @@ lighting:
     cutoff_deg: [0, 0]
     exponent: [1, 1]
 schedule:
-  blur_sigma_px: [24, 16, 8, 4, 2, 1, 0]
+  blur_sigma_px: [24, 16, 8, 4, 0]
   switch_step_mm: 0.1
   switch_step_deg: 0.01
   switch_patience: 16
   stage_max_iterations: 250
+  block_per_sigma: 1
 stop:
   max_iterations: 1000
   error_threshold: 0
@@ -71,7 +72,7 @@ stop:
   min_step_deg: 0.0005
   stagnation_window: 10
   stall_window: 100
-  min_similarity: 0.8
+  min_similarity: 0.99
   settle_correction_mm: 0.05
   settle_correction_deg: 0.005
   divergence_factor: 10
@@ -91,7 +92,8 @@ sweep:
   controllers:
     - name: "pvs"
       set:
+        features.interaction: current
         features.type: pvs
         schedule.blur_sigma_px: [0]
-    - {name: "lwt-thesis", set: {features.type: lwt, schedule.blur_sigma_px: [0]}}
+    - {name: "lwt-thesis", set: {features.interaction: current, features.type: lwt, schedule.blur_sigma_px: [0]}}
     - {name: "lwt", set: {features.type: lwt}}
