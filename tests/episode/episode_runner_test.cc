@@ -4,6 +4,7 @@
 
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <memory>
 #include <string>
 
@@ -56,6 +57,61 @@ void ExpectPassedWithin(const EpisodeResult& result, double translation_mm, doub
   // The start really was away from the goal: about 100 mm and 9 degrees.
   EXPECT_GT(result.initial_error.translation_norm_mm, 50.0);
   EXPECT_GT(result.initial_error.rotation_norm_deg, 5.0);
+}
+
+// The log's columns are named in one list and filled through an offsets enum: every column must
+// hold what its name says, checked against the result and against each other.
+TEST(EpisodeRunnerTest, LogColumnsHoldWhatTheirNamesSay) {
+  LoadedEpisode loaded("scenes/cases/small-lwt-dynamic.yaml", {"stop.max_iterations=30"});
+  const EpisodeResult result = loaded.episode.Run();
+  const EpisodeLog& log = loaded.episode.log();
+  ASSERT_EQ(log.rows(), result.iterations + 1);
+  const auto at = [&](int row, const std::string& name) {
+    return log.value(row, log.Column(name));
+  };
+  const auto norm3 = [&](int row, const char* a, const char* b, const char* c) {
+    return Eigen::Vector3d(at(row, a), at(row, b), at(row, c)).norm();
+  };
+  const int last = log.rows() - 1;
+  for (int row = 0; row < log.rows(); ++row) {
+    EXPECT_EQ(at(row, "iteration"), row);
+    EXPECT_NEAR(at(row, "time_s"), row * loaded.spec.control.period, 1e-9) << row;
+    EXPECT_NEAR(at(row, "cost"), 0.5 * std::pow(at(row, "error_norm"), 2),
+                1e-9 * (1 + at(row, "cost")));
+    EXPECT_NEAR(at(row, "t_norm_mm"), norm3(row, "t_x_mm", "t_y_mm", "t_z_mm"), 1e-9) << row;
+    EXPECT_NEAR(at(row, "r_norm_deg"), norm3(row, "r_x_deg", "r_y_deg", "r_z_deg"), 1e-9) << row;
+    EXPECT_LE(norm3(row, "v_x", "v_y", "v_z"), loaded.spec.control.max_linear_speed + 1e-12) << row;
+    EXPECT_GE(at(row, "coverage"), 0.0);
+    EXPECT_LE(at(row, "coverage"), 1.0);
+    EXPECT_GT(at(row, "manipulability"), 0.0);
+    EXPECT_GT(at(row, "error_norm"), at(row, "error_rms"));
+  }
+  // The first 30 updates are the schedule's first stage, with ViSP's first μ and the spec's λ.
+  EXPECT_EQ(at(0, "blur_sigma_px"), loaded.spec.schedule.blur_sigma_px.front());
+  EXPECT_EQ(at(1, "lambda"), loaded.spec.control.lambda);
+  EXPECT_EQ(at(1, "mu"), loaded.spec.control.mu);
+  for (int axis = 0; axis < 3; ++axis) {
+    const std::string t = std::string("t_") + "xyz"[axis] + "_mm";
+    const std::string r = std::string("r_") + "xyz"[axis] + "_deg";
+    EXPECT_NEAR(at(0, t), result.initial_error.translation_mm[axis], 1e-9) << t;
+    EXPECT_NEAR(at(0, r), result.initial_error.rotation_deg[axis], 1e-9) << r;
+    EXPECT_NEAR(at(last, t), result.final_error.translation_mm[axis], 1e-9) << t;
+    EXPECT_NEAR(at(last, r), result.final_error.rotation_deg[axis], 1e-9) << r;
+  }
+  EXPECT_NEAR(at(0, "error_norm"), result.initial_error_norm, 1e-9);
+  EXPECT_NEAR(at(last, "error_norm"), result.final_error_norm, 1e-9);
+  // Joint positions and velocities: the arm moved, and the commanded joint speeds are what the
+  // measured ones follow (the position servos track them within a few percent after start-up).
+  double moved = 0.0, commanded = 0.0, measured = 0.0;
+  for (int joint = 1; joint <= 6; ++joint) {
+    const std::string index = std::to_string(joint);
+    moved += std::abs(at(last, "q_" + index) - at(0, "q_" + index));
+    commanded += std::abs(at(last - 1, "qdot_cmd_" + index));
+    measured += std::abs(at(last, "qdot_" + index));
+  }
+  EXPECT_GT(moved, 1e-3);
+  EXPECT_GT(commanded, 0.0);
+  EXPECT_NEAR(measured, commanded, 0.5 * commanded);
 }
 
 TEST(EpisodeRunnerTest, SpecDefaultCameraBlurIsTheRenderersServoDefault) {
