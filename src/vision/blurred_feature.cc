@@ -98,11 +98,14 @@ void BlurredFeature::ComputeInteraction(const Frame& frame, Eigen::Ref<Interacti
   const int d = grid_.block_px;
   const int cols = grid_.region.cols;
   const double scale = 1.0 / (d * d);
+  interaction_rows_.CheckFrame(frame);  // once: the rows below are per-pixel work only
   for (int i = 0; i < grid_.coarse_rows; ++i) {
     // The d rows of block row i summed first (whole rows, which vectorise), then grouped.
-    interaction_rows_.ComputeRows(frame, i * d, 1, row_sums_.data(), 1, cols);
+    interaction_rows_.LoadRow(frame, i * d);
+    interaction_rows_.WriteLoadedRow(row_sums_.data(), 1, cols);
     for (int t = 1; t < d; ++t) {
-      interaction_rows_.ComputeRows(frame, i * d + t, 1, row_planes_.data(), 1, cols);
+      interaction_rows_.LoadRow(frame, i * d + t);
+      interaction_rows_.WriteLoadedRow(row_planes_.data(), 1, cols);
       row_sums_ += row_planes_;
     }
     for (int k = 0; k < 6; ++k) {
