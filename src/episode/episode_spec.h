@@ -246,8 +246,8 @@ struct FeatureSpec {
   int border = 10;  // px cropped on each side
   GradientFilter gradient = GradientFilter::kVisp7;
   DepthSource depth = DepthSource::kConstant;
-  // The mean of L(I) and L(I*): from far starts the scale space lands in the goal's basin more often
-  // with it (docs/wide-basin.md); ViSP's classical PVS uses the current image's.
+  // The mean of L(I) and L(I*): from far starts the scale space lands in the goal's basin more
+  // often with it (docs/wide-basin.md); ViSP's classical PVS uses the current image's.
   InteractionSource interaction = InteractionSource::kMean;
   int levels = 2;  // J, LWT only
   WaveletFilter filter = WaveletFilter::kCdf53;
@@ -293,7 +293,7 @@ struct LightingSpec {
 /// ends when the servo is done with it: its commanded step is small, its cost stopped falling, or
 /// it ran its cap. [0] is the thesis's plain servo.
 struct ScheduleSpec {
-  std::vector<double> blur_sigma_px = {24.0, 16.0, 8.0, 4.0, 0.0};  // px
+  std::vector<double> blur_sigma_px = {48.0, 32.0, 24.0, 16.0, 8.0, 4.0, 0.0};  // px
   double switch_step_mm = 0.1;     // mm per update: a commanded step below this and
   double switch_step_deg = 0.01;   // deg per update: below this ends the stage
   int switch_patience = 16;        // updates without the cost falling below 0.999× the stage best

@@ -194,6 +194,15 @@ TEST(EpisodeRunnerTest, Thesis1LwtCameraConvergesThroughTheScaleSpace) {
   EXPECT_FALSE(plain.passed) << "plain LWT-PVS converged: the test lost its meaning";
 }
 
+// Thesis-2 (5, -5, 30 cm / -40, 35, 30 deg: 864 mm and 54 deg seen from the camera) needs the
+// coarsest stages: from sigma = 24 px its coarse stages ended 477 mm away and the sharp one
+// stalled.
+TEST(EpisodeRunnerTest, Thesis2LwtCameraConvergesFromTheCoarsestStage) {
+  const EpisodeResult result = RunSpec("scenes/cases/thesis2-lwt-camera.yaml").result;
+  ExpectPassedWithin(result, 0.1, 0.01);
+  EXPECT_GT(result.initial_error.translation_norm_mm, 800.0);
+}
+
 // The stop rules wait through ViSP's damped phase: classical PVS from the thesis-1 start crawls for
 // tens of updates before its error moves, and converges if it is not stopped.
 TEST(EpisodeRunnerTest, Thesis1PvsCameraConvergesWithTheDefaultStopRules) {
