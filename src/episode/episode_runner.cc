@@ -376,6 +376,10 @@ void Episode::Sense() {
     phase_began = true;
   }
   loop_.law_iteration = schedule_.stage_iteration() - 1;
+  if (spec_.schedule.late_gains_when_sharp && schedule_.final_stage() &&
+      schedule_.stage_count() > 1 && spec_.control.gains == GainSchedule::kVisp) {
+    loop_.law_iteration += control::VispGains::kSwitchIteration;
+  }
   phase_began = phase_began || (spec_.control.gains == GainSchedule::kVisp &&
                                 loop_.law_iteration == control::VispGains::kSwitchIteration);
   const Clock::time_point t2 = Clock::now();

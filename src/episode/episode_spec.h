@@ -299,6 +299,10 @@ struct ScheduleSpec {
   int switch_patience = 16;        // updates without the cost falling below 0.999× the stage best
   int stage_max_iterations = 250;  // updates at most in a stage that is not the last
   double block_per_sigma = 1.0;  // a blurred stage's grid: blocks of ⌊this·σ⌋ px (0: every px)
+  // The sharp stage after coarse ones starts in the gain schedule's late phase (ViSP's μ = 1e-4):
+  // the coarse stages leave the camera near the goal, where the damped phase only crawls (about
+  // 90 updates fewer, docs/wide-basin.md). Off until the sweeps are rerun with it.
+  bool late_gains_when_sharp = false;
 };
 
 /// When an episode stops and with which outcome.

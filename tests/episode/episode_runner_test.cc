@@ -8,6 +8,7 @@
 #include <memory>
 #include <string>
 
+#include "control/levenberg_marquardt_law.h"
 #include "core/errors.h"
 #include "episode/scenario.h"
 #include "episode/spec_loader.h"
@@ -201,6 +202,28 @@ TEST(EpisodeRunnerTest, Thesis2LwtCameraConvergesFromTheCoarsestStage) {
   const EpisodeResult result = RunSpec("scenes/cases/thesis2-lwt-camera.yaml").result;
   ExpectPassedWithin(result, 0.1, 0.01);
   EXPECT_GT(result.initial_error.translation_norm_mm, 800.0);
+}
+
+// With schedule.late_gains_when_sharp the sharp stage skips ViSP's damped phase (μ = 1e-4 from its
+// first update), and the small case converges as precisely in far fewer updates.
+TEST(EpisodeRunnerTest, LateGainsWhenSharpSkipTheSharpStagesCrawl) {
+  const EpisodeResult damped = RunSpec("scenes/cases/small-lwt-camera.yaml").result;
+  LoadedEpisode loaded("scenes/cases/small-lwt-camera.yaml",
+                       {"schedule.late_gains_when_sharp=true"});
+  const EpisodeResult late = loaded.episode.Run();
+  ExpectPassedWithin(late, 0.1, 0.01);
+  EXPECT_LT(late.iterations + 50, damped.iterations);
+  const EpisodeLog& log = loaded.episode.log();
+  int sharp_rows = 0;
+  for (int row = 1; row + 1 < log.rows(); ++row) {  // the last row commands nothing
+    const bool sharp = log.value(row, log.Column("blur_sigma_px")) == 0.0;
+    if (sharp) {
+      EXPECT_EQ(log.value(row, log.Column("mu")), control::VispGains::kLateMu) << row;
+    }
+    sharp_rows += sharp;
+  }
+  EXPECT_GT(sharp_rows, 10);
+  EXPECT_EQ(log.value(1, log.Column("mu")), loaded.spec.control.mu);  // the coarse stages' damping
 }
 
 // The stop rules wait through ViSP's damped phase: classical PVS from the thesis-1 start crawls for

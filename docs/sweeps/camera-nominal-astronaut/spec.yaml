@@ -59,7 +59,7 @@ lighting:
     cutoff_deg: [0, 0]
     exponent: [1, 1]
 schedule:
-  blur_sigma_px: [24, 16, 8, 4, 0]
+  blur_sigma_px: [48, 32, 24, 16, 8, 4, 0]
   switch_step_mm: 0.1
   switch_step_deg: 0.01
   switch_patience: 16
