@@ -37,7 +37,7 @@ int RunInfo(const InfoArguments& arguments, const CommandContext& context) {
       m->nbody, m->njnt, m->nu, m->ngeom, m->nlight, m->ncam, m->opt.timestep);
   std::printf("joints   %-22s %9s %9s %10s %9s\n", "name", "min deg", "max deg", "max deg/s",
               "max N·m");
-  for (int i = 0; i < world::kArmDof; ++i) {
+  for (int i = 0; i < world.arm_dof(); ++i) {
     const int joint = world.joint_ids()[i];
     const int actuator = world.actuator_ids()[i];
     const double effort = actuator >= 0 ? m->actuator_forcerange[2 * actuator + 1] : 0.0;

@@ -14,6 +14,7 @@ CameraMotion::CameraMotion(const world::World& world, const TwistToJointsOptions
 
 void CameraMotion::Reset(const mjModel* model, mjData* data) {
   UpdateKinematics(model, data);
+  mapping_.SetRestPosture(world::ArmJointPositions(world_, data));
   w_T_cam_ = world::CvCameraPose(data, world_.camera_id());
 }
 
@@ -26,8 +27,8 @@ MotionReport CameraMotion::Advance(const mjModel* model, mjData* data, const Vec
   // cam_xpos/cam_xmat hold the free camera since the last PrepareRender: recompute the arm's own
   // camera.
   UpdateKinematics(model, data);
-  JointVector q_start;
-  for (int i = 0; i < kArmDof; ++i) q_start[i] = data->qpos[world_.qpos_addresses()[i]];
+  const int n = world_.arm_dof();
+  const JointVector q_start = world::ArmJointPositions(world_, data);
   JointVector step;
   for (int iteration = 0; iteration < arm_follow_iterations_; ++iteration) {
     // The pose error as a world-frame "twist over one second", mapped by the same DLS machinery.
@@ -39,14 +40,14 @@ MotionReport CameraMotion::Advance(const mjModel* model, mjData* data, const Vec
     if (error_c.norm() < 1e-12) break;
     const MappingReport mapping = mapping_.Map(model, data, error_c, step);
     if (iteration == 0) report.mapping = mapping;
-    for (int i = 0; i < kArmDof; ++i) {
+    for (int i = 0; i < n; ++i) {
       const int qadr = world_.qpos_addresses()[i];
       data->qpos[qadr] = std::clamp(data->qpos[qadr] + step[i], world_.lower_limits()[i],
                                     world_.upper_limits()[i]);
     }
     UpdateKinematics(model, data);
   }
-  for (int i = 0; i < kArmDof; ++i) {
+  for (int i = 0; i < n; ++i) {
     const double q = data->qpos[world_.qpos_addresses()[i]];
     data->qvel[world_.dof_addresses()[i]] = (q - q_start[i]) / period;
   }
@@ -55,7 +56,7 @@ MotionReport CameraMotion::Advance(const mjModel* model, mjData* data, const Vec
   report.camera_offset_position = (arm_pose.translation() - w_T_cam_.translation()).norm();
   report.camera_offset_rotation =
       ThetaUFromRotation(arm_pose.linear().transpose() * w_T_cam_.linear()).norm();
-  report.commanded_qdot.setZero();
+  report.commanded_qdot.setZero(n);
   report.time = period;
   data->time += period;
   PrepareRender(data);

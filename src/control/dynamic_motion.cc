@@ -16,7 +16,14 @@ constexpr double kMaxTimestep = 0.002;  // s, SPEC §4
 
 DynamicMotion::DynamicMotion(const world::World& world, const TwistToJointsOptions& mapping,
                              const ServoOptions& servo)
-    : world_(world), mapping_(world, mapping), servo_(servo) {
+    : world_(world),
+      mapping_(world, mapping),
+      servo_(servo),
+      actuators_(world.arm_dof(), -1),
+      kp_(JointVector::Zero(world.arm_dof())),
+      kv_(JointVector::Zero(world.arm_dof())),
+      q_ref_(JointVector::Zero(world.arm_dof())),
+      qdot_cmd_(JointVector::Zero(world.arm_dof())) {
   const mjModel* m = world.model();
   const std::string& scene = world.options().scene_path;
   if (m->opt.timestep > kMaxTimestep * (1.0 + 1e-9)) {
@@ -25,7 +32,7 @@ DynamicMotion::DynamicMotion(const world::World& world, const TwistToJointsOptio
     throw InputError(scene, "option.timestep", problem.str());
   }
   PVSIM_THROW_UNLESS(servo_.max_following_error > 0.0, servo_.max_following_error);
-  for (int i = 0; i < kArmDof; ++i) {
+  for (int i = 0; i < world.arm_dof(); ++i) {
     const int a = world.actuator_ids()[i];
     const char* joint = mj_id2name(m, mjOBJ_JOINT, world.joint_ids()[i]);
     const std::string joint_name = joint ? joint : "?";
@@ -50,19 +57,20 @@ DynamicMotion::DynamicMotion(const world::World& world, const TwistToJointsOptio
 }
 
 void DynamicMotion::Reset(const mjModel* model, mjData* data) {
-  for (int i = 0; i < kArmDof; ++i) {
+  for (int i = 0; i < world_.arm_dof(); ++i) {
     q_ref_[i] = data->qpos[world_.qpos_addresses()[i]];
     data->ctrl[actuators_[i]] = q_ref_[i];
     data->qfrc_applied[world_.dof_addresses()[i]] = 0.0;
   }
   qdot_cmd_.setZero();
+  mapping_.SetRestPosture(q_ref_);
   UpdateKinematics(model, data);
 }
 
 JointVector DynamicMotion::GravityTorques(const mjModel* model, const mjData* data) const {
   const Eigen::Map<const Eigen::Vector3d> gravity(model->opt.gravity);
-  JointVector torques;
-  for (int i = 0; i < kArmDof; ++i) {
+  JointVector torques(world_.arm_dof());
+  for (int i = 0; i < world_.arm_dof(); ++i) {
     const int j = world_.joint_ids()[i];
     const int body = model->jnt_bodyid[j];
     const Eigen::Map<const Eigen::Vector3d> axis(data->xaxis + 3 * j);
@@ -94,7 +102,9 @@ MotionReport DynamicMotion::Run(const mjModel* model, mjData* data, const Vector
   PVSIM_THROW_UNLESS(whole_steps <= kMaxPhysicsStepsPerPeriod, period, dt);
   const int steps = static_cast<int>(whole_steps);
   MotionReport report;
+  report.commanded_qdot = qdot_cmd_;
   if (qdot_cmd) {
+    PVSIM_THROW_UNLESS(qdot_cmd->size() == world_.arm_dof(), qdot_cmd->size(), world_.arm_dof());
     qdot_cmd_ = *qdot_cmd;
     report.commanded_qdot = qdot_cmd_;
   }
@@ -110,9 +120,9 @@ MotionReport DynamicMotion::Run(const mjModel* model, mjData* data, const Vector
       report.min_velocity_scale = std::min(report.min_velocity_scale, mapping.velocity_scale);
       report.joint_limit = report.joint_limit || mapping.blocked_joints > 0;
     }
-    JointVector gravity = JointVector::Zero();
+    JointVector gravity = JointVector::Zero(world_.arm_dof());
     if (servo_.gravity_compensation) gravity = GravityTorques(model, data);
-    for (int i = 0; i < kArmDof; ++i) {
+    for (int i = 0; i < world_.arm_dof(); ++i) {
       const int qadr = world_.qpos_addresses()[i];
       const int dof = world_.dof_addresses()[i];
       const double q = data->qpos[qadr];
@@ -144,7 +154,7 @@ MotionReport DynamicMotion::Run(const mjModel* model, mjData* data, const Vector
       }
     }
     mj_step2(model, data);
-    for (int i = 0; i < kArmDof; ++i) {
+    for (int i = 0; i < world_.arm_dof(); ++i) {
       const int a = actuators_[i];
       if (model->actuator_forcelimited[a] &&
           (data->actuator_force[a] <= model->actuator_forcerange[2 * a] * (1.0 - 1e-9) ||

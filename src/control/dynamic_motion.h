@@ -2,7 +2,7 @@
 // velocities.
 #pragma once
 
-#include <array>
+#include <vector>
 
 #include "control/motion.h"
 
@@ -69,11 +69,11 @@ class DynamicMotion : public Motion {
   const world::World& world_;
   TwistToJoints mapping_;
   ServoOptions servo_;
-  std::array<int, kArmDof> actuators_{};
-  JointVector kp_ = JointVector::Zero();        // N·m/rad
-  JointVector kv_ = JointVector::Zero();        // N·m·s/rad
-  JointVector q_ref_ = JointVector::Zero();     // rad, integrated reference
-  JointVector qdot_cmd_ = JointVector::Zero();  // rad/s, the current command
+  std::vector<int> actuators_;  // N, the servo of each arm joint
+  JointVector kp_;              // N, N·m/rad
+  JointVector kv_;              // N, N·m·s/rad
+  JointVector q_ref_;           // N, rad, integrated reference
+  JointVector qdot_cmd_;        // N, rad/s, the current command
 };
 
 }  // namespace pvsim::control

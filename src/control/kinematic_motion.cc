@@ -8,6 +8,10 @@ namespace pvsim::control {
 KinematicMotion::KinematicMotion(const world::World& world, const TwistToJointsOptions& mapping)
     : world_(world), mapping_(world, mapping) {}
 
+void KinematicMotion::Reset(const mjModel*, mjData* data) {
+  mapping_.SetRestPosture(world::ArmJointPositions(world_, data));
+}
+
 MotionReport KinematicMotion::Advance(const mjModel* model, mjData* data, const Vector6d& v_c,
                                       double period) {
   PVSIM_THROW_UNLESS(period > 0.0, period);
@@ -15,7 +19,7 @@ MotionReport KinematicMotion::Advance(const mjModel* model, mjData* data, const 
   report.mapping = mapping_.Map(model, data, v_c, report.commanded_qdot);
   report.min_velocity_scale = report.mapping.velocity_scale;
   report.joint_limit = report.mapping.blocked_joints > 0;
-  for (int i = 0; i < kArmDof; ++i) {
+  for (int i = 0; i < world_.arm_dof(); ++i) {
     const int qadr = world_.qpos_addresses()[i];
     const double q = data->qpos[qadr];
     double q_new = q + report.commanded_qdot[i] * period;

@@ -11,7 +11,8 @@ class KinematicMotion : public Motion {
  public:
   KinematicMotion(const world::World& world, const TwistToJointsOptions& mapping);
 
-  void Reset(const mjModel*, mjData*) override {}
+  /// Takes the arm's posture in `data` as the rest posture of a redundant arm's null-space term.
+  void Reset(const mjModel* model, mjData* data) override;
   MotionReport Advance(const mjModel* model, mjData* data, const Vector6d& v_c,
                        double period) override;
   Eigen::Isometry3d CameraPose(const mjData* data) const override;

@@ -35,11 +35,11 @@ struct MotionOptions {
 
 /// What one Advance did, for logs and outcomes.
 struct MotionReport {
-  MappingReport mapping;                             // the first mapping of the period (arm modes)
-  JointVector commanded_qdot = JointVector::Zero();  // rad/s, q̇ of that mapping
-  double time = 0.0;                    // s advanced (whole physics steps in dynamic mode)
-  int physics_steps = 0;                // mj_step1/mj_step2 pairs (dynamic mode)
-  bool joint_limit = false;             // a joint was blocked or clamped at a position limit
+  MappingReport mapping;       // the first mapping of the period (arm modes)
+  JointVector commanded_qdot;  // N, rad/s, q̇ of that mapping (the motions size it; empty before)
+  double time = 0.0;           // s advanced (whole physics steps in dynamic mode)
+  int physics_steps = 0;       // mj_step1/mj_step2 pairs (dynamic mode)
+  bool joint_limit = false;    // a joint was blocked or clamped at a position limit
   double min_velocity_scale = 1.0;      // smallest joint-velocity scale factor over the period
   double following_error = 0.0;         // rad, largest |q_ref − q| over the period (dynamic mode)
   bool force_saturated = false;         // an actuator reached its force limit (dynamic mode)

@@ -1,27 +1,67 @@
-// Damped-least-squares twist mapping with manipulability-raised damping, limit blocking and speed
-// scaling.
+// Damped-least-squares twist mapping with manipulability-raised damping, limit blocking, speed
+// scaling, and a null-space posture term for redundant arms.
 #include "control/twist_to_joints.h"
 
 #include <Eigen/Cholesky>
 #include <Eigen/LU>
+#include <algorithm>
 #include <cmath>
 
 #include "core/errors.h"
 
 namespace pvsim::control {
+namespace {
 
-double Manipulability(const Eigen::Matrix<double, 6, kArmDof>& J) {
-  return std::abs(J.determinant());
+using BlockedJoints = std::array<bool, kMaxArmDof>;
+
+// Marks the free joints that `qdot` drives into a limit they are within `margin` of; true when it
+// marked any.
+template <typename Joints>
+bool BlockJointsAtLimits(const Joints& qdot, const JointVector& q, const JointVector& lower,
+                         const JointVector& upper, double margin, BlockedJoints& blocked) {
+  bool changed = false;
+  for (int i = 0; i < q.size(); ++i) {
+    if (blocked[i]) continue;
+    const bool towards_lower = q[i] <= lower[i] + margin && qdot[i] < 0.0;
+    const bool towards_upper = q[i] >= upper[i] - margin && qdot[i] > 0.0;
+    if (towards_lower || towards_upper) {
+      blocked[i] = true;
+      changed = true;
+    }
+  }
+  return changed;
+}
+
+}  // namespace
+
+double Manipulability(const ArmJacobian& J) {
+  if (J.cols() == 6) {
+    const Matrix6d square = J;
+    return std::abs(square.determinant());
+  }
+  Matrix6d JJt;
+  JJt.noalias() = J * J.transpose();
+  return std::sqrt(std::max(0.0, JJt.determinant()));
 }
 
 TwistToJoints::TwistToJoints(const world::World& world, const TwistToJointsOptions& options)
-    : world_(world), options_(options), scratch_(6, world.model()->nv) {
+    : world_(world),
+      options_(options),
+      q_rest_(world.home()),
+      scratch_(6, world.model()->nv),
+      J_(ArmJacobian::Zero(6, world.arm_dof())),
+      J_free_(ArmJacobian::Zero(6, world.arm_dof())) {
   PVSIM_THROW_UNLESS(options_.manipulability_threshold > 0.0, options_.manipulability_threshold);
   PVSIM_THROW_UNLESS(options_.min_damping >= 0.0 && options_.max_damping >= options_.min_damping,
                      options_.min_damping, options_.max_damping);
   PVSIM_THROW_UNLESS(options_.velocity_limit_fraction > 0.0, options_.velocity_limit_fraction);
+  PVSIM_THROW_UNLESS(options_.posture_gain >= 0.0, options_.posture_gain);
   velocity_limits_ = options_.velocity_limit_fraction * world.velocity_limits();
-  J_.setZero();
+}
+
+void TwistToJoints::SetRestPosture(const JointVector& q_rest) {
+  PVSIM_THROW_UNLESS(q_rest.size() == world_.arm_dof(), q_rest.size(), world_.arm_dof());
+  q_rest_ = q_rest;
 }
 
 MappingReport TwistToJoints::Map(const mjModel* model, const mjData* data, const Vector6d& v_c,
@@ -44,53 +84,73 @@ MappingReport TwistToJoints::Map(const mjModel* model, const mjData* data, const
   report.damping = rho;
   const double rho2 = rho * rho;
 
-  JointVector q;
-  for (int i = 0; i < kArmDof; ++i) q[i] = data->qpos[world_.qpos_addresses()[i]];
+  const int n = world_.arm_dof();
+  const JointVector q = world::ArmJointPositions(world_, data);
   const JointVector& lower = world_.lower_limits();
   const JointVector& upper = world_.upper_limits();
+  BlockedJoints& blocked = report.at_limit;
 
-  // The spec's task-space form while every joint is free.
-  Matrix6d A;
-  A.noalias() = J_ * J_.transpose();
-  A.diagonal().array() += rho2;
-  qdot.noalias() = J_.transpose() * A.ldlt().solve(v_w);
-
-  std::array<bool, kArmDof>& blocked = report.at_limit;
-  for (int pass = 0; pass < kArmDof; ++pass) {
-    bool changed = false;
-    for (int i = 0; i < kArmDof; ++i) {
-      if (blocked[i]) continue;
-      const bool towards_lower = q[i] <= lower[i] + options_.limit_margin && qdot[i] < 0.0;
-      const bool towards_upper = q[i] >= upper[i] - options_.limit_margin && qdot[i] > 0.0;
-      if (towards_lower || towards_upper) {
-        blocked[i] = true;
-        changed = true;
+  if (n == 6) {
+    // A square Jacobian, in fixed sizes.
+    const Matrix6d J = J_;
+    // The spec's task-space form while every joint is free.
+    Matrix6d A;
+    A.noalias() = J * J.transpose();
+    A.diagonal().array() += rho2;
+    Vector6d qdot_square;
+    qdot_square.noalias() = J.transpose() * A.ldlt().solve(v_w);
+    for (int pass = 0; pass < n; ++pass) {
+      if (!BlockJointsAtLimits(qdot_square, q, lower, upper, options_.limit_margin, blocked)) break;
+      // Joint-space form over the free joints: blocked rows and columns become identity, right
+      // side 0.
+      Matrix6d B;
+      B.noalias() = J.transpose() * J;
+      B.diagonal().array() += rho2;
+      Vector6d rhs;
+      rhs.noalias() = J.transpose() * v_w;
+      for (int i = 0; i < n; ++i) {
+        if (!blocked[i]) continue;
+        B.row(i).setZero();
+        B.col(i).setZero();
+        B(i, i) = 1.0;
+        rhs[i] = 0.0;
       }
+      qdot_square = B.ldlt().solve(rhs);
     }
-    if (!changed) break;
-    // Joint-space form over the free joints: blocked rows and columns become identity, right side
-    // 0.
-    Matrix6d B;
-    B.noalias() = J_.transpose() * J_;
-    B.diagonal().array() += rho2;
-    JointVector rhs;
-    rhs.noalias() = J_.transpose() * v_w;
-    for (int i = 0; i < kArmDof; ++i) {
-      if (!blocked[i]) continue;
-      B.row(i).setZero();
-      B.col(i).setZero();
-      B(i, i) = 1.0;
-      rhs[i] = 0.0;
+    Vector6d achieved;
+    achieved.noalias() = J * qdot_square;
+    report.twist_residual = (achieved - v_w).norm();
+    qdot = qdot_square;
+  } else {
+    // Redundant: the minimum-norm solution over the free joints plus the posture term projected
+    // into their null space. Each pass blocks at least one more joint, so n + 1 passes suffice.
+    for (int pass = 0; pass <= n; ++pass) {
+      J_free_ = J_;
+      for (int i = 0; i < n; ++i) {
+        if (blocked[i]) J_free_.col(i).setZero();
+      }
+      Matrix6d A;
+      A.noalias() = J_free_ * J_free_.transpose();
+      A.diagonal().array() += rho2;
+      const Eigen::LDLT<Matrix6d> solver(A);
+      qdot.noalias() = J_free_.transpose() * solver.solve(v_w);
+      JointVector z = options_.posture_gain * (q_rest_ - q);
+      for (int i = 0; i < n; ++i) {
+        if (blocked[i]) z[i] = 0.0;
+      }
+      Vector6d J_z;
+      J_z.noalias() = J_free_ * z;
+      qdot += z;
+      qdot.noalias() -= J_free_.transpose() * solver.solve(J_z);
+      if (!BlockJointsAtLimits(qdot, q, lower, upper, options_.limit_margin, blocked)) break;
     }
-    qdot = B.ldlt().solve(rhs);
+    Vector6d achieved;
+    achieved.noalias() = J_ * qdot;
+    report.twist_residual = (achieved - v_w).norm();
   }
 
-  Vector6d achieved;
-  achieved.noalias() = J_ * qdot;
-  report.twist_residual = (achieved - v_w).norm();
-
   double scale = 1.0;
-  for (int i = 0; i < kArmDof; ++i) {
+  for (int i = 0; i < n; ++i) {
     const double speed = std::abs(qdot[i]);
     if (speed * scale > velocity_limits_[i]) scale = velocity_limits_[i] / speed;
     report.near_limit[i] = q[i] <= lower[i] + options_.near_limit_margin ||

@@ -12,8 +12,9 @@
 
 namespace pvsim::control {
 
+using world::ArmJacobian;
 using world::JointVector;
-using world::kArmDof;
+using world::kMaxArmDof;
 
 /// Damping, limit margins and speed fraction of the mapping.
 struct TwistToJointsOptions {
@@ -25,6 +26,10 @@ struct TwistToJointsOptions {
   double near_limit_margin = 0.1;  // rad: reported as near a limit
   double velocity_limit_fraction =
       1.0;  // share of the model's joint-velocity limits that may be used
+  /// k (1/s) of the null-space term of an arm with more than 6 joints: the posture error
+  /// q_rest − q decays as e^(−k·t) inside the null space of J, 2 s at the default (50 control
+  /// periods of 0.04 s: slow beside the servo, so it never competes with the camera's motion).
+  double posture_gain = 0.5;
 };
 
 /// What one mapping did.
@@ -34,23 +39,33 @@ struct MappingReport {
   double velocity_scale =
       1.0;  // uniform factor applied to q̇ for the joint-velocity limits, in (0, 1]
   double twist_residual = 0.0;  // ‖J·q̇ − v_w‖ before velocity scaling (m/s and rad/s together)
-  std::array<bool, kArmDof> at_limit{};    // blocked: within limit_margin and commanded towards it
-  std::array<bool, kArmDof> near_limit{};  // within near_limit_margin of a limit
-  int blocked_joints = 0;                  // count of at_limit
+  std::array<bool, kMaxArmDof> at_limit{};  // blocked: within limit_margin and commanded towards it
+  std::array<bool, kMaxArmDof> near_limit{};  // within near_limit_margin of a limit
+  int blocked_joints = 0;                     // count of at_limit
 };
 
 /// Maps a camera twist (camera frame) to arm joint velocities with damped least squares:
 ///   v_w = [R_w_cam·v; R_w_cam·ω],  q̇ = Jᵀ(JJᵀ + ρ²I)⁻¹ v_w,
-/// J = [jacp; jacr] of mj_jac at the optical centre (world-aligned). ρ rises as the manipulability
-/// w falls below w₀: ρ = ρ_min + (ρ_max − ρ_min)(1 − w/w₀)² (Nakamura's rule). A joint within
-/// `limit_margin` of a position limit that the solution drives further towards it is blocked: its
-/// column is removed and the others re-solved ((J_fᵀJ_f + ρ²I) q̇_f = J_fᵀ v_w), so the twist is met
-/// as well as the free joints allow (reported in twist_residual and at_limit). Last, q̇ is scaled
-/// uniformly into the velocity limits.
+/// J = [jacp; jacr] of mj_jac at the optical centre (world-aligned), 6 × N for an arm of N joints.
+/// ρ rises as the manipulability w falls below w₀: ρ = ρ_min + (ρ_max − ρ_min)(1 − w/w₀)²
+/// (Nakamura's rule). A joint within `limit_margin` of a position limit that the solution drives
+/// further towards it is blocked: its column is removed and the others re-solved, so the twist is
+/// met as well as the free joints allow (reported in twist_residual and at_limit). Last, q̇ is
+/// scaled uniformly into the velocity limits.
+///
+/// N = 6 (square J): the blocked re-solve is the joint-space form (J_fᵀJ_f + ρ²I) q̇_f = J_fᵀ v_w.
+/// N > 6 (redundant): J_f is J with the blocked columns zeroed, J_f⁺ = J_fᵀ(J_fJ_fᵀ + ρ²I)⁻¹ (the
+/// minimum-norm solution over the free joints), and the null space of J_f pulls the arm towards
+/// its rest posture (the posture at the last SetRestPosture, by default home):
+///   q̇ = J_f⁺ v_w + (I − J_f⁺J_f) z,  z = posture_gain·(q_rest − q), 0 on blocked joints.
 class TwistToJoints {
  public:
   /// Keeps a reference to `world` (which must outlive this) and sizes the Jacobian scratch.
   explicit TwistToJoints(const world::World& world, const TwistToJointsOptions& options = {});
+
+  /// The posture the null-space term of a redundant arm pulls towards (rad, arm_dof() values); the
+  /// motions set it to the episode's start posture at Reset.
+  void SetRestPosture(const JointVector& q_rest);
 
   /// Joint velocities (rad/s, arm order) realising v_c = (v m/s, ω rad/s, camera frame) at the
   /// state in `data`, whose kinematics must be current (mj_kinematics, mj_comPos). Allocates
@@ -58,19 +73,22 @@ class TwistToJoints {
   MappingReport Map(const mjModel* model, const mjData* data, const Vector6d& v_c,
                     JointVector& qdot);
 
-  /// The last Jacobian (6×6, world-aligned [jacp; jacr]) computed by Map.
-  const Eigen::Matrix<double, 6, kArmDof>& jacobian() const { return J_; }
+  /// The last Jacobian (6 × N, world-aligned [jacp; jacr]) computed by Map.
+  const ArmJacobian& jacobian() const { return J_; }
+  const JointVector& rest_posture() const { return q_rest_; }
   const TwistToJointsOptions& options() const { return options_; }
 
  private:
   const world::World& world_;
   TwistToJointsOptions options_;
-  JointVector velocity_limits_;          // rad/s, the usable share of the model's limits
-  world::JacobianScratch scratch_;       // 6 x nv, mj_jac output
-  Eigen::Matrix<double, 6, kArmDof> J_;  // 6 x 6, camera Jacobian over the arm joints
+  JointVector velocity_limits_;     // N, rad/s, the usable share of the model's limits
+  JointVector q_rest_;              // N, rad, the null-space term's target (N > 6)
+  world::JacobianScratch scratch_;  // 6 x nv, mj_jac output
+  ArmJacobian J_;                   // 6 x N, camera Jacobian over the arm joints
+  ArmJacobian J_free_;              // 6 x N, J with the blocked joints' columns zeroed (N > 6)
 };
 
-/// Manipulability √det(JJᵀ) of a 6×6 Jacobian (= |det J|).
-double Manipulability(const Eigen::Matrix<double, 6, kArmDof>& J);
+/// Manipulability √det(JJᵀ) of a 6 × N Jacobian (|det J| when N = 6).
+double Manipulability(const ArmJacobian& J);
 
 }  // namespace pvsim::control

@@ -21,12 +21,13 @@ double Milliseconds(Clock::time_point from, Clock::time_point to) {
 
 constexpr double kRadToDeg = 180.0 / M_PI;
 
-std::vector<std::string> LogColumns(const mjModel* model) {
+// The log's columns for an arm of `arm_dof` joints: q, commanded and actual q̇ per joint.
+std::vector<std::string> LogColumns(const mjModel* model, int arm_dof) {
   std::vector<std::string> columns = {"iteration", "time_s", "error_norm",    "error_rms", "cost",
                                       "lambda",    "mu",     "blur_sigma_px", "v_x",       "v_y",
                                       "v_z",       "w_x",    "w_y",           "w_z"};
   for (const char* prefix : {"q_", "qdot_cmd_", "qdot_"}) {
-    for (int i = 1; i <= world::kArmDof; ++i) columns.push_back(prefix + std::to_string(i));
+    for (int i = 1; i <= arm_dof; ++i) columns.push_back(prefix + std::to_string(i));
   }
   for (const char* name :
        {"t_x_mm", "t_y_mm", "t_z_mm", "t_norm_mm", "r_x_deg", "r_y_deg", "r_z_deg", "r_norm_deg",
@@ -37,7 +38,8 @@ std::vector<std::string> LogColumns(const mjModel* model) {
   return columns;
 }
 
-// Column offsets of LogColumns(), in order.
+// Column offsets of LogColumns(), in order: the head, the 3·N joint columns from kJoints, then the
+// tail (LogTailColumn below, offsets from kJoints + 3·N).
 enum LogColumn : int {
   kIteration,
   kTime,
@@ -49,9 +51,9 @@ enum LogColumn : int {
   kBlurSigma,
   kTwist,
   kJoints = kTwist + 6,
-  kCommandedJointVelocities = kJoints + world::kArmDof,
-  kJointVelocities = kCommandedJointVelocities + world::kArmDof,
-  kTranslation = kJointVelocities + world::kArmDof,
+};
+enum LogTailColumn : int {
+  kTranslation,
   kTranslationNorm = kTranslation + 3,
   kRotation,
   kRotationNorm = kRotation + 3,
@@ -178,10 +180,11 @@ Episode::Episode(const EpisodeSpec& spec, const world::World& world, render::Ren
       desired_(world.intrinsics().width, world.intrinsics().height),
       current_(world.intrinsics().width, world.intrinsics().height),
       schedule_(spec.schedule),
-      log_(LogColumns(world.model()), spec.stop.max_iterations + 1) {
+      log_(LogColumns(world.model(), world.arm_dof()), spec.stop.max_iterations + 1) {
   world::CurrentLightValues(lighting_.model(), state_.data(), light_values_);
-  PVSIM_THROW_UNLESS(log_.columns().size() == kLightValues + light_values_.size(),
-                     log_.columns().size());
+  PVSIM_THROW_UNLESS(
+      log_.columns().size() == kJoints + 3 * world.arm_dof() + kLightValues + light_values_.size(),
+      log_.columns().size());
   request_.gray = true;
   request_.depth = spec.features.depth == DepthSource::kRendered;
   request_.psf_sigma_px = spec.camera.psf_sigma_px;
@@ -295,25 +298,28 @@ void Episode::WriteLogRow(const IterationRecord& record) {
   row[kMu] = law_->last_step().mu;
   row[kBlurSigma] = schedule_.sigma_px();
   for (int i = 0; i < 6; ++i) row[kTwist + i] = record.twist[i];
+  const int n = world_.arm_dof();
   const world::JointVector q = state_.JointPositions(world_);
   const world::JointVector qdot = state_.JointVelocities(world_);
-  for (int i = 0; i < world::kArmDof; ++i) {
+  const world::JointVector& commanded = motion_report_.commanded_qdot;
+  for (int i = 0; i < n; ++i) {
     row[kJoints + i] = q[i];
-    row[kCommandedJointVelocities + i] = record.final ? 0.0 : motion_report_.commanded_qdot[i];
-    row[kJointVelocities + i] = qdot[i];
+    row[kJoints + n + i] = record.final || commanded.size() != n ? 0.0 : commanded[i];
+    row[kJoints + 2 * n + i] = qdot[i];
   }
+  double* tail = row + kJoints + 3 * n;
   for (int i = 0; i < 3; ++i) {
-    row[kTranslation + i] = record.pose_error.translation_mm[i];
-    row[kRotation + i] = record.pose_error.rotation_deg[i];
+    tail[kTranslation + i] = record.pose_error.translation_mm[i];
+    tail[kRotation + i] = record.pose_error.rotation_deg[i];
   }
-  row[kTranslationNorm] = record.pose_error.translation_norm_mm;
-  row[kRotationNorm] = record.pose_error.rotation_norm_deg;
-  row[kCoverage] = record.coverage;
-  row[kManipulability] = motion_report_.mapping.manipulability;
-  row[kVelocityScale] = motion_report_.min_velocity_scale;
-  row[kFollowingError] = motion_report_.following_error;
+  tail[kTranslationNorm] = record.pose_error.translation_norm_mm;
+  tail[kRotationNorm] = record.pose_error.rotation_norm_deg;
+  tail[kCoverage] = record.coverage;
+  tail[kManipulability] = motion_report_.mapping.manipulability;
+  tail[kVelocityScale] = motion_report_.min_velocity_scale;
+  tail[kFollowingError] = motion_report_.following_error;
   world::CurrentLightValues(lighting_.model(), data, light_values_);
-  std::copy(light_values_.begin(), light_values_.end(), row + kLightValues);
+  std::copy(light_values_.begin(), light_values_.end(), tail + kLightValues);
 }
 
 EpisodeResult Episode::Run(EpisodeObserver* observer, const std::atomic<bool>* interrupt) {

@@ -14,6 +14,19 @@ Vector6d PoseError(const Eigen::Isometry3d& current, const Eigen::Isometry3d& de
   return error;
 }
 
+// The damped least-squares step Jᵀ(JJᵀ + ρ²I)⁻¹·error (the minimum-norm one of a redundant arm); a
+// square J in fixed sizes.
+JointVector DampedStep(const ArmJacobian& J, const Vector6d& error, double rho) {
+  if (J.cols() == 6) {
+    const Matrix6d square = J;
+    const Matrix6d JJt = square * square.transpose() + rho * rho * Matrix6d::Identity();
+    const Vector6d step = square.transpose() * JJt.ldlt().solve(error);
+    return step;
+  }
+  const Matrix6d JJt = J * J.transpose() + rho * rho * Matrix6d::Identity();
+  return J.transpose() * JJt.ldlt().solve(error);
+}
+
 IkResult SolveFrom(const World& world, WorldState& state, const Eigen::Isometry3d& w_T_cam,
                    const JointVector& q_start, const IkOptions& options, JacobianScratch& scratch) {
   const JointVector lower = world.lower_limits().array() + options.limit_margin;
@@ -30,12 +43,10 @@ IkResult SolveFrom(const World& world, WorldState& state, const Eigen::Isometry3
       result.converged = true;
       break;
     }
-    const Eigen::Matrix<double, 6, kArmDof> J =
-        CameraJacobian(world, world.model(), state.data(), scratch);
+    const ArmJacobian J = CameraJacobian(world, world.model(), state.data(), scratch);
     // Damping only far from the solution keeps the final iterations quadratic.
     const double rho = error.norm() > 1e-4 ? options.damping : 0.0;
-    const Matrix6d JJt = J * J.transpose() + rho * rho * Matrix6d::Identity();
-    JointVector step = J.transpose() * JJt.ldlt().solve(error);
+    JointVector step = DampedStep(J, error, rho);
     const double largest = step.cwiseAbs().maxCoeff();
     if (largest > 0.3) step *= 0.3 / largest;
     q = (q + step).cwiseMax(lower).cwiseMin(upper);
@@ -53,14 +64,14 @@ IkResult SolveFrom(const World& world, WorldState& state, const Eigen::Isometry3
 
 }  // namespace
 
-Eigen::Matrix<double, 6, kArmDof> CameraJacobian(const World& world, const mjModel* model,
-                                                 const mjData* data, JacobianScratch& scratch) {
+ArmJacobian CameraJacobian(const World& world, const mjModel* model, const mjData* data,
+                           JacobianScratch& scratch) {
   // MuJoCo writes jacp and jacr as 3 × nv row-major blocks, i.e. one 6 × nv row-major matrix.
   if (scratch.cols() != model->nv) scratch.resize(6, model->nv);
   mj_jac(model, data, scratch.data(), scratch.data() + 3 * model->nv,
          data->cam_xpos + 3 * world.camera_id(), world.camera_body_id());
-  Eigen::Matrix<double, 6, kArmDof> J;
-  for (int i = 0; i < kArmDof; ++i) J.col(i) = scratch.col(world.dof_addresses()[i]);
+  ArmJacobian J(6, world.arm_dof());
+  for (int i = 0; i < world.arm_dof(); ++i) J.col(i) = scratch.col(world.dof_addresses()[i]);
   return J;
 }
 
@@ -89,7 +100,7 @@ IkResult SolveCameraPose(const World& world, WorldState& state, const Eigen::Iso
   std::normal_distribution<double> perturbation(0.0, 0.4);
   for (int attempt = 0; attempt < options.restarts && !best.converged; ++attempt) {
     JointVector start = q_start;
-    for (int i = 0; i < kArmDof; ++i) start[i] += perturbation(rng);
+    for (int i = 0; i < world.arm_dof(); ++i) start[i] += perturbation(rng);
     IkResult candidate = SolveFrom(world, state, w_T_cam, start, options, scratch);
     if (candidate.converged || candidate.position_error + candidate.rotation_error <
                                    best.position_error + best.rotation_error) {

@@ -21,7 +21,7 @@ struct IkOptions {
 struct IkResult {
   bool converged = false;       // pose reached within tolerance, inside the limits with margin
   bool collision_free = false;  // no penetrating contact at q
-  JointVector q = JointVector::Zero();
+  JointVector q;                // world.arm_dof() joint angles, rad
   double position_error = 0.0;  // m
   double rotation_error = 0.0;  // rad
   int iterations = 0;
@@ -37,10 +37,11 @@ IkResult SolveCameraPose(const World& world, WorldState& state, const Eigen::Iso
 /// nothing.
 using JacobianScratch = Eigen::Matrix<double, 6, Eigen::Dynamic, Eigen::RowMajor>;
 
-/// The 6×6 Jacobian [jacp; jacr] of the camera's optical centre, world-aligned, over the arm's
-/// joints. Needs current kinematics in `data` (mj_kinematics and mj_comPos).
-Eigen::Matrix<double, 6, kArmDof> CameraJacobian(const World& world, const mjModel* model,
-                                                 const mjData* data, JacobianScratch& scratch);
+/// The 6 × N Jacobian [jacp; jacr] of the camera's optical centre, world-aligned, over the arm's
+/// N joints. Needs current kinematics in `data` (mj_kinematics and mj_comPos). Allocates nothing
+/// once `scratch` has nv columns.
+ArmJacobian CameraJacobian(const World& world, const mjModel* model, const mjData* data,
+                           JacobianScratch& scratch);
 
 /// Number of penetrating contacts at the current state (runs collision detection on `state`).
 int CountPenetrations(const World& world, WorldState& state, std::string* first_pair = nullptr);

@@ -8,11 +8,14 @@
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
+#include <cstring>
 #include <filesystem>
+#include <fstream>
 #include <mutex>
 #include <sstream>
 
 #include "core/errors.h"
+#include "world/arm_scene.h"
 
 namespace pvsim::world {
 namespace {
@@ -53,19 +56,28 @@ void OnMujocoWarning(const char* message) {
   std::_Exit(2);  // MuJoCo cannot continue after an error, and C frames cannot carry an exception
 }
 
-UniqueMjModel LoadModel(const std::string& path) {
-  if (!std::filesystem::is_regular_file(path)) {
-    throw InputError(path, "", "scene file not found");
+// The name of a composed scene inside the VFS (MuJoCo looks files up there by their name alone).
+constexpr char kComposedSceneName[] = "pvsim-scene-with-arm.xml";
+
+struct VfsDeleter {
+  void operator()(mjVFS* vfs) const {
+    mj_deleteVFS(vfs);
+    delete vfs;
   }
+};
+
+// Loads `path` (from `vfs` first when given); errors name `label` and `field`.
+UniqueMjModel LoadModel(const std::string& path, const mjVFS* vfs, const std::string& label,
+                        const std::string& field) {
   InstallMujocoMessageHandlers();
   char error[1024] = "";
   std::string warning;
   load_warning = &warning;
-  UniqueMjModel model(mj_loadXML(path.c_str(), nullptr, error, sizeof(error)));
+  UniqueMjModel model(mj_loadXML(path.c_str(), vfs, error, sizeof(error)));
   load_warning = nullptr;
   // MuJoCo reads a NaN in the XML, warns, and simulates NaN from then on.
   if (model && warning.find("NaN") != std::string::npos) {
-    throw InputError(path, "", "MuJoCo: " + warning);
+    throw InputError(label, field, "MuJoCo: " + warning);
   }
   if (model && !warning.empty())
     std::fprintf(stderr, "pvsim: MuJoCo warning: %s\n", warning.c_str());
@@ -74,9 +86,51 @@ UniqueMjModel LoadModel(const std::string& path) {
     for (char& c : message) {
       if (c == '\n') c = ' ';
     }
-    throw InputError(path, "", "MuJoCo cannot load the scene: " + message);
+    throw InputError(label, field, "MuJoCo cannot load the scene: " + message);
   }
   return model;
+}
+
+std::string ReadText(const std::string& path, const std::string& label, const std::string& field) {
+  std::ifstream in(path, std::ios::binary);
+  if (!std::filesystem::is_regular_file(path) || !in) {
+    throw InputError(label, field, "cannot read " + path);
+  }
+  std::ostringstream text;
+  text << in.rdbuf();
+  return text.str();
+}
+
+// The scene of `options`, with its arm replaced when options.arm_path names one; `home_qpos`
+// receives the qpos of the scene's `home` key in that case (the swap drops the keyframe).
+UniqueMjModel LoadScene(const WorldOptions& options, std::vector<double>& home_qpos) {
+  const std::string& scene = options.scene_path;
+  if (!std::filesystem::is_regular_file(scene)) {
+    throw InputError(scene, "", "scene file not found");
+  }
+  if (options.arm_path.empty()) return LoadModel(scene, nullptr, scene, "");
+  const std::string& spec = options.spec_file.empty() ? scene : options.spec_file;
+  const std::filesystem::path arm = std::filesystem::absolute(options.arm_path).lexically_normal();
+  ReadText(arm.string(), spec, "arm");
+  const ArmScene composed =
+      ComposeArmScene(ReadText(scene, spec, "scene"), arm.filename().string(), scene, spec);
+  home_qpos = composed.home_qpos;
+  // Read from memory as a file of the arm's folder: the arm and its meshes resolve as they do for
+  // the arm file alone.
+  std::unique_ptr<mjVFS, VfsDeleter> vfs(new mjVFS);
+  mj_defaultVFS(vfs.get());
+  const int size = static_cast<int>(composed.text.size());
+  PVSIM_THROW_UNLESS(mj_makeEmptyFileVFS(vfs.get(), kComposedSceneName, size) == 0, size);
+  const int file = mj_findFileVFS(vfs.get(), kComposedSceneName);
+  PVSIM_THROW_UNLESS(file >= 0, kComposedSceneName);
+  std::memcpy(vfs->filedata[file], composed.text.data(), composed.text.size());
+  try {
+    return LoadModel((arm.parent_path() / kComposedSceneName).string(), vfs.get(), spec, "arm");
+  } catch (const InputError& error) {
+    throw InputError(
+        spec, "arm",
+        "the scene " + scene + " with the arm " + options.arm_path + ": " + error.problem());
+  }
 }
 
 // Replaces the pixels of a 2-D texture with an image file, resampled to the texture's authored
@@ -121,8 +175,9 @@ void InstallMujocoMessageHandlers() {
   });
 }
 
-World::World(const WorldOptions& options)
-    : options_(options), model_(LoadModel(options.scene_path)) {
+World::World(const WorldOptions& options) : options_(options) {
+  std::vector<double> scene_home_qpos;
+  model_ = LoadScene(options_, scene_home_qpos);
   mjModel* m = model_.get();
   const std::string& scene = options_.scene_path;
   const std::string& spec = options_.spec_file.empty() ? scene : options_.spec_file;
@@ -189,36 +244,39 @@ World::World(const WorldOptions& options)
   }
 
   // The arm: the scene's hinge joints in model order (the only joints it has).
-  int found = 0;
+  const std::string arm_file = options_.arm_path.empty() ? scene : options_.arm_path;
   for (int j = 0; j < m->njnt; ++j) {
-    if (m->jnt_type[j] != mjJNT_HINGE) {
-      throw InputError(scene, "arm",
-                       "only hinge joints are supported, joint '" +
-                           std::string(mj_id2name(m, mjOBJ_JOINT, j)) + "' is not");
-    }
-    if (found == kArmDof) {
-      throw InputError(scene, "arm",
-                       "more than 6 hinge joints: the servo loop drives 6-joint arms only "
-                       "(world::kArmDof)");
-    }
-    joint_ids_[found] = j;
-    qpos_addresses_[found] = m->jnt_qposadr[j];
-    dof_addresses_[found] = m->jnt_dofadr[j];
     const std::string name = mj_id2name(m, mjOBJ_JOINT, j) ? mj_id2name(m, mjOBJ_JOINT, j) : "";
-    if (!m->jnt_limited[j]) throw InputError(scene, "arm", "joint '" + name + "' has no range");
-    lower_limits_[found] = m->jnt_range[2 * j];
-    upper_limits_[found] = m->jnt_range[2 * j + 1];
-    velocity_limits_[found] = CustomNumeric(m, name + "_velocity_limit", M_PI);
-    actuator_ids_[found] = -1;
-    for (int a = 0; a < m->nu; ++a) {
-      if (m->actuator_trntype[a] == mjTRN_JOINT && m->actuator_trnid[2 * a] == j) {
-        actuator_ids_[found] = a;
-      }
+    if (m->jnt_type[j] != mjJNT_HINGE) {
+      throw InputError(arm_file, "arm",
+                       "only hinge joints are supported, joint '" + name + "' is not");
     }
-    ++found;
+    if (!m->jnt_limited[j]) throw InputError(arm_file, "arm", "joint '" + name + "' has no range");
+    joint_ids_.push_back(j);
+    qpos_addresses_.push_back(m->jnt_qposadr[j]);
+    dof_addresses_.push_back(m->jnt_dofadr[j]);
+    int actuator = -1;
+    for (int a = 0; a < m->nu; ++a) {
+      if (m->actuator_trntype[a] == mjTRN_JOINT && m->actuator_trnid[2 * a] == j) actuator = a;
+    }
+    actuator_ids_.push_back(actuator);
   }
-  if (found != kArmDof) {
-    throw InputError(scene, "arm", "expected 6 hinge joints, found " + std::to_string(found));
+  const int dof = arm_dof();
+  if (dof < kMinArmDof || dof > kMaxArmDof) {
+    throw InputError(arm_file, "arm",
+                     "the servo loop drives arms of " + std::to_string(kMinArmDof) + " to " +
+                         std::to_string(kMaxArmDof) + " hinge joints, found " +
+                         std::to_string(dof));
+  }
+  lower_limits_.resize(dof);
+  upper_limits_.resize(dof);
+  velocity_limits_.resize(dof);
+  for (int i = 0; i < dof; ++i) {
+    const int j = joint_ids_[i];
+    const char* name = mj_id2name(m, mjOBJ_JOINT, j);
+    lower_limits_[i] = m->jnt_range[2 * j];
+    upper_limits_[i] = m->jnt_range[2 * j + 1];
+    velocity_limits_[i] = CustomNumeric(m, std::string(name ? name : "") + "_velocity_limit", M_PI);
   }
 
   // Geoms that collide with the world (conaffinity bit 0) are made to collide with each other too.
@@ -229,11 +287,13 @@ World::World(const WorldOptions& options)
     }
   }
 
+  // The scene's `home` key, also when the arm was swapped if it fits the new arm; else mid-range.
   const int home_key = mj_name2id(m, mjOBJ_KEY, "home");
+  home_ = 0.5 * (lower_limits_ + upper_limits_);
   if (home_key >= 0) {
-    for (int i = 0; i < kArmDof; ++i) home_[i] = m->key_qpos[home_key * m->nq + qpos_addresses_[i]];
-  } else {
-    home_ = 0.5 * (lower_limits_ + upper_limits_);
+    for (int i = 0; i < dof; ++i) home_[i] = m->key_qpos[home_key * m->nq + qpos_addresses_[i]];
+  } else if (static_cast<int>(scene_home_qpos.size()) == m->nq) {
+    for (int i = 0; i < dof; ++i) home_[i] = scene_home_qpos[qpos_addresses_[i]];
   }
 }
 
@@ -256,8 +316,9 @@ WorldState::WorldState(const World& world) : data_(mj_makeData(world.model())) {
 }
 
 void WorldState::SetJointPositions(const World& world, const JointVector& q) {
+  PVSIM_THROW_UNLESS(q.size() == world.arm_dof(), q.size(), world.arm_dof());
   mjData* d = data_.get();
-  for (int i = 0; i < kArmDof; ++i) {
+  for (int i = 0; i < world.arm_dof(); ++i) {
     d->qpos[world.qpos_addresses()[i]] = q[i];
     d->qvel[world.dof_addresses()[i]] = 0.0;
   }
@@ -267,14 +328,18 @@ void WorldState::SetJointPositions(const World& world, const JointVector& q) {
 }
 
 JointVector WorldState::JointPositions(const World& world) const {
-  JointVector q;
-  for (int i = 0; i < kArmDof; ++i) q[i] = data_->qpos[world.qpos_addresses()[i]];
+  return ArmJointPositions(world, data_.get());
+}
+
+JointVector ArmJointPositions(const World& world, const mjData* data) {
+  JointVector q(world.arm_dof());
+  for (int i = 0; i < world.arm_dof(); ++i) q[i] = data->qpos[world.qpos_addresses()[i]];
   return q;
 }
 
 JointVector WorldState::JointVelocities(const World& world) const {
-  JointVector qdot;
-  for (int i = 0; i < kArmDof; ++i) qdot[i] = data_->qvel[world.dof_addresses()[i]];
+  JointVector qdot(world.arm_dof());
+  for (int i = 0; i < world.arm_dof(); ++i) qdot[i] = data_->qvel[world.dof_addresses()[i]];
   return qdot;
 }
 

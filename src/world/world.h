@@ -13,8 +13,14 @@
 
 namespace pvsim::world {
 
-inline constexpr int kArmDof = 6;
-using JointVector = Eigen::Matrix<double, kArmDof, 1>;
+/// The fewest revolute joints an arm needs to place the camera anywhere (6) and the most the servo
+/// loop drives. Arm vectors keep kMaxArmDof values inline: sized at run time, they never allocate.
+inline constexpr int kMinArmDof = 6;
+inline constexpr int kMaxArmDof = 12;
+/// One value per arm joint (rad, rad/s, N·m), in model order; its size is World::arm_dof().
+using JointVector = Eigen::Matrix<double, Eigen::Dynamic, 1, Eigen::ColMajor, kMaxArmDof, 1>;
+/// The camera Jacobian [jacp; jacr], 6 × arm_dof(), world-aligned.
+using ArmJacobian = Eigen::Matrix<double, 6, Eigen::Dynamic, Eigen::ColMajor, 6, kMaxArmDof>;
 
 /// What to load and how to adapt the scene: the camera to use and its image size, the target's
 /// texture.
@@ -32,6 +38,9 @@ struct WorldOptions {
   int offscreen_samples = -1;    // multisamples of the off-screen buffer; -1 keeps the scene's (0)
   double timestep = 0.0;         // s, physics step (option.timestep); 0 keeps the scene's
   std::string spec_file;         // named in input errors about camera.* and target.* fields
+  /// MJCF of an arm (as `pvsim import-urdf` writes it) that replaces the scene's own `<include>`d
+  /// arm; empty keeps the scene's. Its meshes are read relative to its own folder.
+  std::string arm_path;
 };
 
 /// Routes MuJoCo's warnings and errors to stderr (errors then exit 2) instead of its defaults,
@@ -67,11 +76,13 @@ class World {
   int camera_id() const { return camera_id_; }
   int camera_body_id() const { return model_->cam_bodyid[camera_id_]; }
   int target_body_id() const { return target_body_id_; }
-  const std::array<int, kArmDof>& joint_ids() const { return joint_ids_; }
-  const std::array<int, kArmDof>& qpos_addresses() const { return qpos_addresses_; }
-  const std::array<int, kArmDof>& dof_addresses() const { return dof_addresses_; }
+  /// Number of arm joints N (kMinArmDof ≤ N ≤ kMaxArmDof): the size of every JointVector.
+  int arm_dof() const { return static_cast<int>(joint_ids_.size()); }
+  const std::vector<int>& joint_ids() const { return joint_ids_; }
+  const std::vector<int>& qpos_addresses() const { return qpos_addresses_; }
+  const std::vector<int>& dof_addresses() const { return dof_addresses_; }
   /// Actuator driving each arm joint, or -1 when the joint has none.
-  const std::array<int, kArmDof>& actuator_ids() const { return actuator_ids_; }
+  const std::vector<int>& actuator_ids() const { return actuator_ids_; }
   const JointVector& lower_limits() const { return lower_limits_; }        // rad
   const JointVector& upper_limits() const { return upper_limits_; }        // rad
   const JointVector& velocity_limits() const { return velocity_limits_; }  // rad/s
@@ -92,14 +103,14 @@ class World {
   Intrinsics intrinsics_;
   int camera_id_ = -1;
   int target_body_id_ = -1;
-  std::array<int, kArmDof> joint_ids_{};
-  std::array<int, kArmDof> qpos_addresses_{};
-  std::array<int, kArmDof> dof_addresses_{};
-  std::array<int, kArmDof> actuator_ids_{};
-  JointVector lower_limits_ = JointVector::Zero();
-  JointVector upper_limits_ = JointVector::Zero();
-  JointVector velocity_limits_ = JointVector::Zero();
-  JointVector home_ = JointVector::Zero();
+  std::vector<int> joint_ids_;       // N, the scene's hinge joints in model order
+  std::vector<int> qpos_addresses_;  // N
+  std::vector<int> dof_addresses_;   // N
+  std::vector<int> actuator_ids_;    // N, -1 for none
+  JointVector lower_limits_;         // N, rad
+  JointVector upper_limits_;         // N, rad
+  JointVector velocity_limits_;      // N, rad/s
+  JointVector home_;                 // N, rad
   Eigen::Vector2d target_half_size_ = Eigen::Vector2d::Zero();
 };
 
@@ -116,8 +127,8 @@ class WorldState {
   mjData* data() { return data_.get(); }
   const mjData* data() const { return data_.get(); }
 
-  /// Sets the arm's joint angles (rad), zeroes velocities and recomputes positions-dependent
-  /// quantities.
+  /// Sets the arm's joint angles (rad, world.arm_dof() of them), zeroes velocities and recomputes
+  /// positions-dependent quantities.
   void SetJointPositions(const World& world, const JointVector& q);
   JointVector JointPositions(const World& world) const;
   JointVector JointVelocities(const World& world) const;
@@ -134,6 +145,9 @@ class WorldState {
 /// World pose, CV convention, of camera `camera_id` from MuJoCo's cam_xpos/cam_xmat (−z forward, y
 /// up).
 Eigen::Isometry3d CvCameraPose(const mjData* data, int camera_id);
+
+/// The arm's joint angles (rad) in `data`, arm order.
+JointVector ArmJointPositions(const World& world, const mjData* data);
 
 /// Pose of a body from xpos/xmat.
 Eigen::Isometry3d BodyPose(const mjData* data, int body_id);
