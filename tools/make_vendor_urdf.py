@@ -351,9 +351,14 @@ def panda_like_text():
         parts.append(joint_xml(f"panda_joint{k}", parent, child, xyz, rpy, "revolute", limits, effort,
                                velocity))
         ixx, iyy, izz = cylinder_inertia(mass, 0.06, 0.15)
+        # The wrist links' origins sit 0.088 m apart (link 5 and link 6 share one): spheres of 0.04 m
+        # there keep link 5 and link 7, which MuJoCo does not exclude as parent and child, apart in
+        # every posture; longer cylinders would always overlap (a self-collision at every pose).
+        collision = ('<sphere radius="0.04"/>' if k >= 5 else
+                     '<cylinder radius="0.05" length="0.12"/>')
         parts.append(f"""  <link name="{child}">
     <visual><geometry><cylinder radius="0.06" length="0.15"/></geometry></visual>
-    <collision><geometry><cylinder radius="0.05" length="0.12"/></geometry></collision>
+    <collision><geometry>{collision}</geometry></collision>
     <inertial><mass value="{mass}"/>
       <inertia ixx="{ixx:.6g}" ixy="0" ixz="0" iyy="{iyy:.6g}" iyz="0" izz="{izz:.6g}"/></inertial>
   </link>

@@ -246,8 +246,8 @@ struct FeatureSpec {
   int border = 10;  // px cropped on each side
   GradientFilter gradient = GradientFilter::kVisp7;
   DepthSource depth = DepthSource::kConstant;
-  // The mean of L(I) and L(I*): from far starts the scale space lands in the goal's basin more often
-  // with it (docs/wide-basin.md); ViSP's classical PVS uses the current image's.
+  // The mean of L(I) and L(I*): from far starts the scale space lands in the goal's basin more
+  // often with it (docs/wide-basin.md); ViSP's classical PVS uses the current image's.
   InteractionSource interaction = InteractionSource::kMean;
   int levels = 2;  // J, LWT only
   WaveletFilter filter = WaveletFilter::kCdf53;
@@ -365,6 +365,7 @@ struct SpecSource {
 struct EpisodeSpec {
   std::int64_t seed = 1;
   std::string scene = "scenes/ur10e_target.xml";  // absolute once loaded
+  std::string arm;  // imported arm's MJCF replacing the scene's; empty: the scene's (absolute)
   CameraSpec camera;
   TargetSpec target;
   StartSpec start;

@@ -11,6 +11,7 @@ world::WorldOptions MakeWorldOptions(const EpisodeSpec& spec, int min_offscreen_
                                      int min_offscreen_height) {
   world::WorldOptions options;
   options.scene_path = spec.scene;
+  options.arm_path = spec.arm;
   options.camera_name = spec.camera.name;
   options.width = spec.camera.width;
   options.height = spec.camera.height;
@@ -44,6 +45,13 @@ Scenario SolveScenario(const EpisodeSpec& spec, const world::World& world,
       world::StartCameraPose(scenario.w_T_target, spec.target.depth, MakeStartOffset(spec.start));
   scenario.desired = world::SolveCameraPose(world, scratch, scenario.w_T_desired, world.home());
   if (!scenario.desired.converged || !scenario.desired.collision_free) {
+    // An imported arm is what changed: name it, the scene's target stays where it was authored.
+    if (!spec.arm.empty()) {
+      throw InputError(spec.source.label(), "arm",
+                       "the arm " + spec.arm + " does not reach the desired pose " +
+                           std::to_string(spec.target.depth) +
+                           " m above the scene's target: " + scenario.desired.problem);
+    }
     throw InputError(spec.source.label(), "target.depth",
                      "desired pose unreachable: " + scenario.desired.problem);
   }

@@ -302,6 +302,16 @@ Codec<std::string> ExistingFile() {
   return codec;
 }
 
+Codec<std::string> OptionalExistingFile() {
+  Codec<std::string> codec = ExistingFile();
+  codec.type += ", or \"\" for none";
+  codec.decode = [file = codec.decode](const YAML::Node& node, const ReadContext& context) {
+    if (node.IsNull() || (node.IsScalar() && node.Scalar().empty())) return std::string();
+    return file(node, context);
+  };
+  return codec;
+}
+
 Codec<Eigen::Vector3d> Vector3() {
   Codec<Eigen::Vector3d> codec;
   codec.type = "[x, y, z]";

@@ -102,6 +102,8 @@ Codec<std::string> Name();
 /// A file that must exist; relative paths are tried against the context's bases; yields an absolute
 /// path.
 Codec<std::string> ExistingFile();
+/// ExistingFile, or empty ("" or null) for none.
+Codec<std::string> OptionalExistingFile();
 /// A list of 3 finite numbers.
 Codec<Eigen::Vector3d> Vector3();
 /// A list [min, max] with min <= max, both within `limits`.

@@ -79,6 +79,9 @@ std::vector<KeyRow> BuildTable() {
   std::vector<KeyRow> rows = {
       PVSIM_SPEC_KEY(seed, Int64(0, kMaxInt64), "seed of every random draw of the episode"),
       PVSIM_SPEC_KEY(scene, ExistingFile(), "MJCF scene: arm, wrist camera, target and lights"),
+      PVSIM_SPEC_KEY(arm, OptionalExistingFile(),
+                     "MJCF arm from pvsim import-urdf replacing the scene's included arm; \"\": "
+                     "the scene's own"),
       PVSIM_SPEC_KEY(camera.name, Name(), "MuJoCo camera rendered as the wrist view"),
       PVSIM_SPEC_KEY(camera.width, Int(16, 4096),
                      "image width (px), at most the scene's off-screen buffer (offwidth)"),

@@ -42,6 +42,7 @@ std::string WorldKey(const world::WorldOptions& options) {
   std::ostringstream key;
   key.precision(17);
   key << options.scene_path << '\n'
+      << options.arm_path << '\n'
       << options.camera_name << '\n'
       << options.width << 'x' << options.height << '\n'
       << options.fovy_deg << '\n'

@@ -704,8 +704,51 @@ class Importer {
     }
   }
 
+  /// Every node's pose in the root frame with each chain joint at the middle of its range.
+  std::vector<Eigen::Isometry3d> MidRangePoses() const {
+    std::vector<Eigen::Isometry3d> poses(nodes_.size(), Eigen::Isometry3d::Identity());
+    for (size_t i = 1; i < nodes_.size(); ++i) {
+      const urdf::Joint& joint = *nodes_[i].link->parent_joint;
+      poses[i] = poses[nodes_[i].parent] * FromPose(joint.parent_to_joint_origin_transform);
+      if (!IsMovable(joint)) continue;
+      for (const ImportedJoint& imported : arm_.joints) {
+        if (imported.name != joint.name) continue;
+        const Eigen::Vector3d axis =
+            Eigen::Vector3d(joint.axis.x, joint.axis.y, joint.axis.z).normalized();
+        poses[i].rotate(Eigen::AngleAxisd(0.5 * (imported.lower + imported.upper), axis));
+      }
+    }
+    return poses;
+  }
+
+  /// The inertia (kg·m²) of the links distal to chain node `i` about its joint axis, the links at
+  /// `poses`.
+  double DistalInertia(int i, const std::vector<Eigen::Isometry3d>& poses) const {
+    const urdf::Joint& joint = *nodes_[i].link->parent_joint;
+    const Eigen::Isometry3d& pose = poses[i];
+    const Eigen::Vector3d axis =
+        pose.linear() * Eigen::Vector3d(joint.axis.x, joint.axis.y, joint.axis.z).normalized();
+    const Eigen::Vector3d point = pose.translation();
+    double inertia = 0.0;
+    for (int k = i; k < nodes_[i].subtree_end; ++k) {
+      const BodyInertial& in = nodes_[k].inertial;
+      if (!(in.mass > 0.0)) continue;
+      const Eigen::Matrix3d& R = poses[k].linear();
+      const Eigen::Matrix3d I_root = R * in.inertia * R.transpose();
+      const Eigen::Vector3d lever = (poses[k] * in.com - point).cross(axis);
+      inertia += axis.dot(I_root * axis) + in.mass * lever.squaredNorm();
+    }
+    return inertia;
+  }
+
+  // The servo of each joint is tuned at the larger of its inertias at q = 0 and at mid-range: a
+  // UR arm is stretched out at q = 0 (its largest base inertia; mid-range is q = 0 again), a
+  // Panda-like arm stands upright there, its smallest, and bends at mid-range.
   void ComputeServos() {
     const double omega = 2.0 * M_PI * options_.servo_bandwidth_hz;
+    std::vector<Eigen::Isometry3d> zero_poses;
+    for (const TreeNode& node : nodes_) zero_poses.push_back(node.zero_pose);
+    const std::vector<Eigen::Isometry3d> mid_poses = MidRangePoses();
     int joint_index = -1;
     for (int i = tool_node_; i > 0; i = nodes_[i].parent) {
       const urdf::Joint& joint = *nodes_[i].link->parent_joint;
@@ -715,19 +758,7 @@ class Importer {
         if (arm_.joints[j].name == joint.name) joint_index = static_cast<int>(j);
       }
       PVSIM_THROW_UNLESS(joint_index >= 0, joint.name);
-      const Eigen::Isometry3d& pose = nodes_[i].zero_pose;
-      const Eigen::Vector3d axis =
-          pose.linear() * Eigen::Vector3d(joint.axis.x, joint.axis.y, joint.axis.z).normalized();
-      const Eigen::Vector3d point = pose.translation();
-      double inertia = 0.0;
-      for (int k = i; k < nodes_[i].subtree_end; ++k) {
-        const BodyInertial& in = nodes_[k].inertial;
-        if (!(in.mass > 0.0)) continue;
-        const Eigen::Matrix3d& R = nodes_[k].zero_pose.linear();
-        const Eigen::Matrix3d I_root = R * in.inertia * R.transpose();
-        const Eigen::Vector3d lever = (nodes_[k].zero_pose * in.com - point).cross(axis);
-        inertia += axis.dot(I_root * axis) + in.mass * lever.squaredNorm();
-      }
+      const double inertia = std::max(DistalInertia(i, zero_poses), DistalInertia(i, mid_poses));
       ImportedJoint& out = arm_.joints[joint_index];
       out.nominal_inertia = inertia + out.armature;
       out.kp = RoundSignificant(out.nominal_inertia * omega * omega, 4);

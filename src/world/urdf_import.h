@@ -64,7 +64,8 @@ struct ImportedJoint {
   double velocity = 0.0;         // rad/s, written as the custom numeric <name>_velocity_limit
   double armature = 0.0;         // kg·m²
   double damping = 0.0;          // N·m·s/rad
-  double nominal_inertia = 0.0;  // kg·m², distal links about the axis at q = 0, armature included
+  double nominal_inertia = 0.0;  // kg·m², distal links about the axis at q = 0 or mid-range, the
+                                 // larger, armature included
   double kp = 0.0;               // N·m/rad, servo stiffness (4 significant digits)
   double kv = 0.0;               // N·m·s/rad, servo velocity gain (4 significant digits)
 };

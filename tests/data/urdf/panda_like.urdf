@@ -79,7 +79,7 @@
   </joint>
   <link name="panda_link5">
     <visual><geometry><cylinder radius="0.06" length="0.15"/></geometry></visual>
-    <collision><geometry><cylinder radius="0.05" length="0.12"/></geometry></collision>
+    <collision><geometry><sphere radius="0.04"/></geometry></collision>
     <inertial><mass value="2.43"/>
       <inertia ixx="0.00674325" ixy="0" ixz="0" iyy="0.00674325" iyz="0" izz="0.004374"/></inertial>
   </link>
@@ -93,7 +93,7 @@
   </joint>
   <link name="panda_link6">
     <visual><geometry><cylinder radius="0.06" length="0.15"/></geometry></visual>
-    <collision><geometry><cylinder radius="0.05" length="0.12"/></geometry></collision>
+    <collision><geometry><sphere radius="0.04"/></geometry></collision>
     <inertial><mass value="3.5"/>
       <inertia ixx="0.0097125" ixy="0" ixz="0" iyy="0.0097125" iyz="0" izz="0.0063"/></inertial>
   </link>
@@ -107,7 +107,7 @@
   </joint>
   <link name="panda_link7">
     <visual><geometry><cylinder radius="0.06" length="0.15"/></geometry></visual>
-    <collision><geometry><cylinder radius="0.05" length="0.12"/></geometry></collision>
+    <collision><geometry><sphere radius="0.04"/></geometry></collision>
     <inertial><mass value="1.47"/>
       <inertia ixx="0.00407925" ixy="0" ixz="0" iyy="0.00407925" iyz="0" izz="0.002646"/></inertial>
   </link>
