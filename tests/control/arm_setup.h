@@ -3,6 +3,7 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <random>
 #include <sstream>
 #include <string>
@@ -38,11 +39,14 @@ inline world::JointVector WorkingConfiguration(const world::World& world,
   return ik.q;
 }
 
-/// Uniform joint angles in [−π, π] (inside every UR10e limit).
-inline world::JointVector RandomConfiguration(std::mt19937& rng) {
-  std::uniform_real_distribution<double> angle(-M_PI, M_PI);
-  world::JointVector q;
-  for (int i = 0; i < world::kArmDof; ++i) q[i] = angle(rng);
+/// Uniform joint angles in [−π, π] within the joint limits (the UR10e's are all wider).
+inline world::JointVector RandomConfiguration(const world::World& world, std::mt19937& rng) {
+  world::JointVector q(world.arm_dof());
+  for (int i = 0; i < world.arm_dof(); ++i) {
+    std::uniform_real_distribution<double> angle(std::max(-M_PI, world.lower_limits()[i]),
+                                                 std::min(M_PI, world.upper_limits()[i]));
+    q[i] = angle(rng);
+  }
   return q;
 }
 
@@ -51,7 +55,7 @@ inline world::JointVector NearbyConfiguration(const world::JointVector& center, 
                                               std::mt19937& rng) {
   std::uniform_real_distribution<double> offset(-spread, spread);
   world::JointVector q = center;
-  for (int i = 0; i < world::kArmDof; ++i) q[i] += offset(rng);
+  for (int i = 0; i < q.size(); ++i) q[i] += offset(rng);
   return q;
 }
 

@@ -43,7 +43,7 @@ TEST_F(MotionTest, SplitStepEqualsMjStep) {
   const mjModel* m = world_.model();
   world::WorldState other(world_);
   other.SetJointPositions(world_, working_);
-  for (int i = 0; i < kArmDof; ++i) {
+  for (int i = 0; i < world_.arm_dof(); ++i) {
     state_.data()->ctrl[world_.actuator_ids()[i]] = working_[i] + 0.05;
     other.data()->ctrl[world_.actuator_ids()[i]] = working_[i] + 0.05;
   }
@@ -61,10 +61,10 @@ TEST_F(MotionTest, GravityTorquesEqualMuJoCoBiasAtRest) {
   auto motion = MakeDynamic();
   std::mt19937 rng(11);
   for (int trial = 0; trial < 20; ++trial) {
-    state_.SetJointPositions(world_, testing::RandomConfiguration(rng));
+    state_.SetJointPositions(world_, testing::RandomConfiguration(world_, rng));
     mj_forward(world_.model(), state_.data());  // qvel = 0: qfrc_bias is gravity only
     const JointVector gravity = motion->GravityTorques(world_.model(), state_.data());
-    for (int i = 0; i < kArmDof; ++i) {
+    for (int i = 0; i < world_.arm_dof(); ++i) {
       EXPECT_NEAR(gravity[i], state_.data()->qfrc_bias[world_.dof_addresses()[i]], 1e-9)
           << trial << " " << i;
     }
@@ -92,7 +92,7 @@ TEST_F(MotionTest, DynamicArmHoldsStillWithGravityCompensationAndSagsWithout) {
 
 // A constant commanded joint velocity: the servo reaches it and, with the feed-forward, has no lag.
 TEST_F(MotionTest, DynamicServoTracksConstantJointVelocity) {
-  JointVector qdot_cmd;
+  JointVector qdot_cmd(6);
   qdot_cmd << 0.1, -0.1, 0.15, 0.2, -0.2, 0.3;
   struct Variant {
     const char* name;
@@ -127,7 +127,7 @@ TEST_F(MotionTest, DynamicServoTracksConstantJointVelocity) {
       EXPECT_LT(lag.cwiseAbs().maxCoeff(), 2e-5) << variant.name;
     } else {
       // Without feed-forward the servo lags by (kv + damping)·q̇/kp, up to Coriolis and the inertia.
-      for (int i = 0; i < kArmDof; ++i) {
+      for (int i = 0; i < world_.arm_dof(); ++i) {
         const double damping = world_.model()->dof_damping[world_.dof_addresses()[i]];
         const double predicted = (motion->kv()[i] + damping) * qdot_cmd[i] / motion->kp()[i];
         EXPECT_NEAR(lag[i], predicted, 0.1 * std::abs(predicted) + 1e-4) << i;

@@ -34,7 +34,7 @@ StepResponse MeasureStep(const world::World& world, world::WorldState& state, co
   for (int k = 0; k < steps; ++k) {
     mj_step1(m, d);
     const JointVector gravity = motion.GravityTorques(m, d);
-    for (int i = 0; i < kArmDof; ++i) {
+    for (int i = 0; i < world.arm_dof(); ++i) {
       d->ctrl[world.actuator_ids()[i]] = q0[i] + (i == joint ? step : 0.0);
       d->qfrc_applied[world.dof_addresses()[i]] = gravity[i];
     }
@@ -63,7 +63,7 @@ double MeasureVelocityStep(const world::World& world, world::WorldState& state,
   state.SetJointPositions(world, q0);
   DynamicMotion motion(world, TwistToJointsOptions{}, ServoOptions{});
   motion.Reset(m, state.data());
-  JointVector qdot_cmd = JointVector::Zero();
+  JointVector qdot_cmd = JointVector::Zero(world.arm_dof());
   qdot_cmd[joint] = speed;
   const double dt = m->opt.timestep;
   for (int k = 1; k <= 500; ++k) {
@@ -87,7 +87,7 @@ TEST(ServoStepTest, ServosAreWellDampedAndFollowVelocityWithinAPeriod) {
               world.model()->opt.integrator);
   std::printf("%-20s %9s %8s %7s %9s %8s %6s %6s | %9s %7s %9s %8s\n", "joint", "kp", "kv", "damp",
               "armature", "I_eff", "f_n", "zeta", "rise(ms)", "over%", "settle(ms)", "peak Nm");
-  for (int i = 0; i < kArmDof; ++i) {
+  for (int i = 0; i < world.arm_dof(); ++i) {
     const int dof = world.dof_addresses()[i];
     const double inertia = M[dof * world.model()->nv + dof];  // includes the armature
     const double damping = world.model()->dof_damping[dof];

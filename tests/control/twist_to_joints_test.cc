@@ -13,7 +13,7 @@
 namespace pvsim::control {
 namespace {
 
-using Jacobian = Eigen::Matrix<double, 6, kArmDof>;
+using Jacobian = world::ArmJacobian;
 
 class TwistToJointsTest : public ::testing::Test {
  protected:
@@ -41,11 +41,11 @@ TEST_F(TwistToJointsTest, JacobianMatchesFiniteDifferencesAtRandomConfigurations
   const double h = 1e-6;
   double worst = 0.0;
   for (int trial = 0; trial < 60; ++trial) {
-    const JointVector q = testing::RandomConfiguration(rng);
+    const JointVector q = testing::RandomConfiguration(world_, rng);
     const Jacobian J = MapperJacobian(q);
     const Jacobian numeric =
         pvsim::testing::CameraJacobianByFiniteDifferences(world_, state_, q, h);
-    for (int i = 0; i < kArmDof; ++i) {
+    for (int i = 0; i < world_.arm_dof(); ++i) {
       const Vector6d column = numeric.col(i);
       // Every column has a unit angular part (a hinge axis), so its norm is a safe scale.
       const double relative = (column - J.col(i)).norm() / J.col(i).norm();

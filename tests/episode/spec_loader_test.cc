@@ -122,6 +122,10 @@ TEST(LoadSpecTest, FullFileSetsEveryKey) {
   EXPECT_EQ(spec.seed, 42);
   EXPECT_EQ(spec.scene, kDataDir + "/scenes/other_scene.xml");  // found in the data directory
   EXPECT_EQ(spec.target.texture, kSpecsDir + "/poster.png");    // found beside the spec
+  EXPECT_EQ(spec.arm, std::filesystem::path(kSpecsDir + "/../../../models/ur10e/ur10e.xml")
+                          .lexically_normal()
+                          .string());
+  EXPECT_EQ(defaults.arm, "");  // the scene's own arm
   EXPECT_EQ(spec.camera.fovy_deg, 30.0);
   EXPECT_EQ(spec.start.rotation_deg, Eigen::Vector3d(-30, -25, 20));
   EXPECT_EQ(spec.start.frame, StartFrame::kCamera);
@@ -181,6 +185,12 @@ TEST(LoadSpecTest, SetPathsResolveAgainstTheWorkingDirectoryFirst) {
   EXPECT_EQ(spec.target.texture, kSpecsDir + "/poster.png");
   EXPECT_EQ(error, "--set: target.texture: file not found: \"nowhere.png\" (tried " + kSpecsDir +
                        "/nowhere.png, " + kDataDir + "/nowhere.png)");
+}
+
+TEST(LoadSpecTest, EmptyArmKeepsTheScenesOwn) {
+  EXPECT_EQ(LoadSpec("", {"arm=\"\""}, kDataDir).arm, "");
+  EXPECT_EQ(LoadSpec("", {"arm=~"}, kDataDir).arm, "");
+  EXPECT_EQ(LoadSpec(WriteFile("arm: \"\"\n"), {}, kDataDir), ResolvedDefaults());
 }
 
 TEST(LoadSpecTest, LevelsCarryTheDefaultSubbandsAndWeights) {
@@ -397,6 +407,11 @@ INSTANTIATE_TEST_SUITE_P(
                   {},
                   "{file}: target.texture: file not found: \"missing.png\" (tried "
                   "{dir}/missing.png, {data}/missing.png)"},
+        Malformed{"MissingArm",
+                  "arm: no_arm.xml\n",
+                  {},
+                  "{file}: arm: file not found: \"no_arm.xml\" (tried "
+                  "{dir}/no_arm.xml, {data}/no_arm.xml)"},
         Malformed{"MissingScene",
                   "scene: /no/such/scene.xml\n",
                   {},

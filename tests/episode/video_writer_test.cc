@@ -60,8 +60,7 @@ class RecordingObserver : public EpisodeObserver {
   RecordingObserver(const world::World& world, EpisodeObserver& next)
       : world_(world), next_(next) {}
   void OnIteration(const IterationView& view) override {
-    world::JointVector q;
-    for (int i = 0; i < world::kArmDof; ++i) q[i] = view.data->qpos[world_.qpos_addresses()[i]];
+    const world::JointVector q = world::ArmJointPositions(world_, view.data);
     joints.push_back(q);
     images.push_back(view.current->gray);
     next_.OnIteration(view);

@@ -6,13 +6,14 @@
 
 namespace pvsim::testing {
 
-/// An independent estimate of [jacp; jacr] at q: column i is (p(q + h·eᵢ) − p(q − h·eᵢ)) / 2h for
-/// the camera position and θu(R(q + h·eᵢ)·R(q − h·eᵢ)ᵀ) / 2h for its orientation, world frame. Uses
-/// `state`.
-inline Eigen::Matrix<double, 6, world::kArmDof> CameraJacobianByFiniteDifferences(
-    const world::World& world, world::WorldState& state, const world::JointVector& q, double h) {
-  Eigen::Matrix<double, 6, world::kArmDof> J;
-  for (int i = 0; i < world::kArmDof; ++i) {
+/// An independent estimate of [jacp; jacr] at q (6 × N for an arm of N joints): column i is
+/// (p(q + h·eᵢ) − p(q − h·eᵢ)) / 2h for the camera position and θu(R(q + h·eᵢ)·R(q − h·eᵢ)ᵀ) / 2h
+/// for its orientation, world frame. Uses `state`.
+inline world::ArmJacobian CameraJacobianByFiniteDifferences(const world::World& world,
+                                                            world::WorldState& state,
+                                                            const world::JointVector& q, double h) {
+  world::ArmJacobian J(6, world.arm_dof());
+  for (int i = 0; i < world.arm_dof(); ++i) {
     world::JointVector plus = q, minus = q;
     plus[i] += h;
     minus[i] -= h;

@@ -4,7 +4,10 @@
 
 #include <gtest/gtest.h>
 
+#include <random>
+
 #include "support/finite_difference.h"
+#include "support/redundant_arm.h"
 #include "support/scene.h"
 #include "world/camera_poses.h"
 
@@ -57,14 +60,63 @@ TEST_F(InverseKinematicsTest, CameraJacobianMatchesFiniteDifferences) {
   JacobianScratch scratch;
   const JointVector q = world_.home();
   state_.SetJointPositions(world_, q);
-  const Eigen::Matrix<double, 6, kArmDof> J =
-      CameraJacobian(world_, world_.model(), state_.data(), scratch);
-  const Eigen::Matrix<double, 6, kArmDof> numeric =
-      testing::CameraJacobianByFiniteDifferences(world_, state_, q, 1e-6);
-  for (int i = 0; i < kArmDof; ++i) {
+  const ArmJacobian J = CameraJacobian(world_, world_.model(), state_.data(), scratch);
+  const ArmJacobian numeric = testing::CameraJacobianByFiniteDifferences(world_, state_, q, 1e-6);
+  for (int i = 0; i < world_.arm_dof(); ++i) {
     EXPECT_LT((numeric.col(i) - J.col(i)).norm(), 1e-6 * std::max(1.0, J.col(i).norm()))
         << "joint " << i;
   }
+}
+
+// The 7-joint Panda-like arm in the standard scene: the desired pose and the small case's start
+// are reached from mid-range, and its 6 × 7 Jacobian matches finite differences of MuJoCo's
+// kinematics at random configurations.
+class RedundantArmKinematicsTest : public ::testing::Test {
+ protected:
+  RedundantArmKinematicsTest() : world_(panda_.In(testing::ThesisWorldOptions())), state_(world_) {}
+
+  testing::PandaLikeArm panda_;
+  World world_;
+  WorldState state_;
+};
+
+TEST_F(RedundantArmKinematicsTest, ReachesDesiredAndSmallStartPoses) {
+  const Eigen::Isometry3d w_T_target = state_.TargetPose(world_);
+  const Eigen::Isometry3d desired = DesiredCameraPose(w_T_target, testing::kThesisDepth);
+  const IkResult at_desired = SolveCameraPose(world_, state_, desired, world_.home());
+  ASSERT_TRUE(at_desired.converged && at_desired.collision_free) << at_desired.problem;
+  EXPECT_EQ(at_desired.q.size(), 7);
+  const Eigen::Isometry3d start =
+      StartCameraPose(w_T_target, testing::kThesisDepth, testing::ThesisCases()[0].offset);
+  const IkResult at_start = SolveCameraPose(world_, state_, start, at_desired.q);
+  ASSERT_TRUE(at_start.converged && at_start.collision_free) << at_start.problem;
+  const Eigen::Isometry3d error = PoseError(start, state_.CameraPose(world_));
+  EXPECT_LT(error.translation().norm(), 1e-6);
+  EXPECT_LT(ThetaUFromRotation(error.linear()).norm(), 1e-6);
+}
+
+TEST_F(RedundantArmKinematicsTest, CameraJacobianMatchesFiniteDifferences) {
+  JacobianScratch scratch;
+  std::mt19937 rng(77);
+  double worst = 0.0;
+  for (int trial = 0; trial < 30; ++trial) {
+    JointVector q(world_.arm_dof());
+    for (int i = 0; i < q.size(); ++i) {
+      q[i] = std::uniform_real_distribution<double>(world_.lower_limits()[i],
+                                                    world_.upper_limits()[i])(rng);
+    }
+    state_.SetJointPositions(world_, q);
+    const ArmJacobian J = CameraJacobian(world_, world_.model(), state_.data(), scratch);
+    ASSERT_EQ(J.cols(), 7);
+    const ArmJacobian numeric = testing::CameraJacobianByFiniteDifferences(world_, state_, q, 1e-6);
+    for (int i = 0; i < world_.arm_dof(); ++i) {
+      // Every column has a unit angular part (a hinge axis), so its norm is a safe scale.
+      const double relative = (numeric.col(i) - J.col(i)).norm() / J.col(i).norm();
+      worst = std::max(worst, relative);
+      EXPECT_LE(relative, 1e-6) << "trial " << trial << " joint " << i;
+    }
+  }
+  RecordProperty("worst_relative_error", std::to_string(worst));
 }
 
 }  // namespace

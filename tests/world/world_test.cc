@@ -5,7 +5,10 @@
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
+#include <fstream>
+
 #include "core/errors.h"
+#include "support/redundant_arm.h"
 #include "support/scene.h"
 
 namespace pvsim::world {
@@ -26,8 +29,9 @@ TEST(WorldTest, LoadsSceneWithSixJointArmAndThesisCamera) {
   const World world(testing::ThesisWorldOptions());
   EXPECT_NEAR(world.intrinsics().fy, 870.0, 1e-9);
   EXPECT_DOUBLE_EQ(world.intrinsics().cx, 159.5);
-  EXPECT_EQ(world.model()->nu, kArmDof);
-  for (int i = 0; i < kArmDof; ++i) {
+  EXPECT_EQ(world.arm_dof(), 6);
+  EXPECT_EQ(world.model()->nu, world.arm_dof());
+  for (int i = 0; i < world.arm_dof(); ++i) {
     EXPECT_GE(world.actuator_ids()[i], 0);
     EXPECT_LT(world.lower_limits()[i], world.upper_limits()[i]);
     EXPECT_GT(world.velocity_limits()[i], 0.5);
@@ -38,6 +42,88 @@ TEST(WorldTest, LoadsSceneWithSixJointArmAndThesisCamera) {
   EXPECT_EQ(world.model()->vis.quality.offsamples, 0);
   for (const std::string light : {"key", "fill", "spot"})
     EXPECT_GE(world.FindLight(light, "light"), 0);
+}
+
+TEST(WorldTest, SwappedInSevenJointArmReplacesTheScenesOwn) {
+  const testing::PandaLikeArm panda;
+  const World world(panda.In(testing::ThesisWorldOptions()));
+  ASSERT_EQ(world.arm_dof(), 7);
+  EXPECT_EQ(world.model()->nu, 7);
+  EXPECT_EQ(world.model()->nq, 7);  // the UR10e is gone
+  EXPECT_EQ(mj_name2id(world.model(), mjOBJ_JOINT, "shoulder_pan_joint"), -1);
+  for (int i = 0; i < world.arm_dof(); ++i) {
+    EXPECT_STREQ(mj_id2name(world.model(), mjOBJ_JOINT, world.joint_ids()[i]),
+                 ("panda_joint" + std::to_string(i + 1)).c_str());
+    EXPECT_GE(world.actuator_ids()[i], 0);
+    // The scene's home key has six values: the home of a 7-joint arm is mid-range.
+    EXPECT_DOUBLE_EQ(world.home()[i], 0.5 * (world.lower_limits()[i] + world.upper_limits()[i]));
+  }
+  // The standard scene's target, lights and outside camera stay.
+  EXPECT_DOUBLE_EQ(world.target_half_size().x(), 0.3);
+  EXPECT_GE(world.FindLight("spot", "light"), 0);
+  EXPECT_GE(mj_name2id(world.model(), mjOBJ_CAMERA, "outside"), 0);
+  WorldState state(world);
+  EXPECT_EQ(state.JointPositions(world), world.home());
+}
+
+TEST(WorldTest, SwappedInSixJointArmKeepsTheScenesHome) {
+  WorldOptions options = testing::ThesisWorldOptions();
+  const World own(options);
+  options.arm_path = testing::SourcePath("models/ur10e/ur10e.xml");
+  const World swapped(options);
+  EXPECT_EQ(swapped.arm_dof(), 6);
+  EXPECT_EQ(swapped.home(), own.home());
+  EXPECT_EQ(swapped.model()->nbody, own.model()->nbody);
+}
+
+TEST(WorldTest, ArmSwapErrorsNameTheSpecFileAndField) {
+  WorldOptions options = testing::ThesisWorldOptions();
+  options.spec_file = "run.yaml";
+  options.arm_path = "/no/such/arm.xml";
+  EXPECT_EQ(LoadError(options), "run.yaml: arm: cannot read /no/such/arm.xml");
+  // Not an arm: MuJoCo's message, one line.
+  options.arm_path = testing::SourcePath("tests/data/urdf/valid_6r.urdf");
+  EXPECT_THAT(LoadError(options), HasSubstr("run.yaml: arm: the scene "));
+  EXPECT_THAT(LoadError(options), HasSubstr("MuJoCo cannot load the scene: "));
+  EXPECT_EQ(LoadError(options).find('\n'), std::string::npos);
+  // A scene that includes no arm cannot take another.
+  options.scene_path = testing::SourcePath("models/ur10e/ur10e.xml");
+  options.arm_path = testing::SourcePath("models/ur10e/ur10e.xml");
+  EXPECT_THAT(LoadError(options), HasSubstr("run.yaml: arm: the scene "));
+  EXPECT_THAT(LoadError(options), HasSubstr("it has 0"));
+}
+
+/// A scene of `joints` hinges in a chain, the wrist camera on the last link, and a target.
+std::string ChainScene(int joints) {
+  std::string bodies;
+  for (int j = 0; j < joints; ++j) {
+    bodies += "<body pos=\"0 0 0.1\"><joint name=\"j" + std::to_string(j) +
+              "\" axis=\"0 1 0\" range=\"-1 1\"/><geom size=\"0.02\" mass=\"1\"/>";
+  }
+  bodies += "<camera name=\"wrist_camera\"/>";
+  for (int j = 0; j < joints; ++j) bodies += "</body>";
+  const std::string path = ::testing::TempDir() + "/chain_" + std::to_string(joints) + ".xml";
+  std::ofstream(path) << "<mujoco><compiler autolimits=\"true\"/><worldbody>" << bodies
+                      << "<body name=\"target\"><geom type=\"plane\" size=\"0.3 0.2 "
+                         "0.01\"/></body></worldbody></mujoco>";
+  return path;
+}
+
+TEST(WorldTest, ArmsOfSixToTwelveJointsLoadAndOthersAreRefused) {
+  WorldOptions options = testing::ThesisWorldOptions();
+  options.texture_path.clear();
+  for (const int joints : {5, 6, 9, 12, 13}) {
+    options.scene_path = ChainScene(joints);
+    const std::string error = LoadError(options);
+    if (joints >= kMinArmDof && joints <= kMaxArmDof) {
+      EXPECT_EQ(error, "no error") << joints;
+      EXPECT_EQ(World(options).arm_dof(), joints);
+    } else {
+      EXPECT_EQ(error, options.scene_path +
+                           ": arm: the servo loop drives arms of 6 to 12 hinge joints, found " +
+                           std::to_string(joints));
+    }
+  }
 }
 
 TEST(WorldTest, UnknownCameraNamesFieldAndChoices) {

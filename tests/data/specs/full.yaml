@@ -1,6 +1,7 @@
 # Every spec key set to a value that differs from its default (spec loader tests).
 seed: 42
 scene: scenes/other_scene.xml     # not beside this file: found in the data directory
+arm: ../../../models/ur10e/ur10e.xml  # relative to this file
 camera:
   name: overview
   width: 640
