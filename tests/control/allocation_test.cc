@@ -8,6 +8,7 @@
 #include "control/control_law.h"
 #include "control/motion.h"
 #include "control/twist_to_joints.h"
+#include "support/redundant_arm.h"
 
 PVSIM_INSTALL_ALLOCATION_COUNTER();
 
@@ -18,9 +19,9 @@ TEST(ControlAllocationTest, CounterIsInstalled) {
   EXPECT_TRUE(pvsim::testing::AllocationGuard::counter_installed());
 }
 
-TEST(ControlAllocationTest, LawAndMappingDoNotAllocate) {
+/// The law and the mapping in steady state, on `world`.
+void ExpectLawAndMappingDoNotAllocate(const world::World& world) {
   const auto law = MakeControlLaw(ControlSpec{});
-  world::World world(testing::ArmWorldOptions());
   world::WorldState state(world);
   state.SetJointPositions(world, testing::WorkingConfiguration(world, state));
   TwistToJoints mapper(world);
@@ -35,17 +36,27 @@ TEST(ControlAllocationTest, LawAndMappingDoNotAllocate) {
     const Vector6d v_c = law->ComputeTwist(H, g, 100.0, k);
     mapper.Map(world.model(), state.data(), v_c, qdot);
   }
-  EXPECT_EQ(guard.allocations(), 0);
+  EXPECT_EQ(guard.allocations(), 0) << world.arm_dof() << " joints";
 }
 
-class MotionAllocationTest : public ::testing::TestWithParam<std::string> {};
+TEST(ControlAllocationTest, LawAndMappingDoNotAllocate) {
+  const world::World world(testing::ArmWorldOptions());
+  ExpectLawAndMappingDoNotAllocate(world);
+}
 
-TEST_P(MotionAllocationTest, AdvanceDoesNotAllocate) {
-  world::World world(testing::ArmWorldOptions());
+TEST(ControlAllocationTest, LawAndMappingDoNotAllocateForSevenJoints) {
+  const pvsim::testing::PandaLikeArm panda;
+  const world::World world(panda.In(testing::ArmWorldOptions()));
+  ASSERT_EQ(world.arm_dof(), 7);
+  ExpectLawAndMappingDoNotAllocate(world);
+}
+
+/// Every motion mode's Advance in steady state, on `world`.
+void ExpectAdvanceDoesNotAllocate(const world::World& world, const std::string& mode) {
   world::WorldState state(world);
   state.SetJointPositions(world, testing::WorkingConfiguration(world, state));
   MotionOptions options;
-  options.mode = GetParam();
+  options.mode = mode;
   const auto motion = MakeMotion(options, world);
   motion->Reset(world.model(), state.data());
   Vector6d v_c;
@@ -54,7 +65,20 @@ TEST_P(MotionAllocationTest, AdvanceDoesNotAllocate) {
   pvsim::testing::AllocationGuard guard;
   for (int k = 0; k < 5; ++k) motion->Advance(world.model(), state.data(), v_c, 0.04);
   motion->PrepareRender(state.data());
-  EXPECT_EQ(guard.allocations(), 0) << GetParam();
+  EXPECT_EQ(guard.allocations(), 0) << mode << ", " << world.arm_dof() << " joints";
+}
+
+class MotionAllocationTest : public ::testing::TestWithParam<std::string> {};
+
+TEST_P(MotionAllocationTest, AdvanceDoesNotAllocate) {
+  const world::World world(testing::ArmWorldOptions());
+  ExpectAdvanceDoesNotAllocate(world, GetParam());
+}
+
+TEST_P(MotionAllocationTest, AdvanceDoesNotAllocateForSevenJoints) {
+  const pvsim::testing::PandaLikeArm panda;
+  const world::World world(panda.In(testing::ArmWorldOptions()));
+  ExpectAdvanceDoesNotAllocate(world, GetParam());
 }
 
 INSTANTIATE_TEST_SUITE_P(EveryMode, MotionAllocationTest, ::testing::ValuesIn(MotionModeNames()),

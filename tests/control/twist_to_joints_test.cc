@@ -1,4 +1,5 @@
-// The camera Jacobian against finite differences, and the DLS twist mapping on the UR10e scene.
+// The camera Jacobian against finite differences, and the DLS twist mapping on the UR10e scene and
+// on the 7-joint Panda-like arm (minimum norm, null-space posture term, blocked joints).
 #include "control/twist_to_joints.h"
 
 #include <gtest/gtest.h>
@@ -9,6 +10,7 @@
 #include "arm_setup.h"
 #include "control/kinematic_motion.h"
 #include "support/finite_difference.h"
+#include "support/redundant_arm.h"
 
 namespace pvsim::control {
 namespace {
@@ -207,6 +209,110 @@ TEST_F(TwistToJointsTest, JointAtLimitIsBlockedAndOthersResolved) {
     }
   }
   EXPECT_EQ(blocked_cases, 1);
+}
+
+// The 7-joint arm at the desired pose: redundancy resolved by minimum norm plus the posture term.
+class RedundantTwistToJointsTest : public ::testing::Test {
+ protected:
+  RedundantTwistToJointsTest() : world_(panda_.In(testing::ArmWorldOptions())), state_(world_) {
+    working_ = testing::WorkingConfiguration(world_, state_);
+    state_.SetJointPositions(world_, working_);
+  }
+
+  Vector6d WorldTwist(const Vector6d& v_c) const {
+    const Eigen::Matrix3d R_w_cam = state_.CameraPose(world_).linear();
+    Vector6d v_w;
+    v_w << R_w_cam * v_c.head<3>(), R_w_cam * v_c.tail<3>();
+    return v_w;
+  }
+
+  pvsim::testing::PandaLikeArm panda_;
+  world::World world_;
+  world::WorldState state_;
+  JointVector working_;
+};
+
+TEST_F(RedundantTwistToJointsTest, AtTheRestPostureTheSolutionIsTheMinimumNormOne) {
+  TwistToJoints mapper(world_);
+  mapper.SetRestPosture(working_);
+  Vector6d v_c;
+  v_c << 0.02, -0.01, 0.03, 0.1, -0.05, 0.2;
+  JointVector qdot;
+  const MappingReport report = mapper.Map(world_.model(), state_.data(), v_c, qdot);
+  ASSERT_EQ(qdot.size(), 7);
+  EXPECT_EQ(report.damping, 0.0);
+  EXPECT_GT(report.manipulability, mapper.options().manipulability_threshold);
+  const Vector6d v_w = WorldTwist(v_c);
+  EXPECT_LT((mapper.jacobian() * qdot - v_w).norm(), 1e-12);
+  // The pseudo-inverse's solution, by an independent decomposition.
+  const Eigen::MatrixXd J = mapper.jacobian();
+  const Eigen::VectorXd minimum_norm = J.completeOrthogonalDecomposition().solve(v_w);
+  EXPECT_LT((Eigen::VectorXd(qdot) - minimum_norm).norm(), 1e-10 * minimum_norm.norm());
+}
+
+TEST_F(RedundantTwistToJointsTest, PostureTermMovesOnlyInTheNullSpaceTowardsTheRestPosture) {
+  TwistToJoints mapper(world_);
+  std::mt19937 rng(11);
+  const JointVector rest = testing::NearbyConfiguration(working_, 0.2, rng);
+  mapper.SetRestPosture(rest);
+  JointVector qdot;
+  mapper.Map(world_.model(), state_.data(), Vector6d::Zero(), qdot);
+  const JointVector pull = mapper.options().posture_gain * (rest - working_);
+  // The camera stays: J·q̇ = 0 (ρ = 0 here), and q̇ = (I − J⁺J)·pull, the projection of the pull.
+  EXPECT_LT((mapper.jacobian() * qdot).norm(), 1e-12 * pull.norm());
+  EXPECT_GT(qdot.norm(), 1e-3 * pull.norm());
+  EXPECT_NEAR(qdot.dot(pull), qdot.squaredNorm(), 1e-12 * pull.squaredNorm());
+  // A twist on top: realised exactly, the posture part unchanged.
+  Vector6d v_c;
+  v_c << 0.01, 0.02, -0.01, -0.1, 0.05, 0.1;
+  JointVector qdot_both;
+  mapper.Map(world_.model(), state_.data(), v_c, qdot_both);
+  EXPECT_LT((mapper.jacobian() * qdot_both - WorldTwist(v_c)).norm(), 1e-12);
+  TwistToJoints no_posture(world_);
+  no_posture.SetRestPosture(working_);
+  JointVector qdot_twist;
+  no_posture.Map(world_.model(), state_.data(), v_c, qdot_twist);
+  EXPECT_LT((qdot_both - qdot_twist - qdot).norm(), 1e-12);
+}
+
+TEST_F(RedundantTwistToJointsTest, JointAtLimitIsBlockedAndTheOthersStillMeetTheTwist) {
+  // Joint 1 or joint 7 just inside its upper limit, then both signs of a twist along each camera
+  // axis: whenever the free solution drives it further up, it is blocked and the six free joints
+  // still realise the twist exactly. (Not so the elbow, joint 4: without it the shoulder-wrist
+  // distance is fixed, one twist direction is lost.)
+  int blocked_cases = 0;
+  for (const int joint : {0, 6}) {
+    JointVector q = working_;
+    q[joint] = world_.upper_limits()[joint] - 1e-4;
+    state_.SetJointPositions(world_, q);
+    TwistToJoints mapper(world_);
+    mapper.SetRestPosture(q);
+    TwistToJointsOptions free_options;
+    free_options.limit_margin = 0.0;
+    TwistToJoints unconstrained(world_, free_options);
+    unconstrained.SetRestPosture(q);
+    for (int axis = 0; axis < 6; ++axis) {
+      for (const double sign : {1.0, -1.0}) {
+        Vector6d v_c = Vector6d::Zero();
+        v_c[axis] = sign * (axis < 3 ? 0.02 : 0.1);
+        JointVector qdot, qdot_free;
+        const MappingReport report = mapper.Map(world_.model(), state_.data(), v_c, qdot);
+        unconstrained.Map(world_.model(), state_.data(), v_c, qdot_free);
+        ASSERT_EQ(report.damping, 0.0);
+        if (qdot_free[joint] <= 0.0) {
+          EXPECT_FALSE(report.at_limit[joint]);
+          EXPECT_LT((qdot - qdot_free).norm(), 1e-12);
+          continue;
+        }
+        ++blocked_cases;
+        EXPECT_TRUE(report.at_limit[joint]) << joint << " " << axis << " " << sign;
+        EXPECT_EQ(report.blocked_joints, 1);
+        EXPECT_EQ(qdot[joint], 0.0);
+        EXPECT_LT(report.twist_residual, 1e-9) << joint << " " << axis << " " << sign;
+      }
+    }
+  }
+  EXPECT_GE(blocked_cases, 6);
 }
 
 }  // namespace
