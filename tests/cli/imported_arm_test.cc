@@ -1,11 +1,13 @@
 // An imported vendor arm in pvsim's standard scene, as a user would run it: its visual meshes show
 // in `pvsim render`, its collision meshes stay out of the images, and SPEC §7's small case passes
-// on it in dynamic mode.
+// on it in dynamic mode — the 6-joint mesh arm through an edited scene and through the spec key
+// `arm`, the 7-joint Panda-like arm through `arm`.
 #include <gtest/gtest.h>
 
 #include <opencv2/core.hpp>
 #include <opencv2/imgcodecs.hpp>
 
+#include <algorithm>
 #include <filesystem>
 #include <fstream>
 #include <sstream>
@@ -127,6 +129,70 @@ TEST_F(ImportedArmTest, SmallCasePassesInDynamicMode) {
   EXPECT_EQ(result.exit_code, 0) << result.err;
   const std::string summary = ReadFileText(run + "/summary.json");
   EXPECT_NE(summary.find("\"passed\": true"), std::string::npos) << summary;
+}
+
+/// Imports `urdf` into FOLDER/NAME/NAME.xml (meshes beside it, no --scene-dir) and writes
+/// FOLDER/NAME.yaml: the small dynamic case with `arm: NAME/NAME.xml`, relative to the spec.
+std::string WriteArmSpec(const TemporaryFolder& folder, const std::string& urdf,
+                         const std::string& name) {
+  fs::create_directories(folder / name);
+  const CommandOutput imported =
+      RunCommand(PvsimBinary() + " import-urdf " + urdf + " --tool tool0 --out " +
+                 (folder / (name + "/" + name + ".xml")));
+  EXPECT_EQ(imported.exit_code, 0) << imported.err;
+  const std::string spec = folder / (name + ".yaml");
+  std::ofstream(spec) << ReadFileText("scenes/cases/small-lwt-dynamic.yaml") << "arm: " << name
+                      << "/" << name << ".xml\n";
+  return spec;
+}
+
+/// Runs `spec` into FOLDER/run_NAME, expects it to pass, and returns the log's header.
+std::string ExpectSmallCasePasses(const TemporaryFolder& folder, const std::string& spec,
+                                  const std::string& name) {
+  const std::string run = folder / ("run_" + name);
+  const CommandOutput result = RunCommand(PvsimBinary() + " run " + spec + " --out " + run);
+  std::printf("%s", result.out.c_str());
+  EXPECT_EQ(result.exit_code, 0) << result.err;
+  const std::string summary = ReadFileText(run + "/summary.json");
+  EXPECT_NE(summary.find("\"passed\": true"), std::string::npos) << summary;
+  EXPECT_NE(summary.find("\"outcome\": \"converged\""), std::string::npos) << summary;
+  // The resolved spec names the arm by its absolute path, so that it runs again from anywhere.
+  EXPECT_NE(
+      ReadFileText(run + "/spec.yaml").find("arm: \"" + (folder / (name + "/" + name + ".xml"))),
+      std::string::npos);
+  const std::string log = ReadFileText(run + "/log.csv");
+  return log.substr(0, log.find('\n'));
+}
+
+TEST(ImportedArmKeyTest, SmallCasePassesOnTheSixJointMeshArm) {
+  TemporaryFolder folder("imported_arm_key_6");
+  const std::string spec = WriteArmSpec(folder, kVendorUrdf, "ur5e");
+  const std::string header = ExpectSmallCasePasses(folder, spec, "ur5e");
+  EXPECT_NE(header.find(",q_6,qdot_cmd_1,"), std::string::npos) << header;
+}
+
+TEST(ImportedArmKeyTest, SmallCasePassesOnTheSevenJointArm) {
+  TemporaryFolder folder("imported_arm_key_7");
+  const std::string spec = WriteArmSpec(folder, "tests/data/urdf/panda_like.urdf", "panda");
+  const std::string header = ExpectSmallCasePasses(folder, spec, "panda");
+  // Seven columns each of q, commanded and actual q̇.
+  EXPECT_NE(header.find(",q_7,qdot_cmd_1,"), std::string::npos) << header;
+  EXPECT_NE(header.find(",qdot_cmd_7,qdot_1,"), std::string::npos) << header;
+  EXPECT_NE(header.find(",qdot_7,t_x_mm,"), std::string::npos) << header;
+}
+
+TEST(ImportedArmKeyTest, ArmThatCannotReachTheDesiredPoseIsOneLineExit2) {
+  TemporaryFolder folder("imported_arm_key_far");
+  const std::string spec = WriteArmSpec(folder, "tests/data/urdf/panda_like.urdf", "panda");
+  // 1.5 m above the target is beyond the Panda's 0.86 m reach from its pedestal.
+  const CommandOutput result = RunCommand(PvsimBinary() + " run " + spec +
+                                          " --set target.depth=1.5 --out " + (folder / "run"));
+  EXPECT_EQ(result.exit_code, 2);
+  const std::string expected = "pvsim: " + spec + ": arm: the arm " + (folder / "panda/panda.xml") +
+                               " does not reach the desired pose 1.500000 m above the scene's "
+                               "target: camera pose not reached: ";
+  EXPECT_EQ(result.err.substr(0, expected.size()), expected) << result.err;
+  EXPECT_EQ(std::count(result.err.begin(), result.err.end(), '\n'), 1) << result.err;
 }
 
 }  // namespace
