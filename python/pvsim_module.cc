@@ -665,7 +665,7 @@ depth       HxW float32 metric depth along the optical axis, m (depth=False:
             None unless the features render it anyway)
 camera_pose 4x4 wTc, world frame, CV camera axes
 pose_error  4x4 c*Tc; translation_error_mm and rotation_error_deg (theta-u)
-q, qdot     the 6 arm joints, rad and rad/s
+q, qdot     the arm's N joints (6 to 12), rad and rad/s
 time        s of episode time; iteration: its index)doc")
       .def("features", &PyEpisode::Features,
            R"doc(The spec's feature at the iteration sensed last, as a dict.
