@@ -31,6 +31,8 @@ int RunInfo(const InfoArguments& arguments, const CommandContext& context) {
   const world::World world(episode::MakeWorldOptions(spec));
   const mjModel* m = world.model();
   std::printf("scene    %s\n", spec.scene.c_str());
+  if (!spec.arm.empty())
+    std::printf("arm      %s (in place of the scene's own)\n", spec.arm.c_str());
   std::printf(
       "model    %d bodies, %d joints, %d actuators, %d geoms, %d lights, %d cameras; timestep %g "
       "s\n",

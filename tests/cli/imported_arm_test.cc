@@ -174,6 +174,13 @@ TEST(ImportedArmKeyTest, SmallCasePassesOnTheSixJointMeshArm) {
 TEST(ImportedArmKeyTest, SmallCasePassesOnTheSevenJointArm) {
   TemporaryFolder folder("imported_arm_key_7");
   const std::string spec = WriteArmSpec(folder, "tests/data/urdf/panda_like.urdf", "panda");
+  const CommandOutput info = RunCommand(PvsimBinary() + " info " + spec);
+  EXPECT_EQ(info.exit_code, 0) << info.err;
+  EXPECT_NE(info.out.find("arm      " + (folder / "panda/panda.xml")), std::string::npos)
+      << info.out;
+  EXPECT_NE(info.out.find(" 7 joints, 7 actuators"), std::string::npos) << info.out;
+  EXPECT_NE(info.out.find("panda_joint7"), std::string::npos) << info.out;
+  EXPECT_NE(info.out.find("desired  reachable"), std::string::npos) << info.out;
   const std::string header = ExpectSmallCasePasses(folder, spec, "panda");
   // Seven columns each of q, commanded and actual q̇.
   EXPECT_NE(header.find(",q_7,qdot_cmd_1,"), std::string::npos) << header;
