@@ -111,7 +111,7 @@ UniqueMjModel LoadScene(const WorldOptions& options, std::vector<double>& home_q
   if (options.arm_path.empty()) return LoadModel(scene, nullptr, scene, "");
   const std::string& spec = options.spec_file.empty() ? scene : options.spec_file;
   const std::filesystem::path arm = std::filesystem::absolute(options.arm_path).lexically_normal();
-  ReadText(arm.string(), spec, "arm");
+  ReadText(arm.string(), spec, "arm");  // a missing arm is named as given, not as an include error
   const ArmScene composed =
       ComposeArmScene(ReadText(scene, spec, "scene"), arm.filename().string(), scene, spec);
   home_qpos = composed.home_qpos;
