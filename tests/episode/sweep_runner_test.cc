@@ -13,6 +13,7 @@
 #include "core/errors.h"
 #include "episode/spec_loader.h"
 #include "episode/sweep_merge.h"
+#include "support/redundant_arm.h"
 #include "support/scene.h"
 
 namespace pvsim::episode {
@@ -120,6 +121,28 @@ TEST_F(SweepRunnerTest, ReferenceSweepRecordsEveryTrialUnderEveryController) {
     EXPECT_TRUE(fs::exists(Dir("reference") + "/" + name)) << name;
   }
   EXPECT_EQ(reference_->results.complete_trials, kTrials);
+}
+
+TEST_F(SweepRunnerTest, SevenJointArmSweepsOnTheSameDraws) {
+  const testing::PandaLikeArm panda;
+  const SweepReport report =
+      RunSweep(TinySpec({"arm=" + panda.mjcf()}), Options(Dir("seven_joints"), 2));
+  EXPECT_TRUE(report.complete);
+  const std::vector<TrialRecord> records =
+      ReadTrialRecords(Dir("seven_joints/trials.jsonl"), false);
+  ASSERT_EQ(records.size(), reference_records_->size());
+  int ran = 0;
+  for (std::size_t i = 0; i < records.size(); ++i) {
+    // The draws are the spec's and the seed's, not the arm's: the same starts as the UR10e's.
+    EXPECT_EQ(records[i].draw.translation_m, (*reference_records_)[i].draw.translation_m);
+    EXPECT_EQ(records[i].controller, (*reference_records_)[i].controller);
+    if (records[i].outcome == kUnreachableOutcome) continue;
+    ++ran;
+    EXPECT_NEAR(records[i].initial_error.translation_norm_mm,
+                (*reference_records_)[i].initial_error.translation_norm_mm, 1e-6);
+    EXPECT_LE(records[i].iterations, 6);
+  }
+  EXPECT_GT(ran, 0);
 }
 
 TEST_F(SweepRunnerTest, ThreeShardsMergedEqualTheUnshardedSweep) {
