@@ -146,11 +146,13 @@ std::string WriteArmSpec(const TemporaryFolder& folder, const std::string& urdf,
   return spec;
 }
 
-/// Runs `spec` into FOLDER/run_NAME, expects it to pass, and returns the log's header.
+/// Runs `spec` (with `options`) into FOLDER/run_NAME, expects it to pass, and returns the log's
+/// header.
 std::string ExpectSmallCasePasses(const TemporaryFolder& folder, const std::string& spec,
-                                  const std::string& name) {
+                                  const std::string& name, const std::string& options = "") {
   const std::string run = folder / ("run_" + name);
-  const CommandOutput result = RunCommand(PvsimBinary() + " run " + spec + " --out " + run);
+  const CommandOutput result =
+      RunCommand(PvsimBinary() + " run " + spec + " --out " + run + options);
   std::printf("%s", result.out.c_str());
   EXPECT_EQ(result.exit_code, 0) << result.err;
   const std::string summary = ReadFileText(run + "/summary.json");
@@ -181,7 +183,9 @@ TEST(ImportedArmKeyTest, SmallCasePassesOnTheSevenJointArm) {
   EXPECT_NE(info.out.find(" 7 joints, 7 actuators"), std::string::npos) << info.out;
   EXPECT_NE(info.out.find("panda_joint7"), std::string::npos) << info.out;
   EXPECT_NE(info.out.find("desired  reachable"), std::string::npos) << info.out;
-  const std::string header = ExpectSmallCasePasses(folder, spec, "panda");
+  const std::string header = ExpectSmallCasePasses(folder, spec, "panda", " --video");
+  // The video, its outside view showing the 7-joint arm.
+  EXPECT_GT(fs::file_size(folder / "run_panda/video.mp4"), 10000u);
   // Seven columns each of q, commanded and actual q̇.
   EXPECT_NE(header.find(",q_7,qdot_cmd_1,"), std::string::npos) << header;
   EXPECT_NE(header.find(",qdot_cmd_7,qdot_1,"), std::string::npos) << header;
