@@ -75,6 +75,7 @@ class TwistToJoints {
 
   /// The last Jacobian (6 × N, world-aligned [jacp; jacr]) computed by Map.
   const ArmJacobian& jacobian() const { return J_; }
+  /// The posture (rad) the null-space term of a redundant arm pulls towards.
   const JointVector& rest_posture() const { return q_rest_; }
   const TwistToJointsOptions& options() const { return options_; }
 
