@@ -369,6 +369,7 @@ struct SpecSource {
 struct EpisodeSpec {
   std::int64_t seed = 1;
   std::string scene = "scenes/ur10e_target.xml";  // absolute once loaded
+  std::string arm;  // imported arm's MJCF replacing the scene's; empty: the scene's (absolute)
   CameraSpec camera;
   TargetSpec target;
   StartSpec start;
