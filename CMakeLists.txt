@@ -19,7 +19,10 @@ find_package(Threads REQUIRED)
 
 include(CTest)
 add_subdirectory(src)
-add_subdirectory(python)
+# The Python module is not built into sanitized trees (it would need the ASan runtime preloaded).
+if(NOT PVSIM_SANITIZE)
+  add_subdirectory(python)
+endif()
 if(BUILD_TESTING)
   find_package(GTest REQUIRED)
   find_package(benchmark REQUIRED)

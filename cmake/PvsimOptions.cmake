@@ -14,9 +14,39 @@ set(CMAKE_CXX_FLAGS_RELEASE "-O3 -DNDEBUG")
 set(CMAKE_POSITION_INDEPENDENT_CODE ON)
 add_compile_options($<$<COMPILE_LANGUAGE:CXX>:-fno-semantic-interposition>)
 
+# Instrumented builds (docs/reliability.md): PVSIM_SANITIZE builds everything with AddressSanitizer and
+# UndefinedBehaviorSanitizer (the `sanitizers` test builds such a tree); PVSIM_FUZZ (clang only) adds
+# libFuzzer's coverage instrumentation and builds tests/fuzz/ as fuzzers instead of replay drivers.
+option(PVSIM_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
+option(PVSIM_FUZZ "Build the libFuzzer targets of tests/fuzz (clang; implies PVSIM_SANITIZE)" OFF)
+if(PVSIM_FUZZ)
+  if(NOT CMAKE_CXX_COMPILER_ID STREQUAL "Clang")
+    message(FATAL_ERROR "PVSIM_FUZZ needs clang (libFuzzer): -DCMAKE_C_COMPILER=clang -DCMAKE_CXX_COMPILER=clang++")
+  endif()
+  set(PVSIM_SANITIZE ON)
+  add_compile_options(-fsanitize=fuzzer-no-link)
+endif()
+if(PVSIM_SANITIZE)
+  # Every UBSan finding is fatal, so that a test or a fuzzer fails on it instead of printing it.
+  set(pvsim_sanitizer_flags -fsanitize=address,undefined -fno-sanitize-recover=all -fno-omit-frame-pointer)
+  add_compile_options(${pvsim_sanitizer_flags})
+  add_link_options(${pvsim_sanitizer_flags})
+endif()
+
 # Applies pvsim's warning policy to one of our own targets.
 function(pvsim_warnings target)
-  target_compile_options(${target} PRIVATE -Wall -Wextra -Wpedantic -Werror -Wno-error=deprecated-declarations)
+  target_compile_options(${target} PRIVATE -Wall -Wextra -Wpedantic)
+  # Errors under GCC, the compiler of every build but the fuzzers'; clang's -Wpedantic also flags
+  # GNU extensions pvsim relies on (`, ##__VA_ARGS__`), so clang only warns.
+  if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU")
+    target_compile_options(${target} PRIVATE -Werror -Wno-error=deprecated-declarations)
+  else()
+    target_compile_options(${target} PRIVATE -Wno-gnu-zero-variadic-macro-arguments)
+  endif()
+  if(PVSIM_SANITIZE AND CMAKE_CXX_COMPILER_ID STREQUAL "GNU")
+    # GCC 12's -Wmaybe-uninitialized misfires inside std::regex once ASan instruments it.
+    target_compile_options(${target} PRIVATE -Wno-maybe-uninitialized)
+  endif()
 endfunction()
 
 # Declares the static library of one stage, src/<stage>/, linked to the stages it may see.

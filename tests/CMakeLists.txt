@@ -50,9 +50,22 @@ foreach(stage core world render vision control episode cli)
   endif()
 endforeach()
 
+# Fuzz targets and the replay of their corpus (docs/reliability.md).
+add_subdirectory(fuzz)
+
+# The sanitizer job: an ASan + UBSan tree of pvsim, built and tested inside this test, so that the
+# README's test command (and CI) runs it. Alone (RUN_SERIAL): it builds on every core.
+if(NOT PVSIM_SANITIZE)
+  add_test(NAME sanitizers
+    COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/sanitizers/run_sanitizer_tests.sh ${PROJECT_SOURCE_DIR}
+      ${PROJECT_BINARY_DIR}/sanitizers)
+  set_tests_properties(sanitizers PROPERTIES LABELS sanitizers TIMEOUT 2700 RUN_SERIAL TRUE)
+endif()
+
 # One benchmark binary for the whole project; each stage adds a tests/bench/<stage>_bench.cc.
+# Timing an instrumented build means nothing: none there.
 file(GLOB bench_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/bench/*_bench.cc)
-if(bench_sources)
+if(bench_sources AND NOT PVSIM_SANITIZE)
   add_executable(pvsim_bench ${bench_sources})
   target_link_libraries(pvsim_bench PRIVATE pvsim_episode pvsim_test_support benchmark::benchmark_main)
   pvsim_warnings(pvsim_bench)

@@ -28,6 +28,11 @@ void AddInfoCommand(CLI::App& app, CommandContext& context);
 /// folder.
 void AddReportCommand(CLI::App& app, CommandContext& context);
 
+/// The text `pvsim report` prints for the run directory `run_dir`.
+/// @throws InputError naming summary.json or log.csv and the field when they are missing or
+/// malformed.
+std::string FormatReport(const std::string& run_dir);
+
 /// `pvsim sweep SPEC --trials N --seed S [--jobs J] [--shard i/n] --out DIR`: a resumable
 /// Monte-Carlo sweep.
 void AddSweepCommand(CLI::App& app, CommandContext& context);

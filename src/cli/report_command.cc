@@ -20,6 +20,7 @@
 
 #include "cli/commands.h"
 #include "core/errors.h"
+#include "episode/json_integer.h"
 
 namespace pvsim::cli {
 namespace {
@@ -132,7 +133,7 @@ class SummaryField {
     } else if constexpr (std::is_same_v<T, std::string>) {
       if (!value_->is_string()) Fail("a string");
     } else if constexpr (std::is_integral_v<T>) {
-      if (!value_->is_number_integer()) Fail("an integer");
+      return episode::ExactJsonInteger<T>(*value_, file_, name_);  // 1e10 is not an int
     } else {
       if (!value_->is_number()) Fail("a number");
     }
@@ -194,7 +195,10 @@ std::string SizeText(std::uintmax_t bytes) {
                               : Format("%.1f kB", bytes / 1024.0);
 }
 
-std::string FormatReport(const fs::path& run_dir) {
+}  // namespace
+
+std::string FormatReport(const std::string& run_dir_text) {
+  const fs::path run_dir(run_dir_text);
   if (!fs::is_directory(run_dir)) {
     throw InputError(run_dir.string(), "", "not a run directory (no such folder)");
   }
@@ -278,8 +282,6 @@ std::string FormatReport(const fs::path& run_dir) {
   if (!fs::exists(run_dir / "video.mp4")) out << "              (no video: run with --video)\n";
   return out.str();
 }
-
-}  // namespace
 
 void AddReportCommand(CLI::App& app, CommandContext& context) {
   auto run_dir = std::make_shared<std::string>();

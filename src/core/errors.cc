@@ -1,14 +1,33 @@
 // Message formatting of pvsim's error types.
 #include "core/errors.h"
 
+#include <algorithm>
+
 namespace pvsim {
 namespace {
 
+// `text` on one line of at most `max_bytes` (plus the ellipsis): line breaks and other control
+// characters become spaces, and a longer text is cut at a character boundary, so that whatever
+// an input echoes (a name, a library's message), the error stays one short line.
+std::string OneLine(const std::string& text, std::size_t max_bytes) {
+  std::string line = text.substr(0, std::min(text.size(), max_bytes));
+  if (line.size() < text.size()) {
+    while (!line.empty() && (static_cast<unsigned char>(text[line.size()]) & 0xC0) == 0x80) {
+      line.pop_back();  // keep a UTF-8 sequence whole
+    }
+    line += "…";
+  }
+  for (char& c : line) {
+    if (static_cast<unsigned char>(c) < 0x20 || c == 0x7F) c = ' ';
+  }
+  return line;
+}
+
 std::string FormatInputError(const std::string& file, const std::string& field,
                              const std::string& problem) {
-  std::string message = file.empty() ? std::string("input") : file;
-  if (!field.empty()) message += ": " + field;
-  message += ": " + problem;
+  std::string message = file.empty() ? std::string("input") : OneLine(file, kMaxErrorFileBytes);
+  if (!field.empty()) message += ": " + OneLine(field, kMaxErrorFieldBytes);
+  message += ": " + OneLine(problem, kMaxErrorProblemBytes);
   return message;
 }
 

@@ -2,14 +2,21 @@
 // (InternalError).
 #pragma once
 
+#include <cstddef>
 #include <sstream>
 #include <stdexcept>
 #include <string>
 
 namespace pvsim {
 
+/// The most bytes of each part of an InputError's message; longer parts are cut with "…".
+inline constexpr std::size_t kMaxErrorFileBytes = 4096;     // PATH_MAX
+inline constexpr std::size_t kMaxErrorFieldBytes = 256;     // a dotted key, a link or a line
+inline constexpr std::size_t kMaxErrorProblemBytes = 1024;  // what is wrong, echoes included
+
 /// Bad data from outside (spec, scene, texture, URDF, command line); what() reads "file: field:
-/// problem".
+/// problem" on one line (control characters as spaces, each part at most its kMaxError...Bytes),
+/// whatever the parts hold; file(), field() and problem() give them unchanged.
 class InputError : public std::runtime_error {
  public:
   /// Builds the message from the file (or "command line"), the field (may be empty) and the

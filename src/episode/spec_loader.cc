@@ -10,6 +10,8 @@
 #include <initializer_list>
 #include <sstream>
 
+#include <yaml-cpp/eventhandler.h>
+
 #include "control/dynamic_motion.h"
 #include "core/errors.h"
 #include "episode/episode_runner.h"
@@ -238,22 +240,65 @@ std::string ReadSpecFile(const std::string& path) {
   return text;
 }
 
-YAML::Node ParseDocument(const std::string& text, const std::string& label) {
+// Counts the documents of a YAML stream through yaml-cpp's event parser, building nothing.
+class DocumentCounter : public YAML::EventHandler {
+ public:
+  void OnDocumentStart(const YAML::Mark& mark) override { starts_.push_back(mark); }
+  void OnDocumentEnd() override {}
+  void OnNull(const YAML::Mark&, YAML::anchor_t) override {}
+  void OnAlias(const YAML::Mark&, YAML::anchor_t) override {}
+  void OnScalar(const YAML::Mark&, const std::string&, YAML::anchor_t,
+                const std::string&) override {}
+  void OnSequenceStart(const YAML::Mark&, const std::string&, YAML::anchor_t,
+                       YAML::EmitterStyle::value) override {}
+  void OnSequenceEnd() override {}
+  void OnMapStart(const YAML::Mark&, const std::string&, YAML::anchor_t,
+                  YAML::EmitterStyle::value) override {}
+  void OnMapEnd() override {}
+
+  const std::vector<YAML::Mark>& starts() const { return starts_; }
+
+ private:
+  std::vector<YAML::Mark> starts_;  // where each document began
+};
+
+// `text` as one YAML document: the spec file `label`, or the value of --set `field`.
+YAML::Node ParseDocument(const std::string& text, const std::string& label,
+                         const std::string& field = "") {
+  const auto syntax_error = [&](const YAML::Mark& mark, const std::string& problem) {
+    return InputError(
+        label, field,
+        (field.empty() ? "YAML syntax error at line " + std::to_string(mark.line + 1) +
+                             ", column " + std::to_string(mark.column + 1) + ": "
+                       : "the value is not valid YAML: ") +
+            problem);
+  };
   try {
-    // YAML::Load would read the first document and silently drop the rest.
-    const std::vector<YAML::Node> documents = YAML::LoadAll(text);
-    if (documents.size() > 1) {
-      throw InputError(label, "",
-                       "holds " + std::to_string(documents.size()) +
-                           " YAML documents (separated by '---'); a spec is one document");
+    // YAML::Load would read the first document and silently drop the rest, and yaml-cpp 0.7's
+    // LoadAll never returns on a stray ',' (",", ",%": the parser starts an empty document at the
+    // same place over and over, filling the memory): documents are counted, at most two.
+    std::istringstream stream(text);
+    YAML::Parser parser(stream);
+    DocumentCounter counter;
+    while (counter.starts().size() < 2 && parser.HandleNextDocument(counter)) {
     }
-    return documents.empty() ? YAML::Node() : documents.front();
+    if (counter.starts().size() == 2) {
+      const YAML::Mark& second = counter.starts()[1];
+      if (second.pos == counter.starts()[0].pos) {
+        throw syntax_error(second,
+                           "a token that starts no node (a ',' outside a [list] or {map}?)");
+      }
+      throw InputError(label, field,
+                       std::string(field.empty() ? "holds" : "the value holds") +
+                           " more than one YAML document (the second at line " +
+                           std::to_string(second.line + 1) + ", after '---' or '...'); a " +
+                           (field.empty() ? "spec" : "value") + " is one document");
+    }
+    return YAML::Load(text);
   } catch (const YAML::ParserException& error) {
-    throw InputError(label, "",
-                     "YAML syntax error at line " + std::to_string(error.mark.line + 1) +
-                         ", column " + std::to_string(error.mark.column + 1) + ": " + error.msg);
+    throw syntax_error(error.mark, error.msg);
   } catch (const YAML::Exception& error) {
-    throw InputError(label, "", std::string("cannot read YAML: ") + error.what());
+    throw InputError(label, field, std::string("cannot read YAML: ") + error.what());
   }
 }
 
@@ -290,11 +335,7 @@ std::pair<std::string, YAML::Node> ParseSetArgument(const std::string& argument)
   if (equals == std::string::npos || key.empty()) {
     throw InputError("--set", Trim(argument), "expected key=value, e.g. --set control.lambda=5");
   }
-  try {
-    return {key, YAML::Load(argument.substr(equals + 1))};
-  } catch (const YAML::Exception& error) {
-    throw InputError("--set", key, "the value is not valid YAML: " + error.msg);
-  }
+  return {key, ParseDocument(argument.substr(equals + 1), "--set", key)};
 }
 
 EpisodeSpec LoadSpec(const std::string& path, const std::vector<std::string>& sets,

@@ -20,6 +20,7 @@
 
 #include "core/errors.h"
 #include "episode/atomic_file.h"
+#include "episode/json_integer.h"
 
 namespace pvsim::episode {
 namespace {
@@ -160,17 +161,19 @@ SweepManifest ReadManifest(const std::string& dir) {
     manifest.version = document.at("version").get<std::string>();
     manifest.spec_path = document.at("spec_path").get<std::string>();
     manifest.spec_yaml = document.at("spec_yaml").get<std::string>();
-    manifest.seed = document.at("seed").get<std::int64_t>();
-    manifest.trials = document.at("trials").get<int>();
-    manifest.shard_index = document.at("shard").at("index").get<int>();
-    manifest.shard_count = document.at("shard").at("count").get<int>();
+    manifest.seed = ExactJsonInteger<std::int64_t>(document.at("seed"), path, "seed");
+    manifest.trials = ExactJsonInteger<int>(document.at("trials"), path, "trials");
+    manifest.shard_index =
+        ExactJsonInteger<int>(document.at("shard").at("index"), path, "shard.index");
+    manifest.shard_count =
+        ExactJsonInteger<int>(document.at("shard").at("count"), path, "shard.count");
     manifest.controllers = document.at("controllers").get<std::vector<std::string>>();
     const json& sweep = document.at("sweep");
     manifest.sweep.translation_mm = {sweep.at("translation_mm").at(0).get<double>(),
                                      sweep.at("translation_mm").at(1).get<double>()};
     manifest.sweep.rotation_deg = {sweep.at("rotation_deg").at(0).get<double>(),
                                    sweep.at("rotation_deg").at(1).get<double>()};
-    manifest.sweep.levels = sweep.at("levels").get<int>();
+    manifest.sweep.levels = ExactJsonInteger<int>(sweep.at("levels"), path, "sweep.levels");
     manifest.sweep.random_lighting = sweep.at("random_lighting").get<bool>();
     if (manifest.trials < 1 || manifest.shard_count < 1 || manifest.shard_index < 0 ||
         manifest.shard_index >= manifest.shard_count || manifest.sweep.levels < 1 ||

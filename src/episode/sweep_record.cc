@@ -10,6 +10,7 @@
 #include <nlohmann/json.hpp>
 
 #include "core/errors.h"
+#include "episode/json_integer.h"
 
 namespace pvsim::episode {
 namespace {
@@ -155,10 +156,10 @@ TrialRecord ParseTrialJson(const std::string& line, const std::string& file, int
     const json value = json::parse(line);
     TrialRecord record;
     TrialDraw& draw = record.draw;
-    draw.trial = value.at("trial").get<int>();
+    draw.trial = ExactJsonInteger<int>(value.at("trial"), file, field + ", trial");
     record.controller = value.at("controller").get<std::string>();
-    draw.level = value.at("level").get<int>();
-    record.seed = value.at("seed").get<std::int64_t>();
+    draw.level = ExactJsonInteger<int>(value.at("level"), file, field + ", level");
+    record.seed = ExactJsonInteger<std::int64_t>(value.at("seed"), file, field + ", seed");
     const json& offset = value.at("offset");
     draw.translation_m = ReadVector(offset.at("translation_m"));
     draw.rotation_deg = ReadVector(offset.at("rotation_thetau_deg"));
@@ -166,10 +167,13 @@ TrialRecord ParseTrialJson(const std::string& line, const std::string& file, int
     draw.rotation_norm_deg = ReadNumber(offset.at("rotation_norm_deg"));
     const json& lighting = value.at("lighting_seed_offset");
     draw.random_lighting = !lighting.is_null();
-    if (draw.random_lighting) draw.lighting_seed_offset = lighting.get<std::int64_t>();
+    if (draw.random_lighting) {
+      draw.lighting_seed_offset =
+          ExactJsonInteger<std::int64_t>(lighting, file, field + ", lighting_seed_offset");
+    }
     record.outcome = value.at("outcome").get<std::string>();
     record.passed = value.at("passed").get<bool>();
-    record.iterations = value.at("iterations").get<int>();
+    record.iterations = ExactJsonInteger<int>(value.at("iterations"), file, field + ", iterations");
     record.final_error = ReadPoseError(value.at("final_error"));
     record.initial_error = ReadPoseError(value.at("initial_error"));
     record.initial_feature_error = ReadNumber(value.at("feature_error_norm").at("initial"));

@@ -8,9 +8,17 @@
 #include <assimp/Exporter.hpp>
 #include <assimp/Importer.hpp>
 
+#include <fcntl.h>
+#include <poll.h>
+#include <signal.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
 #include <algorithm>
+#include <array>
 #include <cctype>
 #include <cerrno>
+#include <chrono>
 #include <cmath>
 #include <cstdint>
 #include <cstring>
@@ -29,6 +37,8 @@ constexpr std::uintmax_t kMaxPackageXmlBytes = 1 << 20;
 constexpr std::uintmax_t kMaxMeshBytes =
     256u << 20;                          // far above any arm's mesh, below a stray disk image
 constexpr int kRosPackagePathDepth = 4;  // folder levels searched below each ROS_PACKAGE_PATH entry
+/// The longest Assimp may take over one mesh; an arm's meshes convert in well under a second.
+constexpr int kMaxConversionSeconds = 20;
 
 bool StartsWith(const std::string& text, const std::string& prefix) {
   return text.compare(0, prefix.size(), prefix) == 0;
@@ -174,6 +184,91 @@ MeshFile ConvertWithAssimp(const std::string& bytes, const std::string& hint,
   return MeshFile{".stl", std::string(static_cast<const char*>(blob->data), blob->size), triangles};
 }
 
+bool WriteAll(int fd, const char* data, std::size_t size) {
+  while (size > 0) {
+    const ssize_t written = ::write(fd, data, size);
+    if (written < 0 && errno == EINTR) continue;
+    if (written <= 0) return false;
+    data += written;
+    size -= static_cast<std::size_t>(written);
+  }
+  return true;
+}
+
+/// ConvertWithAssimp in a child process, so that a mesh on which Assimp never returns (Assimp 5.2
+/// loops forever, allocating, on a COLLADA <p> index list holding "$0") or crashes costs at most
+/// kMaxConversionSeconds and cannot take pvsim down with it. The child sends back 'K' triangles
+/// '\n' extension '\n' bytes, or 'E' and the ResourceError's text.
+MeshFile ConvertInChildProcess(const std::string& bytes, const std::string& hint,
+                               bool keep_if_triangles, const std::string& extension) {
+  int pipe_fds[2];
+  if (::pipe2(pipe_fds, O_CLOEXEC) != 0) {
+    throw ResourceError(std::string("cannot start the mesh conversion: ") + std::strerror(errno));
+  }
+  const pid_t child = ::fork();
+  if (child < 0) {
+    const int error = errno;
+    ::close(pipe_fds[0]);
+    ::close(pipe_fds[1]);
+    throw ResourceError(std::string("cannot start the mesh conversion: ") + std::strerror(error));
+  }
+  if (child == 0) {
+    ::close(pipe_fds[0]);
+    std::string reply;
+    try {
+      const MeshFile mesh = ConvertWithAssimp(bytes, hint, keep_if_triangles, extension);
+      reply = "K" + std::to_string(mesh.triangles) + "\n" + mesh.extension + "\n" + mesh.bytes;
+    } catch (const std::exception& error) {
+      reply = std::string("E") + error.what();
+    }
+    ::_exit(WriteAll(pipe_fds[1], reply.data(), reply.size()) ? 0 : 1);
+  }
+  ::close(pipe_fds[1]);
+  const auto deadline =
+      std::chrono::steady_clock::now() + std::chrono::seconds(kMaxConversionSeconds);
+  std::string reply;
+  bool timed_out = false;
+  std::array<char, 1 << 16> buffer;
+  for (;;) {
+    const auto left = std::chrono::duration_cast<std::chrono::milliseconds>(
+        deadline - std::chrono::steady_clock::now());
+    pollfd readable{pipe_fds[0], POLLIN, 0};
+    const int ready = left.count() > 0 ? ::poll(&readable, 1, static_cast<int>(left.count())) : 0;
+    if (ready < 0 && errno == EINTR) continue;
+    if (ready == 0) timed_out = true;
+    if (ready <= 0) break;
+    const ssize_t got = ::read(pipe_fds[0], buffer.data(), buffer.size());
+    if (got < 0 && errno == EINTR) continue;
+    if (got <= 0) break;  // end of the reply, or the child's end closed
+    reply.append(buffer.data(), static_cast<std::size_t>(got));
+  }
+  ::close(pipe_fds[0]);
+  if (timed_out) ::kill(child, SIGKILL);
+  int status = 0;
+  while (::waitpid(child, &status, 0) < 0 && errno == EINTR) {
+  }
+  if (timed_out) {
+    throw ResourceError("Assimp did not finish reading it within " +
+                        std::to_string(kMaxConversionSeconds) +
+                        " s (a malformed file; or convert it to binary STL beforehand)");
+  }
+  if (WIFSIGNALED(status)) {
+    throw ResourceError("Assimp crashed reading it (signal " + std::to_string(WTERMSIG(status)) +
+                        "): a malformed file");
+  }
+  if (!WIFEXITED(status) || WEXITSTATUS(status) != 0 || reply.empty()) {
+    throw ResourceError("the mesh conversion failed without a reply");
+  }
+  if (reply[0] == 'E') throw ResourceError(reply.substr(1));
+  const std::size_t first = reply.find('\n');
+  const std::size_t second = first == std::string::npos ? first : reply.find('\n', first + 1);
+  if (reply[0] != 'K' || second == std::string::npos) {
+    throw ResourceError("the mesh conversion sent a malformed reply");
+  }
+  return MeshFile{reply.substr(first + 1, second - first - 1), reply.substr(second + 1),
+                  std::stol(reply.substr(1, first - 1))};
+}
+
 }  // namespace
 
 std::string PackageName(const fs::path& package_xml) {
@@ -237,10 +332,10 @@ MeshFile ReadMeshForMujoco(const fs::path& path) {
       throw ResourceError(
           "neither binary STL (size does not match its triangle count) nor ASCII STL");
     }
-    return ConvertWithAssimp(bytes, "stl", false, ".stl");
+    return ConvertInChildProcess(bytes, "stl", false, ".stl");
   }
-  if (extension == ".obj") return ConvertWithAssimp(bytes, "obj", true, ".obj");
-  return ConvertWithAssimp(bytes, "dae", false, ".stl");
+  if (extension == ".obj") return ConvertInChildProcess(bytes, "obj", true, ".obj");
+  return ConvertInChildProcess(bytes, "dae", false, ".stl");
 }
 
 }  // namespace pvsim::world

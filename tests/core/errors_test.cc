@@ -18,6 +18,26 @@ TEST(InputErrorTest, OmitsEmptyField) {
   EXPECT_STREQ(InputError("arm.urdf", "", "malformed XML").what(), "arm.urdf: malformed XML");
 }
 
+TEST(InputErrorTest, IsOneShortLineWhateverItsPartsHold) {
+  // urdfdom's joined console messages, a link named by a megabyte, a CSV header with a newline.
+  const std::string huge(1 << 20, 'x');
+  const InputError error("arm.urdf", "link " + huge, "urdfdom: first\nsecond\r\tthird " + huge);
+  const std::string message = error.what();
+  EXPECT_EQ(message.find_first_of("\n\r\t"), std::string::npos) << message.substr(0, 200);
+  EXPECT_LE(message.size(),
+            std::string("arm.urdf: : ").size() + kMaxErrorFieldBytes + kMaxErrorProblemBytes + 6);
+  EXPECT_THAT(message, ::testing::StartsWith("arm.urdf: link xxx"));
+  EXPECT_THAT(message, HasSubstr("…: urdfdom: first second  third xxx"));
+  EXPECT_EQ(error.problem().size(), huge.size() + 29);  // the parts themselves stay whole
+}
+
+TEST(InputErrorTest, CutsALongPartAtACharacterBoundary) {
+  std::string field(kMaxErrorFieldBytes - 1, 'a');
+  field += "θθ";  // two-byte characters across the cut
+  const std::string message = InputError("f", field, "p").what();
+  EXPECT_EQ(message, "f: " + std::string(kMaxErrorFieldBytes - 1, 'a') + "…: p");
+}
+
 TEST(ThrowUnlessTest, ReportsConditionPlaceAndValues) {
   const int rows = 3;
   const int cols = 4;

@@ -472,7 +472,24 @@ INSTANTIATE_TEST_SUITE_P(
         Malformed{"SecondDocument",
                   "control:\n  lambda: 3\n---\ncontrol:\n  lambda: 5\n",
                   {},
-                  "{file}: holds 2 YAML documents (separated by '---'); a spec is one document"},
+                  "{file}: holds more than one YAML document (the second at line 3, after '---' "
+                  "or '...'); a spec is one document"},
+        // yaml-cpp 0.7's LoadAll looped forever on these, filling the memory (found by fuzzing).
+        Malformed{"StrayComma",
+                  ",",
+                  {},
+                  "{file}: YAML syntax error at line 1, column 1: a token that starts no node (a "
+                  "',' outside a [list] or {map}?)"},
+        Malformed{"StrayCommaBeforeADirective",
+                  ",%\xdb\xdb",
+                  {},
+                  "{file}: YAML syntax error at line 1, column 1: a token that starts no node (a "
+                  "',' outside a [list] or {map}?)"},
+        Malformed{"SecondDocumentInASetValue",
+                  "",
+                  {"seed=3\n---\n4"},
+                  "--set: seed: the value holds more than one YAML document (the second at line "
+                  "2, after '---' or '...'); a value is one document"},
         Malformed{"SyntaxError",
                   "camera:\n  width: 320\nstart: [0.01, 0\nseed: 3\n",
                   {},

@@ -288,5 +288,40 @@ TEST_F(SweepDirectoryTest, MergeCountsTrialsTimesControllersWithoutOverflow) {
   EXPECT_FALSE(report.complete);
 }
 
+// A count the manifest cannot hold exactly is refused by name: nlohmann's get<int>() read 2^32 + 1
+// trials as 1 (a complete sweep of one trial), 2.5 as 2, and 1e300 was undefined behaviour.
+TEST_F(SweepDirectoryTest, ACountThatIsNoExactIntIsRefusedNotWrappedOrTruncated) {
+  { SweepDirectory folder(Dir("sweep"), ExampleManifest()); }
+  const std::string path = Dir("sweep") + "/sweep.json";
+  std::stringstream text;
+  text << std::ifstream(path).rdbuf();
+  const std::string original = text.str();
+  const std::size_t at = original.find("\"trials\":");
+  ASSERT_NE(at, std::string::npos) << original;
+  const std::size_t end = original.find_first_of(",}", at);
+  for (const char* count : {"4294967297", "2147483648", "2.5", "1e300", "-1e300", "\"3\""}) {
+    std::ofstream(path) << original.substr(0, at) << "\"trials\": " << count
+                        << original.substr(end);
+    try {
+      const SweepManifest manifest = ReadManifest(Dir("sweep"));
+      ADD_FAILURE() << count << " read as " << manifest.trials << " trials";
+    } catch (const InputError& error) {
+      EXPECT_EQ(error.file(), path);
+      EXPECT_EQ(error.field(), "trials") << error.what();
+    }
+  }
+  TrialRecord record = ExampleRecord(3, "pvs");
+  std::string line = TrialJsonLine(record);
+  const std::size_t iterations = line.find("\"iterations\":");
+  ASSERT_NE(iterations, std::string::npos);
+  line.replace(iterations, line.find(',', iterations) - iterations, "\"iterations\":4294967338");
+  try {
+    ParseTrialJson(line, "out/trials.jsonl", 2);
+    ADD_FAILURE() << "4294967338 iterations read as an int";
+  } catch (const InputError& error) {
+    EXPECT_EQ(error.field(), "line 2, iterations") << error.what();
+  }
+}
+
 }  // namespace
 }  // namespace pvsim::episode

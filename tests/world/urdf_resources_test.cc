@@ -5,6 +5,7 @@
 #include <gtest/gtest.h>
 #include <unistd.h>
 
+#include <chrono>
 #include <cstring>
 #include <filesystem>
 #include <fstream>
@@ -128,6 +129,25 @@ TEST_F(UrdfResourcesTest, RefusesWhatMujocoCouldNotUse) {
   EXPECT_EQ(problem(Write("points.obj", "v 0 0 0\nv 1 0 0\n")), "the mesh has no triangles");
   EXPECT_EQ(problem(Write("a.ply", "ply\n")),
             "unsupported mesh format '.ply' (STL, OBJ and COLLADA .dae are)");
+}
+
+// Assimp 5.2 never returns (and keeps allocating) on a COLLADA index list holding "$0" (found by
+// fuzzing): the conversion runs in a child process that is stopped after its time.
+TEST_F(UrdfResourcesTest, AMeshOnWhichAssimpNeverReturnsIsRefusedInBoundedTime) {
+  std::string dae = ReadText(SourcePath(kPackage) / "meshes/visual/wrist3.dae");
+  const std::size_t list = dae.find("<p>");
+  ASSERT_NE(list, std::string::npos);
+  dae.insert(list + 3, "$");  // "<p>$0 1 2 ..."
+  const auto start = std::chrono::steady_clock::now();
+  try {
+    ReadMeshForMujoco(Write("loops.dae", dae));
+    ADD_FAILURE() << "no error";
+  } catch (const ResourceError& e) {
+    EXPECT_EQ(std::string(e.what()),
+              "Assimp did not finish reading it within 20 s (a malformed file; or convert it to "
+              "binary STL beforehand)");
+  }
+  EXPECT_LT(std::chrono::steady_clock::now() - start, std::chrono::seconds(30));
 }
 
 }  // namespace

@@ -1,0 +1,25 @@
+# Fuzz targets of pvsim's input readers (tests/fuzz/<target>_fuzzer.cc, each one
+# LLVMFuzzerTestOneInput). With PVSIM_FUZZ they link libFuzzer; otherwise replay_main.cc drives
+# them, so that every file of corpus/<target>/ is an ordinary ctest test (label `fuzz`) in every
+# build, the normal Release one and the sanitizer tree included.
+set(spec_fuzz_DEPS pvsim_episode)
+set(urdf_fuzz_DEPS pvsim_world)
+set(report_fuzz_DEPS pvsim_cli)
+set(sweep_fuzz_DEPS pvsim_episode)
+foreach(target spec urdf report sweep)
+  set(executable ${target}_fuzzer)
+  add_executable(${executable} ${target}_fuzzer.cc)
+  if(PVSIM_FUZZ)
+    target_link_options(${executable} PRIVATE -fsanitize=fuzzer)
+  else()
+    target_sources(${executable} PRIVATE replay_main.cc)
+  endif()
+  target_link_libraries(${executable} PRIVATE ${${target}_fuzz_DEPS} pvsim_test_support)
+  pvsim_warnings(${executable})
+  file(GLOB corpus CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/corpus/${target}/*)
+  foreach(input ${corpus})
+    get_filename_component(input_name ${input} NAME)
+    add_test(NAME fuzz_${target}.${input_name} COMMAND ${executable} ${input})
+    set_tests_properties(fuzz_${target}.${input_name} PROPERTIES LABELS fuzz TIMEOUT 60)
+  endforeach()
+endforeach()

@@ -1,0 +1,102 @@
+# Every spec key set to a value that differs from its default (spec loader tests).
+seed: 42
+scene: scenes/ur10e_target.xml     # not beside this file: found in the data directory
+camera:
+  name: overview
+  width: 640
+  height: 480
+  fovy_deg: 30
+  psf_sigma_px: 1.5
+target:
+  texture: textures/chelsea.png            # beside this file
+  depth: 0.6
+start:
+  translation: [0.03, 0.03, 0.10]
+  rotation_deg: [-30, -25, 20]
+  frame: camera
+  rotation: thetau
+features:
+  type: pvs
+  border: 12
+  gradient: sobel
+  depth: rendered
+  interaction: desired
+  levels: 3
+  filter: cdf97
+  subbands: [A3, H3, V1]
+  weights: [2, 1, 0.5]
+  normalize: true
+  illumination: planar
+control:
+  law: gn
+  gains: thesis
+  lambda: 12
+  mu: 0.001
+  period: 0.02
+  max_linear_speed: 0.1
+  max_angular_speed_deg: 15
+  chatter_damping: true
+motion:
+  mode: kinematic
+  timestep: 0.001
+  servo: velocity
+  gravity_compensation: false
+  dls_damping: 0.05
+  manipulability_threshold: 0.02
+lighting:
+  preset: thesis-variation
+  changes:
+    - {light: key, field: diffuse, kind: ramp, start: 1, end: 3, from: [0.5, 0.5, 0.5], to: [0.65, 0.65, 0.65]}
+    - {light: spot, field: pos, kind: sine, start: 0.5, amplitude: [0.1, 0, 0], period: 4}
+    - {light: headlight, field: active, kind: step, start: 2, value: false}
+    - {light: spot, field: cutoff, kind: step, value: 30}
+  randomize:
+    seed_offset: 7
+    diffuse: [0.8, 1.2]
+    ambient: [0.9, 1.1]
+    specular: [0.5, 1.5]
+    pos: [-0.05, 0.05]
+    dir_deg: [0, 10]
+    attenuation: [0.9, 1.1]
+    cutoff_deg: [-5, 5]
+    exponent: [0.5, 2]
+schedule:
+  blur_sigma_px: [12, 3, 0]
+  switch_step_mm: 0.2
+  switch_step_deg: 0.02
+  switch_patience: 12
+  stage_max_iterations: 300
+  block_per_sigma: 0.5
+stop:
+  max_iterations: 250
+  error_threshold: 0.5
+  min_step_mm: 0.02
+  min_step_deg: 0.002
+  stagnation_window: 20
+  stall_window: 150
+  min_similarity: 0.7
+  settle_correction_mm: 0.08
+  settle_correction_deg: 0.007
+  divergence_factor: 4
+  min_coverage: 0.3
+pass:
+  translation_mm: 1
+  rotation_deg: 0.1
+video:
+  width: 1280
+  fps: 30
+  every: 2
+sweep:
+  translation_mm: [10, 100]
+  rotation_deg: [5, 40]
+  levels: 4
+  random_lighting: true
+  controllers:
+    - name: pvs
+      set: {features.type: pvs}
+    - name: lwt-normalized
+      set:
+        features:
+          type: lwt
+          normalize: true
+        control.lambda: 20

@@ -1,0 +1,6 @@
+features:
+  type: pvs
+
+=====
+motion.mode=camera
+features.border=0

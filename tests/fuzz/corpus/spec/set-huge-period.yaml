@@ -1,0 +1,4 @@
+
+=====
+control.period=1e12
+motion.mode=dynamic

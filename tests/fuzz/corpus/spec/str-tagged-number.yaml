@@ -1,0 +1,1 @@
+camera: {width: !!str 320}

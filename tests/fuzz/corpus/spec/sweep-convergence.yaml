@@ -1,0 +1,36 @@
+# Convergence sweep: classical PVS, the thesis's LWT-PVS and pvsim's default LWT-PVS on the same random start offsets, from zero up to
+# the thesis-1 magnitude (‖t‖ = 108.6 mm, rotation angle 46.4°, SPEC §7), in five equal levels.
+# The thesis camera (320×240, fx = fy = 870 px), Z* = 0.8 m; offsets in the object frame (SPEC §2),
+# drawn rotations are θu vectors (pvsim sweep sets start.rotation = thetau). Free-flying camera and
+# nominal light here; docs/sweeps.md gives the --set lines for dynamic mode and the varying light.
+scene: scenes/ur10e_target.xml
+target:
+  texture: textures/chelsea.png
+  depth: 0.8
+start:
+  frame: object
+features:
+  type: lwt
+control:
+  gains: visp
+motion:
+  mode: camera
+lighting:
+  preset: nominal
+stop:
+  max_iterations: 1000
+sweep:
+  translation_mm: [0, 110]
+  rotation_deg: [0, 47]
+  levels: 5
+  controllers:
+    # Classical PVS and the thesis's plain LWT-PVS as ViSP and the thesis run them: the sharp image
+    # only, L at the current image.
+    - name: pvs
+      set: {features.type: pvs, schedule.blur_sigma_px: [0], features.interaction: current}
+    - name: lwt-thesis
+      set: {features.type: lwt, schedule.blur_sigma_px: [0], features.interaction: current}
+    # pvsim's default LWT-PVS: the same features annealed through the Gaussian scale space, L the
+    # mean of the current and desired images'.
+    - name: lwt
+      set: {features.type: lwt}
