@@ -2,6 +2,7 @@
 // agree.
 #include "episode/sweep_merge.h"
 
+#include <algorithm>
 #include <cstdint>
 #include <filesystem>
 #include <map>
@@ -72,6 +73,12 @@ MergeReport MergeSweeps(const std::vector<std::string>& dirs, const std::string&
       const std::string where = "trial " + std::to_string(record.draw.trial);
       if (record.seed != first.seed || record.draw.trial < begin || record.draw.trial >= end) {
         throw InputError(path, where, "outside the folder's shard or seed");
+      }
+      if (std::find(first.controllers.begin(), first.controllers.end(), record.controller) ==
+          first.controllers.end()) {
+        throw InputError(path, where,
+                         "controller \"" + record.controller + "\" is not one of the sweep's [" +
+                             JoinNames(first.controllers) + "]");
       }
       const auto key = std::make_pair(record.draw.trial, record.controller);
       const auto found = merged.find(key);

@@ -323,5 +323,26 @@ TEST_F(SweepDirectoryTest, ACountThatIsNoExactIntIsRefusedNotWrappedOrTruncated)
   }
 }
 
+// A record of a controller the manifest does not name was merged and then failed an internal check
+// while the results were summarised (found by fuzzing); it is the shard's error.
+TEST_F(SweepDirectoryTest, MergeRefusesARecordOfAnUnknownController) {
+  const SweepManifest manifest = ExampleManifest();
+  {
+    SweepDirectory shard(Dir("shard"), manifest);
+    shard.Append(ExampleRecord(0, "not-a-controller"));
+  }
+  try {
+    MergeSweeps({Dir("shard")}, Dir("merged"));
+    ADD_FAILURE() << "no error";
+  } catch (const InputError& error) {
+    EXPECT_EQ(error.file(), Dir("shard") + "/trials.jsonl");
+    EXPECT_EQ(error.field(), "trial 0");
+    EXPECT_EQ(
+        error.problem().rfind("controller \"not-a-controller\" is not one of the sweep's [", 0), 0u)
+        << error.what();
+  }
+  EXPECT_FALSE(std::filesystem::exists(Dir("merged") + "/results.json"));
+}
+
 }  // namespace
 }  // namespace pvsim::episode

@@ -93,7 +93,36 @@ class AllocationGuard {
 
 }  // namespace pvsim::testing
 
-#if defined(__GLIBC__)
+// AddressSanitizer owns malloc and resolves it while it starts, before an interposed malloc could
+// reach glibc's: under ASan the counter is its allocator's malloc hook instead, which sees every
+// allocation (malloc, new, Eigen's) just as the interposed functions do.
+#if defined(__SANITIZE_ADDRESS__)
+#define PVSIM_ALLOCATION_GUARD_UNDER_ASAN 1
+#elif defined(__has_feature)
+#if __has_feature(address_sanitizer)
+#define PVSIM_ALLOCATION_GUARD_UNDER_ASAN 1
+#endif
+#endif
+
+#if defined(PVSIM_ALLOCATION_GUARD_UNDER_ASAN)
+
+// From <sanitizer/allocator_interface.h>, which GCC's Debian packages do not ship; libasan exports
+// it.
+extern "C" int __sanitizer_install_malloc_and_free_hooks(
+    void (*malloc_hook)(const volatile void* pointer, std::size_t size),
+    void (*free_hook)(const volatile void* pointer));
+
+/// Installs a counting malloc hook in ASan's allocator; use once per test binary, at global scope.
+#define PVSIM_INSTALL_ALLOCATION_COUNTER()                                                        \
+  [[maybe_unused]] static const int pvsim_allocation_hook_installed =                             \
+      __sanitizer_install_malloc_and_free_hooks(                                                  \
+          [](const volatile void*, std::size_t) {                                                 \
+            ::pvsim::testing::internal::counter_installed.store(true, std::memory_order_relaxed); \
+            ::pvsim::testing::internal::NoteAllocation();                                         \
+          },                                                                                      \
+          [](const volatile void*) {}) /* ASan takes the pair only */
+
+#elif defined(__GLIBC__)
 
 extern "C" {
 void* __libc_malloc(std::size_t size) noexcept;
