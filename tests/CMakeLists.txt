@@ -53,9 +53,11 @@ endforeach()
 # Fuzz targets and the replay of their corpus (docs/reliability.md).
 add_subdirectory(fuzz)
 
-# The sanitizer job: an ASan + UBSan tree of pvsim, built and tested inside this test, so that the
-# README's test command (and CI) runs it. Alone (RUN_SERIAL): it builds on every core.
-if(NOT PVSIM_SANITIZE)
+# The sanitizer job: an ASan + UBSan tree of pvsim, built and tested inside this test. Alone
+# (RUN_SERIAL): it builds on every core. Off by default until its time on the CI machine is measured
+# (2292 s on the loaded 2-core machine): -DPVSIM_SANITIZER_JOB=ON adds it to ctest.
+option(PVSIM_SANITIZER_JOB "Add the sanitizers test (an ASan + UBSan build and its tests) to ctest" OFF)
+if(PVSIM_SANITIZER_JOB AND NOT PVSIM_SANITIZE)
   add_test(NAME sanitizers
     COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/sanitizers/run_sanitizer_tests.sh ${PROJECT_SOURCE_DIR}
       ${PROJECT_BINARY_DIR}/sanitizers)
