@@ -188,11 +188,17 @@ Episode::Episode(const EpisodeSpec& spec, const world::World& world, render::Ren
   request_.gray = true;
   request_.depth = spec.features.depth == DepthSource::kRendered;
   request_.psf_sigma_px = spec.camera.psf_sigma_px;
+  // The surround is the blurred stages' defence against light changes; under constant light it
+  // only narrows the basin (thesis-1 stalls with it), so it follows the compensation.
+  const double surround_ratio = spec.features.illumination != IlluminationModel::kNone
+                                    ? spec.schedule.surround_ratio
+                                    : vision::BlurredFeature::kNoSurround;
   for (const double sigma : spec.schedule.blur_sigma_px) {
     stage_features_.push_back(
-        sigma > 0.0 ? vision::MakeBlurredFeature(MakeVisionFeatureSpec(spec), world.intrinsics(),
-                                                 sigma, spec.schedule.block_per_sigma)
-                    : nullptr);
+        sigma > 0.0
+            ? vision::MakeBlurredFeature(MakeVisionFeatureSpec(spec), world.intrinsics(), sigma,
+                                         spec.schedule.block_per_sigma, surround_ratio)
+            : nullptr);
   }
 
   // I* under the scene's nominal lighting (the World's model), at the desired joint angles.

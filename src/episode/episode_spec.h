@@ -299,6 +299,10 @@ struct ScheduleSpec {
   int switch_patience = 16;        // updates without the cost falling below 0.999× the stage best
   int stage_max_iterations = 250;  // updates at most in a stage that is not the last
   double block_per_sigma = 1.0;  // a blurred stage's grid: blocks of ⌊this·σ⌋ px (0: every px)
+  // Under illumination compensation (features.illumination not none) a blurred stage sees
+  // G_σ − G_kσ with k this (0: G_σ alone): the light changes' smooth gain fields, which the one
+  // gain divided out at those stages leaves, go with the surround.
+  double surround_ratio = 3.0;
   // The sharp stage after coarse ones starts in the gain schedule's late phase (ViSP's μ = 1e-4):
   // the coarse stages leave the camera near the goal, where the damped phase only crawls (about
   // 90 updates fewer, docs/wide-basin.md). Off until the sweeps are rerun with it.

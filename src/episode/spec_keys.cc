@@ -176,6 +176,9 @@ std::vector<KeyRow> BuildTable() {
                      "updates at most in every stage but the last"),
       PVSIM_SPEC_KEY(schedule.block_per_sigma, Real(Limits::Closed(0.0, 4.0)),
                      "a blurred stage samples blocks of this times its sigma (px); 0: every pixel"),
+      PVSIM_SPEC_KEY(schedule.surround_ratio, Real(Limits::Closed(0.0, 8.0)),
+                     "with features.illumination on, a blurred stage subtracts a blur of this "
+                     "times its sigma (a difference of Gaussians); 0: none, else above 1"),
       PVSIM_SPEC_KEY(schedule.late_gains_when_sharp, Bool(),
                      "the sharp stage after coarse ones starts in the gain schedule's late phase"),
       PVSIM_SPEC_KEY(stop.max_iterations, Int(1, INT_MAX), "control iterations at most"),

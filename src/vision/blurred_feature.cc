@@ -53,25 +53,49 @@ BlurredGrid BlurredGrid::For(const Intrinsics& intrinsics, const PixelRegion& re
 
 BlurredFeature::BlurredFeature(std::unique_ptr<Feature> inner, const Intrinsics& intrinsics,
                                const LuminanceOptions& luminance, double sigma_px,
-                               const BlurredGrid& grid)
+                               const BlurredGrid& grid, double surround_ratio)
     : Feature(inner->dimension(), inner->interaction_mode()),
       inner_(std::move(inner)),
       interaction_rows_(intrinsics, grid.region, luminance.gradient, luminance.depth,
                         luminance.desired_depth),
       sigma_px_(sigma_px),
+      surround_ratio_(surround_ratio),
+      coarse_surround_sigma_px_(CoarseSurroundSigma(grid, sigma_px, surround_ratio)),
       grid_(grid),
       blur_(grid.coarse_cols, grid.coarse_rows),
+      surround_blur_(grid.coarse_cols, grid.coarse_rows),
       row_planes_(6, grid.region.cols),
       row_sums_(6, grid.region.cols),
       block_columns_(6 * grid.coarse_rows, grid.coarse_cols),
       block_sums_(grid.coarse_rows, grid.coarse_cols),
       coarse_(GrayImage::Zero(grid.coarse_rows, grid.coarse_cols)),
+      surround_(GrayImage::Zero(grid.coarse_rows, grid.coarse_cols)),
       column_(inner_->dimension()) {
   const int radius = GradientRadius(luminance.gradient);
   PVSIM_THROW_UNLESS(grid.region.row == radius && grid.region.col == radius &&
                          grid.region.rows == intrinsics.height - 2 * radius &&
                          grid.region.cols == intrinsics.width - 2 * radius,
                      grid.region.row, grid.region.col, radius);
+  PVSIM_THROW_UNLESS(coarse_surround_sigma_px_ <= ScaleSpaceBlur::kMaxSigmaPx,
+                     coarse_surround_sigma_px_);
+}
+
+double BlurredFeature::CoarseSurroundSigma(const BlurredGrid& grid, double sigma_px,
+                                           double surround_ratio) {
+  PVSIM_THROW_UNLESS(surround_ratio == kNoSurround || surround_ratio > 1.0, surround_ratio);
+  if (surround_ratio == kNoSurround) return 0.0;
+  // The block average already blurred by its box's variance, as for the centre's σ.
+  const double surround_px = surround_ratio * sigma_px;
+  const int d = grid.block_px;
+  return std::sqrt(surround_px * surround_px - (d * d - 1) / 12.0) / d;
+}
+
+void BlurredFeature::Filter(const Eigen::Ref<const Image>& blocks) {
+  blur_.Apply(blocks, grid_.coarse_sigma_px, coarse_);
+  if (coarse_surround_sigma_px_ > 0.0) {
+    surround_blur_.Apply(blocks, coarse_surround_sigma_px_, surround_);
+    coarse_ -= surround_;
+  }
 }
 
 void BlurredFeature::AverageBlocks(const Eigen::Ref<const Image>& plane) {
@@ -88,7 +112,7 @@ void BlurredFeature::AverageBlocks(const Eigen::Ref<const Image>& plane) {
 void BlurredFeature::ComputeFeatures(const GrayImage& image, Eigen::Ref<Eigen::VectorXd> s) {
   const PixelRegion& region = grid_.region;
   AverageBlocks(image.block(region.row, region.col, region.rows, region.cols));
-  blur_.Apply(block_sums_, grid_.coarse_sigma_px, coarse_);
+  Filter(block_sums_);
   inner_->ComputeFeatures(coarse_, s);
 }
 
@@ -114,9 +138,8 @@ void BlurredFeature::ComputeInteraction(const Frame& frame, Eigen::Ref<Interacti
     }
   }
   for (int k = 0; k < 6; ++k) {
-    blur_.Apply(block_columns_.middleRows(static_cast<Eigen::Index>(k) * grid_.coarse_rows,
-                                          grid_.coarse_rows),
-                grid_.coarse_sigma_px, coarse_);
+    Filter(block_columns_.middleRows(static_cast<Eigen::Index>(k) * grid_.coarse_rows,
+                                     grid_.coarse_rows));
     inner_->ComputeFeatures(coarse_, column_);
     L.col(k) = column_;
   }

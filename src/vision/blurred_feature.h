@@ -1,5 +1,5 @@
-// The features of a Gaussian-blurred image, with the interaction matrix that is exact for them:
-// the scale space of the wide-basin schedule.
+// The features of a Gaussian-blurred image (or a difference of two Gaussians), with the
+// interaction matrix that is exact for them: the scale space of the wide-basin schedule.
 #pragma once
 
 #include <memory>
@@ -45,15 +45,31 @@ struct BlurredGrid {
 /// edge the blur sees replicated pixels that do not move with the scene, and the x, y factors of
 /// L_I do not commute with the blur. f is built for the coarse grid (BlurredGrid); its dimension is
 /// the feature's. Sized at construction; nothing allocates per frame.
+///
+/// With a surround (ratio k > 1) A is the difference of Gaussians G_σ − G_kσ (still linear, so L
+/// stays exact): what a light change adds is a gain field smoother than the image, and at coarse σ
+/// its product with the image's mean brightness is larger than the pose signal left by the blur,
+/// while its product with the band-passed texture is a few percent of it (docs/wide-basin.md).
 class BlurredFeature : public Feature {
  public:
+  /// No surround: a plain Gaussian stage.
+  static constexpr double kNoSurround = 0.0;
+
   /// @param inner f on the coarse grid of `grid`; @param luminance the full-resolution gradient
-  /// filter, depth mode, Z* and interaction mode; @param sigma_px the blur, px.
-  /// @throws InternalError if the grid's region is not that of the gradient filter.
+  /// filter, depth mode, Z* and interaction mode; @param sigma_px the blur, px; @param
+  /// surround_ratio k of the subtracted G_kσ, kNoSurround or above 1.
+  /// @throws InternalError if the grid's region is not that of the gradient filter, or the
+  /// surround is out of range for the blur.
   BlurredFeature(std::unique_ptr<Feature> inner, const Intrinsics& intrinsics,
-                 const LuminanceOptions& luminance, double sigma_px, const BlurredGrid& grid);
+                 const LuminanceOptions& luminance, double sigma_px, const BlurredGrid& grid,
+                 double surround_ratio = kNoSurround);
+
+  /// The surround's σ on the coarse grid (coarse px) for a stage of σ px on `grid`; 0 without one.
+  static double CoarseSurroundSigma(const BlurredGrid& grid, double sigma_px,
+                                    double surround_ratio);
 
   double sigma_px() const { return sigma_px_; }
+  double surround_ratio() const { return surround_ratio_; }
   const BlurredGrid& grid() const { return grid_; }
 
   void ComputeFeatures(const GrayImage& image, Eigen::Ref<Eigen::VectorXd> s) override;
@@ -62,17 +78,23 @@ class BlurredFeature : public Feature {
  private:
   // block_sums_ = the d×d block averages of one plane of full-resolution values.
   void AverageBlocks(const Eigen::Ref<const Image>& plane);
+  // coarse_ = G_σc ∗ blocks (− G_kσc ∗ blocks with a surround).
+  void Filter(const Eigen::Ref<const Image>& blocks);
 
   std::unique_ptr<Feature> inner_;
   LuminanceInteraction interaction_rows_;
   double sigma_px_;
+  double surround_ratio_;
+  double coarse_surround_sigma_px_;
   BlurredGrid grid_;
   ScaleSpaceBlur blur_;
-  Image row_planes_;        // 6 × region cols: the L_I columns of one region row
-  Image row_sums_;          // 6 × region cols: those of the d rows of one block row, summed
+  ScaleSpaceBlur surround_blur_;  // its own, so neither re-prepares its passes per call
+  Image row_planes_;              // 6 × region cols: the L_I columns of one region row
+  Image row_sums_;                // 6 × region cols: those of the d rows of one block row, summed
   Image block_columns_;     // 6·coarse rows × coarse cols: the block averages of the L_I columns
   Image block_sums_;        // coarse rows × coarse cols
   GrayImage coarse_;        // coarse rows × coarse cols: what f sees
+  GrayImage surround_;      // coarse rows × coarse cols: G_kσc ∗ blocks
   Eigen::VectorXd column_;  // N: f of one column of A·L_I
 };
 

@@ -130,7 +130,7 @@ std::unique_ptr<Feature> MakeFeature(const FeatureSpec& spec, const Intrinsics& 
 
 std::unique_ptr<BlurredFeature> MakeBlurredFeature(const FeatureSpec& spec,
                                                    const Intrinsics& intrinsics, double sigma_px,
-                                                   double block_per_sigma) {
+                                                   double block_per_sigma, double surround_ratio) {
   ValidateFeatureSpec(spec, intrinsics);
   if (spec.normalise) {
     throw InputError(kSpecFile, "features.normalise",
@@ -152,11 +152,21 @@ std::unique_ptr<BlurredFeature> MakeBlurredFeature(const FeatureSpec& spec,
                                             min_coarse, block_per_sigma);
   // f never differentiates the coarse grid, so the central filter (radius 1, the least border
   // ParseLuminance takes) satisfies its check.
+  if (surround_ratio != BlurredFeature::kNoSurround && !(surround_ratio > 1.0)) {
+    throw InputError(kSpecFile, "schedule.surround_ratio",
+                     "must be 0 (no surround) or above 1, got " + std::to_string(surround_ratio));
+  }
+  if (BlurredFeature::CoarseSurroundSigma(grid, sigma_px, surround_ratio) >
+      ScaleSpaceBlur::kMaxSigmaPx) {
+    throw InputError(kSpecFile, "schedule.surround_ratio",
+                     "the surround of the " + std::to_string(sigma_px) +
+                         " px stage is wider than the blur supports on its grid");
+  }
   FeatureSpec coarse = spec;
   coarse.gradient = "central";
   coarse.border = grid.coarse_border;
   return std::make_unique<BlurredFeature>(MakeFeature(coarse, grid.coarse_intrinsics), intrinsics,
-                                          luminance, sigma_px, grid);
+                                          luminance, sigma_px, grid, surround_ratio);
 }
 
 }  // namespace pvsim::vision

@@ -91,6 +91,15 @@ void BM_VisionLwtBlurredStage(benchmark::State& state) {
                                   static_cast<double>(state.range(2)) / 100.0));
 }
 
+// The same stage seeing G_σ − G_3σ, as under illumination compensation (Args: width, σ,
+// 100·block_per_sigma).
+void BM_VisionLwtBlurredStageWithSurround(benchmark::State& state) {
+  RunIteration(state,
+               MakeBlurredFeature(LwtCurrentJ2All(), Camera(static_cast<int>(state.range(0))),
+                                  static_cast<double>(state.range(1)),
+                                  static_cast<double>(state.range(2)) / 100.0, 3.0));
+}
+
 // One Gaussian blur of a width×(3/4·width) image at σ px (Args: width, σ).
 void BM_VisionScaleSpaceBlur(benchmark::State& state) {
   const Intrinsics k = Camera(static_cast<int>(state.range(0)));
@@ -174,8 +183,12 @@ BENCHMARK(BM_VisionPvsDesired)
 // Args: width, σ (px), schedule.block_per_sigma × 100 (0: every pixel).
 BENCHMARK(BM_VisionLwtBlurredStage)
     ->ArgsProduct({{320}, {24, 16, 8, 4, 2, 1}, {100, 150}})
+    ->Args({320, 48, 100})
     ->Args({320, 24, 0})
     ->Args({320, 2, 0})
+    ->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_VisionLwtBlurredStageWithSurround)
+    ->ArgsProduct({{320}, {48, 24, 4}, {100}})
     ->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_VisionScaleSpaceBlur)->Args({320, 24})->Args({320, 2})->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_VisionLwtCurrentJ2AllNormalised)->Arg(320)->Unit(benchmark::kMillisecond);

@@ -226,6 +226,19 @@ TEST(EpisodeRunnerTest, LateGainsWhenSharpSkipTheSharpStagesCrawl) {
   EXPECT_EQ(log.value(1, log.Column("mu")), loaded.spec.control.mu);  // the coarse stages' damping
 }
 
+// The blurred stages' surround (schedule.surround_ratio) acts only where the spec compensates the
+// light: under constant light it would only take signal away.
+TEST(EpisodeRunnerTest, SurroundFollowsTheIlluminationCompensation) {
+  const std::string spec = "scenes/cases/small-lwt-camera-varying.yaml";
+  const auto log_with = [&](const std::string& illumination, const std::string& ratio) {
+    return RunSpec(spec, {"stop.max_iterations=4", "features.illumination=" + illumination,
+                          "schedule.surround_ratio=" + ratio})
+        .log_csv;
+  };
+  EXPECT_EQ(log_with("none", "0"), log_with("none", "3"));
+  EXPECT_NE(log_with("gain", "0"), log_with("gain", "3"));
+}
+
 // The stop rules wait through ViSP's damped phase: classical PVS from the thesis-1 start crawls for
 // tens of updates before its error moves, and converges if it is not stopped.
 TEST(EpisodeRunnerTest, Thesis1PvsCameraConvergesWithTheDefaultStopRules) {

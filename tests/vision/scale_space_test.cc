@@ -87,13 +87,77 @@ TEST_P(BlurredFeatureTest, InteractionPredictsFiniteDifferencesAtEveryScale) {
   }
 }
 
+TEST_P(BlurredFeatureTest, InteractionPredictsFiniteDifferencesWithASurround) {
+  const Intrinsics k = SmallCamera();
+  FeatureSpec spec;
+  spec.type = GetParam();
+  for (double sigma : {2.0, 8.0, 16.0}) {
+    const std::unique_ptr<BlurredFeature> feature =
+        MakeBlurredFeature(spec, k, sigma, BlurredGrid::kBlockPerSigma, 3.0);
+    const testing::FiniteDifferenceAgreement agreement =
+        testing::CompareWithFiniteDifferences(*feature, k);
+    EXPECT_GE(agreement.cosine, 0.99) << "sigma " << sigma;
+    EXPECT_LE(agreement.relative, 0.1) << "sigma " << sigma;
+  }
+}
+
 INSTANTIATE_TEST_SUITE_P(Kinds, BlurredFeatureTest, ::testing::Values("pvs", "lwt"));
+
+// How much a smooth light gain field (brighter by 8 % across the image, the order of the thesis
+// variation's spot) moves a coarse stage's features, as a multiple of what a 2 mm camera shift
+// does.
+double GainFieldAgainstShift(BlurredFeature& feature, const Intrinsics& k) {
+  GrayImage gray, lit, shifted;
+  DepthImage depth;
+  testing::RenderPlanarTexture(k, 0.8, Eigen::Isometry3d::Identity(), &gray, &depth);
+  lit = gray;
+  for (int v = 0; v < k.height; ++v) {
+    for (int u = 0; u < k.width; ++u) lit(v, u) *= 1.0 + 0.08 * u / (k.width - 1);
+  }
+  Eigen::Isometry3d moved = Eigen::Isometry3d::Identity();
+  moved.translation() = Eigen::Vector3d(2e-3, 0.0, 0.0);
+  testing::RenderPlanarTexture(k, 0.8, moved, &shifted, &depth);
+  const int n = feature.dimension();
+  Eigen::VectorXd s(n), s_lit(n), s_shifted(n);
+  feature.ComputeFeatures(gray, s);
+  feature.ComputeFeatures(lit, s_lit);
+  feature.ComputeFeatures(shifted, s_shifted);
+  return (s_lit - s).norm() / (s_shifted - s).norm();
+}
+
+TEST(BlurredFeatureTest, SurroundTakesTheLightsGainFieldOutOfACoarseStage) {
+  const Intrinsics k = SmallCamera();
+  FeatureSpec spec;
+  spec.type = "lwt";
+  const std::unique_ptr<BlurredFeature> gaussian = MakeBlurredFeature(spec, k, 16.0);
+  const std::unique_ptr<BlurredFeature> banded =
+      MakeBlurredFeature(spec, k, 16.0, BlurredGrid::kBlockPerSigma, 3.0);
+  const double gaussian_ratio = GainFieldAgainstShift(*gaussian, k);
+  const double banded_ratio = GainFieldAgainstShift(*banded, k);
+  EXPECT_GT(gaussian_ratio, 1.0) << "the gain field should dominate the plain coarse stage";
+  EXPECT_LT(banded_ratio, 0.25 * gaussian_ratio);
+}
 
 TEST(BlurredFeatureFactoryTest, NormalisedSubbandsAreRefused) {
   FeatureSpec spec;
   spec.type = "lwt";
   spec.normalise = true;
   EXPECT_THROW(MakeBlurredFeature(spec, SmallCamera(), 8.0), pvsim::InputError);
+}
+
+TEST(BlurredFeatureFactoryTest, SurroundRatiosBetweenZeroAndOneOrTooWideAreRefused) {
+  FeatureSpec spec;
+  for (const double ratio : {0.5, 1.0, -2.0}) {
+    try {
+      MakeBlurredFeature(spec, SmallCamera(), 8.0, BlurredGrid::kBlockPerSigma, ratio);
+      ADD_FAILURE() << "ratio " << ratio << " accepted";
+    } catch (const pvsim::InputError& error) {
+      EXPECT_NE(std::string(error.what()).find("schedule.surround_ratio"), std::string::npos);
+    }
+  }
+  // On every pixel (block_per_sigma 0) a 16 px stage's surround of 8σ = 128 px exceeds the blur.
+  EXPECT_THROW(MakeBlurredFeature(spec, SmallCamera(), 16.0, 0.0, 8.0), pvsim::InputError);
+  EXPECT_NO_THROW(MakeBlurredFeature(spec, SmallCamera(), 16.0, 0.0, 3.0));
 }
 
 TEST(BlurredGridTest, BlocksAsWideAsSigmaWhileTheGridKeepsItsSamples) {

@@ -68,6 +68,7 @@ schedule:
   switch_patience: 12
   stage_max_iterations: 300
   block_per_sigma: 0.5
+  surround_ratio: 2.5
   late_gains_when_sharp: true
 stop:
   max_iterations: 250
