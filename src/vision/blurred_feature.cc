@@ -8,6 +8,11 @@
 namespace pvsim::vision {
 namespace {
 
+// The surround only has to carry the light's smooth field away, so it takes the cheaper box cascade
+// from 2 coarse px on (the σ = 4 px stage's surround sits at 2.98 coarse px, just below the
+// sampled Gaussian's limit, where it cost 1.3× the sharp update).
+constexpr double kSurroundBoxCascadeFromPx = 2.0;
+
 // out[j] = scale · Σ_{u<d} in[j·d + u] for j < count: a row of d summed rows into its block row.
 void SumBlocks(const double* in, int block, int count, double scale, double* out) {
   for (int j = 0; j < count; ++j) {
@@ -63,7 +68,7 @@ BlurredFeature::BlurredFeature(std::unique_ptr<Feature> inner, const Intrinsics&
       coarse_surround_sigma_px_(CoarseSurroundSigma(grid, sigma_px, surround_ratio)),
       grid_(grid),
       blur_(grid.coarse_cols, grid.coarse_rows),
-      surround_blur_(grid.coarse_cols, grid.coarse_rows),
+      surround_blur_(grid.coarse_cols, grid.coarse_rows, kSurroundBoxCascadeFromPx),
       row_planes_(6, grid.region.cols),
       row_sums_(6, grid.region.cols),
       block_columns_(6 * grid.coarse_rows, grid.coarse_cols),

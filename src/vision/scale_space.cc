@@ -7,19 +7,21 @@
 
 namespace pvsim::vision {
 
-ScaleSpaceBlur::ScaleSpaceBlur(int width, int height)
+ScaleSpaceBlur::ScaleSpaceBlur(int width, int height, double box_cascade_from_px)
     : width_(width),
       height_(height),
+      box_cascade_from_px_(box_cascade_from_px),
       scratch_(height, width),
       transposed_(width, height),
       transposed_a_(width, height),
       transposed_b_(width, height),
       sum_(std::max(width, height)) {
-  PVSIM_THROW_UNLESS(width > 0 && height > 0, width, height);
+  PVSIM_THROW_UNLESS(width > 0 && height > 0 && box_cascade_from_px >= kMinBoxCascadeSigmaPx, width,
+                     height, box_cascade_from_px);
 }
 
-std::vector<int> ScaleSpaceBlur::BoxRadii(double sigma_px) {
-  if (sigma_px < kBoxCascadeSigmaPx) return {};
+std::vector<int> ScaleSpaceBlur::BoxRadii(double sigma_px, double box_cascade_from_px) {
+  if (sigma_px < box_cascade_from_px) return {};
   // n boxes of odd widths w_l and w_l + 2 (Kovesi's construction of Wells' cascade): m of them
   // narrow, the rest wide, m chosen so that the variances sum to σ².
   constexpr int kPasses = 3;
@@ -41,7 +43,7 @@ std::vector<int> ScaleSpaceBlur::BoxRadii(double sigma_px) {
 
 void ScaleSpaceBlur::Prepare(double sigma_px) {
   if (sigma_px == sigma_px_) return;
-  box_radii_ = BoxRadii(sigma_px);
+  box_radii_ = BoxRadii(sigma_px, box_cascade_from_px_);
   gaussian_.clear();
   if (box_radii_.empty() && sigma_px > 0.0) {
     const int radius = static_cast<int>(std::ceil(3.0 * sigma_px));

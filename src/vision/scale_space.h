@@ -18,9 +18,15 @@ namespace pvsim::vision {
 class ScaleSpaceBlur {
  public:
   static constexpr double kBoxCascadeSigmaPx = 3.0;
+  /// The least σ a blur may take the cascade from: below it the boxes are one to three px wide, far
+  /// from a Gaussian.
+  static constexpr double kMinBoxCascadeSigmaPx = 1.5;
   static constexpr double kMaxSigmaPx = 64.0;
 
-  ScaleSpaceBlur(int width, int height);
+  /// @param box_cascade_from_px the σ from which the box cascade replaces the sampled Gaussian; a
+  /// blur whose exact shape matters less (a surround) may take it from lower σ, where it is
+  /// cheaper.
+  ScaleSpaceBlur(int width, int height, double box_cascade_from_px = kBoxCascadeSigmaPx);
 
   /// out = G_σ ∗ in (in and out H×W of the constructor, distinct); σ = 0 copies.
   /// @throws InternalError for σ outside [0, kMaxSigmaPx] or a size mismatch.
@@ -28,7 +34,8 @@ class ScaleSpaceBlur {
 
   /// The radii of the box passes for σ (px), empty below kBoxCascadeSigmaPx; their variances
   /// Σ ((2r+1)² − 1)/12 add up to σ² within the rounding of the one mixed pass count.
-  static std::vector<int> BoxRadii(double sigma_px);
+  static std::vector<int> BoxRadii(double sigma_px,
+                                   double box_cascade_from_px = kBoxCascadeSigmaPx);
 
  private:
   void Prepare(double sigma_px);
@@ -42,6 +49,7 @@ class ScaleSpaceBlur {
 
   int width_;
   int height_;
+  double box_cascade_from_px_;
   double sigma_px_ = -1.0;        // the σ the passes below are prepared for
   std::vector<int> box_radii_;    // box cascade: the radius of each pass
   std::vector<double> gaussian_;  // sampled Gaussian: 2r+1 normalised taps, else empty

@@ -25,6 +25,17 @@ TEST(ScaleSpaceBlurTest, BoxRadiiGiveTheGaussiansVariance) {
     EXPECT_NEAR(std::sqrt(variance), sigma, 0.35) << sigma;
   }
   EXPECT_TRUE(ScaleSpaceBlur::BoxRadii(2.0).empty());
+  // A surround's blur takes the cascade from lower σ, with the same variance.
+  for (double sigma : {2.0, 2.5, 2.98}) {
+    double variance = 0.0;
+    const std::vector<int> radii = ScaleSpaceBlur::BoxRadii(sigma, 2.0);
+    ASSERT_EQ(radii.size(), 3U) << sigma;
+    for (const int radius : radii) {
+      const double width = 2.0 * radius + 1.0;
+      variance += (width * width - 1.0) / 12.0;
+    }
+    EXPECT_NEAR(std::sqrt(variance), sigma, 0.35) << sigma;
+  }
 }
 
 // The blur of an impulse far from the borders: unit mass, centred, standard deviation σ per axis.
