@@ -63,13 +63,19 @@ def read_table(path):
         return reader.fieldnames or [], rows
 
 
+# The log.csv columns the plots read, by their header names (log.csv names its columns in its header, from
+# the column table of src/episode/log_schema.cc; tests/episode/log_schema_test.cc checks that each of these
+# is one of its columns). The norms are optional: older logs lack them and they are recomputed.
+LOG_COLUMNS = ("iteration", "error_norm", "v_x", "v_y", "v_z", "w_x", "w_y", "w_z",
+               "t_x_mm", "t_y_mm", "t_z_mm", "r_x_deg", "r_y_deg", "r_z_deg")
+LOG_COLUMNS_OPTIONAL = ("t_norm_mm", "r_norm_deg")
+
+
 def read_log(run_dir):
     """log.csv as a dict of numpy columns; checks the columns the plots need."""
     path = os.path.join(run_dir, "log.csv")
     header, rows = read_table(path)
-    needed = ["iteration", "error_norm", "v_x", "v_y", "v_z", "w_x", "w_y", "w_z",
-              "t_x_mm", "t_y_mm", "t_z_mm", "r_x_deg", "r_y_deg", "r_z_deg"]
-    missing = [name for name in needed if name not in header]
+    missing = [name for name in LOG_COLUMNS if name not in header]
     if missing:
         raise PlotError(f"{path}: missing column(s) {', '.join(missing)}")
     if not rows:

@@ -21,6 +21,7 @@
 #include "cli/commands.h"
 #include "core/errors.h"
 #include "episode/json_integer.h"
+#include "episode/log_schema.h"
 
 namespace pvsim::cli {
 namespace {
@@ -169,11 +170,14 @@ std::string Vector3Text(const SummaryField& field, int decimals) {
                 values[2]);
 }
 
+using episode::LogColumn;
+using episode::LogColumnName;
+
 // The largest Euclidean norm over the rows of three columns, or NaN when a column is missing.
-double MaxNorm3(const LogTable& log, const char* x, const char* y, const char* z) {
-  const std::vector<double>* a = log.Find(x);
-  const std::vector<double>* b = log.Find(y);
-  const std::vector<double>* c = log.Find(z);
+double MaxNorm3(const LogTable& log, LogColumn x, LogColumn y, LogColumn z) {
+  const std::vector<double>* a = log.Find(LogColumnName(x));
+  const std::vector<double>* b = log.Find(LogColumnName(y));
+  const std::vector<double>* c = log.Find(LogColumnName(z));
   const std::size_t rows = a && b && c ? std::min({a->size(), b->size(), c->size()}) : 0;
   if (rows == 0) return std::numeric_limits<double>::quiet_NaN();
   double largest = 0.0;
@@ -184,8 +188,8 @@ double MaxNorm3(const LogTable& log, const char* x, const char* y, const char* z
   return largest;
 }
 
-double MinOf(const LogTable& log, const char* name) {
-  const std::vector<double>* column = log.Find(name);
+double MinOf(const LogTable& log, LogColumn name) {
+  const std::vector<double>* column = log.Find(LogColumnName(name));
   if (!column || column->empty()) return std::numeric_limits<double>::quiet_NaN();
   return *std::min_element(column->begin(), column->end());
 }
@@ -246,15 +250,16 @@ std::string FormatReport(const std::string& run_dir_text) {
   out << Format("  |s - s*|    %.6g -> %.6g (x %.3g)\n", initial_norm, final_norm,
                 initial_norm > 0.0 ? final_norm / initial_norm : nan);
 
-  const std::vector<double>* time = log.Find("time_s");
+  const std::vector<double>* time = log.Find(LogColumnName(LogColumn::kTime));
   const double episode_time = time && !time->empty() ? time->back() : std::nan("");
   out << Format("  episode     %.2f s simulated in %d log rows, wall %.2f s\n", episode_time,
                 log.rows, summary["wall_time_s"].As(nan));
   out << Format(
       "  motion      peak |v| %.4f m/s, peak |ω| %.3f deg/s, min coverage %.3f, min manipulability "
       "%.4g\n",
-      MaxNorm3(log, "v_x", "v_y", "v_z"), MaxNorm3(log, "w_x", "w_y", "w_z") * kRadToDeg,
-      MinOf(log, "coverage"), MinOf(log, "manipulability"));
+      MaxNorm3(log, LogColumn::kVx, LogColumn::kVy, LogColumn::kVz),
+      MaxNorm3(log, LogColumn::kWx, LogColumn::kWy, LogColumn::kWz) * kRadToDeg,
+      MinOf(log, LogColumn::kCoverage), MinOf(log, LogColumn::kManipulability));
 
   const SummaryField timing = summary["timing_ms"];
   const double total = timing["total"].As(nan);

@@ -21,49 +21,6 @@ double Milliseconds(Clock::time_point from, Clock::time_point to) {
 
 constexpr double kRadToDeg = 180.0 / M_PI;
 
-// The log's columns for an arm of `arm_dof` joints: q, commanded and actual q̇ per joint.
-std::vector<std::string> LogColumns(const mjModel* model, int arm_dof) {
-  std::vector<std::string> columns = {"iteration", "time_s", "error_norm",    "error_rms", "cost",
-                                      "lambda",    "mu",     "blur_sigma_px", "v_x",       "v_y",
-                                      "v_z",       "w_x",    "w_y",           "w_z"};
-  for (const char* prefix : {"q_", "qdot_cmd_", "qdot_"}) {
-    for (int i = 1; i <= arm_dof; ++i) columns.push_back(prefix + std::to_string(i));
-  }
-  for (const char* name :
-       {"t_x_mm", "t_y_mm", "t_z_mm", "t_norm_mm", "r_x_deg", "r_y_deg", "r_z_deg", "r_norm_deg",
-        "coverage", "manipulability", "velocity_scale", "following_error"}) {
-    columns.push_back(name);
-  }
-  for (const std::string& name : world::LightValueNames(model)) columns.push_back("light." + name);
-  return columns;
-}
-
-// Column offsets of LogColumns(), in order: the head, the 3·N joint columns from kJoints, then the
-// tail (LogTailColumn below, offsets from kJoints + 3·N).
-enum LogColumn : int {
-  kIteration,
-  kTime,
-  kErrorNorm,
-  kErrorRms,
-  kCost,
-  kLambda,
-  kMu,
-  kBlurSigma,
-  kTwist,
-  kJoints = kTwist + 6,
-};
-enum LogTailColumn : int {
-  kTranslation,
-  kTranslationNorm = kTranslation + 3,
-  kRotation,
-  kRotationNorm = kRotation + 3,
-  kCoverage,
-  kManipulability,
-  kVelocityScale,
-  kFollowingError,
-  kLightValues  // then one column per light value
-};
-
 double Median(std::vector<double>& values, int count) {
   if (count <= 0) return 0.0;
   const auto middle = values.begin() + count / 2;
@@ -180,11 +137,11 @@ Episode::Episode(const EpisodeSpec& spec, const world::World& world, render::Ren
       desired_(world.intrinsics().width, world.intrinsics().height),
       current_(world.intrinsics().width, world.intrinsics().height),
       schedule_(spec.schedule),
-      log_(LogColumns(world.model(), world.arm_dof()), spec.stop.max_iterations + 1) {
+      log_schema_(world.arm_dof(), world::LightValueNames(world.model())),
+      log_(log_schema_.names(), spec.stop.max_iterations + 1) {
   world::CurrentLightValues(lighting_.model(), state_.data(), light_values_);
-  PVSIM_THROW_UNLESS(
-      log_.columns().size() == kJoints + 3 * world.arm_dof() + kLightValues + light_values_.size(),
-      log_.columns().size());
+  PVSIM_THROW_UNLESS(static_cast<int>(light_values_.size()) == log_schema_.light_value_count(),
+                     light_values_.size(), log_schema_.light_value_count());
   request_.gray = true;
   request_.depth = spec.features.depth == DepthSource::kRendered;
   request_.psf_sigma_px = spec.camera.psf_sigma_px;
@@ -287,39 +244,33 @@ NearEvidence Episode::Near() const {
 }
 
 void Episode::WriteLogRow(const IterationRecord& record) {
-  mjData* data = state_.data();
-  double* row = log_.AppendRow();
-  row[kIteration] = record.iteration;
-  row[kTime] = record.time;
-  row[kErrorNorm] = record.error_norm;
-  row[kErrorRms] = record.error_rms;
-  row[kCost] = 0.5 * record.error_norm * record.error_norm;
-  row[kLambda] = law_->last_step().lambda;
-  row[kMu] = law_->last_step().mu;
-  row[kBlurSigma] = schedule_.sigma_px();
-  for (int i = 0; i < 6; ++i) row[kTwist + i] = record.twist[i];
-  const int n = world_.arm_dof();
   const world::JointVector q = state_.JointPositions(world_);
   const world::JointVector qdot = state_.JointVelocities(world_);
   const world::JointVector& commanded = motion_report_.commanded_qdot;
-  for (int i = 0; i < n; ++i) {
-    row[kJoints + i] = q[i];
-    row[kJoints + n + i] = record.final || commanded.size() != n ? 0.0 : commanded[i];
-    row[kJoints + 2 * n + i] = qdot[i];
-  }
-  double* tail = row + kJoints + 3 * n;
-  for (int i = 0; i < 3; ++i) {
-    tail[kTranslation + i] = record.pose_error.translation_mm[i];
-    tail[kRotation + i] = record.pose_error.rotation_deg[i];
-  }
-  tail[kTranslationNorm] = record.pose_error.translation_norm_mm;
-  tail[kRotationNorm] = record.pose_error.rotation_norm_deg;
-  tail[kCoverage] = record.coverage;
-  tail[kManipulability] = motion_report_.mapping.manipulability;
-  tail[kVelocityScale] = motion_report_.min_velocity_scale;
-  tail[kFollowingError] = motion_report_.following_error;
-  world::CurrentLightValues(lighting_.model(), data, light_values_);
-  std::copy(light_values_.begin(), light_values_.end(), tail + kLightValues);
+  world::CurrentLightValues(lighting_.model(), state_.data(), light_values_);
+  LogRowValues values;
+  values.iteration = record.iteration;
+  values.time_s = record.time;
+  values.error_norm = record.error_norm;
+  values.error_rms = record.error_rms;
+  values.lambda = law_->last_step().lambda;
+  values.mu = law_->last_step().mu;
+  values.blur_sigma_px = schedule_.sigma_px();
+  values.twist = record.twist;
+  values.q = q.data();
+  values.qdot_cmd =
+      record.final || commanded.size() != world_.arm_dof() ? nullptr : commanded.data();
+  values.qdot = qdot.data();
+  values.translation_mm = record.pose_error.translation_mm;
+  values.translation_norm_mm = record.pose_error.translation_norm_mm;
+  values.rotation_deg = record.pose_error.rotation_deg;
+  values.rotation_norm_deg = record.pose_error.rotation_norm_deg;
+  values.coverage = record.coverage;
+  values.manipulability = motion_report_.mapping.manipulability;
+  values.velocity_scale = motion_report_.min_velocity_scale;
+  values.following_error = motion_report_.following_error;
+  values.light_values = light_values_.data();
+  log_schema_.Fill(values, log_.AppendRow());
 }
 
 EpisodeResult Episode::Run(EpisodeObserver* observer, const std::atomic<bool>* interrupt) {

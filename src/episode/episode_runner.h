@@ -12,6 +12,7 @@
 #include "control/motion.h"
 #include "episode/episode_log.h"
 #include "episode/episode_spec.h"
+#include "episode/log_schema.h"
 #include "episode/outcome.h"
 #include "episode/scale_schedule.h"
 #include "episode/scenario.h"
@@ -210,6 +211,7 @@ class Episode {
   std::vector<std::unique_ptr<vision::BlurredFeature>> stage_features_;
   vision::Feature* active_feature_ = nullptr;
   std::vector<double> light_values_;  // the lights in force, logged each iteration
+  LogSchema log_schema_;              // the log's columns for this arm and scene
   EpisodeLog log_;
   LoopState loop_;
 };

@@ -60,8 +60,8 @@ void ExpectPassedWithin(const EpisodeResult& result, double translation_mm, doub
   EXPECT_GT(result.initial_error.rotation_norm_deg, 5.0);
 }
 
-// The log's columns are named in one list and filled through an offsets enum: every column must
-// hold what its name says, checked against the result and against each other.
+// The log's columns come from one table (episode/log_schema.h, unit-tested there): in a real
+// episode every column must hold what its name says, checked against the result and each other.
 TEST(EpisodeRunnerTest, LogColumnsHoldWhatTheirNamesSay) {
   LoadedEpisode loaded("scenes/cases/small-lwt-dynamic.yaml", {"stop.max_iterations=30"});
   const EpisodeResult result = loaded.episode.Run();
