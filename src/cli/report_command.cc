@@ -199,6 +199,37 @@ std::string SizeText(std::uintmax_t bytes) {
                               : Format("%.1f kB", bytes / 1024.0);
 }
 
+// The timing split, the renderer and the run directory's files.
+std::string TimingAndFilesText(const SummaryField& summary, const fs::path& run_dir) {
+  const double nan = std::nan("");
+  std::string out;
+  const SummaryField timing = summary["timing_ms"];
+  const double total = timing["total"].As(nan);
+  std::string split;
+  for (const char* stage : {"render", "features", "control", "physics"}) {
+    const double ms = timing[stage].As(nan);
+    split += Format("%s%s %.3f (%.0f%%)", split.empty() ? "" : ", ", stage, ms,
+                    total > 0.0 ? 100.0 * ms / total : std::nan(""));
+  }
+  out += Format("  timing      %.3f ms per iteration (median): %s\n", total, split.c_str());
+  out += Format("  renderer    %s\n", summary["gl_renderer"].As<std::string>("?").c_str());
+
+  std::vector<fs::path> files;
+  for (const fs::directory_entry& entry : fs::directory_iterator(run_dir)) {
+    if (entry.is_regular_file()) files.push_back(entry.path());
+  }
+  std::sort(files.begin(), files.end());
+  std::string listing;
+  for (const fs::path& file : files) {
+    listing += (listing.empty() ? "" : ", ") + file.filename().string() + " (" +
+               SizeText(fs::file_size(file)) + ")";
+  }
+  out += Format("  files       %s/\n", run_dir.string().c_str());
+  out += "              " + listing + "\n";
+  if (!fs::exists(run_dir / "video.mp4")) out += "              (no video: run with --video)\n";
+  return out;
+}
+
 }  // namespace
 
 std::string FormatReport(const std::string& run_dir_text) {
@@ -261,30 +292,7 @@ std::string FormatReport(const std::string& run_dir_text) {
       MaxNorm3(log, LogColumn::kWx, LogColumn::kWy, LogColumn::kWz) * kRadToDeg,
       MinOf(log, LogColumn::kCoverage), MinOf(log, LogColumn::kManipulability));
 
-  const SummaryField timing = summary["timing_ms"];
-  const double total = timing["total"].As(nan);
-  std::string split;
-  for (const char* stage : {"render", "features", "control", "physics"}) {
-    const double ms = timing[stage].As(nan);
-    split += Format("%s%s %.3f (%.0f%%)", split.empty() ? "" : ", ", stage, ms,
-                    total > 0.0 ? 100.0 * ms / total : std::nan(""));
-  }
-  out << Format("  timing      %.3f ms per iteration (median): %s\n", total, split.c_str());
-  out << Format("  renderer    %s\n", summary["gl_renderer"].As<std::string>("?").c_str());
-
-  std::vector<fs::path> files;
-  for (const fs::directory_entry& entry : fs::directory_iterator(run_dir)) {
-    if (entry.is_regular_file()) files.push_back(entry.path());
-  }
-  std::sort(files.begin(), files.end());
-  std::string listing;
-  for (const fs::path& file : files) {
-    listing += (listing.empty() ? "" : ", ") + file.filename().string() + " (" +
-               SizeText(fs::file_size(file)) + ")";
-  }
-  out << Format("  files       %s/\n", run_dir.string().c_str());
-  out << "              " << listing << "\n";
-  if (!fs::exists(run_dir / "video.mp4")) out << "              (no video: run with --video)\n";
+  out << TimingAndFilesText(summary, run_dir);
   return out.str();
 }
 

@@ -32,6 +32,88 @@ bool BlockJointsAtLimits(const Joints& qdot, const JointVector& q, const JointVe
   return changed;
 }
 
+// What both solutions of one Map call share: the joints, their limits and the damping.
+struct JointProblem {
+  const JointVector& q;      // N, rad
+  const JointVector& lower;  // N, rad
+  const JointVector& upper;  // N, rad
+  double limit_margin;       // rad
+  double rho2;               // ρ²
+};
+
+// N = 6: the task-space form while every joint is free, then the joint-space form over the free
+// joints; `qdot` gets the solution. Returns the twist residual ‖J q̇ − v_w‖.
+double MapSquare(const ArmJacobian& J_arm, const Vector6d& v_w, const JointProblem& problem,
+                 BlockedJoints& blocked, JointVector& qdot) {
+  const int n = 6;
+  // A square Jacobian, in fixed sizes.
+  const Matrix6d J = J_arm;
+  // The spec's task-space form while every joint is free.
+  Matrix6d A;
+  A.noalias() = J * J.transpose();
+  A.diagonal().array() += problem.rho2;
+  Vector6d qdot_square;
+  qdot_square.noalias() = J.transpose() * A.ldlt().solve(v_w);
+  for (int pass = 0; pass < n; ++pass) {
+    if (!BlockJointsAtLimits(qdot_square, problem.q, problem.lower, problem.upper,
+                             problem.limit_margin, blocked))
+      break;
+    // Joint-space form over the free joints: blocked rows and columns become identity, right
+    // side 0.
+    Matrix6d B;
+    B.noalias() = J.transpose() * J;
+    B.diagonal().array() += problem.rho2;
+    Vector6d rhs;
+    rhs.noalias() = J.transpose() * v_w;
+    for (int i = 0; i < n; ++i) {
+      if (!blocked[i]) continue;
+      B.row(i).setZero();
+      B.col(i).setZero();
+      B(i, i) = 1.0;
+      rhs[i] = 0.0;
+    }
+    qdot_square = B.ldlt().solve(rhs);
+  }
+  Vector6d achieved;
+  achieved.noalias() = J * qdot_square;
+  qdot = qdot_square;
+  return (achieved - v_w).norm();
+}
+
+// N > 6: the minimum-norm solution over the free joints plus the posture term towards `q_rest`
+// projected into their null space; `J_free` is scratch (6 × N). Returns the twist residual.
+double MapRedundant(const ArmJacobian& J, const Vector6d& v_w, const JointProblem& problem,
+                    const JointVector& q_rest, double posture_gain, ArmJacobian& J_free,
+                    BlockedJoints& blocked, JointVector& qdot) {
+  const int n = static_cast<int>(problem.q.size());
+  // Each pass blocks at least one more joint, so n + 1 passes suffice.
+  for (int pass = 0; pass <= n; ++pass) {
+    J_free = J;
+    for (int i = 0; i < n; ++i) {
+      if (blocked[i]) J_free.col(i).setZero();
+    }
+    Matrix6d A;
+    A.noalias() = J_free * J_free.transpose();
+    A.diagonal().array() += problem.rho2;
+    const Eigen::LDLT<Matrix6d> solver(A);
+    qdot.noalias() = J_free.transpose() * solver.solve(v_w);
+    JointVector z = posture_gain * (q_rest - problem.q);
+    for (int i = 0; i < n; ++i) {
+      if (blocked[i]) z[i] = 0.0;
+    }
+    Vector6d J_z;
+    J_z.noalias() = J_free * z;
+    qdot += z;
+    qdot.noalias() -= J_free.transpose() * solver.solve(J_z);
+    if (!BlockJointsAtLimits(qdot, problem.q, problem.lower, problem.upper, problem.limit_margin,
+                             blocked))
+      break;
+  }
+  Vector6d achieved;
+  achieved.noalias() = J * qdot;
+  return (achieved - v_w).norm();
+}
+
 }  // namespace
 
 double Manipulability(const ArmJacobian& J) {
@@ -89,65 +171,10 @@ MappingReport TwistToJoints::Map(const mjModel* model, const mjData* data, const
   const JointVector& lower = world_.lower_limits();
   const JointVector& upper = world_.upper_limits();
   BlockedJoints& blocked = report.at_limit;
-
-  if (n == 6) {
-    // A square Jacobian, in fixed sizes.
-    const Matrix6d J = J_;
-    // The spec's task-space form while every joint is free.
-    Matrix6d A;
-    A.noalias() = J * J.transpose();
-    A.diagonal().array() += rho2;
-    Vector6d qdot_square;
-    qdot_square.noalias() = J.transpose() * A.ldlt().solve(v_w);
-    for (int pass = 0; pass < n; ++pass) {
-      if (!BlockJointsAtLimits(qdot_square, q, lower, upper, options_.limit_margin, blocked)) break;
-      // Joint-space form over the free joints: blocked rows and columns become identity, right
-      // side 0.
-      Matrix6d B;
-      B.noalias() = J.transpose() * J;
-      B.diagonal().array() += rho2;
-      Vector6d rhs;
-      rhs.noalias() = J.transpose() * v_w;
-      for (int i = 0; i < n; ++i) {
-        if (!blocked[i]) continue;
-        B.row(i).setZero();
-        B.col(i).setZero();
-        B(i, i) = 1.0;
-        rhs[i] = 0.0;
-      }
-      qdot_square = B.ldlt().solve(rhs);
-    }
-    Vector6d achieved;
-    achieved.noalias() = J * qdot_square;
-    report.twist_residual = (achieved - v_w).norm();
-    qdot = qdot_square;
-  } else {
-    // Redundant: the minimum-norm solution over the free joints plus the posture term projected
-    // into their null space. Each pass blocks at least one more joint, so n + 1 passes suffice.
-    for (int pass = 0; pass <= n; ++pass) {
-      J_free_ = J_;
-      for (int i = 0; i < n; ++i) {
-        if (blocked[i]) J_free_.col(i).setZero();
-      }
-      Matrix6d A;
-      A.noalias() = J_free_ * J_free_.transpose();
-      A.diagonal().array() += rho2;
-      const Eigen::LDLT<Matrix6d> solver(A);
-      qdot.noalias() = J_free_.transpose() * solver.solve(v_w);
-      JointVector z = options_.posture_gain * (q_rest_ - q);
-      for (int i = 0; i < n; ++i) {
-        if (blocked[i]) z[i] = 0.0;
-      }
-      Vector6d J_z;
-      J_z.noalias() = J_free_ * z;
-      qdot += z;
-      qdot.noalias() -= J_free_.transpose() * solver.solve(J_z);
-      if (!BlockJointsAtLimits(qdot, q, lower, upper, options_.limit_margin, blocked)) break;
-    }
-    Vector6d achieved;
-    achieved.noalias() = J_ * qdot;
-    report.twist_residual = (achieved - v_w).norm();
-  }
+  const JointProblem problem{q, lower, upper, options_.limit_margin, rho2};
+  report.twist_residual = n == 6 ? MapSquare(J_, v_w, problem, blocked, qdot)
+                                 : MapRedundant(J_, v_w, problem, q_rest_, options_.posture_gain,
+                                                J_free_, blocked, qdot);
 
   double scale = 1.0;
   for (int i = 0; i < n; ++i) {

@@ -88,6 +88,29 @@ class EpisodeObserver {
 };
 
 /// Everything one episode needs, sized at construction; Run() then allocates nothing per iteration.
+///
+/// One iteration k of the loop runs these phases, in this order (Sense() does 1–3, Step() 4 and
+/// then 1–3 of k + 1, EndIteration() 5):
+///
+///   1. Sense: the lights of t = k·T (lighting.changes, presets), the render of I, and s, e, L, H,
+///      g of I (illumination compensated, blurred as the scale-space stage says).
+///   2. Schedule: the scale space moves to its next stage when the servo is done with this one
+///      (ScaleSchedule::Advance); then s* and the features are recomputed and the law restarts.
+///   3. Judge: what the servo knows (‖e‖, its own camera step, coverage, a blocked joint) goes
+///      into the StopHistory, and the stop rules (stop_rules.h, a pure function of it) decide
+///      whether to stop here, with which outcome.
+///   4. Act (unless stopped): the law's twist v_c (or the caller's), mapped to the joints by the
+///      motion mode and applied over one control period T; a non-finite twist or state stops the
+///      episode as a numerical failure.
+///   5. Record: log row k (log_schema.h), the stage timings, the result on a stop, the observer.
+///
+/// The pseudocode of Run(), the same loop a step-wise caller drives:
+/// @code
+///   Reset();          // start pose, then phases 1–3 of iteration 0
+///   while (!done())
+///     Step();         // phase 4 of k, phase 5 of k, ++k, phases 1–3 of k (phase 5 if it stops)
+///   return result();
+/// @endcode
 class Episode {
  public:
   /// Solves the desired and start poses, renders I* under nominal light, builds the feature, the

@@ -456,7 +456,9 @@ void EmitLightValue(YAML::Emitter& out, LightField field, const std::vector<doub
   }
 }
 
-LightChange DecodeChange(const YAML::Node& node, const ReadContext& context) {
+// The keys of one change, each once and each a key changes take.
+std::map<std::string, YAML::Node> ChangeEntries(const YAML::Node& node,
+                                                const ReadContext& context) {
   if (!node.IsMap()) {
     context.Fail("expected a map {light, field, kind, start, ...}, got " + Echo(node));
   }
@@ -478,17 +480,14 @@ LightChange DecodeChange(const YAML::Node& node, const ReadContext& context) {
           .Fail("missing (every change needs light, field and kind)");
     }
   }
-  LightChange change;
-  change.light = Name().decode(entries["light"], context.Child(".light"));
-  change.field = Enum<LightField>().decode(entries["field"], context.Child(".field"));
-  change.kind = Enum<ChangeKind>().decode(entries["kind"], context.Child(".kind"));
-  const std::string kind_name = ToString(change.kind);
-  if (IsBooleanLightField(change.field) && change.kind != ChangeKind::kStep) {
-    context.Child(".kind").Fail(std::string("must be step for the on/off field ") +
-                                ToString(change.field) + ", got " + kind_name);
-  }
+  return entries;
+}
 
-  const KindKeys kind_keys = KeysOfKind(change.kind);
+// Every key a change of `kind` needs is there, and none it does not use.
+void CheckKindKeys(const std::map<std::string, YAML::Node>& entries, ChangeKind kind,
+                   const ReadContext& context) {
+  const std::string kind_name = ToString(kind);
+  const KindKeys kind_keys = KeysOfKind(kind);
   std::string takes = "light, field, kind";
   for (const auto* list : {&kind_keys.required, &kind_keys.optional}) {
     for (const std::string& key : *list) takes += ", " + key;
@@ -509,7 +508,11 @@ LightChange DecodeChange(const YAML::Node& node, const ReadContext& context) {
       context.Child("." + key).Fail("missing (a " + kind_name + " change takes " + takes + ")");
     }
   }
+}
 
+// The times and values of `change` (light, field and kind already read) from its entries.
+void DecodeChangeValues(std::map<std::string, YAML::Node>& entries, const ReadContext& context,
+                        LightChange& change) {
   if (entries.count("start")) {
     change.start = DecodeNumber(entries["start"], context.Child(".start"), Limits::NonNegative());
   }
@@ -518,8 +521,9 @@ LightChange DecodeChange(const YAML::Node& node, const ReadContext& context) {
     change.end = DecodeNumber(entries["end"], end_context, Limits::Any(),
                               /*allow_infinite=*/change.kind == ChangeKind::kSine);
     if (!(change.end > change.start)) {
-      end_context.Fail("a " + kind_name + " ending before it starts: must be > start (" +
-                       FormatNumber(change.start) + "), got " + Echo(entries["end"]));
+      end_context.Fail(std::string("a ") + ToString(change.kind) +
+                       " ending before it starts: must be > start (" + FormatNumber(change.start) +
+                       "), got " + Echo(entries["end"]));
     }
   }
   if (change.kind != ChangeKind::kSine && change.kind != ChangeKind::kRamp) {
@@ -541,6 +545,20 @@ LightChange DecodeChange(const YAML::Node& node, const ReadContext& context) {
   if (entries.count("period")) {
     change.period = DecodeNumber(entries["period"], context.Child(".period"), Limits::Positive());
   }
+}
+
+LightChange DecodeChange(const YAML::Node& node, const ReadContext& context) {
+  std::map<std::string, YAML::Node> entries = ChangeEntries(node, context);
+  LightChange change;
+  change.light = Name().decode(entries["light"], context.Child(".light"));
+  change.field = Enum<LightField>().decode(entries["field"], context.Child(".field"));
+  change.kind = Enum<ChangeKind>().decode(entries["kind"], context.Child(".kind"));
+  if (IsBooleanLightField(change.field) && change.kind != ChangeKind::kStep) {
+    context.Child(".kind").Fail(std::string("must be step for the on/off field ") +
+                                ToString(change.field) + ", got " + ToString(change.kind));
+  }
+  CheckKindKeys(entries, change.kind, context);
+  DecodeChangeValues(entries, context, change);
   return change;
 }
 

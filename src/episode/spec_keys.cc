@@ -73,10 +73,10 @@ Codec<std::vector<double>> BlurSchedule() {
   return codec;
 }
 
-std::vector<KeyRow> BuildTable() {
+// The scene, the camera, the target and the start offset.
+std::vector<KeyRow> SceneAndStartKeys() {
   const Limits positive = Limits::Positive();
-  const Limits non_negative = Limits::NonNegative();
-  std::vector<KeyRow> rows = {
+  return {
       PVSIM_SPEC_KEY(seed, Int64(0, kMaxInt64), "seed of every random draw of the episode"),
       PVSIM_SPEC_KEY(scene, ExistingFile(), "MJCF scene: arm, wrist camera, target and lights"),
       PVSIM_SPEC_KEY(arm, OptionalExistingFile(),
@@ -101,6 +101,13 @@ std::vector<KeyRow> BuildTable() {
                      "object: c0To = [R(r) | (tx, ty, Z*+tz)]; camera: c*Tc0 = [R(r) | t]"),
       PVSIM_SPEC_KEY(start.rotation, Enum<RotationConvention>(),
                      "rxyz: R(r) = Rx*Ry*Rz; thetau: r is a theta-u vector"),
+  };
+}
+
+// The visual features (SPEC §3).
+std::vector<KeyRow> FeatureKeys() {
+  const Limits positive = Limits::Positive();
+  return {
       PVSIM_SPEC_KEY(features.type, Enum<FeatureType>(),
                      "pvs: luminance; lwt: lifting-wavelet coefficients"),
       PVSIM_SPEC_KEY(features.border, Int(0, 2048), "pixels cropped on each side of the image"),
@@ -120,6 +127,14 @@ std::vector<KeyRow> BuildTable() {
       PVSIM_SPEC_KEY(
           features.illumination, Enum<IlluminationModel>(),
           "gain field I = g*I* divided out of I first: none, gain, planar, quadratic, cubic"),
+  };
+}
+
+// The control law (SPEC §4) and the motion.
+std::vector<KeyRow> ControlAndMotionKeys() {
+  const Limits positive = Limits::Positive();
+  const Limits non_negative = Limits::NonNegative();
+  return {
       PVSIM_SPEC_KEY(control.law, Enum<ControlLawKind>(),
                      "lm: Levenberg-Marquardt; gn: Gauss-Newton (mu = 0)"),
       PVSIM_SPEC_KEY(control.gains, Enum<GainSchedule>(),
@@ -143,6 +158,13 @@ std::vector<KeyRow> BuildTable() {
                      "rho of qdot = J^T (J J^T + rho^2 I)^-1 v_w"),
       PVSIM_SPEC_KEY(motion.manipulability_threshold, Real(positive),
                      "sqrt(det(J J^T)) below which rho is raised"),
+  };
+}
+
+// The lighting (SPEC §5).
+std::vector<KeyRow> LightingKeys() {
+  const Limits non_negative = Limits::NonNegative();
+  return {
       PVSIM_SPEC_KEY(lighting.preset, Enum<LightingPreset>(), "named lighting scenario"),
       PVSIM_SPEC_KEY(lighting.changes, LightChanges(),
                      "timed light changes on top of the preset (step: value; ramp: end, from, "
@@ -163,6 +185,13 @@ std::vector<KeyRow> BuildTable() {
                      "offset range of spot cutoffs (deg)"),
       PVSIM_SPEC_KEY(lighting.randomize.exponent, RangeOf(non_negative),
                      "gain range on spot exponents"),
+  };
+}
+
+// The scale space and the stop rules.
+std::vector<KeyRow> ScheduleAndStopKeys() {
+  const Limits non_negative = Limits::NonNegative();
+  return {
       PVSIM_SPEC_KEY(schedule.blur_sigma_px, BlurSchedule(),
                      "Gaussian blur (px) of I and I* per stage, coarse to fine, ending at 0; "
                      "[0]: no scale space"),
@@ -201,6 +230,14 @@ std::vector<KeyRow> BuildTable() {
                      "diverged when |e| exceeds this multiple of its initial value"),
       PVSIM_SPEC_KEY(stop.min_coverage, Real(Limits::AboveAtMost(0.0, 1.0)),
                      "target_lost when less of the image than this fraction shows the target"),
+  };
+}
+
+// The pass criteria, the video and the sweep.
+std::vector<KeyRow> OutputAndSweepKeys() {
+  const Limits positive = Limits::Positive();
+  const Limits non_negative = Limits::NonNegative();
+  return {
       PVSIM_SPEC_KEY(pass.translation_mm, Real(positive),
                      "pass: final translation error per axis at most this (mm)"),
       PVSIM_SPEC_KEY(pass.rotation_deg, Real(positive),
@@ -218,6 +255,14 @@ std::vector<KeyRow> BuildTable() {
       PVSIM_SPEC_KEY(sweep.controllers, Controllers(),
                      "controllers run on the same draws: {name, set: {dotted.key: value}}"),
   };
+}
+
+std::vector<KeyRow> BuildTable() {
+  std::vector<KeyRow> rows;
+  for (std::vector<KeyRow> (*section)() : {SceneAndStartKeys, FeatureKeys, ControlAndMotionKeys,
+                                           LightingKeys, ScheduleAndStopKeys, OutputAndSweepKeys}) {
+    for (KeyRow& row : section()) rows.push_back(std::move(row));
+  }
   // The resolved writer opens each section once, so a section's keys must be contiguous.
   std::set<std::string> closed;
   std::string previous_section;
@@ -270,6 +315,79 @@ std::string NodeKind(const YAML::Node& node) {
   return "nothing";
 }
 
+// The controller at `item` of sweep.controllers; `earlier` are the ones before it (names unique).
+SweepController DecodeController(const YAML::Node& entry, const ReadContext& item,
+                                 const std::vector<SweepController>& earlier) {
+  if (!entry.IsMap()) item.Fail("expected a map {name, set}, got " + Echo(entry));
+  std::optional<YAML::Node> name_node;
+  std::optional<YAML::Node> set_node;
+  for (const auto& member : entry) {
+    const std::string key = member.first.IsScalar() ? member.first.Scalar() : Echo(member.first);
+    std::optional<YAML::Node>* slot = key == "name"  ? &name_node
+                                      : key == "set" ? &set_node
+                                                     : nullptr;
+    if (slot == nullptr) {
+      const auto suggestion = Suggest(key, {"name", "set"});
+      item.Child("." + key).Fail(
+          "unknown key" + (suggestion ? " (did you mean " + *suggestion + "?)" : std::string()) +
+          "; a controller takes name and set");
+    }
+    if (slot->has_value()) item.Child("." + key).Fail("duplicate key");
+    slot->emplace(member.second);
+  }
+  SweepController controller;
+  if (!name_node) item.Child(".name").Fail("missing (every controller needs a name)");
+  controller.name = Name().decode(*name_node, item.Child(".name"));
+  for (const SweepController& other : earlier) {
+    if (other.name == controller.name) {
+      item.Child(".name").Fail("duplicate controller name \"" + controller.name + "\"");
+    }
+  }
+  if (set_node && !set_node->IsNull()) {
+    const ReadContext set_context = item.Child(".set");
+    if (!set_node->IsMap()) {
+      set_context.Fail("expected a map {dotted.key: value, ...}, got " + Echo(*set_node));
+    }
+    std::vector<FlatEntry> entries;
+    Flatten(*set_node, "", set_context.Child("."), entries);
+    for (const FlatEntry& flat : entries) {
+      if (flat.key.rfind("sweep.", 0) == 0) {
+        set_context.Child("." + flat.key).Fail("cannot be set per controller");
+      }
+      YAML::Emitter out;
+      out.SetSeqFormat(YAML::Flow);
+      out.SetMapFormat(YAML::Flow);
+      out << flat.value;
+      controller.set[flat.key] = out.c_str();
+    }
+  }
+  return controller;
+}
+
+void EmitControllers(YAML::Emitter& out, const std::vector<SweepController>& value) {
+  if (value.empty()) {
+    out << YAML::Flow << YAML::BeginSeq << YAML::EndSeq;
+    return;
+  }
+  out << YAML::Block << YAML::BeginSeq;
+  for (const SweepController& controller : value) {
+    out << YAML::BeginMap;
+    out << YAML::Key << "name" << YAML::Value << YAML::DoubleQuoted << controller.name;
+    out << YAML::Key << "set" << YAML::Value;
+    if (controller.set.empty()) {
+      out << YAML::Flow << YAML::BeginMap << YAML::EndMap;
+    } else {
+      out << YAML::BeginMap;
+      for (const auto& [key, text] : controller.set) {
+        out << YAML::Key << key << YAML::Value << YAML::Flow << YAML::Load(text);
+      }
+      out << YAML::EndMap;
+    }
+    out << YAML::EndMap;
+  }
+  out << YAML::EndSeq;
+}
+
 Codec<std::vector<SweepController>> Controllers() {
   Codec<std::vector<SweepController>> codec;
   codec.type = "list of {name, set: {dotted.key: value}}";
@@ -280,80 +398,12 @@ Codec<std::vector<SweepController>> Controllers() {
       context.Fail("expected a list of controllers {name, set}, got " + Echo(node));
     }
     for (std::size_t i = 0; i < node.size(); ++i) {
-      const ReadContext item = context.Child("[" + std::to_string(i) + "]");
-      const YAML::Node& entry = node[i];
-      if (!entry.IsMap()) item.Fail("expected a map {name, set}, got " + Echo(entry));
-      std::optional<YAML::Node> name_node;
-      std::optional<YAML::Node> set_node;
-      for (const auto& member : entry) {
-        const std::string key =
-            member.first.IsScalar() ? member.first.Scalar() : Echo(member.first);
-        std::optional<YAML::Node>* slot = key == "name"  ? &name_node
-                                          : key == "set" ? &set_node
-                                                         : nullptr;
-        if (slot == nullptr) {
-          const auto suggestion = Suggest(key, {"name", "set"});
-          item.Child("." + key).Fail(
-              "unknown key" +
-              (suggestion ? " (did you mean " + *suggestion + "?)" : std::string()) +
-              "; a controller takes name and set");
-        }
-        if (slot->has_value()) item.Child("." + key).Fail("duplicate key");
-        slot->emplace(member.second);
-      }
-      SweepController controller;
-      if (!name_node) item.Child(".name").Fail("missing (every controller needs a name)");
-      controller.name = Name().decode(*name_node, item.Child(".name"));
-      for (const SweepController& other : controllers) {
-        if (other.name == controller.name) {
-          item.Child(".name").Fail("duplicate controller name \"" + controller.name + "\"");
-        }
-      }
-      if (set_node && !set_node->IsNull()) {
-        const ReadContext set_context = item.Child(".set");
-        if (!set_node->IsMap()) {
-          set_context.Fail("expected a map {dotted.key: value, ...}, got " + Echo(*set_node));
-        }
-        std::vector<FlatEntry> entries;
-        Flatten(*set_node, "", set_context.Child("."), entries);
-        for (const FlatEntry& flat : entries) {
-          if (flat.key.rfind("sweep.", 0) == 0) {
-            set_context.Child("." + flat.key).Fail("cannot be set per controller");
-          }
-          YAML::Emitter out;
-          out.SetSeqFormat(YAML::Flow);
-          out.SetMapFormat(YAML::Flow);
-          out << flat.value;
-          controller.set[flat.key] = out.c_str();
-        }
-      }
-      controllers.push_back(controller);
+      controllers.push_back(
+          DecodeController(node[i], context.Child("[" + std::to_string(i) + "]"), controllers));
     }
     return controllers;
   };
-  codec.emit = [](YAML::Emitter& out, const std::vector<SweepController>& value) {
-    if (value.empty()) {
-      out << YAML::Flow << YAML::BeginSeq << YAML::EndSeq;
-      return;
-    }
-    out << YAML::Block << YAML::BeginSeq;
-    for (const SweepController& controller : value) {
-      out << YAML::BeginMap;
-      out << YAML::Key << "name" << YAML::Value << YAML::DoubleQuoted << controller.name;
-      out << YAML::Key << "set" << YAML::Value;
-      if (controller.set.empty()) {
-        out << YAML::Flow << YAML::BeginMap << YAML::EndMap;
-      } else {
-        out << YAML::BeginMap;
-        for (const auto& [key, text] : controller.set) {
-          out << YAML::Key << key << YAML::Value << YAML::Flow << YAML::Load(text);
-        }
-        out << YAML::EndMap;
-      }
-      out << YAML::EndMap;
-    }
-    out << YAML::EndSeq;
-  };
+  codec.emit = EmitControllers;
   return codec;
 }
 

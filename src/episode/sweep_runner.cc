@@ -58,6 +58,183 @@ struct WorkItem {
   std::size_t controller = 0;
 };
 
+using ControllerSpecs = std::vector<std::pair<std::string, EpisodeSpec>>;
+
+void CheckRandomLighting(const EpisodeSpec& spec, const ControllerSpecs& controllers) {
+  if (!spec.sweep.random_lighting) return;
+  for (const auto& [name, controller_spec] : controllers) {
+    if (IsIdentity(controller_spec.lighting.randomize)) {
+      throw InputError(spec.source.label(), "sweep.random_lighting",
+                       "is true but lighting.randomize has no range to draw from (controller \"" +
+                           name + "\"): set e.g. lighting.randomize.diffuse: [0.7, 1.3]");
+    }
+  }
+}
+
+SweepManifest MakeManifest(const EpisodeSpec& spec, const SweepOptions& options,
+                           const ControllerSpecs& controllers) {
+  SweepManifest manifest;
+  manifest.version = PVSIM_VERSION_STRING;
+  manifest.spec_path = spec.source.label();
+  manifest.spec_yaml = WriteResolvedSpec(spec);
+  manifest.seed = options.seed;
+  manifest.trials = options.trials;
+  manifest.shard_index = options.shard_index;
+  manifest.shard_count = options.shard_count;
+  for (const auto& controller : controllers) manifest.controllers.push_back(controller.first);
+  manifest.sweep = spec.sweep;
+  manifest.sweep.controllers.clear();
+  return manifest;
+}
+
+// The shard's episodes that the directory holds no record of, at most `limit` (0: all).
+std::vector<WorkItem> PendingWork(const std::set<std::pair<int, std::string>>& finished,
+                                  std::pair<int, int> trials, const ControllerSpecs& controllers,
+                                  int limit) {
+  std::vector<WorkItem> work;
+  for (int trial = trials.first; trial < trials.second; ++trial) {
+    for (std::size_t c = 0; c < controllers.size(); ++c) {
+      if (!finished.count({trial, controllers[c].first})) work.push_back({trial, c});
+    }
+  }
+  if (limit > 0 && work.size() > static_cast<std::size_t>(limit)) {
+    work.resize(static_cast<std::size_t>(limit));
+  }
+  return work;
+}
+
+// The read-only Worlds of the controllers: one per distinct set of world options.
+struct SharedWorlds {
+  std::vector<std::unique_ptr<world::World>> worlds;
+  std::vector<std::size_t> world_of;  // per controller, its index in `worlds`
+
+  explicit SharedWorlds(const ControllerSpecs& controllers) : world_of(controllers.size()) {
+    std::map<std::string, std::size_t> world_index;
+    for (std::size_t c = 0; c < controllers.size(); ++c) {
+      const world::WorldOptions world_options = MakeWorldOptions(controllers[c].second);
+      const auto [found, inserted] = world_index.emplace(WorldKey(world_options), worlds.size());
+      if (inserted) worlds.push_back(std::make_unique<world::World>(world_options));
+      world_of[c] = found->second;
+    }
+  }
+  SharedWorlds() = default;
+};
+
+// The worker threads of one sweep: they take episodes from a shared queue, each rendering through
+// its own Renderers, and append each record to the directory as it finishes.
+class SweepWorkers {
+ public:
+  SweepWorkers(const SweepOptions& options, const ControllerSpecs& controllers,
+               const std::vector<std::map<std::string, std::string>>& controller_sets,
+               const std::vector<TrialDraw>& draws, int first_trial,
+               const std::vector<WorkItem>& work, const SharedWorlds& worlds,
+               SweepDirectory& directory, SweepProgressObserver* progress,
+               const std::atomic<bool>* interrupt)
+      : options_(options),
+        controllers_(controllers),
+        controller_sets_(controller_sets),
+        draws_(draws),
+        first_trial_(first_trial),
+        work_(work),
+        worlds_(worlds),
+        directory_(directory),
+        progress_(progress),
+        interrupt_(interrupt) {}
+
+  // Runs the queue on `threads` threads (this one included); rethrows the first error.
+  // `state` carries the counts in and out.
+  void Run(int threads, SweepProgress& state) {
+    state_ = state;
+    work_start_ = Clock::now();
+    std::vector<std::thread> pool;
+    for (int t = 1; t < threads; ++t) pool.emplace_back([this] { Work(); });
+    if (threads > 0) Work();
+    for (std::thread& thread : pool) thread.join();
+    state = state_;
+    if (first_error_) std::rethrow_exception(first_error_);
+  }
+
+ private:
+  void Work() {
+    try {
+      std::vector<std::unique_ptr<render::Renderer>> renderers(worlds_.worlds.size());
+      while (!failed_.load()) {
+        if (interrupt_ && interrupt_->load()) break;
+        const std::size_t index = next_.fetch_add(1);
+        if (index >= work_.size()) break;
+        if (!RunOne(work_[index], renderers)) break;
+      }
+    } catch (...) {
+      const std::lock_guard<std::mutex> lock(error_mutex_);
+      if (!first_error_) first_error_ = std::current_exception();
+      failed_.store(true);
+    }
+  }
+
+  // Runs one episode and records it; false when it was interrupted (left for a rerun).
+  bool RunOne(const WorkItem& item, std::vector<std::unique_ptr<render::Renderer>>& renderers) {
+    const auto& [name, controller_spec] = controllers_[item.controller];
+    const TrialDraw& draw = draws_[static_cast<std::size_t>(item.trial - first_trial_)];
+    const EpisodeSpec trial_spec = MakeTrialSpec(controller_spec, options_.seed, draw);
+    const std::size_t w = worlds_.world_of[item.controller];
+    if (!renderers[w]) {
+      const std::lock_guard<std::mutex> lock(renderer_mutex_);  // GL set-up, one context at a time
+      renderers[w] = std::make_unique<render::Renderer>(worlds_.worlds[w]->model());
+    }
+
+    TrialRecord record;
+    std::unique_ptr<Episode> episode;
+    try {
+      episode = std::make_unique<Episode>(trial_spec, *worlds_.worlds[w], *renderers[w]);
+    } catch (const InputError& error) {
+      // The draw's start pose is out of the arm's reach: a result of the draw, not a bad spec.
+      if (error.field().rfind("start.", 0) != 0) throw;
+      record = MakeUnreachableRecord(options_.seed, name, draw, error.problem());
+    }
+    if (episode) {
+      const EpisodeResult result = episode->Run(nullptr, interrupt_);
+      episode.reset();
+      if (result.outcome == Outcome::kInterrupted) return false;
+      record = MakeTrialRecord(options_.seed, name, draw, result);
+    }
+    record.run_sets = TrialSetArguments(options_.seed, draw);
+    for (const auto& [key, value] : controller_sets_[item.controller])
+      record.run_sets.push_back(key + "=" + value);
+    directory_.Append(record);
+    Report(record.passed);
+    return true;
+  }
+
+  void Report(bool passed) {
+    const std::lock_guard<std::mutex> lock(progress_mutex_);
+    ++state_.done;
+    ++state_.run_now;
+    if (passed) ++state_.passed;
+    state_.elapsed_s = std::chrono::duration<double>(Clock::now() - work_start_).count();
+    state_.rate = state_.elapsed_s > 0.0 ? state_.run_now / state_.elapsed_s : 0.0;
+    state_.remaining_s = state_.rate > 0.0 ? (state_.to_run - state_.run_now) / state_.rate
+                                           : std::numeric_limits<double>::quiet_NaN();
+    if (progress_) progress_->OnProgress(state_);
+  }
+
+  const SweepOptions& options_;
+  const ControllerSpecs& controllers_;
+  const std::vector<std::map<std::string, std::string>>& controller_sets_;
+  const std::vector<TrialDraw>& draws_;
+  const int first_trial_;
+  const std::vector<WorkItem>& work_;
+  const SharedWorlds& worlds_;
+  SweepDirectory& directory_;
+  SweepProgressObserver* progress_;
+  const std::atomic<bool>* interrupt_;
+  std::atomic<std::size_t> next_{0};
+  std::atomic<bool> failed_{false};
+  std::exception_ptr first_error_;
+  std::mutex error_mutex_, renderer_mutex_, progress_mutex_;
+  SweepProgress state_;
+  Clock::time_point work_start_;
+};
+
 }  // namespace
 
 void CheckSweepOptions(const SweepOptions& options) {
@@ -104,51 +281,23 @@ SweepReport RunSweep(const EpisodeSpec& spec, const SweepOptions& options,
                      SweepProgressObserver* progress, const std::atomic<bool>* interrupt) {
   const Clock::time_point start = Clock::now();
   CheckSweepOptions(options);
-  const std::vector<std::pair<std::string, EpisodeSpec>> controllers = SweepControllerSpecs(spec);
-  if (spec.sweep.random_lighting) {
-    for (const auto& [name, controller_spec] : controllers) {
-      if (IsIdentity(controller_spec.lighting.randomize)) {
-        throw InputError(spec.source.label(), "sweep.random_lighting",
-                         "is true but lighting.randomize has no range to draw from (controller \"" +
-                             name + "\"): set e.g. lighting.randomize.diffuse: [0.7, 1.3]");
-      }
-    }
-  }
-
-  SweepManifest manifest;
-  manifest.version = PVSIM_VERSION_STRING;
-  manifest.spec_path = spec.source.label();
-  manifest.spec_yaml = WriteResolvedSpec(spec);
-  manifest.seed = options.seed;
-  manifest.trials = options.trials;
-  manifest.shard_index = options.shard_index;
-  manifest.shard_count = options.shard_count;
-  for (const auto& controller : controllers) manifest.controllers.push_back(controller.first);
-  manifest.sweep = spec.sweep;
-  manifest.sweep.controllers.clear();
+  const ControllerSpecs controllers = SweepControllerSpecs(spec);
+  CheckRandomLighting(spec, controllers);
+  const SweepManifest manifest = MakeManifest(spec, options, controllers);
   SweepDirectory directory(options.out_dir, manifest);
 
   SweepReport report;
   report.shard_trials = manifest.ShardTrials();
   report.controllers = manifest.controllers;
-  // Plain ints, not a structured binding: the workers' lambda captures them (C++17).
-  const int begin = report.shard_trials.first;
-  const int end = report.shard_trials.second;
+  const auto [begin, end] = report.shard_trials;
   report.episodes = (end - begin) * static_cast<int>(controllers.size());
 
   std::set<std::pair<int, std::string>> finished;
   for (const TrialRecord& record : directory.previous())
     finished.emplace(record.draw.trial, record.controller);
   report.skipped = static_cast<int>(finished.size());
-  std::vector<WorkItem> work;
-  for (int trial = begin; trial < end; ++trial) {
-    for (std::size_t c = 0; c < controllers.size(); ++c) {
-      if (!finished.count({trial, controllers[c].first})) work.push_back({trial, c});
-    }
-  }
-  if (options.limit > 0 && work.size() > static_cast<std::size_t>(options.limit)) {
-    work.resize(static_cast<std::size_t>(options.limit));
-  }
+  const std::vector<WorkItem> work =
+      PendingWork(finished, report.shard_trials, controllers, options.limit);
 
   // The controllers' keys, for the records' `pvsim run --set` lines.
   std::vector<std::map<std::string, std::string>> controller_sets(controllers.size());
@@ -160,17 +309,7 @@ SweepReport RunSweep(const EpisodeSpec& spec, const SweepOptions& options,
     draws.push_back(DrawTrial(spec.sweep, options.seed, trial));
 
   // The Worlds are read-only and shared; each worker renders through its own Renderers.
-  std::vector<std::unique_ptr<world::World>> worlds;
-  std::vector<std::size_t> world_of(controllers.size());
-  if (!work.empty()) {
-    std::map<std::string, std::size_t> world_index;
-    for (std::size_t c = 0; c < controllers.size(); ++c) {
-      const world::WorldOptions world_options = MakeWorldOptions(controllers[c].second);
-      const auto [found, inserted] = world_index.emplace(WorldKey(world_options), worlds.size());
-      if (inserted) worlds.push_back(std::make_unique<world::World>(world_options));
-      world_of[c] = found->second;
-    }
-  }
+  const SharedWorlds worlds = work.empty() ? SharedWorlds() : SharedWorlds(controllers);
 
   const int threads =
       static_cast<int>(std::min<std::size_t>(static_cast<std::size_t>(options.jobs), work.size()));
@@ -178,76 +317,13 @@ SweepReport RunSweep(const EpisodeSpec& spec, const SweepOptions& options,
   // threads only compete, so each worker renders on its own thread.
   if (threads > 1 && std::getenv("LP_NUM_THREADS") == nullptr) ::setenv("LP_NUM_THREADS", "1", 0);
 
-  std::atomic<std::size_t> next{0};
-  std::atomic<bool> failed{false};
-  std::exception_ptr first_error;
-  std::mutex error_mutex, renderer_mutex, progress_mutex;
   SweepProgress state;
   state.done = report.skipped;
   state.total = report.episodes;
   state.to_run = static_cast<int>(work.size());
-  const Clock::time_point work_start = Clock::now();
-
-  auto run_worker = [&]() {
-    try {
-      std::vector<std::unique_ptr<render::Renderer>> renderers(worlds.size());
-      while (!failed.load()) {
-        if (interrupt && interrupt->load()) break;
-        const std::size_t index = next.fetch_add(1);
-        if (index >= work.size()) break;
-        const WorkItem& item = work[index];
-        const auto& [name, controller_spec] = controllers[item.controller];
-        const TrialDraw& draw = draws[static_cast<std::size_t>(item.trial - begin)];
-        const EpisodeSpec trial_spec = MakeTrialSpec(controller_spec, options.seed, draw);
-        const std::size_t w = world_of[item.controller];
-        if (!renderers[w]) {
-          const std::lock_guard<std::mutex> lock(
-              renderer_mutex);  // GL set-up, one context at a time
-          renderers[w] = std::make_unique<render::Renderer>(worlds[w]->model());
-        }
-
-        TrialRecord record;
-        std::unique_ptr<Episode> episode;
-        try {
-          episode = std::make_unique<Episode>(trial_spec, *worlds[w], *renderers[w]);
-        } catch (const InputError& error) {
-          // The draw's start pose is out of the arm's reach: a result of the draw, not a bad spec.
-          if (error.field().rfind("start.", 0) != 0) throw;
-          record = MakeUnreachableRecord(options.seed, name, draw, error.problem());
-        }
-        if (episode) {
-          const EpisodeResult result = episode->Run(nullptr, interrupt);
-          episode.reset();
-          if (result.outcome == Outcome::kInterrupted) break;  // not a result: left for a rerun
-          record = MakeTrialRecord(options.seed, name, draw, result);
-        }
-        record.run_sets = TrialSetArguments(options.seed, draw);
-        for (const auto& [key, value] : controller_sets[item.controller])
-          record.run_sets.push_back(key + "=" + value);
-        directory.Append(record);
-
-        const std::lock_guard<std::mutex> lock(progress_mutex);
-        ++state.done;
-        ++state.run_now;
-        if (record.passed) ++state.passed;
-        state.elapsed_s = std::chrono::duration<double>(Clock::now() - work_start).count();
-        state.rate = state.elapsed_s > 0.0 ? state.run_now / state.elapsed_s : 0.0;
-        state.remaining_s = state.rate > 0.0 ? (state.to_run - state.run_now) / state.rate
-                                             : std::numeric_limits<double>::quiet_NaN();
-        if (progress) progress->OnProgress(state);
-      }
-    } catch (...) {
-      const std::lock_guard<std::mutex> lock(error_mutex);
-      if (!first_error) first_error = std::current_exception();
-      failed.store(true);
-    }
-  };
-
-  std::vector<std::thread> pool;
-  for (int t = 1; t < threads; ++t) pool.emplace_back(run_worker);
-  if (threads > 0) run_worker();
-  for (std::thread& thread : pool) thread.join();
-  if (first_error) std::rethrow_exception(first_error);
+  SweepWorkers workers(options, controllers, controller_sets, draws, begin, work, worlds, directory,
+                       progress, interrupt);
+  workers.Run(threads, state);
 
   const std::vector<TrialRecord> records = directory.Records();
   report.ran = state.run_now;

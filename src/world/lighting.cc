@@ -381,6 +381,102 @@ void CurrentLightValues(const mjModel* model, const mjData* data, std::vector<do
   }
 }
 
+namespace {
+
+// The kind, gain, times and values of one change (its target already resolved).
+void CheckTimesAndValues(const LightChange& change, const std::string& spec_file,
+                         const std::string& prefix) {
+  const std::string field_name = LightFieldName(change.field);
+  if (IsOnOff(change.field) && change.kind != ChangeKind::kStep) {
+    throw InputError(
+        spec_file, prefix + "kind",
+        "only step changes can switch " + field_name + ", got " + ChangeKindName(change.kind));
+  }
+  if (change.gain && !TakesGain(change.field)) {
+    throw InputError(spec_file, prefix + "gain",
+                     "a gain applies to colours, attenuation, cutoff and "
+                     "exponent, not to " +
+                         field_name);
+  }
+  if (!(std::isfinite(change.start) && change.start >= 0.0)) {
+    throw InputError(spec_file, prefix + "start",
+                     "must be a finite time >= 0 s, got " + FormatNumber(change.start));
+  }
+  switch (change.kind) {
+    case ChangeKind::kStep:
+      CheckValues(change, change.value, "value", spec_file, prefix);
+      break;
+    case ChangeKind::kRamp:
+      if (!(std::isfinite(change.end) && change.end > change.start)) {
+        throw InputError(spec_file, prefix + "end",
+                         "a ramp must end after it starts (start " + FormatNumber(change.start) +
+                             " s), got " + FormatNumber(change.end));
+      }
+      CheckValues(change, change.from, "from", spec_file, prefix);
+      CheckValues(change, change.to, "to", spec_file, prefix);
+      break;
+    case ChangeKind::kSine:
+      if (!(change.end > change.start)) {
+        throw InputError(spec_file, prefix + "end",
+                         "a sine must end after it starts (start " + FormatNumber(change.start) +
+                             " s), got " + FormatNumber(change.end));
+      }
+      if (!(std::isfinite(change.period) && change.period > 0.0)) {
+        throw InputError(spec_file, prefix + "period",
+                         "must be > 0 s, got " + FormatNumber(change.period));
+      }
+      CheckValues(change, change.amplitude, "amplitude", spec_file, prefix);
+      break;
+  }
+}
+
+}  // namespace
+
+LightSchedule::Resolved LightSchedule::Resolve(const mjModel* model, const LightChange& change,
+                                               const std::string& spec_file,
+                                               const std::string& prefix) {
+  const std::string field_name = LightFieldName(change.field);
+  Resolved entry;
+  entry.change = change;
+  const int light_id = mj_name2id(model, mjOBJ_LIGHT, change.light.c_str());
+  const int mocap_id = FindMocap(model, change.light);
+  if (light_id >= 0) {
+    entry.target = Target::kLight;
+    entry.index = light_id;
+    if ((change.field == LightField::kPos || change.field == LightField::kDir) &&
+        model->light_mode[light_id] != mjCAMLIGHT_FIXED) {
+      throw InputError(spec_file, prefix + "field",
+                       "light '" + change.light + "' tracks a body; its " + field_name +
+                           " can change only in mode fixed");
+    }
+  } else if (change.light == kHeadlightName) {
+    entry.target = Target::kHeadlight;
+    if (!IsColour(change.field) && change.field != LightField::kActive) {
+      throw InputError(
+          spec_file, prefix + "field",
+          "the headlight has no " + field_name + " (it takes ambient, diffuse, specular, active)");
+    }
+  } else if (mocap_id >= 0) {
+    entry.target = Target::kMocap;
+    entry.index = mocap_id;
+    if (change.field != LightField::kPos) {
+      throw InputError(
+          spec_file, prefix + "field",
+          "'" + change.light + "' is a mocap body, which takes pos only, got " + field_name);
+    }
+  } else {
+    std::vector<std::string> names;
+    for (int id = 0; id < model->nlight; ++id) names.push_back(LightName(model, id));
+    names.emplace_back(kHeadlightName);
+    std::vector<std::string> bodies;
+    for (int m = 0; m < model->nmocap; ++m) bodies.push_back(MocapName(model, m));
+    throw InputError(spec_file, prefix + "light",
+                     "no light '" + change.light + "' (lights: " + Join(names) +
+                         (bodies.empty() ? "" : "; mocap bodies: " + Join(bodies)) + ")");
+  }
+  return entry;
+}
+
 void LightSchedule::Append(const mjModel* model, const std::vector<LightChange>& changes,
                            const std::string& spec_file, const std::string& key) {
   std::vector<Resolved> resolved;
@@ -388,86 +484,8 @@ void LightSchedule::Append(const mjModel* model, const std::vector<LightChange>&
   for (std::size_t i = 0; i < changes.size(); ++i) {
     const LightChange& change = changes[i];
     const std::string prefix = key + "[" + std::to_string(i) + "].";
-    const std::string field_name = LightFieldName(change.field);
-    Resolved entry;
-    entry.change = change;
-    const int light_id = mj_name2id(model, mjOBJ_LIGHT, change.light.c_str());
-    const int mocap_id = FindMocap(model, change.light);
-    if (light_id >= 0) {
-      entry.target = Target::kLight;
-      entry.index = light_id;
-      if ((change.field == LightField::kPos || change.field == LightField::kDir) &&
-          model->light_mode[light_id] != mjCAMLIGHT_FIXED) {
-        throw InputError(spec_file, prefix + "field",
-                         "light '" + change.light + "' tracks a body; its " + field_name +
-                             " can change only in mode fixed");
-      }
-    } else if (change.light == kHeadlightName) {
-      entry.target = Target::kHeadlight;
-      if (!IsColour(change.field) && change.field != LightField::kActive) {
-        throw InputError(spec_file, prefix + "field",
-                         "the headlight has no " + field_name +
-                             " (it takes ambient, diffuse, specular, active)");
-      }
-    } else if (mocap_id >= 0) {
-      entry.target = Target::kMocap;
-      entry.index = mocap_id;
-      if (change.field != LightField::kPos) {
-        throw InputError(
-            spec_file, prefix + "field",
-            "'" + change.light + "' is a mocap body, which takes pos only, got " + field_name);
-      }
-    } else {
-      std::vector<std::string> names;
-      for (int id = 0; id < model->nlight; ++id) names.push_back(LightName(model, id));
-      names.emplace_back(kHeadlightName);
-      std::vector<std::string> bodies;
-      for (int m = 0; m < model->nmocap; ++m) bodies.push_back(MocapName(model, m));
-      throw InputError(spec_file, prefix + "light",
-                       "no light '" + change.light + "' (lights: " + Join(names) +
-                           (bodies.empty() ? "" : "; mocap bodies: " + Join(bodies)) + ")");
-    }
-    if (IsOnOff(change.field) && change.kind != ChangeKind::kStep) {
-      throw InputError(
-          spec_file, prefix + "kind",
-          "only step changes can switch " + field_name + ", got " + ChangeKindName(change.kind));
-    }
-    if (change.gain && !TakesGain(change.field)) {
-      throw InputError(spec_file, prefix + "gain",
-                       "a gain applies to colours, attenuation, cutoff and "
-                       "exponent, not to " +
-                           field_name);
-    }
-    if (!(std::isfinite(change.start) && change.start >= 0.0)) {
-      throw InputError(spec_file, prefix + "start",
-                       "must be a finite time >= 0 s, got " + FormatNumber(change.start));
-    }
-    switch (change.kind) {
-      case ChangeKind::kStep:
-        CheckValues(change, change.value, "value", spec_file, prefix);
-        break;
-      case ChangeKind::kRamp:
-        if (!(std::isfinite(change.end) && change.end > change.start)) {
-          throw InputError(spec_file, prefix + "end",
-                           "a ramp must end after it starts (start " + FormatNumber(change.start) +
-                               " s), got " + FormatNumber(change.end));
-        }
-        CheckValues(change, change.from, "from", spec_file, prefix);
-        CheckValues(change, change.to, "to", spec_file, prefix);
-        break;
-      case ChangeKind::kSine:
-        if (!(change.end > change.start)) {
-          throw InputError(spec_file, prefix + "end",
-                           "a sine must end after it starts (start " + FormatNumber(change.start) +
-                               " s), got " + FormatNumber(change.end));
-        }
-        if (!(std::isfinite(change.period) && change.period > 0.0)) {
-          throw InputError(spec_file, prefix + "period",
-                           "must be > 0 s, got " + FormatNumber(change.period));
-        }
-        CheckValues(change, change.amplitude, "amplitude", spec_file, prefix);
-        break;
-    }
+    Resolved entry = Resolve(model, change, spec_file, prefix);
+    CheckTimesAndValues(change, spec_file, prefix);
     if (entry.target == Target::kMocap || change.field == LightField::kPos ||
         change.field == LightField::kDir) {
       moves_geometry = true;

@@ -184,6 +184,10 @@ class LightSchedule {
     Target target = Target::kLight;
     int index = -1;  // light id or mocap id
   };
+  // `change` with the light, headlight or mocap body it targets in `model`; errors name
+  // `prefix` + the field.
+  static Resolved Resolve(const mjModel* model, const LightChange& change,
+                          const std::string& spec_file, const std::string& prefix);
   std::vector<Resolved> changes_;
   bool moves_geometry_ = false;
 };

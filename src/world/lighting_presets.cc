@@ -51,6 +51,57 @@ void Require(const World& world, LightingPreset preset, const std::string& name,
   }
 }
 
+// The moving-shadow preset: the key light casts shadows and an occluder flies through its path.
+std::vector<LightChange> MovingShadowChanges(const World& world, const Eigen::Isometry3d& w_T_o,
+                                             double duration, const std::string& spec_file) {
+  // The target's frame: x along its width, y down its rows, z into the table (SPEC §2).
+  auto on_target = [&w_T_o](double x, double y, double height) {
+    return w_T_o * Eigen::Vector3d(x, y, -height);
+  };
+  const LightingPreset preset = LightingPreset::kMovingShadow;
+  std::vector<LightChange> changes;
+  Require(world, preset, "key", false, spec_file);
+  Require(world, preset, kOccluderName, true, spec_file);
+  changes.push_back(Step("key", LightField::kCastShadow, {1.0}, false));
+  // MuJoCo's shadow also removes the shadowing light's ambient term, which no occluder blocks:
+  // the key's ambient moves to the headlight (ambient only), so that only its direct light is
+  // shadowed.
+  const mjModel* m = world.model();
+  const int key = mj_name2id(m, mjOBJ_LIGHT, "key");
+  std::vector<double> ambient(3), black = {0.0, 0.0, 0.0};
+  for (int c = 0; c < 3; ++c) {
+    ambient[c] = m->light_ambient[3 * key + c] +
+                 (m->vis.headlight.active ? m->vis.headlight.ambient[c] : 0.0);
+  }
+  changes.push_back(Step("key", LightField::kAmbient, black, false));
+  changes.push_back(Step(kHeadlightName, LightField::kAmbient, ambient, false));
+  if (!m->vis.headlight.active) {
+    changes.push_back(Step(kHeadlightName, LightField::kDiffuse, black, false));
+    changes.push_back(Step(kHeadlightName, LightField::kSpecular, black, false));
+    changes.push_back(Step(kHeadlightName, LightField::kActive, {1.0}, false));
+  }
+  // The occluder flies at a fixed height through the key light's path, offset against the
+  // light's tilt so that it stays outside the camera's view while its shadow crosses the
+  // target.
+  const Eigen::Vector3d dir =
+      Eigen::Vector3d(m->light_dir[3 * key], m->light_dir[3 * key + 1], m->light_dir[3 * key + 2])
+          .normalized();
+  const Eigen::Vector3d up = -w_T_o.linear().col(2);  // away from the target's face
+  const double along = -dir.dot(up);                  // > 0 for a light from above
+  if (!(along > 0.1)) {
+    throw InputError(spec_file, "lighting.preset",
+                     "moving-shadow needs the key light to shine onto the target");
+  }
+  // A point p at height h above the plane throws its shadow at p + h·dir/along.
+  const double h = kOccluderHeight;
+  const Eigen::Vector3d shift = h * dir / along;
+  const Eigen::Vector3d start = on_target(-kOccluderSweep, 0.0, 0.0) - shift;
+  const Eigen::Vector3d end = on_target(kOccluderSweep, 0.0, 0.0) - shift;
+  changes.push_back(
+      Ramp(kOccluderName, LightField::kPos, 0.0, duration, Point(start), Point(end), false));
+  return changes;
+}
+
 }  // namespace
 
 std::vector<LightChange> PresetChanges(const World& world, LightingPreset preset, double duration,
@@ -103,48 +154,8 @@ std::vector<LightChange> PresetChanges(const World& world, LightingPreset preset
       changes.push_back(flicker);
       break;
     }
-    case LightingPreset::kMovingShadow: {
-      Require(world, preset, "key", false, spec_file);
-      Require(world, preset, kOccluderName, true, spec_file);
-      changes.push_back(Step("key", LightField::kCastShadow, {1.0}, false));
-      // MuJoCo's shadow also removes the shadowing light's ambient term, which no occluder blocks:
-      // the key's ambient moves to the headlight (ambient only), so that only its direct light is
-      // shadowed.
-      const mjModel* m = world.model();
-      const int key = mj_name2id(m, mjOBJ_LIGHT, "key");
-      std::vector<double> ambient(3), black = {0.0, 0.0, 0.0};
-      for (int c = 0; c < 3; ++c) {
-        ambient[c] = m->light_ambient[3 * key + c] +
-                     (m->vis.headlight.active ? m->vis.headlight.ambient[c] : 0.0);
-      }
-      changes.push_back(Step("key", LightField::kAmbient, black, false));
-      changes.push_back(Step(kHeadlightName, LightField::kAmbient, ambient, false));
-      if (!m->vis.headlight.active) {
-        changes.push_back(Step(kHeadlightName, LightField::kDiffuse, black, false));
-        changes.push_back(Step(kHeadlightName, LightField::kSpecular, black, false));
-        changes.push_back(Step(kHeadlightName, LightField::kActive, {1.0}, false));
-      }
-      // The occluder flies at a fixed height through the key light's path, offset against the
-      // light's tilt so that it stays outside the camera's view while its shadow crosses the
-      // target.
-      const Eigen::Vector3d dir = Eigen::Vector3d(m->light_dir[3 * key], m->light_dir[3 * key + 1],
-                                                  m->light_dir[3 * key + 2])
-                                      .normalized();
-      const Eigen::Vector3d up = -w_T_o.linear().col(2);  // away from the target's face
-      const double along = -dir.dot(up);                  // > 0 for a light from above
-      if (!(along > 0.1)) {
-        throw InputError(spec_file, "lighting.preset",
-                         "moving-shadow needs the key light to shine onto the target");
-      }
-      // A point p at height h above the plane throws its shadow at p + h·dir/along.
-      const double h = kOccluderHeight;
-      const Eigen::Vector3d shift = h * dir / along;
-      const Eigen::Vector3d start = on_target(-kOccluderSweep, 0.0, 0.0) - shift;
-      const Eigen::Vector3d end = on_target(kOccluderSweep, 0.0, 0.0) - shift;
-      changes.push_back(
-          Ramp(kOccluderName, LightField::kPos, 0.0, duration, Point(start), Point(end), false));
-      break;
-    }
+    case LightingPreset::kMovingShadow:
+      return MovingShadowChanges(world, w_T_o, duration, spec_file);
   }
   return changes;
 }

@@ -178,10 +178,16 @@ void InstallMujocoMessageHandlers() {
 World::World(const WorldOptions& options) : options_(options) {
   std::vector<double> scene_home_qpos;
   model_ = LoadScene(options_, scene_home_qpos);
-  mjModel* m = model_.get();
   const std::string& scene = options_.scene_path;
   const std::string& spec = options_.spec_file.empty() ? scene : options_.spec_file;
+  ConfigureModel(spec, scene);
+  FindTarget(spec, scene);
+  FindArm(scene);
+  SetUpCollisionCheckAndHome(scene_home_qpos);
+}
 
+void World::ConfigureModel(const std::string& spec, const std::string& scene) {
+  mjModel* m = model_.get();
   camera_id_ = mj_name2id(m, mjOBJ_CAMERA, options_.camera_name.c_str());
   if (camera_id_ < 0) {
     throw InputError(spec, "camera.name",
@@ -217,7 +223,10 @@ World::World(const WorldOptions& options) : options_(options) {
   }
   intrinsics_ =
       Intrinsics::FromFovy(options_.width, options_.height, m->cam_fovy[camera_id_] * M_PI / 180.0);
+}
 
+void World::FindTarget(const std::string& spec, const std::string& scene) {
+  mjModel* m = model_.get();
   target_body_id_ = mj_name2id(m, mjOBJ_BODY, options_.target_body.c_str());
   if (target_body_id_ < 0) {
     throw InputError(scene, "target", "no body named '" + options_.target_body + "'");
@@ -242,7 +251,10 @@ World::World(const WorldOptions& options) : options_(options) {
     }
     ReplaceTexture(m, texture_id, options_.texture_path, spec);
   }
+}
 
+void World::FindArm(const std::string& scene) {
+  const mjModel* m = model_.get();
   // The arm: the scene's hinge joints in model order (the only joints it has).
   const std::string arm_file = options_.arm_path.empty() ? scene : options_.arm_path;
   for (int j = 0; j < m->njnt; ++j) {
@@ -278,7 +290,11 @@ World::World(const WorldOptions& options) : options_(options) {
     upper_limits_[i] = m->jnt_range[2 * j + 1];
     velocity_limits_[i] = CustomNumeric(m, std::string(name ? name : "") + "_velocity_limit", M_PI);
   }
+}
 
+void World::SetUpCollisionCheckAndHome(const std::vector<double>& scene_home_qpos) {
+  const mjModel* m = model_.get();
+  const int dof = arm_dof();
   // Geoms that collide with the world (conaffinity bit 0) are made to collide with each other too.
   collision_check_model_.reset(mj_copyModel(nullptr, m));
   for (int g = 0; g < m->ngeom; ++g) {

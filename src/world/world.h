@@ -96,6 +96,12 @@ class World {
   std::vector<std::string> LightNames() const;
 
  private:
+  // The construction steps, in order; `spec` is the file errors name, `scene` the scene file.
+  void ConfigureModel(const std::string& spec, const std::string& scene);
+  void FindTarget(const std::string& spec, const std::string& scene);
+  void FindArm(const std::string& scene);
+  void SetUpCollisionCheckAndHome(const std::vector<double>& scene_home_qpos);
+
   WorldOptions options_;
   UniqueMjModel model_;
   UniqueMjModel collision_check_model_;
