@@ -4,7 +4,8 @@
 #   OUT_DIR (default: a new folder under /tmp) receives before/<case>/ and after/<case>/ run folders.
 #   Arguments after `--` are passed to both runs (e.g. --set motion.timestep=0.001).
 # Prints one line per case (identical / DIFFERENT / failed) and exits 1 when any case differs or a run
-# fails, 0 when every log is byte-identical. CASES (a glob, default *) restricts the cases.
+# fails, 0 when every log is byte-identical. CASES (a glob, default *) restricts the cases; with
+# REUSE_BEFORE=1, a case whose OUT_DIR/before/<case>/log.csv exists is not run again with BEFORE_BIN.
 set -uo pipefail
 here=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)
 if (($# < 2)); then
@@ -40,6 +41,9 @@ for spec in "$here"/scenes/cases/${CASES:-*}.yaml; do
     bin=$before_bin
     [[ $side == after ]] && bin=$after_bin
     run_dir="$out_dir/$side/$name"
+    if [[ $side == before && ${REUSE_BEFORE:-0} == 1 && -f $run_dir/log.csv ]]; then
+      continue
+    fi
     rm -rf "$run_dir"
     # Exit 1 (ran, failed its pass criteria) is a result like any other; 2 and above are failures.
     (cd "$here" && "$bin" run "$spec" --out "$run_dir" --quiet "${extra[@]}") >"$out_dir/$side-$name.txt" 2>&1
