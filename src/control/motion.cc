@@ -40,15 +40,17 @@ std::unique_ptr<Motion> MakeMotion(const MotionOptions& options, const world::Wo
     throw InputError(file, "motion.manipulability_threshold", "must be > 0");
   }
   if (!(mapping.min_damping >= 0.0 && mapping.max_damping >= mapping.min_damping)) {
-    throw InputError(file, "motion.dls_damping", "needs 0 <= min_damping <= max_damping");
+    throw InputError(file, "motion.dls_damping",
+                     "must be >= the mapping's least damping " +
+                         std::to_string(mapping.min_damping) + ", got " +
+                         std::to_string(mapping.max_damping));
   }
-  if (!(mapping.velocity_limit_fraction > 0.0 && mapping.velocity_limit_fraction <= 1.0)) {
-    throw InputError(file, "motion.velocity_limit_fraction", "must be in (0, 1]");
-  }
+  // No spec key sets these: out of range, they are a programming error, not an input error.
+  PVSIM_THROW_UNLESS(
+      mapping.velocity_limit_fraction > 0.0 && mapping.velocity_limit_fraction <= 1.0,
+      mapping.velocity_limit_fraction);
   if (options.mode == "camera") {
-    if (options.arm_follow_iterations < 0) {
-      throw InputError(file, "motion.arm_follow_iterations", "must be >= 0");
-    }
+    PVSIM_THROW_UNLESS(options.arm_follow_iterations >= 0, options.arm_follow_iterations);
     return std::make_unique<CameraMotion>(world, mapping, options.arm_follow_iterations);
   }
   if (options.mode == "kinematic") return std::make_unique<KinematicMotion>(world, mapping);
@@ -58,9 +60,7 @@ std::unique_ptr<Motion> MakeMotion(const MotionOptions& options, const world::Wo
           file, "motion.servo",
           "unknown servo '" + options.servo + "' (valid: " + JoinNames(ServoModeNames()) + ")");
     }
-    if (!(options.max_following_error > 0.0)) {
-      throw InputError(file, "motion.max_following_error", "must be > 0 rad");
-    }
+    PVSIM_THROW_UNLESS(options.max_following_error > 0.0, options.max_following_error);
     ServoOptions servo;
     servo.velocity_servo = options.servo == "velocity";
     servo.gravity_compensation = options.gravity_compensation;
