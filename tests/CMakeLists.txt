@@ -40,7 +40,7 @@ target_link_libraries(pvsim_test_support INTERFACE pvsim_core)
 
 # Every tests/<stage>/<name>_test.cc is a test binary; tests/<stage>/CMakeLists.txt, when present, may add
 # DEPS, LABELS or a TIMEOUT by setting <name>_DEPS, <name>_LABELS, <name>_TIMEOUT before the glob runs.
-foreach(stage core world render vision control episode cli)
+foreach(stage core world import render vision control spec episode outputs sweeps cli)
   if(TARGET pvsim_${stage})
     if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${stage}/CMakeLists.txt)
       add_subdirectory(${stage})
@@ -69,6 +69,6 @@ endif()
 file(GLOB bench_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/bench/*_bench.cc)
 if(bench_sources AND NOT PVSIM_SANITIZE)
   add_executable(pvsim_bench ${bench_sources})
-  target_link_libraries(pvsim_bench PRIVATE pvsim_episode pvsim_test_support benchmark::benchmark_main)
+  target_link_libraries(pvsim_bench PRIVATE pvsim_sweeps pvsim_test_support benchmark::benchmark_main)
   pvsim_warnings(pvsim_bench)
 endif()

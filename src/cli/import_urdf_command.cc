@@ -9,7 +9,7 @@
 
 #include "cli/commands.h"
 #include "core/errors.h"
-#include "world/urdf_import.h"
+#include "import/urdf_import.h"
 
 namespace pvsim::cli {
 namespace {

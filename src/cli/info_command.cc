@@ -5,7 +5,8 @@
 
 #include "cli/commands.h"
 #include "episode/scenario.h"
-#include "episode/spec_loader.h"
+#include "spec/spec_loader.h"
+#include "spec/stage_options.h"
 
 namespace pvsim::cli {
 namespace {

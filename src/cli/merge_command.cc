@@ -5,7 +5,7 @@
 #include <vector>
 
 #include "cli/commands.h"
-#include "episode/sweep_merge.h"
+#include "sweeps/sweep_merge.h"
 
 namespace pvsim::cli {
 namespace {

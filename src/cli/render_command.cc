@@ -10,10 +10,11 @@
 
 #include "cli/commands.h"
 #include "core/errors.h"
-#include "episode/atomic_file.h"
 #include "episode/scenario.h"
-#include "episode/spec_loader.h"
+#include "outputs/atomic_file.h"
 #include "render/renderer.h"
+#include "spec/spec_loader.h"
+#include "spec/stage_options.h"
 
 namespace pvsim::cli {
 namespace {

@@ -20,8 +20,8 @@
 
 #include "cli/commands.h"
 #include "core/errors.h"
-#include "episode/json_integer.h"
 #include "episode/log_schema.h"
+#include "outputs/json_integer.h"
 
 namespace pvsim::cli {
 namespace {

@@ -11,7 +11,7 @@
 #include "cli/commands.h"
 #include "cli/run_episode.h"
 #include "episode/episode_runner.h"
-#include "episode/spec_loader.h"
+#include "spec/spec_loader.h"
 
 namespace pvsim::cli {
 namespace {

@@ -5,10 +5,11 @@
 #include <optional>
 
 #include "core/errors.h"
-#include "episode/run_directory.h"
 #include "episode/scenario.h"
-#include "episode/spec_loader.h"
-#include "episode/video_writer.h"
+#include "outputs/run_directory.h"
+#include "outputs/video_writer.h"
+#include "spec/spec_loader.h"
+#include "spec/stage_options.h"
 
 namespace pvsim::cli {
 namespace {

@@ -6,7 +6,7 @@
 #include <string>
 
 #include "episode/episode_runner.h"
-#include "episode/episode_spec.h"
+#include "spec/episode_spec.h"
 
 namespace pvsim::cli {
 

@@ -13,8 +13,8 @@
 
 #include "cli/commands.h"
 #include "core/errors.h"
-#include "episode/spec_loader.h"
-#include "episode/sweep_runner.h"
+#include "spec/spec_loader.h"
+#include "sweeps/sweep_runner.h"
 
 namespace pvsim::cli {
 namespace {

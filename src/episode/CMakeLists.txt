@@ -1,2 +1,2 @@
-pvsim_stage(episode DEPS pvsim_control pvsim_vision pvsim_render yaml-cpp nlohmann_json::nlohmann_json)
-target_compile_definitions(pvsim_episode PRIVATE PVSIM_VERSION_STRING="${PROJECT_VERSION}")
+# The closed loop of one episode: the loop, its stop rules, the scale-space schedule, the log schema.
+pvsim_stage(episode DEPS pvsim_spec pvsim_render pvsim_control pvsim_vision pvsim_world)

@@ -11,13 +11,13 @@
 #include "control/control_law.h"
 #include "control/motion.h"
 #include "episode/episode_log.h"
-#include "episode/episode_spec.h"
 #include "episode/log_schema.h"
 #include "episode/outcome.h"
 #include "episode/scale_schedule.h"
 #include "episode/scenario.h"
 #include "episode/stop_rules.h"
 #include "render/renderer.h"
+#include "spec/episode_spec.h"
 #include "vision/blurred_feature.h"
 #include "vision/feature.h"
 #include "vision/feature_factory.h"
@@ -27,41 +27,9 @@
 
 namespace pvsim::episode {
 
-/// The pose error c*Tc in human units (SPEC §2): translation in mm, θu rotation in degrees.
-struct PoseErrorReport {
-  Eigen::Vector3d translation_mm = Eigen::Vector3d::Zero();
-  Eigen::Vector3d rotation_deg = Eigen::Vector3d::Zero();
-  double translation_norm_mm = 0.0;
-  double rotation_norm_deg = 0.0;
-};
-
 /// The pose error of `w_T_current` with respect to `w_T_desired`.
 PoseErrorReport MakePoseErrorReport(const Eigen::Isometry3d& w_T_desired,
                                     const Eigen::Isometry3d& w_T_current);
-
-/// Per-iteration medians of the loop's stages, ms.
-struct StageTimings {
-  double render = 0.0;
-  double features = 0.0;
-  double control = 0.0;
-  double physics = 0.0;
-  double total = 0.0;
-};
-
-/// What an episode did: its outcome, the pass verdict on the final pose error, and the timing
-/// split.
-struct EpisodeResult {
-  Outcome outcome = Outcome::kMaxIterations;
-  bool passed = false;
-  int iterations = 0;  // control updates made (log rows − 1: the last row is the final state)
-  PoseErrorReport initial_error;
-  PoseErrorReport final_error;
-  double initial_error_norm = 0.0;  // ‖e‖ at the start
-  double final_error_norm = 0.0;    // ‖e‖ at the end
-  StageTimings timing_ms;
-  double wall_time_s = 0.0;
-  std::string detail;  // one sentence on why the episode stopped
-};
 
 /// What observers (video, progress) see at the end of each iteration: its images and errors as
 /// rendered.
@@ -238,11 +206,5 @@ class Episode {
   EpisodeLog log_;
   LoopState loop_;
 };
-
-/// Converts the spec's feature, control and motion blocks into the stages' own option types.
-vision::FeatureSpec MakeVisionFeatureSpec(const EpisodeSpec& spec);
-control::ControlSpec MakeControlSpec(const EpisodeSpec& spec);
-control::MotionOptions MakeMotionOptions(const EpisodeSpec& spec);
-world::LightingOptions MakeLightingOptions(const EpisodeSpec& spec);
 
 }  // namespace pvsim::episode

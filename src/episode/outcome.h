@@ -1,5 +1,10 @@
-// How an episode ended (SPEC §6), written out as the strings of the spec.
+// How an episode ended (SPEC §6): its outcome, written out as the strings of the spec, and its
+// result (errors, timings), everything a sweep record needs without the loop or the stages.
 #pragma once
+
+#include <string>
+
+#include "core/types.h"
 
 namespace pvsim::episode {
 
@@ -17,5 +22,37 @@ enum class Outcome {
 
 /// The SPEC §6 string of an outcome, e.g. "max_iterations".
 const char* ToString(Outcome outcome);
+
+/// The pose error c*Tc in human units (SPEC §2): translation in mm, θu rotation in degrees.
+struct PoseErrorReport {
+  Eigen::Vector3d translation_mm = Eigen::Vector3d::Zero();
+  Eigen::Vector3d rotation_deg = Eigen::Vector3d::Zero();
+  double translation_norm_mm = 0.0;
+  double rotation_norm_deg = 0.0;
+};
+
+/// Per-iteration medians of the loop's stages, ms.
+struct StageTimings {
+  double render = 0.0;
+  double features = 0.0;
+  double control = 0.0;
+  double physics = 0.0;
+  double total = 0.0;
+};
+
+/// What an episode did: its outcome, the pass verdict on the final pose error, and the timing
+/// split.
+struct EpisodeResult {
+  Outcome outcome = Outcome::kMaxIterations;
+  bool passed = false;
+  int iterations = 0;  // control updates made (log rows − 1: the last row is the final state)
+  PoseErrorReport initial_error;
+  PoseErrorReport final_error;
+  double initial_error_norm = 0.0;  // ‖e‖ at the start
+  double final_error_norm = 0.0;    // ‖e‖ at the end
+  StageTimings timing_ms;
+  double wall_time_s = 0.0;
+  std::string detail;  // one sentence on why the episode stopped
+};
 
 }  // namespace pvsim::episode

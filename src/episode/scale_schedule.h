@@ -3,7 +3,7 @@
 #pragma once
 
 #include "core/types.h"
-#include "episode/episode_spec.h"
+#include "spec/episode_spec.h"
 
 namespace pvsim::episode {
 

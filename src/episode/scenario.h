@@ -1,19 +1,12 @@
-// The geometry an episode starts from: the world options of a spec and its desired and start poses.
+// The geometry an episode starts from: its desired and start poses, solved by IK.
 #pragma once
 
-#include "episode/episode_spec.h"
+#include "spec/episode_spec.h"
 #include "world/camera_poses.h"
 #include "world/inverse_kinematics.h"
 #include "world/world.h"
 
 namespace pvsim::episode {
-
-/// The world options a spec asks for; `min_offscreen_*` grow the buffer for extra views (px).
-world::WorldOptions MakeWorldOptions(const EpisodeSpec& spec, int min_offscreen_width = 0,
-                                     int min_offscreen_height = 0);
-
-/// The SPEC §2 start offset of a spec (rotation converted to radians).
-world::StartOffset MakeStartOffset(const StartSpec& start);
 
 /// The desired and start camera poses of a spec and the joint angles that reach them.
 struct Scenario {

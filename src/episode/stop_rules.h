@@ -5,8 +5,8 @@
 
 #include <string>
 
-#include "episode/episode_spec.h"
 #include "episode/outcome.h"
+#include "spec/episode_spec.h"
 
 namespace pvsim::episode {
 

@@ -1,1 +1,1 @@
-pvsim_stage(world DEPS pvsim_core mujoco::mujoco urdfdom::urdfdom_model urdfdom::urdfdom_world assimp::assimp ${OpenCV_LIBS})
+pvsim_stage(world DEPS pvsim_core mujoco::mujoco ${OpenCV_LIBS})

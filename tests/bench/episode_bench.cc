@@ -5,7 +5,8 @@
 #include <vector>
 
 #include "episode/episode_runner.h"
-#include "episode/spec_loader.h"
+#include "spec/spec_loader.h"
+#include "spec/stage_options.h"
 
 namespace pvsim::episode {
 namespace {

@@ -7,8 +7,8 @@
 #include <filesystem>
 #include <string>
 
-#include "episode/spec_loader.h"
-#include "episode/sweep_runner.h"
+#include "spec/spec_loader.h"
+#include "sweeps/sweep_runner.h"
 
 namespace pvsim::episode {
 namespace {

@@ -12,8 +12,8 @@
 #include <string>
 
 #include "cli/command_runner.h"
-#include "episode/episode_spec.h"
-#include "episode/video_writer.h"
+#include "outputs/video_writer.h"
+#include "spec/episode_spec.h"
 
 namespace pvsim::cli {
 namespace {

@@ -16,8 +16,8 @@
 #include <nlohmann/json.hpp>
 
 #include "cli/command_runner.h"
-#include "episode/sweep_directory.h"
-#include "episode/sweep_record.h"
+#include "sweeps/sweep_directory.h"
+#include "sweeps/sweep_record.h"
 
 namespace pvsim::cli {
 namespace {

@@ -1,5 +1,3 @@
 set(episode_runner_LABELS episode_run)
 set(episode_runner_TIMEOUT 600)
-set(sweep_runner_LABELS episode_run)
-set(video_writer_LABELS episode_run)
 pvsim_stage_tests(episode)

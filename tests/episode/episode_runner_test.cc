@@ -11,7 +11,8 @@
 #include "control/levenberg_marquardt_law.h"
 #include "core/errors.h"
 #include "episode/scenario.h"
-#include "episode/spec_loader.h"
+#include "spec/spec_loader.h"
+#include "spec/stage_options.h"
 #include "support/scene.h"
 
 namespace pvsim::episode {

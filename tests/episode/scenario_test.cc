@@ -5,7 +5,8 @@
 #include <gtest/gtest.h>
 
 #include "control/dynamic_motion.h"
-#include "episode/spec_loader.h"
+#include "spec/spec_loader.h"
+#include "spec/stage_options.h"
 #include "world/world.h"
 
 namespace pvsim::episode {

@@ -2,10 +2,10 @@
 # LLVMFuzzerTestOneInput). With PVSIM_FUZZ they link libFuzzer; otherwise replay_main.cc drives
 # them, so that every file of corpus/<target>/ is an ordinary ctest test (label `fuzz`) in every
 # build, the normal Release one and the sanitizer tree included.
-set(spec_fuzz_DEPS pvsim_episode)
-set(urdf_fuzz_DEPS pvsim_world)
+set(spec_fuzz_DEPS pvsim_sweeps)
+set(urdf_fuzz_DEPS pvsim_import)
 set(report_fuzz_DEPS pvsim_cli)
-set(sweep_fuzz_DEPS pvsim_episode)
+set(sweep_fuzz_DEPS pvsim_sweeps)
 foreach(target spec urdf report sweep)
   set(executable ${target}_fuzzer)
   add_executable(${executable} ${target}_fuzzer.cc)

@@ -7,9 +7,9 @@
 #include <string>
 #include <vector>
 
-#include "episode/spec_loader.h"
-#include "episode/sweep_directory.h"
 #include "fuzz/fuzz_support.h"
+#include "spec/spec_loader.h"
+#include "sweeps/sweep_directory.h"
 
 namespace {
 

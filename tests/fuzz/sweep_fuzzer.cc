@@ -6,9 +6,9 @@
 #include <string>
 #include <vector>
 
-#include "episode/sweep_directory.h"
-#include "episode/sweep_merge.h"
 #include "fuzz/fuzz_support.h"
+#include "sweeps/sweep_directory.h"
+#include "sweeps/sweep_merge.h"
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
   static const pvsim::fuzz::ScratchFolder scratch;

@@ -7,8 +7,8 @@
 #include <filesystem>
 #include <string>
 
+#include "import/urdf_import.h"
 #include "support/scene.h"
-#include "world/urdf_import.h"
 #include "world/world.h"
 
 namespace pvsim::testing {

@@ -1,0 +1,268 @@
+// Composing the four video panels and the overlay of each frame, and writing them through
+// cv::VideoWriter.
+#include "outputs/video_writer.h"
+
+#include <opencv2/imgproc.hpp>
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <utility>
+
+#include "core/errors.h"
+
+namespace pvsim::episode {
+namespace {
+
+int RoundToEven(double value) { return 2 * static_cast<int>(std::lround(value / 2.0)); }
+
+const cv::Scalar kTextColour(235, 235, 235);  // BGR
+const cv::Scalar kCaptionBackground(40, 40, 40);
+const cv::Scalar kStripBackground(20, 20, 20);
+const cv::Scalar kSuccessColour(90, 220, 90);
+const cv::Scalar kFailureColour(80, 80, 240);
+constexpr int kFont = cv::FONT_HERSHEY_SIMPLEX;
+constexpr int kQueueLength = 4;  // frames composed ahead of the encoder
+
+// Header over an Eigen row-major double image; OpenCV only reads it here.
+cv::Mat MatOf(const GrayImage& image) {
+  return cv::Mat(static_cast<int>(image.rows()), static_cast<int>(image.cols()), CV_64F,
+                 const_cast<double*>(image.data()));
+}
+
+}  // namespace
+
+cv::Point VideoLayout::PanelOrigin(int index) const {
+  const int column = index % 2;
+  const int row = index / 2;
+  return {column * panel_width, row * (caption_height + panel_height) + caption_height};
+}
+
+VideoLayout MakeVideoLayout(const VideoSpec& video, int camera_width, int camera_height) {
+  PVSIM_THROW_UNLESS(camera_width > 0 && camera_height > 0, camera_width, camera_height);
+  PVSIM_THROW_UNLESS(video.width >= 4 && video.width % 2 == 0, video.width);
+  VideoLayout layout;
+  layout.frame_width = video.width;
+  layout.panel_width = video.width / 2;
+  // H.264 in yuv420p needs even sizes; the panels keep the camera's aspect ratio to within a pixel.
+  layout.panel_height = std::max(
+      2, RoundToEven(static_cast<double>(layout.panel_width) * camera_height / camera_width));
+  layout.caption_height = std::max(14, RoundToEven(layout.panel_height * 0.075));
+  layout.strip_height = std::max(32, RoundToEven(layout.panel_height * 0.2));
+  layout.frame_height = 2 * (layout.caption_height + layout.panel_height) + layout.strip_height;
+  return layout;
+}
+
+VideoWriter::VideoWriter(const std::string& path, const VideoSpec& video, const world::World& world,
+                         render::Renderer& renderer, const Scenario& scenario)
+    : video_(video),
+      world_(world),
+      renderer_(renderer),
+      start_q_(scenario.start.q),
+      start_state_(world),
+      layout_(MakeVideoLayout(video, world.intrinsics().width, world.intrinsics().height)),
+      path_(path) {
+  PVSIM_THROW_UNLESS(video_.fps > 0 && video_.every > 0, video_.fps, video_.every);
+  const mjModel* model = world_.model();
+  outside_camera_id_ = mj_name2id(model, mjOBJ_CAMERA, kOutsideCameraName);
+  if (outside_camera_id_ < 0) {
+    throw InputError(world_.options().scene_path, "camera " + std::string(kOutsideCameraName),
+                     "the scene has no camera named 'outside' for the video's outside view");
+  }
+  // The renderer's off-screen buffer is the model's (see MakeWorldOptions' min_offscreen_*).
+  PVSIM_THROW_UNLESS(model->vis.global.offwidth >= layout_.panel_width &&
+                         model->vis.global.offheight >= layout_.panel_height,
+                     "off-screen buffer too small for the video's outside panel",
+                     model->vis.global.offwidth, model->vis.global.offheight, layout_.panel_width,
+                     layout_.panel_height);
+  start_state_.SetJointPositions(world_, start_q_);
+
+  outside_request_.gray = false;
+  outside_request_.rgb = true;
+  outside_request_.depth = false;
+  outside_ = render::RenderedImages(layout_.panel_width, layout_.panel_height);
+  render::Marker desired_centre;
+  desired_centre.position = scenario.w_T_desired.translation();
+  desired_centre.radius = 0.02;
+  desired_centre.rgba = Eigen::Vector4f(0.1f, 0.9f, 0.2f, 1.0f);
+  markers_.push_back(desired_centre);
+
+  const int camera_width = world_.intrinsics().width;
+  const int camera_height = world_.intrinsics().height;
+  for (int i = 0; i < kQueueLength; ++i) {
+    slots_.emplace_back(layout_.frame_height, layout_.frame_width, CV_8UC3, kStripBackground);
+  }
+  gray_ = cv::Mat(camera_height, camera_width, CV_8U);
+  gray_panel_ = cv::Mat(layout_.panel_height, layout_.panel_width, CV_8U);
+  error_ = cv::Mat(camera_height, camera_width, CV_64F);
+
+  // H.264 plays everywhere; MPEG-4 Part 2 is the fallback every FFmpeg build can write.
+  const std::pair<const char*, const char*> codecs[] = {{"avc1", "h264"}, {"mp4v", "mpeg4"}};
+  const cv::Size size(layout_.frame_width, layout_.frame_height);
+  for (const auto& [fourcc, name] : codecs) {
+    const int code = cv::VideoWriter::fourcc(fourcc[0], fourcc[1], fourcc[2], fourcc[3]);
+    if (writer_.open(path_, cv::CAP_FFMPEG, code, video_.fps, size, true) && writer_.isOpened()) {
+      codec_ = name;
+      break;
+    }
+  }
+  PVSIM_THROW_UNLESS(writer_.isOpened(), "OpenCV could not open a video writer (avc1 or mp4v)",
+                     path_);
+  encoder_ = std::thread([this] { EncodeFrames(); });
+}
+
+VideoWriter::~VideoWriter() {
+  StopEncoder();
+  if (!closed_) writer_.release();
+}
+
+void VideoWriter::EncodeFrames() {
+  std::unique_lock<std::mutex> lock(mutex_);
+  for (;;) {
+    changed_.wait(lock, [this] { return queued_ > 0 || stopping_; });
+    if (queued_ == 0) return;  // stopping, and every frame is written
+    const cv::Mat& frame = slots_[first_queued_];
+    lock.unlock();
+    writer_.write(frame);
+    lock.lock();
+    first_queued_ = (first_queued_ + 1) % kQueueLength;
+    --queued_;
+    changed_.notify_all();
+  }
+}
+
+void VideoWriter::StopEncoder() {
+  {
+    const std::lock_guard<std::mutex> lock(mutex_);
+    stopping_ = true;
+  }
+  changed_.notify_all();
+  if (encoder_.joinable()) encoder_.join();
+}
+
+void VideoWriter::RenderOutside(const mjModel* model, mjData* data, int iteration) {
+  renderer_.Render(model, data, outside_camera_id_, outside_request_, outside_, markers_);
+  outside_iteration_ = iteration;
+}
+
+void VideoWriter::OnIteration(const IterationView& view) {
+  PVSIM_THROW_UNLESS(!closed_, "VideoWriter::OnIteration after Close");
+  PVSIM_THROW_UNLESS(view.current && view.desired && view.model && view.data, view.iteration);
+  if (view.iteration == 0) {
+    // Frame 0 shows the start state: Run() has already advanced `view.data` past it (unless it
+    // stopped).
+    if (view.final) {
+      RenderOutside(view.model, view.data, 0);
+    } else {
+      mjData* start = start_state_.data();
+      const mjModel* model = view.model;
+      std::copy(view.data->mocap_pos, view.data->mocap_pos + 3 * model->nmocap, start->mocap_pos);
+      std::copy(view.data->mocap_quat, view.data->mocap_quat + 4 * model->nmocap,
+                start->mocap_quat);
+      mj_kinematics(model, start);
+      mj_camlight(model, start);
+      RenderOutside(model, start, 0);
+    }
+  }
+  const bool due = view.final || view.iteration % video_.every == 0;
+  if (due) {
+    // Normally taken one call early; the fallback only runs when the last iteration is not a due
+    // one.
+    if (outside_iteration_ != view.iteration) RenderOutside(view.model, view.data, view.iteration);
+    int slot = 0;
+    {
+      // Wait for a free slot; the encoder only reads the queued ones.
+      std::unique_lock<std::mutex> lock(mutex_);
+      changed_.wait(lock, [this] { return queued_ < kQueueLength; });
+      slot = (first_queued_ + queued_) % kQueueLength;
+    }
+    frame_ = slots_[slot];  // a header: the slot's pixels, no copy
+    ComposeFrame(view);
+    {
+      const std::lock_guard<std::mutex> lock(mutex_);
+      ++queued_;
+    }
+    changed_.notify_all();
+    ++frames_written_;
+  }
+  // `view.data` is now the state the next iteration renders: take its outside view if that frame is
+  // due.
+  if (!view.final && (view.iteration + 1) % video_.every == 0) {
+    RenderOutside(view.model, view.data, view.iteration + 1);
+  }
+}
+
+void VideoWriter::ComposeFrame(const IterationView& view) {
+  const VideoLayout& l = layout_;
+  const cv::Mat current = MatOf(view.current->gray);
+  const cv::Mat desired = MatOf(*view.desired);
+  PVSIM_THROW_UNLESS(current.size() == gray_.size() && desired.size() == gray_.size(), current.cols,
+                     current.rows, gray_.cols, gray_.rows);
+  cv::addWeighted(current, 0.5, desired, -0.5, 127.5, error_);  // (I − I* + 255)/2
+
+  // Nearest-neighbour up-scaling keeps the camera's pixels visible as they are; area averaging
+  // down-scales.
+  const bool same_size = gray_.cols == l.panel_width && gray_.rows == l.panel_height;
+  const int interpolation = l.panel_width >= gray_.cols ? cv::INTER_NEAREST : cv::INTER_AREA;
+  const cv::Mat* sources[] = {&current, &desired, &error_};
+  for (int index = 0; index < 3; ++index) {
+    sources[index]->convertTo(gray_, CV_8U);  // rounds and saturates to [0, 255]
+    if (!same_size) cv::resize(gray_, gray_panel_, gray_panel_.size(), 0.0, 0.0, interpolation);
+    cv::Mat panel = frame_(cv::Rect(l.PanelOrigin(index), cv::Size(l.panel_width, l.panel_height)));
+    cv::cvtColor(same_size ? gray_ : gray_panel_, panel, cv::COLOR_GRAY2BGR);
+  }
+  const cv::Mat outside_rgb(outside_.height, outside_.width, CV_8UC3, outside_.rgb.data());
+  cv::Mat outside_panel =
+      frame_(cv::Rect(l.PanelOrigin(3), cv::Size(l.panel_width, l.panel_height)));
+  cv::cvtColor(outside_rgb, outside_panel, cv::COLOR_RGB2BGR);
+
+  // Captions above each row of panels.
+  const double caption_scale = l.caption_height / 40.0;
+  const int caption_baseline = l.caption_height * 3 / 4;
+  const char* captions[] = {"wrist camera I", "desired I*", "error (I - I* + 255)/2",
+                            "outside view"};
+  for (int index = 0; index < 4; ++index) {
+    const cv::Point origin = l.PanelOrigin(index) - cv::Point(0, l.caption_height);
+    frame_(cv::Rect(origin, cv::Size(l.panel_width, l.caption_height))).setTo(kCaptionBackground);
+    cv::putText(frame_, captions[index], origin + cv::Point(l.caption_height / 3, caption_baseline),
+                kFont, caption_scale, kTextColour, 1, cv::LINE_AA);
+  }
+
+  // The overlay strip: iteration, time, ‖e‖ on line 1, pose error on line 2, the outcome at the
+  // end.
+  const int strip_top = l.frame_height - l.strip_height;
+  frame_(cv::Rect(0, strip_top, l.frame_width, l.strip_height)).setTo(kStripBackground);
+  const double text_scale = l.strip_height / 96.0;
+  const int thickness = std::max(1, static_cast<int>(std::lround(text_scale * 1.6)));
+  const int margin = l.strip_height / 4;
+  char line[256];
+  std::snprintf(line, sizeof line, "iteration %d   t = %.2f s   |e| = %.4g", view.iteration,
+                view.time, view.error_norm);
+  cv::putText(frame_, line, cv::Point(margin, strip_top + l.strip_height * 2 / 5), kFont,
+              text_scale, kTextColour, thickness, cv::LINE_AA);
+  const PoseErrorReport& pose = view.pose_error;
+  std::snprintf(line, sizeof line, "pose error %.3f mm  %.3f deg   t = [%.2f, %.2f, %.2f] mm",
+                pose.translation_norm_mm, pose.rotation_norm_deg, pose.translation_mm.x(),
+                pose.translation_mm.y(), pose.translation_mm.z());
+  cv::putText(frame_, line, cv::Point(margin, strip_top + l.strip_height * 17 / 20), kFont,
+              text_scale, kTextColour, thickness, cv::LINE_AA);
+  if (view.final) {
+    std::snprintf(line, sizeof line, "outcome: %s", ToString(view.outcome));
+    int baseline = 0;
+    const cv::Size text = cv::getTextSize(line, kFont, text_scale, thickness + 1, &baseline);
+    const cv::Scalar colour = view.outcome == Outcome::kConverged ? kSuccessColour : kFailureColour;
+    cv::putText(frame_, line,
+                cv::Point(l.frame_width - margin - text.width, strip_top + l.strip_height * 2 / 5),
+                kFont, text_scale, colour, thickness + 1, cv::LINE_AA);
+  }
+}
+
+void VideoWriter::Close() {
+  if (closed_) return;
+  StopEncoder();
+  writer_.release();
+  closed_ = true;
+  PVSIM_THROW_UNLESS(frames_written_ > 0, "no video frame was written", path_);
+}
+
+}  // namespace pvsim::episode

@@ -1,0 +1,123 @@
+// The episode video (SPEC §6): wrist, desired, error and outside panels with an overlay, written
+// through OpenCV.
+#pragma once
+
+#include <opencv2/core.hpp>
+#include <opencv2/videoio.hpp>
+
+#include <condition_variable>
+#include <mutex>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include "episode/episode_runner.h"
+#include "episode/scenario.h"
+#include "render/renderer.h"
+#include "spec/episode_spec.h"
+#include "world/world.h"
+
+namespace pvsim::episode {
+
+/// The name of the scene camera that films the arm and the target for the video's outside panel.
+inline constexpr const char* kOutsideCameraName = "outside";
+
+/// Where the four panels and the text strip sit in a composed frame (px; every size even).
+///
+///     +-----------------+-----------------+   caption bar: "wrist (I)", "desired (I*)"
+///     |  wrist view I   |  desired I*     |
+///     +-----------------+-----------------+   caption bar: "error (I - I* + 255)/2", "outside"
+///     | (I - I* + 255)/2|  outside view   |
+///     +-----------------+-----------------+
+///     | overlay: iteration, time, ‖e‖, pose error, outcome  |
+///     +-----------------------------------+
+struct VideoLayout {
+  int panel_width = 0;     // px, half the frame width
+  int panel_height = 0;    // px, panel_width scaled by the camera's aspect ratio
+  int caption_height = 0;  // px, the label bar above each row of panels
+  int strip_height = 0;    // px, the overlay text under the panels
+  int frame_width = 0;     // px, video.width
+  int frame_height = 0;    // px, 2 (caption + panel) + strip
+
+  /// Top-left corner of panel `index` (0 wrist, 1 desired, 2 error, 3 outside) in the frame, px.
+  cv::Point PanelOrigin(int index) const;
+};
+
+/// The layout of `video` for a camera of camera_width × camera_height px.
+/// @throws InternalError when the sizes are not positive or video.width is odd.
+VideoLayout MakeVideoLayout(const VideoSpec& video, int camera_width, int camera_height);
+
+/// Writes one video frame per `video.every` control iterations (and always the last one) into an
+/// MP4 file: H.264 (fourcc avc1) when the installed OpenCV/FFmpeg can encode it, else MPEG-4 Part 2
+/// (mp4v).
+///
+/// The outside panel is rendered from the scene's `outside` camera with the episode's renderer,
+/// whose off-screen buffer must hold a panel (MakeWorldOptions(spec, layout.panel_width,
+/// layout.panel_height)). Rendering reads `mjData` only, so the episode's own renders and results
+/// do not change. Episode::Run calls observers after the motion has advanced, so the data an
+/// observer sees at iteration k is the state that iteration k + 1 renders (except on the last
+/// iteration); the outside view of frame k is therefore taken one call early, and that of frame 0
+/// from the scenario's start joint angles. A green sphere marks the desired camera's optical centre
+/// in the outside view.
+class VideoWriter : public EpisodeObserver {
+ public:
+  /// Opens `path` for writing and allocates every frame buffer.
+  /// @throws InputError naming the scene when it has no `outside` camera; InternalError when the
+  /// buffer is too small for a panel or no codec can be opened.
+  VideoWriter(const std::string& path, const VideoSpec& video, const world::World& world,
+              render::Renderer& renderer, const Scenario& scenario);
+  ~VideoWriter() override;
+
+  VideoWriter(const VideoWriter&) = delete;
+  VideoWriter& operator=(const VideoWriter&) = delete;
+
+  /// Composes and writes the frame of this iteration when it is due; does not change the episode.
+  void OnIteration(const IterationView& view) override;
+
+  /// Finishes the file. @throws InternalError when no frame was written.
+  void Close();
+
+  const VideoLayout& layout() const { return layout_; }
+  int frames_written() const { return frames_written_; }
+  /// The codec in use: "h264" (fourcc avc1) or "mpeg4" (fourcc mp4v).
+  const std::string& codec() const { return codec_; }
+
+ private:
+  void RenderOutside(const mjModel* model, mjData* data, int iteration);
+  void ComposeFrame(const IterationView& view);
+  void EncodeFrames();  // the encoder thread: writes queued frames in order
+  void StopEncoder();
+
+  VideoSpec video_;
+  const world::World& world_;
+  render::Renderer& renderer_;
+  world::JointVector start_q_;     // rad, the episode's start joint angles (frame 0's outside view)
+  world::WorldState start_state_;  // the arm at start_q_, rendered for frame 0
+  int outside_camera_id_ = -1;
+  VideoLayout layout_;
+  std::string path_;
+  std::string codec_;
+  cv::VideoWriter writer_;
+  render::RenderRequest outside_request_;
+  render::RenderedImages outside_;  // panel_height x panel_width RGB, the pending outside view
+  int outside_iteration_ = -1;      // the iteration whose state `outside_` shows
+  std::vector<render::Marker>
+      markers_;    // the desired camera's optical centre, drawn in the outside view
+  cv::Mat frame_;  // the slot being composed: frame_height x frame_width, BGR 8-bit
+  // Composed frames wait here for the encoder thread, so that encoding overlaps the next
+  // iterations.
+  std::vector<cv::Mat> slots_;  // kQueueLength frames, frame_height x frame_width, BGR 8-bit
+  int first_queued_ = 0;        // slot of the oldest frame not yet encoded
+  int queued_ = 0;              // frames waiting for the encoder
+  bool stopping_ = false;       // no more frames will come
+  std::mutex mutex_;
+  std::condition_variable changed_;
+  std::thread encoder_;
+  cv::Mat gray_;        // camera height x width, 8-bit: I, I* or the error image
+  cv::Mat gray_panel_;  // panel_height x panel_width, 8-bit
+  cv::Mat error_;       // camera height x width, double: (I − I* + 255)/2
+  int frames_written_ = 0;
+  bool closed_ = false;
+};
+
+}  // namespace pvsim::episode

@@ -1,0 +1,119 @@
+// The spec's blocks converted into the stages' own option types.
+#include "spec/stage_options.h"
+
+#include <cmath>
+
+namespace pvsim::episode {
+namespace {
+
+constexpr double kRadToDeg = 180.0 / M_PI;
+
+}  // namespace
+
+world::WorldOptions MakeWorldOptions(const EpisodeSpec& spec, int min_offscreen_width,
+                                     int min_offscreen_height) {
+  world::WorldOptions options;
+  options.scene_path = spec.scene;
+  options.arm_path = spec.arm;
+  options.camera_name = spec.camera.name;
+  options.width = spec.camera.width;
+  options.height = spec.camera.height;
+  options.fovy_deg = spec.camera.fovy_deg;
+  options.texture_path = spec.target.texture;
+  options.min_offscreen_width = min_offscreen_width;
+  options.min_offscreen_height = min_offscreen_height;
+  options.timestep = spec.motion.timestep;
+  options.spec_file = spec.source.label();
+  return options;
+}
+
+world::StartOffset MakeStartOffset(const StartSpec& start) {
+  world::StartOffset offset;
+  offset.translation = start.translation;
+  offset.rotation = start.rotation_deg * (M_PI / 180.0);
+  offset.frame = start.frame == StartFrame::kObject ? world::OffsetFrame::kObject
+                                                    : world::OffsetFrame::kCamera;
+  offset.rotation_convention = start.rotation == RotationConvention::kRxyz
+                                   ? world::RotationConvention::kRxyz
+                                   : world::RotationConvention::kThetaU;
+  return offset;
+}
+
+vision::FeatureSpec MakeVisionFeatureSpec(const EpisodeSpec& spec) {
+  const FeatureSpec& features = spec.features;
+  vision::FeatureSpec vision_spec;
+  vision_spec.type = ToString(features.type);
+  vision_spec.border = features.border;
+  vision_spec.gradient =
+      features.gradient == GradientFilter::kVisp7 ? "visp" : ToString(features.gradient);
+  vision_spec.depth = ToString(features.depth);
+  vision_spec.interaction = ToString(features.interaction);
+  vision_spec.desired_depth = spec.target.depth;
+  vision_spec.levels = features.levels;
+  vision_spec.filter = ToString(features.filter);
+  for (std::size_t i = 0; i < features.subbands.size(); ++i) {
+    vision_spec.subbands.push_back(
+        {features.subbands[i].name(), i < features.weights.size() ? features.weights[i] : 1.0});
+  }
+  vision_spec.normalise = features.normalize;
+  return vision_spec;
+}
+
+control::ControlSpec MakeControlSpec(const EpisodeSpec& spec) {
+  control::ControlSpec control_spec;
+  control_spec.law = ToString(spec.control.law);
+  control_spec.gains = ToString(spec.control.gains);
+  control_spec.lambda = spec.control.lambda;
+  control_spec.mu = spec.control.mu;
+  control_spec.period = spec.control.period;
+  control_spec.max_linear_speed = spec.control.max_linear_speed;
+  control_spec.max_angular_speed = spec.control.max_angular_speed_deg / kRadToDeg;
+  control_spec.chatter_damping = spec.control.chatter_damping;
+  control_spec.spec_file = spec.source.label();
+  return control_spec;
+}
+
+control::MotionOptions MakeMotionOptions(const EpisodeSpec& spec) {
+  control::MotionOptions options;
+  options.mode = ToString(spec.motion.mode);
+  options.servo = ToString(spec.motion.servo);
+  options.gravity_compensation = spec.motion.gravity_compensation;
+  options.mapping.manipulability_threshold = spec.motion.manipulability_threshold;
+  options.mapping.max_damping = spec.motion.dls_damping;
+  options.spec_file = spec.source.label();
+  return options;
+}
+
+world::LightingOptions MakeLightingOptions(const EpisodeSpec& spec) {
+  const LightingSpec& lighting = spec.lighting;
+  world::LightingOptions options;
+  options.preset = lighting.preset;
+  for (const LightChange& change : lighting.changes) {
+    world::LightChange world_change;
+    world_change.light = change.light;
+    world_change.field = change.field;
+    world_change.kind = change.kind;
+    world_change.start = change.start;
+    world_change.end = change.end;
+    world_change.value = change.value;
+    world_change.from = change.from;
+    world_change.to = change.to;
+    world_change.amplitude = change.amplitude;
+    world_change.period = change.period;
+    options.changes.push_back(world_change);
+  }
+  const LightRandomization& random = lighting.randomize;
+  world::LightRandomization& draws = options.randomize;
+  draws.seed_offset = random.seed_offset;
+  draws.diffuse = {random.diffuse.min, random.diffuse.max};
+  draws.ambient = {random.ambient.min, random.ambient.max};
+  draws.specular = {random.specular.min, random.specular.max};
+  draws.pos = {random.pos.min, random.pos.max};
+  draws.dir_deg = {random.dir_deg.min, random.dir_deg.max};
+  draws.attenuation = {random.attenuation.min, random.attenuation.max};
+  draws.cutoff_deg = {random.cutoff_deg.min, random.cutoff_deg.max};
+  draws.exponent = {random.exponent.min, random.exponent.max};
+  return options;
+}
+
+}  // namespace pvsim::episode

@@ -1,0 +1,259 @@
+// Trial records as JSON lines (lossless, for resuming and merging) and CSV rows (for people and
+// plots).
+#include "sweeps/sweep_record.h"
+
+#include <cmath>
+#include <cstdio>
+#include <limits>
+#include <stdexcept>
+
+#include <nlohmann/json.hpp>
+
+#include "core/errors.h"
+#include "outputs/json_integer.h"
+
+namespace pvsim::episode {
+namespace {
+
+using nlohmann::json;
+
+// JSON has no NaN or infinity: a non-finite number is written as null and read back as NaN.
+json Number(double value) { return std::isfinite(value) ? json(value) : json(nullptr); }
+
+double ReadNumber(const json& value) {
+  return value.is_null() ? std::numeric_limits<double>::quiet_NaN() : value.get<double>();
+}
+
+json VectorJson(const Eigen::Vector3d& v) {
+  return json::array({Number(v.x()), Number(v.y()), Number(v.z())});
+}
+
+/// A field of a record line with the wrong shape.
+class RecordError : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+
+Eigen::Vector3d ReadVector(const json& value) {
+  if (!value.is_array() || value.size() != 3)
+    throw RecordError("expected [x, y, z], got " + value.dump());
+  return {ReadNumber(value[0]), ReadNumber(value[1]), ReadNumber(value[2])};
+}
+
+json PoseErrorJson(const PoseErrorReport& error) {
+  return {{"translation_mm", VectorJson(error.translation_mm)},
+          {"rotation_deg", VectorJson(error.rotation_deg)},
+          {"translation_norm_mm", Number(error.translation_norm_mm)},
+          {"rotation_norm_deg", Number(error.rotation_norm_deg)}};
+}
+
+PoseErrorReport ReadPoseError(const json& value) {
+  PoseErrorReport error;
+  error.translation_mm = ReadVector(value.at("translation_mm"));
+  error.rotation_deg = ReadVector(value.at("rotation_deg"));
+  error.translation_norm_mm = ReadNumber(value.at("translation_norm_mm"));
+  error.rotation_norm_deg = ReadNumber(value.at("rotation_norm_deg"));
+  return error;
+}
+
+std::string CsvNumber(double value) {
+  if (!std::isfinite(value)) return "nan";
+  char text[40];
+  std::snprintf(text, sizeof(text), "%.10g", value);
+  return text;
+}
+
+bool SameVector(const Eigen::Vector3d& a, const Eigen::Vector3d& b) {
+  for (int i = 0; i < 3; ++i) {
+    if (!(a[i] == b[i]) && !(std::isnan(a[i]) && std::isnan(b[i]))) return false;
+  }
+  return true;
+}
+
+bool SameNumber(double a, double b) { return a == b || (std::isnan(a) && std::isnan(b)); }
+
+bool SamePoseError(const PoseErrorReport& a, const PoseErrorReport& b) {
+  return SameVector(a.translation_mm, b.translation_mm) &&
+         SameVector(a.rotation_deg, b.rotation_deg) &&
+         SameNumber(a.translation_norm_mm, b.translation_norm_mm) &&
+         SameNumber(a.rotation_norm_deg, b.rotation_norm_deg);
+}
+
+}  // namespace
+
+TrialRecord MakeTrialRecord(std::int64_t seed, const std::string& controller, const TrialDraw& draw,
+                            const EpisodeResult& result) {
+  TrialRecord record;
+  record.seed = seed;
+  record.controller = controller;
+  record.draw = draw;
+  record.outcome = ToString(result.outcome);
+  record.passed = result.passed;
+  record.iterations = result.iterations;
+  record.initial_error = result.initial_error;
+  record.final_error = result.final_error;
+  record.initial_feature_error = result.initial_error_norm;
+  record.final_feature_error = result.final_error_norm;
+  record.wall_time_s = result.wall_time_s;
+  record.timing_ms = result.timing_ms;
+  record.detail = result.detail;
+  return record;
+}
+
+TrialRecord MakeUnreachableRecord(std::int64_t seed, const std::string& controller,
+                                  const TrialDraw& draw, const std::string& problem) {
+  TrialRecord record;
+  record.seed = seed;
+  record.controller = controller;
+  record.draw = draw;
+  record.outcome = kUnreachableOutcome;
+  record.passed = false;
+  record.final_error.translation_mm.setConstant(std::numeric_limits<double>::quiet_NaN());
+  record.final_error.rotation_deg.setConstant(std::numeric_limits<double>::quiet_NaN());
+  record.final_error.translation_norm_mm = std::numeric_limits<double>::quiet_NaN();
+  record.final_error.rotation_norm_deg = std::numeric_limits<double>::quiet_NaN();
+  record.initial_error = record.final_error;
+  record.initial_feature_error = std::numeric_limits<double>::quiet_NaN();
+  record.final_feature_error = std::numeric_limits<double>::quiet_NaN();
+  record.detail = problem;
+  return record;
+}
+
+std::string TrialJsonLine(const TrialRecord& record) {
+  const TrialDraw& draw = record.draw;
+  json line;
+  line["trial"] = draw.trial;
+  line["controller"] = record.controller;
+  line["level"] = draw.level;
+  line["seed"] = record.seed;
+  line["offset"] = {{"translation_m", VectorJson(draw.translation_m)},
+                    {"rotation_thetau_deg", VectorJson(draw.rotation_deg)},
+                    {"translation_norm_mm", draw.translation_norm_mm},
+                    {"rotation_norm_deg", draw.rotation_norm_deg}};
+  line["lighting_seed_offset"] =
+      draw.random_lighting ? json(draw.lighting_seed_offset) : json(nullptr);
+  line["outcome"] = record.outcome;
+  line["passed"] = record.passed;
+  line["iterations"] = record.iterations;
+  line["final_error"] = PoseErrorJson(record.final_error);
+  line["initial_error"] = PoseErrorJson(record.initial_error);
+  line["feature_error_norm"] = {{"initial", Number(record.initial_feature_error)},
+                                {"final", Number(record.final_feature_error)}};
+  line["wall_time_s"] = record.wall_time_s;
+  line["timing_ms"] = {{"render", record.timing_ms.render},
+                       {"features", record.timing_ms.features},
+                       {"control", record.timing_ms.control},
+                       {"physics", record.timing_ms.physics},
+                       {"total", record.timing_ms.total}};
+  line["detail"] = record.detail;
+  line["run_set"] = record.run_sets;
+  return line.dump() + "\n";
+}
+
+TrialRecord ParseTrialJson(const std::string& line, const std::string& file, int line_number) {
+  const std::string field = "line " + std::to_string(line_number);
+  try {
+    const json value = json::parse(line);
+    TrialRecord record;
+    TrialDraw& draw = record.draw;
+    draw.trial = ExactJsonInteger<int>(value.at("trial"), file, field + ", trial");
+    record.controller = value.at("controller").get<std::string>();
+    draw.level = ExactJsonInteger<int>(value.at("level"), file, field + ", level");
+    record.seed = ExactJsonInteger<std::int64_t>(value.at("seed"), file, field + ", seed");
+    const json& offset = value.at("offset");
+    draw.translation_m = ReadVector(offset.at("translation_m"));
+    draw.rotation_deg = ReadVector(offset.at("rotation_thetau_deg"));
+    draw.translation_norm_mm = ReadNumber(offset.at("translation_norm_mm"));
+    draw.rotation_norm_deg = ReadNumber(offset.at("rotation_norm_deg"));
+    const json& lighting = value.at("lighting_seed_offset");
+    draw.random_lighting = !lighting.is_null();
+    if (draw.random_lighting) {
+      draw.lighting_seed_offset =
+          ExactJsonInteger<std::int64_t>(lighting, file, field + ", lighting_seed_offset");
+    }
+    record.outcome = value.at("outcome").get<std::string>();
+    record.passed = value.at("passed").get<bool>();
+    record.iterations = ExactJsonInteger<int>(value.at("iterations"), file, field + ", iterations");
+    record.final_error = ReadPoseError(value.at("final_error"));
+    record.initial_error = ReadPoseError(value.at("initial_error"));
+    record.initial_feature_error = ReadNumber(value.at("feature_error_norm").at("initial"));
+    record.final_feature_error = ReadNumber(value.at("feature_error_norm").at("final"));
+    record.wall_time_s = ReadNumber(value.at("wall_time_s"));
+    const json& timing = value.at("timing_ms");
+    record.timing_ms.render = ReadNumber(timing.at("render"));
+    record.timing_ms.features = ReadNumber(timing.at("features"));
+    record.timing_ms.control = ReadNumber(timing.at("control"));
+    record.timing_ms.physics = ReadNumber(timing.at("physics"));
+    record.timing_ms.total = ReadNumber(timing.at("total"));
+    record.detail = value.at("detail").get<std::string>();
+    if (value.contains("run_set"))
+      record.run_sets = value.at("run_set").get<std::vector<std::string>>();
+    if (draw.trial < 0) throw InputError(file, field, "negative trial index");
+    return record;
+  } catch (const json::exception& error) {
+    throw InputError(file, field, std::string("not a trial record: ") + error.what());
+  } catch (const RecordError& error) {
+    throw InputError(file, field, std::string("not a trial record: ") + error.what());
+  }
+}
+
+std::string CsvField(const std::string& text, bool always_quote) {
+  if (!always_quote && text.find_first_of(",\"\n") == std::string::npos) return text;
+  std::string quoted = "\"";
+  for (char c : text) {
+    if (c == '"') quoted += '"';
+    quoted += c == '\n' ? ' ' : c;
+  }
+  return quoted + "\"";
+}
+
+std::string TrialCsvHeader() {
+  return "trial,controller,level,seed,offset_t_x_mm,offset_t_y_mm,offset_t_z_mm,offset_t_norm_mm,"
+         "offset_r_x_deg,offset_r_y_deg,offset_r_z_deg,offset_r_norm_deg,lighting_seed_offset,"
+         "outcome,"
+         "passed,iterations,t_x_mm,t_y_mm,t_z_mm,t_norm_mm,r_x_deg,r_y_deg,r_z_deg,r_norm_deg,"
+         "initial_t_norm_mm,initial_r_norm_deg,initial_error_norm,final_error_norm,wall_time_s,"
+         "iteration_ms,render_ms,detail\n";
+}
+
+std::string TrialCsvRow(const TrialRecord& record) {
+  const TrialDraw& draw = record.draw;
+  std::string row = std::to_string(draw.trial) + "," + CsvField(record.controller, true) + "," +
+                    std::to_string(draw.level) + "," + std::to_string(record.seed);
+  auto add = [&row](double value) { row += "," + CsvNumber(value); };
+  for (int i = 0; i < 3; ++i) add(draw.translation_m[i] * 1e3);
+  add(draw.translation_norm_mm);
+  for (int i = 0; i < 3; ++i) add(draw.rotation_deg[i]);
+  add(draw.rotation_norm_deg);
+  row += "," + (draw.random_lighting ? std::to_string(draw.lighting_seed_offset) : std::string());
+  row += "," + record.outcome + "," + (record.passed ? "1" : "0") + "," +
+         std::to_string(record.iterations);
+  for (int i = 0; i < 3; ++i) add(record.final_error.translation_mm[i]);
+  add(record.final_error.translation_norm_mm);
+  for (int i = 0; i < 3; ++i) add(record.final_error.rotation_deg[i]);
+  add(record.final_error.rotation_norm_deg);
+  add(record.initial_error.translation_norm_mm);
+  add(record.initial_error.rotation_norm_deg);
+  add(record.initial_feature_error);
+  add(record.final_feature_error);
+  add(record.wall_time_s);
+  add(record.timing_ms.total);
+  add(record.timing_ms.render);
+  return row + "," + CsvField(record.detail, true) + "\n";
+}
+
+bool SameResult(const TrialRecord& a, const TrialRecord& b) {
+  const TrialDraw& x = a.draw;
+  const TrialDraw& y = b.draw;
+  return a.seed == b.seed && a.controller == b.controller && x.trial == y.trial &&
+         x.level == y.level && SameVector(x.translation_m, y.translation_m) &&
+         SameVector(x.rotation_deg, y.rotation_deg) && x.random_lighting == y.random_lighting &&
+         x.lighting_seed_offset == y.lighting_seed_offset && a.outcome == b.outcome &&
+         a.passed == b.passed && a.iterations == b.iterations &&
+         SamePoseError(a.initial_error, b.initial_error) &&
+         SamePoseError(a.final_error, b.final_error) &&
+         SameNumber(a.initial_feature_error, b.initial_feature_error) &&
+         SameNumber(a.final_feature_error, b.final_feature_error) && a.detail == b.detail;
+}
+
+}  // namespace pvsim::episode
