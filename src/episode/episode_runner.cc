@@ -53,7 +53,7 @@ Episode::Episode(const EpisodeSpec& spec, const world::World& world, render::Ren
       renderer_(renderer),
       state_(world),
       scenario_(SolveScenario(spec, world, state_)),
-      lighting_(world, MakeLightingOptions(spec), spec.stop.max_iterations * spec.control.period,
+      lighting_(world, spec.lighting, spec.stop.max_iterations * spec.control.period,
                 static_cast<std::uint64_t>(spec.seed), spec.source.label()),
       feature_(vision::MakeFeature(MakeVisionFeatureSpec(spec), world.intrinsics())),
       law_(control::MakeControlLaw(MakeControlSpec(spec))),

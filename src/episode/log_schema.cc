@@ -1,6 +1,9 @@
 // The log's column table and the layout of one arm's and one scene's columns.
 #include "episode/log_schema.h"
 
+#include <algorithm>
+#include <iterator>
+
 #include "core/errors.h"
 
 namespace pvsim::episode {
@@ -110,7 +113,9 @@ LogSchema::LogSchema(int arm_dof, std::vector<std::string> light_value_names)
         for (int i = 1; i <= arm_dof_; ++i) names_.push_back(info.name + std::to_string(i));
         break;
       case LogRepeat::kPerLightValue:
-        for (const std::string& name : light_value_names_) names_.push_back(info.name + name);
+        std::transform(light_value_names_.begin(), light_value_names_.end(),
+                       std::back_inserter(names_),
+                       [&info](const std::string& name) { return info.name + name; });
         break;
     }
   }

@@ -42,8 +42,6 @@ std::vector<Subband> AllSubbands(int levels) {
   return subbands;
 }
 
-bool operator==(const Range& a, const Range& b) { return a.min == b.min && a.max == b.max; }
-
 bool IsBooleanLightField(LightField field) {
   return field == LightField::kActive || field == LightField::kCastShadow;
 }
@@ -51,12 +49,6 @@ bool IsBooleanLightField(LightField field) {
 bool IsColourLightField(LightField field) {
   return field == LightField::kDiffuse || field == LightField::kAmbient ||
          field == LightField::kSpecular;
-}
-
-bool operator==(const LightChange& a, const LightChange& b) {
-  return a.light == b.light && a.field == b.field && a.kind == b.kind && a.start == b.start &&
-         a.end == b.end && a.value == b.value && a.from == b.from && a.to == b.to &&
-         a.amplitude == b.amplitude && a.period == b.period;
 }
 
 bool operator==(const SweepController& a, const SweepController& b) {

@@ -51,11 +51,16 @@ enum class MotionMode { kCamera, kKinematic, kDynamic };
 /// What the arm's actuators track in dynamic mode: the integrated joint reference or the joint
 /// velocity.
 enum class ServoMode { kPosition, kVelocity };
-// The lighting enums are the world stage's own, so a spec's lighting block needs no translation.
+// The lighting block is the world stage's own options (SPEC §5; I* always uses the nominal
+// lighting), so it needs no translation.
 using world::ChangeKind;
+using world::LightChange;
 using world::LightField;
 using world::LightFieldSize;
 using world::LightingPreset;
+using world::LightRandomization;
+using world::Range;
+using LightingSpec = world::LightingOptions;
 
 /// The spec strings of an enum, indexed by the enum's value.
 template <typename E>
@@ -163,48 +168,11 @@ inline bool operator!=(const Subband& a, const Subband& b) { return !(a == b); }
 /// D_1.
 std::vector<Subband> AllSubbands(int levels);
 
-/// A closed interval [min, max] of a sweep or randomisation range.
-struct Range {
-  double min = 0.0;
-  double max = 0.0;
-};
-bool operator==(const Range& a, const Range& b);
-inline bool operator!=(const Range& a, const Range& b) { return !(a == b); }
-
 /// True for the on/off fields (active, castshadow), whose values are 0 or 1.
 bool IsBooleanLightField(LightField field);
 
 /// True for the colour fields (diffuse, ambient, specular), whose values must be non-negative.
 bool IsColourLightField(LightField field);
-
-/// One timed change of one light parameter (SPEC §5); values have LightFieldSize(field) entries.
-struct LightChange {
-  std::string light;  // light name in the scene, or "headlight"
-  LightField field = LightField::kDiffuse;
-  ChangeKind kind = ChangeKind::kStep;
-  double start = 0.0;                                    // s, episode time when the change begins
-  double end = std::numeric_limits<double>::infinity();  // s; ramp: `to` reached; sine: stops
-  std::vector<double> value;                             // step: the value from `start` on
-  std::vector<double> from;                              // ramp: value at `start`
-  std::vector<double> to;                                // ramp: value at `end`
-  std::vector<double> amplitude;  // sine: authored + amplitude·sin(2π(t − start)/period)
-  double period = 1.0;            // s, sine only
-};
-bool operator==(const LightChange& a, const LightChange& b);
-inline bool operator!=(const LightChange& a, const LightChange& b) { return !(a == b); }
-
-/// Random perturbation of every light around its authored values; identity ranges disable a field.
-struct LightRandomization {
-  std::int64_t seed_offset = 0;  // draws use seed + seed_offset
-  Range diffuse{1.0, 1.0};       // gain on the authored colour
-  Range ambient{1.0, 1.0};       // gain
-  Range specular{1.0, 1.0};      // gain
-  Range pos{0.0, 0.0};           // m, offset per axis
-  Range dir_deg{0.0, 0.0};       // deg, tilt of the direction
-  Range attenuation{1.0, 1.0};   // gain
-  Range cutoff_deg{0.0, 0.0};    // deg, offset
-  Range exponent{1.0, 1.0};      // gain
-};
 
 /// A named controller of a sweep: dotted keys and their YAML values, applied on top of the spec.
 struct SweepController {
@@ -279,13 +247,6 @@ struct MotionSpec {
   bool gravity_compensation = true;
   double dls_damping = 0.01;               // ρ of the damped least squares
   double manipulability_threshold = 0.01;  // √det(JJᵀ) below which ρ is raised
-};
-
-/// Lighting during the episode (SPEC §5); I* always uses the nominal lighting.
-struct LightingSpec {
-  LightingPreset preset = LightingPreset::kNominal;
-  std::vector<LightChange> changes;  // applied on top of the preset, in order
-  LightRandomization randomize;
 };
 
 /// The Gaussian scale space annealed during the episode (docs/wide-basin.md): both images are

@@ -84,36 +84,4 @@ control::MotionOptions MakeMotionOptions(const EpisodeSpec& spec) {
   return options;
 }
 
-world::LightingOptions MakeLightingOptions(const EpisodeSpec& spec) {
-  const LightingSpec& lighting = spec.lighting;
-  world::LightingOptions options;
-  options.preset = lighting.preset;
-  for (const LightChange& change : lighting.changes) {
-    world::LightChange world_change;
-    world_change.light = change.light;
-    world_change.field = change.field;
-    world_change.kind = change.kind;
-    world_change.start = change.start;
-    world_change.end = change.end;
-    world_change.value = change.value;
-    world_change.from = change.from;
-    world_change.to = change.to;
-    world_change.amplitude = change.amplitude;
-    world_change.period = change.period;
-    options.changes.push_back(world_change);
-  }
-  const LightRandomization& random = lighting.randomize;
-  world::LightRandomization& draws = options.randomize;
-  draws.seed_offset = random.seed_offset;
-  draws.diffuse = {random.diffuse.min, random.diffuse.max};
-  draws.ambient = {random.ambient.min, random.ambient.max};
-  draws.specular = {random.specular.min, random.specular.max};
-  draws.pos = {random.pos.min, random.pos.max};
-  draws.dir_deg = {random.dir_deg.min, random.dir_deg.max};
-  draws.attenuation = {random.attenuation.min, random.attenuation.max};
-  draws.cutoff_deg = {random.cutoff_deg.min, random.cutoff_deg.max};
-  draws.exponent = {random.exponent.min, random.exponent.max};
-  return options;
-}
-
 }  // namespace pvsim::episode

@@ -25,7 +25,5 @@ vision::FeatureSpec MakeVisionFeatureSpec(const EpisodeSpec& spec);
 control::ControlSpec MakeControlSpec(const EpisodeSpec& spec);
 /// The motion's options of the spec's motion block.
 control::MotionOptions MakeMotionOptions(const EpisodeSpec& spec);
-/// The episode lighting's options of the spec's lighting block.
-world::LightingOptions MakeLightingOptions(const EpisodeSpec& spec);
 
 }  // namespace pvsim::episode

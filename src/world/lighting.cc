@@ -168,11 +168,11 @@ std::array<double, 3> Tilt(const std::array<double, 3>& d_array, double angle, d
   return {tilted.x(), tilted.y(), tilted.z()};
 }
 
-double Draw(const ValueRange& range, std::mt19937_64& generator) {
+double Draw(const Range& range, std::mt19937_64& generator) {
   return range.min + (range.max - range.min) * UniformUnit(generator);
 }
 
-void CheckRange(const ValueRange& range, const std::string& name, bool gain, double lo, double hi,
+void CheckRange(const Range& range, const std::string& name, bool gain, double lo, double hi,
                 const std::string& spec_file) {
   const std::string field = "lighting.randomize." + name;
   const std::string shown = "[" + FormatNumber(range.min) + ", " + FormatNumber(range.max) + "]";
@@ -475,6 +475,12 @@ LightSchedule::Resolved LightSchedule::Resolve(const mjModel* model, const Light
                          (bodies.empty() ? "" : "; mocap bodies: " + Join(bodies)) + ")");
   }
   return entry;
+}
+
+bool operator==(const LightChange& a, const LightChange& b) {
+  return a.light == b.light && a.field == b.field && a.kind == b.kind && a.start == b.start &&
+         a.end == b.end && a.value == b.value && a.from == b.from && a.to == b.to &&
+         a.amplitude == b.amplitude && a.period == b.period && a.gain == b.gain;
 }
 
 void LightSchedule::Append(const mjModel* model, const std::vector<LightChange>& changes,

@@ -16,7 +16,7 @@
 
 namespace pvsim::world {
 
-/// A MuJoCo light parameter that a change may drive (SPEC §5); mirrors episode::LightField.
+/// A MuJoCo light parameter that a change may drive (SPEC §5; lighting.changes[].field).
 enum class LightField {
   kDiffuse,
   kAmbient,
@@ -31,10 +31,10 @@ enum class LightField {
 };
 inline constexpr int kLightFieldCount = 10;
 
-/// The time profile of a change; mirrors episode::ChangeKind.
+/// The time profile of a change (lighting.changes[].kind).
 enum class ChangeKind { kStep, kRamp, kSine };
 
-/// Named lighting scenarios of the scene; mirrors episode::LightingPreset.
+/// Named lighting scenarios of the scene (lighting.preset).
 enum class LightingPreset { kNominal, kThesisVariation, kDim, kFlicker, kMovingShadow };
 
 /// The spec name of a field ("diffuse", ..., "castshadow").
@@ -50,7 +50,8 @@ int LightFieldSize(LightField field);
 /// only).
 inline constexpr const char* kHeadlightName = "headlight";
 
-/// One timed change of one parameter; mirrors episode::LightChange, plus `gain`.
+/// One timed change of one parameter: an entry of the spec's lighting.changes (the spec's are
+/// absolute) or of a preset (which may set `gain`).
 /// Changes apply in order, each on top of the value left by the ones before it (the base value
 /// first). step: `value` from `start` on. ramp: nothing before `start`, `from`→`to` linearly over
 /// [start, end], `to` after `end`. sine: before + amplitude·sin(2π(t − start)/period) on [start,
@@ -74,27 +75,32 @@ struct LightChange {
   bool gain = false;
 };
 
-/// A closed interval [min, max].
-struct ValueRange {
+bool operator==(const LightChange& a, const LightChange& b);
+inline bool operator!=(const LightChange& a, const LightChange& b) { return !(a == b); }
+
+/// A closed interval [min, max]: a randomisation's range, and the spec's sweep ranges.
+struct Range {
   double min = 0.0;
   double max = 0.0;
 };
+inline bool operator==(const Range& a, const Range& b) { return a.min == b.min && a.max == b.max; }
+inline bool operator!=(const Range& a, const Range& b) { return !(a == b); }
 
-/// Random perturbation of every scene light around its authored values, drawn once per episode;
-/// mirrors episode::LightRandomization. Identity ranges (gain 1, offset 0) leave a field unchanged.
+/// Random perturbation of every scene light around its authored values, drawn once per episode (the
+/// spec's lighting.randomize). Identity ranges (gain 1, offset 0) leave a field unchanged.
 struct LightRandomization {
-  std::int64_t seed_offset = 0;      // draws use seed + seed_offset
-  ValueRange diffuse{1.0, 1.0};      // gain on the authored colour (one gain for r, g, b)
-  ValueRange ambient{1.0, 1.0};      // gain
-  ValueRange specular{1.0, 1.0};     // gain
-  ValueRange pos{0.0, 0.0};          // m, offset per axis
-  ValueRange dir_deg{0.0, 0.0};      // deg, tilt of the direction about a random perpendicular axis
-  ValueRange attenuation{1.0, 1.0};  // gain on the three coefficients
-  ValueRange cutoff_deg{0.0, 0.0};   // deg, offset (the result is kept in [0, 90])
-  ValueRange exponent{1.0, 1.0};     // gain (the result is kept at most kMaxSpotExponent)
+  std::int64_t seed_offset = 0;  // draws use seed + seed_offset
+  Range diffuse{1.0, 1.0};       // gain on the authored colour (one gain for r, g, b)
+  Range ambient{1.0, 1.0};       // gain
+  Range specular{1.0, 1.0};      // gain
+  Range pos{0.0, 0.0};           // m, offset per axis
+  Range dir_deg{0.0, 0.0};       // deg, tilt of the direction about a random perpendicular axis
+  Range attenuation{1.0, 1.0};   // gain on the three coefficients
+  Range cutoff_deg{0.0, 0.0};    // deg, offset (the result is kept in [0, 90])
+  Range exponent{1.0, 1.0};      // gain (the result is kept at most kMaxSpotExponent)
 };
 
-/// What an episode does to the lights; mirrors episode::LightingSpec.
+/// What an episode does to the lights: the spec's lighting block (SPEC §5).
 struct LightingOptions {
   LightingPreset preset = LightingPreset::kNominal;
   std::vector<LightChange> changes;  // applied on top of the preset, in order
