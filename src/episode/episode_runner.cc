@@ -8,6 +8,7 @@
 
 #include "control/levenberg_marquardt_law.h"
 #include "core/errors.h"
+#include "spec/stage_options.h"
 #include "vision/feature_factory.h"
 
 namespace pvsim::episode {
@@ -20,49 +21,6 @@ double Milliseconds(Clock::time_point from, Clock::time_point to) {
 }
 
 constexpr double kRadToDeg = 180.0 / M_PI;
-
-// The log's columns for an arm of `arm_dof` joints: q, commanded and actual q̇ per joint.
-std::vector<std::string> LogColumns(const mjModel* model, int arm_dof) {
-  std::vector<std::string> columns = {"iteration", "time_s", "error_norm",    "error_rms", "cost",
-                                      "lambda",    "mu",     "blur_sigma_px", "v_x",       "v_y",
-                                      "v_z",       "w_x",    "w_y",           "w_z"};
-  for (const char* prefix : {"q_", "qdot_cmd_", "qdot_"}) {
-    for (int i = 1; i <= arm_dof; ++i) columns.push_back(prefix + std::to_string(i));
-  }
-  for (const char* name :
-       {"t_x_mm", "t_y_mm", "t_z_mm", "t_norm_mm", "r_x_deg", "r_y_deg", "r_z_deg", "r_norm_deg",
-        "coverage", "manipulability", "velocity_scale", "following_error"}) {
-    columns.push_back(name);
-  }
-  for (const std::string& name : world::LightValueNames(model)) columns.push_back("light." + name);
-  return columns;
-}
-
-// Column offsets of LogColumns(), in order: the head, the 3·N joint columns from kJoints, then the
-// tail (LogTailColumn below, offsets from kJoints + 3·N).
-enum LogColumn : int {
-  kIteration,
-  kTime,
-  kErrorNorm,
-  kErrorRms,
-  kCost,
-  kLambda,
-  kMu,
-  kBlurSigma,
-  kTwist,
-  kJoints = kTwist + 6,
-};
-enum LogTailColumn : int {
-  kTranslation,
-  kTranslationNorm = kTranslation + 3,
-  kRotation,
-  kRotationNorm = kRotation + 3,
-  kCoverage,
-  kManipulability,
-  kVelocityScale,
-  kFollowingError,
-  kLightValues  // then one column per light value
-};
 
 double Median(std::vector<double>& values, int count) {
   if (count <= 0) return 0.0;
@@ -89,90 +47,13 @@ PoseErrorReport MakePoseErrorReport(const Eigen::Isometry3d& w_T_desired,
   return report;
 }
 
-vision::FeatureSpec MakeVisionFeatureSpec(const EpisodeSpec& spec) {
-  const FeatureSpec& features = spec.features;
-  vision::FeatureSpec vision_spec;
-  vision_spec.type = ToString(features.type);
-  vision_spec.border = features.border;
-  vision_spec.gradient =
-      features.gradient == GradientFilter::kVisp7 ? "visp" : ToString(features.gradient);
-  vision_spec.depth = ToString(features.depth);
-  vision_spec.interaction = ToString(features.interaction);
-  vision_spec.desired_depth = spec.target.depth;
-  vision_spec.levels = features.levels;
-  vision_spec.filter = ToString(features.filter);
-  for (std::size_t i = 0; i < features.subbands.size(); ++i) {
-    vision_spec.subbands.push_back(
-        {features.subbands[i].name(), i < features.weights.size() ? features.weights[i] : 1.0});
-  }
-  vision_spec.normalise = features.normalize;
-  return vision_spec;
-}
-
-control::ControlSpec MakeControlSpec(const EpisodeSpec& spec) {
-  control::ControlSpec control_spec;
-  control_spec.law = ToString(spec.control.law);
-  control_spec.gains = ToString(spec.control.gains);
-  control_spec.lambda = spec.control.lambda;
-  control_spec.mu = spec.control.mu;
-  control_spec.period = spec.control.period;
-  control_spec.max_linear_speed = spec.control.max_linear_speed;
-  control_spec.max_angular_speed = spec.control.max_angular_speed_deg / kRadToDeg;
-  control_spec.chatter_damping = spec.control.chatter_damping;
-  control_spec.spec_file = spec.source.label();
-  return control_spec;
-}
-
-control::MotionOptions MakeMotionOptions(const EpisodeSpec& spec) {
-  control::MotionOptions options;
-  options.mode = ToString(spec.motion.mode);
-  options.servo = ToString(spec.motion.servo);
-  options.gravity_compensation = spec.motion.gravity_compensation;
-  options.mapping.manipulability_threshold = spec.motion.manipulability_threshold;
-  options.mapping.max_damping = spec.motion.dls_damping;
-  options.spec_file = spec.source.label();
-  return options;
-}
-
-world::LightingOptions MakeLightingOptions(const EpisodeSpec& spec) {
-  const LightingSpec& lighting = spec.lighting;
-  world::LightingOptions options;
-  options.preset = lighting.preset;
-  for (const LightChange& change : lighting.changes) {
-    world::LightChange world_change;
-    world_change.light = change.light;
-    world_change.field = change.field;
-    world_change.kind = change.kind;
-    world_change.start = change.start;
-    world_change.end = change.end;
-    world_change.value = change.value;
-    world_change.from = change.from;
-    world_change.to = change.to;
-    world_change.amplitude = change.amplitude;
-    world_change.period = change.period;
-    options.changes.push_back(world_change);
-  }
-  const LightRandomization& random = lighting.randomize;
-  world::LightRandomization& draws = options.randomize;
-  draws.seed_offset = random.seed_offset;
-  draws.diffuse = {random.diffuse.min, random.diffuse.max};
-  draws.ambient = {random.ambient.min, random.ambient.max};
-  draws.specular = {random.specular.min, random.specular.max};
-  draws.pos = {random.pos.min, random.pos.max};
-  draws.dir_deg = {random.dir_deg.min, random.dir_deg.max};
-  draws.attenuation = {random.attenuation.min, random.attenuation.max};
-  draws.cutoff_deg = {random.cutoff_deg.min, random.cutoff_deg.max};
-  draws.exponent = {random.exponent.min, random.exponent.max};
-  return options;
-}
-
 Episode::Episode(const EpisodeSpec& spec, const world::World& world, render::Renderer& renderer)
     : spec_(spec),
       world_(world),
       renderer_(renderer),
       state_(world),
       scenario_(SolveScenario(spec, world, state_)),
-      lighting_(world, MakeLightingOptions(spec), spec.stop.max_iterations * spec.control.period,
+      lighting_(world, spec.lighting, spec.stop.max_iterations * spec.control.period,
                 static_cast<std::uint64_t>(spec.seed), spec.source.label()),
       feature_(vision::MakeFeature(MakeVisionFeatureSpec(spec), world.intrinsics())),
       law_(control::MakeControlLaw(MakeControlSpec(spec))),
@@ -180,11 +61,11 @@ Episode::Episode(const EpisodeSpec& spec, const world::World& world, render::Ren
       desired_(world.intrinsics().width, world.intrinsics().height),
       current_(world.intrinsics().width, world.intrinsics().height),
       schedule_(spec.schedule),
-      log_(LogColumns(world.model(), world.arm_dof()), spec.stop.max_iterations + 1) {
+      log_schema_(world.arm_dof(), world::LightValueNames(world.model())),
+      log_(log_schema_.names(), spec.stop.max_iterations + 1) {
   world::CurrentLightValues(lighting_.model(), state_.data(), light_values_);
-  PVSIM_THROW_UNLESS(
-      log_.columns().size() == kJoints + 3 * world.arm_dof() + kLightValues + light_values_.size(),
-      log_.columns().size());
+  PVSIM_THROW_UNLESS(static_cast<int>(light_values_.size()) == log_schema_.light_value_count(),
+                     light_values_.size(), log_schema_.light_value_count());
   request_.gray = true;
   request_.depth = spec.features.depth == DepthSource::kRendered;
   request_.psf_sigma_px = spec.camera.psf_sigma_px;
@@ -293,39 +174,33 @@ NearEvidence Episode::Near() const {
 }
 
 void Episode::WriteLogRow(const IterationRecord& record) {
-  mjData* data = state_.data();
-  double* row = log_.AppendRow();
-  row[kIteration] = record.iteration;
-  row[kTime] = record.time;
-  row[kErrorNorm] = record.error_norm;
-  row[kErrorRms] = record.error_rms;
-  row[kCost] = 0.5 * record.error_norm * record.error_norm;
-  row[kLambda] = law_->last_step().lambda;
-  row[kMu] = law_->last_step().mu;
-  row[kBlurSigma] = schedule_.sigma_px();
-  for (int i = 0; i < 6; ++i) row[kTwist + i] = record.twist[i];
-  const int n = world_.arm_dof();
   const world::JointVector q = state_.JointPositions(world_);
   const world::JointVector qdot = state_.JointVelocities(world_);
   const world::JointVector& commanded = motion_report_.commanded_qdot;
-  for (int i = 0; i < n; ++i) {
-    row[kJoints + i] = q[i];
-    row[kJoints + n + i] = record.final || commanded.size() != n ? 0.0 : commanded[i];
-    row[kJoints + 2 * n + i] = qdot[i];
-  }
-  double* tail = row + kJoints + 3 * n;
-  for (int i = 0; i < 3; ++i) {
-    tail[kTranslation + i] = record.pose_error.translation_mm[i];
-    tail[kRotation + i] = record.pose_error.rotation_deg[i];
-  }
-  tail[kTranslationNorm] = record.pose_error.translation_norm_mm;
-  tail[kRotationNorm] = record.pose_error.rotation_norm_deg;
-  tail[kCoverage] = record.coverage;
-  tail[kManipulability] = motion_report_.mapping.manipulability;
-  tail[kVelocityScale] = motion_report_.min_velocity_scale;
-  tail[kFollowingError] = motion_report_.following_error;
-  world::CurrentLightValues(lighting_.model(), data, light_values_);
-  std::copy(light_values_.begin(), light_values_.end(), tail + kLightValues);
+  world::CurrentLightValues(lighting_.model(), state_.data(), light_values_);
+  LogRowValues values;
+  values.iteration = record.iteration;
+  values.time_s = record.time;
+  values.error_norm = record.error_norm;
+  values.error_rms = record.error_rms;
+  values.lambda = law_->last_step().lambda;
+  values.mu = law_->last_step().mu;
+  values.blur_sigma_px = schedule_.sigma_px();
+  values.twist = record.twist;
+  values.q = q.data();
+  values.qdot_cmd =
+      record.final || commanded.size() != world_.arm_dof() ? nullptr : commanded.data();
+  values.qdot = qdot.data();
+  values.translation_mm = record.pose_error.translation_mm;
+  values.translation_norm_mm = record.pose_error.translation_norm_mm;
+  values.rotation_deg = record.pose_error.rotation_deg;
+  values.rotation_norm_deg = record.pose_error.rotation_norm_deg;
+  values.coverage = record.coverage;
+  values.manipulability = motion_report_.mapping.manipulability;
+  values.velocity_scale = motion_report_.min_velocity_scale;
+  values.following_error = motion_report_.following_error;
+  values.light_values = light_values_.data();
+  log_schema_.Fill(values, log_.AppendRow());
 }
 
 EpisodeResult Episode::Run(EpisodeObserver* observer, const std::atomic<bool>* interrupt) {

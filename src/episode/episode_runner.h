@@ -11,12 +11,13 @@
 #include "control/control_law.h"
 #include "control/motion.h"
 #include "episode/episode_log.h"
-#include "episode/episode_spec.h"
+#include "episode/log_schema.h"
 #include "episode/outcome.h"
 #include "episode/scale_schedule.h"
 #include "episode/scenario.h"
 #include "episode/stop_rules.h"
 #include "render/renderer.h"
+#include "spec/episode_spec.h"
 #include "vision/blurred_feature.h"
 #include "vision/feature.h"
 #include "vision/feature_factory.h"
@@ -26,41 +27,9 @@
 
 namespace pvsim::episode {
 
-/// The pose error c*Tc in human units (SPEC §2): translation in mm, θu rotation in degrees.
-struct PoseErrorReport {
-  Eigen::Vector3d translation_mm = Eigen::Vector3d::Zero();
-  Eigen::Vector3d rotation_deg = Eigen::Vector3d::Zero();
-  double translation_norm_mm = 0.0;
-  double rotation_norm_deg = 0.0;
-};
-
 /// The pose error of `w_T_current` with respect to `w_T_desired`.
 PoseErrorReport MakePoseErrorReport(const Eigen::Isometry3d& w_T_desired,
                                     const Eigen::Isometry3d& w_T_current);
-
-/// Per-iteration medians of the loop's stages, ms.
-struct StageTimings {
-  double render = 0.0;
-  double features = 0.0;
-  double control = 0.0;
-  double physics = 0.0;
-  double total = 0.0;
-};
-
-/// What an episode did: its outcome, the pass verdict on the final pose error, and the timing
-/// split.
-struct EpisodeResult {
-  Outcome outcome = Outcome::kMaxIterations;
-  bool passed = false;
-  int iterations = 0;  // control updates made (log rows − 1: the last row is the final state)
-  PoseErrorReport initial_error;
-  PoseErrorReport final_error;
-  double initial_error_norm = 0.0;  // ‖e‖ at the start
-  double final_error_norm = 0.0;    // ‖e‖ at the end
-  StageTimings timing_ms;
-  double wall_time_s = 0.0;
-  std::string detail;  // one sentence on why the episode stopped
-};
 
 /// What observers (video, progress) see at the end of each iteration: its images and errors as
 /// rendered.
@@ -87,6 +56,29 @@ class EpisodeObserver {
 };
 
 /// Everything one episode needs, sized at construction; Run() then allocates nothing per iteration.
+///
+/// One iteration k of the loop runs these phases, in this order (Sense() does 1–3, Step() 4 and
+/// then 1–3 of k + 1, EndIteration() 5):
+///
+///   1. Sense: the lights of t = k·T (lighting.changes, presets), the render of I, and s, e, L, H,
+///      g of I (illumination compensated, blurred as the scale-space stage says).
+///   2. Schedule: the scale space moves to its next stage when the servo is done with this one
+///      (ScaleSchedule::Advance); then s* and the features are recomputed and the law restarts.
+///   3. Judge: what the servo knows (‖e‖, its own camera step, coverage, a blocked joint) goes
+///      into the StopHistory, and the stop rules (stop_rules.h, a pure function of it) decide
+///      whether to stop here, with which outcome.
+///   4. Act (unless stopped): the law's twist v_c (or the caller's), mapped to the joints by the
+///      motion mode and applied over one control period T; a non-finite twist or state stops the
+///      episode as a numerical failure.
+///   5. Record: log row k (log_schema.h), the stage timings, the result on a stop, the observer.
+///
+/// The pseudocode of Run(), the same loop a step-wise caller drives:
+/// @code
+///   Reset();          // start pose, then phases 1–3 of iteration 0
+///   while (!done())
+///     Step();         // phase 4 of k, phase 5 of k, ++k, phases 1–3 of k (phase 5 if it stops)
+///   return result();
+/// @endcode
 class Episode {
  public:
   /// Solves the desired and start poses, renders I* under nominal light, builds the feature, the
@@ -210,14 +202,9 @@ class Episode {
   std::vector<std::unique_ptr<vision::BlurredFeature>> stage_features_;
   vision::Feature* active_feature_ = nullptr;
   std::vector<double> light_values_;  // the lights in force, logged each iteration
+  LogSchema log_schema_;              // the log's columns for this arm and scene
   EpisodeLog log_;
   LoopState loop_;
 };
-
-/// Converts the spec's feature, control and motion blocks into the stages' own option types.
-vision::FeatureSpec MakeVisionFeatureSpec(const EpisodeSpec& spec);
-control::ControlSpec MakeControlSpec(const EpisodeSpec& spec);
-control::MotionOptions MakeMotionOptions(const EpisodeSpec& spec);
-world::LightingOptions MakeLightingOptions(const EpisodeSpec& spec);
 
 }  // namespace pvsim::episode

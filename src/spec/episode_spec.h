@@ -1,0 +1,358 @@
+// The episode spec: plain, fully defaulted value structs that describe one episode (SPEC §6).
+#pragma once
+
+#include <array>
+#include <cmath>
+#include <cstddef>
+#include <cstdint>
+#include <limits>
+#include <map>
+#include <optional>
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include <Eigen/Core>
+
+#include "world/lighting.h"
+
+namespace pvsim {
+namespace episode {
+
+// Every enum below is written out in specs and logs as the string at its index in
+// EnumNames<E>::kNames.
+
+/// How the start offset is expressed (SPEC §2): the target in the start camera, or the start camera
+/// in c*.
+enum class StartFrame { kObject, kCamera };
+/// How start.rotation_deg is read: Rx·Ry·Rz Euler angles or a θu vector.
+enum class RotationConvention { kRxyz, kThetaU };
+/// The visual feature kind: raw luminance (PVS) or lifting-wavelet coefficients (LWT-PVS).
+enum class FeatureType { kPvs, kLwt };
+/// The image derivative filter of the interaction matrix (SPEC §3).
+enum class GradientFilter { kVisp7, kCentral, kSobel, kCentral8 };
+/// Where the depth Z of the interaction matrix comes from: the constant Z* or the rendered depth.
+enum class DepthSource { kConstant, kRendered };
+/// Which image the interaction matrix is computed on: I*, I, or the mean of both.
+enum class InteractionSource { kDesired, kCurrent, kMean };
+/// The lifting filter of LWT-PVS.
+enum class WaveletFilter { kHaar, kCdf53, kCdf97, kThesis };
+/// The orientation of a wavelet subband: approximation, horizontal, vertical or diagonal detail.
+enum class SubbandOrientation { kA, kH, kV, kD };
+/// The illumination model divided out of the current image before its features: none, or a gain
+/// field I ≈ g ⊙ I* that is constant, planar, quadratic or cubic over the image.
+enum class IlluminationModel { kNone, kGain, kPlanar, kQuadratic, kCubic };
+/// Levenberg–Marquardt or Gauss–Newton (μ = 0).
+enum class ControlLawKind { kLm, kGn };
+/// How λ and μ evolve (SPEC §4): fixed, ViSP's schedule, or the thesis's adaptive rule.
+enum class GainSchedule { kFixed, kVisp, kThesis };
+/// What moves the camera: a free-flying camera, the arm's kinematics, or MuJoCo dynamics.
+enum class MotionMode { kCamera, kKinematic, kDynamic };
+/// What the arm's actuators track in dynamic mode: the integrated joint reference or the joint
+/// velocity.
+enum class ServoMode { kPosition, kVelocity };
+// The lighting block is the world stage's own options (SPEC §5; I* always uses the nominal
+// lighting), so it needs no translation.
+using world::ChangeKind;
+using world::LightChange;
+using world::LightField;
+using world::LightFieldSize;
+using world::LightingPreset;
+using world::LightRandomization;
+using world::Range;
+using LightingSpec = world::LightingOptions;
+
+/// The spec strings of an enum, indexed by the enum's value.
+template <typename E>
+struct EnumNames;
+
+template <>
+struct EnumNames<StartFrame> {
+  static constexpr std::array<const char*, 2> kNames = {"object", "camera"};
+};
+template <>
+struct EnumNames<RotationConvention> {
+  static constexpr std::array<const char*, 2> kNames = {"rxyz", "thetau"};
+};
+template <>
+struct EnumNames<FeatureType> {
+  static constexpr std::array<const char*, 2> kNames = {"pvs", "lwt"};
+};
+template <>
+struct EnumNames<GradientFilter> {
+  static constexpr std::array<const char*, 4> kNames = {"visp7", "central", "sobel", "central8"};
+};
+template <>
+struct EnumNames<DepthSource> {
+  static constexpr std::array<const char*, 2> kNames = {"constant", "rendered"};
+};
+template <>
+struct EnumNames<InteractionSource> {
+  static constexpr std::array<const char*, 3> kNames = {"desired", "current", "mean"};
+};
+template <>
+struct EnumNames<WaveletFilter> {
+  static constexpr std::array<const char*, 4> kNames = {"haar", "cdf53", "cdf97", "thesis"};
+};
+template <>
+struct EnumNames<SubbandOrientation> {
+  static constexpr std::array<const char*, 4> kNames = {"A", "H", "V", "D"};
+};
+template <>
+struct EnumNames<IlluminationModel> {
+  static constexpr std::array<const char*, 5> kNames = {"none", "gain", "planar", "quadratic",
+                                                        "cubic"};
+};
+template <>
+struct EnumNames<ControlLawKind> {
+  static constexpr std::array<const char*, 2> kNames = {"lm", "gn"};
+};
+template <>
+struct EnumNames<GainSchedule> {
+  static constexpr std::array<const char*, 3> kNames = {"fixed", "visp", "thesis"};
+};
+template <>
+struct EnumNames<MotionMode> {
+  static constexpr std::array<const char*, 3> kNames = {"camera", "kinematic", "dynamic"};
+};
+template <>
+struct EnumNames<ServoMode> {
+  static constexpr std::array<const char*, 2> kNames = {"position", "velocity"};
+};
+template <>
+struct EnumNames<LightingPreset> {
+  static constexpr std::array<const char*, 5> kNames = {"nominal", "thesis-variation", "dim",
+                                                        "flicker", "moving-shadow"};
+};
+template <>
+struct EnumNames<LightField> {
+  static constexpr std::array<const char*, 10> kNames = {
+      "diffuse",     "ambient", "specular", "pos",    "dir",
+      "attenuation", "cutoff",  "exponent", "active", "castshadow"};
+};
+template <>
+struct EnumNames<ChangeKind> {
+  static constexpr std::array<const char*, 3> kNames = {"step", "ramp", "sine"};
+};
+
+/// The spec string of an enum value, e.g. ToString(FeatureType::kLwt) == "lwt".
+template <typename E>
+const char* ToString(E value) {
+  return EnumNames<E>::kNames[static_cast<std::size_t>(value)];
+}
+
+/// The enum value whose spec string is `text`, or nothing.
+template <typename E>
+std::optional<E> ParseEnum(std::string_view text) {
+  const auto& names = EnumNames<E>::kNames;
+  for (std::size_t i = 0; i < names.size(); ++i) {
+    if (text == names[i]) return static_cast<E>(i);
+  }
+  return std::nullopt;
+}
+
+/// One wavelet subband, written "A2", "H1", ...: orientation and level j (1 = finest).
+struct Subband {
+  SubbandOrientation orientation = SubbandOrientation::kA;
+  int level = 1;
+
+  /// The spec name, e.g. "V2".
+  std::string name() const;
+  /// The subband named `text` ("A2", "h1" is rejected: names are upper case), or nothing.
+  static std::optional<Subband> Parse(std::string_view text);
+};
+bool operator==(const Subband& a, const Subband& b);
+inline bool operator!=(const Subband& a, const Subband& b) { return !(a == b); }
+
+/// Every subband of a `levels`-level transform, coarse to fine: A_J, H_J, V_J, D_J, ..., H_1, V_1,
+/// D_1.
+std::vector<Subband> AllSubbands(int levels);
+
+/// True for the on/off fields (active, castshadow), whose values are 0 or 1.
+bool IsBooleanLightField(LightField field);
+
+/// True for the colour fields (diffuse, ambient, specular), whose values must be non-negative.
+bool IsColourLightField(LightField field);
+
+/// A named controller of a sweep: dotted keys and their YAML values, applied on top of the spec.
+struct SweepController {
+  std::string name;
+  std::map<std::string, std::string> set;  // dotted key → canonical YAML text of the value
+};
+bool operator==(const SweepController& a, const SweepController& b);
+inline bool operator!=(const SweepController& a, const SweepController& b) { return !(a == b); }
+
+/// The wrist camera: the MuJoCo camera by name and the image it renders.
+struct CameraSpec {
+  std::string name = "wrist_camera";
+  int width = 320;   // px
+  int height = 240;  // px
+  // The thesis camera: fy = 870 px at 240 rows, i.e. 2·atan(120/870) ≈ 15.71°.
+  double fovy_deg = 2.0 * std::atan(120.0 / 870.0) * 180.0 / 3.14159265358979323846;
+  // The lens blur that makes the rendered image's motion match L·v (docs/rendering.md); equal to
+  // render::kDefaultCameraPsfSigmaPx (a test checks).
+  double psf_sigma_px = 2.0;
+};
+
+/// The planar textured target and the desired depth Z*.
+struct TargetSpec {
+  std::string texture = "textures/chelsea.png";  // absolute once loaded
+  double depth = 0.8;                            // m, Z*
+};
+
+/// The start-pose offset (SPEC §2); the default is the "small" case of SPEC §7.
+struct StartSpec {
+  Eigen::Vector3d translation = Eigen::Vector3d(0.01, 0.01, 0.02);  // m
+  Eigen::Vector3d rotation_deg = Eigen::Vector3d(5.0, 5.0, 5.0);    // deg
+  StartFrame frame = StartFrame::kObject;
+  RotationConvention rotation = RotationConvention::kRxyz;
+};
+
+/// The visual feature and its interaction matrix (SPEC §3).
+struct FeatureSpec {
+  FeatureType type = FeatureType::kLwt;
+  int border = 10;  // px cropped on each side
+  GradientFilter gradient = GradientFilter::kVisp7;
+  DepthSource depth = DepthSource::kConstant;
+  // The mean of L(I) and L(I*): from far starts the scale space lands in the goal's basin more
+  // often with it (docs/wide-basin.md); ViSP's classical PVS uses the current image's.
+  InteractionSource interaction = InteractionSource::kMean;
+  int levels = 2;  // J, LWT only
+  WaveletFilter filter = WaveletFilter::kCdf53;
+  std::vector<Subband> subbands = AllSubbands(2);             // default: every subband of `levels`
+  std::vector<double> weights = std::vector<double>(7, 1.0);  // one per subband, default 1
+  bool normalize = false;                                     // z-score each subband
+  IlluminationModel illumination = IlluminationModel::kNone;  // gain field divided out first
+};
+
+/// The control law and its gains (SPEC §4).
+struct ControlSpec {
+  ControlLawKind law = ControlLawKind::kLm;
+  // ViSP's schedule by default, at half ViSP's λ = 30/s: λ·T = 0.6 per update keeps the arm's
+  // servos out of their torque limits in dynamic mode (the camera-mode cases set ViSP's 30).
+  GainSchedule gains = GainSchedule::kVisp;
+  double lambda = 15.0;                 // 1/s, used by `fixed` and `visp` gains
+  double mu = 0.01;                     // LM damping, used by `fixed` gains with law lm
+  double period = 0.04;                 // s between control updates (and renders)
+  double max_linear_speed = 0.25;       // m/s, ‖v‖ saturation
+  double max_angular_speed_deg = 30.0;  // deg/s, ‖ω‖ saturation
+  bool chatter_damping = false;         // halve λ while the twist keeps reversing
+};
+
+/// How the commanded twist moves the camera (SPEC §4).
+struct MotionSpec {
+  MotionMode mode = MotionMode::kDynamic;
+  double timestep = 0.002;  // s, physics step (dynamic mode), ≤ 2 ms
+  ServoMode servo = ServoMode::kPosition;
+  bool gravity_compensation = true;
+  double dls_damping = 0.01;               // ρ of the damped least squares
+  double manipulability_threshold = 0.01;  // √det(JJᵀ) below which ρ is raised
+};
+
+/// The Gaussian scale space annealed during the episode (docs/wide-basin.md): both images are
+/// blurred by G_σ before their features, σ running through `blur_sigma_px` coarse to fine. A stage
+/// ends when the servo is done with it: its commanded step is small, its cost stopped falling, or
+/// it ran its cap. [0] is the thesis's plain servo.
+struct ScheduleSpec {
+  std::vector<double> blur_sigma_px = {48.0, 32.0, 24.0, 16.0, 8.0, 4.0, 0.0};  // px
+  double switch_step_mm = 0.1;     // mm per update: a commanded step below this and
+  double switch_step_deg = 0.01;   // deg per update: below this ends the stage
+  int switch_patience = 16;        // updates without the cost falling below 0.999× the stage best
+  int stage_max_iterations = 250;  // updates at most in a stage that is not the last
+  double block_per_sigma = 1.0;  // a blurred stage's grid: blocks of ⌊this·σ⌋ px (0: every px)
+  // Under illumination compensation (features.illumination not none) a blurred stage sees
+  // G_σ − G_kσ with k this (0: G_σ alone): the light changes' smooth gain fields, which the one
+  // gain divided out at those stages leaves, go with the surround.
+  double surround_ratio = 3.0;
+  // The sharp stage after coarse ones starts in the gain schedule's late phase (ViSP's μ = 1e-4):
+  // the coarse stages leave the camera near the goal, where the damped phase only crawls (about
+  // 90 updates fewer, docs/wide-basin.md). Off until the sweeps are rerun with it.
+  bool late_gains_when_sharp = false;
+};
+
+/// When an episode stops and with which outcome.
+struct StopSpec {
+  int max_iterations = 1000;     // the scale space's stages take 250-450 updates from far starts
+  double error_threshold = 0.0;  // gray levels, RMS of e; converged at or below (0 = never)
+  double min_step_mm = 0.005;    // mm per iteration; camera steps below both minima: settled
+                                 // (10× them while the error stays put: its noise floor)
+  double min_step_deg = 0.0005;  // deg per iteration
+  int stagnation_window = 10;    // iterations the step must stay below the minima
+  // Iterations of a phase (a scale-space stage, or a phase of the gain schedule) in which the
+  // error may fail to improve by 0.5 % before the servo counts as stalled: a servo damped by LM
+  // crawls through its weakly observed directions for tens of updates before the error moves.
+  int stall_window = 100;
+  // Still steps mean converged only while s and s* correlate at least this well (zero-mean
+  // normalised): a camera at rest in a far local minimum sees another image. Every passed episode
+  // of the committed sweeps ended above 0.9995; far minima 500–680 mm away reached 0.95–0.964.
+  double min_similarity = 0.99;
+  // The servo's own estimate of the pose error left, the undamped Gauss–Newton correction H⁻¹Lᵀe,
+  // must be below both of these for still steps to count as converged: LM's damping can throttle
+  // a weakly observed direction (a translation the image confuses with a rotation) until the
+  // camera crawls, and a crawling camera has not settled.
+  double settle_correction_mm = 0.05;    // mm
+  double settle_correction_deg = 0.005;  // deg
+  double divergence_factor = 10.0;  // diverged when ‖e‖ exceeds this multiple of its start value
+  double min_coverage = 0.5;        // target_lost below this fraction of the image on the target
+};
+
+/// The pass criteria on the final pose error, per axis.
+struct PassSpec {
+  double translation_mm = 0.5;
+  double rotation_deg = 0.05;
+};
+
+/// The optional video of the run.
+struct VideoSpec {
+  int width = 640;  // px of the composed frame, even
+  int fps = 25;
+  int every = 1;  // control iterations per video frame
+};
+
+/// Monte-Carlo sweep settings: offset ranges and the controllers compared on the same draws.
+struct SweepSpec {
+  Range translation_mm{0.0, 50.0};  // norm of the start translation offset
+  Range rotation_deg{0.0, 20.0};    // norm of the start rotation offset
+  int levels = 1;                   // equal-width difficulty bins of the ranges, trials cycle them
+  bool random_lighting = false;     // draw lighting.randomize per trial
+  std::vector<SweepController> controllers;  // empty: the spec itself is the only controller
+};
+
+/// Where a spec came from; not part of the spec's value (operator== ignores it).
+struct SpecSource {
+  std::string path;               // the spec file as given, empty for the embedded default
+  std::vector<std::string> sets;  // the --set arguments, in order
+  std::string directory;          // absolute directory of the spec file (empty for the default)
+  std::string data_dir;           // absolute pvsim data directory used to resolve paths
+  std::string controller;         // the sweep controller applied on top, if any
+
+  /// The file name used in error messages: the path as given, or "<default>".
+  std::string label() const { return path.empty() ? std::string("<default>") : path; }
+};
+
+/// Everything that defines one episode; a value type, fully defaulted, unchanged during a run.
+struct EpisodeSpec {
+  std::int64_t seed = 1;
+  std::string scene = "scenes/ur10e_target.xml";  // absolute once loaded
+  std::string arm;  // imported arm's MJCF replacing the scene's; empty: the scene's (absolute)
+  CameraSpec camera;
+  TargetSpec target;
+  StartSpec start;
+  FeatureSpec features;
+  ControlSpec control;
+  MotionSpec motion;
+  LightingSpec lighting;
+  ScheduleSpec schedule;
+  StopSpec stop;
+  PassSpec pass;
+  VideoSpec video;
+  SweepSpec sweep;
+  SpecSource source;  // provenance, not a key
+};
+
+/// True when every key of the key table has the same value (SpecSource is ignored).
+bool operator==(const EpisodeSpec& a, const EpisodeSpec& b);
+inline bool operator!=(const EpisodeSpec& a, const EpisodeSpec& b) { return !(a == b); }
+
+}  // namespace episode
+}  // namespace pvsim
