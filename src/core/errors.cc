@@ -40,4 +40,17 @@ InputError::InputError(const std::string& file, const std::string& field,
       field_(field),
       problem_(problem) {}
 
+std::string FileOfField(const std::map<std::string, std::string>& files, std::string_view field,
+                        const std::string& fallback) {
+  const std::string* found = nullptr;
+  std::size_t found_length = 0;
+  for (const auto& [key, file] : files) {
+    if (key.size() < found_length || field.substr(0, key.size()) != key) continue;
+    if (field.size() > key.size() && field[key.size()] != '.' && field[key.size()] != '[') continue;
+    found = &file;
+    found_length = key.size();
+  }
+  return found ? *found : fallback;
+}
+
 }  // namespace pvsim

@@ -3,9 +3,11 @@
 #pragma once
 
 #include <cstddef>
+#include <map>
 #include <sstream>
 #include <stdexcept>
 #include <string>
+#include <string_view>
 
 namespace pvsim {
 
@@ -32,6 +34,12 @@ class InputError : public std::runtime_error {
   std::string field_;
   std::string problem_;
 };
+
+/// The file to name in an error about `field` of an input read from several sources: the file of
+/// the longest key of `files` (dotted key → file it was given in) that is `field` or its prefix
+/// ending at '.' or '[' ("lighting.changes" for "lighting.changes[0].light"), else `fallback`.
+std::string FileOfField(const std::map<std::string, std::string>& files, std::string_view field,
+                        const std::string& fallback);
 
 /// A broken internal precondition or a failure of a library we call (GL, MuJoCo); not the user's
 /// fault.

@@ -166,7 +166,9 @@ world::LightingOptions MakeLightingOptions(const EpisodeSpec& spec) {
   return options;
 }
 
-Episode::Episode(const EpisodeSpec& spec, const world::World& world, render::Renderer& renderer)
+// The stages it builds (scenario, lighting, law, motion) name the spec file in their input errors;
+// the handler names where the key was given instead when that was elsewhere (`--set`).
+Episode::Episode(const EpisodeSpec& spec, const world::World& world, render::Renderer& renderer) try
     : spec_(spec),
       world_(world),
       renderer_(renderer),
@@ -211,6 +213,9 @@ Episode::Episode(const EpisodeSpec& spec, const world::World& world, render::Ren
         world_.intrinsics(), 0, spec.features.border);
     compensated_ = GrayImage::Zero(world_.intrinsics().height, world_.intrinsics().width);
   }
+} catch (const InputError& error) {
+  if (error.file() != spec.source.label()) throw;
+  throw InputError(spec.source.FileOf(error.field()), error.field(), error.problem());
 }
 
 Episode::~Episode() = default;

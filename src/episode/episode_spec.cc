@@ -4,6 +4,7 @@
 #include <algorithm>
 #include <charconv>
 
+#include "core/errors.h"
 #include "episode/spec_keys.h"
 
 namespace pvsim {
@@ -61,6 +62,10 @@ bool operator==(const LightChange& a, const LightChange& b) {
 
 bool operator==(const SweepController& a, const SweepController& b) {
   return a.name == b.name && a.set == b.set;
+}
+
+std::string SpecSource::FileOf(std::string_view field) const {
+  return FileOfField(files, field, label());
 }
 
 bool operator==(const EpisodeSpec& a, const EpisodeSpec& b) {

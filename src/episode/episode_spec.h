@@ -360,9 +360,15 @@ struct SpecSource {
   std::string directory;          // absolute directory of the spec file (empty for the default)
   std::string data_dir;           // absolute pvsim data directory used to resolve paths
   std::string controller;         // the sweep controller applied on top, if any
+  /// The keys whose value came from elsewhere than the spec file (`--set`), with that source's
+  /// label, so that an error found after loading names where the value was given.
+  std::map<std::string, std::string> files;
 
   /// The file name used in error messages: the path as given, or "<default>".
   std::string label() const { return path.empty() ? std::string("<default>") : path; }
+  /// The file to name in an error about `field` (a dotted key, maybe with a suffix such as
+  /// "[0].light"): the source that gave that key's value, else label().
+  std::string FileOf(std::string_view field) const;
 };
 
 /// Everything that defines one episode; a value type, fully defaulted, unchanged during a run.

@@ -21,6 +21,7 @@ world::WorldOptions MakeWorldOptions(const EpisodeSpec& spec, int min_offscreen_
   options.min_offscreen_height = min_offscreen_height;
   options.timestep = spec.motion.timestep;
   options.spec_file = spec.source.label();
+  options.field_files = spec.source.files;
   return options;
 }
 
@@ -47,17 +48,17 @@ Scenario SolveScenario(const EpisodeSpec& spec, const world::World& world,
   if (!scenario.desired.converged || !scenario.desired.collision_free) {
     // An imported arm is what changed: name it, the scene's target stays where it was authored.
     if (!spec.arm.empty()) {
-      throw InputError(spec.source.label(), "arm",
+      throw InputError(spec.source.FileOf("arm"), "arm",
                        "the arm " + spec.arm + " does not reach the desired pose " +
                            std::to_string(spec.target.depth) +
                            " m above the scene's target: " + scenario.desired.problem);
     }
-    throw InputError(spec.source.label(), "target.depth",
+    throw InputError(spec.source.FileOf("target.depth"), "target.depth",
                      "desired pose unreachable: " + scenario.desired.problem);
   }
   scenario.start = world::SolveCameraPose(world, scratch, scenario.w_T_start, scenario.desired.q);
   if (!scenario.start.converged || !scenario.start.collision_free) {
-    throw InputError(spec.source.label(), "start.translation",
+    throw InputError(spec.source.FileOf("start.translation"), "start.translation",
                      "start pose unreachable: " + scenario.start.problem);
   }
   return scenario;

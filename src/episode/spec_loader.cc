@@ -103,6 +103,11 @@ void ReadEntries(const std::vector<FlatEntry>& entries, const Origin& origin, Ep
     PVSIM_THROW_UNLESS(row != nullptr, entry.key);
     row->read(entry.value, ReadContext{origin.file, origin.prefix + entry.key, origin.bases}, spec);
     provenance.Set(entry.key, origin);
+    if (origin.file == spec.source.label()) {
+      spec.source.files.erase(entry.key);
+    } else {
+      spec.source.files[entry.key] = origin.file;
+    }
   }
 }
 

@@ -108,7 +108,7 @@ SweepReport RunSweep(const EpisodeSpec& spec, const SweepOptions& options,
   if (spec.sweep.random_lighting) {
     for (const auto& [name, controller_spec] : controllers) {
       if (IsIdentity(controller_spec.lighting.randomize)) {
-        throw InputError(spec.source.label(), "sweep.random_lighting",
+        throw InputError(spec.source.FileOf("sweep.random_lighting"), "sweep.random_lighting",
                          "is true but lighting.randomize has no range to draw from (controller \"" +
                              name + "\"): set e.g. lighting.randomize.diffuse: [0.7, 1.3]");
       }

@@ -109,7 +109,7 @@ UniqueMjModel LoadScene(const WorldOptions& options, std::vector<double>& home_q
     throw InputError(scene, "", "scene file not found");
   }
   if (options.arm_path.empty()) return LoadModel(scene, nullptr, scene, "");
-  const std::string& spec = options.spec_file.empty() ? scene : options.spec_file;
+  const std::string spec = options.FileOf("arm");
   const std::filesystem::path arm = std::filesystem::absolute(options.arm_path).lexically_normal();
   ReadText(arm.string(), spec, "arm");  // a missing arm is named as given, not as an include error
   const ArmScene composed =
@@ -175,28 +175,32 @@ void InstallMujocoMessageHandlers() {
   });
 }
 
+std::string WorldOptions::FileOf(std::string_view field) const {
+  return FileOfField(field_files, field, spec_file.empty() ? scene_path : spec_file);
+}
+
 World::World(const WorldOptions& options) : options_(options) {
   std::vector<double> scene_home_qpos;
   model_ = LoadScene(options_, scene_home_qpos);
   mjModel* m = model_.get();
   const std::string& scene = options_.scene_path;
-  const std::string& spec = options_.spec_file.empty() ? scene : options_.spec_file;
 
   camera_id_ = mj_name2id(m, mjOBJ_CAMERA, options_.camera_name.c_str());
   if (camera_id_ < 0) {
-    throw InputError(spec, "camera.name",
+    throw InputError(options_.FileOf("camera.name"), "camera.name",
                      "no camera '" + options_.camera_name + "' in " + scene +
                          " (cameras: " + Join(ObjectNames(m, mjOBJ_CAMERA, m->ncam)) + ")");
   }
   if (options_.width < 16 || options_.height < 16) {
-    throw InputError(spec, "camera.width", "image must be at least 16×16 px");
+    throw InputError(options_.FileOf("camera.width"), "camera.width",
+                     "image must be at least 16×16 px");
   }
   m->vis.global.offwidth = std::max(m->vis.global.offwidth, options_.min_offscreen_width);
   m->vis.global.offheight = std::max(m->vis.global.offheight, options_.min_offscreen_height);
   if (options_.offscreen_samples >= 0) m->vis.quality.offsamples = options_.offscreen_samples;
   if (options_.timestep != 0.0) {
     if (!(options_.timestep > 0.0 && std::isfinite(options_.timestep))) {
-      throw InputError(spec, "motion.timestep", "must be > 0 s");
+      throw InputError(options_.FileOf("motion.timestep"), "motion.timestep", "must be > 0 s");
     }
     m->opt.timestep = options_.timestep;
   }
@@ -205,13 +209,13 @@ World::World(const WorldOptions& options) : options_(options) {
     problem << options_.width << "×" << options_.height << " exceeds the off-screen buffer "
             << m->vis.global.offwidth << "×" << m->vis.global.offheight << " of " << scene
             << " (visual/global offwidth, offheight)";
-    throw InputError(spec,
-                     options_.width > m->vis.global.offwidth ? "camera.width" : "camera.height",
-                     problem.str());
+    const char* field = options_.width > m->vis.global.offwidth ? "camera.width" : "camera.height";
+    throw InputError(options_.FileOf(field), field, problem.str());
   }
   if (options_.fovy_deg != 0.0) {
     if (!(options_.fovy_deg > 0.0 && options_.fovy_deg < 170.0)) {
-      throw InputError(spec, "camera.fovy_deg", "must be in (0, 170) degrees");
+      throw InputError(options_.FileOf("camera.fovy_deg"), "camera.fovy_deg",
+                       "must be in (0, 170) degrees");
     }
     m->cam_fovy[camera_id_] = options_.fovy_deg;
   }
@@ -240,7 +244,7 @@ World::World(const WorldOptions& options) : options_(options) {
     if (texture_id < 0 || m->tex_type[texture_id] != mjTEXTURE_2D) {
       throw InputError(scene, "target", "no 2-D texture named '" + options_.target_texture + "'");
     }
-    ReplaceTexture(m, texture_id, options_.texture_path, spec);
+    ReplaceTexture(m, texture_id, options_.texture_path, options_.FileOf("target.texture"));
   }
 
   // The arm: the scene's hinge joints in model order (the only joints it has).
@@ -300,7 +304,7 @@ World::World(const WorldOptions& options) : options_(options) {
 int World::FindLight(const std::string& name, const std::string& field) const {
   const int id = mj_name2id(model_.get(), mjOBJ_LIGHT, name.c_str());
   if (id < 0) {
-    throw InputError(options_.spec_file.empty() ? options_.scene_path : options_.spec_file, field,
+    throw InputError(options_.FileOf(field), field,
                      "no light '" + name + "' (lights: " + Join(LightNames()) + ")");
   }
   return id;

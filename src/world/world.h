@@ -4,8 +4,10 @@
 
 #include <mujoco/mujoco.h>
 
+#include <map>
 #include <memory>
 #include <string>
+#include <string_view>
 #include <vector>
 
 #include "core/types.h"
@@ -37,9 +39,14 @@ struct WorldOptions {
   int offscreen_samples = -1;    // multisamples of the off-screen buffer; -1 keeps the scene's (0)
   double timestep = 0.0;         // s, physics step (option.timestep); 0 keeps the scene's
   std::string spec_file;         // named in input errors about camera.* and target.* fields
+  std::map<std::string, std::string> field_files;  // those given elsewhere (`--set`): key → file
   /// MJCF of an arm (as `pvsim import-urdf` writes it) that replaces the scene's own `<include>`d
   /// arm; empty keeps the scene's. Its meshes are read relative to its own folder.
   std::string arm_path;
+
+  /// The file an input error about `field` names: its entry of field_files, else spec_file, else
+  /// the scene.
+  std::string FileOf(std::string_view field) const;
 };
 
 /// Routes MuJoCo's warnings and errors to stderr (errors then exit 2) instead of its defaults,

@@ -4,8 +4,18 @@
 
 #include <gtest/gtest.h>
 
+#include <unistd.h>
+
+#include <filesystem>
+#include <fstream>
+#include <string>
+#include <vector>
+
 #include "control/dynamic_motion.h"
+#include "core/errors.h"
+#include "episode/episode_runner.h"
 #include "episode/spec_loader.h"
+#include "render/renderer.h"
 #include "world/world.h"
 
 namespace pvsim::episode {
@@ -22,6 +32,58 @@ TEST(ScenarioTest, SpecTimestepIsThePhysicsStepOfTheEpisode) {
       motion.Advance(world.model(), state.data(), Vector6d::Zero(), spec.control.period);
   EXPECT_EQ(report.physics_steps, 80);  // 0.04 s of 0.5 ms steps, not the scene's 2 ms
   EXPECT_NEAR(report.time, spec.control.period, 1e-12);
+}
+
+// The InputError that building `make` throws; fails the test when there is none.
+template <typename Make>
+InputError ErrorOf(Make make) {
+  try {
+    make();
+  } catch (const InputError& error) {
+    return error;
+  }
+  ADD_FAILURE() << "no InputError";
+  return InputError("", "", "");
+}
+
+// Errors found after loading (the scene's buffer, its lights) name where the key was given: `--set`
+// when an override gave it, the spec file (or <default>) otherwise.
+TEST(ScenarioTest, AnErrorFoundAfterLoadingNamesWhereTheKeyWasGiven) {
+  const auto world_error = [](const std::string& path, const std::vector<std::string>& sets) {
+    const EpisodeSpec spec = LoadSpec(path, sets, PVSIM_SOURCE_DIR);
+    return ErrorOf([&] { world::World world(MakeWorldOptions(spec)); });
+  };
+  const InputError by_set = world_error("", {"camera.width=640", "camera.height=480"});
+  EXPECT_EQ(by_set.file(), "--set") << by_set.what();
+  EXPECT_EQ(by_set.field(), "camera.width");
+  EXPECT_NE(by_set.problem().find("exceeds the off-screen buffer"), std::string::npos);
+  const InputError by_section = world_error("", {"camera={width: 640, height: 480}"});
+  EXPECT_EQ(by_section.file(), "--set") << by_section.what();
+
+  const std::string path =
+      ::testing::TempDir() + "scenario_test_" + std::to_string(::getpid()) + ".yaml";
+  std::ofstream(path) << "camera:\n  width: 640\n  height: 480\n";
+  const InputError by_file = world_error(path, {"control.lambda=3"});
+  EXPECT_EQ(by_file.file(), path) << by_file.what();
+  EXPECT_EQ(world_error(path, {"camera.width=640"}).file(), "--set");
+  std::filesystem::remove(path);
+  // A later layer that gives the key again takes the blame back.
+  const EpisodeSpec overridden =
+      ApplyOverrides(LoadSpec("", {"camera.width=640", "camera.height=480"}, PVSIM_SOURCE_DIR),
+                     {{"camera.width", YAML::Load("640")}}, "trial.yaml");
+  EXPECT_EQ(ErrorOf([&] { world::World world(MakeWorldOptions(overridden)); }).file(),
+            "trial.yaml");
+
+  // The episode's own stages (here the lighting schedule) too.
+  const EpisodeSpec unknown_light = LoadSpec(
+      "",
+      {"lighting.changes=[{light: sun, field: diffuse, kind: step, start: 0, value: [1, 1, 1]}]"},
+      PVSIM_SOURCE_DIR);
+  const world::World world(MakeWorldOptions(unknown_light));
+  render::Renderer renderer(world.model());
+  const InputError light = ErrorOf([&] { Episode episode(unknown_light, world, renderer); });
+  EXPECT_EQ(light.file(), "--set") << light.what();
+  EXPECT_NE(light.problem().find("no light 'sun'"), std::string::npos) << light.what();
 }
 
 }  // namespace
