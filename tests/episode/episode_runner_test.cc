@@ -4,8 +4,15 @@
 
 #include <gtest/gtest.h>
 
+#include <unistd.h>
+
+#include <algorithm>
 #include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <limits>
 #include <memory>
+#include <sstream>
 #include <string>
 
 #include "control/levenberg_marquardt_law.h"
@@ -249,6 +256,109 @@ TEST(EpisodeRunnerTest, StartLookingPastTheTargetIsTargetLost) {
   EXPECT_FALSE(result.passed);
   EXPECT_EQ(result.outcome, Outcome::kTargetLost);
   EXPECT_EQ(result.iterations, 0);
+}
+
+// The outcomes that only a world going wrong gives, each reached by a real episode (the stop-rule
+// unit tests check the rules themselves).
+
+// A flash of light that saturates the image: without illumination compensation ‖e‖ leaps to 1.9
+// times its start value (5986 to 11136), past a stop.divergence_factor of 1.5.
+TEST(EpisodeRunnerTest, AFlashOfLightWithoutCompensationDiverges) {
+  const EpisodeResult result =
+      RunSpec("scenes/cases/small-pvs-camera.yaml",
+              {"lighting.changes=[{light: key, field: diffuse, kind: step, start: 0.2, value: [4, "
+               "4, 4]}]",
+               "stop.divergence_factor=1.5"})
+          .result;
+  EXPECT_EQ(result.outcome, Outcome::kDiverged)
+      << ToString(result.outcome) << ": " << result.detail;
+  EXPECT_FALSE(result.passed);
+  EXPECT_EQ(result.iterations, 5);  // the first image after the flash, at 0.2 s
+  EXPECT_GT(result.final_error_norm, 1.5 * result.initial_error_norm);
+}
+
+// An outside law (the Python API's user) that returns NaN: the episode ends there with the camera
+// where it was, and nothing non-finite reaches the simulation or the log's pose.
+TEST(EpisodeRunnerTest, ANonFiniteTwistFromOutsideIsANumericalFailure) {
+  LoadedEpisode loaded("scenes/cases/small-pvs-dynamic.yaml", {});
+  Episode& episode = loaded.episode;
+  episode.Reset();
+  const Vector6d finite = Vector6d::Constant(1e-3);
+  EXPECT_FALSE(episode.Step(&finite));
+  const Eigen::Isometry3d before = episode.CameraPose();
+  Vector6d twist = finite;
+  twist[4] = std::numeric_limits<double>::quiet_NaN();
+  EXPECT_TRUE(episode.Step(&twist));
+  const EpisodeResult& result = episode.result();
+  EXPECT_EQ(result.outcome, Outcome::kNumericalFailure) << ToString(result.outcome);
+  EXPECT_EQ(result.detail, "the twist given was not finite");
+  EXPECT_EQ(result.iterations, 1);
+  EXPECT_FALSE(result.passed);
+  EXPECT_TRUE(episode.CameraPose().isApprox(before, 1e-12));
+  EXPECT_TRUE(std::isfinite(result.final_error.translation_norm_mm));
+}
+
+// A joint range that the servo's path leaves: from the thesis-1 start in kinematic mode the camera
+// converges, but on its way the servo swings some joint far past both its start and goal angles.
+// With that joint's range ending 0.1 rad past the farther of the two (the IK keeps 0.05 rad from
+// each limit, so both poses stay reachable), the servo drives the joint into the limit and keeps
+// pushing it there: the episode ends as joint_limit.
+TEST(EpisodeRunnerTest, AJointRangeTheServoSwingsPastEndsAtTheJointLimit) {
+  const std::string case_path = "scenes/cases/thesis1-pvs-camera.yaml";
+  std::vector<std::string> sets = {"motion.mode=kinematic"};
+  LoadedEpisode free(case_path, sets);
+  const EpisodeResult free_result = free.episode.Run();
+  ASSERT_EQ(free_result.outcome, Outcome::kConverged) << free_result.detail;
+  const EpisodeLog& log = free.episode.log();
+  const int last = log.rows() - 1;
+  int joint = -1;
+  double swing = 0.0;  // rad beyond [min, max] of the start and final angles
+  double edge = 0.0;   // the new limit
+  for (int j = 0; j < free.world.arm_dof(); ++j) {
+    const int column = log.Column("q_" + std::to_string(j + 1));
+    const double first = log.value(0, column);
+    const double final = log.value(last, column);
+    for (int row = 0; row <= last; ++row) {
+      const double q = log.value(row, column);
+      const double beyond = std::max(q - std::max(first, final), std::min(first, final) - q);
+      if (beyond > swing) {
+        joint = j;
+        swing = beyond;
+        edge = q > final ? std::max(first, final) + 0.1 : std::min(first, final) - 0.1;
+      }
+    }
+  }
+  ASSERT_GT(swing, 0.15) << "no joint swings far enough past its start and goal: the test lost its "
+                            "meaning";
+
+  const std::string name = mj_id2name(free.world.model(), mjOBJ_JOINT, joint);
+  std::ifstream in(testing::SourcePath("models/ur10e/ur10e.xml"));
+  std::stringstream text;
+  text << in.rdbuf();
+  std::string arm = text.str();
+  const std::size_t at = arm.find("<joint name=\"" + name + "\"");
+  ASSERT_NE(at, std::string::npos) << name;
+  const std::size_t range = arm.find("range=\"", at) + 7;
+  const std::size_t range_end = arm.find('"', range);
+  const bool upper = edge > log.value(last, log.Column("q_" + std::to_string(joint + 1)));
+  std::ostringstream limits;
+  limits.precision(17);
+  limits << (upper ? free.world.lower_limits()[joint] : edge) << " "
+         << (upper ? edge : free.world.upper_limits()[joint]);
+  arm.replace(range, range_end - range, limits.str());
+  const std::filesystem::path folder =
+      std::filesystem::temp_directory_path() / ("pvsim_joint_limit_" + std::to_string(::getpid()));
+  std::filesystem::create_directories(folder);
+  std::ofstream(folder / "ur10e.xml") << arm;
+
+  sets.push_back("arm=" + (folder / "ur10e.xml").string());
+  const EpisodeResult result = RunSpec(case_path, sets).result;
+  std::filesystem::remove_all(folder);
+  EXPECT_EQ(result.outcome, Outcome::kJointLimit)
+      << name << " limited to " << limits.str() << ": " << ToString(result.outcome) << ": "
+      << result.detail;
+  EXPECT_EQ(result.detail, "a joint stayed blocked at a position limit");
+  EXPECT_FALSE(result.passed);
 }
 
 TEST(EpisodeRunnerTest, UnreachableStartIsAnInputError) {
