@@ -1,10 +1,16 @@
 # Unit, integration and episode tests (ctest) and the one benchmark binary, pvsim_bench.
 include(GoogleTest)
 
+# The closed-loop episode tests take most of the test time; the sanitizer job's tree leaves them out.
+option(PVSIM_EPISODE_TESTS "Build the closed-loop episode tests (label episode_run)" ON)
+
 # Declares tests/<stage>/<name>_test.cc, linked to that stage's library and the shared helpers.
 # Extra arguments: LABELS for ctest -L (e.g. episode), TIMEOUT in seconds.
 function(pvsim_test stage name)
   cmake_parse_arguments(ARG "" "TIMEOUT" "LABELS;DEPS" ${ARGN})
+  if(NOT PVSIM_EPISODE_TESTS AND "episode_run" IN_LIST ARG_LABELS)
+    return()
+  endif()
   set(target ${stage}_${name}_test)
   add_executable(${target} ${PROJECT_SOURCE_DIR}/tests/${stage}/${name}_test.cc)
   target_link_libraries(${target} PRIVATE pvsim_${stage} pvsim_test_support ${ARG_DEPS} GTest::gmock GTest::gtest_main)
@@ -53,15 +59,24 @@ endforeach()
 # Fuzz targets and the replay of their corpus (docs/reliability.md).
 add_subdirectory(fuzz)
 
-# The sanitizer job: an ASan + UBSan tree of pvsim, built and tested inside this test. Alone
-# (RUN_SERIAL): it builds on every core. Off by default until its time on the CI machine is measured
-# (2292 s on the loaded 2-core machine): -DPVSIM_SANITIZER_JOB=ON adds it to ctest.
-option(PVSIM_SANITIZER_JOB "Add the sanitizers test (an ASan + UBSan build and its tests) to ctest" OFF)
+# The sanitizer job (docs/reliability.md): an ASan + UBSan tree of pvsim in build/sanitizers, built by
+# the test sanitizers.build and tested by sanitizers.tests.1 and .2, the two interleaved halves of its
+# ctest. The build uses every core (PROCESSORS 2) and, the longest test, is started first (COST); the
+# halves then run one core each beside the other tests. -DPVSIM_SANITIZER_JOB=OFF leaves the job out.
+option(PVSIM_SANITIZER_JOB "Add the sanitizer job (an ASan + UBSan build and its tests) to ctest" ON)
 if(PVSIM_SANITIZER_JOB AND NOT PVSIM_SANITIZE)
-  add_test(NAME sanitizers
-    COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/sanitizers/run_sanitizer_tests.sh ${PROJECT_SOURCE_DIR}
-      ${PROJECT_BINARY_DIR}/sanitizers)
-  set_tests_properties(sanitizers PROPERTIES LABELS sanitizers TIMEOUT 2700 RUN_SERIAL TRUE)
+  set(sanitizer_job ${CMAKE_CURRENT_SOURCE_DIR}/sanitizers/run_sanitizer_tests.sh)
+  set(sanitizer_tree ${PROJECT_BINARY_DIR}/sanitizers)
+  add_test(NAME sanitizers.build
+    COMMAND bash ${sanitizer_job} build ${PROJECT_SOURCE_DIR} ${sanitizer_tree})
+  set_tests_properties(sanitizers.build PROPERTIES LABELS sanitizers FIXTURES_SETUP sanitizer_tree
+    PROCESSORS 2 COST 100000 TIMEOUT 2700)
+  foreach(share 1 2)
+    add_test(NAME sanitizers.tests.${share}
+      COMMAND bash ${sanitizer_job} test ${PROJECT_SOURCE_DIR} ${sanitizer_tree} ${share} 2)
+    set_tests_properties(sanitizers.tests.${share} PROPERTIES LABELS sanitizers
+      FIXTURES_REQUIRED sanitizer_tree COST 10000 TIMEOUT 2700)
+  endforeach()
 endif()
 
 # One benchmark binary for the whole project; each stage adds a tests/bench/<stage>_bench.cc.

@@ -7,5 +7,7 @@ set(imported_arm_LABELS episode_run)
 pvsim_stage_tests(cli)
 foreach(source ${test_sources})
   get_filename_component(file_name ${source} NAME_WE)
-  add_dependencies(cli_${file_name} pvsim)
+  if(TARGET cli_${file_name})  # not built when PVSIM_EPISODE_TESTS leaves it out
+    add_dependencies(cli_${file_name} pvsim)
+  endif()
 endforeach()

@@ -6,6 +6,8 @@
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
+#include <unistd.h>
+
 #include <opencv2/core.hpp>
 #include <opencv2/imgcodecs.hpp>
 
@@ -14,6 +16,7 @@
 #include <filesystem>
 #include <functional>
 #include <memory>
+#include <string>
 
 #include "core/errors.h"
 #include "render/renderer.h"
@@ -82,8 +85,9 @@ struct Scene {
 
 // A white target: the rendered gray is 255 × the (clamped) light that reaches it.
 std::string WhiteTexture() {
-  const std::string path =
-      (std::filesystem::temp_directory_path() / "pvsim_lighting_white.png").string();
+  const std::string path = (std::filesystem::temp_directory_path() /
+                            ("pvsim_lighting_white_" + std::to_string(::getpid()) + ".png"))
+                               .string();
   cv::imwrite(path, cv::Mat(86, 120, CV_8UC3, cv::Scalar(255, 255, 255)));
   return path;
 }
