@@ -4,6 +4,7 @@
 #include <algorithm>
 #include <charconv>
 
+#include "core/errors.h"
 #include "spec/spec_keys.h"
 
 namespace pvsim {
@@ -53,6 +54,10 @@ bool IsColourLightField(LightField field) {
 
 bool operator==(const SweepController& a, const SweepController& b) {
   return a.name == b.name && a.set == b.set;
+}
+
+std::string SpecSource::FileOf(std::string_view field) const {
+  return FileOfField(files, field, label());
 }
 
 bool operator==(const EpisodeSpec& a, const EpisodeSpec& b) {

@@ -24,6 +24,7 @@ world::WorldOptions MakeWorldOptions(const EpisodeSpec& spec, int min_offscreen_
   options.min_offscreen_height = min_offscreen_height;
   options.timestep = spec.motion.timestep;
   options.spec_file = spec.source.label();
+  options.field_files = spec.source.files;
   return options;
 }
 
