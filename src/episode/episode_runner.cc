@@ -76,12 +76,12 @@ Episode::Episode(const EpisodeSpec& spec, const world::World& world, render::Ren
   const double surround_ratio = spec.features.illumination != IlluminationModel::kNone
                                     ? spec.schedule.surround_ratio
                                     : vision::BlurredFeature::kNoSurround;
+  const vision::FeatureSpec vision_spec = MakeVisionFeatureSpec(spec);
   for (const double sigma : spec.schedule.blur_sigma_px) {
     stage_features_.push_back(
-        sigma > 0.0
-            ? vision::MakeBlurredFeature(MakeVisionFeatureSpec(spec), world.intrinsics(), sigma,
-                                         spec.schedule.block_per_sigma, surround_ratio)
-            : nullptr);
+        sigma > 0.0 ? vision::MakeBlurredFeature(vision_spec, world.intrinsics(), sigma,
+                                                 spec.schedule.block_per_sigma, surround_ratio)
+                    : nullptr);
   }
 
   // I* under the scene's nominal lighting (the World's model), at the desired joint angles.

@@ -64,7 +64,6 @@ BlurredFeature::BlurredFeature(std::unique_ptr<Feature> inner, const Intrinsics&
       interaction_rows_(intrinsics, grid.region, luminance.gradient, luminance.depth,
                         luminance.desired_depth),
       sigma_px_(sigma_px),
-      surround_ratio_(surround_ratio),
       coarse_surround_sigma_px_(CoarseSurroundSigma(grid, sigma_px, surround_ratio)),
       grid_(grid),
       blur_(grid.coarse_cols, grid.coarse_rows),
@@ -81,8 +80,6 @@ BlurredFeature::BlurredFeature(std::unique_ptr<Feature> inner, const Intrinsics&
                          grid.region.rows == intrinsics.height - 2 * radius &&
                          grid.region.cols == intrinsics.width - 2 * radius,
                      grid.region.row, grid.region.col, radius);
-  PVSIM_THROW_UNLESS(coarse_surround_sigma_px_ <= ScaleSpaceBlur::kMaxSigmaPx,
-                     coarse_surround_sigma_px_);
 }
 
 double BlurredFeature::CoarseSurroundSigma(const BlurredGrid& grid, double sigma_px,

@@ -58,8 +58,9 @@ class BlurredFeature : public Feature {
   /// @param inner f on the coarse grid of `grid`; @param luminance the full-resolution gradient
   /// filter, depth mode, Z* and interaction mode; @param sigma_px the blur, px; @param
   /// surround_ratio k of the subtracted G_kσ, kNoSurround or above 1.
-  /// @throws InternalError if the grid's region is not that of the gradient filter, or the
-  /// surround is out of range for the blur.
+  /// @throws InternalError if the grid's region is not that of the gradient filter or the ratio is
+  /// neither; a surround wider than ScaleSpaceBlur allows throws at the first frame (the factory
+  /// refuses it as an input error).
   BlurredFeature(std::unique_ptr<Feature> inner, const Intrinsics& intrinsics,
                  const LuminanceOptions& luminance, double sigma_px, const BlurredGrid& grid,
                  double surround_ratio = kNoSurround);
@@ -69,7 +70,6 @@ class BlurredFeature : public Feature {
                                     double surround_ratio);
 
   double sigma_px() const { return sigma_px_; }
-  double surround_ratio() const { return surround_ratio_; }
   const BlurredGrid& grid() const { return grid_; }
 
   void ComputeFeatures(const GrayImage& image, Eigen::Ref<Eigen::VectorXd> s) override;
@@ -84,7 +84,6 @@ class BlurredFeature : public Feature {
   std::unique_ptr<Feature> inner_;
   LuminanceInteraction interaction_rows_;
   double sigma_px_;
-  double surround_ratio_;
   double coarse_surround_sigma_px_;
   BlurredGrid grid_;
   ScaleSpaceBlur blur_;

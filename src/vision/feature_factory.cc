@@ -150,8 +150,6 @@ std::unique_ptr<BlurredFeature> MakeBlurredFeature(const FeatureSpec& spec,
   const int min_coarse = spec.type == "lwt" ? 1 << spec.levels : 1;
   const BlurredGrid grid = BlurredGrid::For(intrinsics, region, sigma_px, luminance.border - radius,
                                             min_coarse, block_per_sigma);
-  // f never differentiates the coarse grid, so the central filter (radius 1, the least border
-  // ParseLuminance takes) satisfies its check.
   if (surround_ratio != BlurredFeature::kNoSurround && !(surround_ratio > 1.0)) {
     throw InputError(kSpecFile, "schedule.surround_ratio",
                      "must be 0 (no surround) or above 1, got " + std::to_string(surround_ratio));
@@ -162,6 +160,8 @@ std::unique_ptr<BlurredFeature> MakeBlurredFeature(const FeatureSpec& spec,
                      "the surround of the " + std::to_string(sigma_px) +
                          " px stage is wider than the blur supports on its grid");
   }
+  // f never differentiates the coarse grid, so the central filter (radius 1, the least border
+  // ParseLuminance takes) satisfies its check.
   FeatureSpec coarse = spec;
   coarse.gradient = "central";
   coarse.border = grid.coarse_border;
