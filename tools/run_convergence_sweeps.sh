@@ -1,8 +1,8 @@
 #!/bin/bash
 # Runs the convergence sweeps behind docs/RESULTS.md (PVS, the thesis's LWT-PVS and the default LWT-PVS on the
-# same draws): camera mode and nominal light on chelsea at 100 trials per level, on astronaut and procedural and
-# under the varying light on chelsea at 30, the dynamic arm on chelsea at 5; into OUT/<mode>-<light>-<texture>/.
-# Rerunning resumes them. ~1.2 h on 2 cores.
+# same draws): camera mode on chelsea at 100 trials per level under nominal and under varying light, on
+# astronaut and procedural at 10, the dynamic arm on chelsea at 5; into OUT/<mode>-<light>-<texture>/.
+# Rerunning resumes them. ~2 h on 2 cores.
 #
 #   tools/run_convergence_sweeps.sh [-p PVSIM] [-j JOBS] [OUT]      (OUT defaults to docs/sweeps)
 #
@@ -32,5 +32,5 @@ cd "$root"
 sweep camera-nominal-chelsea 500
 sweep camera-nominal-astronaut 50 --set target.texture=textures/astronaut.png
 sweep camera-nominal-procedural 50 --set target.texture=textures/procedural.png
-sweep camera-varying-chelsea 150 "${varying[@]}"
+sweep camera-varying-chelsea 500 "${varying[@]}"
 sweep dynamic-nominal-chelsea 25 --set motion.mode=dynamic
