@@ -1,6 +1,8 @@
 #!/usr/bin/env bash
 # Installs the Debian packages pvsim needs (only the missing ones), then configures and builds Release.
 # Usage: bash tools/setup.sh [BUILD_DIR]   (default: build). Run as root on Debian 12.
+# PVSIM_WITH_VISP=1 also installs ViSP 3.5's modules for the optional ViSP peer benchmark
+# (BM_VispPeerIteration in pvsim_bench; test-only, so not installed by default, to keep CI short).
 set -euo pipefail
 here=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)
 build_dir=${1:-"$here/build"}
@@ -15,6 +17,12 @@ packages=(
   python3-dev pybind11-dev python3-pytest
   ffmpeg parallel
 )
+if [[ ${PVSIM_WITH_VISP:-0} == 1 ]]; then
+  # The modules BM_VispPeerIteration uses (cmake/PvsimVisp.cmake): vpImageSimulator and
+  # vpSimulatorCamera (robot), vpFeatureLuminance (visual-features), vpImageIo (io). Not libvisp-dev,
+  # which pulls in every ViSP module and about 110 packages.
+  packages+=(libvisp-core-dev libvisp-io-dev libvisp-robot-dev libvisp-visual-features-dev)
+fi
 
 missing=()
 for package in "${packages[@]}"; do
