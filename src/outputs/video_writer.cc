@@ -1,5 +1,5 @@
-// Composing the four video panels and the overlay of each frame, and writing them through
-// cv::VideoWriter.
+// Composing the four video panels and the overlay of each frame, and handing them to the encoder
+// thread.
 #include "outputs/video_writer.h"
 
 #include <opencv2/imgproc.hpp>
@@ -7,7 +7,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
-#include <utility>
+#include <exception>
 
 #include "core/errors.h"
 
@@ -22,7 +22,6 @@ const cv::Scalar kStripBackground(20, 20, 20);
 const cv::Scalar kSuccessColour(90, 220, 90);
 const cv::Scalar kFailureColour(80, 80, 240);
 constexpr int kFont = cv::FONT_HERSHEY_SIMPLEX;
-constexpr int kQueueLength = 4;  // frames composed ahead of the encoder
 
 // Header over an Eigen row-major double image; OpenCV only reads it here.
 cv::Mat MatOf(const GrayImage& image) {
@@ -89,31 +88,26 @@ VideoWriter::VideoWriter(const std::string& path, const VideoSpec& video, const 
 
   const int camera_width = world_.intrinsics().width;
   const int camera_height = world_.intrinsics().height;
-  for (int i = 0; i < kQueueLength; ++i) {
+  for (int i = 0; i < kVideoQueueLength; ++i) {
     slots_.emplace_back(layout_.frame_height, layout_.frame_width, CV_8UC3, kStripBackground);
   }
   gray_ = cv::Mat(camera_height, camera_width, CV_8U);
   gray_panel_ = cv::Mat(layout_.panel_height, layout_.panel_width, CV_8U);
   error_ = cv::Mat(camera_height, camera_width, CV_64F);
 
-  // H.264 plays everywhere; MPEG-4 Part 2 is the fallback every FFmpeg build can write.
-  const std::pair<const char*, const char*> codecs[] = {{"avc1", "h264"}, {"mp4v", "mpeg4"}};
-  const cv::Size size(layout_.frame_width, layout_.frame_height);
-  for (const auto& [fourcc, name] : codecs) {
-    const int code = cv::VideoWriter::fourcc(fourcc[0], fourcc[1], fourcc[2], fourcc[3]);
-    if (writer_.open(path_, cv::CAP_FFMPEG, code, video_.fps, size, true) && writer_.isOpened()) {
-      codec_ = name;
-      break;
-    }
-  }
-  PVSIM_THROW_UNLESS(writer_.isOpened(), "OpenCV could not open a video writer (avc1 or mp4v)",
-                     path_);
+  mp4_ = std::make_unique<Mp4Encoder>(path_, layout_.frame_width, layout_.frame_height, video_.fps);
+  codec_ = mp4_->codec();
   encoder_ = std::thread([this] { EncodeFrames(); });
 }
 
 VideoWriter::~VideoWriter() {
   StopEncoder();
-  if (!closed_) writer_.release();
+  if (closed_ || !encoder_error_.empty()) return;
+  try {
+    mp4_->Finish();  // as Close(), for a writer not closed; a destructor cannot report failures
+  } catch (const std::exception&) {
+    return;
+  }
 }
 
 void VideoWriter::EncodeFrames() {
@@ -122,10 +116,19 @@ void VideoWriter::EncodeFrames() {
     changed_.wait(lock, [this] { return queued_ > 0 || stopping_; });
     if (queued_ == 0) return;  // stopping, and every frame is written
     const cv::Mat& frame = slots_[first_queued_];
+    const bool failed = !encoder_error_.empty();
     lock.unlock();
-    writer_.write(frame);
+    std::string error;
+    if (!failed) {
+      try {
+        mp4_->Write(frame);
+      } catch (const std::exception& e) {
+        error = e.what();
+      }
+    }
     lock.lock();
-    first_queued_ = (first_queued_ + 1) % kQueueLength;
+    if (!error.empty()) encoder_error_ = error;  // later frames are drained, not encoded
+    first_queued_ = (first_queued_ + 1) % kVideoQueueLength;
     --queued_;
     changed_.notify_all();
   }
@@ -173,8 +176,8 @@ void VideoWriter::OnIteration(const IterationView& view) {
     {
       // Wait for a free slot; the encoder only reads the queued ones.
       std::unique_lock<std::mutex> lock(mutex_);
-      changed_.wait(lock, [this] { return queued_ < kQueueLength; });
-      slot = (first_queued_ + queued_) % kQueueLength;
+      changed_.wait(lock, [this] { return queued_ < kVideoQueueLength; });
+      slot = (first_queued_ + queued_) % kVideoQueueLength;
     }
     frame_ = slots_[slot];  // a header: the slot's pixels, no copy
     ComposeFrame(view);
@@ -260,9 +263,10 @@ void VideoWriter::ComposeFrame(const IterationView& view) {
 void VideoWriter::Close() {
   if (closed_) return;
   StopEncoder();
-  writer_.release();
   closed_ = true;
+  if (!encoder_error_.empty()) throw InternalError(encoder_error_);
   PVSIM_THROW_UNLESS(frames_written_ > 0, "no video frame was written", path_);
+  mp4_->Finish();
 }
 
 }  // namespace pvsim::episode

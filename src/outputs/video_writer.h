@@ -1,11 +1,11 @@
-// The episode video (SPEC §6): wrist, desired, error and outside panels with an overlay, written
-// through OpenCV.
+// The episode video (SPEC §6): wrist, desired, error and outside panels with an overlay, encoded
+// on a thread of its own.
 #pragma once
 
 #include <opencv2/core.hpp>
-#include <opencv2/videoio.hpp>
 
 #include <condition_variable>
+#include <memory>
 #include <mutex>
 #include <string>
 #include <thread>
@@ -13,6 +13,7 @@
 
 #include "episode/episode_runner.h"
 #include "episode/scenario.h"
+#include "outputs/mp4_encoder.h"
 #include "render/renderer.h"
 #include "spec/episode_spec.h"
 #include "world/world.h"
@@ -21,6 +22,9 @@ namespace pvsim::episode {
 
 /// The name of the scene camera that films the arm and the target for the video's outside panel.
 inline constexpr const char* kOutsideCameraName = "outside";
+
+/// Composed frames that may wait for the encoder thread (each one frame_height x frame_width BGR).
+inline constexpr int kVideoQueueLength = 4;
 
 /// Where the four panels and the text strip sit in a composed frame (px; every size even).
 ///
@@ -48,8 +52,13 @@ struct VideoLayout {
 VideoLayout MakeVideoLayout(const VideoSpec& video, int camera_width, int camera_height);
 
 /// Writes one video frame per `video.every` control iterations (and always the last one) into an
-/// MP4 file: H.264 (fourcc avc1) when the installed OpenCV/FFmpeg can encode it, else MPEG-4 Part 2
-/// (mp4v).
+/// MP4 file: H.264 (libx264, kX264Preset) when the installed FFmpeg can encode it, else MPEG-4
+/// Part 2 (Mp4Encoder).
+///
+/// Composed frames go through a queue of kVideoQueueLength preallocated frames to an encoder
+/// thread, so encoding overlaps the next iterations; OnIteration waits for a free frame when the
+/// queue is full, so no frame is dropped. An encoding error stops the encoding (the queue keeps
+/// draining, so the episode is not held up) and Close() throws it.
 ///
 /// The outside panel is rendered from the scene's `outside` camera with the episode's renderer,
 /// whose off-screen buffer must hold a panel (MakeWorldOptions(spec, layout.panel_width,
@@ -61,9 +70,9 @@ VideoLayout MakeVideoLayout(const VideoSpec& video, int camera_width, int camera
 /// in the outside view.
 class VideoWriter : public EpisodeObserver {
  public:
-  /// Opens `path` for writing and allocates every frame buffer.
+  /// Opens `path` for writing, allocates every frame buffer and starts the encoder thread.
   /// @throws InputError naming the scene when it has no `outside` camera; InternalError when the
-  /// buffer is too small for a panel or no codec can be opened.
+  /// buffer is too small for a panel, the file cannot be created or no codec can be opened.
   VideoWriter(const std::string& path, const VideoSpec& video, const world::World& world,
               render::Renderer& renderer, const Scenario& scenario);
   ~VideoWriter() override;
@@ -74,12 +83,14 @@ class VideoWriter : public EpisodeObserver {
   /// Composes and writes the frame of this iteration when it is due; does not change the episode.
   void OnIteration(const IterationView& view) override;
 
-  /// Finishes the file. @throws InternalError when no frame was written.
+  /// Waits for the encoder thread and finishes the file.
+  /// @throws InternalError when no frame was written or encoding or writing a frame failed (the
+  /// message names the file and FFmpeg's reason).
   void Close();
 
   const VideoLayout& layout() const { return layout_; }
   int frames_written() const { return frames_written_; }
-  /// The codec in use: "h264" (fourcc avc1) or "mpeg4" (fourcc mp4v).
+  /// The codec in use: "h264" (libx264) or "mpeg4".
   const std::string& codec() const { return codec_; }
 
  private:
@@ -97,7 +108,7 @@ class VideoWriter : public EpisodeObserver {
   VideoLayout layout_;
   std::string path_;
   std::string codec_;
-  cv::VideoWriter writer_;
+  std::unique_ptr<Mp4Encoder> mp4_;  // used by the encoder thread only, once it runs
   render::RenderRequest outside_request_;
   render::RenderedImages outside_;  // panel_height x panel_width RGB, the pending outside view
   int outside_iteration_ = -1;      // the iteration whose state `outside_` shows
@@ -106,10 +117,11 @@ class VideoWriter : public EpisodeObserver {
   cv::Mat frame_;  // the slot being composed: frame_height x frame_width, BGR 8-bit
   // Composed frames wait here for the encoder thread, so that encoding overlaps the next
   // iterations.
-  std::vector<cv::Mat> slots_;  // kQueueLength frames, frame_height x frame_width, BGR 8-bit
+  std::vector<cv::Mat> slots_;  // kVideoQueueLength frames, frame_height x frame_width, BGR 8-bit
   int first_queued_ = 0;        // slot of the oldest frame not yet encoded
   int queued_ = 0;              // frames waiting for the encoder
   bool stopping_ = false;       // no more frames will come
+  std::string encoder_error_;   // the encoder thread's first failure; empty while all is well
   std::mutex mutex_;
   std::condition_variable changed_;
   std::thread encoder_;

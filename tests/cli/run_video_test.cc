@@ -126,6 +126,28 @@ TEST_F(RunVideoTest, VideoDoesNotChangeTheEpisode) {
   }
 }
 
+TEST_F(RunVideoTest, AnInterruptedRunPublishesAPlayableVideoOfEveryIteration) {
+  if (RunCommand("command -v ffprobe").exit_code != 0) GTEST_SKIP() << "ffprobe is not installed";
+  // Stop rules that never fire: only the signal ends the episode, with frames still queued.
+  const fs::path out = folder_->path() / "interrupted";
+  const CommandOutput result =
+      RunCommand(PvsimBinary() +
+                 " run --quiet --video --set motion.mode=camera --set stop.max_iterations=1000000"
+                 " --set stop.error_threshold=0 --set stop.min_step_mm=0 --set stop.min_step_deg=0"
+                 " --set stop.stagnation_window=1000000 --set stop.stall_window=1000000 --out " +
+                 out.string() + " & pid=$!; sleep 4; kill -INT $pid; wait $pid; echo $?");
+  EXPECT_EQ(result.out, "1\n") << result.err;
+  const nlohmann::json summary = nlohmann::json::parse(ReadFileText(out / "summary.json"));
+  ASSERT_EQ(summary.at("outcome"), "interrupted");
+  const CommandOutput probe = RunCommand(
+      "ffprobe -v error -select_streams v:0 -count_frames -show_entries stream=nb_read_frames "
+      "-of default=noprint_wrappers=1:nokey=1 '" +
+      (out / "video.mp4").string() + "'");
+  ASSERT_EQ(probe.exit_code, 0) << probe.err;
+  EXPECT_EQ(probe.out, std::to_string(summary.at("iterations").get<int>() + 1) + "\n");
+  fs::remove_all(out);  // LeavesOnlyPublishedRunDirectories counts the suite's own two
+}
+
 TEST_F(RunVideoTest, LeavesOnlyPublishedRunDirectories) {
   int entries = 0;
   for (const fs::directory_entry& entry : fs::directory_iterator(folder_->path())) {

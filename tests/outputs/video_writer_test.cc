@@ -4,11 +4,14 @@
 
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
+#include <sys/resource.h>
 #include <unistd.h>
 
 #include <opencv2/imgproc.hpp>
+#include <opencv2/videoio.hpp>
 
 #include <cmath>
+#include <csignal>
 #include <filesystem>
 #include <memory>
 #include <string>
@@ -54,6 +57,28 @@ cv::Mat GrayPanel(const cv::Mat& frame, const VideoLayout& layout, int index) {
   cv::cvtColor(Panel(frame, layout, index), gray, cv::COLOR_BGR2GRAY);
   return gray;
 }
+
+// While it lives, writes past `bytes` of a file fail with EFBIG (SIGXFSZ ignored) in this process.
+class FileSizeLimit {
+ public:
+  explicit FileSizeLimit(rlim_t bytes) {
+    getrlimit(RLIMIT_FSIZE, &saved_);
+    previous_handler_ = std::signal(SIGXFSZ, SIG_IGN);
+    rlimit limit = saved_;
+    limit.rlim_cur = bytes;
+    setrlimit(RLIMIT_FSIZE, &limit);
+  }
+  ~FileSizeLimit() {
+    setrlimit(RLIMIT_FSIZE, &saved_);
+    std::signal(SIGXFSZ, previous_handler_);
+  }
+  FileSizeLimit(const FileSizeLimit&) = delete;
+  FileSizeLimit& operator=(const FileSizeLimit&) = delete;
+
+ private:
+  rlimit saved_{};
+  void (*previous_handler_)(int) = nullptr;
+};
 
 // Records what the episode shows each observer, then passes the view on to the video writer.
 class RecordingObserver : public EpisodeObserver {
@@ -237,6 +262,26 @@ TEST_F(VideoWriterTest, WritingTheVideoDoesNotChangeTheEpisode) {
   EXPECT_EQ(again.log().ToCsv(), plain_log);
   EXPECT_EQ(filmed.outcome, plain.outcome);
   EXPECT_EQ(filmed.iterations, plain.iterations);
+}
+
+TEST_F(VideoWriterTest, AnEncoderThreadFailureSurfacesAtCloseWithoutStoppingTheEpisode) {
+  Build({"stop.max_iterations=40"});
+  const EpisodeResult plain = episode_->Run();
+  Episode again(spec_, *world_, *renderer_);
+  // The header fits; the first 32-kB block of frames that the muxer writes does not.
+  const FileSizeLimit limit(8 * 1024);
+  VideoWriter writer(path_, spec_.video, *world_, *renderer_, again.scenario());
+  const EpisodeResult filmed = again.Run(&writer);
+  EXPECT_EQ(filmed.iterations, plain.iterations);  // the loop was neither stopped nor held up
+  EXPECT_EQ(writer.frames_written(), plain.iterations + 1);
+  try {
+    writer.Close();
+    FAIL() << "expected InternalError";
+  } catch (const InternalError& error) {
+    // "writing failed after k frames" comes from the encoder thread (Close's flush says otherwise).
+    EXPECT_THAT(error.what(), ::testing::HasSubstr("video " + path_ + ": writing failed after "));
+    EXPECT_THAT(error.what(), ::testing::HasSubstr("File too large"));
+  }
 }
 
 TEST_F(VideoWriterTest, RejectsABufferTooSmallForThePanels) {

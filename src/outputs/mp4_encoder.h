@@ -1,0 +1,71 @@
+// An MP4 file of BGR frames encoded through FFmpeg's libavcodec: H.264 (libx264) or MPEG-4 Part 2.
+#pragma once
+
+#include <opencv2/core.hpp>
+
+#include <cstdint>
+#include <string>
+
+struct AVCodecContext;
+struct AVFormatContext;
+struct AVFrame;
+struct AVPacket;
+struct AVStream;
+struct SwsContext;
+
+namespace pvsim::episode {
+
+/// The x264 preset of the H.264 stream: `veryfast` encodes a 640 × 564 pvsim frame in ≈ 2.3 ms of
+/// one core where OpenCV's default (`medium`) took ≈ 5 ms, at ≈ 4 dB lower PSNR on the already
+/// coded frames (docs/inspection.md); the tune stays the default (no zerolatency), so B-frames and
+/// the look-ahead keep the quality up.
+inline constexpr const char* kX264Preset = "veryfast";
+
+/// Writes frames of one size into an MP4 file: H.264 (libx264, yuv420p, kX264Preset, CRF 23, one
+/// thread) when FFmpeg has libx264, else MPEG-4 Part 2. Frames are converted from BGR with
+/// libswscale into one preallocated picture; use an encoder from one thread at a time.
+class Mp4Encoder {
+ public:
+  /// Creates `path` and writes the file header for frames of width × height px (even) at `fps`.
+  /// @throws InternalError naming `path` and FFmpeg's reason when neither codec can be opened or
+  /// the file cannot be created.
+  Mp4Encoder(const std::string& path, int width, int height, int fps);
+  /// Frees the encoder; a file not Finish()ed is left incomplete (callers write it into a staging
+  /// folder that is removed then).
+  ~Mp4Encoder();
+
+  Mp4Encoder(const Mp4Encoder&) = delete;
+  Mp4Encoder& operator=(const Mp4Encoder&) = delete;
+
+  /// Encodes `bgr` (height × width, CV_8UC3) as the next frame and writes the packets it yields.
+  /// @throws InternalError naming the file, the frame and FFmpeg's reason when encoding or writing
+  /// fails.
+  void Write(const cv::Mat& bgr);
+  /// Flushes the frames the encoder still holds and writes the trailer; the file is then complete.
+  /// @throws InternalError as Write does.
+  void Finish();
+
+  /// "h264" (libx264) or "mpeg4".
+  const std::string& codec() const { return codec_; }
+  /// Frames passed to Write so far.
+  std::int64_t frames() const { return frames_; }
+
+ private:
+  bool OpenCodec(const char* name, int width, int height, int fps);
+  void WritePackets(bool flushing);
+  void Check(int status, const char* what) const;
+  void Free();
+
+  std::string path_;
+  std::string codec_;
+  AVFormatContext* format_ = nullptr;
+  AVCodecContext* encoder_ = nullptr;
+  AVStream* stream_ = nullptr;
+  AVFrame* picture_ = nullptr;  // height x width, yuv420p: the frame being encoded
+  AVPacket* packet_ = nullptr;
+  SwsContext* to_yuv_ = nullptr;  // BGR24 → yuv420p, width x height
+  std::int64_t frames_ = 0;
+  bool finished_ = false;
+};
+
+}  // namespace pvsim::episode
