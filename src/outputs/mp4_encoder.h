@@ -15,11 +15,11 @@ struct SwsContext;
 
 namespace pvsim::episode {
 
-/// The x264 preset of the H.264 stream: `veryfast` encodes a 640 × 564 pvsim frame in ≈ 2.3 ms of
-/// one core where OpenCV's default (`medium`) took ≈ 5 ms, at ≈ 4 dB lower PSNR on the already
-/// coded frames (docs/inspection.md); the tune stays the default (no zerolatency), so B-frames and
-/// the look-ahead keep the quality up.
-inline constexpr const char* kX264Preset = "veryfast";
+/// The x264 preset of the H.264 stream. On one core, 259 frames of the small case at 640 × 564
+/// (docs/inspection.md): `medium` (OpenCV's) 5.0 ms a frame, `veryfast` 2.3 ms, `ultrafast` 1.4 ms;
+/// at CRF 23 `ultrafast` keeps the PSNR of `medium` (its Constrained Baseline stream is ≈ 2.5 × as
+/// large, ≈ 0.4 Mbit/s) and every player opens it. The tune stays the default (no zerolatency).
+inline constexpr const char* kX264Preset = "ultrafast";
 
 /// Writes frames of one size into an MP4 file: H.264 (libx264, yuv420p, kX264Preset, CRF 23, one
 /// thread) when FFmpeg has libx264, else MPEG-4 Part 2. Frames are converted from BGR with

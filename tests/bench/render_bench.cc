@@ -1,6 +1,6 @@
 // Rendering cost: gray + depth readback of the wrist camera at several sizes, with and without
 // multisampling and frustum culling, and the cost of the camera model (PSF, supersampling, float
-// colour).
+// colour), and the video's outside view.
 #include <benchmark/benchmark.h>
 
 #include "render/renderer.h"
@@ -78,6 +78,29 @@ BENCHMARK(BM_RenderCameraModel)
     ->Args({1, 1, 0})
     ->Args({2, 0, 0})
     ->Args({3, 0, 0})
+    ->Unit(benchmark::kMillisecond)
+    ->UseRealTime();
+
+// The video's outside view (the `outside` camera, RGB only) with the arm at the desired pose; args:
+// width (height = 3/4 of it; 320: the default video's panel) and the renderer's plane grid spacing
+// in mm (3: the default; coarser grids show how little of the view's cost the target's triangles
+// are).
+void BM_RenderOutside(benchmark::State& state) {
+  BenchScene scene(static_cast<int>(state.range(0)), 0);
+  RendererOptions options;
+  options.min_plane_grid_m = static_cast<double>(state.range(1)) * 1e-3;
+  Renderer renderer(scene.world.model(), options);
+  RenderRequest request;
+  request.gray = false;
+  request.rgb = true;
+  const int outside = mj_name2id(scene.world.model(), mjOBJ_CAMERA, "outside");
+  for (auto _ : state) {
+    renderer.Render(scene.world.model(), scene.state.data(), outside, request, scene.images);
+    benchmark::DoNotOptimize(scene.images.rgb.data());
+  }
+}
+BENCHMARK(BM_RenderOutside)
+    ->ArgsProduct({{160, 320}, {3, 30}})
     ->Unit(benchmark::kMillisecond)
     ->UseRealTime();
 
