@@ -83,8 +83,7 @@ BENCHMARK(BM_RenderCameraModel)
 
 // The video's outside view (the `outside` camera, RGB only) with the arm at the desired pose; args:
 // width (height = 3/4 of it; 320: the default video's panel) and the renderer's plane grid spacing
-// in mm (3: the default; coarser grids show how little of the view's cost the target's triangles
-// are).
+// in mm (3: the default; 30 shows the target's triangles' share of the view's cost).
 void BM_RenderOutside(benchmark::State& state) {
   BenchScene scene(static_cast<int>(state.range(0)), 0);
   RendererOptions options;
