@@ -197,7 +197,9 @@ void Renderer::Render(const mjModel* model, mjData* data, int camera_id,
 
   const int width = out.width;
   const int height = out.height;
-  if (want_colour) {
+  if (want_colour && !request.gray && k == 1 && !options_.float_colour) {
+    CopyRgbRows(width, height, out);  // the 8-bit samples as they are (the video's outside view)
+  } else if (want_colour) {
     IntegratePixels(width, height);
     const double* linear = linear_rgb_.data();
     for (int i = 0; i < width * height; ++i) {
@@ -308,6 +310,15 @@ void Renderer::ReadColour(const mjrRect& viewport) {
   glReadPixels(viewport.left, viewport.bottom, viewport.width, viewport.height, GL_RGB, GL_FLOAT,
                float_rgb_buffer_.data());
   mjr_restoreBuffer(&mjr);
+}
+
+void Renderer::CopyRgbRows(int width, int height, RenderedImages& out) const {
+  const std::size_t row_bytes = static_cast<std::size_t>(3) * width;
+  for (int row = 0; row < height; ++row) {
+    const std::uint8_t* source =
+        rgb_buffer_.data() + row_bytes * (height - 1 - row);  // GL: bottom-up
+    std::copy(source, source + row_bytes, out.rgb.data() + row_bytes * row);
+  }
 }
 
 void Renderer::IntegratePixels(int width, int height) {

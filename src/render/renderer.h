@@ -109,6 +109,9 @@ class Renderer {
   void ResizeOffscreenBuffers(int width, int height);
   void ReadColour(const mjrRect& viewport);
   void IntegratePixels(int width, int height);
+  // RGB alone from one sample per pixel in 8 bits: the rows of rgb_buffer_, top row first, into
+  // out.rgb (what IntegratePixels and rounding would give, without the doubles).
+  void CopyRgbRows(int width, int height, RenderedImages& out) const;
   void ApplyPsf(double sigma_px, int width, int height, GrayImage& gray);
 
   struct Context;

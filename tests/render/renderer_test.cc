@@ -206,6 +206,18 @@ TEST(RendererThreadsTest, SeveralRenderersOnSeveralThreadsAgree) {
   EXPECT_EQ(results[0], results[2]);
 }
 
+TEST_F(RendererTest, RgbAloneIsByteIdenticalToRgbBesideGray) {
+  // RGB alone is copied from the 8-bit buffer; beside gray it goes through the double image.
+  RenderedImages alone(images_.width, images_.height);
+  for (const int camera :
+       {world_.camera_id(), mj_name2id(world_.model(), mjOBJ_CAMERA, "outside")}) {
+    ASSERT_GE(camera, 0);
+    renderer_.Render(world_.model(), state_.data(), camera, Request(false, true, false), alone);
+    renderer_.Render(world_.model(), state_.data(), camera, Request(true, true, false), images_);
+    EXPECT_TRUE(alone.rgb == images_.rgb) << camera;
+  }
+}
+
 TEST_F(RendererTest, PsfIsTheGaussianOfTheSharpImage) {
   RenderRequest sharp = Request(true, true, true);
   sharp.psf_sigma_px = 0.0;
