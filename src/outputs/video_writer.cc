@@ -22,6 +22,8 @@ const cv::Scalar kStripBackground(20, 20, 20);
 const cv::Scalar kSuccessColour(90, 220, 90);
 const cv::Scalar kFailureColour(80, 80, 240);
 constexpr int kFont = cv::FONT_HERSHEY_SIMPLEX;
+constexpr std::size_t kGeomStateValues = 12;   // position, orientation × bounding radius
+constexpr std::size_t kLightStateValues = 23;  // position, direction, 5 scalars, 4 RGB triples
 
 // Header over an Eigen row-major double image; OpenCV only reads it here.
 cv::Mat MatOf(const GrayImage& image) {
@@ -91,6 +93,10 @@ VideoWriter::VideoWriter(const std::string& path, const VideoSpec& video, const 
   for (int i = 0; i < kVideoQueueLength; ++i) {
     slots_.emplace_back(layout_.frame_height, layout_.frame_width, CV_8UC3, kStripBackground);
   }
+  const std::size_t state_size =
+      kGeomStateValues * model->ngeom + kLightStateValues * model->nlight;
+  outside_state_.resize(state_size);
+  rendered_state_.resize(state_size);
   gray_ = cv::Mat(camera_height, camera_width, CV_8U);
   gray_panel_ = cv::Mat(layout_.panel_height, layout_.panel_width, CV_8U);
   error_ = cv::Mat(camera_height, camera_width, CV_64F);
@@ -143,8 +149,45 @@ void VideoWriter::StopEncoder() {
   if (encoder_.joinable()) encoder_.join();
 }
 
+void VideoWriter::SampleOutsideState(const mjModel* model, const mjData* data) {
+  double* out = outside_state_.data();
+  for (int g = 0; g < model->ngeom; ++g) {
+    const mjtNum* size = model->geom_size + 3 * g;
+    const double radius =
+        model->geom_type[g] == mjGEOM_PLANE ? std::hypot(size[0], size[1]) : model->geom_rbound[g];
+    for (int i = 0; i < 3; ++i) *out++ = data->geom_xpos[3 * g + i];
+    for (int i = 0; i < 9; ++i) *out++ = data->geom_xmat[9 * g + i] * radius;
+  }
+  for (int l = 0; l < model->nlight; ++l) {
+    for (int i = 0; i < 3; ++i) *out++ = data->light_xpos[3 * l + i];
+    for (int i = 0; i < 3; ++i) *out++ = data->light_xdir[3 * l + i];
+    *out++ = model->light_active[l];
+    *out++ = model->light_castshadow[l];
+    *out++ = model->light_directional[l];
+    *out++ = model->light_cutoff[l];
+    *out++ = model->light_exponent[l];
+    for (const float* property : {model->light_attenuation, model->light_ambient,
+                                  model->light_diffuse, model->light_specular}) {
+      for (int i = 0; i < 3; ++i) *out++ = property[3 * l + i];
+    }
+  }
+  PVSIM_THROW_UNLESS(out == outside_state_.data() + outside_state_.size(), outside_state_.size());
+}
+
 void VideoWriter::RenderOutside(const mjModel* model, mjData* data, int iteration) {
-  renderer_.Render(model, data, outside_camera_id_, outside_request_, outside_, markers_);
+  PVSIM_THROW_UNLESS(
+      model->ngeom == world_.model()->ngeom && model->nlight == world_.model()->nlight,
+      model->ngeom, model->nlight);
+  SampleOutsideState(model, data);
+  bool moved = outside_renders_ == 0;
+  for (std::size_t i = 0; i < outside_state_.size() && !moved; ++i) {
+    moved = std::abs(outside_state_[i] - rendered_state_[i]) > kOutsideStillTolerance;
+  }
+  if (moved) {
+    renderer_.Render(model, data, outside_camera_id_, outside_request_, outside_, markers_);
+    rendered_state_.swap(outside_state_);
+    ++outside_renders_;
+  }
   outside_iteration_ = iteration;
 }
 

@@ -26,6 +26,11 @@ inline constexpr const char* kOutsideCameraName = "outside";
 /// Composed frames that may wait for the encoder thread (each one frame_height x frame_width BGR).
 inline constexpr int kVideoQueueLength = 4;
 
+/// How far (m) any point of a geom, or a light's pose or property, may have moved since the outside
+/// view was last rendered for the view to be reused: 0.1 mm, ≈ 0.01 px of the default outside
+/// panel (≈ 9 mm a pixel at the target).
+inline constexpr double kOutsideStillTolerance = 1e-4;
+
 /// Where the four panels and the text strip sit in a composed frame (px; every size even).
 ///
 ///     +-----------------+-----------------+   caption bar: "wrist (I)", "desired (I*)"
@@ -67,7 +72,9 @@ VideoLayout MakeVideoLayout(const VideoSpec& video, int camera_width, int camera
 /// observer sees at iteration k is the state that iteration k + 1 renders (except on the last
 /// iteration); the outside view of frame k is therefore taken one call early, and that of frame 0
 /// from the scenario's start joint angles. A green sphere marks the desired camera's optical centre
-/// in the outside view.
+/// in the outside view. The outside view is rendered again only when the scene moved by more than
+/// kOutsideStillTolerance since its last render (a settling servo moves by less for many
+/// iterations); the other panels are composed afresh every frame.
 class VideoWriter : public EpisodeObserver {
  public:
   /// Opens `path` for writing, allocates every frame buffer and starts the encoder thread.
@@ -90,11 +97,14 @@ class VideoWriter : public EpisodeObserver {
 
   const VideoLayout& layout() const { return layout_; }
   int frames_written() const { return frames_written_; }
+  /// How many times the outside view was rendered (at most one per frame, and once for frame 0).
+  int outside_renders() const { return outside_renders_; }
   /// The codec in use: "h264" (libx264) or "mpeg4".
   const std::string& codec() const { return codec_; }
 
  private:
   void RenderOutside(const mjModel* model, mjData* data, int iteration);
+  void SampleOutsideState(const mjModel* model, const mjData* data);
   void ComposeFrame(const IterationView& view);
   void EncodeFrames();  // the encoder thread: writes queued frames in order
   void StopEncoder();
@@ -112,6 +122,11 @@ class VideoWriter : public EpisodeObserver {
   render::RenderRequest outside_request_;
   render::RenderedImages outside_;  // panel_height x panel_width RGB, the pending outside view
   int outside_iteration_ = -1;      // the iteration whose state `outside_` shows
+  int outside_renders_ = 0;
+  // What the outside view depends on: per geom its position and its orientation scaled by its
+  // bounding radius (12 values, m), per light its pose and properties (23 values).
+  std::vector<double> outside_state_;   // 12 ngeom + 23 nlight, the state now
+  std::vector<double> rendered_state_;  // as outside_state_, the state `outside_` shows
   std::vector<render::Marker>
       markers_;    // the desired camera's optical centre, drawn in the outside view
   cv::Mat frame_;  // the slot being composed: frame_height x frame_width, BGR 8-bit

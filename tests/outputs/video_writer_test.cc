@@ -251,6 +251,43 @@ TEST_F(VideoWriterTest, PanelsShowTheRenderedImagesOfEachIteration) {
   EXPECT_GE(outside_psnr(6, recorder.joints[5]), 30.0);
 }
 
+TEST_F(VideoWriterTest, TheOutsideViewIsRenderedAgainOnlyWhenTheSceneMoves) {
+  Build({});
+  VideoWriter writer(path_, spec_.video, *world_, *renderer_, episode_->scenario());
+  const Intrinsics& k = world_->intrinsics();
+  world::JointVector q = episode_->scenario().start.q;
+  const render::RenderedImages current = RenderAt(q, world_->camera_id(), k.width, k.height, false);
+  const GrayImage desired = episode_->desired_image();
+  world::UniqueMjModel lights(mj_copyModel(nullptr, world_->model()));
+  world::WorldState state(*world_);
+  state.SetJointPositions(*world_, q);
+  IterationView view;
+  view.current = &current;
+  view.desired = &desired;
+  view.model = lights.get();
+  view.data = state.data();
+  // Each call composes a frame and takes the outside view of the next one from `state`.
+  const auto frame = [&](int iteration) {
+    view.iteration = iteration;
+    view.final = iteration == 5;
+    writer.OnIteration(view);
+    return writer.outside_renders();
+  };
+  EXPECT_EQ(frame(0), 1);  // the start state, which `state` still is
+  EXPECT_EQ(frame(1), 1);
+  q[0] += 0.5e-3;  // rad: the wrist, ≈ 1 m out, moves by ≈ 0.5 mm
+  state.SetJointPositions(*world_, q);
+  EXPECT_EQ(frame(2), 2);
+  q[0] += 0.02e-3;  // ≈ 0.02 mm: the same view
+  state.SetJointPositions(*world_, q);
+  EXPECT_EQ(frame(3), 2);
+  lights->light_diffuse[0] += 0.01f;  // a light edit (the varying presets)
+  EXPECT_EQ(frame(4), 3);
+  EXPECT_EQ(frame(5), 3);
+  writer.Close();
+  EXPECT_EQ(writer.frames_written(), 6);
+}
+
 TEST_F(VideoWriterTest, WritingTheVideoDoesNotChangeTheEpisode) {
   Build({"stop.max_iterations=8"});
   const EpisodeResult plain = episode_->Run();
