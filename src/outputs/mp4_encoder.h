@@ -11,7 +11,6 @@ struct AVFormatContext;
 struct AVFrame;
 struct AVPacket;
 struct AVStream;
-struct SwsContext;
 
 namespace pvsim::episode {
 
@@ -22,8 +21,8 @@ namespace pvsim::episode {
 inline constexpr const char* kX264Preset = "ultrafast";
 
 /// Writes frames of one size into an MP4 file: H.264 (libx264, yuv420p, kX264Preset, CRF 23, one
-/// thread) when FFmpeg has libx264, else MPEG-4 Part 2. Frames are converted from BGR with
-/// libswscale into one preallocated picture; use an encoder from one thread at a time.
+/// thread) when FFmpeg has libx264, else MPEG-4 Part 2. Frames are converted from BGR by OpenCV
+/// (BT.601, limited range) into one preallocated picture; use an encoder from one thread at a time.
 class Mp4Encoder {
  public:
   /// Creates `path` and writes the file header for frames of width × height px (even) at `fps`.
@@ -63,7 +62,8 @@ class Mp4Encoder {
   AVStream* stream_ = nullptr;
   AVFrame* picture_ = nullptr;  // height x width, yuv420p: the frame being encoded
   AVPacket* packet_ = nullptr;
-  SwsContext* to_yuv_ = nullptr;  // BGR24 → yuv420p, width x height
+  cv::Mat
+      i420_;  // (height · 3/2) x width, 8-bit: the frame in I420 before it is copied into picture_
   std::int64_t frames_ = 0;
   bool finished_ = false;
 };
