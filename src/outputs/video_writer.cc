@@ -1,5 +1,5 @@
-// Composing the four video panels and the overlay of each frame, and writing them through
-// cv::VideoWriter.
+// Composing the four video panels and the overlay of each frame, and handing them to the encoder
+// thread.
 #include "outputs/video_writer.h"
 
 #include <opencv2/imgproc.hpp>
@@ -7,7 +7,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
-#include <utility>
+#include <exception>
 
 #include "core/errors.h"
 
@@ -22,7 +22,8 @@ const cv::Scalar kStripBackground(20, 20, 20);
 const cv::Scalar kSuccessColour(90, 220, 90);
 const cv::Scalar kFailureColour(80, 80, 240);
 constexpr int kFont = cv::FONT_HERSHEY_SIMPLEX;
-constexpr int kQueueLength = 4;  // frames composed ahead of the encoder
+constexpr std::size_t kGeomStateValues = 12;   // position, orientation × bounding radius
+constexpr std::size_t kLightStateValues = 23;  // position, direction, 5 scalars, 4 RGB triples
 
 // Header over an Eigen row-major double image; OpenCV only reads it here.
 cv::Mat MatOf(const GrayImage& image) {
@@ -89,31 +90,30 @@ VideoWriter::VideoWriter(const std::string& path, const VideoSpec& video, const 
 
   const int camera_width = world_.intrinsics().width;
   const int camera_height = world_.intrinsics().height;
-  for (int i = 0; i < kQueueLength; ++i) {
+  for (int i = 0; i < kVideoQueueLength; ++i) {
     slots_.emplace_back(layout_.frame_height, layout_.frame_width, CV_8UC3, kStripBackground);
   }
+  const std::size_t state_size =
+      kGeomStateValues * model->ngeom + kLightStateValues * model->nlight;
+  outside_state_.resize(state_size);
+  rendered_state_.resize(state_size);
   gray_ = cv::Mat(camera_height, camera_width, CV_8U);
   gray_panel_ = cv::Mat(layout_.panel_height, layout_.panel_width, CV_8U);
   error_ = cv::Mat(camera_height, camera_width, CV_64F);
 
-  // H.264 plays everywhere; MPEG-4 Part 2 is the fallback every FFmpeg build can write.
-  const std::pair<const char*, const char*> codecs[] = {{"avc1", "h264"}, {"mp4v", "mpeg4"}};
-  const cv::Size size(layout_.frame_width, layout_.frame_height);
-  for (const auto& [fourcc, name] : codecs) {
-    const int code = cv::VideoWriter::fourcc(fourcc[0], fourcc[1], fourcc[2], fourcc[3]);
-    if (writer_.open(path_, cv::CAP_FFMPEG, code, video_.fps, size, true) && writer_.isOpened()) {
-      codec_ = name;
-      break;
-    }
-  }
-  PVSIM_THROW_UNLESS(writer_.isOpened(), "OpenCV could not open a video writer (avc1 or mp4v)",
-                     path_);
+  mp4_ = std::make_unique<Mp4Encoder>(path_, layout_.frame_width, layout_.frame_height, video_.fps);
+  codec_ = mp4_->codec();
   encoder_ = std::thread([this] { EncodeFrames(); });
 }
 
 VideoWriter::~VideoWriter() {
   StopEncoder();
-  if (!closed_) writer_.release();
+  if (closed_ || !encoder_error_.empty()) return;
+  try {
+    mp4_->Finish();  // as Close(), for a writer not closed; a destructor cannot report failures
+  } catch (const std::exception&) {
+    return;
+  }
 }
 
 void VideoWriter::EncodeFrames() {
@@ -122,10 +122,19 @@ void VideoWriter::EncodeFrames() {
     changed_.wait(lock, [this] { return queued_ > 0 || stopping_; });
     if (queued_ == 0) return;  // stopping, and every frame is written
     const cv::Mat& frame = slots_[first_queued_];
+    const bool failed = !encoder_error_.empty();
     lock.unlock();
-    writer_.write(frame);
+    std::string error;
+    if (!failed) {
+      try {
+        mp4_->Write(frame);
+      } catch (const std::exception& e) {
+        error = e.what();
+      }
+    }
     lock.lock();
-    first_queued_ = (first_queued_ + 1) % kQueueLength;
+    if (!error.empty()) encoder_error_ = error;  // later frames are drained, not encoded
+    first_queued_ = (first_queued_ + 1) % kVideoQueueLength;
     --queued_;
     changed_.notify_all();
   }
@@ -140,8 +149,45 @@ void VideoWriter::StopEncoder() {
   if (encoder_.joinable()) encoder_.join();
 }
 
+void VideoWriter::SampleOutsideState(const mjModel* model, const mjData* data) {
+  double* out = outside_state_.data();
+  for (int g = 0; g < model->ngeom; ++g) {
+    const mjtNum* size = model->geom_size + 3 * g;
+    const double radius =
+        model->geom_type[g] == mjGEOM_PLANE ? std::hypot(size[0], size[1]) : model->geom_rbound[g];
+    for (int i = 0; i < 3; ++i) *out++ = data->geom_xpos[3 * g + i];
+    for (int i = 0; i < 9; ++i) *out++ = data->geom_xmat[9 * g + i] * radius;
+  }
+  for (int l = 0; l < model->nlight; ++l) {
+    for (int i = 0; i < 3; ++i) *out++ = data->light_xpos[3 * l + i];
+    for (int i = 0; i < 3; ++i) *out++ = data->light_xdir[3 * l + i];
+    *out++ = model->light_active[l];
+    *out++ = model->light_castshadow[l];
+    *out++ = model->light_directional[l];
+    *out++ = model->light_cutoff[l];
+    *out++ = model->light_exponent[l];
+    for (const float* property : {model->light_attenuation, model->light_ambient,
+                                  model->light_diffuse, model->light_specular}) {
+      for (int i = 0; i < 3; ++i) *out++ = property[3 * l + i];
+    }
+  }
+  PVSIM_THROW_UNLESS(out == outside_state_.data() + outside_state_.size(), outside_state_.size());
+}
+
 void VideoWriter::RenderOutside(const mjModel* model, mjData* data, int iteration) {
-  renderer_.Render(model, data, outside_camera_id_, outside_request_, outside_, markers_);
+  PVSIM_THROW_UNLESS(
+      model->ngeom == world_.model()->ngeom && model->nlight == world_.model()->nlight,
+      model->ngeom, model->nlight);
+  SampleOutsideState(model, data);
+  bool moved = outside_renders_ == 0;
+  for (std::size_t i = 0; i < outside_state_.size() && !moved; ++i) {
+    moved = std::abs(outside_state_[i] - rendered_state_[i]) > kOutsideStillTolerance;
+  }
+  if (moved) {
+    renderer_.Render(model, data, outside_camera_id_, outside_request_, outside_, markers_);
+    rendered_state_.swap(outside_state_);
+    ++outside_renders_;
+  }
   outside_iteration_ = iteration;
 }
 
@@ -173,8 +219,8 @@ void VideoWriter::OnIteration(const IterationView& view) {
     {
       // Wait for a free slot; the encoder only reads the queued ones.
       std::unique_lock<std::mutex> lock(mutex_);
-      changed_.wait(lock, [this] { return queued_ < kQueueLength; });
-      slot = (first_queued_ + queued_) % kQueueLength;
+      changed_.wait(lock, [this] { return queued_ < kVideoQueueLength; });
+      slot = (first_queued_ + queued_) % kVideoQueueLength;
     }
     frame_ = slots_[slot];  // a header: the slot's pixels, no copy
     ComposeFrame(view);
@@ -260,9 +306,10 @@ void VideoWriter::ComposeFrame(const IterationView& view) {
 void VideoWriter::Close() {
   if (closed_) return;
   StopEncoder();
-  writer_.release();
   closed_ = true;
+  if (!encoder_error_.empty()) throw InternalError(encoder_error_);
   PVSIM_THROW_UNLESS(frames_written_ > 0, "no video frame was written", path_);
+  mp4_->Finish();
 }
 
 }  // namespace pvsim::episode

@@ -1,11 +1,11 @@
-// The episode video (SPEC §6): wrist, desired, error and outside panels with an overlay, written
-// through OpenCV.
+// The episode video (SPEC §6): wrist, desired, error and outside panels with an overlay, encoded
+// on a thread of its own.
 #pragma once
 
 #include <opencv2/core.hpp>
-#include <opencv2/videoio.hpp>
 
 #include <condition_variable>
+#include <memory>
 #include <mutex>
 #include <string>
 #include <thread>
@@ -13,6 +13,7 @@
 
 #include "episode/episode_runner.h"
 #include "episode/scenario.h"
+#include "outputs/mp4_encoder.h"
 #include "render/renderer.h"
 #include "spec/episode_spec.h"
 #include "world/world.h"
@@ -21,6 +22,14 @@ namespace pvsim::episode {
 
 /// The name of the scene camera that films the arm and the target for the video's outside panel.
 inline constexpr const char* kOutsideCameraName = "outside";
+
+/// Composed frames that may wait for the encoder thread (each one frame_height x frame_width BGR).
+inline constexpr int kVideoQueueLength = 4;
+
+/// How far (m) any point of a geom, or a light's pose or property, may have moved since the outside
+/// view was last rendered for the view to be reused: 0.1 mm, ≈ 0.01 px of the default outside
+/// panel (≈ 9 mm a pixel at the target).
+inline constexpr double kOutsideStillTolerance = 1e-4;
 
 /// Where the four panels and the text strip sit in a composed frame (px; every size even).
 ///
@@ -48,8 +57,13 @@ struct VideoLayout {
 VideoLayout MakeVideoLayout(const VideoSpec& video, int camera_width, int camera_height);
 
 /// Writes one video frame per `video.every` control iterations (and always the last one) into an
-/// MP4 file: H.264 (fourcc avc1) when the installed OpenCV/FFmpeg can encode it, else MPEG-4 Part 2
-/// (mp4v).
+/// MP4 file: H.264 (libx264, kX264Preset) when the installed FFmpeg can encode it, else MPEG-4
+/// Part 2 (Mp4Encoder).
+///
+/// Composed frames go through a queue of kVideoQueueLength preallocated frames to an encoder
+/// thread, so encoding overlaps the next iterations; OnIteration waits for a free frame when the
+/// queue is full, so no frame is dropped. An encoding error stops the encoding (the queue keeps
+/// draining, so the episode is not held up) and Close() throws it.
 ///
 /// The outside panel is rendered from the scene's `outside` camera with the episode's renderer,
 /// whose off-screen buffer must hold a panel (MakeWorldOptions(spec, layout.panel_width,
@@ -58,12 +72,14 @@ VideoLayout MakeVideoLayout(const VideoSpec& video, int camera_width, int camera
 /// observer sees at iteration k is the state that iteration k + 1 renders (except on the last
 /// iteration); the outside view of frame k is therefore taken one call early, and that of frame 0
 /// from the scenario's start joint angles. A green sphere marks the desired camera's optical centre
-/// in the outside view.
+/// in the outside view. The outside view is rendered again only when the scene moved by more than
+/// kOutsideStillTolerance since its last render (a settling servo moves by less for many
+/// iterations); the other panels are composed afresh every frame.
 class VideoWriter : public EpisodeObserver {
  public:
-  /// Opens `path` for writing and allocates every frame buffer.
+  /// Opens `path` for writing, allocates every frame buffer and starts the encoder thread.
   /// @throws InputError naming the scene when it has no `outside` camera; InternalError when the
-  /// buffer is too small for a panel or no codec can be opened.
+  /// buffer is too small for a panel, the file cannot be created or no codec can be opened.
   VideoWriter(const std::string& path, const VideoSpec& video, const world::World& world,
               render::Renderer& renderer, const Scenario& scenario);
   ~VideoWriter() override;
@@ -74,16 +90,21 @@ class VideoWriter : public EpisodeObserver {
   /// Composes and writes the frame of this iteration when it is due; does not change the episode.
   void OnIteration(const IterationView& view) override;
 
-  /// Finishes the file. @throws InternalError when no frame was written.
+  /// Waits for the encoder thread and finishes the file.
+  /// @throws InternalError when no frame was written or encoding or writing a frame failed (the
+  /// message names the file and FFmpeg's reason).
   void Close();
 
   const VideoLayout& layout() const { return layout_; }
   int frames_written() const { return frames_written_; }
-  /// The codec in use: "h264" (fourcc avc1) or "mpeg4" (fourcc mp4v).
+  /// How many times the outside view was rendered (at most one per frame, and once for frame 0).
+  int outside_renders() const { return outside_renders_; }
+  /// The codec in use: "h264" (libx264) or "mpeg4".
   const std::string& codec() const { return codec_; }
 
  private:
   void RenderOutside(const mjModel* model, mjData* data, int iteration);
+  void SampleOutsideState(const mjModel* model, const mjData* data);
   void ComposeFrame(const IterationView& view);
   void EncodeFrames();  // the encoder thread: writes queued frames in order
   void StopEncoder();
@@ -97,19 +118,25 @@ class VideoWriter : public EpisodeObserver {
   VideoLayout layout_;
   std::string path_;
   std::string codec_;
-  cv::VideoWriter writer_;
+  std::unique_ptr<Mp4Encoder> mp4_;  // used by the encoder thread only, once it runs
   render::RenderRequest outside_request_;
   render::RenderedImages outside_;  // panel_height x panel_width RGB, the pending outside view
   int outside_iteration_ = -1;      // the iteration whose state `outside_` shows
+  int outside_renders_ = 0;
+  // What the outside view depends on: per geom its position and its orientation scaled by its
+  // bounding radius (12 values, m), per light its pose and properties (23 values).
+  std::vector<double> outside_state_;   // 12 ngeom + 23 nlight, the state now
+  std::vector<double> rendered_state_;  // as outside_state_, the state `outside_` shows
   std::vector<render::Marker>
       markers_;    // the desired camera's optical centre, drawn in the outside view
   cv::Mat frame_;  // the slot being composed: frame_height x frame_width, BGR 8-bit
   // Composed frames wait here for the encoder thread, so that encoding overlaps the next
   // iterations.
-  std::vector<cv::Mat> slots_;  // kQueueLength frames, frame_height x frame_width, BGR 8-bit
+  std::vector<cv::Mat> slots_;  // kVideoQueueLength frames, frame_height x frame_width, BGR 8-bit
   int first_queued_ = 0;        // slot of the oldest frame not yet encoded
   int queued_ = 0;              // frames waiting for the encoder
   bool stopping_ = false;       // no more frames will come
+  std::string encoder_error_;   // the encoder thread's first failure; empty while all is well
   std::mutex mutex_;
   std::condition_variable changed_;
   std::thread encoder_;

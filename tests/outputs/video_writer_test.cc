@@ -4,11 +4,14 @@
 
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
+#include <sys/resource.h>
 #include <unistd.h>
 
 #include <opencv2/imgproc.hpp>
+#include <opencv2/videoio.hpp>
 
 #include <cmath>
+#include <csignal>
 #include <filesystem>
 #include <memory>
 #include <string>
@@ -54,6 +57,28 @@ cv::Mat GrayPanel(const cv::Mat& frame, const VideoLayout& layout, int index) {
   cv::cvtColor(Panel(frame, layout, index), gray, cv::COLOR_BGR2GRAY);
   return gray;
 }
+
+// While it lives, writes past `bytes` of a file fail with EFBIG (SIGXFSZ ignored) in this process.
+class FileSizeLimit {
+ public:
+  explicit FileSizeLimit(rlim_t bytes) {
+    getrlimit(RLIMIT_FSIZE, &saved_);
+    previous_handler_ = std::signal(SIGXFSZ, SIG_IGN);
+    rlimit limit = saved_;
+    limit.rlim_cur = bytes;
+    setrlimit(RLIMIT_FSIZE, &limit);
+  }
+  ~FileSizeLimit() {
+    setrlimit(RLIMIT_FSIZE, &saved_);
+    std::signal(SIGXFSZ, previous_handler_);
+  }
+  FileSizeLimit(const FileSizeLimit&) = delete;
+  FileSizeLimit& operator=(const FileSizeLimit&) = delete;
+
+ private:
+  rlimit saved_{};
+  void (*previous_handler_)(int) = nullptr;
+};
 
 // Records what the episode shows each observer, then passes the view on to the video writer.
 class RecordingObserver : public EpisodeObserver {
@@ -226,6 +251,43 @@ TEST_F(VideoWriterTest, PanelsShowTheRenderedImagesOfEachIteration) {
   EXPECT_GE(outside_psnr(6, recorder.joints[5]), 30.0);
 }
 
+TEST_F(VideoWriterTest, TheOutsideViewIsRenderedAgainOnlyWhenTheSceneMoves) {
+  Build({});
+  VideoWriter writer(path_, spec_.video, *world_, *renderer_, episode_->scenario());
+  const Intrinsics& k = world_->intrinsics();
+  world::JointVector q = episode_->scenario().start.q;
+  const render::RenderedImages current = RenderAt(q, world_->camera_id(), k.width, k.height, false);
+  const GrayImage desired = episode_->desired_image();
+  world::UniqueMjModel lights(mj_copyModel(nullptr, world_->model()));
+  world::WorldState state(*world_);
+  state.SetJointPositions(*world_, q);
+  IterationView view;
+  view.current = &current;
+  view.desired = &desired;
+  view.model = lights.get();
+  view.data = state.data();
+  // Each call composes a frame and takes the outside view of the next one from `state`.
+  const auto frame = [&](int iteration) {
+    view.iteration = iteration;
+    view.final = iteration == 5;
+    writer.OnIteration(view);
+    return writer.outside_renders();
+  };
+  EXPECT_EQ(frame(0), 1);  // the start state, which `state` still is
+  EXPECT_EQ(frame(1), 1);
+  q[0] += 0.5e-3;  // rad: the wrist, ≈ 1 m out, moves by ≈ 0.5 mm
+  state.SetJointPositions(*world_, q);
+  EXPECT_EQ(frame(2), 2);
+  q[0] += 0.02e-3;  // ≈ 0.02 mm: the same view
+  state.SetJointPositions(*world_, q);
+  EXPECT_EQ(frame(3), 2);
+  lights->light_diffuse[0] += 0.01f;  // a light edit (the varying presets)
+  EXPECT_EQ(frame(4), 3);
+  EXPECT_EQ(frame(5), 3);
+  writer.Close();
+  EXPECT_EQ(writer.frames_written(), 6);
+}
+
 TEST_F(VideoWriterTest, WritingTheVideoDoesNotChangeTheEpisode) {
   Build({"stop.max_iterations=8"});
   const EpisodeResult plain = episode_->Run();
@@ -237,6 +299,26 @@ TEST_F(VideoWriterTest, WritingTheVideoDoesNotChangeTheEpisode) {
   EXPECT_EQ(again.log().ToCsv(), plain_log);
   EXPECT_EQ(filmed.outcome, plain.outcome);
   EXPECT_EQ(filmed.iterations, plain.iterations);
+}
+
+TEST_F(VideoWriterTest, AnEncoderThreadFailureSurfacesAtCloseWithoutStoppingTheEpisode) {
+  Build({"stop.max_iterations=40"});
+  const EpisodeResult plain = episode_->Run();
+  Episode again(spec_, *world_, *renderer_);
+  // The header fits; the first 32-kB block of frames that the muxer writes does not.
+  const FileSizeLimit limit(8 * 1024);
+  VideoWriter writer(path_, spec_.video, *world_, *renderer_, again.scenario());
+  const EpisodeResult filmed = again.Run(&writer);
+  EXPECT_EQ(filmed.iterations, plain.iterations);  // the loop was neither stopped nor held up
+  EXPECT_EQ(writer.frames_written(), plain.iterations + 1);
+  try {
+    writer.Close();
+    FAIL() << "expected InternalError";
+  } catch (const InternalError& error) {
+    // "writing failed after k frames" comes from the encoder thread (Close's flush says otherwise).
+    EXPECT_THAT(error.what(), ::testing::HasSubstr("video " + path_ + ": writing failed after "));
+    EXPECT_THAT(error.what(), ::testing::HasSubstr("File too large"));
+  }
 }
 
 TEST_F(VideoWriterTest, RejectsABufferTooSmallForThePanels) {
