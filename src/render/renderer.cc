@@ -24,7 +24,9 @@ struct Renderer::Context {
   mjvScene scene;
   mjvOption option;
   mjvCamera camera;
-  mjrContext mjr;
+  mjrContext mjr;          // planes on the fine grid (min_plane_grid_m): for any light
+  mjrContext uniform_mjr;  // planes on uniform_light_plane_grid_m, when has_uniform_mjr
+  bool has_uniform_mjr = false;
 };
 
 RenderedImages::RenderedImages(int width_px, int height_px)
@@ -49,6 +51,20 @@ int Reflect(int i, int n) {
   return i;
 }
 
+// Whether every light shining in the scene lights a flat surface evenly: a directional light
+// without specular light gives each vertex of a plane the same colour (fixed-function lighting
+// depends on the normal and the light's direction only), so the plane's grid does not matter.
+// A positional light's direction, distance and spot cone change across the plane.
+bool LightsAreUniformOnPlanes(const mjvScene& scene) {
+  auto any = [](const float rgb[3]) { return rgb[0] > 0.0f || rgb[1] > 0.0f || rgb[2] > 0.0f; };
+  for (int i = 0; i < scene.nlight; ++i) {
+    const mjvLight& light = scene.lights[i];
+    if (!any(light.ambient) && !any(light.diffuse) && !any(light.specular)) continue;
+    if (!light.directional || any(light.specular)) return false;
+  }
+  return true;
+}
+
 }  // namespace
 
 Renderer::Renderer(const mjModel* model) : Renderer(model, RendererOptions{}) {}
@@ -70,21 +86,12 @@ Renderer::Renderer(const mjModel* model, const RendererOptions& options)
   mjv_defaultCamera(&c.camera);
   mjr_defaultContext(&c.mjr);
   mjv_makeScene(model, &c.scene, 2000);
-  if (options_.min_plane_grid_m > 0.0) {
-    // MuJoCo builds each plane's triangles once, here, from geom_size[2]: hand it a coarser copy.
-    world::UniqueMjModel coarse(mj_copyModel(nullptr, model));
-    PVSIM_THROW_UNLESS(coarse != nullptr, "mj_copyModel failed");
-    for (int g = 0; g < coarse->ngeom; ++g) {
-      mjtNum& grid = coarse->geom_size[3 * g + 2];
-      if (coarse->geom_type[g] == mjGEOM_PLANE)
-        grid = std::max(grid, mjtNum{options_.min_plane_grid_m});
-    }
-    mjr_makeContext(coarse.get(), &c.mjr, mjFONTSCALE_100);
-  } else {
-    mjr_makeContext(model, &c.mjr, mjFONTSCALE_100);
+  MakeMujocoContext(model, options_.min_plane_grid_m, c.mjr);
+  if (options_.uniform_light_plane_grid_m > 0.0) {
+    mjr_defaultContext(&c.uniform_mjr);
+    MakeMujocoContext(model, options_.uniform_light_plane_grid_m, c.uniform_mjr);
+    c.has_uniform_mjr = true;
   }
-  mjr_setBuffer(mjFB_OFFSCREEN, &c.mjr);
-  PVSIM_THROW_UNLESS(c.mjr.currentBuffer == mjFB_OFFSCREEN, "MuJoCo off-screen buffer unavailable");
   const unsigned char* renderer_name = glGetString(GL_RENDERER);
   gl_renderer_ = renderer_name ? reinterpret_cast<const char*>(renderer_name) : "unknown";
   static std::once_flag logged;
@@ -92,9 +99,6 @@ Renderer::Renderer(const mjModel* model, const RendererOptions& options)
       logged, [this] { std::fprintf(stderr, "pvsim: GL renderer: %s\n", gl_renderer_.c_str()); });
 
   const int k = options_.supersampling;
-  if (k > 1 || options_.float_colour)
-    ResizeOffscreenBuffers(k * c.buffer_width, k * c.buffer_height);
-
   const std::size_t samples = static_cast<std::size_t>(k) * k * c.buffer_width * c.buffer_height;
   const std::size_t pixels = static_cast<std::size_t>(c.buffer_width) * c.buffer_height;
   if (options_.float_colour) {
@@ -107,8 +111,27 @@ Renderer::Renderer(const mjModel* model, const RendererOptions& options)
   psf_scratch_.resize(pixels);
 }
 
-void Renderer::ResizeOffscreenBuffers(int width, int height) {
-  mjrContext& mjr = context_->mjr;
+void Renderer::MakeMujocoContext(const mjModel* model, double min_plane_grid_m, mjrContext& mjr) {
+  if (min_plane_grid_m > 0.0) {
+    // MuJoCo builds each plane's triangles once, here, from geom_size[2]: hand it a coarser copy.
+    world::UniqueMjModel coarse(mj_copyModel(nullptr, model));
+    PVSIM_THROW_UNLESS(coarse != nullptr, "mj_copyModel failed");
+    for (int g = 0; g < coarse->ngeom; ++g) {
+      mjtNum& grid = coarse->geom_size[3 * g + 2];
+      if (coarse->geom_type[g] == mjGEOM_PLANE) grid = std::max(grid, mjtNum{min_plane_grid_m});
+    }
+    mjr_makeContext(coarse.get(), &mjr, mjFONTSCALE_100);
+  } else {
+    mjr_makeContext(model, &mjr, mjFONTSCALE_100);
+  }
+  mjr_setBuffer(mjFB_OFFSCREEN, &mjr);
+  PVSIM_THROW_UNLESS(mjr.currentBuffer == mjFB_OFFSCREEN, "MuJoCo off-screen buffer unavailable");
+  const int k = options_.supersampling;
+  if (k > 1 || options_.float_colour)
+    ResizeOffscreenBuffers(k * context_->buffer_width, k * context_->buffer_height, mjr);
+}
+
+void Renderer::ResizeOffscreenBuffers(int width, int height, mjrContext& mjr) {
   GLint max_size = 0;
   glGetIntegerv(GL_MAX_RENDERBUFFER_SIZE, &max_size);
   PVSIM_THROW_UNLESS(width <= max_size && height <= max_size, width, height, max_size);
@@ -149,6 +172,7 @@ Renderer::~Renderer() {
   if (!context_) return;
   MakeCurrent();
   mjr_freeContext(&context_->mjr);
+  if (context_->has_uniform_mjr) mjr_freeContext(&context_->uniform_mjr);
   mjv_freeScene(&context_->scene);
   OSMesaDestroyContext(context_->osmesa);
 }
@@ -175,6 +199,7 @@ void Renderer::Render(const mjModel* model, mjData* data, int camera_id,
   mjv_updateScene(model, data, &c.option, nullptr, &c.camera, mjCAT_ALL, &c.scene);
   culled_geoms_ = 0;
   if (options_.cull_outside_frustum) CullOutsideFrustum(out.width, out.height);
+  if (options_.draw_front_to_back) SortFrontToBack();
   for (const Marker& marker : markers) {
     if (c.scene.ngeom >= c.scene.maxgeom) break;
     mjvGeom* geom = c.scene.geoms + c.scene.ngeom++;
@@ -184,15 +209,19 @@ void Renderer::Render(const mjModel* model, mjData* data, int camera_id,
     mjv_initGeom(geom, mjGEOM_SPHERE, size, position, nullptr, rgba);
     geom->emission = 1.0f;  // flat colour, so the centroid does not depend on the lights
   }
+  last_frame_uniform_ = c.has_uniform_mjr && LightsAreUniformOnPlanes(c.scene);
+  mjrContext& mjr = last_frame_uniform_ ? c.uniform_mjr : c.mjr;
+  // mjr_render draws into the bound framebuffer, which is the other context's after a switch.
+  if (c.has_uniform_mjr) mjr_setBuffer(mjFB_OFFSCREEN, &mjr);
   const int k = options_.supersampling;
   const mjrRect viewport = {0, 0, k * out.width, k * out.height};
-  mjr_render(viewport, &c.scene, &c.mjr);
+  mjr_render(viewport, &c.scene, &mjr);
 
   const bool want_colour = request.gray || request.rgb;
-  if (want_colour && options_.float_colour) ReadColour(viewport);
+  if (want_colour && options_.float_colour) ReadColour(viewport, mjr);
   if (request.depth || (want_colour && !options_.float_colour)) {
     mjr_readPixels(want_colour && !options_.float_colour ? rgb_buffer_.data() : nullptr,
-                   request.depth ? depth_buffer_.data() : nullptr, viewport, &c.mjr);
+                   request.depth ? depth_buffer_.data() : nullptr, viewport, &mjr);
   }
 
   const int width = out.width;
@@ -290,8 +319,31 @@ void Renderer::CullOutsideFrustum(int width, int height) {
   scene.ngeom = kept;
 }
 
-void Renderer::ReadColour(const mjrRect& viewport) {
-  const mjrContext& mjr = context_->mjr;
+void Renderer::SortFrontToBack() {
+  mjvScene& scene = context_->scene;
+  const mjvGLCamera& camera = scene.camera[0];
+  const Eigen::Vector3f eye(camera.pos[0], camera.pos[1], camera.pos[2]);
+  for (int i = 0; i < scene.ngeom; ++i) {
+    mjvGeom& geom = scene.geoms[i];
+    geom.camdist = (Eigen::Vector3f(geom.pos[0], geom.pos[1], geom.pos[2]) - eye).squaredNorm();
+  }
+  // Transparent geoms keep their place: MuJoCo sorts and draws them after the opaque ones.
+  // Insertion sort: a few dozen geoms, already nearly in order from one frame to the next, and no
+  // allocation.
+  for (int i = 1; i < scene.ngeom; ++i) {
+    if (scene.geoms[i].transparent || scene.geoms[i].rgba[3] < 1.0f) continue;
+    const mjvGeom moving = scene.geoms[i];
+    int j = i;
+    while (j > 0 && !scene.geoms[j - 1].transparent && scene.geoms[j - 1].rgba[3] >= 1.0f &&
+           scene.geoms[j - 1].camdist > moving.camdist) {
+      scene.geoms[j] = scene.geoms[j - 1];
+      --j;
+    }
+    scene.geoms[j] = moving;
+  }
+}
+
+void Renderer::ReadColour(const mjrRect& viewport, const mjrContext& mjr) {
   if (mjr.offSamples > 0) {
     glBindFramebuffer(GL_READ_FRAMEBUFFER, mjr.offFBO);
     glBindFramebuffer(GL_DRAW_FRAMEBUFFER, mjr.offFBO_r);

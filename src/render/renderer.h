@@ -54,13 +54,24 @@ struct RendererOptions {
   /// camera's view frustum (MuJoCo submits them all). The image does not change: culling is skipped
   /// while a light casts shadows or a geom reflects, since geoms out of view then still show.
   bool cull_outside_frustum = true;
+  /// Submits the opaque geoms nearest first, so that llvmpipe's early depth test drops what lies
+  /// behind them (the floor and the table under the target) before texturing and lighting it.
+  /// MuJoCo submits them in model order. Only the order of opaque geoms changes, so the image does
+  /// not, except where two surfaces have the same depth.
+  bool draw_front_to_back = true;
   /// Smallest grid spacing (m) of the triangles MuJoCo builds for each plane geom (a plane's third
-  /// size, used only for rendering; lighting is per vertex). The scene's 1-mm target grid is 516 k
-  /// triangles, most of a frame's cost on llvmpipe. At 3 mm (3.3 px at Z*) the fronto-parallel view
-  /// is byte-identical, tilted views differ by at most one gray level on < 0.1 % of pixels, and the
-  /// spot's cone keeps its place and area (lighting_test); at 1 cm the cone's edge visibly moves.
-  /// 0 keeps the model's spacing.
+  /// size, used only for rendering; lighting is per vertex) in frames that a positional light
+  /// shines on. The scene's 1-mm target grid is 516 k triangles, most of a frame's cost on
+  /// llvmpipe. At 3 mm (3.3 px at Z*) the fronto-parallel view is byte-identical, tilted views
+  /// differ by at most one gray level on < 0.1 % of pixels, and the spot's cone keeps its place and
+  /// area (lighting_test); at 1 cm the cone's edge visibly moves. 0 keeps the model's spacing.
   double min_plane_grid_m = 0.003;
+  /// Grid spacing (m) of every plane in frames lit only by directional lights without specular
+  /// light. Those light a flat surface evenly, so per-vertex lighting needs no grid there and the
+  /// image differs from the fine grid's only by rasterisation rounding. The renderer keeps a second
+  /// MuJoCo context with these planes and picks one of the two each frame from the lights that
+  /// shine in it. 0 leaves every frame on the fine grid.
+  double uniform_light_plane_grid_m = 0.5;
 };
 
 /// A small sphere added to the rendered scene only (not to the model), e.g. to test the camera
@@ -100,14 +111,20 @@ class Renderer {
   /// How many geoms the last Render left out of the GL scene by frustum culling.
   int culled_geoms() const { return culled_geoms_; }
 
+  /// Whether the last Render drew its planes on the uniform-light grid (no positional or
+  /// specular light shone in that frame).
+  bool last_frame_on_uniform_light_grid() const { return last_frame_uniform_; }
+
   /// The options this renderer was built with.
   const RendererOptions& options() const { return options_; }
 
  private:
   void MakeCurrent();
+  void MakeMujocoContext(const mjModel* model, double min_plane_grid_m, mjrContext& mjr);
   void CullOutsideFrustum(int width, int height);
-  void ResizeOffscreenBuffers(int width, int height);
-  void ReadColour(const mjrRect& viewport);
+  void SortFrontToBack();
+  void ResizeOffscreenBuffers(int width, int height, mjrContext& mjr);
+  void ReadColour(const mjrRect& viewport, const mjrContext& mjr);
   void IntegratePixels(int width, int height);
   void ApplyPsf(double sigma_px, int width, int height, GrayImage& gray);
 
@@ -116,6 +133,7 @@ class Renderer {
   RendererOptions options_;
   std::string gl_renderer_;
   int culled_geoms_ = 0;
+  bool last_frame_uniform_ = false;
   std::vector<std::uint8_t>
       rgb_buffer_;  // (k·offheight) x (k·offwidth) x 3, bottom row first (GL order)
   std::vector<float> float_rgb_buffer_;  // as rgb_buffer_, linear [0, 1], when float_colour

@@ -34,12 +34,17 @@ struct BenchScene {
 };
 
 // Args: image width (height = 3/4 of it), off-screen multisamples, renderer speed-ups (0: none, as
-// before docs/rendering.md, 1: the defaults, frustum culling and the 3-mm plane grid).
+// before docs/rendering.md; 1: frustum culling and the 3-mm plane grid; 2: the defaults, which add
+// coarse planes in frames lit only by directional light and opaque geoms drawn nearest first).
 void BM_RenderGrayAndDepth(benchmark::State& state) {
   BenchScene scene(static_cast<int>(state.range(0)), static_cast<int>(state.range(1)));
   RendererOptions options;
   options.cull_outside_frustum = state.range(2) != 0;
   if (state.range(2) == 0) options.min_plane_grid_m = 0.0;
+  if (state.range(2) < 2) {
+    options.uniform_light_plane_grid_m = 0.0;
+    options.draw_front_to_back = false;
+  }
   Renderer renderer(scene.world.model(), options);
   RenderRequest request;
   request.depth = true;
@@ -51,7 +56,7 @@ void BM_RenderGrayAndDepth(benchmark::State& state) {
   state.counters["pixels"] = scene.images.width * scene.images.height;
 }
 BENCHMARK(BM_RenderGrayAndDepth)
-    ->ArgsProduct({{320, 640, 1280}, {0, 4}, {0, 1}})
+    ->ArgsProduct({{320, 640, 1280}, {0, 4}, {0, 1, 2}})
     ->Unit(benchmark::kMillisecond)
     ->UseRealTime();
 

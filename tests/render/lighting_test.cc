@@ -1051,5 +1051,45 @@ TEST(LightingPresetTest, OccluderStaysOutOfViewAndReachFromTheStartPoses) {
   }
 }
 
+// The renderer draws frames lit by directional lights alone on coarse planes: under every preset,
+// at several times, its images match those of a renderer that keeps the fine grid for every frame,
+// to the gray level, and it is on the fine grid exactly when a positional light shines.
+TEST(LightingPresetTest, UniformLightGridKeepsEveryPresetsImages) {
+  Scene& scene = Textured();
+  render::RendererOptions fine_options;
+  fine_options.uniform_light_plane_grid_m = 0.0;
+  render::Renderer fine(scene.world.model(), fine_options);
+  render::RendererOptions coarse_options;
+  coarse_options.min_plane_grid_m = coarse_options.uniform_light_plane_grid_m;
+  coarse_options.uniform_light_plane_grid_m = 0.0;
+  render::Renderer coarse_everywhere(scene.world.model(), coarse_options);
+  render::RenderedImages reference(scene.images.width, scene.images.height);
+  const int camera = scene.world.camera_id();
+  for (LightingPreset preset :
+       {LightingPreset::kNominal, LightingPreset::kThesisVariation, LightingPreset::kDim,
+        LightingPreset::kFlicker, LightingPreset::kMovingShadow}) {
+    EpisodeLighting lighting(scene.world, Preset(preset), kDuration, 3, kSpec);
+    for (double t = 0.0; t <= kDuration; t += kDuration / 4) {
+      lighting.Update(t, scene.state.data());
+      const GrayImage gray = scene.Render(lighting.model());
+      const bool spot_on = preset == LightingPreset::kThesisVariation;
+      EXPECT_EQ(scene.renderer.last_frame_on_uniform_light_grid(), !spot_on)
+          << LightingPresetName(preset) << " t = " << t;
+      fine.Render(lighting.model(), scene.state.data(), camera, {}, reference);
+      const Eigen::ArrayXXd difference = (gray - reference.gray).array().abs();
+      EXPECT_LE(difference.maxCoeff(), 1.0) << LightingPresetName(preset) << " t = " << t;
+      EXPECT_LT((difference > 0.0).count(), difference.size() / 1000)
+          << LightingPresetName(preset) << " t = " << t;
+      if (spot_on) {
+        // The choice matters: coarse planes move the spot's cone.
+        EXPECT_EQ(difference.maxCoeff(), 0.0) << "t = " << t;
+        coarse_everywhere.Render(lighting.model(), scene.state.data(), camera, {}, reference);
+        EXPECT_GT((gray - reference.gray).cwiseAbs().maxCoeff(), 5.0) << "t = " << t;
+      }
+    }
+    lighting.SetNominal(scene.state.data());
+  }
+}
+
 }  // namespace
 }  // namespace pvsim::world

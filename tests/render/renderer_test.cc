@@ -265,9 +265,41 @@ TEST_F(RendererTest, FrustumCullingLeavesEveryImageUnchanged) {
   EXPECT_EQ(renderer_.culled_geoms(), 0);
 }
 
+TEST_F(RendererTest, FrontToBackOrderLeavesTheImagesUnchanged) {
+  RendererOptions options;
+  options.draw_front_to_back = false;
+  Renderer model_order(world_.model(), options);
+  RenderedImages reference(images_.width, images_.height);
+  const Eigen::Isometry3d w_T_o = state_.TargetPose(world_);
+  std::vector<Eigen::Isometry3d> poses = {world::DesiredCameraPose(w_T_o, testing::kThesisDepth)};
+  for (const testing::NamedCase& named : testing::ThesisCases()) {
+    poses.push_back(world::StartCameraPose(w_T_o, testing::kThesisDepth, named.offset));
+  }
+  const int outside = mj_name2id(world_.model(), mjOBJ_CAMERA, "outside");
+  ASSERT_GE(outside, 0);
+  for (const Eigen::Isometry3d& pose : poses) {
+    MoveCameraTo(pose);
+    Render(Request(true, true, true));
+    model_order.Render(world_.model(), state_.data(), world_.camera_id(), Request(true, true, true),
+                       reference);
+    EXPECT_EQ(images_.rgb, reference.rgb);
+    EXPECT_EQ((images_.depth - reference.depth).cwiseAbs().maxCoeff(), 0.0);
+    // The outside view of the arm: only where two of its meshes touch at the same depth may the
+    // order pick the other one's colour.
+    renderer_.Render(world_.model(), state_.data(), outside, Request(false, true, false), images_);
+    model_order.Render(world_.model(), state_.data(), outside, Request(false, true, false),
+                       reference);
+    int differing = 0;
+    for (std::size_t i = 0; i < images_.rgb.size(); ++i)
+      differing += images_.rgb[i] != reference.rgb[i];
+    EXPECT_LE(differing, 12) << "pose " << (&pose - &poses[0]);
+  }
+}
+
 TEST_F(RendererTest, CoarsePlaneGridKeepsImagesToTheGrayLevel) {
   RendererOptions options;
-  options.min_plane_grid_m = 0.0;  // the scene's own 1-mm grid on the target
+  options.min_plane_grid_m = 0.0;  // the scene's own 1-mm grid on the target, in every frame
+  options.uniform_light_plane_grid_m = 0.0;
   Renderer fine(world_.model(), options);
   RenderedImages reference(images_.width, images_.height);
   // The spot, off-centre, puts a lighting gradient on the target: the case tessellation could
@@ -296,6 +328,8 @@ TEST_F(RendererTest, CoarsePlaneGridKeepsImagesToTheGrayLevel) {
       EXPECT_LE(worst, 1);
       EXPECT_LT(differing, static_cast<int>(images_.rgb.size() / 1000));
       EXPECT_LT((images_.depth - reference.depth).cwiseAbs().maxCoeff(), 1e-4);
+      // Under the nominal light the default renderer's frames are on the uniform-light grid.
+      EXPECT_EQ(renderer_.last_frame_on_uniform_light_grid(), model == world_.model());
       if (&pose == &poses[0]) {
         EXPECT_EQ(images_.rgb, reference.rgb) << "fronto-parallel view";
       }
@@ -307,6 +341,24 @@ TEST_F(RendererTest, CoarsePlaneGridKeepsImagesToTheGrayLevel) {
   const double unlit = CentralMeanGray();
   Render(Request(true, false, false), {}, spot_lit.get());
   EXPECT_GT(CentralMeanGray(), unlit + 10.0);
+}
+
+TEST_F(RendererTest, OnlyEvenLightTakesTheUniformLightGrid) {
+  Render(Request(true, false, false));
+  EXPECT_TRUE(renderer_.last_frame_on_uniform_light_grid()) << "two directional lights, spot dark";
+  const int key = world_.FindLight("key", "light"), spot = world_.FindLight("spot", "light");
+  world::UniqueMjModel specular(mj_copyModel(nullptr, world_.model()));
+  specular->light_specular[3 * key] = 0.3f;
+  Render(Request(true, false, false), {}, specular.get());
+  EXPECT_FALSE(renderer_.last_frame_on_uniform_light_grid()) << "specular light depends on view";
+  world::UniqueMjModel spot_ambient(mj_copyModel(nullptr, world_.model()));
+  spot_ambient->light_ambient[3 * spot + 1] = 0.1f;
+  Render(Request(true, false, false), {}, spot_ambient.get());
+  EXPECT_FALSE(renderer_.last_frame_on_uniform_light_grid())
+      << "the spot's cone limits ambient too";
+  spot_ambient->light_active[spot] = 0;
+  Render(Request(true, false, false), {}, spot_ambient.get());
+  EXPECT_TRUE(renderer_.last_frame_on_uniform_light_grid()) << "an inactive spot does not shine";
 }
 
 TEST_F(RendererTest, SupersamplingKeepsTheCameraModel) {
