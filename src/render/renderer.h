@@ -70,8 +70,10 @@ struct RendererOptions {
   /// light. Those light a flat surface evenly, so per-vertex lighting needs no grid there and the
   /// image differs from the fine grid's only by rasterisation rounding. The renderer keeps a second
   /// MuJoCo context with these planes and picks one of the two each frame from the lights that
-  /// shine in it. 0 leaves every frame on the fine grid.
-  double uniform_light_plane_grid_m = 0.5;
+  /// shine in it. Not coarser: llvmpipe interpolates in single precision, and across larger
+  /// triangles the image becomes a rougher function of the pose. 0 leaves every frame on the fine
+  /// grid.
+  double uniform_light_plane_grid_m = 0.05;
 };
 
 /// A small sphere added to the rendered scene only (not to the model), e.g. to test the camera

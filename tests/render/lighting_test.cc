@@ -1081,10 +1081,10 @@ TEST(LightingPresetTest, UniformLightGridKeepsEveryPresetsImages) {
       EXPECT_LT((difference > 0.0).count(), difference.size() / 1000)
           << LightingPresetName(preset) << " t = " << t;
       if (spot_on) {
-        // The choice matters: coarse planes move the spot's cone.
+        // The choice matters: coarse planes move the spot's cone beyond rasterisation rounding.
         EXPECT_EQ(difference.maxCoeff(), 0.0) << "t = " << t;
         coarse_everywhere.Render(lighting.model(), scene.state.data(), camera, {}, reference);
-        EXPECT_GT((gray - reference.gray).cwiseAbs().maxCoeff(), 5.0) << "t = " << t;
+        EXPECT_GT((gray - reference.gray).cwiseAbs().maxCoeff(), 2.0) << "t = " << t;
       }
     }
     lighting.SetNominal(scene.state.data());
