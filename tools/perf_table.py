@@ -32,8 +32,11 @@ END = "<!-- perf_table: end -->"
 # The table's rows: benchmark, what it measures, the counters of its parts (closed-loop rows: the
 # episode's per-iteration medians, in ms), and its target (ms, or None).
 ROWS = [
+    ("BM_RenderCameraModel/1/0/0",
+     "render, wrist camera, as the episode renders: gray with the 2-px PSF, nominal light", None, 1.0),
+    ("BM_RenderGrayAndDepth/320/0/2", "render gray + depth, the renderer's defaults", None, None),
     ("BM_RenderGrayAndDepth/320/0/1",
-     "render gray + depth, wrist camera, as the episode renders", None, 1.0),
+     "render gray + depth, before the uniform-light planes and the front-to-back order", None, None),
     ("BM_RenderGrayAndDepth/320/0/0",
      "render, before the plane-grid and culling fixes", None, None),
     ("BM_VisionPvsCurrent/320",

@@ -42,9 +42,9 @@ CommandOutput PerfTableTest::printed_;
 
 TEST_F(PerfTableTest, PrintsTheMediansOfTheRepetitions) {
   EXPECT_THAT(printed_.out,
-              HasSubstr("| render gray + depth, wrist camera, as the episode renders | "
-                        "`BM_RenderGrayAndDepth/320/0/1` | 3.60 ms | 1.40 ms | "
-                        "≤ 1 ms: missed |"));
+              HasSubstr("| render gray + depth, before the uniform-light planes and the "
+                        "front-to-back order | `BM_RenderGrayAndDepth/320/0/1` | 3.60 ms | 1.40 ms | "
+                        " |"));
   EXPECT_THAT(printed_.out,
               HasSubstr("`BM_VisionPvsCurrent/320` | 0.173 ms | 0.172 ms | ≤ 0.3 ms: met"));
   // Microseconds in the JSON, milliseconds in the table.
