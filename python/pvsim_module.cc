@@ -155,7 +155,7 @@ py::dict PoseErrorDict(const episode::PoseErrorReport& report) {
 
 py::dict ResultDict(const episode::EpisodeResult& result) {
   py::dict dict;
-  dict["outcome"] = std::string(episode::ToString(result.outcome));
+  dict["outcome"] = std::string(ToString(result.outcome));
   dict["passed"] = result.passed;
   dict["iterations"] = result.iterations;
   dict["detail"] = result.detail;
@@ -246,7 +246,7 @@ class PyEpisode {
     Started();
     if (episode_->done()) {
       throw std::runtime_error("the episode has stopped (" +
-                               std::string(episode::ToString(episode_->result().outcome)) +
+                               std::string(ToString(episode_->result().outcome)) +
                                "): call reset() to start again");
     }
     std::optional<Vector6d> v_c;
@@ -257,7 +257,7 @@ class PyEpisode {
       stopped = episode_->Step(v_c ? &*v_c : nullptr);
     }
     py::object outcome = py::none();
-    if (stopped) outcome = py::str(episode::ToString(episode_->result().outcome));
+    if (stopped) outcome = py::str(ToString(episode_->result().outcome));
     return py::make_tuple(Observe(false), outcome);
   }
 
@@ -267,7 +267,7 @@ class PyEpisode {
     py::dict observation;
     observation["image"] = Float32Image(images.gray);
     // The episode renders depth only when its features use it; otherwise one depth-only render.
-    if (spec_.features.depth == episode::DepthSource::kRendered) {
+    if (spec_.features.depth == vision::DepthMode::kRendered) {
       observation["depth"] = Float32Image(images.depth);
     } else if (depth) {
       observation["depth"] = RenderDepth();
@@ -585,8 +585,8 @@ Raises InputError naming '--set', the key and the problem.)doc")
           "seed", [](const episode::EpisodeSpec& spec) { return spec.seed; }, "The spec's seed.")
       .def("__repr__", [](const episode::EpisodeSpec& spec) {
         return "<pvsim.Spec " + spec.source.label() + ", " +
-               std::string(episode::ToString(spec.features.type)) + " features, " +
-               std::string(episode::ToString(spec.motion.mode)) + " motion>";
+               std::string(ToString(spec.features.type)) + " features, " +
+               std::string(ToString(spec.motion.mode)) + " motion>";
       });
 
   m.def("load_spec", &LoadSpec, py::arg("path") = py::none(), py::arg("set") = py::none(),

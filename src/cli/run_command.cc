@@ -56,7 +56,7 @@ void PrintSummary(const episode::EpisodeSpec& spec, const EpisodeRunOutput& outp
   const episode::PoseErrorReport& error = result.final_error;
   std::printf("pvsim run: %s, %s features, %s motion, %s lighting\n", spec.source.label().c_str(),
               ToString(spec.features.type), ToString(spec.motion.mode),
-              episode::ToString(spec.lighting.preset));
+              ToString(spec.lighting.preset));
   std::printf("  outcome     %s after %d iterations (%s)\n", ToString(result.outcome),
               result.iterations, result.detail.c_str());
   std::printf("  start error %8.3f mm  %8.4f deg\n", result.initial_error.translation_norm_mm,

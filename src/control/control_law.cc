@@ -10,18 +10,7 @@
 namespace pvsim::control {
 namespace {
 
-std::string JoinNames(const std::vector<std::string>& names) {
-  std::string joined;
-  for (const std::string& name : names) joined += (joined.empty() ? "" : ", ") + name;
-  return joined;
-}
-
-bool Contains(const std::vector<std::string>& names, const std::string& name) {
-  for (const std::string& candidate : names) {
-    if (candidate == name) return true;
-  }
-  return false;
-}
+constexpr double kRadToDeg = 180.0 / M_PI;
 
 std::string Got(double value) {
   std::ostringstream text;
@@ -41,28 +30,7 @@ double SaturateTwist(const TwistLimits& limits, Vector6d& v_c) {
   return scale;
 }
 
-const std::vector<std::string>& ControlLawNames() {
-  static const std::vector<std::string> names = {"lm", "gn"};
-  return names;
-}
-
-const std::vector<std::string>& GainScheduleNames() {
-  static const std::vector<std::string> names = {"fixed", "visp", "thesis"};
-  return names;
-}
-
-std::unique_ptr<ControlLaw> MakeControlLaw(const ControlSpec& spec) {
-  const std::string& file = spec.spec_file;
-  if (!Contains(ControlLawNames(), spec.law)) {
-    throw InputError(
-        file, "control.law",
-        "unknown law '" + spec.law + "' (valid: " + JoinNames(ControlLawNames()) + ")");
-  }
-  if (!Contains(GainScheduleNames(), spec.gains)) {
-    throw InputError(file, "control.gains",
-                     "unknown gain schedule '" + spec.gains +
-                         "' (valid: " + JoinNames(GainScheduleNames()) + ")");
-  }
+std::unique_ptr<ControlLaw> MakeControlLaw(const ControlSpec& spec, const std::string& file) {
   if (!(spec.lambda > 0.0) || !std::isfinite(spec.lambda)) {
     throw InputError(file, "control.lambda", "must be > 0 and finite, got " + Got(spec.lambda));
   }
@@ -76,29 +44,35 @@ std::unique_ptr<ControlLaw> MakeControlLaw(const ControlSpec& spec) {
     throw InputError(file, "control.max_linear_speed",
                      "must be > 0 m/s (inf: no limit), got " + Got(spec.max_linear_speed));
   }
-  if (!(spec.max_angular_speed > 0.0)) {
-    throw InputError(file, "control.max_angular_speed",
-                     "must be > 0 rad/s (inf: no limit), got " + Got(spec.max_angular_speed));
+  if (!(spec.max_angular_speed_deg > 0.0)) {
+    throw InputError(file, "control.max_angular_speed_deg",
+                     "must be > 0 deg/s (inf: no limit), got " + Got(spec.max_angular_speed_deg));
   }
 
   // Gauss–Newton shrinks the error by (1 − λ·Δt) per update in the linear regime: λ·Δt ≥ 2
   // diverges.
-  if (spec.law == "gn" && spec.gains != "thesis" && spec.lambda * spec.period >= 2.0) {
+  const bool gauss_newton = spec.law == ControlLawKind::kGn;
+  if (gauss_newton && spec.gains != GainScheduleKind::kThesis && spec.lambda * spec.period >= 2.0) {
     throw InputError(file, "control.lambda",
                      "lambda * period = " + Got(spec.lambda * spec.period) +
                          " >= 2 makes Gauss-Newton updates diverge (lambda is per second)");
   }
 
   std::unique_ptr<GainSchedule> schedule;
-  if (spec.gains == "fixed") {
-    schedule = std::make_unique<FixedGains>(Gains{spec.lambda, spec.mu});
-  } else if (spec.gains == "visp") {
-    schedule = std::make_unique<VispGains>(spec.lambda, spec.mu);
-  } else {
-    schedule = std::make_unique<ThesisGains>();
+  switch (spec.gains) {
+    case GainScheduleKind::kFixed:
+      schedule = std::make_unique<FixedGains>(Gains{spec.lambda, spec.mu});
+      break;
+    case GainScheduleKind::kVisp:
+      schedule = std::make_unique<VispGains>(spec.lambda, spec.mu);
+      break;
+    case GainScheduleKind::kThesis:
+      schedule = std::make_unique<ThesisGains>();
+      break;
   }
-  const TwistLimits limits{spec.max_linear_speed, spec.max_angular_speed};
-  return std::make_unique<LevenbergMarquardtLaw>(std::move(schedule), spec.law == "gn", limits,
+  PVSIM_THROW_UNLESS(schedule != nullptr, static_cast<int>(spec.gains));
+  const TwistLimits limits{spec.max_linear_speed, spec.max_angular_speed_deg / kRadToDeg};
+  return std::make_unique<LevenbergMarquardtLaw>(std::move(schedule), gauss_newton, limits,
                                                  spec.chatter_damping);
 }
 

@@ -6,22 +6,44 @@
 #include <string>
 #include <vector>
 
+#include "core/enum_names.h"
 #include "core/types.h"
 
 namespace pvsim::control {
 
+/// Levenberg–Marquardt or Gauss–Newton (μ = 0 whatever the schedule).
+enum class ControlLawKind { kLm, kGn };
+/// How λ and μ evolve (SPEC §4): fixed, ViSP's schedule, or the thesis's adaptive rule.
+enum class GainScheduleKind { kFixed, kVisp, kThesis };
+
+}  // namespace pvsim::control
+
+/// The laws as specs name them (control.law).
+template <>
+struct pvsim::EnumNames<pvsim::control::ControlLawKind> {
+  static constexpr std::array<const char*, 2> kNames = {"lm", "gn"};
+};
+/// The schedules as specs name them (control.gains).
+template <>
+struct pvsim::EnumNames<pvsim::control::GainScheduleKind> {
+  static constexpr std::array<const char*, 3> kNames = {"fixed", "visp", "thesis"};
+};
+
+namespace pvsim::control {
+
 /// What the factory builds (SPEC §4): the law, the gain schedule, the fixed gains and the twist
-/// limits. Kinds are spec strings so that the factory is the only place that lists them.
+/// limits. The control.* keys bind to these members, and the defaults are the ones users run.
 struct ControlSpec {
-  std::string law = "lm";         // lm | gn (Gauss–Newton: μ = 0 whatever the schedule)
-  std::string gains = "fixed";    // fixed | visp | thesis
-  double lambda = 30.0;           // 1/s; `fixed` and `visp` (its value before and after the switch)
-  double mu = 0.01;               // LM damping; `fixed`, and `visp` before update 90
-  double period = 0.04;           // s between control updates; gn needs λ·period < 2
-  double max_linear_speed = 0.5;  // m/s, ‖v‖ saturation (+inf: none)
-  double max_angular_speed = 1.0;          // rad/s, ‖ω‖ saturation (+inf: none)
-  bool chatter_damping = false;            // halve λ while the twist keeps reversing
-  std::string spec_file = "control spec";  // named in input errors
+  ControlLawKind law = ControlLawKind::kLm;
+  // ViSP's schedule by default, at half ViSP's λ = 30/s: λ·T = 0.6 per update keeps the arm's
+  // servos out of their torque limits in dynamic mode (the camera-mode cases set ViSP's 30).
+  GainScheduleKind gains = GainScheduleKind::kVisp;
+  double lambda = 15.0;  // 1/s; `fixed` and `visp` (its value before and after the switch)
+  double mu = 0.01;      // LM damping; `fixed`, and `visp` before update 90
+  double period = 0.04;  // s between control updates (and renders); gn needs λ·period < 2
+  double max_linear_speed = 0.25;       // m/s, ‖v‖ saturation (+inf: none)
+  double max_angular_speed_deg = 30.0;  // deg/s, ‖ω‖ saturation (+inf: none)
+  bool chatter_damping = false;         // halve λ while the twist keeps reversing
 };
 
 /// The gains and saturation of the last ComputeTwist call, for logs.
@@ -60,13 +82,9 @@ struct TwistLimits {
 /// direction is kept; returns s.
 double SaturateTwist(const TwistLimits& limits, Vector6d& v_c);
 
-/// The valid `law` and `gains` strings, in the factory's order.
-const std::vector<std::string>& ControlLawNames();
-const std::vector<std::string>& GainScheduleNames();
-
 /// Builds the law a spec names.
-/// @throws InputError (file = spec.spec_file, field control.law, control.gains, control.lambda, …)
-/// naming the valid kinds or the violated range.
-std::unique_ptr<ControlLaw> MakeControlLaw(const ControlSpec& spec);
+/// @throws InputError (`file`, field control.lambda, control.period, …) naming the violated range.
+std::unique_ptr<ControlLaw> MakeControlLaw(const ControlSpec& spec,
+                                           const std::string& file = "spec");
 
 }  // namespace pvsim::control

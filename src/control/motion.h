@@ -9,18 +9,45 @@
 #include <vector>
 
 #include "control/twist_to_joints.h"
+#include "core/enum_names.h"
 #include "core/types.h"
 #include "world/world.h"
 
 namespace pvsim::control {
 
+/// What moves the camera: a free-flying camera, the arm's kinematics, or MuJoCo dynamics.
+enum class MotionMode { kCamera, kKinematic, kDynamic };
+/// What the arm's actuators track in dynamic mode: the integrated joint reference (PD) or the
+/// joint velocity (D only).
+enum class ServoMode { kPosition, kVelocity };
+
+}  // namespace pvsim::control
+
+/// The modes as specs name them (motion.mode).
+template <>
+struct pvsim::EnumNames<pvsim::control::MotionMode> {
+  static constexpr std::array<const char*, 3> kNames = {"camera", "kinematic", "dynamic"};
+};
+/// The servos as specs name them (motion.servo).
+template <>
+struct pvsim::EnumNames<pvsim::control::ServoMode> {
+  static constexpr std::array<const char*, 2> kNames = {"position", "velocity"};
+};
+
+namespace pvsim::control {
+
 /// What the factory builds and how: the mode, the twist mapping, and the servo of the dynamic mode.
-/// Kinds are spec strings so that the factory is the only place that lists them.
+/// The motion.* keys bind to these members (motion.dls_damping and
+/// motion.manipulability_threshold to the mapping's max_damping and manipulability_threshold),
+/// and the defaults are the ones users run.
 struct MotionOptions {
-  std::string mode = "dynamic";  // camera | kinematic | dynamic
+  MotionMode mode = MotionMode::kDynamic;
+  // s, physics step of the dynamic mode (≤ 2 ms); the World writes it into its model, so that
+  // control.period is a whole number of these steps.
+  double timestep = 0.002;
   TwistToJointsOptions mapping;  // the arm modes' twist-to-joints mapping
   // dynamic mode
-  std::string servo = "position";    // position: PD on the integrated reference; velocity: D only
+  ServoMode servo = ServoMode::kPosition;
   bool gravity_compensation = true;  // qfrc_applied = gravity torques from the model
   bool velocity_feedforward =
       true;  // kv·q̇_cmd in the servo and joint damping·q̇_cmd (friction comp.)
@@ -30,7 +57,6 @@ struct MotionOptions {
   // camera mode
   int arm_follow_iterations =
       2;  // IK iterations per period that move the arm under the free camera
-  std::string spec_file = "motion spec";  // named in input errors
 };
 
 /// What one Advance did, for logs and outcomes.
@@ -77,13 +103,11 @@ class Motion {
 /// mj_camlight.
 void UpdateKinematics(const mjModel* model, mjData* data);
 
-/// The valid `mode` and `servo` strings.
-const std::vector<std::string>& MotionModeNames();
-const std::vector<std::string>& ServoModeNames();
-
 /// Builds the motion that `options.mode` names for `world` (which must outlive it).
-/// @throws InputError naming motion.mode / motion.servo and the valid kinds, or the scene and its
-/// actuators or timestep when the dynamic mode cannot run on them.
-std::unique_ptr<Motion> MakeMotion(const MotionOptions& options, const world::World& world);
+/// @throws InputError (`file`, field motion.manipulability_threshold or motion.dls_damping) for a
+/// mapping out of range, or naming the scene and its actuators or timestep when the dynamic mode
+/// cannot run on them.
+std::unique_ptr<Motion> MakeMotion(const MotionOptions& options, const world::World& world,
+                                   const std::string& file = "spec");
 
 }  // namespace pvsim::control

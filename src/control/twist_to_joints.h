@@ -18,10 +18,11 @@ using world::kMaxArmDof;
 
 /// Damping, limit margins and speed fraction of the mapping.
 struct TwistToJointsOptions {
-  /// Manipulability w = √det(JJᵀ) (m³ for an arm with three position rows) below which ρ is raised.
-  double manipulability_threshold = 0.02;
+  /// Manipulability w = √det(JJᵀ) (m³ for an arm with three position rows) below which ρ is raised
+  /// (motion.manipulability_threshold).
+  double manipulability_threshold = 0.01;
   double min_damping = 0.0;        // ρ far from singularities (m or rad): 0 is the exact inverse
-  double max_damping = 0.05;       // ρ reached at w = 0
+  double max_damping = 0.01;       // ρ reached at w = 0 (motion.dls_damping)
   double limit_margin = 1e-3;      // rad: a joint this close to a limit may not move towards it
   double near_limit_margin = 0.1;  // rad: reported as near a limit
   double velocity_limit_fraction =

@@ -57,9 +57,9 @@ Episode::Episode(const EpisodeSpec& spec, const world::World& world, render::Ren
       scenario_(SolveScenario(spec, world, state_)),
       lighting_(world, spec.lighting, spec.stop.max_iterations * spec.control.period,
                 static_cast<std::uint64_t>(spec.seed), spec.source.label()),
-      feature_(vision::MakeFeature(MakeVisionFeatureSpec(spec), world.intrinsics())),
-      law_(control::MakeControlLaw(MakeControlSpec(spec))),
-      motion_(control::MakeMotion(MakeMotionOptions(spec), world)),
+      feature_(vision::MakeFeature(spec.features, world.intrinsics(), spec.target.depth)),
+      law_(control::MakeControlLaw(spec.control, spec.source.label())),
+      motion_(control::MakeMotion(spec.motion, world, spec.source.label())),
       desired_(world.intrinsics().width, world.intrinsics().height),
       current_(world.intrinsics().width, world.intrinsics().height),
       schedule_(spec.schedule),
@@ -69,19 +69,19 @@ Episode::Episode(const EpisodeSpec& spec, const world::World& world, render::Ren
   PVSIM_THROW_UNLESS(static_cast<int>(light_values_.size()) == log_schema_.light_value_count(),
                      light_values_.size(), log_schema_.light_value_count());
   request_.gray = true;
-  request_.depth = spec.features.depth == DepthSource::kRendered;
+  request_.depth = spec.features.depth == vision::DepthMode::kRendered;
   request_.psf_sigma_px = spec.camera.psf_sigma_px;
   // The surround is the blurred stages' defence against light changes; under constant light it
   // only narrows the basin (thesis-1 stalls with it), so it follows the compensation.
   const double surround_ratio = spec.features.illumination != IlluminationModel::kNone
                                     ? spec.schedule.surround_ratio
                                     : vision::BlurredFeature::kNoSurround;
-  const vision::FeatureSpec vision_spec = MakeVisionFeatureSpec(spec);
   for (const double sigma : spec.schedule.blur_sigma_px) {
     stage_features_.push_back(
-        sigma > 0.0 ? vision::MakeBlurredFeature(vision_spec, world.intrinsics(), sigma,
-                                                 spec.schedule.block_per_sigma, surround_ratio)
-                    : nullptr);
+        sigma > 0.0
+            ? vision::MakeBlurredFeature(spec.features, world.intrinsics(), spec.target.depth,
+                                         sigma, spec.schedule.block_per_sigma, surround_ratio)
+            : nullptr);
   }
 
   // I* under the scene's nominal lighting (the World's model), at the desired joint angles.
@@ -90,8 +90,7 @@ Episode::Episode(const EpisodeSpec& spec, const world::World& world, render::Ren
   BeginStage();
 
   if (spec.features.illumination != IlluminationModel::kNone) {
-    // The enum lists the models by polynomial degree, none first.
-    const int degree = static_cast<int>(spec.features.illumination) - 1;
+    const int degree = vision::GainFieldDegree(spec.features.illumination);
     compensation_ = std::make_unique<vision::IlluminationCompensation>(world_.intrinsics(), degree,
                                                                        spec.features.border);
     // At a blurred stage a polynomial gain field would absorb the image itself (little but its
@@ -269,10 +268,10 @@ void Episode::Sense() {
   }
   loop_.law_iteration = schedule_.stage_iteration() - 1;
   if (spec_.schedule.late_gains_when_sharp && schedule_.final_stage() &&
-      schedule_.stage_count() > 1 && spec_.control.gains == GainSchedule::kVisp) {
+      schedule_.stage_count() > 1 && spec_.control.gains == GainScheduleKind::kVisp) {
     loop_.law_iteration += control::VispGains::kSwitchIteration;
   }
-  phase_began = phase_began || (spec_.control.gains == GainSchedule::kVisp &&
+  phase_began = phase_began || (spec_.control.gains == GainScheduleKind::kVisp &&
                                 loop_.law_iteration == control::VispGains::kSwitchIteration);
   const Clock::time_point t2 = Clock::now();
 

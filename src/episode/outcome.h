@@ -4,6 +4,7 @@
 
 #include <string>
 
+#include "core/enum_names.h"
 #include "core/types.h"
 
 namespace pvsim::episode {
@@ -20,8 +21,17 @@ enum class Outcome {
   kInterrupted,       // the user interrupted the run (SIGINT)
 };
 
-/// The SPEC §6 string of an outcome, e.g. "max_iterations".
-const char* ToString(Outcome outcome);
+}  // namespace pvsim::episode
+
+/// The SPEC §6 strings of the outcomes: ToString(Outcome::kMaxIterations) == "max_iterations".
+template <>
+struct pvsim::EnumNames<pvsim::episode::Outcome> {
+  static constexpr std::array<const char*, 8> kNames = {
+      "converged",   "max_iterations", "stalled",           "diverged",
+      "target_lost", "joint_limit",    "numerical_failure", "interrupted"};
+};
+
+namespace pvsim::episode {
 
 /// The pose error c*Tc in human units (SPEC §2): translation in mm, θu rotation in degrees.
 struct PoseErrorReport {

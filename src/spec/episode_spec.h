@@ -14,43 +14,23 @@
 
 #include <Eigen/Core>
 
+#include "control/control_law.h"
+#include "control/motion.h"
+#include "core/enum_names.h"
+#include "vision/feature_factory.h"
 #include "world/lighting.h"
 
 namespace pvsim {
 namespace episode {
 
 // Every enum below is written out in specs and logs as the string at its index in
-// EnumNames<E>::kNames.
+// EnumNames<E>::kNames (core/enum_names.h).
 
 /// How the start offset is expressed (SPEC §2): the target in the start camera, or the start camera
 /// in c*.
 enum class StartFrame { kObject, kCamera };
 /// How start.rotation_deg is read: Rx·Ry·Rz Euler angles or a θu vector.
 enum class RotationConvention { kRxyz, kThetaU };
-/// The visual feature kind: raw luminance (PVS) or lifting-wavelet coefficients (LWT-PVS).
-enum class FeatureType { kPvs, kLwt };
-/// The image derivative filter of the interaction matrix (SPEC §3).
-enum class GradientFilter { kVisp7, kCentral, kSobel, kCentral8 };
-/// Where the depth Z of the interaction matrix comes from: the constant Z* or the rendered depth.
-enum class DepthSource { kConstant, kRendered };
-/// Which image the interaction matrix is computed on: I*, I, or the mean of both.
-enum class InteractionSource { kDesired, kCurrent, kMean };
-/// The lifting filter of LWT-PVS.
-enum class WaveletFilter { kHaar, kCdf53, kCdf97, kThesis };
-/// The orientation of a wavelet subband: approximation, horizontal, vertical or diagonal detail.
-enum class SubbandOrientation { kA, kH, kV, kD };
-/// The illumination model divided out of the current image before its features: none, or a gain
-/// field I ≈ g ⊙ I* that is constant, planar, quadratic or cubic over the image.
-enum class IlluminationModel { kNone, kGain, kPlanar, kQuadratic, kCubic };
-/// Levenberg–Marquardt or Gauss–Newton (μ = 0).
-enum class ControlLawKind { kLm, kGn };
-/// How λ and μ evolve (SPEC §4): fixed, ViSP's schedule, or the thesis's adaptive rule.
-enum class GainSchedule { kFixed, kVisp, kThesis };
-/// What moves the camera: a free-flying camera, the arm's kinematics, or MuJoCo dynamics.
-enum class MotionMode { kCamera, kKinematic, kDynamic };
-/// What the arm's actuators track in dynamic mode: the integrated joint reference or the joint
-/// velocity.
-enum class ServoMode { kPosition, kVelocity };
 // The lighting block is the world stage's own options (SPEC §5; I* always uses the nominal
 // lighting), so it needs no translation.
 using world::ChangeKind;
@@ -61,112 +41,28 @@ using world::LightingPreset;
 using world::LightRandomization;
 using world::Range;
 using LightingSpec = world::LightingOptions;
+// The features block is the vision stage's own options (SPEC §3); Z* is target.depth.
+using vision::AllSubbands;
+using vision::FeatureType;
+using vision::IlluminationModel;
+// The control and motion blocks are the control stage's own options (SPEC §4).
+using control::ControlLawKind;
+using control::GainScheduleKind;
+using control::MotionMode;
+using control::ServoMode;
 
-/// The spec strings of an enum, indexed by the enum's value.
-template <typename E>
-struct EnumNames;
+}  // namespace episode
 
 template <>
-struct EnumNames<StartFrame> {
+struct EnumNames<episode::StartFrame> {
   static constexpr std::array<const char*, 2> kNames = {"object", "camera"};
 };
 template <>
-struct EnumNames<RotationConvention> {
+struct EnumNames<episode::RotationConvention> {
   static constexpr std::array<const char*, 2> kNames = {"rxyz", "thetau"};
 };
-template <>
-struct EnumNames<FeatureType> {
-  static constexpr std::array<const char*, 2> kNames = {"pvs", "lwt"};
-};
-template <>
-struct EnumNames<GradientFilter> {
-  static constexpr std::array<const char*, 4> kNames = {"visp7", "central", "sobel", "central8"};
-};
-template <>
-struct EnumNames<DepthSource> {
-  static constexpr std::array<const char*, 2> kNames = {"constant", "rendered"};
-};
-template <>
-struct EnumNames<InteractionSource> {
-  static constexpr std::array<const char*, 3> kNames = {"desired", "current", "mean"};
-};
-template <>
-struct EnumNames<WaveletFilter> {
-  static constexpr std::array<const char*, 4> kNames = {"haar", "cdf53", "cdf97", "thesis"};
-};
-template <>
-struct EnumNames<SubbandOrientation> {
-  static constexpr std::array<const char*, 4> kNames = {"A", "H", "V", "D"};
-};
-template <>
-struct EnumNames<IlluminationModel> {
-  static constexpr std::array<const char*, 5> kNames = {"none", "gain", "planar", "quadratic",
-                                                        "cubic"};
-};
-template <>
-struct EnumNames<ControlLawKind> {
-  static constexpr std::array<const char*, 2> kNames = {"lm", "gn"};
-};
-template <>
-struct EnumNames<GainSchedule> {
-  static constexpr std::array<const char*, 3> kNames = {"fixed", "visp", "thesis"};
-};
-template <>
-struct EnumNames<MotionMode> {
-  static constexpr std::array<const char*, 3> kNames = {"camera", "kinematic", "dynamic"};
-};
-template <>
-struct EnumNames<ServoMode> {
-  static constexpr std::array<const char*, 2> kNames = {"position", "velocity"};
-};
-template <>
-struct EnumNames<LightingPreset> {
-  static constexpr std::array<const char*, 5> kNames = {"nominal", "thesis-variation", "dim",
-                                                        "flicker", "moving-shadow"};
-};
-template <>
-struct EnumNames<LightField> {
-  static constexpr std::array<const char*, 10> kNames = {
-      "diffuse",     "ambient", "specular", "pos",    "dir",
-      "attenuation", "cutoff",  "exponent", "active", "castshadow"};
-};
-template <>
-struct EnumNames<ChangeKind> {
-  static constexpr std::array<const char*, 3> kNames = {"step", "ramp", "sine"};
-};
 
-/// The spec string of an enum value, e.g. ToString(FeatureType::kLwt) == "lwt".
-template <typename E>
-const char* ToString(E value) {
-  return EnumNames<E>::kNames[static_cast<std::size_t>(value)];
-}
-
-/// The enum value whose spec string is `text`, or nothing.
-template <typename E>
-std::optional<E> ParseEnum(std::string_view text) {
-  const auto& names = EnumNames<E>::kNames;
-  for (std::size_t i = 0; i < names.size(); ++i) {
-    if (text == names[i]) return static_cast<E>(i);
-  }
-  return std::nullopt;
-}
-
-/// One wavelet subband, written "A2", "H1", ...: orientation and level j (1 = finest).
-struct Subband {
-  SubbandOrientation orientation = SubbandOrientation::kA;
-  int level = 1;
-
-  /// The spec name, e.g. "V2".
-  std::string name() const;
-  /// The subband named `text` ("A2", "h1" is rejected: names are upper case), or nothing.
-  static std::optional<Subband> Parse(std::string_view text);
-};
-bool operator==(const Subband& a, const Subband& b);
-inline bool operator!=(const Subband& a, const Subband& b) { return !(a == b); }
-
-/// Every subband of a `levels`-level transform, coarse to fine: A_J, H_J, V_J, D_J, ..., H_1, V_1,
-/// D_1.
-std::vector<Subband> AllSubbands(int levels);
+namespace episode {
 
 /// True for the on/off fields (active, castshadow), whose values are 0 or 1.
 bool IsBooleanLightField(LightField field);
@@ -206,47 +102,6 @@ struct StartSpec {
   Eigen::Vector3d rotation_deg = Eigen::Vector3d(5.0, 5.0, 5.0);    // deg
   StartFrame frame = StartFrame::kObject;
   RotationConvention rotation = RotationConvention::kRxyz;
-};
-
-/// The visual feature and its interaction matrix (SPEC §3).
-struct FeatureSpec {
-  FeatureType type = FeatureType::kLwt;
-  int border = 10;  // px cropped on each side
-  GradientFilter gradient = GradientFilter::kVisp7;
-  DepthSource depth = DepthSource::kConstant;
-  // The mean of L(I) and L(I*): from far starts the scale space lands in the goal's basin more
-  // often with it (docs/wide-basin.md); ViSP's classical PVS uses the current image's.
-  InteractionSource interaction = InteractionSource::kMean;
-  int levels = 2;  // J, LWT only
-  WaveletFilter filter = WaveletFilter::kCdf53;
-  std::vector<Subband> subbands = AllSubbands(2);             // default: every subband of `levels`
-  std::vector<double> weights = std::vector<double>(7, 1.0);  // one per subband, default 1
-  bool normalize = false;                                     // z-score each subband
-  IlluminationModel illumination = IlluminationModel::kNone;  // gain field divided out first
-};
-
-/// The control law and its gains (SPEC §4).
-struct ControlSpec {
-  ControlLawKind law = ControlLawKind::kLm;
-  // ViSP's schedule by default, at half ViSP's λ = 30/s: λ·T = 0.6 per update keeps the arm's
-  // servos out of their torque limits in dynamic mode (the camera-mode cases set ViSP's 30).
-  GainSchedule gains = GainSchedule::kVisp;
-  double lambda = 15.0;                 // 1/s, used by `fixed` and `visp` gains
-  double mu = 0.01;                     // LM damping, used by `fixed` gains with law lm
-  double period = 0.04;                 // s between control updates (and renders)
-  double max_linear_speed = 0.25;       // m/s, ‖v‖ saturation
-  double max_angular_speed_deg = 30.0;  // deg/s, ‖ω‖ saturation
-  bool chatter_damping = false;         // halve λ while the twist keeps reversing
-};
-
-/// How the commanded twist moves the camera (SPEC §4).
-struct MotionSpec {
-  MotionMode mode = MotionMode::kDynamic;
-  double timestep = 0.002;  // s, physics step (dynamic mode), ≤ 2 ms
-  ServoMode servo = ServoMode::kPosition;
-  bool gravity_compensation = true;
-  double dls_damping = 0.01;               // ρ of the damped least squares
-  double manipulability_threshold = 0.01;  // √det(JJᵀ) below which ρ is raised
 };
 
 /// The Gaussian scale space annealed during the episode (docs/wide-basin.md): both images are
@@ -344,9 +199,9 @@ struct EpisodeSpec {
   CameraSpec camera;
   TargetSpec target;
   StartSpec start;
-  FeatureSpec features;
-  ControlSpec control;
-  MotionSpec motion;
+  vision::FeatureSpec features;
+  control::ControlSpec control;
+  control::MotionOptions motion;
   LightingSpec lighting;
   ScheduleSpec schedule;
   StopSpec stop;

@@ -345,7 +345,21 @@ Codec<Range> RangeOf(const Limits& limits) {
   return codec;
 }
 
-Codec<std::vector<Subband>> Subbands() {
+std::optional<vision::Subband> ParseSubband(std::string_view text) {
+  if (text.size() < 2) return std::nullopt;
+  const std::optional<vision::SubbandKind> kind = ParseEnum<vision::SubbandKind>(text.substr(0, 1));
+  if (!kind) return std::nullopt;
+  int level = 0;
+  const char* first = text.data() + 1;
+  const char* last = text.data() + text.size();
+  const auto [end, error] = std::from_chars(first, last, level);
+  // Only the canonical spelling ("H1", not "H01", "H+1" or "h1") names a subband.
+  if (error != std::errc() || end != last || level < 1 || text[1] == '0') return std::nullopt;
+  return vision::Subband{*kind, level};
+}
+
+Codec<std::vector<vision::Subband>> Subbands() {
+  using vision::Subband;
   Codec<std::vector<Subband>> codec;
   codec.type = "list of subbands A<J>, H<j>, V<j>, D<j>";
   codec.decode = [](const YAML::Node& node, const ReadContext& context) {
@@ -357,13 +371,13 @@ Codec<std::vector<Subband>> Subbands() {
     for (std::size_t i = 0; i < node.size(); ++i) {
       const ReadContext item = context.Child("[" + std::to_string(i) + "]");
       const std::optional<Subband> subband =
-          node[i].IsScalar() ? Subband::Parse(node[i].Scalar()) : std::nullopt;
+          node[i].IsScalar() ? ParseSubband(node[i].Scalar()) : std::nullopt;
       if (!subband) {
         item.Fail("must be a subband name (A<J>, H<j>, V<j> or D<j>, e.g. H1), got " +
                   Echo(node[i]));
       }
       if (std::find(subbands.begin(), subbands.end(), *subband) != subbands.end()) {
-        item.Fail("duplicate subband " + subband->name());
+        item.Fail("duplicate subband " + vision::SubbandName(*subband));
       }
       subbands.push_back(*subband);
     }
@@ -371,7 +385,7 @@ Codec<std::vector<Subband>> Subbands() {
   };
   codec.emit = [](YAML::Emitter& out, const std::vector<Subband>& value) {
     out << YAML::Flow << YAML::BeginSeq;
-    for (const Subband& subband : value) out << subband.name();
+    for (const Subband& subband : value) out << vision::SubbandName(subband);
     out << YAML::EndSeq;
   };
   return codec;

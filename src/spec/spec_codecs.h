@@ -108,9 +108,11 @@ Codec<std::string> OptionalExistingFile();
 Codec<Eigen::Vector3d> Vector3();
 /// A list [min, max] with min <= max, both within `limits`.
 Codec<Range> RangeOf(const Limits& limits);
+/// The subband a spec names ("A2", "H1"; not "h1" or "H01"), or nothing.
+std::optional<vision::Subband> ParseSubband(std::string_view text);
 /// A non-empty list of distinct subband names (A2, H1, ...); their levels are checked against the
 /// spec.
-Codec<std::vector<Subband>> Subbands();
+Codec<std::vector<vision::Subband>> Subbands();
 /// A non-empty list of numbers within `limits`.
 Codec<std::vector<double>> Numbers(const Limits& limits);
 /// A list of lighting changes (SPEC §5), each a map checked field by field.

@@ -44,6 +44,11 @@ KeyRow MakeKey(const char* name, Accessor accessor, const Codec<T>& codec, const
 #define PVSIM_SPEC_KEY(path, codec, doc) \
   MakeKey(                               \
       #path, [](auto& spec) -> auto& { return spec.path; }, codec, doc)
+// A key row bound to a member of a stage struct whose name is not the key's (the mapping's
+// max_damping is motion.dls_damping).
+#define PVSIM_SPEC_KEY_AT(name, path, codec, doc) \
+  MakeKey(                                        \
+      name, [](auto& spec) -> auto& { return spec.path; }, codec, doc)
 
 constexpr std::int64_t kMaxInt64 = std::numeric_limits<std::int64_t>::max();
 
@@ -111,13 +116,13 @@ std::vector<KeyRow> FeatureKeys() {
       PVSIM_SPEC_KEY(features.type, Enum<FeatureType>(),
                      "pvs: luminance; lwt: lifting-wavelet coefficients"),
       PVSIM_SPEC_KEY(features.border, Int(0, 2048), "pixels cropped on each side of the image"),
-      PVSIM_SPEC_KEY(features.gradient, Enum<GradientFilter>(), "image derivative filter"),
-      PVSIM_SPEC_KEY(features.depth, Enum<DepthSource>(),
+      PVSIM_SPEC_KEY(features.gradient, Enum<vision::GradientFilter>(), "image derivative filter"),
+      PVSIM_SPEC_KEY(features.depth, Enum<vision::DepthMode>(),
                      "Z in the interaction matrix: constant Z* or rendered depth"),
-      PVSIM_SPEC_KEY(features.interaction, Enum<InteractionSource>(),
+      PVSIM_SPEC_KEY(features.interaction, Enum<vision::InteractionMode>(),
                      "image the interaction matrix is computed on: I*, I or both"),
       PVSIM_SPEC_KEY(features.levels, Int(1, 5), "J, levels of the lifting transform (lwt)"),
-      PVSIM_SPEC_KEY(features.filter, Enum<WaveletFilter>(), "lifting filter (lwt)"),
+      PVSIM_SPEC_KEY(features.filter, Enum<vision::LiftingFilter>(), "lifting filter (lwt)"),
       PVSIM_SPEC_KEY(features.subbands, Subbands(),
                      "subbands used as features (lwt); default: all of features.levels"),
       PVSIM_SPEC_KEY(features.weights, Numbers(positive),
@@ -137,7 +142,7 @@ std::vector<KeyRow> ControlAndMotionKeys() {
   return {
       PVSIM_SPEC_KEY(control.law, Enum<ControlLawKind>(),
                      "lm: Levenberg-Marquardt; gn: Gauss-Newton (mu = 0)"),
-      PVSIM_SPEC_KEY(control.gains, Enum<GainSchedule>(),
+      PVSIM_SPEC_KEY(control.gains, Enum<GainScheduleKind>(),
                      "fixed: control.lambda/mu; visp: ViSP's schedule; thesis: adaptive"),
       PVSIM_SPEC_KEY(control.lambda, Real(positive), "gain lambda (1/s) of fixed gains"),
       PVSIM_SPEC_KEY(control.mu, Real(non_negative), "LM damping mu of fixed gains"),
@@ -154,10 +159,10 @@ std::vector<KeyRow> ControlAndMotionKeys() {
       PVSIM_SPEC_KEY(motion.servo, Enum<ServoMode>(),
                      "actuators track the integrated joint reference or the joint velocity"),
       PVSIM_SPEC_KEY(motion.gravity_compensation, Bool(), "compensate gravity in the actuators"),
-      PVSIM_SPEC_KEY(motion.dls_damping, Real(non_negative),
-                     "rho of qdot = J^T (J J^T + rho^2 I)^-1 v_w"),
-      PVSIM_SPEC_KEY(motion.manipulability_threshold, Real(positive),
-                     "sqrt(det(J J^T)) below which rho is raised"),
+      PVSIM_SPEC_KEY_AT("motion.dls_damping", motion.mapping.max_damping, Real(non_negative),
+                        "rho of qdot = J^T (J J^T + rho^2 I)^-1 v_w"),
+      PVSIM_SPEC_KEY_AT("motion.manipulability_threshold", motion.mapping.manipulability_threshold,
+                        Real(positive), "sqrt(det(J J^T)) below which rho is raised"),
   };
 }
 
@@ -282,6 +287,7 @@ std::vector<KeyRow> BuildTable() {
 }
 
 #undef PVSIM_SPEC_KEY
+#undef PVSIM_SPEC_KEY_AT
 
 const std::set<std::string>& Sections() {
   static const std::set<std::string> sections = [] {

@@ -41,16 +41,22 @@ struct Origin {
   std::vector<fs::path> bases;
 };
 
-/// Which layer set each key in one load or override step; unset keys fall back to the base origin.
+/// Which layer set each key in one load or override step; unset keys fall back to the base origin,
+/// named as the base spec's source says (an earlier --set gave some of them).
 class Provenance {
  public:
-  explicit Provenance(Origin fallback) : fallback_(std::move(fallback)) {}
+  /// `earlier` (may be null) records where the base spec's keys were given.
+  explicit Provenance(Origin fallback, const SpecSource* earlier = nullptr)
+      : fallback_(std::move(fallback)), earlier_(earlier) {}
 
   void Set(const std::string& key, const Origin& origin) { origins_[key] = origin; }
   bool IsSet(const std::string& key) const { return origins_.count(key) > 0; }
-  const Origin& Of(const std::string& key) const {
+  Origin Of(const std::string& key) const {
     const auto found = origins_.find(key);
-    return found == origins_.end() ? fallback_ : found->second;
+    if (found != origins_.end()) return found->second;
+    Origin origin = fallback_;
+    if (earlier_ != nullptr) origin.file = earlier_->FileOf(key);
+    return origin;
   }
 
   /// The error context of a problem between `keys`: the one set last (the first on ties).
@@ -59,12 +65,13 @@ class Provenance {
     for (const char* key : keys) {
       if (Of(key).layer > Of(blamed).layer) blamed = key;
     }
-    const Origin& origin = Of(blamed);
+    const Origin origin = Of(blamed);
     return ReadContext{origin.file, origin.prefix + blamed, origin.bases};
   }
 
  private:
   Origin fallback_;
+  const SpecSource* earlier_;
   std::map<std::string, Origin> origins_;
 };
 
@@ -113,8 +120,8 @@ void ReadEntries(const std::vector<FlatEntry>& entries, const Origin& origin, Ep
 
 /// Keeps the default "every subband, weight 1" when only features.levels (or the subbands) changed.
 void FollowLevels(const EpisodeSpec& before, EpisodeSpec& spec, const Provenance& provenance) {
-  const FeatureSpec& old = before.features;
-  FeatureSpec& features = spec.features;
+  const vision::FeatureSpec& old = before.features;
+  vision::FeatureSpec& features = spec.features;
   if (!provenance.IsSet("features.subbands") && old.subbands == AllSubbands(old.levels)) {
     features.subbands = AllSubbands(features.levels);
   }
@@ -126,21 +133,24 @@ void FollowLevels(const EpisodeSpec& before, EpisodeSpec& spec, const Provenance
   }
 }
 
-std::string SubbandNames(const std::vector<Subband>& subbands) {
+std::string SubbandNames(const std::vector<vision::Subband>& subbands) {
   std::string names;
-  for (const Subband& subband : subbands) names += (names.empty() ? "" : ", ") + subband.name();
+  for (const vision::Subband& subband : subbands) {
+    names += (names.empty() ? "" : ", ") + vision::SubbandName(subband);
+  }
   return names;
 }
 
 /// Checks the constraints that involve several keys; each error blames the key set last.
 void Validate(const EpisodeSpec& spec, const Provenance& provenance) {
-  const FeatureSpec& features = spec.features;
-  const std::vector<Subband> valid = AllSubbands(features.levels);
-  for (const Subband& subband : features.subbands) {
+  const vision::FeatureSpec& features = spec.features;
+  const std::vector<vision::Subband> valid = AllSubbands(features.levels);
+  for (const vision::Subband& subband : features.subbands) {
     if (std::find(valid.begin(), valid.end(), subband) == valid.end()) {
       provenance.Blame({"features.subbands", "features.levels"})
-          .Fail("subband " + subband.name() + " does not exist with features.levels = " +
-                std::to_string(features.levels) + " (valid: " + SubbandNames(valid) + ")");
+          .Fail("subband " + vision::SubbandName(subband) +
+                " does not exist with features.levels = " + std::to_string(features.levels) +
+                " (valid: " + SubbandNames(valid) + ")");
     }
   }
   if (features.weights.size() != features.subbands.size()) {
@@ -169,7 +179,7 @@ void Validate(const EpisodeSpec& spec, const Provenance& provenance) {
   image.width = spec.camera.width;
   image.height = spec.camera.height;
   try {
-    vision::ValidateFeatureSpec(MakeVisionFeatureSpec(spec), image);
+    vision::ValidateFeatureSpec(spec.features, image);
   } catch (const InputError& error) {
     provenance.Blame({error.field().c_str(), "features.type", "features.gradient"})
         .Fail(error.problem());
@@ -198,7 +208,7 @@ EpisodeSpec ApplyEntries(const EpisodeSpec& base, const std::vector<FlatEntry>& 
 /// Applies every controller's set to `spec` (reporting errors under sweep.controllers[i].set.) and
 /// rewrites each value in its canonical form (absolute paths, shortest numbers).
 void CheckControllers(EpisodeSpec& spec, const Provenance& provenance) {
-  const Origin& origin = provenance.Of("sweep.controllers");
+  const Origin origin = provenance.Of("sweep.controllers");
   for (std::size_t i = 0; i < spec.sweep.controllers.size(); ++i) {
     SweepController& controller = spec.sweep.controllers[i];
     const Origin layer{origin.layer + 1, origin.file,
@@ -213,7 +223,7 @@ void CheckControllers(EpisodeSpec& spec, const Provenance& provenance) {
 
 EpisodeSpec ApplyEntries(const EpisodeSpec& base, const std::vector<FlatEntry>& entries,
                          const Origin& origin, bool check_controllers) {
-  Provenance provenance(Origin{0, base.source.label(), "", BasesOf(base.source)});
+  Provenance provenance(Origin{0, base.source.label(), "", BasesOf(base.source)}, &base.source);
   EpisodeSpec spec = base;
   ReadEntries(entries, origin, spec, provenance);
   FollowLevels(base, spec, provenance);

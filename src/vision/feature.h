@@ -3,6 +3,7 @@
 
 #include <Eigen/Core>
 
+#include "core/enum_names.h"
 #include "core/types.h"
 #include "vision/frame.h"
 
@@ -15,6 +16,16 @@ enum class InteractionMode {
   kCurrent,  ///< at the current image (and its depth), every iteration
   kMean,     ///< ½(L(I) + L(I*)); with constant depth this is L of the mean gradient
 };
+
+}  // namespace pvsim::vision
+
+/// The modes as specs name them (features.interaction).
+template <>
+struct pvsim::EnumNames<pvsim::vision::InteractionMode> {
+  static constexpr std::array<const char*, 3> kNames = {"desired", "current", "mean"};
+};
+
+namespace pvsim::vision {
 
 /// A visual feature s ∈ R^N of a camera image and its interaction matrix L (N×6) with ṡ = L·v_c,
 /// where v_c = (v, ω) is the camera twist in the camera frame. The constructor of each kind sizes

@@ -20,32 +20,20 @@ constexpr const char* kSpecFile = "spec";
   throw InputError(kSpecFile, "features." + field, problem);
 }
 
-std::string Quoted(const std::string& value) { return "'" + value + "'"; }
-
-InteractionMode ParseInteraction(const std::string& name) {
-  if (name == "desired") return InteractionMode::kDesired;
-  if (name == "current") return InteractionMode::kCurrent;
-  if (name == "mean") return InteractionMode::kMean;
-  Fail("interaction", "unknown value " + Quoted(name) + "; valid: desired, current, mean");
+std::string Got(double value) {
+  std::ostringstream text;
+  text << value;
+  return text.str();
 }
 
-DepthMode ParseDepth(const std::string& name) {
-  if (name == "constant") return DepthMode::kConstant;
-  if (name == "rendered") return DepthMode::kRendered;
-  Fail("depth", "unknown value " + Quoted(name) + "; valid: constant, rendered");
-}
-
-LuminanceOptions ParseLuminance(const FeatureSpec& spec, const Intrinsics& intrinsics) {
+LuminanceOptions LuminanceOf(const FeatureSpec& spec, const Intrinsics& intrinsics) {
   LuminanceOptions options;
-  if (!ParseGradientFilter(spec.gradient, &options.gradient)) {
-    Fail("gradient",
-         "unknown filter " + Quoted(spec.gradient) + "; valid: visp, central, sobel, central8");
-  }
-  options.depth = ParseDepth(spec.depth);
-  options.interaction = ParseInteraction(spec.interaction);
+  options.gradient = spec.gradient;
+  options.depth = spec.depth;
+  options.interaction = spec.interaction;
   const int radius = GradientRadius(options.gradient);
   if (spec.border < radius) {
-    Fail("border", "must be >= " + std::to_string(radius) + " for the " + spec.gradient +
+    Fail("border", "must be >= " + std::to_string(radius) + " for the " + ToString(spec.gradient) +
                        " gradient, got " + std::to_string(spec.border));
   }
   if (intrinsics.width - 2 * spec.border < 1 || intrinsics.height - 2 * spec.border < 1) {
@@ -54,18 +42,32 @@ LuminanceOptions ParseLuminance(const FeatureSpec& spec, const Intrinsics& intri
                        std::to_string(spec.border));
   }
   options.border = spec.border;
-  if (!(spec.desired_depth > 0.0)) {
-    std::ostringstream value;
-    value << spec.desired_depth;
-    throw InputError(kSpecFile, "target.depth", "must be > 0, got " + value.str());
-  }
-  options.desired_depth = spec.desired_depth;
   return options;
 }
 
-LwtOptions ParseLwt(const FeatureSpec& spec, const Intrinsics& intrinsics) {
+void CheckSubbands(const FeatureSpec& spec) {
+  if (spec.weights.size() != spec.subbands.size() && !spec.subbands.empty()) {
+    Fail("weights", "has " + std::to_string(spec.weights.size()) +
+                        " entries but features.subbands has " +
+                        std::to_string(spec.subbands.size()));
+  }
+  for (std::size_t i = 0; i < spec.subbands.size(); ++i) {
+    const Subband& subband = spec.subbands[i];
+    if (subband.level < 1 || subband.level > spec.levels ||
+        (subband.kind == SubbandKind::kA && subband.level != spec.levels)) {
+      Fail("subbands", "subband '" + SubbandName(subband) + "' does not exist with levels = " +
+                           std::to_string(spec.levels) + " (A only at level J)");
+    }
+    if (!(spec.weights[i] > 0.0)) {
+      Fail("subbands",
+           "weight of " + SubbandName(subband) + " must be > 0, got " + Got(spec.weights[i]));
+    }
+  }
+}
+
+LwtOptions LwtOf(const FeatureSpec& spec, const Intrinsics& intrinsics) {
   LwtOptions options;
-  options.luminance = ParseLuminance(spec, intrinsics);
+  options.luminance = LuminanceOf(spec, intrinsics);
   if (spec.levels < 1 || spec.levels > 5) {
     Fail("levels", "must be in 1..5, got " + std::to_string(spec.levels));
   }
@@ -77,67 +79,57 @@ LwtOptions ParseLwt(const FeatureSpec& spec, const Intrinsics& intrinsics) {
                        std::to_string(multiple) + " px each way, the border leaves " +
                        std::to_string(cols) + "x" + std::to_string(rows));
   }
-  if (!ParseLiftingFilter(spec.filter, &options.filter)) {
-    Fail("filter", "unknown filter " + Quoted(spec.filter) + "; valid: haar, cdf53, cdf97, thesis");
+  options.filter = spec.filter;
+  CheckSubbands(spec);
+  for (std::size_t i = 0; i < spec.subbands.size(); ++i) {
+    options.subbands.push_back({spec.subbands[i], spec.weights[i]});
   }
-  for (const SubbandSpec& entry : spec.subbands) {
-    SubbandSelection selection;
-    if (!ParseSubband(entry.name, &selection.subband)) {
-      Fail("subbands", "unknown subband " + Quoted(entry.name) +
-                           "; valid: A<J>, H<j>, V<j>, D<j> with 1 <= j <= J");
-    }
-    if (selection.subband.level > spec.levels ||
-        (selection.subband.kind == SubbandKind::kA && selection.subband.level != spec.levels)) {
-      Fail("subbands", "subband " + Quoted(entry.name) + " does not exist with levels = " +
-                           std::to_string(spec.levels) + " (A only at level J)");
-    }
-    if (!(entry.weight > 0.0)) {
-      std::ostringstream value;
-      value << entry.weight;
-      Fail("subbands", "weight of " + entry.name + " must be > 0, got " + value.str());
-    }
-    selection.weight = entry.weight;
-    options.subbands.push_back(selection);
-  }
-  options.normalise = spec.normalise;
+  options.normalise = spec.normalize;
   return options;
+}
+
+// Z* is the target's, not the feature's, but every kind's interaction matrix needs it.
+double DesiredDepth(double desired_depth) {
+  if (!(desired_depth > 0.0)) {
+    throw InputError(kSpecFile, "target.depth", "must be > 0, got " + Got(desired_depth));
+  }
+  return desired_depth;
 }
 
 }  // namespace
 
-std::vector<std::string> FeatureTypes() { return {"pvs", "lwt"}; }
-
 void ValidateFeatureSpec(const FeatureSpec& spec, const Intrinsics& intrinsics) {
-  if (spec.type == "pvs") {
-    ParseLuminance(spec, intrinsics);
-  } else if (spec.type == "lwt") {
-    ParseLwt(spec, intrinsics);
+  if (spec.type == FeatureType::kPvs) {
+    LuminanceOf(spec, intrinsics);
   } else {
-    std::string valid;
-    for (const std::string& type : FeatureTypes()) valid += (valid.empty() ? "" : ", ") + type;
-    throw InputError(kSpecFile, "features.type",
-                     "unknown feature type " + Quoted(spec.type) + "; valid: " + valid);
+    LwtOf(spec, intrinsics);
   }
 }
 
-std::unique_ptr<Feature> MakeFeature(const FeatureSpec& spec, const Intrinsics& intrinsics) {
-  ValidateFeatureSpec(spec, intrinsics);
-  if (spec.type == "pvs") {
-    return std::make_unique<LuminanceFeature>(intrinsics, ParseLuminance(spec, intrinsics));
+std::unique_ptr<Feature> MakeFeature(const FeatureSpec& spec, const Intrinsics& intrinsics,
+                                     double desired_depth) {
+  if (spec.type == FeatureType::kPvs) {
+    LuminanceOptions options = LuminanceOf(spec, intrinsics);
+    options.desired_depth = DesiredDepth(desired_depth);
+    return std::make_unique<LuminanceFeature>(intrinsics, options);
   }
-  return std::make_unique<LwtFeature>(intrinsics, ParseLwt(spec, intrinsics));
+  LwtOptions options = LwtOf(spec, intrinsics);
+  options.luminance.desired_depth = DesiredDepth(desired_depth);
+  return std::make_unique<LwtFeature>(intrinsics, options);
 }
 
 std::unique_ptr<BlurredFeature> MakeBlurredFeature(const FeatureSpec& spec,
-                                                   const Intrinsics& intrinsics, double sigma_px,
+                                                   const Intrinsics& intrinsics,
+                                                   double desired_depth, double sigma_px,
                                                    double block_per_sigma, double surround_ratio) {
   ValidateFeatureSpec(spec, intrinsics);
-  if (spec.normalise) {
-    throw InputError(kSpecFile, "features.normalise",
+  if (spec.normalize) {
+    throw InputError(kSpecFile, "features.normalize",
                      "a scale space (schedule.blur_sigma_px) needs features linear in the image; "
                      "normalised subbands are not");
   }
-  const LuminanceOptions luminance = ParseLuminance(spec, intrinsics);
+  LuminanceOptions luminance = LuminanceOf(spec, intrinsics);
+  luminance.desired_depth = DesiredDepth(desired_depth);
   const int radius = GradientRadius(luminance.gradient);
   if (luminance.border < radius) {
     throw InputError(kSpecFile, "features.border",
@@ -147,7 +139,7 @@ std::unique_ptr<BlurredFeature> MakeBlurredFeature(const FeatureSpec& spec,
   }
   const PixelRegion region{radius, radius, intrinsics.height - 2 * radius,
                            intrinsics.width - 2 * radius};
-  const int min_coarse = spec.type == "lwt" ? 1 << spec.levels : 1;
+  const int min_coarse = spec.type == FeatureType::kLwt ? 1 << spec.levels : 1;
   const BlurredGrid grid = BlurredGrid::For(intrinsics, region, sigma_px, luminance.border - radius,
                                             min_coarse, block_per_sigma);
   if (surround_ratio != BlurredFeature::kNoSurround && !(surround_ratio > 1.0)) {
@@ -161,12 +153,13 @@ std::unique_ptr<BlurredFeature> MakeBlurredFeature(const FeatureSpec& spec,
                          " px stage is wider than the blur supports on its grid");
   }
   // f never differentiates the coarse grid, so the central filter (radius 1, the least border
-  // ParseLuminance takes) satisfies its check.
+  // LuminanceOf takes) satisfies its check.
   FeatureSpec coarse = spec;
-  coarse.gradient = "central";
+  coarse.gradient = GradientFilter::kCentral;
   coarse.border = grid.coarse_border;
-  return std::make_unique<BlurredFeature>(MakeFeature(coarse, grid.coarse_intrinsics), intrinsics,
-                                          luminance, sigma_px, grid, surround_ratio);
+  return std::make_unique<BlurredFeature>(
+      MakeFeature(coarse, grid.coarse_intrinsics, desired_depth), intrinsics, luminance, sigma_px,
+      grid, surround_ratio);
 }
 
 }  // namespace pvsim::vision

@@ -1,5 +1,5 @@
-// FeatureSpec (the features.* block of a spec) and MakeFeature, the one place that lists feature
-// kinds.
+// FeatureSpec (the features.* block of a spec, typed) and MakeFeature, the one place that lists
+// feature kinds.
 #pragma once
 
 #include <memory>
@@ -9,39 +9,53 @@
 #include "core/types.h"
 #include "vision/blurred_feature.h"
 #include "vision/feature.h"
+#include "vision/illumination_compensation.h"
+#include "vision/image_gradient.h"
+#include "vision/lifting_transform.h"
+#include "vision/luminance_feature.h"
 
 namespace pvsim::vision {
 
-/// One entry of features.subbands: a subband name ("A2", "H1", "V1", "D2", …) and its weight.
-struct SubbandSpec {
-  std::string name;
-  double weight = 1.0;
+/// The visual feature kind: raw luminance (PVS) or lifting-wavelet coefficients (LWT-PVS).
+enum class FeatureType { kPvs, kLwt };
+
+}  // namespace pvsim::vision
+
+/// The kinds as specs name them (features.type).
+template <>
+struct pvsim::EnumNames<pvsim::vision::FeatureType> {
+  static constexpr std::array<const char*, 2> kNames = {"pvs", "lwt"};
 };
 
-/// The features.* keys of a spec, as plain values with their defaults.
+namespace pvsim::vision {
+
+/// The feature of a spec and its interaction matrix (SPEC §3): the features.* keys bind to these
+/// members, and the defaults are the ones users run.
 struct FeatureSpec {
-  std::string type = "pvs";        // features.type: "pvs" | "lwt"
-  int border = 10;                 // features.border (px)
-  std::string gradient = "visp";   // features.gradient: "visp" | "central" | "sobel" | "central8"
-  std::string depth = "constant";  // features.depth: "constant" (Z*) | "rendered"
-  std::string interaction = "current";  // features.interaction: "desired" | "current" | "mean"
-  double desired_depth = 0.8;           // Z* (m); the episode fills it from target.depth
-  int levels = 2;                       // features.levels: J, 1–5 (lwt)
-  std::string filter = "cdf53";  // features.filter: "haar" | "cdf53" | "cdf97" | "thesis" (lwt)
-  std::vector<SubbandSpec> subbands;  // features.subbands (lwt); empty: every subband, weight 1
-  bool normalise = false;             // features.normalise (lwt): per-subband z-scores
+  FeatureType type = FeatureType::kLwt;
+  int border = 10;  // px cropped on each side
+  GradientFilter gradient = GradientFilter::kVisp7;
+  DepthMode depth = DepthMode::kConstant;
+  // The mean of L(I) and L(I*): from far starts the scale space lands in the goal's basin more
+  // often with it (docs/wide-basin.md); ViSP's classical PVS uses the current image's.
+  InteractionMode interaction = InteractionMode::kMean;
+  int levels = 2;  // J, 1–5 (lwt)
+  LiftingFilter filter = LiftingFilter::kCdf53;
+  std::vector<Subband> subbands = AllSubbands(2);  // lwt, feature order; empty: all of `levels`
+  std::vector<double> weights = std::vector<double>(7, 1.0);  // one per subband (> 0)
+  bool normalize = false;                                     // z-score each subband (lwt)
+  IlluminationModel illumination = IlluminationModel::kNone;  // gain field divided out first
 };
-
-/// The valid values of features.type, in the order listed in error messages.
-std::vector<std::string> FeatureTypes();
 
 /// Checks every field of the spec against the camera it will see.
-/// @throws InputError("spec", "features.<field>", problem) naming the valid values.
+/// @throws InputError("spec", "features.<field>", problem) naming the violated constraint.
 void ValidateFeatureSpec(const FeatureSpec& spec, const Intrinsics& intrinsics);
 
-/// Builds the feature the spec names for images of the given intrinsics.
-/// @throws InputError as ValidateFeatureSpec does, e.g. for an unknown features.type.
-std::unique_ptr<Feature> MakeFeature(const FeatureSpec& spec, const Intrinsics& intrinsics);
+/// Builds the feature the spec names for images of the given intrinsics, with the target at
+/// `desired_depth` (Z*, m) in the desired camera.
+/// @throws InputError as ValidateFeatureSpec does, or for Z* not > 0 (target.depth).
+std::unique_ptr<Feature> MakeFeature(const FeatureSpec& spec, const Intrinsics& intrinsics,
+                                     double desired_depth);
 
 /// The same feature of images blurred by σ px (> 0), on the coarse grid that σ allows, with its
 /// exact interaction matrix (BlurredFeature): one stage of the wide-basin schedule's scale space.
@@ -50,7 +64,7 @@ std::unique_ptr<Feature> MakeFeature(const FeatureSpec& spec, const Intrinsics& 
 /// border below the gradient filter's radius, or a surround ratio neither 0 nor above 1 or too
 /// wide for the grid (schedule.surround_ratio).
 std::unique_ptr<BlurredFeature> MakeBlurredFeature(
-    const FeatureSpec& spec, const Intrinsics& intrinsics, double sigma_px,
+    const FeatureSpec& spec, const Intrinsics& intrinsics, double desired_depth, double sigma_px,
     double block_per_sigma = BlurredGrid::kBlockPerSigma,
     double surround_ratio = BlurredFeature::kNoSurround);
 

@@ -31,6 +31,12 @@ int TermsOfDegree(int degree) {
 
 }  // namespace
 
+int GainFieldDegree(IlluminationModel model) {
+  // The enum lists the models by polynomial degree, none first.
+  PVSIM_THROW_UNLESS(model != IlluminationModel::kNone, static_cast<int>(model));
+  return static_cast<int>(model) - 1;
+}
+
 IlluminationCompensation::IlluminationCompensation(const Intrinsics& intrinsics, int degree,
                                                    int border)
     : intrinsics_(intrinsics), terms_(TermsOfDegree(degree)), border_(border) {

@@ -2,7 +2,26 @@
 // desired image, divided out of the current image before its features are computed.
 #pragma once
 
+#include "core/enum_names.h"
 #include "core/types.h"
+
+namespace pvsim::vision {
+
+/// The illumination model divided out of the current image before its features: none, or a gain
+/// field I ≈ g ⊙ I* that is constant, planar, quadratic or cubic over the image.
+enum class IlluminationModel { kNone, kGain, kPlanar, kQuadratic, kCubic };
+
+/// The polynomial degree of a model's gain field (0 to 3); the model must not be kNone.
+int GainFieldDegree(IlluminationModel model);
+
+}  // namespace pvsim::vision
+
+/// The models as specs name them (features.illumination).
+template <>
+struct pvsim::EnumNames<pvsim::vision::IlluminationModel> {
+  static constexpr std::array<const char*, 5> kNames = {"none", "gain", "planar", "quadratic",
+                                                        "cubic"};
+};
 
 namespace pvsim::vision {
 

@@ -5,35 +5,6 @@
 
 namespace pvsim::vision {
 
-bool ParseGradientFilter(const std::string& name, GradientFilter* filter) {
-  if (name == "visp") {
-    *filter = GradientFilter::kVisp7;
-  } else if (name == "central") {
-    *filter = GradientFilter::kCentral;
-  } else if (name == "sobel") {
-    *filter = GradientFilter::kSobel;
-  } else if (name == "central8") {
-    *filter = GradientFilter::kCentral8;
-  } else {
-    return false;
-  }
-  return true;
-}
-
-const char* GradientFilterName(GradientFilter filter) {
-  switch (filter) {
-    case GradientFilter::kVisp7:
-      return "visp";
-    case GradientFilter::kCentral:
-      return "central";
-    case GradientFilter::kSobel:
-      return "sobel";
-    case GradientFilter::kCentral8:
-      return "central8";
-  }
-  return "unknown";
-}
-
 int GradientRadius(GradientFilter filter) {
   switch (filter) {
     case GradientFilter::kVisp7:

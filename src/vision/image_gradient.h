@@ -2,8 +2,7 @@
 // Sobel.
 #pragma once
 
-#include <string>
-
+#include "core/enum_names.h"
 #include "core/types.h"
 
 namespace pvsim::vision {
@@ -19,11 +18,15 @@ enum class GradientFilter {
   kCentral8,
 };
 
-/// Parses "visp", "central", "sobel" or "central8"; returns false for anything else.
-bool ParseGradientFilter(const std::string& name, GradientFilter* filter);
+}  // namespace pvsim::vision
 
-/// The name of a filter as written in specs.
-const char* GradientFilterName(GradientFilter filter);
+/// The filters as specs name them (features.gradient).
+template <>
+struct pvsim::EnumNames<pvsim::vision::GradientFilter> {
+  static constexpr std::array<const char*, 4> kNames = {"visp7", "central", "sobel", "central8"};
+};
+
+namespace pvsim::vision {
 
 /// How many pixels each side of the centre the filter reads.
 int GradientRadius(GradientFilter filter);

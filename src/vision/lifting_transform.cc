@@ -192,33 +192,24 @@ inline void Scale(double* x, Eigen::Index n, double factor) {
 
 }  // namespace
 
-bool ParseLiftingFilter(const std::string& name, LiftingFilter* filter) {
-  if (name == "haar") {
-    *filter = LiftingFilter::kHaar;
-  } else if (name == "cdf53") {
-    *filter = LiftingFilter::kCdf53;
-  } else if (name == "cdf97") {
-    *filter = LiftingFilter::kCdf97;
-  } else if (name == "thesis") {
-    *filter = LiftingFilter::kThesis;
-  } else {
-    return false;
-  }
-  return true;
+bool operator==(const Subband& a, const Subband& b) {
+  return a.kind == b.kind && a.level == b.level;
 }
 
-const char* LiftingFilterName(LiftingFilter filter) {
-  switch (filter) {
-    case LiftingFilter::kHaar:
-      return "haar";
-    case LiftingFilter::kCdf53:
-      return "cdf53";
-    case LiftingFilter::kCdf97:
-      return "cdf97";
-    case LiftingFilter::kThesis:
-      return "thesis";
+std::vector<Subband> AllSubbands(int levels) {
+  std::vector<Subband> all;
+  if (levels < 1) return all;
+  all.push_back({SubbandKind::kA, levels});
+  for (int j = levels; j >= 1; --j) {
+    for (const SubbandKind kind : {SubbandKind::kH, SubbandKind::kV, SubbandKind::kD}) {
+      all.push_back({kind, j});
+    }
   }
-  return "unknown";
+  return all;
+}
+
+std::string SubbandName(const Subband& subband) {
+  return ToString(subband.kind) + std::to_string(subband.level);
 }
 
 LiftingTransform::LiftingTransform(int rows, int cols, int levels, LiftingFilter filter)

@@ -8,6 +8,7 @@
 
 #include <Eigen/Core>
 
+#include "core/enum_names.h"
 #include "core/types.h"
 
 namespace pvsim::vision {
@@ -21,12 +22,6 @@ enum class LiftingFilter {
             ///< d₁)/2
 };
 
-/// Parses "haar", "cdf53", "cdf97" or "thesis"; returns false for anything else.
-bool ParseLiftingFilter(const std::string& name, LiftingFilter* filter);
-
-/// The name of a filter as written in specs.
-const char* LiftingFilterName(LiftingFilter filter);
-
 /// One subband kind of a 2-D level: A (low x, low y), H (low x, high y: responds to horizontal
 /// edges), V (high x, low y: vertical edges), D (high x, high y).
 enum class SubbandKind { kA, kH, kV, kD };
@@ -36,6 +31,30 @@ struct Subband {
   SubbandKind kind = SubbandKind::kA;
   int level = 1;
 };
+bool operator==(const Subband& a, const Subband& b);
+inline bool operator!=(const Subband& a, const Subband& b) { return !(a == b); }
+
+/// Every subband of a J-level transform, coarse to fine: A_J, then H_j, V_j, D_j from j = J down
+/// to 1.
+std::vector<Subband> AllSubbands(int levels);
+
+/// The name of a subband as specs write it, e.g. "A2", "H1".
+std::string SubbandName(const Subband& subband);
+
+}  // namespace pvsim::vision
+
+/// The filters as specs name them (features.filter).
+template <>
+struct pvsim::EnumNames<pvsim::vision::LiftingFilter> {
+  static constexpr std::array<const char*, 4> kNames = {"haar", "cdf53", "cdf97", "thesis"};
+};
+/// The subband kinds as subband names begin (features.subbands: "A2", "H1", ...).
+template <>
+struct pvsim::EnumNames<pvsim::vision::SubbandKind> {
+  static constexpr std::array<const char*, 4> kNames = {"A", "H", "V", "D"};
+};
+
+namespace pvsim::vision {
 
 /// The rectangle a subband occupies in the transformed image (Mallat layout), in px.
 struct SubbandBlock {

@@ -17,6 +17,16 @@ enum class DepthMode {
               ///< finite) use Z*
 };
 
+}  // namespace pvsim::vision
+
+/// The modes as specs name them (features.depth).
+template <>
+struct pvsim::EnumNames<pvsim::vision::DepthMode> {
+  static constexpr std::array<const char*, 2> kNames = {"constant", "rendered"};
+};
+
+namespace pvsim::vision {
+
 /// Options of the luminance interaction rows.
 struct LuminanceOptions {
   int border = 10;  // px cut from each side

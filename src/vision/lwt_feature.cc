@@ -25,7 +25,10 @@ PixelRegion LwtRegion(const Intrinsics& intrinsics, int border, int levels) {
 }
 
 std::vector<SubbandSelection> ChosenSubbands(const LwtOptions& options) {
-  return options.subbands.empty() ? AllSubbands(options.levels) : options.subbands;
+  if (!options.subbands.empty()) return options.subbands;
+  std::vector<SubbandSelection> all;
+  for (const Subband& subband : AllSubbands(options.levels)) all.push_back({subband, 1.0});
+  return all;
 }
 
 Eigen::Index TotalSize(const LiftingTransform& transform,
@@ -61,49 +64,6 @@ PVSIM_CLONES_AVX2 void Deinterleave(const double* __restrict src, int n, bool ap
 }
 
 }  // namespace
-
-std::vector<SubbandSelection> AllSubbands(int levels) {
-  std::vector<SubbandSelection> all;
-  all.push_back({Subband{SubbandKind::kA, levels}, 1.0});
-  for (int j = levels; j >= 1; --j) {
-    all.push_back({Subband{SubbandKind::kH, j}, 1.0});
-    all.push_back({Subband{SubbandKind::kV, j}, 1.0});
-    all.push_back({Subband{SubbandKind::kD, j}, 1.0});
-  }
-  return all;
-}
-
-bool ParseSubband(const std::string& name, Subband* subband) {
-  if (name.size() < 2) return false;
-  switch (name[0]) {
-    case 'A':
-      subband->kind = SubbandKind::kA;
-      break;
-    case 'H':
-      subband->kind = SubbandKind::kH;
-      break;
-    case 'V':
-      subband->kind = SubbandKind::kV;
-      break;
-    case 'D':
-      subband->kind = SubbandKind::kD;
-      break;
-    default:
-      return false;
-  }
-  std::size_t first = 1;
-  if (name[1] == '_') first = 2;
-  if (first >= name.size() || name.size() - first > 1) return false;
-  const char digit = name[first];
-  if (digit < '1' || digit > '9') return false;
-  subband->level = digit - '0';
-  return true;
-}
-
-std::string SubbandName(const Subband& subband) {
-  const char kinds[] = {'A', 'H', 'V', 'D'};
-  return std::string(1, kinds[static_cast<int>(subband.kind)]) + std::to_string(subband.level);
-}
 
 LwtFeature::LwtFeature(const Intrinsics& intrinsics, const LwtOptions& options)
     : Feature(LwtDimension(intrinsics, options), options.luminance.interaction),

@@ -27,16 +27,6 @@ struct LwtOptions {
   bool normalise = false;  // per subband z = (w − mean w)/std w
 };
 
-/// Every subband of a J-level transform: A_J, then H_j, V_j, D_j from j = J down to 1, all of
-/// weight 1.
-std::vector<SubbandSelection> AllSubbands(int levels);
-
-/// Parses a subband name: "A<j>", "H<j>", "V<j>" or "D<j>" (also "A_2" style); false if malformed.
-bool ParseSubband(const std::string& name, Subband* subband);
-
-/// The name of a subband, e.g. "A2", "H1".
-std::string SubbandName(const Subband& subband);
-
 /// s = the chosen subbands of T(I) concatenated (each row-major, times its weight), where T is the
 /// J-level lifting transform of the region of interest: the image minus the border, cropped to a
 /// multiple of 2^J by dropping its last columns (right side) and last rows (bottom side). T is

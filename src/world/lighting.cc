@@ -11,10 +11,6 @@
 namespace pvsim::world {
 namespace {
 
-constexpr std::array<const char*, kLightFieldCount> kFieldNames = {
-    "diffuse",     "ambient", "specular", "pos",    "dir",
-    "attenuation", "cutoff",  "exponent", "active", "castshadow"};
-
 bool IsColour(LightField field) {
   return field == LightField::kDiffuse || field == LightField::kAmbient ||
          field == LightField::kSpecular;
@@ -109,7 +105,7 @@ void CheckValues(const LightChange& change, const std::vector<double>& values,
                  const std::string& name, const std::string& spec_file, const std::string& prefix) {
   const std::string field = prefix + name;
   const int expected = LightFieldSize(change.field);
-  const std::string field_name = LightFieldName(change.field);
+  const std::string field_name = ToString(change.field);
   if (static_cast<int>(values.size()) != expected) {
     throw InputError(spec_file, field,
                      "expected " + std::to_string(expected) +
@@ -190,21 +186,6 @@ void CheckRange(const Range& range, const std::string& name, bool gain, double l
 }
 
 }  // namespace
-
-const char* LightFieldName(LightField field) {
-  return kFieldNames[static_cast<std::size_t>(field)];
-}
-
-const char* ChangeKindName(ChangeKind kind) {
-  static constexpr std::array<const char*, 3> kNames = {"step", "ramp", "sine"};
-  return kNames[static_cast<std::size_t>(kind)];
-}
-
-const char* LightingPresetName(LightingPreset preset) {
-  static constexpr std::array<const char*, 5> kNames = {"nominal", "thesis-variation", "dim",
-                                                        "flicker", "moving-shadow"};
-  return kNames[static_cast<std::size_t>(preset)];
-}
 
 int LightFieldSize(LightField field) {
   switch (field) {
@@ -386,11 +367,11 @@ namespace {
 // The kind, gain, times and values of one change (its target already resolved).
 void CheckTimesAndValues(const LightChange& change, const std::string& spec_file,
                          const std::string& prefix) {
-  const std::string field_name = LightFieldName(change.field);
+  const std::string field_name = ToString(change.field);
   if (IsOnOff(change.field) && change.kind != ChangeKind::kStep) {
     throw InputError(
         spec_file, prefix + "kind",
-        "only step changes can switch " + field_name + ", got " + ChangeKindName(change.kind));
+        "only step changes can switch " + field_name + ", got " + ToString(change.kind));
   }
   if (change.gain && !TakesGain(change.field)) {
     throw InputError(spec_file, prefix + "gain",
@@ -435,7 +416,7 @@ void CheckTimesAndValues(const LightChange& change, const std::string& spec_file
 LightSchedule::Resolved LightSchedule::Resolve(const mjModel* model, const LightChange& change,
                                                const std::string& spec_file,
                                                const std::string& prefix) {
-  const std::string field_name = LightFieldName(change.field);
+  const std::string field_name = ToString(change.field);
   Resolved entry;
   entry.change = change;
   const int light_id = mj_name2id(model, mjOBJ_LIGHT, change.light.c_str());

@@ -11,10 +11,12 @@
 #include <string>
 #include <vector>
 
+#include "core/enum_names.h"
 #include "core/types.h"
 #include "world/world.h"
 
-namespace pvsim::world {
+namespace pvsim {
+namespace world {
 
 /// A MuJoCo light parameter that a change may drive (SPEC §5; lighting.changes[].field).
 enum class LightField {
@@ -37,12 +39,26 @@ enum class ChangeKind { kStep, kRamp, kSine };
 /// Named lighting scenarios of the scene (lighting.preset).
 enum class LightingPreset { kNominal, kThesisVariation, kDim, kFlicker, kMovingShadow };
 
-/// The spec name of a field ("diffuse", ..., "castshadow").
-const char* LightFieldName(LightField field);
-/// The spec name of a kind ("step", "ramp", "sine").
-const char* ChangeKindName(ChangeKind kind);
-/// The spec name of a preset ("nominal", "thesis-variation", "dim", "flicker", "moving-shadow").
-const char* LightingPresetName(LightingPreset preset);
+}  // namespace world
+
+template <>
+struct EnumNames<world::LightField> {
+  static constexpr std::array<const char*, 10> kNames = {
+      "diffuse",     "ambient", "specular", "pos",    "dir",
+      "attenuation", "cutoff",  "exponent", "active", "castshadow"};
+};
+template <>
+struct EnumNames<world::ChangeKind> {
+  static constexpr std::array<const char*, 3> kNames = {"step", "ramp", "sine"};
+};
+template <>
+struct EnumNames<world::LightingPreset> {
+  static constexpr std::array<const char*, 5> kNames = {"nominal", "thesis-variation", "dim",
+                                                        "flicker", "moving-shadow"};
+};
+
+namespace world {
+
 /// Number of values of a field: 3 for colours, pos, dir and attenuation, 1 otherwise.
 int LightFieldSize(LightField field);
 
@@ -306,4 +322,5 @@ class EpisodeLighting {
   std::vector<LightDraw> draws_;  // nlight
 };
 
-}  // namespace pvsim::world
+}  // namespace world
+}  // namespace pvsim

@@ -45,7 +45,7 @@ void Require(const World& world, LightingPreset preset, const std::string& name,
                            : mj_name2id(m, mjOBJ_LIGHT, name.c_str()) >= 0;
   if (!found) {
     throw InputError(spec_file, "lighting.preset",
-                     std::string(LightingPresetName(preset)) + " needs a " +
+                     std::string(ToString(preset)) + " needs a " +
                          (mocap ? "mocap body '" : "light '") + name + "' in " +
                          world.options().scene_path);
   }

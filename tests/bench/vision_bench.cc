@@ -50,24 +50,28 @@ void RunIteration(benchmark::State& state, const std::unique_ptr<Feature>& featu
       benchmark::Counter::kIsRate | benchmark::Counter::kInvert);
 }
 
+// Z* (m) of every feature here.
+constexpr double kDepth = 0.8;
+
 // Args: image width; the spec: type, interaction mode.
 void RunIteration(benchmark::State& state, const FeatureSpec& spec) {
-  RunIteration(state, MakeFeature(spec, Camera(static_cast<int>(state.range(0)))));
+  RunIteration(state, MakeFeature(spec, Camera(static_cast<int>(state.range(0))), kDepth));
 }
 
 // (a) PVS, gradient and L at the current image: s, e, L, H, g and the 6×6 LM solve.
 void BM_VisionPvsCurrent(benchmark::State& state) {
   FeatureSpec spec;
-  spec.interaction = "current";
+  spec.type = FeatureType::kPvs;
+  spec.interaction = InteractionMode::kCurrent;
   RunIteration(state, spec);
 }
 
 // (b)'s feature: LWT-PVS, J = 2, every subband, L at the current image (seven transforms).
 FeatureSpec LwtCurrentJ2All() {
   FeatureSpec spec;
-  spec.type = "lwt";
+  spec.type = FeatureType::kLwt;
   spec.levels = 2;
-  spec.interaction = "current";
+  spec.interaction = InteractionMode::kCurrent;
   return spec;
 }
 
@@ -77,7 +81,8 @@ void BM_VisionLwtCurrentJ2All(benchmark::State& state) { RunIteration(state, Lwt
 // (c) PVS with L and H computed once at the desired image: s, e, g and the solve.
 void BM_VisionPvsDesired(benchmark::State& state) {
   FeatureSpec spec;
-  spec.interaction = "desired";
+  spec.type = FeatureType::kPvs;
+  spec.interaction = InteractionMode::kDesired;
   RunIteration(state, spec);
 }
 
@@ -85,19 +90,19 @@ void BM_VisionPvsDesired(benchmark::State& state) {
 // and the six L_I columns block-averaged onto the stage's grid and blurred there, seven LWT
 // transforms of the coarse planes.
 void BM_VisionLwtBlurredStage(benchmark::State& state) {
-  RunIteration(state,
-               MakeBlurredFeature(LwtCurrentJ2All(), Camera(static_cast<int>(state.range(0))),
-                                  static_cast<double>(state.range(1)),
-                                  static_cast<double>(state.range(2)) / 100.0));
+  RunIteration(
+      state, MakeBlurredFeature(LwtCurrentJ2All(), Camera(static_cast<int>(state.range(0))), kDepth,
+                                static_cast<double>(state.range(1)),
+                                static_cast<double>(state.range(2)) / 100.0));
 }
 
 // The same stage seeing G_σ − G_3σ, as under illumination compensation (Args: width, σ,
 // 100·block_per_sigma).
 void BM_VisionLwtBlurredStageWithSurround(benchmark::State& state) {
-  RunIteration(state,
-               MakeBlurredFeature(LwtCurrentJ2All(), Camera(static_cast<int>(state.range(0))),
-                                  static_cast<double>(state.range(1)),
-                                  static_cast<double>(state.range(2)) / 100.0, 3.0));
+  RunIteration(
+      state, MakeBlurredFeature(LwtCurrentJ2All(), Camera(static_cast<int>(state.range(0))), kDepth,
+                                static_cast<double>(state.range(1)),
+                                static_cast<double>(state.range(2)) / 100.0, 3.0));
 }
 
 // One Gaussian blur of a width×(3/4·width) image at σ px (Args: width, σ).
@@ -116,8 +121,9 @@ void BM_VisionScaleSpaceBlur(benchmark::State& state) {
 // LWT-PVS normalised, for comparison with (b).
 void BM_VisionLwtCurrentJ2AllNormalised(benchmark::State& state) {
   FeatureSpec spec;
-  spec.type = "lwt";
-  spec.normalise = true;
+  spec.type = FeatureType::kLwt;
+  spec.interaction = InteractionMode::kCurrent;
+  spec.normalize = true;
   RunIteration(state, spec);
 }
 
@@ -125,7 +131,8 @@ void BM_VisionLwtCurrentJ2AllNormalised(benchmark::State& state) {
 void BM_VisionPvsCurrentBaselineKernels(benchmark::State& state) {
   simd::ForceLevel(simd::Level::kBaseline);
   FeatureSpec spec;
-  spec.interaction = "current";
+  spec.type = FeatureType::kPvs;
+  spec.interaction = InteractionMode::kCurrent;
   RunIteration(state, spec);
   simd::ResetLevel();
 }

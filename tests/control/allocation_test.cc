@@ -52,7 +52,7 @@ TEST(ControlAllocationTest, LawAndMappingDoNotAllocateForSevenJoints) {
 }
 
 /// Every motion mode's Advance in steady state, on `world`.
-void ExpectAdvanceDoesNotAllocate(const world::World& world, const std::string& mode) {
+void ExpectAdvanceDoesNotAllocate(const world::World& world, MotionMode mode) {
   world::WorldState state(world);
   state.SetJointPositions(world, testing::WorkingConfiguration(world, state));
   MotionOptions options;
@@ -65,10 +65,10 @@ void ExpectAdvanceDoesNotAllocate(const world::World& world, const std::string& 
   pvsim::testing::AllocationGuard guard;
   for (int k = 0; k < 5; ++k) motion->Advance(world.model(), state.data(), v_c, 0.04);
   motion->PrepareRender(state.data());
-  EXPECT_EQ(guard.allocations(), 0) << mode << ", " << world.arm_dof() << " joints";
+  EXPECT_EQ(guard.allocations(), 0) << ToString(mode) << ", " << world.arm_dof() << " joints";
 }
 
-class MotionAllocationTest : public ::testing::TestWithParam<std::string> {};
+class MotionAllocationTest : public ::testing::TestWithParam<MotionMode> {};
 
 TEST_P(MotionAllocationTest, AdvanceDoesNotAllocate) {
   const world::World world(testing::ArmWorldOptions());
@@ -81,8 +81,9 @@ TEST_P(MotionAllocationTest, AdvanceDoesNotAllocateForSevenJoints) {
   ExpectAdvanceDoesNotAllocate(world, GetParam());
 }
 
-INSTANTIATE_TEST_SUITE_P(EveryMode, MotionAllocationTest, ::testing::ValuesIn(MotionModeNames()),
-                         [](const auto& info) { return info.param; });
+INSTANTIATE_TEST_SUITE_P(EveryMode, MotionAllocationTest,
+                         ::testing::ValuesIn(EnumValues<MotionMode>()),
+                         [](const auto& info) { return std::string(ToString(info.param)); });
 
 }  // namespace
 }  // namespace pvsim::control

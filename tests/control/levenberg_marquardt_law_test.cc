@@ -35,18 +35,18 @@ Vector6d RandomVector(std::mt19937& rng) {
   return g;
 }
 
-ControlSpec Unsaturated(const std::string& law, const std::string& gains) {
+ControlSpec Unsaturated(ControlLawKind law, GainScheduleKind gains) {
   ControlSpec spec;
   spec.law = law;
   spec.gains = gains;
   spec.max_linear_speed = kInf;
-  spec.max_angular_speed = kInf;
+  spec.max_angular_speed_deg = kInf;
   return spec;
 }
 
 TEST(LevenbergMarquardtLawTest, GaussNewtonIsMinusLambdaHInverseG) {
   std::mt19937 rng(1);
-  ControlSpec spec = Unsaturated("gn", "fixed");
+  ControlSpec spec = Unsaturated(ControlLawKind::kGn, GainScheduleKind::kFixed);
   spec.lambda = 12.5;
   spec.mu = 0.3;  // ignored by gn
   const auto law = MakeControlLaw(spec);
@@ -63,7 +63,7 @@ TEST(LevenbergMarquardtLawTest, GaussNewtonIsMinusLambdaHInverseG) {
 
 TEST(LevenbergMarquardtLawTest, LmMatchesFormula) {
   std::mt19937 rng(2);
-  ControlSpec spec = Unsaturated("lm", "fixed");
+  ControlSpec spec = Unsaturated(ControlLawKind::kLm, GainScheduleKind::kFixed);
   spec.lambda = 7.0;
   spec.mu = 0.25;
   const auto law = MakeControlLaw(spec);
@@ -83,7 +83,7 @@ TEST(LevenbergMarquardtLawTest, LargeMuTendsToScaledGradientDescent) {
   const Vector6d descent = -(H.diagonal().cwiseInverse().asDiagonal() * g).normalized();
   double previous_angle = M_PI;
   for (const double mu : {1.0, 1e2, 1e4, 1e6, 1e8}) {
-    ControlSpec spec = Unsaturated("lm", "fixed");
+    ControlSpec spec = Unsaturated(ControlLawKind::kLm, GainScheduleKind::kFixed);
     spec.mu = mu;
     const Vector6d v = MakeControlLaw(spec)->ComputeTwist(H, g, 1.0, 0);
     const double angle = std::acos(std::clamp(v.normalized().dot(descent), -1.0, 1.0));
@@ -103,8 +103,11 @@ TEST(LevenbergMarquardtLawTest, ViSPScheduleSwitchesMuAtUpdate90) {
     EXPECT_EQ(visp.At(123.0, iteration).lambda, 30.0);
     EXPECT_EQ(visp.At(123.0, iteration).mu, 1e-4) << iteration;
   }
-  // Through the factory with the defaults (λ = 30 s⁻¹, μ = 0.01): the law reports what it used.
-  const auto law = MakeControlLaw(Unsaturated("lm", "visp"));
+  // Through the factory with ViSP's λ = 30 s⁻¹ (the default is half that) and the default
+  // μ = 0.01: the law reports what it used.
+  ControlSpec spec = Unsaturated(ControlLawKind::kLm, GainScheduleKind::kVisp);
+  spec.lambda = 30.0;
+  const auto law = MakeControlLaw(spec);
   const Matrix6d H = Matrix6d::Identity();
   law->ComputeTwist(H, Vector6d::Ones(), 1.0, 89);
   EXPECT_EQ(law->last_step().mu, 0.01);
@@ -156,10 +159,11 @@ TEST(LevenbergMarquardtLawTest, SaturationScalesUniformlyAndKeepsDirection) {
 
 TEST(LevenbergMarquardtLawTest, LawSaturatesItsTwist) {
   ControlSpec spec;
-  spec.law = "gn";
+  spec.law = ControlLawKind::kGn;
+  spec.gains = GainScheduleKind::kFixed;
   spec.lambda = 30.0;
   spec.max_linear_speed = 0.05;
-  spec.max_angular_speed = kInf;
+  spec.max_angular_speed_deg = kInf;
   const auto law = MakeControlLaw(spec);
   const Vector6d v = law->ComputeTwist(Matrix6d::Identity(), Vector6d::Ones(), 1.0, 0);
   EXPECT_NEAR(v.head<3>().norm(), 0.05, 1e-15);
@@ -168,38 +172,44 @@ TEST(LevenbergMarquardtLawTest, LawSaturatesItsTwist) {
 }
 
 TEST(LevenbergMarquardtLawTest, SingularHessianCommandsNothing) {
-  const auto law = MakeControlLaw(Unsaturated("gn", "fixed"));
+  const auto law = MakeControlLaw(Unsaturated(ControlLawKind::kGn, GainScheduleKind::kFixed));
   const Vector6d v = law->ComputeTwist(Matrix6d::Zero(), Vector6d::Ones(), 1.0, 0);
   EXPECT_FALSE(law->last_step().solved);
   EXPECT_EQ(v, Vector6d::Zero());
 }
 
-TEST(LevenbergMarquardtLawTest, FactoryRejectsUnknownKindsNamingValidOnes) {
+TEST(LevenbergMarquardtLawTest, FactoryRejectsBadGainsNamingTheKey) {
   ControlSpec spec;
-  spec.spec_file = "run.yaml";
-  spec.law = "newton";
-  EXPECT_THAT([&] { MakeControlLaw(spec); },
-              ::testing::ThrowsMessage<InputError>(::testing::HasSubstr(
-                  "run.yaml: control.law: unknown law 'newton' (valid: lm, gn)")));
-  spec.law = "lm";
-  spec.gains = "adaptive";
-  EXPECT_THAT([&] { MakeControlLaw(spec); },
-              ::testing::ThrowsMessage<InputError>(::testing::HasSubstr(
-                  "control.gains: unknown gain schedule 'adaptive' (valid: fixed, visp, thesis)")));
-  spec.gains = "fixed";
+  spec.gains = GainScheduleKind::kFixed;
   spec.lambda = -3.0;
-  EXPECT_THAT([&] { MakeControlLaw(spec); },
-              ::testing::ThrowsMessage<InputError>(
-                  ::testing::HasSubstr("control.lambda: must be > 0 and finite, got -3")));
+  EXPECT_THAT([&] { MakeControlLaw(spec, "run.yaml"); },
+              ::testing::ThrowsMessage<InputError>(::testing::HasSubstr(
+                  "run.yaml: control.lambda: must be > 0 and finite, got -3")));
   spec.lambda = 60.0;
-  spec.law = "gn";
+  spec.law = ControlLawKind::kGn;
   EXPECT_THAT([&] { MakeControlLaw(spec); },
               ::testing::ThrowsMessage<InputError>(::testing::HasSubstr("control.lambda: lambda")));
+  spec = ControlSpec();
+  spec.max_angular_speed_deg = 0.0;
+  EXPECT_THAT([&] { MakeControlLaw(spec); },
+              ::testing::ThrowsMessage<InputError>(
+                  ::testing::HasSubstr("spec: control.max_angular_speed_deg: must be > 0 deg/s")));
+}
+
+TEST(LevenbergMarquardtLawTest, DefaultsAreTheOnesUsersRun) {
+  // The control block of every spec that does not set it (docs/wide-basin.md).
+  const ControlSpec spec;
+  EXPECT_EQ(spec.law, ControlLawKind::kLm);
+  EXPECT_EQ(spec.gains, GainScheduleKind::kVisp);
+  EXPECT_EQ(spec.lambda, 15.0);
+  EXPECT_EQ(spec.max_linear_speed, 0.25);
+  EXPECT_EQ(spec.max_angular_speed_deg, 30.0);
 }
 
 // Every law × schedule of the registry: a descent direction, zero at zero error, finite and
 // bounded.
-class EveryLawTest : public ::testing::TestWithParam<std::tuple<std::string, std::string>> {};
+class EveryLawTest : public ::testing::TestWithParam<std::tuple<ControlLawKind, GainScheduleKind>> {
+};
 
 TEST_P(EveryLawTest, DescendsAndStopsAtZeroError) {
   ControlSpec spec;
@@ -215,7 +225,7 @@ TEST_P(EveryLawTest, DescendsAndStopsAtZeroError) {
     ASSERT_TRUE(v.allFinite());
     EXPECT_LT(v.dot(g), 0.0) << "not a descent direction";
     EXPECT_LE(v.head<3>().norm(), spec.max_linear_speed * (1.0 + 1e-12));
-    EXPECT_LE(v.tail<3>().norm(), spec.max_angular_speed * (1.0 + 1e-12));
+    EXPECT_LE(v.tail<3>().norm(), spec.max_angular_speed_deg * M_PI / 180.0 * (1.0 + 1e-12));
     EXPECT_EQ(law->ComputeTwist(H, Vector6d::Zero(), 0.0, trial), Vector6d::Zero());
   }
   law->Reset();
@@ -223,10 +233,11 @@ TEST_P(EveryLawTest, DescendsAndStopsAtZeroError) {
 }
 
 INSTANTIATE_TEST_SUITE_P(Registry, EveryLawTest,
-                         ::testing::Combine(::testing::ValuesIn(ControlLawNames()),
-                                            ::testing::ValuesIn(GainScheduleNames())),
+                         ::testing::Combine(::testing::ValuesIn(EnumValues<ControlLawKind>()),
+                                            ::testing::ValuesIn(EnumValues<GainScheduleKind>())),
                          [](const auto& info) {
-                           return std::get<0>(info.param) + "_" + std::get<1>(info.param);
+                           return std::string(ToString(std::get<0>(info.param))) + "_" +
+                                  ToString(std::get<1>(info.param));
                          });
 
 }  // namespace

@@ -194,7 +194,7 @@ TEST_F(MotionTest, CameraModeIntegratesExpMapAndPlacesTheRenderCamera) {
 
 TEST_F(MotionTest, KinematicModeClampsAtJointLimits) {
   MotionOptions options;
-  options.mode = "kinematic";
+  options.mode = MotionMode::kKinematic;
   options.mapping.limit_margin = 0.0;  // let the integration reach the limit
   auto motion = MakeMotion(options, world_);
   JointVector q = working_;
@@ -212,35 +212,33 @@ TEST_F(MotionTest, KinematicModeClampsAtJointLimits) {
   EXPECT_EQ(state_.JointPositions(world_)[5], world_.upper_limits()[5]);
 }
 
-TEST_F(MotionTest, FactoryBuildsEveryModeAndRejectsUnknownOnes) {
-  for (const std::string& mode : MotionModeNames()) {
+TEST_F(MotionTest, FactoryBuildsEveryModeAndRejectsBadMappings) {
+  for (const MotionMode mode : EnumValues<MotionMode>()) {
     MotionOptions options;
     options.mode = mode;
     auto motion = MakeMotion(options, world_);
-    EXPECT_EQ(motion->name(), mode);
+    EXPECT_STREQ(motion->name(), ToString(mode));
     state_.SetJointPositions(world_, working_);
     motion->Reset(world_.model(), state_.data());
     const Eigen::Isometry3d before = motion->CameraPose(state_.data());
     Vector6d v_c = Vector6d::Zero();
     v_c[2] = 0.05;
     const MotionReport report = motion->Advance(world_.model(), state_.data(), v_c, kPeriod);
-    EXPECT_NEAR(report.time, kPeriod, 1e-12) << mode;
+    EXPECT_NEAR(report.time, kPeriod, 1e-12) << ToString(mode);
     const Eigen::Vector3d forward =
         (before.inverse() * motion->CameraPose(state_.data())).translation();
-    EXPECT_GT(forward.z(), 0.5 * 0.05 * kPeriod) << mode;
+    EXPECT_GT(forward.z(), 0.5 * 0.05 * kPeriod) << ToString(mode);
   }
   MotionOptions options;
-  options.spec_file = "run.yaml";
-  options.mode = "teleport";
-  EXPECT_THAT(
-      [&] { MakeMotion(options, world_); },
-      ::testing::ThrowsMessage<InputError>(::testing::HasSubstr(
-          "run.yaml: motion.mode: unknown mode 'teleport' (valid: camera, kinematic, dynamic)")));
-  options.mode = "dynamic";
-  options.servo = "torque";
+  options.mapping.manipulability_threshold = 0.0;
+  EXPECT_THAT([&] { MakeMotion(options, world_, "run.yaml"); },
+              ::testing::ThrowsMessage<InputError>(
+                  ::testing::HasSubstr("run.yaml: motion.manipulability_threshold: must be > 0")));
+  options = MotionOptions();
+  options.mapping.max_damping = -1.0;
   EXPECT_THAT([&] { MakeMotion(options, world_); },
               ::testing::ThrowsMessage<InputError>(::testing::HasSubstr(
-                  "motion.servo: unknown servo 'torque' (valid: position, velocity)")));
+                  "spec: motion.dls_damping: must be >= the mapping's least damping")));
 }
 
 }  // namespace

@@ -412,8 +412,7 @@ TEST(EpisodeRunnerTest, SteppingWithAnOutsideLawRepeatsRun) {
   const EpisodeLog run_log = episode.log();
 
   // The same law outside, fed from the public accessors alone: the same episode.
-  const std::unique_ptr<control::ControlLaw> law =
-      control::MakeControlLaw(MakeControlSpec(loaded.spec));
+  const std::unique_ptr<control::ControlLaw> law = control::MakeControlLaw(loaded.spec.control);
   episode.Reset();
   EXPECT_EQ(episode.iteration(), 0);
   int steps = 0;

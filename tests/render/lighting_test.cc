@@ -845,7 +845,7 @@ TEST(LightingPresetTest, OnlyMovingShadowCastsShadows) {
         const bool expected =
             preset == LightingPreset::kMovingShadow && i == world.FindLight("key", "");
         EXPECT_EQ(lighting.model()->light_castshadow[i] != 0, expected)
-            << LightingPresetName(preset) << " light " << i << " t = " << t;
+            << ToString(preset) << " light " << i << " t = " << t;
       }
     }
   }

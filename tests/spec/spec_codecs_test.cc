@@ -115,22 +115,22 @@ TEST(CodecTest, EnumListsTheChoices) {
 }
 
 TEST(SubbandTest, ParsesOnlyCanonicalNames) {
-  EXPECT_EQ(Subband::Parse("V2"), (Subband{SubbandOrientation::kV, 2}));
-  EXPECT_EQ(Subband::Parse("A12")->level, 12);
-  for (const char* text : {"h1", "H0", "H01", "H", "X1", "H1x", "H-1"}) {
-    EXPECT_FALSE(Subband::Parse(text).has_value()) << text;
+  EXPECT_EQ(ParseSubband("V2"), (vision::Subband{vision::SubbandKind::kV, 2}));
+  EXPECT_EQ(ParseSubband("A12")->level, 12);
+  for (const char* text : {"h1", "H0", "H01", "H", "X1", "H1x", "H-1", "A_2"}) {
+    EXPECT_FALSE(ParseSubband(text).has_value()) << text;
   }
-  EXPECT_EQ((Subband{SubbandOrientation::kD, 3}).name(), "D3");
+  EXPECT_EQ(vision::SubbandName({vision::SubbandKind::kD, 3}), "D3");
 }
 
 TEST(SubbandTest, AllSubbandsRunCoarseToFine) {
-  EXPECT_EQ(AllSubbands(1), (std::vector<Subband>{{SubbandOrientation::kA, 1},
-                                                  {SubbandOrientation::kH, 1},
-                                                  {SubbandOrientation::kV, 1},
-                                                  {SubbandOrientation::kD, 1}}));
+  EXPECT_EQ(AllSubbands(1), (std::vector<vision::Subband>{{vision::SubbandKind::kA, 1},
+                                                          {vision::SubbandKind::kH, 1},
+                                                          {vision::SubbandKind::kV, 1},
+                                                          {vision::SubbandKind::kD, 1}}));
   EXPECT_EQ(AllSubbands(3).size(), 10u);
-  EXPECT_EQ(AllSubbands(3).front(), (Subband{SubbandOrientation::kA, 3}));
-  EXPECT_EQ(AllSubbands(3).back(), (Subband{SubbandOrientation::kD, 1}));
+  EXPECT_EQ(AllSubbands(3).front(), (vision::Subband{vision::SubbandKind::kA, 3}));
+  EXPECT_EQ(AllSubbands(3).back(), (vision::Subband{vision::SubbandKind::kD, 1}));
 }
 
 TEST(EnumTest, NamesRoundTrip) {

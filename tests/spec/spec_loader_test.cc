@@ -85,8 +85,8 @@ TEST(LoadSpecTest, DefaultIsTheSmallThesisCase) {
   EXPECT_EQ(spec.start.rotation, RotationConvention::kRxyz);
   EXPECT_EQ(spec.features.type, FeatureType::kLwt);
   EXPECT_EQ(spec.features.levels, 2);
-  EXPECT_EQ(spec.features.filter, WaveletFilter::kCdf53);
-  EXPECT_EQ(spec.features.interaction, InteractionSource::kMean);
+  EXPECT_EQ(spec.features.filter, vision::LiftingFilter::kCdf53);
+  EXPECT_EQ(spec.features.interaction, vision::InteractionMode::kMean);
   EXPECT_EQ(spec.features.subbands, AllSubbands(2));
   EXPECT_EQ(spec.features.weights, std::vector<double>(7, 1.0));
   EXPECT_EQ(spec.control.law, ControlLawKind::kLm);
@@ -107,8 +107,8 @@ TEST(LoadSpecTest, EmbeddedDefaultRestatesTheStructDefaults) {
 
 TEST(LoadSpecTest, DefaultSubbandsAreEveryOneCoarseToFine) {
   std::vector<std::string> names;
-  for (const Subband& subband : LoadSpec("", {}, kDataDir).features.subbands) {
-    names.push_back(subband.name());
+  for (const vision::Subband& subband : LoadSpec("", {}, kDataDir).features.subbands) {
+    names.push_back(vision::SubbandName(subband));
   }
   EXPECT_THAT(names, ::testing::ElementsAre("A2", "H2", "V2", "D2", "H1", "V1", "D1"));
 }
@@ -129,9 +129,9 @@ TEST(LoadSpecTest, FullFileSetsEveryKey) {
   EXPECT_EQ(spec.camera.fovy_deg, 30.0);
   EXPECT_EQ(spec.start.rotation_deg, Eigen::Vector3d(-30, -25, 20));
   EXPECT_EQ(spec.start.frame, StartFrame::kCamera);
-  EXPECT_EQ(spec.features.subbands, (std::vector<Subband>{{SubbandOrientation::kA, 3},
-                                                          {SubbandOrientation::kH, 3},
-                                                          {SubbandOrientation::kV, 1}}));
+  EXPECT_EQ(spec.features.subbands, (std::vector<vision::Subband>{{vision::SubbandKind::kA, 3},
+                                                                  {vision::SubbandKind::kH, 3},
+                                                                  {vision::SubbandKind::kV, 1}}));
   EXPECT_EQ(spec.features.weights, (std::vector<double>{2.0, 1.0, 0.5}));
   EXPECT_EQ(spec.lighting.preset, LightingPreset::kThesisVariation);
   ASSERT_EQ(spec.lighting.changes.size(), 4u);
@@ -280,6 +280,30 @@ TEST(ApplyOverridesTest, LevelsOfAResolvedSpecStillCarryTheSubbands) {
   const EpisodeSpec reloaded = LoadSpec(WriteFile(WriteResolvedSpec(spec)), {}, "");
   EXPECT_EQ(ApplyOverrides(reloaded, {{"features.levels", YAML::Load("4")}}).features.subbands,
             AllSubbands(4));
+}
+
+// An error between several keys, none of them given by the override, names where the blamed key was
+// given: an earlier --set, not the spec file (issue 13).
+TEST(ApplyOverridesTest, ErrorsNameTheEarlierSetThatGaveTheBlamedKey) {
+  // PVS ignores the levels; 5 levels of the 120x40 px region left by the border are too many.
+  const EpisodeSpec spec = LoadSpec(WriteFile("features:\n  type: pvs\n"),
+                                    {"features.levels=5", "features.border=100"}, kDataDir);
+  try {
+    ApplyOverrides(spec, {{"features.type", YAML::Load("lwt")}}, "trial 3");
+    FAIL() << "no throw";
+  } catch (const InputError& error) {
+    EXPECT_STREQ(error.what(),
+                 "--set: features.levels: 5 levels shrink the 120x40 px feature image below 2 px");
+  }
+}
+
+// The same for a sweep controller's set, checked at load on top of the --set values.
+TEST(SweepControllerTest, ErrorsNameTheEarlierSetThatGaveTheBlamedKey) {
+  const std::string path = WriteFile(
+      "features:\n  type: pvs\nsweep:\n  controllers:\n    - name: lwt\n      set: "
+      "{features.type: lwt}\n");
+  EXPECT_EQ(LoadError(path, {"features.levels=5", "features.border=100"}),
+            "--set: features.levels: 5 levels shrink the 120x40 px feature image below 2 px");
 }
 
 TEST(SweepControllerTest, ControllersApplyOnTopOfTheSpec) {
@@ -552,7 +576,7 @@ INSTANTIATE_TEST_SUITE_P(
         Malformed{"BorderNarrowerThanTheGradient",
                   "features:\n  border: 0\n",
                   {},
-                  "{file}: features.border: must be >= 3 for the visp gradient, got 0"},
+                  "{file}: features.border: must be >= 3 for the visp7 gradient, got 0"},
         Malformed{"SetBorderNarrowerThanTheGradient",
                   "features:\n  gradient: central8\n",
                   {"features.border=3"},

@@ -22,9 +22,9 @@ Intrinsics SmallCamera() { return Intrinsics::FromFovy(160, 120, 2.0 * std::atan
 // Every kind of the registry in several configurations, so that a new kind is covered once listed.
 std::vector<FeatureSpec> RegistrySpecs() {
   std::vector<FeatureSpec> specs;
-  for (const std::string& type : FeatureTypes()) {
-    for (const char* interaction : {"desired", "current", "mean"}) {
-      for (const char* depth : {"constant", "rendered"}) {
+  for (const FeatureType type : EnumValues<FeatureType>()) {
+    for (const InteractionMode interaction : EnumValues<InteractionMode>()) {
+      for (const DepthMode depth : EnumValues<DepthMode>()) {
         FeatureSpec spec;
         spec.type = type;
         spec.interaction = interaction;
@@ -34,22 +34,26 @@ std::vector<FeatureSpec> RegistrySpecs() {
     }
   }
   FeatureSpec normalised;
-  normalised.type = "lwt";
-  normalised.normalise = true;
-  normalised.filter = "cdf97";
-  normalised.subbands = {{"A2", 1.0}, {"D1", 0.5}};
+  normalised.type = FeatureType::kLwt;
+  normalised.interaction = InteractionMode::kCurrent;
+  normalised.normalize = true;
+  normalised.filter = LiftingFilter::kCdf97;
+  normalised.subbands = {{SubbandKind::kA, 2}, {SubbandKind::kD, 1}};
+  normalised.weights = {1.0, 0.5};
   specs.push_back(normalised);
   FeatureSpec sobel;
-  sobel.gradient = "sobel";
+  sobel.type = FeatureType::kPvs;
+  sobel.interaction = InteractionMode::kCurrent;
+  sobel.gradient = GradientFilter::kSobel;
   sobel.border = 1;
   specs.push_back(sobel);
   return specs;
 }
 
 std::string SpecName(const ::testing::TestParamInfo<FeatureSpec>& info) {
-  return info.param.type + "_" + info.param.interaction + "_" + info.param.depth +
-         (info.param.normalise ? "_normalised" : "") + "_" + info.param.gradient + "_" +
-         std::to_string(info.index);
+  return std::string(ToString(info.param.type)) + "_" + ToString(info.param.interaction) + "_" +
+         ToString(info.param.depth) + (info.param.normalize ? "_normalised" : "") + "_" +
+         ToString(info.param.gradient) + "_" + std::to_string(info.index);
 }
 
 // The planar texture seen from Z = 0.8 m (the desired view) and after the camera motion v for 1 s.
@@ -71,7 +75,7 @@ class FeatureRegistryTest : public ::testing::TestWithParam<FeatureSpec> {};
 TEST_P(FeatureRegistryTest, SteadyStateUpdatesAllocateNothing) {
   ASSERT_TRUE(pvsim::testing::AllocationGuard::counter_installed());
   const Intrinsics k = SmallCamera();
-  const std::unique_ptr<Feature> feature = MakeFeature(GetParam(), k);
+  const std::unique_ptr<Feature> feature = MakeFeature(GetParam(), k, 0.8);
   Vector6d v;
   v << 0.01, -0.005, 0.02, 0.02, -0.03, 0.05;
   const DesiredAndMoved views = RenderDesiredAndMoved(k, v);
@@ -100,7 +104,7 @@ TEST_P(FeatureRegistryTest, SteadyStateUpdatesAllocateNothing) {
 
 TEST_P(FeatureRegistryTest, InteractionPredictsFiniteDifferencesOnAnAnalyticPlane) {
   const Intrinsics k = SmallCamera();
-  const std::unique_ptr<Feature> feature = MakeFeature(GetParam(), k);
+  const std::unique_ptr<Feature> feature = MakeFeature(GetParam(), k, 0.8);
   const testing::FiniteDifferenceAgreement agreement =
       testing::CompareWithFiniteDifferences(*feature, k);
   EXPECT_GE(agreement.cosine, 0.95);
@@ -116,7 +120,7 @@ TEST_P(FeatureRegistryTest, UpdateGivesTheNormalEquationsOfItsOwnLAndE) {
   const DesiredAndMoved views = RenderDesiredAndMoved(k, v);
   for (simd::Level level : {simd::Level::kBaseline, simd::DetectedLevel()}) {
     simd::ForceLevel(level);
-    const std::unique_ptr<Feature> feature = MakeFeature(GetParam(), k);
+    const std::unique_ptr<Feature> feature = MakeFeature(GetParam(), k, 0.8);
     feature->SetDesired(Frame{&views.desired, &views.desired_depth, k});
     feature->Update(Frame{&views.current, &views.current_depth, k});
     const InteractionMatrix& L = feature->interaction();
@@ -141,7 +145,7 @@ TEST_P(FeatureRegistryTest, KernelLevelsAgree) {
   InteractionMatrix L[2];
   for (int i = 0; i < 2; ++i) {
     simd::ForceLevel(i == 0 ? simd::Level::kBaseline : simd::Level::kAvx2);
-    const std::unique_ptr<Feature> feature = MakeFeature(GetParam(), k);
+    const std::unique_ptr<Feature> feature = MakeFeature(GetParam(), k, 0.8);
     feature->SetDesired(Frame{&views.desired, &views.desired_depth, k});
     feature->Update(Frame{&views.current, &views.current_depth, k});
     H[i] = feature->hessian();
@@ -162,8 +166,9 @@ INSTANTIATE_TEST_SUITE_P(EveryKind, FeatureRegistryTest, ::testing::ValuesIn(Reg
 TEST(FeatureTest, DesiredModeKeepsLAndHFixedAcrossUpdates) {
   const Intrinsics k = SmallCamera();
   FeatureSpec spec;
-  spec.interaction = "desired";
-  const std::unique_ptr<Feature> feature = MakeFeature(spec, k);
+  spec.type = FeatureType::kPvs;
+  spec.interaction = InteractionMode::kDesired;
+  const std::unique_ptr<Feature> feature = MakeFeature(spec, k, 0.8);
   GrayImage desired, a, b;
   DepthImage depth;
   testing::RenderPlanarTexture(k, 0.8, Eigen::Isometry3d::Identity(), &desired, &depth);

@@ -143,14 +143,17 @@ class InteractionRenderTest : public ::testing::Test {
     std::printf("cosine/relative/gain:%s\n", summary.c_str());
   }
 
-  static FeatureSpec Lwt(std::vector<SubbandSpec> subbands, bool normalise, const char* depth,
-                         const char* gradient = "visp") {
+  // LWT on `subbands` (weight 1; empty: all of J = 2).
+  static FeatureSpec Lwt(std::vector<Subband> subbands, bool normalise, DepthMode depth,
+                         GradientFilter gradient = GradientFilter::kVisp7) {
     FeatureSpec spec;
-    spec.type = "lwt";
+    spec.type = FeatureType::kLwt;
+    spec.interaction = InteractionMode::kCurrent;
     spec.gradient = gradient;
     spec.levels = 2;
+    spec.weights.assign(subbands.size(), 1.0);
     spec.subbands = std::move(subbands);
-    spec.normalise = normalise;
+    spec.normalize = normalise;
     spec.depth = depth;
     return spec;
   }
@@ -162,7 +165,7 @@ class InteractionRenderTest : public ::testing::Test {
   // Per motion: the rendered feature change (MeasuredChange) and L·v, with L at the desired view.
   std::vector<Change> MeasuredAndPredicted(const FeatureSpec& spec) const {
     const Intrinsics& k = world_->intrinsics();
-    const std::unique_ptr<Feature> feature = MakeFeature(spec, k);
+    const std::unique_ptr<Feature> feature = MakeFeature(spec, k, 0.8);
     InteractionMatrix L(feature->dimension(), 6);
     feature->ComputeInteraction(Frame{&desired_gray_, &desired_depth_, k}, L);
     std::vector<Change> changes;
@@ -193,14 +196,17 @@ class InteractionRenderTest : public ::testing::Test {
     return gains[gains.size() / 2];
   }
 
-  static FeatureSpec Pvs(const char* depth) {
+  static FeatureSpec Pvs(DepthMode depth) {
     FeatureSpec spec;
+    spec.type = FeatureType::kPvs;
+    spec.interaction = InteractionMode::kCurrent;
     spec.depth = depth;
     return spec;
   }
 
-  static std::vector<SubbandSpec> Details() {
-    return {{"H1", 1.0}, {"V1", 1.0}, {"D1", 1.0}, {"H2", 1.0}, {"V2", 1.0}, {"D2", 1.0}};
+  static std::vector<Subband> Details() {
+    return {{SubbandKind::kH, 1}, {SubbandKind::kV, 1}, {SubbandKind::kD, 1},
+            {SubbandKind::kH, 2}, {SubbandKind::kV, 2}, {SubbandKind::kD, 2}};
   }
 
   static std::unique_ptr<world::World> world_;
@@ -225,28 +231,28 @@ std::vector<RenderedMotion> InteractionRenderTest::motions_;
 // 0.993/0.143/1.07, normalised A2 0.995/0.116/1.06; constant and rendered depth agree (the target
 // is fronto-parallel at Z*). Without the PSF the same cases fail by far (docs/rendering.md).
 TEST_F(InteractionRenderTest, PvsConstantDepth) {
-  ExpectInteractionMatchesRendering(Pvs("constant"));
+  ExpectInteractionMatchesRendering(Pvs(DepthMode::kConstant));
 }
 TEST_F(InteractionRenderTest, PvsRenderedDepth) {
-  ExpectInteractionMatchesRendering(Pvs("rendered"));
+  ExpectInteractionMatchesRendering(Pvs(DepthMode::kRendered));
 }
 TEST_F(InteractionRenderTest, LwtA2ConstantDepth) {
-  ExpectInteractionMatchesRendering(Lwt({{"A2", 1.0}}, false, "constant"));
+  ExpectInteractionMatchesRendering(Lwt({{SubbandKind::kA, 2}}, false, DepthMode::kConstant));
 }
 TEST_F(InteractionRenderTest, LwtA2RenderedDepth) {
-  ExpectInteractionMatchesRendering(Lwt({{"A2", 1.0}}, false, "rendered"));
+  ExpectInteractionMatchesRendering(Lwt({{SubbandKind::kA, 2}}, false, DepthMode::kRendered));
 }
 TEST_F(InteractionRenderTest, LwtAllSubbandsConstantDepth) {
-  ExpectInteractionMatchesRendering(Lwt({}, false, "constant"));
+  ExpectInteractionMatchesRendering(Lwt({}, false, DepthMode::kConstant));
 }
 TEST_F(InteractionRenderTest, LwtAllSubbandsRenderedDepth) {
-  ExpectInteractionMatchesRendering(Lwt({}, false, "rendered"));
+  ExpectInteractionMatchesRendering(Lwt({}, false, DepthMode::kRendered));
 }
 TEST_F(InteractionRenderTest, NormalisedLwtA2) {
-  ExpectInteractionMatchesRendering(Lwt({{"A2", 1.0}}, true, "constant"));
+  ExpectInteractionMatchesRendering(Lwt({{SubbandKind::kA, 2}}, true, DepthMode::kConstant));
 }
 TEST_F(InteractionRenderTest, NormalisedLwtA2RenderedDepth) {
-  ExpectInteractionMatchesRendering(Lwt({{"A2", 1.0}}, true, "rendered"));
+  ExpectInteractionMatchesRendering(Lwt({{SubbandKind::kA, 2}}, true, DepthMode::kRendered));
 }
 
 // The detail subbands with ViSP's 7-tap filter fall short (cosine / relative error / gain g =
@@ -260,41 +266,48 @@ TEST_F(InteractionRenderTest, NormalisedLwtA2RenderedDepth) {
 // 0.997/0.078/1.00, A2 0.997/0.071/1.00 (the worst cases are always vz and wz, whose flow is twice
 // the mean at the image edges, so the O(h⁴) remainder of the extrapolation is largest there).
 TEST_F(InteractionRenderTest, LwtDetailsConstantDepth) {
-  ExpectInteractionMatchesRendering(Lwt(Details(), false, "constant", "central8"));
+  ExpectInteractionMatchesRendering(
+      Lwt(Details(), false, DepthMode::kConstant, GradientFilter::kCentral8));
 }
 TEST_F(InteractionRenderTest, LwtDetailsRenderedDepth) {
-  ExpectInteractionMatchesRendering(Lwt(Details(), false, "rendered", "central8"));
+  ExpectInteractionMatchesRendering(
+      Lwt(Details(), false, DepthMode::kRendered, GradientFilter::kCentral8));
 }
 TEST_F(InteractionRenderTest, NormalisedLwtDetails) {
-  ExpectInteractionMatchesRendering(Lwt(Details(), true, "constant", "central8"));
+  ExpectInteractionMatchesRendering(
+      Lwt(Details(), true, DepthMode::kConstant, GradientFilter::kCentral8));
 }
 TEST_F(InteractionRenderTest, NormalisedLwtDetailsRenderedDepth) {
-  ExpectInteractionMatchesRendering(Lwt(Details(), true, "rendered", "central8"));
+  ExpectInteractionMatchesRendering(
+      Lwt(Details(), true, DepthMode::kRendered, GradientFilter::kCentral8));
 }
 TEST_F(InteractionRenderTest, NormalisedLwtAllSubbands) {
-  ExpectInteractionMatchesRendering(Lwt({}, true, "constant", "central8"));
+  ExpectInteractionMatchesRendering(Lwt({}, true, DepthMode::kConstant, GradientFilter::kCentral8));
 }
 TEST_F(InteractionRenderTest, NormalisedLwtAllSubbandsRenderedDepth) {
-  ExpectInteractionMatchesRendering(Lwt({}, true, "rendered", "central8"));
+  ExpectInteractionMatchesRendering(Lwt({}, true, DepthMode::kRendered, GradientFilter::kCentral8));
 }
 TEST_F(InteractionRenderTest, LwtAllSubbandsEighthOrderDifference) {
-  ExpectInteractionMatchesRendering(Lwt({}, false, "constant", "central8"));
+  ExpectInteractionMatchesRendering(
+      Lwt({}, false, DepthMode::kConstant, GradientFilter::kCentral8));
 }
 TEST_F(InteractionRenderTest, PvsEighthOrderDifference) {
-  FeatureSpec spec = Pvs("constant");
-  spec.gradient = "central8";
+  FeatureSpec spec = Pvs(DepthMode::kConstant);
+  spec.gradient = GradientFilter::kCentral8;
   ExpectInteractionMatchesRendering(spec);
 }
 TEST_F(InteractionRenderTest, LwtA2EighthOrderDifference) {
-  ExpectInteractionMatchesRendering(Lwt({{"A2", 1.0}}, false, "rendered", "central8"));
+  ExpectInteractionMatchesRendering(
+      Lwt({{SubbandKind::kA, 2}}, false, DepthMode::kRendered, GradientFilter::kCentral8));
 }
 
 // The guard on the diagnosis: ViSP's filter on the details is short by more than the error bound
 // allows, so the cases above would fail with it (a change that made it pass would need a look).
 TEST_F(InteractionRenderTest, VispFilterUnderestimatesTheDetailSubbands) {
-  const double gain = MedianGain(Lwt(Details(), false, "constant"));
+  const double gain = MedianGain(Lwt(Details(), false, DepthMode::kConstant));
   EXPECT_GE(gain, 1.05);
-  const double central8_gain = MedianGain(Lwt(Details(), false, "constant", "central8"));
+  const double central8_gain =
+      MedianGain(Lwt(Details(), false, DepthMode::kConstant, GradientFilter::kCentral8));
   EXPECT_LT(std::abs(central8_gain - 1.0), std::abs(gain - 1.0));
 }
 

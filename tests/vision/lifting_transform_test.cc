@@ -152,7 +152,7 @@ INSTANTIATE_TEST_SUITE_P(EveryFilterLevelAndParity, LiftingTransformReconstructi
                                             ::testing::Values(1, 2, 3, 4),
                                             ::testing::Values(48, 37), ::testing::Values(64, 53)),
                          [](const ::testing::TestParamInfo<ReconstructionParam>& info) {
-                           return std::string(LiftingFilterName(std::get<0>(info.param))) + "_J" +
+                           return std::string(ToString(std::get<0>(info.param))) + "_J" +
                                   std::to_string(std::get<1>(info.param)) + "_" +
                                   std::to_string(std::get<2>(info.param)) + "x" +
                                   std::to_string(std::get<3>(info.param));
@@ -183,7 +183,7 @@ TEST_P(LiftingTransformFilterTest, InverseWorksOnABlockWithAStride) {
 
 INSTANTIATE_TEST_SUITE_P(EveryFilter, LiftingTransformFilterTest, ::testing::ValuesIn(kFilters),
                          [](const ::testing::TestParamInfo<LiftingFilter>& info) {
-                           return std::string(LiftingFilterName(info.param));
+                           return std::string(ToString(info.param));
                          });
 
 // The detail subbands of every level of a transformed image.
@@ -204,7 +204,7 @@ TEST(LiftingTransformTest, HaarAndCdf53DetailsAreExactlyZeroOnAConstant) {
     transform.Forward(image);
     for (const Subband& subband : Details(3)) {
       EXPECT_EQ(BlockOf(image, transform.Block(subband)).cwiseAbs().maxCoeff(), 0.0)
-          << LiftingFilterName(filter) << " level " << subband.level;
+          << ToString(filter) << " level " << subband.level;
     }
     EXPECT_EQ(
         (BlockOf(image, transform.Block({SubbandKind::kA, 3})).array() - 117.3).abs().maxCoeff(),
@@ -237,7 +237,7 @@ TEST(LiftingTransformTest, HaarAndCdf53DetailsAreUnchangedByAnAddedConstant) {
               .cwiseAbs()
               .maxCoeff(),
           1e-11)
-          << LiftingFilterName(filter);
+          << ToString(filter);
     }
   }
 }

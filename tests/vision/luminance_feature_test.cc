@@ -72,8 +72,7 @@ TEST_P(LuminanceFeatureGradientTest, RowsMatchHandComputedReferenceOnAnalyticIma
                          (row - reference).cwiseAbs().maxCoeff() / reference.cwiseAbs().maxCoeff());
       }
     }
-    EXPECT_LE(worst, 1e-12) << GradientFilterName(GetParam()) << " depth mode "
-                            << static_cast<int>(mode);
+    EXPECT_LE(worst, 1e-12) << ToString(GetParam()) << " depth mode " << static_cast<int>(mode);
   }
 }
 
@@ -81,7 +80,7 @@ INSTANTIATE_TEST_SUITE_P(EveryFilter, LuminanceFeatureGradientTest,
                          ::testing::Values(GradientFilter::kVisp7, GradientFilter::kCentral,
                                            GradientFilter::kSobel, GradientFilter::kCentral8),
                          [](const ::testing::TestParamInfo<GradientFilter>& info) {
-                           return std::string(GradientFilterName(info.param));
+                           return std::string(ToString(info.param));
                          });
 
 TEST(LuminanceFeatureTest, FeaturesAreTheBorderCroppedPixelsRowMajor) {

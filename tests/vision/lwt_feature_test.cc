@@ -106,7 +106,7 @@ TEST(LwtFeatureTest, NormalisedFeaturesAreUnchangedByGainAndOffset) {
     Eigen::VectorXd s(feature.dimension()), s_changed(feature.dimension());
     feature.ComputeFeatures(image, s);
     feature.ComputeFeatures(changed, s_changed);
-    EXPECT_LE((s - s_changed).cwiseAbs().maxCoeff(), 1e-10) << LiftingFilterName(filter);
+    EXPECT_LE((s - s_changed).cwiseAbs().maxCoeff(), 1e-10) << ToString(filter);
     EXPECT_GT(s.cwiseAbs().maxCoeff(), 0.5);
   }
 }
@@ -186,8 +186,8 @@ TEST_P(LwtFeatureStreamTest, UpdateEqualsTheUnfusedReference) {
           const Eigen::VectorXd e = s - s_star;
           const Matrix6d H = L.transpose() * L;
           const Vector6d g = L.transpose() * e;
-          const std::string what = std::string(LiftingFilterName(filter)) + " J" +
-                                   std::to_string(levels) + (normalise ? " normalised" : "") +
+          const std::string what = std::string(ToString(filter)) + " J" + std::to_string(levels) +
+                                   (normalise ? " normalised" : "") +
                                    (depth_mode == DepthMode::kRendered ? " rendered" : "") +
                                    (subset ? " subset " : " all ") + simd::LevelName(level);
           EXPECT_LE((feature.features() - s).norm(), 1e-12 * s.norm()) << what;
@@ -212,7 +212,7 @@ INSTANTIATE_TEST_SUITE_P(
                                          LiftingFilter::kCdf97, LiftingFilter::kThesis),
                        ::testing::Values(1, 2, 3, 4), ::testing::Bool()),
     [](const ::testing::TestParamInfo<StreamParam>& info) {
-      return std::string(LiftingFilterName(std::get<0>(info.param))) + "_J" +
+      return std::string(ToString(std::get<0>(info.param))) + "_J" +
              std::to_string(std::get<1>(info.param)) + (std::get<2>(info.param) ? "_odd" : "_even");
     });
 

@@ -83,14 +83,24 @@ TEST(ScaleSpaceBlurTest, ConstantImageStaysConstantUpToTheBorders) {
 
 Intrinsics SmallCamera() { return Intrinsics::FromFovy(160, 120, 2.0 * std::atan(60.0 / 435.0)); }
 
-class BlurredFeatureTest : public ::testing::TestWithParam<const char*> {};
+class BlurredFeatureTest : public ::testing::TestWithParam<FeatureType> {};
+
+// Z* (m) of every feature here.
+constexpr double kDepth = 0.8;
+
+// The spec of a kind with the current image's interaction matrix.
+FeatureSpec CurrentSpec(FeatureType type) {
+  FeatureSpec spec;
+  spec.type = type;
+  spec.interaction = InteractionMode::kCurrent;
+  return spec;
+}
 
 TEST_P(BlurredFeatureTest, InteractionPredictsFiniteDifferencesAtEveryScale) {
   const Intrinsics k = SmallCamera();
-  FeatureSpec spec;
-  spec.type = GetParam();
+  const FeatureSpec spec = CurrentSpec(GetParam());
   for (double sigma : {1.0, 2.0, 8.0, 16.0}) {
-    const std::unique_ptr<BlurredFeature> feature = MakeBlurredFeature(spec, k, sigma);
+    const std::unique_ptr<BlurredFeature> feature = MakeBlurredFeature(spec, k, kDepth, sigma);
     const testing::FiniteDifferenceAgreement agreement =
         testing::CompareWithFiniteDifferences(*feature, k);
     EXPECT_GE(agreement.cosine, 0.99) << "sigma " << sigma;
@@ -100,11 +110,10 @@ TEST_P(BlurredFeatureTest, InteractionPredictsFiniteDifferencesAtEveryScale) {
 
 TEST_P(BlurredFeatureTest, InteractionPredictsFiniteDifferencesWithASurround) {
   const Intrinsics k = SmallCamera();
-  FeatureSpec spec;
-  spec.type = GetParam();
+  const FeatureSpec spec = CurrentSpec(GetParam());
   for (double sigma : {2.0, 8.0, 16.0}) {
     const std::unique_ptr<BlurredFeature> feature =
-        MakeBlurredFeature(spec, k, sigma, BlurredGrid::kBlockPerSigma, 3.0);
+        MakeBlurredFeature(spec, k, kDepth, sigma, BlurredGrid::kBlockPerSigma, 3.0);
     const testing::FiniteDifferenceAgreement agreement =
         testing::CompareWithFiniteDifferences(*feature, k);
     EXPECT_GE(agreement.cosine, 0.99) << "sigma " << sigma;
@@ -112,7 +121,10 @@ TEST_P(BlurredFeatureTest, InteractionPredictsFiniteDifferencesWithASurround) {
   }
 }
 
-INSTANTIATE_TEST_SUITE_P(Kinds, BlurredFeatureTest, ::testing::Values("pvs", "lwt"));
+INSTANTIATE_TEST_SUITE_P(Kinds, BlurredFeatureTest, ::testing::ValuesIn(EnumValues<FeatureType>()),
+                         [](const ::testing::TestParamInfo<FeatureType>& info) {
+                           return std::string(ToString(info.param));
+                         });
 
 // How much a smooth light gain field (brighter by 8 % across the image, the order of the thesis
 // variation's spot) moves a coarse stage's features, as a multiple of what a 2 mm camera shift
@@ -138,11 +150,10 @@ double GainFieldAgainstShift(BlurredFeature& feature, const Intrinsics& k) {
 
 TEST(BlurredFeatureTest, SurroundTakesTheLightsGainFieldOutOfACoarseStage) {
   const Intrinsics k = SmallCamera();
-  FeatureSpec spec;
-  spec.type = "lwt";
-  const std::unique_ptr<BlurredFeature> gaussian = MakeBlurredFeature(spec, k, 16.0);
+  const FeatureSpec spec = CurrentSpec(FeatureType::kLwt);
+  const std::unique_ptr<BlurredFeature> gaussian = MakeBlurredFeature(spec, k, kDepth, 16.0);
   const std::unique_ptr<BlurredFeature> banded =
-      MakeBlurredFeature(spec, k, 16.0, BlurredGrid::kBlockPerSigma, 3.0);
+      MakeBlurredFeature(spec, k, kDepth, 16.0, BlurredGrid::kBlockPerSigma, 3.0);
   const double gaussian_ratio = GainFieldAgainstShift(*gaussian, k);
   const double banded_ratio = GainFieldAgainstShift(*banded, k);
   EXPECT_GT(gaussian_ratio, 1.0) << "the gain field should dominate the plain coarse stage";
@@ -150,25 +161,24 @@ TEST(BlurredFeatureTest, SurroundTakesTheLightsGainFieldOutOfACoarseStage) {
 }
 
 TEST(BlurredFeatureFactoryTest, NormalisedSubbandsAreRefused) {
-  FeatureSpec spec;
-  spec.type = "lwt";
-  spec.normalise = true;
-  EXPECT_THROW(MakeBlurredFeature(spec, SmallCamera(), 8.0), pvsim::InputError);
+  FeatureSpec spec = CurrentSpec(FeatureType::kLwt);
+  spec.normalize = true;
+  EXPECT_THROW(MakeBlurredFeature(spec, SmallCamera(), kDepth, 8.0), pvsim::InputError);
 }
 
 TEST(BlurredFeatureFactoryTest, SurroundRatiosBetweenZeroAndOneOrTooWideAreRefused) {
-  FeatureSpec spec;
+  const FeatureSpec spec = CurrentSpec(FeatureType::kPvs);
   for (const double ratio : {0.5, 1.0, -2.0}) {
     try {
-      MakeBlurredFeature(spec, SmallCamera(), 8.0, BlurredGrid::kBlockPerSigma, ratio);
+      MakeBlurredFeature(spec, SmallCamera(), kDepth, 8.0, BlurredGrid::kBlockPerSigma, ratio);
       ADD_FAILURE() << "ratio " << ratio << " accepted";
     } catch (const pvsim::InputError& error) {
       EXPECT_NE(std::string(error.what()).find("schedule.surround_ratio"), std::string::npos);
     }
   }
   // On every pixel (block_per_sigma 0) a 16 px stage's surround of 8σ = 128 px exceeds the blur.
-  EXPECT_THROW(MakeBlurredFeature(spec, SmallCamera(), 16.0, 0.0, 8.0), pvsim::InputError);
-  EXPECT_NO_THROW(MakeBlurredFeature(spec, SmallCamera(), 16.0, 0.0, 3.0));
+  EXPECT_THROW(MakeBlurredFeature(spec, SmallCamera(), kDepth, 16.0, 0.0, 8.0), pvsim::InputError);
+  EXPECT_NO_THROW(MakeBlurredFeature(spec, SmallCamera(), kDepth, 16.0, 0.0, 3.0));
 }
 
 TEST(BlurredGridTest, BlocksAsWideAsSigmaWhileTheGridKeepsItsSamples) {
@@ -207,9 +217,9 @@ TEST(BlurredFeatureTest, CoarseGridSeesTheBlockAveragesOfTheImage) {
   // symmetric with unit mass), so each coarse sample of PVS (no f border beyond one sample) is the
   // ramp at its block's centre.
   const Intrinsics k = SmallCamera();
-  FeatureSpec spec;
+  FeatureSpec spec = CurrentSpec(FeatureType::kPvs);
   spec.border = 4;
-  const std::unique_ptr<BlurredFeature> feature = MakeBlurredFeature(spec, k, 2.0);
+  const std::unique_ptr<BlurredFeature> feature = MakeBlurredFeature(spec, k, kDepth, 2.0);
   const BlurredGrid& grid = feature->grid();
   ASSERT_EQ(grid.block_px, 2);
   GrayImage ramp(k.height, k.width);
