@@ -18,19 +18,18 @@
 #include "control/motion.h"
 #include "core/enum_names.h"
 #include "vision/feature_factory.h"
+#include "world/camera_poses.h"
 #include "world/lighting.h"
 
 namespace pvsim {
 namespace episode {
 
-// Every enum below is written out in specs and logs as the string at its index in
-// EnumNames<E>::kNames (core/enum_names.h).
+// The spec's blocks are the stages' own types; each stage names its enums' values in
+// EnumNames<E>::kNames (core/enum_names.h), as specs and logs write them.
 
-/// How the start offset is expressed (SPEC §2): the target in the start camera, or the start camera
-/// in c*.
-enum class StartFrame { kObject, kCamera };
-/// How start.rotation_deg is read: Rx·Ry·Rz Euler angles or a θu vector.
-enum class RotationConvention { kRxyz, kThetaU };
+// The start offset's frame and rotation convention are the world stage's (SPEC §2).
+using world::OffsetFrame;
+using world::RotationConvention;
 // The lighting block is the world stage's own options (SPEC §5; I* always uses the nominal
 // lighting), so it needs no translation.
 using world::ChangeKind;
@@ -50,19 +49,6 @@ using control::ControlLawKind;
 using control::GainScheduleKind;
 using control::MotionMode;
 using control::ServoMode;
-
-}  // namespace episode
-
-template <>
-struct EnumNames<episode::StartFrame> {
-  static constexpr std::array<const char*, 2> kNames = {"object", "camera"};
-};
-template <>
-struct EnumNames<episode::RotationConvention> {
-  static constexpr std::array<const char*, 2> kNames = {"rxyz", "thetau"};
-};
-
-namespace episode {
 
 /// True for the on/off fields (active, castshadow), whose values are 0 or 1.
 bool IsBooleanLightField(LightField field);
@@ -100,7 +86,7 @@ struct TargetSpec {
 struct StartSpec {
   Eigen::Vector3d translation = Eigen::Vector3d(0.01, 0.01, 0.02);  // m
   Eigen::Vector3d rotation_deg = Eigen::Vector3d(5.0, 5.0, 5.0);    // deg
-  StartFrame frame = StartFrame::kObject;
+  OffsetFrame frame = OffsetFrame::kObject;
   RotationConvention rotation = RotationConvention::kRxyz;
 };
 

@@ -102,7 +102,7 @@ std::vector<KeyRow> SceneAndStartKeys() {
       PVSIM_SPEC_KEY(start.translation, Vector3(), "start offset t (m), read as start.frame says"),
       PVSIM_SPEC_KEY(start.rotation_deg, Vector3(),
                      "start offset r (deg), read as start.rotation says"),
-      PVSIM_SPEC_KEY(start.frame, Enum<StartFrame>(),
+      PVSIM_SPEC_KEY(start.frame, Enum<OffsetFrame>(),
                      "object: c0To = [R(r) | (tx, ty, Z*+tz)]; camera: c*Tc0 = [R(r) | t]"),
       PVSIM_SPEC_KEY(start.rotation, Enum<RotationConvention>(),
                      "rxyz: R(r) = Rx*Ry*Rz; thetau: r is a theta-u vector"),

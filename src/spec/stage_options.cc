@@ -26,11 +26,8 @@ world::StartOffset MakeStartOffset(const StartSpec& start) {
   world::StartOffset offset;
   offset.translation = start.translation;
   offset.rotation = start.rotation_deg * (M_PI / 180.0);
-  offset.frame = start.frame == StartFrame::kObject ? world::OffsetFrame::kObject
-                                                    : world::OffsetFrame::kCamera;
-  offset.rotation_convention = start.rotation == RotationConvention::kRxyz
-                                   ? world::RotationConvention::kRxyz
-                                   : world::RotationConvention::kThetaU;
+  offset.frame = start.frame;
+  offset.rotation_convention = start.rotation;
   return offset;
 }
 

@@ -1,13 +1,31 @@
 // The desired and start camera poses of SPEC §2, built from the target's pose and a start offset.
 #pragma once
 
+#include "core/enum_names.h"
 #include "core/types.h"
 
 namespace pvsim::world {
 
-/// How a start offset is expressed (SPEC §2).
+/// How a start offset is expressed (SPEC §2): the target in the start camera, or the start camera
+/// in c*.
 enum class OffsetFrame { kObject, kCamera };
+/// How the offset's rotation is read: Rx·Ry·Rz Euler angles or a θu vector.
 enum class RotationConvention { kRxyz, kThetaU };
+
+}  // namespace pvsim::world
+
+/// The frames as specs name them (start.frame).
+template <>
+struct pvsim::EnumNames<pvsim::world::OffsetFrame> {
+  static constexpr std::array<const char*, 2> kNames = {"object", "camera"};
+};
+/// The conventions as specs name them (start.rotation).
+template <>
+struct pvsim::EnumNames<pvsim::world::RotationConvention> {
+  static constexpr std::array<const char*, 2> kNames = {"rxyz", "thetau"};
+};
+
+namespace pvsim::world {
 
 /// A start-pose offset: translation t (m) and rotation r (rad, read per `rotation`).
 struct StartOffset {

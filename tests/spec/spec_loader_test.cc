@@ -81,7 +81,7 @@ TEST(LoadSpecTest, DefaultIsTheSmallThesisCase) {
   EXPECT_EQ(spec.target.depth, 0.8);
   EXPECT_EQ(spec.start.translation, Eigen::Vector3d(0.01, 0.01, 0.02));
   EXPECT_EQ(spec.start.rotation_deg, Eigen::Vector3d(5, 5, 5));
-  EXPECT_EQ(spec.start.frame, StartFrame::kObject);
+  EXPECT_EQ(spec.start.frame, OffsetFrame::kObject);
   EXPECT_EQ(spec.start.rotation, RotationConvention::kRxyz);
   EXPECT_EQ(spec.features.type, FeatureType::kLwt);
   EXPECT_EQ(spec.features.levels, 2);
@@ -128,7 +128,7 @@ TEST(LoadSpecTest, FullFileSetsEveryKey) {
   EXPECT_EQ(defaults.arm, "");  // the scene's own arm
   EXPECT_EQ(spec.camera.fovy_deg, 30.0);
   EXPECT_EQ(spec.start.rotation_deg, Eigen::Vector3d(-30, -25, 20));
-  EXPECT_EQ(spec.start.frame, StartFrame::kCamera);
+  EXPECT_EQ(spec.start.frame, OffsetFrame::kCamera);
   EXPECT_EQ(spec.features.subbands, (std::vector<vision::Subband>{{vision::SubbandKind::kA, 3},
                                                                   {vision::SubbandKind::kH, 3},
                                                                   {vision::SubbandKind::kV, 1}}));

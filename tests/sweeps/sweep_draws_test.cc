@@ -154,7 +154,7 @@ TEST(SweepDrawsTest, TrialSpecUsesTheDrawAsThetaUAndKeepsTheFrame) {
   EXPECT_EQ(spec.start.translation, draw.translation_m);
   EXPECT_EQ(spec.start.rotation_deg, draw.rotation_deg);
   EXPECT_EQ(spec.start.rotation, RotationConvention::kThetaU);
-  EXPECT_EQ(spec.start.frame, StartFrame::kCamera);
+  EXPECT_EQ(spec.start.frame, OffsetFrame::kCamera);
   EXPECT_EQ(spec.lighting.randomize.seed_offset, draw.lighting_seed_offset);
   EXPECT_EQ(spec.features.type, base.features.type);
 }
