@@ -1074,12 +1074,12 @@ TEST(LightingPresetTest, UniformLightGridKeepsEveryPresetsImages) {
       const GrayImage gray = scene.Render(lighting.model());
       const bool spot_on = preset == LightingPreset::kThesisVariation;
       EXPECT_EQ(scene.renderer.last_frame_on_uniform_light_grid(), !spot_on)
-          << LightingPresetName(preset) << " t = " << t;
+          << ToString(preset) << " t = " << t;
       fine.Render(lighting.model(), scene.state.data(), camera, {}, reference);
       const Eigen::ArrayXXd difference = (gray - reference.gray).array().abs();
-      EXPECT_LE(difference.maxCoeff(), 1.0) << LightingPresetName(preset) << " t = " << t;
+      EXPECT_LE(difference.maxCoeff(), 1.0) << ToString(preset) << " t = " << t;
       EXPECT_LT((difference > 0.0).count(), difference.size() / 1000)
-          << LightingPresetName(preset) << " t = " << t;
+          << ToString(preset) << " t = " << t;
       if (spot_on) {
         // The choice matters: coarse planes move the spot's cone beyond rasterisation rounding.
         EXPECT_EQ(difference.maxCoeff(), 0.0) << "t = " << t;
