@@ -63,8 +63,9 @@ if [[ -z "$pvsim" || ! -x "$pvsim" ]]; then
 fi
 command -v parallel >/dev/null || { echo "run_sweep_parallel.sh: GNU parallel is not installed" >&2; exit 2; }
 
-# Several shards share the cores: llvmpipe's own rasteriser threads would only compete with them.
-export LP_NUM_THREADS="${LP_NUM_THREADS:-1}"
+# Several shards share the cores: llvmpipe's own rasteriser threads would only compete with them, so
+# each shard rasterises in its own thread (docs/sweeps.md).
+export LP_NUM_THREADS="${LP_NUM_THREADS:-0}"
 mkdir -p "$out/shards"
 
 # -q keeps every argument whole (paths and --set values with spaces); --halt soon,fail=1 starts no

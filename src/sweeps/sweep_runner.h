@@ -70,8 +70,8 @@ struct SweepReport {
 /// recorded by an earlier run, then writes trials.{jsonl,csv} sorted and results.{csv,json,md}. An
 /// unreachable start is recorded with outcome "unreachable"; an interrupted episode (via
 /// `interrupt`) or one beyond options.limit is left for a rerun. With jobs > 1 and LP_NUM_THREADS
-/// unset, sets LP_NUM_THREADS=1 (llvmpipe's rasteriser threads; effective before the process's
-/// first renderer).
+/// unset, sets LP_NUM_THREADS=0 (llvmpipe rasterises in each worker's own thread; effective
+/// before the process's first renderer).
 /// @throws InputError on bad options, a folder of another sweep, a random_lighting sweep without
 /// lighting.randomize ranges, or an input error of the spec that no draw can avoid.
 SweepReport RunSweep(const EpisodeSpec& spec, const SweepOptions& options,

@@ -14,8 +14,8 @@ namespace pvsim::episode {
 namespace {
 
 // Each benchmark iteration sweeps 24 fresh trials with state.range(0) worker threads. Run it in a
-// process of its own with LP_NUM_THREADS=1 (docs/sweeps.md): llvmpipe reads it once, at the
-// process's first renderer, and one rasteriser thread per worker is what `pvsim sweep --jobs 2`
+// process of its own with LP_NUM_THREADS=0 (docs/sweeps.md): llvmpipe reads it once, at the
+// process's first renderer, and rasterising in each worker's thread is what `pvsim sweep --jobs 2`
 // uses.
 void BM_SweepThroughput(benchmark::State& state) {
   constexpr int kTrials = 24;
