@@ -65,6 +65,19 @@ bool LightsAreUniformOnPlanes(const mjvScene& scene) {
   return true;
 }
 
+// Appends each marker to the scene as an unlit sphere, as far as the scene has room.
+void AddMarkers(const std::vector<Marker>& markers, mjvScene& scene) {
+  for (const Marker& marker : markers) {
+    if (scene.ngeom >= scene.maxgeom) break;
+    mjvGeom* geom = scene.geoms + scene.ngeom++;
+    const mjtNum size[3] = {marker.radius, marker.radius, marker.radius};
+    const mjtNum position[3] = {marker.position.x(), marker.position.y(), marker.position.z()};
+    const float rgba[4] = {marker.rgba[0], marker.rgba[1], marker.rgba[2], marker.rgba[3]};
+    mjv_initGeom(geom, mjGEOM_SPHERE, size, position, nullptr, rgba);
+    geom->emission = 1.0f;  // flat colour, so the centroid does not depend on the lights
+  }
+}
+
 }  // namespace
 
 Renderer::Renderer(const mjModel* model) : Renderer(model, RendererOptions{}) {}
@@ -200,15 +213,7 @@ void Renderer::Render(const mjModel* model, mjData* data, int camera_id,
   culled_geoms_ = 0;
   if (options_.cull_outside_frustum) CullOutsideFrustum(out.width, out.height);
   if (options_.draw_front_to_back) SortFrontToBack();
-  for (const Marker& marker : markers) {
-    if (c.scene.ngeom >= c.scene.maxgeom) break;
-    mjvGeom* geom = c.scene.geoms + c.scene.ngeom++;
-    const mjtNum size[3] = {marker.radius, marker.radius, marker.radius};
-    const mjtNum position[3] = {marker.position.x(), marker.position.y(), marker.position.z()};
-    const float rgba[4] = {marker.rgba[0], marker.rgba[1], marker.rgba[2], marker.rgba[3]};
-    mjv_initGeom(geom, mjGEOM_SPHERE, size, position, nullptr, rgba);
-    geom->emission = 1.0f;  // flat colour, so the centroid does not depend on the lights
-  }
+  AddMarkers(markers, c.scene);
   last_frame_uniform_ = c.has_uniform_mjr && LightsAreUniformOnPlanes(c.scene);
   mjrContext& mjr = last_frame_uniform_ ? c.uniform_mjr : c.mjr;
   // mjr_render draws into the bound framebuffer, which is the other context's after a switch.
@@ -246,24 +251,27 @@ void Renderer::Render(const mjModel* model, mjData* data, int camera_id,
     if (request.gray && request.psf_sigma_px > 0.0)
       ApplyPsf(request.psf_sigma_px, width, height, out.gray);
   }
-  if (request.depth) {
-    const double extent = model->stat.extent;
-    const double z_near = model->vis.map.znear * extent;
-    const double z_far = model->vis.map.zfar * extent;
-    const int buffer_width = k * width;
-    const double weight = 1.0 / (k * k);
-    for (int row = 0; row < height; ++row) {
-      double* depth_row = out.depth.data() + static_cast<std::ptrdiff_t>(width) * row;
-      for (int u = 0; u < width; ++u) {
-        double sum = 0.0;
-        for (int dy = 0; dy < k; ++dy) {
-          const int gl_row = k * (height - 1 - row) + dy;  // GL reads bottom-up
-          const float* source =
-              depth_buffer_.data() + static_cast<std::size_t>(buffer_width) * gl_row + k * u;
-          for (int dx = 0; dx < k; ++dx) sum += MetricDepth(source[dx], z_near, z_far);
-        }
-        depth_row[u] = sum * weight;
+  if (request.depth) ConvertDepth(model, width, height, out.depth);
+}
+
+void Renderer::ConvertDepth(const mjModel* model, int width, int height, DepthImage& depth) const {
+  const int k = options_.supersampling;
+  const double extent = model->stat.extent;
+  const double z_near = model->vis.map.znear * extent;
+  const double z_far = model->vis.map.zfar * extent;
+  const int buffer_width = k * width;
+  const double weight = 1.0 / (k * k);
+  for (int row = 0; row < height; ++row) {
+    double* depth_row = depth.data() + static_cast<std::ptrdiff_t>(width) * row;
+    for (int u = 0; u < width; ++u) {
+      double sum = 0.0;
+      for (int dy = 0; dy < k; ++dy) {
+        const int gl_row = k * (height - 1 - row) + dy;  // GL reads bottom-up
+        const float* source =
+            depth_buffer_.data() + static_cast<std::size_t>(buffer_width) * gl_row + k * u;
+        for (int dx = 0; dx < k; ++dx) sum += MetricDepth(source[dx], z_near, z_far);
       }
+      depth_row[u] = sum * weight;
     }
   }
 }

@@ -128,6 +128,8 @@ class Renderer {
   void ResizeOffscreenBuffers(int width, int height, mjrContext& mjr);
   void ReadColour(const mjrRect& viewport, const mjrContext& mjr);
   void IntegratePixels(int width, int height);
+  // Metric depth from depth_buffer_, averaged over each k×k block, top row first.
+  void ConvertDepth(const mjModel* model, int width, int height, DepthImage& depth) const;
   // RGB alone from one sample per pixel in 8 bits: the rows of rgb_buffer_, top row first, into
   // out.rgb (what IntegratePixels and rounding would give, without the doubles).
   void CopyRgbRows(int width, int height, RenderedImages& out) const;
