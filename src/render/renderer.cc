@@ -337,14 +337,17 @@ void Renderer::SortFrontToBack() {
     mjvGeom& geom = scene.geoms[i];
     geom.camdist = (Eigen::Vector3f(geom.pos[0], geom.pos[1], geom.pos[2]) - eye).squaredNorm();
   }
-  // Transparent geoms keep their place: MuJoCo sorts and draws them after the opaque ones.
+  // Transparent geoms keep their place: MuJoCo sorts and draws them after the opaque ones. Their
+  // alpha says which they are: mjvGeom::transparent is set by mjr_render, so before it the field
+  // holds whatever the slot held (uninitialised memory in a fresh scene: the sanitized build's
+  // malloc fill made two renders of one view differ).
   // Insertion sort: a few dozen geoms, already nearly in order from one frame to the next, and no
   // allocation.
   for (int i = 1; i < scene.ngeom; ++i) {
-    if (scene.geoms[i].transparent || scene.geoms[i].rgba[3] < 1.0f) continue;
+    if (scene.geoms[i].rgba[3] < 1.0f) continue;
     const mjvGeom moving = scene.geoms[i];
     int j = i;
-    while (j > 0 && !scene.geoms[j - 1].transparent && scene.geoms[j - 1].rgba[3] >= 1.0f &&
+    while (j > 0 && scene.geoms[j - 1].rgba[3] >= 1.0f &&
            scene.geoms[j - 1].camdist > moving.camdist) {
       scene.geoms[j] = scene.geoms[j - 1];
       --j;
