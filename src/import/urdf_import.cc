@@ -412,6 +412,14 @@ class Importer {
         stack.emplace_back(*child, static_cast<int>(nodes_.size()) - 1);
       }
     }
+    // urdfdom accepts a joint whose child is its own parent, or joints that close a loop: those
+    // links hang from no root, and the tree above never reaches them.
+    for (const urdf::LinkSharedPtr& link : all) {
+      if (index_.count(link->name) == 0) {
+        Fail("link " + link->name,
+             "not connected to the root link " + root->name + " (its parent joints form a loop)");
+      }
+    }
     // Pre-order: a node's subtree ends where the next node outside it starts.
     for (int i = static_cast<int>(nodes_.size()) - 1; i >= 0; --i) {
       int end = i + 1;

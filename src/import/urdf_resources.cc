@@ -11,6 +11,7 @@
 #include <fcntl.h>
 #include <poll.h>
 #include <signal.h>
+#include <sys/resource.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -39,6 +40,21 @@ constexpr std::uintmax_t kMaxMeshBytes =
 constexpr int kRosPackagePathDepth = 4;  // folder levels searched below each ROS_PACKAGE_PATH entry
 /// The longest Assimp may take over one mesh; an arm's meshes convert in well under a second.
 constexpr int kMaxConversionSeconds = 20;
+// The conversion child's address space: Assimp 5.2 asks for gigabytes on some malformed files
+// (4.8 GB in one allocation for a 14 kB COLLADA file, found by fuzzing) or grows without end
+// while it loops; a well-formed mesh of kMaxMeshBytes needs far less.
+constexpr std::uint64_t kMaxConversionBytes = std::uint64_t{4} << 30;
+#if defined(__SANITIZE_ADDRESS__)
+constexpr bool kLimitConversionMemory = false;  // ASan's shadow alone exceeds any such limit
+#elif defined(__has_feature)
+#if __has_feature(address_sanitizer)
+constexpr bool kLimitConversionMemory = false;
+#else
+constexpr bool kLimitConversionMemory = true;
+#endif
+#else
+constexpr bool kLimitConversionMemory = true;
+#endif
 
 bool StartsWith(const std::string& text, const std::string& prefix) {
   return text.compare(0, prefix.size(), prefix) == 0;
@@ -97,6 +113,15 @@ fs::path FindPackage(const std::string& name, const fs::path& urdf_path,
     if (folder == folder.root_path()) break;
   }
   return {};
+}
+
+// Assimp turns an allocation failure (in the child, at kMaxConversionBytes) into this error text.
+std::string AssimpReadProblem(const std::string& assimp_error) {
+  if (assimp_error == "std::bad_alloc") {
+    return "Assimp needed more than " + std::to_string(kMaxConversionBytes >> 30) +
+           " GiB of memory to read it: a malformed file";
+  }
+  return "Assimp cannot read it: " + assimp_error;
 }
 
 std::string ReadWhole(const fs::path& path, std::uintmax_t max_bytes) {
@@ -160,8 +185,7 @@ MeshFile ConvertWithAssimp(const std::string& bytes, const std::string& hint,
   if (keep_if_triangles) {
     const aiScene* as_is =
         importer.ReadFileFromMemory(bytes.data(), bytes.size(), 0u, hint.c_str());
-    if (!as_is)
-      throw ResourceError(std::string("Assimp cannot read it: ") + importer.GetErrorString());
+    if (!as_is) throw ResourceError(AssimpReadProblem(importer.GetErrorString()));
     bool only_triangles = true;
     const long triangles = CountTriangles(*as_is, only_triangles);
     if (triangles == 0 && only_triangles) throw ResourceError("the mesh has no triangles");
@@ -170,8 +194,7 @@ MeshFile ConvertWithAssimp(const std::string& bytes, const std::string& hint,
   const aiScene* scene = importer.ReadFileFromMemory(
       bytes.data(), bytes.size(),
       aiProcess_Triangulate | aiProcess_PreTransformVertices | aiProcess_SortByPType, hint.c_str());
-  if (!scene)
-    throw ResourceError(std::string("Assimp cannot read it: ") + importer.GetErrorString());
+  if (!scene) throw ResourceError(AssimpReadProblem(importer.GetErrorString()));
   bool only_triangles = true;
   const long triangles = CountTriangles(*scene, only_triangles);
   if (triangles == 0) throw ResourceError("the mesh has no triangles");
@@ -214,10 +237,16 @@ MeshFile ConvertInChildProcess(const std::string& bytes, const std::string& hint
   }
   if (child == 0) {
     ::close(pipe_fds[0]);
+    if (kLimitConversionMemory) {
+      const rlimit limit{kMaxConversionBytes, kMaxConversionBytes};
+      ::setrlimit(RLIMIT_AS, &limit);
+    }
     std::string reply;
     try {
       const MeshFile mesh = ConvertWithAssimp(bytes, hint, keep_if_triangles, extension);
       reply = "K" + std::to_string(mesh.triangles) + "\n" + mesh.extension + "\n" + mesh.bytes;
+    } catch (const std::bad_alloc&) {
+      reply = "E" + AssimpReadProblem("std::bad_alloc");
     } catch (const std::exception& error) {
       reply = std::string("E") + error.what();
     }

@@ -423,6 +423,9 @@ INSTANTIATE_TEST_SUITE_P(
         BadUrdf{
             "continuous_without_limits.urdf",
             "joint wrist_3_joint: no <limit> element (effort and velocity limits are required)"},
+        BadUrdf{"joint_loop.urdf",
+                "link tool0: not connected to the root link base_link (its parent joints form a "
+                "loop)"},
         BadUrdf{"malformed.urdf", "xml: urdfdom could not parse it (returned no model)"},
         BadUrdf{"does_not_exist.urdf", "no such file"}),
     [](const ::testing::TestParamInfo<BadUrdf>& info) {
