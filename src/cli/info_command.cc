@@ -60,7 +60,7 @@ int RunInfo(const InfoArguments& arguments, const CommandContext& context) {
   const Eigen::Isometry3d w_T_target = state.TargetPose(world);
   const Eigen::Isometry3d w_T_desired = world::DesiredCameraPose(w_T_target, spec.target.depth);
   const Eigen::Isometry3d w_T_start =
-      world::StartCameraPose(w_T_target, spec.target.depth, episode::MakeStartOffset(spec.start));
+      world::StartCameraPose(w_T_target, spec.target.depth, spec.start);
   std::printf("poses    (target depth Z* = %.3f m)\n", spec.target.depth);
   const world::IkResult desired = world::SolveCameraPose(world, state, w_T_desired, world.home());
   PrintReachability("desired", desired);

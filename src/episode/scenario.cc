@@ -13,8 +13,7 @@ Scenario SolveScenario(const EpisodeSpec& spec, const world::World& world,
   Scenario scenario;
   scenario.w_T_target = scratch.TargetPose(world);
   scenario.w_T_desired = world::DesiredCameraPose(scenario.w_T_target, spec.target.depth);
-  scenario.w_T_start =
-      world::StartCameraPose(scenario.w_T_target, spec.target.depth, MakeStartOffset(spec.start));
+  scenario.w_T_start = world::StartCameraPose(scenario.w_T_target, spec.target.depth, spec.start);
   scenario.desired = world::SolveCameraPose(world, scratch, scenario.w_T_desired, world.home());
   if (!scenario.desired.converged || !scenario.desired.collision_free) {
     // An imported arm is what changed: name it, the scene's target stays where it was authored.

@@ -20,6 +20,7 @@
 #include "vision/feature_factory.h"
 #include "world/camera_poses.h"
 #include "world/lighting.h"
+#include "world/world.h"
 
 namespace pvsim {
 namespace episode {
@@ -27,9 +28,13 @@ namespace episode {
 // The spec's blocks are the stages' own types; each stage names its enums' values in
 // EnumNames<E>::kNames (core/enum_names.h), as specs and logs write them.
 
-// The start offset's frame and rotation convention are the world stage's (SPEC §2).
+// The camera and target blocks are the world stage's own options; so are the start offset's frame
+// and rotation convention (SPEC §2).
+using world::CameraOptions;
 using world::OffsetFrame;
 using world::RotationConvention;
+using world::StartOffset;
+using world::TargetOptions;
 // The lighting block is the world stage's own options (SPEC §5; I* always uses the nominal
 // lighting), so it needs no translation.
 using world::ChangeKind;
@@ -63,32 +68,6 @@ struct SweepController {
 };
 bool operator==(const SweepController& a, const SweepController& b);
 inline bool operator!=(const SweepController& a, const SweepController& b) { return !(a == b); }
-
-/// The wrist camera: the MuJoCo camera by name and the image it renders.
-struct CameraSpec {
-  std::string name = "wrist_camera";
-  int width = 320;   // px
-  int height = 240;  // px
-  // The thesis camera: fy = 870 px at 240 rows, i.e. 2·atan(120/870) ≈ 15.71°.
-  double fovy_deg = 2.0 * std::atan(120.0 / 870.0) * 180.0 / 3.14159265358979323846;
-  // The lens blur that makes the rendered image's motion match L·v (docs/rendering.md); equal to
-  // render::kDefaultCameraPsfSigmaPx (a test checks).
-  double psf_sigma_px = 2.0;
-};
-
-/// The planar textured target and the desired depth Z*.
-struct TargetSpec {
-  std::string texture = "textures/chelsea.png";  // absolute once loaded
-  double depth = 0.8;                            // m, Z*
-};
-
-/// The start-pose offset (SPEC §2); the default is the "small" case of SPEC §7.
-struct StartSpec {
-  Eigen::Vector3d translation = Eigen::Vector3d(0.01, 0.01, 0.02);  // m
-  Eigen::Vector3d rotation_deg = Eigen::Vector3d(5.0, 5.0, 5.0);    // deg
-  OffsetFrame frame = OffsetFrame::kObject;
-  RotationConvention rotation = RotationConvention::kRxyz;
-};
 
 /// The Gaussian scale space annealed during the episode (docs/wide-basin.md): both images are
 /// blurred by G_σ before their features, σ running through `blur_sigma_px` coarse to fine. A stage
@@ -182,9 +161,12 @@ struct EpisodeSpec {
   std::int64_t seed = 1;
   std::string scene = "scenes/ur10e_target.xml";  // absolute once loaded
   std::string arm;  // imported arm's MJCF replacing the scene's; empty: the scene's (absolute)
-  CameraSpec camera;
-  TargetSpec target;
-  StartSpec start;
+  CameraOptions camera;
+  // The world stage's default keeps the scene's flat gray texture; an episode images the thesis's
+  // cat unless its spec names another (absolute once loaded).
+  TargetOptions target{"textures/chelsea.png"};
+  // The world stage's default is no offset; an episode starts from the "small" case of SPEC §7.
+  StartOffset start{Eigen::Vector3d(0.01, 0.01, 0.02), Eigen::Vector3d(5.0, 5.0, 5.0)};
   vision::FeatureSpec features;
   control::ControlSpec control;
   control::MotionOptions motion;

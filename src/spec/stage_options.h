@@ -3,7 +3,6 @@
 #pragma once
 
 #include "spec/episode_spec.h"
-#include "world/camera_poses.h"
 #include "world/lighting.h"
 #include "world/world.h"
 
@@ -12,8 +11,5 @@ namespace pvsim::episode {
 /// The world options a spec asks for; `min_offscreen_*` grow the buffer for extra views (px).
 world::WorldOptions MakeWorldOptions(const EpisodeSpec& spec, int min_offscreen_width = 0,
                                      int min_offscreen_height = 0);
-
-/// The SPEC §2 start offset of a spec (rotation converted to radians).
-world::StartOffset MakeStartOffset(const StartSpec& start);
 
 }  // namespace pvsim::episode

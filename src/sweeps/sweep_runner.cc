@@ -44,10 +44,11 @@ std::string WorldKey(const world::WorldOptions& options) {
   key.precision(17);
   key << options.scene_path << '\n'
       << options.arm_path << '\n'
-      << options.camera_name << '\n'
-      << options.width << 'x' << options.height << '\n'
-      << options.fovy_deg << '\n'
-      << options.texture_path << '\n'
+      << options.camera.name << '\n'
+      << options.camera.width << 'x' << options.camera.height << '\n'
+      << options.camera.fovy_deg << '\n'
+      << options.target.texture << '\n'
+      << options.timestep << '\n'
       << options.target_body << '\n'
       << options.target_texture;
   return key.str();
@@ -315,8 +316,8 @@ SweepReport RunSweep(const EpisodeSpec& spec, const SweepOptions& options,
   const int threads =
       static_cast<int>(std::min<std::size_t>(static_cast<std::size_t>(options.jobs), work.size()));
   // llvmpipe starts one rasteriser thread per core in every context; with one worker per core those
-  // threads only compete, and even one hand-off thread per worker costs more than it saves (2 workers:
-  // 2.85 episodes/s rasterising in the worker, 2.19 with one rasteriser thread each;
+  // threads only compete, and even one hand-off thread per worker costs more than it saves (2
+  // workers: 2.85 episodes/s rasterising in the worker, 2.19 with one rasteriser thread each;
   // docs/sweeps.md), so each worker rasterises in its own thread.
   if (threads > 1 && std::getenv("LP_NUM_THREADS") == nullptr) ::setenv("LP_NUM_THREADS", "0", 0);
 

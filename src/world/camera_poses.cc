@@ -1,13 +1,14 @@
 // Desired and start camera poses from the target pose and the SPEC §2 offset conventions.
 #include "world/camera_poses.h"
 
+#include <cmath>
+
 namespace pvsim::world {
 namespace {
 
 Eigen::Matrix3d OffsetRotation(const StartOffset& offset) {
-  return offset.rotation_convention == RotationConvention::kRxyz
-             ? RotationFromRxyz(offset.rotation)
-             : RotationFromThetaU(offset.rotation);
+  const Eigen::Vector3d r = offset.rotation_deg * (M_PI / 180.0);
+  return offset.rotation == RotationConvention::kRxyz ? RotationFromRxyz(r) : RotationFromThetaU(r);
 }
 
 }  // namespace

@@ -27,12 +27,13 @@ struct pvsim::EnumNames<pvsim::world::RotationConvention> {
 
 namespace pvsim::world {
 
-/// A start-pose offset: translation t (m) and rotation r (rad, read per `rotation`).
+/// A start-pose offset (the spec's `start` block): translation t and rotation r, read per
+/// `rotation`, in `frame`.
 struct StartOffset {
-  Eigen::Vector3d translation = Eigen::Vector3d::Zero();  // m
-  Eigen::Vector3d rotation = Eigen::Vector3d::Zero();     // rad
+  Eigen::Vector3d translation = Eigen::Vector3d::Zero();   // m
+  Eigen::Vector3d rotation_deg = Eigen::Vector3d::Zero();  // deg
   OffsetFrame frame = OffsetFrame::kObject;
-  RotationConvention rotation_convention = RotationConvention::kRxyz;
+  RotationConvention rotation = RotationConvention::kRxyz;
 };
 
 /// w_T_c* for a camera looking straight at the target centre from depth `depth` (c*To = [I |

@@ -191,13 +191,13 @@ World::World(const WorldOptions& options) : options_(options) {
 
 void World::ConfigureModel(const std::string& scene) {
   mjModel* m = model_.get();
-  camera_id_ = mj_name2id(m, mjOBJ_CAMERA, options_.camera_name.c_str());
+  camera_id_ = mj_name2id(m, mjOBJ_CAMERA, options_.camera.name.c_str());
   if (camera_id_ < 0) {
     throw InputError(options_.FileOf("camera.name"), "camera.name",
-                     "no camera '" + options_.camera_name + "' in " + scene +
+                     "no camera '" + options_.camera.name + "' in " + scene +
                          " (cameras: " + Join(ObjectNames(m, mjOBJ_CAMERA, m->ncam)) + ")");
   }
-  if (options_.width < 16 || options_.height < 16) {
+  if (options_.camera.width < 16 || options_.camera.height < 16) {
     throw InputError(options_.FileOf("camera.width"), "camera.width",
                      "image must be at least 16×16 px");
   }
@@ -210,23 +210,25 @@ void World::ConfigureModel(const std::string& scene) {
     }
     m->opt.timestep = options_.timestep;
   }
-  if (options_.width > m->vis.global.offwidth || options_.height > m->vis.global.offheight) {
+  if (options_.camera.width > m->vis.global.offwidth ||
+      options_.camera.height > m->vis.global.offheight) {
     std::ostringstream problem;
-    problem << options_.width << "×" << options_.height << " exceeds the off-screen buffer "
-            << m->vis.global.offwidth << "×" << m->vis.global.offheight << " of " << scene
-            << " (visual/global offwidth, offheight)";
-    const char* field = options_.width > m->vis.global.offwidth ? "camera.width" : "camera.height";
+    problem << options_.camera.width << "×" << options_.camera.height
+            << " exceeds the off-screen buffer " << m->vis.global.offwidth << "×"
+            << m->vis.global.offheight << " of " << scene << " (visual/global offwidth, offheight)";
+    const char* field =
+        options_.camera.width > m->vis.global.offwidth ? "camera.width" : "camera.height";
     throw InputError(options_.FileOf(field), field, problem.str());
   }
-  if (options_.fovy_deg != 0.0) {
-    if (!(options_.fovy_deg > 0.0 && options_.fovy_deg < 170.0)) {
+  if (options_.camera.fovy_deg != 0.0) {
+    if (!(options_.camera.fovy_deg > 0.0 && options_.camera.fovy_deg < 170.0)) {
       throw InputError(options_.FileOf("camera.fovy_deg"), "camera.fovy_deg",
                        "must be in (0, 170) degrees");
     }
-    m->cam_fovy[camera_id_] = options_.fovy_deg;
+    m->cam_fovy[camera_id_] = options_.camera.fovy_deg;
   }
-  intrinsics_ =
-      Intrinsics::FromFovy(options_.width, options_.height, m->cam_fovy[camera_id_] * M_PI / 180.0);
+  intrinsics_ = Intrinsics::FromFovy(options_.camera.width, options_.camera.height,
+                                     m->cam_fovy[camera_id_] * M_PI / 180.0);
 }
 
 void World::FindTarget(const std::string& scene) {
@@ -248,12 +250,12 @@ void World::FindTarget(const std::string& scene) {
   target_half_size_ =
       Eigen::Vector2d(m->geom_size[3 * target_geom], m->geom_size[3 * target_geom + 1]);
 
-  if (!options_.texture_path.empty()) {
+  if (!options_.target.texture.empty()) {
     const int texture_id = mj_name2id(m, mjOBJ_TEXTURE, options_.target_texture.c_str());
     if (texture_id < 0 || m->tex_type[texture_id] != mjTEXTURE_2D) {
       throw InputError(scene, "target", "no 2-D texture named '" + options_.target_texture + "'");
     }
-    ReplaceTexture(m, texture_id, options_.texture_path, options_.FileOf("target.texture"));
+    ReplaceTexture(m, texture_id, options_.target.texture, options_.FileOf("target.texture"));
   }
 }
 

@@ -4,6 +4,7 @@
 
 #include <mujoco/mujoco.h>
 
+#include <cmath>
 #include <map>
 #include <memory>
 #include <string>
@@ -23,26 +24,43 @@ using JointVector = Eigen::Matrix<double, Eigen::Dynamic, 1, Eigen::ColMajor, kM
 /// The camera Jacobian [jacp; jacr], 6 × arm_dof(), world-aligned.
 using ArmJacobian = Eigen::Matrix<double, 6, Eigen::Dynamic, Eigen::ColMajor, 6, kMaxArmDof>;
 
-/// What to load and how to adapt the scene: the camera to use and its image size, the target's
-/// texture.
+/// The wrist camera (the spec's `camera` block): the MuJoCo camera by name, the image it renders
+/// and its lens.
+struct CameraOptions {
+  std::string name = "wrist_camera";
+  int width = 320;   // px
+  int height = 240;  // px
+  // The thesis camera: fy = 870 px at 240 rows, i.e. 2·atan(120/870) ≈ 15.71°; 0 keeps the
+  // scene's.
+  double fovy_deg = 2.0 * std::atan(120.0 / 870.0) * 180.0 / 3.14159265358979323846;
+  // The lens blur that makes the rendered image's motion match L·v (docs/rendering.md), applied by
+  // the renderer; equal to render::kDefaultCameraPsfSigmaPx (a test checks).
+  double psf_sigma_px = 2.0;
+};
+
+/// The planar textured target (the spec's `target` block) and the desired depth Z* in front of it.
+struct TargetOptions {
+  std::string texture;  // image for the target; empty keeps the scene's (a flat gray)
+  double depth = 0.8;   // m, Z*
+};
+
+/// What to load and how to adapt the scene: the arm, the camera to use and its image, the target's
+/// texture, the physics step.
 struct WorldOptions {
-  std::string scene_path;                    // MJCF scene file
-  std::string camera_name = "wrist_camera";  // camera the servo loop renders
-  int width = 320;                           // px
-  int height = 240;                          // px
-  double fovy_deg = 0.0;                     // vertical field of view; 0 keeps the scene's
-  std::string texture_path;                  // image for the target; empty keeps the scene's
-  std::string target_body = "target";     // body whose frame is the target's (SPEC §2: z into it)
-  std::string target_texture = "target";  // the scene texture that `texture_path` replaces
-  int min_offscreen_width = 0;   // px; grows the off-screen buffer (benchmarks, outside views)
-  int min_offscreen_height = 0;  // px
-  int offscreen_samples = -1;    // multisamples of the off-screen buffer; -1 keeps the scene's (0)
-  double timestep = 0.0;         // s, physics step (option.timestep); 0 keeps the scene's
-  std::string spec_file;         // named in input errors about camera.* and target.* fields
-  std::map<std::string, std::string> field_files;  // those given elsewhere (`--set`): key → file
+  std::string scene_path;  // MJCF scene file
   /// MJCF of an arm (as `pvsim import-urdf` writes it) that replaces the scene's own `<include>`d
   /// arm; empty keeps the scene's. Its meshes are read relative to its own folder.
   std::string arm_path;
+  CameraOptions camera;
+  TargetOptions target;
+  double timestep = 0.0;                  // s, physics step (option.timestep); 0 keeps the scene's
+  std::string target_body = "target";     // body whose frame is the target's (SPEC §2: z into it)
+  std::string target_texture = "target";  // the scene texture that `target.texture` replaces
+  int min_offscreen_width = 0;   // px; grows the off-screen buffer (benchmarks, outside views)
+  int min_offscreen_height = 0;  // px
+  int offscreen_samples = -1;    // multisamples of the off-screen buffer; -1 keeps the scene's (0)
+  std::string spec_file;         // named in input errors about camera.* and target.* fields
+  std::map<std::string, std::string> field_files;  // those given elsewhere (`--set`): key → file
 
   /// The file an input error about `field` names: its entry of field_files, else spec_file, else
   /// the scene.

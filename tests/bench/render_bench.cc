@@ -21,8 +21,8 @@ struct BenchScene {
   }
   static world::WorldOptions Options(int width, int samples) {
     world::WorldOptions options = testing::ThesisWorldOptions();
-    options.width = width;
-    options.height = width * 3 / 4;
+    options.camera.width = width;
+    options.camera.height = width * 3 / 4;
     options.min_offscreen_width = width;
     options.min_offscreen_height = width * 3 / 4;
     options.offscreen_samples = samples;

@@ -26,7 +26,7 @@ inline std::string Format(double value) {
 inline world::WorldOptions ArmWorldOptions() {
   world::WorldOptions options;
   options.scene_path = std::string(PVSIM_SOURCE_DIR) + "/scenes/ur10e_target.xml";
-  options.fovy_deg = 15.71;
+  options.camera.fovy_deg = 15.71;
   return options;
 }
 

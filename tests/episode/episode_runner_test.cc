@@ -124,7 +124,7 @@ TEST(EpisodeRunnerTest, LogColumnsHoldWhatTheirNamesSay) {
 }
 
 TEST(EpisodeRunnerTest, SpecDefaultCameraBlurIsTheRenderersServoDefault) {
-  EXPECT_EQ(CameraSpec{}.psf_sigma_px, render::kDefaultCameraPsfSigmaPx);
+  EXPECT_EQ(world::CameraOptions{}.psf_sigma_px, render::kDefaultCameraPsfSigmaPx);
 }
 
 TEST(EpisodeRunnerTest, SmallPvsCameraWithVispGainsConverges) {

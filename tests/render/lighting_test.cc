@@ -100,7 +100,7 @@ Scene& Textured() {
 Scene& White() {
   static Scene* scene = [] {
     WorldOptions options = testing::ThesisWorldOptions();
-    options.texture_path = WhiteTexture();
+    options.target.texture = WhiteTexture();
     return new Scene(options);
   }();
   return *scene;

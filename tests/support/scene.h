@@ -19,10 +19,10 @@ inline std::string SourcePath(const std::string& relative) {
 inline world::WorldOptions ThesisWorldOptions() {
   world::WorldOptions options;
   options.scene_path = SourcePath("scenes/ur10e_target.xml");
-  options.width = 320;
-  options.height = 240;
-  options.fovy_deg = 2.0 * std::atan(120.0 / 870.0) * 180.0 / M_PI;
-  options.texture_path = SourcePath("textures/procedural.png");
+  options.camera.width = 320;
+  options.camera.height = 240;
+  options.camera.fovy_deg = 2.0 * std::atan(120.0 / 870.0) * 180.0 / M_PI;
+  options.target.texture = SourcePath("textures/procedural.png");
   return options;
 }
 
@@ -35,12 +35,11 @@ struct NamedCase {
 
 /// The small, thesis-1 and thesis-2 cases of SPEC §7 (frame: object, rotation: rxyz).
 inline std::vector<NamedCase> ThesisCases() {
-  const double deg = M_PI / 180.0;
-  auto make = [deg](const std::string& name, Eigen::Vector3d t, Eigen::Vector3d r_deg) {
+  auto make = [](const std::string& name, Eigen::Vector3d t, Eigen::Vector3d r_deg) {
     NamedCase named;
     named.name = name;
     named.offset.translation = t;
-    named.offset.rotation = r_deg * deg;
+    named.offset.rotation_deg = r_deg;
     return named;
   };
   return {make("small", {0.01, 0.01, 0.02}, {5, 5, 5}),

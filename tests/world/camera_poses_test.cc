@@ -25,7 +25,7 @@ TEST(CameraPosesTest, ObjectFrameOffsetPlacesTargetInStartCamera) {
   const Eigen::Isometry3d w_T_o = SomeTargetPose();
   StartOffset offset;
   offset.translation = Eigen::Vector3d(0.03, 0.03, 0.10);
-  offset.rotation = Eigen::Vector3d(-30, -25, 20) * M_PI / 180.0;
+  offset.rotation_deg = Eigen::Vector3d(-30, -25, 20);
   const Eigen::Isometry3d c0_T_o = StartCameraPose(w_T_o, 0.8, offset).inverse() * w_T_o;
   EXPECT_LT((c0_T_o.translation() - Eigen::Vector3d(0.03, 0.03, 0.9)).norm(), 1e-14);
   // rxyz is Rx·Ry·Rz: rotating Rz first leaves the z axis' image equal to Rx·Ry·ẑ.
@@ -40,13 +40,13 @@ TEST(CameraPosesTest, CameraFrameOffsetIsRelativeToDesiredCamera) {
   const Eigen::Isometry3d w_T_o = SomeTargetPose();
   StartOffset offset;
   offset.frame = OffsetFrame::kCamera;
-  offset.rotation_convention = RotationConvention::kThetaU;
+  offset.rotation = RotationConvention::kThetaU;
   offset.translation = Eigen::Vector3d(0.01, -0.02, 0.05);
-  offset.rotation = Eigen::Vector3d(0.1, 0.0, -0.2);
+  offset.rotation_deg = Eigen::Vector3d(0.1, 0.0, -0.2) * (180.0 / M_PI);
   const Eigen::Isometry3d w_T_desired = DesiredCameraPose(w_T_o, 0.8);
   const Eigen::Isometry3d error = PoseError(w_T_desired, StartCameraPose(w_T_o, 0.8, offset));
   EXPECT_LT((error.translation() - offset.translation).norm(), 1e-14);
-  EXPECT_LT((ThetaUFromRotation(error.linear()) - offset.rotation).norm(), 1e-14);
+  EXPECT_LT((ThetaUFromRotation(error.linear()) - Eigen::Vector3d(0.1, 0.0, -0.2)).norm(), 1e-14);
 }
 
 TEST(CameraPosesTest, ZeroOffsetIsTheDesiredPose) {

@@ -111,7 +111,7 @@ std::string ChainScene(int joints) {
 
 TEST(WorldTest, ArmsOfSixToTwelveJointsLoadAndOthersAreRefused) {
   WorldOptions options = testing::ThesisWorldOptions();
-  options.texture_path.clear();
+  options.target.texture.clear();
   for (const int joints : {5, 6, 9, 12, 13}) {
     options.scene_path = ChainScene(joints);
     const std::string error = LoadError(options);
@@ -128,7 +128,7 @@ TEST(WorldTest, ArmsOfSixToTwelveJointsLoadAndOthersAreRefused) {
 
 TEST(WorldTest, UnknownCameraNamesFieldAndChoices) {
   WorldOptions options = testing::ThesisWorldOptions();
-  options.camera_name = "nope";
+  options.camera.name = "nope";
   options.spec_file = "run.yaml";
   EXPECT_THAT(LoadError(options), HasSubstr("run.yaml: camera.name: no camera 'nope'"));
   EXPECT_THAT(LoadError(options), HasSubstr("wrist_camera"));
@@ -136,7 +136,7 @@ TEST(WorldTest, UnknownCameraNamesFieldAndChoices) {
 
 TEST(WorldTest, ImageLargerThanOffscreenBufferIsAnError) {
   WorldOptions options = testing::ThesisWorldOptions();
-  options.width = 640;
+  options.camera.width = 640;
   options.spec_file = "run.yaml";
   EXPECT_THAT(LoadError(options),
               HasSubstr("run.yaml: camera.width: 640×240 exceeds the off-screen buffer 320×240"));
@@ -147,7 +147,7 @@ TEST(WorldTest, ImageLargerThanOffscreenBufferIsAnError) {
 
 TEST(WorldTest, MissingTextureAndSceneAreNamed) {
   WorldOptions options = testing::ThesisWorldOptions();
-  options.texture_path = "/nonexistent/texture.png";
+  options.target.texture = "/nonexistent/texture.png";
   options.spec_file = "run.yaml";
   EXPECT_THAT(LoadError(options),
               HasSubstr("run.yaml: target.texture: file not found: /nonexistent/texture.png"));
