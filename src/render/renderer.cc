@@ -51,6 +51,53 @@ int Reflect(int i, int n) {
   return i;
 }
 
+// The PSF's separable Gaussian: rows of `image` into `scratch`, then columns back into `image`;
+// `kernel` points at the centre tap of 2·radius + 1. The inner loops run along rows so that they
+// vectorise, each pixel's sum taken in the same order whatever the vector width; only the `radius`
+// pixels at each end reflect.
+inline __attribute__((always_inline)) void BlurSeparable(const double* kernel, int radius,
+                                                         int width, int height, double* image,
+                                                         double* scratch) {
+  for (int row = 0; row < height; ++row) {
+    const double* in = image + static_cast<std::ptrdiff_t>(width) * row;
+    double* mid = scratch + static_cast<std::ptrdiff_t>(width) * row;
+    const int first = std::min(radius, width), last = std::max(first, width - radius);
+    std::fill(mid + first, mid + last, 0.0);
+    for (int i = -radius; i <= radius; ++i) {
+      const double tap = kernel[i];
+      const double* shifted = in + i;
+      for (int u = first; u < last; ++u) mid[u] += tap * shifted[u];
+    }
+    for (int u = 0; u < width; ++u) {
+      if (u == first) u = last;
+      if (u >= width) break;
+      double sum = 0.0;
+      for (int i = -radius; i <= radius; ++i) sum += kernel[i] * in[Reflect(u + i, width)];
+      mid[u] = sum;
+    }
+  }
+  for (int row = 0; row < height; ++row) {
+    double* result = image + static_cast<std::ptrdiff_t>(width) * row;
+    std::fill(result, result + width, 0.0);
+    for (int i = -radius; i <= radius; ++i) {
+      const double* mid = scratch + static_cast<std::ptrdiff_t>(width) * Reflect(row + i, height);
+      const double tap = kernel[i];
+      for (int u = 0; u < width; ++u) result[u] += tap * mid[u];
+    }
+  }
+}
+
+// The same loops for the baseline x86-64 (two doubles a vector) and for AVX2 (four). AVX2 without
+// FMA: a fused multiply-add would round differently, and the image must not depend on the machine.
+void BlurSeparableBaseline(const double* kernel, int radius, int width, int height, double* image,
+                           double* scratch) {
+  BlurSeparable(kernel, radius, width, height, image, scratch);
+}
+__attribute__((target("avx2"))) void BlurSeparableAvx2(const double* kernel, int radius, int width,
+                                                       int height, double* image, double* scratch) {
+  BlurSeparable(kernel, radius, width, height, image, scratch);
+}
+
 // Whether every light shining in the scene lights a flat surface evenly: a directional light
 // without specular light gives each vertex of a plane the same colour (fixed-function lighting
 // depends on the normal and the light's direction only), so the plane's grid does not matter.
@@ -233,6 +280,9 @@ void Renderer::Render(const mjModel* model, mjData* data, int camera_id,
   const int height = out.height;
   if (want_colour && !request.gray && k == 1 && !options_.float_colour) {
     CopyRgbRows(width, height, out);  // the 8-bit samples as they are (the video's outside view)
+  } else if (request.gray && !request.rgb && k == 1 && !options_.float_colour) {
+    GrayFromRgbRows(width, height, out.gray);  // the servo's image
+    if (request.psf_sigma_px > 0.0) ApplyPsf(request.psf_sigma_px, width, height, out.gray);
   } else if (want_colour) {
     IntegratePixels(width, height);
     const double* linear = linear_rgb_.data();
@@ -410,6 +460,18 @@ void Renderer::IntegratePixels(int width, int height) {
   }
 }
 
+void Renderer::GrayFromRgbRows(int width, int height, GrayImage& gray) const {
+  const std::size_t row_bytes = static_cast<std::size_t>(3) * width;
+  for (int row = 0; row < height; ++row) {
+    const std::uint8_t* source =
+        rgb_buffer_.data() + row_bytes * (height - 1 - row);  // GL: bottom-up
+    double* target = gray.data() + static_cast<std::ptrdiff_t>(width) * row;
+    for (int u = 0; u < width; ++u) {
+      target[u] = 0.299 * source[3 * u] + 0.587 * source[3 * u + 1] + 0.114 * source[3 * u + 2];
+    }
+  }
+}
+
 void Renderer::ApplyPsf(double sigma_px, int width, int height, GrayImage& gray) {
   if (sigma_px != psf_sigma_) {
     const int radius = static_cast<int>(std::ceil(3.0 * sigma_px));
@@ -423,38 +485,9 @@ void Renderer::ApplyPsf(double sigma_px, int width, int height, GrayImage& gray)
     psf_sigma_ = sigma_px;
   }
   const int radius = static_cast<int>(psf_kernel_.size() / 2);
-  const double* kernel = psf_kernel_.data() + radius;
-  double* image = gray.data();
-  // Separable: rows into the scratch image, then columns back into `gray`. The inner loops run
-  // along rows so that they vectorise; only the `radius` pixels at each end reflect.
-  for (int row = 0; row < height; ++row) {
-    const double* in = image + static_cast<std::ptrdiff_t>(width) * row;
-    double* mid = psf_scratch_.data() + static_cast<std::ptrdiff_t>(width) * row;
-    const int first = std::min(radius, width), last = std::max(first, width - radius);
-    std::fill(mid + first, mid + last, 0.0);
-    for (int i = -radius; i <= radius; ++i) {
-      const double tap = kernel[i];
-      const double* shifted = in + i;
-      for (int u = first; u < last; ++u) mid[u] += tap * shifted[u];
-    }
-    for (int u = 0; u < width; ++u) {
-      if (u == first) u = last;
-      if (u >= width) break;
-      double sum = 0.0;
-      for (int i = -radius; i <= radius; ++i) sum += kernel[i] * in[Reflect(u + i, width)];
-      mid[u] = sum;
-    }
-  }
-  for (int row = 0; row < height; ++row) {
-    double* result = image + static_cast<std::ptrdiff_t>(width) * row;
-    std::fill(result, result + width, 0.0);
-    for (int i = -radius; i <= radius; ++i) {
-      const double* mid =
-          psf_scratch_.data() + static_cast<std::ptrdiff_t>(width) * Reflect(row + i, height);
-      const double tap = kernel[i];
-      for (int u = 0; u < width; ++u) result[u] += tap * mid[u];
-    }
-  }
+  static const bool kHasAvx2 = __builtin_cpu_supports("avx2");
+  (kHasAvx2 ? BlurSeparableAvx2 : BlurSeparableBaseline)(psf_kernel_.data() + radius, radius, width,
+                                                         height, gray.data(), psf_scratch_.data());
 }
 
 }  // namespace pvsim::render

@@ -133,6 +133,9 @@ class Renderer {
   // RGB alone from one sample per pixel in 8 bits: the rows of rgb_buffer_, top row first, into
   // out.rgb (what IntegratePixels and rounding would give, without the doubles).
   void CopyRgbRows(int width, int height, RenderedImages& out) const;
+  // Gray alone from one sample per pixel in 8 bits: the luma of rgb_buffer_'s rows, top row first
+  // (what IntegratePixels and the luma sum would give, without the linear buffer).
+  void GrayFromRgbRows(int width, int height, GrayImage& gray) const;
   void ApplyPsf(double sigma_px, int width, int height, GrayImage& gray);
 
   struct Context;
