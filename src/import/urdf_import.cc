@@ -416,6 +416,9 @@ class Importer {
     // links hang from no root, and the tree above never reaches them.
     for (const urdf::LinkSharedPtr& link : all) {
       if (index_.count(link->name) == 0) {
+        // The loop's links hold each other by shared_ptr (child_links): break it, or the model
+        // is never freed.
+        for (const urdf::LinkSharedPtr& each : all) each->child_links.clear();
         Fail("link " + link->name,
              "not connected to the root link " + root->name + " (its parent joints form a loop)");
       }
