@@ -98,6 +98,17 @@ __attribute__((target("avx2"))) void BlurSeparableAvx2(const double* kernel, int
   BlurSeparable(kernel, radius, width, height, image, scratch);
 }
 
+// Whether some plane of `model` gets a coarser grid at `uniform_grid_m` than at `min_grid_m` (the
+// second MuJoCo context would otherwise draw the same triangles).
+bool PlanesGetCoarser(const mjModel* model, double min_grid_m, double uniform_grid_m) {
+  for (int g = 0; g < model->ngeom; ++g) {
+    if (model->geom_type[g] != mjGEOM_PLANE) continue;
+    const mjtNum grid = model->geom_size[3 * g + 2];
+    if (std::max(grid, mjtNum{uniform_grid_m}) > std::max(grid, mjtNum{min_grid_m})) return true;
+  }
+  return false;
+}
+
 // Whether every light shining in the scene lights a flat surface evenly: a directional light
 // without specular light gives each vertex of a plane the same colour (fixed-function lighting
 // depends on the normal and the light's direction only), so the plane's grid does not matter.
@@ -133,6 +144,11 @@ Renderer::Renderer(const mjModel* model, const RendererOptions& options)
     : context_(std::make_unique<Context>()), options_(options) {
   PVSIM_THROW_UNLESS(options.supersampling >= 1 && options.supersampling <= 8,
                      options.supersampling);
+  // The uniform-light grid is a coarser choice for some frames, never a finer one.
+  PVSIM_THROW_UNLESS(options.min_plane_grid_m >= 0.0 &&
+                         (options.uniform_light_plane_grid_m == 0.0 ||
+                          options.uniform_light_plane_grid_m >= options.min_plane_grid_m),
+                     options.min_plane_grid_m, options.uniform_light_plane_grid_m);
   Context& c = *context_;
   c.buffer_width = model->vis.global.offwidth;
   c.buffer_height = model->vis.global.offheight;
@@ -147,7 +163,7 @@ Renderer::Renderer(const mjModel* model, const RendererOptions& options)
   mjr_defaultContext(&c.mjr);
   mjv_makeScene(model, &c.scene, 2000);
   MakeMujocoContext(model, options_.min_plane_grid_m, c.mjr);
-  if (options_.uniform_light_plane_grid_m > 0.0) {
+  if (PlanesGetCoarser(model, options_.min_plane_grid_m, options_.uniform_light_plane_grid_m)) {
     mjr_defaultContext(&c.uniform_mjr);
     MakeMujocoContext(model, options_.uniform_light_plane_grid_m, c.uniform_mjr);
     c.has_uniform_mjr = true;

@@ -2,6 +2,7 @@
 // byte-identical repeats, light edits, several renderers on several threads, and the camera model
 // (point-spread function against OpenCV's Gaussian, supersampling, float colour, frustum culling).
 #include "render/renderer.h"
+#include "core/errors.h"
 
 #include <gtest/gtest.h>
 
@@ -43,6 +44,16 @@ class RendererTest : public ::testing::Test {
               const mjModel* model = nullptr) {
     renderer_.Render(model ? model : world_.model(), state_.data(), world_.camera_id(), request,
                      images_, markers);
+  }
+
+  // The desired camera pose and the three SPEC §7 start poses.
+  std::vector<Eigen::Isometry3d> DesiredAndStartPoses() const {
+    const Eigen::Isometry3d w_T_o = state_.TargetPose(world_);
+    std::vector<Eigen::Isometry3d> poses = {world::DesiredCameraPose(w_T_o, testing::kThesisDepth)};
+    for (const testing::NamedCase& named : testing::ThesisCases()) {
+      poses.push_back(world::StartCameraPose(w_T_o, testing::kThesisDepth, named.offset));
+    }
+    return poses;
   }
 
   // Mean gray over the central half of the image, which shows only the target.
@@ -247,11 +258,7 @@ TEST_F(RendererTest, FrustumCullingLeavesEveryImageUnchanged) {
   options.cull_outside_frustum = false;
   Renderer unculled(world_.model(), options);
   RenderedImages reference(images_.width, images_.height);
-  const Eigen::Isometry3d w_T_o = state_.TargetPose(world_);
-  std::vector<Eigen::Isometry3d> poses = {world::DesiredCameraPose(w_T_o, testing::kThesisDepth)};
-  for (const testing::NamedCase& named : testing::ThesisCases()) {
-    poses.push_back(world::StartCameraPose(w_T_o, testing::kThesisDepth, named.offset));
-  }
+  const std::vector<Eigen::Isometry3d> poses = DesiredAndStartPoses();
   int culled = 0;
   for (const Eigen::Isometry3d& pose : poses) {
     MoveCameraTo(pose);
@@ -282,11 +289,7 @@ TEST_F(RendererTest, FrontToBackOrderLeavesTheImagesUnchanged) {
   options.draw_front_to_back = false;
   Renderer model_order(world_.model(), options);
   RenderedImages reference(images_.width, images_.height);
-  const Eigen::Isometry3d w_T_o = state_.TargetPose(world_);
-  std::vector<Eigen::Isometry3d> poses = {world::DesiredCameraPose(w_T_o, testing::kThesisDepth)};
-  for (const testing::NamedCase& named : testing::ThesisCases()) {
-    poses.push_back(world::StartCameraPose(w_T_o, testing::kThesisDepth, named.offset));
-  }
+  const std::vector<Eigen::Isometry3d> poses = DesiredAndStartPoses();
   const int outside = mj_name2id(world_.model(), mjOBJ_CAMERA, "outside");
   ASSERT_GE(outside, 0);
   for (const Eigen::Isometry3d& pose : poses) {
@@ -320,11 +323,7 @@ TEST_F(RendererTest, CoarsePlaneGridKeepsImagesToTheGrayLevel) {
   const int spot = world_.FindLight("spot", "light");
   for (int c = 0; c < 3; ++c) spot_lit->light_diffuse[3 * spot + c] = 0.5f;
   spot_lit->light_pos[3 * spot] += 0.1;
-  const Eigen::Isometry3d w_T_o = state_.TargetPose(world_);
-  std::vector<Eigen::Isometry3d> poses = {world::DesiredCameraPose(w_T_o, testing::kThesisDepth)};
-  for (const testing::NamedCase& named : testing::ThesisCases()) {
-    poses.push_back(world::StartCameraPose(w_T_o, testing::kThesisDepth, named.offset));
-  }
+  const std::vector<Eigen::Isometry3d> poses = DesiredAndStartPoses();
   for (const mjModel* model : {world_.model(), static_cast<const mjModel*>(spot_lit.get())}) {
     for (const Eigen::Isometry3d& pose : poses) {
       MoveCameraTo(pose);
@@ -371,6 +370,27 @@ TEST_F(RendererTest, OnlyEvenLightTakesTheUniformLightGrid) {
   spot_ambient->light_active[spot] = 0;
   Render(Request(true, false, false), {}, spot_ambient.get());
   EXPECT_TRUE(renderer_.last_frame_on_uniform_light_grid()) << "an inactive spot does not shine";
+}
+
+TEST_F(RendererTest, UniformLightGridOnlyWhereItCoarsensAPlane) {
+  // At the fine grid's spacing no plane changes: no second context, every frame on the fine grid.
+  RendererOptions same;
+  same.uniform_light_plane_grid_m = same.min_plane_grid_m;
+  Renderer renderer(world_.model(), same);
+  renderer.Render(world_.model(), state_.data(), world_.camera_id(), Request(true, false, false),
+                  images_);
+  EXPECT_FALSE(renderer.last_frame_on_uniform_light_grid());
+  world::UniqueMjModel fine_planes(mj_copyModel(nullptr, world_.model()));
+  for (int g = 0; g < fine_planes->ngeom; ++g) {
+    if (fine_planes->geom_type[g] == mjGEOM_PLANE) fine_planes->geom_size[3 * g + 2] = 0.5;
+  }
+  Renderer coarse_scene(fine_planes.get());
+  coarse_scene.Render(fine_planes.get(), state_.data(), world_.camera_id(),
+                      Request(true, false, false), images_);
+  EXPECT_FALSE(coarse_scene.last_frame_on_uniform_light_grid()) << "planes already coarser";
+  RendererOptions finer;
+  finer.uniform_light_plane_grid_m = 0.5 * finer.min_plane_grid_m;
+  EXPECT_THROW(Renderer(world_.model(), finer), pvsim::InternalError);
 }
 
 TEST_F(RendererTest, SupersamplingKeepsTheCameraModel) {
