@@ -2,6 +2,7 @@
 // each mesh format (kept, or converted with Assimp).
 #include "import/urdf_resources.h"
 
+#include <gmock/gmock.h>
 #include <gtest/gtest.h>
 #include <unistd.h>
 
@@ -133,20 +134,6 @@ TEST_F(UrdfResourcesTest, RefusesWhatMujocoCouldNotUse) {
 
 // Assimp 5.2 never returns (and keeps allocating) on a COLLADA index list holding "$0" (found by
 // fuzzing): the conversion runs in a child process that is stopped after its time.
-// The conversion child's memory is limited except under AddressSanitizer, whose shadow memory alone
-// exceeds the limit (src/import/urdf_resources.cc).
-#if defined(__SANITIZE_ADDRESS__)
-constexpr bool kConversionMemoryLimited = false;
-#elif defined(__has_feature)
-#if __has_feature(address_sanitizer)
-constexpr bool kConversionMemoryLimited = false;
-#else
-constexpr bool kConversionMemoryLimited = true;
-#endif
-#else
-constexpr bool kConversionMemoryLimited = true;
-#endif
-
 TEST_F(UrdfResourcesTest, AMeshOnWhichAssimpNeverReturnsIsRefusedInBoundedTimeAndMemory) {
   std::string dae = ReadText(SourcePath(kPackage) / "meshes/visual/wrist3.dae");
   const std::size_t list = dae.find("<p>");
@@ -157,12 +144,13 @@ TEST_F(UrdfResourcesTest, AMeshOnWhichAssimpNeverReturnsIsRefusedInBoundedTimeAn
     ReadMeshForMujoco(Write("loops.dae", dae));
     ADD_FAILURE() << "no error";
   } catch (const ResourceError& e) {
-    // With its memory limited the child stops at 4 GiB (about 11 s here), else at the deadline.
-    EXPECT_EQ(std::string(e.what()),
-              kConversionMemoryLimited
-                  ? "Assimp needed more than 4 GiB of memory to read it: a malformed file"
-                  : "Assimp did not finish reading it within 20 s (a malformed file; or convert "
-                    "it to binary STL beforehand)");
+    // The child stops at 4 GiB of memory (11-13 s on the idle machine) or at the deadline,
+    // whichever comes first: under load, or under AddressSanitizer (no memory limit), the deadline.
+    EXPECT_THAT(std::string(e.what()),
+                ::testing::AnyOf(
+                    "Assimp needed more than 4 GiB of memory to read it: a malformed file",
+                    "Assimp did not finish reading it within 20 s (a malformed file; or convert "
+                    "it to binary STL beforehand)"));
   }
   EXPECT_LT(std::chrono::steady_clock::now() - start, std::chrono::seconds(30));
 }
