@@ -21,6 +21,7 @@
 #include "core/errors.h"
 #include "outputs/atomic_file.h"
 #include "outputs/json_integer.h"
+#include "sweeps/sweep_draws.h"
 
 namespace pvsim::episode {
 namespace {
@@ -219,6 +220,18 @@ std::vector<TrialRecord> ReadTrialRecords(const std::string& path, bool repair) 
   return records;
 }
 
+void CheckRecordLevel(const SweepManifest& manifest, const TrialRecord& record,
+                      const std::string& path) {
+  const int trial = record.draw.trial;
+  const int level = LevelOfTrial(manifest.sweep, trial);
+  if (record.draw.level != level) {
+    throw InputError(path, "trial " + std::to_string(trial),
+                     "level " + std::to_string(record.draw.level) + ", but the trial is at level " +
+                         std::to_string(level) + " of the sweep's " +
+                         std::to_string(manifest.sweep.levels));
+  }
+}
+
 void SortRecords(std::vector<TrialRecord>& records, const std::vector<std::string>& controllers) {
   auto rank = [&controllers](const std::string& name) {
     return std::find(controllers.begin(), controllers.end(), name) - controllers.begin();
@@ -297,6 +310,7 @@ SweepDirectory::SweepDirectory(const std::string& dir, const SweepManifest& mani
         throw InputError(PathIn(dir_, "trials.jsonl"), "trial " + std::to_string(record.draw.trial),
                          "does not belong to this sweep (seed, shard or controller)");
       }
+      CheckRecordLevel(manifest_, record, PathIn(dir_, "trials.jsonl"));
     }
     // The CSV follows the JSON lines, which are the record of what finished.
     WriteFileAtomically(PathIn(dir_, "trials.csv"), CsvOf(previous_), "--out");

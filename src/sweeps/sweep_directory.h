@@ -49,6 +49,11 @@ SweepManifest ReadManifest(const std::string& dir);
 /// controller) whose results differ.
 std::vector<TrialRecord> ReadTrialRecords(const std::string& path, bool repair);
 
+/// @throws InputError(path, "trial N", ...) when `record`'s level is not the one its trial has in
+/// `manifest`'s sweep (trials cycle the levels).
+void CheckRecordLevel(const SweepManifest& manifest, const TrialRecord& record,
+                      const std::string& path);
+
 /// Sorts records by trial, then by the order of `controllers`.
 void SortRecords(std::vector<TrialRecord>& records, const std::vector<std::string>& controllers);
 

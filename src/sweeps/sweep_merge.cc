@@ -80,6 +80,7 @@ MergeReport MergeSweeps(const std::vector<std::string>& dirs, const std::string&
                          "controller \"" + record.controller + "\" is not one of the sweep's [" +
                              JoinNames(first.controllers) + "]");
       }
+      CheckRecordLevel(first, record, path);
       const auto key = std::make_pair(record.draw.trial, record.controller);
       const auto found = merged.find(key);
       if (found == merged.end()) {

@@ -344,5 +344,34 @@ TEST_F(SweepDirectoryTest, MergeRefusesARecordOfAnUnknownController) {
   EXPECT_FALSE(std::filesystem::exists(Dir("merged") + "/results.json"));
 }
 
+// A record whose level its trial does not have (level 4 of a 2-level sweep) was merged and then
+// failed an internal check while the results were summarised (found by fuzzing).
+TEST_F(SweepDirectoryTest, MergeAndResumeRefuseARecordAtAnotherLevelThanItsTrial) {
+  const SweepManifest manifest = ExampleManifest();
+  {
+    SweepDirectory shard(Dir("shard"), manifest);
+    TrialRecord record = ExampleRecord(3, "pvs");
+    record.draw.level = 4;
+    shard.Append(record);
+  }
+  const std::string expected = "level 4, but the trial is at level 1 of the sweep's 2";
+  try {
+    MergeSweeps({Dir("shard")}, Dir("merged"));
+    ADD_FAILURE() << "merge: no error";
+  } catch (const InputError& error) {
+    EXPECT_EQ(error.file(), Dir("shard") + "/trials.jsonl");
+    EXPECT_EQ(error.field(), "trial 3");
+    EXPECT_EQ(error.problem(), expected);
+  }
+  EXPECT_FALSE(std::filesystem::exists(Dir("merged") + "/results.json"));
+  try {
+    SweepDirectory resumed(Dir("shard"), manifest);
+    ADD_FAILURE() << "resume: no error";
+  } catch (const InputError& error) {
+    EXPECT_EQ(error.field(), "trial 3");
+    EXPECT_EQ(error.problem(), expected);
+  }
+}
+
 }  // namespace
 }  // namespace pvsim::episode
