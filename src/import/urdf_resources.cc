@@ -8,7 +8,6 @@
 #include <assimp/Exporter.hpp>
 #include <assimp/Importer.hpp>
 
-#include <fcntl.h>
 #include <poll.h>
 #include <signal.h>
 #include <sys/resource.h>
@@ -26,6 +25,8 @@
 #include <fstream>
 #include <regex>
 #include <sstream>
+
+#include "core/child_process.h"
 
 namespace pvsim::world {
 namespace {
@@ -207,36 +208,17 @@ MeshFile ConvertWithAssimp(const std::string& bytes, const std::string& hint,
   return MeshFile{".stl", std::string(static_cast<const char*>(blob->data), blob->size), triangles};
 }
 
-bool WriteAll(int fd, const char* data, std::size_t size) {
-  while (size > 0) {
-    const ssize_t written = ::write(fd, data, size);
-    if (written < 0 && errno == EINTR) continue;
-    if (written <= 0) return false;
-    data += written;
-    size -= static_cast<std::size_t>(written);
-  }
-  return true;
-}
-
 /// ConvertWithAssimp in a child process, so that a mesh on which Assimp never returns (Assimp 5.2
 /// loops forever, allocating, on a COLLADA <p> index list holding "$0") or crashes costs at most
 /// kMaxConversionSeconds and cannot take pvsim down with it. The child sends back 'K' triangles
 /// '\n' extension '\n' bytes, or 'E' and the ResourceError's text.
 MeshFile ConvertInChildProcess(const std::string& bytes, const std::string& hint,
                                bool keep_if_triangles, const std::string& extension) {
-  int pipe_fds[2];
-  if (::pipe2(pipe_fds, O_CLOEXEC) != 0) {
+  ForkedChild conversion;
+  if (!ForkWithPipe(conversion)) {
     throw ResourceError(std::string("cannot start the mesh conversion: ") + std::strerror(errno));
   }
-  const pid_t child = ::fork();
-  if (child < 0) {
-    const int error = errno;
-    ::close(pipe_fds[0]);
-    ::close(pipe_fds[1]);
-    throw ResourceError(std::string("cannot start the mesh conversion: ") + std::strerror(error));
-  }
-  if (child == 0) {
-    ::close(pipe_fds[0]);
+  if (conversion.pid == 0) {
     if (kLimitConversionMemory) {
       const rlimit limit{kMaxConversionBytes, kMaxConversionBytes};
       ::setrlimit(RLIMIT_AS, &limit);
@@ -250,9 +232,8 @@ MeshFile ConvertInChildProcess(const std::string& bytes, const std::string& hint
     } catch (const std::exception& error) {
       reply = std::string("E") + error.what();
     }
-    ::_exit(WriteAll(pipe_fds[1], reply.data(), reply.size()) ? 0 : 1);
+    ::_exit(WriteAll(conversion.write_fd, reply.data(), reply.size()) ? 0 : 1);
   }
-  ::close(pipe_fds[1]);
   const auto deadline =
       std::chrono::steady_clock::now() + std::chrono::seconds(kMaxConversionSeconds);
   std::string reply;
@@ -261,20 +242,20 @@ MeshFile ConvertInChildProcess(const std::string& bytes, const std::string& hint
   for (;;) {
     const auto left = std::chrono::duration_cast<std::chrono::milliseconds>(
         deadline - std::chrono::steady_clock::now());
-    pollfd readable{pipe_fds[0], POLLIN, 0};
+    pollfd readable{conversion.read_fd, POLLIN, 0};
     const int ready = left.count() > 0 ? ::poll(&readable, 1, static_cast<int>(left.count())) : 0;
     if (ready < 0 && errno == EINTR) continue;
     if (ready == 0) timed_out = true;
     if (ready <= 0) break;
-    const ssize_t got = ::read(pipe_fds[0], buffer.data(), buffer.size());
+    const ssize_t got = ::read(conversion.read_fd, buffer.data(), buffer.size());
     if (got < 0 && errno == EINTR) continue;
     if (got <= 0) break;  // end of the reply, or the child's end closed
     reply.append(buffer.data(), static_cast<std::size_t>(got));
   }
-  ::close(pipe_fds[0]);
-  if (timed_out) ::kill(child, SIGKILL);
+  ::close(conversion.read_fd);
+  if (timed_out) ::kill(conversion.pid, SIGKILL);
   int status = 0;
-  while (::waitpid(child, &status, 0) < 0 && errno == EINTR) {
+  while (::waitpid(conversion.pid, &status, 0) < 0 && errno == EINTR) {
   }
   if (timed_out) {
     throw ResourceError("Assimp did not finish reading it within " +

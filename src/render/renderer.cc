@@ -7,6 +7,7 @@
 #include <GL/osmesa.h>
 
 #include <algorithm>
+#include <atomic>
 #include <cmath>
 #include <cstdio>
 #include <mutex>
@@ -136,7 +137,13 @@ void AddMarkers(const std::vector<Marker>& markers, mjvScene& scene) {
   }
 }
 
+std::atomic<int> contexts_made{0};
+std::atomic<bool> log_gl_renderer_name{true};
 }  // namespace
+
+int Renderer::ContextsMade() { return contexts_made.load(); }
+
+void Renderer::SetLogGlRendererName(bool log) { log_gl_renderer_name.store(log); }
 
 Renderer::Renderer(const mjModel* model) : Renderer(model, RendererOptions{}) {}
 
@@ -152,6 +159,7 @@ Renderer::Renderer(const mjModel* model, const RendererOptions& options)
   Context& c = *context_;
   c.buffer_width = model->vis.global.offwidth;
   c.buffer_height = model->vis.global.offheight;
+  contexts_made.fetch_add(1);
   c.osmesa = OSMesaCreateContextExt(OSMESA_RGBA, 24, 8, 0, nullptr);
   PVSIM_THROW_UNLESS(c.osmesa != nullptr, "OSMesaCreateContextExt failed");
   c.default_framebuffer.resize(static_cast<std::size_t>(4) * c.buffer_width * c.buffer_height);
@@ -171,8 +179,10 @@ Renderer::Renderer(const mjModel* model, const RendererOptions& options)
   const unsigned char* renderer_name = glGetString(GL_RENDERER);
   gl_renderer_ = renderer_name ? reinterpret_cast<const char*>(renderer_name) : "unknown";
   static std::once_flag logged;
-  std::call_once(
-      logged, [this] { std::fprintf(stderr, "pvsim: GL renderer: %s\n", gl_renderer_.c_str()); });
+  std::call_once(logged, [this] {
+    if (log_gl_renderer_name.load())
+      std::fprintf(stderr, "pvsim: GL renderer: %s\n", gl_renderer_.c_str());
+  });
 
   const int k = options_.supersampling;
   const std::size_t samples = static_cast<std::size_t>(k) * k * c.buffer_width * c.buffer_height;

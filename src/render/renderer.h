@@ -120,6 +120,14 @@ class Renderer {
   /// The options this renderer was built with.
   const RendererOptions& options() const { return options_; }
 
+  /// How many renderers (OSMesa contexts) this process has made so far. A process forked after
+  /// the first inherits llvmpipe's state but not its rasteriser threads, so it must not render.
+  static int ContextsMade();
+
+  /// Whether the process's first renderer prints the GL renderer's name to stderr (default true).
+  /// Worker processes after the first turn it off: the first has said it.
+  static void SetLogGlRendererName(bool log);
+
  private:
   void MakeCurrent();
   void MakeMujocoContext(const mjModel* model, double min_plane_grid_m, mjrContext& mjr);

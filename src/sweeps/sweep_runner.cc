@@ -1,5 +1,6 @@
-// The sweep loop: a shared queue of (trial, controller) episodes, worker threads each with their
-// own renderers over shared const Worlds, and the records appended as episodes finish.
+// The sweep loop: a shared queue of (trial, controller) episodes, workers (forked processes, or
+// threads) each with their own renderers over shared const Worlds, and the records appended as
+// episodes finish.
 #include "sweeps/sweep_runner.h"
 
 #include <algorithm>
@@ -8,10 +9,12 @@
 #include <cstdlib>
 #include <exception>
 #include <filesystem>
+#include <functional>
 #include <limits>
 #include <map>
 #include <memory>
 #include <mutex>
+#include <optional>
 #include <set>
 #include <sstream>
 #include <thread>
@@ -23,6 +26,7 @@
 #include "spec/spec_loader.h"
 #include "spec/stage_options.h"
 #include "sweeps/sweep_draws.h"
+#include "sweeps/worker_processes.h"
 #include "world/world.h"
 
 namespace pvsim::episode {
@@ -122,7 +126,7 @@ struct SharedWorlds {
   SharedWorlds() = default;
 };
 
-// The worker threads of one sweep: they take episodes from a shared queue, each rendering through
+// The workers of one sweep: they take episodes from a shared queue, each rendering through
 // its own Renderers, and append each record to the directory as it finishes.
 class SweepWorkers {
  public:
@@ -145,27 +149,42 @@ class SweepWorkers {
 
   // Runs the queue on `threads` threads (this one included); rethrows the first error.
   // `state` carries the counts in and out.
-  void Run(int threads, SweepProgress& state) {
+  void RunOnThreads(int threads, SweepProgress& state) {
     state_ = state;
     work_start_ = Clock::now();
     std::vector<std::thread> pool;
-    for (int t = 1; t < threads; ++t) pool.emplace_back([this] { Work(); });
-    if (threads > 0) Work();
+    for (int t = 1; t < threads; ++t) pool.emplace_back([this] { WorkOnThread(); });
+    if (threads > 0) WorkOnThread();
     for (std::thread& thread : pool) thread.join();
     state = state_;
     if (first_error_) std::rethrow_exception(first_error_);
   }
 
+  // Runs the queue in `processes` forked workers, each with its own renderers and OpenGL driver;
+  // this process appends the records they send. Rethrows the first error.
+  void RunInProcesses(int processes, SweepProgress& state) {
+    state_ = state;
+    work_start_ = Clock::now();
+    WorkerProcesses workers;
+    SharedQueue& queue = workers.queue();
+    workers.Run(
+        processes,
+        [this, &queue](int index, const WorkerProcesses::Send& send) {
+          if (index > 0) render::Renderer::SetLogGlRendererName(false);
+          Work(queue.next, queue.stop, &queue.interrupt,
+               [&send](const TrialRecord& record) { send(TrialJsonLine(record)); });
+        },
+        [this](const std::string& line) {
+          Record(ParseTrialJson(line, "a sweep worker's record", run_now_received_++));
+        },
+        interrupt_);
+    state = state_;
+  }
+
  private:
-  void Work() {
+  void WorkOnThread() {
     try {
-      std::vector<std::unique_ptr<render::Renderer>> renderers(worlds_.worlds.size());
-      while (!failed_.load()) {
-        if (interrupt_ && interrupt_->load()) break;
-        const std::size_t index = next_.fetch_add(1);
-        if (index >= work_.size()) break;
-        if (!RunOne(work_[index], renderers)) break;
-      }
+      Work(next_, failed_, interrupt_, [this](const TrialRecord& record) { Record(record); });
     } catch (...) {
       const std::lock_guard<std::mutex> lock(error_mutex_);
       if (!first_error_) first_error_ = std::current_exception();
@@ -173,8 +192,26 @@ class SweepWorkers {
     }
   }
 
-  // Runs one episode and records it; false when it was interrupted (left for a rerun).
-  bool RunOne(const WorkItem& item, std::vector<std::unique_ptr<render::Renderer>>& renderers) {
+  // Takes episodes from the queue until it is empty, `stop` is set or an episode is interrupted,
+  // handing each record to `finished`.
+  void Work(std::atomic<std::size_t>& next, const std::atomic<bool>& stop,
+            const std::atomic<bool>* interrupt,
+            const std::function<void(const TrialRecord&)>& finished) {
+    std::vector<std::unique_ptr<render::Renderer>> renderers(worlds_.worlds.size());
+    while (!stop.load()) {
+      if (interrupt && interrupt->load()) break;
+      const std::size_t index = next.fetch_add(1);
+      if (index >= work_.size()) break;
+      const std::optional<TrialRecord> record = RunOne(work_[index], renderers, interrupt);
+      if (!record) break;
+      finished(*record);
+    }
+  }
+
+  // Runs one episode; its record, or nothing when it was interrupted (left for a rerun).
+  std::optional<TrialRecord> RunOne(const WorkItem& item,
+                                    std::vector<std::unique_ptr<render::Renderer>>& renderers,
+                                    const std::atomic<bool>* interrupt) {
     const auto& [name, controller_spec] = controllers_[item.controller];
     const TrialDraw& draw = draws_[static_cast<std::size_t>(item.trial - first_trial_)];
     const EpisodeSpec trial_spec = MakeTrialSpec(controller_spec, options_.seed, draw);
@@ -194,17 +231,20 @@ class SweepWorkers {
       record = MakeUnreachableRecord(options_.seed, name, draw, error.problem());
     }
     if (episode) {
-      const EpisodeResult result = episode->Run(nullptr, interrupt_);
+      const EpisodeResult result = episode->Run(nullptr, interrupt);
       episode.reset();
-      if (result.outcome == Outcome::kInterrupted) return false;
+      if (result.outcome == Outcome::kInterrupted) return std::nullopt;
       record = MakeTrialRecord(options_.seed, name, draw, result);
     }
     record.run_sets = TrialSetArguments(options_.seed, draw);
     for (const auto& [key, value] : controller_sets_[item.controller])
       record.run_sets.push_back(key + "=" + value);
+    return record;
+  }
+
+  void Record(const TrialRecord& record) {
     directory_.Append(record);
     Report(record.passed);
-    return true;
   }
 
   void Report(bool passed) {
@@ -231,6 +271,7 @@ class SweepWorkers {
   const std::atomic<bool>* interrupt_;
   std::atomic<std::size_t> next_{0};
   std::atomic<bool> failed_{false};
+  int run_now_received_ = 1;  // the line number of the next record a worker process sends
   std::exception_ptr first_error_;
   std::mutex error_mutex_, renderer_mutex_, progress_mutex_;
   SweepProgress state_;
@@ -298,7 +339,7 @@ SweepReport RunSweep(const EpisodeSpec& spec, const SweepOptions& options,
   for (const TrialRecord& record : directory.previous())
     finished.emplace(record.draw.trial, record.controller);
   report.skipped = static_cast<int>(finished.size());
-  const std::vector<WorkItem> work =
+  std::vector<WorkItem> work =
       PendingWork(finished, report.shard_trials, controllers, options.limit);
 
   // The controllers' keys, for the records' `pvsim run --set` lines.
@@ -309,25 +350,35 @@ SweepReport RunSweep(const EpisodeSpec& spec, const SweepOptions& options,
   std::vector<TrialDraw> draws;
   for (int trial = begin; trial < end; ++trial)
     draws.push_back(DrawTrial(spec.sweep, options.seed, trial));
+  // The largest offsets first: their episodes run longest, and a long one started last would
+  // leave the other workers idle at the tail.
+  std::stable_sort(work.begin(), work.end(), [&draws, begin](const WorkItem& a, const WorkItem& b) {
+    return draws[static_cast<std::size_t>(a.trial - begin)].level >
+           draws[static_cast<std::size_t>(b.trial - begin)].level;
+  });
 
   // The Worlds are read-only and shared; each worker renders through its own Renderers.
   const SharedWorlds worlds = work.empty() ? SharedWorlds() : SharedWorlds(controllers);
 
-  const int threads =
+  const int workers =
       static_cast<int>(std::min<std::size_t>(static_cast<std::size_t>(options.jobs), work.size()));
   // llvmpipe starts one rasteriser thread per core in every context; with one worker per core those
   // threads only compete, and even one hand-off thread per worker costs more than it saves (2
   // workers: 2.85 episodes/s rasterising in the worker, 2.19 with one rasteriser thread each;
   // docs/sweeps.md), so each worker rasterises in its own thread.
-  if (threads > 1 && std::getenv("LP_NUM_THREADS") == nullptr) ::setenv("LP_NUM_THREADS", "0", 0);
+  if (workers > 1 && std::getenv("LP_NUM_THREADS") == nullptr) ::setenv("LP_NUM_THREADS", "0", 0);
 
   SweepProgress state;
   state.done = report.skipped;
   state.total = report.episodes;
   state.to_run = static_cast<int>(work.size());
-  SweepWorkers workers(options, controllers, controller_sets, draws, begin, work, worlds, directory,
-                       progress, interrupt);
-  workers.Run(threads, state);
+  SweepWorkers pool(options, controllers, controller_sets, draws, begin, work, worlds, directory,
+                    progress, interrupt);
+  if (workers > 0 && options.worker_processes && CanForkWorkers()) {
+    pool.RunInProcesses(workers, state);
+  } else {
+    pool.RunOnThreads(workers, state);
+  }
 
   const std::vector<TrialRecord> records = directory.Records();
   report.ran = state.run_now;

@@ -1,5 +1,5 @@
-// Monte-Carlo sweeps: every trial's draws under every controller, on worker threads with their own
-// renderers, recorded as they finish so that a rerun resumes.
+// Monte-Carlo sweeps: every trial's draws under every controller, on worker processes (or threads)
+// with their own renderers, recorded as they finish so that a rerun resumes.
 #pragma once
 
 #include <atomic>
@@ -14,16 +14,20 @@
 
 namespace pvsim::episode {
 
-/// The command-line side of a sweep (SPEC §6): how many trials, the seed, threads, shard and
+/// The command-line side of a sweep (SPEC §6): how many trials, the seed, workers, shard and
 /// folder.
 struct SweepOptions {
   int trials = 0;         // of the whole sweep, ≥ 1
   std::int64_t seed = 0;  // ≥ 0; the draws are a function of (seed, trial) only
-  int jobs = 1;           // worker threads, ≥ 1
+  int jobs = 1;           // workers, ≥ 1
   int shard_index = 0;    // 0-based, < shard_count
   int shard_count = 1;    // ≥ 1
   std::string out_dir;    // the sweep folder
   int limit = 0;          // > 0: run at most this many episodes now (the rest on a rerun)
+  // Run the workers as forked processes, each with its own OpenGL driver (true), or as threads of
+  // this one (false). Threads are used anyway once this process has made a renderer, which a
+  // forked child could not use.
+  bool worker_processes = true;
 };
 
 /// Checks the options; messages name the command-line flag.
@@ -47,7 +51,7 @@ struct SweepProgress {
   double remaining_s = 0.0;  // s, estimated time left for this run (NaN before the first episode)
 };
 
-/// Receives progress from the worker threads, one call at a time.
+/// Receives progress from the workers (in this process), one call at a time.
 class SweepProgressObserver {
  public:
   virtual ~SweepProgressObserver() = default;

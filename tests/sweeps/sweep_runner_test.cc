@@ -186,6 +186,16 @@ TEST_F(SweepRunnerTest, TwoJobsGiveTheSameRecordsAsOne) {
   ExpectSameRecords(*reference_records_, ReadTrialRecords(Dir("jobs2/trials.jsonl"), false));
 }
 
+// The reference and the two-job sweep ran in forked worker processes; threads of this process must
+// give the same records.
+TEST_F(SweepRunnerTest, WorkerThreadsGiveTheSameRecordsAsWorkerProcesses) {
+  SweepOptions options = Options(Dir("threads2"), 2);
+  options.worker_processes = false;
+  const SweepReport report = RunSweep(TinySpec(), options);
+  EXPECT_TRUE(report.complete);
+  ExpectSameRecords(*reference_records_, ReadTrialRecords(Dir("threads2/trials.jsonl"), false));
+}
+
 TEST_F(SweepRunnerTest, ALimitedSweepResumesToTheSameResults) {
   SweepOptions options = Options(Dir("limited"));
   options.limit = 3;
