@@ -10,6 +10,7 @@
 #include <atomic>
 #include <cmath>
 #include <cstdio>
+#include <cstring>
 #include <mutex>
 #include <string>
 
@@ -52,51 +53,104 @@ int Reflect(int i, int n) {
   return i;
 }
 
-// The PSF's separable Gaussian: rows of `image` into `scratch`, then columns back into `image`;
-// `kernel` points at the centre tap of 2·radius + 1. The inner loops run along rows so that they
-// vectorise, each pixel's sum taken in the same order whatever the vector width; only the `radius`
-// pixels at each end reflect.
-inline __attribute__((always_inline)) void BlurSeparable(const double* kernel, int radius,
-                                                         int width, int height, double* image,
-                                                         double* scratch) {
-  for (int row = 0; row < height; ++row) {
-    const double* in = image + static_cast<std::ptrdiff_t>(width) * row;
-    double* mid = scratch + static_cast<std::ptrdiff_t>(width) * row;
-    const int first = std::min(radius, width), last = std::max(first, width - radius);
-    std::fill(mid + first, mid + last, 0.0);
+constexpr int kMaxPsfRadius = 64;  // taps each side: σ up to 21 px
+
+// Sums `count` pixels of output at `out` from the 2·radius + 1 rows `in[i]` (i = -radius…radius)
+// that the taps multiply, kBlock vectors of `lanes` pixels at a time.
+template <int lanes>
+inline __attribute__((always_inline)) void SumTaps(const double* kernel, int radius,
+                                                   const double* const* in, int count,
+                                                   double* out) {
+  // typedef, not `using`: GCC 12 drops vector_size from an alias template with a dependent size.
+  typedef double Vector __attribute__((vector_size(sizeof(double) * lanes)));
+  constexpr int kBlock = 8;  // 32 pixels with AVX2: the sums stay in registers
+  constexpr int kBlockPixels = kBlock * lanes;
+  int u = 0;
+  for (; u + kBlockPixels <= count; u += kBlockPixels) {
+    Vector sums[kBlock] = {};
     for (int i = -radius; i <= radius; ++i) {
-      const double tap = kernel[i];
-      const double* shifted = in + i;
-      for (int u = first; u < last; ++u) mid[u] += tap * shifted[u];
+      const Vector tap = Vector{} + kernel[i];
+      const double* source = in[i] + u;
+      for (int b = 0; b < kBlock; ++b) {
+        Vector samples;
+        std::memcpy(&samples, source + b * lanes, sizeof(samples));
+        sums[b] += tap * samples;
+      }
     }
-    for (int u = 0; u < width; ++u) {
-      if (u == first) u = last;
-      if (u >= width) break;
-      double sum = 0.0;
-      for (int i = -radius; i <= radius; ++i) sum += kernel[i] * in[Reflect(u + i, width)];
-      mid[u] = sum;
-    }
+    std::memcpy(out + u, sums, sizeof(sums));
   }
+  for (; u < count; ++u) {
+    double sum = 0.0;
+    for (int i = -radius; i <= radius; ++i) sum += kernel[i] * in[i][u];
+    out[u] = sum;
+  }
+}
+
+// The gray level of each pixel of one 8-bit RGB row (ITU-R BT.601 luma).
+inline __attribute__((always_inline)) void LumaRow(const std::uint8_t* rgb, int width,
+                                                   double* gray) {
+  for (int u = 0; u < width; ++u)
+    gray[u] = 0.299 * rgb[3 * u] + 0.587 * rgb[3 * u + 1] + 0.114 * rgb[3 * u + 2];
+}
+
+// The PSF's separable Gaussian into `image`; `kernel` points at the centre tap of 2·radius + 1.
+// The source rows are the luma of the bottom-up 8-bit GL rows `rgb`, or, when rgb is null,
+// `image`'s own rows, which the blurred ones replace. One pass down the image: each source row is
+// blurred along the row into a ring of 2·radius + 1 rows in `scratch` (then one more row for the
+// luma), and each output row sums its column taps from the ring while it is still in cache. Every
+// pixel's sum starts at 0 and adds the taps in order, whatever the vector width, so that every
+// machine gives the same bits; the sums stay in registers through the taps. Only the `radius`
+// pixels at each end of a row, and the rows at each end of the image, reflect.
+template <int lanes>
+inline __attribute__((always_inline)) void BlurSeparable(const double* kernel, int radius,
+                                                         int width, int height,
+                                                         const std::uint8_t* rgb, double* image,
+                                                         double* scratch) {
+  const int slots = 2 * radius + 1;
+  const auto ring_row = [scratch, width, slots](int row) {
+    return scratch + static_cast<std::ptrdiff_t>(width) * (row % slots);
+  };
+  double* luma = scratch + static_cast<std::ptrdiff_t>(width) * slots;
+  const std::size_t rgb_row_bytes = static_cast<std::size_t>(3) * width;
+  const double* taps_in[2 * kMaxPsfRadius + 1];
+  const double** in_of_tap = taps_in + kMaxPsfRadius;
+  const int first = std::min(radius, width), last = std::max(first, width - radius);
+  int next_source = 0;
   for (int row = 0; row < height; ++row) {
-    double* result = image + static_cast<std::ptrdiff_t>(width) * row;
-    std::fill(result, result + width, 0.0);
-    for (int i = -radius; i <= radius; ++i) {
-      const double* mid = scratch + static_cast<std::ptrdiff_t>(width) * Reflect(row + i, height);
-      const double tap = kernel[i];
-      for (int u = 0; u < width; ++u) result[u] += tap * mid[u];
+    // Every row that the column taps of `row` reach, reflected or not, lies within radius of it.
+    for (; next_source <= std::min(height - 1, row + radius); ++next_source) {
+      const double* in = image + static_cast<std::ptrdiff_t>(width) * next_source;
+      if (rgb) {
+        LumaRow(rgb + rgb_row_bytes * (height - 1 - next_source), width, luma);
+        in = luma;
+      }
+      double* mid = ring_row(next_source);
+      for (int i = -radius; i <= radius; ++i) in_of_tap[i] = in + first + i;
+      SumTaps<lanes>(kernel, radius, in_of_tap, last - first, mid + first);
+      for (int u = 0; u < width; ++u) {
+        if (u == first) u = last;
+        if (u >= width) break;
+        double sum = 0.0;
+        for (int i = -radius; i <= radius; ++i) sum += kernel[i] * in[Reflect(u + i, width)];
+        mid[u] = sum;
+      }
     }
+    for (int i = -radius; i <= radius; ++i) in_of_tap[i] = ring_row(Reflect(row + i, height));
+    SumTaps<lanes>(kernel, radius, in_of_tap, width,
+                   image + static_cast<std::ptrdiff_t>(width) * row);
   }
 }
 
 // The same loops for the baseline x86-64 (two doubles a vector) and for AVX2 (four). AVX2 without
 // FMA: a fused multiply-add would round differently, and the image must not depend on the machine.
-void BlurSeparableBaseline(const double* kernel, int radius, int width, int height, double* image,
-                           double* scratch) {
-  BlurSeparable(kernel, radius, width, height, image, scratch);
+void BlurSeparableBaseline(const double* kernel, int radius, int width, int height,
+                           const std::uint8_t* rgb, double* image, double* scratch) {
+  BlurSeparable<2>(kernel, radius, width, height, rgb, image, scratch);
 }
 __attribute__((target("avx2"))) void BlurSeparableAvx2(const double* kernel, int radius, int width,
-                                                       int height, double* image, double* scratch) {
-  BlurSeparable(kernel, radius, width, height, image, scratch);
+                                                       int height, const std::uint8_t* rgb,
+                                                       double* image, double* scratch) {
+  BlurSeparable<4>(kernel, radius, width, height, rgb, image, scratch);
 }
 
 // Whether some plane of `model` gets a coarser grid at `uniform_grid_m` than at `min_grid_m` (the
@@ -194,7 +248,6 @@ Renderer::Renderer(const mjModel* model, const RendererOptions& options)
   }
   depth_buffer_.resize(samples);
   linear_rgb_.resize(3 * pixels);
-  psf_scratch_.resize(pixels);
 }
 
 void Renderer::MakeMujocoContext(const mjModel* model, double min_plane_grid_m, mjrContext& mjr) {
@@ -307,8 +360,12 @@ void Renderer::Render(const mjModel* model, mjData* data, int camera_id,
   if (want_colour && !request.gray && k == 1 && !options_.float_colour) {
     CopyRgbRows(width, height, out);  // the 8-bit samples as they are (the video's outside view)
   } else if (request.gray && !request.rgb && k == 1 && !options_.float_colour) {
-    GrayFromRgbRows(width, height, out.gray);  // the servo's image
-    if (request.psf_sigma_px > 0.0) ApplyPsf(request.psf_sigma_px, width, height, out.gray);
+    // The servo's image: luma and PSF in one pass down the rows.
+    if (request.psf_sigma_px > 0.0) {
+      ApplyPsf(request.psf_sigma_px, width, height, rgb_buffer_.data(), out.gray);
+    } else {
+      GrayFromRgbRows(width, height, out.gray);
+    }
   } else if (want_colour) {
     IntegratePixels(width, height);
     const double* linear = linear_rgb_.data();
@@ -325,7 +382,7 @@ void Renderer::Render(const mjModel* model, mjData* data, int camera_id,
       }
     }
     if (request.gray && request.psf_sigma_px > 0.0)
-      ApplyPsf(request.psf_sigma_px, width, height, out.gray);
+      ApplyPsf(request.psf_sigma_px, width, height, nullptr, out.gray);
   }
   if (request.depth) ConvertDepth(model, width, height, out.depth);
 }
@@ -489,18 +546,16 @@ void Renderer::IntegratePixels(int width, int height) {
 void Renderer::GrayFromRgbRows(int width, int height, GrayImage& gray) const {
   const std::size_t row_bytes = static_cast<std::size_t>(3) * width;
   for (int row = 0; row < height; ++row) {
-    const std::uint8_t* source =
-        rgb_buffer_.data() + row_bytes * (height - 1 - row);  // GL: bottom-up
-    double* target = gray.data() + static_cast<std::ptrdiff_t>(width) * row;
-    for (int u = 0; u < width; ++u) {
-      target[u] = 0.299 * source[3 * u] + 0.587 * source[3 * u + 1] + 0.114 * source[3 * u + 2];
-    }
+    LumaRow(rgb_buffer_.data() + row_bytes * (height - 1 - row),  // GL: bottom-up
+            width, gray.data() + static_cast<std::ptrdiff_t>(width) * row);
   }
 }
 
-void Renderer::ApplyPsf(double sigma_px, int width, int height, GrayImage& gray) {
+void Renderer::ApplyPsf(double sigma_px, int width, int height, const std::uint8_t* rgb_rows,
+                        GrayImage& gray) {
   if (sigma_px != psf_sigma_) {
     const int radius = static_cast<int>(std::ceil(3.0 * sigma_px));
+    PVSIM_THROW_UNLESS(radius <= kMaxPsfRadius, sigma_px);
     psf_kernel_.assign(2 * radius + 1, 0.0);
     double total = 0.0;
     for (int i = -radius; i <= radius; ++i) {
@@ -509,11 +564,14 @@ void Renderer::ApplyPsf(double sigma_px, int width, int height, GrayImage& gray)
     }
     for (double& tap : psf_kernel_) tap /= total;
     psf_sigma_ = sigma_px;
+    // The ring of row-blurred rows and the luma row (BlurSeparable).
+    psf_scratch_.assign(static_cast<std::size_t>(2 * radius + 2) * context_->buffer_width, 0.0);
   }
   const int radius = static_cast<int>(psf_kernel_.size() / 2);
   static const bool kHasAvx2 = __builtin_cpu_supports("avx2");
   (kHasAvx2 ? BlurSeparableAvx2 : BlurSeparableBaseline)(psf_kernel_.data() + radius, radius, width,
-                                                         height, gray.data(), psf_scratch_.data());
+                                                         height, rgb_rows, gray.data(),
+                                                         psf_scratch_.data());
 }
 
 }  // namespace pvsim::render

@@ -144,7 +144,10 @@ class Renderer {
   // Gray alone from one sample per pixel in 8 bits: the luma of rgb_buffer_'s rows, top row first
   // (what IntegratePixels and the luma sum would give, without the linear buffer).
   void GrayFromRgbRows(int width, int height, GrayImage& gray) const;
-  void ApplyPsf(double sigma_px, int width, int height, GrayImage& gray);
+  // Blurs with the camera's Gaussian PSF into `gray`: the luma of the 8-bit GL rows `rgb_rows`
+  // (bottom-up), or, when null, `gray`'s own image.
+  void ApplyPsf(double sigma_px, int width, int height, const std::uint8_t* rgb_rows,
+                GrayImage& gray);
 
   struct Context;
   std::unique_ptr<Context> context_;
@@ -160,7 +163,7 @@ class Renderer {
   std::vector<double> linear_rgb_;   // offheight x offwidth x 3, [0, 255], row 0 at the top
   std::vector<double> psf_kernel_;   // 2r+1 taps of the normalised Gaussian, for psf_sigma_
   double psf_sigma_ = -1.0;          // px; the sigma psf_kernel_ holds
-  std::vector<double> psf_scratch_;  // offheight x offwidth, the row pass of the separable blur
+  std::vector<double> psf_scratch_;  // (2r + 2) x offwidth: the blur's ring of rows and a luma row
 };
 
 /// Converts OpenGL's depth-buffer value in [0, 1] into metric depth for the given clip planes (m).

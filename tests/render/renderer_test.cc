@@ -250,6 +250,14 @@ TEST_F(RendererTest, PsfIsTheGaussianOfTheSharpImage) {
     EXPECT_GT((images_.gray - sharp_gray).cwiseAbs().maxCoeff(), 5.0) << "sigma " << sigma;
     EXPECT_EQ((images_.depth - sharp_depth).cwiseAbs().maxCoeff(), 0.0) << "depth is never blurred";
     EXPECT_EQ(images_.rgb, sharp_rgb) << "the RGB image stays sharp";
+    // Gray alone (the servo's request) takes the luma and the blur in one pass down the 8-bit rows:
+    // the same bits as blurring the whole gray image.
+    const GrayImage blurred_gray = images_.gray;
+    RenderRequest gray_alone = blurred;
+    gray_alone.rgb = false;
+    gray_alone.depth = false;
+    Render(gray_alone);
+    EXPECT_EQ((images_.gray - blurred_gray).cwiseAbs().maxCoeff(), 0.0) << "sigma " << sigma;
   }
 }
 
