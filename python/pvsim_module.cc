@@ -618,7 +618,8 @@ offsets (and lighting); the records (the lines of trials.jsonl, as dicts) come
 sorted by trial, then controller.
 out:   the sweep folder to keep (a rerun with the same arguments resumes it);
        None: a temporary folder, removed afterwards.
-jobs:  worker threads, each with its own renderer.  shard: 'i/n'.
+jobs:  workers, each with its own renderer: forked processes, or threads once this
+       process has rendered.  shard: 'i/n'.
 The GIL is released while the sweep runs. Ctrl-C keeps the finished episodes
 (in out, for a rerun) and raises KeyboardInterrupt.)doc");
 

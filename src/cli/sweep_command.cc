@@ -175,7 +175,7 @@ void AddSweepCommand(CLI::App& app, CommandContext& context) {
   command->add_option("--seed", arguments->seed, "Seed of the draws (replaces the spec's seed)")
       ->required();
   command->add_option("--jobs", arguments->jobs,
-                      "Worker threads, each with its own renderer (default 1)");
+                      "Worker processes, each with its own renderer (default 1)");
   command->add_option("--shard", arguments->shard,
                       "Run shard i of n (0-based, contiguous trials; default 0/1)");
   command
