@@ -153,13 +153,26 @@ __attribute__((target("avx2"))) void BlurSeparableAvx2(const double* kernel, int
   BlurSeparable<4>(kernel, radius, width, height, rgb, image, scratch);
 }
 
-// Whether some plane of `model` gets a coarser grid at `uniform_grid_m` than at `min_grid_m` (the
-// second MuJoCo context would otherwise draw the same triangles).
-bool PlanesGetCoarser(const mjModel* model, double min_grid_m, double uniform_grid_m) {
+// The grid spacing (m) that the renderer gives plane `g` of `model`: at least the model's own and
+// `min_grid_m`, and, with max_cells > 0 and a finite plane, at most max_cells cells along its
+// longer side.
+mjtNum PlaneGrid(const mjModel* model, int g, double min_grid_m, int max_cells) {
+  const mjtNum* size = model->geom_size + 3 * g;
+  mjtNum grid = std::max(size[2], mjtNum{min_grid_m});
+  const mjtNum side = 2.0 * std::max(size[0], size[1]);
+  if (max_cells > 0 && side > 0.0) grid = std::max(grid, side / max_cells);
+  return grid;
+}
+
+// Whether some plane of `model` gets a coarser grid under uniform light than under the fine grid
+// (the second MuJoCo context would otherwise draw the same triangles).
+bool PlanesGetCoarser(const mjModel* model, const RendererOptions& options) {
   for (int g = 0; g < model->ngeom; ++g) {
     if (model->geom_type[g] != mjGEOM_PLANE) continue;
-    const mjtNum grid = model->geom_size[3 * g + 2];
-    if (std::max(grid, mjtNum{uniform_grid_m}) > std::max(grid, mjtNum{min_grid_m})) return true;
+    const mjtNum fine = PlaneGrid(model, g, options.min_plane_grid_m, 0);
+    if (PlaneGrid(model, g, options.uniform_light_plane_grid_m,
+                  options.uniform_light_max_plane_cells) > fine)
+      return true;
   }
   return false;
 }
@@ -224,10 +237,11 @@ Renderer::Renderer(const mjModel* model, const RendererOptions& options)
   mjv_defaultCamera(&c.camera);
   mjr_defaultContext(&c.mjr);
   mjv_makeScene(model, &c.scene, 2000);
-  MakeMujocoContext(model, options_.min_plane_grid_m, c.mjr);
-  if (PlanesGetCoarser(model, options_.min_plane_grid_m, options_.uniform_light_plane_grid_m)) {
+  MakeMujocoContext(model, options_.min_plane_grid_m, 0, c.mjr);
+  if (options_.uniform_light_plane_grid_m > 0.0 && PlanesGetCoarser(model, options_)) {
     mjr_defaultContext(&c.uniform_mjr);
-    MakeMujocoContext(model, options_.uniform_light_plane_grid_m, c.uniform_mjr);
+    MakeMujocoContext(model, options_.uniform_light_plane_grid_m,
+                      options_.uniform_light_max_plane_cells, c.uniform_mjr);
     c.has_uniform_mjr = true;
   }
   const unsigned char* renderer_name = glGetString(GL_RENDERER);
@@ -250,14 +264,15 @@ Renderer::Renderer(const mjModel* model, const RendererOptions& options)
   linear_rgb_.resize(3 * pixels);
 }
 
-void Renderer::MakeMujocoContext(const mjModel* model, double min_plane_grid_m, mjrContext& mjr) {
-  if (min_plane_grid_m > 0.0) {
+void Renderer::MakeMujocoContext(const mjModel* model, double min_plane_grid_m, int max_plane_cells,
+                                 mjrContext& mjr) {
+  if (min_plane_grid_m > 0.0 || max_plane_cells > 0) {
     // MuJoCo builds each plane's triangles once, here, from geom_size[2]: hand it a coarser copy.
     world::UniqueMjModel coarse(mj_copyModel(nullptr, model));
     PVSIM_THROW_UNLESS(coarse != nullptr, "mj_copyModel failed");
     for (int g = 0; g < coarse->ngeom; ++g) {
-      mjtNum& grid = coarse->geom_size[3 * g + 2];
-      if (coarse->geom_type[g] == mjGEOM_PLANE) grid = std::max(grid, mjtNum{min_plane_grid_m});
+      if (coarse->geom_type[g] != mjGEOM_PLANE) continue;
+      coarse->geom_size[3 * g + 2] = PlaneGrid(model, g, min_plane_grid_m, max_plane_cells);
     }
     mjr_makeContext(coarse.get(), &mjr, mjFONTSCALE_100);
   } else {

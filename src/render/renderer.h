@@ -74,6 +74,12 @@ struct RendererOptions {
   /// triangles the image becomes a rougher function of the pose. 0 leaves every frame on the fine
   /// grid.
   double uniform_light_plane_grid_m = 0.05;
+  /// In those frames also, at most this many grid cells along a plane's longer side (0: no
+  /// bound), so that a large plane is not tens of thousands of triangles that per-vertex lighting
+  /// does not need: the scene's 8-m floor, on its own 10-cm grid, was 12 800 triangles in every
+  /// frame, hidden behind the target in most wrist-camera frames and a third of the outside view's
+  /// cost. The target (0.6 m at 5 cm: 12 cells) keeps its grid; the floor gets 0.5-m cells.
+  int uniform_light_max_plane_cells = 16;
 };
 
 /// A small sphere added to the rendered scene only (not to the model), e.g. to test the camera
@@ -130,7 +136,8 @@ class Renderer {
 
  private:
   void MakeCurrent();
-  void MakeMujocoContext(const mjModel* model, double min_plane_grid_m, mjrContext& mjr);
+  void MakeMujocoContext(const mjModel* model, double min_plane_grid_m, int max_plane_cells,
+                         mjrContext& mjr);
   void CullOutsideFrustum(int width, int height);
   void SortFrontToBack();
   void ResizeOffscreenBuffers(int width, int height, mjrContext& mjr);

@@ -362,6 +362,35 @@ TEST_F(RendererTest, CoarsePlaneGridKeepsImagesToTheGrayLevel) {
   EXPECT_GT(CentralMeanGray(), unlit + 10.0);
 }
 
+// Under even light a large plane is drawn on few cells (the floor: 16 × 16 of 0.5 m instead of
+// 80 × 80): the wrist camera's images are checked above; the outside view, which sees the whole
+// floor, keeps its image but at the floor's far edge.
+TEST_F(RendererTest, LargePlanesOnFewCellsKeepTheOutsideView) {
+  RendererOptions options;
+  options.uniform_light_max_plane_cells = 0;
+  Renderer many_cells(world_.model(), options);
+  RenderedImages reference(images_.width, images_.height);
+  const int outside = mj_name2id(world_.model(), mjOBJ_CAMERA, "outside");
+  ASSERT_GE(outside, 0);
+  renderer_.Render(world_.model(), state_.data(), outside, Request(false, true, true), images_);
+  many_cells.Render(world_.model(), state_.data(), outside, Request(false, true, true), reference);
+  EXPECT_TRUE(renderer_.last_frame_on_uniform_light_grid());
+  int worst = 0, differing = 0;
+  for (std::size_t i = 0; i < images_.rgb.size(); ++i) {
+    const int d = std::abs(images_.rgb[i] - reference.rgb[i]);
+    worst = std::max(worst, d);
+    differing += d > 0;
+  }
+  // The floor's far edge, where the big triangles' edges fall a pixel apart, may move by a pixel
+  // or two (floor or background there); every other pixel is the same.
+  EXPECT_LE(differing, 6) << "of " << images_.rgb.size() << " channel values, by up to " << worst;
+  int depth_differing = 0;
+  for (int i = 0; i < images_.depth.size(); ++i) {
+    depth_differing += std::abs(images_.depth.data()[i] - reference.depth.data()[i]) > 1e-3;
+  }
+  EXPECT_LE(depth_differing, 2);
+}
+
 TEST_F(RendererTest, OnlyEvenLightTakesTheUniformLightGrid) {
   Render(Request(true, false, false));
   EXPECT_TRUE(renderer_.last_frame_on_uniform_light_grid()) << "two directional lights, spot dark";
@@ -381,19 +410,28 @@ TEST_F(RendererTest, OnlyEvenLightTakesTheUniformLightGrid) {
 }
 
 TEST_F(RendererTest, UniformLightGridOnlyWhereItCoarsensAPlane) {
-  // At the fine grid's spacing no plane changes: no second context, every frame on the fine grid.
+  // At the fine grid's spacing and without a cell bound no plane changes: no second context, every
+  // frame on the fine grid.
   RendererOptions same;
   same.uniform_light_plane_grid_m = same.min_plane_grid_m;
+  same.uniform_light_max_plane_cells = 0;
   Renderer renderer(world_.model(), same);
   renderer.Render(world_.model(), state_.data(), world_.camera_id(), Request(true, false, false),
                   images_);
   EXPECT_FALSE(renderer.last_frame_on_uniform_light_grid());
-  world::UniqueMjModel fine_planes(mj_copyModel(nullptr, world_.model()));
-  for (int g = 0; g < fine_planes->ngeom; ++g) {
-    if (fine_planes->geom_type[g] == mjGEOM_PLANE) fine_planes->geom_size[3 * g + 2] = 0.5;
+  // The cell bound alone coarsens the floor (8 m on a 10-cm grid).
+  RendererOptions bounded = same;
+  bounded.uniform_light_max_plane_cells = 4;
+  Renderer floor_coarsened(world_.model(), bounded);
+  floor_coarsened.Render(world_.model(), state_.data(), world_.camera_id(),
+                         Request(true, false, false), images_);
+  EXPECT_TRUE(floor_coarsened.last_frame_on_uniform_light_grid());
+  world::UniqueMjModel coarse_planes(mj_copyModel(nullptr, world_.model()));
+  for (int g = 0; g < coarse_planes->ngeom; ++g) {
+    if (coarse_planes->geom_type[g] == mjGEOM_PLANE) coarse_planes->geom_size[3 * g + 2] = 2.0;
   }
-  Renderer coarse_scene(fine_planes.get());
-  coarse_scene.Render(fine_planes.get(), state_.data(), world_.camera_id(),
+  Renderer coarse_scene(coarse_planes.get());
+  coarse_scene.Render(coarse_planes.get(), state_.data(), world_.camera_id(),
                       Request(true, false, false), images_);
   EXPECT_FALSE(coarse_scene.last_frame_on_uniform_light_grid()) << "planes already coarser";
   RendererOptions finer;
