@@ -31,6 +31,20 @@ cv::Mat MatOf(const GrayImage& image) {
                  const_cast<double*>(image.data()));
 }
 
+// Captions above each row of panels: the same in every frame, so drawn once into each slot.
+void DrawCaptions(const VideoLayout& l, cv::Mat& frame) {
+  const double caption_scale = l.caption_height / 40.0;
+  const int caption_baseline = l.caption_height * 3 / 4;
+  const char* captions[] = {"wrist camera I", "desired I*", "error (I - I* + 255)/2",
+                            "outside view"};
+  for (int index = 0; index < 4; ++index) {
+    const cv::Point origin = l.PanelOrigin(index) - cv::Point(0, l.caption_height);
+    frame(cv::Rect(origin, cv::Size(l.panel_width, l.caption_height))).setTo(kCaptionBackground);
+    cv::putText(frame, captions[index], origin + cv::Point(l.caption_height / 3, caption_baseline),
+                kFont, caption_scale, kTextColour, 1, cv::LINE_AA);
+  }
+}
+
 }  // namespace
 
 cv::Point VideoLayout::PanelOrigin(int index) const {
@@ -90,8 +104,12 @@ VideoWriter::VideoWriter(const std::string& path, const VideoSpec& video, const 
 
   const int camera_width = world_.intrinsics().width;
   const int camera_height = world_.intrinsics().height;
-  for (int i = 0; i < kVideoQueueLength; ++i) {
-    slots_.emplace_back(layout_.frame_height, layout_.frame_width, CV_8UC3, kStripBackground);
+  slots_.resize(kVideoQueueLength);
+  for (FrameSlot& slot : slots_) {
+    slot.frame = cv::Mat(layout_.frame_height, layout_.frame_width, CV_8UC3, kStripBackground);
+    DrawCaptions(layout_, slot.frame);
+    slot.current = cv::Mat(camera_height, camera_width, CV_64F);
+    slot.outside = cv::Mat(layout_.panel_height, layout_.panel_width, CV_8UC3);
   }
   const std::size_t state_size =
       kGeomStateValues * model->ngeom + kLightStateValues * model->nlight;
@@ -100,15 +118,17 @@ VideoWriter::VideoWriter(const std::string& path, const VideoSpec& video, const 
   gray_ = cv::Mat(camera_height, camera_width, CV_8U);
   gray_panel_ = cv::Mat(layout_.panel_height, layout_.panel_width, CV_8U);
   error_ = cv::Mat(camera_height, camera_width, CV_64F);
+  desired_ = cv::Mat(camera_height, camera_width, CV_64F);
 
   mp4_ = std::make_unique<Mp4Encoder>(path_, layout_.frame_width, layout_.frame_height, video_.fps);
   codec_ = mp4_->codec();
+  composer_ = std::thread([this] { ComposeFrames(); });
   encoder_ = std::thread([this] { EncodeFrames(); });
 }
 
 VideoWriter::~VideoWriter() {
-  StopEncoder();
-  if (closed_ || !encoder_error_.empty()) return;
+  StopThreads();
+  if (closed_ || !video_error_.empty()) return;
   try {
     mp4_->Finish();  // as Close(), for a writer not closed; a destructor cannot report failures
   } catch (const std::exception&) {
@@ -116,13 +136,37 @@ VideoWriter::~VideoWriter() {
   }
 }
 
+void VideoWriter::ComposeFrames() {
+  std::unique_lock<std::mutex> lock(mutex_);
+  for (;;) {
+    changed_.wait(lock, [this] { return composed_ < filled_ || stopping_; });
+    if (composed_ == filled_) break;  // stopping, and every frame is composed
+    FrameSlot& slot = slots_[composed_ % kVideoQueueLength];
+    const bool failed = !video_error_.empty();
+    lock.unlock();
+    std::string error;
+    if (!failed) {
+      try {
+        ComposeFrame(slot);
+      } catch (const std::exception& e) {
+        error = "video " + path_ + ": composing a frame failed: " + e.what();
+      }
+    }
+    lock.lock();
+    if (!error.empty()) video_error_ = error;  // later frames are drained, not composed
+    ++composed_;
+    changed_.notify_all();
+  }
+}
+
 void VideoWriter::EncodeFrames() {
   std::unique_lock<std::mutex> lock(mutex_);
   for (;;) {
-    changed_.wait(lock, [this] { return queued_ > 0 || stopping_; });
-    if (queued_ == 0) return;  // stopping, and every frame is written
-    const cv::Mat& frame = slots_[first_queued_];
-    const bool failed = !encoder_error_.empty();
+    changed_.wait(lock,
+                  [this] { return encoded_ < composed_ || (stopping_ && composed_ == filled_); });
+    if (encoded_ == composed_) return;  // stopping, and every frame is written
+    const cv::Mat& frame = slots_[encoded_ % kVideoQueueLength].frame;
+    const bool failed = !video_error_.empty();
     lock.unlock();
     std::string error;
     if (!failed) {
@@ -133,19 +177,19 @@ void VideoWriter::EncodeFrames() {
       }
     }
     lock.lock();
-    if (!error.empty()) encoder_error_ = error;  // later frames are drained, not encoded
-    first_queued_ = (first_queued_ + 1) % kVideoQueueLength;
-    --queued_;
+    if (!error.empty() && video_error_.empty()) video_error_ = error;
+    ++encoded_;
     changed_.notify_all();
   }
 }
 
-void VideoWriter::StopEncoder() {
+void VideoWriter::StopThreads() {
   {
     const std::lock_guard<std::mutex> lock(mutex_);
     stopping_ = true;
   }
   changed_.notify_all();
+  if (composer_.joinable()) composer_.join();
   if (encoder_.joinable()) encoder_.join();
 }
 
@@ -209,25 +253,29 @@ void VideoWriter::OnIteration(const IterationView& view) {
       mj_camlight(model, start);
       RenderOutside(model, start, 0);
     }
+    if (frames_written_ == 0) MatOf(*view.desired).copyTo(desired_);
   }
   const bool due = view.final || view.iteration % video_.every == 0;
   if (due) {
     // Normally taken one call early; the fallback only runs when the last iteration is not a due
     // one.
     if (outside_iteration_ != view.iteration) RenderOutside(view.model, view.data, view.iteration);
-    int slot = 0;
-    {
-      // Wait for a free slot; the encoder only reads the queued ones.
-      std::unique_lock<std::mutex> lock(mutex_);
-      changed_.wait(lock, [this] { return queued_ < kVideoQueueLength; });
-      slot = (first_queued_ + queued_) % kVideoQueueLength;
-    }
-    frame_ = slots_[slot];  // a header: the slot's pixels, no copy
-    ComposeFrame(view);
-    {
-      const std::lock_guard<std::mutex> lock(mutex_);
-      ++queued_;
-    }
+    std::unique_lock<std::mutex> lock(mutex_);
+    changed_.wait(lock, [this] { return filled_ - encoded_ < kVideoQueueLength; });
+    FrameSlot& slot = slots_[filled_ % kVideoQueueLength];
+    lock.unlock();
+    MatOf(view.current->gray).copyTo(slot.current);
+    const cv::Mat outside_rgb(outside_.height, outside_.width, CV_8UC3, outside_.rgb.data());
+    outside_rgb.copyTo(slot.outside);
+    slot.iteration = view.iteration;
+    slot.time = view.time;
+    slot.error_norm = view.error_norm;
+    slot.pose_error = view.pose_error;
+    slot.final = view.final;
+    slot.outcome = view.outcome;
+    lock.lock();
+    ++filled_;
+    lock.unlock();
     changed_.notify_all();
     ++frames_written_;
   }
@@ -238,10 +286,11 @@ void VideoWriter::OnIteration(const IterationView& view) {
   }
 }
 
-void VideoWriter::ComposeFrame(const IterationView& view) {
+void VideoWriter::ComposeFrame(FrameSlot& slot) {
   const VideoLayout& l = layout_;
-  const cv::Mat current = MatOf(view.current->gray);
-  const cv::Mat desired = MatOf(*view.desired);
+  cv::Mat& frame = slot.frame;
+  const cv::Mat& current = slot.current;
+  const cv::Mat& desired = desired_;
   PVSIM_THROW_UNLESS(current.size() == gray_.size() && desired.size() == gray_.size(), current.cols,
                      current.rows, gray_.cols, gray_.rows);
   cv::addWeighted(current, 0.5, desired, -0.5, 127.5, error_);  // (I − I* + 255)/2
@@ -254,50 +303,37 @@ void VideoWriter::ComposeFrame(const IterationView& view) {
   for (int index = 0; index < 3; ++index) {
     sources[index]->convertTo(gray_, CV_8U);  // rounds and saturates to [0, 255]
     if (!same_size) cv::resize(gray_, gray_panel_, gray_panel_.size(), 0.0, 0.0, interpolation);
-    cv::Mat panel = frame_(cv::Rect(l.PanelOrigin(index), cv::Size(l.panel_width, l.panel_height)));
+    cv::Mat panel = frame(cv::Rect(l.PanelOrigin(index), cv::Size(l.panel_width, l.panel_height)));
     cv::cvtColor(same_size ? gray_ : gray_panel_, panel, cv::COLOR_GRAY2BGR);
   }
-  const cv::Mat outside_rgb(outside_.height, outside_.width, CV_8UC3, outside_.rgb.data());
   cv::Mat outside_panel =
-      frame_(cv::Rect(l.PanelOrigin(3), cv::Size(l.panel_width, l.panel_height)));
-  cv::cvtColor(outside_rgb, outside_panel, cv::COLOR_RGB2BGR);
-
-  // Captions above each row of panels.
-  const double caption_scale = l.caption_height / 40.0;
-  const int caption_baseline = l.caption_height * 3 / 4;
-  const char* captions[] = {"wrist camera I", "desired I*", "error (I - I* + 255)/2",
-                            "outside view"};
-  for (int index = 0; index < 4; ++index) {
-    const cv::Point origin = l.PanelOrigin(index) - cv::Point(0, l.caption_height);
-    frame_(cv::Rect(origin, cv::Size(l.panel_width, l.caption_height))).setTo(kCaptionBackground);
-    cv::putText(frame_, captions[index], origin + cv::Point(l.caption_height / 3, caption_baseline),
-                kFont, caption_scale, kTextColour, 1, cv::LINE_AA);
-  }
+      frame(cv::Rect(l.PanelOrigin(3), cv::Size(l.panel_width, l.panel_height)));
+  cv::cvtColor(slot.outside, outside_panel, cv::COLOR_RGB2BGR);
 
   // The overlay strip: iteration, time, ‖e‖ on line 1, pose error on line 2, the outcome at the
   // end.
   const int strip_top = l.frame_height - l.strip_height;
-  frame_(cv::Rect(0, strip_top, l.frame_width, l.strip_height)).setTo(kStripBackground);
+  frame(cv::Rect(0, strip_top, l.frame_width, l.strip_height)).setTo(kStripBackground);
   const double text_scale = l.strip_height / 96.0;
   const int thickness = std::max(1, static_cast<int>(std::lround(text_scale * 1.6)));
   const int margin = l.strip_height / 4;
   char line[256];
-  std::snprintf(line, sizeof line, "iteration %d   t = %.2f s   |e| = %.4g", view.iteration,
-                view.time, view.error_norm);
-  cv::putText(frame_, line, cv::Point(margin, strip_top + l.strip_height * 2 / 5), kFont,
-              text_scale, kTextColour, thickness, cv::LINE_AA);
-  const PoseErrorReport& pose = view.pose_error;
+  std::snprintf(line, sizeof line, "iteration %d   t = %.2f s   |e| = %.4g", slot.iteration,
+                slot.time, slot.error_norm);
+  cv::putText(frame, line, cv::Point(margin, strip_top + l.strip_height * 2 / 5), kFont, text_scale,
+              kTextColour, thickness, cv::LINE_AA);
+  const PoseErrorReport& pose = slot.pose_error;
   std::snprintf(line, sizeof line, "pose error %.3f mm  %.3f deg   t = [%.2f, %.2f, %.2f] mm",
                 pose.translation_norm_mm, pose.rotation_norm_deg, pose.translation_mm.x(),
                 pose.translation_mm.y(), pose.translation_mm.z());
-  cv::putText(frame_, line, cv::Point(margin, strip_top + l.strip_height * 17 / 20), kFont,
+  cv::putText(frame, line, cv::Point(margin, strip_top + l.strip_height * 17 / 20), kFont,
               text_scale, kTextColour, thickness, cv::LINE_AA);
-  if (view.final) {
-    std::snprintf(line, sizeof line, "outcome: %s", ToString(view.outcome));
+  if (slot.final) {
+    std::snprintf(line, sizeof line, "outcome: %s", ToString(slot.outcome));
     int baseline = 0;
     const cv::Size text = cv::getTextSize(line, kFont, text_scale, thickness + 1, &baseline);
-    const cv::Scalar colour = view.outcome == Outcome::kConverged ? kSuccessColour : kFailureColour;
-    cv::putText(frame_, line,
+    const cv::Scalar colour = slot.outcome == Outcome::kConverged ? kSuccessColour : kFailureColour;
+    cv::putText(frame, line,
                 cv::Point(l.frame_width - margin - text.width, strip_top + l.strip_height * 2 / 5),
                 kFont, text_scale, colour, thickness + 1, cv::LINE_AA);
   }
@@ -305,9 +341,9 @@ void VideoWriter::ComposeFrame(const IterationView& view) {
 
 void VideoWriter::Close() {
   if (closed_) return;
-  StopEncoder();
+  StopThreads();
   closed_ = true;
-  if (!encoder_error_.empty()) throw InternalError(encoder_error_);
+  if (!video_error_.empty()) throw InternalError(video_error_);
   PVSIM_THROW_UNLESS(frames_written_ > 0, "no video frame was written", path_);
   mp4_->Finish();
 }

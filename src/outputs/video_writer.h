@@ -23,7 +23,7 @@ namespace pvsim::episode {
 /// The name of the scene camera that films the arm and the target for the video's outside panel.
 inline constexpr const char* kOutsideCameraName = "outside";
 
-/// Composed frames that may wait for the encoder thread (each one frame_height x frame_width BGR).
+/// Frames that may be on their way to the file at once (each one frame_height x frame_width BGR).
 inline constexpr int kVideoQueueLength = 4;
 
 /// How far (m) any point of a geom, or a light's pose or property, may have moved since the outside
@@ -60,24 +60,29 @@ VideoLayout MakeVideoLayout(const VideoSpec& video, int camera_width, int camera
 /// MP4 file: H.264 (libx264, kX264Preset) when the installed FFmpeg can encode it, else MPEG-4
 /// Part 2 (Mp4Encoder).
 ///
-/// Composed frames go through a queue of kVideoQueueLength preallocated frames to an encoder
-/// thread, so encoding overlaps the next iterations; OnIteration waits for a free frame when the
-/// queue is full, so no frame is dropped. An encoding error stops the encoding (the queue keeps
+/// The episode's thread renders the outside view and copies what a frame needs (the wrist image,
+/// the outside view, the overlay's numbers) into one of kVideoQueueLength preallocated slots; a
+/// compose thread composes the panels and an encoder thread encodes the composed frames, in order,
+/// so that both overlap the next iterations. OnIteration waits for a free slot when all are in
+/// use, so no frame is dropped. A compose or encoding error stops that work (the slots keep
 /// draining, so the episode is not held up) and Close() throws it.
 ///
 /// The outside panel is rendered from the scene's `outside` camera with the episode's renderer,
 /// whose off-screen buffer must hold a panel (MakeWorldOptions(spec, layout.panel_width,
 /// layout.panel_height)). Rendering reads `mjData` only, so the episode's own renders and results
-/// do not change. Episode::Run calls observers after the motion has advanced, so the data an
-/// observer sees at iteration k is the state that iteration k + 1 renders (except on the last
-/// iteration); the outside view of frame k is therefore taken one call early, and that of frame 0
-/// from the scenario's start joint angles. A green sphere marks the desired camera's optical centre
-/// in the outside view. The outside view is rendered again only when the scene moved by more than
+/// do not change. (A renderer of the compose thread's own was tried: its set-up cost 0.16 s, and
+/// two contexts of one process share llvmpipe's rasteriser, so it saved nothing per frame.)
+/// Episode::Run calls observers after the motion has advanced, so the data an observer sees at
+/// iteration k is the state that iteration k + 1 renders (except on the last iteration); the
+/// outside view of frame k is therefore taken one call early, and that of frame 0 from the
+/// scenario's start joint angles. A green sphere marks the desired camera's optical centre in the
+/// outside view. The outside view is rendered again only when the scene moved by more than
 /// kOutsideStillTolerance since its last render (a settling servo moves by less for many
 /// iterations); the other panels are composed afresh every frame.
 class VideoWriter : public EpisodeObserver {
  public:
-  /// Opens `path` for writing, allocates every frame buffer and starts the encoder thread.
+  /// Opens `path` for writing, allocates every frame buffer and starts the compose and encoder
+  /// threads.
   /// @throws InputError naming the scene when it has no `outside` camera; InternalError when the
   /// buffer is too small for a panel, the file cannot be created or no codec can be opened.
   VideoWriter(const std::string& path, const VideoSpec& video, const world::World& world,
@@ -87,12 +92,13 @@ class VideoWriter : public EpisodeObserver {
   VideoWriter(const VideoWriter&) = delete;
   VideoWriter& operator=(const VideoWriter&) = delete;
 
-  /// Composes and writes the frame of this iteration when it is due; does not change the episode.
+  /// Hands the frame of this iteration to the compose thread when it is due; does not change the
+  /// episode.
   void OnIteration(const IterationView& view) override;
 
-  /// Waits for the encoder thread and finishes the file.
-  /// @throws InternalError when no frame was written or encoding or writing a frame failed (the
-  /// message names the file and FFmpeg's reason).
+  /// Waits for both threads and finishes the file.
+  /// @throws InternalError when no frame was written or composing, encoding or writing a frame
+  /// failed (the message names the file and the reason).
   void Close();
 
   const VideoLayout& layout() const { return layout_; }
@@ -103,11 +109,25 @@ class VideoWriter : public EpisodeObserver {
   const std::string& codec() const { return codec_; }
 
  private:
+  // A frame on its way: what the episode's thread copied, then the composed frame.
+  struct FrameSlot {
+    cv::Mat frame;    // frame_height x frame_width, BGR 8-bit; the captions are drawn once
+    cv::Mat current;  // camera height x width, double: the iteration's I
+    cv::Mat outside;  // panel_height x panel_width, RGB 8-bit: the outside view
+    int iteration = 0;
+    double time = 0.0;
+    double error_norm = 0.0;
+    PoseErrorReport pose_error;
+    bool final = false;
+    Outcome outcome = Outcome::kMaxIterations;
+  };
+
   void RenderOutside(const mjModel* model, mjData* data, int iteration);
   void SampleOutsideState(const mjModel* model, const mjData* data);
-  void ComposeFrame(const IterationView& view);
-  void EncodeFrames();  // the encoder thread: writes queued frames in order
-  void StopEncoder();
+  void ComposeFrames();  // the compose thread: the panels and the overlay, in order
+  void EncodeFrames();   // the encoder thread: writes composed frames in order
+  void ComposeFrame(FrameSlot& slot);
+  void StopThreads();
 
   VideoSpec video_;
   const world::World& world_;
@@ -125,26 +145,27 @@ class VideoWriter : public EpisodeObserver {
   int outside_renders_ = 0;
   // What the outside view depends on: per geom its position and its orientation scaled by its
   // bounding radius (12 values, m), per light its pose and properties (23 values).
-  std::vector<double> outside_state_;   // 12 ngeom + 23 nlight, the state now
-  std::vector<double> rendered_state_;  // as outside_state_, the state `outside_` shows
-  std::vector<render::Marker>
-      markers_;    // the desired camera's optical centre, drawn in the outside view
-  cv::Mat frame_;  // the slot being composed: frame_height x frame_width, BGR 8-bit
-  // Composed frames wait here for the encoder thread, so that encoding overlaps the next
-  // iterations.
-  std::vector<cv::Mat> slots_;  // kVideoQueueLength frames, frame_height x frame_width, BGR 8-bit
-  int first_queued_ = 0;        // slot of the oldest frame not yet encoded
-  int queued_ = 0;              // frames waiting for the encoder
-  bool stopping_ = false;       // no more frames will come
-  std::string encoder_error_;   // the encoder thread's first failure; empty while all is well
-  std::mutex mutex_;
-  std::condition_variable changed_;
-  std::thread encoder_;
+  std::vector<double> outside_state_;    // 12 ngeom + 23 nlight, the state now
+  std::vector<double> rendered_state_;   // as outside_state_, the state `outside_` shows
+  std::vector<render::Marker> markers_;  // the desired camera's optical centre
+  int frames_written_ = 0;
+  bool closed_ = false;
+
+  // The compose thread's: I*, and the 8-bit and error images it composes through.
+  cv::Mat desired_;     // camera height x width, double
   cv::Mat gray_;        // camera height x width, 8-bit: I, I* or the error image
   cv::Mat gray_panel_;  // panel_height x panel_width, 8-bit
   cv::Mat error_;       // camera height x width, double: (I − I* + 255)/2
-  int frames_written_ = 0;
-  bool closed_ = false;
+
+  // Frame n lives in slots_[n % kVideoQueueLength]: filled by the episode's thread, then composed,
+  // then encoded; the counts only grow.
+  std::vector<FrameSlot> slots_;
+  long filled_ = 0, composed_ = 0, encoded_ = 0;
+  bool stopping_ = false;    // no more frames will come
+  std::string video_error_;  // the first compose or encoding failure; empty while all is well
+  std::mutex mutex_;
+  std::condition_variable changed_;
+  std::thread composer_, encoder_;
 };
 
 }  // namespace pvsim::episode
