@@ -10,6 +10,7 @@
 #include <atomic>
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
 #include <cstring>
 #include <mutex>
 #include <string>
@@ -226,7 +227,12 @@ Renderer::Renderer(const mjModel* model, const RendererOptions& options)
   Context& c = *context_;
   c.buffer_width = model->vis.global.offwidth;
   c.buffer_height = model->vis.global.offheight;
-  contexts_made.fetch_add(1);
+  // llvmpipe reads LP_NUM_THREADS once, at the process's first context. A frame is now too little
+  // work for the hand-off to rasteriser threads: rasterising in the calling thread makes the
+  // closed-loop iteration 1.98 ms instead of 2.05-2.13 and a filmed run 1.31 s instead of 1.46
+  // (docs/rendering.md §4), so that is the default; a value the user set is kept.
+  if (contexts_made.fetch_add(1) == 0 && std::getenv("LP_NUM_THREADS") == nullptr)
+    ::setenv("LP_NUM_THREADS", "0", 0);
   c.osmesa = OSMesaCreateContextExt(OSMESA_RGBA, 24, 8, 0, nullptr);
   PVSIM_THROW_UNLESS(c.osmesa != nullptr, "OSMesaCreateContextExt failed");
   c.default_framebuffer.resize(static_cast<std::size_t>(4) * c.buffer_width * c.buffer_height);

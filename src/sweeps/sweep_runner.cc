@@ -362,12 +362,6 @@ SweepReport RunSweep(const EpisodeSpec& spec, const SweepOptions& options,
 
   const int workers =
       static_cast<int>(std::min<std::size_t>(static_cast<std::size_t>(options.jobs), work.size()));
-  // llvmpipe starts one rasteriser thread per core in every context; with one worker per core those
-  // threads only compete, and even one hand-off thread per worker costs more than it saves (2
-  // workers: 2.85 episodes/s rasterising in the worker, 2.19 with one rasteriser thread each;
-  // docs/sweeps.md), so each worker rasterises in its own thread.
-  if (workers > 1 && std::getenv("LP_NUM_THREADS") == nullptr) ::setenv("LP_NUM_THREADS", "0", 0);
-
   SweepProgress state;
   state.done = report.skipped;
   state.total = report.episodes;

@@ -73,9 +73,8 @@ struct SweepReport {
 /// Runs the shard's trials under every controller of `spec` into options.out_dir, skipping episodes
 /// recorded by an earlier run, then writes trials.{jsonl,csv} sorted and results.{csv,json,md}. An
 /// unreachable start is recorded with outcome "unreachable"; an interrupted episode (via
-/// `interrupt`) or one beyond options.limit is left for a rerun. With jobs > 1 and LP_NUM_THREADS
-/// unset, sets LP_NUM_THREADS=0 (llvmpipe rasterises in each worker's own thread; effective
-/// before the process's first renderer).
+/// `interrupt`) or one beyond options.limit is left for a rerun. Each worker rasterises in its own
+/// thread unless LP_NUM_THREADS says otherwise (render::Renderer).
 /// @throws InputError on bad options, a folder of another sweep, a random_lighting sweep without
 /// lighting.randomize ranges, or an input error of the spec that no draw can avoid.
 SweepReport RunSweep(const EpisodeSpec& spec, const SweepOptions& options,

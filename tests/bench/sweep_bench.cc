@@ -13,10 +13,9 @@
 namespace pvsim::episode {
 namespace {
 
-// Each benchmark iteration sweeps 24 fresh trials with state.range(0) worker threads. Run it in a
-// process of its own with LP_NUM_THREADS=0 (docs/sweeps.md): llvmpipe reads it once, at the
-// process's first renderer, and rasterising in each worker's thread is what `pvsim sweep --jobs 2`
-// uses.
+// Each benchmark iteration sweeps 24 fresh trials with state.range(0) workers. Run each argument
+// in a process of its own that has made no renderer (docs/sweeps.md): the workers are then forked
+// processes, as in `pvsim sweep --jobs`.
 void BM_SweepThroughput(benchmark::State& state) {
   constexpr int kTrials = 24;
   const EpisodeSpec spec =
