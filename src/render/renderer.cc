@@ -106,7 +106,7 @@ template <int lanes>
 inline __attribute__((always_inline)) void BlurSeparable(const double* kernel, int radius,
                                                          int width, int height,
                                                          const std::uint8_t* rgb, double* image,
-                                                         double* scratch) {
+                                                         double* scratch, int* edge_taps) {
   const int slots = 2 * radius + 1;
   const auto ring_row = [scratch, width, slots](int row) {
     return scratch + static_cast<std::ptrdiff_t>(width) * (row % slots);
@@ -116,6 +116,13 @@ inline __attribute__((always_inline)) void BlurSeparable(const double* kernel, i
   const double* taps_in[2 * kMaxPsfRadius + 1];
   const double** in_of_tap = taps_in + kMaxPsfRadius;
   const int first = std::min(radius, width), last = std::max(first, width - radius);
+  // The reflected columns that the taps of each end pixel read, found once for all rows.
+  int* edge_tap = edge_taps;
+  for (int u = 0; u < width; ++u) {
+    if (u == first) u = last;
+    if (u >= width) break;
+    for (int i = -radius; i <= radius; ++i) *edge_tap++ = Reflect(u + i, width);
+  }
   int next_source = 0;
   for (int row = 0; row < height; ++row) {
     // Every row that the column taps of `row` reach, reflected or not, lies within radius of it.
@@ -128,11 +135,13 @@ inline __attribute__((always_inline)) void BlurSeparable(const double* kernel, i
       double* mid = ring_row(next_source);
       for (int i = -radius; i <= radius; ++i) in_of_tap[i] = in + first + i;
       SumTaps<lanes>(kernel, radius, in_of_tap, last - first, mid + first);
+      const int* taps = edge_taps;
       for (int u = 0; u < width; ++u) {
         if (u == first) u = last;
         if (u >= width) break;
         double sum = 0.0;
-        for (int i = -radius; i <= radius; ++i) sum += kernel[i] * in[Reflect(u + i, width)];
+        for (int i = 0; i <= 2 * radius; ++i) sum += kernel[i - radius] * in[taps[i]];
+        taps += 2 * radius + 1;
         mid[u] = sum;
       }
     }
@@ -145,13 +154,15 @@ inline __attribute__((always_inline)) void BlurSeparable(const double* kernel, i
 // The same loops for the baseline x86-64 (two doubles a vector) and for AVX2 (four). AVX2 without
 // FMA: a fused multiply-add would round differently, and the image must not depend on the machine.
 void BlurSeparableBaseline(const double* kernel, int radius, int width, int height,
-                           const std::uint8_t* rgb, double* image, double* scratch) {
-  BlurSeparable<2>(kernel, radius, width, height, rgb, image, scratch);
+                           const std::uint8_t* rgb, double* image, double* scratch,
+                           int* edge_taps) {
+  BlurSeparable<2>(kernel, radius, width, height, rgb, image, scratch, edge_taps);
 }
 __attribute__((target("avx2"))) void BlurSeparableAvx2(const double* kernel, int radius, int width,
                                                        int height, const std::uint8_t* rgb,
-                                                       double* image, double* scratch) {
-  BlurSeparable<4>(kernel, radius, width, height, rgb, image, scratch);
+                                                       double* image, double* scratch,
+                                                       int* edge_taps) {
+  BlurSeparable<4>(kernel, radius, width, height, rgb, image, scratch, edge_taps);
 }
 
 // The grid spacing (m) that the renderer gives plane `g` of `model`: at least the model's own and
@@ -587,12 +598,13 @@ void Renderer::ApplyPsf(double sigma_px, int width, int height, const std::uint8
     psf_sigma_ = sigma_px;
     // The ring of row-blurred rows and the luma row (BlurSeparable).
     psf_scratch_.assign(static_cast<std::size_t>(2 * radius + 2) * context_->buffer_width, 0.0);
+    psf_edge_taps_.assign(static_cast<std::size_t>(2 * radius) * (2 * radius + 1), 0);
   }
   const int radius = static_cast<int>(psf_kernel_.size() / 2);
   static const bool kHasAvx2 = __builtin_cpu_supports("avx2");
-  (kHasAvx2 ? BlurSeparableAvx2 : BlurSeparableBaseline)(psf_kernel_.data() + radius, radius, width,
-                                                         height, rgb_rows, gray.data(),
-                                                         psf_scratch_.data());
+  (kHasAvx2 ? BlurSeparableAvx2 : BlurSeparableBaseline)(
+      psf_kernel_.data() + radius, radius, width, height, rgb_rows, gray.data(),
+      psf_scratch_.data(), psf_edge_taps_.data());
 }
 
 }  // namespace pvsim::render

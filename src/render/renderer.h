@@ -173,6 +173,7 @@ class Renderer {
   std::vector<double> psf_kernel_;   // 2r+1 taps of the normalised Gaussian, for psf_sigma_
   double psf_sigma_ = -1.0;          // px; the sigma psf_kernel_ holds
   std::vector<double> psf_scratch_;  // (2r + 2) x offwidth: the blur's ring of rows and a luma row
+  std::vector<int> psf_edge_taps_;  // 2r x (2r + 1): the reflected columns of each end pixel's taps
 };
 
 /// Converts OpenGL's depth-buffer value in [0, 1] into metric depth for the given clip planes (m).
