@@ -203,6 +203,74 @@ bool LightsAreUniformOnPlanes(const mjvScene& scene) {
   return true;
 }
 
+// Whether a geom that the camera cannot see leaves no trace in the image: not while a light casts
+// shadows or a geom reflects, since geoms out of view or behind others then still show.
+bool HiddenGeomsStayHidden(const mjvScene& scene) {
+  if (scene.flags[mjRND_SHADOW]) {
+    for (int i = 0; i < scene.nlight; ++i) {
+      if (scene.lights[i].castshadow) return false;
+    }
+  }
+  if (scene.flags[mjRND_REFLECTION]) {
+    for (int i = 0; i < scene.ngeom; ++i) {
+      if (scene.geoms[i].reflectance > 0.0f) return false;
+    }
+  }
+  return true;
+}
+
+// A geom's local axis `a` (0 x, 1 y, 2 z) in the world: column a of its row-major orientation.
+Eigen::Vector3d GeomAxis(const mjvGeom& geom, int a) {
+  return {geom.mat[a], geom.mat[3 + a], geom.mat[6 + a]};
+}
+
+// Whether `geom` is an opaque finite plane that every ray of the view meets inside its rectangle
+// less `margin` (m) on each side, from its front (MuJoCo draws a plane's front only), between the
+// near and far planes. `corners` are the directions of the viewport's four corner rays, each 1 m
+// deep along the view.
+bool CoversTheView(const mjvGeom& geom, const Eigen::Vector3d& eye,
+                   const std::array<Eigen::Vector3d, 4>& corners, double near, double far,
+                   double margin) {
+  if (geom.objtype != mjOBJ_GEOM || geom.type != mjGEOM_PLANE || geom.rgba[3] < 1.0f) return false;
+  if (!(geom.size[0] > 0.0f && geom.size[1] > 0.0f)) return false;  // infinite: drawn otherwise
+  const Eigen::Vector3d centre(geom.pos[0], geom.pos[1], geom.pos[2]);
+  const Eigen::Vector3d normal = GeomAxis(geom, 2);
+  const double height = (eye - centre).dot(normal);
+  if (height <= 0.0) return false;  // the camera sees its back, which MuJoCo does not draw
+  // A homography maps the convex viewport to a convex quadrilateral on the plane: if its corners
+  // are inside the rectangle, so is all of it.
+  for (const Eigen::Vector3d& ray : corners) {
+    const double approach = -ray.dot(normal);
+    if (approach <= 0.0) return false;
+    const double depth = height / approach;  // m along the view
+    if (depth < near || depth > far) return false;
+    const Eigen::Vector3d hit = eye + depth * ray - centre;
+    if (std::abs(hit.dot(GeomAxis(geom, 0))) >= geom.size[0] - margin ||
+        std::abs(hit.dot(GeomAxis(geom, 1))) >= geom.size[1] - margin)
+      return false;
+  }
+  return true;
+}
+
+// Whether all of `geom` lies strictly behind the plane through `centre` with the unit `normal`
+// (towards the camera): a plane's or a box's corners, any other geom's bounding sphere.
+bool WhollyBehind(const mjvGeom& geom, const Eigen::Vector3d& centre,
+                  const Eigen::Vector3d& normal) {
+  if (geom.objtype != mjOBJ_GEOM) return false;
+  const Eigen::Vector3d position(geom.pos[0], geom.pos[1], geom.pos[2]);
+  const double depth = (position - centre).dot(normal);
+  if (geom.type == mjGEOM_PLANE || geom.type == mjGEOM_BOX) {
+    if (geom.type == mjGEOM_PLANE && !(geom.size[0] > 0.0f && geom.size[1] > 0.0f)) return false;
+    const double half_z = geom.type == mjGEOM_BOX ? geom.size[2] : 0.0;
+    // The farthest any corner reaches towards the camera: Σ |axis·n| · half size.
+    const double reach = std::abs(GeomAxis(geom, 0).dot(normal)) * geom.size[0] +
+                         std::abs(GeomAxis(geom, 1).dot(normal)) * geom.size[1] +
+                         std::abs(GeomAxis(geom, 2).dot(normal)) * half_z;
+    return depth + reach < 0.0;
+  }
+  return geom.modelrbound > 0.0f && depth + geom.modelrbound < 0.0;
+}
+
 // Appends each marker to the scene as an unlit sphere, as far as the scene has room.
 void AddMarkers(const std::vector<Marker>& markers, mjvScene& scene) {
   for (const Marker& marker : markers) {
@@ -370,9 +438,13 @@ void Renderer::Render(const mjModel* model, mjData* data, int camera_id,
   mjv_updateScene(model, data, &c.option, nullptr, &c.camera, mjCAT_ALL, &c.scene);
   culled_geoms_ = 0;
   if (options_.cull_outside_frustum) CullOutsideFrustum(out.width, out.height);
+  last_frame_uniform_ = c.has_uniform_mjr && LightsAreUniformOnPlanes(c.scene);
+  // Only on the uniform-light grid: on the fine one, the case logs of the thesis variation (its
+  // spot) changed, so a plane's drawn edge there is not where its cells say (docs/rendering.md §4).
+  if (options_.cull_behind_covering_planes && last_frame_uniform_)
+    CullBehindCoveringPlanes(model, out.width, out.height);
   if (options_.draw_front_to_back) SortFrontToBack();
   AddMarkers(markers, c.scene);
-  last_frame_uniform_ = c.has_uniform_mjr && LightsAreUniformOnPlanes(c.scene);
   mjrContext& mjr = last_frame_uniform_ ? c.uniform_mjr : c.mjr;
   // mjr_render draws into the bound framebuffer, which is the other context's after a switch.
   if (c.has_uniform_mjr) mjr_setBuffer(mjFB_OFFSCREEN, &mjr);
@@ -443,17 +515,7 @@ void Renderer::ConvertDepth(const mjModel* model, int width, int height, DepthIm
 
 void Renderer::CullOutsideFrustum(int width, int height) {
   mjvScene& scene = context_->scene;
-  // Geoms outside the view still show through shadows and reflections: keep everything then.
-  if (scene.flags[mjRND_SHADOW]) {
-    for (int i = 0; i < scene.nlight; ++i) {
-      if (scene.lights[i].castshadow) return;
-    }
-  }
-  if (scene.flags[mjRND_REFLECTION]) {
-    for (int i = 0; i < scene.ngeom; ++i) {
-      if (scene.geoms[i].reflectance > 0.0f) return;
-    }
-  }
+  if (!HiddenGeomsStayHidden(scene)) return;
   const mjvGLCamera& camera = scene.camera[0];
   const Eigen::Vector3d position(camera.pos[0], camera.pos[1], camera.pos[2]);
   const Eigen::Vector3d forward(camera.forward[0], camera.forward[1], camera.forward[2]);
@@ -492,6 +554,45 @@ void Renderer::CullOutsideFrustum(int width, int height) {
     }
   }
   scene.ngeom = kept;
+}
+
+void Renderer::CullBehindCoveringPlanes(const mjModel* model, int width, int height) {
+  mjvScene& scene = context_->scene;
+  if (!HiddenGeomsStayHidden(scene)) return;
+  const mjvGLCamera& camera = scene.camera[0];
+  const Eigen::Vector3d eye(camera.pos[0], camera.pos[1], camera.pos[2]);
+  const Eigen::Vector3d forward(camera.forward[0], camera.forward[1], camera.forward[2]);
+  const Eigen::Vector3d up(camera.up[0], camera.up[1], camera.up[2]);
+  const Eigen::Vector3d right = forward.cross(up);
+  const double near = camera.frustum_near;
+  const double half_width = 0.5 * (camera.frustum_top - camera.frustum_bottom) * width / height;
+  const std::array<double, 2> across = {camera.frustum_center - half_width,
+                                        camera.frustum_center + half_width};
+  const std::array<double, 2> along = {camera.frustum_bottom, camera.frustum_top};
+  std::array<Eigen::Vector3d, 4> corners;
+  for (int c = 0; c < 4; ++c)
+    corners[c] = (forward * near + right * across[c % 2] + up * along[c / 2]) / near;
+  for (int p = 0; p < scene.ngeom; ++p) {
+    const mjvGeom& cover = scene.geoms[p];
+    if (cover.objtype != mjOBJ_GEOM || cover.type != mjGEOM_PLANE) continue;
+    // MuJoCo draws a plane in whole cells of its grid, so its edges may fall short of its size by
+    // up to a cell.
+    const double margin = PlaneGrid(model, cover.objid, options_.uniform_light_plane_grid_m,
+                                    options_.uniform_light_max_plane_cells);
+    if (!CoversTheView(cover, eye, corners, near, camera.frustum_far, margin)) continue;
+    const Eigen::Vector3d centre(cover.pos[0], cover.pos[1], cover.pos[2]);
+    const Eigen::Vector3d normal = GeomAxis(cover, 2);
+    int kept = 0;
+    for (int i = 0; i < scene.ngeom; ++i) {
+      if (i != p && WhollyBehind(scene.geoms[i], centre, normal)) {
+        ++culled_geoms_;
+        continue;
+      }
+      if (i == p) p = kept;  // the cover moves down with the geoms kept before it
+      scene.geoms[kept++] = scene.geoms[i];
+    }
+    scene.ngeom = kept;
+  }
 }
 
 void Renderer::SortFrontToBack() {

@@ -54,6 +54,11 @@ struct RendererOptions {
   /// camera's view frustum (MuJoCo submits them all). The image does not change: culling is skipped
   /// while a light casts shadows or a geom reflects, since geoms out of view then still show.
   bool cull_outside_frustum = true;
+  /// Also leaves out every model geom wholly behind an opaque plane geom that covers the whole
+  /// view (the four corner rays of the viewport meet it inside its rectangle, from its front):
+  /// the floor and the table behind the target. Only in frames on the uniform-light grid (see
+  /// below), and with the same guard as above.
+  bool cull_behind_covering_planes = true;
   /// Submits the opaque geoms nearest first, so that llvmpipe's early depth test drops what lies
   /// behind them (the floor and the table under the target) before texturing and lighting it.
   /// MuJoCo submits them in model order. Only the order of opaque geoms changes, so the image does
@@ -141,6 +146,8 @@ class Renderer {
   void MakeMujocoContext(const mjModel* model, double min_plane_grid_m, int max_plane_cells,
                          mjrContext& mjr);
   void CullOutsideFrustum(int width, int height);
+  // On the uniform-light grid only.
+  void CullBehindCoveringPlanes(const mjModel* model, int width, int height);
   void SortFrontToBack();
   void ResizeOffscreenBuffers(int width, int height, mjrContext& mjr);
   void ReadColour(const mjrRect& viewport, const mjrContext& mjr);

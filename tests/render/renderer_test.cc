@@ -5,6 +5,7 @@
 #include "core/errors.h"
 
 #include <gtest/gtest.h>
+#include <random>
 
 #include <cmath>
 #include <opencv2/imgproc.hpp>
@@ -264,6 +265,7 @@ TEST_F(RendererTest, PsfIsTheGaussianOfTheSharpImage) {
 TEST_F(RendererTest, FrustumCullingLeavesEveryImageUnchanged) {
   RendererOptions options;
   options.cull_outside_frustum = false;
+  options.cull_behind_covering_planes = false;
   Renderer unculled(world_.model(), options);
   RenderedImages reference(images_.width, images_.height);
   const std::vector<Eigen::Isometry3d> poses = DesiredAndStartPoses();
@@ -290,6 +292,87 @@ TEST_F(RendererTest, FrustumCullingLeavesEveryImageUnchanged) {
   edited->light_castshadow[world_.FindLight("key", "light")] = 1;
   Render(Request(true, false, false), {}, edited.get());
   EXPECT_EQ(renderer_.culled_geoms(), 0);
+}
+
+// The target covers the wrist camera's whole view at the desired and start poses: what lies wholly
+// behind its plane (the floor, the table) is left out, and no image changes.
+TEST_F(RendererTest, GeomsBehindAPlaneThatCoversTheViewAreLeftOut) {
+  RendererOptions frustum_only;
+  frustum_only.cull_behind_covering_planes = false;
+  Renderer reference_renderer(world_.model(), frustum_only);
+  RenderedImages reference(images_.width, images_.height);
+  const std::vector<Eigen::Isometry3d> poses = DesiredAndStartPoses();
+  for (const Eigen::Isometry3d& pose : poses) {
+    MoveCameraTo(pose);
+    Render(Request(true, true, true));
+    reference_renderer.Render(world_.model(), state_.data(), world_.camera_id(),
+                              Request(true, true, true), reference);
+    EXPECT_EQ(images_.rgb, reference.rgb);
+    EXPECT_EQ((images_.gray - reference.gray).cwiseAbs().maxCoeff(), 0.0);
+    EXPECT_EQ((images_.depth - reference.depth).cwiseAbs().maxCoeff(), 0.0);
+    if (&pose == &poses[0]) {
+      // The floor and the table behind the target, the occluder parked below the floor.
+      EXPECT_EQ(renderer_.culled_geoms() - reference_renderer.culled_geoms(), 3);
+    }
+  }
+  // Seen from behind (MuJoCo draws a plane's front only), the target hides nothing.
+  world::UniqueMjModel flipped(mj_copyModel(nullptr, world_.model()));
+  const int target = mj_name2id(flipped.get(), mjOBJ_GEOM, "target");
+  ASSERT_GE(target, 0);
+  MoveCameraTo(poses[0]);
+  Render(Request(true, false, false));
+  const int culled_in_front = renderer_.culled_geoms();
+  // A half turn about its own x: the plane's front faces down, away from the camera.
+  const mjtNum half_turn[4] = {0.0, 1.0, 0.0, 0.0};
+  mjtNum* quat = flipped->geom_quat + 4 * target;
+  mjtNum turned[4];
+  mju_mulQuat(turned, quat, half_turn);
+  std::copy(turned, turned + 4, quat);
+  flipped->geom_sameframe[target] = 0;  // else mj_kinematics copies the body's frame
+  mj_kinematics(flipped.get(), state_.data());
+  ASSERT_LT(state_.data()->geom_xmat[9 * target + 8], -0.99);
+  renderer_.Render(flipped.get(), state_.data(), world_.camera_id(), Request(true, false, false),
+                   images_);
+  reference_renderer.Render(flipped.get(), state_.data(), world_.camera_id(),
+                            Request(true, false, false), reference);
+  // Only what lies below the floor is left out then.
+  EXPECT_EQ(renderer_.culled_geoms(), reference_renderer.culled_geoms() + 1);
+  EXPECT_LT(renderer_.culled_geoms(), culled_in_front);
+  mj_kinematics(world_.model(), state_.data());
+}
+
+// Random views around the desired pose, some past the target's edges (where MuJoCo's whole grid
+// cells end short of the plane's size), under the even light and under a spot (the fine grid, where
+// nothing is left out): leaving out what the covering planes hide changes no pixel.
+TEST_F(RendererTest, CullingBehindCoveringPlanesKeepsRandomViewsToTheBit) {
+  RendererOptions frustum_only;
+  frustum_only.cull_behind_covering_planes = false;
+  Renderer reference_renderer(world_.model(), frustum_only);
+  RenderedImages reference(images_.width, images_.height);
+  world::UniqueMjModel spot_lit(mj_copyModel(nullptr, world_.model()));
+  const int spot = world_.FindLight("spot", "light");
+  for (int c = 0; c < 3; ++c) spot_lit->light_diffuse[3 * spot + c] = 0.5f;
+  const Eigen::Isometry3d desired = DesiredAndStartPoses()[0];
+  std::mt19937 random(3);
+  std::uniform_real_distribution<double> unit(-1.0, 1.0);
+  int views = 0, covered = 0;
+  for (int trial = 0; trial < 300; ++trial) {
+    Eigen::Isometry3d pose = desired;
+    pose.translate(Eigen::Vector3d(0.15 * unit(random), 0.15 * unit(random), 0.3 * unit(random)));
+    const Eigen::Vector3d axis(unit(random), unit(random), unit(random));
+    pose.rotate(Eigen::AngleAxisd(0.6 * unit(random), axis.normalized()));
+    if (!world::SolveCameraPose(world_, state_, pose, world_.home()).converged) continue;
+    const mjModel* model = trial % 2 ? world_.model() : spot_lit.get();
+    Render(Request(false, true, false), {}, model);
+    reference_renderer.Render(model, state_.data(), world_.camera_id(), Request(false, true, false),
+                              reference);
+    ++views;
+    covered += renderer_.culled_geoms() > reference_renderer.culled_geoms() + 1;
+    ASSERT_EQ(images_.rgb, reference.rgb) << "trial " << trial;
+  }
+  EXPECT_GT(views, 200);
+  EXPECT_GT(covered, views / 20) << "the target should cover some of these views";
+  EXPECT_LT(covered, views) << "and not all of them";
 }
 
 TEST_F(RendererTest, FrontToBackOrderLeavesTheImagesUnchanged) {
