@@ -203,6 +203,28 @@ bool LightsAreUniformOnPlanes(const mjvScene& scene) {
   return true;
 }
 
+// The camera's view as MuJoCo's projection has it: the eye, its axes, and the frustum's near and
+// far distances and its edges at the near distance (vertical [bottom, top], horizontal centre ±
+// aspect · half height: its left and right follow the viewport's aspect).
+struct ViewFrustum {
+  ViewFrustum(const mjvGLCamera& camera, int width, int height)
+      : eye(camera.pos[0], camera.pos[1], camera.pos[2]),
+        forward(camera.forward[0], camera.forward[1], camera.forward[2]),
+        up(camera.up[0], camera.up[1], camera.up[2]),
+        right(forward.cross(up)),
+        near(camera.frustum_near),
+        far(camera.frustum_far),
+        left(camera.frustum_center - HalfWidth(camera, width, height)),
+        right_edge(camera.frustum_center + HalfWidth(camera, width, height)),
+        bottom(camera.frustum_bottom),
+        top(camera.frustum_top) {}
+  static double HalfWidth(const mjvGLCamera& camera, int width, int height) {
+    return 0.5 * (camera.frustum_top - camera.frustum_bottom) * width / height;
+  }
+  Eigen::Vector3d eye, forward, up, right;
+  double near, far, left, right_edge, bottom, top;
+};
+
 // Whether a geom that the camera cannot see leaves no trace in the image: not while a light casts
 // shadows or a geom reflects, since geoms out of view or behind others then still show.
 bool HiddenGeomsStayHidden(const mjvScene& scene) {
@@ -516,18 +538,12 @@ void Renderer::ConvertDepth(const mjModel* model, int width, int height, DepthIm
 void Renderer::CullOutsideFrustum(int width, int height) {
   mjvScene& scene = context_->scene;
   if (!HiddenGeomsStayHidden(scene)) return;
-  const mjvGLCamera& camera = scene.camera[0];
-  const Eigen::Vector3d position(camera.pos[0], camera.pos[1], camera.pos[2]);
-  const Eigen::Vector3d forward(camera.forward[0], camera.forward[1], camera.forward[2]);
-  const Eigen::Vector3d up(camera.up[0], camera.up[1], camera.up[2]);
-  const Eigen::Vector3d right = forward.cross(up);
-  // The frustum MuJoCo's projection uses: vertical [bottom, top] and horizontal centre ±
-  // aspect·half height at the near distance (its left and right follow the viewport's aspect).
-  const double near = camera.frustum_near, far = camera.frustum_far;
-  const double half_width = 0.5 * (camera.frustum_top - camera.frustum_bottom) * width / height;
-  const double left = camera.frustum_center - half_width,
-               right_edge = camera.frustum_center + half_width;
-  const double bottom = camera.frustum_bottom, top = camera.frustum_top;
+  const ViewFrustum view(scene.camera[0], width, height);
+  const Eigen::Vector3d& position = view.eye;
+  const Eigen::Vector3d &forward = view.forward, &up = view.up, &right = view.right;
+  const double near = view.near, far = view.far;
+  const double left = view.left, right_edge = view.right_edge;
+  const double bottom = view.bottom, top = view.top;
   // Signed distance of (lateral, depth) beyond the side plane through the eye and edge e at `near`.
   auto beyond = [near](double lateral, double depth, double edge, double sign) {
     return sign * (lateral * near - edge * depth) / std::hypot(near, edge);
@@ -559,19 +575,14 @@ void Renderer::CullOutsideFrustum(int width, int height) {
 void Renderer::CullBehindCoveringPlanes(const mjModel* model, int width, int height) {
   mjvScene& scene = context_->scene;
   if (!HiddenGeomsStayHidden(scene)) return;
-  const mjvGLCamera& camera = scene.camera[0];
-  const Eigen::Vector3d eye(camera.pos[0], camera.pos[1], camera.pos[2]);
-  const Eigen::Vector3d forward(camera.forward[0], camera.forward[1], camera.forward[2]);
-  const Eigen::Vector3d up(camera.up[0], camera.up[1], camera.up[2]);
-  const Eigen::Vector3d right = forward.cross(up);
-  const double near = camera.frustum_near;
-  const double half_width = 0.5 * (camera.frustum_top - camera.frustum_bottom) * width / height;
-  const std::array<double, 2> across = {camera.frustum_center - half_width,
-                                        camera.frustum_center + half_width};
-  const std::array<double, 2> along = {camera.frustum_bottom, camera.frustum_top};
+  const ViewFrustum view(scene.camera[0], width, height);
+  const Eigen::Vector3d& eye = view.eye;
+  const double near = view.near;
+  const std::array<double, 2> across = {view.left, view.right_edge};
+  const std::array<double, 2> along = {view.bottom, view.top};
   std::array<Eigen::Vector3d, 4> corners;
   for (int c = 0; c < 4; ++c)
-    corners[c] = (forward * near + right * across[c % 2] + up * along[c / 2]) / near;
+    corners[c] = (view.forward * near + view.right * across[c % 2] + view.up * along[c / 2]) / near;
   for (int p = 0; p < scene.ngeom; ++p) {
     const mjvGeom& cover = scene.geoms[p];
     if (cover.objtype != mjOBJ_GEOM || cover.type != mjGEOM_PLANE) continue;
@@ -579,7 +590,7 @@ void Renderer::CullBehindCoveringPlanes(const mjModel* model, int width, int hei
     // up to a cell.
     const double margin = PlaneGrid(model, cover.objid, options_.uniform_light_plane_grid_m,
                                     options_.uniform_light_max_plane_cells);
-    if (!CoversTheView(cover, eye, corners, near, camera.frustum_far, margin)) continue;
+    if (!CoversTheView(cover, eye, corners, near, view.far, margin)) continue;
     const Eigen::Vector3d centre(cover.pos[0], cover.pos[1], cover.pos[2]);
     const Eigen::Vector3d normal = GeomAxis(cover, 2);
     int kept = 0;
