@@ -5,6 +5,7 @@
 #include <GL/gl.h>
 #include <GL/glext.h>
 #include <GL/osmesa.h>
+#include <immintrin.h>
 
 #include <algorithm>
 #include <atomic>
@@ -64,7 +65,9 @@ inline __attribute__((always_inline)) void SumTaps(const double* kernel, int rad
                                                    double* out) {
   // typedef, not `using`: GCC 12 drops vector_size from an alias template with a dependent size.
   typedef double Vector __attribute__((vector_size(sizeof(double) * lanes)));
-  constexpr int kBlock = 8;  // 32 pixels with AVX2: the sums stay in registers
+  // Vectors summed at once: 32 pixels with AVX2 and AVX-512, 16 with SSE2; the sums stay in
+  // registers.
+  constexpr int kBlock = lanes == 8 ? 4 : 8;
   constexpr int kBlockPixels = kBlock * lanes;
   int u = 0;
   for (; u + kBlockPixels <= count; u += kBlockPixels) {
@@ -80,6 +83,15 @@ inline __attribute__((always_inline)) void SumTaps(const double* kernel, int rad
     }
     std::memcpy(out + u, sums, sizeof(sums));
   }
+  for (; u + lanes <= count; u += lanes) {
+    Vector sum = {};
+    for (int i = -radius; i <= radius; ++i) {
+      Vector samples;
+      std::memcpy(&samples, in[i] + u, sizeof(samples));
+      sum += (Vector{} + kernel[i]) * samples;
+    }
+    std::memcpy(out + u, &sum, sizeof(sum));
+  }
   for (; u < count; ++u) {
     double sum = 0.0;
     for (int i = -radius; i <= radius; ++i) sum += kernel[i] * in[i][u];
@@ -92,6 +104,31 @@ inline __attribute__((always_inline)) void LumaRow(const std::uint8_t* rgb, int 
                                                    double* gray) {
   for (int u = 0; u < width; ++u)
     gray[u] = 0.299 * rgb[3 * u] + 0.587 * rgb[3 * u + 1] + 0.114 * rgb[3 * u + 2];
+}
+
+// LumaRow four pixels at a time: the 12 bytes of four pixels spread into R, G and B lanes by
+// byte shuffles, converted and weighted as LumaRow does, so the same bits.
+__attribute__((target("avx2"))) inline void LumaRowAvx2(const std::uint8_t* rgb, int width,
+                                                        double* gray) {
+  const __m128i red = _mm_setr_epi8(0, -1, -1, -1, 3, -1, -1, -1, 6, -1, -1, -1, 9, -1, -1, -1);
+  const __m128i green = _mm_setr_epi8(1, -1, -1, -1, 4, -1, -1, -1, 7, -1, -1, -1, 10, -1, -1, -1);
+  const __m128i blue = _mm_setr_epi8(2, -1, -1, -1, 5, -1, -1, -1, 8, -1, -1, -1, 11, -1, -1, -1);
+  const __m256d red_weight = _mm256_set1_pd(0.299), green_weight = _mm256_set1_pd(0.587),
+                blue_weight = _mm256_set1_pd(0.114);
+  int u = 0;
+  // 16 bytes are loaded for 12: the last four pixels of the row go to the scalar loop.
+  for (; u + 6 <= width; u += 4) {
+    __m128i pixels;
+    std::memcpy(&pixels, rgb + 3 * u, sizeof(pixels));
+    const __m256d r = _mm256_cvtepi32_pd(_mm_shuffle_epi8(pixels, red));
+    const __m256d g = _mm256_cvtepi32_pd(_mm_shuffle_epi8(pixels, green));
+    const __m256d b = _mm256_cvtepi32_pd(_mm_shuffle_epi8(pixels, blue));
+    const __m256d sum =
+        _mm256_add_pd(_mm256_add_pd(_mm256_mul_pd(red_weight, r), _mm256_mul_pd(green_weight, g)),
+                      _mm256_mul_pd(blue_weight, b));
+    _mm256_storeu_pd(gray + u, sum);
+  }
+  LumaRow(rgb + 3 * u, width - u, gray + u);
 }
 
 // The PSF's separable Gaussian into `image`; `kernel` points at the centre tap of 2·radius + 1.
@@ -129,7 +166,12 @@ inline __attribute__((always_inline)) void BlurSeparable(const double* kernel, i
     for (; next_source <= std::min(height - 1, row + radius); ++next_source) {
       const double* in = image + static_cast<std::ptrdiff_t>(width) * next_source;
       if (rgb) {
-        LumaRow(rgb + rgb_row_bytes * (height - 1 - next_source), width, luma);
+        const std::uint8_t* rgb_row = rgb + rgb_row_bytes * (height - 1 - next_source);
+        if constexpr (lanes >= 4) {
+          LumaRowAvx2(rgb_row, width, luma);
+        } else {
+          LumaRow(rgb_row, width, luma);
+        }
         in = luma;
       }
       double* mid = ring_row(next_source);
@@ -151,8 +193,9 @@ inline __attribute__((always_inline)) void BlurSeparable(const double* kernel, i
   }
 }
 
-// The same loops for the baseline x86-64 (two doubles a vector) and for AVX2 (four). AVX2 without
-// FMA: a fused multiply-add would round differently, and the image must not depend on the machine.
+// The same loops for the baseline x86-64 (two doubles a vector), AVX2 (four) and AVX-512 (eight),
+// without FMA: a fused multiply-add would round differently, and the image must not depend on the
+// machine.
 void BlurSeparableBaseline(const double* kernel, int radius, int width, int height,
                            const std::uint8_t* rgb, double* image, double* scratch,
                            int* edge_taps) {
@@ -163,6 +206,12 @@ __attribute__((target("avx2"))) void BlurSeparableAvx2(const double* kernel, int
                                                        double* image, double* scratch,
                                                        int* edge_taps) {
   BlurSeparable<4>(kernel, radius, width, height, rgb, image, scratch, edge_taps);
+}
+__attribute__((target("avx512f"))) void BlurSeparableAvx512(const double* kernel, int radius,
+                                                            int width, int height,
+                                                            const std::uint8_t* rgb, double* image,
+                                                            double* scratch, int* edge_taps) {
+  BlurSeparable<8>(kernel, radius, width, height, rgb, image, scratch, edge_taps);
 }
 
 // The grid spacing (m) that the renderer gives plane `g` of `model`: at least the model's own and
@@ -713,10 +762,11 @@ void Renderer::ApplyPsf(double sigma_px, int width, int height, const std::uint8
     psf_edge_taps_.assign(static_cast<std::size_t>(2 * radius) * (2 * radius + 1), 0);
   }
   const int radius = static_cast<int>(psf_kernel_.size() / 2);
-  static const bool kHasAvx2 = __builtin_cpu_supports("avx2");
-  (kHasAvx2 ? BlurSeparableAvx2 : BlurSeparableBaseline)(
-      psf_kernel_.data() + radius, radius, width, height, rgb_rows, gray.data(),
-      psf_scratch_.data(), psf_edge_taps_.data());
+  static const auto blur = __builtin_cpu_supports("avx512f") ? BlurSeparableAvx512
+                           : __builtin_cpu_supports("avx2")  ? BlurSeparableAvx2
+                                                             : BlurSeparableBaseline;
+  blur(psf_kernel_.data() + radius, radius, width, height, rgb_rows, gray.data(),
+       psf_scratch_.data(), psf_edge_taps_.data());
 }
 
 }  // namespace pvsim::render
