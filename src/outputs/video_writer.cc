@@ -153,7 +153,7 @@ void VideoWriter::ComposeFrames() {
       }
     }
     lock.lock();
-    if (!error.empty()) video_error_ = error;  // later frames are drained, not composed
+    if (!error.empty() && video_error_.empty()) video_error_ = error;  // later ones are drained
     ++composed_;
     changed_.notify_all();
   }

@@ -8,6 +8,7 @@
 #include <immintrin.h>
 
 #include <algorithm>
+#include <array>
 #include <atomic>
 #include <cmath>
 #include <cstdio>
@@ -290,6 +291,11 @@ bool HiddenGeomsStayHidden(const mjvScene& scene) {
   return true;
 }
 
+// Whether `geom` is a plane of finite size (MuJoCo renders a plane of size 0 as infinite).
+bool IsFinitePlane(const mjvGeom& geom) {
+  return geom.type == mjGEOM_PLANE && geom.size[0] > 0.0f && geom.size[1] > 0.0f;
+}
+
 // A geom's local axis `a` (0 x, 1 y, 2 z) in the world: column a of its row-major orientation.
 Eigen::Vector3d GeomAxis(const mjvGeom& geom, int a) {
   return {geom.mat[a], geom.mat[3 + a], geom.mat[6 + a]};
@@ -302,8 +308,7 @@ Eigen::Vector3d GeomAxis(const mjvGeom& geom, int a) {
 bool CoversTheView(const mjvGeom& geom, const Eigen::Vector3d& eye,
                    const std::array<Eigen::Vector3d, 4>& corners, double near, double far,
                    double margin) {
-  if (geom.objtype != mjOBJ_GEOM || geom.type != mjGEOM_PLANE || geom.rgba[3] < 1.0f) return false;
-  if (!(geom.size[0] > 0.0f && geom.size[1] > 0.0f)) return false;  // infinite: drawn otherwise
+  if (geom.objtype != mjOBJ_GEOM || !IsFinitePlane(geom) || geom.rgba[3] < 1.0f) return false;
   const Eigen::Vector3d centre(geom.pos[0], geom.pos[1], geom.pos[2]);
   const Eigen::Vector3d normal = GeomAxis(geom, 2);
   const double height = (eye - centre).dot(normal);
@@ -331,7 +336,7 @@ bool WhollyBehind(const mjvGeom& geom, const Eigen::Vector3d& centre,
   const Eigen::Vector3d position(geom.pos[0], geom.pos[1], geom.pos[2]);
   const double depth = (position - centre).dot(normal);
   if (geom.type == mjGEOM_PLANE || geom.type == mjGEOM_BOX) {
-    if (geom.type == mjGEOM_PLANE && !(geom.size[0] > 0.0f && geom.size[1] > 0.0f)) return false;
+    if (geom.type == mjGEOM_PLANE && !IsFinitePlane(geom)) return false;
     const double half_z = geom.type == mjGEOM_BOX ? geom.size[2] : 0.0;
     // The farthest any corner reaches towards the camera: Σ |axis·n| · half size.
     const double reach = std::abs(GeomAxis(geom, 0).dot(normal)) * geom.size[0] +
@@ -508,11 +513,12 @@ void Renderer::Render(const mjModel* model, mjData* data, int camera_id,
   c.camera.fixedcamid = camera_id;
   mjv_updateScene(model, data, &c.option, nullptr, &c.camera, mjCAT_ALL, &c.scene);
   culled_geoms_ = 0;
-  if (options_.cull_outside_frustum) CullOutsideFrustum(out.width, out.height);
+  const bool may_cull = HiddenGeomsStayHidden(c.scene);
+  if (options_.cull_outside_frustum && may_cull) CullOutsideFrustum(out.width, out.height);
   last_frame_uniform_ = c.has_uniform_mjr && LightsAreUniformOnPlanes(c.scene);
   // Only on the uniform-light grid: on the fine one, the case logs of the thesis variation (its
   // spot) changed, so a plane's drawn edge there is not where its cells say (docs/rendering.md §4).
-  if (options_.cull_behind_covering_planes && last_frame_uniform_)
+  if (options_.cull_behind_covering_planes && may_cull && last_frame_uniform_)
     CullBehindCoveringPlanes(model, out.width, out.height);
   if (options_.draw_front_to_back) SortFrontToBack();
   AddMarkers(markers, c.scene);
@@ -586,7 +592,6 @@ void Renderer::ConvertDepth(const mjModel* model, int width, int height, DepthIm
 
 void Renderer::CullOutsideFrustum(int width, int height) {
   mjvScene& scene = context_->scene;
-  if (!HiddenGeomsStayHidden(scene)) return;
   const ViewFrustum view(scene.camera[0], width, height);
   const Eigen::Vector3d& position = view.eye;
   const Eigen::Vector3d &forward = view.forward, &up = view.up, &right = view.right;
@@ -602,7 +607,7 @@ void Renderer::CullOutsideFrustum(int width, int height) {
     const mjvGeom& geom = scene.geoms[i];
     double radius = geom.modelrbound;
     if (geom.type == mjGEOM_PLANE) {
-      radius = geom.size[0] > 0 && geom.size[1] > 0 ? std::hypot(geom.size[0], geom.size[1]) : 0.0;
+      radius = IsFinitePlane(geom) ? std::hypot(geom.size[0], geom.size[1]) : 0.0;
     }
     bool outside = false;
     if (geom.objtype == mjOBJ_GEOM && radius > 0.0) {
@@ -623,7 +628,6 @@ void Renderer::CullOutsideFrustum(int width, int height) {
 
 void Renderer::CullBehindCoveringPlanes(const mjModel* model, int width, int height) {
   mjvScene& scene = context_->scene;
-  if (!HiddenGeomsStayHidden(scene)) return;
   const ViewFrustum view(scene.camera[0], width, height);
   const Eigen::Vector3d& eye = view.eye;
   const double near = view.near;

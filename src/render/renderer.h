@@ -123,7 +123,8 @@ class Renderer {
   /// The GL_RENDERER string of this context, e.g. "llvmpipe (LLVM 15.0.6, 256 bits)".
   const std::string& gl_renderer() const { return gl_renderer_; }
 
-  /// How many geoms the last Render left out of the GL scene by frustum culling.
+  /// How many geoms the last Render left out of the GL scene: outside the view frustum, or wholly
+  /// behind a plane that covers the view.
   int culled_geoms() const { return culled_geoms_; }
 
   /// Whether the last Render drew its planes on the uniform-light grid (no positional or

@@ -26,6 +26,21 @@ RenderRequest Request(bool gray, bool rgb, bool depth) {
   return request;
 }
 
+// How two RGB images differ: the largest difference of a channel value, and how many differ.
+struct RgbDifference {
+  int worst = 0;
+  int differing = 0;
+};
+RgbDifference CompareRgb(const std::vector<std::uint8_t>& a, const std::vector<std::uint8_t>& b) {
+  RgbDifference difference;
+  for (std::size_t i = 0; i < a.size(); ++i) {
+    const int d = std::abs(a[i] - b[i]);
+    difference.worst = std::max(difference.worst, d);
+    difference.differing += d > 0;
+  }
+  return difference;
+}
+
 class RendererTest : public ::testing::Test {
  protected:
   RendererTest()
@@ -420,12 +435,7 @@ TEST_F(RendererTest, CoarsePlaneGridKeepsImagesToTheGrayLevel) {
       MoveCameraTo(pose);
       Render(Request(true, true, true), {}, model);
       fine.Render(model, state_.data(), world_.camera_id(), Request(true, true, true), reference);
-      int worst = 0, differing = 0;
-      for (std::size_t i = 0; i < images_.rgb.size(); ++i) {
-        const int d = std::abs(images_.rgb[i] - reference.rgb[i]);
-        worst = std::max(worst, d);
-        differing += d > 0;
-      }
+      const auto [worst, differing] = CompareRgb(images_.rgb, reference.rgb);
       // Tilted views differ only by rasterisation rounding along the triangles' edges.
       EXPECT_LE(worst, 1);
       EXPECT_LT(differing, static_cast<int>(images_.rgb.size() / 1000));
@@ -458,12 +468,7 @@ TEST_F(RendererTest, LargePlanesOnFewCellsKeepTheOutsideView) {
   renderer_.Render(world_.model(), state_.data(), outside, Request(false, true, true), images_);
   many_cells.Render(world_.model(), state_.data(), outside, Request(false, true, true), reference);
   EXPECT_TRUE(renderer_.last_frame_on_uniform_light_grid());
-  int worst = 0, differing = 0;
-  for (std::size_t i = 0; i < images_.rgb.size(); ++i) {
-    const int d = std::abs(images_.rgb[i] - reference.rgb[i]);
-    worst = std::max(worst, d);
-    differing += d > 0;
-  }
+  const auto [worst, differing] = CompareRgb(images_.rgb, reference.rgb);
   // The floor's far edge, where the big triangles' edges fall a pixel apart, may move by a pixel
   // or two (floor or background there); every other pixel is the same.
   EXPECT_LE(differing, 6) << "of " << images_.rgb.size() << " channel values, by up to " << worst;
