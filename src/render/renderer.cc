@@ -5,7 +5,6 @@
 #include <GL/gl.h>
 #include <GL/glext.h>
 #include <GL/osmesa.h>
-#include <immintrin.h>
 
 #include <algorithm>
 #include <array>
@@ -47,173 +46,6 @@ double MetricDepth(double buffer_depth, double z_near, double z_far) {
 }
 
 namespace {
-
-// Reflects an index into [0, n) about the edge samples (…, 2, 1, 0, 1, 2, …), as OpenCV's default
-// border.
-int Reflect(int i, int n) {
-  if (n == 1) return 0;
-  while (i < 0 || i >= n) i = i < 0 ? -i : 2 * (n - 1) - i;
-  return i;
-}
-
-constexpr int kMaxPsfRadius = 64;  // taps each side: σ up to 21 px
-
-// Sums `count` pixels of output at `out` from the 2·radius + 1 rows `in[i]` (i = -radius…radius)
-// that the taps multiply, kBlock vectors of `lanes` pixels at a time.
-template <int lanes>
-inline __attribute__((always_inline)) void SumTaps(const double* kernel, int radius,
-                                                   const double* const* in, int count,
-                                                   double* out) {
-  // typedef, not `using`: GCC 12 drops vector_size from an alias template with a dependent size.
-  typedef double Vector __attribute__((vector_size(sizeof(double) * lanes)));
-  // Vectors summed at once: 32 pixels with AVX2 and AVX-512, 16 with SSE2; the sums stay in
-  // registers.
-  constexpr int kBlock = lanes == 8 ? 4 : 8;
-  constexpr int kBlockPixels = kBlock * lanes;
-  int u = 0;
-  for (; u + kBlockPixels <= count; u += kBlockPixels) {
-    Vector sums[kBlock] = {};
-    for (int i = -radius; i <= radius; ++i) {
-      const Vector tap = Vector{} + kernel[i];
-      const double* source = in[i] + u;
-      for (int b = 0; b < kBlock; ++b) {
-        Vector samples;
-        std::memcpy(&samples, source + b * lanes, sizeof(samples));
-        sums[b] += tap * samples;
-      }
-    }
-    std::memcpy(out + u, sums, sizeof(sums));
-  }
-  for (; u + lanes <= count; u += lanes) {
-    Vector sum = {};
-    for (int i = -radius; i <= radius; ++i) {
-      Vector samples;
-      std::memcpy(&samples, in[i] + u, sizeof(samples));
-      sum += (Vector{} + kernel[i]) * samples;
-    }
-    std::memcpy(out + u, &sum, sizeof(sum));
-  }
-  for (; u < count; ++u) {
-    double sum = 0.0;
-    for (int i = -radius; i <= radius; ++i) sum += kernel[i] * in[i][u];
-    out[u] = sum;
-  }
-}
-
-// The gray level of each pixel of one 8-bit RGB row (ITU-R BT.601 luma).
-inline __attribute__((always_inline)) void LumaRow(const std::uint8_t* rgb, int width,
-                                                   double* gray) {
-  for (int u = 0; u < width; ++u)
-    gray[u] = 0.299 * rgb[3 * u] + 0.587 * rgb[3 * u + 1] + 0.114 * rgb[3 * u + 2];
-}
-
-// LumaRow four pixels at a time: the 12 bytes of four pixels spread into R, G and B lanes by
-// byte shuffles, converted and weighted as LumaRow does, so the same bits.
-__attribute__((target("avx2"))) inline void LumaRowAvx2(const std::uint8_t* rgb, int width,
-                                                        double* gray) {
-  const __m128i red = _mm_setr_epi8(0, -1, -1, -1, 3, -1, -1, -1, 6, -1, -1, -1, 9, -1, -1, -1);
-  const __m128i green = _mm_setr_epi8(1, -1, -1, -1, 4, -1, -1, -1, 7, -1, -1, -1, 10, -1, -1, -1);
-  const __m128i blue = _mm_setr_epi8(2, -1, -1, -1, 5, -1, -1, -1, 8, -1, -1, -1, 11, -1, -1, -1);
-  const __m256d red_weight = _mm256_set1_pd(0.299), green_weight = _mm256_set1_pd(0.587),
-                blue_weight = _mm256_set1_pd(0.114);
-  int u = 0;
-  // 16 bytes are loaded for 12: the last four pixels of the row go to the scalar loop.
-  for (; u + 6 <= width; u += 4) {
-    __m128i pixels;
-    std::memcpy(&pixels, rgb + 3 * u, sizeof(pixels));
-    const __m256d r = _mm256_cvtepi32_pd(_mm_shuffle_epi8(pixels, red));
-    const __m256d g = _mm256_cvtepi32_pd(_mm_shuffle_epi8(pixels, green));
-    const __m256d b = _mm256_cvtepi32_pd(_mm_shuffle_epi8(pixels, blue));
-    const __m256d sum =
-        _mm256_add_pd(_mm256_add_pd(_mm256_mul_pd(red_weight, r), _mm256_mul_pd(green_weight, g)),
-                      _mm256_mul_pd(blue_weight, b));
-    _mm256_storeu_pd(gray + u, sum);
-  }
-  LumaRow(rgb + 3 * u, width - u, gray + u);
-}
-
-// The PSF's separable Gaussian into `image`; `kernel` points at the centre tap of 2·radius + 1.
-// The source rows are the luma of the bottom-up 8-bit GL rows `rgb`, or, when rgb is null,
-// `image`'s own rows, which the blurred ones replace. One pass down the image: each source row is
-// blurred along the row into a ring of 2·radius + 1 rows in `scratch` (then one more row for the
-// luma), and each output row sums its column taps from the ring while it is still in cache. Every
-// pixel's sum starts at 0 and adds the taps in order, whatever the vector width, so that every
-// machine gives the same bits; the sums stay in registers through the taps. Only the `radius`
-// pixels at each end of a row, and the rows at each end of the image, reflect.
-template <int lanes>
-inline __attribute__((always_inline)) void BlurSeparable(const double* kernel, int radius,
-                                                         int width, int height,
-                                                         const std::uint8_t* rgb, double* image,
-                                                         double* scratch, int* edge_taps) {
-  const int slots = 2 * radius + 1;
-  const auto ring_row = [scratch, width, slots](int row) {
-    return scratch + static_cast<std::ptrdiff_t>(width) * (row % slots);
-  };
-  double* luma = scratch + static_cast<std::ptrdiff_t>(width) * slots;
-  const std::size_t rgb_row_bytes = static_cast<std::size_t>(3) * width;
-  const double* taps_in[2 * kMaxPsfRadius + 1];
-  const double** in_of_tap = taps_in + kMaxPsfRadius;
-  const int first = std::min(radius, width), last = std::max(first, width - radius);
-  // The reflected columns that the taps of each end pixel read, found once for all rows.
-  int* edge_tap = edge_taps;
-  for (int u = 0; u < width; ++u) {
-    if (u == first) u = last;
-    if (u >= width) break;
-    for (int i = -radius; i <= radius; ++i) *edge_tap++ = Reflect(u + i, width);
-  }
-  int next_source = 0;
-  for (int row = 0; row < height; ++row) {
-    // Every row that the column taps of `row` reach, reflected or not, lies within radius of it.
-    for (; next_source <= std::min(height - 1, row + radius); ++next_source) {
-      const double* in = image + static_cast<std::ptrdiff_t>(width) * next_source;
-      if (rgb) {
-        const std::uint8_t* rgb_row = rgb + rgb_row_bytes * (height - 1 - next_source);
-        if constexpr (lanes >= 4) {
-          LumaRowAvx2(rgb_row, width, luma);
-        } else {
-          LumaRow(rgb_row, width, luma);
-        }
-        in = luma;
-      }
-      double* mid = ring_row(next_source);
-      for (int i = -radius; i <= radius; ++i) in_of_tap[i] = in + first + i;
-      SumTaps<lanes>(kernel, radius, in_of_tap, last - first, mid + first);
-      const int* taps = edge_taps;
-      for (int u = 0; u < width; ++u) {
-        if (u == first) u = last;
-        if (u >= width) break;
-        double sum = 0.0;
-        for (int i = 0; i <= 2 * radius; ++i) sum += kernel[i - radius] * in[taps[i]];
-        taps += 2 * radius + 1;
-        mid[u] = sum;
-      }
-    }
-    for (int i = -radius; i <= radius; ++i) in_of_tap[i] = ring_row(Reflect(row + i, height));
-    SumTaps<lanes>(kernel, radius, in_of_tap, width,
-                   image + static_cast<std::ptrdiff_t>(width) * row);
-  }
-}
-
-// The same loops for the baseline x86-64 (two doubles a vector), AVX2 (four) and AVX-512 (eight),
-// without FMA: a fused multiply-add would round differently, and the image must not depend on the
-// machine.
-void BlurSeparableBaseline(const double* kernel, int radius, int width, int height,
-                           const std::uint8_t* rgb, double* image, double* scratch,
-                           int* edge_taps) {
-  BlurSeparable<2>(kernel, radius, width, height, rgb, image, scratch, edge_taps);
-}
-__attribute__((target("avx2"))) void BlurSeparableAvx2(const double* kernel, int radius, int width,
-                                                       int height, const std::uint8_t* rgb,
-                                                       double* image, double* scratch,
-                                                       int* edge_taps) {
-  BlurSeparable<4>(kernel, radius, width, height, rgb, image, scratch, edge_taps);
-}
-__attribute__((target("avx512f"))) void BlurSeparableAvx512(const double* kernel, int radius,
-                                                            int width, int height,
-                                                            const std::uint8_t* rgb, double* image,
-                                                            double* scratch, int* edge_taps) {
-  BlurSeparable<8>(kernel, radius, width, height, rgb, image, scratch, edge_taps);
-}
 
 // The grid spacing (m) that the renderer gives plane `g` of `model`: at least the model's own and
 // `min_grid_m`, and, with max_cells > 0 and a finite plane, at most max_cells cells along its
@@ -419,7 +251,7 @@ Renderer::Renderer(const mjModel* model, const RendererOptions& options)
   if (options_.float_colour) {
     float_rgb_buffer_.resize(3 * samples);
   } else {
-    rgb_buffer_.resize(3 * samples);
+    rgba_buffer_.resize(4 * samples);
   }
   depth_buffer_.resize(samples);
   linear_rgb_.resize(3 * pixels);
@@ -530,11 +362,8 @@ void Renderer::Render(const mjModel* model, mjData* data, int camera_id,
   mjr_render(viewport, &c.scene, &mjr);
 
   const bool want_colour = request.gray || request.rgb;
-  if (want_colour && options_.float_colour) ReadColour(viewport, mjr);
-  if (request.depth || (want_colour && !options_.float_colour)) {
-    mjr_readPixels(want_colour && !options_.float_colour ? rgb_buffer_.data() : nullptr,
-                   request.depth ? depth_buffer_.data() : nullptr, viewport, &mjr);
-  }
+  if (want_colour) ReadColour(viewport, mjr);
+  if (request.depth) mjr_readPixels(nullptr, depth_buffer_.data(), viewport, &mjr);
 
   const int width = out.width;
   const int height = out.height;
@@ -543,9 +372,10 @@ void Renderer::Render(const mjModel* model, mjData* data, int camera_id,
   } else if (request.gray && !request.rgb && k == 1 && !options_.float_colour) {
     // The servo's image: luma and PSF in one pass down the rows.
     if (request.psf_sigma_px > 0.0) {
-      ApplyPsf(request.psf_sigma_px, width, height, rgb_buffer_.data(), out.gray);
+      psf_.Prepare(request.psf_sigma_px, context_->buffer_width);
+      psf_.BlurLuma(rgba_buffer_.data(), width, height, out.gray.data());
     } else {
-      GrayFromRgbRows(width, height, out.gray);
+      LumaOfRgbaRows(rgba_buffer_.data(), width, height, out.gray.data());
     }
   } else if (want_colour) {
     IntegratePixels(width, height);
@@ -562,8 +392,10 @@ void Renderer::Render(const mjModel* model, mjData* data, int camera_id,
         }
       }
     }
-    if (request.gray && request.psf_sigma_px > 0.0)
-      ApplyPsf(request.psf_sigma_px, width, height, nullptr, out.gray);
+    if (request.gray && request.psf_sigma_px > 0.0) {
+      psf_.Prepare(request.psf_sigma_px, context_->buffer_width);
+      psf_.BlurInPlace(out.gray.data(), width, height);
+    }
   }
   if (request.depth) ConvertDepth(model, width, height, out.depth);
 }
@@ -700,17 +532,29 @@ void Renderer::ReadColour(const mjrRect& viewport, const mjrContext& mjr) {
   }
   glReadBuffer(GL_COLOR_ATTACHMENT0);
   glPixelStorei(GL_PACK_ALIGNMENT, 1);
-  glReadPixels(viewport.left, viewport.bottom, viewport.width, viewport.height, GL_RGB, GL_FLOAT,
-               float_rgb_buffer_.data());
+  // 8-bit colour as RGBA, the renderbuffer's own layout: Mesa then copies the rows as they are,
+  // where GL_RGB converts pixel by pixel (0.065 against 0.012 ms a 320 x 240 frame).
+  if (options_.float_colour) {
+    glReadPixels(viewport.left, viewport.bottom, viewport.width, viewport.height, GL_RGB, GL_FLOAT,
+                 float_rgb_buffer_.data());
+  } else {
+    glReadPixels(viewport.left, viewport.bottom, viewport.width, viewport.height, GL_RGBA,
+                 GL_UNSIGNED_BYTE, rgba_buffer_.data());
+  }
   mjr_restoreBuffer(&mjr);
 }
 
 void Renderer::CopyRgbRows(int width, int height, RenderedImages& out) const {
-  const std::size_t row_bytes = static_cast<std::size_t>(3) * width;
+  const std::size_t pixels = static_cast<std::size_t>(width);
   for (int row = 0; row < height; ++row) {
     const std::uint8_t* source =
-        rgb_buffer_.data() + row_bytes * (height - 1 - row);  // GL: bottom-up
-    std::copy(source, source + row_bytes, out.rgb.data() + row_bytes * row);
+        rgba_buffer_.data() + 4 * pixels * (height - 1 - row);  // bottom-up
+    std::uint8_t* target = out.rgb.data() + 3 * pixels * row;
+    for (std::size_t u = 0; u < pixels; ++u) {
+      target[3 * u] = source[4 * u];
+      target[3 * u + 1] = source[4 * u + 1];
+      target[3 * u + 2] = source[4 * u + 2];
+    }
   }
 }
 
@@ -719,58 +563,26 @@ void Renderer::IntegratePixels(int width, int height) {
   const int k = options_.supersampling;
   const int buffer_width = k * width;
   const double scale = options_.float_colour ? 255.0 / (k * k) : 1.0 / (k * k);
+  const int channels = options_.float_colour ? 3 : 4;  // ReadColour's layouts
   for (int row = 0; row < height; ++row) {
     double* target = linear_rgb_.data() + static_cast<std::size_t>(3) * width * row;
     for (int u = 0; u < width; ++u) {
       double sum[3] = {0.0, 0.0, 0.0};
       for (int dy = 0; dy < k; ++dy) {
         const std::size_t offset =
-            static_cast<std::size_t>(3) *
+            static_cast<std::size_t>(channels) *
             (static_cast<std::size_t>(buffer_width) * (k * (height - 1 - row) + dy) + k * u);
-        for (int dx = 0; dx < 3 * k; dx += 3) {
+        for (int dx = 0; dx < channels * k; dx += channels) {
           for (int ch = 0; ch < 3; ++ch) {
             sum[ch] += options_.float_colour
                            ? static_cast<double>(float_rgb_buffer_[offset + dx + ch])
-                           : static_cast<double>(rgb_buffer_[offset + dx + ch]);
+                           : static_cast<double>(rgba_buffer_[offset + dx + ch]);
           }
         }
       }
       for (int ch = 0; ch < 3; ++ch) target[3 * u + ch] = sum[ch] * scale;
     }
   }
-}
-
-void Renderer::GrayFromRgbRows(int width, int height, GrayImage& gray) const {
-  const std::size_t row_bytes = static_cast<std::size_t>(3) * width;
-  for (int row = 0; row < height; ++row) {
-    LumaRow(rgb_buffer_.data() + row_bytes * (height - 1 - row),  // GL: bottom-up
-            width, gray.data() + static_cast<std::ptrdiff_t>(width) * row);
-  }
-}
-
-void Renderer::ApplyPsf(double sigma_px, int width, int height, const std::uint8_t* rgb_rows,
-                        GrayImage& gray) {
-  if (sigma_px != psf_sigma_) {
-    const int radius = static_cast<int>(std::ceil(3.0 * sigma_px));
-    PVSIM_THROW_UNLESS(radius <= kMaxPsfRadius, sigma_px);
-    psf_kernel_.assign(2 * radius + 1, 0.0);
-    double total = 0.0;
-    for (int i = -radius; i <= radius; ++i) {
-      psf_kernel_[i + radius] = std::exp(-0.5 * i * i / (sigma_px * sigma_px));
-      total += psf_kernel_[i + radius];
-    }
-    for (double& tap : psf_kernel_) tap /= total;
-    psf_sigma_ = sigma_px;
-    // The ring of row-blurred rows and the luma row (BlurSeparable).
-    psf_scratch_.assign(static_cast<std::size_t>(2 * radius + 2) * context_->buffer_width, 0.0);
-    psf_edge_taps_.assign(static_cast<std::size_t>(2 * radius) * (2 * radius + 1), 0);
-  }
-  const int radius = static_cast<int>(psf_kernel_.size() / 2);
-  static const auto blur = __builtin_cpu_supports("avx512f") ? BlurSeparableAvx512
-                           : __builtin_cpu_supports("avx2")  ? BlurSeparableAvx2
-                                                             : BlurSeparableBaseline;
-  blur(psf_kernel_.data() + radius, radius, width, height, rgb_rows, gray.data(),
-       psf_scratch_.data(), psf_edge_taps_.data());
 }
 
 }  // namespace pvsim::render

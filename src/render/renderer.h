@@ -8,6 +8,7 @@
 #include <vector>
 
 #include "core/types.h"
+#include "render/psf.h"
 #include "world/world.h"
 
 namespace pvsim::render {
@@ -151,20 +152,14 @@ class Renderer {
   void CullBehindCoveringPlanes(const mjModel* model, int width, int height);
   void SortFrontToBack();
   void ResizeOffscreenBuffers(int width, int height, mjrContext& mjr);
+  // Colour into rgba_buffer_, or float_rgb_buffer_ when float_colour.
   void ReadColour(const mjrRect& viewport, const mjrContext& mjr);
   void IntegratePixels(int width, int height);
   // Metric depth from depth_buffer_, averaged over each k×k block, top row first.
   void ConvertDepth(const mjModel* model, int width, int height, DepthImage& depth) const;
-  // RGB alone from one sample per pixel in 8 bits: the rows of rgb_buffer_, top row first, into
+  // RGB alone from one sample per pixel in 8 bits: the rows of rgba_buffer_, top row first, into
   // out.rgb (what IntegratePixels and rounding would give, without the doubles).
   void CopyRgbRows(int width, int height, RenderedImages& out) const;
-  // Gray alone from one sample per pixel in 8 bits: the luma of rgb_buffer_'s rows, top row first
-  // (what IntegratePixels and the luma sum would give, without the linear buffer).
-  void GrayFromRgbRows(int width, int height, GrayImage& gray) const;
-  // Blurs with the camera's Gaussian PSF into `gray`: the luma of the 8-bit GL rows `rgb_rows`
-  // (bottom-up), or, when null, `gray`'s own image.
-  void ApplyPsf(double sigma_px, int width, int height, const std::uint8_t* rgb_rows,
-                GrayImage& gray);
 
   struct Context;
   std::unique_ptr<Context> context_;
@@ -173,15 +168,13 @@ class Renderer {
   int culled_geoms_ = 0;
   bool last_frame_uniform_ = false;
   std::vector<std::uint8_t>
-      rgb_buffer_;  // (k·offheight) x (k·offwidth) x 3, bottom row first (GL order)
-  std::vector<float> float_rgb_buffer_;  // as rgb_buffer_, linear [0, 1], when float_colour
+      rgba_buffer_;  // (k·offheight) x (k·offwidth) x 4, bottom row first (GL order)
+  std::vector<float> float_rgb_buffer_;  // (k·offheight) x (k·offwidth) x 3, linear [0, 1], when
+                                         // float_colour
   std::vector<float>
       depth_buffer_;  // (k·offheight) x (k·offwidth), GL depth in [0, 1], bottom row first
-  std::vector<double> linear_rgb_;   // offheight x offwidth x 3, [0, 255], row 0 at the top
-  std::vector<double> psf_kernel_;   // 2r+1 taps of the normalised Gaussian, for psf_sigma_
-  double psf_sigma_ = -1.0;          // px; the sigma psf_kernel_ holds
-  std::vector<double> psf_scratch_;  // (2r + 2) x offwidth: the blur's ring of rows and a luma row
-  std::vector<int> psf_edge_taps_;  // 2r x (2r + 1): the reflected columns of each end pixel's taps
+  std::vector<double> linear_rgb_;  // offheight x offwidth x 3, [0, 255], row 0 at the top
+  GaussianPsf psf_;
 };
 
 /// Converts OpenGL's depth-buffer value in [0, 1] into metric depth for the given clip planes (m).
