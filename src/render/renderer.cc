@@ -109,18 +109,28 @@ struct ViewFrustum {
 
 // Whether a geom that the camera cannot see leaves no trace in the image: not while a light casts
 // shadows or a geom reflects, since geoms out of view or behind others then still show.
+bool SceneReflects(const mjvScene& scene) {
+  if (!scene.flags[mjRND_REFLECTION]) return false;
+  for (int i = 0; i < scene.ngeom; ++i) {
+    if (scene.geoms[i].reflectance > 0.0f) return true;
+  }
+  return false;
+}
+
 bool HiddenGeomsStayHidden(const mjvScene& scene) {
   if (scene.flags[mjRND_SHADOW]) {
     for (int i = 0; i < scene.nlight; ++i) {
       if (scene.lights[i].castshadow) return false;
     }
   }
-  if (scene.flags[mjRND_REFLECTION]) {
-    for (int i = 0; i < scene.ngeom; ++i) {
-      if (scene.geoms[i].reflectance > 0.0f) return false;
-    }
+  return !SceneReflects(scene);
+}
+
+bool ModelMayReflect(const mjModel* model) {
+  for (int m = 0; m < model->nmat; ++m) {
+    if (model->mat_reflectance[m] > 0.0f) return true;
   }
-  return true;
+  return false;
 }
 
 // Whether `geom` is a plane of finite size (MuJoCo renders a plane of size 0 as infinite).
@@ -276,6 +286,37 @@ void Renderer::MakeMujocoContext(const mjModel* model, double min_plane_grid_m, 
   const int k = options_.supersampling;
   if (k > 1 || options_.float_colour)
     ResizeOffscreenBuffers(k * context_->buffer_width, k * context_->buffer_height, mjr);
+  if (options_.stencil_only_for_reflections && !ModelMayReflect(model)) {
+    SetStencil(false, mjr);
+    stencil_dropped_ = true;
+  }
+}
+
+void Renderer::SetStencil(bool stencil, mjrContext& mjr) {
+  const GLenum format = stencil ? GL_DEPTH24_STENCIL8 : GL_DEPTH_COMPONENT24;
+  const GLenum attachment = stencil ? GL_DEPTH_STENCIL_ATTACHMENT : GL_DEPTH_ATTACHMENT;
+  const auto redefine = [&](unsigned int fbo, unsigned int renderbuffer, int samples) {
+    glBindRenderbuffer(GL_RENDERBUFFER, renderbuffer);
+    GLint width = 0, height = 0;
+    glGetRenderbufferParameteriv(GL_RENDERBUFFER, GL_RENDERBUFFER_WIDTH, &width);
+    glGetRenderbufferParameteriv(GL_RENDERBUFFER, GL_RENDERBUFFER_HEIGHT, &height);
+    glBindFramebuffer(GL_FRAMEBUFFER, fbo);
+    glFramebufferRenderbuffer(GL_FRAMEBUFFER, GL_DEPTH_STENCIL_ATTACHMENT, GL_RENDERBUFFER, 0);
+    if (samples > 0) {
+      glRenderbufferStorageMultisample(GL_RENDERBUFFER, samples, format, width, height);
+    } else {
+      glRenderbufferStorage(GL_RENDERBUFFER, format, width, height);
+    }
+    glFramebufferRenderbuffer(GL_FRAMEBUFFER, attachment, GL_RENDERBUFFER, renderbuffer);
+    const GLenum status = glCheckFramebufferStatus(GL_FRAMEBUFFER);
+    PVSIM_THROW_UNLESS(status == GL_FRAMEBUFFER_COMPLETE, "off-screen buffer incomplete", status,
+                       stencil);
+  };
+  redefine(mjr.offFBO, mjr.offDepthStencil, mjr.offSamples);
+  if (mjr.offSamples > 0) redefine(mjr.offFBO_r, mjr.offDepthStencil_r, 0);
+  glBindRenderbuffer(GL_RENDERBUFFER, 0);
+  mjr_restoreBuffer(&mjr);
+  PVSIM_THROW_UNLESS(glGetError() == GL_NO_ERROR, "GL error while redefining the depth buffer");
 }
 
 void Renderer::ResizeOffscreenBuffers(int width, int height, mjrContext& mjr) {
@@ -346,6 +387,11 @@ void Renderer::Render(const mjModel* model, mjData* data, int camera_id,
   mjv_updateScene(model, data, &c.option, nullptr, &c.camera, mjCAT_ALL, &c.scene);
   culled_geoms_ = 0;
   const bool may_cull = HiddenGeomsStayHidden(c.scene);
+  if (stencil_dropped_ && SceneReflects(c.scene)) {
+    SetStencil(true, c.mjr);
+    if (c.has_uniform_mjr) SetStencil(true, c.uniform_mjr);
+    stencil_dropped_ = false;
+  }
   if (options_.cull_outside_frustum && may_cull) CullOutsideFrustum(out.width, out.height);
   last_frame_uniform_ = c.has_uniform_mjr && LightsAreUniformOnPlanes(c.scene);
   // Only on the uniform-light grid: on the fine one, the case logs of the thesis variation (its

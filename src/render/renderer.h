@@ -86,6 +86,12 @@ struct RendererOptions {
   /// frame, hidden behind the target in most wrist-camera frames and a third of the outside view's
   /// cost. The target (0.6 m at 5 cm: 12 cells) keeps its grid; the floor gets 0.5-m cells.
   int uniform_light_max_plane_cells = 16;
+  /// A depth buffer without stencil while no geom reflects (MuJoCo's stencil marks mirrors; its
+  /// buffer is 24-bit depth + 8-bit stencil). Each frame clears depth alone, which on a buffer
+  /// with stencil llvmpipe does pixel by pixel to keep the stencil bits, 3 % of a wrist frame. The
+  /// depth keeps its 24 bits, so the images and the depth do not change. A frame with a
+  /// reflecting geom gives the stencil back for the renderer's life.
+  bool stencil_only_for_reflections = true;
 };
 
 /// A small sphere added to the rendered scene only (not to the model), e.g. to test the camera
@@ -152,6 +158,9 @@ class Renderer {
   void CullBehindCoveringPlanes(const mjModel* model, int width, int height);
   void SortFrontToBack();
   void ResizeOffscreenBuffers(int width, int height, mjrContext& mjr);
+  // Redefines the depth buffers of `mjr`'s off-screen framebuffers as 24-bit depth with or
+  // without 8-bit stencil.
+  static void SetStencil(bool stencil, mjrContext& mjr);
   // Colour into rgba_buffer_, or float_rgb_buffer_ when float_colour.
   void ReadColour(const mjrRect& viewport, const mjrContext& mjr);
   void IntegratePixels(int width, int height);
@@ -167,6 +176,8 @@ class Renderer {
   std::string gl_renderer_;
   int culled_geoms_ = 0;
   bool last_frame_uniform_ = false;
+  bool stencil_dropped_ =
+      false;  // the depth buffers have no stencil (stencil_only_for_reflections)
   std::vector<std::uint8_t>
       rgba_buffer_;  // (k·offheight) x (k·offwidth) x 4, bottom row first (GL order)
   std::vector<float> float_rgb_buffer_;  // (k·offheight) x (k·offwidth) x 3, linear [0, 1], when

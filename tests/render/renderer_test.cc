@@ -417,6 +417,41 @@ TEST_F(RendererTest, FrontToBackOrderLeavesTheImagesUnchanged) {
   }
 }
 
+TEST_F(RendererTest, DepthWithoutStencilKeepsTheImagesAndMirrorsGetTheStencilBack) {
+  RendererOptions options;
+  options.stencil_only_for_reflections = false;
+  Renderer with_stencil(world_.model(), options);
+  RenderedImages reference(images_.width, images_.height);
+  const int outside = mj_name2id(world_.model(), mjOBJ_CAMERA, "outside");
+  ASSERT_GE(outside, 0);
+  for (const Eigen::Isometry3d& pose : DesiredAndStartPoses()) {
+    MoveCameraTo(pose);
+    for (int camera : {world_.camera_id(), outside}) {
+      renderer_.Render(world_.model(), state_.data(), camera, Request(true, true, true), images_);
+      with_stencil.Render(world_.model(), state_.data(), camera, Request(true, true, true),
+                          reference);
+      EXPECT_EQ(images_.rgb, reference.rgb);
+      EXPECT_EQ((images_.gray - reference.gray).cwiseAbs().maxCoeff(), 0.0);
+      EXPECT_EQ((images_.depth - reference.depth).cwiseAbs().maxCoeff(), 0.0);
+    }
+  }
+  // A mirror target, though the renderer was made for a model without one: MuJoCo draws the
+  // reflected scene only where the stencil marks the target, so without the stencil given back
+  // the reflected floor and arm would show all over the view.
+  world::UniqueMjModel mirror(mj_copyModel(nullptr, world_.model()));
+  const int target = mj_name2id(mirror.get(), mjOBJ_MATERIAL, "target");
+  ASSERT_GE(target, 0);
+  mirror->mat_reflectance[target] = 0.6f;
+  Renderer made_for_the_mirror(mirror.get(), options);
+  renderer_.Render(world_.model(), state_.data(), outside, Request(false, true, false), images_);
+  const std::vector<std::uint8_t> without_mirror = images_.rgb;
+  renderer_.Render(mirror.get(), state_.data(), outside, Request(false, true, false), images_);
+  made_for_the_mirror.Render(mirror.get(), state_.data(), outside, Request(false, true, false),
+                             reference);
+  EXPECT_EQ(images_.rgb, reference.rgb);
+  EXPECT_GT(CompareRgb(images_.rgb, without_mirror).differing, 20) << "the target reflects";
+}
+
 TEST_F(RendererTest, CoarsePlaneGridKeepsImagesToTheGrayLevel) {
   RendererOptions options;
   options.min_plane_grid_m = 0.0;  // the scene's own 1-mm grid on the target, in every frame
