@@ -24,14 +24,39 @@ int Reflect(int i, int n) {
   return i;
 }
 
+// GCC vector types of `lanes` doubles and of as many 32-bit integers. Each width is spelt out: GCC
+// 12 takes a vector_size that depends on a template parameter for the element type alone when it
+// reads the template (subscripts and __builtin_convertvector then fail).
+template <int lanes>
+struct VectorTypes;
+template <>
+struct VectorTypes<2> {
+  typedef double Doubles __attribute__((vector_size(16)));
+  typedef std::int32_t Ints __attribute__((vector_size(8)));
+};
+template <>
+struct VectorTypes<4> {
+  typedef double Doubles __attribute__((vector_size(32)));
+  typedef std::int32_t Ints __attribute__((vector_size(16)));
+};
+template <>
+struct VectorTypes<8> {
+  typedef double Doubles __attribute__((vector_size(64)));
+  typedef std::int32_t Ints __attribute__((vector_size(32)));
+};
+
+// Every function here is inlined into one of the three blurs, which sets its instructions: no
+// vector crosses a call, so the ABI note on passing AVX vectors does not apply.
+#pragma GCC diagnostic push
+#pragma GCC diagnostic ignored "-Wpsabi"
+
 // Sums `count` pixels of output at `out` from the 2·radius + 1 rows `in[i]` (i = -radius…radius)
 // that the taps multiply, kBlock vectors of `lanes` pixels at a time.
 template <int lanes>
 inline __attribute__((always_inline)) void SumTaps(const double* kernel, int radius,
                                                    const double* const* in, int count,
                                                    double* out) {
-  // typedef, not `using`: GCC 12 drops vector_size from an alias template with a dependent size.
-  typedef double Vector __attribute__((vector_size(sizeof(double) * lanes)));
+  using Vector = typename VectorTypes<lanes>::Doubles;
   // Vectors summed at once: 32 pixels with AVX2 and AVX-512, 16 with SSE2; the sums stay in
   // registers.
   constexpr int kBlock = lanes == 8 ? 4 : 8;
@@ -72,32 +97,6 @@ inline __attribute__((always_inline)) void LumaRow(const std::uint8_t* rgba, int
   for (int u = 0; u < width; ++u)
     gray[u] = 0.299 * rgba[4 * u] + 0.587 * rgba[4 * u + 1] + 0.114 * rgba[4 * u + 2];
 }
-
-// GCC vector types of `lanes` doubles and of as many 32-bit integers. Each width is spelt out: GCC
-// 12 takes a vector_size that depends on a template parameter for the element type alone when it
-// reads the template (subscripts and __builtin_convertvector then fail).
-template <int lanes>
-struct VectorTypes;
-template <>
-struct VectorTypes<2> {
-  typedef double Doubles __attribute__((vector_size(16)));
-  typedef std::int32_t Ints __attribute__((vector_size(8)));
-};
-template <>
-struct VectorTypes<4> {
-  typedef double Doubles __attribute__((vector_size(32)));
-  typedef std::int32_t Ints __attribute__((vector_size(16)));
-};
-template <>
-struct VectorTypes<8> {
-  typedef double Doubles __attribute__((vector_size(64)));
-  typedef std::int32_t Ints __attribute__((vector_size(32)));
-};
-
-// Every function here is inlined into one of the three blurs, which sets its instructions: no
-// vector crosses a call, so the ABI note on passing AVX vectors does not apply.
-#pragma GCC diagnostic push
-#pragma GCC diagnostic ignored "-Wpsabi"
 
 // The integers of a vector as doubles. GCC lowers __builtin_convertvector of eight to two halves
 // of four; AVX-512's one instruction is a tenth faster for the blur. (GCC 12 warns that
