@@ -31,18 +31,18 @@ template <int lanes>
 struct VectorTypes;
 template <>
 struct VectorTypes<2> {
-  typedef double Doubles __attribute__((vector_size(16)));
-  typedef std::int32_t Ints __attribute__((vector_size(8)));
+  using Doubles = double __attribute__((vector_size(16)));
+  using Ints = std::int32_t __attribute__((vector_size(8)));
 };
 template <>
 struct VectorTypes<4> {
-  typedef double Doubles __attribute__((vector_size(32)));
-  typedef std::int32_t Ints __attribute__((vector_size(16)));
+  using Doubles = double __attribute__((vector_size(32)));
+  using Ints = std::int32_t __attribute__((vector_size(16)));
 };
 template <>
 struct VectorTypes<8> {
-  typedef double Doubles __attribute__((vector_size(64)));
-  typedef std::int32_t Ints __attribute__((vector_size(32)));
+  using Doubles = double __attribute__((vector_size(64)));
+  using Ints = std::int32_t __attribute__((vector_size(32)));
 };
 
 // Every function here is inlined into one of the three blurs, which sets its instructions: no
@@ -69,7 +69,7 @@ inline __attribute__((always_inline)) void SumTaps(const double* kernel, int rad
       const double* source = in[i] + u;
       for (int b = 0; b < kBlock; ++b) {
         Vector samples;
-        std::memcpy(&samples, source + b * lanes, sizeof(samples));
+        std::memcpy(&samples, source + static_cast<std::ptrdiff_t>(b) * lanes, sizeof(samples));
         sums[b] += tap * samples;
       }
     }
@@ -94,7 +94,7 @@ inline __attribute__((always_inline)) void SumTaps(const double* kernel, int rad
 // The gray level of each pixel of one 8-bit RGBA row (ITU-R BT.601 luma).
 inline __attribute__((always_inline)) void LumaRow(const std::uint8_t* rgba, int width,
                                                    double* gray) {
-  for (int u = 0; u < width; ++u)
+  for (std::ptrdiff_t u = 0; u < width; ++u)
     gray[u] = 0.299 * rgba[4 * u] + 0.587 * rgba[4 * u + 1] + 0.114 * rgba[4 * u + 2];
 }
 
@@ -124,12 +124,14 @@ inline __attribute__((always_inline)) void LumaRowVector(const std::uint8_t* rgb
   int u = 0;
   for (; u + lanes <= width; u += lanes) {
     Ints pixels;
-    std::memcpy(&pixels, rgba + 4 * u, sizeof(pixels));
-    const Ints red = pixels & 0xff, green = (pixels >> 8) & 0xff, blue = (pixels >> 16) & 0xff;
+    std::memcpy(&pixels, rgba + static_cast<std::ptrdiff_t>(4) * u, sizeof(pixels));
+    const Ints red = pixels & 0xff;
+    const Ints green = (pixels >> 8) & 0xff;
+    const Ints blue = (pixels >> 16) & 0xff;
     const Doubles sum = 0.299 * ToDoubles(red) + 0.587 * ToDoubles(green) + 0.114 * ToDoubles(blue);
     std::memcpy(gray + u, &sum, sizeof(sum));
   }
-  LumaRow(rgba + 4 * u, width - u, gray + u);
+  LumaRow(rgba + static_cast<std::ptrdiff_t>(4) * u, width - u, gray + u);
 }
 
 #pragma GCC diagnostic pop
@@ -274,11 +276,11 @@ void GaussianPsf::Prepare(double sigma_px, int max_width) {
     }
     for (double& tap : kernel_) tap /= total;
     sigma_px_ = sigma_px;
-    reflected_columns_.assign(static_cast<std::size_t>(2 * radius), 0);
+    reflected_columns_.assign(static_cast<std::size_t>(2) * radius, 0);
   }
   max_width_ = std::max(max_width_, max_width);
   const std::size_t doubles = static_cast<std::size_t>(2 * radius + 1) * RingStride(max_width_) +
-                              max_width_ + 2 * radius + 8;
+                              max_width_ + static_cast<std::size_t>(2) * radius + 8;
   if (scratch_.size() < doubles) scratch_.assign(doubles, 0.0);
 }
 
