@@ -9,7 +9,7 @@ next to the thesis's published numbers (SPEC §7). Usage:
 
 Without SPEC arguments it takes every scenes/cases/*.yaml. --no-run tabulates existing run directories.
 The convergence section comes from the sweep folders under --sweeps (tools/run_convergence_sweeps.sh
-makes them; they are kept in the repository because they take an hour to run); its figure is written
+makes them; they are kept in the repository because they take about 25 minutes to run); its figure is written
 beside the output as sweeps/convergence.png (docs/sweeps/convergence.png for docs/RESULTS.md).
 """
 import argparse

@@ -2,7 +2,7 @@
 # Runs the convergence sweeps behind docs/RESULTS.md (PVS, the thesis's LWT-PVS and the default LWT-PVS on the
 # same draws): camera mode on chelsea at 100 trials per level under nominal and under varying light, on
 # astronaut and procedural at 10, the dynamic arm on chelsea at 5; into OUT/<mode>-<light>-<texture>/.
-# Rerunning resumes them. ~2 h on 2 cores.
+# Rerunning resumes them. ~25 min on 2 cores (2026-12-23; the varying-light sweep is 19 of them).
 #
 #   tools/run_convergence_sweeps.sh [-p PVSIM] [-j JOBS] [OUT]      (OUT defaults to docs/sweeps)
 #

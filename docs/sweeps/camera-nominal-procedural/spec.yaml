@@ -3,6 +3,7 @@
 # --set target.texture=textures/procedural.png
 seed: 1
 scene: "/work/main/scenes/ur10e_target.xml"
+arm: ""
 camera:
   name: "wrist_camera"
   width: 320
@@ -65,6 +66,8 @@ schedule:
   switch_patience: 16
   stage_max_iterations: 250
   block_per_sigma: 1
+  surround_ratio: 3
+  late_gains_when_sharp: false
 stop:
   max_iterations: 1000
   error_threshold: 0
