@@ -141,6 +141,12 @@ inline __attribute__((always_inline)) void LumaRowVector(const std::uint8_t* rgb
 // split ones).
 inline int RingStride(int width) { return (width + 7) / 8 * 8; }
 
+// The doubles BlurSeparable uses of its scratch: the ring of 2·radius + 1 rows and the padded row.
+std::size_t ScratchDoubles(int radius, int width) {
+  return static_cast<std::size_t>(2 * radius + 1) * RingStride(width) + width +
+         static_cast<std::size_t>(2) * radius;
+}
+
 // The PSF's separable Gaussian into `image`; `kernel` points at the centre tap of 2·radius + 1.
 // The source rows are the luma of the bottom-up 8-bit RGBA GL rows `rgba`, or, when rgba is null,
 // `image`'s own rows, which the blurred ones replace. One pass down the image: each source row is
@@ -265,8 +271,9 @@ GaussianPsf::GaussianPsf(VectorInstructions instructions) : instructions_(instru
 
 void GaussianPsf::Prepare(double sigma_px, int max_width) {
   PVSIM_THROW_UNLESS(sigma_px > 0.0 && max_width > 0, sigma_px, max_width);
+  // Before the conversion to int, which a huge sigma would overflow.
+  PVSIM_THROW_UNLESS(std::ceil(3.0 * sigma_px) <= kMaxRadius, "PSF sigma too large", sigma_px);
   const int radius = static_cast<int>(std::ceil(3.0 * sigma_px));
-  PVSIM_THROW_UNLESS(radius <= kMaxRadius, sigma_px);
   if (sigma_px != sigma_px_) {
     kernel_.assign(2 * radius + 1, 0.0);
     double total = 0.0;
@@ -279,8 +286,8 @@ void GaussianPsf::Prepare(double sigma_px, int max_width) {
     reflected_columns_.assign(static_cast<std::size_t>(2) * radius, 0);
   }
   max_width_ = std::max(max_width_, max_width);
-  const std::size_t doubles = static_cast<std::size_t>(2 * radius + 1) * RingStride(max_width_) +
-                              max_width_ + static_cast<std::size_t>(2) * radius + 8;
+  // Seven more doubles at most bring the start to a 64-byte line (Blur).
+  const std::size_t doubles = ScratchDoubles(radius, max_width_) + 7;
   if (scratch_.size() < doubles) scratch_.assign(doubles, 0.0);
 }
 
@@ -300,7 +307,8 @@ void GaussianPsf::Blur(const std::uint8_t* rgba_bottom_up, int width, int height
   const int radius = static_cast<int>(kernel_.size() / 2);
   void* scratch = scratch_.data();
   std::size_t space = scratch_.size() * sizeof(double);
-  std::align(64, sizeof(double), scratch, space);
+  PVSIM_THROW_UNLESS(std::align(64, ScratchDoubles(radius, width) * sizeof(double), scratch, space),
+                     "PSF scratch too small", scratch_.size(), width);
   BlurFor(instructions_)(kernel_.data() + radius, radius, width, height, rgba_bottom_up, image,
                          static_cast<double*>(scratch), reflected_columns_.data());
 }

@@ -107,8 +107,8 @@ struct ViewFrustum {
   double near, far, left, right_edge, bottom, top;
 };
 
-// Whether a geom that the camera cannot see leaves no trace in the image: not while a light casts
-// shadows or a geom reflects, since geoms out of view or behind others then still show.
+// Whether MuJoCo will draw a reflection in this frame: the only thing it needs the stencil for
+// (it marks the mirror's pixels), and a way for geoms out of view to show.
 bool SceneReflects(const mjvScene& scene) {
   if (!scene.flags[mjRND_REFLECTION]) return false;
   for (int i = 0; i < scene.ngeom; ++i) {
@@ -117,6 +117,8 @@ bool SceneReflects(const mjvScene& scene) {
   return false;
 }
 
+// Whether a geom that the camera cannot see leaves no trace in the image: not while a light casts
+// shadows or a geom reflects, since geoms out of view or behind others then still show.
 bool HiddenGeomsStayHidden(const mjvScene& scene) {
   if (scene.flags[mjRND_SHADOW]) {
     for (int i = 0; i < scene.nlight; ++i) {
@@ -126,6 +128,7 @@ bool HiddenGeomsStayHidden(const mjvScene& scene) {
   return !SceneReflects(scene);
 }
 
+// Whether any of the model's materials reflects, so that its frames may need the stencil.
 bool ModelMayReflect(const mjModel* model) {
   for (int m = 0; m < model->nmat; ++m) {
     if (model->mat_reflectance[m] > 0.0f) return true;

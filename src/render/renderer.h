@@ -133,6 +133,8 @@ class Renderer {
   /// How many geoms the last Render left out of the GL scene: outside the view frustum, or wholly
   /// behind a plane that covers the view.
   int culled_geoms() const { return culled_geoms_; }
+  /// Whether the depth buffers now have a stencil (RendererOptions::stencil_only_for_reflections).
+  bool depth_has_stencil() const { return !stencil_dropped_; }
 
   /// Whether the last Render drew its planes on the uniform-light grid (no positional or
   /// specular light shone in that frame).
@@ -176,8 +178,8 @@ class Renderer {
   std::string gl_renderer_;
   int culled_geoms_ = 0;
   bool last_frame_uniform_ = false;
-  bool stencil_dropped_ =
-      false;  // the depth buffers have no stencil (stencil_only_for_reflections)
+  // The depth buffers have no stencil (stencil_only_for_reflections).
+  bool stencil_dropped_ = false;
   std::vector<std::uint8_t>
       rgba_buffer_;  // (k·offheight) x (k·offwidth) x 4, bottom row first (GL order)
   std::vector<float> float_rgb_buffer_;  // (k·offheight) x (k·offwidth) x 3, linear [0, 1], when

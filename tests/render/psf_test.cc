@@ -168,6 +168,9 @@ TEST(GaussianPsfTest, RefusesWhatItCannotBlur) {
   EXPECT_THROW(psf.BlurInPlace(image.data(), 10, 10), InternalError) << "before Prepare";
   EXPECT_THROW(psf.Prepare(22.0, 10), InternalError) << "more taps than kMaxRadius";
   EXPECT_THROW(psf.Prepare(0.0, 10), InternalError);
+  EXPECT_THROW(psf.Prepare(1e300, 10), InternalError)
+      << "refused before its radius overflows an int";
+  EXPECT_THROW(psf.Prepare(std::nan(""), 10), InternalError);
   psf.Prepare(1.0, 10);
   std::vector<double> wide(200, 0.0);
   EXPECT_THROW(psf.BlurInPlace(wide.data(), 20, 10), InternalError) << "wider than prepared";

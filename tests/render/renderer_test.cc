@@ -421,6 +421,8 @@ TEST_F(RendererTest, DepthWithoutStencilKeepsTheImagesAndMirrorsGetTheStencilBac
   RendererOptions options;
   options.stencil_only_for_reflections = false;
   Renderer with_stencil(world_.model(), options);
+  EXPECT_FALSE(renderer_.depth_has_stencil()) << "no material of the scene reflects";
+  EXPECT_TRUE(with_stencil.depth_has_stencil());
   RenderedImages reference(images_.width, images_.height);
   const int outside = mj_name2id(world_.model(), mjOBJ_CAMERA, "outside");
   ASSERT_GE(outside, 0);
@@ -446,10 +448,36 @@ TEST_F(RendererTest, DepthWithoutStencilKeepsTheImagesAndMirrorsGetTheStencilBac
   renderer_.Render(world_.model(), state_.data(), outside, Request(false, true, false), images_);
   const std::vector<std::uint8_t> without_mirror = images_.rgb;
   renderer_.Render(mirror.get(), state_.data(), outside, Request(false, true, false), images_);
+  EXPECT_TRUE(renderer_.depth_has_stencil()) << "given back for the mirror";
   made_for_the_mirror.Render(mirror.get(), state_.data(), outside, Request(false, true, false),
                              reference);
   EXPECT_EQ(images_.rgb, reference.rgb);
   EXPECT_GT(CompareRgb(images_.rgb, without_mirror).differing, 20) << "the target reflects";
+}
+
+TEST_F(RendererTest, MultisampledDepthWithoutStencilResolvesAsWithIt) {
+  // With MSAA, MuJoCo resolves colour and depth into a second framebuffer by a blit, which needs
+  // the same depth format on both sides.
+  world::UniqueMjModel multisampled(mj_copyModel(nullptr, world_.model()));
+  multisampled->vis.quality.offsamples = 4;
+  RendererOptions with_stencil_options;
+  with_stencil_options.stencil_only_for_reflections = false;
+  Renderer without_stencil(multisampled.get());
+  Renderer with_stencil(multisampled.get(), with_stencil_options);
+  EXPECT_FALSE(without_stencil.depth_has_stencil());
+  RenderedImages reference(images_.width, images_.height);
+  for (const Eigen::Isometry3d& pose : DesiredAndStartPoses()) {
+    MoveCameraTo(pose);
+    without_stencil.Render(multisampled.get(), state_.data(), world_.camera_id(),
+                           Request(true, true, true), images_);
+    with_stencil.Render(multisampled.get(), state_.data(), world_.camera_id(),
+                        Request(true, true, true), reference);
+    EXPECT_EQ(images_.rgb, reference.rgb);
+    EXPECT_EQ((images_.depth - reference.depth).cwiseAbs().maxCoeff(), 0.0);
+    // The resolved depth is the target's: about Z* from the desired pose, and finite everywhere.
+    EXPECT_TRUE(images_.depth.allFinite());
+    EXPECT_GT(images_.depth.minCoeff(), 0.3);
+  }
 }
 
 TEST_F(RendererTest, CoarsePlaneGridKeepsImagesToTheGrayLevel) {
