@@ -93,6 +93,11 @@ class SweepDirectory {
   const std::string& dir() const { return dir_; }
   const SweepManifest& manifest() const { return manifest_; }
 
+  /// In a forked sweep worker: closes its inherited handle on the folder's lock. The lock is the
+  /// sweep process's; a worker killed with it can outlive it by a moment, and its handle would
+  /// keep the folder locked against an immediate rerun ("in use by another pvsim sweep").
+  void CloseInheritedLock() { lock_.Close(); }
+
  private:
   void CloseLogs();
 

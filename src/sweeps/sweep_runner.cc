@@ -169,6 +169,7 @@ class SweepWorkers {
     workers.Run(
         processes,
         [this, &queue](int index, const WorkerProcesses::Send& send) {
+          directory_.CloseInheritedLock();
           if (index > 0) render::Renderer::SetLogGlRendererName(false);
           Work(queue.next, queue.stop, &queue.interrupt,
                [&send](const TrialRecord& record) { send(TrialJsonLine(record)); });

@@ -4,7 +4,10 @@
 #include "sweeps/sweep_directory.h"
 
 #include <gtest/gtest.h>
+#include <sys/wait.h>
 #include <unistd.h>
+
+#include <csignal>
 
 #include <filesystem>
 #include <fstream>
@@ -249,6 +252,42 @@ TEST_F(SweepDirectoryTest, AFolderInUseIsRefused) {
   SweepDirectory first(Dir("run"), ExampleManifest());
   EXPECT_NE(OpenError(Dir("run"), ExampleManifest()).find("in use by another pvsim sweep"),
             std::string::npos);
+}
+
+// A forked worker that outlives its sweep for a moment (both killed, the worker's SIGKILL still on
+// its way) must not keep the folder locked against the rerun.
+TEST_F(SweepDirectoryTest, AForkedWorkerThatClosesItsInheritedLockLeavesTheFolderFree) {
+  for (bool close_in_worker : {true, false}) {
+    const std::string dir = Dir(close_in_worker ? "closed" : "kept");
+    int ready[2];
+    ASSERT_EQ(::pipe(ready), 0);
+    pid_t worker = -1;
+    {
+      SweepDirectory sweep(dir, ExampleManifest());
+      worker = ::fork();
+      ASSERT_GE(worker, 0);
+      if (worker == 0) {
+        if (close_in_worker) sweep.CloseInheritedLock();
+        const char byte = 1;
+        (void)!::write(ready[1], &byte, 1);
+        ::sleep(30);  // killed by the test
+        ::_exit(0);
+      }
+      char byte = 0;
+      ASSERT_EQ(::read(ready[0], &byte, 1), 1);
+    }  // the sweep's own process lets go of the folder
+    const std::string error = OpenError(dir, ExampleManifest());
+    ::kill(worker, SIGKILL);
+    ::waitpid(worker, nullptr, 0);
+    ::close(ready[0]);
+    ::close(ready[1]);
+    if (close_in_worker) {
+      EXPECT_EQ(error, "") << "the rerun may open the folder while the worker still lives";
+    } else {
+      EXPECT_NE(error.find("in use by another pvsim sweep"), std::string::npos)
+          << "a worker's inherited handle holds the lock: " << error;
+    }
+  }
 }
 
 TEST_F(SweepDirectoryTest, AResumeRefusesLogsThatAreSymbolicLinksAndLeavesTheirTargetsAlone) {
