@@ -285,14 +285,18 @@ def test_sweep_returns_the_records_pvsim_sweep_writes(pvsim_binary, tmp_path):
 
 
 def test_ctrl_c_stops_a_run_as_it_stops_pvsim_run(tmp_path):
+    # No stop rule can end this episode before the signal, however fast the machine: the camera
+    # never counts as settled or stalled (thesis1-lwt-camera on its own now ends within a second).
     script = ("import sys, pvsim\n"
-              "spec = pvsim.load_spec('scenes/cases/thesis1-lwt-camera.yaml')\n"
+              "spec = pvsim.load_spec('scenes/cases/thesis1-lwt-camera.yaml', set={\n"
+              "    'stop.min_step_mm': 0, 'stop.min_step_deg': 0,\n"
+              "    'stop.stall_window': 1000000, 'stop.max_iterations': 1000000})\n"
               "print('running', flush=True)\n"
               "pvsim.run(spec, out=sys.argv[1])\n")
     run = subprocess.Popen([sys.executable, "-c", script, str(tmp_path / "run")],
                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     assert run.stdout.readline() == "running\n"
-    time.sleep(1.0)  # into the episode: thesis-1 takes hundreds of iterations to converge
+    time.sleep(1.0)  # into the episode
     run.send_signal(signal.SIGINT)
     _, err = run.communicate(timeout=60)
     assert run.returncode != 0 and err.rstrip().endswith("KeyboardInterrupt"), err
