@@ -136,6 +136,15 @@ bool ModelMayReflect(const mjModel* model) {
   return false;
 }
 
+// Redefines the storage of the bound renderbuffer, multisampled when samples > 0.
+void SetBoundRenderbufferStorage(GLenum format, int samples, int width, int height) {
+  if (samples > 0) {
+    glRenderbufferStorageMultisample(GL_RENDERBUFFER, samples, format, width, height);
+  } else {
+    glRenderbufferStorage(GL_RENDERBUFFER, format, width, height);
+  }
+}
+
 // Whether `geom` is a plane of finite size (MuJoCo renders a plane of size 0 as infinite).
 bool IsFinitePlane(const mjvGeom& geom) {
   return geom.type == mjGEOM_PLANE && geom.size[0] > 0.0f && geom.size[1] > 0.0f;
@@ -305,11 +314,7 @@ void Renderer::SetStencil(bool stencil, mjrContext& mjr) {
     glGetRenderbufferParameteriv(GL_RENDERBUFFER, GL_RENDERBUFFER_HEIGHT, &height);
     glBindFramebuffer(GL_FRAMEBUFFER, fbo);
     glFramebufferRenderbuffer(GL_FRAMEBUFFER, GL_DEPTH_STENCIL_ATTACHMENT, GL_RENDERBUFFER, 0);
-    if (samples > 0) {
-      glRenderbufferStorageMultisample(GL_RENDERBUFFER, samples, format, width, height);
-    } else {
-      glRenderbufferStorage(GL_RENDERBUFFER, format, width, height);
-    }
+    SetBoundRenderbufferStorage(format, samples, width, height);
     glFramebufferRenderbuffer(GL_FRAMEBUFFER, attachment, GL_RENDERBUFFER, renderbuffer);
     const GLenum status = glCheckFramebufferStatus(GL_FRAMEBUFFER);
     PVSIM_THROW_UNLESS(status == GL_FRAMEBUFFER_COMPLETE, "off-screen buffer incomplete", status,
@@ -333,12 +338,7 @@ void Renderer::ResizeOffscreenBuffers(int width, int height, mjrContext& mjr) {
     GLint format = 0;
     glGetRenderbufferParameteriv(GL_RENDERBUFFER, GL_RENDERBUFFER_INTERNAL_FORMAT, &format);
     if (colour && options_.float_colour) format = GL_RGBA32F;
-    if (samples > 0) {
-      glRenderbufferStorageMultisample(GL_RENDERBUFFER, samples, static_cast<GLenum>(format), width,
-                                       height);
-    } else {
-      glRenderbufferStorage(GL_RENDERBUFFER, static_cast<GLenum>(format), width, height);
-    }
+    SetBoundRenderbufferStorage(static_cast<GLenum>(format), samples, width, height);
   };
   redefine(mjr.offColor, true, mjr.offSamples);
   redefine(mjr.offDepthStencil, false, mjr.offSamples);
@@ -416,12 +416,13 @@ void Renderer::Render(const mjModel* model, mjData* data, int camera_id,
 
   const int width = out.width;
   const int height = out.height;
+  const bool blur = request.gray && request.psf_sigma_px > 0.0;
+  if (blur) psf_.Prepare(request.psf_sigma_px, context_->buffer_width);
   if (want_colour && !request.gray && k == 1 && !options_.float_colour) {
     CopyRgbRows(width, height, out);  // the 8-bit samples as they are (the video's outside view)
   } else if (request.gray && !request.rgb && k == 1 && !options_.float_colour) {
     // The servo's image: luma and PSF in one pass down the rows.
-    if (request.psf_sigma_px > 0.0) {
-      psf_.Prepare(request.psf_sigma_px, context_->buffer_width);
+    if (blur) {
       psf_.BlurLuma(rgba_buffer_.data(), width, height, out.gray.data());
     } else {
       LumaOfRgbaRows(rgba_buffer_.data(), width, height, out.gray.data());
@@ -441,10 +442,7 @@ void Renderer::Render(const mjModel* model, mjData* data, int camera_id,
         }
       }
     }
-    if (request.gray && request.psf_sigma_px > 0.0) {
-      psf_.Prepare(request.psf_sigma_px, context_->buffer_width);
-      psf_.BlurInPlace(out.gray.data(), width, height);
-    }
+    if (blur) psf_.BlurInPlace(out.gray.data(), width, height);
   }
   if (request.depth) ConvertDepth(model, width, height, out.depth);
 }
