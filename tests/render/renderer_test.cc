@@ -56,6 +56,13 @@ class RendererTest : public ::testing::Test {
     ASSERT_TRUE(result.converged) << result.problem;
   }
 
+  // Gray, RGB and depth of one view from two renderers, expected to the bit.
+  static void ExpectSameBits(const RenderedImages& a, const RenderedImages& b) {
+    EXPECT_EQ(a.rgb, b.rgb);
+    EXPECT_EQ((a.gray - b.gray).cwiseAbs().maxCoeff(), 0.0);
+    EXPECT_EQ((a.depth - b.depth).cwiseAbs().maxCoeff(), 0.0);
+  }
+
   void Render(const RenderRequest& request, const std::vector<Marker>& markers = {},
               const mjModel* model = nullptr) {
     renderer_.Render(model ? model : world_.model(), state_.data(), world_.camera_id(), request,
@@ -292,8 +299,7 @@ TEST_F(RendererTest, FrustumCullingLeavesEveryImageUnchanged) {
     unculled.Render(world_.model(), state_.data(), world_.camera_id(), Request(true, true, true),
                     reference);
     EXPECT_EQ(unculled.culled_geoms(), 0);
-    EXPECT_EQ(images_.rgb, reference.rgb);
-    EXPECT_EQ((images_.depth - reference.depth).cwiseAbs().maxCoeff(), 0.0);
+    ExpectSameBits(images_, reference);
   }
   EXPECT_GT(culled, 5) << "the arm behind the wrist camera should be left out";
   // The outside camera sees the whole arm: nothing of it may be culled.
@@ -322,9 +328,7 @@ TEST_F(RendererTest, GeomsBehindAPlaneThatCoversTheViewAreLeftOut) {
     Render(Request(true, true, true));
     reference_renderer.Render(world_.model(), state_.data(), world_.camera_id(),
                               Request(true, true, true), reference);
-    EXPECT_EQ(images_.rgb, reference.rgb);
-    EXPECT_EQ((images_.gray - reference.gray).cwiseAbs().maxCoeff(), 0.0);
-    EXPECT_EQ((images_.depth - reference.depth).cwiseAbs().maxCoeff(), 0.0);
+    ExpectSameBits(images_, reference);
     if (&pose == &poses[0]) {
       // The floor and the table behind the target, the occluder parked below the floor.
       EXPECT_EQ(renderer_.culled_geoms() - reference_renderer.culled_geoms(), 3);
@@ -403,8 +407,7 @@ TEST_F(RendererTest, FrontToBackOrderLeavesTheImagesUnchanged) {
     Render(Request(true, true, true));
     model_order.Render(world_.model(), state_.data(), world_.camera_id(), Request(true, true, true),
                        reference);
-    EXPECT_EQ(images_.rgb, reference.rgb);
-    EXPECT_EQ((images_.depth - reference.depth).cwiseAbs().maxCoeff(), 0.0);
+    ExpectSameBits(images_, reference);
     // The outside view of the arm: only where two of its meshes touch at the same depth may the
     // order pick the other one's colour.
     renderer_.Render(world_.model(), state_.data(), outside, Request(false, true, false), images_);
@@ -432,9 +435,7 @@ TEST_F(RendererTest, DepthWithoutStencilKeepsTheImagesAndMirrorsGetTheStencilBac
       renderer_.Render(world_.model(), state_.data(), camera, Request(true, true, true), images_);
       with_stencil.Render(world_.model(), state_.data(), camera, Request(true, true, true),
                           reference);
-      EXPECT_EQ(images_.rgb, reference.rgb);
-      EXPECT_EQ((images_.gray - reference.gray).cwiseAbs().maxCoeff(), 0.0);
-      EXPECT_EQ((images_.depth - reference.depth).cwiseAbs().maxCoeff(), 0.0);
+      ExpectSameBits(images_, reference);
     }
   }
   // A mirror target, though the renderer was made for a model without one: MuJoCo draws the
@@ -472,8 +473,7 @@ TEST_F(RendererTest, MultisampledDepthWithoutStencilResolvesAsWithIt) {
                            Request(true, true, true), images_);
     with_stencil.Render(multisampled.get(), state_.data(), world_.camera_id(),
                         Request(true, true, true), reference);
-    EXPECT_EQ(images_.rgb, reference.rgb);
-    EXPECT_EQ((images_.depth - reference.depth).cwiseAbs().maxCoeff(), 0.0);
+    ExpectSameBits(images_, reference);
     // The resolved depth is the target's: about Z* from the desired pose, and finite everywhere.
     EXPECT_TRUE(images_.depth.allFinite());
     EXPECT_GT(images_.depth.minCoeff(), 0.3);
