@@ -154,12 +154,11 @@ std::size_t ScratchDoubles(int radius, int width) {
 // `scratch` (then the padded row), and each output row sums its column taps from the ring while it
 // is still in cache. Every pixel's sum starts at 0 and adds the taps in order, whatever the vector
 // width, so that every machine gives the same bits; the sums stay in registers through the taps.
-// `reflected` holds 2·radius column indices.
 template <int lanes>
 inline __attribute__((always_inline)) void BlurSeparable(const double* kernel, int radius,
                                                          int width, int height,
                                                          const std::uint8_t* rgba, double* image,
-                                                         double* scratch, int* reflected) {
+                                                         double* scratch) {
   const int slots = 2 * radius + 1;
   const std::ptrdiff_t stride = RingStride(width);
   const auto ring_row = [scratch, stride, slots](int row) {
@@ -169,6 +168,7 @@ inline __attribute__((always_inline)) void BlurSeparable(const double* kernel, i
   // every pixel of the row, the end ones too, takes its taps from one contiguous row.
   double* padded = scratch + stride * slots;
   double* source = padded + radius;
+  int reflected[2 * GaussianPsf::kMaxRadius];  // the source columns of the padding, left then right
   for (int i = 0; i < radius; ++i) {
     reflected[i] = Reflect(i - radius, width);
     reflected[radius + i] = Reflect(width + i, width);
@@ -201,26 +201,23 @@ inline __attribute__((always_inline)) void BlurSeparable(const double* kernel, i
 }
 
 void BlurSeparableBaseline(const double* kernel, int radius, int width, int height,
-                           const std::uint8_t* rgba, double* image, double* scratch,
-                           int* reflected) {
-  BlurSeparable<2>(kernel, radius, width, height, rgba, image, scratch, reflected);
+                           const std::uint8_t* rgba, double* image, double* scratch) {
+  BlurSeparable<2>(kernel, radius, width, height, rgba, image, scratch);
 }
 __attribute__((target("avx2"))) void BlurSeparableAvx2(const double* kernel, int radius, int width,
                                                        int height, const std::uint8_t* rgba,
-                                                       double* image, double* scratch,
-                                                       int* reflected) {
-  BlurSeparable<4>(kernel, radius, width, height, rgba, image, scratch, reflected);
+                                                       double* image, double* scratch) {
+  BlurSeparable<4>(kernel, radius, width, height, rgba, image, scratch);
 }
 __attribute__((target("avx512f"))) void BlurSeparableAvx512(const double* kernel, int radius,
                                                             int width, int height,
                                                             const std::uint8_t* rgba, double* image,
-                                                            double* scratch, int* reflected) {
-  BlurSeparable<8>(kernel, radius, width, height, rgba, image, scratch, reflected);
+                                                            double* scratch) {
+  BlurSeparable<8>(kernel, radius, width, height, rgba, image, scratch);
 }
 
 using BlurFunction = void (*)(const double* kernel, int radius, int width, int height,
-                              const std::uint8_t* rgba, double* image, double* scratch,
-                              int* reflected);
+                              const std::uint8_t* rgba, double* image, double* scratch);
 
 BlurFunction BlurFor(VectorInstructions instructions) {
   switch (instructions) {
@@ -283,7 +280,6 @@ void GaussianPsf::Prepare(double sigma_px, int max_width) {
     }
     for (double& tap : kernel_) tap /= total;
     sigma_px_ = sigma_px;
-    reflected_columns_.assign(static_cast<std::size_t>(2) * radius, 0);
   }
   max_width_ = std::max(max_width_, max_width);
   // Seven more doubles at most bring the start to a 64-byte line (Blur).
@@ -310,7 +306,7 @@ void GaussianPsf::Blur(const std::uint8_t* rgba_bottom_up, int width, int height
   PVSIM_THROW_UNLESS(std::align(64, ScratchDoubles(radius, width) * sizeof(double), scratch, space),
                      "PSF scratch too small", scratch_.size(), width);
   BlurFor(instructions_)(kernel_.data() + radius, radius, width, height, rgba_bottom_up, image,
-                         static_cast<double*>(scratch), reflected_columns_.data());
+                         static_cast<double*>(scratch));
 }
 
 }  // namespace pvsim::render

@@ -50,7 +50,6 @@ class GaussianPsf {
   // The ring of 2r + 1 row-blurred rows and the padded source row, with room to start on a 64-byte
   // line.
   std::vector<double> scratch_;
-  std::vector<int> reflected_columns_;  // 2r: the columns that pad a source row
 };
 
 }  // namespace pvsim::render
