@@ -205,7 +205,12 @@ Codec<std::int64_t> Int64(std::int64_t min, std::int64_t max) {
     const char* first = text.data();
     const char* last = text.data() + text.size();
     const auto [end, error] = std::from_chars(first, last, value);
-    if (text.empty() || error != std::errc() || end != last) {
+    const bool whole_text = !text.empty() && end == last;
+    // Digits beyond int64 are a number out of range, not something other than an integer.
+    if (whole_text && error == std::errc::result_out_of_range) {
+      context.Fail("must be " + DescribeIntRange(min, max) + ", got " + Echo(node));
+    }
+    if (!whole_text || error != std::errc()) {
       context.Fail("expected an integer, got " + Echo(node));
     }
     if (value < min || value > max) {
@@ -218,8 +223,8 @@ Codec<std::int64_t> Int64(std::int64_t min, std::int64_t max) {
 }
 
 Codec<int> Int(int min, int max) {
-  const Codec<std::int64_t> wide = Int64(
-      min, max == std::numeric_limits<int>::max() ? std::numeric_limits<std::int64_t>::max() : max);
+  // The range is checked on the int64 value, so that 2^32 + 1 is refused, not read as 1.
+  const Codec<std::int64_t> wide = Int64(min, max);
   Codec<int> codec;
   codec.type = wide.type;
   codec.decode = [wide](const YAML::Node& node, const ReadContext& context) {

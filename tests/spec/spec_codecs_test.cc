@@ -104,6 +104,42 @@ TEST(CodecTest, IntAcceptsOnlyWholeDecimalNumbers) {
   }
 }
 
+// Every integer is checked on its int64 value before it is narrowed: 2^32 + 1 is refused, not read
+// as 1, and 2^32 not as 0 (below the minimum of 1).
+TEST(CodecTest, IntChecksTheRangeBeforeNarrowing) {
+  const ReadContext context{"run.yaml", "stop.max_iterations", {}};
+  const Codec<int> iterations = Int(1, std::numeric_limits<int>::max());
+  EXPECT_EQ(iterations.decode(YAML::Load("2147483647"), context), 2147483647);
+  for (const char* text : {"4294967297", "4294967296", "1000000000000", "2147483648",
+                           "-4294967295", "9223372036854775807"}) {
+    try {
+      iterations.decode(YAML::Load(text), context);
+      FAIL() << text << " accepted";
+    } catch (const InputError& error) {
+      EXPECT_EQ(std::string(error.what()),
+                std::string("run.yaml: stop.max_iterations: must be in [1, 2147483647], got ") +
+                    text);
+    }
+  }
+}
+
+// Digits beyond int64 are out of range, said so, not "expected an integer".
+TEST(CodecTest, Int64RefusesDigitsBeyondItsRangeAsOutOfRange) {
+  const ReadContext context{"run.yaml", "seed", {}};
+  const Codec<std::int64_t> seed = Int64(0, std::numeric_limits<std::int64_t>::max());
+  EXPECT_EQ(seed.decode(YAML::Load("9223372036854775807"), context),
+            std::numeric_limits<std::int64_t>::max());
+  for (const char* text : {"9223372036854775808", "99999999999999999999999"}) {
+    try {
+      seed.decode(YAML::Load(text), context);
+      FAIL() << text << " accepted";
+    } catch (const InputError& error) {
+      EXPECT_EQ(std::string(error.what()), std::string("run.yaml: seed: must be >= 0, got ") + text);
+    }
+  }
+  EXPECT_THROW(seed.decode(YAML::Load("-1"), context), InputError);
+}
+
 TEST(CodecTest, EnumListsTheChoices) {
   const ReadContext context{"run.yaml", "control.law", {}};
   try {
