@@ -69,6 +69,14 @@ struct SweepController {
 bool operator==(const SweepController& a, const SweepController& b);
 inline bool operator!=(const SweepController& a, const SweepController& b) { return !(a == b); }
 
+/// The largest value of an iteration count (stop.max_iterations, the stop windows, the stage caps):
+/// the episode allocates its log and timings for max_iterations + 1 rows at its start, so this
+/// bounds that memory (docs/reliability.md), and a window beyond it could never end an episode.
+inline constexpr int kMaxIterationCount = 1000000;
+/// The most stages schedule.blur_sigma_px may list: each blurred stage keeps a feature of its own,
+/// the size of the image's buffers.
+inline constexpr int kMaxScaleStages = 16;
+
 /// The Gaussian scale space annealed during the episode (docs/wide-basin.md): both images are
 /// blurred by G_σ before their features, σ running through `blur_sigma_px` coarse to fine. A stage
 /// ends when the servo is done with it: its commanded step is small, its cost stopped falling, or

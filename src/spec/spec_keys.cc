@@ -3,7 +3,6 @@
 #include "spec/spec_keys.h"
 
 #include <algorithm>
-#include <climits>
 #include <functional>
 #include <iterator>
 #include <optional>
@@ -67,8 +66,12 @@ Codec<std::vector<SweepController>> Controllers();
 
 Codec<std::vector<double>> BlurSchedule() {
   Codec<std::vector<double>> codec = Numbers(Limits::Closed(0.0, 64.0));
-  codec.type += ", strictly decreasing, ending at 0";
+  codec.type += ", strictly decreasing, ending at 0, at most " + std::to_string(kMaxScaleStages);
   codec.decode = [plain = codec.decode](const YAML::Node& node, const ReadContext& context) {
+    if (node.IsSequence() && node.size() > static_cast<std::size_t>(kMaxScaleStages)) {
+      context.Fail("at most " + std::to_string(kMaxScaleStages) + " stages, got " +
+                   std::to_string(node.size()));
+    }
     std::vector<double> sigmas = plain(node, context);
     if (sigmas.back() != 0.0) context.Fail("must end at 0 (the sharp image), got " + Echo(node));
     if (std::adjacent_find(sigmas.begin(), sigmas.end(), std::less_equal<>()) != sigmas.end())
@@ -204,9 +207,9 @@ std::vector<KeyRow> ScheduleAndStopKeys() {
                      "a stage ends when the commanded step is below this (mm) and switch_step_deg"),
       PVSIM_SPEC_KEY(schedule.switch_step_deg, Real(non_negative),
                      "the rotation part of that bound (deg)"),
-      PVSIM_SPEC_KEY(schedule.switch_patience, Int(1, INT_MAX),
+      PVSIM_SPEC_KEY(schedule.switch_patience, Int(1, kMaxIterationCount),
                      "a stage ends after this many updates without its cost falling 0.1 %"),
-      PVSIM_SPEC_KEY(schedule.stage_max_iterations, Int(1, INT_MAX),
+      PVSIM_SPEC_KEY(schedule.stage_max_iterations, Int(1, kMaxIterationCount),
                      "updates at most in every stage but the last"),
       PVSIM_SPEC_KEY(schedule.block_per_sigma, Real(Limits::Closed(0.0, 4.0)),
                      "a blurred stage samples blocks of this times its sigma (px); 0: every pixel"),
@@ -215,16 +218,16 @@ std::vector<KeyRow> ScheduleAndStopKeys() {
                      "times its sigma (a difference of Gaussians); 0: none, else above 1"),
       PVSIM_SPEC_KEY(schedule.late_gains_when_sharp, Bool(),
                      "the sharp stage after coarse ones starts in the gain schedule's late phase"),
-      PVSIM_SPEC_KEY(stop.max_iterations, Int(1, INT_MAX), "control iterations at most"),
+      PVSIM_SPEC_KEY(stop.max_iterations, Int(1, kMaxIterationCount), "control iterations at most"),
       PVSIM_SPEC_KEY(stop.error_threshold, Real(non_negative),
                      "converged when the RMS gray level of e is at or below this (0: never)"),
       PVSIM_SPEC_KEY(stop.min_step_mm, Real(non_negative),
                      "camera motion per iteration (mm) below which the step counts as still"),
       PVSIM_SPEC_KEY(stop.min_step_deg, Real(non_negative),
                      "camera rotation per iteration (deg) below which the step counts as still"),
-      PVSIM_SPEC_KEY(stop.stagnation_window, Int(1, INT_MAX),
+      PVSIM_SPEC_KEY(stop.stagnation_window, Int(1, kMaxIterationCount),
                      "iterations of still steps that end the episode"),
-      PVSIM_SPEC_KEY(stop.stall_window, Int(1, INT_MAX),
+      PVSIM_SPEC_KEY(stop.stall_window, Int(1, kMaxIterationCount),
                      "stalled after this many iterations of a phase without a 0.5 % better error"),
       PVSIM_SPEC_KEY(stop.min_similarity, Real(Limits::Closed(-1.0, 1.0)),
                      "still steps end the episode as converged only if s and s* correlate at "
