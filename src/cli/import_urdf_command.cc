@@ -2,6 +2,7 @@
 // through world::ImportUrdf.
 #include <cstdlib>
 #include <filesystem>
+#include <fstream>
 #include <iostream>
 #include <memory>
 #include <string>
@@ -37,7 +38,27 @@ std::vector<std::pair<std::string, std::string>> ParsePackages(
   return parsed;
 }
 
+/// Refuses an --out that is the URDF itself or any existing file but an earlier import's MJCF:
+/// the import replaces only what it wrote.
+void CheckOutReplacesOnlyAnEarlierImport(const std::string& urdf_path, const std::string& out_path) {
+  namespace fs = std::filesystem;
+  std::error_code error;
+  if (fs::equivalent(urdf_path, out_path, error)) {
+    throw InputError("command line", "--out", "is the URDF being imported (" + out_path + ")");
+  }
+  if (!fs::exists(fs::symlink_status(out_path, error))) return;
+  std::ifstream existing(out_path, std::ios::binary);
+  std::string head(sizeof(world::kImportedMjcfHeader) - 1, '\0');
+  existing.read(head.data(), static_cast<std::streamsize>(head.size()));
+  if (!fs::is_regular_file(out_path, error) || !existing || head != world::kImportedMjcfHeader) {
+    throw InputError("command line", "--out",
+                     out_path + " exists and is not an MJCF written by pvsim import-urdf; it is "
+                     "left as it is");
+  }
+}
+
 void RunImportUrdf(const ImportUrdfArguments& arguments) {
+  CheckOutReplacesOnlyAnEarlierImport(arguments.urdf_path, arguments.out_path);
   world::UrdfImportOptions options = arguments.options;
   if (!arguments.camera_mount.empty()) {
     if (arguments.camera_mount.size() != 6) {
