@@ -59,23 +59,26 @@ endforeach()
 # Fuzz targets and the replay of their corpus (docs/reliability.md).
 add_subdirectory(fuzz)
 
-# The sanitizer job (docs/reliability.md): an ASan + UBSan tree of pvsim in build/sanitizers, built by
-# the test sanitizers.build and tested by sanitizers.tests.1 and .2, the two interleaved halves of its
-# ctest. The build uses every core (PROCESSORS 2) and, the longest test, is started first (COST); the
-# halves then run one core each beside the other tests. On by default: the README's test command with
-# it takes about 20 minutes on the idle 2-core machine (docs/reliability.md: measured times).
-option(PVSIM_SANITIZER_JOB "Add the sanitizer job (an ASan + UBSan build and its tests) to ctest" ON)
-if(PVSIM_SANITIZER_JOB AND NOT PVSIM_SANITIZE)
+# The extended tests (label extended-*, docs/reliability.md): `bash tools/setup.sh --extended` configures
+# with PVSIM_EXTENDED_TESTS=ON and installs what they need; `ctest -L extended` runs them alone. Off in
+# the README's test command, which stays within about ten minutes on a 2-core machine.
+option(PVSIM_EXTENDED_TESTS "Add the extended tests (the sanitizer job, ...) to ctest" OFF)
+
+# The sanitizer job: an ASan + UBSan tree of pvsim in build/sanitizers, built by the test
+# sanitizers.build and tested by sanitizers.tests.1 and .2, the two interleaved halves of its ctest.
+# The build uses every core (PROCESSORS 2) and, the longest test, is started first (COST); the halves
+# then run one core each beside the other extended tests.
+if(PVSIM_EXTENDED_TESTS AND NOT PVSIM_SANITIZE)
   set(sanitizer_job ${CMAKE_CURRENT_SOURCE_DIR}/sanitizers/run_sanitizer_tests.sh)
   set(sanitizer_tree ${PROJECT_BINARY_DIR}/sanitizers)
   add_test(NAME sanitizers.build
     COMMAND bash ${sanitizer_job} build ${PROJECT_SOURCE_DIR} ${sanitizer_tree})
-  set_tests_properties(sanitizers.build PROPERTIES LABELS sanitizers FIXTURES_SETUP sanitizer_tree
+  set_tests_properties(sanitizers.build PROPERTIES LABELS extended-sanitizers FIXTURES_SETUP sanitizer_tree
     PROCESSORS 2 COST 100000 TIMEOUT 2700)
   foreach(share 1 2)
     add_test(NAME sanitizers.tests.${share}
       COMMAND bash ${sanitizer_job} test ${PROJECT_SOURCE_DIR} ${sanitizer_tree} ${share} 2)
-    set_tests_properties(sanitizers.tests.${share} PROPERTIES LABELS sanitizers
+    set_tests_properties(sanitizers.tests.${share} PROPERTIES LABELS extended-sanitizers
       FIXTURES_REQUIRED sanitizer_tree COST 10000 TIMEOUT 2700)
   endforeach()
 endif()

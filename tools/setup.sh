@@ -1,10 +1,18 @@
 #!/usr/bin/env bash
 # Installs the Debian packages pvsim needs (only the missing ones), then configures and builds Release.
-# Usage: bash tools/setup.sh [BUILD_DIR]   (default: build). Run as root on Debian 12.
-# PVSIM_WITH_VISP=1 also installs ViSP 3.5's modules for the optional ViSP peer benchmark
-# (BM_VispPeerIteration in pvsim_bench; test-only, so not installed by default, to keep CI short).
+# Usage: bash tools/setup.sh [--extended] [BUILD_DIR]   (default: build). Run as root on Debian 12.
+# --extended also installs what the extended tests need and configures with -DPVSIM_EXTENDED_TESTS=ON
+# (ctest -L extended: the sanitizer job, ...); without it the tree is configured with them OFF.
+# PVSIM_WITH_VISP=1 (implied by --extended) also installs ViSP 3.5's modules for the ViSP peer benchmark
+# (BM_VispPeerIteration in pvsim_bench; test-only, so not installed by default).
 set -euo pipefail
 here=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)
+extended=OFF
+if [[ ${1:-} == --extended ]]; then
+  extended=ON
+  PVSIM_WITH_VISP=1
+  shift
+fi
 build_dir=${1:-"$here/build"}
 
 packages=(
@@ -41,7 +49,7 @@ if ((${#missing[@]} > 0)); then
   apt-get install -y -qq --no-install-recommends "${missing[@]}" >/dev/null
 fi
 
-cmake -S "$here" -B "$build_dir" -DCMAKE_BUILD_TYPE=Release >"$build_dir.configure.log" 2>&1 ||
+cmake -S "$here" -B "$build_dir" -DCMAKE_BUILD_TYPE=Release -DPVSIM_EXTENDED_TESTS=$extended >"$build_dir.configure.log" 2>&1 ||
   { cat "$build_dir.configure.log" >&2; echo "setup: configure failed" >&2; exit 1; }
 if ! cmake --build "$build_dir" -j "$(nproc)" >"$build_dir/build.log" 2>&1; then
   grep -E 'error|Error' "$build_dir/build.log" | head -40 >&2

@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# The sanitizer job (ctest tests sanitizers.build and sanitizers.tests.K): an AddressSanitizer + UBSan
+# The sanitizer job (ctest tests sanitizers.build and sanitizers.tests.K, label extended-sanitizers): an AddressSanitizer + UBSan
 # tree of pvsim (-DPVSIM_SANITIZE=ON) in BUILD_DIR, and its unit tests and fuzz corpus replay run there.
 #   run_sanitizer_tests.sh build SOURCE_DIR BUILD_DIR
 #     configures and builds the tree: -O1, no benchmark, no Python module, and no closed-loop episode
@@ -18,7 +18,7 @@ if [[ $step == build ]]; then
   flags="-O1 -g1 -DNDEBUG"
   configure=(-S "$source_dir" -B "$build_dir" -DCMAKE_BUILD_TYPE=RelWithDebInfo
     "-DCMAKE_CXX_FLAGS_RELWITHDEBINFO=$flags" "-DCMAKE_C_FLAGS_RELWITHDEBINFO=$flags"
-    -DPVSIM_SANITIZE=ON -DPVSIM_EPISODE_TESTS=OFF)
+    -DPVSIM_SANITIZE=ON -DPVSIM_EPISODE_TESTS=OFF -DPVSIM_EXTENDED_TESTS=OFF)
   # ccache, when installed, makes a rebuild after a small change take seconds; it is not required.
   if command -v ccache >/dev/null; then
     configure+=(-DCMAKE_C_COMPILER_LAUNCHER=ccache -DCMAKE_CXX_COMPILER_LAUNCHER=ccache)
