@@ -257,78 +257,138 @@ void WriteSweepFolder(const std::string& dir, const SweepManifest& manifest,
   WriteFileAtomically(PathIn(dir, "results.md"), ResultsMarkdown(results), "--out");
 }
 
+namespace {
+
+// The folders of `dir` and its parents that do not exist yet, innermost first.
+std::vector<fs::path> MissingFolders(const std::string& dir) {
+  std::vector<fs::path> missing;
+  std::error_code error;
+  for (fs::path at = fs::absolute(dir, error).lexically_normal(); !at.empty() && !fs::exists(at, error);
+       at = at.parent_path()) {
+    missing.push_back(at);
+    if (at == at.parent_path()) break;
+  }
+  return missing;
+}
+
+// True when `dir` holds anything but a sweep's lock file.
+bool HoldsOtherThanALock(const std::string& dir) {
+  return std::any_of(
+      fs::directory_iterator(dir), fs::directory_iterator(),
+      [](const fs::directory_entry& entry) { return entry.path().filename() != ".lock"; });
+}
+
+}  // namespace
+
 SweepDirectory::SweepDirectory(const std::string& dir, const SweepManifest& manifest)
-    : dir_(dir), manifest_(manifest) {
+    : dir_(dir), manifest_(manifest), created_folders_(MissingFolders(dir)) {
   std::error_code error;
   fs::create_directories(dir_, error);
   if (!fs::is_directory(dir_)) {
     throw InputError("command line", "--out",
                      "cannot create folder " + dir_ + ": " + error.message());
   }
+  try {
+    Open();
+  } catch (const InputError&) {
+    Discard();
+    throw;
+  }
+}
+
+void SweepDirectory::Open() {
   RefuseSymlinks(dir_);
+  const std::string manifest_path = PathIn(dir_, "sweep.json");
+  const std::string foreign = dir_ + " is not empty and holds no sweep.json: not a sweep folder";
+  // Checked before the lock is made, so that a refused folder is left as it was.
+  if (!fs::exists(manifest_path) && HoldsOtherThanALock(dir_)) {
+    throw InputError("command line", "--out", foreign);
+  }
   const std::string lock_path = PathIn(dir_, ".lock");
+  const bool lock_existed = fs::exists(fs::symlink_status(lock_path));
   lock_.Reset(::open(lock_path.c_str(), O_RDWR | O_CREAT | O_CLOEXEC | O_NOFOLLOW, 0644));
   if (lock_.get() < 0) throw InputError("command line", "--out", "cannot write into " + dir_);
   if (::flock(lock_.get(), LOCK_EX | LOCK_NB) != 0) {
     throw InputError("command line", "--out", dir_ + " is in use by another pvsim sweep");
   }
-
-  const std::string manifest_path = PathIn(dir_, "sweep.json");
   if (fs::exists(manifest_path)) {
-    const SweepManifest old = ReadManifest(dir_);
-    const std::string use_another = "; resume with the same arguments or use another --out";
-    const std::string difference = SpecDifference(old.spec_yaml, manifest.spec_yaml);
-    if (!difference.empty()) {
-      throw InputError(
-          "command line", "--out",
-          dir_ + " holds a sweep of another spec (resolved spec " + difference + ")" + use_another);
-    }
-    if (old.seed != manifest.seed) {
-      throw InputError("command line", "--seed",
-                       dir_ + " holds the sweep with --seed " + std::to_string(old.seed) +
-                           ", not " + std::to_string(manifest.seed) + use_another);
-    }
-    if (old.trials != manifest.trials) {
-      throw InputError("command line", "--trials",
-                       dir_ + " holds the sweep with --trials " + std::to_string(old.trials) +
-                           ", not " + std::to_string(manifest.trials) + use_another);
-    }
-    if (old.shard_index != manifest.shard_index || old.shard_count != manifest.shard_count) {
-      throw InputError("command line", "--shard",
-                       dir_ + " holds shard " + ShardText(old.shard_index, old.shard_count) +
-                           ", not " + ShardText(manifest.shard_index, manifest.shard_count) +
-                           use_another);
-    }
-    manifest_.version = old.version;
-    previous_ = ReadTrialRecords(PathIn(dir_, "trials.jsonl"), /*repair=*/true);
-    const auto [begin, end] = manifest_.ShardTrials();
-    for (const TrialRecord& record : previous_) {
-      const bool known = std::find(manifest_.controllers.begin(), manifest_.controllers.end(),
-                                   record.controller) != manifest_.controllers.end();
-      if (record.seed != manifest_.seed || record.draw.trial < begin || record.draw.trial >= end ||
-          !known) {
-        throw InputError(PathIn(dir_, "trials.jsonl"), "trial " + std::to_string(record.draw.trial),
-                         "does not belong to this sweep (seed, shard or controller)");
-      }
-      CheckRecordLevel(manifest_, record, PathIn(dir_, "trials.jsonl"));
-    }
-    // The CSV follows the JSON lines, which are the record of what finished.
-    WriteFileAtomically(PathIn(dir_, "trials.csv"), CsvOf(previous_), "--out");
-  } else {
-    const bool foreign = std::any_of(
-        fs::directory_iterator(dir_), fs::directory_iterator(),
-        [](const fs::directory_entry& entry) { return entry.path().filename() != ".lock"; });
-    if (foreign) {
-      throw InputError("command line", "--out",
-                       dir_ + " is not empty and holds no sweep.json: not a sweep folder");
-    }
-    WriteFileAtomically(PathIn(dir_, "spec.yaml"), manifest_.spec_yaml, "--out");
-    WriteFileAtomically(PathIn(dir_, "trials.csv"), TrialCsvHeader(), "--out");
-    // Written last: the manifest is what makes the folder a sweep.
-    WriteFileAtomically(manifest_path, ManifestJson(manifest_), "--out");
+    created_folders_.clear();  // another sweep made the folder meanwhile: it is not this one's
+    Resume();
+    return;
   }
+  if (HoldsOtherThanALock(dir_)) throw InputError("command line", "--out", foreign);
+  // From here a refusal takes back what this sweep wrote (Discard).
+  started_ = true;
+  lock_created_ = !lock_existed;
+  // The manifest is what makes the folder a sweep: renamed into place last, after every file was
+  // written whole, so that a full disk leaves a folder the same command starts again.
+  WriteFilesAtomically({{PathIn(dir_, "spec.yaml"), manifest_.spec_yaml, "--out"},
+                        {PathIn(dir_, "trials.csv"), TrialCsvHeader(), "--out"},
+                        {manifest_path, ManifestJson(manifest_), "--out"}});
   jsonl_.Reset(OpenForAppend(PathIn(dir_, "trials.jsonl")));
   csv_.Reset(OpenForAppend(PathIn(dir_, "trials.csv")));
+}
+
+void SweepDirectory::Resume() {
+  const SweepManifest old = ReadManifest(dir_);
+  const std::string use_another = "; resume with the same arguments or use another --out";
+  const std::string difference = SpecDifference(old.spec_yaml, manifest_.spec_yaml);
+  if (!difference.empty()) {
+    throw InputError(
+        "command line", "--out",
+        dir_ + " holds a sweep of another spec (resolved spec " + difference + ")" + use_another);
+  }
+  if (old.seed != manifest_.seed) {
+    throw InputError("command line", "--seed",
+                     dir_ + " holds the sweep with --seed " + std::to_string(old.seed) + ", not " +
+                         std::to_string(manifest_.seed) + use_another);
+  }
+  if (old.trials != manifest_.trials) {
+    throw InputError("command line", "--trials",
+                     dir_ + " holds the sweep with --trials " + std::to_string(old.trials) +
+                         ", not " + std::to_string(manifest_.trials) + use_another);
+  }
+  if (old.shard_index != manifest_.shard_index || old.shard_count != manifest_.shard_count) {
+    throw InputError("command line", "--shard",
+                     dir_ + " holds shard " + ShardText(old.shard_index, old.shard_count) +
+                         ", not " + ShardText(manifest_.shard_index, manifest_.shard_count) +
+                         use_another);
+  }
+  manifest_.version = old.version;
+  previous_ = ReadTrialRecords(PathIn(dir_, "trials.jsonl"), /*repair=*/true);
+  const auto [begin, end] = manifest_.ShardTrials();
+  for (const TrialRecord& record : previous_) {
+    const bool known = std::find(manifest_.controllers.begin(), manifest_.controllers.end(),
+                                 record.controller) != manifest_.controllers.end();
+    if (record.seed != manifest_.seed || record.draw.trial < begin || record.draw.trial >= end ||
+        !known) {
+      throw InputError(PathIn(dir_, "trials.jsonl"), "trial " + std::to_string(record.draw.trial),
+                       "does not belong to this sweep (seed, shard or controller)");
+    }
+    CheckRecordLevel(manifest_, record, PathIn(dir_, "trials.jsonl"));
+  }
+  // The CSV follows the JSON lines, which are the record of what finished.
+  WriteFileAtomically(PathIn(dir_, "trials.csv"), CsvOf(previous_), "--out");
+  jsonl_.Reset(OpenForAppend(PathIn(dir_, "trials.jsonl")));
+  csv_.Reset(OpenForAppend(PathIn(dir_, "trials.csv")));
+}
+
+void SweepDirectory::Discard() {
+  std::lock_guard<std::mutex> lock(mutex_);
+  CloseLogs();
+  if (started_) {
+    for (const char* name : {"sweep.json", "spec.yaml", "trials.jsonl", "trials.csv", "results.csv",
+                             "results.json", "results.md"}) {
+      std::remove(PathIn(dir_, name).c_str());
+    }
+    if (lock_created_) std::remove(PathIn(dir_, ".lock").c_str());
+  }
+  lock_.Close();
+  // Only folders this object made, and only while empty (fs::remove leaves a folder with files).
+  std::error_code ignored;
+  for (const fs::path& folder : created_folders_) fs::remove(folder, ignored);
+  started_ = false;
+  appended_.clear();
 }
 
 SweepDirectory::~SweepDirectory() = default;

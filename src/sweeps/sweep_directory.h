@@ -3,6 +3,7 @@
 #pragma once
 
 #include <cstdint>
+#include <filesystem>
 #include <mutex>
 #include <string>
 #include <vector>
@@ -93,6 +94,10 @@ class SweepDirectory {
   const std::string& dir() const { return dir_; }
   const SweepManifest& manifest() const { return manifest_; }
 
+  /// Takes back a sweep this object started (not a resumed one) after a refusal: the files it
+  /// wrote, its lock and the folders it made, so that the corrected command starts afresh.
+  void Discard();
+
   /// In a forked sweep worker: closes its inherited handle on the folder's lock. The lock is the
   /// sweep process's; a worker killed with it can outlive it by a moment, and its handle would
   /// keep the folder locked against an immediate rerun ("in use by another pvsim sweep").
@@ -100,11 +105,18 @@ class SweepDirectory {
 
  private:
   void CloseLogs();
+  // Locks the folder and starts a new sweep in it or resumes the one there.
+  void Open();
+  // Checks the folder's sweep against the manifest and loads its records.
+  void Resume();
 
   std::string dir_;
   SweepManifest manifest_;
   std::vector<TrialRecord> previous_;
   std::vector<TrialRecord> appended_;
+  std::vector<std::filesystem::path> created_folders_;  // made by this object, innermost first
+  bool started_ = false;        // this object started the sweep (the folder held none)
+  bool lock_created_ = false;   // and made its .lock
   /// A POSIX file descriptor closed on destruction (also when the constructor throws).
   class Descriptor {
    public:

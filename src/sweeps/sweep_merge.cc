@@ -55,6 +55,14 @@ std::string Describe(const TrialRecord& record) {
 
 }  // namespace
 
+namespace {
+// Adds the records of an earlier merge in `out` to `merged`, appends the new ones and writes the
+// results.
+void MergeInto(SweepDirectory& out, const std::string& out_dir, const SweepManifest& first,
+               std::map<std::pair<int, std::string>, std::pair<TrialRecord, std::string>>& merged,
+               MergeReport& report);
+}  // namespace
+
 MergeReport MergeSweeps(const std::vector<std::string>& dirs, const std::string& out_dir) {
   if (dirs.empty())
     throw InputError("command line", "DIR", "give at least one sweep folder to merge");
@@ -102,6 +110,20 @@ MergeReport MergeSweeps(const std::vector<std::string>& dirs, const std::string&
   report.manifest.shard_count = 1;
   SweepDirectory out(out_dir,
                      report.manifest);  // checks an earlier sweep there and locks the folder
+  try {
+    MergeInto(out, out_dir, first, merged, report);
+  } catch (const InputError&) {
+    out.Discard();  // a refused merge leaves no new folder behind
+    throw;
+  }
+  return report;
+}
+
+namespace {
+
+void MergeInto(SweepDirectory& out, const std::string& out_dir, const SweepManifest& first,
+               std::map<std::pair<int, std::string>, std::pair<TrialRecord, std::string>>& merged,
+               MergeReport& report) {
   for (const TrialRecord& record : out.previous()) {
     const auto found = merged.find({record.draw.trial, record.controller});
     if (found == merged.end()) {
@@ -131,7 +153,8 @@ MergeReport MergeSweeps(const std::vector<std::string>& dirs, const std::string&
   report.results =
       SummarizeSweep(out.Records(), first.sweep, first.controllers, first.seed, first.trials);
   out.Finish(report.results);
-  return report;
 }
+
+}  // namespace
 
 }  // namespace pvsim::episode

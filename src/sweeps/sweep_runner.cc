@@ -320,6 +320,13 @@ std::vector<std::pair<std::string, EpisodeSpec>> SweepControllerSpecs(const Epis
   return controllers;
 }
 
+namespace {
+// The sweep's episodes run into an open `directory`, and its results written.
+SweepReport RunSweepIn(SweepDirectory& directory, const EpisodeSpec& spec,
+                       const SweepOptions& options, const ControllerSpecs& controllers,
+                       SweepProgressObserver* progress, const std::atomic<bool>* interrupt);
+}  // namespace
+
 SweepReport RunSweep(const EpisodeSpec& spec, const SweepOptions& options,
                      SweepProgressObserver* progress, const std::atomic<bool>* interrupt) {
   const Clock::time_point start = Clock::now();
@@ -328,7 +335,24 @@ SweepReport RunSweep(const EpisodeSpec& spec, const SweepOptions& options,
   CheckRandomLighting(spec, controllers);
   const SweepManifest manifest = MakeManifest(spec, options, controllers);
   SweepDirectory directory(options.out_dir, manifest);
+  try {
+    SweepReport report = RunSweepIn(directory, spec, options, controllers, progress, interrupt);
+    report.wall_time_s = std::chrono::duration<double>(Clock::now() - start).count();
+    return report;
+  } catch (const InputError&) {
+    // A refused spec (a key the World or an episode refuses) leaves no sweep behind, so that the
+    // corrected command starts afresh instead of meeting "the spec differs".
+    directory.Discard();
+    throw;
+  }
+}
 
+namespace {
+
+SweepReport RunSweepIn(SweepDirectory& directory, const EpisodeSpec& spec,
+                       const SweepOptions& options, const ControllerSpecs& controllers,
+                       SweepProgressObserver* progress, const std::atomic<bool>* interrupt) {
+  const SweepManifest& manifest = directory.manifest();
   SweepReport report;
   report.shard_trials = manifest.ShardTrials();
   report.controllers = manifest.controllers;
@@ -380,8 +404,9 @@ SweepReport RunSweep(const EpisodeSpec& spec, const SweepOptions& options,
   report.results =
       SummarizeSweep(records, spec.sweep, manifest.controllers, options.seed, end - begin);
   directory.Finish(report.results);
-  report.wall_time_s = std::chrono::duration<double>(Clock::now() - start).count();
   return report;
 }
+
+}  // namespace
 
 }  // namespace pvsim::episode

@@ -147,6 +147,19 @@ TEST_F(SweepCliTest, BadInputExitsTwoWithOneLineNamingTheFlag) {
   EXPECT_FALSE(fs::exists(Dir("bad")));
 }
 
+// A key that only the episodes refuse (the target out of the camera's reach) is refused before
+// any record, and leaves no folder: the corrected command then starts, not "the spec differs".
+TEST_F(SweepCliTest, ASweepRefusedForABadValueLeavesNothingAndTheCorrectedCommandRuns) {
+  const CommandOutput refused =
+      RunCommand(SweepCommand(Dir("bad-value"), 1, "--set target.depth=1e9"));
+  EXPECT_EQ(refused.exit_code, 2);
+  EXPECT_EQ(testing::LineCount(refused.err), 1) << refused.err;
+  EXPECT_FALSE(fs::exists(Dir("bad-value")));
+  const CommandOutput corrected = RunCommand(SweepCommand(Dir("bad-value"), 1, "--limit 1"));
+  EXPECT_EQ(corrected.exit_code, 1) << corrected.err;  // one of its two episodes: incomplete
+  EXPECT_EQ(CountLines(Dir("bad-value") + "/trials.jsonl"), 1);
+}
+
 TEST_F(SweepCliTest, MergingShardsOfDifferentSpecsExitsTwo) {
   const CommandOutput a =
       RunCommand(SweepCommand(Dir("spec-a"), 4, "--shard 0/2 --limit 1 --quiet"));

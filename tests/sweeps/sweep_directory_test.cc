@@ -4,6 +4,7 @@
 #include "sweeps/sweep_directory.h"
 
 #include <gtest/gtest.h>
+#include <sys/resource.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -246,6 +247,63 @@ TEST_F(SweepDirectoryTest, ANonEmptyFolderThatIsNoSweepIsRefused) {
   EXPECT_NE(OpenError(Dir("busy"), ExampleManifest()).find("is not empty and holds no sweep.json"),
             std::string::npos);
   EXPECT_TRUE(fs::exists(Dir("busy/notes.txt")));
+  EXPECT_FALSE(fs::exists(Dir("busy/.lock")));  // refused before its lock is made
+}
+
+TEST_F(SweepDirectoryTest, ADiscardedNewSweepLeavesNothingAndAResumedOneIsKept) {
+  {
+    SweepDirectory directory(Dir("made/by/it"), ExampleManifest());
+    directory.Append(ExampleRecord(0, "pvs"));
+    directory.Discard();
+  }
+  EXPECT_FALSE(fs::exists(Dir("made")));
+  fs::create_directories(Dir("empty"));
+  {
+    SweepDirectory directory(Dir("empty"), ExampleManifest());
+    directory.Discard();
+  }
+  EXPECT_TRUE(fs::is_empty(Dir("empty")));
+  { SweepDirectory directory(Dir("run"), ExampleManifest()); }
+  {
+    SweepDirectory resumed(Dir("run"), ExampleManifest());
+    resumed.Discard();
+  }
+  EXPECT_TRUE(fs::exists(Dir("run/sweep.json")));
+  EXPECT_TRUE(fs::exists(Dir("run/trials.csv")));
+}
+
+// RLIMIT_FSIZE fails a write past it with EFBIG (SIGXFSZ ignored), as a full disk fails it with
+// ENOSPC: the manifest, written last and made the largest file here by a long controller name,
+// does not fit. The folder must be left as the same command starts again.
+TEST_F(SweepDirectoryTest, ADiskFullWhileTheManifestIsWrittenLeavesAFolderTheSameCommandStarts) {
+  SweepManifest manifest = ExampleManifest();
+  manifest.controllers.push_back(std::string(64 * 1024, 'x'));
+  constexpr rlim_t kLimit = 16 * 1024;
+  { SweepDirectory probe(Dir("probe"), ExampleManifest()); }
+  ASSERT_LT(fs::file_size(Dir("probe/trials.csv")), kLimit);
+  ASSERT_LT(fs::file_size(Dir("probe/spec.yaml")), kLimit);
+  fs::create_directories(Dir("full"));
+  const pid_t child = ::fork();
+  if (child == 0) {
+    std::signal(SIGXFSZ, SIG_IGN);
+    rlimit limit{};
+    ::getrlimit(RLIMIT_FSIZE, &limit);
+    const rlim_t hard = limit.rlim_max;
+    limit.rlim_cur = kLimit;
+    ::setrlimit(RLIMIT_FSIZE, &limit);
+    const bool refused = !OpenError(Dir("full"), manifest).empty() &&
+                         !OpenError(Dir("full/made"), manifest).empty();
+    const bool left_nothing = fs::is_empty(Dir("full"));
+    limit.rlim_cur = hard;
+    ::setrlimit(RLIMIT_FSIZE, &limit);
+    const bool starts_again = OpenError(Dir("full"), manifest).empty();
+    ::_exit(refused ? (left_nothing ? (starts_again ? 0 : 3) : 2) : 1);
+  }
+  int status = 0;
+  ASSERT_EQ(::waitpid(child, &status, 0), child);
+  ASSERT_TRUE(WIFEXITED(status));
+  EXPECT_EQ(WEXITSTATUS(status), 0)
+      << "1: not refused, 2: files left behind, 3: the same sweep then refused";
 }
 
 TEST_F(SweepDirectoryTest, AFolderInUseIsRefused) {
