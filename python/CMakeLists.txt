@@ -20,10 +20,14 @@ foreach(script pvsim_gym.py)
 endforeach()
 
 if(BUILD_TESTING)
+  # pytest's tmp_path folders go to the build tree (pytest keeps the last three), and TMPDIR to the
+  # folder the temporary_folder fixture checks (tests/CMakeLists.txt).
   add_test(NAME python_api
-    COMMAND ${Python_EXECUTABLE} -m pytest -q -p no:cacheprovider ${CMAKE_CURRENT_SOURCE_DIR}/tests
+    COMMAND ${Python_EXECUTABLE} -m pytest -q -p no:cacheprovider
+            --basetemp=${PROJECT_BINARY_DIR}/python/pytest-tmp ${CMAKE_CURRENT_SOURCE_DIR}/tests
     WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
   set_tests_properties(python_api PROPERTIES
-    ENVIRONMENT "PYTHONPATH=${PROJECT_BINARY_DIR}/python;PVSIM_BINARY=${PROJECT_BINARY_DIR}/pvsim"
-    LABELS python-episode_run TIMEOUT 900)
+    ENVIRONMENT
+      "PYTHONPATH=${PROJECT_BINARY_DIR}/python;PVSIM_BINARY=${PROJECT_BINARY_DIR}/pvsim;TMPDIR=${PROJECT_BINARY_DIR}/test-tmp"
+    FIXTURES_REQUIRED temporary_folder LABELS python-episode_run TIMEOUT 900)
 endif()

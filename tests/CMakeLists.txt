@@ -4,6 +4,26 @@ include(GoogleTest)
 # The closed-loop episode tests take most of the test time; the sanitizer job's tree leaves them out.
 option(PVSIM_EPISODE_TESTS "Build the closed-loop episode tests (label episode_run)" ON)
 
+# Every test runs with TMPDIR (and gtest's TEST_TMPDIR, which ::testing::TempDir() reads) in a folder
+# of the build tree, emptied first by temporary_folder.setup;
+# temporary_folder.check, run after them, fails when a test left anything there: the suite leaves the
+# system's temporary folder as it found it. pvsim_uses_temporary_folder(TEST...) enrols tests made by
+# add_test; pvsim_test enrols the gtest cases it discovers.
+set(PVSIM_TEST_TMPDIR ${PROJECT_BINARY_DIR}/test-tmp)
+set(PVSIM_TEST_TMPDIR ${PVSIM_TEST_TMPDIR} PARENT_SCOPE)
+foreach(mode setup check)
+  add_test(NAME temporary_folder.${mode}
+    COMMAND ${CMAKE_COMMAND} -DFOLDER=${PVSIM_TEST_TMPDIR} -DMODE=${mode}
+            -P ${CMAKE_CURRENT_SOURCE_DIR}/temporary_folder.cmake)
+endforeach()
+set_tests_properties(temporary_folder.setup PROPERTIES FIXTURES_SETUP temporary_folder)
+set_tests_properties(temporary_folder.check PROPERTIES FIXTURES_CLEANUP temporary_folder)
+function(pvsim_uses_temporary_folder)
+  set_tests_properties(${ARGN} PROPERTIES
+    ENVIRONMENT "TMPDIR=${PVSIM_TEST_TMPDIR};TEST_TMPDIR=${PVSIM_TEST_TMPDIR}"
+    FIXTURES_REQUIRED temporary_folder)
+endfunction()
+
 # Declares tests/<stage>/<name>_test.cc, linked to that stage's library and the shared helpers.
 # Extra arguments: LABELS for ctest -L (e.g. episode), TIMEOUT in seconds.
 function(pvsim_test stage name)
@@ -21,10 +41,13 @@ function(pvsim_test stage name)
   # One label per test (gtest_discover_tests cannot pass a list): the stage, joined with any extra label
   # ("cli-episode_run"), so that `ctest -L episode_run` and `ctest -L cli` both select it (-L is a regex).
   string(JOIN "-" labels ${stage} ${ARG_LABELS})
+  # The environment through the test launcher: gtest_discover_tests passes a property's list apart.
+  set_target_properties(${target} PROPERTIES CROSSCOMPILING_EMULATOR
+    "${CMAKE_COMMAND};-E;env;TMPDIR=${PVSIM_TEST_TMPDIR};TEST_TMPDIR=${PVSIM_TEST_TMPDIR}")
   gtest_discover_tests(${target}
     WORKING_DIRECTORY ${PROJECT_SOURCE_DIR}
     DISCOVERY_TIMEOUT 120
-    PROPERTIES LABELS "${labels}" TIMEOUT ${ARG_TIMEOUT})
+    PROPERTIES LABELS "${labels}" TIMEOUT ${ARG_TIMEOUT} FIXTURES_REQUIRED temporary_folder)
 endfunction()
 
 # Declares every tests/<stage>/*_test.cc; a stage's CMakeLists.txt may set <name>_DEPS, <name>_LABELS and

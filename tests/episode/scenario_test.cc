@@ -62,7 +62,9 @@ TEST(ScenarioTest, AnErrorFoundAfterLoadingNamesWhereTheKeyWasGiven) {
   EXPECT_EQ(by_section.file(), "--set") << by_section.what();
 
   const std::string path =
-      ::testing::TempDir() + "scenario_test_" + std::to_string(::getpid()) + ".yaml";
+      (std::filesystem::temp_directory_path() /
+       ("pvsim_scenario_test_" + std::to_string(::getpid()) + ".yaml"))
+          .string();
   std::ofstream(path) << "camera:\n  width: 640\n  height: 480\n";
   const InputError by_file = world_error(path, {"control.lambda=3"});
   EXPECT_EQ(by_file.file(), path) << by_file.what();

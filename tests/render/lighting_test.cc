@@ -101,7 +101,9 @@ Scene& White() {
   static Scene* scene = [] {
     WorldOptions options = testing::ThesisWorldOptions();
     options.target.texture = WhiteTexture();
-    return new Scene(options);
+    Scene* scene = new Scene(options);
+    std::filesystem::remove(options.target.texture);  // the model holds the texture now
+    return scene;
   }();
   return *scene;
 }

@@ -11,6 +11,7 @@
 
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
+#include <unistd.h>
 
 #include "core/errors.h"
 #include "core/types.h"
@@ -27,14 +28,27 @@ using ::testing::StartsWith;
 const std::string kSpecsDir = std::string(PVSIM_SOURCE_DIR) + "/tests/data/specs";
 const std::string kDataDir = kSpecsDir + "/data";
 
-/// A fresh directory for the current test under the test temp dir.
+/// This process's folder of test directories in the system's temporary folder, removed at exit.
+const fs::path& ProcessDirectory() {
+  struct Folder {
+    fs::path path = fs::temp_directory_path() / ("pvsim_spec_" + std::to_string(::getpid()));
+    ~Folder() {
+      std::error_code ignored;
+      fs::remove_all(path, ignored);
+    }
+  };
+  static const Folder folder;
+  return folder.path;
+}
+
+/// A fresh directory for the current test in ProcessDirectory().
 std::string TestDirectory() {
   const auto* info = ::testing::UnitTest::GetInstance()->current_test_info();
   std::string name = std::string(info->test_suite_name()) + "_" + info->name();
   for (char& c : name) {
     if (c == '/') c = '_';
   }
-  const fs::path directory = fs::path(::testing::TempDir()) / ("pvsim_spec_" + name);
+  const fs::path directory = ProcessDirectory() / name;
   fs::remove_all(directory);
   fs::create_directories(directory);
   return directory.string();

@@ -4,7 +4,9 @@
 
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
+#include <unistd.h>
 
+#include <filesystem>
 #include <fstream>
 
 #include "core/errors.h"
@@ -102,7 +104,10 @@ std::string ChainScene(int joints) {
   }
   bodies += "<camera name=\"wrist_camera\"/>";
   for (int j = 0; j < joints; ++j) bodies += "</body>";
-  const std::string path = ::testing::TempDir() + "/chain_" + std::to_string(joints) + ".xml";
+  const std::string path = (std::filesystem::temp_directory_path() /
+                            ("pvsim_chain_" + std::to_string(::getpid()) + "_" +
+                             std::to_string(joints) + ".xml"))
+                               .string();
   std::ofstream(path) << "<mujoco><compiler autolimits=\"true\"/><worldbody>" << bodies
                       << "<body name=\"target\"><geom type=\"plane\" size=\"0.3 0.2 "
                          "0.01\"/></body></worldbody></mujoco>";
@@ -123,6 +128,7 @@ TEST(WorldTest, ArmsOfSixToTwelveJointsLoadAndOthersAreRefused) {
                            ": arm: the servo loop drives arms of 6 to 12 hinge joints, found " +
                            std::to_string(joints));
     }
+    std::filesystem::remove(options.scene_path);
   }
 }
 
