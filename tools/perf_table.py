@@ -1,16 +1,16 @@
 #!/usr/bin/python3
-"""Runs pvsim_bench's performance-table benchmarks and prints or rewrites README.md's performance table.
+"""Runs pvsim_bench's performance-table benchmarks and prints or rewrites docs/performance.md's table.
 
-One command regenerates the table of README.md's "## Performance" section (issue #14): the render,
+One command regenerates the table of docs/performance.md's "The performance table" section: the render,
 vision and closed-loop benchmarks and, when the build has it, the ViSP peer (BM_VispPeerIteration),
 with medians over repetitions (wall and CPU), the machine, the load average and the date of the run,
 and the ratio of the ViSP peer's iteration to pvsim's closed-loop iteration measured in the same run.
 Usage:
 
   tools/perf_table.py [--bench build/tests/pvsim_bench] [--repetitions 5] [--json-out FILE.json]
-                      [--no-run FILE.json] [--write [README.md]]
+                      [--no-run FILE.json] [--write [docs/performance.md]]
 
-Without --write it prints the block; --write replaces the block between the README's perf_table
+Without --write it prints the block; --write replaces the block between the page's perf_table
 markers and nothing else. --no-run FILE.json tabulates a saved run (this tool's --json-out, or any
 `pvsim_bench --benchmark_format=json` output of these benchmarks) instead of running. Run it on an
 idle machine: the load average is printed beside the numbers because a loaded one inflates wall times.
@@ -62,7 +62,7 @@ PVSIM_LOOP = "BM_ClosedLoopIteration/0"
 # whose cost depends on the process's malloc history (docs/performance.md, "The ViSP peer").
 VISP_PEER = "BM_VispPeerIteration/1"
 VISP_EXAMPLE = "BM_VispPeerIteration/0"
-RATIO_TARGET = 2.5  # issue #14: pvsim's iteration at least 2.5× faster than the ViSP peer's
+RATIO_TARGET = 2.5  # pvsim's iteration at least 2.5× faster than the ViSP peer's
 TO_MS = {"ns": 1e-6, "us": 1e-3, "ms": 1.0, "s": 1e3}
 
 
@@ -274,8 +274,8 @@ def main():
     parser.add_argument("--repetitions", type=int, default=5)
     parser.add_argument("--json-out", help="keep the run's JSON here")
     parser.add_argument("--no-run", metavar="FILE.json", help="tabulate a saved run")
-    parser.add_argument("--write", nargs="?", const=os.path.join(ROOT, "README.md"),
-                        metavar="README.md", help="rewrite the file's perf_table block")
+    parser.add_argument("--write", nargs="?", const=os.path.join(ROOT, "docs", "performance.md"),
+                        metavar="docs/performance.md", help="rewrite the file's perf_table block")
     args = parser.parse_args()
     if args.no_run:
         json_path = args.no_run

@@ -32,7 +32,7 @@ class FixedGains : public GainSchedule {
 };
 
 /// ViSP's photometric servoing example: λ constant (30 s⁻¹ there), μ = `early_mu` (0.01) for
-/// updates 0…89 and 1e-4 from update 90 on (0-based: SPEC's "from update 90 on").
+/// updates 0…89 and 1e-4 from update 90 on (0-based; docs/method.md#control-law).
 class VispGains : public GainSchedule {
  public:
   static constexpr int kSwitchIteration = 90;

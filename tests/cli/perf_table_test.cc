@@ -1,5 +1,6 @@
 // tools/perf_table.py on saved benchmark runs (tests/data/bench/): medians, machine, load and the
-// pvsim / ViSP peer ratio, the README block it rewrites and nothing else, and its refusals.
+// pvsim / ViSP peer ratio, the block of docs/performance.md it rewrites and nothing else, and its
+// refusals.
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
@@ -74,19 +75,19 @@ TEST_F(PerfTableTest, GivesTheRatioOfThePeerToPvsimFromTheSameRun) {
 
 TEST_F(PerfTableTest, RewritesOnlyTheMarkedBlock) {
   const TemporaryFolder folder("perf_table_test");
-  const std::string readme = folder / "README.md";
-  const std::string before = "# pvsim\n\n## Performance\n\nkept above\n";
+  const std::string page = folder / "performance.md";
+  const std::string before = "# Performance\n\n## The performance table\n\nkept above\n";
   const std::string after = "\nkept below\n";
   {
-    std::ofstream out(readme);
+    std::ofstream out(page);
     out << before << "<!-- perf_table: begin (regenerated) -->\nold table\n<!-- perf_table: end -->"
         << after;
   }
-  const CommandOutput output = Table(std::string("--no-run ") + kRun + " --write " + readme);
+  const CommandOutput output = Table(std::string("--no-run ") + kRun + " --write " + page);
   ASSERT_EQ(output.exit_code, 0) << output.err;
   EXPECT_EQ(output.out, "");
-  EXPECT_EQ(ReadFileText(readme), before + "<!-- perf_table: begin (regenerated) -->\n" +
-                                      printed_.out + "<!-- perf_table: end -->" + after);
+  EXPECT_EQ(ReadFileText(page), before + "<!-- perf_table: begin (regenerated) -->\n" +
+                                    printed_.out + "<!-- perf_table: end -->" + after);
 }
 
 TEST_F(PerfTableTest, TabulatesAPlainBenchmarkOutputWithoutThePeer) {
@@ -103,12 +104,12 @@ TEST_F(PerfTableTest, TabulatesAPlainBenchmarkOutputWithoutThePeer) {
 
 TEST_F(PerfTableTest, RefusesAFileWithoutTheMarkers) {
   const TemporaryFolder folder("perf_table_test");
-  const std::string readme = folder / "README.md";
-  { std::ofstream(readme) << "# no block here\n"; }
-  const CommandOutput output = Table(std::string("--no-run ") + kRun + " --write " + readme);
+  const std::string page = folder / "performance.md";
+  { std::ofstream(page) << "# no block here\n"; }
+  const CommandOutput output = Table(std::string("--no-run ") + kRun + " --write " + page);
   EXPECT_EQ(output.exit_code, 2);
   EXPECT_THAT(output.err, HasSubstr("no '<!-- perf_table: begin"));
-  EXPECT_EQ(ReadFileText(readme), "# no block here\n");
+  EXPECT_EQ(ReadFileText(page), "# no block here\n");
 }
 
 TEST_F(PerfTableTest, RefusesAMissingRun) {
