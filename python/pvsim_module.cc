@@ -388,7 +388,7 @@ class PyEpisode {
   void PlaceCamera(mjData* data, const Eigen::Isometry3d& w_T_cam) const {
     const int id = world_->camera_id();
     Eigen::Map<Eigen::Vector3d>(data->cam_xpos + 3 * id) = w_T_cam.translation();
-    // SPEC §2: R_w_mjcam = R_w_cam · diag(1, −1, −1).
+    // docs/conventions.md#frames: R_w_mjcam = R_w_cam · diag(1, −1, −1).
     Eigen::Map<Eigen::Matrix<double, 3, 3, Eigen::RowMajor>>(data->cam_xmat + 9 * id) =
         w_T_cam.linear() * Eigen::Vector3d(1.0, -1.0, -1.0).asDiagonal();
   }

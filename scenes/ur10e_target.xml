@@ -1,5 +1,5 @@
-<!-- pvsim's scene: a UR10e on a pedestal above a table, the planar textured target of SPEC §7 lying on the
-     table, named lights (key, fill, spot), the headlight off, and an outside camera for videos. -->
+<!-- pvsim's scene: a UR10e on a pedestal above a table, the planar textured target of docs/cases.md
+     lying on the table, named lights (key, fill, spot), the headlight off, and an outside camera for videos. -->
 <mujoco model="pvsim_ur10e_target">
   <compiler angle="radian" autolimits="true"/>
   <option timestep="0.002" gravity="0 0 -9.81" integrator="implicit"/>
@@ -47,10 +47,11 @@
     <geom name="pedestal" type="cylinder" pos="0 0 -0.625" size="0.12 0.625" material="pedestal"/>
     <geom name="table" type="box" pos="0.7 0 -0.875" size="0.5 0.6 0.375" material="table"/>
 
-    <!-- The target frame follows SPEC §2 for c*To = [I | (0, 0, Z*)]: x along the texture's width, y down
-         its rows, z into the table. The visible plane's own z points up, towards the camera. Its place
-         and heading were searched so that the desired pose and the three SPEC §7 start poses are
-         reached with joint margin, no collision and manipulability of at least 0.1. -->
+    <!-- The target frame follows docs/conventions.md#frames for c*To = [I | (0, 0, Z*)]: x along the
+         texture's width, y down its rows, z into the table. The visible plane's own z points up,
+         towards the camera. Its place and heading were searched so that the desired pose and the three
+         start poses of docs/cases.md are reached with joint margin, no collision and manipulability
+         of at least 0.1. -->
     <body name="target" pos="0.6 0 -0.499" xyaxes="-1 0 0 0 1 0">
       <geom name="target" type="plane" size="0.3 0.215 0.001" xyaxes="1 0 0 0 -1 0" material="target"
             contype="0" conaffinity="0"/>

@@ -108,8 +108,8 @@ endif()
 
 # One benchmark binary for the whole project; each stage adds a tests/bench/<stage>_bench.cc.
 # Timing an instrumented build means nothing: none there.
-# The ViSP peer of the closed-loop iteration (bench/visp_peer_bench.cc, issue #14) is built only where
-# ViSP 3.5 is installed (cmake/PvsimVisp.cmake): a test-only, optional dependency.
+# The ViSP peer of the closed-loop iteration (bench/visp_peer_bench.cc, docs/performance.md) is built
+# only where ViSP 3.5 is installed (cmake/PvsimVisp.cmake): a test-only, optional dependency.
 file(GLOB bench_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/bench/*_bench.cc)
 set(visp_bench_source ${CMAKE_CURRENT_SOURCE_DIR}/bench/visp_peer_bench.cc)
 list(REMOVE_ITEM bench_sources ${visp_bench_source})

@@ -6,7 +6,7 @@
 Classical PVS with the built-in Levenberg-Marquardt law, the same features under the numpy law of
 numpy_pvs_law.py with Gauss-Newton steps (fixed gains, mu = 0: from this start they drive the camera away,
 as the built-in `control.law: gn` does, which is why PVS damps), and pvsim's default LWT-PVS, each from
-SPEC section 7's small case with a free-flying camera; the figure shows the translation and rotation
+The small case (docs/cases.md) with a free-flying camera; the figure shows the translation and rotation
 error norms per iteration on a log scale.
 """
 

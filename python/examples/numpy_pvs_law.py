@@ -3,7 +3,7 @@
 
     PYTHONPATH=build/python /usr/bin/python3 python/examples/numpy_pvs_law.py [SPEC.yaml]
 
-The law is SPEC section 4's v = -lambda (H + mu diag(H))^-1 L^T e with H = L^T L, ViSP's gain schedule
+The law of docs/method.md, v = -lambda (H + mu diag(H))^-1 L^T e with H = L^T L, ViSP's gain schedule
 (mu drops to 1e-4 from the 90th update of a phase) or fixed gains, and the twist saturation of the
 spec: pvsim's built-in law, so both reach the same final pose (tests/test_api.py checks it).
 """

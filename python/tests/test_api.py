@@ -25,7 +25,7 @@ def cli(binary, *arguments):
 
 
 def rotation_xyz(degrees):
-    """Rx(rx) Ry(ry) Rz(rz) (SPEC section 2, rotation: rxyz)."""
+    """Rx(rx) Ry(ry) Rz(rz) (docs/conventions.md#start-offsets, rotation: rxyz)."""
     rx, ry, rz = np.radians(degrees)
     cx, sx, cy, sy, cz, sz = (math.cos(rx), math.sin(rx), math.cos(ry), math.sin(ry),
                               math.cos(rz), math.sin(rz))
@@ -107,7 +107,8 @@ def test_observation_geometry_follows_the_spec():
     with pvsim.Episode(spec) as ep:
         ep.reset()
         observation = ep.observe()
-        # SPEC section 2, frame: object: the target in the start camera is [R(r) | (t_xy, Z* + t_z)].
+        # frame: object (docs/conventions.md#start-offsets): the target in the start camera is
+        # [R(r) | (t_xy, Z* + t_z)].
         rotation = rotation_xyz(spec["start.rotation_deg"])
         translation = np.array(spec["start.translation"]) + [0, 0, spec["target.depth"]]
         height, width = ep.image_shape

@@ -1,4 +1,4 @@
-# SPEC §7 case small: LWT-PVS (cdf53, J = 2, all subbands), a free-flying camera (the thesis and ViSP set-up), the thesis's lighting variation (key light ×1.3, a moving spot).
+# Case small (docs/cases.md): LWT-PVS (cdf53, J = 2, all subbands), a free-flying camera (the thesis and ViSP set-up), the thesis's lighting variation (key light ×1.3, a moving spot).
 # The thesis camera (320×240, fx = fy = 870 px), Z* = 0.8 m, start offset in the object frame (rxyz).
 scene: scenes/ur10e_target.xml
 target:

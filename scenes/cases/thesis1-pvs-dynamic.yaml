@@ -1,4 +1,4 @@
-# SPEC §7 case thesis-1: classical PVS (raw luminance), the UR10e with joint dynamics, nominal lighting.
+# Case thesis-1 (docs/cases.md): classical PVS (raw luminance), the UR10e with joint dynamics, nominal lighting.
 # The thesis camera (320×240, fx = fy = 870 px), Z* = 0.8 m, start offset in the object frame (rxyz).
 scene: scenes/ur10e_target.xml
 target:

@@ -1,5 +1,6 @@
 // ViSP 3.5's photometric visual servoing loop on pvsim's default camera and target, the peer of
-// BM_ClosedLoopIteration (issue #14); built only where ViSP is installed (tests/CMakeLists.txt).
+// BM_ClosedLoopIteration (docs/performance.md); built only where ViSP is installed
+// (tests/CMakeLists.txt).
 #include <benchmark/benchmark.h>
 
 #include <visp3/core/vpCameraParameters.h>
@@ -51,8 +52,9 @@ double Median(std::array<double, kControlIterations> values) {
   return *middle;
 }
 
-// The target's pose in a camera with the default spec's start offset, in ViSP's convention (SPEC
-// §2, `frame: object`, `rotation: rxyz`): c0To = [Rx·Ry·Rz | (tx, ty, Z* + tz)].
+// The target's pose in a camera with the default spec's start offset, in ViSP's convention
+// (docs/conventions.md#start-offsets, `frame: object`, `rotation: rxyz`):
+// c0To = [Rx·Ry·Rz | (tx, ty, Z* + tz)].
 vpHomogeneousMatrix StartTargetPose(const EpisodeSpec& spec) {
   const Eigen::Vector3d& t = spec.start.translation;
   const Eigen::Vector3d& r = spec.start.rotation_deg;

@@ -1,6 +1,6 @@
 // An imported vendor arm in pvsim's standard scene, as a user would run it: its visual meshes show
-// in `pvsim render`, its collision meshes stay out of the images, and SPEC §7's small case passes
-// on it in dynamic mode — the 6-joint mesh arm through an edited scene and through the spec key
+// in `pvsim render`, its collision meshes stay out of the images, and the small case of
+// docs/cases.md passes on it in dynamic mode — the 6-joint mesh arm through an edited scene and through the spec key
 // `arm`, the 7-joint Panda-like arm through `arm`.
 #include <gtest/gtest.h>
 

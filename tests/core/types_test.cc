@@ -1,4 +1,4 @@
-// Tests of the shared value types: intrinsics of SPEC §2 and the rotation and twist
+// Tests of the shared value types: intrinsics of docs/conventions.md and the rotation and twist
 // parameterisations.
 #include "core/types.h"
 

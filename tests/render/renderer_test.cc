@@ -69,7 +69,7 @@ class RendererTest : public ::testing::Test {
                      images_, markers);
   }
 
-  // The desired camera pose and the three SPEC §7 start poses.
+  // The desired camera pose and the three start poses of docs/cases.md.
   std::vector<Eigen::Isometry3d> DesiredAndStartPoses() const {
     const Eigen::Isometry3d w_T_o = state_.TargetPose(world_);
     std::vector<Eigen::Isometry3d> poses = {world::DesiredCameraPose(w_T_o, testing::kThesisDepth)};

@@ -1,5 +1,5 @@
-// Test helpers: the repository's scene with the thesis camera, and the three start cases of SPEC
-// §7.
+// Test helpers: the repository's scene with the thesis camera, and the three start cases of
+// docs/cases.md.
 #pragma once
 
 #include <cmath>
@@ -33,7 +33,7 @@ struct NamedCase {
   world::StartOffset offset;
 };
 
-/// The small, thesis-1 and thesis-2 cases of SPEC §7 (frame: object, rotation: rxyz).
+/// The small, thesis-1 and thesis-2 cases of docs/cases.md (frame: object, rotation: rxyz).
 inline std::vector<NamedCase> ThesisCases() {
   auto make = [](const std::string& name, Eigen::Vector3d t, Eigen::Vector3d r_deg) {
     NamedCase named;

@@ -100,7 +100,7 @@ TEST_P(KernelsTest, RowMajorPlanarAndGatheredRowsAreTheSameBits) {
       EXPECT_EQ(gathered, L) << simd::LevelName(level);
       GatherPlanes(planes.data(), n, n, 2.0, gathered.data());
       EXPECT_EQ(gathered, InteractionMatrix(2.0 * L)) << simd::LevelName(level);
-      // The same rows as the scalar formula of SPEC §3.
+      // The same rows as the scalar formula of docs/method.md#features.
       for (int i = 0; i < n; ++i) {
         const double Ix = row.ix[i], Iy = row.iy[i], x = row.x[i], y = -0.07;
         const double c = inverse_depth != nullptr ? inverse_depth[i] : 1.25;

@@ -32,7 +32,7 @@ Intrinsics TestIntrinsics() {
   return k;
 }
 
-// Hand-computed row of L_I (SPEC §3) for pixel (u, v).
+// Hand-computed row of L_I (docs/method.md#features) for pixel (u, v).
 Vector6d ReferenceRow(const Intrinsics& k, int u, int v, double Z) {
   const double Ix = k.fx * (kB + 2.0 * kD * u);
   const double Iy = k.fy * (kC + 2.0 * kK * v);

@@ -20,7 +20,7 @@ inline double PlanarTextureGray(double X, double Y) {
 
 /// Renders the texture plane (normal along the desired optical axis, at depth Z*) seen by a camera
 /// at pose c*Tc relative to the desired camera: gray and metric depth per pixel, pinhole model of
-/// SPEC §2.
+/// docs/conventions.md.
 inline void RenderPlanarTexture(const Intrinsics& k, double desired_depth,
                                 const Eigen::Isometry3d& cstar_T_c, GrayImage* gray,
                                 DepthImage* depth) {

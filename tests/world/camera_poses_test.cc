@@ -1,5 +1,5 @@
-// Tests of the SPEC §2 pose conventions: desired pose, both start-offset frames, both rotation
-// conventions.
+// Tests of the pose conventions of docs/conventions.md: desired pose, both start-offset frames,
+// both rotation conventions.
 #include "world/camera_poses.h"
 
 #include <gtest/gtest.h>

@@ -1,5 +1,5 @@
-// Reachability of the desired pose and the three SPEC §7 start poses by the camera IK, inside the
-// limits.
+// Reachability of the desired pose and the three start poses of docs/cases.md by the camera IK,
+// inside the limits.
 #include "world/inverse_kinematics.h"
 
 #include <gtest/gtest.h>
