@@ -1,7 +1,7 @@
 // An imported vendor arm in pvsim's standard scene, as a user would run it: its visual meshes show
 // in `pvsim render`, its collision meshes stay out of the images, and the small case of
-// docs/cases.md passes on it in dynamic mode — the 6-joint mesh arm through an edited scene and through the spec key
-// `arm`, the 7-joint Panda-like arm through `arm`.
+// docs/cases.md passes on it in dynamic mode — the 6-joint mesh arm through an edited scene and
+// through the spec key `arm`, the 7-joint Panda-like arm through `arm`.
 #include <gtest/gtest.h>
 
 #include <opencv2/core.hpp>
