@@ -18,7 +18,8 @@ using DepthImage = Image;
 /// One row per feature, one column per twist component (v, ω) in the camera frame.
 using InteractionMatrix = Eigen::Matrix<double, Eigen::Dynamic, 6, Eigen::RowMajor>;
 
-/// Pinhole intrinsics in pixels (SPEC §2): u = fx·x + cx, v = fy·y + cy, pixel centres at integers.
+/// Pinhole intrinsics in pixels (docs/conventions.md#intrinsics): u = fx·x + cx, v = fy·y + cy,
+/// pixel centres at integers.
 struct Intrinsics {
   int width = 0;    // px
   int height = 0;   // px
