@@ -1,4 +1,5 @@
-// Desired and start camera poses from the target pose and the SPEC §2 offset conventions.
+// Desired and start camera poses from the target pose and the offset conventions of
+// docs/conventions.md#start-offsets.
 #include "world/camera_poses.h"
 
 #include <cmath>

@@ -1,4 +1,5 @@
-// The desired and start camera poses of SPEC §2, built from the target's pose and a start offset.
+// The desired and start camera poses of docs/conventions.md#start-offsets, built from the target's
+// pose and a start offset.
 #pragma once
 
 #include "core/enum_names.h"
@@ -6,8 +7,8 @@
 
 namespace pvsim::world {
 
-/// How a start offset is expressed (SPEC §2): the target in the start camera, or the start camera
-/// in c*.
+/// How a start offset is expressed (docs/conventions.md#start-offsets): the target in the start
+/// camera, or the start camera in c*.
 enum class OffsetFrame { kObject, kCamera };
 /// How the offset's rotation is read: Rx·Ry·Rz Euler angles or a θu vector.
 enum class RotationConvention { kRxyz, kThetaU };
@@ -45,7 +46,7 @@ Eigen::Isometry3d DesiredCameraPose(const Eigen::Isometry3d& w_T_o, double depth
 Eigen::Isometry3d StartCameraPose(const Eigen::Isometry3d& w_T_o, double depth,
                                   const StartOffset& offset);
 
-/// The pose error c*Tc = c*Tw · wTc of SPEC §2.
+/// The pose error c*Tc = c*Tw · wTc (docs/conventions.md#pose-error).
 Eigen::Isometry3d PoseError(const Eigen::Isometry3d& w_T_desired,
                             const Eigen::Isometry3d& w_T_current);
 

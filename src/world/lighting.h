@@ -18,7 +18,8 @@
 namespace pvsim {
 namespace world {
 
-/// A MuJoCo light parameter that a change may drive (SPEC §5; lighting.changes[].field).
+/// A MuJoCo light parameter that a change may drive (docs/method.md#lighting;
+/// lighting.changes[].field).
 enum class LightField {
   kDiffuse,
   kAmbient,
@@ -116,7 +117,7 @@ struct LightRandomization {
   Range exponent{1.0, 1.0};      // gain (the result is kept at most kMaxSpotExponent)
 };
 
-/// What an episode does to the lights: the spec's lighting block (SPEC §5).
+/// What an episode does to the lights: the spec's lighting block (docs/method.md#lighting).
 struct LightingOptions {
   LightingPreset preset = LightingPreset::kNominal;
   std::vector<LightChange> changes;  // applied on top of the preset, in order

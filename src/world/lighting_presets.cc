@@ -54,7 +54,8 @@ void Require(const World& world, LightingPreset preset, const std::string& name,
 // The moving-shadow preset: the key light casts shadows and an occluder flies through its path.
 std::vector<LightChange> MovingShadowChanges(const World& world, const Eigen::Isometry3d& w_T_o,
                                              double duration, const std::string& spec_file) {
-  // The target's frame: x along its width, y down its rows, z into the table (SPEC §2).
+  // The target's frame: x along its width, y down its rows, z into the table
+  // (docs/conventions.md#frames).
   auto on_target = [&w_T_o](double x, double y, double height) {
     return w_T_o * Eigen::Vector3d(x, y, -height);
   };
@@ -112,7 +113,8 @@ std::vector<LightChange> PresetChanges(const World& world, LightingPreset preset
   }
   WorldState state(world);
   const Eigen::Isometry3d w_T_o = state.TargetPose(world);
-  // The target's frame: x along its width, y down its rows, z into the table (SPEC §2).
+  // The target's frame: x along its width, y down its rows, z into the table
+  // (docs/conventions.md#frames).
   auto on_target = [&w_T_o](double x, double y, double height) {
     return w_T_o * Eigen::Vector3d(x, y, -height);
   };

@@ -377,7 +377,7 @@ Eigen::Isometry3d CvCameraPose(const mjData* data, int camera_id) {
   Eigen::Isometry3d pose = Eigen::Isometry3d::Identity();
   const Eigen::Map<const Eigen::Matrix<double, 3, 3, Eigen::RowMajor>> R_w_mjcam(data->cam_xmat +
                                                                                  9 * camera_id);
-  // SPEC §2: R_w_cam = R_w_mjcam · diag(1, −1, −1).
+  // docs/conventions.md#frames: R_w_cam = R_w_mjcam · diag(1, −1, −1).
   pose.linear() = R_w_mjcam * Eigen::Vector3d(1.0, -1.0, -1.0).asDiagonal();
   pose.translation() = Eigen::Map<const Eigen::Vector3d>(data->cam_xpos + 3 * camera_id);
   return pose;

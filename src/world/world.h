@@ -54,7 +54,7 @@ struct WorldOptions {
   CameraOptions camera;
   TargetOptions target;
   double timestep = 0.0;                  // s, physics step (option.timestep); 0 keeps the scene's
-  std::string target_body = "target";     // body whose frame is the target's (SPEC §2: z into it)
+  std::string target_body = "target";     // body of the target's frame (docs/conventions.md#frames)
   std::string target_texture = "target";  // the scene texture that `target.texture` replaces
   int min_offscreen_width = 0;   // px; grows the off-screen buffer (benchmarks, outside views)
   int min_offscreen_height = 0;  // px
