@@ -13,7 +13,7 @@
 
 namespace pvsim::render {
 
-/// One rendered view, sized once; row 0 is the top of the image (SPEC §2).
+/// One rendered view, sized once; row 0 is the top of the image (docs/conventions.md#images).
 struct RenderedImages {
   RenderedImages() = default;
   RenderedImages(int width, int height);
