@@ -9,7 +9,7 @@
 
 namespace pvsim::vision {
 
-/// Which image the interaction matrix is computed at (SPEC §3, ViSP's
+/// Which image the interaction matrix is computed at (docs/method.md#features, ViSP's
 /// vpServo::vpServoIteractionMatrixType).
 enum class InteractionMode {
   kDesired,  ///< at I* (and its depth), once in SetDesired

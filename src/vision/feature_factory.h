@@ -29,8 +29,8 @@ struct pvsim::EnumNames<pvsim::vision::FeatureType> {
 
 namespace pvsim::vision {
 
-/// The feature of a spec and its interaction matrix (SPEC §3): the features.* keys bind to these
-/// members, and the defaults are the ones users run.
+/// The feature of a spec and its interaction matrix (docs/method.md#features): the features.* keys
+/// bind to these members, and the defaults are the ones users run.
 struct FeatureSpec {
   FeatureType type = FeatureType::kLwt;
   int border = 10;  // px cropped on each side

@@ -7,7 +7,7 @@
 
 namespace pvsim::vision {
 
-/// The derivative filters of SPEC §3.
+/// The derivative filters of docs/method.md#features.
 enum class GradientFilter {
   kVisp7,  ///< (2047·(I₊₁−I₋₁) + 913·(I₊₂−I₋₂) + 112·(I₊₃−I₋₃))/8418, radius 3
   kCentral,  ///< (I₊₁ − I₋₁)/2, radius 1

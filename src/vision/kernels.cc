@@ -121,7 +121,8 @@ void AddRowMoments(const RowMoments& m, double y, double c, double* H, double* g
   const double* E = m.ex;
   const double* F = m.ey;
   const double Y = 1.0 + y * y, yy = y * y, cc = c * c;
-  // Each entry is Σ lⱼ·lₖ over the row with l = Ix·a(x) + Iy·b(x) (SPEC §3's L_I at fixed y, Z).
+  // Each entry is Σ lⱼ·lₖ over the row with l = Ix·a(x) + Iy·b(x) (the L_I of
+  // docs/method.md#features at fixed y, Z).
   H[Upper(0, 0)] += cc * P[0];
   H[Upper(0, 1)] += cc * Q[0];
   H[Upper(0, 2)] -= cc * (P[1] + y * Q[0]);

@@ -30,8 +30,8 @@ struct ColumnPowers {
 };
 
 /// Writes Ix = fx·∂I/∂u and Iy = fy·∂I/∂v (gray levels) of n pixels with ViSP's 7-tap filter
-/// (SPEC §3), the first centred at `first`, in an image of row stride `stride` (doubles); every
-/// pixel must be at least 3 px from the border.
+/// (docs/method.md#features), the first centred at `first`, in an image of row stride `stride`
+/// (doubles); every pixel must be at least 3 px from the border.
 void Visp7GradientRow(const double* first, Eigen::Index stride, int n, double fx, double fy,
                       double* ix, double* iy);
 
@@ -44,8 +44,8 @@ void LuminanceRowMoments(const double* ix, const double* iy, const double* e,
 /// of x, so H = Σ lᵢᵀlᵢ needs no L.
 void AddRowMoments(const RowMoments& moments, double y, double c, double* H_upper, double* g);
 
-/// Writes n rows of L_I (SPEC §3) at normalised y: entry (pixel i, column k) goes to
-/// out[i·pixel_stride + k·column_stride]. inverse_depth (n values, 1/m) may be null: then every
+/// Writes n rows of L_I (docs/method.md#features) at normalised y: entry (pixel i, column k) goes
+/// to out[i·pixel_stride + k·column_stride]. inverse_depth (n values, 1/m) may be null: then every
 /// pixel uses c. AVX2 is used for the row-major (6, 1) and planar (1, any) layouts.
 void LuminanceRows(const double* ix, const double* iy, const double* x, const double* inverse_depth,
                    double c, double y, int n, double* out, Eigen::Index pixel_stride,

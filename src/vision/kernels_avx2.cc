@@ -25,8 +25,8 @@ inline double Sum(__m256d v) {
   return _mm_cvtsd_f64(_mm_add_sd(half, _mm_unpackhi_pd(half, half)));
 }
 
-// The six L_I columns of four pixels (SPEC §3), shared by the row-major and planar writers so that
-// both give the same bits.
+// The six L_I columns of four pixels (docs/method.md#features), shared by the row-major and planar
+// writers so that both give the same bits.
 struct Rows4 {
   __m256d l[6];
 };

@@ -13,7 +13,7 @@
 
 namespace pvsim::vision {
 
-/// The lifting filters of SPEC §3.
+/// The lifting filters of docs/method.md#features.
 enum class LiftingFilter {
   kHaar,    ///< d = o − e, s = e + d/2
   kCdf53,   ///< LeGall 5/3: d = o − (e₀ + e₁)/2, s = e + (d₋₁ + d₀)/4

@@ -45,9 +45,10 @@ struct PixelRegion {
   int size() const { return rows * cols; }
 };
 
-/// Computes the rows of L_I (SPEC §3) for the pixels of a region, row by row, into any layout:
-/// L_I = [Ix/Z, Iy/Z, −(x·Ix + y·Iy)/Z, −x·y·Ix − (1+y²)·Iy, (1+x²)·Ix + x·y·Iy, x·Iy − y·Ix] with
-/// Ix = fx·∂I/∂u, Iy = fy·∂I/∂v and normalised coordinates x = (u − cx)/fx, y = (v − cy)/fy.
+/// Computes the rows of L_I (docs/method.md#features) for the pixels of a region, row by row, into
+/// any layout: L_I = [Ix/Z, Iy/Z, −(x·Ix + y·Iy)/Z, −x·y·Ix − (1+y²)·Iy, (1+x²)·Ix + x·y·Iy, x·Iy −
+/// y·Ix] with Ix = fx·∂I/∂u, Iy = fy·∂I/∂v and normalised coordinates x = (u − cx)/fx, y = (v −
+/// cy)/fy.
 class LuminanceInteraction {
  public:
   /// @throws InternalError if the region is empty or closer to the image edge than the filter's

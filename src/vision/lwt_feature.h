@@ -32,8 +32,8 @@ struct LwtOptions {
 /// multiple of 2^J by dropping its last columns (right side) and last rows (bottom side). T is
 /// linear, so L = T applied to each of the six columns of L_I (viewed as images of the region),
 /// subband by subband: seven transforms per frame. With `normalise`, each subband is z = (w − μ)/σ
-/// (population σ, floored at 1e-12) and L_z = (L_w − 1·mean_rows(L_w) − z·(zᵀL_w)/n)/σ (SPEC §3),
-/// which cancels I → a·I + b, a > 0.
+/// (population σ, floored at 1e-12) and L_z = (L_w − 1·mean_rows(L_w) − z·(zᵀL_w)/n)/σ
+/// (docs/method.md#features), which cancels I → a·I + b, a > 0.
 class LwtFeature : public Feature, private LiftingRowSink {
  public:
   /// Sizes the transform, the seven transform images and s, L.
