@@ -66,7 +66,7 @@ MotionReport CameraMotion::Advance(const mjModel* model, mjData* data, const Vec
 void CameraMotion::PrepareRender(mjData* data) const {
   const int id = world_.camera_id();
   Eigen::Map<Eigen::Vector3d>(data->cam_xpos + 3 * id) = w_T_cam_.translation();
-  // SPEC §2: R_w_mjcam = R_w_cam · diag(1, −1, −1) (its own inverse).
+  // docs/conventions.md#frames: R_w_mjcam = R_w_cam · diag(1, −1, −1) (its own inverse).
   Eigen::Map<Eigen::Matrix<double, 3, 3, Eigen::RowMajor>>(data->cam_xmat + 9 * id) =
       w_T_cam_.linear() * Eigen::Vector3d(1.0, -1.0, -1.0).asDiagonal();
 }

@@ -13,7 +13,8 @@ namespace pvsim::control {
 
 /// Levenberg–Marquardt or Gauss–Newton (μ = 0 whatever the schedule).
 enum class ControlLawKind { kLm, kGn };
-/// How λ and μ evolve (SPEC §4): fixed, ViSP's schedule, or the thesis's adaptive rule.
+/// How λ and μ evolve (docs/method.md#control-law): fixed, ViSP's schedule, or the thesis's
+/// adaptive rule.
 enum class GainScheduleKind { kFixed, kVisp, kThesis };
 
 }  // namespace pvsim::control
@@ -31,8 +32,9 @@ struct pvsim::EnumNames<pvsim::control::GainScheduleKind> {
 
 namespace pvsim::control {
 
-/// What the factory builds (SPEC §4): the law, the gain schedule, the fixed gains and the twist
-/// limits. The control.* keys bind to these members, and the defaults are the ones users run.
+/// What the factory builds (docs/method.md#control-law): the law, the gain schedule, the fixed
+/// gains and the twist limits. The control.* keys bind to these members, and the defaults are the
+/// ones users run.
 struct ControlSpec {
   ControlLawKind law = ControlLawKind::kLm;
   // ViSP's schedule by default, at half ViSP's λ = 30/s: λ·T = 0.6 per update keeps the arm's

@@ -10,7 +10,7 @@
 namespace pvsim::control {
 namespace {
 
-constexpr double kMaxTimestep = 0.002;  // s, SPEC §4
+constexpr double kMaxTimestep = 0.002;  // s (docs/method.md#motion-modes)
 
 }  // namespace
 

@@ -5,8 +5,8 @@
 
 namespace pvsim::control {
 
-/// q ← clamp(q + q̇·Δt) with q̇ mapped once per period at the period's start (SPEC §4 `kinematic`);
-/// qvel is set to the realised (q_new − q)/Δt.
+/// q ← clamp(q + q̇·Δt) with q̇ mapped once per period at the period's start
+/// (docs/method.md#motion-modes, `kinematic`); qvel is set to the realised (q_new − q)/Δt.
 class KinematicMotion : public Motion {
  public:
   KinematicMotion(const world::World& world, const TwistToJointsOptions& mapping);

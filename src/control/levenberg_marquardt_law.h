@@ -1,4 +1,5 @@
-// Levenberg–Marquardt (and Gauss–Newton) photometric control law with its gain schedules (SPEC §4).
+// Levenberg–Marquardt (and Gauss–Newton) photometric control law with its gain schedules
+// (docs/method.md#control-law).
 #pragma once
 
 #include <memory>
@@ -55,9 +56,10 @@ class ThesisGains : public GainSchedule {
   Gains At(double error_norm, int iteration) const override;
 };
 
-/// v_c = −λ (H + μ·diag(H))⁻¹ g with g = Lᵀe, then saturated (SPEC §4); Gauss–Newton when μ is
-/// forced to 0. λ is a rate (1/s): over one period Δt the camera moves λ·Δt times the (damped)
-/// Gauss–Newton step, so ViSP's λ = 30 s⁻¹ at Δt = 0.04 s is a per-update gain of 1.2.
+/// v_c = −λ (H + μ·diag(H))⁻¹ g with g = Lᵀe, then saturated (docs/method.md#control-law);
+/// Gauss–Newton when μ is forced to 0. λ is a rate (1/s): over one period Δt the camera moves λ·Δt
+/// times the (damped) Gauss–Newton step, so ViSP's λ = 30 s⁻¹ at Δt = 0.04 s is a per-update gain
+/// of 1.2.
 class LevenbergMarquardtLaw : public ControlLaw {
  public:
   /// A twist that reverses the previous one (negative dot product) means the step overshot the
