@@ -1,4 +1,4 @@
-// The episode spec: plain, fully defaulted value structs that describe one episode (SPEC §6).
+// The episode spec: plain, fully defaulted value structs that describe one episode (docs/usage.md).
 #pragma once
 
 #include <array>
@@ -29,14 +29,14 @@ namespace episode {
 // EnumNames<E>::kNames (core/enum_names.h), as specs and logs write them.
 
 // The camera and target blocks are the world stage's own options; so are the start offset's frame
-// and rotation convention (SPEC §2).
+// and rotation convention (docs/conventions.md).
 using world::CameraOptions;
 using world::OffsetFrame;
 using world::RotationConvention;
 using world::StartOffset;
 using world::TargetOptions;
-// The lighting block is the world stage's own options (SPEC §5; I* always uses the nominal
-// lighting), so it needs no translation.
+// The lighting block is the world stage's own options (docs/method.md#lighting; I* always uses the
+// nominal lighting), so it needs no translation.
 using world::ChangeKind;
 using world::LightChange;
 using world::LightField;
@@ -45,11 +45,12 @@ using world::LightingPreset;
 using world::LightRandomization;
 using world::Range;
 using LightingSpec = world::LightingOptions;
-// The features block is the vision stage's own options (SPEC §3); Z* is target.depth.
+// The features block is the vision stage's own options (docs/method.md#features); Z* is
+// target.depth.
 using vision::AllSubbands;
 using vision::FeatureType;
 using vision::IlluminationModel;
-// The control and motion blocks are the control stage's own options (SPEC §4).
+// The control and motion blocks are the control stage's own options (docs/method.md#control-law).
 using control::ControlLawKind;
 using control::GainScheduleKind;
 using control::MotionMode;
@@ -173,7 +174,8 @@ struct EpisodeSpec {
   // The world stage's default keeps the scene's flat gray texture; an episode images the thesis's
   // cat unless its spec names another (absolute once loaded).
   TargetOptions target{"textures/chelsea.png"};
-  // The world stage's default is no offset; an episode starts from the "small" case of SPEC §7.
+  // The world stage's default is no offset; an episode starts from the "small" case of
+  // docs/cases.md.
   StartOffset start{Eigen::Vector3d(0.01, 0.01, 0.02), Eigen::Vector3d(5.0, 5.0, 5.0)};
   vision::FeatureSpec features;
   control::ControlSpec control;

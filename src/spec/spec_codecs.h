@@ -115,7 +115,7 @@ std::optional<vision::Subband> ParseSubband(std::string_view text);
 Codec<std::vector<vision::Subband>> Subbands();
 /// A non-empty list of numbers within `limits`.
 Codec<std::vector<double>> Numbers(const Limits& limits);
-/// A list of lighting changes (SPEC §5), each a map checked field by field.
+/// A list of lighting changes (docs/method.md#lighting), each a map checked field by field.
 Codec<std::vector<LightChange>> LightChanges();
 
 /// One of the spec strings of E.

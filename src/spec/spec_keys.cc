@@ -112,7 +112,7 @@ std::vector<KeyRow> SceneAndStartKeys() {
   };
 }
 
-// The visual features (SPEC §3).
+// The visual features (docs/method.md#features).
 std::vector<KeyRow> FeatureKeys() {
   const Limits positive = Limits::Positive();
   return {
@@ -138,7 +138,7 @@ std::vector<KeyRow> FeatureKeys() {
   };
 }
 
-// The control law (SPEC §4) and the motion.
+// The control law (docs/method.md#control-law) and the motion.
 std::vector<KeyRow> ControlAndMotionKeys() {
   const Limits positive = Limits::Positive();
   const Limits non_negative = Limits::NonNegative();
@@ -169,7 +169,7 @@ std::vector<KeyRow> ControlAndMotionKeys() {
   };
 }
 
-// The lighting (SPEC §5).
+// The lighting (docs/method.md#lighting).
 std::vector<KeyRow> LightingKeys() {
   const Limits non_negative = Limits::NonNegative();
   return {

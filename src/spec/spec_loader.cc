@@ -322,7 +322,7 @@ YAML::Node ParseDocument(const std::string& text, const std::string& label,
 const std::string& DefaultSpecYaml() {
   // Restates the defaults that make the case; every other key keeps its EpisodeSpec default.
   static const std::string text =
-      R"(# pvsim embedded default episode: the "small" case of SPEC 7 with the thesis
+      R"(# pvsim embedded default episode: the "small" case of docs/cases.md with the thesis
 # camera (320x240, fy = 870 px) and target (Z* = 0.8 m), LWT-PVS, the arm in dynamic mode.
 camera:
   width: 320

@@ -15,7 +15,7 @@
 namespace pvsim {
 namespace episode {
 
-/// The embedded default spec: the "small" case of SPEC §7, LWT-PVS in dynamic mode, nominal
+/// The embedded default spec: the "small" case of docs/cases.md, LWT-PVS in dynamic mode, nominal
 /// lighting.
 const std::string& DefaultSpecYaml();
 
