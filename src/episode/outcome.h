@@ -1,5 +1,5 @@
-// How an episode ended (SPEC §6): its outcome, written out as the strings of the spec, and its
-// result (errors, timings), everything a sweep record needs without the loop or the stages.
+// How an episode ended (docs/usage.md): its outcome, written out as the strings of the spec, and
+// its result (errors, timings), everything a sweep record needs without the loop or the stages.
 #pragma once
 
 #include <string>
@@ -23,7 +23,8 @@ enum class Outcome {
 
 }  // namespace pvsim::episode
 
-/// The SPEC §6 strings of the outcomes: ToString(Outcome::kMaxIterations) == "max_iterations".
+/// The strings of the outcomes (docs/usage.md#outcomes): ToString(Outcome::kMaxIterations) ==
+/// "max_iterations".
 template <>
 struct pvsim::EnumNames<pvsim::episode::Outcome> {
   static constexpr std::array<const char*, 8> kNames = {
@@ -33,7 +34,8 @@ struct pvsim::EnumNames<pvsim::episode::Outcome> {
 
 namespace pvsim::episode {
 
-/// The pose error c*Tc in human units (SPEC §2): translation in mm, θu rotation in degrees.
+/// The pose error c*Tc in human units (docs/conventions.md#pose-error): translation in mm, θu
+/// rotation in degrees.
 struct PoseErrorReport {
   Eigen::Vector3d translation_mm = Eigen::Vector3d::Zero();
   Eigen::Vector3d rotation_deg = Eigen::Vector3d::Zero();
