@@ -1,5 +1,5 @@
-// A run directory (SPEC §6): resolved spec, log.csv, summary.json and optional extras, published
-// atomically.
+// A run directory (docs/usage.md#the-run-directory): resolved spec, log.csv, summary.json and
+// optional extras, published atomically.
 #pragma once
 
 #include <string>
@@ -10,7 +10,7 @@
 
 namespace pvsim::episode {
 
-/// The summary.json text of a finished episode (SPEC §6 fields and a few more).
+/// The summary.json text of a finished episode (docs/usage.md#the-run-directory).
 std::string SummaryJson(const EpisodeSpec& spec, const EpisodeResult& result,
                         const std::string& gl_renderer);
 

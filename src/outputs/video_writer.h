@@ -1,5 +1,5 @@
-// The episode video (SPEC §6): wrist, desired, error and outside panels with an overlay, encoded
-// on a thread of its own.
+// The episode video (docs/usage.md): wrist, desired, error and outside panels with an overlay,
+// encoded on a thread of its own.
 #pragma once
 
 #include <opencv2/core.hpp>
