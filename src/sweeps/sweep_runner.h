@@ -14,7 +14,7 @@
 
 namespace pvsim::episode {
 
-/// The command-line side of a sweep (SPEC §6): how many trials, the seed, workers, shard and
+/// The command-line side of a sweep (docs/usage.md): how many trials, the seed, workers, shard and
 /// folder.
 struct SweepOptions {
   int trials = 0;         // of the whole sweep, ≥ 1
