@@ -33,9 +33,10 @@ struct BenchScene {
   RenderedImages images;
 };
 
-// Args: image width (height = 3/4 of it), off-screen multisamples, renderer speed-ups (0: none, as
-// before docs/rendering.md; 1: frustum culling and the 3-mm plane grid; 2: the defaults, which add
-// coarse planes in frames lit only by directional light and opaque geoms drawn nearest first).
+// Args: image width (height = 3/4 of it), off-screen multisamples, renderer speed-ups (0: none, the
+// model's own plane grid and no culling; 1: frustum culling and the 3-mm plane grid; 2: the defaults,
+// which add coarse planes in frames lit only by directional light and opaque geoms drawn nearest
+// first; docs/rendering.md).
 void BM_RenderGrayAndDepth(benchmark::State& state) {
   BenchScene scene(static_cast<int>(state.range(0)), static_cast<int>(state.range(1)));
   RendererOptions options;

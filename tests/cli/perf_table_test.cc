@@ -43,7 +43,7 @@ CommandOutput PerfTableTest::printed_;
 
 TEST_F(PerfTableTest, PrintsTheMediansOfTheRepetitions) {
   EXPECT_THAT(printed_.out,
-              HasSubstr("| render gray + depth, before the uniform-light planes and the "
+              HasSubstr("| render gray + depth, without the uniform-light planes and the "
                         "front-to-back order | `BM_RenderGrayAndDepth/320/0/1` | 3.60 ms | 1.40 ms | "
                         " |"));
   EXPECT_THAT(printed_.out,
