@@ -62,8 +62,10 @@ Episode::Episode(const EpisodeSpec& spec, const world::World& world, render::Ren
       motion_(control::MakeMotion(spec.motion, world, spec.source.label())),
       desired_(world.intrinsics().width, world.intrinsics().height),
       current_(world.intrinsics().width, world.intrinsics().height),
+      camera_model_(spec.camera_model, world.intrinsics(), static_cast<std::uint64_t>(spec.seed)),
       schedule_(spec.schedule),
-      log_schema_(world.arm_dof(), world::LightValueNames(world.model())),
+      log_schema_(world.arm_dof(), world::LightValueNames(world.model()),
+                  spec.camera_model.DelaysFrames()),
       log_(log_schema_.names(), spec.stop.max_iterations + 1) {
   world::CurrentLightValues(lighting_.model(), state_.data(), light_values_);
   PVSIM_THROW_UNLESS(static_cast<int>(light_values_.size()) == log_schema_.light_value_count(),
@@ -87,6 +89,20 @@ Episode::Episode(const EpisodeSpec& spec, const world::World& world, render::Ren
   // I* under the scene's nominal lighting (the World's model), at the desired joint angles.
   state_.SetJointPositions(world_, scenario_.desired.q);
   renderer_.Render(world_.model(), state_.data(), world_.camera_id(), request_, desired_);
+  camera_model_.Expose(desired_.gray, request_.depth ? &desired_.depth : nullptr);
+  seen_desired_ = &desired_.gray;
+  seen_current_ = &current_.gray;
+  if (spec.camera_model.DelaysFrames()) {
+    frame_delay_ = std::make_unique<render::FrameDelay>(
+        spec.camera_model, world.intrinsics().width, world.intrinsics().height);
+  }
+  if (spec.camera_model.undistort && spec.camera_model.HasDistortion()) {
+    undistorted_desired_ = GrayImage::Zero(world.intrinsics().height, world.intrinsics().width);
+    undistorted_current_ = undistorted_desired_;
+    camera_model_.UndistortImage(desired_.gray, undistorted_desired_);
+    seen_desired_ = &undistorted_desired_;
+    seen_current_ = &undistorted_current_;
+  }
   BeginStage();
 
   if (spec.features.illumination != IlluminationModel::kNone) {
@@ -135,7 +151,7 @@ void Episode::BeginStage() {
   vision::Feature* blurred = stage_features_[schedule_.stage()].get();
   active_feature_ = blurred ? blurred : feature_.get();
   vision::Frame desired_frame;
-  desired_frame.gray = &desired_.gray;
+  desired_frame.gray = seen_desired_;
   desired_frame.depth = request_.depth ? &desired_.depth : nullptr;
   desired_frame.intrinsics = world_.intrinsics();
   active_feature_->SetDesired(desired_frame);
@@ -145,10 +161,10 @@ void Episode::ComputeFeatures() {
   if (compensation_) {
     vision::IlluminationCompensation& fit =
         schedule_.sigma_px() > 0.0 ? *blurred_compensation_ : *compensation_;
-    fit.Compensate(current_.gray, desired_.gray, compensated_);
+    fit.Compensate(*seen_current_, *seen_desired_, compensated_);
   }
   vision::Frame frame;
-  frame.gray = compensation_ ? &compensated_ : &current_.gray;
+  frame.gray = compensation_ ? &compensated_ : seen_current_;
   frame.depth = request_.depth ? &current_.depth : nullptr;
   frame.intrinsics = world_.intrinsics();
   active_feature_->Update(frame);
@@ -185,6 +201,7 @@ void Episode::WriteLogRow(const IterationRecord& record) {
   LogRowValues values;
   values.iteration = record.iteration;
   values.time_s = record.time;
+  values.frame_time_s = frame_iteration_ * spec_.control.period;
   values.error_norm = record.error_norm;
   values.error_rms = record.error_rms;
   values.lambda = law_->last_step().lambda;
@@ -251,8 +268,7 @@ void Episode::Sense() {
   const Clock::time_point t0 = Clock::now();
   const double time = k * spec_.control.period;
   lighting_.Update(time, data);  // recomputes the kinematics, hence PrepareRender after it
-  motion_->PrepareRender(data);
-  renderer_.Render(lighting_.model(), data, world_.camera_id(), request_, current_);
+  Capture(k);
   const Clock::time_point t1 = Clock::now();
   ComputeFeatures();
   double error_norm = active_feature_->error().norm();
@@ -311,6 +327,31 @@ void Episode::Sense() {
   loop_.features_ms[k] = Milliseconds(t1, t2);
   loop_.sense_ms = Milliseconds(t0, t3);
   if (loop_.decision.stop) EndIteration(0.0, 0.0, 0.0);
+}
+
+void Episode::Capture(int k) {
+  mjData* data = state_.data();
+  if (!frame_delay_) {
+    motion_->PrepareRender(data);
+    renderer_.Render(lighting_.model(), data, world_.camera_id(), request_, current_);
+    camera_model_.Expose(current_.gray, request_.depth ? &current_.depth : nullptr);
+    frame_iteration_ = k;
+  } else {
+    if (frame_delay_->CapturesAt(k)) {
+      render::RenderedImages& slot = frame_delay_->CaptureSlot(k);
+      motion_->PrepareRender(data);
+      renderer_.Render(lighting_.model(), data, world_.camera_id(), request_, slot);
+      camera_model_.Expose(slot.gray, request_.depth ? &slot.depth : nullptr);
+    }
+    const render::RenderedImages& delivered = frame_delay_->FrameFor(k);
+    // Same sizes: the copies reuse current_'s storage.
+    current_.gray = delivered.gray;
+    if (request_.depth) current_.depth = delivered.depth;
+    if (request_.rgb) current_.rgb = delivered.rgb;
+    frame_iteration_ = frame_delay_->CaptureIterationFor(k);
+  }
+  if (seen_current_ == &undistorted_current_)
+    camera_model_.UndistortImage(current_.gray, undistorted_current_);
 }
 
 bool Episode::Step(const Vector6d* v_c) {

@@ -16,6 +16,7 @@
 #include "episode/scale_schedule.h"
 #include "episode/scenario.h"
 #include "episode/stop_rules.h"
+#include "render/camera_model.h"
 #include "render/renderer.h"
 #include "spec/episode_spec.h"
 #include "vision/blurred_feature.h"
@@ -167,6 +168,8 @@ class Episode {
 
   // Phases 1–3 of iteration loop_.k; when a stop rule fires, also its log row (phase 5).
   void Sense();
+  // Phase 1's render through the camera model: current_ := the frame the features get at k.
+  void Capture(int k);
   // Phase 5: the log row of iteration k, its timings, the result on a stop, the observer.
   void EndIteration(double control_ms, double physics_ms, double act_ms);
   double TargetCoverage(const Eigen::Isometry3d& w_T_cam) const;
@@ -189,8 +192,16 @@ class Episode {
   std::unique_ptr<vision::Feature> feature_;
   std::unique_ptr<control::ControlLaw> law_;
   std::unique_ptr<control::Motion> motion_;
-  render::RenderedImages desired_;  // I* and its depth, nominal light
-  render::RenderedImages current_;  // I of the current iteration
+  render::RenderedImages desired_;  // I* and its depth, nominal light, as the camera gives it
+  render::RenderedImages current_;  // I of the current iteration, as the camera gave it
+  render::CameraModel camera_model_;  // lens, sensor and noise stream
+  // The frames captured and not yet delivered (null: each iteration sees its own render).
+  std::unique_ptr<render::FrameDelay> frame_delay_;
+  int frame_iteration_ = 0;  // the iteration that captured current_
+  // I* and I resampled onto the pinhole grid (camera.undistort), the images the features see.
+  GrayImage undistorted_desired_, undistorted_current_;  // height x width each, or empty
+  const GrayImage* seen_desired_ = nullptr;  // desired_.gray or undistorted_desired_
+  const GrayImage* seen_current_ = nullptr;  // current_.gray or undistorted_current_
   std::unique_ptr<vision::IlluminationCompensation> compensation_;  // null: features see I itself
   std::unique_ptr<vision::IlluminationCompensation> blurred_compensation_;  // one gain
   GrayImage compensated_;  // height x width: I with the fitted gain field divided out

@@ -15,6 +15,9 @@ const std::array<LogColumnInfo, static_cast<std::size_t>(LogColumn::kCount)> kLo
      [](const LogRowValues& r, int) { return static_cast<double>(r.iteration); }},
     {LogColumn::kTime, "time_s", LogRepeat::kOnce, "s", "episode time k·T",
      [](const LogRowValues& r, int) { return r.time_s; }},
+    {LogColumn::kFrameTime, "frame_time_s", LogRepeat::kWhenFramesDelayed, "s",
+     "capture time of the frame the features came from (camera latency, frame period)",
+     [](const LogRowValues& r, int) { return r.frame_time_s; }},
     {LogColumn::kErrorNorm, "error_norm", LogRepeat::kOnce, "", "‖e‖ of the features in force",
      [](const LogRowValues& r, int) { return r.error_norm; }},
     {LogColumn::kErrorRms, "error_rms", LogRepeat::kOnce, "gray levels", "‖e‖/√N",
@@ -100,14 +103,19 @@ const char* LogColumnName(LogColumn column) {
   return info.name;
 }
 
-LogSchema::LogSchema(int arm_dof, std::vector<std::string> light_value_names)
-    : arm_dof_(arm_dof), light_value_names_(std::move(light_value_names)) {
+LogSchema::LogSchema(int arm_dof, std::vector<std::string> light_value_names, bool frames_delayed)
+    : arm_dof_(arm_dof),
+      light_value_names_(std::move(light_value_names)),
+      frames_delayed_(frames_delayed) {
   PVSIM_THROW_UNLESS(TableInEnumOrder(), kLogColumns.size());
   for (const LogColumnInfo& info : kLogColumns) {
     offsets_[static_cast<std::size_t>(info.column)] = static_cast<int>(names_.size());
     switch (info.repeat) {
       case LogRepeat::kOnce:
         names_.emplace_back(info.name);
+        break;
+      case LogRepeat::kWhenFramesDelayed:
+        if (frames_delayed_) names_.emplace_back(info.name);
         break;
       case LogRepeat::kPerJoint:
         for (int i = 1; i <= arm_dof_; ++i) names_.push_back(info.name + std::to_string(i));
@@ -127,6 +135,8 @@ int LogSchema::Count(LogRepeat repeat) const {
       return arm_dof_;
     case LogRepeat::kPerLightValue:
       return light_value_count();
+    case LogRepeat::kWhenFramesDelayed:
+      return frames_delayed_ ? 1 : 0;
     case LogRepeat::kOnce:
       break;
   }

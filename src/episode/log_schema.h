@@ -14,6 +14,7 @@ namespace pvsim::episode {
 enum class LogColumn {
   kIteration,
   kTime,
+  kFrameTime,  // only when the camera delays frames
   kErrorNorm,
   kErrorRms,
   kCost,
@@ -46,13 +47,14 @@ enum class LogColumn {
 };
 
 /// How many log columns one table entry stands for.
-enum class LogRepeat { kOnce, kPerJoint, kPerLightValue };
+enum class LogRepeat { kOnce, kPerJoint, kPerLightValue, kWhenFramesDelayed };
 
 /// What one logged row holds, gathered by the loop before the row is written; sizes are the arm's
 /// joint count and the scene's light value count (LogSchema's).
 struct LogRowValues {
   int iteration = 0;
   double time_s = 0.0;
+  double frame_time_s = 0.0;  // capture time of the frame the features came from
   double error_norm = 0.0;  // ‖e‖
   double error_rms = 0.0;   // ‖e‖/√N
   double lambda = 0.0;      // 1/s, the law's last gain
@@ -98,7 +100,9 @@ const char* LogColumnName(LogColumn column);
 class LogSchema {
  public:
   /// @param light_value_names the scene's scalar light values (world::LightValueNames).
-  LogSchema(int arm_dof, std::vector<std::string> light_value_names);
+  /// @param frames_delayed whether the log has the LogRepeat::kWhenFramesDelayed columns (a camera
+  /// with latency or a frame period longer than the control period).
+  LogSchema(int arm_dof, std::vector<std::string> light_value_names, bool frames_delayed = false);
 
   int arm_dof() const { return arm_dof_; }
   int light_value_count() const { return static_cast<int>(light_value_names_.size()); }
@@ -114,6 +118,7 @@ class LogSchema {
 
   int arm_dof_;
   std::vector<std::string> light_value_names_;
+  bool frames_delayed_;
   std::vector<std::string> names_;
   std::array<int, static_cast<std::size_t>(LogColumn::kCount)> offsets_{};
 };

@@ -17,6 +17,7 @@
 #include "control/control_law.h"
 #include "control/motion.h"
 #include "core/enum_names.h"
+#include "render/camera_model.h"
 #include "vision/feature_factory.h"
 #include "world/camera_poses.h"
 #include "world/lighting.h"
@@ -171,6 +172,9 @@ struct EpisodeSpec {
   std::string scene = "scenes/ur10e_target.xml";  // absolute once loaded
   std::string arm;  // imported arm's MJCF replacing the scene's; empty: the scene's (absolute)
   CameraOptions camera;
+  // The camera's lens, sensor and timing (the `camera.*` keys after psf_sigma_px), the render
+  // stage's own options.
+  render::CameraModelOptions camera_model;
   // The world stage's default keeps the scene's flat gray texture; an episode images the thesis's
   // cat unless its spec names another (absolute once loaded).
   TargetOptions target{"textures/chelsea.png"};

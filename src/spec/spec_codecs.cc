@@ -330,6 +330,21 @@ Codec<Eigen::Vector3d> Vector3() {
   return codec;
 }
 
+Codec<std::array<double, 5>> Distortion() {
+  Codec<std::array<double, 5>> codec;
+  codec.type = "[k1, k2, p1, p2, k3]";
+  codec.decode = [](const YAML::Node& node, const ReadContext& context) {
+    const std::vector<double> values = DecodeNumbers(node, context, 5, Limits::Any());
+    std::array<double, 5> coefficients{};
+    std::copy(values.begin(), values.end(), coefficients.begin());
+    return coefficients;
+  };
+  codec.emit = [](YAML::Emitter& out, const std::array<double, 5>& value) {
+    EmitNumbers(out, std::vector<double>(value.begin(), value.end()));
+  };
+  return codec;
+}
+
 Codec<Range> RangeOf(const Limits& limits) {
   Codec<Range> codec;
   codec.type = "[min, max]";

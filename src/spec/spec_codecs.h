@@ -106,6 +106,8 @@ Codec<std::string> ExistingFile();
 Codec<std::string> OptionalExistingFile();
 /// A list of 3 finite numbers.
 Codec<Eigen::Vector3d> Vector3();
+/// A list of 5 finite numbers (a lens's distortion coefficients k1, k2, p1, p2, k3).
+Codec<std::array<double, 5>> Distortion();
 /// A list [min, max] with min <= max, both within `limits`.
 Codec<Range> RangeOf(const Limits& limits);
 /// The subband a spec names ("A2", "H1"; not "h1" or "H01"), or nothing.

@@ -84,6 +84,7 @@ Codec<std::vector<double>> BlurSchedule() {
 // The scene, the camera, the target and the start offset.
 std::vector<KeyRow> SceneAndStartKeys() {
   const Limits positive = Limits::Positive();
+  const Limits non_negative = Limits::NonNegative();
   return {
       PVSIM_SPEC_KEY(seed, Int64(0, kMaxInt64), "seed of every random draw of the episode"),
       PVSIM_SPEC_KEY(scene, ExistingFile(), "MJCF scene: arm, wrist camera, target and lights"),
@@ -99,6 +100,23 @@ std::vector<KeyRow> SceneAndStartKeys() {
                      "vertical field of view (deg); default: fy = 870 px at 240 rows"),
       PVSIM_SPEC_KEY(camera.psf_sigma_px, Real(Limits::Closed(0.0, 10.0)),
                      "std of the camera's Gaussian point-spread function (px); 0: sharp"),
+      PVSIM_SPEC_KEY_AT("camera.full_well_e", camera_model.full_well_e, Real(non_negative),
+                        "electrons at saturation (gray 255); shot noise of g*full_well/255 e-; "
+                        "0: none"),
+      PVSIM_SPEC_KEY_AT("camera.gain", camera_model.gain, Real(positive),
+                        "analogue gain: the sensor's mean output is gain * the rendered gray"),
+      PVSIM_SPEC_KEY_AT("camera.read_noise_gray", camera_model.read_noise_gray,
+                        Real(non_negative), "std of the read noise after the gain (gray levels)"),
+      PVSIM_SPEC_KEY_AT("camera.quantize", camera_model.quantize, Bool(),
+                        "round the sensor's output to integer gray levels in [0, 255] (8 bits)"),
+      PVSIM_SPEC_KEY_AT("camera.latency_periods", camera_model.latency_periods, Int(0, 100),
+                        "control periods from a frame's capture to the update that uses it"),
+      PVSIM_SPEC_KEY_AT("camera.frame_every_periods", camera_model.frame_every_periods,
+                        Int(1, 100), "control periods between two captures (the frame period)"),
+      PVSIM_SPEC_KEY_AT("camera.distortion", camera_model.distortion, Distortion(),
+                        "Brown-Conrady lens distortion, OpenCV's model; all 0: pinhole"),
+      PVSIM_SPEC_KEY_AT("camera.undistort", camera_model.undistort, Bool(),
+                        "resample the distorted image onto the pinhole grid before the features"),
       PVSIM_SPEC_KEY(target.texture, ExistingFile(), "image on the planar target"),
       PVSIM_SPEC_KEY(target.depth, Real(positive),
                      "Z*, depth of the target in the desired camera (m)"),

@@ -1,8 +1,10 @@
 // Rendering cost: gray + depth readback of the wrist camera at several sizes, with and without
 // multisampling and frustum culling, and the cost of the camera model (PSF, supersampling, float
-// colour), and the video's outside view.
+// colour), the lens, sensor and frame delay applied after it (camera_model.h), and the video's
+// outside view.
 #include <benchmark/benchmark.h>
 
+#include "render/camera_model.h"
 #include "render/renderer.h"
 #include "support/scene.h"
 #include "world/camera_poses.h"
@@ -108,6 +110,49 @@ BENCHMARK(BM_RenderOutside)
     ->ArgsProduct({{160, 320}, {3, 30}})
     ->Unit(benchmark::kMillisecond)
     ->UseRealTime();
+
+// The camera model on one rendered 320×240 wrist frame (each iteration copies the frame first, as
+// part 0 alone measures); args: part (0: the copy only; 1: shot + read noise and 8-bit
+// quantisation; 2: lens distortion; 3: distortion and undistortion; 4: all of them; 5: a frame
+// delivered through a one-period FrameDelay).
+void BM_CameraModelPerFrame(benchmark::State& state) {
+  BenchScene scene(320, 0);
+  Renderer renderer(scene.world.model());
+  RenderRequest request;
+  request.psf_sigma_px = kDefaultCameraPsfSigmaPx;
+  renderer.Render(scene.world.model(), scene.state.data(), scene.world.camera_id(), request,
+                  scene.images);
+  const int part = static_cast<int>(state.range(0));
+  CameraModelOptions options;
+  if (part == 1 || part == 4) {
+    options.full_well_e = 10000.0;
+    options.read_noise_gray = 2.0;
+    options.quantize = true;
+  }
+  if (part >= 2 && part <= 4) options.distortion = {-0.2, 0.1, 0.001, -0.001, 0.0};
+  options.undistort = part == 3 || part == 4;
+  if (part == 5) options.latency_periods = 1;
+  const Intrinsics& k = scene.world.intrinsics();
+  CameraModel camera(options, k, 1);
+  FrameDelay delay(options, k.width, k.height);
+  GrayImage frame = scene.images.gray;
+  GrayImage undistorted = frame;
+  int iteration = 0;
+  for (auto _ : state) {
+    if (part == 5) {
+      delay.CaptureSlot(iteration).gray = scene.images.gray;
+      frame = delay.FrameFor(iteration).gray;
+      ++iteration;
+    } else {
+      frame = scene.images.gray;
+      camera.Expose(frame);
+      if (options.undistort) camera.UndistortImage(frame, undistorted);
+    }
+    benchmark::DoNotOptimize(frame.data());
+    benchmark::DoNotOptimize(undistorted.data());
+  }
+}
+BENCHMARK(BM_CameraModelPerFrame)->DenseRange(0, 5)->Unit(benchmark::kMicrosecond)->UseRealTime();
 
 }  // namespace
 }  // namespace pvsim::render

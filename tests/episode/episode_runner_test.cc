@@ -20,6 +20,7 @@
 #include "episode/scenario.h"
 #include "spec/spec_loader.h"
 #include "spec/stage_options.h"
+#include "support/loaded_episode.h"
 #include "support/scene.h"
 
 namespace pvsim::episode {
@@ -42,19 +43,7 @@ RunOutput RunSpec(const std::string& spec_path, const std::vector<std::string>& 
   return output;
 }
 
-// An episode of a repository spec with its world and renderer, for step-wise driving.
-struct LoadedEpisode {
-  LoadedEpisode(const std::string& spec_path, const std::vector<std::string>& sets)
-      : spec(LoadSpec(testing::SourcePath(spec_path), sets, PVSIM_SOURCE_DIR)),
-        world(MakeWorldOptions(spec)),
-        renderer(world.model()),
-        episode(spec, world, renderer) {}
-
-  const EpisodeSpec spec;
-  const world::World world;
-  render::Renderer renderer;
-  Episode episode;
-};
+using testing::LoadedEpisode;
 
 void ExpectPassedWithin(const EpisodeResult& result, double translation_mm, double rotation_deg) {
   EXPECT_TRUE(result.passed) << ToString(result.outcome) << ": " << result.detail;

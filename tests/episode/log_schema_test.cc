@@ -159,6 +159,26 @@ TEST(LogSchemaTest, EveryNamedColumnHoldsItsValue) {
   EXPECT_EQ(filled.schema.names().size(), expected.size() + 3 * kArmDof);
 }
 
+TEST(LogSchemaTest, ADelayedCameraAddsTheFramesCaptureTimeAfterTheTime) {
+  const LogSchema plain(6, {});
+  const LogSchema delayed(6, {}, true);
+  std::vector<std::string> expected = plain.names();
+  expected.insert(expected.begin() + 2, "frame_time_s");
+  EXPECT_EQ(delayed.names(), expected);
+  EXPECT_EQ(delayed.offset(LogColumn::kFrameTime), 2);
+  EXPECT_EQ(delayed.offset(LogColumn::kErrorNorm), 3);
+  LogRowValues values;
+  double zeros[6] = {};
+  values.q = zeros;
+  values.qdot = zeros;
+  values.time_s = 0.2;
+  values.frame_time_s = 0.12;
+  std::vector<double> row(delayed.names().size());
+  delayed.Fill(values, row.data());
+  EXPECT_EQ(row[1], 0.2);
+  EXPECT_EQ(row[2], 0.12);
+}
+
 TEST(LogSchemaTest, NoCommandedVelocitiesLogZeros) {
   FilledRow filled;
   filled.values.qdot_cmd = nullptr;

@@ -8,6 +8,14 @@ camera:
   height: 480
   fovy_deg: 30
   psf_sigma_px: 1.5
+  full_well_e: 10000
+  gain: 1.5
+  read_noise_gray: 2
+  quantize: true
+  latency_periods: 1
+  frame_every_periods: 2
+  distortion: [-0.2, 0.05, 0.001, -0.001, 0.01]
+  undistort: true
 target:
   texture: poster.png            # beside this file
   depth: 0.6
