@@ -6,15 +6,19 @@
 
 #include <algorithm>
 #include <atomic>
+#include <chrono>
 #include <cmath>
 #include <csignal>
 #include <cstdlib>
 #include <filesystem>
 #include <iterator>
 #include <memory>
+#include <mutex>
 #include <optional>
+#include <set>
 #include <sstream>
 #include <string>
+#include <thread>
 #include <vector>
 
 #include <yaml-cpp/yaml.h>
@@ -175,14 +179,41 @@ py::dict ResultDict(const episode::EpisodeResult& result) {
 }
 
 Vector6d TwistFromPython(const py::object& twist) {
-  const py::array_t<double, py::array::c_style | py::array::forcecast> array(twist);
-  if (array.size() != 6) {
-    throw py::value_error("twist: expected 6 values (v_x, v_y, v_z, w_x, w_y, w_z), got " +
-                          std::to_string(array.size()));
+  // Only a flat sequence of 6 real numbers: a (2, 3) array or complex values are no twist.
+  const py::array given = py::array::ensure(twist);
+  const char kind = given ? given.dtype().kind() : 'O';
+  if (!given || given.ndim() != 1 || given.size() != 6 || (kind != 'f' && kind != 'i' && kind != 'u')) {
+    const std::string shape = given ? py::str(given.attr("shape")).cast<std::string>() : "?";
+    throw py::value_error(
+        "twist: expected 6 real values (v_x, v_y, v_z, w_x, w_y, w_z), got shape " + shape +
+        " of dtype " + (given ? py::str(given.dtype()).cast<std::string>() : std::string("?")));
   }
+  const py::array_t<double, py::array::c_style | py::array::forcecast> array(given);
   Vector6d v_c;
   for (int i = 0; i < 6; ++i) v_c[i] = array.data()[i];
   return v_c;
+}
+
+/// A 4x4 wTc that is a rigid transform: finite, its rotation orthonormal with determinant 1 (to
+/// 1e-6) and its last row 0 0 0 1; a NaN, infinite or zero matrix rendered a black image.
+Eigen::Matrix4d RigidPose(const py::object& pose) {
+  const py::array given = py::array::ensure(pose);
+  if (!given || given.ndim() != 2 || given.shape(0) != 4 || given.shape(1) != 4 ||
+      given.dtype().kind() == 'c') {
+    throw py::value_error("pose: expected 'desired', 'start' or a real 4x4 wTc");
+  }
+  const Eigen::Matrix4d matrix = given.cast<Eigen::Matrix4d>();
+  const Eigen::Matrix3d rotation = matrix.topLeftCorner<3, 3>();
+  const bool rigid =
+      matrix.allFinite() && matrix.row(3) == Eigen::RowVector4d(0, 0, 0, 1) &&
+      (rotation.transpose() * rotation - Eigen::Matrix3d::Identity()).cwiseAbs().maxCoeff() < 1e-6 &&
+      std::abs(rotation.determinant() - 1.0) < 1e-6;
+  if (!rigid) {
+    throw py::value_error(
+        "pose: a 4x4 wTc must be finite, its rotation orthonormal with determinant 1 and its last "
+        "row 0 0 0 1");
+  }
+  return matrix;
 }
 
 // ---- Specs ----
@@ -214,20 +245,99 @@ py::object SpecValue(const episode::EpisodeSpec& spec, const std::string& key) {
 
 // ---- Episodes ----
 
+constexpr const char* kOneThreadAtATime =
+    "an Episode is used by one thread at a time: another thread is inside a call on it (step, "
+    "reset, observe, render, close, ...); guard it with a lock or give each thread its own Episode";
+
+class PyEpisode;
+
+/// The live episodes and the calls in progress on them, so that the interpreter's exit closes every
+/// renderer (OSMesa context) before the process tears OSMesa down, and only once no call is inside
+/// one (a daemon thread stepping while the main thread exits deadlocked inside libOSMesa).
+struct LiveEpisodes {
+  std::mutex mutex;
+  std::set<PyEpisode*> episodes;           // guarded by mutex
+  std::atomic<int> calls_in_progress{0};   // outermost calls on any episode
+  std::atomic<bool> exiting{false};        // set by CloseEpisodesAtExit; later calls raise
+};
+LiveEpisodes& Live() {
+  static LiveEpisodes* live = new LiveEpisodes;  // outlives every episode, never destroyed
+  return *live;
+}
+
 /// One episode with its own world, renderer (OSMesa context) and state.
 class PyEpisode {
  public:
   explicit PyEpisode(const episode::EpisodeSpec& spec) : spec_(spec) {
-    py::gil_scoped_release release;
-    world_ = std::make_unique<world::World>(episode::MakeWorldOptions(spec_));
-    renderer_ = std::make_unique<render::Renderer>(world_->model());
-    episode_ = std::make_unique<episode::Episode>(spec_, *world_, *renderer_);
-    scratch_ = std::make_unique<world::WorldState>(*world_);
-    extra_ = render::RenderedImages(world_->intrinsics().width, world_->intrinsics().height);
+    {
+      py::gil_scoped_release release;
+      world_ = std::make_unique<world::World>(episode::MakeWorldOptions(spec_));
+      renderer_ = std::make_unique<render::Renderer>(world_->model());
+      episode_ = std::make_unique<episode::Episode>(spec_, *world_, *renderer_);
+      scratch_ = std::make_unique<world::WorldState>(*world_);
+      extra_ = render::RenderedImages(world_->intrinsics().width, world_->intrinsics().height);
+    }
+    const std::lock_guard<std::mutex> lock(Live().mutex);
+    Live().episodes.insert(this);
+  }
+  ~PyEpisode() {
+    const std::lock_guard<std::mutex> lock(Live().mutex);
+    Live().episodes.erase(this);
+  }
+  PyEpisode(const PyEpisode&) = delete;
+  PyEpisode& operator=(const PyEpisode&) = delete;
+
+  /// Holds the episode for one call from Python (calls within it, step's observe, pass): a call
+  /// from a second thread meanwhile raises RuntimeError instead of racing it (a close() during a
+  /// step() crashed; an observe() during a step() gave a wrong outcome).
+  class OneCallAtATime {
+   public:
+    explicit OneCallAtATime(const PyEpisode& episode) : episode_(episode) {
+      const std::thread::id self = std::this_thread::get_id();
+      std::thread::id holder;
+      if (!episode_.caller_.compare_exchange_strong(holder, self) && holder != self) {
+        throw std::runtime_error(kOneThreadAtATime);
+      }
+      if (episode_.call_depth_++ == 0) {
+        ++Live().calls_in_progress;
+        if (Live().exiting.load()) {
+          Release();
+          throw std::runtime_error("the interpreter is exiting: pvsim has closed its episodes");
+        }
+      }
+    }
+    ~OneCallAtATime() { Release(); }
+    OneCallAtATime(const OneCallAtATime&) = delete;
+    OneCallAtATime& operator=(const OneCallAtATime&) = delete;
+
+   private:
+    void Release() {
+      if (released_) return;
+      released_ = true;
+      if (--episode_.call_depth_ > 0) return;
+      --Live().calls_in_progress;
+      episode_.caller_.store(std::thread::id());
+    }
+    const PyEpisode& episode_;
+    bool released_ = false;
+  };
+
+  /// Closes the episode without taking it (at the interpreter's exit, once no call is inside it).
+  void CloseAtExit() {
+    started_ = false;
+    episode_.reset();
+    scratch_.reset();
+    renderer_.reset();
+    world_.reset();
   }
 
   void Reset(const std::optional<std::int64_t>& seed) {
+    const OneCallAtATime in_use(*this);
     Open();
+    // As load_spec and --set check the key.
+    if (seed && *seed < 0) {
+      throw InputError("reset", "seed", "must be >= 0, got " + std::to_string(*seed));
+    }
     py::gil_scoped_release release;
     if (seed && *seed != spec_.seed) {
       // The seed drives the episode's own draws (lighting): a new one needs a new episode. Built
@@ -243,6 +353,7 @@ class PyEpisode {
   }
 
   py::tuple Step(const py::object& twist) {
+    const OneCallAtATime in_use(*this);
     Started();
     if (episode_->done()) {
       throw std::runtime_error("the episode has stopped (" +
@@ -262,6 +373,7 @@ class PyEpisode {
   }
 
   py::dict Observe(bool depth) {
+    const OneCallAtATime in_use(*this);
     Started();
     const render::RenderedImages& images = episode_->current_images();
     py::dict observation;
@@ -288,6 +400,7 @@ class PyEpisode {
   }
 
   py::dict Features() {
+    const OneCallAtATime in_use(*this);
     Started();
     const vision::Feature& feature = episode_->feature();
     py::dict features;
@@ -301,6 +414,7 @@ class PyEpisode {
   }
 
   py::array_t<float> Render(const py::object& pose) {
+    const OneCallAtATime in_use(*this);
     Open();
     const mjModel* model = episode_->model();
     mjData* data = scratch_->data();
@@ -316,7 +430,7 @@ class PyEpisode {
       mj_camlight(model, data);
       RenderScratch(model, data, nullptr);
     } else {
-      const Eigen::Matrix4d matrix = pose.cast<Eigen::Matrix4d>();
+      const Eigen::Matrix4d matrix = RigidPose(pose);
       Eigen::Isometry3d w_T_cam;
       w_T_cam.matrix() = matrix;
       py::gil_scoped_release release;
@@ -331,28 +445,37 @@ class PyEpisode {
   }
 
   py::dict Result() const {
+    const OneCallAtATime in_use(*this);
     Started();
     return ResultDict(episode_->result());
   }
 
   std::string LogCsv() const {
+    const OneCallAtATime in_use(*this);
     Started();
     return episode_->log().ToCsv();
   }
 
   void Close() {
-    started_ = false;
+    const OneCallAtATime in_use(*this);
     py::gil_scoped_release release;
-    episode_.reset();
-    scratch_.reset();
-    renderer_.reset();
-    world_.reset();
+    CloseAtExit();
   }
 
-  bool closed() const { return !episode_; }
-  const episode::EpisodeSpec& spec() const { return spec_; }
-  bool done() const { return !episode_ || episode_->done(); }
+  bool closed() const {
+    const OneCallAtATime in_use(*this);
+    return !episode_;
+  }
+  episode::EpisodeSpec spec() const {
+    const OneCallAtATime in_use(*this);
+    return spec_;
+  }
+  bool done() const {
+    const OneCallAtATime in_use(*this);
+    return !episode_ || episode_->done();
+  }
   std::pair<int, int> image_size() const {
+    const OneCallAtATime in_use(*this);
     Open();
     return {world_->intrinsics().height, world_->intrinsics().width};
   }
@@ -407,7 +530,25 @@ class PyEpisode {
   std::unique_ptr<world::WorldState> scratch_;  // renders away from the episode's state
   render::RenderedImages extra_;                // what render() and the extra depth render fill
   bool started_ = false;                        // reset() was called on this episode
+  mutable std::atomic<std::thread::id> caller_{};  // the thread inside a call, or none
+  mutable int call_depth_ = 0;                     // its nested calls; touched by caller_ only
 };
+
+/// Registered with atexit: waits (without the GIL) until no call is inside an episode, then closes
+/// every live one; calls after it raise.
+void CloseEpisodesAtExit() {
+  LiveEpisodes& live = Live();
+  live.exiting.store(true);
+  {
+    py::gil_scoped_release release;
+    for (int waited_ms = 0; live.calls_in_progress.load() > 0 && waited_ms < 30000; ++waited_ms) {
+      std::this_thread::sleep_for(std::chrono::milliseconds(1));
+    }
+  }
+  if (live.calls_in_progress.load() > 0) return;  // a call that never ends: leave its episode be
+  const std::lock_guard<std::mutex> lock(live.mutex);
+  for (PyEpisode* episode : live.episodes) episode->CloseAtExit();
+}
 
 // ---- Whole runs and sweeps ----
 
@@ -481,15 +622,7 @@ py::list Sweep(const episode::EpisodeSpec& spec, int trials, std::int64_t seed, 
   options.trials = trials;
   options.seed = seed;
   options.jobs = jobs;
-  const std::size_t slash = shard.find('/');
-  try {
-    if (slash == std::string::npos) throw std::invalid_argument("no slash");
-    options.shard_index = std::stoi(shard.substr(0, slash));
-    options.shard_count = std::stoi(shard.substr(slash + 1));
-  } catch (const std::exception&) {
-    throw InputError("sweep", "shard",
-                     "expected i/n with 0 ≤ i < n (e.g. 0/4), got '" + shard + "'");
-  }
+  episode::ParseShard(shard, "sweep", "shard", options.shard_index, options.shard_count);
   const bool temporary = !out.has_value();
   options.out_dir = temporary ? TemporaryFolder() + "/sweep" : *out;
   const auto remove_temporary = [&] {
@@ -639,7 +772,8 @@ reset() senses iteration 0 (lights, render, features, stop rules); each step()
 acts on the iteration sensed last, moves one control period and senses the
 next, exactly as `pvsim run` does (with step() its log.csv is the same).
 An Episode owns its world, state and off-screen renderer (an OSMesa context):
-several may live in one process, each used by one thread at a time; rendering,
+several may live in one process, each used by one thread at a time (a call while
+another thread is inside one raises RuntimeError); rendering,
 features and physics release the GIL, so episodes in threads run in parallel.)doc")
       .def(py::init<const episode::EpisodeSpec&>(), py::arg("spec"),
            R"doc(Solves the desired and start poses, renders I* under nominal light and
@@ -694,4 +828,5 @@ step() returned an outcome.)doc")
       .def_property_readonly("image_shape", &PyEpisode::image_size, "(H, W) of the camera image.")
       .def("__enter__", [](py::object self) { return self; })
       .def("__exit__", [](PyEpisode& episode, const py::args&) { episode.Close(); });
+  py::module_::import("atexit").attr("register")(py::cpp_function(&CloseEpisodesAtExit));
 }

@@ -259,7 +259,7 @@ def test_episodes_close_and_refuse_use_after():
     assert ep.done and ep.result()["outcome"] == "max_iterations"
     with pytest.raises(RuntimeError, match="stopped"):
         ep.step()
-    with pytest.raises(ValueError, match="6 values"):
+    with pytest.raises(ValueError, match="6 real values"):
         ep.reset() or ep.step([1, 2, 3])
     ep.close()
     assert ep.closed

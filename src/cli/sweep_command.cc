@@ -100,30 +100,13 @@ class SweepProgressDisplay : public episode::SweepProgressObserver {
   std::chrono::steady_clock::time_point last_line_ = std::chrono::steady_clock::now();
 };
 
-/// Reads "i/n" (0 ≤ i < n). @throws InputError("command line", "--shard", ...).
-void ParseShard(const std::string& text, int& index, int& count) {
-  const std::size_t slash = text.find('/');
-  std::size_t used_index = 0, used_count = 0;
-  try {
-    if (slash == std::string::npos) throw std::invalid_argument("no slash");
-    index = std::stoi(text.substr(0, slash), &used_index);
-    count = std::stoi(text.substr(slash + 1), &used_count);
-  } catch (const std::exception&) {
-    throw InputError("command line", "--shard",
-                     "expected i/n with 0 ≤ i < n (e.g. 0/4), got '" + text + "'");
-  }
-  if (used_index != slash || used_count != text.size() - slash - 1) {
-    throw InputError("command line", "--shard",
-                     "expected i/n with 0 ≤ i < n (e.g. 0/4), got '" + text + "'");
-  }
-}
-
 int RunSweepCommand(const SweepArguments& arguments, const CommandContext& context) {
   episode::SweepOptions options;
   options.trials = arguments.trials;
   options.seed = arguments.seed;
   options.jobs = arguments.jobs;
-  ParseShard(arguments.shard, options.shard_index, options.shard_count);
+  episode::ParseShard(arguments.shard, "command line", "--shard", options.shard_index,
+                      options.shard_count);
   options.out_dir = arguments.out;
   options.limit = arguments.limit;
   episode::CheckSweepOptions(options);  // before the spec loads, so flag errors come first

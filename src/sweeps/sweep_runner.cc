@@ -4,6 +4,7 @@
 #include "sweeps/sweep_runner.h"
 
 #include <algorithm>
+#include <charconv>
 #include <chrono>
 #include <cmath>
 #include <exception>
@@ -16,6 +17,7 @@
 #include <optional>
 #include <set>
 #include <sstream>
+#include <string_view>
 #include <thread>
 
 #include "core/errors.h"
@@ -279,6 +281,21 @@ class SweepWorkers {
 };
 
 }  // namespace
+
+void ParseShard(const std::string& text, const std::string& file, const std::string& field,
+                int& index, int& count) {
+  const std::size_t slash = text.find('/');
+  const auto whole_number = [](std::string_view digits, int& value) {
+    const char* last = digits.data() + digits.size();
+    const auto [end, error] = std::from_chars(digits.data(), last, value);
+    return !digits.empty() && digits[0] != '-' && error == std::errc() && end == last;
+  };
+  const std::string_view all(text);
+  if (slash == std::string::npos || !whole_number(all.substr(0, slash), index) ||
+      !whole_number(all.substr(slash + 1), count)) {
+    throw InputError(file, field, "expected i/n with 0 ≤ i < n (e.g. 0/4), got '" + text + "'");
+  }
+}
 
 void CheckSweepOptions(const SweepOptions& options) {
   if (options.trials < 1) {

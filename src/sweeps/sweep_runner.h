@@ -30,6 +30,12 @@ struct SweepOptions {
   bool worker_processes = true;
 };
 
+/// Reads a shard "i/n" (decimal digits only, 0 <= i < n checked by CheckSweepOptions) into
+/// `index` and `count`, for the command line and the Python module alike.
+/// @throws InputError(file, field, ...) on anything else ("0/1/2", "0/1abc", " 0/1", "+0/1").
+void ParseShard(const std::string& text, const std::string& file, const std::string& field,
+                int& index, int& count);
+
 /// Checks the options; messages name the command-line flag.
 /// @throws InputError("command line", "--trials" | "--seed" | "--jobs" | "--shard" | "--limit" |
 /// "--out", problem).
