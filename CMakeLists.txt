@@ -25,6 +25,23 @@ add_subdirectory(src)
 if(NOT PVSIM_SANITIZE)
   add_subdirectory(python)
 endif()
+
+# `cmake --install`: the stage libraries and their public headers (pvsim_stage), the data that specs
+# name, and the CMake package pvsimConfig.cmake (docs/library.md).
+if(NOT PVSIM_SANITIZE)
+  include(CMakePackageConfigHelpers)
+  set(PVSIM_INSTALL_DATADIR ${CMAKE_INSTALL_DATADIR}/pvsim)
+  set(PVSIM_INSTALL_CMAKEDIR ${CMAKE_INSTALL_LIBDIR}/cmake/pvsim)
+  install(DIRECTORY scenes models textures DESTINATION ${PVSIM_INSTALL_DATADIR})
+  install(EXPORT pvsimTargets NAMESPACE pvsim:: DESTINATION ${PVSIM_INSTALL_CMAKEDIR})
+  configure_package_config_file(cmake/pvsimConfig.cmake.in ${PROJECT_BINARY_DIR}/pvsimConfig.cmake
+    INSTALL_DESTINATION ${PVSIM_INSTALL_CMAKEDIR} PATH_VARS PVSIM_INSTALL_DATADIR)
+  write_basic_package_version_file(${PROJECT_BINARY_DIR}/pvsimConfigVersion.cmake
+    COMPATIBILITY SameMinorVersion)
+  install(FILES ${PROJECT_BINARY_DIR}/pvsimConfig.cmake ${PROJECT_BINARY_DIR}/pvsimConfigVersion.cmake
+    DESTINATION ${PVSIM_INSTALL_CMAKEDIR})
+endif()
+
 if(BUILD_TESTING)
   find_package(GTest REQUIRED)
   find_package(benchmark REQUIRED)

@@ -1,4 +1,5 @@
 # Compiler settings shared by every pvsim target: C++17, warnings as errors on our code only.
+include(GNUInstallDirs)
 set(CMAKE_CXX_STANDARD 17)
 set(CMAKE_CXX_STANDARD_REQUIRED ON)
 set(CMAKE_CXX_EXTENSIONS OFF)
@@ -50,9 +51,12 @@ function(pvsim_warnings target)
 endfunction()
 
 # Declares the static library of one stage, src/<stage>/, linked to the stages it may see.
-# Sources are every src/<stage>/*.cc, so adding a file needs no CMake edit.
+# Sources are every src/<stage>/*.cc, so adding a file needs no CMake edit. Unless NOT_INSTALLED, the
+# library is installed as pvsim::<stage> (cmake/pvsimConfig.cmake.in) with every src/<stage>/*.h but
+# the INTERNAL_HEADERS, those that no other stage's header or code includes; the names of those go to
+# the global property PVSIM_INTERNAL_HEADERS (the install test checks none is installed).
 function(pvsim_stage stage)
-  cmake_parse_arguments(ARG "" "" "DEPS" ${ARGN})
+  cmake_parse_arguments(ARG "NOT_INSTALLED" "" "DEPS;INTERNAL_HEADERS" ${ARGN})
   file(GLOB sources CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/src/${stage}/*.cc)
   list(FILTER sources EXCLUDE REGEX "/main\\.cc$")  # an executable's entry point, not library code
   add_library(pvsim_${stage} STATIC ${sources})
@@ -61,7 +65,22 @@ function(pvsim_stage stage)
   set(stage_root ${PROJECT_BINARY_DIR}/stage_include/${stage})
   file(MAKE_DIRECTORY ${stage_root})
   file(CREATE_LINK ${PROJECT_SOURCE_DIR}/src/${stage} ${stage_root}/${stage} SYMBOLIC)
-  target_include_directories(pvsim_${stage} PUBLIC $<BUILD_INTERFACE:${stage_root}>)
+  target_include_directories(pvsim_${stage} PUBLIC $<BUILD_INTERFACE:${stage_root}>
+    $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}/pvsim>)
   target_link_libraries(pvsim_${stage} PUBLIC ${ARG_DEPS})
   pvsim_warnings(pvsim_${stage})
+  if(ARG_NOT_INSTALLED OR PVSIM_SANITIZE)
+    return()
+  endif()
+  set_target_properties(pvsim_${stage} PROPERTIES EXPORT_NAME ${stage})
+  install(TARGETS pvsim_${stage} EXPORT pvsimTargets ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR})
+  file(GLOB headers CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/src/${stage}/*.h)
+  foreach(header ${ARG_INTERNAL_HEADERS})
+    if(NOT EXISTS ${PROJECT_SOURCE_DIR}/src/${stage}/${header})
+      message(FATAL_ERROR "pvsim_stage(${stage}): no internal header src/${stage}/${header}")
+    endif()
+    list(REMOVE_ITEM headers ${PROJECT_SOURCE_DIR}/src/${stage}/${header})
+    set_property(GLOBAL APPEND PROPERTY PVSIM_INTERNAL_HEADERS ${stage}/${header})
+  endforeach()
+  install(FILES ${headers} DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/pvsim/${stage})
 endfunction()

@@ -82,6 +82,16 @@ endforeach()
 # Fuzz targets and the replay of their corpus (docs/reliability.md).
 add_subdirectory(fuzz)
 
+# The installed package (docs/library.md): `cmake --install` into build/install_test/prefix, the headers
+# checked, and examples/stepping_law built against it with only CMAKE_PREFIX_PATH and run.
+if(NOT PVSIM_SANITIZE)
+  get_property(internal_headers GLOBAL PROPERTY PVSIM_INTERNAL_HEADERS)
+  add_test(NAME install.stepping_law
+    COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/install/install_and_run_example.sh ${PROJECT_SOURCE_DIR}
+      ${PROJECT_BINARY_DIR} "${internal_headers}")
+  set_tests_properties(install.stepping_law PROPERTIES LABELS install TIMEOUT 900)
+endif()
+
 # The extended tests (label extended-*, docs/reliability.md): `bash tools/setup.sh --extended` configures
 # with PVSIM_EXTENDED_TESTS=ON and installs what they need; `ctest -L extended` runs them alone. Off in
 # the README's test command, which stays within about ten minutes on a 2-core machine.

@@ -1,4 +1,4 @@
-pvsim_stage(cli DEPS pvsim_sweeps pvsim_outputs pvsim_episode pvsim_spec pvsim_render pvsim_import CLI11::CLI11)
+pvsim_stage(cli NOT_INSTALLED DEPS pvsim_sweeps pvsim_outputs pvsim_episode pvsim_spec pvsim_render pvsim_import CLI11::CLI11)
 add_executable(pvsim main.cc)
 target_link_libraries(pvsim PRIVATE pvsim_cli)
 # The data directory (scenes, models, textures) is the source tree: pvsim runs from its build.
