@@ -2,7 +2,7 @@
 # Installs the Debian packages pvsim needs (only the missing ones), then configures and builds Release.
 # Usage: bash tools/setup.sh [--extended] [BUILD_DIR]   (default: build). Run as root on Debian 12.
 # --extended also installs what the extended tests need and configures with -DPVSIM_EXTENDED_TESTS=ON
-# (ctest -L extended: the sanitizer job, ...); without it the tree is configured with them OFF.
+# (ctest -L extended: the sanitizer job, the one-node Slurm cluster); without it, OFF.
 # PVSIM_WITH_VISP=1 (implied by --extended) also installs ViSP 3.5's modules for the ViSP peer benchmark
 # (BM_VispPeerIteration in pvsim_bench; test-only, so not installed by default).
 set -euo pipefail
@@ -25,6 +25,10 @@ packages=(
   python3-dev pybind11-dev python3-pytest
   ffmpeg parallel
 )
+if [[ $extended == ON ]]; then
+  # Slurm 22.05 for the one-node cluster of tests/slurm (tools/slurm/local_cluster.sh).
+  packages+=(slurmctld slurmd slurm-client munge)
+fi
 if [[ ${PVSIM_WITH_VISP:-0} == 1 ]]; then
   # The modules BM_VispPeerIteration uses (cmake/PvsimVisp.cmake): vpImageSimulator and
   # vpSimulatorCamera (robot), vpFeatureLuminance (visual-features), vpImageIo (io). Not libvisp-dev,

@@ -1,6 +1,8 @@
 #!/bin/bash
 # Slurm array job running one pvsim sweep as shards, one array task per shard (docs/sweeps.md).
 #
+# tools/slurm/submit_sweep.sh submits it, waits, resubmits failed shards and merges; by hand:
+#
 # Each array task runs `pvsim sweep ... --shard i/n` into OUT/shards/<i>/, with i counted from the
 # array's first index and n the array's task count; a dependent job then merges the shards:
 #
