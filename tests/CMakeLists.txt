@@ -95,7 +95,7 @@ endif()
 # The extended tests (label extended-*, docs/reliability.md): `bash tools/setup.sh --extended` configures
 # with PVSIM_EXTENDED_TESTS=ON and installs what they need; `ctest -L extended` runs them alone. Off in
 # the README's test command, which stays within about ten minutes on a 2-core machine.
-option(PVSIM_EXTENDED_TESTS "Add the extended tests (the sanitizer job, the Slurm cluster) to ctest" OFF)
+option(PVSIM_EXTENDED_TESTS "Add the extended tests (the sanitizer job, the Slurm cluster, the ViSP client) to ctest" OFF)
 
 # The sanitizer job: an ASan + UBSan tree of pvsim in build/sanitizers, built by the test
 # sanitizers.build and tested by sanitizers.tests.1 and .2, the two interleaved halves of its ctest.
@@ -123,6 +123,14 @@ if(PVSIM_EXTENDED_TESTS AND NOT PVSIM_SANITIZE)
   add_test(NAME slurm.sweep
     COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/slurm/slurm_sweep_test.sh ${PROJECT_SOURCE_DIR} ${PROJECT_BINARY_DIR})
   set_tests_properties(slurm.sweep PROPERTIES LABELS extended-slurm PROCESSORS 2 TIMEOUT 1200)
+endif()
+
+# ViSP as a client (examples/visp_client): its luminance feature and servo task drive pvsim's episode
+# from the install tree, in camera and dynamic mode (docs/library.md).
+if(PVSIM_EXTENDED_TESTS AND NOT PVSIM_SANITIZE)
+  add_test(NAME visp.client
+    COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/visp/visp_client_test.sh ${PROJECT_SOURCE_DIR} ${PROJECT_BINARY_DIR})
+  set_tests_properties(visp.client PROPERTIES LABELS extended-visp TIMEOUT 1200)
 endif()
 
 # One benchmark binary for the whole project; each stage adds a tests/bench/<stage>_bench.cc.

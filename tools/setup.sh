@@ -2,7 +2,7 @@
 # Installs the Debian packages pvsim needs (only the missing ones), then configures and builds Release.
 # Usage: bash tools/setup.sh [--extended] [BUILD_DIR]   (default: build). Run as root on Debian 12.
 # --extended also installs what the extended tests need and configures with -DPVSIM_EXTENDED_TESTS=ON
-# (ctest -L extended: the sanitizer job, the one-node Slurm cluster); without it, OFF.
+# (ctest -L extended: the sanitizer job, the one-node Slurm cluster, the ViSP client); without it, OFF.
 # PVSIM_WITH_VISP=1 (implied by --extended) also installs ViSP 3.5's modules for the ViSP peer benchmark
 # (BM_VispPeerIteration in pvsim_bench; test-only, so not installed by default).
 set -euo pipefail
@@ -28,6 +28,8 @@ packages=(
 if [[ $extended == ON ]]; then
   # Slurm 22.05 for the one-node cluster of tests/slurm (tools/slurm/local_cluster.sh).
   packages+=(slurmctld slurmd slurm-client munge)
+  # ViSP's servo task for examples/visp_client (its feature module comes with PVSIM_WITH_VISP).
+  packages+=(libvisp-vs-dev)
 fi
 if [[ ${PVSIM_WITH_VISP:-0} == 1 ]]; then
   # The modules BM_VispPeerIteration uses (cmake/PvsimVisp.cmake): vpImageSimulator and
