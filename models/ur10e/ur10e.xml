@@ -75,6 +75,16 @@
       </body>
     </body>
   </worldbody>
+  <!-- Adjacent links, and links touching with the joints at 0, are not checked for collision. -->
+  <contact>
+    <exclude body1="base_link_inertia" body2="shoulder_link"/>
+    <exclude body1="shoulder_link" body2="upper_arm_link"/>
+    <exclude body1="upper_arm_link" body2="forearm_link"/>
+    <exclude body1="forearm_link" body2="wrist_1_link"/>
+    <exclude body1="wrist_1_link" body2="wrist_2_link"/>
+    <exclude body1="wrist_2_link" body2="wrist_3_link"/>
+    <exclude body1="wrist_2_link" body2="wrist_camera_housing"/>
+  </contact>
   <actuator>
     <general name="shoulder_pan_joint_servo" joint="shoulder_pan_joint" gaintype="fixed" biastype="affine" gainprm="51720" biasprm="0 -51720 -1646" forcelimited="true" forcerange="-330 330" ctrllimited="true" ctrlrange="-6.283185307179586 6.283185307179586"/>
     <general name="shoulder_lift_joint_servo" joint="shoulder_lift_joint" gaintype="fixed" biastype="affine" gainprm="49580" biasprm="0 -49580 -1578" forcelimited="true" forcerange="-330 330" ctrllimited="true" ctrlrange="-6.283185307179586 6.283185307179586"/>

@@ -1,5 +1,6 @@
 // The `pvsim import-urdf` subcommand: URDF arm + camera mount → includable MJCF and its meshes,
 // through world::ImportUrdf.
+#include <cmath>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
@@ -20,20 +21,38 @@ struct ImportUrdfArguments {
   std::string out_path;
   std::vector<double> camera_mount;   // x y z (m) roll pitch yaw (rad)
   std::vector<std::string> packages;  // NAME=DIR
+  std::vector<std::string> locks;     // JOINT=VALUE
   std::string scene_dir;              // folder of the scene that will include the MJCF
   world::UrdfImportOptions options;
 };
 
-/// NAME=DIR pairs of --package, in the order given.
-std::vector<std::pair<std::string, std::string>> ParsePackages(
-    const std::vector<std::string>& packages) {
+/// NAME=VALUE pairs of a repeatable option, in the order given.
+std::vector<std::pair<std::string, std::string>> ParsePairs(const std::vector<std::string>& pairs,
+                                                            const std::string& option,
+                                                            const std::string& form) {
   std::vector<std::pair<std::string, std::string>> parsed;
-  for (const std::string& package : packages) {
-    const size_t equals = package.find('=');
-    if (equals == 0 || equals == std::string::npos || equals + 1 == package.size()) {
-      throw InputError("command line", "--package", "expected NAME=DIR, got '" + package + "'");
+  for (const std::string& pair : pairs) {
+    const size_t equals = pair.find('=');
+    if (equals == 0 || equals == std::string::npos || equals + 1 == pair.size()) {
+      throw InputError("command line", option, "expected " + form + ", got '" + pair + "'");
     }
-    parsed.emplace_back(package.substr(0, equals), package.substr(equals + 1));
+    parsed.emplace_back(pair.substr(0, equals), pair.substr(equals + 1));
+  }
+  return parsed;
+}
+
+/// JOINT=VALUE pairs of --lock, the value a finite number (rad or m).
+std::vector<std::pair<std::string, double>> ParseLocks(const std::vector<std::string>& locks) {
+  std::vector<std::pair<std::string, double>> parsed;
+  for (const auto& [joint, text] : ParsePairs(locks, "--lock", "JOINT=VALUE")) {
+    char* end = nullptr;
+    const double value = std::strtod(text.c_str(), &end);
+    if (end == text.c_str() || *end != '\0' || !std::isfinite(value)) {
+      throw InputError("command line", "--lock",
+                       "expected JOINT=VALUE with a finite number, got '" + joint + "=" + text +
+                           "'");
+    }
+    parsed.emplace_back(joint, value);
   }
   return parsed;
 }
@@ -71,7 +90,8 @@ void RunImportUrdf(const ImportUrdfArguments& arguments) {
     options.camera_rpy = Eigen::Vector3d(arguments.camera_mount[3], arguments.camera_mount[4],
                                          arguments.camera_mount[5]);
   }
-  options.packages.packages = ParsePackages(arguments.packages);
+  options.packages.packages = ParsePairs(arguments.packages, "--package", "NAME=DIR");
+  options.locked_joints = ParseLocks(arguments.locks);
   if (const char* ros_package_path = std::getenv("ROS_PACKAGE_PATH")) {
     options.packages.ros_package_path = ros_package_path;
   }
@@ -103,8 +123,9 @@ void RunImportUrdf(const ImportUrdfArguments& arguments) {
 void AddImportUrdfCommand(CLI::App& app, CommandContext&) {
   auto arguments = std::make_shared<ImportUrdfArguments>();
   CLI::App* command = app.add_subcommand("import-urdf",
-                                         "Convert a 6-joint URDF arm (meshes, package:// paths) "
-                                         "and a wrist-camera mount into MJCF with servos");
+                                         "Convert a URDF arm of 6 or more joints (meshes, "
+                                         "package:// paths; joints off the chain locked) and a "
+                                         "wrist-camera mount into MJCF with servos");
   command->add_option("urdf", arguments->urdf_path, "URDF file of the arm")->required();
   command
       ->add_option("--tool", arguments->options.tool_link,
@@ -118,6 +139,11 @@ void AddImportUrdfCommand(CLI::App& app, CommandContext&) {
       ->add_option("--package", arguments->packages,
                    "NAME=DIR: where package://NAME/ points (repeatable; before ROS_PACKAGE_PATH "
                    "and the package.xml above the URDF)")
+      ->allow_extra_args(false);
+  command
+      ->add_option("--lock", arguments->locks,
+                   "JOINT=VALUE: where a joint off the chain (a finger, a head pan) is locked, rad "
+                   "or m (repeatable); default 0, or its nearest limit")
       ->allow_extra_args(false);
   command->add_option("--scene-dir", arguments->scene_dir,
                       "folder of the scene that will include the MJCF (MuJoCo reads mesh files "
@@ -137,7 +163,8 @@ void AddImportUrdfCommand(CLI::App& app, CommandContext&) {
       ->capture_default_str();
   command
       ->add_option("--servo-hz", arguments->options.servo_bandwidth_hz,
-                   "servo natural frequency at each joint's inertia at q = 0 (Hz)")
+                   "servo natural frequency at each joint's tuning inertia: the larger at q = 0 "
+                   "and mid-range, or the workspace's largest when over 2 times that (Hz)")
       ->capture_default_str();
   command
       ->add_option("--damping-ratio", arguments->options.servo_damping_ratio, "servo damping ratio")

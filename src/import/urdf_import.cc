@@ -18,6 +18,7 @@
 #include <filesystem>
 #include <fstream>
 #include <map>
+#include <random>
 #include <set>
 #include <sstream>
 #include <utility>
@@ -34,6 +35,10 @@ constexpr char kSiteName[] = "wrist_camera_optical_centre";
 constexpr double kCameraHousingMass = 0.1;   // kg, a small industrial camera with its lens
 constexpr double kNegligibleMass = 1e-6;     // kg, stands for "massless" where MuJoCo needs a mass
 constexpr double kNegligibleInertia = 1e-9;  // kg·m²
+/// Postures sampled for the servos' largest inertia, and the ratio of that to the nominal one
+/// (at q = 0 or mid-range) above which a servo is tuned at the largest.
+constexpr int kWorkspaceSamples = 512;
+constexpr double kWorkspaceInertiaRatio = 2.0;
 
 /// Collects urdfdom's console_bridge errors while alive, so that a failed parse can say why in one
 /// line. console_bridge keeps one global handler: imports must not run concurrently.
@@ -175,6 +180,11 @@ struct TreeNode {
   Eigen::Isometry3d zero_pose = Eigen::Isometry3d::Identity();  // in the root frame at q = 0
   BodyInertial inertial;                                        // after merges
   bool on_chain = false;  // on the path from the root to the tool link
+  bool moves = false;     // its parent joint is a chain joint: written as a hinge
+  /// Its parent joint's origin, times the motion of a locked joint off the chain (identity for the
+  /// root).
+  Eigen::Isometry3d origin = Eigen::Isometry3d::Identity();
+  bool locked_off_zero = false;  // a joint off the chain locked at a value other than 0
 };
 
 constexpr int kMaxXmlDepth = 200;   // a URDF nests about 6 deep; TinyXML recurses per level
@@ -286,7 +296,9 @@ class Importer {
     ReadMeshes();
     MergeInertials();
     ComputeServos();
+    ExcludeAdjacentContacts();
     arm_.mjcf = WriteMjcf();
+    if (ExcludeContactsAtRest(arm_.mjcf)) arm_.mjcf = WriteMjcf();
     CheckWithMujoco(arm_.mjcf);
     return arm_;
   }
@@ -405,8 +417,8 @@ class Importer {
       node.link = link;
       node.parent = parent;
       if (parent >= 0) {
-        node.zero_pose = nodes_[parent].zero_pose *
-                         FromPose(link->parent_joint->parent_to_joint_origin_transform);
+        node.origin = FromPose(link->parent_joint->parent_to_joint_origin_transform);
+        node.zero_pose = nodes_[parent].zero_pose * node.origin;
       }
       index_[link->name] = static_cast<int>(nodes_.size());
       nodes_.push_back(node);
@@ -456,20 +468,10 @@ class Importer {
     tool_node_ = index_.at(tool->name);
     for (int k = tool_node_; k >= 0; k = nodes_[k].parent) nodes_[k].on_chain = true;
     if (skip_world_ && tool_node_ == 0) Fail("tool link " + tool->name, "is the world root");
-    // Every joint off the root-to-tool path must be fixed: the arm has exactly the chain's joints.
-    for (const TreeNode& node : nodes_) {
-      if (node.parent < 0 || node.on_chain) continue;
-      const urdf::Joint& joint = *node.link->parent_joint;
-      if (joint.type != urdf::Joint::FIXED) {
-        const bool beyond_tool = IsDescendant(index_.at(node.link->name), tool_node_);
-        Fail("joint " + joint.name,
-             JointTypeName(joint) + " joint " +
-                 (beyond_tool ? "beyond the tool link " + arm_.tool_link
-                              : "on a side branch off the chain from " + arm_.root_link + " to " +
-                                    arm_.tool_link) +
-                 ", expected only fixed joints off the chain");
-      }
+    for (TreeNode& node : nodes_) {
+      node.moves = node.parent >= 0 && node.on_chain && IsMovable(*node.link->parent_joint);
     }
+    LockJointsOffTheChain();
     if (skip_world_) {
       for (const auto& joint : nodes_[0].link->child_joints) {
         if (joint->type != urdf::Joint::FIXED) {
@@ -484,6 +486,65 @@ class Importer {
              "the world root link must have no inertial, visual or collision "
              "(it stands for the simulator's world)");
       }
+    }
+  }
+
+  /// Locks every revolute, continuous or prismatic joint off the root-to-tool path (fingers beyond
+  /// the tool, a head pan on a side branch) at 0 or at its --lock value, the nearest limit when that
+  /// is outside its range: the arm has exactly the chain's joints, as MoveIt's planning group would.
+  void LockJointsOffTheChain() {
+    std::map<std::string, double> values(options_.locked_joints.begin(),
+                                         options_.locked_joints.end());
+    std::vector<std::string> locked;
+    for (TreeNode& node : nodes_) {
+      if (node.parent < 0 || node.on_chain) continue;
+      const urdf::Joint& joint = *node.link->parent_joint;
+      if (joint.type == urdf::Joint::FIXED) continue;
+      const bool beyond_tool = IsDescendant(index_.at(node.link->name), tool_node_);
+      const std::string where = beyond_tool ? "beyond the tool link " + arm_.tool_link
+                                            : "on a side branch off the chain from " +
+                                                  arm_.root_link + " to " + arm_.tool_link;
+      const bool lockable = IsMovable(joint) || joint.type == urdf::Joint::PRISMATIC;
+      if (!lockable) {
+        Fail("joint " + joint.name, JointTypeName(joint) + " joint " + where +
+                                        ", expected fixed, revolute, continuous or prismatic "
+                                        "joints off the chain (those are locked)");
+      }
+      const auto given = values.find(joint.name);
+      double value = given == values.end() ? 0.0 : given->second;
+      if (given != values.end()) values.erase(given);
+      if (joint.type != urdf::Joint::CONTINUOUS && joint.limits &&
+          joint.limits->lower < joint.limits->upper) {
+        value = std::clamp(value, joint.limits->lower, joint.limits->upper);
+      }
+      const Eigen::Vector3d axis(joint.axis.x, joint.axis.y, joint.axis.z);
+      if (!axis.allFinite() || axis.norm() < 1e-12) {
+        Fail("joint " + joint.name, "axis must be a finite non-zero vector");
+      }
+      if (value != 0.0) {
+        Eigen::Isometry3d motion = Eigen::Isometry3d::Identity();
+        if (joint.type == urdf::Joint::PRISMATIC) {
+          motion.translation() = value * axis.normalized();
+        } else {
+          motion.linear() = Eigen::AngleAxisd(value, axis.normalized()).toRotationMatrix();
+        }
+        node.origin = node.origin * motion;
+        node.locked_off_zero = true;
+      }
+      locked.push_back(joint.name + " = " + FormatExactNumber(value));
+    }
+    if (!values.empty()) {
+      throw InputError(kCommandLine, "--lock",
+                       "no joint " + values.begin()->first + " off the chain from " +
+                           arm_.root_link + " to " + arm_.tool_link + " (only those are locked)");
+    }
+    for (size_t i = 1; i < nodes_.size(); ++i) {
+      nodes_[i].zero_pose = nodes_[nodes_[i].parent].zero_pose * nodes_[i].origin;
+    }
+    if (!locked.empty()) {
+      arm_.notes.push_back(path_ + ": locked " + std::to_string(locked.size()) +
+                           " joints off the chain from " + arm_.root_link + " to " +
+                           arm_.tool_link + " (--lock NAME=VALUE sets one): " + Join(locked));
     }
   }
 
@@ -568,7 +629,7 @@ class Importer {
     for (TreeNode& node : nodes_) {
       const urdf::Link& link = *node.link;
       const std::string field = "link " + link.name;
-      const bool moves = node.parent >= 0 && IsMovable(*link.parent_joint);
+      const bool moves = node.moves;
       if (link.inertial) {
         const urdf::Inertial& in = *link.inertial;
         const Eigen::Matrix<double, 7, 1> values = (Eigen::Matrix<double, 7, 1>() << in.mass,
@@ -603,19 +664,46 @@ class Importer {
       for (const auto& visual : link.visual_array) CheckGeometry(field, visual->geometry);
       for (const auto& collision : link.collision_array) CheckGeometry(field, collision->geometry);
     }
+    if (!empty_geometry_links_.empty()) {
+      arm_.notes.push_back(path_ + ": skipped " + std::to_string(empty_geometry_.size()) +
+                           " zero-size boxes, spheres or cylinders (nothing to draw or collide) "
+                           "of links " +
+                           Join(empty_geometry_links_));
+    }
   }
 
-  void CheckGeometry(const std::string& field, const urdf::GeometrySharedPtr& geometry) const {
+  /// Records a box, sphere or cylinder with a size of 0 and none negative (a placeholder visual,
+  /// a disc of length 0): it has no volume, nothing to draw or collide, and is left out.
+  bool SkipIfEmpty(const std::string& field, const urdf::GeometrySharedPtr& geometry,
+                   const std::vector<double>& sizes) {
+    const bool empty = std::all_of(sizes.begin(), sizes.end(),
+                                   [](double x) { return x >= 0.0 && std::isfinite(x); }) &&
+                       std::any_of(sizes.begin(), sizes.end(), [](double x) { return x == 0.0; });
+    if (!empty) return false;
+    empty_geometry_.insert(geometry.get());
+    const std::string link = field.substr(field.find(' ') + 1);
+    if (std::find(empty_geometry_links_.begin(), empty_geometry_links_.end(), link) ==
+        empty_geometry_links_.end()) {
+      empty_geometry_links_.push_back(link);
+    }
+    return true;
+  }
+
+  void CheckGeometry(const std::string& field, const urdf::GeometrySharedPtr& geometry) {
     if (!geometry) Fail(field, "a visual or collision element has no geometry");
     const auto positive = [](double x) { return x > 0.0 && std::isfinite(x); };
     switch (geometry->type) {
       case urdf::Geometry::SPHERE:
+        if (SkipIfEmpty(field, geometry, {static_cast<const urdf::Sphere&>(*geometry).radius})) {
+          break;
+        }
         if (!positive(static_cast<const urdf::Sphere&>(*geometry).radius)) {
           Fail(field, "sphere radius must be finite and > 0");
         }
         break;
       case urdf::Geometry::BOX: {
         const urdf::Vector3& dim = static_cast<const urdf::Box&>(*geometry).dim;
+        if (SkipIfEmpty(field, geometry, {dim.x, dim.y, dim.z})) break;
         if (!positive(dim.x) || !positive(dim.y) || !positive(dim.z)) {
           Fail(field, "box size must be finite and > 0");
         }
@@ -623,6 +711,7 @@ class Importer {
       }
       case urdf::Geometry::CYLINDER: {
         const auto& cylinder = static_cast<const urdf::Cylinder&>(*geometry);
+        if (SkipIfEmpty(field, geometry, {cylinder.radius, cylinder.length})) break;
         if (!positive(cylinder.radius) || !positive(cylinder.length)) {
           Fail(field, "cylinder radius and length must be finite and > 0, got radius " +
                           FormatExactNumber(cylinder.radius) + ", length " +
@@ -699,15 +788,14 @@ class Importer {
     std::vector<std::string> merged;
     for (int i = static_cast<int>(nodes_.size()) - 1; i > 0; --i) {
       TreeNode& node = nodes_[i];
-      if (IsMovable(*node.link->parent_joint)) continue;
+      if (node.moves) continue;
       const bool has_inertial = node.inertial.mass > 0.0 || node.link->inertial;
       if (!has_inertial) continue;
       if (node.inertial.mass > 0.0 && IsPositiveDefinite(node.inertial.inertia, kNegligibleInertia))
         continue;
       TreeNode& parent = nodes_[node.parent];
       if (!(parent.parent < 0 && skip_world_)) {
-        MergeInto(parent.inertial, node.inertial,
-                  FromPose(node.link->parent_joint->parent_to_joint_origin_transform));
+        MergeInto(parent.inertial, node.inertial, node.origin);
       }
       node.inertial = BodyInertial();
       node.inertial.from_urdf_only = false;
@@ -722,21 +810,46 @@ class Importer {
     }
   }
 
-  /// Every node's pose in the root frame with each chain joint at the middle of its range.
-  std::vector<Eigen::Isometry3d> MidRangePoses() const {
+  /// Every node's pose in the root frame with the chain joints at q (rad, root to tool).
+  std::vector<Eigen::Isometry3d> PosesAt(const std::vector<double>& q) const {
     std::vector<Eigen::Isometry3d> poses(nodes_.size(), Eigen::Isometry3d::Identity());
     for (size_t i = 1; i < nodes_.size(); ++i) {
       const urdf::Joint& joint = *nodes_[i].link->parent_joint;
-      poses[i] = poses[nodes_[i].parent] * FromPose(joint.parent_to_joint_origin_transform);
-      if (!IsMovable(joint)) continue;
-      for (const ImportedJoint& imported : arm_.joints) {
-        if (imported.name != joint.name) continue;
+      poses[i] = poses[nodes_[i].parent] * nodes_[i].origin;
+      if (!nodes_[i].moves) continue;
+      for (size_t j = 0; j < arm_.joints.size(); ++j) {
+        if (arm_.joints[j].name != joint.name) continue;
         const Eigen::Vector3d axis =
             Eigen::Vector3d(joint.axis.x, joint.axis.y, joint.axis.z).normalized();
-        poses[i].rotate(Eigen::AngleAxisd(0.5 * (imported.lower + imported.upper), axis));
+        poses[i].rotate(Eigen::AngleAxisd(q[j], axis));
       }
     }
     return poses;
+  }
+
+  /// Every node's pose in the root frame with each chain joint at the middle of its range.
+  std::vector<Eigen::Isometry3d> MidRangePoses() const {
+    std::vector<double> q;
+    for (const ImportedJoint& joint : arm_.joints) q.push_back(0.5 * (joint.lower + joint.upper));
+    return PosesAt(q);
+  }
+
+  /// Node poses at kWorkspaceSamples postures drawn (seeded) over the joints' ranges, continuous
+  /// joints within ±π.
+  std::vector<std::vector<Eigen::Isometry3d>> WorkspacePoses() const {
+    std::mt19937 rng(1);
+    std::uniform_real_distribution<double> unit(0.0, 1.0);
+    std::vector<std::vector<Eigen::Isometry3d>> samples;
+    std::vector<double> q(arm_.joints.size());
+    for (int s = 0; s < kWorkspaceSamples; ++s) {
+      for (size_t j = 0; j < q.size(); ++j) {
+        const double low = std::max(arm_.joints[j].lower, -M_PI);
+        const double high = std::min(arm_.joints[j].upper, M_PI);
+        q[j] = low + (high - low) * unit(rng);
+      }
+      samples.push_back(PosesAt(q));
+    }
+    return samples;
   }
 
   /// The inertia (kg·m²) of the links distal to chain node `i` about its joint axis, the links at
@@ -761,27 +874,45 @@ class Importer {
 
   // The servo of each joint is tuned at the larger of its inertias at q = 0 and at mid-range: a
   // UR arm is stretched out at q = 0 (its largest base inertia; mid-range is q = 0 again), a
-  // Panda-like arm stands upright there, its smallest, and bends at mid-range.
+  // Panda-like arm bends at mid-range. An arm that stands upright at both (a KUKA iiwa or a
+  // Kinova Gen3: symmetric ranges) has far more inertia when it reaches out: when the largest
+  // inertia over the workspace exceeds that by more than kWorkspaceInertiaRatio, the servo is
+  // tuned at the workspace's, so that its damping ratio and bandwidth stay within 1/√ratio of
+  // the nominal ones at every posture (the joint is overdamped, not underdamped, elsewhere).
   void ComputeServos() {
     const double omega = 2.0 * M_PI * options_.servo_bandwidth_hz;
     std::vector<Eigen::Isometry3d> zero_poses;
     for (const TreeNode& node : nodes_) zero_poses.push_back(node.zero_pose);
     const std::vector<Eigen::Isometry3d> mid_poses = MidRangePoses();
+    const std::vector<std::vector<Eigen::Isometry3d>> workspace = WorkspacePoses();
+    std::vector<std::string> retuned;
     int joint_index = -1;
     for (int i = tool_node_; i > 0; i = nodes_[i].parent) {
       const urdf::Joint& joint = *nodes_[i].link->parent_joint;
-      if (!IsMovable(joint)) continue;
+      if (!nodes_[i].moves) continue;
       joint_index = -1;
       for (size_t j = 0; j < arm_.joints.size(); ++j) {
         if (arm_.joints[j].name == joint.name) joint_index = static_cast<int>(j);
       }
       PVSIM_THROW_UNLESS(joint_index >= 0, joint.name);
-      const double inertia = std::max(DistalInertia(i, zero_poses), DistalInertia(i, mid_poses));
+      double inertia = std::max(DistalInertia(i, zero_poses), DistalInertia(i, mid_poses));
+      double largest = 0.0;
+      for (const auto& poses : workspace) largest = std::max(largest, DistalInertia(i, poses));
       ImportedJoint& out = arm_.joints[joint_index];
+      if (largest + out.armature > kWorkspaceInertiaRatio * (inertia + out.armature)) {
+        inertia = largest;
+        retuned.insert(retuned.begin(), joint.name);
+      }
       out.nominal_inertia = inertia + out.armature;
       out.kp = RoundSignificant(out.nominal_inertia * omega * omega, 4);
       out.kv =
           RoundSignificant(2.0 * options_.servo_damping_ratio * out.nominal_inertia * omega, 4);
+    }
+    if (!retuned.empty()) {
+      arm_.notes.push_back(path_ + ": servos of " + Join(retuned) +
+                           " tuned at their largest inertia over the workspace (over " +
+                           FormatExactNumber(kWorkspaceInertiaRatio) +
+                           " times that at q = 0 and at mid-range)");
     }
   }
 
@@ -842,7 +973,7 @@ class Importer {
                          const std::string& indent) const {
     const urdf::Link& link = *node.link;
     WriteInertial(out, node, indent);
-    if (node.parent >= 0 && IsMovable(*link.parent_joint)) {
+    if (node.moves) {
       const urdf::Joint& joint = *link.parent_joint;
       const ImportedJoint& params = FindJoint(joint.name);
       out << indent << "<joint name=\"" << joint.name << "\" type=\"hinge\" axis=\""
@@ -854,6 +985,10 @@ class Importer {
     }
     int k = 0;
     for (const auto& visual : link.visual_array) {
+      if (empty_geometry_.count(visual->geometry.get()) > 0) {
+        ++k;
+        continue;
+      }
       std::string rgba = "0.7 0.7 0.7 1";
       if (visual->material) {
         const urdf::Color& c = visual->material->color;
@@ -866,6 +1001,10 @@ class Importer {
     }
     k = 0;
     for (const auto& collision : link.collision_array) {
+      if (empty_geometry_.count(collision->geometry.get()) > 0) {
+        ++k;
+        continue;
+      }
       out << indent << "<geom name=\"" << link.name << "_collision_" << k++ << "\" "
           << GeomAttributes(*collision->geometry) << UrdfPoseAttributes(collision->origin)
           << " group=\"3\" contype=\"2\" conaffinity=\"1\" density=\"0\"/>\n";
@@ -921,7 +1060,9 @@ class Importer {
     std::string inner = indent;
     if (!is_world) {
       out << indent << "<body name=\"" << node.link->name << "\"";
-      if (node.parent >= 0) {
+      if (node.locked_off_zero) {
+        out << PoseAttributes(node.origin.translation(), Eigen::Quaterniond(node.origin.linear()));
+      } else if (node.parent >= 0) {
         out << UrdfPoseAttributes(node.link->parent_joint->parent_to_joint_origin_transform);
       }
       out << ">\n";
@@ -945,7 +1086,7 @@ class Importer {
         << " " << Vec3(rpy) << ";\n"
         << "     servos " << FormatExactNumber(options_.servo_bandwidth_hz) << " Hz, damping ratio "
         << FormatExactNumber(options_.servo_damping_ratio)
-        << " at each joint's inertia at q = 0; ctrl = reference angle (rad). -->\n";
+        << " at each joint's tuning inertia (docs/actuators.md); ctrl = reference angle (rad). -->\n";
     out << "<mujoco model=\"" << arm_.robot_name << "\">\n";
     out << "  <compiler angle=\"radian\"/>\n";
     if (!asset_order_.empty()) {
@@ -969,6 +1110,15 @@ class Importer {
     out << "  <worldbody>\n";
     WriteBody(out, 0, "    ");
     out << "  </worldbody>\n";
+    if (!excluded_.empty()) {
+      out << "  <!-- Adjacent links, and links touching with the joints at 0, are not checked for "
+             "collision. -->\n";
+      out << "  <contact>\n";
+      for (const auto& [a, b] : excluded_) {
+        out << "    <exclude body1=\"" << a << "\" body2=\"" << b << "\"/>\n";
+      }
+      out << "  </contact>\n";
+    }
     out << "  <actuator>\n";
     for (const ImportedJoint& joint : arm_.joints) {
       out << "    <general name=\"" << joint.name << "_servo\" joint=\"" << joint.name
@@ -985,10 +1135,94 @@ class Importer {
     return out.str();
   }
 
+  /// The MJCF bodies rigidly joined to node i's (across fixed and locked joints) that carry
+  /// collision geoms, by name; the camera housing counts with the tool link.
+  std::vector<std::string> CollidingWeldGroup(int i) const {
+    while (i > 0 && !nodes_[i].moves) i = nodes_[i].parent;
+    std::vector<std::string> bodies;
+    std::vector<int> stack = {i};
+    while (!stack.empty()) {
+      const int k = stack.back();
+      stack.pop_back();
+      const urdf::Link& link = *nodes_[k].link;
+      const bool is_world = k == 0 && skip_world_;
+      const bool collides = std::any_of(
+          link.collision_array.begin(), link.collision_array.end(),
+          [this](const auto& c) { return empty_geometry_.count(c->geometry.get()) == 0; });
+      if (collides && !is_world) bodies.push_back(link.name);
+      if (k == tool_node_) bodies.push_back(std::string(kCameraName) + "_housing");
+      for (int child = k + 1; child < nodes_[k].subtree_end; child = nodes_[child].subtree_end) {
+        if (!nodes_[child].moves) stack.push_back(child);
+      }
+    }
+    return bodies;
+  }
+
+  /// Adjacent links never collide, as in MoveIt: each link moved by a chain joint, and the links
+  /// welded to it, are excluded from contact with the links welded to its parent. MuJoCo's own
+  /// parent filter misses a parent welded to the world, and links joined through fixed joints.
+  void ExcludeAdjacentContacts() {
+    for (size_t i = 1; i < nodes_.size(); ++i) {
+      if (!nodes_[i].moves) continue;
+      const std::vector<std::string> child = CollidingWeldGroup(static_cast<int>(i));
+      const std::vector<std::string> parent = CollidingWeldGroup(nodes_[i].parent);
+      for (const std::string& a : parent) {
+        for (const std::string& b : child) excluded_.emplace_back(a, b);
+      }
+    }
+  }
+
+  /// Excludes the pairs of links whose collision geoms touch with every joint at 0 (or its nearest
+  /// limit), MoveIt's "default" pairs: vendor meshes of neighbouring links overlap by design.
+  /// Returns whether it added any.
+  bool ExcludeContactsAtRest(const std::string& mjcf) {
+    mjModel* model = CompileWithMujoco(mjcf);
+    for (int g = 0; g < model->ngeom; ++g) model->geom_conaffinity[g] |= model->geom_contype[g];
+    mjData* data = mj_makeData(model);
+    for (int j = 0; j < model->njnt; ++j) {
+      const double* range = model->jnt_range + 2 * j;
+      data->qpos[model->jnt_qposadr[j]] = std::clamp(0.0, range[0], range[1]);
+    }
+    mj_fwdPosition(model, data);
+    std::set<std::pair<std::string, std::string>> touching;
+    for (int c = 0; c < data->ncon; ++c) {
+      const mjContact& contact = data->contact[c];
+      if (contact.dist >= 0.0) continue;
+      const int b1 = model->geom_bodyid[contact.geom1];
+      const int b2 = model->geom_bodyid[contact.geom2];
+      if (b1 == 0 || b2 == 0 || b1 == b2) continue;
+      std::pair<std::string, std::string> pair(mj_id2name(model, mjOBJ_BODY, b1),
+                                               mj_id2name(model, mjOBJ_BODY, b2));
+      if (pair.second < pair.first) std::swap(pair.first, pair.second);
+      touching.insert(pair);
+    }
+    mj_deleteData(data);
+    mj_deleteModel(model);
+    std::vector<std::string> added;
+    for (const auto& [a, b] : touching) {
+      const auto same = [&a = a, &b = b](const std::pair<std::string, std::string>& p) {
+        return (p.first == a && p.second == b) || (p.first == b && p.second == a);
+      };
+      if (std::any_of(excluded_.begin(), excluded_.end(), same)) continue;
+      excluded_.emplace_back(a, b);
+      added.push_back(a + " / " + b);
+    }
+    if (!added.empty()) {
+      arm_.notes.push_back(path_ + ": excluded from collision checks " +
+                           std::to_string(added.size()) +
+                           " pairs of links whose collision geoms touch with the joints at 0 "
+                           "(MoveIt's convention): " +
+                           Join(added));
+    }
+    return !added.empty();
+  }
+
+  void CheckWithMujoco(const std::string& mjcf) const { mj_deleteModel(CompileWithMujoco(mjcf)); }
+
   /// Compiles the generated text and its meshes with MuJoCo through a virtual file system, so that
   /// a model MuJoCo would reject (a non-physical inertia, a mesh it cannot use) fails here, naming
-  /// MuJoCo's reason.
-  void CheckWithMujoco(const std::string& mjcf) const {
+  /// MuJoCo's reason. The caller deletes the model.
+  mjModel* CompileWithMujoco(const std::string& mjcf) const {
     mjVFS vfs;
     mj_defaultVFS(&vfs);
     const auto add = [&vfs](const std::string& name, const std::string& bytes) {
@@ -1013,7 +1247,7 @@ class Importer {
       }
       Fail("mjcf", "MuJoCo rejects the generated model: " + why);
     }
-    mj_deleteModel(model);
+    return model;
   }
 
   /// A mesh asset of the MJCF.
@@ -1034,6 +1268,9 @@ class Importer {
   std::map<std::string, MeshAsset> mesh_assets_;           // by canonical file and scale
   std::map<const urdf::Geometry*, MeshAsset> geometry_assets_;
   std::vector<MeshAsset> asset_order_;  // in order of first use
+  std::vector<std::pair<std::string, std::string>> excluded_;  // body pairs never in contact
+  std::set<const urdf::Geometry*> empty_geometry_;  // zero-size primitives, left out
+  std::vector<std::string> empty_geometry_links_;   // their links, in order
   ImportedArm arm_;
 };
 

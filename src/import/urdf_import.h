@@ -55,6 +55,9 @@ struct UrdfImportOptions {
   /// empty: mesh_directory, i.e. the scene sits beside the MJCF.
   std::string mesh_reference_directory;
   double continuous_range = 2.0 * M_PI;  // rad; a continuous joint gets the range ±this
+  /// Values (rad or m) of joints off the chain, which are locked (welded); a joint not named here
+  /// is locked at 0, or at its nearest limit when 0 is outside its range.
+  std::vector<std::pair<std::string, double>> locked_joints;
 };
 
 /// One movable joint of the imported chain with the servo parameters written for it.
@@ -68,7 +71,8 @@ struct ImportedJoint {
   double armature = 0.0;         // kg·m²
   double damping = 0.0;          // N·m·s/rad
   double nominal_inertia = 0.0;  // kg·m², distal links about the axis at q = 0 or mid-range, the
-                                 // larger, armature included
+                                 // larger, or the workspace's largest when over 2 times that;
+                                 // armature included
   double kp = 0.0;               // N·m/rad, servo stiffness (4 significant digits)
   double kv = 0.0;               // N·m·s/rad, servo velocity gain (4 significant digits)
 };
@@ -91,14 +95,17 @@ struct ImportedArm {
 };
 
 /// Reads urdf_path with urdfdom, checks that the path from the root to options.tool_link holds
-/// six or more revolute or continuous joints with finite limits, efforts and velocities and that
-/// every other joint is fixed (side branches and links beyond the tool are kept as joint-less
-/// bodies; a root link named "world" stands for MuJoCo's world body), and builds its MJCF: bodies,
+/// six or more revolute or continuous joints with finite limits, efforts and velocities; joints
+/// off that path are fixed or locked (revolute, continuous and prismatic ones, at 0 or their
+/// options.locked_joints value), so side branches and links beyond the tool are joint-less bodies
+/// (a root link named "world" stands for MuJoCo's world body). Builds its MJCF: bodies,
 /// hinge joints with range, damping and armature, inertials (a link on a fixed joint without mass
 /// or with a singular inertia is merged into its parent), primitive and mesh geoms (meshes read,
 /// or converted from COLLADA, by ReadMeshForMujoco), PD position servos ("<joint>_servo", ctrl =
 /// reference angle), the camera "wrist_camera" and the site "wrist_camera_optical_centre" on the
-/// tool link. Top-level tags other than link, joint and material are ignored with a note.
+/// tool link, and <contact><exclude> pairs for adjacent links and links touching at q = 0.
+/// Top-level tags other than link, joint and material are ignored with a note, zero-size
+/// primitives skipped with one.
 /// @throws InputError naming urdf_path (or "command line" for bad options), the field (the link or
 /// joint) and the problem; mesh problems name the mesh's address and file.
 ImportedArm ImportUrdf(const std::string& urdf_path, const UrdfImportOptions& options);

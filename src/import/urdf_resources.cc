@@ -109,8 +109,16 @@ fs::path FindPackage(const std::string& name, const fs::path& urdf_path,
   }
   std::error_code error;
   fs::path folder = fs::absolute(urdf_path, error).parent_path();
+  for (fs::path above = folder; !above.empty(); above = above.parent_path()) {
+    if (IsPackageNamed(above, name)) return above;
+    if (above == above.root_path()) break;
+  }
+  // A package folder whose package.xml says another name (a repository renamed, a metapackage's
+  // file copied): the folder above the URDF named NAME, if it holds a package.xml.
   for (; !folder.empty(); folder = folder.parent_path()) {
-    if (IsPackageNamed(folder, name)) return folder;
+    if (folder.filename() == name && fs::is_regular_file(folder / "package.xml", error)) {
+      return folder;
+    }
     if (folder == folder.root_path()) break;
   }
   return {};
@@ -190,7 +198,9 @@ MeshFile ConvertWithAssimp(const std::string& bytes, const std::string& hint,
     bool only_triangles = true;
     const long triangles = CountTriangles(*as_is, only_triangles);
     if (triangles == 0 && only_triangles) throw ResourceError("the mesh has no triangles");
-    if (only_triangles) return MeshFile{extension, bytes, triangles};
+    // MuJoCo 2.2 reads only the first object (o or g) of an OBJ file: a file of several, which
+    // Assimp reads as several meshes, is merged into one binary STL.
+    if (only_triangles && as_is->mNumMeshes == 1) return MeshFile{extension, bytes, triangles};
   }
   const aiScene* scene = importer.ReadFileFromMemory(
       bytes.data(), bytes.size(),

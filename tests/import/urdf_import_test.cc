@@ -15,6 +15,7 @@
 #include <map>
 #include <memory>
 #include <random>
+#include <set>
 #include <sstream>
 #include <string>
 #include <vector>
@@ -413,9 +414,6 @@ INSTANTIATE_TEST_SUITE_P(
         BadUrdf{
             "five_joints.urdf",
             "chain: 5 revolute or continuous joints from base_link to tool0, expected at least 6"},
-        BadUrdf{"branch.urdf",
-                "joint upper_arm-sensor: revolute joint on a side branch off the chain from "
-                "base_link to tool0, expected only fixed joints off the chain"},
         BadUrdf{"prismatic.urdf",
                 "joint wrist_3_joint: prismatic joint, expected revolute or continuous"},
         BadUrdf{"missing_limits.urdf",
@@ -848,7 +846,7 @@ TEST(UrdfImportTest, NegativeOrNanGeometryIsAnInputErrorNotADroppedGeom) {
   EXPECT_EQ(ErrorWithVisual("<cylinder radius=\"-0.05\" length=\"0.1\"/>"),
             "link wrist_1_link: cylinder radius and length must be finite and > 0, got radius "
             "-0.05, length 0.1");
-  EXPECT_EQ(ErrorWithVisual("<box size=\"0.1 0 0.1\"/>"),
+  EXPECT_EQ(ErrorWithVisual("<box size=\"0.1 -1 0.1\"/>"),
             "link wrist_1_link: box size must be finite and > 0");
   EXPECT_EQ(ErrorWithVisual("<mesh filename=\"x.stl\" scale=\"1 -1 1\"/>"),
             "link wrist_1_link: mesh x.stl: scale must be finite and > 0");
@@ -874,6 +872,184 @@ TEST(UrdfImportCliTest, PrintsTheIgnoredTagsAndWritesMeshesBesideTheMjcf) {
   fs::copy(directory.File(""), elsewhere.File("moved"), fs::copy_options::recursive);
   fs::remove_all(directory.File("ur5e_meshes"));
   EXPECT_NE(LoadMjcf(elsewhere.File("moved/ur5e.xml")), nullptr);
+}
+
+
+// ---- Arms as vendors ship them: joints off the chain, multi-object OBJ, overlapping collision
+// meshes of adjacent links, zero-size visuals, a package folder named unlike its package.xml
+
+constexpr char kShippedArm[] = "tests/data/urdf/shipped_description/urdf/shipped_arm.urdf";
+
+/// Writes the arm as directory/arm.xml with its meshes and loads it with MuJoCo.
+std::unique_ptr<mjModel, ModelDeleter> WriteAndLoad(const ImportedArm& arm,
+                                                    const TemporaryDirectory& directory) {
+  WriteImportedArm(arm, directory.File("arm.xml"));
+  return LoadMjcf(directory.File("arm.xml"));
+}
+
+bool HasNote(const ImportedArm& arm, const std::string& text) {
+  for (const std::string& note : arm.notes) {
+    if (note.find(text) != std::string::npos) return true;
+  }
+  return false;
+}
+
+std::string Notes(const ImportedArm& arm) {
+  std::string all;
+  for (const std::string& note : arm.notes) all += note + "\n";
+  return all;
+}
+
+/// Body pairs (by name, sorted within the pair) in penetrating contact with every geom pair
+/// enabled, arm against arm, at joint angles q.
+std::set<std::pair<std::string, std::string>> TouchingBodies(mjModel* m,
+                                                             const std::vector<double>& q) {
+  for (int g = 0; g < m->ngeom; ++g) m->geom_conaffinity[g] |= m->geom_contype[g];
+  std::unique_ptr<mjData, DataDeleter> d(mj_makeData(m));
+  for (int j = 0; j < m->njnt; ++j) d->qpos[m->jnt_qposadr[j]] = q[j];
+  mj_fwdPosition(m, d.get());
+  std::set<std::pair<std::string, std::string>> pairs;
+  for (int c = 0; c < d->ncon; ++c) {
+    if (d->contact[c].dist >= 0.0) continue;
+    std::string a = mj_id2name(m, mjOBJ_BODY, m->geom_bodyid[d->contact[c].geom1]);
+    std::string b = mj_id2name(m, mjOBJ_BODY, m->geom_bodyid[d->contact[c].geom2]);
+    if (b < a) std::swap(a, b);
+    pairs.emplace(a, b);
+  }
+  return pairs;
+}
+
+TEST(UrdfImportTest, LocksFingersAndASideBranchHeadPanOffTheChain) {
+  const std::string urdf = SourcePath(kShippedArm);
+  const ImportedArm arm = ImportUrdf(urdf, DefaultOptions());
+  ASSERT_EQ(arm.joints.size(), 6u);
+  EXPECT_TRUE(HasNote(arm, urdf + ": locked 3 joints off the chain from world to tool0 (--lock "
+                                  "NAME=VALUE sets one): head_pan = 0, finger_left_joint = 0, "
+                                  "finger_right_joint = 0"))
+      << Notes(arm);
+  TemporaryDirectory directory;
+  const auto model = WriteAndLoad(arm, directory);
+  ASSERT_NE(model, nullptr);
+  EXPECT_EQ(model->njnt, 6);
+  EXPECT_EQ(model->nu, 6);
+  for (const char* locked : {"finger_left", "finger_right", "head"}) {
+    const int body = mj_name2id(model.get(), mjOBJ_BODY, locked);
+    ASSERT_GE(body, 0) << locked;
+    EXPECT_EQ(model->body_jntnum[body], 0) << locked;
+  }
+}
+
+TEST(UrdfImportTest, LockPutsAJointOffTheChainWhereTheUserSaysWithinItsLimits) {
+  const std::string urdf = SourcePath(kShippedArm);
+  UrdfImportOptions options = DefaultOptions();
+  options.locked_joints = {{"finger_left_joint", 0.02}, {"finger_right_joint", 1.0}};
+  const ImportedArm arm = ImportUrdf(urdf, options);
+  EXPECT_TRUE(HasNote(arm, "head_pan = 0, finger_left_joint = 0.02, finger_right_joint = 0.04"))
+      << Notes(arm);
+  TemporaryDirectory directory;
+  const auto model = WriteAndLoad(arm, directory);
+  ASSERT_NE(model, nullptr);
+  // Origins y = ±0.01, axes ±y: the left finger at 0.01 + 0.02, the right at its 0.04 limit.
+  EXPECT_NEAR(model->body_pos[3 * mj_name2id(model.get(), mjOBJ_BODY, "finger_left") + 1], 0.03,
+              1e-15);
+  EXPECT_NEAR(model->body_pos[3 * mj_name2id(model.get(), mjOBJ_BODY, "finger_right") + 1], -0.05,
+              1e-15);
+  options.locked_joints = {{"elbow_joint", 0.1}};
+  EXPECT_EQ(ImportError(urdf, options),
+            "command line: --lock: no joint elbow_joint off the chain from world to tool0 (only "
+            "those are locked)");
+}
+
+TEST(UrdfImportTest, AMultiObjectObjReachesMujocoWhole) {
+  const std::string urdf = SourcePath(kShippedArm);
+  const std::string obj = SourcePath("tests/data/urdf/shipped_description/meshes/two_objects.obj");
+  int faces = 0;
+  int objects = 0;
+  std::istringstream lines(ReadText(obj));
+  for (std::string line; std::getline(lines, line);) {
+    faces += line.rfind("f ", 0) == 0;
+    objects += line.rfind("o ", 0) == 0;
+  }
+  ASSERT_EQ(objects, 2);
+  const ImportedArm arm = ImportUrdf(urdf, DefaultOptions());
+  TemporaryDirectory directory;
+  const auto model = WriteAndLoad(arm, directory);
+  ASSERT_NE(model, nullptr);
+  const int geom = mj_name2id(model.get(), mjOBJ_GEOM, "shoulder_link_visual_0");
+  ASSERT_GE(geom, 0);
+  EXPECT_EQ(model->mesh_facenum[model->geom_dataid[geom]], faces);
+  // The file as it is would reach MuJoCo cut short: only the first object's faces.
+  fs::copy_file(obj, directory.File("as_is.obj"));
+  std::ofstream(directory.File("as_is.xml"))
+      << "<mujoco><asset><mesh name=\"m\" file=\"as_is.obj\"/></asset><worldbody><geom "
+         "type=\"mesh\" mesh=\"m\"/></worldbody></mujoco>";
+  const auto as_is = LoadMjcf(directory.File("as_is.xml"));
+  ASSERT_NE(as_is, nullptr);
+  EXPECT_EQ(as_is->mesh_facenum[0], faces / 2);
+}
+
+TEST(UrdfImportTest, AdjacentLinksAndLinksTouchingAtRestAreExcludedFromCollisionChecks) {
+  const std::string urdf = SourcePath(kShippedArm);
+  const ImportedArm arm = ImportUrdf(urdf, DefaultOptions());
+  EXPECT_TRUE(HasNote(arm, "excluded from collision checks 1 pairs of links whose collision geoms "
+                           "touch with the joints at 0 (MoveIt's convention): base_link / "
+                           "upper_arm_link"))
+      << Notes(arm);
+  TemporaryDirectory directory;
+  WriteImportedArm(arm, directory.File("arm.xml"));
+  auto model = LoadMjcf(directory.File("arm.xml"));
+  ASSERT_NE(model, nullptr);
+  const std::vector<double> zero(6, 0.0);
+  EXPECT_TRUE(TouchingBodies(model.get(), zero).empty());
+  std::mt19937 rng(7);
+  std::uniform_real_distribution<double> angle(-3.0, 3.0);
+  for (int trial = 0; trial < 50; ++trial) {
+    std::vector<double> q(6);
+    for (double& x : q) x = angle(rng);
+    for (const auto& [a, b] : TouchingBodies(model.get(), q)) {
+      EXPECT_FALSE(a == "base_link" && b == "shoulder_link");
+      EXPECT_FALSE(a == "base_link" && b == "upper_arm_link");
+    }
+  }
+  // Without the exclusions the world-welded base touches the shoulder and the upper arm at rest.
+  std::string text = ReadText(directory.File("arm.xml"));
+  const size_t begin = text.find("  <contact>");
+  const size_t end = text.find("</contact>\n");
+  ASSERT_NE(begin, std::string::npos);
+  ASSERT_NE(end, std::string::npos);
+  text.erase(begin, end + 11 - begin);
+  std::ofstream(directory.File("no_exclusions.xml")) << text;
+  auto unexcluded = LoadMjcf(directory.File("no_exclusions.xml"));
+  ASSERT_NE(unexcluded, nullptr);
+  const auto touching = TouchingBodies(unexcluded.get(), zero);
+  EXPECT_EQ(touching.count({"base_link", "shoulder_link"}), 1u);
+  EXPECT_EQ(touching.count({"base_link", "upper_arm_link"}), 1u);
+}
+
+TEST(UrdfImportTest, SkipsAZeroSizeBoxAndFindsAPackageByItsFolderName) {
+  const std::string urdf = SourcePath(kShippedArm);
+  // The URDF names package://shipped_description/; its package.xml says shipped_robot.
+  ASSERT_NE(ReadText(SourcePath("tests/data/urdf/shipped_description/package.xml"))
+                .find("<name>shipped_robot</name>"),
+            std::string::npos);
+  const ImportedArm arm = ImportUrdf(urdf, DefaultOptions());
+  EXPECT_TRUE(HasNote(arm, urdf + ": skipped 1 zero-size boxes, spheres or cylinders (nothing to "
+                                  "draw or collide) of links head"))
+      << Notes(arm);
+  TemporaryDirectory directory;
+  const auto model = WriteAndLoad(arm, directory);
+  ASSERT_NE(model, nullptr);
+  const int head = mj_name2id(model.get(), mjOBJ_BODY, "head");
+  EXPECT_EQ(model->body_geomnum[head], 1);  // the sphere
+  EXPECT_EQ(mj_name2id(model.get(), mjOBJ_GEOM, "head_visual_0"), -1);
+  EXPECT_EQ(model->geom_type[mj_name2id(model.get(), mjOBJ_GEOM, "head_visual_1")],
+            mjGEOM_SPHERE);
+}
+
+TEST(UrdfImportTest, ASideBranchRevoluteJointIsLocked) {
+  const ImportedArm arm = ImportUrdf(SourcePath("tests/data/urdf/branch.urdf"), DefaultOptions());
+  EXPECT_EQ(arm.joints.size(), 6u);
+  EXPECT_TRUE(HasNote(arm, "locked 1 joints off the chain from base_link to tool0")) << Notes(arm);
 }
 
 }  // namespace

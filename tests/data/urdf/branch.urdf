@@ -1,5 +1,5 @@
 <?xml version="1.0"?>
-<!-- Bad: upper_arm_link has a second, movable child joint (a side branch that is not fixed). -->
+<!-- upper_arm_link has a second, movable child joint (a side branch that is not fixed, locked on import). -->
 <robot name="bad_arm">
   <link name="base_link"/>
   <joint name="shoulder_pan_joint" type="revolute">
