@@ -68,7 +68,7 @@ int RunInfo(const InfoArguments& arguments, const CommandContext& context) {
   PrintReachability("start", start);
   const bool reachable =
       desired.converged && desired.collision_free && start.converged && start.collision_free;
-  return reachable ? 0 : 1;
+  return reachable ? 0 : 2;  // as run and render refuse it: an input error
 }
 
 }  // namespace

@@ -41,7 +41,14 @@ int RunRender(const RenderArguments& arguments, const CommandContext& context) {
     }
   }
   world::WorldState state(world);
-  const episode::Scenario scenario = episode::SolveScenario(spec, world, state);
+  const episode::Scenario scenario = episode::SolveScenarioPoses(spec, world, state);
+  try {
+    episode::RequireReachable(spec, scenario);
+  } catch (const InputError& unreachable) {
+    // The picture of the arm where the IK left it is the one that shows why.
+    std::fprintf(stderr, "pvsim render: warning: %s; drawn where the IK stopped\n",
+                 unreachable.what());
+  }
   state.SetJointPositions(world, arguments.pose == "start" ? scenario.start.q : scenario.desired.q);
 
   render::Renderer renderer(world.model());

@@ -171,6 +171,7 @@ struct EpisodeSpec {
   std::int64_t seed = 1;
   std::string scene = "scenes/ur10e_target.xml";  // absolute once loaded
   std::string arm;  // imported arm's MJCF replacing the scene's; empty: the scene's (absolute)
+  std::vector<double> arm_home;  // rad, one per arm joint: where the IK starts; empty: the scene's
   CameraOptions camera;
   // The camera's lens, sensor and timing (the `camera.*` keys after psf_sigma_px), the render
   // stage's own options.

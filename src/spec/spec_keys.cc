@@ -81,6 +81,17 @@ Codec<std::vector<double>> BlurSchedule() {
   return codec;
 }
 
+// A list of numbers that may be empty ([]: not given).
+Codec<std::vector<double>> NumbersOrNone() {
+  Codec<std::vector<double>> codec = Numbers(Limits::Any());
+  codec.type += ", or []";
+  codec.decode = [plain = codec.decode](const YAML::Node& node, const ReadContext& context) {
+    if (node.IsSequence() && node.size() == 0) return std::vector<double>();
+    return plain(node, context);
+  };
+  return codec;
+}
+
 // The scene, the camera, the target and the start offset.
 std::vector<KeyRow> SceneAndStartKeys() {
   const Limits positive = Limits::Positive();
@@ -91,6 +102,9 @@ std::vector<KeyRow> SceneAndStartKeys() {
       PVSIM_SPEC_KEY(arm, OptionalExistingFile(),
                      "MJCF arm from pvsim import-urdf replacing the scene's included arm; \"\": "
                      "the scene's own"),
+      PVSIM_SPEC_KEY(arm_home, NumbersOrNone(),
+                     "joint angles (rad, one per arm joint) the IK of the desired pose starts "
+                     "from; []: the scene's home key, else mid-range"),
       PVSIM_SPEC_KEY(camera.name, Name(), "MuJoCo camera rendered as the wrist view"),
       PVSIM_SPEC_KEY(camera.width, Int(16, 4096),
                      "image width (px), at most the scene's off-screen buffer (offwidth)"),

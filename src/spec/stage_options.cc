@@ -7,6 +7,7 @@ world::WorldOptions MakeWorldOptions(const EpisodeSpec& spec, int min_offscreen_
   world::WorldOptions options;
   options.scene_path = spec.scene;
   options.arm_path = spec.arm;
+  options.arm_home = spec.arm_home;
   options.camera = spec.camera;
   options.target = spec.target;
   options.min_offscreen_width = min_offscreen_width;

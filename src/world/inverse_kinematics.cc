@@ -1,6 +1,8 @@
 // Camera-pose IK: Gauss–Newton steps with damped least squares, joint clamping and seeded restarts.
 #include "world/inverse_kinematics.h"
 
+#include <algorithm>
+#include <cmath>
 #include <random>
 #include <sstream>
 
@@ -95,17 +97,45 @@ int CountPenetrations(const World& world, WorldState& state, std::string* first_
 IkResult SolveCameraPose(const World& world, WorldState& state, const Eigen::Isometry3d& w_T_cam,
                          const JointVector& q_start, const IkOptions& options) {
   JacobianScratch scratch;
-  IkResult best = SolveFrom(world, state, w_T_cam, q_start, options, scratch);
+  // A solve is good when it converged without collision; the restarts go on until one is.
+  const auto checked = [&](IkResult result) {
+    if (result.converged) {
+      state.SetJointPositions(world, result.q);
+      result.collision_free = CountPenetrations(world, state) == 0;
+    }
+    return result;
+  };
+  const auto good = [](const IkResult& result) {
+    return result.converged && result.collision_free;
+  };
+  IkResult best = checked(SolveFrom(world, state, w_T_cam, q_start, options, scratch));
   std::mt19937 rng(12345);
   std::normal_distribution<double> perturbation(0.0, 0.4);
-  for (int attempt = 0; attempt < options.restarts && !best.converged; ++attempt) {
-    JointVector start = q_start;
-    for (int i = 0; i < world.arm_dof(); ++i) start[i] += perturbation(rng);
-    IkResult candidate = SolveFrom(world, state, w_T_cam, start, options, scratch);
-    if (candidate.converged || candidate.position_error + candidate.rotation_error <
-                                   best.position_error + best.rotation_error) {
+  const auto keep_better = [&](const IkResult& solved) {
+    const IkResult candidate = checked(solved);
+    const bool closer = candidate.position_error + candidate.rotation_error <
+                        best.position_error + best.rotation_error;
+    if (good(candidate) || (candidate.converged && !best.converged) ||
+        (!best.converged && closer)) {
       best = candidate;
     }
+  };
+  for (int attempt = 0; attempt < options.restarts && !good(best); ++attempt) {
+    JointVector start = q_start;
+    for (int i = 0; i < world.arm_dof(); ++i) start[i] += perturbation(rng);
+    keep_better(SolveFrom(world, state, w_T_cam, start, options, scratch));
+  }
+  // Far from q_start (another arm's posture that merely has as many joints, a tool frame turned
+  // another way): starts drawn over the arm's own range, continuous joints within ±π.
+  std::uniform_real_distribution<double> unit(0.0, 1.0);
+  for (int attempt = 0; attempt < options.range_restarts && !good(best); ++attempt) {
+    JointVector start(world.arm_dof());
+    for (int i = 0; i < world.arm_dof(); ++i) {
+      const double low = std::max(world.lower_limits()[i], -M_PI);
+      const double high = std::min(world.upper_limits()[i], M_PI);
+      start[i] = low + (high - low) * unit(rng);
+    }
+    keep_better(SolveFrom(world, state, w_T_cam, start, options, scratch));
   }
   state.SetJointPositions(world, best.q);
   std::string pair;

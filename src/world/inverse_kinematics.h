@@ -13,7 +13,8 @@ struct IkOptions {
   double rotation_tolerance = 1e-9;  // rad
   double limit_margin = 0.05;        // rad kept from each joint limit
   int max_iterations = 400;
-  int restarts = 8;       // further seeded starts when the first one fails
+  int restarts = 8;        // further seeded starts near q_start when the first one fails
+  int range_restarts = 48;  // then seeded starts drawn over the joints' ranges
   double damping = 1e-3;  // DLS ρ (m or rad)
 };
 

@@ -317,6 +317,22 @@ void World::SetUpCollisionCheckAndHome(const std::vector<double>& scene_home_qpo
   } else if (static_cast<int>(scene_home_qpos.size()) == m->nq) {
     for (int i = 0; i < dof; ++i) home_[i] = scene_home_qpos[qpos_addresses_[i]];
   }
+  const std::vector<double>& given = options_.arm_home;
+  if (given.empty()) return;
+  if (static_cast<int>(given.size()) != dof) {
+    throw InputError(options_.FileOf("arm_home"), "arm_home",
+                     "expected " + std::to_string(dof) + " values (one per arm joint, rad), got " +
+                         std::to_string(given.size()));
+  }
+  for (int i = 0; i < dof; ++i) {
+    if (!(given[i] >= lower_limits_[i] && given[i] <= upper_limits_[i])) {
+      std::ostringstream problem;
+      problem << "value " << i << " (" << given[i] << " rad) is outside the joint's range ["
+              << lower_limits_[i] << ", " << upper_limits_[i] << "]";
+      throw InputError(options_.FileOf("arm_home"), "arm_home", problem.str());
+    }
+    home_[i] = given[i];
+  }
 }
 
 int World::FindLight(const std::string& name, const std::string& field) const {

@@ -51,6 +51,9 @@ struct WorldOptions {
   /// MJCF of an arm (as `pvsim import-urdf` writes it) that replaces the scene's own `<include>`d
   /// arm; empty keeps the scene's. Its meshes are read relative to its own folder.
   std::string arm_path;
+  /// Joint angles (rad, one per arm joint, within its limits) that replace the scene's home
+  /// configuration, where the IK starts; empty keeps the scene's `home` key, else mid-range.
+  std::vector<double> arm_home;
   CameraOptions camera;
   TargetOptions target;
   double timestep = 0.0;                  // s, physics step (option.timestep); 0 keeps the scene's

@@ -199,11 +199,24 @@ TEST(ImportedArmKeyTest, ArmThatCannotReachTheDesiredPoseIsOneLineExit2) {
   const CommandOutput result = RunCommand(PvsimBinary() + " run " + spec +
                                           " --set target.depth=1.5 --out " + (folder / "run"));
   EXPECT_EQ(result.exit_code, 2);
-  const std::string expected = "pvsim: " + spec + ": arm: the arm " + (folder / "panda/panda.xml") +
-                               " does not reach the desired pose 1.500000 m above the scene's "
+  const std::string expected = "pvsim: " + (folder / "panda/panda.xml") + ": arm (given in " +
+                               spec +
+                               "): does not reach the desired pose 1.500000 m above the scene's "
                                "target: camera pose not reached: ";
   EXPECT_EQ(result.err.substr(0, expected.size()), expected) << result.err;
   EXPECT_EQ(std::count(result.err.begin(), result.err.end(), '\n'), 1) << result.err;
+  // info refuses it as run does; render draws the arm where the IK stopped, with a warning.
+  const CommandOutput info = RunCommand(PvsimBinary() + " info " + spec + " --set target.depth=1.5");
+  EXPECT_EQ(info.exit_code, 2) << info.err;
+  const std::string picture = folder / "unreachable.png";
+  const CommandOutput render = RunCommand(PvsimBinary() + " render " + spec +
+                                          " --set target.depth=1.5 --view outside --out " + picture);
+  EXPECT_EQ(render.exit_code, 0) << render.err;
+  EXPECT_NE(render.err.find("pvsim render: warning: " + (folder / "panda/panda.xml") +
+                            ": arm (given in " + spec + "): does not reach"),
+            std::string::npos)
+      << render.err;
+  EXPECT_TRUE(fs::exists(picture));
 }
 
 }  // namespace

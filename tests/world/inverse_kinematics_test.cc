@@ -56,6 +56,20 @@ TEST_F(InverseKinematicsTest, ReportsUnreachablePose) {
   EXPECT_NE(result.problem.find("camera pose not reached"), std::string::npos) << result.problem;
 }
 
+TEST_F(InverseKinematicsTest, StartsOverTheArmsOwnRangeWhenStartsNearTheGivenOneFail) {
+  const Eigen::Isometry3d desired =
+      DesiredCameraPose(state_.TargetPose(world_), testing::kThesisDepth);
+  // Another arm's posture: every joint near its upper limit, the arm folded away from the target.
+  const JointVector folded = world_.upper_limits().array() - 0.1;
+  IkOptions near_only;
+  near_only.range_restarts = 0;
+  const IkResult near = SolveCameraPose(world_, state_, desired, folded, near_only);
+  EXPECT_FALSE(near.converged && near.collision_free) << near.q.transpose();
+  const IkResult ranged = SolveCameraPose(world_, state_, desired, folded);
+  EXPECT_TRUE(ranged.converged && ranged.collision_free) << ranged.problem;
+  EXPECT_LT(PoseError(desired, state_.CameraPose(world_)).translation().norm(), 1e-6);
+}
+
 TEST_F(InverseKinematicsTest, CameraJacobianMatchesFiniteDifferences) {
   JacobianScratch scratch;
   const JointVector q = world_.home();

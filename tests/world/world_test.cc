@@ -95,6 +95,19 @@ TEST(WorldTest, ArmSwapErrorsNameTheSpecFileAndField) {
   EXPECT_THAT(LoadError(options), HasSubstr("it has 0"));
 }
 
+TEST(WorldTest, ArmHomeReplacesTheScenesHomeWithinTheLimits) {
+  WorldOptions options = testing::ThesisWorldOptions();
+  options.spec_file = "run.yaml";
+  options.arm_home = {0.1, -1.5, 2.0, -2.0, -1.5, 1.0};
+  const World world(options);
+  for (int i = 0; i < 6; ++i) EXPECT_EQ(world.home()[i], options.arm_home[i]);
+  options.arm_home = {0.1, -1.5, 2.0};
+  EXPECT_EQ(LoadError(options),
+            "run.yaml: arm_home: expected 6 values (one per arm joint, rad), got 3");
+  options.arm_home = {0.1, -1.5, 2.0, -2.0, -1.5, 100.0};
+  EXPECT_THAT(LoadError(options), HasSubstr("run.yaml: arm_home: value 5 (100 rad) is outside"));
+}
+
 /// A scene of `joints` hinges in a chain, the wrist camera on the last link, and a target.
 std::string ChainScene(int joints) {
   std::string bodies;

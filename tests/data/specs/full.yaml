@@ -2,6 +2,7 @@
 seed: 42
 scene: scenes/other_scene.xml     # not beside this file: found in the data directory
 arm: ../../../models/ur10e/ur10e.xml  # relative to this file
+arm_home: [-0.2945, -1.5959, 2.2021, -2.177, -1.5708, 1.2763]
 camera:
   name: overview
   width: 640
