@@ -52,9 +52,11 @@ if ! munge -n </dev/null 2>/dev/null | unmunge >/dev/null 2>&1; then
   fi
   mkdir -p /run/munge
   chown munge:munge /run/munge 2>/dev/null || true
-  runuser -u munge -- munged --pid-file="$state/munged.pid" 2>"$state/munged.log" ||
-    munged --force --pid-file="$state/munged.pid"
+  # munged runs as munge, so its pid file goes where munge may write; stop reads the copy in STATE_DIR.
+  runuser -u munge -- munged --pid-file=/run/munge/pvsim-local.pid 2>"$state/munged.log" ||
+    munged --force --pid-file=/run/munge/pvsim-local.pid
   for _ in $(seq 50); do munge -n </dev/null 2>/dev/null | unmunge >/dev/null 2>&1 && break; sleep 0.1; done
+  cp /run/munge/pvsim-local.pid "$state/munged.pid"
 fi
 
 host=$(hostname -s)
