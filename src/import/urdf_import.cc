@@ -361,6 +361,11 @@ class Importer {
     std::error_code error;
     if (!fs::exists(path_, error)) Fail("", "no such file");
     if (!fs::is_regular_file(path_, error)) Fail("", "not a regular file");
+    // Read whole and parsed into a DOM: a 512 MiB sparse file took 1.1 GB; vendor URDFs are kB.
+    constexpr std::uintmax_t kMaxUrdfBytes = std::uintmax_t{16} << 20;
+    if (fs::file_size(path_, error) > kMaxUrdfBytes) {
+      Fail("", "is larger than " + std::to_string(kMaxUrdfBytes >> 20) + " MiB");
+    }
     std::ifstream in(path_, std::ios::binary);
     std::ostringstream text;
     text << in.rdbuf();

@@ -296,7 +296,18 @@ Codec<std::string> ExistingFile() {
     for (const std::filesystem::path& candidate : tried) {
       const std::filesystem::path normal = candidate.lexically_normal();
       std::error_code error;
-      if (std::filesystem::is_regular_file(normal, error)) return normal.string();
+      const std::filesystem::file_status status = std::filesystem::status(normal, error);
+      if (std::filesystem::is_regular_file(status)) {
+        if (std::filesystem::file_size(normal, error) > kMaxInputFileBytes) {
+          context.Fail(normal.string() + " is larger than " +
+                       std::to_string(kMaxInputFileBytes >> 20) + " MiB");
+        }
+        return normal.string();
+      }
+      // A folder, FIFO, device or socket is there but is no file to read (/dev/zero never ends).
+      if (std::filesystem::exists(status)) {
+        context.Fail(normal.string() + " is not a regular file (a folder, FIFO, device or socket)");
+      }
       tried_text += (tried_text.empty() ? "" : ", ") + normal.string();
     }
     context.Fail("file not found: " + Echo(node) + " (tried " + tried_text + ")");

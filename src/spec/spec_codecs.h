@@ -99,8 +99,12 @@ Codec<double> Real(const Limits& limits);
 Codec<bool> Bool();
 /// A non-empty string.
 Codec<std::string> Name();
-/// A file that must exist; relative paths are tried against the context's bases; yields an absolute
-/// path.
+/// The largest scene, arm or texture file a spec may name (the scene's MJCF, an imported arm's, an
+/// image): each is read whole.
+inline constexpr std::uintmax_t kMaxInputFileBytes = std::uintmax_t{64} << 20;
+
+/// A regular file of at most kMaxInputFileBytes that must exist; relative paths are tried against
+/// the context's bases; yields an absolute path.
 Codec<std::string> ExistingFile();
 /// ExistingFile, or empty ("" or null) for none.
 Codec<std::string> OptionalExistingFile();

@@ -87,6 +87,17 @@ TEST(ImportUrdfCommandTest, AChainOfMoreJointsThanTheSimulatorsArmIsRefused) {
   EXPECT_FALSE(fs::exists(folder / "chain13.xml"));
 }
 
+TEST(ImportUrdfCommandTest, AUrdfOfMoreThan16MiBIsRefusedUnread) {
+  const TemporaryFolder folder("import_urdf_huge");
+  { std::ofstream create(folder / "huge.urdf"); }
+  fs::resize_file(folder / "huge.urdf", (std::uintmax_t{16} << 20) + 1);  // sparse
+  const CommandOutput result =
+      RunCommand(Import(folder / "huge.urdf", "tool0", folder / "huge.xml"));
+  EXPECT_EQ(result.exit_code, 2);
+  EXPECT_EQ(result.err, "pvsim: " + folder / "huge.urdf" + ": is larger than 16 MiB\n");
+  EXPECT_FALSE(fs::exists(folder / "huge.xml"));
+}
+
 // RLIMIT_FSIZE fails each write past its size with EFBIG (SIGXFSZ ignored), as a disk that fills
 // partway fails one with ENOSPC: the smaller meshes are written, a larger one is not.
 TEST(ImportUrdfCommandTest, ADiskFullPartwayLeavesNeitherTheMjcfNorAMeshFolder) {

@@ -11,6 +11,7 @@
 
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
+#include <sys/stat.h>
 #include <unistd.h>
 
 #include "core/errors.h"
@@ -455,6 +456,15 @@ INSTANTIATE_TEST_SUITE_P(
                   {},
                   "{file}: scene: file not found: \"/no/such/scene.xml\" (tried "
                   "/no/such/scene.xml)"},
+        Malformed{"DeviceAsTexture",
+                  "target:\n  texture: /dev/zero\n",
+                  {},
+                  "{file}: target.texture: /dev/zero is not a regular file (a folder, FIFO, device "
+                  "or socket)"},
+        Malformed{"FolderAsArm",
+                  "arm: /tmp\n",
+                  {},
+                  "{file}: arm: /tmp is not a regular file (a folder, FIFO, device or socket)"},
         Malformed{"LevelsOutOfRange",
                   "features:\n  levels: 6\n",
                   {},
@@ -691,6 +701,19 @@ INSTANTIATE_TEST_SUITE_P(
                   {},
                   "{file}: sweep.controllers[1].name: duplicate controller name \"a\""}),
     [](const ::testing::TestParamInfo<Malformed>& info) { return std::string(info.param.name); });
+
+TEST(LoadSpecErrorTest, AFifoOrAFileOfMoreThan64MiBIsRefusedUnread) {
+  const std::string directory = TestDirectory();
+  const std::string fifo = directory + "/scene.xml";
+  ASSERT_EQ(::mkfifo(fifo.c_str(), 0600), 0);
+  EXPECT_EQ(LoadError("", {"scene=" + fifo}),
+            "--set: scene: " + fifo + " is not a regular file (a folder, FIFO, device or socket)");
+  const std::string huge = directory + "/huge.png";
+  { std::ofstream create(huge); }
+  std::filesystem::resize_file(huge, (std::uintmax_t{64} << 20) + 1);  // sparse: nothing written
+  EXPECT_EQ(LoadError("", {"target.texture=" + huge}),
+            "--set: target.texture: " + huge + " is larger than 64 MiB");
+}
 
 TEST(LoadSpecErrorTest, MissingSpecFile) {
   EXPECT_EQ(LoadError("no/such/run.yaml"), "no/such/run.yaml: cannot open the spec file");

@@ -6,6 +6,7 @@
 #include <gtest/gtest.h>
 #include <unistd.h>
 
+#include <cstdint>
 #include <filesystem>
 #include <fstream>
 
@@ -173,6 +174,30 @@ TEST(WorldTest, MissingTextureAndSceneAreNamed) {
   options = testing::ThesisWorldOptions();
   options.scene_path = "/nonexistent/scene.xml";
   EXPECT_THAT(LoadError(options), HasSubstr("/nonexistent/scene.xml: scene file not found"));
+}
+
+// The size is read from the image's header before it is decoded: a PNG of a few bytes may claim
+// 30000 x 30000 pixels (2.7 GB decoded); a 100000 x 100000 header made OpenCV assert.
+TEST(WorldTest, ATextureLargerThanItsCapOrNotAnImageIsOneLineNamingTheKey) {
+  const std::string path = (std::filesystem::temp_directory_path() /
+                            ("pvsim_texture_" + std::to_string(::getpid()) + ".png"))
+                               .string();
+  WorldOptions options = testing::ThesisWorldOptions();
+  options.spec_file = "run.yaml";
+  options.target.texture = path;
+  for (const std::uint32_t side : {30000u, 100000u}) {
+    std::string header("\x89PNG\r\n\x1a\n\0\0\0\x0dIHDR", 16);
+    for (int repeat = 0; repeat < 2; ++repeat) {
+      for (int shift = 24; shift >= 0; shift -= 8) header += static_cast<char>(side >> shift & 0xFF);
+    }
+    std::ofstream(path, std::ios::binary) << header << std::string("\x08\x02\0\0\0", 5);
+    const std::string text = std::to_string(side);
+    EXPECT_EQ(LoadError(options), "run.yaml: target.texture: " + path + " is " + text + "x" + text +
+                                      " px, at most 8192 on each side");
+  }
+  std::ofstream(path, std::ios::binary) << "GIF89a not a texture pvsim reads";
+  EXPECT_EQ(LoadError(options), "run.yaml: target.texture: not a PNG or JPEG image: " + path);
+  std::filesystem::remove(path);
 }
 
 TEST(WorldTest, UnknownLightListsTheLights) {
