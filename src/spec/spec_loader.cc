@@ -181,8 +181,9 @@ void Validate(const EpisodeSpec& spec, const Provenance& provenance) {
   try {
     vision::ValidateFeatureSpec(spec.features, image);
   } catch (const InputError& error) {
-    provenance.Blame({error.field().c_str(), "features.type", "features.gradient"})
-        .Fail(error.problem());
+    // The key the check names, or the gradient it measured against when that was given later;
+    // not features.type, which only chose the kind (a border of 0 is the border's problem).
+    provenance.Blame({error.field().c_str(), "features.gradient"}).Fail(error.problem());
   }
   if (spec.motion.mode == MotionMode::kDynamic) {
     const double ratio = spec.control.period / spec.motion.timestep;
