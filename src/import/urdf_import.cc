@@ -3,8 +3,8 @@
 #include "import/urdf_import.h"
 
 #include <console_bridge/console.h>
-#include <unistd.h>
 #include <mujoco/mujoco.h>
+#include <unistd.h>
 #include <urdf_parser/urdf_parser.h>
 
 #include <Eigen/Eigenvalues>
@@ -178,12 +178,12 @@ struct TreeNode {
   int parent = -1;                                              // index in nodes, -1 for the root
   int subtree_end = 0;                                          // one past the last descendant
   Eigen::Isometry3d zero_pose = Eigen::Isometry3d::Identity();  // in the root frame at q = 0
-  BodyInertial inertial;                                        // after merges
-  bool on_chain = false;  // on the path from the root to the tool link
-  bool moves = false;     // its parent joint is a chain joint: written as a hinge
   /// Its parent joint's origin, times the motion of a locked joint off the chain (identity for the
   /// root).
   Eigen::Isometry3d origin = Eigen::Isometry3d::Identity();
+  BodyInertial inertial;         // after merges
+  bool on_chain = false;         // on the path from the root to the tool link
+  bool moves = false;            // its parent joint is a chain joint: written as a hinge
   bool locked_off_zero = false;  // a joint off the chain locked at a value other than 0
 };
 
@@ -495,8 +495,9 @@ class Importer {
   }
 
   /// Locks every revolute, continuous or prismatic joint off the root-to-tool path (fingers beyond
-  /// the tool, a head pan on a side branch) at 0 or at its --lock value, the nearest limit when that
-  /// is outside its range: the arm has exactly the chain's joints, as MoveIt's planning group would.
+  /// the tool, a head pan on a side branch) at 0 or at its --lock value, the nearest limit when
+  /// that is outside its range: the arm has exactly the chain's joints, as MoveIt's planning group
+  /// would.
   void LockJointsOffTheChain() {
     std::map<std::string, double> values(options_.locked_joints.begin(),
                                          options_.locked_joints.end());
@@ -575,7 +576,8 @@ class Importer {
     if (count > static_cast<size_t>(kMaxArmDof)) {
       Fail("chain", std::to_string(count) + " revolute or continuous joints from " +
                         arm_.root_link + " to " + arm_.tool_link + ", expected at most " +
-                        std::to_string(kMaxArmDof) + " (the simulator's arm vectors hold that many)");
+                        std::to_string(kMaxArmDof) +
+                        " (the simulator's arm vectors hold that many)");
     }
     CheckPerJoint(options_.armature, "--armature", static_cast<int>(count));
     CheckPerJoint(options_.damping, "--damping", static_cast<int>(count));
@@ -1091,7 +1093,8 @@ class Importer {
         << " " << Vec3(rpy) << ";\n"
         << "     servos " << FormatExactNumber(options_.servo_bandwidth_hz) << " Hz, damping ratio "
         << FormatExactNumber(options_.servo_damping_ratio)
-        << " at each joint's tuning inertia (docs/actuators.md); ctrl = reference angle (rad). -->\n";
+        << " at each joint's tuning inertia (docs/actuators.md); ctrl = reference angle (rad). "
+           "-->\n";
     out << "<mujoco model=\"" << arm_.robot_name << "\">\n";
     out << "  <compiler angle=\"radian\"/>\n";
     if (!asset_order_.empty()) {
@@ -1272,10 +1275,10 @@ class Importer {
   std::vector<urdf::JointConstSharedPtr> movable_joints_;  // root to tool
   std::map<std::string, MeshAsset> mesh_assets_;           // by canonical file and scale
   std::map<const urdf::Geometry*, MeshAsset> geometry_assets_;
-  std::vector<MeshAsset> asset_order_;  // in order of first use
+  std::vector<MeshAsset> asset_order_;                         // in order of first use
   std::vector<std::pair<std::string, std::string>> excluded_;  // body pairs never in contact
-  std::set<const urdf::Geometry*> empty_geometry_;  // zero-size primitives, left out
-  std::vector<std::string> empty_geometry_links_;   // their links, in order
+  std::set<const urdf::Geometry*> empty_geometry_;             // zero-size primitives, left out
+  std::vector<std::string> empty_geometry_links_;              // their links, in order
   ImportedArm arm_;
 };
 
@@ -1312,8 +1315,8 @@ std::string WriteTemporarySibling(const std::string& path, const std::string& by
 }
 
 /// Creates `folder` and its missing parents, appending each one made to `created`.
-void CreateFolders(const std::filesystem::path& folder,
-                   std::vector<std::filesystem::path>& created, const std::string& named_path) {
+void CreateFolders(const std::filesystem::path& folder, std::vector<std::filesystem::path>& created,
+                   const std::string& named_path) {
   namespace fs = std::filesystem;
   std::vector<fs::path> missing;
   std::error_code error;
@@ -1338,20 +1341,22 @@ void WriteImportedArm(const ImportedArm& arm, const std::string& out_path) {
   // Every file is written under a temporary name before the first is renamed into place, and a
   // failure removes them and the folders this call made: a full disk leaves neither an MJCF nor a
   // partial mesh folder.
-  std::vector<fs::path> created_folders;                // outermost first
+  std::vector<fs::path> created_folders;                    // outermost first
   std::vector<std::pair<std::string, std::string>> staged;  // temporary name, final name
   try {
     for (const ImportedMesh& mesh : arm.meshes) {
       const fs::path file = folder / mesh.path;
       CreateFolders(file.parent_path(), created_folders, out_path);
-      staged.emplace_back(WriteTemporarySibling(file.string(), mesh.bytes, out_path), file.string());
+      staged.emplace_back(WriteTemporarySibling(file.string(), mesh.bytes, out_path),
+                          file.string());
     }
     staged.emplace_back(WriteTemporarySibling(out_path, arm.mjcf, out_path), out_path);
     for (auto& [temporary, final_name] : staged) {
       std::error_code error;
       fs::rename(temporary, final_name, error);
       if (error) {
-        throw InputError(out_path, "", "cannot write the file " + final_name + ": " + error.message());
+        throw InputError(out_path, "",
+                         "cannot write the file " + final_name + ": " + error.message());
       }
       temporary.clear();
     }
