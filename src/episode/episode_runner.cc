@@ -89,7 +89,9 @@ Episode::Episode(const EpisodeSpec& spec, const world::World& world, render::Ren
   // I* under the scene's nominal lighting (the World's model), at the desired joint angles.
   state_.SetJointPositions(world_, scenario_.desired.q);
   renderer_.Render(world_.model(), state_.data(), world_.camera_id(), request_, desired_);
-  camera_model_.Expose(desired_.gray, request_.depth ? &desired_.depth : nullptr);
+  camera_model_.ExposeMean(spec.camera_model.desired_frames, desired_.gray,
+                           request_.depth ? &desired_.depth : nullptr);
+  camera_model_.MarkRestart();
   seen_desired_ = &desired_.gray;
   seen_current_ = &current_.gray;
   if (spec.camera_model.DelaysFrames()) {
@@ -241,6 +243,7 @@ void Episode::Reset(EpisodeObserver* observer, const std::atomic<bool>* interrup
   law_->Reset();
   motion_->Reset(lighting_.model(), data);
   motion_report_ = control::MotionReport{};
+  camera_model_.Restart();
   schedule_.Reset();
   BeginStage();
 

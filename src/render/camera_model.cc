@@ -39,7 +39,7 @@ bool operator==(const CameraModelOptions& a, const CameraModelOptions& b) {
          a.read_noise_gray == b.read_noise_gray && a.quantize == b.quantize &&
          a.latency_periods == b.latency_periods &&
          a.frame_every_periods == b.frame_every_periods && a.distortion == b.distortion &&
-         a.undistort == b.undistort;
+         a.desired_frames == b.desired_frames && a.undistort == b.undistort;
 }
 
 Eigen::Vector2d Distort(const std::array<double, 5>& c, const Eigen::Vector2d& xy) {
@@ -103,11 +103,12 @@ CameraModel::CameraModel(const CameraModelOptions& options, const Intrinsics& in
     : options_(options), intrinsics_(intrinsics) {
   PVSIM_THROW_UNLESS(options.full_well_e >= 0.0 && options.gain > 0.0 &&
                          options.read_noise_gray >= 0.0 && options.latency_periods >= 0 &&
-                         options.frame_every_periods >= 1,
+                         options.frame_every_periods >= 1 && options.desired_frames >= 1,
                      options.full_well_e, options.gain, options.read_noise_gray,
                      options.latency_periods, options.frame_every_periods);
   std::uint64_t mix = seed ^ 0x63616D6572614E5AULL;  // a stream of its own ("cameraNZ")
   for (std::uint64_t& word : rng_state_) word = SplitMix64(mix);
+  restart_state_ = rng_state_;
   if (!options.HasDistortion()) return;
   const Intrinsics& k = intrinsics;
   const auto& c = options.distortion;
@@ -136,12 +137,34 @@ void CameraModel::Expose(GrayImage& gray, DepthImage* depth) {
   if (options_.HasSensorEffects()) ApplySensor(gray);
 }
 
+void CameraModel::ExposeMean(int frames, GrayImage& gray, DepthImage* depth) {
+  PVSIM_THROW_UNLESS(frames >= 1, frames);
+  if (frames == 1) {
+    Expose(gray, depth);
+    return;
+  }
+  const GrayImage rendered = gray;
+  GrayImage exposure = rendered;
+  Expose(gray, depth);
+  for (int frame = 1; frame < frames; ++frame) {
+    exposure = rendered;
+    Expose(exposure);
+    gray += exposure;
+  }
+  gray /= frames;
+}
+
 void CameraModel::UndistortImage(const GrayImage& gray, GrayImage& out) const {
   if (undistort_.empty()) {
     out = gray;
   } else {
     undistort_.Apply(gray, out);
   }
+}
+
+void CameraModel::Restart() {
+  rng_state_ = restart_state_;
+  has_spare_normal_ = false;
 }
 
 double CameraModel::OutputVariance(double g) const {

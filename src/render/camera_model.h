@@ -33,6 +33,9 @@ struct CameraModelOptions {
   /// Brown–Conrady lens distortion (k1, k2, p1, p2, k3), OpenCV's order and model, on the
   /// normalised coordinates of the spec's pinhole intrinsics. All 0: a pinhole lens.
   std::array<double, 5> distortion = {0.0, 0.0, 0.0, 0.0, 0.0};
+  /// I* is the mean of this many exposures of the desired view (each with its own noise), as a
+  /// reference image is often taught: its noise variance is the sensor's over this number.
+  int desired_frames = 1;
   /// Resamples each distorted image back onto the pinhole grid before the features (the
   /// undistortion a calibrated pipeline applies); false: features on the image as the lens gives it.
   bool undistort = false;
@@ -93,6 +96,8 @@ class CameraModel {
   /// and read noise, quantisation) by the sensor. Depth, when given and distorted, follows the
   /// lens too (nearest the bilinear mean: depth across an edge is a blend).
   void Expose(GrayImage& gray, DepthImage* depth = nullptr);
+  /// The mean of `frames` exposures of the same rendered view, in place (allocates: for I*, once).
+  void ExposeMean(int frames, GrayImage& gray, DepthImage* depth = nullptr);
   /// `out` := `gray` resampled onto the pinhole grid (options().undistort).
   void UndistortImage(const GrayImage& gray, GrayImage& out) const;
 
@@ -100,6 +105,12 @@ class CameraModel {
   /// gray levels, before clipping and quantisation.
   double OutputMean(double g) const { return options_.gain * g; }
   double OutputVariance(double g) const;
+
+  /// Makes the noise stream's present position the one Restart returns to (an episode marks it
+  /// after I*, so that each Reset sees the same noise).
+  void MarkRestart() { restart_state_ = rng_state_; }
+  /// Returns the noise stream to the position MarkRestart saved (its seed's start without one).
+  void Restart();
 
   const CameraModelOptions& options() const { return options_; }
 
@@ -115,6 +126,7 @@ class CameraModel {
   CameraModelOptions options_;
   Intrinsics intrinsics_;
   std::array<std::uint64_t, 4> rng_state_{};
+  std::array<std::uint64_t, 4> restart_state_{};
   double spare_normal_ = 0.0;
   bool has_spare_normal_ = false;
   PixelRemap distort_;    // distorted pixel ← pinhole position

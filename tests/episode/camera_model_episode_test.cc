@@ -77,6 +77,12 @@ TEST(CameraModelEpisodeTest, NoiseIsSeededAndChangesTheErrorByItsVariance) {
   reseeded.push_back("seed=2");
   const EpisodeLog c = RunWithFixedTwists(reseeded, 2);
   EXPECT_EQ(a.ToCsv(), b.ToCsv());
+  // Run again after a Reset, the same noise.
+  testing::LoadedEpisode loaded(kSpec, {"camera.read_noise_gray=2", "stop.max_iterations=5"});
+  loaded.episode.Run();
+  const std::string first = loaded.episode.log().ToCsv();
+  loaded.episode.Run();
+  EXPECT_EQ(loaded.episode.log().ToCsv(), first);
   const int error = Column(a, "error_rms");
   EXPECT_NE(a.value(0, error), c.value(0, error));
   // Independent noise in I and I* adds about twice the pixel variance (≈ 2·(3.3 + 4 + 1/12)

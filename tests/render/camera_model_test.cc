@@ -35,15 +35,16 @@ SampleMoments Moments(const GrayImage& image) {
 
 // A uniform patch of `gray` levels through the sensor: the sample moments of its 76 800 pixels
 // against the model's, within five standard errors (the variance's is var·√(2/(N−1))).
+// With `frames` > 1, of the mean of that many exposures: the variance over their number.
 void ExpectUniformPatchMatchesModel(const CameraModelOptions& options, double gray,
-                                    double quantisation_variance) {
+                                    double quantisation_variance, int frames = 1) {
   const Intrinsics k = ThesisIntrinsics();
   CameraModel camera(options, k, 7);
   GrayImage image = GrayImage::Constant(k.height, k.width, gray);
-  camera.Expose(image);
+  camera.ExposeMean(frames, image);
   const SampleMoments moments = Moments(image);
   const double n = static_cast<double>(image.size());
-  const double variance = camera.OutputVariance(gray) + quantisation_variance;
+  const double variance = (camera.OutputVariance(gray) + quantisation_variance) / frames;
   EXPECT_NEAR(moments.mean, camera.OutputMean(gray), 5.0 * std::sqrt(variance / n))
       << "gray " << gray;
   EXPECT_NEAR(moments.variance, variance, 5.0 * variance * std::sqrt(2.0 / (n - 1.0)))
@@ -135,6 +136,13 @@ TEST(CameraModelTest, RepeatedFramesOfARampHaveEachPixelsVariance) {
   }
 }
 
+TEST(CameraModelTest, TheMeanOfFramesHasTheVarianceOverTheirNumber) {
+  CameraModelOptions options;
+  options.full_well_e = 10000.0;
+  options.read_noise_gray = 2.0;
+  ExpectUniformPatchMatchesModel(options, 128.0, 0.0, 16);
+}
+
 TEST(CameraModelTest, TheSeedFixesTheNoise) {
   CameraModelOptions options;
   options.read_noise_gray = 2.0;
@@ -148,6 +156,19 @@ TEST(CameraModelTest, TheSeedFixesTheNoise) {
   CameraModel(options, k, 43).Expose(c);
   EXPECT_EQ(a, b);
   EXPECT_NE(a, c);
+  // Restart returns to the marked position of the stream.
+  CameraModel camera(options, k, 42);
+  GrayImage first = GrayImage::Constant(k.height, k.width, 90.0);
+  camera.Expose(first);
+  camera.MarkRestart();
+  GrayImage second = GrayImage::Constant(k.height, k.width, 90.0);
+  GrayImage again = second;
+  camera.Expose(second);
+  EXPECT_EQ(first, a);
+  camera.Restart();
+  camera.Expose(again);
+  EXPECT_EQ(again, second);
+  EXPECT_NE(second, first);
 }
 
 TEST(CameraModelTest, OffLeavesTheImageAsItIs) {

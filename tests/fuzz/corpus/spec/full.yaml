@@ -14,6 +14,7 @@ camera:
   latency_periods: 1
   frame_every_periods: 2
   distortion: [-0.2, 0.05, 0.001, -0.001, 0.01]
+  desired_frames: 4
   undistort: true
 target:
   texture: textures/chelsea.png            # beside this file
