@@ -23,6 +23,8 @@ import platform
 import subprocess
 import sys
 
+import texture_results
+
 ROOT = os.path.abspath(os.path.join(os.path.dirname(__file__), ".."))
 
 # The thesis's LWT-PVS final errors under illumination variation (mm, deg; docs/cases.md).
@@ -140,11 +142,7 @@ def plot_convergence(sweeps, controllers, levels, path):
     for row in axes:
         row[0].set_ylabel("converged (%), 95 % interval")
     axes[0][0].legend(loc="best", fontsize=8)
-    figure.tight_layout()
-    temporary = path + ".partial.png"
-    figure.savefig(temporary, dpi=110)
-    plt.close(figure)
-    os.replace(temporary, path)
+    texture_results.save_figure(figure, path, 110)
 
 
 def convergence_section(sweeps_dir, out_path):
@@ -220,6 +218,7 @@ def main():
     parser.add_argument("--runs", default=os.path.join(ROOT, "runs", "results"))
     parser.add_argument("--out", default=os.path.join(ROOT, "docs", "RESULTS.md"))
     parser.add_argument("--sweeps", default=os.path.join(ROOT, "docs", "sweeps"))
+    parser.add_argument("--textures", default=os.path.join(ROOT, "docs", "texture-benchmark"))
     parser.add_argument("--no-run", action="store_true")
     parser.add_argument("--jobs", type=int, default=1)
     args = parser.parse_args()
@@ -259,6 +258,7 @@ def main():
     for case, (t, r) in THESIS.items():
         lines.append(f"| {case} | {fmt_vector(t, 3)} | {fmt_vector(r, 3)} |")
     lines += convergence_section(args.sweeps, args.out)
+    lines += texture_results.texture_section(args.textures, args.out, ROOT)
     os.makedirs(os.path.dirname(args.out), exist_ok=True)
     temporary = args.out + ".partial"
     with open(temporary, "w") as f:

@@ -82,7 +82,8 @@ Episode::Episode(const EpisodeSpec& spec, const world::World& world, render::Ren
     stage_features_.push_back(
         sigma > 0.0
             ? vision::MakeBlurredFeature(spec.features, world.intrinsics(), spec.target.depth,
-                                         sigma, spec.schedule.block_per_sigma, surround_ratio)
+                                         sigma, spec.schedule.block_per_sigma, surround_ratio,
+                                         spec.schedule.normalize_contrast)
             : nullptr);
   }
 

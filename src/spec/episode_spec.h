@@ -98,6 +98,9 @@ struct ScheduleSpec {
   // the coarse stages leave the camera near the goal, where the damped phase only crawls (about
   // 90 updates fewer, docs/wide-basin.md). Off until the sweeps are rerun with it.
   bool late_gains_when_sharp = false;
+  // A blurred stage's features centred and scaled to unit RMS (a zero-mean normalised cost): a
+  // loss of contrast, as when the camera backs away from a sparse texture, then lowers no cost.
+  bool normalize_contrast = false;
 };
 
 /// When an episode stops and with which outcome.

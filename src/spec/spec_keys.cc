@@ -252,6 +252,9 @@ std::vector<KeyRow> ScheduleAndStopKeys() {
                      "times its sigma (a difference of Gaussians); 0: none, else above 1"),
       PVSIM_SPEC_KEY(schedule.late_gains_when_sharp, Bool(),
                      "the sharp stage after coarse ones starts in the gain schedule's late phase"),
+      PVSIM_SPEC_KEY(schedule.normalize_contrast, Bool(),
+                     "a blurred stage's features centred and scaled to unit RMS (zero-mean "
+                     "normalised cost), with the interaction matrix of that map"),
       PVSIM_SPEC_KEY(stop.max_iterations, Int(1, kMaxIterationCount), "control iterations at most"),
       PVSIM_SPEC_KEY(stop.error_threshold, Real(non_negative),
                      "converged when the RMS gray level of e is at or below this (0: never)"),

@@ -58,13 +58,15 @@ BlurredGrid BlurredGrid::For(const Intrinsics& intrinsics, const PixelRegion& re
 
 BlurredFeature::BlurredFeature(std::unique_ptr<Feature> inner, const Intrinsics& intrinsics,
                                const LuminanceOptions& luminance, double sigma_px,
-                               const BlurredGrid& grid, double surround_ratio)
+                               const BlurredGrid& grid, double surround_ratio,
+                               bool normalise_contrast)
     : Feature(inner->dimension(), inner->interaction_mode()),
       inner_(std::move(inner)),
       interaction_rows_(intrinsics, grid.region, luminance.gradient, luminance.depth,
                         luminance.desired_depth),
       sigma_px_(sigma_px),
       coarse_surround_sigma_px_(CoarseSurroundSigma(grid, sigma_px, surround_ratio)),
+      normalise_contrast_(normalise_contrast),
       grid_(grid),
       blur_(grid.coarse_cols, grid.coarse_rows),
       surround_blur_(grid.coarse_cols, grid.coarse_rows, kSurroundBoxCascadeFromPx),
@@ -74,7 +76,8 @@ BlurredFeature::BlurredFeature(std::unique_ptr<Feature> inner, const Intrinsics&
       block_sums_(grid.coarse_rows, grid.coarse_cols),
       coarse_(GrayImage::Zero(grid.coarse_rows, grid.coarse_cols)),
       surround_(GrayImage::Zero(grid.coarse_rows, grid.coarse_cols)),
-      column_(inner_->dimension()) {
+      column_(inner_->dimension()),
+      raw_(normalise_contrast ? inner_->dimension() : 0) {
   const int radius = GradientRadius(luminance.gradient);
   PVSIM_THROW_UNLESS(grid.region.row == radius && grid.region.col == radius &&
                          grid.region.rows == intrinsics.height - 2 * radius &&
@@ -112,13 +115,66 @@ void BlurredFeature::AverageBlocks(const Eigen::Ref<const Image>& plane) {
 }
 
 void BlurredFeature::ComputeFeatures(const GrayImage& image, Eigen::Ref<Eigen::VectorXd> s) {
+  ComputeBlurredFeatures(image, s);
+  if (normalise_contrast_) NormaliseFeatures(s);
+}
+
+void BlurredFeature::ComputeInteraction(const Frame& frame, Eigen::Ref<InteractionMatrix> L) {
+  ComputeBlurredInteraction(frame, L);
+  if (normalise_contrast_) {
+    ComputeBlurredFeatures(*frame.gray, raw_);
+    NormaliseInteraction(raw_, L);
+  }
+}
+
+void BlurredFeature::ComputeFeaturesAndInteraction(const Frame& frame,
+                                                   Eigen::Ref<Eigen::VectorXd> s,
+                                                   Eigen::Ref<InteractionMatrix> L) {
+  ComputeBlurredFeatures(*frame.gray, s);
+  ComputeBlurredInteraction(frame, L);
+  if (normalise_contrast_) {
+    NormaliseInteraction(s, L);
+    NormaliseFeatures(s);
+  }
+}
+
+void BlurredFeature::NormaliseFeatures(Eigen::Ref<Eigen::VectorXd> s) {
+  const double mean = s.mean();
+  s.array() -= mean;
+  const double rms = s.norm() / std::sqrt(static_cast<double>(s.size()));
+  // A uniform image has no contrast to normalise: s stays 0 and L (below) 0, which the law
+  // reports as an unsolvable step.
+  if (rms > 0.0) s /= rms;
+}
+
+void BlurredFeature::NormaliseInteraction(const Eigen::Ref<const Eigen::VectorXd>& s,
+                                          Eigen::Ref<InteractionMatrix> L) {
+  const double mean = s.mean();
+  const double norm = std::sqrt((s.array() - mean).square().sum());
+  if (!(norm > 0.0)) {
+    L.setZero();
+    return;
+  }
+  const double rms = norm / std::sqrt(static_cast<double>(s.size()));
+  const Eigen::Matrix<double, 1, 6> column_means = L.colwise().mean();
+  // ĉᵀ·P·L = ĉᵀ·L, since ĉ sums to zero.
+  Eigen::Matrix<double, 1, 6> projection = Eigen::Matrix<double, 1, 6>::Zero();
+  for (Eigen::Index i = 0; i < L.rows(); ++i) projection += ((s(i) - mean) / norm) * L.row(i);
+  for (Eigen::Index i = 0; i < L.rows(); ++i) {
+    L.row(i) = (L.row(i) - column_means - ((s(i) - mean) / norm) * projection) / rms;
+  }
+}
+
+void BlurredFeature::ComputeBlurredFeatures(const GrayImage& image,
+                                            Eigen::Ref<Eigen::VectorXd> s) {
   const PixelRegion& region = grid_.region;
   AverageBlocks(image.block(region.row, region.col, region.rows, region.cols));
   Filter(block_sums_);
   inner_->ComputeFeatures(coarse_, s);
 }
 
-void BlurredFeature::ComputeInteraction(const Frame& frame, Eigen::Ref<InteractionMatrix> L) {
+void BlurredFeature::ComputeBlurredInteraction(const Frame& frame,
+                                               Eigen::Ref<InteractionMatrix> L) {
   // Row by row, so the six L_I planes never exist at full resolution: each region row's L_I
   // columns are summed into the block row they fall in.
   const int d = grid_.block_px;

@@ -50,6 +50,11 @@ struct BlurredGrid {
 /// stays exact): what a light change adds is a gain field smoother than the image, and at coarse σ
 /// its product with the image's mean brightness is larger than the pose signal left by the blur,
 /// while its product with the band-passed texture is a few percent of it (docs/wide-basin.md).
+///
+/// With contrast normalisation the stage's features are s̃ = P·s / r, P the centring and r the RMS of
+/// P·s, and L̃ = (I − ĉĉᵀ)·P·L / r with ĉ = P·s / ‖P·s‖, the exact Jacobian of that map: ½‖s̃ − s̃*‖²
+/// is N(1 − ρ) for ρ the zero-mean normalised correlation of s and s*, which a light gain or offset
+/// (for PVS; a gain for LWT) and a loss of contrast leave alone.
 class BlurredFeature : public Feature {
  public:
   /// No surround: a plain Gaussian stage.
@@ -63,7 +68,7 @@ class BlurredFeature : public Feature {
   /// refuses it as an input error).
   BlurredFeature(std::unique_ptr<Feature> inner, const Intrinsics& intrinsics,
                  const LuminanceOptions& luminance, double sigma_px, const BlurredGrid& grid,
-                 double surround_ratio = kNoSurround);
+                 double surround_ratio = kNoSurround, bool normalise_contrast = false);
 
   /// The surround's σ on the coarse grid (coarse px) for a stage of σ px on `grid`; 0 without one.
   static double CoarseSurroundSigma(const BlurredGrid& grid, double sigma_px,
@@ -75,7 +80,20 @@ class BlurredFeature : public Feature {
   void ComputeFeatures(const GrayImage& image, Eigen::Ref<Eigen::VectorXd> s) override;
   void ComputeInteraction(const Frame& frame, Eigen::Ref<InteractionMatrix> L) override;
 
+ protected:
+  void ComputeFeaturesAndInteraction(const Frame& frame, Eigen::Ref<Eigen::VectorXd> s,
+                                     Eigen::Ref<InteractionMatrix> L) override;
+
  private:
+  // s and L of A·I and A·L_I, before any normalisation.
+  void ComputeBlurredFeatures(const GrayImage& image, Eigen::Ref<Eigen::VectorXd> s);
+  void ComputeBlurredInteraction(const Frame& frame, Eigen::Ref<InteractionMatrix> L);
+  // L ← (I − ĉĉᵀ)·P·L / r for the blurred features s (not yet normalised).
+  static void NormaliseInteraction(const Eigen::Ref<const Eigen::VectorXd>& s,
+                                   Eigen::Ref<InteractionMatrix> L);
+  // s ← P·s / r.
+  static void NormaliseFeatures(Eigen::Ref<Eigen::VectorXd> s);
+
   // block_sums_ = the d×d block averages of one plane of full-resolution values.
   void AverageBlocks(const Eigen::Ref<const Image>& plane);
   // coarse_ = G_σc ∗ blocks (− G_kσc ∗ blocks with a surround).
@@ -85,6 +103,7 @@ class BlurredFeature : public Feature {
   LuminanceInteraction interaction_rows_;
   double sigma_px_;
   double coarse_surround_sigma_px_;
+  bool normalise_contrast_;
   BlurredGrid grid_;
   ScaleSpaceBlur blur_;
   ScaleSpaceBlur surround_blur_;  // its own, so neither re-prepares its passes per call
@@ -95,6 +114,7 @@ class BlurredFeature : public Feature {
   GrayImage coarse_;        // coarse rows × coarse cols: what f sees
   GrayImage surround_;      // coarse rows × coarse cols: G_kσc ∗ blocks
   Eigen::VectorXd column_;  // N: f of one column of A·L_I
+  Eigen::VectorXd raw_;     // N: s of the frame whose L̃ alone is asked for
 };
 
 }  // namespace pvsim::vision

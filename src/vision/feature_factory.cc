@@ -121,7 +121,8 @@ std::unique_ptr<Feature> MakeFeature(const FeatureSpec& spec, const Intrinsics& 
 std::unique_ptr<BlurredFeature> MakeBlurredFeature(const FeatureSpec& spec,
                                                    const Intrinsics& intrinsics,
                                                    double desired_depth, double sigma_px,
-                                                   double block_per_sigma, double surround_ratio) {
+                                                   double block_per_sigma, double surround_ratio,
+                                                   bool normalise_contrast) {
   ValidateFeatureSpec(spec, intrinsics);
   if (spec.normalize) {
     throw InputError(kSpecFile, "features.normalize",
@@ -159,7 +160,7 @@ std::unique_ptr<BlurredFeature> MakeBlurredFeature(const FeatureSpec& spec,
   coarse.border = grid.coarse_border;
   return std::make_unique<BlurredFeature>(
       MakeFeature(coarse, grid.coarse_intrinsics, desired_depth), intrinsics, luminance, sigma_px,
-      grid, surround_ratio);
+      grid, surround_ratio, normalise_contrast);
 }
 
 }  // namespace pvsim::vision

@@ -59,13 +59,14 @@ std::unique_ptr<Feature> MakeFeature(const FeatureSpec& spec, const Intrinsics& 
 
 /// The same feature of images blurred by σ px (> 0), on the coarse grid that σ allows, with its
 /// exact interaction matrix (BlurredFeature): one stage of the wide-basin schedule's scale space.
-/// With a surround ratio k (> 1) the stage sees G_σ − G_kσ of the image.
+/// With a surround ratio k (> 1) the stage sees G_σ − G_kσ of the image; with `normalise_contrast`
+/// its features are centred and scaled to unit RMS.
 /// @throws InputError as ValidateFeatureSpec does, for normalised LWT (not linear in the image), a
 /// border below the gradient filter's radius, or a surround ratio neither 0 nor above 1 or too
 /// wide for the grid (schedule.surround_ratio).
 std::unique_ptr<BlurredFeature> MakeBlurredFeature(
     const FeatureSpec& spec, const Intrinsics& intrinsics, double desired_depth, double sigma_px,
     double block_per_sigma = BlurredGrid::kBlockPerSigma,
-    double surround_ratio = BlurredFeature::kNoSurround);
+    double surround_ratio = BlurredFeature::kNoSurround, bool normalise_contrast = false);
 
 }  // namespace pvsim::vision

@@ -150,5 +150,60 @@ TEST(MakeResultsTest, ConvergenceTablesRecountEveryRateFromTheTrials) {
   ExpectValidPng(folder.path() / "sweeps" / "convergence.png");
 }
 
+// The texture benchmark's tables (tools/texture_results.py): every rate and n recounted from the
+// trials.csv of the sweep folder its row and column name.
+TEST(MakeResultsTest, TextureTablesRecountEveryRateFromTheTrials) {
+  const fs::path benchmark = "docs/texture-benchmark";
+  if (!fs::is_directory(benchmark)) GTEST_SKIP() << "no texture benchmark committed";
+  const std::map<std::string, std::string> controllers = {
+      {"PVS", "pvs"}, {"PVS, scale space", "pvs-scale-space"}, {"LWT-PVS (default)", "lwt"},
+      {"LWT-PVS, normalised coarse stages", "lwt-normalized"}};
+  const std::map<std::string, std::string> groups = {
+      {"**camera, nominal light**", "camera-nominal"}, {"**camera, varying light**", "camera-varying"},
+      {"**dynamic arm, nominal light**", "dynamic-nominal"},
+      {"**dynamic arm, varying light**", "dynamic-varying"}};
+  TemporaryFolder folder("make_results_textures_test");
+  const fs::path out = folder.path() / "RESULTS.md";
+  const auto result = RunCommand("tools/make_results.py --no-run --runs " +
+                                 (folder.path() / "runs").string() + " --textures " +
+                                 benchmark.string() + " --out " + out.string());
+  ASSERT_EQ(result.exit_code, 0) << result.err;
+  std::stringstream lines(ReadFileText(out));
+  std::string line;
+  std::string group;
+  std::vector<std::string> header;
+  int checked = 0;
+  while (std::getline(lines, line)) {
+    if (groups.count(line) == 1) {
+      group = groups.at(line);
+      header.clear();
+    } else if (!group.empty() && line.rfind("| texture |", 0) == 0) {
+      header = SplitTableRow(line);
+    } else if (!header.empty() && line.rfind("| ", 0) == 0 && line.rfind("| pooled", 0) != 0) {
+      const std::vector<std::string> row = SplitTableRow(line);
+      ASSERT_EQ(row.size(), header.size());
+      for (std::size_t index = 2; index + 1 < header.size(); index += 3) {
+        const std::string title = header[index].substr(0, header[index].size() - 3);
+        ASSERT_EQ(controllers.count(title), 1u) << "unknown column " << header[index];
+        if (row[index] == "—") continue;
+        const auto tallies = CountTrials(benchmark / (group + "-" + row[0]) /
+                                         controllers.at(title) / "trials.csv");
+        for (int level = 0; level < 2; ++level) {
+          SCOPED_TRACE(group + " " + row[0] + " " + header[index + level]);
+          const Tally& tally = tallies.at({controllers.at(title), std::to_string(level)});
+          const std::string cell = row[index + level];
+          EXPECT_EQ(cell.substr(0, cell.find(' ')), RatePercent(tally));
+          ++checked;
+        }
+      }
+    } else if (line.rfind("|---", 0) != 0 && !header.empty()) {
+      header.clear();
+      group.clear();
+    }
+  }
+  EXPECT_GE(checked, 10 * 2);  // ten textures or more, two levels, one controller at least
+  ExpectValidPng(folder.path() / "sweeps" / "textures.png");
+}
+
 }  // namespace
 }  // namespace pvsim::cli

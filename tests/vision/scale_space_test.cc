@@ -121,6 +121,19 @@ TEST_P(BlurredFeatureTest, InteractionPredictsFiniteDifferencesWithASurround) {
   }
 }
 
+TEST_P(BlurredFeatureTest, NormalisedContrastInteractionPredictsFiniteDifferences) {
+  const Intrinsics k = SmallCamera();
+  const FeatureSpec spec = CurrentSpec(GetParam());
+  for (double sigma : {2.0, 8.0, 16.0}) {
+    const std::unique_ptr<BlurredFeature> feature = MakeBlurredFeature(
+        spec, k, kDepth, sigma, BlurredGrid::kBlockPerSigma, BlurredFeature::kNoSurround, true);
+    const testing::FiniteDifferenceAgreement agreement =
+        testing::CompareWithFiniteDifferences(*feature, k);
+    EXPECT_GE(agreement.cosine, 0.99) << "sigma " << sigma;
+    EXPECT_LE(agreement.relative, 0.1) << "sigma " << sigma;
+  }
+}
+
 INSTANTIATE_TEST_SUITE_P(Kinds, BlurredFeatureTest, ::testing::ValuesIn(EnumValues<FeatureType>()),
                          [](const ::testing::TestParamInfo<FeatureType>& info) {
                            return std::string(ToString(info.param));
@@ -158,6 +171,31 @@ TEST(BlurredFeatureTest, SurroundTakesTheLightsGainFieldOutOfACoarseStage) {
   const double banded_ratio = GainFieldAgainstShift(*banded, k);
   EXPECT_GT(gaussian_ratio, 1.0) << "the gain field should dominate the plain coarse stage";
   EXPECT_LT(banded_ratio, 0.25 * gaussian_ratio);
+}
+
+// A contrast-normalised stage's features are centred, of unit RMS, and the same for the image
+// under a light gain and offset (PVS: an affine map of every pixel, kept by the blur); without the
+// normalisation the gain moves them.
+TEST(BlurredFeatureTest, NormalisedContrastIgnoresALightGainAndOffset) {
+  const Intrinsics k = SmallCamera();
+  const FeatureSpec spec = CurrentSpec(FeatureType::kPvs);
+  const std::unique_ptr<BlurredFeature> normalised = MakeBlurredFeature(
+      spec, k, kDepth, 8.0, BlurredGrid::kBlockPerSigma, BlurredFeature::kNoSurround, true);
+  const std::unique_ptr<BlurredFeature> plain = MakeBlurredFeature(spec, k, kDepth, 8.0);
+  GrayImage gray;
+  DepthImage depth;
+  testing::RenderPlanarTexture(k, 0.8, Eigen::Isometry3d::Identity(), &gray, &depth);
+  const GrayImage lit = (0.6 * gray.array() + 20.0).matrix();
+  const int n = normalised->dimension();
+  Eigen::VectorXd s(n), s_lit(n), plain_s(n), plain_lit(n);
+  normalised->ComputeFeatures(gray, s);
+  normalised->ComputeFeatures(lit, s_lit);
+  plain->ComputeFeatures(gray, plain_s);
+  plain->ComputeFeatures(lit, plain_lit);
+  EXPECT_NEAR(s.mean(), 0.0, 1e-12);
+  EXPECT_NEAR(s.norm() / std::sqrt(n), 1.0, 1e-12);
+  EXPECT_LT((s_lit - s).norm(), 1e-9 * s.norm());
+  EXPECT_GT((plain_lit - plain_s).norm(), 0.1 * plain_s.norm());
 }
 
 TEST(BlurredFeatureFactoryTest, NormalisedSubbandsAreRefused) {

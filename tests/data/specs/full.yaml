@@ -80,6 +80,7 @@ schedule:
   block_per_sigma: 0.5
   surround_ratio: 2.5
   late_gains_when_sharp: true
+  normalize_contrast: true
 stop:
   max_iterations: 250
   error_threshold: 0.5

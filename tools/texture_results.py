@@ -1,0 +1,212 @@
+"""The texture benchmark's section of docs/RESULTS.md: per-texture convergence rates of the controllers
+run by tools/run_texture_benchmark.sh, read from its sweep folders (one per mode, light, texture and
+controller), and the figure beside them. Imported by tools/make_results.py."""
+import csv
+import json
+import math
+import os
+import statistics
+
+CONTROLLER_TITLES = {"pvs": "PVS", "pvs-scale-space": "PVS, scale space", "lwt": "LWT-PVS (default)",
+                     "lwt-normalized": "LWT-PVS, normalised coarse stages"}
+CONTROLLER_ORDER = ["pvs", "pvs-scale-space", "lwt", "lwt-normalized"]
+GROUP_TITLES = {"camera-nominal": "camera, nominal light", "camera-varying": "camera, varying light",
+                "dynamic-nominal": "dynamic arm, nominal light", "dynamic-varying": "dynamic arm, varying light"}
+# The benchmark's two levels are the convergence sweep's levels 3 and 4 (same ranges).
+LEVEL_NAMES = {"0": "3", "1": "4"}
+
+
+def wilson(passed, ran, z=1.96):
+    """Wilson's score interval of passed / ran (the sweeps' own interval)."""
+    if ran == 0:
+        return 0.0, 1.0
+    p = passed / ran
+    centre = (p + z * z / (2 * ran)) / (1 + z * z / ran)
+    half = z * math.sqrt(p * (1 - p) / ran + z * z / (4 * ran * ran)) / (1 + z * z / ran)
+    return max(0.0, centre - half), min(1.0, centre + half)
+
+
+def read_controller(folder):
+    """{level: (ran, passed, [iterations of passed episodes])} of one controller's sweep folder, with
+    its sweep.json, or None when the folder holds no finished sweep (a sweep still running, or cut
+    short, is left out until every trial is recorded)."""
+    trials = os.path.join(folder, "trials.csv")
+    identity = os.path.join(folder, "sweep.json")
+    if not (os.path.isfile(trials) and os.path.isfile(identity)):
+        return None
+    with open(identity) as f:
+        sweep = json.load(f)
+    levels = {}
+    with open(trials, newline="") as f:
+        rows = list(csv.DictReader(f))
+    if len(rows) != sweep["trials"] * len(sweep["controllers"]):
+        return None
+    for row in rows:
+        if row["outcome"] == "unreachable":
+            continue
+        tally = levels.setdefault(row["level"], [0, 0, []])
+        tally[0] += 1
+        if row["passed"] == "1":
+            tally[1] += 1
+            tally[2].append(int(row["iterations"]))
+    return sweep, levels
+
+
+def read_benchmark(folder):
+    """{(group, texture): {controller: (sweep.json, levels)}} of the benchmark folder."""
+    found = {}
+    if not os.path.isdir(folder):
+        return found
+    for name in sorted(os.listdir(folder)):
+        parts = name.split("-", 2)
+        if len(parts) != 3:
+            continue
+        group, texture = parts[0] + "-" + parts[1], parts[2]
+        for controller in CONTROLLER_ORDER + sorted(os.listdir(os.path.join(folder, name))):
+            if controller in found.get((group, texture), {}):
+                continue
+            result = read_controller(os.path.join(folder, name, controller))
+            if result is not None:
+                found.setdefault((group, texture), {})[controller] = result
+    return found
+
+
+def rate_text(ran, passed):
+    if ran == 0:
+        return "—"
+    low, high = wilson(passed, ran)
+    return f"{100 * passed / ran:.0f} ({100 * low:.0f}–{100 * high:.0f})"
+
+
+def median_text(values):
+    return f"{statistics.median(values):.0f}" if values else "—"
+
+
+def group_table(group, textures, benchmark, controllers):
+    """The markdown rows of one (mode, light) group: per texture, each controller's rate at each level
+    and the median iterations of its passed episodes, and a row over all textures."""
+    header = "| texture | n (L3 / L4) |"
+    rule = "|---|---|"
+    for controller in controllers:
+        title = CONTROLLER_TITLES.get(controller, controller)
+        header += f" {title} L3 | {title} L4 | {title} iter. |"
+        rule += "---|---|---|"
+    lines = [header, rule]
+    totals = {c: {"0": [0, 0], "1": [0, 0], "iterations": []} for c in controllers}
+    # The pooled row counts the textures that every controller of the table has run, so that its
+    # columns compare the same starts.
+    common = [t for t in textures if all(c in benchmark.get((group, t), {}) for c in controllers)]
+    for texture in textures:
+        by_controller = benchmark.get((group, texture), {})
+        if not by_controller:
+            continue
+        counts = next(iter(by_controller.values()))[1]
+        row = f"| {texture} | {counts.get('0', [0])[0]} / {counts.get('1', [0])[0]} |"
+        for controller in controllers:
+            if controller not in by_controller:
+                row += " — | — | — |"
+                continue
+            levels = by_controller[controller][1]
+            iterations = []
+            for level in ("0", "1"):
+                ran, passed, passed_iterations = levels.get(level, (0, 0, []))
+                row += f" {rate_text(ran, passed)} |"
+                iterations += passed_iterations
+                if texture in common:
+                    totals[controller][level][0] += ran
+                    totals[controller][level][1] += passed
+            if texture in common:
+                totals[controller]["iterations"] += iterations
+            row += f" {median_text(iterations)} |"
+        lines.append(row)
+    row = f"| pooled: the {len(common)} textures every controller ran | |"
+    for controller in controllers:
+        total = totals[controller]
+        row += (f" {rate_text(*total['0'])} | {rate_text(*total['1'])} | "
+                f"{median_text(total['iterations'])} |")
+    lines.append(row)
+    return lines
+
+
+def plot_benchmark(groups, textures, benchmark, controllers, path):
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    figure, axes = plt.subplots(len(groups), 2, figsize=(13, 3.2 * len(groups)), sharey=True,
+                                squeeze=False)
+    width = 0.8 / len(controllers)
+    for panel_row, group in zip(axes, groups):
+        shown = [t for t in textures if (group, t) in benchmark]
+        for panel, level in zip(panel_row, ("0", "1")):
+            for index, controller in enumerate(controllers):
+                x, rate, low, high = [], [], [], []
+                for position, texture in enumerate(shown):
+                    result = benchmark[(group, texture)].get(controller)
+                    if result is None or result[1].get(level, (0,))[0] == 0:
+                        continue
+                    ran, passed, _ = result[1][level]
+                    interval = wilson(passed, ran)
+                    x.append(position + (index - (len(controllers) - 1) / 2) * width)
+                    rate.append(100 * passed / ran)
+                    low.append(100 * (passed / ran - interval[0]))
+                    high.append(100 * (interval[1] - passed / ran))
+                panel.bar(x, rate, width, yerr=[low, high], capsize=2,
+                          label=CONTROLLER_TITLES.get(controller, controller))
+            panel.set_xticks(range(len(shown)))
+            panel.set_xticklabels(shown, rotation=35, ha="right", fontsize=8)
+            panel.set_title(f"{GROUP_TITLES.get(group, group)}, level {LEVEL_NAMES[level]}", fontsize=10)
+            panel.set_ylim(0, 102)
+            panel.grid(True, axis="y", alpha=0.3)
+        panel_row[0].set_ylabel("converged (%), 95 % interval")
+    axes[0][0].legend(loc="lower left", fontsize=8)
+    save_figure(figure, path, 100)
+
+
+def save_figure(figure, path, dpi):
+    """Lays out and writes a matplotlib figure under a temporary name, then renames it into place."""
+    import matplotlib.pyplot as plt
+    figure.tight_layout()
+    temporary = path + ".partial.png"
+    figure.savefig(temporary, dpi=dpi)
+    plt.close(figure)
+    os.replace(temporary, path)
+
+
+def texture_section(folder, out_path, root):
+    """The markdown lines of the texture benchmark, and writes its figure beside the output as
+    sweeps/textures.png. No lines when the folder holds no finished sweep."""
+    benchmark = read_benchmark(folder)
+    if not benchmark:
+        return []
+    groups = [g for g in GROUP_TITLES if any(key[0] == g for key in benchmark)]
+    textures = sorted({key[1] for key in benchmark})
+    present = {c for by_controller in benchmark.values() for c in by_controller}
+    controllers = [c for c in CONTROLLER_ORDER if c in present] + sorted(present - set(CONTROLLER_ORDER))
+    sweep = next(iter(next(iter(benchmark.values())).values()))[0]
+    figure_path = os.path.join(os.path.dirname(os.path.abspath(out_path)), "sweeps", "textures.png")
+    os.makedirs(os.path.dirname(figure_path), exist_ok=True)
+    plot_benchmark(groups, textures, benchmark, controllers, figure_path)
+    relative_figure = os.path.relpath(figure_path, os.path.dirname(out_path))
+    lines = [
+        "", "## Texture benchmark (`tools/run_texture_benchmark.sh`)", "",
+        f"The convergence sweep's two hardest levels (level 3: 66–88 mm, 28.2–37.6°; level 4: 88–110 mm, "
+        f"37.6–47°; `{sweep['spec_path']}` with `--set sweep.levels=2` and those ranges) on every texture "
+        f"of `textures/` (textures/README.md: what each one is and its licence), `--seed {sweep['seed']}`, "
+        f"{sweep['trials'] // 2} starts a level (fewer in dynamic mode), every controller on the same draws. "
+        "Controllers: *PVS* is classical photometric visual servoing (the sharp image only, L at the current "
+        "image); *PVS, scale space* the same pixels through the default Gaussian schedule with L the mean of "
+        "the current and desired images' (`features.type: pvs`); *LWT-PVS (default)* pvsim's default "
+        "controller; *LWT-PVS, normalised coarse stages* the default with "
+        "`schedule.normalize_contrast: true` (a zero-mean normalised cost at the blurred stages; not the "
+        "default). A dash: not run. Varying light: the thesis-variation preset with cubic illumination compensation for "
+        "every controller. Rate in % (95 % Wilson interval) over the reachable starts, n per level; "
+        "*iter.* is the median number of iterations of the passed episodes at both levels. The sweep folders "
+        f"are under `{os.path.relpath(folder, root)}/<mode>-<light>-<texture>/<controller>/`, each "
+        "trials.csv with the `pvsim run` line that repeats every episode.",
+        "", f"![texture benchmark]({relative_figure})", "",
+    ]
+    for group in groups:
+        lines += [f"**{GROUP_TITLES.get(group, group)}**", ""]
+        lines += group_table(group, textures, benchmark, controllers)
+        lines.append("")
+    return lines
