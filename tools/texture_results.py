@@ -93,9 +93,9 @@ def group_table(group, textures, benchmark, controllers):
         rule += "---|---|---|"
     lines = [header, rule]
     totals = {c: {"0": [0, 0], "1": [0, 0], "iterations": []} for c in controllers}
-    # The pooled row counts the textures that every controller of the table has run, so that its
-    # columns compare the same starts.
-    common = [t for t in textures if all(c in benchmark.get((group, t), {}) for c in controllers)]
+    # The pooled row counts, for each controller, the textures it has run (the columns compare the
+    # same starts only where every controller ran every texture).
+    common = textures
     for texture in textures:
         by_controller = benchmark.get((group, texture), {})
         if not by_controller:
@@ -119,7 +119,7 @@ def group_table(group, textures, benchmark, controllers):
                 totals[controller]["iterations"] += iterations
             row += f" {median_text(iterations)} |"
         lines.append(row)
-    row = f"| pooled: the {len(common)} textures every controller ran | |"
+    row = "| pooled over the textures each controller ran | |"
     for controller in controllers:
         total = totals[controller]
         row += (f" {rate_text(*total['0'])} | {rate_text(*total['1'])} | "
@@ -183,6 +183,8 @@ def texture_section(folder, out_path, root):
     present = {c for by_controller in benchmark.values() for c in by_controller}
     controllers = [c for c in CONTROLLER_ORDER if c in present] + sorted(present - set(CONTROLLER_ORDER))
     sweep = next(iter(next(iter(benchmark.values())).values()))[0]
+    most_starts = max(s["trials"] for by_controller in benchmark.values()
+                      for s, _ in by_controller.values()) // 2
     figure_path = os.path.join(os.path.dirname(os.path.abspath(out_path)), "sweeps", "textures.png")
     os.makedirs(os.path.dirname(figure_path), exist_ok=True)
     plot_benchmark(groups, textures, benchmark, controllers, figure_path)
@@ -192,7 +194,8 @@ def texture_section(folder, out_path, root):
         f"The convergence sweep's two hardest levels (level 3: 66–88 mm, 28.2–37.6°; level 4: 88–110 mm, "
         f"37.6–47°; `{sweep['spec_path']}` with `--set sweep.levels=2` and those ranges) on every texture "
         f"of `textures/` (textures/README.md: what each one is and its licence), `--seed {sweep['seed']}`, "
-        f"{sweep['trials'] // 2} starts a level (fewer in dynamic mode), every controller on the same draws. "
+        f"up to {most_starts} starts a level (n: the reachable ones of each row), every controller on the "
+        "same draws. "
         "Controllers: *PVS* is classical photometric visual servoing (the sharp image only, L at the current "
         "image); *PVS, scale space* the same pixels through the default Gaussian schedule with L the mean of "
         "the current and desired images' (`features.type: pvs`); *LWT-PVS (default)* pvsim's default "
