@@ -218,22 +218,22 @@ Eigen::Matrix4d RigidPose(const py::object& pose) {
 
 // ---- Specs ----
 
-episode::EpisodeSpec LoadSpec(const std::optional<std::string>& path, const py::object& set) {
+spec::EpisodeSpec LoadSpec(const std::optional<std::string>& path, const py::object& set) {
   const std::vector<std::string> arguments = SetArguments(set);
-  return episode::LoadSpec(path.value_or(""), arguments, kDataDir);
+  return spec::LoadSpec(path.value_or(""), arguments, kDataDir);
 }
 
-episode::EpisodeSpec WithSet(const episode::EpisodeSpec& spec, const py::object& set) {
+spec::EpisodeSpec WithSet(const spec::EpisodeSpec& spec, const py::object& set) {
   std::map<std::string, YAML::Node> overrides;
   for (const std::string& argument : SetArguments(set)) {
-    std::pair<std::string, YAML::Node> parsed = episode::ParseSetArgument(argument);
+    std::pair<std::string, YAML::Node> parsed = spec::ParseSetArgument(argument);
     overrides[parsed.first] = parsed.second;
   }
-  return episode::ApplyOverrides(spec, overrides);
+  return spec::ApplyOverrides(spec, overrides);
 }
 
-py::object SpecValue(const episode::EpisodeSpec& spec, const std::string& key) {
-  YAML::Node node = YAML::Load(episode::WriteResolvedSpec(spec));
+py::object SpecValue(const spec::EpisodeSpec& spec, const std::string& key) {
+  YAML::Node node = YAML::Load(spec::WriteResolvedSpec(spec));
   std::stringstream parts(key);
   std::string part;
   while (std::getline(parts, part, '.')) {
@@ -268,10 +268,10 @@ LiveEpisodes& Live() {
 /// One episode with its own world, renderer (OSMesa context) and state.
 class PyEpisode {
  public:
-  explicit PyEpisode(const episode::EpisodeSpec& spec) : spec_(spec) {
+  explicit PyEpisode(const spec::EpisodeSpec& spec) : spec_(spec) {
     {
       py::gil_scoped_release release;
-      world_ = std::make_unique<world::World>(episode::MakeWorldOptions(spec_));
+      world_ = std::make_unique<world::World>(spec::MakeWorldOptions(spec_));
       renderer_ = std::make_unique<render::Renderer>(world_->model());
       episode_ = std::make_unique<episode::Episode>(spec_, *world_, *renderer_);
       scratch_ = std::make_unique<world::WorldState>(*world_);
@@ -342,7 +342,7 @@ class PyEpisode {
     if (seed && *seed != spec_.seed) {
       // The seed drives the episode's own draws (lighting): a new one needs a new episode. Built
       // before the old one goes, so that an error leaves the episode as it was.
-      episode::EpisodeSpec seeded = spec_;
+      spec::EpisodeSpec seeded = spec_;
       seeded.seed = *seed;
       auto fresh = std::make_unique<episode::Episode>(seeded, *world_, *renderer_);
       episode_ = std::move(fresh);
@@ -466,7 +466,7 @@ class PyEpisode {
     const OneCallAtATime in_use(*this);
     return !episode_;
   }
-  episode::EpisodeSpec spec() const {
+  spec::EpisodeSpec spec() const {
     const OneCallAtATime in_use(*this);
     return spec_;
   }
@@ -523,7 +523,7 @@ class PyEpisode {
     renderer_->Render(model, data, world_->camera_id(), request, extra_);
   }
 
-  episode::EpisodeSpec spec_;
+  spec::EpisodeSpec spec_;
   std::unique_ptr<world::World> world_;
   std::unique_ptr<render::Renderer> renderer_;
   std::unique_ptr<episode::Episode> episode_;
@@ -595,7 +595,7 @@ class CtrlC {
   void (*previous_)(int) = SIG_DFL;
 };
 
-py::dict Run(const episode::EpisodeSpec& spec, const std::optional<std::string>& out, bool video) {
+py::dict Run(const spec::EpisodeSpec& spec, const std::optional<std::string>& out, bool video) {
   cli::EpisodeRunOutput output;
   CtrlC ctrl_c;
   {
@@ -616,28 +616,28 @@ std::string TemporaryFolder() {
   return pattern;
 }
 
-py::list Sweep(const episode::EpisodeSpec& spec, int trials, std::int64_t seed, int jobs,
+py::list Sweep(const spec::EpisodeSpec& spec, int trials, std::int64_t seed, int jobs,
                const std::optional<std::string>& out, const std::string& shard) {
-  episode::SweepOptions options;
+  sweeps::SweepOptions options;
   options.trials = trials;
   options.seed = seed;
   options.jobs = jobs;
-  episode::ParseShard(shard, "sweep", "shard", options.shard_index, options.shard_count);
+  sweeps::ParseShard(shard, "sweep", "shard", options.shard_index, options.shard_count);
   const bool temporary = !out.has_value();
   options.out_dir = temporary ? TemporaryFolder() + "/sweep" : *out;
   const auto remove_temporary = [&] {
     if (temporary)
       std::filesystem::remove_all(std::filesystem::path(options.out_dir).parent_path());
   };
-  std::vector<episode::TrialRecord> records;
+  std::vector<sweeps::TrialRecord> records;
   CtrlC ctrl_c;
   try {
     {
       py::gil_scoped_release release;
-      episode::CheckSweepOptions(options);
-      const episode::SweepReport report = episode::RunSweep(spec, options, nullptr, ctrl_c.flag());
-      records = episode::ReadTrialRecords(options.out_dir + "/trials.jsonl", false);
-      episode::SortRecords(records, report.controllers);
+      sweeps::CheckSweepOptions(options);
+      const sweeps::SweepReport report = sweeps::RunSweep(spec, options, nullptr, ctrl_c.flag());
+      records = sweeps::ReadTrialRecords(options.out_dir + "/trials.jsonl", false);
+      sweeps::SortRecords(records, report.controllers);
     }
     ctrl_c.Raise();  // the finished episodes stay recorded in `out`, for a rerun to resume
   } catch (...) {
@@ -646,8 +646,8 @@ py::list Sweep(const episode::EpisodeSpec& spec, int trials, std::int64_t seed, 
   }
   remove_temporary();
   py::list list;
-  for (const episode::TrialRecord& record : records) {
-    list.append(JsonLoads(episode::TrialJsonLine(record)));
+  for (const sweeps::TrialRecord& record : records) {
+    list.append(JsonLoads(sweeps::TrialJsonLine(record)));
   }
   return list;
 }
@@ -690,18 +690,18 @@ the attributes file, field and problem hold the parts.)doc",
     }
   });
 
-  py::class_<episode::EpisodeSpec>(m, "Spec",
-                                   R"doc(A resolved episode spec: every default filled in.
+  py::class_<spec::EpisodeSpec>(m, "Spec",
+                                R"doc(A resolved episode spec: every default filled in.
 
     spec = pvsim.load_spec('scenes/cases/small-pvs-camera.yaml')
     spec['control.lambda']                  # a dotted key -> 15
     faster = spec.with_set({'control.lambda': 30})
     text = spec.to_yaml()                    # what `pvsim run` writes as spec.yaml)doc")
-      .def("to_yaml", &episode::WriteResolvedSpec, "The resolved spec as YAML text.")
+      .def("to_yaml", &spec::WriteResolvedSpec, "The resolved spec as YAML text.")
       .def(
           "to_dict",
-          [](const episode::EpisodeSpec& spec) {
-            return FromYaml(YAML::Load(episode::WriteResolvedSpec(spec)));
+          [](const spec::EpisodeSpec& spec) {
+            return FromYaml(YAML::Load(spec::WriteResolvedSpec(spec)));
           },
           "The resolved spec as nested dicts.")
       .def("__getitem__", &SpecValue, py::arg("key"),
@@ -712,11 +712,11 @@ the attributes file, field and problem hold the parts.)doc",
 paths resolve against the working directory, then the repository.
 Raises InputError naming '--set', the key and the problem.)doc")
       .def_property_readonly(
-          "source", [](const episode::EpisodeSpec& spec) { return spec.source.label(); },
+          "source", [](const spec::EpisodeSpec& spec) { return spec.source.label(); },
           "Where the spec came from: its file, or the embedded default.")
       .def_property_readonly(
-          "seed", [](const episode::EpisodeSpec& spec) { return spec.seed; }, "The spec's seed.")
-      .def("__repr__", [](const episode::EpisodeSpec& spec) {
+          "seed", [](const spec::EpisodeSpec& spec) { return spec.seed; }, "The spec's seed.")
+      .def("__repr__", [](const spec::EpisodeSpec& spec) {
         return "<pvsim.Spec " + spec.source.label() + ", " +
                std::string(ToString(spec.features.type)) + " features, " +
                std::string(ToString(spec.motion.mode)) + " motion>";
@@ -775,7 +775,7 @@ An Episode owns its world, state and off-screen renderer (an OSMesa context):
 several may live in one process, each used by one thread at a time (a call while
 another thread is inside one raises RuntimeError); rendering,
 features and physics release the GIL, so episodes in threads run in parallel.)doc")
-      .def(py::init<const episode::EpisodeSpec&>(), py::arg("spec"),
+      .def(py::init<const spec::EpisodeSpec&>(), py::arg("spec"),
            R"doc(Solves the desired and start poses, renders I* under nominal light and
 builds the feature, the law and the motion. Raises InputError when a pose is
 unreachable.)doc")

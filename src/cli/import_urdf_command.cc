@@ -23,7 +23,7 @@ struct ImportUrdfArguments {
   std::vector<std::string> packages;  // NAME=DIR
   std::vector<std::string> locks;     // JOINT=VALUE
   std::string scene_dir;              // folder of the scene that will include the MJCF
-  world::UrdfImportOptions options;
+  import::UrdfImportOptions options;
 };
 
 /// NAME=VALUE pairs of a repeatable option, in the order given.
@@ -67,9 +67,9 @@ void CheckOutReplacesOnlyAnEarlierImport(const std::string& urdf_path, const std
   }
   if (!fs::exists(fs::symlink_status(out_path, error))) return;
   std::ifstream existing(out_path, std::ios::binary);
-  std::string head(sizeof(world::kImportedMjcfHeader) - 1, '\0');
+  std::string head(sizeof(import::kImportedMjcfHeader) - 1, '\0');
   existing.read(head.data(), static_cast<std::streamsize>(head.size()));
-  if (!fs::is_regular_file(out_path, error) || !existing || head != world::kImportedMjcfHeader) {
+  if (!fs::is_regular_file(out_path, error) || !existing || head != import::kImportedMjcfHeader) {
     throw InputError("command line", "--out",
                      out_path + " exists and is not an MJCF written by pvsim import-urdf; it is "
                      "left as it is");
@@ -78,7 +78,7 @@ void CheckOutReplacesOnlyAnEarlierImport(const std::string& urdf_path, const std
 
 void RunImportUrdf(const ImportUrdfArguments& arguments) {
   CheckOutReplacesOnlyAnEarlierImport(arguments.urdf_path, arguments.out_path);
-  world::UrdfImportOptions options = arguments.options;
+  import::UrdfImportOptions options = arguments.options;
   if (!arguments.camera_mount.empty()) {
     if (arguments.camera_mount.size() != 6) {
       throw InputError("command line", "--camera-mount",
@@ -107,8 +107,8 @@ void RunImportUrdf(const ImportUrdfArguments& arguments) {
     if (error) throw InputError("command line", "--scene-dir", "cannot resolve the folder");
     options.mesh_reference_directory = meshes.lexically_relative(scene).generic_string();
   }
-  const world::ImportedArm arm = world::ImportUrdf(arguments.urdf_path, options);
-  world::WriteImportedArm(arm, arguments.out_path);
+  const import::ImportedArm arm = import::ImportUrdf(arguments.urdf_path, options);
+  import::WriteImportedArm(arm, arguments.out_path);
   for (const std::string& note : arm.notes) std::cout << "import-urdf: " << note << "\n";
   std::cout << "import-urdf: wrote " << arguments.out_path;
   if (!arm.meshes.empty()) {

@@ -27,9 +27,9 @@ void PrintReachability(const char* label, const world::IkResult& result) {
 }
 
 int RunInfo(const InfoArguments& arguments, const CommandContext& context) {
-  const episode::EpisodeSpec spec =
-      episode::LoadSpec(arguments.spec_path, arguments.sets, context.data_dir);
-  const world::World world(episode::MakeWorldOptions(spec));
+  const spec::EpisodeSpec spec =
+      spec::LoadSpec(arguments.spec_path, arguments.sets, context.data_dir);
+  const world::World world(spec::MakeWorldOptions(spec));
   const mjModel* m = world.model();
   std::printf("scene    %s\n", spec.scene.c_str());
   if (!spec.arm.empty())

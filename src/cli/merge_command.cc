@@ -17,7 +17,7 @@ struct MergeArguments {
 };
 
 int RunMergeCommand(const MergeArguments& arguments) {
-  const episode::MergeReport report = episode::MergeSweeps(arguments.dirs, arguments.out);
+  const sweeps::MergeReport report = sweeps::MergeSweeps(arguments.dirs, arguments.out);
   if (!arguments.quiet) {
     const int expected =
         report.manifest.trials * static_cast<int>(report.manifest.controllers.size());
@@ -32,7 +32,7 @@ int RunMergeCommand(const MergeArguments& arguments) {
         "  outputs     %s/{sweep.json, spec.yaml, trials.jsonl, trials.csv, results.csv, "
         "results.json, "
         "results.md}\n\n%s",
-        arguments.out.c_str(), episode::ResultsMarkdown(report.results).c_str());
+        arguments.out.c_str(), sweeps::ResultsMarkdown(report.results).c_str());
   }
   return report.complete ? 0 : 1;
 }

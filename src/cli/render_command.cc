@@ -9,9 +9,10 @@
 #include <vector>
 
 #include "cli/commands.h"
+#include "core/atomic_file.h"
 #include "core/errors.h"
 #include "episode/scenario.h"
-#include "outputs/atomic_file.h"
+#include "outputs/image_encoding.h"
 #include "render/renderer.h"
 #include "spec/spec_loader.h"
 #include "spec/stage_options.h"
@@ -29,9 +30,9 @@ struct RenderArguments {
 };
 
 int RunRender(const RenderArguments& arguments, const CommandContext& context) {
-  const episode::EpisodeSpec spec =
-      episode::LoadSpec(arguments.spec_path, arguments.sets, context.data_dir);
-  const world::World world(episode::MakeWorldOptions(spec));
+  const spec::EpisodeSpec spec =
+      spec::LoadSpec(arguments.spec_path, arguments.sets, context.data_dir);
+  const world::World world(spec::MakeWorldOptions(spec));
   int camera_id = world.camera_id();
   if (!arguments.view.empty()) {
     camera_id = mj_name2id(world.model(), mjOBJ_CAMERA, arguments.view.c_str());
@@ -64,16 +65,16 @@ int RunRender(const RenderArguments& arguments, const CommandContext& context) {
   cv::Mat gray8;
   gray.convertTo(gray8, CV_8U);  // rounds to nearest
   // Both encoded, then written together: a bad --depth must not leave a new --out behind.
-  std::vector<episode::OutputFile> files = {
-      {arguments.out, episode::EncodeImage(arguments.out, gray8, "--out"), "--out"}};
+  std::vector<OutputFile> files = {
+      {arguments.out, outputs::EncodeImage(arguments.out, gray8, "--out"), "--out"}};
   if (!arguments.depth_out.empty()) {
     cv::Mat depth64(images.height, images.width, CV_64F, images.depth.data());
     cv::Mat depth32;
     depth64.convertTo(depth32, CV_32F);
     files.push_back({arguments.depth_out,
-                     episode::EncodeImage(arguments.depth_out, depth32, "--depth"), "--depth"});
+                     outputs::EncodeImage(arguments.depth_out, depth32, "--depth"), "--depth"});
   }
-  episode::WriteFilesAtomically(files);
+  WriteFilesAtomically(files);
   std::printf("wrote %s (%s pose, %d×%d)\n", arguments.out.c_str(), arguments.pose.c_str(),
               images.width, images.height);
   if (!arguments.depth_out.empty()) {

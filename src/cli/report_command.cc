@@ -20,6 +20,7 @@
 
 #include "cli/commands.h"
 #include "core/errors.h"
+#include "core/types.h"
 #include "episode/log_schema.h"
 #include "outputs/json_integer.h"
 
@@ -27,8 +28,6 @@ namespace pvsim::cli {
 namespace {
 
 namespace fs = std::filesystem;
-
-constexpr double kRadToDeg = 180.0 / M_PI;
 
 /// log.csv as columns of numbers, addressed by header name.
 struct LogTable {
@@ -134,7 +133,7 @@ class SummaryField {
     } else if constexpr (std::is_same_v<T, std::string>) {
       if (!value_->is_string()) Fail("a string");
     } else if constexpr (std::is_integral_v<T>) {
-      return episode::ExactJsonInteger<T>(*value_, file_, name_);  // 1e10 is not an int
+      return outputs::ExactJsonInteger<T>(*value_, file_, name_);  // 1e10 is not an int
     } else {
       if (!value_->is_number()) Fail("a number");
     }

@@ -51,7 +51,7 @@ std::string DefaultOutDir(const std::string& spec_path) {
   return "runs/" + stem;
 }
 
-void PrintSummary(const episode::EpisodeSpec& spec, const EpisodeRunOutput& output) {
+void PrintSummary(const spec::EpisodeSpec& spec, const EpisodeRunOutput& output) {
   const episode::EpisodeResult& result = output.result;
   const episode::PoseErrorReport& error = result.final_error;
   std::printf("pvsim run: %s, %s features, %s motion, %s lighting\n", spec.source.label().c_str(),
@@ -84,8 +84,8 @@ void PrintSummary(const episode::EpisodeSpec& spec, const EpisodeRunOutput& outp
 }
 
 int RunEpisodeCommand(const RunArguments& arguments, const CommandContext& context) {
-  const episode::EpisodeSpec spec =
-      episode::LoadSpec(arguments.spec_path, arguments.sets, context.data_dir);
+  const spec::EpisodeSpec spec =
+      spec::LoadSpec(arguments.spec_path, arguments.sets, context.data_dir);
   const std::string out_dir =
       arguments.out.empty() ? DefaultOutDir(arguments.spec_path) : arguments.out;
   // SIGTERM (kill, a batch system's time limit) stops the episode as Ctrl-C does, so that the run

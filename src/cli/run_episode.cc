@@ -31,27 +31,27 @@ class ObserverPair : public episode::EpisodeObserver {
 
 }  // namespace
 
-EpisodeRunOutput RunEpisode(const episode::EpisodeSpec& spec, const std::string& out_dir,
-                            bool video, episode::EpisodeObserver* progress,
+EpisodeRunOutput RunEpisode(const spec::EpisodeSpec& spec, const std::string& out_dir, bool video,
+                            episode::EpisodeObserver* progress,
                             const std::atomic<bool>* interrupt) {
   if (video && out_dir.empty()) {
     throw InputError("run", "video", "needs a run directory (out) to write video.mp4 into");
   }
-  std::optional<episode::RunDirectory> run_directory;  // removed again unless the run completes
+  std::optional<outputs::RunDirectory> run_directory;  // removed again unless the run completes
   if (!out_dir.empty()) run_directory.emplace(out_dir);
 
   // The video's outside view is rendered by the same renderer at panel size: grow its off-screen
   // buffer.
-  const episode::VideoLayout layout =
-      episode::MakeVideoLayout(spec.video, spec.camera.width, spec.camera.height);
+  const outputs::VideoLayout layout =
+      outputs::MakeVideoLayout(spec.video, spec.camera.width, spec.camera.height);
   const world::World world(
-      video ? episode::MakeWorldOptions(spec, layout.panel_width, layout.panel_height)
-            : episode::MakeWorldOptions(spec));
+      video ? spec::MakeWorldOptions(spec, layout.panel_width, layout.panel_height)
+            : spec::MakeWorldOptions(spec));
   render::Renderer renderer(world.model());
   episode::Episode episode(spec, world, renderer);
-  std::unique_ptr<episode::VideoWriter> video_writer;
+  std::unique_ptr<outputs::VideoWriter> video_writer;
   if (video) {
-    video_writer = std::make_unique<episode::VideoWriter>(
+    video_writer = std::make_unique<outputs::VideoWriter>(
         run_directory->PathOf("video.mp4"), spec.video, world, renderer, episode.scenario());
   }
 
@@ -68,9 +68,9 @@ EpisodeRunOutput RunEpisode(const episode::EpisodeSpec& spec, const std::string&
     output.video_height = video_writer->layout().frame_height;
     output.video_codec = video_writer->codec();
   }
-  output.summary_json = episode::SummaryJson(spec, output.result, renderer.gl_renderer());
+  output.summary_json = outputs::SummaryJson(spec, output.result, renderer.gl_renderer());
   if (run_directory) {
-    run_directory->WriteText("spec.yaml", episode::WriteResolvedSpec(spec));
+    run_directory->WriteText("spec.yaml", spec::WriteResolvedSpec(spec));
     run_directory->WriteText("log.csv", episode.log().ToCsv());
     run_directory->WriteText("summary.json", output.summary_json);
     run_directory->Publish();

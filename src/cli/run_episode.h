@@ -26,8 +26,8 @@ struct EpisodeRunOutput {
 /// null) sees every iteration; `interrupt`, when set, stops the episode as interrupted.
 /// @throws InputError on a spec value that does not fit the scene, an unreachable pose, a bad
 /// `out_dir`, or `video` without `out_dir`.
-EpisodeRunOutput RunEpisode(const episode::EpisodeSpec& spec, const std::string& out_dir,
-                            bool video, episode::EpisodeObserver* progress = nullptr,
+EpisodeRunOutput RunEpisode(const spec::EpisodeSpec& spec, const std::string& out_dir, bool video,
+                            episode::EpisodeObserver* progress = nullptr,
                             const std::atomic<bool>* interrupt = nullptr);
 
 }  // namespace pvsim::cli

@@ -48,11 +48,11 @@ std::string Clock(double seconds) {
 }
 
 /// A progress bar redrawn in place on a terminal, or a plain line every 30 s (logs, batch jobs).
-class SweepProgressDisplay : public episode::SweepProgressObserver {
+class SweepProgressDisplay : public sweeps::SweepProgressObserver {
  public:
   explicit SweepProgressDisplay(bool terminal) : terminal_(terminal) {}
 
-  void OnProgress(const episode::SweepProgress& p) override {
+  void OnProgress(const sweeps::SweepProgress& p) override {
     last_ = p;
     const bool last = p.run_now == p.to_run;
     if (terminal_) {
@@ -78,7 +78,7 @@ class SweepProgressDisplay : public episode::SweepProgressObserver {
   }
 
  private:
-  static void Draw(const episode::SweepProgress& p) {
+  static void Draw(const sweeps::SweepProgress& p) {
     constexpr int kWidth = 30;
     const int filled = p.total > 0 ? kWidth * p.done / p.total : kWidth;
     const std::string bar = std::string(filled, '#') + std::string(kWidth - filled, '.');
@@ -86,7 +86,7 @@ class SweepProgressDisplay : public episode::SweepProgressObserver {
                  p.done, p.total, p.rate, p.passed, p.run_now, Clock(p.remaining_s).c_str());
   }
 
-  void Print(const episode::SweepProgress& p) {
+  void Print(const sweeps::SweepProgress& p) {
     pending_ = false;
     std::fprintf(stderr, "pvsim sweep: %d/%d episodes, %.2f/s, passed %d/%d, elapsed %s, left %s\n",
                  p.done, p.total, p.rate, p.passed, p.run_now, Clock(p.elapsed_s).c_str(),
@@ -96,28 +96,28 @@ class SweepProgressDisplay : public episode::SweepProgressObserver {
   bool terminal_;
   bool open_line_ = false;  // the bar is drawn without its newline
   bool pending_ = false;    // a state not printed yet (plain lines)
-  episode::SweepProgress last_;
+  sweeps::SweepProgress last_;
   std::chrono::steady_clock::time_point last_line_ = std::chrono::steady_clock::now();
 };
 
 int RunSweepCommand(const SweepArguments& arguments, const CommandContext& context) {
-  episode::SweepOptions options;
+  sweeps::SweepOptions options;
   options.trials = arguments.trials;
   options.seed = arguments.seed;
   options.jobs = arguments.jobs;
-  episode::ParseShard(arguments.shard, "command line", "--shard", options.shard_index,
-                      options.shard_count);
+  sweeps::ParseShard(arguments.shard, "command line", "--shard", options.shard_index,
+                     options.shard_count);
   options.out_dir = arguments.out;
   options.limit = arguments.limit;
-  episode::CheckSweepOptions(options);  // before the spec loads, so flag errors come first
-  const episode::EpisodeSpec spec =
-      episode::LoadSpec(arguments.spec_path, arguments.sets, context.data_dir);
+  sweeps::CheckSweepOptions(options);  // before the spec loads, so flag errors come first
+  const spec::EpisodeSpec spec =
+      spec::LoadSpec(arguments.spec_path, arguments.sets, context.data_dir);
 
   SweepProgressDisplay display(::isatty(STDERR_FILENO) != 0);
   std::signal(SIGINT, OnSweepSignal);
   std::signal(SIGTERM, OnSweepSignal);  // Slurm's time limit: stop cleanly, resume later
-  const episode::SweepReport report =
-      episode::RunSweep(spec, options, arguments.quiet ? nullptr : &display, &sweep_interrupted);
+  const sweeps::SweepReport report =
+      sweeps::RunSweep(spec, options, arguments.quiet ? nullptr : &display, &sweep_interrupted);
   std::signal(SIGINT, SIG_DFL);
   std::signal(SIGTERM, SIG_DFL);
   if (!arguments.quiet) {
@@ -137,7 +137,7 @@ int RunSweepCommand(const SweepArguments& arguments, const CommandContext& conte
         arguments.out.c_str());
     // One shard's table is a fraction of the sweep's: pvsim merge prints the whole one.
     if (options.shard_count == 1)
-      std::printf("\n%s", episode::ResultsMarkdown(report.results).c_str());
+      std::printf("\n%s", sweeps::ResultsMarkdown(report.results).c_str());
   }
   return report.complete ? 0 : 1;
 }

@@ -10,8 +10,6 @@
 namespace pvsim::control {
 namespace {
 
-constexpr double kRadToDeg = 180.0 / M_PI;
-
 std::string Got(double value) {
   std::ostringstream text;
   text << value;

@@ -4,7 +4,12 @@
 #include <Eigen/Core>
 #include <Eigen/Geometry>
 
+#include <cmath>
+
 namespace pvsim {
+
+/// Degrees per radian.
+inline constexpr double kRadToDeg = 180.0 / M_PI;
 
 using Vector6d = Eigen::Matrix<double, 6, 1>;
 using Matrix6d = Eigen::Matrix<double, 6, 6>;

@@ -20,8 +20,6 @@ double Milliseconds(Clock::time_point from, Clock::time_point to) {
   return std::chrono::duration<double, std::milli>(to - from).count();
 }
 
-constexpr double kRadToDeg = 180.0 / M_PI;
-
 double Median(std::vector<double>& values, int count) {
   if (count <= 0) return 0.0;
   const auto middle = values.begin() + count / 2;
@@ -29,7 +27,7 @@ double Median(std::vector<double>& values, int count) {
   return *middle;
 }
 
-bool PassesCriteria(const PoseErrorReport& error, const PassSpec& pass) {
+bool PassesCriteria(const PoseErrorReport& error, const spec::PassSpec& pass) {
   return (error.translation_mm.array().abs() <= pass.translation_mm).all() &&
          (error.rotation_deg.array().abs() <= pass.rotation_deg).all();
 }
@@ -49,7 +47,8 @@ PoseErrorReport MakePoseErrorReport(const Eigen::Isometry3d& w_T_desired,
 
 // The stages it builds (scenario, lighting, law, motion) name the spec file in their input errors;
 // the handler names where the key was given instead when that was elsewhere (`--set`).
-Episode::Episode(const EpisodeSpec& spec, const world::World& world, render::Renderer& renderer) try
+Episode::Episode(const spec::EpisodeSpec& spec, const world::World& world,
+                 render::Renderer& renderer) try
     : spec_(spec),
       world_(world),
       renderer_(renderer),
@@ -75,7 +74,7 @@ Episode::Episode(const EpisodeSpec& spec, const world::World& world, render::Ren
   request_.psf_sigma_px = spec.camera.psf_sigma_px;
   // The surround is the blurred stages' defence against light changes; under constant light it
   // only narrows the basin (thesis-1 stalls with it), so it follows the compensation.
-  const double surround_ratio = spec.features.illumination != IlluminationModel::kNone
+  const double surround_ratio = spec.features.illumination != vision::IlluminationModel::kNone
                                     ? spec.schedule.surround_ratio
                                     : vision::BlurredFeature::kNoSurround;
   for (const double sigma : spec.schedule.blur_sigma_px) {
@@ -108,7 +107,7 @@ Episode::Episode(const EpisodeSpec& spec, const world::World& world, render::Ren
   }
   BeginStage();
 
-  if (spec.features.illumination != IlluminationModel::kNone) {
+  if (spec.features.illumination != vision::IlluminationModel::kNone) {
     const int degree = vision::GainFieldDegree(spec.features.illumination);
     compensation_ = std::make_unique<vision::IlluminationCompensation>(world_.intrinsics(), degree,
                                                                        spec.features.border);
@@ -288,10 +287,10 @@ void Episode::Sense() {
   }
   loop_.law_iteration = schedule_.stage_iteration() - 1;
   if (spec_.schedule.late_gains_when_sharp && schedule_.final_stage() &&
-      schedule_.stage_count() > 1 && spec_.control.gains == GainScheduleKind::kVisp) {
+      schedule_.stage_count() > 1 && spec_.control.gains == control::GainScheduleKind::kVisp) {
     loop_.law_iteration += control::VispGains::kSwitchIteration;
   }
-  phase_began = phase_began || (spec_.control.gains == GainScheduleKind::kVisp &&
+  phase_began = phase_began || (spec_.control.gains == control::GainScheduleKind::kVisp &&
                                 loop_.law_iteration == control::VispGains::kSwitchIteration);
   const Clock::time_point t2 = Clock::now();
 

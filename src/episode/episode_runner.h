@@ -85,7 +85,7 @@ class Episode {
   /// Solves the desired and start poses, renders I* under nominal light, builds the feature, the
   /// law and the motion. `world` and `renderer` (made from world.model()) must outlive the episode.
   /// @throws InputError when a pose is unreachable or a spec value does not fit the scene.
-  Episode(const EpisodeSpec& spec, const world::World& world, render::Renderer& renderer);
+  Episode(const spec::EpisodeSpec& spec, const world::World& world, render::Renderer& renderer);
   ~Episode();
 
   /// Runs the loop to its outcome from the start pose; runs again from the start when called again.
@@ -182,7 +182,7 @@ class Episode {
   void WriteLogRow(const IterationRecord& record);
   void Notify(EpisodeObserver& observer, const IterationRecord& record, Outcome outcome);
 
-  EpisodeSpec spec_;
+  spec::EpisodeSpec spec_;
   const world::World& world_;
   render::Renderer& renderer_;
   world::WorldState state_;

@@ -3,15 +3,15 @@
 #include <cmath>
 
 #include "core/errors.h"
+#include "core/types.h"
 
 namespace pvsim::episode {
 namespace {
-constexpr double kRadToDeg = 180.0 / M_PI;
 // The cost must fall below this fraction of the stage's best to count as progress.
 constexpr double kCostProgressFactor = 0.999;
 }  // namespace
 
-ScaleSchedule::ScaleSchedule(const ScheduleSpec& spec) : spec_(spec) {
+ScaleSchedule::ScaleSchedule(const spec::ScheduleSpec& spec) : spec_(spec) {
   PVSIM_THROW_UNLESS(!spec_.blur_sigma_px.empty() && spec_.blur_sigma_px.back() == 0.0,
                      spec_.blur_sigma_px.size());
   Reset();

@@ -13,7 +13,7 @@ namespace pvsim::episode {
 /// schedule.stage_max_iterations updates; the last stage ends only by the stop rules.
 class ScaleSchedule {
  public:
-  explicit ScaleSchedule(const ScheduleSpec& spec);
+  explicit ScaleSchedule(const spec::ScheduleSpec& spec);
 
   /// Back to the first stage.
   void Reset();
@@ -32,7 +32,7 @@ class ScaleSchedule {
   int stage_iteration() const { return stage_iteration_; }
 
  private:
-  ScheduleSpec spec_;
+  spec::ScheduleSpec spec_;
   int stage_ = 0;
   int stage_iteration_ = 0;
   double best_cost_ = 0.0;

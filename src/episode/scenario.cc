@@ -8,7 +8,7 @@
 
 namespace pvsim::episode {
 
-Scenario SolveScenarioPoses(const EpisodeSpec& spec, const world::World& world,
+Scenario SolveScenarioPoses(const spec::EpisodeSpec& spec, const world::World& world,
                             world::WorldState& scratch) {
   Scenario scenario;
   scenario.w_T_target = scratch.TargetPose(world);
@@ -19,7 +19,7 @@ Scenario SolveScenarioPoses(const EpisodeSpec& spec, const world::World& world,
   return scenario;
 }
 
-void RequireReachable(const EpisodeSpec& spec, const Scenario& scenario) {
+void RequireReachable(const spec::EpisodeSpec& spec, const Scenario& scenario) {
   if (!scenario.desired.converged || !scenario.desired.collision_free) {
     // An imported arm is what changed: name it and where it was given, the scene's target stays
     // where it was authored.
@@ -38,7 +38,7 @@ void RequireReachable(const EpisodeSpec& spec, const Scenario& scenario) {
   }
 }
 
-Scenario SolveScenario(const EpisodeSpec& spec, const world::World& world,
+Scenario SolveScenario(const spec::EpisodeSpec& spec, const world::World& world,
                        world::WorldState& scratch) {
   Scenario scenario = SolveScenarioPoses(spec, world, scratch);
   RequireReachable(spec, scenario);

@@ -18,16 +18,16 @@ struct Scenario {
 };
 
 /// Solves the desired and start poses by IK (the start from the desired solution), reached or not.
-Scenario SolveScenarioPoses(const EpisodeSpec& spec, const world::World& world,
+Scenario SolveScenarioPoses(const spec::EpisodeSpec& spec, const world::World& world,
                             world::WorldState& scratch);
 
 /// @throws InputError naming target.depth, start.* or the arm when a pose of `scenario` is
 /// unreachable or in collision.
-void RequireReachable(const EpisodeSpec& spec, const Scenario& scenario);
+void RequireReachable(const spec::EpisodeSpec& spec, const Scenario& scenario);
 
 /// Solves the desired and start poses by IK (the start from the desired solution).
 /// @throws InputError naming target.depth or start.* when a pose is unreachable or in collision.
-Scenario SolveScenario(const EpisodeSpec& spec, const world::World& world,
+Scenario SolveScenario(const spec::EpisodeSpec& spec, const world::World& world,
                        world::WorldState& scratch);
 
 }  // namespace pvsim::episode

@@ -56,25 +56,25 @@ struct StopDecision {
 };
 
 /// Folds one iteration's sample into the history.
-void Record(const StopSpec& rules, const ServoSample& sample, StopHistory& history);
+void Record(const spec::StopSpec& rules, const ServoSample& sample, StopHistory& history);
 
 /// The camera has stopped moving (still for the window), or sits at the error's noise floor: the
 /// only states in which `converged` is possible, and so the only ones that need NearEvidence.
-bool CameraAtRest(const StopSpec& rules, const StopHistory& history);
+bool CameraAtRest(const spec::StopSpec& rules, const StopHistory& history);
 
 /// The rules in order: numerical failure, target lost, divergence, the error threshold, settled,
 /// joint limit, noise floor, stall, interrupt, iteration cap. `near` is called only when
 /// CameraAtRest. A pure function of its arguments.
 template <typename NearFn>
-StopDecision EvaluateStopRules(const StopSpec& rules, const StopHistory& history,
+StopDecision EvaluateStopRules(const spec::StopSpec& rules, const StopHistory& history,
                                const ServoSample& sample, NearFn&& near);
 
 /// The rules with the evidence already at hand (or not needed); the template above forwards here.
-StopDecision EvaluateStopRules(const StopSpec& rules, const StopHistory& history,
+StopDecision EvaluateStopRules(const spec::StopSpec& rules, const StopHistory& history,
                                const ServoSample& sample, const NearEvidence* near);
 
 template <typename NearFn>
-StopDecision EvaluateStopRules(const StopSpec& rules, const StopHistory& history,
+StopDecision EvaluateStopRules(const spec::StopSpec& rules, const StopHistory& history,
                                const ServoSample& sample, NearFn&& near) {
   if (sample.final_stage && CameraAtRest(rules, history)) {
     const NearEvidence evidence = near();

@@ -4,7 +4,6 @@
 
 #include <console_bridge/console.h>
 #include <mujoco/mujoco.h>
-#include <unistd.h>
 #include <urdf_parser/urdf_parser.h>
 
 #include <Eigen/Eigenvalues>
@@ -23,10 +22,11 @@
 #include <sstream>
 #include <utility>
 
+#include "core/atomic_file.h"
 #include "core/errors.h"
 #include "world/world.h"
 
-namespace pvsim::world {
+namespace pvsim::import {
 namespace {
 
 constexpr char kCommandLine[] = "command line";
@@ -573,10 +573,10 @@ class Importer {
                         arm_.root_link + " to " + arm_.tool_link + ", expected at least " +
                         std::to_string(kMinImportedArmJoints));
     }
-    if (count > static_cast<size_t>(kMaxArmDof)) {
+    if (count > static_cast<size_t>(world::kMaxArmDof)) {
       Fail("chain", std::to_string(count) + " revolute or continuous joints from " +
                         arm_.root_link + " to " + arm_.tool_link + ", expected at most " +
-                        std::to_string(kMaxArmDof) +
+                        std::to_string(world::kMaxArmDof) +
                         " (the simulator's arm vectors hold that many)");
     }
     CheckPerJoint(options_.armature, "--armature", static_cast<int>(count));
@@ -1245,7 +1245,7 @@ class Importer {
     add(name, mjcf);
     for (const ImportedMesh& mesh : arm_.meshes) add(mesh.path, mesh.bytes);
     char error[1024] = "";
-    InstallMujocoMessageHandlers();
+    world::InstallMujocoMessageHandlers();
     mjModel* model = mj_loadXML(name, &vfs, error, sizeof(error));
     mj_deleteVFS(&vfs);
     if (!model) {
@@ -1298,22 +1298,6 @@ ImportedArm ImportUrdf(const std::string& urdf_path, const UrdfImportOptions& op
 
 namespace {
 
-/// Writes bytes to a temporary sibling of `path` and returns its name.
-/// @throws InputError naming `named_path` when the file cannot be written whole (a full disk).
-std::string WriteTemporarySibling(const std::string& path, const std::string& bytes,
-                                  const std::string& named_path) {
-  const std::string temporary = path + ".partial-" + std::to_string(::getpid());
-  std::ofstream out(temporary, std::ios::binary | std::ios::trunc);
-  out << bytes;
-  out.flush();
-  if (!out) {
-    out.close();
-    std::remove(temporary.c_str());
-    throw InputError(named_path, "", "cannot write the file " + path);
-  }
-  return temporary;
-}
-
 /// Creates `folder` and its missing parents, appending each one made to `created`.
 void CreateFolders(const std::filesystem::path& folder, std::vector<std::filesystem::path>& created,
                    const std::string& named_path) {
@@ -1338,36 +1322,24 @@ void CreateFolders(const std::filesystem::path& folder, std::vector<std::filesys
 void WriteImportedArm(const ImportedArm& arm, const std::string& out_path) {
   namespace fs = std::filesystem;
   const fs::path folder = fs::path(out_path).parent_path();
-  // Every file is written under a temporary name before the first is renamed into place, and a
-  // failure removes them and the folders this call made: a full disk leaves neither an MJCF nor a
-  // partial mesh folder.
-  std::vector<fs::path> created_folders;                    // outermost first
-  std::vector<std::pair<std::string, std::string>> staged;  // temporary name, final name
+  // Every file is written under a temporary name before the first is renamed into place
+  // (WriteFilesAtomically), and a failure also removes the folders this call made: a full disk
+  // leaves neither an MJCF nor a partial mesh folder.
+  std::vector<fs::path> created_folders;  // outermost first
+  std::vector<OutputFile> files;
   try {
     for (const ImportedMesh& mesh : arm.meshes) {
       const fs::path file = folder / mesh.path;
       CreateFolders(file.parent_path(), created_folders, out_path);
-      staged.emplace_back(WriteTemporarySibling(file.string(), mesh.bytes, out_path),
-                          file.string());
+      files.push_back({file.string(), mesh.bytes, "--out"});
     }
-    staged.emplace_back(WriteTemporarySibling(out_path, arm.mjcf, out_path), out_path);
-    for (auto& [temporary, final_name] : staged) {
-      std::error_code error;
-      fs::rename(temporary, final_name, error);
-      if (error) {
-        throw InputError(out_path, "",
-                         "cannot write the file " + final_name + ": " + error.message());
-      }
-      temporary.clear();
-    }
+    files.push_back({out_path, arm.mjcf, "--out"});
+    WriteFilesAtomically(files);
   } catch (const InputError&) {
-    for (const auto& [temporary, final_name] : staged) {
-      if (!temporary.empty()) std::remove(temporary.c_str());
-    }
     std::error_code ignored;
     if (!created_folders.empty()) fs::remove_all(created_folders.front(), ignored);
     throw;
   }
 }
 
-}  // namespace pvsim::world
+}  // namespace pvsim::import

@@ -10,7 +10,7 @@
 #include "core/types.h"
 #include "import/urdf_resources.h"
 
-namespace pvsim::world {
+namespace pvsim::import {
 
 /// The fewest movable joints the importer accepts between the root and the tool link (a 6-DoF
 /// camera pose needs six; more are redundant).
@@ -119,4 +119,4 @@ void WriteImportedArm(const ImportedArm& arm, const std::string& out_path);
 /// "0").
 std::string FormatExactNumber(double x);
 
-}  // namespace pvsim::world
+}  // namespace pvsim::import

@@ -28,7 +28,7 @@
 
 #include "core/child_process.h"
 
-namespace pvsim::world {
+namespace pvsim::import {
 namespace {
 
 namespace fs = std::filesystem;
@@ -358,4 +358,4 @@ MeshFile ReadMeshForMujoco(const fs::path& path) {
   return ConvertInChildProcess(bytes, "dae", false, ".stl");
 }
 
-}  // namespace pvsim::world
+}  // namespace pvsim::import

@@ -8,7 +8,7 @@
 #include <utility>
 #include <vector>
 
-namespace pvsim::world {
+namespace pvsim::import {
 
 /// A resource that cannot be found or used; what() is the problem alone (the importer adds the
 /// URDF, the link and the file).
@@ -50,4 +50,4 @@ struct MeshFile {
 /// triangles.
 MeshFile ReadMeshForMujoco(const std::filesystem::path& path);
 
-}  // namespace pvsim::world
+}  // namespace pvsim::import

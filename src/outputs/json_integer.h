@@ -10,7 +10,7 @@
 
 #include "core/errors.h"
 
-namespace pvsim::episode {
+namespace pvsim::outputs {
 
 /// `value` as a T when it is a JSON integer that T holds exactly.
 /// @throws InputError(file, field, problem) for any other value (2.5, 1e300, 2^31 for an int,
@@ -34,4 +34,4 @@ T ExactJsonInteger(const nlohmann::json& value, const std::string& file, const s
   return static_cast<T>(integer);
 }
 
-}  // namespace pvsim::episode
+}  // namespace pvsim::outputs

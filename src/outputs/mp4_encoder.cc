@@ -16,7 +16,7 @@ extern "C" {
 
 #include "core/errors.h"
 
-namespace pvsim::episode {
+namespace pvsim::outputs {
 namespace {
 
 std::string AvError(int status) {
@@ -171,4 +171,4 @@ void Mp4Encoder::Free() {
   }
 }
 
-}  // namespace pvsim::episode
+}  // namespace pvsim::outputs

@@ -12,7 +12,7 @@ struct AVFrame;
 struct AVPacket;
 struct AVStream;
 
-namespace pvsim::episode {
+namespace pvsim::outputs {
 
 /// The x264 preset of the H.264 stream. On one core, 259 frames of the small case at 640 × 564
 /// (docs/inspection.md): `medium` (OpenCV's) 5.0 ms a frame, `veryfast` 2.3 ms, `ultrafast` 1.4 ms;
@@ -68,4 +68,4 @@ class Mp4Encoder {
   bool finished_ = false;
 };
 
-}  // namespace pvsim::episode
+}  // namespace pvsim::outputs

@@ -16,15 +16,15 @@
 #include <nlohmann/json.hpp>
 #include <vector>
 
+#include "core/atomic_file.h"
 #include "core/errors.h"
-#include "outputs/atomic_file.h"
 
-namespace pvsim::episode {
+namespace pvsim::outputs {
 namespace {
 
 namespace fs = std::filesystem;
 
-nlohmann::json PoseErrorJson(const PoseErrorReport& error) {
+nlohmann::json PoseErrorJson(const episode::PoseErrorReport& error) {
   return {
       {"translation_mm",
        {error.translation_mm.x(), error.translation_mm.y(), error.translation_mm.z()}},
@@ -147,7 +147,7 @@ bool IsRunDirectory(const std::string& dir, std::string* why) {
   return true;
 }
 
-std::string SummaryJson(const EpisodeSpec& spec, const EpisodeResult& result,
+std::string SummaryJson(const spec::EpisodeSpec& spec, const episode::EpisodeResult& result,
                         const std::string& gl_renderer) {
   nlohmann::json summary;
   summary["version"] = PVSIM_VERSION_STRING;
@@ -255,4 +255,4 @@ void RunDirectory::Publish() {
   published_ = true;
 }
 
-}  // namespace pvsim::episode
+}  // namespace pvsim::outputs

@@ -8,10 +8,10 @@
 #include "episode/episode_runner.h"
 #include "spec/episode_spec.h"
 
-namespace pvsim::episode {
+namespace pvsim::outputs {
 
 /// The summary.json text of a finished episode (docs/usage.md#the-run-directory).
-std::string SummaryJson(const EpisodeSpec& spec, const EpisodeResult& result,
+std::string SummaryJson(const spec::EpisodeSpec& spec, const episode::EpisodeResult& result,
                         const std::string& gl_renderer);
 
 /// Whether `dir` is a folder that pvsim run wrote: a summary.json with a version and an outcome,
@@ -57,4 +57,4 @@ class RunDirectory {
   bool published_ = false;
 };
 
-}  // namespace pvsim::episode
+}  // namespace pvsim::outputs

@@ -11,7 +11,7 @@
 
 #include "core/errors.h"
 
-namespace pvsim::episode {
+namespace pvsim::outputs {
 namespace {
 
 int RoundToEven(double value) { return 2 * static_cast<int>(std::lround(value / 2.0)); }
@@ -53,7 +53,7 @@ cv::Point VideoLayout::PanelOrigin(int index) const {
   return {column * panel_width, row * (caption_height + panel_height) + caption_height};
 }
 
-VideoLayout MakeVideoLayout(const VideoSpec& video, int camera_width, int camera_height) {
+VideoLayout MakeVideoLayout(const spec::VideoSpec& video, int camera_width, int camera_height) {
   PVSIM_THROW_UNLESS(camera_width > 0 && camera_height > 0, camera_width, camera_height);
   PVSIM_THROW_UNLESS(video.width >= 4 && video.width % 2 == 0, video.width);
   VideoLayout layout;
@@ -68,8 +68,9 @@ VideoLayout MakeVideoLayout(const VideoSpec& video, int camera_width, int camera
   return layout;
 }
 
-VideoWriter::VideoWriter(const std::string& path, const VideoSpec& video, const world::World& world,
-                         render::Renderer& renderer, const Scenario& scenario)
+VideoWriter::VideoWriter(const std::string& path, const spec::VideoSpec& video,
+                         const world::World& world, render::Renderer& renderer,
+                         const episode::Scenario& scenario)
     : video_(video),
       world_(world),
       renderer_(renderer),
@@ -235,7 +236,7 @@ void VideoWriter::RenderOutside(const mjModel* model, mjData* data, int iteratio
   outside_iteration_ = iteration;
 }
 
-void VideoWriter::OnIteration(const IterationView& view) {
+void VideoWriter::OnIteration(const episode::IterationView& view) {
   PVSIM_THROW_UNLESS(!closed_, "VideoWriter::OnIteration after Close");
   PVSIM_THROW_UNLESS(view.current && view.desired && view.model && view.data, view.iteration);
   if (view.iteration == 0) {
@@ -322,7 +323,7 @@ void VideoWriter::ComposeFrame(FrameSlot& slot) {
                 slot.time, slot.error_norm);
   cv::putText(frame, line, cv::Point(margin, strip_top + l.strip_height * 2 / 5), kFont, text_scale,
               kTextColour, thickness, cv::LINE_AA);
-  const PoseErrorReport& pose = slot.pose_error;
+  const episode::PoseErrorReport& pose = slot.pose_error;
   std::snprintf(line, sizeof line, "pose error %.3f mm  %.3f deg   t = [%.2f, %.2f, %.2f] mm",
                 pose.translation_norm_mm, pose.rotation_norm_deg, pose.translation_mm.x(),
                 pose.translation_mm.y(), pose.translation_mm.z());
@@ -332,7 +333,8 @@ void VideoWriter::ComposeFrame(FrameSlot& slot) {
     std::snprintf(line, sizeof line, "outcome: %s", ToString(slot.outcome));
     int baseline = 0;
     const cv::Size text = cv::getTextSize(line, kFont, text_scale, thickness + 1, &baseline);
-    const cv::Scalar colour = slot.outcome == Outcome::kConverged ? kSuccessColour : kFailureColour;
+    const cv::Scalar colour =
+        slot.outcome == episode::Outcome::kConverged ? kSuccessColour : kFailureColour;
     cv::putText(frame, line,
                 cv::Point(l.frame_width - margin - text.width, strip_top + l.strip_height * 2 / 5),
                 kFont, text_scale, colour, thickness + 1, cv::LINE_AA);
@@ -348,4 +350,4 @@ void VideoWriter::Close() {
   mp4_->Finish();
 }
 
-}  // namespace pvsim::episode
+}  // namespace pvsim::outputs

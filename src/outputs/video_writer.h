@@ -18,7 +18,7 @@
 #include "spec/episode_spec.h"
 #include "world/world.h"
 
-namespace pvsim::episode {
+namespace pvsim::outputs {
 
 /// The name of the scene camera that films the arm and the target for the video's outside panel.
 inline constexpr const char* kOutsideCameraName = "outside";
@@ -54,7 +54,7 @@ struct VideoLayout {
 
 /// The layout of `video` for a camera of camera_width × camera_height px.
 /// @throws InternalError when the sizes are not positive or video.width is odd.
-VideoLayout MakeVideoLayout(const VideoSpec& video, int camera_width, int camera_height);
+VideoLayout MakeVideoLayout(const spec::VideoSpec& video, int camera_width, int camera_height);
 
 /// Writes one video frame per `video.every` control iterations (and always the last one) into an
 /// MP4 file: H.264 (libx264, kX264Preset) when the installed FFmpeg can encode it, else MPEG-4
@@ -79,14 +79,14 @@ VideoLayout MakeVideoLayout(const VideoSpec& video, int camera_width, int camera
 /// outside view. The outside view is rendered again only when the scene moved by more than
 /// kOutsideStillTolerance since its last render (a settling servo moves by less for many
 /// iterations); the other panels are composed afresh every frame.
-class VideoWriter : public EpisodeObserver {
+class VideoWriter : public episode::EpisodeObserver {
  public:
   /// Opens `path` for writing, allocates every frame buffer and starts the compose and encoder
   /// threads.
   /// @throws InputError naming the scene when it has no `outside` camera; InternalError when the
   /// buffer is too small for a panel, the file cannot be created or no codec can be opened.
-  VideoWriter(const std::string& path, const VideoSpec& video, const world::World& world,
-              render::Renderer& renderer, const Scenario& scenario);
+  VideoWriter(const std::string& path, const spec::VideoSpec& video, const world::World& world,
+              render::Renderer& renderer, const episode::Scenario& scenario);
   ~VideoWriter() override;
 
   VideoWriter(const VideoWriter&) = delete;
@@ -94,7 +94,7 @@ class VideoWriter : public EpisodeObserver {
 
   /// Hands the frame of this iteration to the compose thread when it is due; does not change the
   /// episode.
-  void OnIteration(const IterationView& view) override;
+  void OnIteration(const episode::IterationView& view) override;
 
   /// Waits for both threads and finishes the file.
   /// @throws InternalError when no frame was written or composing, encoding or writing a frame
@@ -117,9 +117,9 @@ class VideoWriter : public EpisodeObserver {
     int iteration = 0;
     double time = 0.0;
     double error_norm = 0.0;
-    PoseErrorReport pose_error;
+    episode::PoseErrorReport pose_error;
     bool final = false;
-    Outcome outcome = Outcome::kMaxIterations;
+    episode::Outcome outcome = episode::Outcome::kMaxIterations;
   };
 
   void RenderOutside(const mjModel* model, mjData* data, int iteration);
@@ -129,7 +129,7 @@ class VideoWriter : public EpisodeObserver {
   void ComposeFrame(FrameSlot& slot);
   void StopThreads();
 
-  VideoSpec video_;
+  spec::VideoSpec video_;
   const world::World& world_;
   render::Renderer& renderer_;
   world::JointVector start_q_;     // rad, the episode's start joint angles (frame 0's outside view)
@@ -168,4 +168,4 @@ class VideoWriter : public EpisodeObserver {
   std::thread composer_, encoder_;
 };
 
-}  // namespace pvsim::episode
+}  // namespace pvsim::outputs

@@ -7,7 +7,7 @@
 #include "spec/spec_keys.h"
 
 namespace pvsim {
-namespace episode {
+namespace spec {
 
 bool IsBooleanLightField(LightField field) {
   return field == LightField::kActive || field == LightField::kCastShadow;
@@ -32,5 +32,5 @@ bool operator==(const EpisodeSpec& a, const EpisodeSpec& b) {
                      [&](const internal::KeyRow& row) { return row.equal(a, b); });
 }
 
-}  // namespace episode
+}  // namespace spec
 }  // namespace pvsim

@@ -24,7 +24,7 @@
 #include "world/world.h"
 
 namespace pvsim {
-namespace episode {
+namespace spec {
 
 // The spec's blocks are the stages' own types; each stage names its enums' values in
 // EnumNames<E>::kNames (core/enum_names.h), as specs and logs write them.
@@ -201,5 +201,5 @@ struct EpisodeSpec {
 bool operator==(const EpisodeSpec& a, const EpisodeSpec& b);
 inline bool operator!=(const EpisodeSpec& a, const EpisodeSpec& b) { return !(a == b); }
 
-}  // namespace episode
+}  // namespace spec
 }  // namespace pvsim

@@ -13,7 +13,7 @@
 #include "core/errors.h"
 
 namespace pvsim {
-namespace episode {
+namespace spec {
 namespace internal {
 namespace {
 
@@ -666,5 +666,5 @@ Codec<std::vector<LightChange>> LightChanges() {
 }
 
 }  // namespace internal
-}  // namespace episode
+}  // namespace spec
 }  // namespace pvsim

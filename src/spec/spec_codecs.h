@@ -16,7 +16,7 @@
 #include "spec/episode_spec.h"
 
 namespace pvsim {
-namespace episode {
+namespace spec {
 namespace internal {
 
 /// Where a value being read comes from: the file label and dotted field of errors, and path bases.
@@ -151,5 +151,5 @@ Codec<E> Enum() {
 }
 
 }  // namespace internal
-}  // namespace episode
+}  // namespace spec
 }  // namespace pvsim

@@ -13,7 +13,7 @@
 #include "core/errors.h"
 
 namespace pvsim {
-namespace episode {
+namespace spec {
 namespace internal {
 namespace {
 
@@ -548,5 +548,5 @@ std::string EmitValueText(const KeyRow& row, const EpisodeSpec& spec) {
 }
 
 }  // namespace internal
-}  // namespace episode
+}  // namespace spec
 }  // namespace pvsim

@@ -12,7 +12,7 @@
 #include "spec/spec_codecs.h"
 
 namespace pvsim {
-namespace episode {
+namespace spec {
 namespace internal {
 
 /// One spec key: its dotted name, how to read, write and compare it. The default is EpisodeSpec{}'s
@@ -59,5 +59,5 @@ void Flatten(const YAML::Node& node, const std::string& path, const ReadContext&
 std::string EmitValueText(const KeyRow& row, const EpisodeSpec& spec);
 
 }  // namespace internal
-}  // namespace episode
+}  // namespace spec
 }  // namespace pvsim

@@ -19,7 +19,7 @@
 #include "spec/stage_options.h"
 
 namespace pvsim {
-namespace episode {
+namespace spec {
 namespace {
 
 namespace fs = std::filesystem;
@@ -490,5 +490,5 @@ std::string DescribeKeys() {
   return text;
 }
 
-}  // namespace episode
+}  // namespace spec
 }  // namespace pvsim

@@ -13,7 +13,7 @@
 #include "spec/episode_spec.h"
 
 namespace pvsim {
-namespace episode {
+namespace spec {
 
 /// The embedded default spec: the "small" case of docs/cases.md, LWT-PVS in dynamic mode, nominal
 /// lighting.
@@ -55,5 +55,5 @@ std::string WriteResolvedSpec(const EpisodeSpec& spec);
 /// The key table as text, one key per line: dotted name, type and constraint, default, description.
 std::string DescribeKeys();
 
-}  // namespace episode
+}  // namespace spec
 }  // namespace pvsim

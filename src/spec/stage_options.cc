@@ -1,7 +1,7 @@
 // The spec's blocks converted into the stages' own option types.
 #include "spec/stage_options.h"
 
-namespace pvsim::episode {
+namespace pvsim::spec {
 world::WorldOptions MakeWorldOptions(const EpisodeSpec& spec, int min_offscreen_width,
                                      int min_offscreen_height) {
   world::WorldOptions options;
@@ -18,4 +18,4 @@ world::WorldOptions MakeWorldOptions(const EpisodeSpec& spec, int min_offscreen_
   return options;
 }
 
-}  // namespace pvsim::episode
+}  // namespace pvsim::spec

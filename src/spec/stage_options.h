@@ -6,10 +6,10 @@
 #include "world/lighting.h"
 #include "world/world.h"
 
-namespace pvsim::episode {
+namespace pvsim::spec {
 
 /// The world options a spec asks for; `min_offscreen_*` grow the buffer for extra views (px).
 world::WorldOptions MakeWorldOptions(const EpisodeSpec& spec, int min_offscreen_width = 0,
                                      int min_offscreen_height = 0);
 
-}  // namespace pvsim::episode
+}  // namespace pvsim::spec

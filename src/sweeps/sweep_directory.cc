@@ -18,12 +18,12 @@
 
 #include <nlohmann/json.hpp>
 
+#include "core/atomic_file.h"
 #include "core/errors.h"
-#include "outputs/atomic_file.h"
 #include "outputs/json_integer.h"
 #include "sweeps/sweep_draws.h"
 
-namespace pvsim::episode {
+namespace pvsim::sweeps {
 namespace {
 
 namespace fs = std::filesystem;
@@ -145,7 +145,7 @@ std::pair<int, int> ShardTrials(int trials, int index, int count) {
 }
 
 std::pair<int, int> SweepManifest::ShardTrials() const {
-  return episode::ShardTrials(trials, shard_index, shard_count);
+  return sweeps::ShardTrials(trials, shard_index, shard_count);
 }
 
 SweepManifest ReadManifest(const std::string& dir) {
@@ -162,19 +162,20 @@ SweepManifest ReadManifest(const std::string& dir) {
     manifest.version = document.at("version").get<std::string>();
     manifest.spec_path = document.at("spec_path").get<std::string>();
     manifest.spec_yaml = document.at("spec_yaml").get<std::string>();
-    manifest.seed = ExactJsonInteger<std::int64_t>(document.at("seed"), path, "seed");
-    manifest.trials = ExactJsonInteger<int>(document.at("trials"), path, "trials");
+    manifest.seed = outputs::ExactJsonInteger<std::int64_t>(document.at("seed"), path, "seed");
+    manifest.trials = outputs::ExactJsonInteger<int>(document.at("trials"), path, "trials");
     manifest.shard_index =
-        ExactJsonInteger<int>(document.at("shard").at("index"), path, "shard.index");
+        outputs::ExactJsonInteger<int>(document.at("shard").at("index"), path, "shard.index");
     manifest.shard_count =
-        ExactJsonInteger<int>(document.at("shard").at("count"), path, "shard.count");
+        outputs::ExactJsonInteger<int>(document.at("shard").at("count"), path, "shard.count");
     manifest.controllers = document.at("controllers").get<std::vector<std::string>>();
     const json& sweep = document.at("sweep");
     manifest.sweep.translation_mm = {sweep.at("translation_mm").at(0).get<double>(),
                                      sweep.at("translation_mm").at(1).get<double>()};
     manifest.sweep.rotation_deg = {sweep.at("rotation_deg").at(0).get<double>(),
                                    sweep.at("rotation_deg").at(1).get<double>()};
-    manifest.sweep.levels = ExactJsonInteger<int>(sweep.at("levels"), path, "sweep.levels");
+    manifest.sweep.levels =
+        outputs::ExactJsonInteger<int>(sweep.at("levels"), path, "sweep.levels");
     manifest.sweep.random_lighting = sweep.at("random_lighting").get<bool>();
     if (manifest.trials < 1 || manifest.shard_count < 1 || manifest.shard_index < 0 ||
         manifest.shard_index >= manifest.shard_count || manifest.sweep.levels < 1 ||
@@ -430,4 +431,4 @@ void SweepDirectory::Finish(const SweepResults& results) {
   WriteSweepFolder(dir_, manifest_, std::move(records), results);
 }
 
-}  // namespace pvsim::episode
+}  // namespace pvsim::sweeps

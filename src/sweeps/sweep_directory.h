@@ -12,7 +12,7 @@
 #include "sweeps/sweep_record.h"
 #include "sweeps/sweep_stats.h"
 
-namespace pvsim::episode {
+namespace pvsim::sweeps {
 
 /// What identifies a sweep (or one shard of it); a rerun into the same folder, and every shard of a
 /// merge, must agree on it. Written as DIR/sweep.json.
@@ -25,7 +25,7 @@ struct SweepManifest {
   int shard_index = 0;    // --shard i/n: i, 0-based
   int shard_count = 1;    // n
   std::vector<std::string> controllers;  // names, in spec order
-  SweepSpec sweep;                       // ranges and levels (its controllers list is left empty)
+  spec::SweepSpec sweep;                 // ranges and levels (its controllers list is left empty)
 
   /// Trials [first, second) that this shard runs: contiguous blocks, sizes differing by at most
   /// one.
@@ -141,4 +141,4 @@ class SweepDirectory {
   Descriptor csv_;            // DIR/trials.csv, O_APPEND
 };
 
-}  // namespace pvsim::episode
+}  // namespace pvsim::sweeps

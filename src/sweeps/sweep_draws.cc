@@ -7,7 +7,7 @@
 
 #include "core/errors.h"
 
-namespace pvsim::episode {
+namespace pvsim::sweeps {
 namespace {
 
 constexpr std::uint64_t kGolden = 0x9E3779B97F4A7C15ULL;
@@ -37,7 +37,9 @@ class TrialRandom {
   /// Uniform in [0, 1), 53 random bits.
   double Uniform() { return static_cast<double>(Next() >> 11) * 0x1.0p-53; }
   /// Uniform in [range.min, range.max].
-  double Uniform(const Range& range) { return range.min + (range.max - range.min) * Uniform(); }
+  double Uniform(const world::Range& range) {
+    return range.min + (range.max - range.min) * Uniform();
+  }
   /// Uniform on the unit sphere (Archimedes: z uniform in [−1, 1], azimuth uniform).
   Eigen::Vector3d Direction() {
     const double z = 2.0 * Uniform() - 1.0;
@@ -50,7 +52,7 @@ class TrialRandom {
   std::uint64_t state_;
 };
 
-Range Bin(const Range& range, int level, int levels) {
+world::Range Bin(const world::Range& range, int level, int levels) {
   const double width = range.max - range.min;
   return {range.min + width * level / levels,
           level + 1 == levels ? range.max : range.min + width * (level + 1) / levels};
@@ -68,18 +70,18 @@ std::string VectorText(const Eigen::Vector3d& v) {
 
 }  // namespace
 
-LevelBin MakeLevelBin(const SweepSpec& sweep, int level) {
+LevelBin MakeLevelBin(const spec::SweepSpec& sweep, int level) {
   PVSIM_THROW_UNLESS(level >= 0 && level < sweep.levels, level, sweep.levels);
   return {Bin(sweep.translation_mm, level, sweep.levels),
           Bin(sweep.rotation_deg, level, sweep.levels)};
 }
 
-int LevelOfTrial(const SweepSpec& sweep, int trial) {
+int LevelOfTrial(const spec::SweepSpec& sweep, int trial) {
   PVSIM_THROW_UNLESS(trial >= 0 && sweep.levels >= 1, trial, sweep.levels);
   return trial % sweep.levels;
 }
 
-TrialDraw DrawTrial(const SweepSpec& sweep, std::int64_t seed, int trial) {
+TrialDraw DrawTrial(const spec::SweepSpec& sweep, std::int64_t seed, int trial) {
   TrialDraw draw;
   draw.trial = trial;
   draw.level = LevelOfTrial(sweep, trial);
@@ -98,13 +100,13 @@ TrialDraw DrawTrial(const SweepSpec& sweep, std::int64_t seed, int trial) {
   return draw;
 }
 
-EpisodeSpec MakeTrialSpec(const EpisodeSpec& controller_spec, std::int64_t seed,
-                          const TrialDraw& draw) {
-  EpisodeSpec spec = controller_spec;
+spec::EpisodeSpec MakeTrialSpec(const spec::EpisodeSpec& controller_spec, std::int64_t seed,
+                                const TrialDraw& draw) {
+  spec::EpisodeSpec spec = controller_spec;
   spec.seed = seed;
   spec.start.translation = draw.translation_m;
   spec.start.rotation_deg = draw.rotation_deg;
-  spec.start.rotation = RotationConvention::kThetaU;
+  spec.start.rotation = world::RotationConvention::kThetaU;
   if (draw.random_lighting) spec.lighting.randomize.seed_offset = draw.lighting_seed_offset;
   return spec;
 }
@@ -119,4 +121,4 @@ std::vector<std::string> TrialSetArguments(std::int64_t seed, const TrialDraw& d
   return sets;
 }
 
-}  // namespace pvsim::episode
+}  // namespace pvsim::sweeps

@@ -10,20 +10,20 @@
 
 #include "spec/episode_spec.h"
 
-namespace pvsim::episode {
+namespace pvsim::sweeps {
 
 /// The ranges of one difficulty level: the level's equal-width bins of sweep.translation_mm and
 /// sweep.rotation_deg.
 struct LevelBin {
-  Range translation_mm;  // mm, bin of the start translation norm
-  Range rotation_deg;    // deg, bin of the start rotation angle (θu norm)
+  world::Range translation_mm;  // mm, bin of the start translation norm
+  world::Range rotation_deg;    // deg, bin of the start rotation angle (θu norm)
 };
 
 /// Bin `level` (0-based, < sweep.levels) of the sweep's ranges; the last bin ends exactly at max.
-LevelBin MakeLevelBin(const SweepSpec& sweep, int level);
+LevelBin MakeLevelBin(const spec::SweepSpec& sweep, int level);
 
 /// The level of trial `trial`: trials cycle through the levels, trial % sweep.levels.
-int LevelOfTrial(const SweepSpec& sweep, int trial);
+int LevelOfTrial(const spec::SweepSpec& sweep, int trial);
 
 /// One trial's random start offset and lighting seed, shared by every controller of the sweep.
 struct TrialDraw {
@@ -41,16 +41,16 @@ struct TrialDraw {
 /// uniform on the sphere, and (with sweep.random_lighting) a lighting seed offset of its own. The
 /// result depends on (sweep ranges, seed, trial) only, never on shards, jobs or earlier draws.
 /// @throws InternalError when trial < 0.
-TrialDraw DrawTrial(const SweepSpec& sweep, std::int64_t seed, int trial);
+TrialDraw DrawTrial(const spec::SweepSpec& sweep, std::int64_t seed, int trial);
 
 /// The episode spec of one trial: `controller_spec` (the sweep spec with a controller applied) with
 /// seed = the sweep seed, the drawn start offset read as a θu rotation (start.rotation = thetau;
 /// start.frame is kept), and the drawn lighting seed offset when the draw has one.
-EpisodeSpec MakeTrialSpec(const EpisodeSpec& controller_spec, std::int64_t seed,
-                          const TrialDraw& draw);
+spec::EpisodeSpec MakeTrialSpec(const spec::EpisodeSpec& controller_spec, std::int64_t seed,
+                                const TrialDraw& draw);
 
 /// The `--set` arguments that make `pvsim run` repeat a trial on the sweep's spec (controller keys
 /// not included), with every number written to round-trip exactly.
 std::vector<std::string> TrialSetArguments(std::int64_t seed, const TrialDraw& draw);
 
-}  // namespace pvsim::episode
+}  // namespace pvsim::sweeps

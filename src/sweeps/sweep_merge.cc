@@ -9,7 +9,7 @@
 
 #include "core/errors.h"
 
-namespace pvsim::episode {
+namespace pvsim::sweeps {
 namespace {
 
 namespace fs = std::filesystem;
@@ -157,4 +157,4 @@ void MergeInto(SweepDirectory& out, const std::string& out_dir, const SweepManif
 
 }  // namespace
 
-}  // namespace pvsim::episode
+}  // namespace pvsim::sweeps

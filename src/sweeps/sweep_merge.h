@@ -7,7 +7,7 @@
 #include "sweeps/sweep_directory.h"
 #include "sweeps/sweep_stats.h"
 
-namespace pvsim::episode {
+namespace pvsim::sweeps {
 
 /// What a merge produced.
 struct MergeReport {
@@ -27,4 +27,4 @@ struct MergeReport {
 /// folders.
 MergeReport MergeSweeps(const std::vector<std::string>& dirs, const std::string& out_dir);
 
-}  // namespace pvsim::episode
+}  // namespace pvsim::sweeps

@@ -12,7 +12,7 @@
 #include "core/errors.h"
 #include "outputs/json_integer.h"
 
-namespace pvsim::episode {
+namespace pvsim::sweeps {
 namespace {
 
 using nlohmann::json;
@@ -40,15 +40,15 @@ Eigen::Vector3d ReadVector(const json& value) {
   return {ReadNumber(value[0]), ReadNumber(value[1]), ReadNumber(value[2])};
 }
 
-json PoseErrorJson(const PoseErrorReport& error) {
+json PoseErrorJson(const episode::PoseErrorReport& error) {
   return {{"translation_mm", VectorJson(error.translation_mm)},
           {"rotation_deg", VectorJson(error.rotation_deg)},
           {"translation_norm_mm", Number(error.translation_norm_mm)},
           {"rotation_norm_deg", Number(error.rotation_norm_deg)}};
 }
 
-PoseErrorReport ReadPoseError(const json& value) {
-  PoseErrorReport error;
+episode::PoseErrorReport ReadPoseError(const json& value) {
+  episode::PoseErrorReport error;
   error.translation_mm = ReadVector(value.at("translation_mm"));
   error.rotation_deg = ReadVector(value.at("rotation_deg"));
   error.translation_norm_mm = ReadNumber(value.at("translation_norm_mm"));
@@ -72,7 +72,7 @@ bool SameVector(const Eigen::Vector3d& a, const Eigen::Vector3d& b) {
 
 bool SameNumber(double a, double b) { return a == b || (std::isnan(a) && std::isnan(b)); }
 
-bool SamePoseError(const PoseErrorReport& a, const PoseErrorReport& b) {
+bool SamePoseError(const episode::PoseErrorReport& a, const episode::PoseErrorReport& b) {
   return SameVector(a.translation_mm, b.translation_mm) &&
          SameVector(a.rotation_deg, b.rotation_deg) &&
          SameNumber(a.translation_norm_mm, b.translation_norm_mm) &&
@@ -82,7 +82,7 @@ bool SamePoseError(const PoseErrorReport& a, const PoseErrorReport& b) {
 }  // namespace
 
 TrialRecord MakeTrialRecord(std::int64_t seed, const std::string& controller, const TrialDraw& draw,
-                            const EpisodeResult& result) {
+                            const episode::EpisodeResult& result) {
   TrialRecord record;
   record.seed = seed;
   record.controller = controller;
@@ -156,10 +156,10 @@ TrialRecord ParseTrialJson(const std::string& line, const std::string& file, int
     const json value = json::parse(line);
     TrialRecord record;
     TrialDraw& draw = record.draw;
-    draw.trial = ExactJsonInteger<int>(value.at("trial"), file, field + ", trial");
+    draw.trial = outputs::ExactJsonInteger<int>(value.at("trial"), file, field + ", trial");
     record.controller = value.at("controller").get<std::string>();
-    draw.level = ExactJsonInteger<int>(value.at("level"), file, field + ", level");
-    record.seed = ExactJsonInteger<std::int64_t>(value.at("seed"), file, field + ", seed");
+    draw.level = outputs::ExactJsonInteger<int>(value.at("level"), file, field + ", level");
+    record.seed = outputs::ExactJsonInteger<std::int64_t>(value.at("seed"), file, field + ", seed");
     const json& offset = value.at("offset");
     draw.translation_m = ReadVector(offset.at("translation_m"));
     draw.rotation_deg = ReadVector(offset.at("rotation_thetau_deg"));
@@ -169,11 +169,12 @@ TrialRecord ParseTrialJson(const std::string& line, const std::string& file, int
     draw.random_lighting = !lighting.is_null();
     if (draw.random_lighting) {
       draw.lighting_seed_offset =
-          ExactJsonInteger<std::int64_t>(lighting, file, field + ", lighting_seed_offset");
+          outputs::ExactJsonInteger<std::int64_t>(lighting, file, field + ", lighting_seed_offset");
     }
     record.outcome = value.at("outcome").get<std::string>();
     record.passed = value.at("passed").get<bool>();
-    record.iterations = ExactJsonInteger<int>(value.at("iterations"), file, field + ", iterations");
+    record.iterations =
+        outputs::ExactJsonInteger<int>(value.at("iterations"), file, field + ", iterations");
     record.final_error = ReadPoseError(value.at("final_error"));
     record.initial_error = ReadPoseError(value.at("initial_error"));
     record.initial_feature_error = ReadNumber(value.at("feature_error_norm").at("initial"));
@@ -256,4 +257,4 @@ bool SameResult(const TrialRecord& a, const TrialRecord& b) {
          SameNumber(a.final_feature_error, b.final_feature_error) && a.detail == b.detail;
 }
 
-}  // namespace pvsim::episode
+}  // namespace pvsim::sweeps

@@ -8,7 +8,7 @@
 #include "episode/outcome.h"
 #include "sweeps/sweep_draws.h"
 
-namespace pvsim::episode {
+namespace pvsim::sweeps {
 
 /// The outcome of a trial whose start pose the arm cannot reach (IK failure or collision): the
 /// episode never ran. Not one of the Outcome values, which describe episodes that ran.
@@ -22,12 +22,12 @@ struct TrialRecord {
   std::string outcome;     // an Outcome string, or kUnreachableOutcome
   bool passed = false;     // the final pose error met the controller's pass criteria
   int iterations = 0;      // control updates made
-  PoseErrorReport initial_error;
-  PoseErrorReport final_error;
+  episode::PoseErrorReport initial_error;
+  episode::PoseErrorReport final_error;
   double initial_feature_error = 0.0;  // ‖e‖ at the start
   double final_feature_error = 0.0;    // ‖e‖ at the end
   double wall_time_s = 0.0;            // s, the episode's Run() (0 when unreachable)
-  StageTimings timing_ms;              // ms per iteration, medians
+  episode::StageTimings timing_ms;     // ms per iteration, medians
   std::string detail;                  // why the episode stopped, or why the start is unreachable
   /// `pvsim run SPEC --set ...` arguments that repeat this episode on the sweep's spec: the draw's
   /// (TrialSetArguments) then the controller's keys. Informational: not part of the result.
@@ -36,7 +36,7 @@ struct TrialRecord {
 
 /// The record of a trial that ran under `controller`.
 TrialRecord MakeTrialRecord(std::int64_t seed, const std::string& controller, const TrialDraw& draw,
-                            const EpisodeResult& result);
+                            const episode::EpisodeResult& result);
 
 /// The record of a trial whose start pose is unreachable; `problem` says why.
 TrialRecord MakeUnreachableRecord(std::int64_t seed, const std::string& controller,
@@ -64,4 +64,4 @@ std::string TrialCsvRow(const TrialRecord& record);
 /// timings (which vary from run to run) are ignored.
 bool SameResult(const TrialRecord& a, const TrialRecord& b);
 
-}  // namespace pvsim::episode
+}  // namespace pvsim::sweeps

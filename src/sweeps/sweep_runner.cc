@@ -30,13 +30,13 @@
 #include "sweeps/worker_processes.h"
 #include "world/world.h"
 
-namespace pvsim::episode {
+namespace pvsim::sweeps {
 namespace {
 
 using Clock = std::chrono::steady_clock;
 
-bool IsIdentity(const LightRandomization& random) {
-  const LightRandomization identity;
+bool IsIdentity(const world::LightRandomization& random) {
+  const world::LightRandomization identity;
   return random.diffuse == identity.diffuse && random.ambient == identity.ambient &&
          random.specular == identity.specular && random.pos == identity.pos &&
          random.dir_deg == identity.dir_deg && random.attenuation == identity.attenuation &&
@@ -65,9 +65,9 @@ struct WorkItem {
   std::size_t controller = 0;
 };
 
-using ControllerSpecs = std::vector<std::pair<std::string, EpisodeSpec>>;
+using ControllerSpecs = std::vector<std::pair<std::string, spec::EpisodeSpec>>;
 
-void CheckRandomLighting(const EpisodeSpec& spec, const ControllerSpecs& controllers) {
+void CheckRandomLighting(const spec::EpisodeSpec& spec, const ControllerSpecs& controllers) {
   if (!spec.sweep.random_lighting) return;
   for (const auto& [name, controller_spec] : controllers) {
     if (IsIdentity(controller_spec.lighting.randomize)) {
@@ -78,12 +78,12 @@ void CheckRandomLighting(const EpisodeSpec& spec, const ControllerSpecs& control
   }
 }
 
-SweepManifest MakeManifest(const EpisodeSpec& spec, const SweepOptions& options,
+SweepManifest MakeManifest(const spec::EpisodeSpec& spec, const SweepOptions& options,
                            const ControllerSpecs& controllers) {
   SweepManifest manifest;
   manifest.version = PVSIM_VERSION_STRING;
   manifest.spec_path = spec.source.label();
-  manifest.spec_yaml = WriteResolvedSpec(spec);
+  manifest.spec_yaml = spec::WriteResolvedSpec(spec);
   manifest.seed = options.seed;
   manifest.trials = options.trials;
   manifest.shard_index = options.shard_index;
@@ -118,7 +118,7 @@ struct SharedWorlds {
   explicit SharedWorlds(const ControllerSpecs& controllers) : world_of(controllers.size()) {
     std::map<std::string, std::size_t> world_index;
     for (std::size_t c = 0; c < controllers.size(); ++c) {
-      const world::WorldOptions world_options = MakeWorldOptions(controllers[c].second);
+      const world::WorldOptions world_options = spec::MakeWorldOptions(controllers[c].second);
       const auto [found, inserted] = world_index.emplace(WorldKey(world_options), worlds.size());
       if (inserted) worlds.push_back(std::make_unique<world::World>(world_options));
       world_of[c] = found->second;
@@ -216,7 +216,7 @@ class SweepWorkers {
                                     const std::atomic<bool>* interrupt) {
     const auto& [name, controller_spec] = controllers_[item.controller];
     const TrialDraw& draw = draws_[static_cast<std::size_t>(item.trial - first_trial_)];
-    const EpisodeSpec trial_spec = MakeTrialSpec(controller_spec, options_.seed, draw);
+    const spec::EpisodeSpec trial_spec = MakeTrialSpec(controller_spec, options_.seed, draw);
     const std::size_t w = worlds_.world_of[item.controller];
     if (!renderers[w]) {
       const std::lock_guard<std::mutex> lock(renderer_mutex_);  // GL set-up, one context at a time
@@ -224,18 +224,18 @@ class SweepWorkers {
     }
 
     TrialRecord record;
-    std::unique_ptr<Episode> episode;
+    std::unique_ptr<episode::Episode> episode;
     try {
-      episode = std::make_unique<Episode>(trial_spec, *worlds_.worlds[w], *renderers[w]);
+      episode = std::make_unique<episode::Episode>(trial_spec, *worlds_.worlds[w], *renderers[w]);
     } catch (const InputError& error) {
       // The draw's start pose is out of the arm's reach: a result of the draw, not a bad spec.
       if (error.field().rfind("start.", 0) != 0) throw;
       record = MakeUnreachableRecord(options_.seed, name, draw, error.problem());
     }
     if (episode) {
-      const EpisodeResult result = episode->Run(nullptr, interrupt);
+      const episode::EpisodeResult result = episode->Run(nullptr, interrupt);
       episode.reset();
-      if (result.outcome == Outcome::kInterrupted) return std::nullopt;
+      if (result.outcome == episode::Outcome::kInterrupted) return std::nullopt;
       record = MakeTrialRecord(options_.seed, name, draw, result);
     }
     record.run_sets = TrialSetArguments(options_.seed, draw);
@@ -322,8 +322,9 @@ void CheckSweepOptions(const SweepOptions& options) {
   if (options.out_dir.empty()) throw InputError("command line", "--out", "is required");
 }
 
-std::vector<std::pair<std::string, EpisodeSpec>> SweepControllerSpecs(const EpisodeSpec& spec) {
-  std::vector<std::pair<std::string, EpisodeSpec>> controllers;
+std::vector<std::pair<std::string, spec::EpisodeSpec>> SweepControllerSpecs(
+    const spec::EpisodeSpec& spec) {
+  std::vector<std::pair<std::string, spec::EpisodeSpec>> controllers;
   if (spec.sweep.controllers.empty()) {
     const std::string name = spec.source.path.empty()
                                  ? std::string("default")
@@ -331,20 +332,20 @@ std::vector<std::pair<std::string, EpisodeSpec>> SweepControllerSpecs(const Epis
     controllers.emplace_back(name, spec);
     return controllers;
   }
-  for (const SweepController& controller : spec.sweep.controllers) {
-    controllers.emplace_back(controller.name, ApplyController(spec, controller));
+  for (const spec::SweepController& controller : spec.sweep.controllers) {
+    controllers.emplace_back(controller.name, spec::ApplyController(spec, controller));
   }
   return controllers;
 }
 
 namespace {
 // The sweep's episodes run into an open `directory`, and its results written.
-SweepReport RunSweepIn(SweepDirectory& directory, const EpisodeSpec& spec,
+SweepReport RunSweepIn(SweepDirectory& directory, const spec::EpisodeSpec& spec,
                        const SweepOptions& options, const ControllerSpecs& controllers,
                        SweepProgressObserver* progress, const std::atomic<bool>* interrupt);
 }  // namespace
 
-SweepReport RunSweep(const EpisodeSpec& spec, const SweepOptions& options,
+SweepReport RunSweep(const spec::EpisodeSpec& spec, const SweepOptions& options,
                      SweepProgressObserver* progress, const std::atomic<bool>* interrupt) {
   const Clock::time_point start = Clock::now();
   CheckSweepOptions(options);
@@ -366,7 +367,7 @@ SweepReport RunSweep(const EpisodeSpec& spec, const SweepOptions& options,
 
 namespace {
 
-SweepReport RunSweepIn(SweepDirectory& directory, const EpisodeSpec& spec,
+SweepReport RunSweepIn(SweepDirectory& directory, const spec::EpisodeSpec& spec,
                        const SweepOptions& options, const ControllerSpecs& controllers,
                        SweepProgressObserver* progress, const std::atomic<bool>* interrupt) {
   const SweepManifest& manifest = directory.manifest();
@@ -426,4 +427,4 @@ SweepReport RunSweepIn(SweepDirectory& directory, const EpisodeSpec& spec,
 
 }  // namespace
 
-}  // namespace pvsim::episode
+}  // namespace pvsim::sweeps

@@ -12,7 +12,7 @@
 #include "sweeps/sweep_directory.h"
 #include "sweeps/sweep_stats.h"
 
-namespace pvsim::episode {
+namespace pvsim::sweeps {
 
 /// The command-line side of a sweep (docs/usage.md): how many trials, the seed, workers, shard and
 /// folder.
@@ -43,7 +43,8 @@ void CheckSweepOptions(const SweepOptions& options);
 
 /// The controllers of a sweep: (name, spec with the controller applied), in spec order; the spec
 /// itself, named after its file (or "default"), when sweep.controllers is empty.
-std::vector<std::pair<std::string, EpisodeSpec>> SweepControllerSpecs(const EpisodeSpec& spec);
+std::vector<std::pair<std::string, spec::EpisodeSpec>> SweepControllerSpecs(
+    const spec::EpisodeSpec& spec);
 
 /// Where a running sweep is, reported after every finished episode.
 struct SweepProgress {
@@ -83,8 +84,8 @@ struct SweepReport {
 /// thread unless LP_NUM_THREADS says otherwise (render::Renderer).
 /// @throws InputError on bad options, a folder of another sweep, a random_lighting sweep without
 /// lighting.randomize ranges, or an input error of the spec that no draw can avoid.
-SweepReport RunSweep(const EpisodeSpec& spec, const SweepOptions& options,
+SweepReport RunSweep(const spec::EpisodeSpec& spec, const SweepOptions& options,
                      SweepProgressObserver* progress = nullptr,
                      const std::atomic<bool>* interrupt = nullptr);
 
-}  // namespace pvsim::episode
+}  // namespace pvsim::sweeps

@@ -12,7 +12,7 @@
 #include "core/errors.h"
 #include "sweeps/sweep_draws.h"
 
-namespace pvsim::episode {
+namespace pvsim::sweeps {
 namespace {
 
 using nlohmann::json;
@@ -72,7 +72,7 @@ double Percentile(std::vector<double> values, double p) {
   return values[below] + fraction * (values[above] - values[below]);
 }
 
-SweepResults SummarizeSweep(const std::vector<TrialRecord>& records, const SweepSpec& sweep,
+SweepResults SummarizeSweep(const std::vector<TrialRecord>& records, const spec::SweepSpec& sweep,
                             const std::vector<std::string>& controllers, std::int64_t seed,
                             int trials) {
   SweepResults results;
@@ -219,4 +219,4 @@ std::string ResultsMarkdown(const SweepResults& results) {
   return md;
 }
 
-}  // namespace pvsim::episode
+}  // namespace pvsim::sweeps

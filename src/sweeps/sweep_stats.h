@@ -10,7 +10,7 @@
 #include "spec/episode_spec.h"
 #include "sweeps/sweep_record.h"
 
-namespace pvsim::episode {
+namespace pvsim::sweeps {
 
 /// A confidence interval [low, high] of a proportion.
 struct ProportionInterval {
@@ -37,8 +37,8 @@ struct Spread {
 struct GroupResult {
   std::string controller;
   int level = -1;                       // 0-based, or −1 for all levels
-  Range translation_mm;                 // the level's bin of the start translation norm
-  Range rotation_deg;                   // the level's bin of the start rotation angle
+  world::Range translation_mm;          // the level's bin of the start translation norm
+  world::Range rotation_deg;            // the level's bin of the start rotation angle
   int episodes = 0;                     // records in the group
   int unreachable = 0;                  // of which the start pose was unreachable
   int ran = 0;                          // episodes − unreachable: the rate's denominator
@@ -62,7 +62,7 @@ struct SweepResults {
 
 /// Groups `records` by controller (in the order of `controllers`) and level of `sweep`.
 /// @throws InternalError when a record names an unknown controller or level.
-SweepResults SummarizeSweep(const std::vector<TrialRecord>& records, const SweepSpec& sweep,
+SweepResults SummarizeSweep(const std::vector<TrialRecord>& records, const spec::SweepSpec& sweep,
                             const std::vector<std::string>& controllers, std::int64_t seed,
                             int trials);
 
@@ -73,4 +73,4 @@ std::string ResultsJson(const SweepResults& results);
 /// results.md: a markdown table, one row per group, rates in percent with their interval.
 std::string ResultsMarkdown(const SweepResults& results);
 
-}  // namespace pvsim::episode
+}  // namespace pvsim::sweeps

@@ -19,7 +19,7 @@
 #include "core/errors.h"
 #include "render/renderer.h"
 
-namespace pvsim::episode {
+namespace pvsim::sweeps {
 namespace {
 
 constexpr char kMessage = 'M';
@@ -222,4 +222,4 @@ void WorkerProcesses::Run(int count, const std::function<void(int, const Send&)>
   if (first_error_) std::rethrow_exception(first_error_);
 }
 
-}  // namespace pvsim::episode
+}  // namespace pvsim::sweeps

@@ -10,7 +10,7 @@
 #include <string>
 #include <vector>
 
-namespace pvsim::episode {
+namespace pvsim::sweeps {
 
 /// What the workers of one sweep share across processes: the next episode of the queue, whether
 /// to stop taking more (a worker failed), and the parent's interrupt, which the children's
@@ -75,4 +75,4 @@ class WorkerProcesses {
 /// Whether a sweep may fork its workers: no renderer has been made in this process yet.
 bool CanForkWorkers();
 
-}  // namespace pvsim::episode
+}  // namespace pvsim::sweeps

@@ -23,8 +23,8 @@ void BM_ClosedLoopIteration(benchmark::State& state) {
     sets.push_back("schedule.blur_sigma_px=[0]");
     sets.push_back("features.interaction=current");
   }
-  const EpisodeSpec spec = LoadSpec("", sets, PVSIM_SOURCE_DIR);
-  const world::World world(MakeWorldOptions(spec));
+  const spec::EpisodeSpec spec = spec::LoadSpec("", sets, PVSIM_SOURCE_DIR);
+  const world::World world(spec::MakeWorldOptions(spec));
   render::Renderer renderer(world.model());
   Episode episode(spec, world, renderer);
   double render_ms = 0, features_ms = 0, physics_ms = 0, total_ms = 0;

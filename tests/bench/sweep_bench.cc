@@ -18,22 +18,22 @@ namespace {
 // processes, as in `pvsim sweep --jobs`.
 void BM_SweepThroughput(benchmark::State& state) {
   constexpr int kTrials = 24;
-  const EpisodeSpec spec =
-      LoadSpec(std::string(PVSIM_SOURCE_DIR) + "/scenes/sweeps/convergence.yaml",
-               {"sweep.translation_mm=[0, 22]", "sweep.rotation_deg=[0, 9.4]", "sweep.levels=1",
-                "sweep.controllers=[{name: lwt-pvs, set: {features.type: lwt}}]"},
-               PVSIM_SOURCE_DIR);
+  const spec::EpisodeSpec spec = spec::LoadSpec(
+      std::string(PVSIM_SOURCE_DIR) + "/scenes/sweeps/convergence.yaml",
+      {"sweep.translation_mm=[0, 22]", "sweep.rotation_deg=[0, 9.4]", "sweep.levels=1",
+       "sweep.controllers=[{name: lwt-pvs, set: {features.type: lwt}}]"},
+      PVSIM_SOURCE_DIR);
   const std::filesystem::path out =
       std::filesystem::temp_directory_path() / ("pvsim_sweep_bench_" + std::to_string(::getpid()));
   double episode_s = 0.0;
   for (auto _ : state) {
     std::filesystem::remove_all(out);
-    SweepOptions options;
+    sweeps::SweepOptions options;
     options.trials = kTrials;
     options.seed = 1;
     options.jobs = static_cast<int>(state.range(0));
     options.out_dir = out.string();
-    const SweepReport report = RunSweep(spec, options);
+    const sweeps::SweepReport report = sweeps::RunSweep(spec, options);
     benchmark::DoNotOptimize(report.ran);
     episode_s += report.results.groups.back().wall_time_s.median;
   }

@@ -55,7 +55,7 @@ double Median(std::array<double, kControlIterations> values) {
 // The target's pose in a camera with the default spec's start offset, in ViSP's convention
 // (docs/conventions.md#start-offsets, `frame: object`, `rotation: rxyz`):
 // c0To = [Rx·Ry·Rz | (tx, ty, Z* + tz)].
-vpHomogeneousMatrix StartTargetPose(const EpisodeSpec& spec) {
+vpHomogeneousMatrix StartTargetPose(const spec::EpisodeSpec& spec) {
   const Eigen::Vector3d& t = spec.start.translation;
   const Eigen::Vector3d& r = spec.start.rotation_deg;
   const vpTranslationVector translation(t.x(), t.y(), spec.target.depth + t.z());
@@ -79,7 +79,7 @@ class VispPeer {
     std::array<double, kControlIterations> image{}, features{}, control{}, total{};
   };
 
-  VispPeer(const EpisodeSpec& spec, bool in_place);
+  VispPeer(const spec::EpisodeSpec& spec, bool in_place);
 
   /// Runs kControlIterations iterations from the start pose, timing each part into `times`.
   void RunEpisode(EpisodeTimes& times);
@@ -108,7 +108,7 @@ class VispPeer {
   double first_cost_ = 0, last_cost_ = 0;
 };
 
-VispPeer::VispPeer(const EpisodeSpec& spec, bool in_place)
+VispPeer::VispPeer(const spec::EpisodeSpec& spec, bool in_place)
     : in_place_(in_place), c0_M_o_(StartTargetPose(spec)) {
   const Intrinsics k = Intrinsics::FromFovy(spec.camera.width, spec.camera.height,
                                             vpMath::rad(spec.camera.fovy_deg));
@@ -190,7 +190,7 @@ void VispPeer::Control() {
 
 // The argument selects the step's form: 0 the example's, 1 in place (VispPeer).
 void BM_VispPeerIteration(benchmark::State& state) {
-  VispPeer peer(LoadSpec("", {}, PVSIM_SOURCE_DIR), state.range(0) != 0);
+  VispPeer peer(spec::LoadSpec("", {}, PVSIM_SOURCE_DIR), state.range(0) != 0);
   VispPeer::EpisodeTimes times;
   double image_ms = 0, features_ms = 0, control_ms = 0, total_ms = 0;
   for ([[maybe_unused]] auto _ : state) {

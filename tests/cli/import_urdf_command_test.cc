@@ -121,7 +121,8 @@ TEST(ImportUrdfCommandTest, ADiskFullPartwayLeavesNeitherTheMjcfNorAMeshFolder) 
   const CommandOutput result = RunCommand(limited);
   EXPECT_EQ(result.exit_code, 2);
   EXPECT_EQ(LineCount(result.err), 1) << result.err;
-  EXPECT_THAT(result.err, HasSubstr("cannot write the file " + (folder / "arm_meshes/")));
+  EXPECT_THAT(result.err, HasSubstr(folder / "arm_meshes/"));
+  EXPECT_THAT(result.err, HasSubstr("--out: cannot write the file"));
   EXPECT_FALSE(fs::exists(folder / "arm.xml"));
   EXPECT_FALSE(fs::exists(folder / "arm_meshes"));
   int entries = 0;

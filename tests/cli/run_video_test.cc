@@ -63,9 +63,9 @@ class RunVideoTest : public ::testing::Test {
   }
 
   static int ExpectedHeight() {
-    episode::VideoSpec video;
+    spec::VideoSpec video;
     video.width = kWidth;
-    return episode::MakeVideoLayout(video, 320, 240).frame_height;
+    return outputs::MakeVideoLayout(video, 320, 240).frame_height;
   }
 
   static std::unique_ptr<TemporaryFolder> folder_;

@@ -74,12 +74,11 @@ bool WaitForLines(const std::string& path, int lines, pid_t pid) {
 }
 
 void ExpectSameRecords(const std::string& expected_path, const std::string& actual_path) {
-  const std::vector<episode::TrialRecord> expected =
-      episode::ReadTrialRecords(expected_path, false);
-  std::vector<episode::TrialRecord> actual = episode::ReadTrialRecords(actual_path, false);
+  const std::vector<sweeps::TrialRecord> expected = sweeps::ReadTrialRecords(expected_path, false);
+  std::vector<sweeps::TrialRecord> actual = sweeps::ReadTrialRecords(actual_path, false);
   ASSERT_EQ(expected.size(), actual.size());
   for (std::size_t i = 0; i < expected.size(); ++i) {
-    EXPECT_TRUE(episode::SameResult(expected[i], actual[i]))
+    EXPECT_TRUE(sweeps::SameResult(expected[i], actual[i]))
         << "record " << i << ": trial " << actual[i].draw.trial << " " << actual[i].controller;
   }
 }
@@ -194,7 +193,7 @@ TEST_F(SweepCliTest, AKilledSweepResumesToTheSameResults) {
   ::waitpid(pid, &status, 0);
   ASSERT_TRUE(WIFSIGNALED(status));
   const int after_kill =
-      static_cast<int>(episode::ReadTrialRecords(out + "/trials.jsonl", false).size());
+      static_cast<int>(sweeps::ReadTrialRecords(out + "/trials.jsonl", false).size());
   EXPECT_GE(after_kill, 1);
   EXPECT_LT(after_kill, 12);
 
@@ -219,10 +218,10 @@ TEST_F(SweepCliTest, AKilledSweepResumesToTheSameResults) {
 }
 
 TEST_F(SweepCliTest, ATrialRepeatsExactlyWithPvsimRunAndItsSetLines) {
-  const std::vector<episode::TrialRecord> records =
-      episode::ReadTrialRecords(Dir("reference") + "/trials.jsonl", false);
+  const std::vector<sweeps::TrialRecord> records =
+      sweeps::ReadTrialRecords(Dir("reference") + "/trials.jsonl", false);
   ASSERT_GE(records.size(), 4u);
-  const episode::TrialRecord& record = records[3];  // trial 1, the second controller
+  const sweeps::TrialRecord& record = records[3];  // trial 1, the second controller
   ASSERT_FALSE(record.run_sets.empty());
   std::string command =
       PvsimBinary() + " run " + kSpec + " " + kSets + " --quiet --out '" + Dir("repeat") + "'";
@@ -246,13 +245,13 @@ TEST_F(SweepCliTest, ParallelScriptShardsMergeToTheUnshardedSweep) {
                  " 4 5 3 '" + out + "' -- " + kSets);
   EXPECT_EQ(output.exit_code, 0) << output.err;
   for (int shard = 0; shard < 3; ++shard) {
-    const episode::SweepManifest manifest =
-        episode::ReadManifest(out + "/shards/" + std::to_string(shard));
+    const sweeps::SweepManifest manifest =
+        sweeps::ReadManifest(out + "/shards/" + std::to_string(shard));
     EXPECT_EQ(manifest.shard_index, shard);
     EXPECT_EQ(manifest.shard_count, 3);
   }
   ExpectSameRecords(Dir("reference") + "/trials.jsonl", out + "/merged/trials.jsonl");
-  EXPECT_EQ(episode::ReadManifest(out + "/merged").shard_count, 1);
+  EXPECT_EQ(sweeps::ReadManifest(out + "/merged").shard_count, 1);
   // Rerunning resumes: nothing left to run, the merge is redone, still complete.
   const CommandOutput again = RunCommand("tools/run_sweep_parallel.sh -q -p " + PvsimBinary() +
                                          " " + kSpec + " 4 5 3 '" + out + "' -- " + kSets);

@@ -32,9 +32,9 @@ struct RunOutput {
 };
 
 RunOutput RunSpec(const std::string& spec_path, const std::vector<std::string>& sets = {}) {
-  const EpisodeSpec spec =
-      LoadSpec(spec_path.empty() ? "" : testing::SourcePath(spec_path), sets, PVSIM_SOURCE_DIR);
-  const world::World world(MakeWorldOptions(spec));
+  const spec::EpisodeSpec spec = spec::LoadSpec(
+      spec_path.empty() ? "" : testing::SourcePath(spec_path), sets, PVSIM_SOURCE_DIR);
+  const world::World world(spec::MakeWorldOptions(spec));
   render::Renderer renderer(world.model());
   Episode episode(spec, world, renderer);
   RunOutput output;

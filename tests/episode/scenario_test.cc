@@ -23,8 +23,8 @@ namespace pvsim::episode {
 namespace {
 
 TEST(ScenarioTest, SpecTimestepIsThePhysicsStepOfTheEpisode) {
-  const EpisodeSpec spec = LoadSpec("", {"motion.timestep=0.0005"}, PVSIM_SOURCE_DIR);
-  const world::World world(MakeWorldOptions(spec));
+  const spec::EpisodeSpec spec = spec::LoadSpec("", {"motion.timestep=0.0005"}, PVSIM_SOURCE_DIR);
+  const world::World world(spec::MakeWorldOptions(spec));
   EXPECT_EQ(world.model()->opt.timestep, 0.0005);
   world::WorldState state(world);
   control::DynamicMotion motion(world, control::TwistToJointsOptions{}, control::ServoOptions{});
@@ -51,8 +51,8 @@ InputError ErrorOf(Make make) {
 // when an override gave it, the spec file (or <default>) otherwise.
 TEST(ScenarioTest, AnErrorFoundAfterLoadingNamesWhereTheKeyWasGiven) {
   const auto world_error = [](const std::string& path, const std::vector<std::string>& sets) {
-    const EpisodeSpec spec = LoadSpec(path, sets, PVSIM_SOURCE_DIR);
-    return ErrorOf([&] { world::World world(MakeWorldOptions(spec)); });
+    const spec::EpisodeSpec spec = spec::LoadSpec(path, sets, PVSIM_SOURCE_DIR);
+    return ErrorOf([&] { world::World world(spec::MakeWorldOptions(spec)); });
   };
   const InputError by_set = world_error("", {"camera.width=640", "camera.height=480"});
   EXPECT_EQ(by_set.file(), "--set") << by_set.what();
@@ -71,18 +71,18 @@ TEST(ScenarioTest, AnErrorFoundAfterLoadingNamesWhereTheKeyWasGiven) {
   EXPECT_EQ(world_error(path, {"camera.width=640"}).file(), "--set");
   std::filesystem::remove(path);
   // A later layer that gives the key again takes the blame back.
-  const EpisodeSpec overridden =
-      ApplyOverrides(LoadSpec("", {"camera.width=640", "camera.height=480"}, PVSIM_SOURCE_DIR),
-                     {{"camera.width", YAML::Load("640")}}, "trial.yaml");
-  EXPECT_EQ(ErrorOf([&] { world::World world(MakeWorldOptions(overridden)); }).file(),
+  const spec::EpisodeSpec overridden = spec::ApplyOverrides(
+      spec::LoadSpec("", {"camera.width=640", "camera.height=480"}, PVSIM_SOURCE_DIR),
+      {{"camera.width", YAML::Load("640")}}, "trial.yaml");
+  EXPECT_EQ(ErrorOf([&] { world::World world(spec::MakeWorldOptions(overridden)); }).file(),
             "trial.yaml");
 
   // The episode's own stages (here the lighting schedule) too.
-  const EpisodeSpec unknown_light = LoadSpec(
+  const spec::EpisodeSpec unknown_light = spec::LoadSpec(
       "",
       {"lighting.changes=[{light: sun, field: diffuse, kind: step, start: 0, value: [1, 1, 1]}]"},
       PVSIM_SOURCE_DIR);
-  const world::World world(MakeWorldOptions(unknown_light));
+  const world::World world(spec::MakeWorldOptions(unknown_light));
   render::Renderer renderer(world.model());
   const InputError light = ErrorOf([&] { Episode episode(unknown_light, world, renderer); });
   EXPECT_EQ(light.file(), "--set") << light.what();

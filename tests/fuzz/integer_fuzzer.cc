@@ -79,8 +79,8 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
     return 0;  // the spec's own reader refuses malformed YAML (the spec target)
   }
   try {
-    Check(node, codecs::Int(1, pvsim::episode::kMaxIterationCount), 1,
-          pvsim::episode::kMaxIterationCount);
+    Check(node, codecs::Int(1, pvsim::spec::kMaxIterationCount), 1,
+          pvsim::spec::kMaxIterationCount);
     Check(node, codecs::Int(1, INT_MAX), 1, INT_MAX);
     Check(node, codecs::Int(INT_MIN, INT_MAX), INT_MIN, INT_MAX);
     Check(node, codecs::Int64(0, INT64_MAX), 0, INT64_MAX);

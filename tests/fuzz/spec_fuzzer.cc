@@ -34,9 +34,9 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   const std::vector<std::string> parts = pvsim::fuzz::SplitParts(data, size, 2);
   const std::string path = scratch.Write("spec.yaml", parts[0]);
   const std::vector<std::string> sets = SetArguments(parts[1]);
-  pvsim::episode::EpisodeSpec spec;
+  pvsim::spec::EpisodeSpec spec;
   try {
-    spec = pvsim::episode::LoadSpec(path, sets, PVSIM_SOURCE_DIR);
+    spec = pvsim::spec::LoadSpec(path, sets, PVSIM_SOURCE_DIR);
   } catch (const pvsim::InputError& error) {
     CheckRefusal(error, {path, "--set"});
     return 0;
@@ -44,12 +44,12 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
     pvsim::fuzz::Unexpected("spec", error);
   }
   // Every run writes its resolved spec, and `pvsim run DIR/spec.yaml` must repeat it exactly.
-  const std::string resolved = pvsim::episode::WriteResolvedSpec(spec);
+  const std::string resolved = pvsim::spec::WriteResolvedSpec(spec);
   const std::string again_path = scratch.Write("resolved.yaml", resolved);
   try {
-    const std::string again = pvsim::episode::WriteResolvedSpec(
-        pvsim::episode::LoadSpec(again_path, {}, PVSIM_SOURCE_DIR));
-    const std::string difference = pvsim::episode::SpecDifference(resolved, again);
+    const std::string again =
+        pvsim::spec::WriteResolvedSpec(pvsim::spec::LoadSpec(again_path, {}, PVSIM_SOURCE_DIR));
+    const std::string difference = pvsim::sweeps::SpecDifference(resolved, again);
     if (!difference.empty()) {
       std::fprintf(stderr, "pvsim fuzz (spec): the resolved spec reloads differently: %s\n",
                    difference.c_str());

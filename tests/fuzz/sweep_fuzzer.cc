@@ -27,18 +27,17 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
     }
   }
   try {
-    pvsim::episode::ReadManifest(shard);
-    pvsim::episode::ReadTrialRecords(trials, /*repair=*/false);
-    const pvsim::episode::MergeReport report = pvsim::episode::MergeSweeps({shard}, merged);
+    pvsim::sweeps::ReadManifest(shard);
+    pvsim::sweeps::ReadTrialRecords(trials, /*repair=*/false);
+    const pvsim::sweeps::MergeReport report = pvsim::sweeps::MergeSweeps({shard}, merged);
     // The merged folder is a sweep folder too: it reads back, and a resume opens it.
-    const pvsim::episode::SweepManifest again = pvsim::episode::ReadManifest(merged);
-    if (static_cast<int>(
-            pvsim::episode::ReadTrialRecords(merged + "/trials.jsonl", false).size()) !=
+    const pvsim::sweeps::SweepManifest again = pvsim::sweeps::ReadManifest(merged);
+    if (static_cast<int>(pvsim::sweeps::ReadTrialRecords(merged + "/trials.jsonl", false).size()) !=
         report.records) {
       std::fprintf(stderr, "pvsim fuzz (sweep): the merged folder lost records\n");
       std::abort();
     }
-    const pvsim::episode::SweepDirectory resumed(shard, pvsim::episode::ReadManifest(shard));
+    const pvsim::sweeps::SweepDirectory resumed(shard, pvsim::sweeps::ReadManifest(shard));
     (void)again;
     (void)resumed;
   } catch (const pvsim::InputError& error) {

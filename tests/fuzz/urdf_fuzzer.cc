@@ -19,12 +19,12 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   const std::string urdf = scratch.Write("arm.urdf", parts[0]);
   const std::string stl = scratch.Write("mesh.stl", parts[1]);
   const std::string dae = scratch.Write("mesh.dae", parts[2]);
-  pvsim::world::UrdfImportOptions options;
+  pvsim::import::UrdfImportOptions options;
   options.tool_link = "tool0";
   options.mesh_directory = "arm_meshes";
-  pvsim::world::ImportedArm arm;
+  pvsim::import::ImportedArm arm;
   try {
-    arm = pvsim::world::ImportUrdf(urdf, options);
+    arm = pvsim::import::ImportUrdf(urdf, options);
   } catch (const pvsim::InputError& error) {
     pvsim::fuzz::CheckRefusal(error, {urdf, stl, dae, "command line"});
     return 0;
@@ -34,7 +34,7 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   const std::string mjcf = (scratch.root() / "out" / "arm.xml").string();
   std::filesystem::create_directories(scratch.root() / "out");
   try {
-    pvsim::world::WriteImportedArm(arm, mjcf);
+    pvsim::import::WriteImportedArm(arm, mjcf);
   } catch (const std::exception& error) {
     pvsim::fuzz::Unexpected("urdf write", error);
   }

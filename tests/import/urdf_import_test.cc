@@ -22,7 +22,7 @@
 
 #include "core/errors.h"
 
-namespace pvsim::world {
+namespace pvsim::import {
 namespace {
 
 namespace fs = std::filesystem;
@@ -1053,4 +1053,4 @@ TEST(UrdfImportTest, ASideBranchRevoluteJointIsLocked) {
 }
 
 }  // namespace
-}  // namespace pvsim::world
+}  // namespace pvsim::import

@@ -13,7 +13,7 @@
 #include <sstream>
 #include <string>
 
-namespace pvsim::world {
+namespace pvsim::import {
 namespace {
 
 namespace fs = std::filesystem;
@@ -156,4 +156,4 @@ TEST_F(UrdfResourcesTest, AMeshOnWhichAssimpNeverReturnsIsRefusedInBoundedTimeAn
 }
 
 }  // namespace
-}  // namespace pvsim::world
+}  // namespace pvsim::import

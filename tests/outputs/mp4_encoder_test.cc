@@ -14,7 +14,7 @@
 
 #include "core/errors.h"
 
-namespace pvsim::episode {
+namespace pvsim::outputs {
 namespace {
 
 namespace fs = std::filesystem;
@@ -96,4 +96,4 @@ TEST_F(Mp4EncoderTest, AFullDiskIsAnErrorNamingTheFile) {
 }
 
 }  // namespace
-}  // namespace pvsim::episode
+}  // namespace pvsim::outputs

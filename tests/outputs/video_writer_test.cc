@@ -22,7 +22,7 @@
 #include "spec/spec_loader.h"
 #include "spec/stage_options.h"
 
-namespace pvsim::episode {
+namespace pvsim::outputs {
 namespace {
 
 namespace fs = std::filesystem;
@@ -81,11 +81,11 @@ class FileSizeLimit {
 };
 
 // Records what the episode shows each observer, then passes the view on to the video writer.
-class RecordingObserver : public EpisodeObserver {
+class RecordingObserver : public episode::EpisodeObserver {
  public:
-  RecordingObserver(const world::World& world, EpisodeObserver& next)
+  RecordingObserver(const world::World& world, episode::EpisodeObserver& next)
       : world_(world), next_(next) {}
-  void OnIteration(const IterationView& view) override {
+  void OnIteration(const episode::IterationView& view) override {
     const world::JointVector q = world::ArmJointPositions(world_, view.data);
     joints.push_back(q);
     images.push_back(view.current->gray);
@@ -96,18 +96,18 @@ class RecordingObserver : public EpisodeObserver {
 
  private:
   const world::World& world_;
-  EpisodeObserver& next_;
+  episode::EpisodeObserver& next_;
 };
 
 class VideoWriterTest : public ::testing::Test {
  protected:
   void Build(const std::vector<std::string>& sets) {
-    spec_ = LoadSpec("", sets, PVSIM_SOURCE_DIR);
+    spec_ = spec::LoadSpec("", sets, PVSIM_SOURCE_DIR);
     layout_ = MakeVideoLayout(spec_.video, spec_.camera.width, spec_.camera.height);
     world_ = std::make_unique<world::World>(
-        MakeWorldOptions(spec_, layout_.panel_width, layout_.panel_height));
+        spec::MakeWorldOptions(spec_, layout_.panel_width, layout_.panel_height));
     renderer_ = std::make_unique<render::Renderer>(world_->model());
-    episode_ = std::make_unique<Episode>(spec_, *world_, *renderer_);
+    episode_ = std::make_unique<episode::Episode>(spec_, *world_, *renderer_);
     directory_ = fs::temp_directory_path() /
                  ("pvsim_video_test_" + std::to_string(::getpid()) + "_" +
                   ::testing::UnitTest::GetInstance()->current_test_info()->name());
@@ -135,17 +135,17 @@ class VideoWriterTest : public ::testing::Test {
     return images;
   }
 
-  EpisodeSpec spec_;
+  spec::EpisodeSpec spec_;
   VideoLayout layout_;
   std::unique_ptr<world::World> world_;
   std::unique_ptr<render::Renderer> renderer_;
-  std::unique_ptr<Episode> episode_;
+  std::unique_ptr<episode::Episode> episode_;
   fs::path directory_;
   std::string path_;
 };
 
 TEST(VideoLayoutTest, PanelsKeepTheCameraAspectAndEverySizeIsEven) {
-  VideoSpec video;
+  spec::VideoSpec video;
   video.width = 640;
   const VideoLayout layout = MakeVideoLayout(video, 320, 240);
   EXPECT_EQ(layout.panel_width, 320);
@@ -170,7 +170,7 @@ TEST(VideoLayoutTest, PanelsKeepTheCameraAspectAndEverySizeIsEven) {
 TEST_F(VideoWriterTest, WritesTheRequestedFramesSizeAndRate) {
   Build({"stop.max_iterations=10", "video.every=3", "video.fps=12", "video.width=480"});
   VideoWriter writer(path_, spec_.video, *world_, *renderer_, episode_->scenario());
-  const EpisodeResult result = episode_->Run(&writer);
+  const episode::EpisodeResult result = episode_->Run(&writer);
   writer.Close();
   ASSERT_EQ(result.iterations, 10);
   // Iterations 0, 3, 6, 9 and the last one, 10.
@@ -192,7 +192,7 @@ TEST_F(VideoWriterTest, PanelsShowTheRenderedImagesOfEachIteration) {
   Build({"stop.max_iterations=6"});
   VideoWriter writer(path_, spec_.video, *world_, *renderer_, episode_->scenario());
   RecordingObserver recorder(*world_, writer);
-  const EpisodeResult result = episode_->Run(&recorder);
+  const episode::EpisodeResult result = episode_->Run(&recorder);
   writer.Close();
   ASSERT_EQ(result.iterations, 6);
   ASSERT_EQ(writer.frames_written(), 7);
@@ -261,7 +261,7 @@ TEST_F(VideoWriterTest, TheOutsideViewIsRenderedAgainOnlyWhenTheSceneMoves) {
   world::UniqueMjModel lights(mj_copyModel(nullptr, world_->model()));
   world::WorldState state(*world_);
   state.SetJointPositions(*world_, q);
-  IterationView view;
+  episode::IterationView view;
   view.current = &current;
   view.desired = &desired;
   view.model = lights.get();
@@ -290,11 +290,11 @@ TEST_F(VideoWriterTest, TheOutsideViewIsRenderedAgainOnlyWhenTheSceneMoves) {
 
 TEST_F(VideoWriterTest, WritingTheVideoDoesNotChangeTheEpisode) {
   Build({"stop.max_iterations=8"});
-  const EpisodeResult plain = episode_->Run();
+  const episode::EpisodeResult plain = episode_->Run();
   const std::string plain_log = episode_->log().ToCsv();
-  Episode again(spec_, *world_, *renderer_);
+  episode::Episode again(spec_, *world_, *renderer_);
   VideoWriter writer(path_, spec_.video, *world_, *renderer_, again.scenario());
-  const EpisodeResult filmed = again.Run(&writer);
+  const episode::EpisodeResult filmed = again.Run(&writer);
   writer.Close();
   EXPECT_EQ(again.log().ToCsv(), plain_log);
   EXPECT_EQ(filmed.outcome, plain.outcome);
@@ -303,12 +303,12 @@ TEST_F(VideoWriterTest, WritingTheVideoDoesNotChangeTheEpisode) {
 
 TEST_F(VideoWriterTest, AnEncoderThreadFailureSurfacesAtCloseWithoutStoppingTheEpisode) {
   Build({"stop.max_iterations=40"});
-  const EpisodeResult plain = episode_->Run();
-  Episode again(spec_, *world_, *renderer_);
+  const episode::EpisodeResult plain = episode_->Run();
+  episode::Episode again(spec_, *world_, *renderer_);
   // The header fits; the first 32-kB block of frames that the muxer writes does not.
   const FileSizeLimit limit(8 * 1024);
   VideoWriter writer(path_, spec_.video, *world_, *renderer_, again.scenario());
-  const EpisodeResult filmed = again.Run(&writer);
+  const episode::EpisodeResult filmed = again.Run(&writer);
   EXPECT_EQ(filmed.iterations, plain.iterations);  // the loop was neither stopped nor held up
   EXPECT_EQ(writer.frames_written(), plain.iterations + 1);
   try {
@@ -322,14 +322,14 @@ TEST_F(VideoWriterTest, AnEncoderThreadFailureSurfacesAtCloseWithoutStoppingTheE
 }
 
 TEST_F(VideoWriterTest, RejectsABufferTooSmallForThePanels) {
-  spec_ = LoadSpec("", {"video.width=1280"}, PVSIM_SOURCE_DIR);
-  world_ =
-      std::make_unique<world::World>(MakeWorldOptions(spec_));  // 320×240 buffer, 640×480 panels
+  spec_ = spec::LoadSpec("", {"video.width=1280"}, PVSIM_SOURCE_DIR);
+  world_ = std::make_unique<world::World>(
+      spec::MakeWorldOptions(spec_));  // 320×240 buffer, 640×480 panels
   renderer_ = std::make_unique<render::Renderer>(world_->model());
-  const Episode episode(spec_, *world_, *renderer_);
+  const episode::Episode episode(spec_, *world_, *renderer_);
   EXPECT_THROW(VideoWriter("/tmp/unused.mp4", spec_.video, *world_, *renderer_, episode.scenario()),
                InternalError);
 }
 
 }  // namespace
-}  // namespace pvsim::episode
+}  // namespace pvsim::outputs

@@ -15,7 +15,7 @@
 #include "spec/episode_spec.h"
 
 namespace pvsim {
-namespace episode {
+namespace spec {
 namespace internal {
 namespace {
 
@@ -177,5 +177,5 @@ TEST(EnumTest, NamesRoundTrip) {
 
 }  // namespace
 }  // namespace internal
-}  // namespace episode
+}  // namespace spec
 }  // namespace pvsim

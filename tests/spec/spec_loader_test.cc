@@ -19,7 +19,7 @@
 #include "spec/spec_keys.h"
 
 namespace pvsim {
-namespace episode {
+namespace spec {
 namespace {
 
 namespace fs = std::filesystem;
@@ -736,5 +736,5 @@ TEST(LoadSpecErrorTest, MissingDefaultFileNamesTheDefault) {
 }
 
 }  // namespace
-}  // namespace episode
+}  // namespace spec
 }  // namespace pvsim

@@ -15,12 +15,12 @@ namespace pvsim::testing {
 /// the episode; members in that order, so the episode may refer to the rest.
 struct LoadedEpisode {
   LoadedEpisode(const std::string& spec_path, const std::vector<std::string>& sets)
-      : spec(episode::LoadSpec(SourcePath(spec_path), sets, PVSIM_SOURCE_DIR)),
-        world(episode::MakeWorldOptions(spec)),
+      : spec(spec::LoadSpec(SourcePath(spec_path), sets, PVSIM_SOURCE_DIR)),
+        world(spec::MakeWorldOptions(spec)),
         renderer(world.model()),
         episode(spec, world, renderer) {}
 
-  const episode::EpisodeSpec spec;
+  const spec::EpisodeSpec spec;
   const world::World world;
   render::Renderer renderer;
   episode::Episode episode;

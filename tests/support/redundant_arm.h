@@ -22,10 +22,10 @@ class PandaLikeArm {
             std::filesystem::temp_directory_path() /
             ("pvsim_panda_like_" + std::to_string(::getpid()) + "_" + std::to_string(count_++))) {
     std::filesystem::create_directories(folder_);
-    world::UrdfImportOptions options;
+    import::UrdfImportOptions options;
     options.tool_link = "tool0";
-    world::WriteImportedArm(
-        world::ImportUrdf(SourcePath("tests/data/urdf/panda_like.urdf"), options), mjcf());
+    import::WriteImportedArm(
+        import::ImportUrdf(SourcePath("tests/data/urdf/panda_like.urdf"), options), mjcf());
   }
   ~PandaLikeArm() {
     std::error_code ignored;

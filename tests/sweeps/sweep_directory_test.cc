@@ -18,7 +18,7 @@
 #include "core/errors.h"
 #include "sweeps/sweep_merge.h"
 
-namespace pvsim::episode {
+namespace pvsim::sweeps {
 namespace {
 
 namespace fs = std::filesystem;
@@ -471,4 +471,4 @@ TEST_F(SweepDirectoryTest, MergeAndResumeRefuseARecordAtAnotherLevelThanItsTrial
 }
 
 }  // namespace
-}  // namespace pvsim::episode
+}  // namespace pvsim::sweeps

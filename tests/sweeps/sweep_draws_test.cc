@@ -11,12 +11,12 @@
 #include "spec/spec_loader.h"
 #include "support/scene.h"
 
-namespace pvsim::episode {
+namespace pvsim::sweeps {
 namespace {
 
-SweepSpec MakeSweep(Range translation_mm, Range rotation_deg, int levels,
-                    bool random_lighting = false) {
-  SweepSpec sweep;
+spec::SweepSpec MakeSweep(world::Range translation_mm, world::Range rotation_deg, int levels,
+                          bool random_lighting = false) {
+  spec::SweepSpec sweep;
   sweep.translation_mm = translation_mm;
   sweep.rotation_deg = rotation_deg;
   sweep.levels = levels;
@@ -36,7 +36,7 @@ void ExpectSameDraw(const TrialDraw& a, const TrialDraw& b) {
 }
 
 TEST(SweepDrawsTest, LevelBinsSplitTheRangesEvenlyAndCoverThem) {
-  const SweepSpec sweep = MakeSweep({10.0, 110.0}, {0.0, 47.0}, 5);
+  const spec::SweepSpec sweep = MakeSweep({10.0, 110.0}, {0.0, 47.0}, 5);
   for (int level = 0; level < 5; ++level) {
     const LevelBin bin = MakeLevelBin(sweep, level);
     EXPECT_NEAR(bin.translation_mm.min, 10.0 + 20.0 * level, 1e-12);
@@ -53,7 +53,7 @@ TEST(SweepDrawsTest, LevelBinsSplitTheRangesEvenlyAndCoverThem) {
 }
 
 TEST(SweepDrawsTest, TrialsCycleThroughTheLevels) {
-  const SweepSpec sweep = MakeSweep({0.0, 50.0}, {0.0, 20.0}, 3);
+  const spec::SweepSpec sweep = MakeSweep({0.0, 50.0}, {0.0, 20.0}, 3);
   EXPECT_EQ(LevelOfTrial(sweep, 0), 0);
   EXPECT_EQ(LevelOfTrial(sweep, 1), 1);
   EXPECT_EQ(LevelOfTrial(sweep, 2), 2);
@@ -62,7 +62,7 @@ TEST(SweepDrawsTest, TrialsCycleThroughTheLevels) {
 }
 
 TEST(SweepDrawsTest, DrawsAreAPureFunctionOfSeedAndTrial) {
-  const SweepSpec sweep = MakeSweep({0.0, 110.0}, {0.0, 47.0}, 5, /*random_lighting=*/true);
+  const spec::SweepSpec sweep = MakeSweep({0.0, 110.0}, {0.0, 47.0}, 5, /*random_lighting=*/true);
   // Drawing trial 37 alone, after others, or in reverse order gives the same numbers.
   const TrialDraw alone = DrawTrial(sweep, 12, 37);
   for (int trial = 0; trial < 37; ++trial) DrawTrial(sweep, 12, trial);
@@ -79,7 +79,7 @@ TEST(SweepDrawsTest, DrawsAreAPureFunctionOfSeedAndTrial) {
 
 TEST(SweepDrawsTest, PinnedValuesGuardAgainstSilentChangesOfTheGenerator) {
   // The draws define every published sweep: changing the generator must be a deliberate act.
-  const SweepSpec sweep = MakeSweep({0.0, 110.0}, {0.0, 47.0}, 5, /*random_lighting=*/true);
+  const spec::SweepSpec sweep = MakeSweep({0.0, 110.0}, {0.0, 47.0}, 5, /*random_lighting=*/true);
   const TrialDraw draw = DrawTrial(sweep, 1, 0);
   EXPECT_EQ(draw.level, 0);
   EXPECT_NEAR(draw.translation_norm_mm, 18.42965382226613, 1e-9);
@@ -90,7 +90,7 @@ TEST(SweepDrawsTest, PinnedValuesGuardAgainstSilentChangesOfTheGenerator) {
 
 TEST(SweepDrawsTest, MagnitudesStayInsideTheLevelBinsForEveryLevelCount) {
   for (int levels : {1, 2, 5, 7}) {
-    const SweepSpec sweep = MakeSweep({5.0, 120.0}, {1.0, 60.0}, levels);
+    const spec::SweepSpec sweep = MakeSweep({5.0, 120.0}, {1.0, 60.0}, levels);
     for (int trial = 0; trial < 700; ++trial) {
       const TrialDraw draw = DrawTrial(sweep, 99, trial);
       const LevelBin bin = MakeLevelBin(sweep, draw.level);
@@ -106,7 +106,7 @@ TEST(SweepDrawsTest, MagnitudesStayInsideTheLevelBinsForEveryLevelCount) {
 }
 
 TEST(SweepDrawsTest, MagnitudesFillTheBinAndDirectionsCoverTheSphere) {
-  const SweepSpec sweep = MakeSweep({0.0, 100.0}, {0.0, 40.0}, 1);
+  const spec::SweepSpec sweep = MakeSweep({0.0, 100.0}, {0.0, 40.0}, 1);
   constexpr int kTrials = 4000;
   Eigen::Vector3d mean_direction = Eigen::Vector3d::Zero();
   Eigen::Vector3d mean_square = Eigen::Vector3d::Zero();
@@ -128,8 +128,8 @@ TEST(SweepDrawsTest, MagnitudesFillTheBinAndDirectionsCoverTheSphere) {
 }
 
 TEST(SweepDrawsTest, RandomLightingGivesEachTrialItsOwnSeedAndLeavesOffsetsAlone) {
-  const SweepSpec with = MakeSweep({0.0, 50.0}, {0.0, 20.0}, 2, /*random_lighting=*/true);
-  const SweepSpec without = MakeSweep({0.0, 50.0}, {0.0, 20.0}, 2, /*random_lighting=*/false);
+  const spec::SweepSpec with = MakeSweep({0.0, 50.0}, {0.0, 20.0}, 2, /*random_lighting=*/true);
+  const spec::SweepSpec without = MakeSweep({0.0, 50.0}, {0.0, 20.0}, 2, /*random_lighting=*/false);
   std::set<std::int64_t> offsets;
   for (int trial = 0; trial < 200; ++trial) {
     const TrialDraw lit = DrawTrial(with, 5, trial);
@@ -145,33 +145,34 @@ TEST(SweepDrawsTest, RandomLightingGivesEachTrialItsOwnSeedAndLeavesOffsetsAlone
 }
 
 TEST(SweepDrawsTest, TrialSpecUsesTheDrawAsThetaUAndKeepsTheFrame) {
-  EpisodeSpec base = LoadSpec(testing::SourcePath("scenes/sweeps/convergence.yaml"),
-                              {"start.frame=camera"}, PVSIM_SOURCE_DIR);
+  spec::EpisodeSpec base = spec::LoadSpec(testing::SourcePath("scenes/sweeps/convergence.yaml"),
+                                          {"start.frame=camera"}, PVSIM_SOURCE_DIR);
   base.sweep.random_lighting = true;
   const TrialDraw draw = DrawTrial(base.sweep, 21, 3);
-  const EpisodeSpec spec = MakeTrialSpec(base, 21, draw);
+  const spec::EpisodeSpec spec = MakeTrialSpec(base, 21, draw);
   EXPECT_EQ(spec.seed, 21);
   EXPECT_EQ(spec.start.translation, draw.translation_m);
   EXPECT_EQ(spec.start.rotation_deg, draw.rotation_deg);
-  EXPECT_EQ(spec.start.rotation, RotationConvention::kThetaU);
-  EXPECT_EQ(spec.start.frame, OffsetFrame::kCamera);
+  EXPECT_EQ(spec.start.rotation, world::RotationConvention::kThetaU);
+  EXPECT_EQ(spec.start.frame, world::OffsetFrame::kCamera);
   EXPECT_EQ(spec.lighting.randomize.seed_offset, draw.lighting_seed_offset);
   EXPECT_EQ(spec.features.type, base.features.type);
 }
 
 TEST(SweepDrawsTest, SetArgumentsRepeatTheTrialSpecExactly) {
-  const EpisodeSpec base =
-      LoadSpec(testing::SourcePath("scenes/sweeps/convergence.yaml"), {}, PVSIM_SOURCE_DIR);
-  SweepSpec sweep = base.sweep;
+  const spec::EpisodeSpec base =
+      spec::LoadSpec(testing::SourcePath("scenes/sweeps/convergence.yaml"), {}, PVSIM_SOURCE_DIR);
+  spec::SweepSpec sweep = base.sweep;
   sweep.random_lighting = true;
   for (int trial : {0, 4, 11}) {
     const TrialDraw draw = DrawTrial(sweep, 8, trial);
-    const EpisodeSpec expected = MakeTrialSpec(base, 8, draw);
-    const EpisodeSpec repeated = LoadSpec(testing::SourcePath("scenes/sweeps/convergence.yaml"),
-                                          TrialSetArguments(8, draw), PVSIM_SOURCE_DIR);
+    const spec::EpisodeSpec expected = MakeTrialSpec(base, 8, draw);
+    const spec::EpisodeSpec repeated =
+        spec::LoadSpec(testing::SourcePath("scenes/sweeps/convergence.yaml"),
+                       TrialSetArguments(8, draw), PVSIM_SOURCE_DIR);
     EXPECT_TRUE(repeated == expected) << "trial " << trial;
   }
 }
 
 }  // namespace
-}  // namespace pvsim::episode
+}  // namespace pvsim::sweeps

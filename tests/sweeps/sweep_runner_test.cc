@@ -16,7 +16,7 @@
 #include "support/scene.h"
 #include "sweeps/sweep_merge.h"
 
-namespace pvsim::episode {
+namespace pvsim::sweeps {
 namespace {
 
 namespace fs = std::filesystem;
@@ -27,9 +27,10 @@ constexpr int kControllers = 3;
 constexpr std::int64_t kSeed = 17;
 
 // The convergence sweep, cut to a few iterations per episode.
-EpisodeSpec TinySpec(std::vector<std::string> sets = {}) {
+spec::EpisodeSpec TinySpec(std::vector<std::string> sets = {}) {
   sets.insert(sets.begin(), "stop.max_iterations=6");
-  return LoadSpec(testing::SourcePath("scenes/sweeps/convergence.yaml"), sets, PVSIM_SOURCE_DIR);
+  return spec::LoadSpec(testing::SourcePath("scenes/sweeps/convergence.yaml"), sets,
+                        PVSIM_SOURCE_DIR);
 }
 
 SweepOptions Options(const std::string& out_dir, int jobs = 1, int shard_index = 0,
@@ -373,4 +374,4 @@ TEST_F(SweepRunnerTest, BadOptionsAreInputErrorsNamingTheFlag) {
 }
 
 }  // namespace
-}  // namespace pvsim::episode
+}  // namespace pvsim::sweeps

@@ -10,7 +10,7 @@
 
 #include "core/errors.h"
 
-namespace pvsim::episode {
+namespace pvsim::sweeps {
 namespace {
 
 TEST(SweepStatsTest, WilsonIntervalMatchesReferenceValues) {
@@ -68,8 +68,8 @@ TrialRecord Record(const std::string& controller, int trial, int level, const st
   return record;
 }
 
-SweepSpec TwoLevels() {
-  SweepSpec sweep;
+spec::SweepSpec TwoLevels() {
+  spec::SweepSpec sweep;
   sweep.translation_mm = {0.0, 100.0};
   sweep.rotation_deg = {0.0, 40.0};
   sweep.levels = 2;
@@ -175,4 +175,4 @@ TEST(CsvFieldTest, QuotesAlwaysOrWhenNeeded) {
 }
 
 }  // namespace
-}  // namespace pvsim::episode
+}  // namespace pvsim::sweeps

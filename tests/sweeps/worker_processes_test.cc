@@ -13,7 +13,7 @@
 
 #include "core/errors.h"
 
-namespace pvsim::episode {
+namespace pvsim::sweeps {
 namespace {
 
 TEST(WorkerProcessesTest, EveryItemOfTheQueueIsSentOnceFromOtherProcesses) {
@@ -133,4 +133,4 @@ TEST(WorkerProcessesTest, AFailureWhileReceivingStopsTheChildren) {
 }
 
 }  // namespace
-}  // namespace pvsim::episode
+}  // namespace pvsim::sweeps

@@ -1,18 +1,15 @@
 // Temporary-name-then-rename writes, so an interrupted run never leaves a file that looks whole.
-#include "outputs/atomic_file.h"
+#include "core/atomic_file.h"
 
 #include <unistd.h>
 
-#include <opencv2/imgcodecs.hpp>
-
 #include <cstdio>
-#include <cstdlib>
 #include <filesystem>
 #include <fstream>
 
 #include "core/errors.h"
 
-namespace pvsim::episode {
+namespace pvsim {
 namespace {
 
 namespace fs = std::filesystem;
@@ -66,20 +63,4 @@ void WriteFilesAtomically(const std::vector<OutputFile>& files) {
   }
 }
 
-std::string EncodeImage(const std::string& path, const cv::Mat& image, const std::string& field) {
-  const std::string extension = fs::path(path).extension().string();
-  if (extension == ".exr") ::setenv("OPENCV_IO_ENABLE_OPENEXR", "1", 0);
-  std::vector<unsigned char> bytes;
-  bool encoded = false;
-  try {
-    encoded = !extension.empty() && cv::imencode(extension, image, bytes);
-  } catch (const cv::Exception&) {
-    encoded = false;
-  }
-  if (!encoded) {
-    throw InputError(path, field, "cannot write an image with extension '" + extension + "'");
-  }
-  return std::string(bytes.begin(), bytes.end());
-}
-
-}  // namespace pvsim::episode
+}  // namespace pvsim

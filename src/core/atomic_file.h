@@ -1,12 +1,10 @@
 // Atomic output files: written under a temporary name in the same folder, then renamed into place.
 #pragma once
 
-#include <opencv2/core.hpp>
-
 #include <string>
 #include <vector>
 
-namespace pvsim::episode {
+namespace pvsim {
 
 /// Writes `content` to `path` so that `path` is either absent, its old self, or complete.
 /// @throws InputError naming `field` when the folder is missing or not writable.
@@ -25,8 +23,4 @@ struct OutputFile {
 /// of them new.
 void WriteFilesAtomically(const std::vector<OutputFile>& files);
 
-/// `image` encoded in the format of `path`'s extension (.png, .exr, ...), for WriteFilesAtomically.
-/// @throws InputError naming `field` when no format of that extension can hold the image.
-std::string EncodeImage(const std::string& path, const cv::Mat& image, const std::string& field);
-
-}  // namespace pvsim::episode
+}  // namespace pvsim
