@@ -49,8 +49,8 @@ int main(int argc, char** argv) {
   const std::string data_dir = PVSIM_DATA_DIR;
   const std::string path = argc > 1 ? argv[1] : data_dir + "/scenes/cases/small-pvs-camera.yaml";
   try {
-    const pvsim::episode::EpisodeSpec spec = pvsim::episode::LoadSpec(path, {}, data_dir);
-    const pvsim::world::World world(pvsim::episode::MakeWorldOptions(spec));
+    const pvsim::spec::EpisodeSpec spec = pvsim::spec::LoadSpec(path, {}, data_dir);
+    const pvsim::world::World world(pvsim::spec::MakeWorldOptions(spec));
     pvsim::render::Renderer renderer(world.model());
     pvsim::episode::Episode episode(spec, world, renderer);
     episode.Reset();

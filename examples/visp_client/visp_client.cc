@@ -46,7 +46,7 @@ void ToVisp(const pvsim::GrayImage& gray, vpImage<unsigned char>& image) {
 // ViSP's feature s of one image and the servo task that holds it and s*.
 class VispLaw {
  public:
-  VispLaw(const pvsim::episode::EpisodeSpec& spec, const pvsim::GrayImage& desired)
+  VispLaw(const pvsim::spec::EpisodeSpec& spec, const pvsim::GrayImage& desired)
       : image_(static_cast<unsigned int>(spec.camera.height),
                static_cast<unsigned int>(spec.camera.width)) {
     const pvsim::Intrinsics k = pvsim::Intrinsics::FromFovy(spec.camera.width, spec.camera.height,
@@ -100,8 +100,8 @@ int main(int argc, char** argv) {
   const std::string data_dir = PVSIM_DATA_DIR;
   const std::string path = argc > 1 ? argv[1] : data_dir + "/scenes/cases/small-pvs-camera.yaml";
   try {
-    const pvsim::episode::EpisodeSpec spec = pvsim::episode::LoadSpec(path, {}, data_dir);
-    const pvsim::world::World world(pvsim::episode::MakeWorldOptions(spec));
+    const pvsim::spec::EpisodeSpec spec = pvsim::spec::LoadSpec(path, {}, data_dir);
+    const pvsim::world::World world(pvsim::spec::MakeWorldOptions(spec));
     pvsim::render::Renderer renderer(world.model());
     pvsim::episode::Episode episode(spec, world, renderer);
     VispLaw law(spec, episode.desired_image());
