@@ -1,5 +1,5 @@
 // The `pvsim import-urdf` subcommand: URDF arm + camera mount → includable MJCF and its meshes,
-// through world::ImportUrdf.
+// through import::ImportUrdf.
 #include <cmath>
 #include <cstdlib>
 #include <filesystem>

@@ -17,7 +17,7 @@
 
 namespace {
 
-namespace codecs = pvsim::episode::internal;
+namespace codecs = pvsim::spec::internal;
 
 // Wide enough for every int64 and a few more digits (a GCC and clang extension).
 __extension__ typedef __int128 Int128;

@@ -30,7 +30,7 @@ std::vector<std::string> SetArguments(const std::string& text) {
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
   static const pvsim::fuzz::ScratchFolder scratch;
-  if (size > pvsim::episode::kMaxSpecBytes / 8) return -1;  // the size bound has its own unit test
+  if (size > pvsim::spec::kMaxSpecBytes / 8) return -1;  // the size bound has its own unit test
   const std::vector<std::string> parts = pvsim::fuzz::SplitParts(data, size, 2);
   const std::string path = scratch.Write("spec.yaml", parts[0]);
   const std::vector<std::string> sets = SetArguments(parts[1]);
