@@ -333,19 +333,11 @@ void Episode::Sense() {
 }
 
 void Episode::Capture(int k) {
-  mjData* data = state_.data();
   if (!frame_delay_) {
-    motion_->PrepareRender(data);
-    renderer_.Render(lighting_.model(), data, world_.camera_id(), request_, current_);
-    camera_model_.Expose(current_.gray, request_.depth ? &current_.depth : nullptr);
+    RenderThroughCamera(current_);
     frame_iteration_ = k;
   } else {
-    if (frame_delay_->CapturesAt(k)) {
-      render::RenderedImages& slot = frame_delay_->CaptureSlot(k);
-      motion_->PrepareRender(data);
-      renderer_.Render(lighting_.model(), data, world_.camera_id(), request_, slot);
-      camera_model_.Expose(slot.gray, request_.depth ? &slot.depth : nullptr);
-    }
+    if (frame_delay_->CapturesAt(k)) RenderThroughCamera(frame_delay_->CaptureSlot(k));
     const render::RenderedImages& delivered = frame_delay_->FrameFor(k);
     // Same sizes: the copies reuse current_'s storage.
     current_.gray = delivered.gray;
@@ -355,6 +347,13 @@ void Episode::Capture(int k) {
   }
   if (seen_current_ == &undistorted_current_)
     camera_model_.UndistortImage(current_.gray, undistorted_current_);
+}
+
+void Episode::RenderThroughCamera(render::RenderedImages& frame) {
+  mjData* data = state_.data();
+  motion_->PrepareRender(data);
+  renderer_.Render(lighting_.model(), data, world_.camera_id(), request_, frame);
+  camera_model_.Expose(frame.gray, request_.depth ? &frame.depth : nullptr);
 }
 
 bool Episode::Step(const Vector6d* v_c) {

@@ -170,6 +170,8 @@ class Episode {
   void Sense();
   // Phase 1's render through the camera model: current_ := the frame the features get at k.
   void Capture(int k);
+  // One exposure of the wrist camera at the current state into `frame`.
+  void RenderThroughCamera(render::RenderedImages& frame);
   // Phase 5: the log row of iteration k, its timings, the result on a stop, the observer.
   void EndIteration(double control_ms, double physics_ms, double act_ms);
   double TargetCoverage(const Eigen::Isometry3d& w_T_cam) const;
