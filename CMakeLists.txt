@@ -8,6 +8,7 @@ find_package(Eigen3 3.4 REQUIRED NO_MODULE)
 # The mujoco CMake target names /usr/include/libqhull_r, hence libqhull-dev in tools/setup.sh.
 find_package(mujoco REQUIRED)
 find_package(OpenCV 4 REQUIRED COMPONENTS core imgproc imgcodecs videoio calib3d)
+find_package(PNG REQUIRED)  # target textures are decoded by libpng itself (world/texture_image.cc)
 find_package(urdfdom REQUIRED)
 find_package(assimp REQUIRED)
 find_package(yaml-cpp REQUIRED)

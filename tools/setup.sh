@@ -18,7 +18,7 @@ build_dir=${1:-"$here/build"}
 packages=(
   build-essential cmake pkg-config git
   libmujoco-dev libqhull-dev libosmesa6-dev liburdfdom-dev libassimp-dev libeigen3-dev
-  libopencv-dev libavformat-dev libavcodec-dev libavutil-dev
+  libopencv-dev libpng-dev libavformat-dev libavcodec-dev libavutil-dev
   libyaml-cpp-dev libcli11-dev nlohmann-json3-dev
   libgtest-dev libgmock-dev libbenchmark-dev
   python3 python3-matplotlib python3-numpy python3-skimage

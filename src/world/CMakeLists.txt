@@ -1,1 +1,1 @@
-pvsim_stage(world DEPS pvsim_core mujoco::mujoco ${OpenCV_LIBS} INTERNAL_HEADERS arm_scene.h)
+pvsim_stage(world DEPS pvsim_core mujoco::mujoco ${OpenCV_LIBS} PNG::PNG INTERNAL_HEADERS arm_scene.h texture_image.h)

@@ -1,7 +1,6 @@
 // Loading the scene, resolving names and limits once, and the per-episode MuJoCo state.
 #include "world/world.h"
 
-#include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 
 #include <atomic>
@@ -12,14 +11,13 @@
 #include <cstring>
 #include <filesystem>
 #include <fstream>
-#include <iterator>
 #include <mutex>
-#include <optional>
 #include <sstream>
 #include <utility>
 
 #include "core/errors.h"
 #include "world/arm_scene.h"
+#include "world/texture_image.h"
 
 namespace pvsim::world {
 namespace {
@@ -137,70 +135,20 @@ UniqueMjModel LoadScene(const WorldOptions& options, std::vector<double>& home_q
   }
 }
 
-// Width and height from a PNG's IHDR or a JPEG's frame header, or nothing for other bytes.
-std::optional<std::pair<std::uint32_t, std::uint32_t>> ImageHeaderSize(const std::string& bytes) {
-  const auto byte = [&bytes](std::size_t i) { return static_cast<std::uint32_t>(static_cast<unsigned char>(bytes[i])); };
-  const auto big_endian = [&byte](std::size_t i, int count) {
-    std::uint32_t value = 0;
-    for (int k = 0; k < count; ++k) value = value << 8 | byte(i + static_cast<std::size_t>(k));
-    return value;
-  };
-  if (bytes.size() >= 24 && bytes.compare(0, 8, "\x89PNG\r\n\x1a\n") == 0) {
-    return std::make_pair(big_endian(16, 4), big_endian(20, 4));
-  }
-  if (bytes.size() < 4 || byte(0) != 0xFF || byte(1) != 0xD8) return std::nullopt;
-  for (std::size_t at = 2; at + 9 < bytes.size() && byte(at) == 0xFF;) {
-    const std::uint32_t marker = byte(at + 1);
-    const bool frame = marker >= 0xC0 && marker <= 0xCF && marker != 0xC4 && marker != 0xC8 &&
-                       marker != 0xCC;
-    if (frame) return std::make_pair(big_endian(at + 7, 2), big_endian(at + 5, 2));
-    at += 2 + big_endian(at + 2, 2);
-  }
-  return std::nullopt;
-}
-
 // Replaces the pixels of a 2-D texture with an image file, resampled to the texture's authored
-// size. The image's size is read from its header before it is decoded: a PNG of 875 kB may claim
-// 30000 x 30000 pixels (2.7 GB decoded).
+// size.
 void ReplaceTexture(mjModel* model, int texture_id, const std::string& image_path,
                     const std::string& spec_file) {
-  constexpr std::uint32_t kMaxTexturePixels = 8192;  // per side: at most 192 MiB decoded
-  if (!std::filesystem::is_regular_file(image_path)) {
-    throw InputError(spec_file, "target.texture", "file not found: " + image_path);
-  }
-  std::ifstream in(image_path, std::ios::binary);
-  std::string bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
-  const auto size = ImageHeaderSize(bytes);
-  if (!size) {
-    throw InputError(spec_file, "target.texture", "not a PNG or JPEG image: " + image_path);
-  }
-  if (size->first > kMaxTexturePixels || size->second > kMaxTexturePixels) {
-    throw InputError(spec_file, "target.texture",
-                     image_path + " is " + std::to_string(size->first) + "x" +
-                         std::to_string(size->second) + " px, at most " +
-                         std::to_string(kMaxTexturePixels) + " on each side");
-  }
-  cv::Mat image;
-  try {
-    image = cv::imdecode(cv::Mat(1, static_cast<int>(bytes.size()), CV_8U, bytes.data()),
-                         cv::IMREAD_COLOR);
-  } catch (const cv::Exception&) {
-    image.release();  // OpenCV's assertion text is no message for the user
-  }
-  if (image.empty()) {
-    throw InputError(spec_file, "target.texture", "not a readable image: " + image_path);
-  }
+  const cv::Mat image = ReadTextureImage(image_path, spec_file);
   const int width = model->tex_width[texture_id];
   const int height = model->tex_height[texture_id];
   cv::Mat resized;
   const bool shrinking = image.cols > width || image.rows > height;
   cv::resize(image, resized, cv::Size(width, height), 0, 0,
              shrinking ? cv::INTER_AREA : cv::INTER_CUBIC);
-  cv::Mat rgb;
-  cv::cvtColor(resized, rgb, cv::COLOR_BGR2RGB);
   unsigned char* destination = model->tex_rgb + model->tex_adr[texture_id];
   for (int row = 0; row < height; ++row) {
-    std::copy(rgb.ptr<unsigned char>(row), rgb.ptr<unsigned char>(row) + 3 * width,
+    std::copy(resized.ptr<unsigned char>(row), resized.ptr<unsigned char>(row) + 3 * width,
               destination + 3 * width * row);
   }
 }

@@ -9,6 +9,9 @@
 #include <cstdint>
 #include <filesystem>
 #include <fstream>
+#include <iterator>
+#include <string>
+#include <vector>
 
 #include "core/errors.h"
 #include "support/redundant_arm.h"
@@ -198,6 +201,46 @@ TEST(WorldTest, ATextureLargerThanItsCapOrNotAnImageIsOneLineNamingTheKey) {
   std::ofstream(path, std::ios::binary) << "GIF89a not a texture pvsim reads";
   EXPECT_EQ(LoadError(options), "run.yaml: target.texture: not a PNG or JPEG image: " + path);
   std::filesystem::remove(path);
+}
+
+// libpng's own handler printed "libpng error: ..." on stderr before pvsim's refusal, and OpenCV
+// read a JPEG cut short as grey where the file ended.
+TEST(WorldTest, ACutOrCorruptImageIsOneLineNamingTheKeyAndNothingElseIsPrinted) {
+  const std::string source = PVSIM_SOURCE_DIR "/textures/chelsea.png";
+  std::ifstream in(source, std::ios::binary);
+  const std::string png((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  ASSERT_GT(png.size(), 30000u);
+  std::string corrupt = png;
+  corrupt[png.size() / 2] = static_cast<char>(corrupt[png.size() / 2] ^ 0x5A);
+  const std::string jpeg("\xFF\xD8\xFF\xC0\0\x0B\x08\0\x10\0\x10\x01\x01\x11\0\xFF\xDA\0\x08"
+                         "\x01\x01\0\0\x3F\0\x12\x34",
+                         27);
+  struct Case {
+    std::string name, bytes, problem;
+  };
+  const std::vector<Case> cases = {
+      {"cut.png", png.substr(0, 20000), "not a readable PNG: PATH (the file ends inside the image)"},
+      {"corrupt.png", corrupt, "not a readable PNG: PATH (IDAT: CRC error)"},
+      {"cut.jpg", jpeg, "not a readable JPEG: PATH (the file ends before the image's end marker)"},
+  };
+  WorldOptions options = testing::ThesisWorldOptions();
+  options.spec_file = "run.yaml";
+  for (const Case& kind : cases) {
+    SCOPED_TRACE(kind.name);
+    const std::string path = (std::filesystem::temp_directory_path() /
+                              ("pvsim_texture_" + std::to_string(::getpid()) + kind.name))
+                                 .string();
+    std::ofstream(path, std::ios::binary) << kind.bytes;
+    options.target.texture = path;
+    std::string problem = kind.problem;
+    problem.replace(problem.find("PATH"), 4, path);
+    ::testing::internal::CaptureStderr();
+    const std::string error = LoadError(options);
+    const std::string printed = ::testing::internal::GetCapturedStderr();
+    std::filesystem::remove(path);
+    EXPECT_EQ(error, "run.yaml: target.texture: " + problem);
+    EXPECT_EQ(printed, "");
+  }
 }
 
 TEST(WorldTest, UnknownLightListsTheLights) {
