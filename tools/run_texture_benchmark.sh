@@ -62,7 +62,10 @@ controller_entry() {
     pvs) echo "{name: pvs, set: {features.type: pvs, schedule.blur_sigma_px: [0], features.interaction: current}}" ;;
     # The default with contrast-normalised coarse stages (zero-mean normalised cost), not the default.
     lwt-normalized) echo "{name: lwt-normalized, set: {features.type: lwt, schedule.normalize_contrast: true}}" ;;
-    *) echo "$0: -c: unknown controller '$1' (expected lwt, pvs-scale-space, pvs or lwt-normalized)" >&2; exit 2 ;;
+    # ViSP's gain schedule, the default before control.gains=adaptive.
+    lwt-visp) echo "{name: lwt-visp, set: {features.type: lwt, control.gains: visp}}" ;;
+    lwt-adaptive) echo "{name: lwt-adaptive, set: {features.type: lwt, control.gains: adaptive}}" ;;
+    *) echo "$0: -c: unknown controller '$1' (expected lwt, pvs-scale-space, pvs, lwt-normalized or lwt-visp)" >&2; exit 2 ;;
   esac
 }
 

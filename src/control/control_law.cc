@@ -67,11 +67,14 @@ std::unique_ptr<ControlLaw> MakeControlLaw(const ControlSpec& spec, const std::s
     case GainScheduleKind::kThesis:
       schedule = std::make_unique<ThesisGains>();
       break;
+    case GainScheduleKind::kAdaptive:
+      schedule = std::make_unique<AdaptiveGains>(spec.lambda, spec.mu);
+      break;
   }
   PVSIM_THROW_UNLESS(schedule != nullptr, static_cast<int>(spec.gains));
   const TwistLimits limits{spec.max_linear_speed, spec.max_angular_speed_deg / kRadToDeg};
   return std::make_unique<LevenbergMarquardtLaw>(std::move(schedule), gauss_newton, limits,
-                                                 spec.chatter_damping);
+                                                 spec.chatter_damping, spec.period);
 }
 
 }  // namespace pvsim::control

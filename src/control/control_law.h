@@ -13,9 +13,9 @@ namespace pvsim::control {
 
 /// Levenberg–Marquardt or Gauss–Newton (μ = 0 whatever the schedule).
 enum class ControlLawKind { kLm, kGn };
-/// How λ and μ evolve (docs/method.md#control-law): fixed, ViSP's schedule, or the thesis's
-/// adaptive rule.
-enum class GainScheduleKind { kFixed, kVisp, kThesis };
+/// How λ and μ evolve (docs/method.md#control-law): fixed, ViSP's schedule, the thesis's rule of
+/// ‖e‖, or ViSP's phases adapted to the servo.
+enum class GainScheduleKind { kFixed, kVisp, kThesis, kAdaptive };
 
 }  // namespace pvsim::control
 
@@ -27,7 +27,7 @@ struct pvsim::EnumNames<pvsim::control::ControlLawKind> {
 /// The schedules as specs name them (control.gains).
 template <>
 struct pvsim::EnumNames<pvsim::control::GainScheduleKind> {
-  static constexpr std::array<const char*, 3> kNames = {"fixed", "visp", "thesis"};
+  static constexpr std::array<const char*, 4> kNames = {"fixed", "visp", "thesis", "adaptive"};
 };
 
 namespace pvsim::control {

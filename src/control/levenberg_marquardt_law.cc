@@ -17,13 +17,35 @@ Gains ThesisGains::At(double error_norm, int) const {
   return {std::pow(10.0, log_ne - 7.5), std::pow(10.0, 2.0 * log_ne - 21.0)};
 }
 
+void AdaptiveGains::Observe(double gain_ratio, double cost_ratio) {
+  if (!std::isfinite(gain_ratio) || !std::isfinite(cost_ratio)) return;
+  if (damped_) {
+    slow_updates_ = cost_ratio > 1.0 - kStallDecrease ? slow_updates_ + 1 : 0;
+    if (slow_updates_ >= kStallUpdates) {
+      damped_ = false;
+      mu_ = kMinMu;
+    }
+    return;
+  }
+  if (gain_ratio > 0.0) {
+    const double t = 2.0 * gain_ratio - 1.0;
+    mu_ *= std::max(1.0 / 3.0, 1.0 - t * t * t);
+    nu_ = 2.0;
+  } else {
+    mu_ *= nu_;
+    nu_ *= 2.0;
+  }
+  mu_ = std::clamp(mu_, kMinMu, kMaxMu);
+}
+
 LevenbergMarquardtLaw::LevenbergMarquardtLaw(std::unique_ptr<GainSchedule> schedule,
                                              bool gauss_newton, TwistLimits limits,
-                                             bool chatter_damping)
+                                             bool chatter_damping, double period)
     : schedule_(std::move(schedule)),
       gauss_newton_(gauss_newton),
       limits_(limits),
-      chatter_damping_(chatter_damping) {
+      chatter_damping_(chatter_damping),
+      period_(period) {
   PVSIM_THROW_UNLESS(schedule_ != nullptr, "no gain schedule");
   PVSIM_THROW_UNLESS(limits_.max_linear_speed > 0.0 && limits_.max_angular_speed > 0.0,
                      limits_.max_linear_speed, limits_.max_angular_speed);
@@ -31,6 +53,11 @@ LevenbergMarquardtLaw::LevenbergMarquardtLaw(std::unique_ptr<GainSchedule> sched
 
 Vector6d LevenbergMarquardtLaw::ComputeTwist(const Matrix6d& H, const Vector6d& g,
                                              double error_norm, int iteration) {
+  const double cost = 0.5 * error_norm * error_norm;
+  if (schedule_->adaptive() && previous_.valid && previous_.predicted_decrease > 0.0) {
+    schedule_->Observe((previous_.cost - cost) / previous_.predicted_decrease,
+                       previous_.cost > 0.0 ? cost / previous_.cost : 1.0);
+  }
   const Gains gains = schedule_->At(error_norm, iteration);
   last_step_.lambda = gains.lambda;
   last_step_.mu = gauss_newton_ ? 0.0 : gains.mu;
@@ -53,6 +80,12 @@ Vector6d LevenbergMarquardtLaw::ComputeTwist(const Matrix6d& H, const Vector6d& 
   }
   last_step_.saturation_scale = SaturateTwist(limits_, v_c);
   previous_twist_ = v_c;
+  if (schedule_->adaptive()) {
+    const Vector6d step = v_c * period_;
+    previous_.valid = last_step_.solved;
+    previous_.cost = cost;
+    previous_.predicted_decrease = -(g.dot(step) + 0.5 * step.dot(H * step));
+  }
   return v_c;
 }
 

@@ -20,6 +20,14 @@ class GainSchedule {
   virtual ~GainSchedule() = default;
   /// The gains of update `iteration` (0-based) for an error of norm `error_norm` (feature units).
   virtual Gains At(double error_norm, int iteration) const = 0;
+  /// What the last update achieved: `gain_ratio` is the cost's actual decrease over the decrease
+  /// the model (H, g of that update) predicted for the step taken, `cost_ratio` the cost after it
+  /// over the cost before. Schedules that adapt override this; the others ignore it.
+  virtual void Observe(double /*gain_ratio*/, double /*cost_ratio*/) {}
+  /// Back to the gains of a fresh start (the law restarts, e.g. at a new scale-space stage).
+  virtual void Reset() {}
+  /// Whether At() depends on Observe(): the law then measures the gain ratio of every update.
+  virtual bool adaptive() const { return false; }
 };
 
 /// Constant λ and μ.
@@ -56,6 +64,47 @@ class ThesisGains : public GainSchedule {
   Gains At(double error_norm, int iteration) const override;
 };
 
+/// ViSP's two phases with both ends adapted to the servo (docs/method.md#control-law): λ constant;
+/// μ = `damped_mu` (ViSP's 0.01) while the damped steps make progress, and from the update at which
+/// the cost fell by less than kStallDecrease for kStallUpdates updates in a row (where ViSP switches
+/// at the fixed update 90), μ starts at kMinMu and follows Levenberg–Marquardt's gain ratio ρ of the
+/// last update (Nielsen's rule; Madsen, Nielsen & Tingleff, "Methods for non-linear least squares
+/// problems", 2004, §3.2): ρ > 0: μ ← μ·max(1/3, 1 − (2ρ − 1)³); ρ ≤ 0 (the cost rose): μ ← μ·ν and
+/// ν doubles; μ within [kMinMu, kMaxMu].
+///
+/// Why not the gain ratio from the first update: far from the goal the model predicts the undamped
+/// step well locally while its weakly observed part (a translation the image confuses with a
+/// rotation) leads away from the goal; the damped phase first removes the strongly observed error,
+/// and the camera then follows the valley the weak direction leaves (docs/wide-basin.md).
+class AdaptiveGains : public GainSchedule {
+ public:
+  static constexpr double kStallDecrease = 0.05;  // fraction of the cost per update
+  static constexpr int kStallUpdates = 3;
+  static constexpr double kMinMu = 1e-4;  // ViSP's late μ
+  static constexpr double kMaxMu = 1e4;
+
+  AdaptiveGains(double lambda, double damped_mu) : lambda_(lambda), damped_mu_(damped_mu) {
+    Reset();
+  }
+  Gains At(double, int) const override { return {lambda_, mu_}; }
+  void Observe(double gain_ratio, double cost_ratio) override;
+  void Reset() override {
+    mu_ = damped_mu_;
+    nu_ = 2.0;
+    damped_ = true;
+    slow_updates_ = 0;
+  }
+  bool adaptive() const override { return true; }
+
+ private:
+  double lambda_;
+  double damped_mu_;
+  double mu_ = 0.0;
+  double nu_ = 2.0;
+  bool damped_ = true;    // in the first phase
+  int slow_updates_ = 0;  // consecutive first-phase updates that lowered the cost too little
+};
+
 /// v_c = −λ (H + μ·diag(H))⁻¹ g with g = Lᵀe, then saturated (docs/method.md#control-law);
 /// Gauss–Newton when μ is forced to 0. λ is a rate (1/s): over one period Δt the camera moves λ·Δt
 /// times the (damped) Gauss–Newton step, so ViSP's λ = 30 s⁻¹ at Δt = 0.04 s is a per-update gain
@@ -69,9 +118,11 @@ class LevenbergMarquardtLaw : public ControlLaw {
   static constexpr double kMinGainScale = 1.0 / 16.0;
   static constexpr double kGainRecovery = 1.25;
 
-  /// @param gauss_newton forces μ = 0 whatever the schedule says.
+  /// @param gauss_newton forces μ = 0 whatever the schedule says; @param period the time (s) over
+  /// which a twist acts, which turns it into the step whose predicted decrease an adaptive schedule
+  /// is fed.
   LevenbergMarquardtLaw(std::unique_ptr<GainSchedule> schedule, bool gauss_newton,
-                        TwistLimits limits, bool chatter_damping = false);
+                        TwistLimits limits, bool chatter_damping = false, double period = 0.04);
 
   Vector6d ComputeTwist(const Matrix6d& H, const Vector6d& g, double error_norm,
                         int iteration) override;
@@ -79,6 +130,8 @@ class LevenbergMarquardtLaw : public ControlLaw {
     last_step_ = ControlStep{};
     previous_twist_.setZero();
     gain_scale_ = 1.0;
+    schedule_->Reset();
+    previous_ = PreviousUpdate{};
   }
   const ControlStep& last_step() const override { return last_step_; }
 
@@ -90,6 +143,14 @@ class LevenbergMarquardtLaw : public ControlLaw {
   ControlStep last_step_;
   Vector6d previous_twist_ = Vector6d::Zero();
   double gain_scale_ = 1.0;  // in [kMinGainScale, 1]: the chatter damping's share of λ
+  double period_;
+  // The last update's model and step, for the gain ratio of an adaptive schedule.
+  struct PreviousUpdate {
+    bool valid = false;
+    double cost = 0.0;  // ½‖e‖²
+    double predicted_decrease = 0.0;  // −(gᵀδ + ½δᵀHδ) for the step δ = v_c·period
+  };
+  PreviousUpdate previous_;
 };
 
 }  // namespace pvsim::control

@@ -9,6 +9,7 @@
 #include <limits>
 #include <random>
 #include <tuple>
+#include <vector>
 
 #include "core/errors.h"
 
@@ -127,6 +128,110 @@ TEST(LevenbergMarquardtLawTest, ThesisScheduleFollowsPrintedFormula) {
   EXPECT_NEAR(thesis.At(1e5, 0).lambda, std::pow(10.0, -2.5), 1e-15);
   EXPECT_NEAR(thesis.At(1e5, 0).mu, 1e-11, 1e-24);
   EXPECT_EQ(thesis.At(0.0, 0).lambda, 0.0);
+}
+
+TEST(LevenbergMarquardtLawTest, AdaptiveScheduleLeavesTheDampedPhaseWhenTheCostStalls) {
+  AdaptiveGains gains(15.0, 0.01);
+  EXPECT_EQ(gains.At(1.0, 0).mu, 0.01);
+  EXPECT_EQ(gains.At(1.0, 0).lambda, 15.0);
+  // Two slow updates, then a fast one: the count starts again; the gain ratio is ignored while
+  // damped.
+  gains.Observe(-5.0, 0.99);
+  gains.Observe(-5.0, 0.97);
+  gains.Observe(1.0, 0.5);
+  gains.Observe(1.0, 1.0 - AdaptiveGains::kStallDecrease);  // exactly the threshold: progress
+  EXPECT_EQ(gains.At(1.0, 0).mu, 0.01);
+  for (int update = 0; update < AdaptiveGains::kStallUpdates - 1; ++update) {
+    gains.Observe(1.0, 0.999);
+    EXPECT_EQ(gains.At(1.0, 0).mu, 0.01) << update;
+  }
+  gains.Observe(1.0, 0.999);
+  EXPECT_EQ(gains.At(1.0, 0).mu, AdaptiveGains::kMinMu);
+  // Then Nielsen's rule: ρ ≤ 0 multiplies by ν = 2, 4, 8, ...; ρ > 0 by max(1/3, 1 − (2ρ − 1)³) and
+  // resets ν; μ never leaves [kMinMu, kMaxMu].
+  gains.Observe(-0.1, 1.2);
+  EXPECT_DOUBLE_EQ(gains.At(1.0, 0).mu, 2e-4);
+  gains.Observe(0.0, 1.0);
+  EXPECT_DOUBLE_EQ(gains.At(1.0, 0).mu, 8e-4);
+  gains.Observe(0.75, 0.5);
+  EXPECT_DOUBLE_EQ(gains.At(1.0, 0).mu, 8e-4 * 0.875);
+  gains.Observe(0.5, 0.5);  // 1 − 0³
+  EXPECT_DOUBLE_EQ(gains.At(1.0, 0).mu, 8e-4 * 0.875);
+  gains.Observe(-1.0, 2.0);
+  EXPECT_DOUBLE_EQ(gains.At(1.0, 0).mu, 8e-4 * 0.875 * 2.0);
+  for (int update = 0; update < 10; ++update) gains.Observe(1.0, 0.1);  // factor 1/3 each
+  EXPECT_EQ(gains.At(1.0, 0).mu, AdaptiveGains::kMinMu);
+  for (int update = 0; update < 40; ++update) gains.Observe(-1.0, 2.0);
+  EXPECT_EQ(gains.At(1.0, 0).mu, AdaptiveGains::kMaxMu);
+  gains.Observe(std::nan(""), 1.0);  // an undefined ratio changes nothing
+  EXPECT_EQ(gains.At(1.0, 0).mu, AdaptiveGains::kMaxMu);
+  gains.Reset();
+  EXPECT_EQ(gains.At(1.0, 0).mu, 0.01);
+}
+
+// Records what the law feeds an adaptive schedule, with fixed gains.
+class RecordingGains : public GainSchedule {
+ public:
+  Gains At(double, int) const override { return {10.0, 0.05}; }
+  void Observe(double gain_ratio, double cost_ratio) override {
+    gain_ratios.push_back(gain_ratio);
+    cost_ratios.push_back(cost_ratio);
+  }
+  bool adaptive() const override { return true; }
+  std::vector<double> gain_ratios, cost_ratios;
+};
+
+TEST(LevenbergMarquardtLawTest, LawFeedsTheGainRatioOfTheStepItTook) {
+  // Features e(x) = e₀ + L·x + c·‖x‖²·d of the camera displacement x: the law's model is the
+  // linear part. The gain ratio is checked against the model's cost evaluated directly,
+  // ½‖e + L·δ‖², not against the gᵀδ + ½δᵀHδ the law uses.
+  std::mt19937 rng(8);
+  std::normal_distribution<double> normal(0.0, 1.0);
+  Eigen::Matrix<double, 30, 6> L;
+  Eigen::Matrix<double, 30, 1> e0, d;
+  for (int r = 0; r < 30; ++r) {
+    for (int c = 0; c < 6; ++c) L(r, c) = normal(rng);
+    e0(r) = normal(rng);
+    d(r) = normal(rng);
+  }
+  const double period = 0.04;
+  for (const double curvature : {0.0, 3.0}) {
+    auto recording = std::make_unique<RecordingGains>();
+    RecordingGains& recorded = *recording;
+    LevenbergMarquardtLaw law(std::move(recording), false, TwistLimits{kInf, kInf}, false, period);
+    Vector6d x = Vector6d::Zero();
+    std::vector<double> expected_gain, expected_cost;
+    double cost = 0.0, model_cost = 0.0;
+    for (int update = 0; update < 5; ++update) {
+      const Eigen::Matrix<double, 30, 1> e = e0 + L * x + curvature * x.squaredNorm() * d;
+      const double new_cost = 0.5 * e.squaredNorm();
+      if (update > 0) {
+        expected_gain.push_back((cost - new_cost) / (cost - model_cost));
+        expected_cost.push_back(new_cost / cost);
+      }
+      const Matrix6d H = L.transpose() * L;
+      const Vector6d g = L.transpose() * e;
+      const Vector6d step = law.ComputeTwist(H, g, e.norm(), update) * period;
+      model_cost = 0.5 * (e + L * step).squaredNorm();
+      cost = new_cost;
+      x += step;
+    }
+    ASSERT_EQ(recorded.gain_ratios.size(), 4u);
+    for (int i = 0; i < 4; ++i) {
+      EXPECT_NEAR(recorded.gain_ratios[i], expected_gain[i], 1e-9) << curvature << " " << i;
+      EXPECT_NEAR(recorded.cost_ratios[i], expected_cost[i], 1e-12) << curvature << " " << i;
+      if (curvature == 0.0) {
+        EXPECT_NEAR(recorded.gain_ratios[i], 1.0, 1e-9) << i;
+      }
+    }
+    if (curvature > 0.0) {
+      EXPECT_GT(std::abs(recorded.gain_ratios[0] - 1.0), 1e-3);
+    }
+    // A restart forgets the last step: the next update feeds nothing.
+    law.Reset();
+    law.ComputeTwist(L.transpose() * L, L.transpose() * e0, e0.norm(), 0);
+    EXPECT_EQ(recorded.gain_ratios.size(), 4u);
+  }
 }
 
 TEST(LevenbergMarquardtLawTest, SaturationScalesUniformlyAndKeepsDirection) {
