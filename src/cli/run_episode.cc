@@ -37,6 +37,7 @@ EpisodeRunOutput RunEpisode(const spec::EpisodeSpec& spec, const std::string& ou
   if (video && out_dir.empty()) {
     throw InputError("run", "video", "needs a run directory (out) to write video.mp4 into");
   }
+  if (video) outputs::CheckVideoFrameFits(spec);  // before its buffers are sized from it
   std::optional<outputs::RunDirectory> run_directory;  // removed again unless the run completes
   if (!out_dir.empty()) run_directory.emplace(out_dir);
 

@@ -68,6 +68,29 @@ VideoLayout MakeVideoLayout(const spec::VideoSpec& video, int camera_width, int 
   return layout;
 }
 
+void CheckVideoFrameFits(const spec::EpisodeSpec& spec) {
+  const int width = spec.camera.width;
+  const int height = spec.camera.height;
+  const VideoLayout layout = MakeVideoLayout(spec.video, width, height);
+  if (layout.frame_height <= kMaxVideoFrameHeight) return;
+  spec::VideoSpec widest = spec.video;
+  constexpr int kNarrowestVideo = 64;  // video.width's minimum
+  while (widest.width > kNarrowestVideo &&
+         MakeVideoLayout(widest, width, height).frame_height > kMaxVideoFrameHeight) {
+    widest.width -= 2;
+  }
+  const bool fits = MakeVideoLayout(widest, width, height).frame_height <= kMaxVideoFrameHeight;
+  throw InputError(
+      spec.source.FileOf("video.width"), "video.width",
+      std::to_string(spec.video.width) + " makes a " + std::to_string(layout.frame_width) + "×" +
+          std::to_string(layout.frame_height) + " px video frame for the " +
+          std::to_string(width) + "×" + std::to_string(height) +
+          " px camera image, taller than " + std::to_string(kMaxVideoFrameHeight) + " px (" +
+          (fits ? "at most video.width=" + std::to_string(widest.width) + " for this image"
+                : "no video.width fits an image this tall") +
+          ")");
+}
+
 VideoWriter::VideoWriter(const std::string& path, const spec::VideoSpec& video,
                          const world::World& world, render::Renderer& renderer,
                          const episode::Scenario& scenario)

@@ -56,6 +56,16 @@ struct VideoLayout {
 /// @throws InternalError when the sizes are not positive or video.width is odd.
 VideoLayout MakeVideoLayout(const spec::VideoSpec& video, int camera_width, int camera_height);
 
+/// A video frame is at most 7680 × 7680 px: video.width's key caps the width, and this the height,
+/// which follows from the camera image's aspect ratio (7680 × 6768 for a 4:3 image). Its panels
+/// then fit the renderer's off-screen buffer (world::kMaxOffscreenSide).
+inline constexpr int kMaxVideoFrameHeight = 7680;
+
+/// Refuses, naming video.width, a video whose frame for `spec`'s camera image is taller than
+/// kMaxVideoFrameHeight (video.width=7680 with a 16×240 image asked for 3840×57600 px panels:
+/// 2.7 GB before MuJoCo's framebuffer error), telling the widest video.width that fits.
+void CheckVideoFrameFits(const spec::EpisodeSpec& spec);
+
 /// Writes one video frame per `video.every` control iterations (and always the last one) into an
 /// MP4 file: H.264 (libx264, kX264Preset) when the installed FFmpeg can encode it, else MPEG-4
 /// Part 2 (Mp4Encoder).

@@ -291,7 +291,9 @@ std::vector<KeyRow> OutputAndSweepKeys() {
                      "pass: final translation error per axis at most this (mm)"),
       PVSIM_SPEC_KEY(pass.rotation_deg, Real(positive),
                      "pass: final rotation error per axis at most this (deg)"),
-      PVSIM_SPEC_KEY(video.width, EvenInt(64, 7680), "width of the composed video frame (px)"),
+      PVSIM_SPEC_KEY(video.width, EvenInt(64, 7680),
+                     "width of the composed video frame (px); its height, from the camera's "
+                     "aspect ratio, at most 7680"),
       PVSIM_SPEC_KEY(video.fps, Int(1, 240), "video frame rate (1/s)"),
       PVSIM_SPEC_KEY(video.every, Int(1, 100000), "control iterations per video frame"),
       PVSIM_SPEC_KEY(sweep.translation_mm, RangeOf(non_negative),

@@ -153,6 +153,29 @@ void ReplaceTexture(mjModel* model, int texture_id, const std::string& image_pat
   }
 }
 
+// The renderer allocates its buffers at the off-screen buffer's size: one beyond
+// kMaxOffscreenSide is refused before anything is allocated (MuJoCo's own check comes after the
+// allocations, as "Offscreen framebuffer is not complete").
+void CheckOffscreenBuffer(const mjModel* model, const std::string& scene,
+                          const WorldOptions& options) {
+  const int width = model->vis.global.offwidth;
+  const int height = model->vis.global.offheight;
+  if (width > kMaxOffscreenSide || height > kMaxOffscreenSide) {
+    throw InputError(scene, width > kMaxOffscreenSide ? "visual/global offwidth" : "visual/global offheight",
+                     "the off-screen buffer " + std::to_string(width) + "×" +
+                         std::to_string(height) + " px is larger than the renderer's " +
+                         std::to_string(kMaxOffscreenSide) + " px a side");
+  }
+  if (options.min_offscreen_width > kMaxOffscreenSide ||
+      options.min_offscreen_height > kMaxOffscreenSide) {
+    throw InputError(scene, "min_offscreen_width",
+                     "an off-screen buffer of " + std::to_string(options.min_offscreen_width) +
+                         "×" + std::to_string(options.min_offscreen_height) +
+                         " px was asked for, more than the renderer's " +
+                         std::to_string(kMaxOffscreenSide) + " px a side");
+  }
+}
+
 double CustomNumeric(const mjModel* model, const std::string& name, double fallback) {
   const int id = mj_name2id(model, mjOBJ_NUMERIC, name.c_str());
   if (id < 0 || model->numeric_size[id] < 1) return fallback;
@@ -195,6 +218,7 @@ void World::ConfigureModel(const std::string& scene) {
     throw InputError(options_.FileOf("camera.width"), "camera.width",
                      "image must be at least 16×16 px");
   }
+  CheckOffscreenBuffer(m, scene, options_);
   m->vis.global.offwidth = std::max(m->vis.global.offwidth, options_.min_offscreen_width);
   m->vis.global.offheight = std::max(m->vis.global.offheight, options_.min_offscreen_height);
   if (options_.offscreen_samples >= 0) m->vis.quality.offsamples = options_.offscreen_samples;

@@ -19,6 +19,11 @@ namespace pvsim::world {
 /// loop drives. Arm vectors keep kMaxArmDof values inline: sized at run time, they never allocate.
 inline constexpr int kMinArmDof = 6;
 inline constexpr int kMaxArmDof = 12;
+/// At most this many pixels on each side of the renderer's off-screen buffer (the scene's
+/// visual/global offwidth and offheight, grown for a video's outside view). OSMesa's llvmpipe
+/// allows 16384; 4096, the camera image's own cap, bounds the renderer's buffers (44 bytes a pixel
+/// in pvsim's and MuJoCo's buffers, besides llvmpipe's own) to 0.74 GB.
+inline constexpr int kMaxOffscreenSide = 4096;
 /// One value per arm joint (rad, rad/s, N·m), in model order; its size is World::arm_dof().
 using JointVector = Eigen::Matrix<double, Eigen::Dynamic, 1, Eigen::ColMajor, kMaxArmDof, 1>;
 /// The camera Jacobian [jacp; jacr], 6 × arm_dof(), world-aligned.

@@ -260,6 +260,26 @@ TEST_F(RunCommandTest, SceneWithANanIsRefusedAndMujocoWritesNoLogHere) {
   EXPECT_TRUE(fs::is_empty(cwd)) << "MuJoCo wrote into the working directory";
 }
 
+// With a 16×240 image, video.width=7680 asked for 3840×57600 px outside panels: 2.7 GB were
+// allocated before MuJoCo's "Offscreen framebuffer is not complete". The widest video the refusal
+// names is one that runs.
+TEST_F(RunCommandTest, AVideoFrameTallerThanItsCapIsRefusedNamingTheWidestThatFits) {
+  const fs::path out = scratch_ / "video";
+  const std::string image = " --quiet --set camera.width=16 --set features.border=3";
+  const CommandOutput refused =
+      RunPvsim("run" + image + " --set video.width=7680 --video --out " + out.string());
+  ExpectRefusalNaming(refused, "--set: video.width: 7680 makes a 7680×135360 px video frame",
+                      "for the 16×240 px camera image, taller than 7680 px (at most "
+                      "video.width=434 for this image)");
+  EXPECT_FALSE(fs::exists(out));
+  EXPECT_TRUE(fs::is_empty(scratch_.path()));
+  const CommandOutput widest = RunPvsim("run" + image +
+                                        " --set video.width=434 --set stop.max_iterations=1 "
+                                        "--video --out " + out.string());
+  EXPECT_EQ(widest.exit_code, 1) << widest.err;
+  EXPECT_TRUE(fs::exists(out / "video.mp4"));
+}
+
 TEST_F(RunCommandTest, FailedEpisodeExitsOneWithACompleteRunDirectory) {
   const fs::path out = scratch_ / "failed";
   const CommandOutput result =

@@ -168,6 +168,37 @@ TEST(WorldTest, ImageLargerThanOffscreenBufferIsAnError) {
   EXPECT_EQ(LoadError(options), "no error");
 }
 
+// The renderer's buffers are sized from the off-screen buffer: one beyond its cap is refused
+// before they are allocated, naming the scene's attribute, or the caller's minimum.
+TEST(WorldTest, AnOffscreenBufferBeyondTheRenderersCapIsRefused) {
+  std::ifstream in(testing::SourcePath("scenes/ur10e_target.xml"));
+  std::string scene((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  const std::string include = "../models/ur10e/ur10e.xml";
+  ASSERT_NE(scene.find(include), std::string::npos);
+  // MuJoCo reads an include relative to the scene's folder, even an absolute one.
+  scene.replace(scene.find(include), include.size(),
+                std::filesystem::relative(testing::SourcePath("models/ur10e/ur10e.xml"),
+                                          std::filesystem::temp_directory_path())
+                    .string());
+  const std::string buffer = "offwidth=\"320\"";
+  ASSERT_NE(scene.find(buffer), std::string::npos);
+  scene.replace(scene.find(buffer), buffer.size(), "offwidth=\"5000\"");
+  const std::string path = (std::filesystem::temp_directory_path() /
+                            ("pvsim_wide_scene_" + std::to_string(::getpid()) + ".xml"))
+                               .string();
+  std::ofstream(path) << scene;
+  WorldOptions options = testing::ThesisWorldOptions();
+  options.scene_path = path;
+  EXPECT_EQ(LoadError(options), path + ": visual/global offwidth: the off-screen buffer 5000×240 px "
+                                       "is larger than the renderer's 4096 px a side");
+  std::filesystem::remove(path);
+  options = testing::ThesisWorldOptions();
+  options.min_offscreen_height = 4097;
+  EXPECT_THAT(LoadError(options), HasSubstr("min_offscreen_width: an off-screen buffer of 0×4097 px"));
+  options.min_offscreen_height = 4096;
+  EXPECT_EQ(LoadError(options), "no error");
+}
+
 TEST(WorldTest, MissingTextureAndSceneAreNamed) {
   WorldOptions options = testing::ThesisWorldOptions();
   options.target.texture = "/nonexistent/texture.png";
