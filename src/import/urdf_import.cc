@@ -554,6 +554,10 @@ class Importer {
     }
   }
 
+  // Why a count of the chain's joints leaves out the URDF's other joints.
+  static constexpr const char* kJointsOffTheChain =
+      "; joints off this chain, prismatic ones too, are locked and not counted";
+
   void CheckJoints() {
     std::vector<int> path;
     for (int k = tool_node_; k > 0; k = nodes_[k].parent) path.push_back(k);
@@ -563,7 +567,9 @@ class Importer {
       if (joint->type == urdf::Joint::FIXED) continue;
       if (!IsMovable(*joint)) {
         Fail("joint " + joint->name,
-             JointTypeName(*joint) + " joint, expected revolute or continuous");
+             JointTypeName(*joint) + " joint on the chain from " + arm_.root_link + " to " +
+                 arm_.tool_link +
+                 ", expected revolute or continuous (off the chain, prismatic joints are locked)");
       }
       movable_joints_.push_back(joint);
     }
@@ -571,13 +577,13 @@ class Importer {
     if (count < static_cast<size_t>(kMinImportedArmJoints)) {
       Fail("chain", std::to_string(count) + " revolute or continuous joints from " +
                         arm_.root_link + " to " + arm_.tool_link + ", expected at least " +
-                        std::to_string(kMinImportedArmJoints));
+                        std::to_string(kMinImportedArmJoints) + kJointsOffTheChain);
     }
     if (count > static_cast<size_t>(world::kMaxArmDof)) {
       Fail("chain", std::to_string(count) + " revolute or continuous joints from " +
                         arm_.root_link + " to " + arm_.tool_link + ", expected at most " +
                         std::to_string(world::kMaxArmDof) +
-                        " (the simulator's arm vectors hold that many)");
+                        " (the simulator's arm vectors hold that many)" + kJointsOffTheChain);
     }
     CheckPerJoint(options_.armature, "--armature", static_cast<int>(count));
     CheckPerJoint(options_.damping, "--damping", static_cast<int>(count));

@@ -374,7 +374,9 @@ SweepReport RunSweepIn(SweepDirectory& directory, const spec::EpisodeSpec& spec,
   SweepReport report;
   report.shard_trials = manifest.ShardTrials();
   report.controllers = manifest.controllers;
-  const auto [begin, end] = report.shard_trials;
+  // Not a structured binding: C++17 lets no lambda capture one (clang refuses the sort's below).
+  const int begin = report.shard_trials.first;
+  const int end = report.shard_trials.second;
   report.episodes = (end - begin) * static_cast<int>(controllers.size());
 
   std::set<std::pair<int, std::string>> finished;

@@ -83,7 +83,8 @@ TEST(ImportUrdfCommandTest, AChainOfMoreJointsThanTheSimulatorsArmIsRefused) {
   EXPECT_EQ(thirteen.exit_code, 2);
   EXPECT_EQ(thirteen.err, "pvsim: " + folder / "chain13.urdf" +
                               ": chain: 13 revolute or continuous joints from base_link to link13, "
-                              "expected at most 12 (the simulator's arm vectors hold that many)\n");
+                              "expected at most 12 (the simulator's arm vectors hold that many); joints off "
+                              "this chain, prismatic ones too, are locked and not counted\n");
   EXPECT_FALSE(fs::exists(folder / "chain13.xml"));
 }
 

@@ -413,9 +413,11 @@ INSTANTIATE_TEST_SUITE_P(
     ::testing::Values(
         BadUrdf{
             "five_joints.urdf",
-            "chain: 5 revolute or continuous joints from base_link to tool0, expected at least 6"},
+            "chain: 5 revolute or continuous joints from base_link to tool0, expected at least 6; "
+            "joints off this chain, prismatic ones too, are locked and not counted"},
         BadUrdf{"prismatic.urdf",
-                "joint wrist_3_joint: prismatic joint, expected revolute or continuous"},
+                "joint wrist_3_joint: prismatic joint on the chain from base_link to tool0, expected "
+                "revolute or continuous (off the chain, prismatic joints are locked)"},
         BadUrdf{"missing_limits.urdf",
                 "Joint [elbow_joint] is of type REVOLUTE but it does not specify limits"},
         BadUrdf{
