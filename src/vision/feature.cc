@@ -35,12 +35,20 @@ void Feature::SetDesired(const Frame& desired) {
     ComputeFeaturesAndInteraction(desired, s_star_, L_star_);
     ComputeNormalEquations(L_star_, s_star_, &H_star_, nullptr);
   }
+  KeepDesired(desired);
   has_desired_ = true;
 }
 
 void Feature::UpdateCurrentMode(const Frame& current) {
   ComputeFeaturesAndInteraction(current, s_, L_);
   e_.noalias() = s_ - s_star_;
+  ComputeNormalEquations(L_, e_, &H_, &g_);
+}
+
+void Feature::UpdateMeanMode(const Frame& current) {
+  ComputeFeaturesAndInteraction(current, s_, L_);
+  e_.noalias() = s_ - s_star_;
+  L_ = 0.5 * (L_ + L_star_);
   ComputeNormalEquations(L_, e_, &H_, &g_);
 }
 
@@ -58,10 +66,7 @@ void Feature::Update(const Frame& current) {
       UpdateCurrentMode(current);
       break;
     case InteractionMode::kMean:
-      ComputeFeaturesAndInteraction(current, s_, L_);
-      e_.noalias() = s_ - s_star_;
-      L_ = 0.5 * (L_ + L_star_);
-      ComputeNormalEquations(L_, e_, &H_, &g_);
+      UpdateMeanMode(current);
       break;
   }
 }

@@ -90,6 +90,14 @@ class Feature {
   /// Kinds override it to fuse the passes.
   virtual void UpdateCurrentMode(const Frame& current);
 
+  /// Fills s_, e_, L_ = ½(L(I) + L*), H_ and g_ for the mean mode; the default computes s and L,
+  /// averages L with L*, then e, H, g. Kinds override it to fuse the passes.
+  virtual void UpdateMeanMode(const Frame& current);
+
+  /// Called by SetDesired after s*, L* and H* are cached: kinds keep what else of the desired
+  /// frame their fused updates need. The default keeps nothing.
+  virtual void KeepDesired(const Frame& /*desired*/) {}
+
   int dimension_;
   InteractionMode mode_;
   bool has_desired_ = false;

@@ -30,9 +30,13 @@ void CheckFrameSizes(const Frame& frame, const Intrinsics& intrinsics, DepthMode
 
 }  // namespace
 
+bool FusesMeanMode(const LuminanceOptions& options) {
+  return options.interaction == InteractionMode::kMean && options.depth == DepthMode::kConstant;
+}
+
 LuminanceInteraction::LuminanceInteraction(const Intrinsics& intrinsics, const PixelRegion& region,
                                            GradientFilter gradient, DepthMode depth,
-                                           double desired_depth)
+                                           double desired_depth, bool keeps_desired_gradient)
     : intrinsics_(intrinsics),
       region_(region),
       gradient_(gradient),
@@ -44,7 +48,9 @@ LuminanceInteraction::LuminanceInteraction(const Intrinsics& intrinsics, const P
       x4_(x_.size()),
       ix_(x_.size()),
       iy_(x_.size()),
-      inverse_depth_(depth == DepthMode::kRendered ? x_.size() : 0) {
+      inverse_depth_(depth == DepthMode::kRendered ? x_.size() : 0),
+      desired_ix_(keeps_desired_gradient && region.size() > 0 ? region.size() : 0),
+      desired_iy_(desired_ix_.size()) {
   const int radius = GradientRadius(gradient);
   PVSIM_THROW_UNLESS(region.rows > 0 && region.cols > 0, region.rows, region.cols);
   PVSIM_THROW_UNLESS(region.row >= radius && region.col >= radius &&
@@ -93,6 +99,32 @@ void LuminanceInteraction::LoadRow(const Frame& frame, int r) {
   }
 }
 
+void LuminanceInteraction::KeepDesiredGradient(const Frame& desired) {
+  PVSIM_THROW_UNLESS(depth_ == DepthMode::kConstant, "the mean gradient needs constant depth");
+  PVSIM_THROW_UNLESS(desired_ix_.size() == static_cast<std::size_t>(region_.size()),
+                     desired_ix_.size(), region_.size());
+  CheckFrame(desired);
+  const std::size_t cols = region_.cols;
+  for (int r = 0; r < region_.rows; ++r) {
+    LoadRow(desired, r);
+    std::memcpy(desired_ix_.data() + r * cols, ix_.data(), sizeof(double) * cols);
+    std::memcpy(desired_iy_.data() + r * cols, iy_.data(), sizeof(double) * cols);
+  }
+}
+
+void LuminanceInteraction::LoadMeanRow(const Frame& frame, int r) {
+  LoadRow(frame, r);
+  const int cols = region_.cols;
+  const double* __restrict desired_ix = desired_ix_.data() + static_cast<std::size_t>(r) * cols;
+  const double* __restrict desired_iy = desired_iy_.data() + static_cast<std::size_t>(r) * cols;
+  double* __restrict ix = ix_.data();
+  double* __restrict iy = iy_.data();
+  for (int i = 0; i < cols; ++i) {
+    ix[i] = 0.5 * (ix[i] + desired_ix[i]);
+    iy[i] = 0.5 * (iy[i] + desired_iy[i]);
+  }
+}
+
 void LuminanceInteraction::WriteLoadedRow(double* out, Eigen::Index pixel_stride,
                                           Eigen::Index column_stride) const {
   kernels::LuminanceRows(ix_.data(), iy_.data(), x_.data(), inverse_depth(), inverse_desired_depth_,
@@ -119,7 +151,7 @@ LuminanceFeature::LuminanceFeature(const Intrinsics& intrinsics, const Luminance
       options_(options),
       intrinsics_(intrinsics),
       rows_(intrinsics, BorderRegion(intrinsics, options.border), options.gradient, options.depth,
-            options.desired_depth),
+            options.desired_depth, FusesMeanMode(options)),
       planes_(options.depth == DepthMode::kRendered ? 6 * static_cast<std::size_t>(region().cols)
                                                     : 0) {}
 
@@ -144,7 +176,21 @@ void LuminanceFeature::ComputeInteraction(const Frame& frame, Eigen::Ref<Interac
   }
 }
 
-void LuminanceFeature::UpdateCurrentMode(const Frame& current) {
+void LuminanceFeature::KeepDesired(const Frame& desired) {
+  if (FusesMeanMode(options_)) rows_.KeepDesiredGradient(desired);
+}
+
+void LuminanceFeature::UpdateCurrentMode(const Frame& current) { UpdateFused(current, false); }
+
+void LuminanceFeature::UpdateMeanMode(const Frame& current) {
+  if (!FusesMeanMode(options_)) {
+    Feature::UpdateMeanMode(current);
+    return;
+  }
+  UpdateFused(current, true);
+}
+
+void LuminanceFeature::UpdateFused(const Frame& current, bool mean) {
   rows_.CheckFrame(current);
   const PixelRegion& region = rows_.region();
   const GrayImage& image = *current.gray;
@@ -161,7 +207,11 @@ void LuminanceFeature::UpdateCurrentMode(const Frame& current) {
       s[i] = pixels[i];
       e[i] = pixels[i] - s_star[i];
     }
-    rows_.LoadRow(current, r);
+    if (mean) {
+      rows_.LoadMeanRow(current, r);
+    } else {
+      rows_.LoadRow(current, r);
+    }
     rows_.WriteLoadedRow(L_.data() + 6 * first, 6, 1);
     if (constant_depth) {
       kernels::RowMoments moments;

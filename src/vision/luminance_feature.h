@@ -36,6 +36,10 @@ struct LuminanceOptions {
   InteractionMode interaction = InteractionMode::kCurrent;
 };
 
+/// True when the mean mode's L can be taken from the mean of the current and the desired gradient
+/// (constant depth), which the fused updates do.
+bool FusesMeanMode(const LuminanceOptions& options);
+
 /// A rectangle of pixels: rows [row, row + rows), columns [col, col + cols).
 struct PixelRegion {
   int row = 0;
@@ -51,10 +55,12 @@ struct PixelRegion {
 /// cy)/fy.
 class LuminanceInteraction {
  public:
+  /// @param keeps_desired_gradient sizes the store of I*'s gradient that LoadMeanRow needs.
   /// @throws InternalError if the region is empty or closer to the image edge than the filter's
   /// radius.
   LuminanceInteraction(const Intrinsics& intrinsics, const PixelRegion& region,
-                       GradientFilter gradient, DepthMode depth, double desired_depth);
+                       GradientFilter gradient, DepthMode depth, double desired_depth,
+                       bool keeps_desired_gradient = false);
 
   const PixelRegion& region() const { return region_; }
 
@@ -72,6 +78,16 @@ class LuminanceInteraction {
   /// Loads region row r of a checked frame into the row buffers: ix(), iy() and, with rendered
   /// depth, inverse_depth(). Per-pixel work only; no checks beyond debug asserts.
   void LoadRow(const Frame& frame, int r);
+
+  /// Stores Ix*, Iy* of every region row of `desired` for LoadMeanRow (constant depth only).
+  /// @throws InternalError as CheckFrame does, or if the store was not sized at construction.
+  void KeepDesiredGradient(const Frame& desired);
+
+  /// Loads region row r of a checked frame as LoadRow does, then replaces its Ix, Iy by their means
+  /// with the stored Ix*, Iy*. L_I is linear in (Ix, Iy) at a fixed pixel and depth, so with
+  /// constant depth the rows written from that mean are ½(L_I(I) + L_I(I*)), the mean mode's. Call
+  /// only after KeepDesiredGradient.
+  void LoadMeanRow(const Frame& frame, int r);
 
   /// Writes the L_I rows of the loaded row (region.cols of them) to out, laid out as in
   /// ComputeRows.
@@ -109,6 +125,8 @@ class LuminanceInteraction {
   std::vector<double> ix_;             // region.cols: fx·∂I/∂u of the loaded row (gray levels)
   std::vector<double> iy_;             // region.cols: fy·∂I/∂v of the loaded row (gray levels)
   std::vector<double> inverse_depth_;  // region.cols: 1/Z of the loaded row (1/m), rendered depth
+  std::vector<double> desired_ix_;     // region.size(): Ix* row-major, when kept
+  std::vector<double> desired_iy_;     // region.size(): Iy* row-major, when kept
 };
 
 /// Classical photometric feature: s = I over the image minus a border of b pixels (row-major), N =
@@ -132,7 +150,17 @@ class LuminanceFeature : public Feature {
   /// with rendered depth).
   void UpdateCurrentMode(const Frame& current) override;
 
+  /// With constant depth the same pass on the mean of the current and the desired gradient (whose
+  /// L_I is the mean of L_I and L_I*); with rendered depth the general path of Feature.
+  void UpdateMeanMode(const Frame& current) override;
+
+  /// Keeps I*'s gradient for the fused mean mode.
+  void KeepDesired(const Frame& desired) override;
+
  private:
+  // The pass of UpdateCurrentMode, on the mean gradient when `mean`.
+  void UpdateFused(const Frame& current, bool mean);
+
   LuminanceOptions options_;
   Intrinsics intrinsics_;
   LuminanceInteraction rows_;

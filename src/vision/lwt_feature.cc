@@ -70,7 +70,8 @@ LwtFeature::LwtFeature(const Intrinsics& intrinsics, const LwtOptions& options)
       options_(options),
       intrinsics_(intrinsics),
       rows_(intrinsics, LwtRegion(intrinsics, options.luminance.border, options.levels),
-            options.luminance.gradient, options.luminance.depth, options.luminance.desired_depth),
+            options.luminance.gradient, options.luminance.depth, options.luminance.desired_depth,
+            FusesMeanMode(options.luminance) && !options.normalise),
       transform_(rows_.region().rows, rows_.region().cols, options.levels, options.filter),
       subbands_(ChosenSubbands(options)),
       stream_(rows_.region().rows, rows_.region().cols, options.levels, options.filter, 7) {
@@ -118,12 +119,16 @@ void LwtFeature::TransformImage(const GrayImage& image) {
   transform_.FinishSplit(image_coefficients_.data(), region.cols);
 }
 
-void LwtFeature::WriteSplitInteractionRow(const Frame& frame, int r, double* out,
+void LwtFeature::WriteSplitInteractionRow(const Frame& frame, int r, bool mean, double* out,
                                           Eigen::Index column_stride) {
   const int cols = rows_.region().cols;
   const bool approx_is_odd = options_.filter == LiftingFilter::kThesis;
   const bool rendered = rows_.inverse_depth() != nullptr;
-  rows_.LoadRow(frame, r);
+  if (mean) {
+    rows_.LoadMeanRow(frame, r);
+  } else {
+    rows_.LoadRow(frame, r);
+  }
   Deinterleave(rows_.ix(), cols, approx_is_odd, split_ix_.data());
   Deinterleave(rows_.iy(), cols, approx_is_odd, split_iy_.data());
   if (rendered)
@@ -142,8 +147,8 @@ void LwtFeature::TransformInteraction(const Frame& frame) {
   // nothing, and is lifted (its row, then the column sweep) while the rows are in cache.
   int sweep_times[6] = {0, 0, 0, 0, 0, 0};
   for (int r = 0; r < region.rows; ++r) {
-    WriteSplitInteractionRow(frame, r, column_coefficients_.data() + split_row_[r] * region.cols,
-                             plane);
+    WriteSplitInteractionRow(frame, r, false,
+                             column_coefficients_.data() + split_row_[r] * region.cols, plane);
     for (int k = 0; k < 6; ++k) {
       double* column = column_coefficients_.data() + k * plane;
       transform_.LiftSplitRow(column + split_row_[r] * region.cols);
@@ -251,11 +256,29 @@ void LwtFeature::ComputeFeaturesAndInteraction(const Frame& frame, Eigen::Ref<Ei
   NormaliseAndWeigh(s, L, true);
 }
 
+bool LwtFeature::FusesMean() const { return FusesMeanMode(options_.luminance) && !options_.normalise; }
+
+void LwtFeature::KeepDesired(const Frame& desired) {
+  if (FusesMean()) rows_.KeepDesiredGradient(desired);
+}
+
 void LwtFeature::UpdateCurrentMode(const Frame& current) {
   if (options_.normalise) {
     Feature::UpdateCurrentMode(current);
     return;
   }
+  UpdateStreaming(current, false);
+}
+
+void LwtFeature::UpdateMeanMode(const Frame& current) {
+  if (!FusesMean()) {
+    Feature::UpdateMeanMode(current);
+    return;
+  }
+  UpdateStreaming(current, true);
+}
+
+void LwtFeature::UpdateStreaming(const Frame& current, bool mean) {
   PVSIM_THROW_UNLESS(current.gray != nullptr, "frame without a gray image");
   const GrayImage& image = *current.gray;
   PVSIM_THROW_UNLESS(image.rows() == intrinsics_.height && image.cols() == intrinsics_.width,
@@ -269,7 +292,7 @@ void LwtFeature::UpdateCurrentMode(const Frame& current) {
     double* in = stream_.InputRow();
     Deinterleave(image.data() + (region.row + r) * image.outerStride() + region.col, region.cols,
                  approx_is_odd, in);
-    WriteSplitInteractionRow(current, r, in + region.cols, region.cols);
+    WriteSplitInteractionRow(current, r, mean, in + region.cols, region.cols);
     stream_.PushRow(this);
   }
   // Rows of L are weight·c, so H gains weight²·Σcᵀc and g gains weight·Σcᵀe, subband by subband.

@@ -62,14 +62,27 @@ class LwtFeature : public Feature, private LiftingRowSink {
   /// order of the sums in H and g. With normalisation, the general path of Feature.
   void UpdateCurrentMode(const Frame& current) override;
 
+  /// Without normalisation and with constant depth, the same pass on the mean of the current and
+  /// the desired gradient: T is linear and L_I linear in the gradient, so its L is ½(L + L*)
+  /// (docs/method.md#features). Otherwise the general path of Feature.
+  void UpdateMeanMode(const Frame& current) override;
+
+  /// Keeps I*'s gradient for the fused mean mode.
+  void KeepDesired(const Frame& desired) override;
+
  private:
+  // True when the mean mode takes the fused pass.
+  bool FusesMean() const;
+  // The pass of UpdateCurrentMode, on the mean gradient when `mean`.
+  void UpdateStreaming(const Frame& current, bool mean);
   // Transforms the region of `image` into image_coefficients_.
   void TransformImage(const GrayImage& image);
   // Transforms the six column images of L_I of `frame` into column_coefficients_.
   void TransformInteraction(const Frame& frame);
-  // Writes the six L_I values of region row r of `frame`, each row in ForwardSplit's column order,
-  // to out[k·column_stride + i] for column k and sample i.
-  void WriteSplitInteractionRow(const Frame& frame, int r, double* out, Eigen::Index column_stride);
+  // Writes the six L_I values of region row r of `frame` (of the mean gradient when `mean`), each
+  // row in ForwardSplit's column order, to out[k·column_stride + i] for column k and sample i.
+  void WriteSplitInteractionRow(const Frame& frame, int r, bool mean, double* out,
+                                Eigen::Index column_stride);
   // Gathers the (unweighted, unnormalised) coefficients of image_coefficients_ into s.
   void GatherFeatures(Eigen::Ref<Eigen::VectorXd> s) const;
   // Gathers column_coefficients_ into L, times each subband's weight when `weighted`.

@@ -13,13 +13,17 @@ namespace {
 
 // Each benchmark iteration runs 40 control iterations of the small case in dynamic mode; the
 // argument selects the thesis's LWT-PVS (sharp image, L at the current one; 0), ViSP's PVS (1), or
-// the default LWT-PVS, whose first 40 iterations are blurred stages of its scale space (2).
-// ms_per_iteration is the closed-loop period's cost.
+// the default LWT-PVS, whose first 40 iterations are blurred stages of its scale space (2); or the
+// default episode whole, as `pvsim run` runs it: every stage of the scale space, L the mean, to its
+// stop (3). ms_per_iteration is the closed-loop period's cost, the median over the episode's
+// iterations (the timing_ms of its summary.json).
 void BM_ClosedLoopIteration(benchmark::State& state) {
   const int variant = static_cast<int>(state.range(0));
-  std::vector<std::string> sets = {"stop.max_iterations=40",
-                                   variant == 1 ? "features.type=pvs" : "features.type=lwt"};
-  if (variant != 2) {
+  std::vector<std::string> sets;
+  if (variant != 3) {
+    sets = {"stop.max_iterations=40", variant == 1 ? "features.type=pvs" : "features.type=lwt"};
+  }
+  if (variant < 2) {
     sets.push_back("schedule.blur_sigma_px=[0]");
     sets.push_back("features.interaction=current");
   }
@@ -27,7 +31,7 @@ void BM_ClosedLoopIteration(benchmark::State& state) {
   const world::World world(spec::MakeWorldOptions(spec));
   render::Renderer renderer(world.model());
   Episode episode(spec, world, renderer);
-  double render_ms = 0, features_ms = 0, physics_ms = 0, total_ms = 0;
+  double render_ms = 0, features_ms = 0, physics_ms = 0, total_ms = 0, iterations = 0;
   for (auto _ : state) {
     const EpisodeResult result = episode.Run();
     benchmark::DoNotOptimize(result.final_error_norm);
@@ -35,17 +39,20 @@ void BM_ClosedLoopIteration(benchmark::State& state) {
     features_ms += result.timing_ms.features;
     physics_ms += result.timing_ms.physics;
     total_ms += result.timing_ms.total;
+    iterations += result.iterations;
   }
   const double runs = static_cast<double>(state.iterations());
   state.counters["ms_per_iteration"] = total_ms / runs;
   state.counters["render_ms"] = render_ms / runs;
   state.counters["features_ms"] = features_ms / runs;
   state.counters["physics_ms"] = physics_ms / runs;
+  state.counters["iterations"] = iterations / runs;
 }
 BENCHMARK(BM_ClosedLoopIteration)
     ->Arg(0)
     ->Arg(1)
     ->Arg(2)
+    ->Arg(3)
     ->Unit(benchmark::kMillisecond)
     ->UseRealTime();
 

@@ -78,6 +78,13 @@ FeatureSpec LwtCurrentJ2All() {
 // (b) on the best kernels this CPU has.
 void BM_VisionLwtCurrentJ2All(benchmark::State& state) { RunIteration(state, LwtCurrentJ2All()); }
 
+// (b) with the default's interaction, the mean ½(L + L*): the same pass on the mean gradient.
+void BM_VisionLwtMeanJ2All(benchmark::State& state) {
+  FeatureSpec spec = LwtCurrentJ2All();
+  spec.interaction = InteractionMode::kMean;
+  RunIteration(state, spec);
+}
+
 // (c) PVS with L and H computed once at the desired image: s, e, g and the solve.
 void BM_VisionPvsDesired(benchmark::State& state) {
   FeatureSpec spec;
@@ -181,6 +188,7 @@ BENCHMARK(BM_VisionLwtCurrentJ2All)
     ->Arg(640)
     ->Arg(1280)
     ->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_VisionLwtMeanJ2All)->Arg(320)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_VisionPvsDesired)
     ->Arg(160)
     ->Arg(320)

@@ -8,6 +8,7 @@
 #include <random>
 #include <string>
 #include <tuple>
+#include <utility>
 #include <vector>
 
 #include "core/errors.h"
@@ -138,8 +139,18 @@ TEST(LwtFeatureTest, NormalisedInteractionKeepsEachSubbandCentredAndOfUnitVarian
 // of Feature when normalised) against the unfused reference: ComputeFeatures and
 // ComputeInteraction (the whole-image transforms) of the same frame, e = s − s*, H = LᵀL and
 // g = Lᵀe by Eigen, on random images of odd and even sizes, J = 1..4, every filter, every kernel
-// level, constant and rendered depth, all subbands or a weighted subset.
+// level, constant and rendered depth, all subbands or a weighted subset, L at the current image or
+// the mean ½(L + L*) (fused through the mean gradient with constant depth).
 using StreamParam = std::tuple<LiftingFilter, int, bool>;  // filter, J, odd image size
+
+// Every kernel level with L at the current image, and the best one with the mean L.
+std::vector<std::pair<simd::Level, InteractionMode>> LevelsAndModes() {
+  return {{simd::Level::kBaseline, InteractionMode::kCurrent},
+          {simd::Level::kAvx2, InteractionMode::kCurrent},
+          {simd::Level::kAvx512, InteractionMode::kCurrent},
+          {simd::Level::kBaseline, InteractionMode::kMean},
+          {simd::Level::kAvx512, InteractionMode::kMean}};
+}
 
 class LwtFeatureStreamTest : public ::testing::TestWithParam<StreamParam> {
  protected:
@@ -157,8 +168,7 @@ TEST_P(LwtFeatureStreamTest, UpdateEqualsTheUnfusedReference) {
   for (const bool normalise : {false, true}) {
     for (const DepthMode depth_mode : {DepthMode::kConstant, DepthMode::kRendered}) {
       for (const bool subset : {false, true}) {
-        for (simd::Level level :
-             {simd::Level::kBaseline, simd::Level::kAvx2, simd::Level::kAvx512}) {
+        for (const auto& [level, mode] : LevelsAndModes()) {
           simd::ForceLevel(level);
           LwtOptions options;
           options.levels = levels;
@@ -171,7 +181,7 @@ TEST_P(LwtFeatureStreamTest, UpdateEqualsTheUnfusedReference) {
             options.subbands.push_back({Subband{SubbandKind::kV, 1}, 0.25});
           }
           options.luminance.depth = depth_mode;
-          options.luminance.interaction = InteractionMode::kCurrent;
+          options.luminance.interaction = mode;
           LwtFeature feature(k, options), reference(k, options);
           const Frame desired_frame{&desired, &depth, k}, frame{&current, &depth, k};
           feature.SetDesired(desired_frame);
@@ -183,13 +193,19 @@ TEST_P(LwtFeatureStreamTest, UpdateEqualsTheUnfusedReference) {
           reference.ComputeFeatures(desired, s_star);
           reference.ComputeFeatures(current, s);
           reference.ComputeInteraction(frame, L);
+          if (mode == InteractionMode::kMean) {
+            InteractionMatrix L_star(n, 6);
+            reference.ComputeInteraction(desired_frame, L_star);
+            L = 0.5 * (L + L_star);
+          }
           const Eigen::VectorXd e = s - s_star;
           const Matrix6d H = L.transpose() * L;
           const Vector6d g = L.transpose() * e;
           const std::string what = std::string(ToString(filter)) + " J" + std::to_string(levels) +
                                    (normalise ? " normalised" : "") +
                                    (depth_mode == DepthMode::kRendered ? " rendered" : "") +
-                                   (subset ? " subset " : " all ") + simd::LevelName(level);
+                                   (subset ? " subset " : " all ") + simd::LevelName(level) +
+                                   " " + ToString(mode);
           EXPECT_LE((feature.features() - s).norm(), 1e-12 * s.norm()) << what;
           EXPECT_LE((feature.error() - e).norm(), 1e-12 * e.norm()) << what;
           EXPECT_LE((feature.interaction() - L).norm(), 1e-12 * L.norm()) << what;
