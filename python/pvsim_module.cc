@@ -402,14 +402,15 @@ class PyEpisode {
   py::dict Features() {
     const OneCallAtATime in_use(*this);
     Started();
-    const vision::Feature& feature = episode_->feature();
+    const servo::Servo& servo = episode_->servo();
+    const vision::Feature& feature = servo.feature();
     py::dict features;
     features["s"] = Eigen::VectorXd(feature.features());
     features["s_star"] = Eigen::VectorXd(feature.desired_features());
     features["e"] = Eigen::VectorXd(feature.error());
     features["L"] = Eigen::MatrixXd(feature.interaction());
-    features["law_iteration"] = episode_->law_iteration();
-    features["blur_sigma_px"] = episode_->blur_sigma_px();
+    features["law_iteration"] = servo.law_iteration();
+    features["blur_sigma_px"] = servo.blur_sigma_px();
     return features;
   }
 

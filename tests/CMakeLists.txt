@@ -69,7 +69,7 @@ target_link_libraries(pvsim_test_support INTERFACE pvsim_core)
 
 # Every tests/<stage>/<name>_test.cc is a test binary; tests/<stage>/CMakeLists.txt, when present, may add
 # DEPS, LABELS or a TIMEOUT by setting <name>_DEPS, <name>_LABELS, <name>_TIMEOUT before the glob runs.
-foreach(stage core world import render vision control spec episode outputs sweeps cli)
+foreach(stage core world import render vision control servo spec episode outputs sweeps cli)
   if(TARGET pvsim_${stage})
     if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${stage}/CMakeLists.txt)
       add_subdirectory(${stage})

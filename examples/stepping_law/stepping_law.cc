@@ -55,8 +55,8 @@ int main(int argc, char** argv) {
     pvsim::episode::Episode episode(spec, world, renderer);
     episode.Reset();
     while (!episode.done()) {
-      const pvsim::Vector6d twist =
-          LevenbergMarquardtTwist(episode.feature(), spec.control, episode.law_iteration());
+      const pvsim::Vector6d twist = LevenbergMarquardtTwist(episode.servo().feature(), spec.control,
+                                                            episode.servo().law_iteration());
       episode.Step(&twist);
     }
     const pvsim::episode::EpisodeResult& result = episode.result();

@@ -108,7 +108,7 @@ int main(int argc, char** argv) {
     episode.Reset();
     while (!episode.done()) {
       const pvsim::Vector6d twist =
-          law.Twist(episode.current_images().gray, episode.law_iteration(), spec.control);
+          law.Twist(episode.current_images().gray, episode.servo().law_iteration(), spec.control);
       episode.Step(&twist);
     }
     if (argc > 2) std::ofstream(argv[2]) << episode.log().ToCsv();

@@ -28,6 +28,10 @@ double SaturateTwist(const TwistLimits& limits, Vector6d& v_c) {
   return scale;
 }
 
+int GainPhaseSwitch(const ControlSpec& spec) {
+  return spec.gains == GainScheduleKind::kVisp ? VispGains::kSwitchIteration : -1;
+}
+
 std::unique_ptr<ControlLaw> MakeControlLaw(const ControlSpec& spec, const std::string& file) {
   if (!(spec.lambda > 0.0) || !std::isfinite(spec.lambda)) {
     throw InputError(file, "control.lambda", "must be > 0 and finite, got " + Got(spec.lambda));

@@ -84,6 +84,10 @@ struct TwistLimits {
 /// direction is kept; returns s.
 double SaturateTwist(const TwistLimits& limits, Vector6d& v_c);
 
+/// The law iteration at which the spec's gain schedule enters its late phase (ViSP's: μ drops), or
+/// -1 when the schedule has one phase only.
+int GainPhaseSwitch(const ControlSpec& spec);
+
 /// Builds the law a spec names.
 /// @throws InputError (`file`, field control.lambda, control.period, …) naming the violated range.
 std::unique_ptr<ControlLaw> MakeControlLaw(const ControlSpec& spec,

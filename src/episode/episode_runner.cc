@@ -6,10 +6,7 @@
 #include <cmath>
 #include <vector>
 
-#include "control/levenberg_marquardt_law.h"
 #include "core/errors.h"
-#include "spec/stage_options.h"
-#include "vision/feature_factory.h"
 
 namespace pvsim::episode {
 namespace {
@@ -56,13 +53,12 @@ Episode::Episode(const spec::EpisodeSpec& spec, const world::World& world,
       scenario_(SolveScenario(spec, world, state_)),
       lighting_(world, spec.lighting, spec.stop.max_iterations * spec.control.period,
                 static_cast<std::uint64_t>(spec.seed), spec.source.label()),
-      feature_(vision::MakeFeature(spec.features, world.intrinsics(), spec.target.depth)),
-      law_(control::MakeControlLaw(spec.control, spec.source.label())),
+      servo_(spec.features, spec.control, spec.schedule, world.intrinsics(), spec.target.depth,
+             spec.source.label()),
       motion_(control::MakeMotion(spec.motion, world, spec.source.label())),
       desired_(world.intrinsics().width, world.intrinsics().height),
       current_(world.intrinsics().width, world.intrinsics().height),
       camera_model_(spec.camera_model, world.intrinsics(), static_cast<std::uint64_t>(spec.seed)),
-      schedule_(spec.schedule),
       log_schema_(world.arm_dof(), world::LightValueNames(world.model()),
                   spec.camera_model.DelaysFrames()),
       log_(log_schema_.names(), spec.stop.max_iterations + 1) {
@@ -72,28 +68,16 @@ Episode::Episode(const spec::EpisodeSpec& spec, const world::World& world,
   request_.gray = true;
   request_.depth = spec.features.depth == vision::DepthMode::kRendered;
   request_.psf_sigma_px = spec.camera.psf_sigma_px;
-  // The surround is the blurred stages' defence against light changes; under constant light it
-  // only narrows the basin (thesis-1 stalls with it), so it follows the compensation.
-  const double surround_ratio = spec.features.illumination != vision::IlluminationModel::kNone
-                                    ? spec.schedule.surround_ratio
-                                    : vision::BlurredFeature::kNoSurround;
-  for (const double sigma : spec.schedule.blur_sigma_px) {
-    stage_features_.push_back(
-        sigma > 0.0
-            ? vision::MakeBlurredFeature(spec.features, world.intrinsics(), spec.target.depth,
-                                         sigma, spec.schedule.block_per_sigma, surround_ratio,
-                                         spec.schedule.normalize_contrast)
-            : nullptr);
-  }
-
   // I* under the scene's nominal lighting (the World's model), at the desired joint angles.
   state_.SetJointPositions(world_, scenario_.desired.q);
   renderer_.Render(world_.model(), state_.data(), world_.camera_id(), request_, desired_);
   camera_model_.ExposeMean(spec.camera_model.desired_frames, desired_.gray,
                            request_.depth ? &desired_.depth : nullptr);
   camera_model_.MarkRestart();
-  seen_desired_ = &desired_.gray;
-  seen_current_ = &current_.gray;
+  desired_frame_ = vision::Frame{&desired_.gray, request_.depth ? &desired_.depth : nullptr,
+                                 world.intrinsics()};
+  current_frame_ = vision::Frame{&current_.gray, request_.depth ? &current_.depth : nullptr,
+                                 world.intrinsics()};
   if (spec.camera_model.DelaysFrames()) {
     frame_delay_ = std::make_unique<render::FrameDelay>(
         spec.camera_model, world.intrinsics().width, world.intrinsics().height);
@@ -102,21 +86,10 @@ Episode::Episode(const spec::EpisodeSpec& spec, const world::World& world,
     undistorted_desired_ = GrayImage::Zero(world.intrinsics().height, world.intrinsics().width);
     undistorted_current_ = undistorted_desired_;
     camera_model_.UndistortImage(desired_.gray, undistorted_desired_);
-    seen_desired_ = &undistorted_desired_;
-    seen_current_ = &undistorted_current_;
+    desired_frame_.gray = &undistorted_desired_;
+    current_frame_.gray = &undistorted_current_;
   }
-  BeginStage();
-
-  if (spec.features.illumination != vision::IlluminationModel::kNone) {
-    const int degree = vision::GainFieldDegree(spec.features.illumination);
-    compensation_ = std::make_unique<vision::IlluminationCompensation>(world_.intrinsics(), degree,
-                                                                       spec.features.border);
-    // At a blurred stage a polynomial gain field would absorb the image itself (little but its
-    // low frequencies is left), so those stages divide out one constant gain only.
-    blurred_compensation_ = std::make_unique<vision::IlluminationCompensation>(
-        world_.intrinsics(), 0, spec.features.border);
-    compensated_ = GrayImage::Zero(world_.intrinsics().height, world_.intrinsics().width);
-  }
+  servo_.SetDesired(desired_frame_);
 } catch (const InputError& error) {
   if (error.file() != spec.source.label()) throw;
   throw InputError(spec.source.FileOf(error.field()), error.field(), error.problem());
@@ -124,74 +97,12 @@ Episode::Episode(const spec::EpisodeSpec& spec, const world::World& world,
 
 Episode::~Episode() = default;
 
-double Episode::TargetCoverage(const Eigen::Isometry3d& w_T_cam) const {
-  // Rays through a coarse pixel grid, intersected with the target plane (target z = its normal).
-  const Eigen::Isometry3d o_T_c = scenario_.w_T_target.inverse() * w_T_cam;
-  const Intrinsics& k = world_.intrinsics();
-  const Eigen::Vector2d& half = world_.target_half_size();
-  constexpr int kColumns = 32;
-  constexpr int kRows = 24;
-  int hits = 0;
-  for (int row = 0; row < kRows; ++row) {
-    for (int column = 0; column < kColumns; ++column) {
-      const double u = (column + 0.5) * k.width / kColumns - 0.5;
-      const double v = (row + 0.5) * k.height / kRows - 0.5;
-      const Eigen::Vector3d ray =
-          o_T_c.linear() * Eigen::Vector3d((u - k.cx) / k.fx, (v - k.cy) / k.fy, 1.0);
-      const Eigen::Vector3d& origin = o_T_c.translation();
-      if (std::abs(ray.z()) < 1e-12) continue;
-      const double distance = -origin.z() / ray.z();
-      if (distance <= 0.0) continue;
-      const Eigen::Vector3d hit = origin + distance * ray;
-      if (std::abs(hit.x()) <= half.x() && std::abs(hit.y()) <= half.y()) ++hits;
-    }
-  }
-  return static_cast<double>(hits) / (kColumns * kRows);
-}
-
-void Episode::BeginStage() {
-  vision::Feature* blurred = stage_features_[schedule_.stage()].get();
-  active_feature_ = blurred ? blurred : feature_.get();
-  vision::Frame desired_frame;
-  desired_frame.gray = seen_desired_;
-  desired_frame.depth = request_.depth ? &desired_.depth : nullptr;
-  desired_frame.intrinsics = world_.intrinsics();
-  active_feature_->SetDesired(desired_frame);
-}
-
-void Episode::ComputeFeatures() {
-  if (compensation_) {
-    vision::IlluminationCompensation& fit =
-        schedule_.sigma_px() > 0.0 ? *blurred_compensation_ : *compensation_;
-    fit.Compensate(*seen_current_, *seen_desired_, compensated_);
-  }
-  vision::Frame frame;
-  frame.gray = compensation_ ? &compensated_ : seen_current_;
-  frame.depth = request_.depth ? &current_.depth : nullptr;
-  frame.intrinsics = world_.intrinsics();
-  active_feature_->Update(frame);
-}
-
-NearEvidence Episode::Near() const {
+NearEvidence Episode::NearGoalEvidence() const {
   NearEvidence near;
-  const Vector6d correction = active_feature_->hessian().ldlt().solve(active_feature_->gradient());
+  const Vector6d correction = servo_.GaussNewtonCorrection();
   near.correction_mm = correction.head<3>().norm() * 1e3;
   near.correction_deg = correction.tail<3>().norm() * kRadToDeg;
-  const Eigen::VectorXd& s = active_feature_->features();
-  const Eigen::VectorXd& s_star = active_feature_->desired_features();
-  const double mean = s.mean();
-  const double star_mean = s_star.mean();
-  double cross = 0.0;
-  double own = 0.0;
-  double star = 0.0;
-  for (Eigen::Index i = 0; i < s.size(); ++i) {
-    const double a = s[i] - mean;
-    const double b = s_star[i] - star_mean;
-    cross += a * b;
-    own += a * a;
-    star += b * b;
-  }
-  near.similarity = own > 0.0 && star > 0.0 ? cross / std::sqrt(own * star) : 0.0;
+  near.similarity = servo_.ImageCorrelation();
   return near;
 }
 
@@ -206,9 +117,9 @@ void Episode::WriteLogRow(const IterationRecord& record) {
   values.frame_time_s = frame_iteration_ * spec_.control.period;
   values.error_norm = record.error_norm;
   values.error_rms = record.error_rms;
-  values.lambda = law_->last_step().lambda;
-  values.mu = law_->last_step().mu;
-  values.blur_sigma_px = schedule_.sigma_px();
+  values.lambda = servo_.last_step().lambda;
+  values.mu = servo_.last_step().mu;
+  values.blur_sigma_px = servo_.blur_sigma_px();
   values.twist = record.twist;
   values.q = q.data();
   values.qdot_cmd =
@@ -240,12 +151,10 @@ void Episode::Reset(EpisodeObserver* observer, const std::atomic<bool>* interrup
 
   log_.Clear();
   state_.SetJointPositions(world_, scenario_.start.q);
-  law_->Reset();
   motion_->Reset(lighting_.model(), data);
   motion_report_ = control::MotionReport{};
   camera_model_.Restart();
-  schedule_.Reset();
-  BeginStage();
+  servo_.Reset();
 
   // Sized by the first Reset only: later ones reuse the storage.
   for (std::vector<double>* times : {&loop_.render_ms, &loop_.features_ms, &loop_.control_ms,
@@ -273,25 +182,8 @@ void Episode::Sense() {
   lighting_.Update(time, data);  // recomputes the kinematics, hence PrepareRender after it
   Capture(k);
   const Clock::time_point t1 = Clock::now();
-  ComputeFeatures();
-  double error_norm = active_feature_->error().norm();
-  // Phase 2: the scale space moves to its next stage when the servo is done with this one.
-  bool phase_began = false;
-  if (schedule_.Advance(error_norm, loop_.previous_step)) {
-    BeginStage();
-    ComputeFeatures();
-    error_norm = active_feature_->error().norm();
-    schedule_.Advance(error_norm, Vector6d::Zero());
-    law_->Reset();
-    phase_began = true;
-  }
-  loop_.law_iteration = schedule_.stage_iteration() - 1;
-  if (spec_.schedule.late_gains_when_sharp && schedule_.final_stage() &&
-      schedule_.stage_count() > 1 && spec_.control.gains == control::GainScheduleKind::kVisp) {
-    loop_.law_iteration += control::VispGains::kSwitchIteration;
-  }
-  phase_began = phase_began || (spec_.control.gains == control::GainScheduleKind::kVisp &&
-                                loop_.law_iteration == control::VispGains::kSwitchIteration);
+  // Phase 2 with it: the scale space moves to its next stage when the servo is done with this one.
+  servo_.Update(current_frame_, loop_.previous_step);
   const Clock::time_point t2 = Clock::now();
 
   // Phase 3: what the servo knows, and the stop rules on it.
@@ -299,12 +191,11 @@ void Episode::Sense() {
   record = IterationRecord{};
   record.iteration = k;
   record.time = time;
-  record.error_norm = error_norm;
-  record.error_rms =
-      record.error_norm / std::sqrt(std::max<Eigen::Index>(1, active_feature_->error().size()));
+  record.error_norm = servo_.error_norm();
+  record.error_rms = servo_.error_rms();
   const Eigen::Isometry3d w_T_cam = motion_->CameraPose(data);
   record.pose_error = MakePoseErrorReport(scenario_.w_T_desired, w_T_cam);
-  record.coverage = TargetCoverage(w_T_cam);
+  record.coverage = TargetCoverage(world_, scenario_, w_T_cam);
   if (k == 0) {
     loop_.result.initial_error = record.pose_error;
     loop_.result.initial_error_norm = record.error_norm;
@@ -319,12 +210,13 @@ void Episode::Sense() {
   sample.step_deg =
       ThetaUFromRotation(previous_pose.linear().transpose() * w_T_cam.linear()).norm() * kRadToDeg;
   sample.joint_blocked = motion_report_.joint_limit;
-  sample.phase_began = phase_began;
-  sample.final_stage = schedule_.final_stage();
+  sample.phase_began = servo_.phase_began();
+  sample.final_stage = servo_.final_stage();
   sample.interrupted = loop_.interrupt && loop_.interrupt->load();
   loop_.previous_pose = w_T_cam;
   Record(spec_.stop, sample, loop_.history);
-  loop_.decision = EvaluateStopRules(spec_.stop, loop_.history, sample, [this] { return Near(); });
+  loop_.decision =
+      EvaluateStopRules(spec_.stop, loop_.history, sample, [this] { return NearGoalEvidence(); });
   const Clock::time_point t3 = Clock::now();
   loop_.render_ms[k] = Milliseconds(t0, t1);
   loop_.features_ms[k] = Milliseconds(t1, t2);
@@ -345,7 +237,7 @@ void Episode::Capture(int k) {
     if (request_.rgb) current_.rgb = delivered.rgb;
     frame_iteration_ = frame_delay_->CaptureIterationFor(k);
   }
-  if (seen_current_ == &undistorted_current_)
+  if (current_frame_.gray == &undistorted_current_)
     camera_model_.UndistortImage(current_.gray, undistorted_current_);
 }
 
@@ -368,8 +260,7 @@ bool Episode::Step(const Vector6d* v_c) {
   if (v_c) {
     record.twist = *v_c;
   } else {
-    record.twist = law_->ComputeTwist(active_feature_->hessian(), active_feature_->gradient(),
-                                      record.error_norm, loop_.law_iteration);
+    record.twist = servo_.ComputeTwist();
   }
   if (!record.twist.allFinite()) {
     decision = {

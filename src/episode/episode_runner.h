@@ -1,5 +1,5 @@
-// One closed-loop episode: render, features, control law, twist to joints, motion; log, stop rules,
-// result.
+// One closed-loop episode: the plant (the render through the camera, the motion of the arm), the
+// servo fed one image per iteration, the stop rules, the log and the result.
 #pragma once
 
 #include <atomic>
@@ -8,21 +8,17 @@
 #include <string>
 #include <vector>
 
-#include "control/control_law.h"
 #include "control/motion.h"
 #include "episode/episode_log.h"
 #include "episode/log_schema.h"
 #include "episode/outcome.h"
-#include "episode/scale_schedule.h"
 #include "episode/scenario.h"
 #include "episode/stop_rules.h"
 #include "render/camera_model.h"
 #include "render/renderer.h"
+#include "servo/servo.h"
 #include "spec/episode_spec.h"
-#include "vision/blurred_feature.h"
-#include "vision/feature.h"
-#include "vision/feature_factory.h"
-#include "vision/illumination_compensation.h"
+#include "vision/frame.h"
 #include "world/lighting.h"
 #include "world/world.h"
 
@@ -61,14 +57,14 @@ class EpisodeObserver {
 /// One iteration k of the loop runs these phases, in this order (Sense() does 1–3, Step() 4 and
 /// then 1–3 of k + 1, EndIteration() 5):
 ///
-///   1. Sense: the lights of t = k·T (lighting.changes, presets), the render of I, and s, e, L, H,
-///      g of I (illumination compensated, blurred as the scale-space stage says).
-///   2. Schedule: the scale space moves to its next stage when the servo is done with this one
-///      (ScaleSchedule::Advance); then s* and the features are recomputed and the law restarts.
+///   1. Sense: the lights of t = k·T (lighting.changes, presets), the render of I, and the servo's
+///      s, e, L, H, g of I (illumination compensated, blurred as the scale-space stage says).
+///   2. Schedule (inside servo::Servo::Update): the scale space moves to its next stage when the
+///      servo is done with this one; then s* and the features are recomputed and the law restarts.
 ///   3. Judge: what the servo knows (‖e‖, its own camera step, coverage, a blocked joint) goes
 ///      into the StopHistory, and the stop rules (stop_rules.h, a pure function of it) decide
 ///      whether to stop here, with which outcome.
-///   4. Act (unless stopped): the law's twist v_c (or the caller's), mapped to the joints by the
+///   4. Act (unless stopped): the servo's twist v_c (or the caller's), mapped to the joints by the
 ///      motion mode and applied over one control period T; a non-finite twist or state stops the
 ///      episode as a numerical failure.
 ///   5. Record: log row k (log_schema.h), the stage timings, the result on a stop, the observer.
@@ -82,8 +78,9 @@ class EpisodeObserver {
 /// @endcode
 class Episode {
  public:
-  /// Solves the desired and start poses, renders I* under nominal light, builds the feature, the
-  /// law and the motion. `world` and `renderer` (made from world.model()) must outlive the episode.
+  /// Solves the desired and start poses, renders I* under nominal light, builds the servo
+  /// (features, law) and the motion. `world` and `renderer` (made from world.model()) must outlive
+  /// the episode.
   /// @throws InputError when a pose is unreachable or a spec value does not fit the scene.
   Episode(const spec::EpisodeSpec& spec, const world::World& world, render::Renderer& renderer);
   ~Episode();
@@ -116,8 +113,6 @@ class Episode {
   double time() const { return loop_.record.time; }
   /// The pose error of the camera at the iteration sensed last.
   const PoseErrorReport& pose_error() const { return loop_.record.pose_error; }
-  /// The iteration of the gain schedule in the current phase (what the law is given).
-  int law_iteration() const { return loop_.law_iteration; }
   /// The images of the iteration sensed last (gray, and depth when the features use it).
   const render::RenderedImages& current_images() const { return current_; }
   /// The camera pose wTc (CV frame) of the episode's state, as rendered.
@@ -125,14 +120,13 @@ class Episode {
   /// The episode's MuJoCo model (its own lights) and state; callers must not change them.
   const mjModel* model() const { return lighting_.model(); }
   const world::WorldState& state() const { return state_; }
-  /// The blur of the scale-space stage in force, px (0: the sharp image).
-  double blur_sigma_px() const { return schedule_.sigma_px(); }
 
   const EpisodeLog& log() const { return log_; }
   const GrayImage& desired_image() const { return desired_.gray; }
   const Scenario& scenario() const { return scenario_; }
-  /// The features in force: the last stage's once the episode ran.
-  const vision::Feature& feature() const { return *active_feature_; }
+  /// The servo: its features in force (the last stage's once the episode ran), the scale-space
+  /// stage's blur, the gain schedule's iteration.
+  const servo::Servo& servo() const { return servo_; }
 
  private:
   // What one iteration logged and showed.
@@ -155,7 +149,6 @@ class Episode {
     const std::atomic<bool>* interrupt = nullptr;
     int k = 0;               // the iteration sensed last
     IterationRecord record;  // of iteration k
-    int law_iteration = 0;
     Eigen::Isometry3d previous_pose = Eigen::Isometry3d::Identity();
     Vector6d previous_step = Vector6d::Zero();
     StopHistory history;
@@ -174,13 +167,8 @@ class Episode {
   void RenderThroughCamera(render::RenderedImages& frame);
   // Phase 5: the log row of iteration k, its timings, the result on a stop, the observer.
   void EndIteration(double control_ms, double physics_ms, double act_ms);
-  double TargetCoverage(const Eigen::Isometry3d& w_T_cam) const;
-  // s* at the blur of the schedule's current stage.
-  void BeginStage();
-  // s, e, L, H, g of the current image (compensated, then blurred as the stage says).
-  void ComputeFeatures();
   // The servo's own evidence of being near the goal, from the last features.
-  NearEvidence Near() const;
+  NearEvidence NearGoalEvidence() const;
   void WriteLogRow(const IterationRecord& record);
   void Notify(EpisodeObserver& observer, const IterationRecord& record, Outcome outcome);
 
@@ -191,8 +179,7 @@ class Episode {
   Scenario scenario_;
   world::EpisodeLighting
       lighting_;  // owns the episode's model copy: light edits never reach the World
-  std::unique_ptr<vision::Feature> feature_;
-  std::unique_ptr<control::ControlLaw> law_;
+  servo::Servo servo_;  // features per stage, compensation, scale schedule, law
   std::unique_ptr<control::Motion> motion_;
   render::RenderedImages desired_;  // I* and its depth, nominal light, as the camera gives it
   render::RenderedImages current_;  // I of the current iteration, as the camera gave it
@@ -202,18 +189,11 @@ class Episode {
   int frame_iteration_ = 0;  // the iteration that captured current_
   // I* and I resampled onto the pinhole grid (camera.undistort), the images the features see.
   GrayImage undistorted_desired_, undistorted_current_;  // height x width each, or empty
-  const GrayImage* seen_desired_ = nullptr;  // desired_.gray or undistorted_desired_
-  const GrayImage* seen_current_ = nullptr;  // current_.gray or undistorted_current_
-  std::unique_ptr<vision::IlluminationCompensation> compensation_;  // null: features see I itself
-  std::unique_ptr<vision::IlluminationCompensation> blurred_compensation_;  // one gain
-  GrayImage compensated_;  // height x width: I with the fitted gain field divided out
+  // I* and I as the servo sees them: desired_ and current_ or their undistorted copies, with the
+  // depth when the features use it.
+  vision::Frame desired_frame_, current_frame_;
   render::RenderRequest request_;
   control::MotionReport motion_report_;  // of the last motion step
-  ScaleSchedule schedule_;
-  // Per stage of the schedule, its blurred features on their own grid (null for σ = 0, which is
-  // feature_), and the current stage's.
-  std::vector<std::unique_ptr<vision::BlurredFeature>> stage_features_;
-  vision::Feature* active_feature_ = nullptr;
   std::vector<double> light_values_;  // the lights in force, logged each iteration
   LogSchema log_schema_;              // the log's columns for this arm and scene
   EpisodeLog log_;

@@ -1,6 +1,7 @@
 // Building the world options of a spec and solving its desired and start poses by IK.
 #include "episode/scenario.h"
 
+#include <cmath>
 #include <sstream>
 
 #include "core/errors.h"
@@ -43,6 +44,32 @@ Scenario SolveScenario(const spec::EpisodeSpec& spec, const world::World& world,
   Scenario scenario = SolveScenarioPoses(spec, world, scratch);
   RequireReachable(spec, scenario);
   return scenario;
+}
+
+double TargetCoverage(const world::World& world, const Scenario& scenario,
+                      const Eigen::Isometry3d& w_T_cam) {
+  // Rays through a coarse pixel grid, intersected with the target plane (target z = its normal).
+  const Eigen::Isometry3d o_T_c = scenario.w_T_target.inverse() * w_T_cam;
+  const Intrinsics& k = world.intrinsics();
+  const Eigen::Vector2d& half = world.target_half_size();
+  constexpr int kColumns = 32;
+  constexpr int kRows = 24;
+  int hits = 0;
+  for (int row = 0; row < kRows; ++row) {
+    for (int column = 0; column < kColumns; ++column) {
+      const double u = (column + 0.5) * k.width / kColumns - 0.5;
+      const double v = (row + 0.5) * k.height / kRows - 0.5;
+      const Eigen::Vector3d ray =
+          o_T_c.linear() * Eigen::Vector3d((u - k.cx) / k.fx, (v - k.cy) / k.fy, 1.0);
+      const Eigen::Vector3d& origin = o_T_c.translation();
+      if (std::abs(ray.z()) < 1e-12) continue;
+      const double distance = -origin.z() / ray.z();
+      if (distance <= 0.0) continue;
+      const Eigen::Vector3d hit = origin + distance * ray;
+      if (std::abs(hit.x()) <= half.x() && std::abs(hit.y()) <= half.y()) ++hits;
+    }
+  }
+  return static_cast<double>(hits) / (kColumns * kRows);
 }
 
 }  // namespace pvsim::episode

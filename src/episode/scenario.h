@@ -30,4 +30,10 @@ void RequireReachable(const spec::EpisodeSpec& spec, const Scenario& scenario);
 Scenario SolveScenario(const spec::EpisodeSpec& spec, const world::World& world,
                        world::WorldState& scratch);
 
+/// The fraction of the image that shows the target, seen from `w_T_cam` (a coarse grid of rays
+/// intersected with the target's plane): the true geometry, which the stop rules' target_lost
+/// reads.
+double TargetCoverage(const world::World& world, const Scenario& scenario,
+                      const Eigen::Isometry3d& w_T_cam);
+
 }  // namespace pvsim::episode

@@ -18,6 +18,7 @@
 #include "control/motion.h"
 #include "core/enum_names.h"
 #include "render/camera_model.h"
+#include "servo/scale_schedule.h"
 #include "vision/feature_factory.h"
 #include "world/camera_poses.h"
 #include "world/lighting.h"
@@ -56,6 +57,8 @@ using control::ControlLawKind;
 using control::GainScheduleKind;
 using control::MotionMode;
 using control::ServoMode;
+// The schedule block is the servo stage's own options.
+using servo::ScheduleSpec;
 
 /// True for the on/off fields (active, castshadow), whose values are 0 or 1.
 bool IsBooleanLightField(LightField field);
@@ -78,30 +81,6 @@ inline constexpr int kMaxIterationCount = 1000000;
 /// The most stages schedule.blur_sigma_px may list: each blurred stage keeps a feature of its own,
 /// the size of the image's buffers.
 inline constexpr int kMaxScaleStages = 16;
-
-/// The Gaussian scale space annealed during the episode (docs/wide-basin.md): both images are
-/// blurred by G_σ before their features, σ running through `blur_sigma_px` coarse to fine. A stage
-/// ends when the servo is done with it: its commanded step is small, its cost stopped falling, or
-/// it ran its cap. [0] is the thesis's plain servo.
-struct ScheduleSpec {
-  std::vector<double> blur_sigma_px = {48.0, 32.0, 24.0, 16.0, 8.0, 4.0, 0.0};  // px
-  double switch_step_mm = 0.1;     // mm per update: a commanded step below this and
-  double switch_step_deg = 0.01;   // deg per update: below this ends the stage
-  int switch_patience = 16;        // updates without the cost falling below 0.999× the stage best
-  int stage_max_iterations = 250;  // updates at most in a stage that is not the last
-  double block_per_sigma = 1.0;  // a blurred stage's grid: blocks of ⌊this·σ⌋ px (0: every px)
-  // Under illumination compensation (features.illumination not none) a blurred stage sees
-  // G_σ − G_kσ with k this (0: G_σ alone): the light changes' smooth gain fields, which the one
-  // gain divided out at those stages leaves, go with the surround.
-  double surround_ratio = 3.0;
-  // The sharp stage after coarse ones starts in the gain schedule's late phase (ViSP's μ = 1e-4):
-  // the coarse stages leave the camera near the goal, where the damped phase only crawls (about
-  // 90 updates fewer, docs/wide-basin.md). Off until the sweeps are rerun with it.
-  bool late_gains_when_sharp = false;
-  // A blurred stage's features centred and scaled to unit RMS (a zero-mean normalised cost): a
-  // loss of contrast, as when the camera backs away from a sparse texture, then lowers no cost.
-  bool normalize_contrast = false;
-};
 
 /// When an episode stops and with which outcome.
 struct StopSpec {

@@ -407,9 +407,9 @@ TEST(EpisodeRunnerTest, SteppingWithAnOutsideLawRepeatsRun) {
   int steps = 0;
   Vector6d v_c;
   do {
-    const vision::Feature& feature = episode.feature();
+    const vision::Feature& feature = episode.servo().feature();
     v_c = law->ComputeTwist(feature.hessian(), feature.gradient(), feature.error().norm(),
-                            episode.law_iteration());
+                            episode.servo().law_iteration());
     ++steps;
   } while (!episode.Step(&v_c));
   EXPECT_EQ(steps, run.iterations);

@@ -1,17 +1,17 @@
-#include "episode/scale_schedule.h"
+#include "servo/scale_schedule.h"
 
 #include <cmath>
 
 #include "core/errors.h"
 #include "core/types.h"
 
-namespace pvsim::episode {
+namespace pvsim::servo {
 namespace {
 // The cost must fall below this fraction of the stage's best to count as progress.
 constexpr double kCostProgressFactor = 0.999;
 }  // namespace
 
-ScaleSchedule::ScaleSchedule(const spec::ScheduleSpec& spec) : spec_(spec) {
+ScaleSchedule::ScaleSchedule(const ScheduleSpec& spec) : spec_(spec) {
   PVSIM_THROW_UNLESS(!spec_.blur_sigma_px.empty() && spec_.blur_sigma_px.back() == 0.0,
                      spec_.blur_sigma_px.size());
   Reset();
@@ -50,4 +50,4 @@ bool ScaleSchedule::Advance(double error_norm, const Vector6d& previous_step) {
   return true;
 }
 
-}  // namespace pvsim::episode
+}  // namespace pvsim::servo

@@ -1,0 +1,127 @@
+#include "servo/servo.h"
+
+#include <algorithm>
+#include <cmath>
+
+#include "core/errors.h"
+
+namespace pvsim::servo {
+
+Servo::Servo(const vision::FeatureSpec& features, const control::ControlSpec& control,
+             const ScheduleSpec& schedule, const Intrinsics& intrinsics, double desired_depth,
+             const std::string& file)
+    : feature_(vision::MakeFeature(features, intrinsics, desired_depth)),
+      law_(control::MakeControlLaw(control, file)),
+      schedule_(schedule),
+      phase_switch_iteration_(control::GainPhaseSwitch(control)),
+      late_gains_when_sharp_(schedule.late_gains_when_sharp) {
+  // The surround is the blurred stages' defence against light changes; under constant light it
+  // only narrows the basin (thesis-1 stalls with it), so it follows the compensation.
+  const bool compensated = features.illumination != vision::IlluminationModel::kNone;
+  const double surround_ratio =
+      compensated ? schedule.surround_ratio : vision::BlurredFeature::kNoSurround;
+  for (const double sigma : schedule.blur_sigma_px) {
+    stage_features_.push_back(
+        sigma > 0.0 ? vision::MakeBlurredFeature(features, intrinsics, desired_depth, sigma,
+                                                 schedule.block_per_sigma, surround_ratio,
+                                                 schedule.normalize_contrast)
+                    : nullptr);
+  }
+  active_feature_ = feature_.get();
+  if (compensated) {
+    const int degree = vision::GainFieldDegree(features.illumination);
+    compensation_ =
+        std::make_unique<vision::IlluminationCompensation>(intrinsics, degree, features.border);
+    // At a blurred stage a polynomial gain field would absorb the image itself (little but its
+    // low frequencies is left), so those stages divide out one constant gain only.
+    blurred_compensation_ =
+        std::make_unique<vision::IlluminationCompensation>(intrinsics, 0, features.border);
+    compensated_ = GrayImage::Zero(intrinsics.height, intrinsics.width);
+  }
+}
+
+Servo::~Servo() = default;
+
+void Servo::SetDesired(const vision::Frame& desired) {
+  PVSIM_THROW_UNLESS(desired.gray != nullptr, "SetDesired without an image");
+  desired_ = desired;
+  BeginStage();
+}
+
+void Servo::Reset() {
+  law_->Reset();
+  schedule_.Reset();
+  BeginStage();
+}
+
+void Servo::BeginStage() {
+  PVSIM_THROW_UNLESS(desired_.gray != nullptr, "the servo has no desired image");
+  vision::Feature* blurred = stage_features_[schedule_.stage()].get();
+  active_feature_ = blurred ? blurred : feature_.get();
+  active_feature_->SetDesired(desired_);
+}
+
+void Servo::ComputeFeatures(const vision::Frame& current) {
+  vision::Frame frame = current;
+  if (compensation_) {
+    vision::IlluminationCompensation& fit =
+        schedule_.sigma_px() > 0.0 ? *blurred_compensation_ : *compensation_;
+    fit.Compensate(*current.gray, *desired_.gray, compensated_);
+    frame.gray = &compensated_;
+  }
+  active_feature_->Update(frame);
+}
+
+void Servo::Update(const vision::Frame& current, const Vector6d& previous_step) {
+  ComputeFeatures(current);
+  error_norm_ = active_feature_->error().norm();
+  phase_began_ = false;
+  if (schedule_.Advance(error_norm_, previous_step)) {
+    BeginStage();
+    ComputeFeatures(current);
+    error_norm_ = active_feature_->error().norm();
+    schedule_.Advance(error_norm_, Vector6d::Zero());
+    law_->Reset();
+    phase_began_ = true;
+  }
+  const bool two_phases = phase_switch_iteration_ >= 0;
+  law_iteration_ = schedule_.stage_iteration() - 1;
+  if (late_gains_when_sharp_ && two_phases && schedule_.final_stage() &&
+      schedule_.stage_count() > 1) {
+    law_iteration_ += phase_switch_iteration_;
+  }
+  phase_began_ = phase_began_ || (two_phases && law_iteration_ == phase_switch_iteration_);
+}
+
+Vector6d Servo::ComputeTwist() {
+  return law_->ComputeTwist(active_feature_->hessian(), active_feature_->gradient(), error_norm_,
+                            law_iteration_);
+}
+
+double Servo::error_rms() const {
+  return error_norm_ / std::sqrt(std::max<Eigen::Index>(1, active_feature_->error().size()));
+}
+
+Vector6d Servo::GaussNewtonCorrection() const {
+  return active_feature_->hessian().ldlt().solve(active_feature_->gradient());
+}
+
+double Servo::ImageCorrelation() const {
+  const Eigen::VectorXd& s = active_feature_->features();
+  const Eigen::VectorXd& s_star = active_feature_->desired_features();
+  const double mean = s.mean();
+  const double star_mean = s_star.mean();
+  double cross = 0.0;
+  double own = 0.0;
+  double star = 0.0;
+  for (Eigen::Index i = 0; i < s.size(); ++i) {
+    const double a = s[i] - mean;
+    const double b = s_star[i] - star_mean;
+    cross += a * b;
+    own += a * a;
+    star += b * b;
+  }
+  return own > 0.0 && star > 0.0 ? cross / std::sqrt(own * star) : 0.0;
+}
+
+}  // namespace pvsim::servo

@@ -1,0 +1,111 @@
+// Servo: the features of each scale-space stage, the illumination compensation, the scale schedule
+// and the control law behind one object fed one image per iteration (as ViSP's vpServo holds the
+// features, s* and the law of a task).
+#pragma once
+
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "control/control_law.h"
+#include "core/types.h"
+#include "servo/scale_schedule.h"
+#include "vision/blurred_feature.h"
+#include "vision/feature.h"
+#include "vision/feature_factory.h"
+#include "vision/frame.h"
+#include "vision/illumination_compensation.h"
+
+namespace pvsim::servo {
+
+/// A photometric visual servo: given I* once and I every iteration, the camera twist that moves I
+/// towards I*. It knows nothing of the robot or of the true pose. The constructor sizes
+/// everything; Update and ComputeTwist allocate nothing.
+///
+/// @code
+///   servo.SetDesired(desired);            // I* (kept by the caller): s* of the first stage
+///   servo.Update(current, Vector6d::Zero());
+///   while (...) {
+///     v_c = servo.ComputeTwist();         // move the camera by v_c over one period T
+///     servo.Update(current, v_c * T);     // the next image, and the step just commanded
+///   }
+/// @endcode
+///
+/// Update computes s, e, L, H and g of I (compensated, blurred as the stage says) and moves the
+/// scale space to its next stage when the servo is done with the current one: s* and the features
+/// are then recomputed and the law restarts.
+class Servo {
+ public:
+  /// Builds the sharp features, the blurred ones of each stage, the compensation and the law.
+  /// `desired_depth` is Z* (m); `file` is named in the law's input errors.
+  /// @throws InputError when a features, control or schedule value does not fit the camera.
+  Servo(const vision::FeatureSpec& features, const control::ControlSpec& control,
+        const ScheduleSpec& schedule, const Intrinsics& intrinsics, double desired_depth,
+        const std::string& file);
+  ~Servo();
+  Servo(const Servo&) = delete;
+  Servo& operator=(const Servo&) = delete;
+
+  /// I* and its depth (null: the features' constant depth); the images must outlive the servo's
+  /// use of them. Computes s* of the stage in force.
+  void SetDesired(const vision::Frame& desired);
+  /// Back to the first stage and a fresh law, with s* of that stage (a new episode starts).
+  void Reset();
+  /// The features of `current` at the stage in force, then the schedule: a stage the servo is
+  /// done with gives way to the next. `previous_step` is the camera step commanded last (v·T in
+  /// m, ω·T in rad; zero at the start).
+  void Update(const vision::Frame& current, const Vector6d& previous_step);
+  /// The law's camera twist (v m/s, ω rad/s, camera frame) from the last Update.
+  Vector6d ComputeTwist();
+
+  /// ‖e‖ of the last Update, and its RMS per feature (gray levels).
+  double error_norm() const { return error_norm_; }
+  double error_rms() const;
+  /// The undamped Gauss–Newton correction H⁻¹Lᵀe of the last Update: the servo's own estimate of
+  /// the pose error left (m, rad).
+  Vector6d GaussNewtonCorrection() const;
+  /// Zero-mean normalised cross-correlation of s and s* (0 when either is flat): 1 when the
+  /// images match up to a gain and an offset of the light.
+  double ImageCorrelation() const;
+
+  /// The features or the gains changed at the last Update (a scale-space stage or the gain
+  /// schedule's phase began), so progress is judged anew from there.
+  bool phase_began() const { return phase_began_; }
+  /// The sharp stage, the last, is in force.
+  bool final_stage() const { return schedule_.final_stage(); }
+  /// The blur of the stage in force, px (0: the sharp image).
+  double blur_sigma_px() const { return schedule_.sigma_px(); }
+  /// The iteration of the gain schedule in the current phase (what the law is given).
+  int law_iteration() const { return law_iteration_; }
+  /// The gains of the law's last twist.
+  const control::ControlStep& last_step() const { return law_->last_step(); }
+  /// The features of the stage in force.
+  const vision::Feature& feature() const { return *active_feature_; }
+
+ private:
+  // s* at the blur of the schedule's current stage.
+  void BeginStage();
+  // s, e, L, H, g of `current` (compensated, then blurred as the stage says).
+  void ComputeFeatures(const vision::Frame& current);
+
+  std::unique_ptr<vision::Feature> feature_;  // the sharp stage's
+  std::unique_ptr<control::ControlLaw> law_;
+  // Per stage of the schedule, its blurred features on their own grid (null for σ = 0, which is
+  // feature_), and the current stage's.
+  std::vector<std::unique_ptr<vision::BlurredFeature>> stage_features_;
+  vision::Feature* active_feature_ = nullptr;
+  std::unique_ptr<vision::IlluminationCompensation> compensation_;  // null: features see I itself
+  std::unique_ptr<vision::IlluminationCompensation> blurred_compensation_;  // one gain
+  GrayImage compensated_;  // height x width: I with the fitted gain field divided out
+  ScaleSchedule schedule_;
+  vision::Frame desired_;
+  // The gain schedule's late phase starts at this law iteration (control::GainPhaseSwitch; < 0:
+  // one phase only); the sharp stage after coarse ones starts there when the schedule says so.
+  int phase_switch_iteration_;
+  bool late_gains_when_sharp_;
+  double error_norm_ = 0.0;
+  int law_iteration_ = 0;
+  bool phase_began_ = false;
+};
+
+}  // namespace pvsim::servo
