@@ -135,8 +135,12 @@ std::string AssimpReadProblem(const std::string& assimp_error) {
 
 std::string ReadWhole(const fs::path& path, std::uintmax_t max_bytes) {
   std::error_code error;
-  if (!fs::exists(path, error)) throw ResourceError("no such file");
-  if (!fs::is_regular_file(path, error)) throw ResourceError("not a regular file");
+  const fs::file_status status = fs::status(path, error);
+  if (error == std::errc::too_many_symbolic_link_levels) {
+    throw ResourceError("a loop of symbolic links");  // it said "no such file"
+  }
+  if (!fs::exists(status)) throw ResourceError("no such file");
+  if (!fs::is_regular_file(status)) throw ResourceError("not a regular file");
   const std::uintmax_t size = fs::file_size(path, error);
   if (error) throw ResourceError("cannot read it (" + error.message() + ")");
   if (size == 0) throw ResourceError("the file is empty");

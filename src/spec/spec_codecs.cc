@@ -297,6 +297,9 @@ Codec<std::string> ExistingFile() {
       const std::filesystem::path normal = candidate.lexically_normal();
       std::error_code error;
       const std::filesystem::file_status status = std::filesystem::status(normal, error);
+      if (error == std::errc::too_many_symbolic_link_levels) {
+        context.Fail(normal.string() + " is a loop of symbolic links");  // not "file not found"
+      }
       if (std::filesystem::is_regular_file(status)) {
         if (std::filesystem::file_size(normal, error) > kMaxInputFileBytes) {
           context.Fail(normal.string() + " is larger than " +

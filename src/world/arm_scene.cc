@@ -106,4 +106,43 @@ ArmScene ComposeArmScene(const std::string& scene_text, const std::string& arm_f
   return scene;
 }
 
+std::vector<ModelFile> ModelFiles(const std::string& mjcf_text, const std::string& mesh_dir,
+                                  const std::string& texture_dir) {
+  const std::string plain = WithoutComments(mjcf_text);
+  const auto tag_at = [&plain](size_t at) { return plain.substr(at, plain.find('>', at) - at); };
+  std::string meshes = mesh_dir;
+  std::string textures = texture_dir;
+  for (size_t at = FindElement(plain, "compiler", 0); at != std::string::npos;
+       at = FindElement(plain, "compiler", at + 1)) {
+    const std::string tag = tag_at(at);
+    if (!Attribute(tag, "meshdir").empty()) meshes = Attribute(tag, "meshdir");
+    if (!Attribute(tag, "texturedir").empty()) textures = Attribute(tag, "texturedir");
+  }
+  const auto joined = [](const std::string& dir, const std::string& file) {
+    if (dir.empty() || file.front() == '/') return file;
+    return dir.back() == '/' ? dir + file : dir + "/" + file;
+  };
+  std::vector<ModelFile> files;
+  struct Kind {
+    const char* element;
+    const std::string& dir;
+  };
+  const std::string none;
+  const Kind kinds[] = {{"include", none}, {"mesh", meshes},      {"hfield", meshes},
+                        {"skin", meshes},  {"texture", textures}};
+  for (const Kind& kind : kinds) {
+    const bool include = std::strcmp(kind.element, "include") == 0;
+    for (size_t at = FindElement(plain, kind.element, 0); at != std::string::npos;
+         at = FindElement(plain, kind.element, at + 1)) {
+      const std::string tag = tag_at(at);
+      for (const char* attribute : {"file", "fileright", "fileleft", "fileup", "filedown",
+                                    "filefront", "fileback"}) {
+        const std::string file = Attribute(tag, attribute);
+        if (!file.empty()) files.push_back({include ? file : joined(kind.dir, file), include});
+      }
+    }
+  }
+  return files;
+}
+
 }  // namespace pvsim::world

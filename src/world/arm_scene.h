@@ -19,4 +19,17 @@ struct ArmScene {
 ArmScene ComposeArmScene(const std::string& scene_text, const std::string& arm_file_name,
                          const std::string& scene_path, const std::string& spec_file);
 
+/// A file an MJCF text names for MuJoCo to read.
+struct ModelFile {
+  std::string path;     // as written, joined to <compiler> meshdir or texturedir for an asset
+  bool include = false;  // an <include>d MJCF, which names files of its own
+};
+
+/// The files `mjcf_text` names: the `file` of each <include>, and of each <mesh>, <hfield>, <skin>
+/// and <texture> (with a cube texture's six `file*` sides), an asset's joined to the text's
+/// <compiler> meshdir or texturedir, else to `asset_dir` (that of the file including it). XML
+/// comments are skipped. MuJoCo reads every path relative to the main file's folder.
+std::vector<ModelFile> ModelFiles(const std::string& mjcf_text, const std::string& mesh_dir = "",
+                                  const std::string& texture_dir = "");
+
 }  // namespace pvsim::world

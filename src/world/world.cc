@@ -103,6 +103,35 @@ std::string ReadText(const std::string& path, const std::string& label, const st
   return text.str();
 }
 
+// MuJoCo reads the files a scene or an arm names itself, whole and without pvsim's checks: each
+// one is checked first (a loop of symbolic links said "resource not found"; a mesh had no size
+// cap). `folder` is the main file's, against which MuJoCo resolves every relative path; a missing
+// file is left to MuJoCo's message. Includes are followed to a depth of 8.
+void CheckModelFiles(const std::string& mjcf_text, const std::filesystem::path& folder,
+                     const std::string& label, const std::string& field,
+                     const std::string& mesh_dir = "", const std::string& texture_dir = "",
+                     int depth = 0) {
+  for (const ModelFile& file : ModelFiles(mjcf_text, mesh_dir, texture_dir)) {
+    const std::filesystem::path path = (folder / file.path).lexically_normal();
+    const auto fail = [&](const std::string& problem) {
+      throw InputError(label, field, path.string() + " (" + (file.include ? "an include" : "an asset") + " of the MJCF) " + problem);
+    };
+    std::error_code error;
+    const std::filesystem::file_status status = std::filesystem::status(path, error);
+    if (error == std::errc::too_many_symbolic_link_levels) fail("is a loop of symbolic links");
+    if (!std::filesystem::exists(status)) continue;
+    if (!std::filesystem::is_regular_file(status)) fail("is not a regular file");
+    const std::uintmax_t cap = file.include ? kMaxModelIncludeBytes : kMaxModelAssetBytes;
+    if (std::filesystem::file_size(path, error) > cap) {
+      fail("is larger than " + std::to_string(cap >> 20) + " MiB");
+    }
+    if (file.include && depth < 8) {
+      CheckModelFiles(ReadText(path.string(), label, field), folder, label, field, mesh_dir,
+                      texture_dir, depth + 1);
+    }
+  }
+}
+
 // The scene of `options`, with its arm replaced when options.arm_path names one; `home_qpos`
 // receives the qpos of the scene's `home` key in that case (the swap drops the keyframe).
 UniqueMjModel LoadScene(const WorldOptions& options, std::vector<double>& home_qpos) {
@@ -110,13 +139,18 @@ UniqueMjModel LoadScene(const WorldOptions& options, std::vector<double>& home_q
   if (!std::filesystem::is_regular_file(scene)) {
     throw InputError(scene, "", "scene file not found");
   }
-  if (options.arm_path.empty()) return LoadModel(scene, nullptr, scene, "");
+  if (options.arm_path.empty()) {
+    CheckModelFiles(ReadText(scene, scene, ""), std::filesystem::path(scene).parent_path(), scene,
+                    "");
+    return LoadModel(scene, nullptr, scene, "");
+  }
   const std::string spec = options.FileOf("arm");
   const std::filesystem::path arm = std::filesystem::absolute(options.arm_path).lexically_normal();
   ReadText(arm.string(), spec, "arm");  // a missing arm is named as given, not as an include error
   const ArmScene composed =
       ComposeArmScene(ReadText(scene, spec, "scene"), arm.filename().string(), scene, spec);
   home_qpos = composed.home_qpos;
+  CheckModelFiles(composed.text, arm.parent_path(), spec, "arm");
   // Read from memory as a file of the arm's folder: the arm and its meshes resolve as they do for
   // the arm file alone.
   std::unique_ptr<mjVFS, VfsDeleter> vfs(new mjVFS);
@@ -209,6 +243,16 @@ World::World(const WorldOptions& options) : options_(options) {
 void World::ConfigureModel(const std::string& scene) {
   mjModel* m = model_.get();
   camera_id_ = mj_name2id(m, mjOBJ_CAMERA, options_.camera.name.c_str());
+  if (camera_id_ < 0 && !options_.arm_path.empty() && options_.camera.name == CameraOptions{}.name) {
+    // The wrist camera belongs to the arm: an arm file without it is the arm's fault.
+    throw InputError(options_.FileOf("arm"), "arm",
+                     options_.arm_path + " has no camera '" + options_.camera.name +
+                         "' (the scene with it has: " +
+                         Join(ObjectNames(m, mjOBJ_CAMERA, m->ncam)) + "); add <camera name=\"" +
+                         options_.camera.name +
+                         "\" quat=\"0 1 0 0\"/> to its tool body, looking along the tool's z "
+                         "axis, as pvsim import-urdf writes it");
+  }
   if (camera_id_ < 0) {
     throw InputError(options_.FileOf("camera.name"), "camera.name",
                      "no camera '" + options_.camera.name + "' in " + scene +

@@ -5,6 +5,7 @@
 #include <mujoco/mujoco.h>
 
 #include <cmath>
+#include <cstdint>
 #include <map>
 #include <memory>
 #include <string>
@@ -24,6 +25,10 @@ inline constexpr int kMaxArmDof = 12;
 /// allows 16384; 4096, the camera image's own cap, bounds the renderer's buffers (44 bytes a pixel
 /// in pvsim's and MuJoCo's buffers, besides llvmpipe's own) to 0.74 GB.
 inline constexpr int kMaxOffscreenSide = 4096;
+/// At most this many bytes a mesh, texture, height field or skin file that a scene or an arm names
+/// (MuJoCo reads it whole), and an MJCF file one of them includes.
+inline constexpr std::uintmax_t kMaxModelAssetBytes = std::uintmax_t{256} << 20;
+inline constexpr std::uintmax_t kMaxModelIncludeBytes = std::uintmax_t{64} << 20;
 /// One value per arm joint (rad, rad/s, N·m), in model order; its size is World::arm_dof().
 using JointVector = Eigen::Matrix<double, Eigen::Dynamic, 1, Eigen::ColMajor, kMaxArmDof, 1>;
 /// The camera Jacobian [jacp; jacr], 6 × arm_dof(), world-aligned.

@@ -731,6 +731,8 @@ class BadMeshTest : public ::testing::TestWithParam<BadMesh> {
     std::ofstream(visual + "garbage.dae", std::ios::binary) << "this is not COLLADA\n";
     std::ofstream(visual + "no_faces.obj", std::ios::binary) << "v 0 0 0\nv 1 0 0\nv 0 1 0\n";
     fs::create_directories(visual + "folder.stl");
+    fs::create_symlink("loop_b.stl", visual + "loop_a.stl");
+    fs::create_symlink("loop_a.stl", visual + "loop_b.stl");
     return copy_.WriteUrdf("bad.urdf", "dae", "package://ur5e_description/meshes/visual/base.dae",
                            GetParam().address);
   }
@@ -771,6 +773,8 @@ INSTANTIATE_TEST_SUITE_P(
         BadMesh{"NotCollada", "../meshes/visual/garbage.dae",
                 "garbage.dae): Assimp cannot read it"},
         BadMesh{"Folder", "../meshes/visual/folder.stl", "folder.stl): not a regular file"},
+        BadMesh{"SymbolicLinkLoop", "../meshes/visual/loop_a.stl",
+                "loop_a.stl): a loop of symbolic links"},
         BadMesh{"UnknownPackage", "package://no_such_package/meshes/base.stl",
                 ": package no_such_package not found"},
         BadMesh{"MalformedPackageUrl", "package://ur5e_description",

@@ -719,6 +719,15 @@ TEST(LoadSpecErrorTest, AFifoOrAFileOfMoreThan64MiBIsRefusedUnread) {
             "--set: target.texture: " + huge + " is larger than 64 MiB");
 }
 
+// A loop of symbolic links was "file not found", as if nothing were there.
+TEST(LoadSpecErrorTest, ALoopOfSymbolicLinksIsNamedAsOne) {
+  const std::string directory = TestDirectory();
+  std::filesystem::create_symlink("b.xml", directory + "/a.xml");
+  std::filesystem::create_symlink("a.xml", directory + "/b.xml");
+  EXPECT_EQ(LoadError("", {"arm=" + directory + "/a.xml"}),
+            "--set: arm: " + directory + "/a.xml is a loop of symbolic links");
+}
+
 TEST(LoadSpecErrorTest, MissingSpecFile) {
   EXPECT_EQ(LoadError("no/such/run.yaml"), "no/such/run.yaml: cannot open the spec file");
 }

@@ -99,6 +99,63 @@ TEST(WorldTest, ArmSwapErrorsNameTheSpecFileAndField) {
   EXPECT_THAT(LoadError(options), HasSubstr("it has 0"));
 }
 
+// It was blamed on camera.name and the scene, never on the arm that lacks the camera.
+TEST(WorldTest, AnArmWithoutTheWristCameraIsBlamedOnTheArmWithWhatToAdd) {
+  std::ifstream in(testing::SourcePath("models/ur10e/ur10e.xml"));
+  std::string arm((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  const std::string camera = "<camera name=\"wrist_camera\"";
+  ASSERT_NE(arm.find(camera), std::string::npos);
+  arm.replace(arm.find(camera), camera.size(), "<camera name=\"lens\"");
+  const std::string path = (std::filesystem::temp_directory_path() /
+                            ("pvsim_arm_without_camera_" + std::to_string(::getpid()) + ".xml"))
+                               .string();
+  std::ofstream(path) << arm;
+  WorldOptions options = testing::ThesisWorldOptions();
+  options.spec_file = "run.yaml";
+  options.arm_path = path;
+  EXPECT_EQ(LoadError(options),
+            "run.yaml: arm: " + path +
+                " has no camera 'wrist_camera' (the scene with it has: outside, lens); add <camera "
+                "name=\"wrist_camera\" quat=\"0 1 0 0\"/> to its tool body, looking along the "
+                "tool's z axis, as pvsim import-urdf writes it");
+  options.camera.name = "lens";  // the camera the arm has
+  EXPECT_EQ(LoadError(options), "no error");
+  options.camera.name = "eye";  // a name the user chose: their camera.name is named
+  EXPECT_THAT(LoadError(options), HasSubstr("run.yaml: camera.name: no camera 'eye'"));
+  std::filesystem::remove(path);
+}
+
+// MuJoCo reads the meshes an arm names itself: a loop of symbolic links said "resource not
+// found", and a mesh had no size cap (MuJoCo read a 257 MiB file whole before refusing it).
+TEST(WorldTest, AMeshAnArmNamesIsCheckedBeforeMujocoReadsIt) {
+  const std::filesystem::path folder =
+      std::filesystem::temp_directory_path() / ("pvsim_arm_meshes_" + std::to_string(::getpid()));
+  std::filesystem::create_directories(folder / "meshes");
+  std::ifstream in(testing::SourcePath("models/ur10e/ur10e.xml"));
+  std::string arm((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  const std::size_t model = arm.find('>', arm.find("<mujoco")) + 1;
+  arm.insert(model, "\n  <compiler meshdir=\"meshes\"/>\n  <!-- <mesh file=\"commented.stl\"/> -->"
+                    "\n  <asset><mesh name=\"extra\" file=\"extra.stl\"/></asset>");
+  std::ofstream(folder / "arm.xml") << arm;
+  WorldOptions options = testing::ThesisWorldOptions();
+  options.spec_file = "run.yaml";
+  options.arm_path = (folder / "arm.xml").string();
+  const std::string mesh = (folder / "meshes" / "extra.stl").string();
+  std::filesystem::create_symlink("extra.stl", mesh);  // a loop of one link
+  EXPECT_EQ(LoadError(options), "run.yaml: arm: " + mesh +
+                                    " (an asset of the MJCF) is a loop of symbolic links");
+  std::filesystem::remove(mesh);
+  { std::ofstream create(mesh); }
+  std::filesystem::resize_file(mesh, (std::uintmax_t{256} << 20) + 1);  // sparse
+  EXPECT_EQ(LoadError(options),
+            "run.yaml: arm: " + mesh + " (an asset of the MJCF) is larger than 256 MiB");
+  std::filesystem::remove(mesh);
+  std::filesystem::create_directory(mesh);
+  EXPECT_EQ(LoadError(options),
+            "run.yaml: arm: " + mesh + " (an asset of the MJCF) is not a regular file");
+  std::filesystem::remove_all(folder);
+}
+
 TEST(WorldTest, ArmHomeReplacesTheScenesHomeWithinTheLimits) {
   WorldOptions options = testing::ThesisWorldOptions();
   options.spec_file = "run.yaml";
