@@ -3,12 +3,16 @@
 #include <unistd.h>
 
 #include <atomic>
+#include <charconv>
 #include <chrono>
 #include <cmath>
 #include <csignal>
+#include <cstdint>
 #include <cstdio>
+#include <limits>
 #include <memory>
 #include <string>
+#include <system_error>
 #include <vector>
 
 #include "cli/commands.h"
@@ -26,14 +30,33 @@ void OnSweepSignal(int) { sweep_interrupted.store(true); }
 struct SweepArguments {
   std::string spec_path;
   std::vector<std::string> sets;
-  int trials = 0;
-  long long seed = -1;
-  int jobs = 1;
+  // The whole numbers as given, read by WholeNumberFlag.
+  std::string trials;
+  std::string seed;
+  std::string jobs = "1";
   std::string shard = "0/1";
   std::string out;
-  int limit = 0;
+  std::string limit = "0";
   bool quiet = false;
 };
+
+// A flag's whole number, read as the spec reads one: decimal digits after an optional '-', checked
+// against [min, max] on its 64-bit value before it is narrowed. CLI11 read 0x10 as 16 and ' 3' as
+// 3, and took a --seed beyond 64 bits.
+std::int64_t WholeNumberFlag(const char* flag, const std::string& text, std::int64_t min,
+                             std::int64_t max) {
+  std::int64_t value = 0;
+  const char* last = text.data() + text.size();
+  const auto [end, error] = std::from_chars(text.data(), last, value);
+  const std::string range = "[" + std::to_string(min) + ", " + std::to_string(max) + "]";
+  if (text.empty() || end != last || (error != std::errc() && error != std::errc::result_out_of_range)) {
+    throw InputError("command line", flag, "expected a whole number in " + range + ", got '" + text + "'");
+  }
+  if (error == std::errc::result_out_of_range || value < min || value > max) {
+    throw InputError("command line", flag, "must be in " + range + ", got " + text);
+  }
+  return value;
+}
 
 std::string Clock(double seconds) {
   if (!std::isfinite(seconds)) return "--:--";
@@ -102,13 +125,17 @@ class SweepProgressDisplay : public sweeps::SweepProgressObserver {
 
 int RunSweepCommand(const SweepArguments& arguments, const CommandContext& context) {
   sweeps::SweepOptions options;
-  options.trials = arguments.trials;
-  options.seed = arguments.seed;
-  options.jobs = arguments.jobs;
+  constexpr std::int64_t kMaxInt = std::numeric_limits<int>::max();
+  options.trials = static_cast<int>(
+      WholeNumberFlag("--trials", arguments.trials, 1, sweeps::kMaxSweepTrials));
+  options.seed =
+      WholeNumberFlag("--seed", arguments.seed, 0, std::numeric_limits<std::int64_t>::max());
+  options.jobs =
+      static_cast<int>(WholeNumberFlag("--jobs", arguments.jobs, 1, sweeps::kMaxSweepJobs));
   sweeps::ParseShard(arguments.shard, "command line", "--shard", options.shard_index,
                      options.shard_count);
   options.out_dir = arguments.out;
-  options.limit = arguments.limit;
+  options.limit = static_cast<int>(WholeNumberFlag("--limit", arguments.limit, 0, kMaxInt));
   sweeps::CheckSweepOptions(options);  // before the spec loads, so flag errors come first
   const spec::EpisodeSpec spec =
       spec::LoadSpec(arguments.spec_path, arguments.sets, context.data_dir);

@@ -298,16 +298,18 @@ void ParseShard(const std::string& text, const std::string& file, const std::str
 }
 
 void CheckSweepOptions(const SweepOptions& options) {
-  if (options.trials < 1) {
+  if (options.trials < 1 || options.trials > kMaxSweepTrials) {
     throw InputError("command line", "--trials",
-                     "must be at least 1, got " + std::to_string(options.trials));
+                     "must be in [1, " + std::to_string(kMaxSweepTrials) + "], got " +
+                         std::to_string(options.trials));
   }
   if (options.seed < 0) {
     throw InputError("command line", "--seed", "must be ≥ 0, got " + std::to_string(options.seed));
   }
-  if (options.jobs < 1 || options.jobs > 1024) {
+  if (options.jobs < 1 || options.jobs > kMaxSweepJobs) {
     throw InputError("command line", "--jobs",
-                     "must be in [1, 1024], got " + std::to_string(options.jobs));
+                     "must be in [1, " + std::to_string(kMaxSweepJobs) + "], got " +
+                         std::to_string(options.jobs));
   }
   if (options.shard_count < 1 || options.shard_index < 0 ||
       options.shard_index >= options.shard_count) {

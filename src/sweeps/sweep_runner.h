@@ -16,8 +16,14 @@ namespace pvsim::sweeps {
 
 /// The command-line side of a sweep (docs/usage.md): how many trials, the seed, workers, shard and
 /// folder.
+/// At most this many trials a sweep: its draws and pending work are made up front (a sweep of
+/// 2^31 - 1 trials ended in std::bad_alloc after writing its folder).
+inline constexpr int kMaxSweepTrials = 1000000;
+/// At most this many workers.
+inline constexpr int kMaxSweepJobs = 1024;
+
 struct SweepOptions {
-  int trials = 0;         // of the whole sweep, ≥ 1
+  int trials = 0;         // of the whole sweep, in [1, kMaxSweepTrials]
   std::int64_t seed = 0;  // ≥ 0; the draws are a function of (seed, trial) only
   int jobs = 1;           // workers, ≥ 1
   int shard_index = 0;    // 0-based, < shard_count

@@ -123,7 +123,7 @@ TEST_F(SweepCliTest, BadInputExitsTwoWithOneLineNamingTheFlag) {
     std::string message;
   };
   const std::vector<Case> cases = {
-      {SweepCommand(Dir("bad"), 0), "pvsim: command line: --trials: must be at least 1, got 0\n"},
+      {SweepCommand(Dir("bad"), 0), "pvsim: command line: --trials: must be in [1, 1000000], got 0\n"},
       {SweepCommand(Dir("bad"), 4, "--shard 3/3"),
        "pvsim: command line: --shard: index out of range: 3/3 (expected i/n with 0 ≤ i < n)\n"},
       {SweepCommand(Dir("bad"), 4, "--shard 1of3"),
@@ -144,6 +144,43 @@ TEST_F(SweepCliTest, BadInputExitsTwoWithOneLineNamingTheFlag) {
     EXPECT_EQ(output.err, c.message) << c.command;
   }
   EXPECT_FALSE(fs::exists(Dir("bad")));
+}
+
+// Each whole-number flag is read on its 64-bit value before it is narrowed: CLI11 took --seed
+// 99999999999999999999, --trials 0x10 and ' 3', and --trials 2147483647 ended in std::bad_alloc
+// after it had written the sweep folder.
+TEST_F(SweepCliTest, WholeNumberFlagsAreRangeCheckedOnTheir64BitValueAndLeaveNothing) {
+  const auto command = [this](const std::string& trials, const std::string& seed,
+                              const std::string& extra) {
+    return PvsimBinary() + " sweep " + kSpec + " --trials '" + trials + "' --seed '" + seed +
+           "' " + kSets + " --out '" + Dir("bad") + "' " + extra;
+  };
+  struct Case {
+    std::string command;
+    std::string message;
+  };
+  const std::string whole_trials = "--trials: expected a whole number in [1, 1000000], got ";
+  const std::vector<Case> cases = {
+      {command("2147483647", "5", ""), "--trials: must be in [1, 1000000], got 2147483647"},
+      {command("4294967297", "5", ""), "--trials: must be in [1, 1000000], got 4294967297"},
+      {command("1000001", "5", ""), "--trials: must be in [1, 1000000], got 1000001"},
+      {command("0x10", "5", ""), whole_trials + "'0x10'"},
+      {command(" 3", "5", ""), whole_trials + "' 3'"},
+      {command("1e3", "5", ""), whole_trials + "'1e3'"},
+      {command("4", "99999999999999999999", ""),
+       "--seed: must be in [0, 9223372036854775807], got 99999999999999999999"},
+      {command("4", "-1", ""), "--seed: must be in [0, 9223372036854775807], got -1"},
+      {command("4", "5", "--jobs 4294967298"), "--jobs: must be in [1, 1024], got 4294967298"},
+      {command("4", "5", "--limit 4294967297"),
+       "--limit: must be in [0, 2147483647], got 4294967297"},
+      {command("4", "5", "--limit -1"), "--limit: must be in [0, 2147483647], got -1"},
+  };
+  for (const Case& c : cases) {
+    const CommandOutput output = RunCommand(c.command);
+    EXPECT_EQ(output.exit_code, 2) << c.command;
+    EXPECT_EQ(output.err, "pvsim: command line: " + c.message + "\n") << c.command;
+    EXPECT_FALSE(fs::exists(Dir("bad"))) << c.command;
+  }
 }
 
 // A key that only the episodes refuse (the target out of the camera's reach) is refused before
@@ -260,7 +297,7 @@ TEST_F(SweepCliTest, ParallelScriptShardsMergeToTheUnshardedSweep) {
   const CommandOutput bad = RunCommand("tools/run_sweep_parallel.sh -q -p " + PvsimBinary() + " " +
                                        kSpec + " 0 5 2 '" + Dir("parallel-bad") + "'");
   EXPECT_EQ(bad.exit_code, 2);
-  EXPECT_NE(bad.err.find("--trials: must be at least 1, got 0"), std::string::npos) << bad.err;
+  EXPECT_NE(bad.err.find("--trials: must be in [1, 1000000], got 0"), std::string::npos) << bad.err;
 }
 
 }  // namespace

@@ -362,7 +362,10 @@ TEST_F(SweepRunnerTest, BadOptionsAreInputErrorsNamingTheFlag) {
   SweepOptions options = Options(Dir("bad"));
   EXPECT_EQ(field_of(options), "");
   options.trials = 0;
-  EXPECT_EQ(field_of(options), "--trials: must be at least 1, got 0");
+  EXPECT_EQ(field_of(options), "--trials: must be in [1, 1000000], got 0");
+  options.trials = kMaxSweepTrials + 1;  // Python reaches this check with any int
+  EXPECT_EQ(field_of(options), "--trials: must be in [1, 1000000], got 1000001");
+  options.trials = 1;
   options = Options(Dir("bad"), 1, 3, 3);
   EXPECT_EQ(field_of(options), "--shard: index out of range: 3/3 (expected i/n with 0 ≤ i < n)");
   options = Options(Dir("bad"), 0);
