@@ -11,6 +11,7 @@
 #include <fstream>
 #include <limits>
 #include <map>
+#include <set>
 #include <memory>
 #include <sstream>
 #include <string>
@@ -23,6 +24,7 @@
 #include "core/types.h"
 #include "episode/log_schema.h"
 #include "outputs/json_integer.h"
+#include "spec/episode_spec.h"
 
 namespace pvsim::cli {
 namespace {
@@ -49,7 +51,36 @@ std::vector<std::string> SplitCsvLine(const std::string& line) {
   return fields;
 }
 
+// The bounds of what `pvsim report` reads, each above what a run writes: a log has at most
+// stop.max_iterations + 1 rows (123 columns for the six-joint arm, about 0.8 GB at the iteration
+// cap); summary.json is a few kB.
+constexpr std::uintmax_t kMaxReportLogBytes = std::uintmax_t{4} << 30;
+constexpr std::uintmax_t kMaxReportSummaryBytes = std::uintmax_t{1} << 20;
+constexpr std::size_t kMaxReportLogColumns = 4096;
+constexpr int kMaxReportLogRows = spec::kMaxIterationCount + 1;
+
+void CheckReportFileSize(const fs::path& path, std::uintmax_t cap) {
+  std::error_code error;
+  if (fs::file_size(path, error) > cap) {
+    throw InputError(path.string(), "",
+                     "is larger than " + std::to_string(cap >> 20) + " MiB, more than any run writes");
+  }
+}
+
+// The columns the report reads: only their values are kept, so that the memory is at most
+// kMaxReportLogRows of them whatever the log's width.
+bool ReportReadsColumn(const std::string& name) {
+  using episode::LogColumn;
+  for (const LogColumn column :
+       {LogColumn::kTime, LogColumn::kVx, LogColumn::kVy, LogColumn::kVz, LogColumn::kWx,
+        LogColumn::kWy, LogColumn::kWz, LogColumn::kCoverage, LogColumn::kManipulability}) {
+    if (name == episode::LogColumnName(column)) return true;
+  }
+  return false;
+}
+
 LogTable ReadLog(const fs::path& path) {
+  CheckReportFileSize(path, kMaxReportLogBytes);
   std::ifstream in(path);
   if (!in) throw InputError(path.string(), "", "cannot be read");
   LogTable table;
@@ -57,19 +88,31 @@ LogTable ReadLog(const fs::path& path) {
   if (!std::getline(in, line))
     throw InputError(path.string(), "", "is empty (expected a header line)");
   table.names = SplitCsvLine(line);
+  if (table.names.size() > kMaxReportLogColumns) {
+    throw InputError(path.string(), "header",
+                     "has " + std::to_string(table.names.size()) + " columns, more than " +
+                         std::to_string(kMaxReportLogColumns));
+  }
+  std::set<std::string> seen;
   for (std::size_t i = 0; i < table.names.size(); ++i) {
     const std::string& name = table.names[i];
     const std::string column = "column " + std::to_string(i + 1);
     if (name.empty()) throw InputError(path.string(), column, "has no name in the header");
     // A repeated name would merge two columns into one twice as long as the others.
-    if (!table.columns.emplace(name, std::vector<double>()).second) {
+    if (!seen.insert(name).second) {
       throw InputError(path.string(), column, "repeats the column name '" + name + "'");
     }
+    if (ReportReadsColumn(name)) table.columns.emplace(name, std::vector<double>());
   }
   int line_number = 1;
   while (std::getline(in, line)) {
     ++line_number;
     if (line.empty()) continue;
+    if (table.rows == kMaxReportLogRows) {
+      throw InputError(path.string(), "line " + std::to_string(line_number),
+                       "more than " + std::to_string(kMaxReportLogRows) +
+                           " rows, more than stop.max_iterations allows");
+    }
     const std::vector<std::string> fields = SplitCsvLine(line);
     if (fields.size() != table.names.size()) {
       throw InputError(path.string(), "line " + std::to_string(line_number),
@@ -85,7 +128,8 @@ LogTable ReadLog(const fs::path& path) {
                          "line " + std::to_string(line_number) + ", " + table.names[i],
                          "not a number: '" + fields[i] + "'");
       }
-      table.columns[table.names[i]].push_back(value);
+      const auto kept = table.columns.find(table.names[i]);
+      if (kept != table.columns.end()) kept->second.push_back(value);
     }
     ++table.rows;
   }
@@ -93,6 +137,7 @@ LogTable ReadLog(const fs::path& path) {
 }
 
 nlohmann::json ReadSummary(const std::string& path) {
+  CheckReportFileSize(path, kMaxReportSummaryBytes);
   std::ifstream in(path);
   if (!in) throw InputError(path, "", "cannot be read");
   try {
@@ -192,6 +237,7 @@ double MinOf(const LogTable& log, LogColumn name) {
   if (!column || column->empty()) return std::numeric_limits<double>::quiet_NaN();
   return *std::min_element(column->begin(), column->end());
 }
+
 
 std::string SizeText(std::uintmax_t bytes) {
   return bytes >= 1024 * 1024 ? Format("%.1f MB", bytes / (1024.0 * 1024.0))

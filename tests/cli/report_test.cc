@@ -151,6 +151,43 @@ TEST_F(ReportTest, RejectsALogWithARepeatedOrNamelessColumn) {
   }
 }
 
+// Nothing bounded what the report read: each file has a cap above what a run writes, checked
+// before it is read, and the log's rows and columns are bounded too.
+TEST_F(ReportTest, RefusesFilesLargerThanAnyRunWritesBeforeReadingThem) {
+  ASSERT_TRUE(plain_exit_ == 0 || plain_exit_ == 1);
+  const std::string plain = *folder_ / "plain";
+  struct Case {
+    const char* file;
+    std::uintmax_t sparse_bytes;  // 0: `content` as written
+    std::string content;
+    std::string expected;
+  };
+  std::string wide;
+  for (int column = 0; column < 4097; ++column) wide += "c" + std::to_string(column) + ",";
+  wide.back() = '\n';
+  std::string long_log = "time_s\n";
+  for (int row = 0; row < 1000002; ++row) long_log += "0\n";
+  const std::vector<Case> cases = {
+      {"log.csv", (std::uintmax_t{4} << 30) + 1, "",
+       "log.csv: is larger than 4096 MiB, more than any run writes"},
+      {"summary.json", (std::uintmax_t{1} << 20) + 1, "",
+       "summary.json: is larger than 1 MiB, more than any run writes"},
+      {"log.csv", 0, wide, "log.csv: header: has 4097 columns, more than 4096"},
+      {"log.csv", 0, long_log,
+       "log.csv: line 1000003: more than 1000001 rows, more than stop.max_iterations allows"},
+  };
+  for (const Case& c : cases) {
+    const TemporaryFolder broken("report_test_caps");
+    const std::string run = BrokenCopy(broken, plain, c.file, c.content);
+    if (c.sparse_bytes > 0) fs::resize_file(broken / c.file, c.sparse_bytes);  // nothing written
+    const CommandOutput report = Report(run);
+    EXPECT_EQ(report.exit_code, 2) << report.err << report.out;
+    EXPECT_EQ(report.out, "");
+    EXPECT_EQ(LineCount(report.err), 1) << report.err;
+    EXPECT_THAT(report.err, HasSubstr(c.expected));
+  }
+}
+
 TEST_F(ReportTest, RejectsASummaryFieldOfTheWrongTypeByName) {
   ASSERT_TRUE(plain_exit_ == 0 || plain_exit_ == 1);
   const std::string plain = *folder_ / "plain";
