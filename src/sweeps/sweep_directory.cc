@@ -35,7 +35,19 @@ std::string PathIn(const std::string& dir, const char* name) {
   return (fs::path(dir) / name).string();
 }
 
-std::string ReadText(const std::string& path) {
+// The most a sweep's files hold: sweep.json keeps the spec (at most 1 MiB) and a few numbers; a
+// trials.jsonl record is about 1.4 kB, 4.2 GB for 1 000 000 trials of three controllers.
+constexpr std::uintmax_t kMaxManifestBytes = std::uintmax_t{16} << 20;
+constexpr std::uintmax_t kMaxTrialLogBytes = std::uintmax_t{16} << 30;
+
+// The whole of `path`, refused unread beyond `cap` bytes (it is held in memory, twice for
+// trials.jsonl with its records).
+std::string ReadText(const std::string& path, std::uintmax_t cap) {
+  std::error_code error;
+  if (fs::file_size(path, error) > cap) {
+    throw InputError(path, "", "is larger than " + std::to_string(cap >> 20) +
+                                   " MiB, more than any sweep writes");
+  }
   std::ifstream in(path, std::ios::binary);
   std::stringstream text;
   text << in.rdbuf();
@@ -154,7 +166,7 @@ SweepManifest ReadManifest(const std::string& dir) {
     throw InputError(path, "", "missing: " + dir + " is not a pvsim sweep folder");
   }
   try {
-    const json document = json::parse(ReadText(path));
+    const json document = json::parse(ReadText(path, kMaxManifestBytes));
     if (document.at("format").get<std::string>() != kFormat) {
       throw InputError(path, "format", "expected \"" + std::string(kFormat) + "\"");
     }
@@ -191,7 +203,7 @@ SweepManifest ReadManifest(const std::string& dir) {
 std::vector<TrialRecord> ReadTrialRecords(const std::string& path, bool repair) {
   std::vector<TrialRecord> records;
   if (!fs::exists(path)) return records;
-  std::string text = ReadText(path);
+  std::string text = ReadText(path, kMaxTrialLogBytes);
   const std::size_t last_newline = text.rfind('\n');
   const std::size_t whole = last_newline == std::string::npos ? 0 : last_newline + 1;
   if (whole < text.size()) {

@@ -197,6 +197,28 @@ TEST_F(SweepDirectoryTest, ACutOffLastLineIsDroppedAndCutFromTheFile) {
   EXPECT_EQ(ReadText(Dir("run/trials.jsonl")), whole);
 }
 
+// Both files are read whole: beyond their caps (sparse files here) they are refused unread.
+TEST_F(SweepDirectoryTest, AManifestOrTrialLogLargerThanAnySweepWritesIsRefusedUnread) {
+  const SweepManifest manifest = ExampleManifest();
+  { SweepDirectory directory(Dir("run"), manifest); }
+  fs::resize_file(Dir("run/trials.jsonl"), (std::uintmax_t{16} << 30) + 1);
+  try {
+    SweepDirectory resumed(Dir("run"), manifest);
+    ADD_FAILURE() << "a 16 GiB trials.jsonl was read";
+  } catch (const InputError& error) {
+    EXPECT_EQ(std::string(error.what()),
+              Dir("run/trials.jsonl") + ": is larger than 16384 MiB, more than any sweep writes");
+  }
+  fs::resize_file(Dir("run/sweep.json"), (std::uintmax_t{16} << 20) + 1);
+  try {
+    ReadManifest(Dir("run"));
+    ADD_FAILURE() << "a 16 MiB sweep.json was read";
+  } catch (const InputError& error) {
+    EXPECT_EQ(std::string(error.what()),
+              Dir("run/sweep.json") + ": is larger than 16 MiB, more than any sweep writes");
+  }
+}
+
 TEST_F(SweepDirectoryTest, RepeatedRecordWithOtherResultsIsAnError) {
   const std::string path = Dir("trials.jsonl");
   TrialRecord other = ExampleRecord(0, "pvs");
