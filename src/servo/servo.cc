@@ -27,6 +27,10 @@ Servo::Servo(const vision::FeatureSpec& features, const control::ControlSpec& co
                                                  schedule.normalize_contrast)
                     : nullptr);
   }
+  // The servo reads e, H and g; L only when a caller asks through feature() (the Python binding),
+  // computed then from the last Update's images, so the sharp stage's fused update need not store
+  // it every iteration.
+  feature_->DeferInteraction(true);
   active_feature_ = feature_.get();
   if (compensated) {
     const int degree = vision::GainFieldDegree(features.illumination);

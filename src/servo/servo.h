@@ -79,7 +79,9 @@ class Servo {
   int law_iteration() const { return law_iteration_; }
   /// The gains of the law's last twist.
   const control::ControlStep& last_step() const { return law_->last_step(); }
-  /// The features of the stage in force.
+  /// The features of the stage in force. The sharp stage's L is computed when interaction() asks
+  /// for it (vision::Feature::DeferInteraction), from the last Update's images, which must still
+  /// hold that frame.
   const vision::Feature& feature() const { return *active_feature_; }
 
  private:

@@ -52,9 +52,24 @@ void Feature::UpdateMeanMode(const Frame& current) {
   ComputeNormalEquations(L_, e_, &H_, &g_);
 }
 
+const InteractionMatrix& Feature::interaction() const {
+  if (mode_ == InteractionMode::kDesired) return L_star_;
+  // The feature itself is never const where it was made (MakeFeature returns it mutable); only
+  // this view of it is.
+  if (interaction_deferred_) const_cast<Feature*>(this)->ComputeDeferredInteraction();
+  return L_;
+}
+
+void Feature::ComputeDeferredInteraction() {
+  ComputeInteraction(deferred_frame_, L_);
+  if (mode_ == InteractionMode::kMean) L_ = 0.5 * (L_ + L_star_);
+  interaction_deferred_ = false;
+}
+
 void Feature::Update(const Frame& current) {
   PVSIM_THROW_UNLESS(has_desired_, "SetDesired must come before Update");
   PVSIM_THROW_UNLESS(current.gray != nullptr, "frame without a gray image");
+  interaction_deferred_ = false;
   switch (mode_) {
     case InteractionMode::kDesired:
       ComputeFeatures(*current.gray, s_);

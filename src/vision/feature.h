@@ -68,10 +68,15 @@ class Feature {
   const Eigen::VectorXd& features() const { return s_; }
   /// e = s − s* (N) of the last Update.
   const Eigen::VectorXd& error() const { return e_; }
-  /// L (N×6) used by the last Update: L* in the desired mode.
-  const InteractionMatrix& interaction() const {
-    return mode_ == InteractionMode::kDesired ? L_star_ : L_;
-  }
+  /// L (N×6) used by the last Update: L* in the desired mode. After a fused update that deferred
+  /// L (DeferInteraction), the first call computes it from that update's frame.
+  const InteractionMatrix& interaction() const;
+
+  /// With `defer`, the fused updates (current and mean modes) leave L unwritten, a 3.2 MB store an
+  /// iteration at 320×240 that a caller reading only e, H and g (the episode's loop) does not need;
+  /// interaction() then computes L when asked, from the last Update's frame, whose images must
+  /// still be the ones that Update saw. The general paths need L for H and g and write it anyway.
+  void DeferInteraction(bool defer) { defer_interaction_ = defer; }
   /// H = LᵀL (6×6) of the last Update.
   const Matrix6d& hessian() const { return H_; }
   /// g = Lᵀe (6) of the last Update.
@@ -94,6 +99,15 @@ class Feature {
   /// averages L with L*, then e, H, g. Kinds override it to fuse the passes.
   virtual void UpdateMeanMode(const Frame& current);
 
+  /// True when a fused update should skip writing L_; it must then call DeferredInteraction(frame).
+  bool defers_interaction() const { return defer_interaction_; }
+
+  /// Notes that L_ was left unwritten for `current`, for interaction() to compute.
+  void DeferredInteraction(const Frame& current) {
+    deferred_frame_ = current;
+    interaction_deferred_ = true;
+  }
+
   /// Called by SetDesired after s*, L* and H* are cached: kinds keep what else of the desired
   /// frame their fused updates need. The default keeps nothing.
   virtual void KeepDesired(const Frame& /*desired*/) {}
@@ -109,6 +123,14 @@ class Feature {
   InteractionMatrix L_;       // N×6: L of the last Update (current and mean modes)
   Matrix6d H_;                // 6×6: LᵀL
   Vector6d g_;                // 6: Lᵀe
+
+ private:
+  // Computes the L_ that the last update deferred.
+  void ComputeDeferredInteraction();
+
+  bool defer_interaction_ = false;
+  bool interaction_deferred_ = false;  // L_ is not the last update's yet
+  Frame deferred_frame_;               // the frame of that update
 };
 
 }  // namespace pvsim::vision

@@ -212,7 +212,7 @@ void LuminanceFeature::UpdateFused(const Frame& current, bool mean) {
     } else {
       rows_.LoadRow(current, r);
     }
-    rows_.WriteLoadedRow(L_.data() + 6 * first, 6, 1);
+    if (!defers_interaction()) rows_.WriteLoadedRow(L_.data() + 6 * first, 6, 1);
     if (constant_depth) {
       kernels::RowMoments moments;
       kernels::LuminanceRowMoments(rows_.ix(), rows_.iy(), e, rows_.powers(), region.cols,
@@ -224,6 +224,7 @@ void LuminanceFeature::UpdateFused(const Frame& current, bool mean) {
     }
   }
   kernels::Unpack(H_upper, g, &H_, &g_);
+  if (defers_interaction()) DeferredInteraction(current);
 }
 
 }  // namespace pvsim::vision

@@ -295,6 +295,7 @@ void LwtFeature::UpdateStreaming(const Frame& current, bool mean) {
     WriteSplitInteractionRow(current, r, mean, in + region.cols, region.cols);
     stream_.PushRow(this);
   }
+  if (defers_interaction()) DeferredInteraction(current);
   // Rows of L are weight·c, so H gains weight²·Σcᵀc and g gains weight·Σcᵀe, subband by subband.
   double H_upper[21] = {}, g[6] = {};
   for (std::size_t b = 0; b < subbands_.size(); ++b) {
@@ -329,7 +330,9 @@ void LwtFeature::OnRow(int level, bool detail, int index, const double* row, int
     }
     const double* columns = row + width + block.col;
     double* sums = sums_.data() + 27 * b;
-    kernels::GatherPlanes(columns, width, block.cols, weight, L_.data() + 6 * first);
+    if (!defers_interaction()) {
+      kernels::GatherPlanes(columns, width, block.cols, weight, L_.data() + 6 * first);
+    }
     kernels::AccumulatePlanes(columns, width, e, block.cols, sums, sums + 21);
   }
 }

@@ -85,6 +85,16 @@ void BM_VisionLwtMeanJ2All(benchmark::State& state) {
   RunIteration(state, spec);
 }
 
+// The same as the episode runs it: L not stored (Feature::DeferInteraction), only e, H and g.
+void BM_VisionLwtMeanJ2AllDeferredL(benchmark::State& state) {
+  FeatureSpec spec = LwtCurrentJ2All();
+  spec.interaction = InteractionMode::kMean;
+  std::unique_ptr<Feature> feature =
+      MakeFeature(spec, Camera(static_cast<int>(state.range(0))), kDepth);
+  feature->DeferInteraction(true);
+  RunIteration(state, feature);
+}
+
 // (c) PVS with L and H computed once at the desired image: s, e, g and the solve.
 void BM_VisionPvsDesired(benchmark::State& state) {
   FeatureSpec spec;
@@ -189,6 +199,7 @@ BENCHMARK(BM_VisionLwtCurrentJ2All)
     ->Arg(1280)
     ->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_VisionLwtMeanJ2All)->Arg(320)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_VisionLwtMeanJ2AllDeferredL)->Arg(320)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_VisionPvsDesired)
     ->Arg(160)
     ->Arg(320)

@@ -133,6 +133,37 @@ TEST_P(FeatureRegistryTest, UpdateGivesTheNormalEquationsOfItsOwnLAndE) {
   simd::ResetLevel();
 }
 
+// A deferred L changes nothing the update gives (the same bits of s, e, H, g), and interaction()
+// then computes the L that a writing update stores, without allocating.
+TEST_P(FeatureRegistryTest, DeferredInteractionIsTheStoredOneWhenAsked) {
+  const Intrinsics k = SmallCamera();
+  Vector6d v;
+  v << -0.01, 0.006, -0.02, 0.03, 0.02, -0.04;
+  const DesiredAndMoved views = RenderDesiredAndMoved(k, v);
+  const Frame desired_frame{&views.desired, &views.desired_depth, k};
+  const Frame current_frame{&views.current, &views.current_depth, k};
+  const std::unique_ptr<Feature> writing = MakeFeature(GetParam(), k, 0.8);
+  const std::unique_ptr<Feature> deferring = MakeFeature(GetParam(), k, 0.8);
+  deferring->DeferInteraction(true);
+  for (Feature* feature : {writing.get(), deferring.get()}) {
+    feature->SetDesired(desired_frame);
+    feature->Update(desired_frame);  // an L of another frame first, which must not be kept
+    feature->Update(current_frame);
+  }
+  EXPECT_EQ(deferring->features(), writing->features());
+  EXPECT_EQ(deferring->error(), writing->error());
+  EXPECT_EQ(deferring->hessian(), writing->hessian());
+  EXPECT_EQ(deferring->gradient(), writing->gradient());
+  const InteractionMatrix& L = writing->interaction();
+  {
+    pvsim::testing::AllocationGuard guard;
+    const InteractionMatrix& deferred = deferring->interaction();
+    EXPECT_EQ(guard.allocations(), 0);
+    EXPECT_LE((deferred - L).norm(), 1e-12 * L.norm());
+  }
+  EXPECT_EQ(&deferring->interaction(), &deferring->interaction());  // computed once, then kept
+}
+
 // The AVX2 + FMA kernels and the baseline ones compute the same quantities up to rounding.
 TEST_P(FeatureRegistryTest, KernelLevelsAgree) {
   if (simd::DetectedLevel() == simd::Level::kBaseline) GTEST_SKIP() << "no AVX2 + FMA here";
