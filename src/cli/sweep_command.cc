@@ -125,6 +125,9 @@ class SweepProgressDisplay : public sweeps::SweepProgressObserver {
 
 int RunSweepCommand(const SweepArguments& arguments, const CommandContext& context) {
   sweeps::SweepOptions options;
+  // The shard first, as Python's sweep reads it before CheckSweepOptions looks at the trials.
+  sweeps::ParseShard(arguments.shard, "command line", "--shard", options.shard_index,
+                     options.shard_count);
   constexpr std::int64_t kMaxInt = std::numeric_limits<int>::max();
   options.trials = static_cast<int>(
       WholeNumberFlag("--trials", arguments.trials, 1, sweeps::kMaxSweepTrials));
@@ -132,8 +135,6 @@ int RunSweepCommand(const SweepArguments& arguments, const CommandContext& conte
       WholeNumberFlag("--seed", arguments.seed, 0, std::numeric_limits<std::int64_t>::max());
   options.jobs =
       static_cast<int>(WholeNumberFlag("--jobs", arguments.jobs, 1, sweeps::kMaxSweepJobs));
-  sweeps::ParseShard(arguments.shard, "command line", "--shard", options.shard_index,
-                     options.shard_count);
   options.out_dir = arguments.out;
   options.limit = static_cast<int>(WholeNumberFlag("--limit", arguments.limit, 0, kMaxInt));
   sweeps::CheckSweepOptions(options);  // before the spec loads, so flag errors come first
