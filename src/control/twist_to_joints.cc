@@ -1,5 +1,5 @@
 // Damped-least-squares twist mapping with manipulability-raised damping, limit blocking, speed
-// scaling, and a null-space posture term for redundant arms.
+// scaling, and a null-space posture and joint-limit avoidance term for redundant arms.
 #include "control/twist_to_joints.h"
 
 #include <Eigen/Cholesky>
@@ -80,11 +80,12 @@ double MapSquare(const ArmJacobian& J_arm, const Vector6d& v_w, const JointProbl
   return (achieved - v_w).norm();
 }
 
-// N > 6: the minimum-norm solution over the free joints plus the posture term towards `q_rest`
-// projected into their null space; `J_free` is scratch (6 × N). Returns the twist residual.
+// N > 6: the minimum-norm solution over the free joints plus the secondary joint velocity
+// `secondary` (posture and limit avoidance) projected into their null space; `J_free` is scratch
+// (6 × N). Returns the twist residual.
 double MapRedundant(const ArmJacobian& J, const Vector6d& v_w, const JointProblem& problem,
-                    const JointVector& q_rest, double posture_gain, ArmJacobian& J_free,
-                    BlockedJoints& blocked, JointVector& qdot) {
+                    const JointVector& secondary, ArmJacobian& J_free, BlockedJoints& blocked,
+                    JointVector& qdot) {
   const int n = static_cast<int>(problem.q.size());
   // Each pass blocks at least one more joint, so n + 1 passes suffice.
   for (int pass = 0; pass <= n; ++pass) {
@@ -97,7 +98,7 @@ double MapRedundant(const ArmJacobian& J, const Vector6d& v_w, const JointProble
     A.diagonal().array() += problem.rho2;
     const Eigen::LDLT<Matrix6d> solver(A);
     qdot.noalias() = J_free.transpose() * solver.solve(v_w);
-    JointVector z = posture_gain * (q_rest - problem.q);
+    JointVector z = secondary;
     for (int i = 0; i < n; ++i) {
       if (blocked[i]) z[i] = 0.0;
     }
@@ -112,6 +113,24 @@ double MapRedundant(const ArmJacobian& J, const Vector6d& v_w, const JointProble
   Vector6d achieved;
   achieved.noalias() = J * qdot;
   return (achieved - v_w).norm();
+}
+
+// The null-space velocity of an arm with more than 6 joints: the posture term
+// posture_gain·(q_rest − q), with q_rest kept out of the activation zones (a start posture near
+// a limit must not pull the arm back there), plus Chaumette and Marchand's joint-limit
+// avoidance: a joint deeper than limit_zone·(range) into an end of its range is driven back at
+// limit_gain·(depth), rad/s.
+void NullSpaceVelocity(const JointVector& q, const JointVector& q_rest, const JointVector& lower,
+                      const JointVector& upper, const TwistToJointsOptions& options,
+                      JointVector& z) {
+  for (int i = 0; i < q.size(); ++i) {
+    const double width = options.limit_zone * (upper[i] - lower[i]);
+    const double low_edge = lower[i] + width;
+    const double high_edge = upper[i] - width;
+    z[i] = options.posture_gain * (std::clamp(q_rest[i], low_edge, high_edge) - q[i]);
+    if (q[i] < low_edge) z[i] += options.limit_gain * (low_edge - q[i]);
+    if (q[i] > high_edge) z[i] += options.limit_gain * (high_edge - q[i]);
+  }
 }
 
 }  // namespace
@@ -138,6 +157,8 @@ TwistToJoints::TwistToJoints(const world::World& world, const TwistToJointsOptio
                      options_.min_damping, options_.max_damping);
   PVSIM_THROW_UNLESS(options_.velocity_limit_fraction > 0.0, options_.velocity_limit_fraction);
   PVSIM_THROW_UNLESS(options_.posture_gain >= 0.0, options_.posture_gain);
+  PVSIM_THROW_UNLESS(options_.limit_zone >= 0.0 && options_.limit_zone < 0.5, options_.limit_zone);
+  PVSIM_THROW_UNLESS(options_.limit_gain >= 0.0, options_.limit_gain);
   velocity_limits_ = options_.velocity_limit_fraction * world.velocity_limits();
 }
 
@@ -172,9 +193,13 @@ MappingReport TwistToJoints::Map(const mjModel* model, const mjData* data, const
   const JointVector& upper = world_.upper_limits();
   BlockedJoints& blocked = report.at_limit;
   const JointProblem problem{q, lower, upper, options_.limit_margin, rho2};
-  report.twist_residual = n == 6 ? MapSquare(J_, v_w, problem, blocked, qdot)
-                                 : MapRedundant(J_, v_w, problem, q_rest_, options_.posture_gain,
-                                                J_free_, blocked, qdot);
+  if (n == 6) {
+    report.twist_residual = MapSquare(J_, v_w, problem, blocked, qdot);
+  } else {
+    JointVector secondary = JointVector::Zero(n);
+    NullSpaceVelocity(q, q_rest_, lower, upper, options_, secondary);
+    report.twist_residual = MapRedundant(J_, v_w, problem, secondary, J_free_, blocked, qdot);
+  }
 
   double scale = 1.0;
   for (int i = 0; i < n; ++i) {

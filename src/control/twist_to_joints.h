@@ -31,6 +31,13 @@ struct TwistToJointsOptions {
   /// q_rest − q decays as e^(−k·t) inside the null space of J, 2 s at the default (50 control
   /// periods of 0.04 s: slow beside the servo, so it never competes with the camera's motion).
   double posture_gain = 0.5;
+  /// Joint-limit avoidance of an arm with more than 6 joints (Chaumette & Marchand's activation
+  /// zones): a joint deeper than limit_zone·(its range) into an end of its range is driven back
+  /// at limit_gain·(depth) (1/s) inside the null space of J, beside the posture term. 0.1 is their
+  /// zone; at 5/s a joint leaves it ten times faster than the posture term acts (2 s), and one
+  /// control period of 0.04 s moves it back by a fifth of its depth (well inside stability).
+  double limit_zone = 0.1;
+  double limit_gain = 5.0;
 };
 
 /// What one mapping did.
@@ -57,8 +64,13 @@ struct MappingReport {
 /// N = 6 (square J): the blocked re-solve is the joint-space form (J_fᵀJ_f + ρ²I) q̇_f = J_fᵀ v_w.
 /// N > 6 (redundant): J_f is J with the blocked columns zeroed, J_f⁺ = J_fᵀ(J_fJ_fᵀ + ρ²I)⁻¹ (the
 /// minimum-norm solution over the free joints), and the null space of J_f pulls the arm towards
-/// its rest posture (the posture at the last SetRestPosture, by default home):
-///   q̇ = J_f⁺ v_w + (I − J_f⁺J_f) z,  z = posture_gain·(q_rest − q), 0 on blocked joints.
+/// its rest posture (the posture at the last SetRestPosture, by default home) and out of the ends
+/// of its joint ranges (Liégeois's gradient projection with Chaumette and Marchand's activation
+/// zones, IEEE T-RA 2001):
+///   q̇ = J_f⁺ v_w + (I − J_f⁺J_f) z,  0 on blocked joints,
+///   z_i = posture_gain·(clamp(q_rest,i, ℓ_i, u_i) − q_i) + limit_gain·(ℓ_i − q_i)⁺ − limit_gain·(q_i − u_i)⁺,
+/// with ℓ_i = lower_i + limit_zone·range_i and u_i = upper_i − limit_zone·range_i: the twist is
+/// met as without it.
 class TwistToJoints {
  public:
   /// Keeps a reference to `world` (which must outlive this) and sizes the Jacobian scratch.

@@ -219,6 +219,14 @@ class RedundantTwistToJointsTest : public ::testing::Test {
     state_.SetJointPositions(world_, working_);
   }
 
+  // The mapping without the joint-limit avoidance (no activation zones): the working posture has
+  // joints within a tenth of their range of a limit.
+  static TwistToJointsOptions WithoutLimitAvoidance() {
+    TwistToJointsOptions options;
+    options.limit_zone = 0.0;
+    return options;
+  }
+
   Vector6d WorldTwist(const Vector6d& v_c) const {
     const Eigen::Matrix3d R_w_cam = state_.CameraPose(world_).linear();
     Vector6d v_w;
@@ -233,7 +241,7 @@ class RedundantTwistToJointsTest : public ::testing::Test {
 };
 
 TEST_F(RedundantTwistToJointsTest, AtTheRestPostureTheSolutionIsTheMinimumNormOne) {
-  TwistToJoints mapper(world_);
+  TwistToJoints mapper(world_, WithoutLimitAvoidance());
   mapper.SetRestPosture(working_);
   Vector6d v_c;
   v_c << 0.02, -0.01, 0.03, 0.1, -0.05, 0.2;
@@ -251,7 +259,7 @@ TEST_F(RedundantTwistToJointsTest, AtTheRestPostureTheSolutionIsTheMinimumNormOn
 }
 
 TEST_F(RedundantTwistToJointsTest, PostureTermMovesOnlyInTheNullSpaceTowardsTheRestPosture) {
-  TwistToJoints mapper(world_);
+  TwistToJoints mapper(world_, WithoutLimitAvoidance());
   std::mt19937 rng(11);
   const JointVector rest = testing::NearbyConfiguration(working_, 0.2, rng);
   mapper.SetRestPosture(rest);
@@ -268,7 +276,7 @@ TEST_F(RedundantTwistToJointsTest, PostureTermMovesOnlyInTheNullSpaceTowardsTheR
   JointVector qdot_both;
   mapper.Map(world_.model(), state_.data(), v_c, qdot_both);
   EXPECT_LT((mapper.jacobian() * qdot_both - WorldTwist(v_c)).norm(), 1e-12);
-  TwistToJoints no_posture(world_);
+  TwistToJoints no_posture(world_, WithoutLimitAvoidance());
   no_posture.SetRestPosture(working_);
   JointVector qdot_twist;
   no_posture.Map(world_.model(), state_.data(), v_c, qdot_twist);
@@ -285,9 +293,9 @@ TEST_F(RedundantTwistToJointsTest, JointAtLimitIsBlockedAndTheOthersStillMeetThe
     JointVector q = working_;
     q[joint] = world_.upper_limits()[joint] - 1e-4;
     state_.SetJointPositions(world_, q);
-    TwistToJoints mapper(world_);
+    TwistToJoints mapper(world_, WithoutLimitAvoidance());
     mapper.SetRestPosture(q);
-    TwistToJointsOptions free_options;
+    TwistToJointsOptions free_options = WithoutLimitAvoidance();
     free_options.limit_margin = 0.0;
     TwistToJoints unconstrained(world_, free_options);
     unconstrained.SetRestPosture(q);
@@ -313,6 +321,90 @@ TEST_F(RedundantTwistToJointsTest, JointAtLimitIsBlockedAndTheOthersStillMeetThe
     }
   }
   EXPECT_GE(blocked_cases, 6);
+}
+
+// Depth into the activation zones (rad, summed over the joints) of `q` for `options`.
+double ZoneDepth(const world::World& world, const JointVector& q,
+                 const TwistToJointsOptions& options) {
+  double depth = 0.0;
+  for (int i = 0; i < q.size(); ++i) {
+    const double width = options.limit_zone * (world.upper_limits()[i] - world.lower_limits()[i]);
+    depth += std::max(0.0, world.lower_limits()[i] + width - q[i]) +
+             std::max(0.0, q[i] - (world.upper_limits()[i] - width));
+  }
+  return depth;
+}
+
+TEST_F(RedundantTwistToJointsTest, JointsInTheirLimitZonesAreDrivenOutWhileTheTwistIsMet) {
+  // Joint 7 a hundredth of its range from its upper limit, the rest posture there too: the twist
+  // is realised as checked on finite differences of MuJoCo's kinematics, and the null-space term
+  // moves the joint down.
+  JointVector q = working_;
+  const double range = world_.upper_limits()[6] - world_.lower_limits()[6];
+  q[6] = world_.upper_limits()[6] - 0.01 * range;
+  const TwistToJointsOptions options;
+  ASSERT_GT(ZoneDepth(world_, q, options), 0.25);
+  const world::ArmJacobian numeric =
+      pvsim::testing::CameraJacobianByFiniteDifferences(world_, state_, q, 1e-6);
+  state_.SetJointPositions(world_, q);
+  TwistToJoints mapper(world_, options);
+  mapper.SetRestPosture(q);
+  Vector6d v_c;
+  v_c << 0.01, 0.02, -0.01, -0.1, 0.05, 0.1;
+  JointVector qdot, still;
+  const MappingReport report = mapper.Map(world_.model(), state_.data(), v_c, qdot);
+  mapper.Map(world_.model(), state_.data(), Vector6d::Zero(), still);
+  ASSERT_EQ(report.damping, 0.0);
+  ASSERT_EQ(report.blocked_joints, 0);
+  ASSERT_EQ(report.velocity_scale, 1.0);
+  const Vector6d v_w = WorldTwist(v_c);
+  EXPECT_LT((numeric * qdot - v_w).norm(), 1e-6 * v_w.norm());
+  EXPECT_LT((numeric * still).norm(), 1e-6 * still.norm());
+  EXPECT_LT(still[6], 0.0);
+  // Without the avoidance the rest posture holds the arm where it is.
+  TwistToJointsOptions off = WithoutLimitAvoidance();
+  TwistToJoints plain(world_, off);
+  plain.SetRestPosture(q);
+  JointVector plain_still;
+  plain.Map(world_.model(), state_.data(), Vector6d::Zero(), plain_still);
+  EXPECT_LT(plain_still.norm(), 1e-12);
+}
+
+TEST_F(RedundantTwistToJointsTest, HeldStillTheArmLeavesItsLimitZoneAndTheCameraStays) {
+  // Kinematic motion with a zero twist for 2 s from joint 7 deep in its zone: the depth falls at
+  // every period (the self-motion has little of joint 7 in this posture: about a tenth in 2 s);
+  // the camera (MuJoCo's forward kinematics) moves only by the integration's drift, which halves
+  // with the period (first order in Δt: the null-space steps are exact to first order).
+  JointVector q = working_;
+  const double range = world_.upper_limits()[6] - world_.lower_limits()[6];
+  q[6] = world_.upper_limits()[6] - 0.01 * range;
+  const TwistToJointsOptions options;
+  double drift[2] = {0.0, 0.0};
+  const double periods[2] = {0.04, 0.02};
+  for (int run = 0; run < 2; ++run) {
+    state_.SetJointPositions(world_, q);
+    const Eigen::Isometry3d before = state_.CameraPose(world_);
+    KinematicMotion motion(world_, options);
+    motion.Reset(world_.model(), state_.data());
+    double depth = ZoneDepth(world_, q, options);
+    const int steps = static_cast<int>(std::lround(2.0 / periods[run]));
+    for (int step = 0; step < steps; ++step) {
+      motion.Advance(world_.model(), state_.data(), Vector6d::Zero(), periods[run]);
+      const double now = ZoneDepth(world_, state_.JointPositions(world_), options);
+      ASSERT_LT(now, depth) << run << " " << step;
+      depth = now;
+    }
+    EXPECT_LT(depth, 0.9 * ZoneDepth(world_, q, options));
+    const Eigen::Isometry3d moved = before.inverse() * state_.CameraPose(world_);
+    drift[run] = moved.translation().norm();
+    EXPECT_LT(moved.translation().norm(), 5e-4);
+    EXPECT_LT(ThetaUFromRotation(moved.linear()).norm(), 0.05 * M_PI / 180.0);
+    if (run == 0) RecordProperty("depth_after_rad", testing::Format(depth));
+  }
+  EXPECT_GT(drift[0] / drift[1], 1.6);
+  EXPECT_LT(drift[0] / drift[1], 2.4);
+  RecordProperty("depth_before_rad", testing::Format(ZoneDepth(world_, q, options)));
+  RecordProperty("camera_drift_mm", testing::Format(drift[0] * 1e3));
 }
 
 }  // namespace
