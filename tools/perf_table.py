@@ -49,6 +49,10 @@ ROWS = [
      ("render_ms", "features_ms", "physics_ms"), 2.0),
     ("BM_ClosedLoopIteration/1", "whole closed-loop iteration, PVS, dynamic mode",
      ("render_ms", "features_ms", "physics_ms"), None),
+    ("BM_ClosedLoopIteration/3",
+     "the default episode as `pvsim run` runs it: LWT-PVS through the scale space, L the mean "
+     "½(L + L*), dynamic mode, every iteration to its stop",
+     ("render_ms", "features_ms", "physics_ms"), None),
     ("BM_VispPeerIteration/1",
      "ViSP 3.5 peer iteration: vpImageSimulator image, vpFeatureLuminance (L at the current image), "
      "LM step with ViSP's in-place calls, pose update",
@@ -58,11 +62,13 @@ ROWS = [
      ("image_ms", "features_ms", "control_ms"), None),
 ]
 PVSIM_LOOP = "BM_ClosedLoopIteration/0"
+DEFAULT_EPISODE = "BM_ClosedLoopIteration/3"
 # The peer the ratio is taken against: ViSP's loop without the example's per-iteration temporaries,
 # whose cost depends on the process's malloc history (docs/performance.md, "The ViSP peer").
 VISP_PEER = "BM_VispPeerIteration/1"
 VISP_EXAMPLE = "BM_VispPeerIteration/0"
 RATIO_TARGET = 2.5  # pvsim's iteration at least 2.5× faster than the ViSP peer's
+DEFAULT_RATIO_TARGET = 3.0  # the default episode's iteration at least 3× faster than the peer's
 TO_MS = {"ns": 1e-6, "us": 1e-3, "ms": 1.0, "s": 1e3}
 
 
@@ -221,7 +227,15 @@ def ratio_line(table):
     if VISP_EXAMPLE in table:
         example = table[VISP_EXAMPLE]["ms_per_iteration"]
         line += f"; against the example's own form (`{VISP_EXAMPLE}`) {example / pvsim:.2f}×"
-    return line + "."
+    line += "."
+    if DEFAULT_EPISODE in table:
+        default = table[DEFAULT_EPISODE]["ms_per_iteration"]
+        ratio = visp / default
+        verdict = "met" if ratio >= DEFAULT_RATIO_TARGET else "missed"
+        line += (f" The default episode's iteration (`{DEFAULT_EPISODE}`) against the same peer: "
+                 f"{ms(visp)} / {ms(default)} = **{ratio:.2f}×** "
+                 f"(target ≥ {DEFAULT_RATIO_TARGET:g}×: {verdict}).")
+    return line
 
 
 def make_block(data):
@@ -247,8 +261,9 @@ def make_block(data):
         lines.append(f"| {what} | `{name}` | {cells[0]} | {cells[1]} | {target_cell(wall, target)} |")
     lines += ["",
               "Closed-loop rows: the median over repetitions of the time per iteration "
-              "(`ms_per_iteration`: each 40-iteration episode's median), its parts in brackets (ms); "
-              "they are wall clock only, hence no CPU column.",
+              "(`ms_per_iteration`: each episode's median, of 40 iterations or, for the default "
+              "episode, all of them), its parts in brackets (ms); they are wall clock only, hence "
+              "no CPU column.",
               "",
               ratio_line(table)]
     return "\n".join(lines) + "\n"

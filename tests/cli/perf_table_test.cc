@@ -53,6 +53,9 @@ TEST_F(PerfTableTest, PrintsTheMediansOfTheRepetitions) {
   // Closed-loop rows show the per-iteration counter, not the 40-iteration episode's time.
   EXPECT_THAT(printed_.out, HasSubstr("`BM_ClosedLoopIteration/0` | 5.30 ms (render 4.25, features "
                                       "0.64, physics 0.31) |  | ≤ 2 ms: missed |"));
+  // The default episode's row: the median of its repetitions (2.1, 1.9, 2.0 ms).
+  EXPECT_THAT(printed_.out, HasSubstr("`BM_ClosedLoopIteration/3` | 2.00 ms (render 1.00, features "
+                                      "0.45, physics 0.30) |"));
   EXPECT_THAT(printed_.out, HasSubstr("`BM_VispPeerIteration/1` | 6.40 ms (image 4.00, features "
                                       "1.50, control 0.90) |"));
   EXPECT_THAT(printed_.out, HasSubstr("`BM_VispPeerIteration/0` | 8.40 ms (image 4.00, features "
@@ -71,6 +74,9 @@ TEST_F(PerfTableTest, GivesTheRatioOfThePeerToPvsimFromTheSameRun) {
   EXPECT_THAT(printed_.out, HasSubstr("(`BM_VispPeerIteration/1`), same run: 6.40 ms / 5.30 ms = "
                                       "**1.21×** (target ≥ 2.5×: missed); against the example's "
                                       "own form (`BM_VispPeerIteration/0`) 1.58×."));
+  EXPECT_THAT(printed_.out, HasSubstr("The default episode's iteration (`BM_ClosedLoopIteration/3`) "
+                                      "against the same peer: 6.40 ms / 2.00 ms = **3.20×** (target "
+                                      "≥ 3×: met)."));
 }
 
 TEST_F(PerfTableTest, RewritesOnlyTheMarkedBlock) {
