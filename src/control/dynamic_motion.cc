@@ -130,7 +130,7 @@ MotionReport DynamicMotion::Run(const mjModel* model, mjData* data, const Vector
       const double lower = world_.lower_limits()[i];
       const double upper = world_.upper_limits()[i];
       double feedforward = servo_.velocity_feedforward ? kv_[i] / kp_[i] * qdot : 0.0;
-      if (servo_.velocity_servo) {
+      if (servo_.mode == ServoMode::kVelocity) {
         q_ref_[i] = q;
         feedforward = kv_[i] / kp_[i] * qdot;
       } else {
@@ -147,7 +147,7 @@ MotionReport DynamicMotion::Run(const mjModel* model, mjData* data, const Vector
       data->qfrc_applied[dof] =
           gravity[i] + (servo_.velocity_feedforward ? model->dof_damping[dof] * qdot : 0.0);
       report.following_error = std::max(report.following_error, std::abs(q_ref_[i] - q));
-      if (!servo_.velocity_servo) {
+      if (servo_.mode != ServoMode::kVelocity) {
         const double next = q_ref_[i] + qdot * dt;
         q_ref_[i] = std::clamp(next, lower, upper);
         if (q_ref_[i] != next) report.joint_limit = true;

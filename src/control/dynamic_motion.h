@@ -13,16 +13,6 @@ namespace pvsim::control {
 /// enough that one iteration stays within seconds and the count within an int.
 inline constexpr int kMaxPhysicsStepsPerPeriod = 10000;
 
-/// Servo settings of the dynamic mode (see docs/actuators.md).
-struct ServoOptions {
-  bool velocity_servo = false;  // false: PD on the integrated reference; true: D on q̇_cmd only
-  bool gravity_compensation = true;  // qfrc_applied += gravity torques g(q) computed from the model
-  bool velocity_feedforward =
-      true;  // kv·q̇_cmd through the servo, damping·q̇_cmd through qfrc_applied
-  bool remap_every_step = true;      // re-map v_c at each physics step (else once per period)
-  double max_following_error = 0.2;  // rad, bound on |q_ref − q|
-};
-
 /// Steps MuJoCo at the model's timestep (≤ 2 ms) for one control period. Each arm joint's actuator
 /// is a
 /// `<general>` position servo, force = kp·ctrl − kp·q − kv·q̇, clamped to its force range (the URDF

@@ -40,14 +40,9 @@ std::unique_ptr<Motion> MakeMotion(const MotionOptions& options, const world::Wo
       break;
   }
   PVSIM_THROW_UNLESS(options.mode == MotionMode::kDynamic, static_cast<int>(options.mode));
-  PVSIM_THROW_UNLESS(options.max_following_error > 0.0, options.max_following_error);
-  ServoOptions servo;
-  servo.velocity_servo = options.servo == ServoMode::kVelocity;
-  servo.gravity_compensation = options.gravity_compensation;
-  servo.velocity_feedforward = options.velocity_feedforward;
-  servo.remap_every_step = options.remap_every_step;
-  servo.max_following_error = options.max_following_error;
-  return std::make_unique<DynamicMotion>(world, mapping, servo);
+  PVSIM_THROW_UNLESS(options.joint_servo.max_following_error > 0.0,
+                     options.joint_servo.max_following_error);
+  return std::make_unique<DynamicMotion>(world, mapping, options.joint_servo);
 }
 
 }  // namespace pvsim::control

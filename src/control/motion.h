@@ -36,24 +36,29 @@ struct pvsim::EnumNames<pvsim::control::ServoMode> {
 
 namespace pvsim::control {
 
-/// What the factory builds and how: the mode, the twist mapping, and the servo of the dynamic mode.
-/// The motion.* keys bind to these members (motion.dls_damping and
-/// motion.manipulability_threshold to the mapping's max_damping and manipulability_threshold),
-/// and the defaults are the ones users run.
+/// The joint servos of the dynamic mode (docs/actuators.md).
+struct ServoOptions {
+  ServoMode mode = ServoMode::kPosition;  // PD on the integrated reference, or D on q̇_cmd only
+  bool gravity_compensation = true;       // qfrc_applied = gravity torques from the model
+  bool velocity_feedforward =
+      true;  // kv·q̇_cmd in the servo and joint damping·q̇_cmd (friction comp.)
+  bool remap_every_step = true;  // re-map the twist at each physics step (a Cartesian speed servo)
+  double max_following_error =
+      0.2;  // rad: |q_ref − q| is kept below this (a servo's following limit)
+};
+
+/// What the factory builds and how: the mode, the twist mapping, and the servos of the dynamic
+/// mode. The motion.* keys bind to these members (motion.dls_damping and
+/// motion.manipulability_threshold to the mapping's max_damping and manipulability_threshold,
+/// motion.servo and motion.gravity_compensation to the joint servos' mode and
+/// gravity_compensation), and the defaults are the ones users run.
 struct MotionOptions {
   MotionMode mode = MotionMode::kDynamic;
   // s, physics step of the dynamic mode (≤ 2 ms); the World writes it into its model, so that
   // control.period is a whole number of these steps.
   double timestep = 0.002;
   TwistToJointsOptions mapping;  // the arm modes' twist-to-joints mapping
-  // dynamic mode
-  ServoMode servo = ServoMode::kPosition;
-  bool gravity_compensation = true;  // qfrc_applied = gravity torques from the model
-  bool velocity_feedforward =
-      true;  // kv·q̇_cmd in the servo and joint damping·q̇_cmd (friction comp.)
-  bool remap_every_step = true;  // re-map the twist at each physics step (a Cartesian speed servo)
-  double max_following_error =
-      0.2;  // rad: |q_ref − q| is kept below this (a servo's following limit)
+  ServoOptions joint_servo;      // dynamic mode
   // camera mode
   int arm_follow_iterations =
       2;  // IK iterations per period that move the arm under the free camera

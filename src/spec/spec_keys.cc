@@ -194,9 +194,10 @@ std::vector<KeyRow> ControlAndMotionKeys() {
       PVSIM_SPEC_KEY(motion.timestep, Real(Limits::AboveAtMost(0.0, 0.002)),
                      "physics timestep (s) in dynamic mode; control.period is a whole multiple "
                      "of it, at most 10000"),
-      PVSIM_SPEC_KEY(motion.servo, Enum<ServoMode>(),
-                     "actuators track the integrated joint reference or the joint velocity"),
-      PVSIM_SPEC_KEY(motion.gravity_compensation, Bool(), "compensate gravity in the actuators"),
+      PVSIM_SPEC_KEY_AT("motion.servo", motion.joint_servo.mode, Enum<ServoMode>(),
+                        "actuators track the integrated joint reference or the joint velocity"),
+      PVSIM_SPEC_KEY_AT("motion.gravity_compensation", motion.joint_servo.gravity_compensation,
+                        Bool(), "compensate gravity in the actuators"),
       PVSIM_SPEC_KEY_AT("motion.dls_damping", motion.mapping.max_damping, Real(non_negative),
                         "rho of qdot = J^T (J J^T + rho^2 I)^-1 v_w"),
       PVSIM_SPEC_KEY_AT("motion.manipulability_threshold", motion.mapping.manipulability_threshold,

@@ -105,7 +105,7 @@ TEST_F(MotionTest, DynamicServoTracksConstantJointVelocity) {
     state_.SetJointPositions(world_, working_);
     ServoOptions servo;
     servo.velocity_feedforward = variant.feedforward;
-    servo.velocity_servo = variant.velocity_servo;
+    servo.mode = variant.velocity_servo ? ServoMode::kVelocity : ServoMode::kPosition;
     auto motion = MakeDynamic(servo);
     MotionReport report;
     for (int k = 0; k < 25; ++k)
