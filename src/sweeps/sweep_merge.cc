@@ -50,7 +50,7 @@ void CheckSameSweep(const SweepManifest& first, const std::string& first_dir,
 }
 
 std::string Describe(const TrialRecord& record) {
-  return record.outcome + ", " + std::to_string(record.iterations) + " iterations";
+  return record.outcome() + ", " + std::to_string(record.result.iterations) + " iterations";
 }
 
 }  // namespace

@@ -5,6 +5,7 @@
 #include <cmath>
 #include <cstdio>
 #include <limits>
+#include <optional>
 #include <stdexcept>
 
 #include <nlohmann/json.hpp>
@@ -72,6 +73,15 @@ bool SameVector(const Eigen::Vector3d& a, const Eigen::Vector3d& b) {
 
 bool SameNumber(double a, double b) { return a == b || (std::isnan(a) && std::isnan(b)); }
 
+// An outcome as records write it: kUnreachableOutcome, or an Outcome's name.
+void ReadOutcome(const std::string& text, TrialRecord& record) {
+  record.reachable = text != kUnreachableOutcome;
+  if (!record.reachable) return;
+  const std::optional<episode::Outcome> outcome = ParseEnum<episode::Outcome>(text);
+  if (!outcome) throw RecordError("unknown outcome \"" + text + "\"");
+  record.result.outcome = *outcome;
+}
+
 bool SamePoseError(const episode::PoseErrorReport& a, const episode::PoseErrorReport& b) {
   return SameVector(a.translation_mm, b.translation_mm) &&
          SameVector(a.rotation_deg, b.rotation_deg) &&
@@ -79,7 +89,20 @@ bool SamePoseError(const episode::PoseErrorReport& a, const episode::PoseErrorRe
          SameNumber(a.rotation_norm_deg, b.rotation_norm_deg);
 }
 
+// The results compared field by field; timings are ignored.
+bool SameEpisodeResult(const episode::EpisodeResult& a, const episode::EpisodeResult& b) {
+  return a.passed == b.passed && a.iterations == b.iterations &&
+         SamePoseError(a.initial_error, b.initial_error) &&
+         SamePoseError(a.final_error, b.final_error) &&
+         SameNumber(a.initial_error_norm, b.initial_error_norm) &&
+         SameNumber(a.final_error_norm, b.final_error_norm) && a.detail == b.detail;
+}
+
 }  // namespace
+
+std::string TrialRecord::outcome() const {
+  return reachable ? std::string(ToString(result.outcome)) : std::string(kUnreachableOutcome);
+}
 
 TrialRecord MakeTrialRecord(std::int64_t seed, const std::string& controller, const TrialDraw& draw,
                             const episode::EpisodeResult& result) {
@@ -87,16 +110,7 @@ TrialRecord MakeTrialRecord(std::int64_t seed, const std::string& controller, co
   record.seed = seed;
   record.controller = controller;
   record.draw = draw;
-  record.outcome = ToString(result.outcome);
-  record.passed = result.passed;
-  record.iterations = result.iterations;
-  record.initial_error = result.initial_error;
-  record.final_error = result.final_error;
-  record.initial_feature_error = result.initial_error_norm;
-  record.final_feature_error = result.final_error_norm;
-  record.wall_time_s = result.wall_time_s;
-  record.timing_ms = result.timing_ms;
-  record.detail = result.detail;
+  record.result = result;
   return record;
 }
 
@@ -106,16 +120,17 @@ TrialRecord MakeUnreachableRecord(std::int64_t seed, const std::string& controll
   record.seed = seed;
   record.controller = controller;
   record.draw = draw;
-  record.outcome = kUnreachableOutcome;
-  record.passed = false;
-  record.final_error.translation_mm.setConstant(std::numeric_limits<double>::quiet_NaN());
-  record.final_error.rotation_deg.setConstant(std::numeric_limits<double>::quiet_NaN());
-  record.final_error.translation_norm_mm = std::numeric_limits<double>::quiet_NaN();
-  record.final_error.rotation_norm_deg = std::numeric_limits<double>::quiet_NaN();
-  record.initial_error = record.final_error;
-  record.initial_feature_error = std::numeric_limits<double>::quiet_NaN();
-  record.final_feature_error = std::numeric_limits<double>::quiet_NaN();
-  record.detail = problem;
+  record.reachable = false;
+  episode::EpisodeResult& result = record.result;
+  result.passed = false;
+  result.final_error.translation_mm.setConstant(std::numeric_limits<double>::quiet_NaN());
+  result.final_error.rotation_deg.setConstant(std::numeric_limits<double>::quiet_NaN());
+  result.final_error.translation_norm_mm = std::numeric_limits<double>::quiet_NaN();
+  result.final_error.rotation_norm_deg = std::numeric_limits<double>::quiet_NaN();
+  result.initial_error = result.final_error;
+  result.initial_error_norm = std::numeric_limits<double>::quiet_NaN();
+  result.final_error_norm = std::numeric_limits<double>::quiet_NaN();
+  result.detail = problem;
   return record;
 }
 
@@ -132,20 +147,21 @@ std::string TrialJsonLine(const TrialRecord& record) {
                     {"rotation_norm_deg", draw.rotation_norm_deg}};
   line["lighting_seed_offset"] =
       draw.random_lighting ? json(draw.lighting_seed_offset) : json(nullptr);
-  line["outcome"] = record.outcome;
-  line["passed"] = record.passed;
-  line["iterations"] = record.iterations;
-  line["final_error"] = PoseErrorJson(record.final_error);
-  line["initial_error"] = PoseErrorJson(record.initial_error);
-  line["feature_error_norm"] = {{"initial", Number(record.initial_feature_error)},
-                                {"final", Number(record.final_feature_error)}};
-  line["wall_time_s"] = record.wall_time_s;
-  line["timing_ms"] = {{"render", record.timing_ms.render},
-                       {"features", record.timing_ms.features},
-                       {"control", record.timing_ms.control},
-                       {"physics", record.timing_ms.physics},
-                       {"total", record.timing_ms.total}};
-  line["detail"] = record.detail;
+  const episode::EpisodeResult& result = record.result;
+  line["outcome"] = record.outcome();
+  line["passed"] = result.passed;
+  line["iterations"] = result.iterations;
+  line["final_error"] = PoseErrorJson(result.final_error);
+  line["initial_error"] = PoseErrorJson(result.initial_error);
+  line["feature_error_norm"] = {{"initial", Number(result.initial_error_norm)},
+                                {"final", Number(result.final_error_norm)}};
+  line["wall_time_s"] = result.wall_time_s;
+  line["timing_ms"] = {{"render", result.timing_ms.render},
+                       {"features", result.timing_ms.features},
+                       {"control", result.timing_ms.control},
+                       {"physics", result.timing_ms.physics},
+                       {"total", result.timing_ms.total}};
+  line["detail"] = result.detail;
   line["run_set"] = record.run_sets;
   return line.dump() + "\n";
 }
@@ -171,22 +187,23 @@ TrialRecord ParseTrialJson(const std::string& line, const std::string& file, int
       draw.lighting_seed_offset =
           outputs::ExactJsonInteger<std::int64_t>(lighting, file, field + ", lighting_seed_offset");
     }
-    record.outcome = value.at("outcome").get<std::string>();
-    record.passed = value.at("passed").get<bool>();
-    record.iterations =
+    ReadOutcome(value.at("outcome").get<std::string>(), record);
+    episode::EpisodeResult& result = record.result;
+    result.passed = value.at("passed").get<bool>();
+    result.iterations =
         outputs::ExactJsonInteger<int>(value.at("iterations"), file, field + ", iterations");
-    record.final_error = ReadPoseError(value.at("final_error"));
-    record.initial_error = ReadPoseError(value.at("initial_error"));
-    record.initial_feature_error = ReadNumber(value.at("feature_error_norm").at("initial"));
-    record.final_feature_error = ReadNumber(value.at("feature_error_norm").at("final"));
-    record.wall_time_s = ReadNumber(value.at("wall_time_s"));
+    result.final_error = ReadPoseError(value.at("final_error"));
+    result.initial_error = ReadPoseError(value.at("initial_error"));
+    result.initial_error_norm = ReadNumber(value.at("feature_error_norm").at("initial"));
+    result.final_error_norm = ReadNumber(value.at("feature_error_norm").at("final"));
+    result.wall_time_s = ReadNumber(value.at("wall_time_s"));
     const json& timing = value.at("timing_ms");
-    record.timing_ms.render = ReadNumber(timing.at("render"));
-    record.timing_ms.features = ReadNumber(timing.at("features"));
-    record.timing_ms.control = ReadNumber(timing.at("control"));
-    record.timing_ms.physics = ReadNumber(timing.at("physics"));
-    record.timing_ms.total = ReadNumber(timing.at("total"));
-    record.detail = value.at("detail").get<std::string>();
+    result.timing_ms.render = ReadNumber(timing.at("render"));
+    result.timing_ms.features = ReadNumber(timing.at("features"));
+    result.timing_ms.control = ReadNumber(timing.at("control"));
+    result.timing_ms.physics = ReadNumber(timing.at("physics"));
+    result.timing_ms.total = ReadNumber(timing.at("total"));
+    result.detail = value.at("detail").get<std::string>();
     if (value.contains("run_set"))
       record.run_sets = value.at("run_set").get<std::vector<std::string>>();
     if (draw.trial < 0) throw InputError(file, field, "negative trial index");
@@ -227,20 +244,21 @@ std::string TrialCsvRow(const TrialRecord& record) {
   for (int i = 0; i < 3; ++i) add(draw.rotation_deg[i]);
   add(draw.rotation_norm_deg);
   row += "," + (draw.random_lighting ? std::to_string(draw.lighting_seed_offset) : std::string());
-  row += "," + record.outcome + "," + (record.passed ? "1" : "0") + "," +
-         std::to_string(record.iterations);
-  for (int i = 0; i < 3; ++i) add(record.final_error.translation_mm[i]);
-  add(record.final_error.translation_norm_mm);
-  for (int i = 0; i < 3; ++i) add(record.final_error.rotation_deg[i]);
-  add(record.final_error.rotation_norm_deg);
-  add(record.initial_error.translation_norm_mm);
-  add(record.initial_error.rotation_norm_deg);
-  add(record.initial_feature_error);
-  add(record.final_feature_error);
-  add(record.wall_time_s);
-  add(record.timing_ms.total);
-  add(record.timing_ms.render);
-  return row + "," + CsvField(record.detail, true) + "\n";
+  const episode::EpisodeResult& result = record.result;
+  row += "," + record.outcome() + "," + (result.passed ? "1" : "0") + "," +
+         std::to_string(result.iterations);
+  for (int i = 0; i < 3; ++i) add(result.final_error.translation_mm[i]);
+  add(result.final_error.translation_norm_mm);
+  for (int i = 0; i < 3; ++i) add(result.final_error.rotation_deg[i]);
+  add(result.final_error.rotation_norm_deg);
+  add(result.initial_error.translation_norm_mm);
+  add(result.initial_error.rotation_norm_deg);
+  add(result.initial_error_norm);
+  add(result.final_error_norm);
+  add(result.wall_time_s);
+  add(result.timing_ms.total);
+  add(result.timing_ms.render);
+  return row + "," + CsvField(result.detail, true) + "\n";
 }
 
 bool SameResult(const TrialRecord& a, const TrialRecord& b) {
@@ -249,12 +267,8 @@ bool SameResult(const TrialRecord& a, const TrialRecord& b) {
   return a.seed == b.seed && a.controller == b.controller && x.trial == y.trial &&
          x.level == y.level && SameVector(x.translation_m, y.translation_m) &&
          SameVector(x.rotation_deg, y.rotation_deg) && x.random_lighting == y.random_lighting &&
-         x.lighting_seed_offset == y.lighting_seed_offset && a.outcome == b.outcome &&
-         a.passed == b.passed && a.iterations == b.iterations &&
-         SamePoseError(a.initial_error, b.initial_error) &&
-         SamePoseError(a.final_error, b.final_error) &&
-         SameNumber(a.initial_feature_error, b.initial_feature_error) &&
-         SameNumber(a.final_feature_error, b.final_feature_error) && a.detail == b.detail;
+         x.lighting_seed_offset == y.lighting_seed_offset && a.outcome() == b.outcome() &&
+         SameEpisodeResult(a.result, b.result);
 }
 
 }  // namespace pvsim::sweeps

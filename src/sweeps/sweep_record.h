@@ -19,19 +19,16 @@ struct TrialRecord {
   std::int64_t seed = 0;   // the sweep seed
   std::string controller;  // sweep controller name
   TrialDraw draw;          // trial index, level, start offset, lighting seed
-  std::string outcome;     // an Outcome string, or kUnreachableOutcome
-  bool passed = false;     // the final pose error met the controller's pass criteria
-  int iterations = 0;      // control updates made
-  episode::PoseErrorReport initial_error;
-  episode::PoseErrorReport final_error;
-  double initial_feature_error = 0.0;  // ‖e‖ at the start
-  double final_feature_error = 0.0;    // ‖e‖ at the end
-  double wall_time_s = 0.0;            // s, the episode's Run() (0 when unreachable)
-  episode::StageTimings timing_ms;     // ms per iteration, medians
-  std::string detail;                  // why the episode stopped, or why the start is unreachable
+  // False when the start pose is unreachable: the episode never ran, `result` holds NaN errors,
+  // no iterations, no time, and in `detail` why the start is unreachable.
+  bool reachable = true;
+  episode::EpisodeResult result;  // of the episode's Run(), when reachable
   /// `pvsim run SPEC --set ...` arguments that repeat this episode on the sweep's spec: the draw's
   /// (TrialSetArguments) then the controller's keys. Informational: not part of the result.
   std::vector<std::string> run_sets;
+
+  /// The outcome as records write it: an Outcome's name, or kUnreachableOutcome.
+  std::string outcome() const;
 };
 
 /// The record of a trial that ran under `controller`.

@@ -246,7 +246,7 @@ class SweepWorkers {
 
   void Record(const TrialRecord& record) {
     directory_.Append(record);
-    Report(record.passed);
+    Report(record.result.passed);
   }
 
   void Report(bool passed) {

@@ -113,17 +113,18 @@ SweepResults SummarizeSweep(const std::vector<TrialRecord>& records, const spec:
       std::vector<double> translation, rotation, iterations, wall;
       for (const TrialRecord* record : members[c * columns + column]) {
         ++group.episodes;
-        ++group.outcomes[record->outcome];
-        if (record->outcome == kUnreachableOutcome) {
+        ++group.outcomes[record->outcome()];
+        if (!record->reachable) {
           ++group.unreachable;
           continue;
         }
+        const episode::EpisodeResult& result = record->result;
         ++group.ran;
-        if (record->passed) ++group.passed;
-        translation.push_back(record->final_error.translation_norm_mm);
-        rotation.push_back(record->final_error.rotation_norm_deg);
-        iterations.push_back(record->iterations);
-        wall.push_back(record->wall_time_s);
+        if (result.passed) ++group.passed;
+        translation.push_back(result.final_error.translation_norm_mm);
+        rotation.push_back(result.final_error.rotation_norm_deg);
+        iterations.push_back(result.iterations);
+        wall.push_back(result.wall_time_s);
       }
       group.rate = group.ran > 0 ? static_cast<double>(group.passed) / group.ran : kNaN;
       group.interval = WilsonInterval(group.passed, group.ran);

@@ -267,12 +267,12 @@ TEST_F(SweepCliTest, ATrialRepeatsExactlyWithPvsimRunAndItsSetLines) {
   ASSERT_NE(output.exit_code, 2) << output.err;
   const nlohmann::json summary =
       nlohmann::json::parse(testing::ReadFileText(Dir("repeat") + "/summary.json"));
-  EXPECT_EQ(summary["outcome"], record.outcome);
-  EXPECT_EQ(summary["iterations"], record.iterations);
+  EXPECT_EQ(summary["outcome"], record.outcome());
+  EXPECT_EQ(summary["iterations"], record.result.iterations);
   EXPECT_EQ(summary["final_error"]["translation_norm_mm"].get<double>(),
-            record.final_error.translation_norm_mm);
+            record.result.final_error.translation_norm_mm);
   EXPECT_EQ(summary["final_error"]["rotation_norm_deg"].get<double>(),
-            record.final_error.rotation_norm_deg);
+            record.result.final_error.rotation_norm_deg);
 }
 
 TEST_F(SweepCliTest, ParallelScriptShardsMergeToTheUnshardedSweep) {

@@ -42,18 +42,19 @@ TrialRecord ExampleRecord(int trial, const std::string& controller) {
   record.draw.rotation_norm_deg = record.draw.rotation_deg.norm();
   record.draw.random_lighting = true;
   record.draw.lighting_seed_offset = 4611686018427387903LL;
-  record.outcome = "converged";
-  record.passed = true;
-  record.iterations = 123 + trial;
-  record.initial_error.translation_mm = Eigen::Vector3d(100.0 / 3.0, 2, 3);
-  record.initial_error.translation_norm_mm = record.initial_error.translation_mm.norm();
-  record.final_error.rotation_deg = Eigen::Vector3d(1e-5, -2e-5, 3.3e-6);
-  record.final_error.rotation_norm_deg = record.final_error.rotation_deg.norm();
-  record.initial_feature_error = 5692.456915429471;
-  record.final_feature_error = std::numeric_limits<double>::quiet_NaN();
-  record.wall_time_s = 1.25;
-  record.timing_ms.render = 6.5;
-  record.detail = "the camera settled, \"quoted\", with a comma";
+  record.result.outcome = episode::Outcome::kConverged;
+  record.result.passed = true;
+  record.result.iterations = 123 + trial;
+  record.result.initial_error.translation_mm = Eigen::Vector3d(100.0 / 3.0, 2, 3);
+  record.result.initial_error.translation_norm_mm =
+      record.result.initial_error.translation_mm.norm();
+  record.result.final_error.rotation_deg = Eigen::Vector3d(1e-5, -2e-5, 3.3e-6);
+  record.result.final_error.rotation_norm_deg = record.result.final_error.rotation_deg.norm();
+  record.result.initial_error_norm = 5692.456915429471;
+  record.result.final_error_norm = std::numeric_limits<double>::quiet_NaN();
+  record.result.wall_time_s = 1.25;
+  record.result.timing_ms.render = 6.5;
+  record.result.detail = "the camera settled, \"quoted\", with a comma";
   record.run_sets = {"seed=3", "features.type=pvs"};
   return record;
 }
@@ -106,17 +107,17 @@ TEST_F(SweepDirectoryTest, JsonLineRoundTripsEveryValueExactly) {
   EXPECT_TRUE(SameResult(record, back));
   EXPECT_EQ(back.draw.translation_m, record.draw.translation_m);
   EXPECT_EQ(back.draw.lighting_seed_offset, record.draw.lighting_seed_offset);
-  EXPECT_TRUE(std::isnan(back.final_feature_error));
-  EXPECT_EQ(back.wall_time_s, 1.25);
-  EXPECT_EQ(back.timing_ms.render, 6.5);
-  EXPECT_EQ(back.detail, record.detail);
+  EXPECT_TRUE(std::isnan(back.result.final_error_norm));
+  EXPECT_EQ(back.result.wall_time_s, 1.25);
+  EXPECT_EQ(back.result.timing_ms.render, 6.5);
+  EXPECT_EQ(back.result.detail, record.result.detail);
   EXPECT_EQ(back.run_sets, record.run_sets);
 
   TrialRecord changed = record;
-  changed.iterations += 1;
+  changed.result.iterations += 1;
   EXPECT_FALSE(SameResult(record, changed));
   changed = record;
-  changed.wall_time_s = 99.0;  // timing differs from run to run: not a different result
+  changed.result.wall_time_s = 99.0;  // timing differs from run to run: not a different result
   EXPECT_TRUE(SameResult(record, changed));
 }
 
@@ -128,6 +129,29 @@ TEST_F(SweepDirectoryTest, MalformedLineNamesFileAndLine) {
     EXPECT_EQ(std::string(error.what()).rfind("out/trials.jsonl: line 7: not a trial record", 0),
               0u)
         << error.what();
+  }
+}
+
+TEST_F(SweepDirectoryTest, OutcomesRoundTripAndAnUnknownOneIsRefused) {
+  TrialRecord record = ExampleRecord(1, "pvs");
+  record.result.outcome = episode::Outcome::kTargetLost;
+  EXPECT_EQ(ParseTrialJson(TrialJsonLine(record), "t", 1).outcome(), "target_lost");
+  const TrialRecord unreachable = MakeUnreachableRecord(1, "pvs", record.draw, "too far");
+  const TrialRecord back = ParseTrialJson(TrialJsonLine(unreachable), "t", 1);
+  EXPECT_FALSE(back.reachable);
+  EXPECT_EQ(back.outcome(), kUnreachableOutcome);
+  EXPECT_EQ(back.result.detail, "too far");
+  EXPECT_TRUE(std::isnan(back.result.final_error.translation_norm_mm));
+  std::string line = TrialJsonLine(record);
+  const std::string::size_type at = line.find("target_lost");
+  ASSERT_NE(at, std::string::npos);
+  line.replace(at, 11, "lost_target");
+  try {
+    ParseTrialJson(line, "out/trials.jsonl", 3);
+    FAIL() << "no error";
+  } catch (const InputError& error) {
+    EXPECT_EQ(std::string(error.what()),
+              "out/trials.jsonl: line 3: not a trial record: unknown outcome \"lost_target\"");
   }
 }
 
@@ -222,7 +246,7 @@ TEST_F(SweepDirectoryTest, AManifestOrTrialLogLargerThanAnySweepWritesIsRefusedU
 TEST_F(SweepDirectoryTest, RepeatedRecordWithOtherResultsIsAnError) {
   const std::string path = Dir("trials.jsonl");
   TrialRecord other = ExampleRecord(0, "pvs");
-  other.outcome = "diverged";
+  other.result.outcome = episode::Outcome::kDiverged;
   std::ofstream(path) << TrialJsonLine(ExampleRecord(0, "pvs"))
                       << TrialJsonLine(ExampleRecord(0, "pvs")) << TrialJsonLine(other);
   try {
@@ -313,8 +337,8 @@ TEST_F(SweepDirectoryTest, ADiskFullWhileTheManifestIsWrittenLeavesAFolderTheSam
     const rlim_t hard = limit.rlim_max;
     limit.rlim_cur = kLimit;
     ::setrlimit(RLIMIT_FSIZE, &limit);
-    const bool refused = !OpenError(Dir("full"), manifest).empty() &&
-                         !OpenError(Dir("full/made"), manifest).empty();
+    const bool refused =
+        !OpenError(Dir("full"), manifest).empty() && !OpenError(Dir("full/made"), manifest).empty();
     const bool left_nothing = fs::is_empty(Dir("full"));
     limit.rlim_cur = hard;
     ::setrlimit(RLIMIT_FSIZE, &limit);

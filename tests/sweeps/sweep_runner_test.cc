@@ -51,7 +51,7 @@ void ExpectSameRecords(const std::vector<TrialRecord>& expected,
   for (std::size_t i = 0; i < expected.size(); ++i) {
     EXPECT_TRUE(SameResult(expected[i], actual[i]))
         << "record " << i << ": trial " << actual[i].draw.trial << " " << actual[i].controller
-        << " " << actual[i].outcome << " vs " << expected[i].outcome;
+        << " " << actual[i].outcome() << " vs " << expected[i].outcome();
   }
 }
 
@@ -111,10 +111,11 @@ TEST_F(SweepRunnerTest, ReferenceSweepRecordsEveryTrialUnderEveryController) {
     EXPECT_EQ(pvs.draw.trial, trial);
     // Every controller starts from the same draw, hence the same initial pose error.
     EXPECT_EQ(pvs.draw.translation_m, lwt.draw.translation_m);
-    EXPECT_NEAR(pvs.initial_error.translation_norm_mm, lwt.initial_error.translation_norm_mm, 1e-9);
+    EXPECT_NEAR(pvs.result.initial_error.translation_norm_mm,
+                lwt.result.initial_error.translation_norm_mm, 1e-9);
     EXPECT_EQ(pvs.draw.level, trial % 5);
-    if (pvs.outcome != kUnreachableOutcome) {
-      EXPECT_LE(pvs.iterations, 6);
+    if (pvs.reachable) {
+      EXPECT_LE(pvs.result.iterations, 6);
     }
   }
   for (const char* name : {"sweep.json", "spec.yaml", "trials.jsonl", "trials.csv", "results.csv",
@@ -137,11 +138,11 @@ TEST_F(SweepRunnerTest, SevenJointArmSweepsOnTheSameDraws) {
     // The draws are the spec's and the seed's, not the arm's: the same starts as the UR10e's.
     EXPECT_EQ(records[i].draw.translation_m, (*reference_records_)[i].draw.translation_m);
     EXPECT_EQ(records[i].controller, (*reference_records_)[i].controller);
-    if (records[i].outcome == kUnreachableOutcome) continue;
+    if (!records[i].reachable) continue;
     ++ran;
-    EXPECT_NEAR(records[i].initial_error.translation_norm_mm,
-                (*reference_records_)[i].initial_error.translation_norm_mm, 1e-6);
-    EXPECT_LE(records[i].iterations, 6);
+    EXPECT_NEAR(records[i].result.initial_error.translation_norm_mm,
+                (*reference_records_)[i].result.initial_error.translation_norm_mm, 1e-6);
+    EXPECT_LE(records[i].result.iterations, 6);
   }
   EXPECT_GT(ran, 0);
 }
@@ -222,7 +223,7 @@ TEST_F(SweepRunnerTest, AnInterruptedSweepKeepsOnlyFinishedEpisodesAndResumes) {
   EXPECT_LT(first.ran, kControllers * kTrials);
   const std::vector<TrialRecord> partial = ReadTrialRecords(Dir("interrupted/trials.jsonl"), false);
   EXPECT_EQ(static_cast<int>(partial.size()), first.ran);
-  for (const TrialRecord& record : partial) EXPECT_NE(record.outcome, "interrupted");
+  for (const TrialRecord& record : partial) EXPECT_NE(record.outcome(), "interrupted");
   const SweepReport second = RunSweep(TinySpec(), Options(Dir("interrupted"), 2));
   EXPECT_TRUE(second.complete);
   ExpectSameRecords(*reference_records_, ReadTrialRecords(Dir("interrupted/trials.jsonl"), false));
@@ -279,7 +280,7 @@ TEST_F(SweepRunnerTest, MergingShardsThatDisagreeOnATrialIsRefused) {
   fs::copy(Dir("reference"), shard,
            fs::copy_options::recursive | fs::copy_options::overwrite_existing);
   std::vector<TrialRecord> records = ReadTrialRecords(shard + "/trials.jsonl", false);
-  records[3].iterations += 1;
+  records[3].result.iterations += 1;
   std::ofstream out(shard + "/trials.jsonl", std::ios::trunc);
   for (const TrialRecord& record : records) out << TrialJsonLine(record);
   out.close();
@@ -301,11 +302,13 @@ TEST_F(SweepRunnerTest, UnreachableStartsAreRecordedAsTheirOwnOutcome) {
   ASSERT_EQ(records.size(), std::size_t{kControllers} * kTrials);
   int unreachable = 0;
   for (const TrialRecord& record : records) {
-    if (record.outcome != kUnreachableOutcome) continue;
+    if (record.reachable) continue;
     ++unreachable;
-    EXPECT_FALSE(record.passed);
-    EXPECT_EQ(record.iterations, 0);
-    EXPECT_NE(record.detail.find("start pose unreachable"), std::string::npos) << record.detail;
+    EXPECT_EQ(record.outcome(), kUnreachableOutcome);
+    EXPECT_FALSE(record.result.passed);
+    EXPECT_EQ(record.result.iterations, 0);
+    EXPECT_NE(record.result.detail.find("start pose unreachable"), std::string::npos)
+        << record.result.detail;
   }
   EXPECT_GE(unreachable, 2);
   const GroupResult& all = report.results.groups[1];  // pvs, all levels
@@ -334,9 +337,9 @@ TEST_F(SweepRunnerTest, RandomLightingDrawsOtherLightPerTrial) {
   for (int i = 0; i < 2; ++i) {
     // Same start pose, other light: the same pose error but another image error.
     EXPECT_EQ(lit[i].draw.translation_m, unlit[i].draw.translation_m);
-    EXPECT_NEAR(lit[i].initial_error.translation_norm_mm,
-                unlit[i].initial_error.translation_norm_mm, 1e-9);
-    EXPECT_NE(lit[i].initial_feature_error, unlit[i].initial_feature_error);
+    EXPECT_NEAR(lit[i].result.initial_error.translation_norm_mm,
+                unlit[i].result.initial_error.translation_norm_mm, 1e-9);
+    EXPECT_NE(lit[i].result.initial_error_norm, unlit[i].result.initial_error_norm);
   }
 }
 

@@ -55,15 +55,17 @@ TrialRecord Record(const std::string& controller, int trial, int level, const st
   record.controller = controller;
   record.draw.trial = trial;
   record.draw.level = level;
-  record.outcome = outcome;
-  record.passed = passed;
-  record.iterations = iterations;
-  record.final_error.translation_norm_mm = translation_mm;
-  record.final_error.rotation_norm_deg = translation_mm / 10.0;
-  record.wall_time_s = iterations * 0.01;
-  if (outcome == kUnreachableOutcome) {
-    record.final_error.translation_norm_mm = std::numeric_limits<double>::quiet_NaN();
-    record.final_error.rotation_norm_deg = std::numeric_limits<double>::quiet_NaN();
+  record.reachable = outcome != kUnreachableOutcome;
+  episode::EpisodeResult& result = record.result;
+  if (record.reachable) result.outcome = ParseEnum<episode::Outcome>(outcome).value();
+  result.passed = passed;
+  result.iterations = iterations;
+  result.final_error.translation_norm_mm = translation_mm;
+  result.final_error.rotation_norm_deg = translation_mm / 10.0;
+  result.wall_time_s = iterations * 0.01;
+  if (!record.reachable) {
+    result.final_error.translation_norm_mm = std::numeric_limits<double>::quiet_NaN();
+    result.final_error.rotation_norm_deg = std::numeric_limits<double>::quiet_NaN();
   }
   return record;
 }
