@@ -9,7 +9,7 @@ find_package(pybind11 2.10 CONFIG REQUIRED)
 
 pybind11_add_module(pvsim_python MODULE pvsim_module.cc)
 set_target_properties(pvsim_python PROPERTIES OUTPUT_NAME pvsim LIBRARY_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/python)
-target_link_libraries(pvsim_python PRIVATE pvsim_cli)
+target_link_libraries(pvsim_python PRIVATE pvsim_sweeps)
 target_compile_definitions(pvsim_python PRIVATE PVSIM_DATA_DIR="${PROJECT_SOURCE_DIR}" PVSIM_VERSION="${PROJECT_VERSION}")
 pvsim_warnings(pvsim_python)
 

@@ -23,10 +23,10 @@
 
 #include <yaml-cpp/yaml.h>
 
-#include "cli/run_episode.h"
 #include "core/errors.h"
 #include "episode/episode_runner.h"
 #include "episode/scenario.h"
+#include "outputs/run_episode.h"
 #include "render/renderer.h"
 #include "spec/spec_loader.h"
 #include "spec/stage_options.h"
@@ -597,11 +597,11 @@ class CtrlC {
 };
 
 py::dict Run(const spec::EpisodeSpec& spec, const std::optional<std::string>& out, bool video) {
-  cli::EpisodeRunOutput output;
+  outputs::EpisodeRunOutput output;
   CtrlC ctrl_c;
   {
     py::gil_scoped_release release;
-    output = cli::RunEpisode(spec, out.value_or(""), video, nullptr, ctrl_c.flag());
+    output = outputs::RunEpisode(spec, out.value_or(""), video, nullptr, ctrl_c.flag());
   }
   ctrl_c.Raise();  // after the run directory is written, as pvsim run writes it
   py::dict summary = JsonLoads(output.summary_json);

@@ -9,8 +9,8 @@
 #include <memory>
 
 #include "cli/commands.h"
-#include "cli/run_episode.h"
 #include "episode/episode_runner.h"
+#include "outputs/run_episode.h"
 #include "spec/spec_loader.h"
 
 namespace pvsim::cli {
@@ -51,7 +51,7 @@ std::string DefaultOutDir(const std::string& spec_path) {
   return "runs/" + stem;
 }
 
-void PrintSummary(const spec::EpisodeSpec& spec, const EpisodeRunOutput& output) {
+void PrintSummary(const spec::EpisodeSpec& spec, const outputs::EpisodeRunOutput& output) {
   const episode::EpisodeResult& result = output.result;
   const episode::PoseErrorReport& error = result.final_error;
   std::printf("pvsim run: %s, %s features, %s motion, %s lighting\n", spec.source.label().c_str(),
@@ -94,8 +94,8 @@ int RunEpisodeCommand(const RunArguments& arguments, const CommandContext& conte
   std::signal(SIGTERM, OnInterrupt);
   ProgressLine progress(spec.stop.max_iterations);
   const bool show_progress = !arguments.quiet && ::isatty(STDERR_FILENO);
-  const EpisodeRunOutput output =
-      RunEpisode(spec, out_dir, arguments.video, show_progress ? &progress : nullptr, &interrupted);
+  const outputs::EpisodeRunOutput output =
+      outputs::RunEpisode(spec, out_dir, arguments.video, show_progress ? &progress : nullptr, &interrupted);
   std::signal(SIGINT, SIG_DFL);
   std::signal(SIGTERM, SIG_DFL);
   if (!arguments.quiet) PrintSummary(spec, output);

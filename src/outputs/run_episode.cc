@@ -1,5 +1,5 @@
 // One episode as `pvsim run` runs it: world, renderer, episode, optional video and run directory.
-#include "cli/run_episode.h"
+#include "outputs/run_episode.h"
 
 #include <memory>
 #include <optional>
@@ -11,7 +11,7 @@
 #include "spec/spec_loader.h"
 #include "spec/stage_options.h"
 
-namespace pvsim::cli {
+namespace pvsim::outputs {
 namespace {
 
 /// Passes every iteration to each of two observers (either may be null).
@@ -37,23 +37,22 @@ EpisodeRunOutput RunEpisode(const spec::EpisodeSpec& spec, const std::string& ou
   if (video && out_dir.empty()) {
     throw InputError("run", "video", "needs a run directory (out) to write video.mp4 into");
   }
-  if (video) outputs::CheckVideoFrameFits(spec);  // before its buffers are sized from it
-  std::optional<outputs::RunDirectory> run_directory;  // removed again unless the run completes
+  if (video) CheckVideoFrameFits(spec);       // before its buffers are sized from it
+  std::optional<RunDirectory> run_directory;  // removed again unless the run completes
   if (!out_dir.empty()) run_directory.emplace(out_dir);
 
   // The video's outside view is rendered by the same renderer at panel size: grow its off-screen
   // buffer.
-  const outputs::VideoLayout layout =
-      outputs::MakeVideoLayout(spec.video, spec.camera.width, spec.camera.height);
+  const VideoLayout layout = MakeVideoLayout(spec.video, spec.camera.width, spec.camera.height);
   const world::World world(
       video ? spec::MakeWorldOptions(spec, layout.panel_width, layout.panel_height)
             : spec::MakeWorldOptions(spec));
   render::Renderer renderer(world.model());
   episode::Episode episode(spec, world, renderer);
-  std::unique_ptr<outputs::VideoWriter> video_writer;
+  std::unique_ptr<VideoWriter> video_writer;
   if (video) {
-    video_writer = std::make_unique<outputs::VideoWriter>(
-        run_directory->PathOf("video.mp4"), spec.video, world, renderer, episode.scenario());
+    video_writer = std::make_unique<VideoWriter>(run_directory->PathOf("video.mp4"), spec.video,
+                                                 world, renderer, episode.scenario());
   }
 
   ObserverPair observers(progress, video_writer.get());
@@ -69,7 +68,7 @@ EpisodeRunOutput RunEpisode(const spec::EpisodeSpec& spec, const std::string& ou
     output.video_height = video_writer->layout().frame_height;
     output.video_codec = video_writer->codec();
   }
-  output.summary_json = outputs::SummaryJson(spec, output.result, renderer.gl_renderer());
+  output.summary_json = SummaryJson(spec, output.result, renderer.gl_renderer());
   if (run_directory) {
     run_directory->WriteText("spec.yaml", spec::WriteResolvedSpec(spec));
     run_directory->WriteText("log.csv", episode.log().ToCsv());
@@ -80,4 +79,4 @@ EpisodeRunOutput RunEpisode(const spec::EpisodeSpec& spec, const std::string& ou
   return output;
 }
 
-}  // namespace pvsim::cli
+}  // namespace pvsim::outputs

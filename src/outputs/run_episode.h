@@ -1,5 +1,5 @@
-// What `pvsim run` does with a loaded spec, shared by the command line and the Python module: one
-// episode, its run directory (optional) and its summary.
+// What `pvsim run` does with a loaded spec, shared by the command line and the Python module: the
+// World, Renderer and Episode of one episode, its run directory (optional) and its summary.
 #pragma once
 
 #include <atomic>
@@ -8,7 +8,7 @@
 #include "episode/episode_runner.h"
 #include "spec/episode_spec.h"
 
-namespace pvsim::cli {
+namespace pvsim::outputs {
 
 /// What one run produced.
 struct EpisodeRunOutput {
@@ -30,4 +30,4 @@ EpisodeRunOutput RunEpisode(const spec::EpisodeSpec& spec, const std::string& ou
                             episode::EpisodeObserver* progress = nullptr,
                             const std::atomic<bool>* interrupt = nullptr);
 
-}  // namespace pvsim::cli
+}  // namespace pvsim::outputs
