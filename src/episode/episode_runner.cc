@@ -1,4 +1,5 @@
-// The closed loop of one episode and its stop rules; the only per-iteration work is computing.
+// The closed loop of one episode: the plant, the servo fed each frame, the stop rules asked each
+// iteration, the log; nothing is allocated per iteration.
 #include "episode/episode_runner.h"
 
 #include <algorithm>
@@ -214,7 +215,7 @@ void Episode::Sense() {
   sample.final_stage = servo_.final_stage();
   sample.interrupted = loop_.interrupt && loop_.interrupt->load();
   loop_.previous_pose = w_T_cam;
-  Record(spec_.stop, sample, loop_.history);
+  UpdateStopHistory(spec_.stop, sample, loop_.history);
   loop_.decision =
       EvaluateStopRules(spec_.stop, loop_.history, sample, [this] { return NearGoalEvidence(); });
   const Clock::time_point t3 = Clock::now();

@@ -43,7 +43,7 @@ std::string Describe(const NearEvidence& near) {
 
 }  // namespace
 
-void Record(const spec::StopSpec& rules, const ServoSample& sample, StopHistory& history) {
+void UpdateStopHistory(const spec::StopSpec& rules, const ServoSample& sample, StopHistory& history) {
   if (sample.iteration == 0 || sample.phase_began) {
     if (sample.iteration == 0) history = StopHistory{};
     history.phase_initial_error = sample.error_norm;

@@ -37,7 +37,7 @@ struct NearEvidence {
   double similarity = 1.0;
 };
 
-/// The progress bookkeeping the rules read; Record() updates it once per iteration.
+/// The progress bookkeeping the rules read; UpdateStopHistory() updates it once per iteration.
 struct StopHistory {
   double phase_initial_error = 0.0;  // ‖e‖ when the current phase began
   double best_error = 0.0;           // the least ‖e‖ of the phase, improved by 0.5 % steps
@@ -56,7 +56,7 @@ struct StopDecision {
 };
 
 /// Folds one iteration's sample into the history.
-void Record(const spec::StopSpec& rules, const ServoSample& sample, StopHistory& history);
+void UpdateStopHistory(const spec::StopSpec& rules, const ServoSample& sample, StopHistory& history);
 
 /// The camera has stopped moving (still for the window), or sits at the error's noise floor: the
 /// only states in which `converged` is possible, and so the only ones that need NearEvidence.

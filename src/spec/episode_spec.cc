@@ -1,4 +1,5 @@
-// Helpers of the episode spec values: subband names, light field shapes and key-by-key equality.
+// Helpers of the episode spec values: the light fields' kinds, a key's source file, and key-by-key
+// equality.
 #include "spec/episode_spec.h"
 
 #include <algorithm>

@@ -1,4 +1,4 @@
-// The spec's blocks converted into the stages' own option types.
+// The world's options gathered from the spec's blocks.
 #include "spec/stage_options.h"
 
 namespace pvsim::spec {

@@ -1,5 +1,6 @@
-// How a spec configures each stage: the options of the world, the lighting, the features, the
-// control law and the motion, converted from the spec's blocks.
+// The world's options gathered from a spec: the one stage whose options come from several of the
+// spec's blocks (scene, arm, camera, target, motion.timestep); the other blocks are their stages'
+// own option types already.
 #pragma once
 
 #include "spec/episode_spec.h"

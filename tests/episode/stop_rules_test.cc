@@ -27,7 +27,7 @@ Trace Replay(const spec::StopSpec& rules, std::vector<ServoSample> samples, Near
   StopHistory history;
   for (std::size_t k = 0; k < samples.size(); ++k) {
     samples[k].iteration = static_cast<int>(k);
-    Record(rules, samples[k], history);
+    UpdateStopHistory(rules, samples[k], history);
     trace.decision = EvaluateStopRules(rules, history, samples[k], [&] {
       ++trace.evidence_requests;
       return near;
