@@ -17,10 +17,12 @@ Gains ThesisGains::At(double error_norm, int) const {
   return {std::pow(10.0, log_ne - 7.5), std::pow(10.0, 2.0 * log_ne - 21.0)};
 }
 
-void AdaptiveGains::Observe(double gain_ratio, double cost_ratio) {
-  if (!std::isfinite(gain_ratio) || !std::isfinite(cost_ratio)) return;
+void AdaptiveGains::Observe(const UpdateOutcome& outcome) {
+  const double gain_ratio = outcome.gain_ratio;
+  if (!std::isfinite(gain_ratio) || !std::isfinite(outcome.cost_ratio)) return;
   if (damped_) {
-    slow_updates_ = cost_ratio > 1.0 - kStallDecrease ? slow_updates_ + 1 : 0;
+    const bool slow = !outcome.saturated && outcome.cost_ratio > 1.0 - kStallDecrease;
+    slow_updates_ = slow ? slow_updates_ + 1 : 0;
     if (slow_updates_ >= kStallUpdates) {
       damped_ = false;
       mu_ = kMinMu;
@@ -55,8 +57,11 @@ Vector6d LevenbergMarquardtLaw::ComputeTwist(const Matrix6d& H, const Vector6d& 
                                              double error_norm, int iteration) {
   const double cost = 0.5 * error_norm * error_norm;
   if (schedule_->adaptive() && previous_.valid && previous_.predicted_decrease > 0.0) {
-    schedule_->Observe((previous_.cost - cost) / previous_.predicted_decrease,
-                       previous_.cost > 0.0 ? cost / previous_.cost : 1.0);
+    UpdateOutcome outcome;
+    outcome.gain_ratio = (previous_.cost - cost) / previous_.predicted_decrease;
+    outcome.cost_ratio = previous_.cost > 0.0 ? cost / previous_.cost : 1.0;
+    outcome.saturated = previous_.saturated;
+    schedule_->Observe(outcome);
   }
   const Gains gains = schedule_->At(error_norm, iteration);
   last_step_.lambda = gains.lambda;
@@ -85,6 +90,7 @@ Vector6d LevenbergMarquardtLaw::ComputeTwist(const Matrix6d& H, const Vector6d& 
     previous_.valid = last_step_.solved;
     previous_.cost = cost;
     previous_.predicted_decrease = -(g.dot(step) + 0.5 * step.dot(H * step));
+    previous_.saturated = last_step_.saturation_scale < 1.0;
   }
   return v_c;
 }

@@ -14,16 +14,23 @@ struct Gains {
   double mu = 0.0;
 };
 
+/// What the last update achieved, for the schedules that adapt to it.
+struct UpdateOutcome {
+  // The cost's actual decrease over the decrease the model (H, g of that update) predicted for
+  // the step taken.
+  double gain_ratio = 1.0;
+  double cost_ratio = 1.0;  // the cost ½‖e‖² after the step over the cost before
+  bool saturated = false;   // the twist was scaled down to the speed limits
+};
+
 /// How λ and μ evolve over an episode.
 class GainSchedule {
  public:
   virtual ~GainSchedule() = default;
   /// The gains of update `iteration` (0-based) for an error of norm `error_norm` (feature units).
   virtual Gains At(double error_norm, int iteration) const = 0;
-  /// What the last update achieved: `gain_ratio` is the cost's actual decrease over the decrease
-  /// the model (H, g of that update) predicted for the step taken, `cost_ratio` the cost after it
-  /// over the cost before. Schedules that adapt override this; the others ignore it.
-  virtual void Observe(double /*gain_ratio*/, double /*cost_ratio*/) {}
+  /// What the last update achieved; schedules that adapt override this, the others ignore it.
+  virtual void Observe(const UpdateOutcome& /*outcome*/) {}
   /// Back to the gains of a fresh start (the law restarts, e.g. at a new scale-space stage).
   virtual void Reset() {}
   /// Whether At() depends on Observe(): the law then measures the gain ratio of every update.
@@ -66,8 +73,9 @@ class ThesisGains : public GainSchedule {
 
 /// ViSP's two phases with both ends adapted to the servo (docs/method.md#control-law): λ constant;
 /// μ = `damped_mu` (ViSP's 0.01) while the damped steps make progress, and from the update at which
-/// the cost fell by less than kStallDecrease for kStallUpdates updates in a row (where ViSP switches
-/// at the fixed update 90), μ starts at kMinMu and follows Levenberg–Marquardt's gain ratio ρ of the
+/// the cost fell by less than kStallDecrease for kStallUpdates unsaturated updates in a row (where
+/// ViSP switches at the fixed update 90; a step held back by the speed limits says nothing about
+/// the damping), μ starts at kMinMu and follows Levenberg–Marquardt's gain ratio ρ of the
 /// last update (Nielsen's rule; Madsen, Nielsen & Tingleff, "Methods for non-linear least squares
 /// problems", 2004, §3.2): ρ > 0: μ ← μ·max(1/3, 1 − (2ρ − 1)³); ρ ≤ 0 (the cost rose): μ ← μ·ν and
 /// ν doubles; μ within [kMinMu, kMaxMu].
@@ -87,7 +95,7 @@ class AdaptiveGains : public GainSchedule {
     Reset();
   }
   Gains At(double, int) const override { return {lambda_, mu_}; }
-  void Observe(double gain_ratio, double cost_ratio) override;
+  void Observe(const UpdateOutcome& outcome) override;
   void Reset() override {
     mu_ = damped_mu_;
     nu_ = 2.0;
@@ -102,7 +110,8 @@ class AdaptiveGains : public GainSchedule {
   double mu_ = 0.0;
   double nu_ = 2.0;
   bool damped_ = true;    // in the first phase
-  int slow_updates_ = 0;  // consecutive first-phase updates that lowered the cost too little
+  int slow_updates_ = 0;  // consecutive unsaturated first-phase updates that lowered the cost
+                          // too little
 };
 
 /// v_c = −λ (H + μ·diag(H))⁻¹ g with g = Lᵀe, then saturated (docs/method.md#control-law);
@@ -149,6 +158,7 @@ class LevenbergMarquardtLaw : public ControlLaw {
     bool valid = false;
     double cost = 0.0;  // ½‖e‖²
     double predicted_decrease = 0.0;  // −(gᵀδ + ½δᵀHδ) for the step δ = v_c·period
+    bool saturated = false;
   };
   PreviousUpdate previous_;
 };

@@ -130,40 +130,51 @@ TEST(LevenbergMarquardtLawTest, ThesisScheduleFollowsPrintedFormula) {
   EXPECT_EQ(thesis.At(0.0, 0).lambda, 0.0);
 }
 
+UpdateOutcome Outcome(double gain_ratio, double cost_ratio, bool saturated = false) {
+  UpdateOutcome outcome;
+  outcome.gain_ratio = gain_ratio;
+  outcome.cost_ratio = cost_ratio;
+  outcome.saturated = saturated;
+  return outcome;
+}
+
 TEST(LevenbergMarquardtLawTest, AdaptiveScheduleLeavesTheDampedPhaseWhenTheCostStalls) {
   AdaptiveGains gains(15.0, 0.01);
   EXPECT_EQ(gains.At(1.0, 0).mu, 0.01);
   EXPECT_EQ(gains.At(1.0, 0).lambda, 15.0);
   // Two slow updates, then a fast one: the count starts again; the gain ratio is ignored while
   // damped.
-  gains.Observe(-5.0, 0.99);
-  gains.Observe(-5.0, 0.97);
-  gains.Observe(1.0, 0.5);
-  gains.Observe(1.0, 1.0 - AdaptiveGains::kStallDecrease);  // exactly the threshold: progress
+  gains.Observe(Outcome(-5.0, 0.99));
+  gains.Observe(Outcome(-5.0, 0.97));
+  gains.Observe(Outcome(1.0, 0.5));
+  gains.Observe(Outcome(1.0, 1.0 - AdaptiveGains::kStallDecrease));  // the threshold: progress
+  EXPECT_EQ(gains.At(1.0, 0).mu, 0.01);
+  // Saturated steps are held back by the speed limits, not by the damping: they never count.
+  for (int update = 0; update < 10; ++update) gains.Observe(Outcome(1.0, 0.999, true));
   EXPECT_EQ(gains.At(1.0, 0).mu, 0.01);
   for (int update = 0; update < AdaptiveGains::kStallUpdates - 1; ++update) {
-    gains.Observe(1.0, 0.999);
+    gains.Observe(Outcome(1.0, 0.999));
     EXPECT_EQ(gains.At(1.0, 0).mu, 0.01) << update;
   }
-  gains.Observe(1.0, 0.999);
+  gains.Observe(Outcome(1.0, 0.999));
   EXPECT_EQ(gains.At(1.0, 0).mu, AdaptiveGains::kMinMu);
   // Then Nielsen's rule: ρ ≤ 0 multiplies by ν = 2, 4, 8, ...; ρ > 0 by max(1/3, 1 − (2ρ − 1)³) and
   // resets ν; μ never leaves [kMinMu, kMaxMu].
-  gains.Observe(-0.1, 1.2);
+  gains.Observe(Outcome(-0.1, 1.2));
   EXPECT_DOUBLE_EQ(gains.At(1.0, 0).mu, 2e-4);
-  gains.Observe(0.0, 1.0);
+  gains.Observe(Outcome(0.0, 1.0));
   EXPECT_DOUBLE_EQ(gains.At(1.0, 0).mu, 8e-4);
-  gains.Observe(0.75, 0.5);
+  gains.Observe(Outcome(0.75, 0.5));
   EXPECT_DOUBLE_EQ(gains.At(1.0, 0).mu, 8e-4 * 0.875);
-  gains.Observe(0.5, 0.5);  // 1 − 0³
+  gains.Observe(Outcome(0.5, 0.5));  // 1 − 0³
   EXPECT_DOUBLE_EQ(gains.At(1.0, 0).mu, 8e-4 * 0.875);
-  gains.Observe(-1.0, 2.0);
+  gains.Observe(Outcome(-1.0, 2.0));
   EXPECT_DOUBLE_EQ(gains.At(1.0, 0).mu, 8e-4 * 0.875 * 2.0);
-  for (int update = 0; update < 10; ++update) gains.Observe(1.0, 0.1);  // factor 1/3 each
+  for (int update = 0; update < 10; ++update) gains.Observe(Outcome(1.0, 0.1));  // factor 1/3 each
   EXPECT_EQ(gains.At(1.0, 0).mu, AdaptiveGains::kMinMu);
-  for (int update = 0; update < 40; ++update) gains.Observe(-1.0, 2.0);
+  for (int update = 0; update < 40; ++update) gains.Observe(Outcome(-1.0, 2.0));
   EXPECT_EQ(gains.At(1.0, 0).mu, AdaptiveGains::kMaxMu);
-  gains.Observe(std::nan(""), 1.0);  // an undefined ratio changes nothing
+  gains.Observe(Outcome(std::nan(""), 1.0));  // an undefined ratio changes nothing
   EXPECT_EQ(gains.At(1.0, 0).mu, AdaptiveGains::kMaxMu);
   gains.Reset();
   EXPECT_EQ(gains.At(1.0, 0).mu, 0.01);
@@ -173,12 +184,14 @@ TEST(LevenbergMarquardtLawTest, AdaptiveScheduleLeavesTheDampedPhaseWhenTheCostS
 class RecordingGains : public GainSchedule {
  public:
   Gains At(double, int) const override { return {10.0, 0.05}; }
-  void Observe(double gain_ratio, double cost_ratio) override {
-    gain_ratios.push_back(gain_ratio);
-    cost_ratios.push_back(cost_ratio);
+  void Observe(const UpdateOutcome& outcome) override {
+    gain_ratios.push_back(outcome.gain_ratio);
+    cost_ratios.push_back(outcome.cost_ratio);
+    saturated.push_back(outcome.saturated);
   }
   bool adaptive() const override { return true; }
   std::vector<double> gain_ratios, cost_ratios;
+  std::vector<bool> saturated;
 };
 
 TEST(LevenbergMarquardtLawTest, LawFeedsTheGainRatioOfTheStepItTook) {
@@ -227,11 +240,20 @@ TEST(LevenbergMarquardtLawTest, LawFeedsTheGainRatioOfTheStepItTook) {
     if (curvature > 0.0) {
       EXPECT_GT(std::abs(recorded.gain_ratios[0] - 1.0), 1e-3);
     }
+    for (const bool saturated : recorded.saturated) EXPECT_FALSE(saturated);
     // A restart forgets the last step: the next update feeds nothing.
     law.Reset();
     law.ComputeTwist(L.transpose() * L, L.transpose() * e0, e0.norm(), 0);
     EXPECT_EQ(recorded.gain_ratios.size(), 4u);
   }
+  // A twist scaled down to the speed limit is reported as saturated.
+  auto recording = std::make_unique<RecordingGains>();
+  RecordingGains& recorded = *recording;
+  LevenbergMarquardtLaw law(std::move(recording), false, TwistLimits{1e-6, 1e-6}, false, period);
+  law.ComputeTwist(L.transpose() * L, L.transpose() * e0, e0.norm(), 0);
+  law.ComputeTwist(L.transpose() * L, L.transpose() * e0, e0.norm(), 1);
+  ASSERT_EQ(recorded.saturated.size(), 1u);
+  EXPECT_TRUE(recorded.saturated[0]);
 }
 
 TEST(LevenbergMarquardtLawTest, SaturationScalesUniformlyAndKeepsDirection) {
