@@ -78,7 +78,7 @@ std::unique_ptr<ControlLaw> MakeControlLaw(const ControlSpec& spec, const std::s
   PVSIM_THROW_UNLESS(schedule != nullptr, static_cast<int>(spec.gains));
   const TwistLimits limits{spec.max_linear_speed, spec.max_angular_speed_deg / kRadToDeg};
   return std::make_unique<LevenbergMarquardtLaw>(std::move(schedule), gauss_newton, limits,
-                                                 spec.chatter_damping, spec.period);
+                                                 spec.chatter_damping);
 }
 
 }  // namespace pvsim::control

@@ -18,36 +18,19 @@ Gains ThesisGains::At(double error_norm, int) const {
 }
 
 void AdaptiveGains::Observe(const UpdateOutcome& outcome) {
-  const double gain_ratio = outcome.gain_ratio;
-  if (!std::isfinite(gain_ratio) || !std::isfinite(outcome.cost_ratio)) return;
-  if (damped_) {
-    const bool slow = !outcome.saturated && outcome.cost_ratio > 1.0 - kStallDecrease;
-    slow_updates_ = slow ? slow_updates_ + 1 : 0;
-    if (slow_updates_ >= kStallUpdates) {
-      damped_ = false;
-      mu_ = kMinMu;
-    }
-    return;
-  }
-  if (gain_ratio > 0.0) {
-    const double t = 2.0 * gain_ratio - 1.0;
-    mu_ *= std::max(1.0 / 3.0, 1.0 - t * t * t);
-    nu_ = 2.0;
-  } else {
-    mu_ *= nu_;
-    nu_ *= 2.0;
-  }
-  mu_ = std::clamp(mu_, kMinMu, kMaxMu);
+  if (!damped_ || !std::isfinite(outcome.cost_ratio)) return;
+  const bool slow = !outcome.saturated && outcome.cost_ratio > 1.0 - kStallDecrease;
+  slow_updates_ = slow ? slow_updates_ + 1 : 0;
+  damped_ = slow_updates_ < kStallUpdates;
 }
 
 LevenbergMarquardtLaw::LevenbergMarquardtLaw(std::unique_ptr<GainSchedule> schedule,
                                              bool gauss_newton, TwistLimits limits,
-                                             bool chatter_damping, double period)
+                                             bool chatter_damping)
     : schedule_(std::move(schedule)),
       gauss_newton_(gauss_newton),
       limits_(limits),
-      chatter_damping_(chatter_damping),
-      period_(period) {
+      chatter_damping_(chatter_damping) {
   PVSIM_THROW_UNLESS(schedule_ != nullptr, "no gain schedule");
   PVSIM_THROW_UNLESS(limits_.max_linear_speed > 0.0 && limits_.max_angular_speed > 0.0,
                      limits_.max_linear_speed, limits_.max_angular_speed);
@@ -56,10 +39,9 @@ LevenbergMarquardtLaw::LevenbergMarquardtLaw(std::unique_ptr<GainSchedule> sched
 Vector6d LevenbergMarquardtLaw::ComputeTwist(const Matrix6d& H, const Vector6d& g,
                                              double error_norm, int iteration) {
   const double cost = 0.5 * error_norm * error_norm;
-  if (schedule_->adaptive() && previous_.valid && previous_.predicted_decrease > 0.0) {
+  if (schedule_->adaptive() && previous_.valid && previous_.cost > 0.0) {
     UpdateOutcome outcome;
-    outcome.gain_ratio = (previous_.cost - cost) / previous_.predicted_decrease;
-    outcome.cost_ratio = previous_.cost > 0.0 ? cost / previous_.cost : 1.0;
+    outcome.cost_ratio = cost / previous_.cost;
     outcome.saturated = previous_.saturated;
     schedule_->Observe(outcome);
   }
@@ -86,10 +68,8 @@ Vector6d LevenbergMarquardtLaw::ComputeTwist(const Matrix6d& H, const Vector6d& 
   last_step_.saturation_scale = SaturateTwist(limits_, v_c);
   previous_twist_ = v_c;
   if (schedule_->adaptive()) {
-    const Vector6d step = v_c * period_;
     previous_.valid = last_step_.solved;
     previous_.cost = cost;
-    previous_.predicted_decrease = -(g.dot(step) + 0.5 * step.dot(H * step));
     previous_.saturated = last_step_.saturation_scale < 1.0;
   }
   return v_c;

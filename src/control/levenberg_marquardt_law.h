@@ -16,9 +16,6 @@ struct Gains {
 
 /// What the last update achieved, for the schedules that adapt to it.
 struct UpdateOutcome {
-  // The cost's actual decrease over the decrease the model (H, g of that update) predicted for
-  // the step taken.
-  double gain_ratio = 1.0;
   double cost_ratio = 1.0;  // the cost ½‖e‖² after the step over the cost before
   bool saturated = false;   // the twist was scaled down to the speed limits
 };
@@ -33,7 +30,7 @@ class GainSchedule {
   virtual void Observe(const UpdateOutcome& /*outcome*/) {}
   /// Back to the gains of a fresh start (the law restarts, e.g. at a new scale-space stage).
   virtual void Reset() {}
-  /// Whether At() depends on Observe(): the law then measures the gain ratio of every update.
+  /// Whether At() depends on Observe(): the law then reports every update's outcome.
   virtual bool adaptive() const { return false; }
 };
 
@@ -71,47 +68,42 @@ class ThesisGains : public GainSchedule {
   Gains At(double error_norm, int iteration) const override;
 };
 
-/// ViSP's two phases with both ends adapted to the servo (docs/method.md#control-law): λ constant;
-/// μ = `damped_mu` (ViSP's 0.01) while the damped steps make progress, and from the update at which
-/// the cost fell by less than kStallDecrease for kStallUpdates unsaturated updates in a row (where
-/// ViSP switches at the fixed update 90; a step held back by the speed limits says nothing about
-/// the damping), μ starts at kMinMu and follows Levenberg–Marquardt's gain ratio ρ of the
-/// last update (Nielsen's rule; Madsen, Nielsen & Tingleff, "Methods for non-linear least squares
-/// problems", 2004, §3.2): ρ > 0: μ ← μ·max(1/3, 1 − (2ρ − 1)³); ρ ≤ 0 (the cost rose): μ ← μ·ν and
-/// ν doubles; μ within [kMinMu, kMaxMu].
+/// ViSP's two phases, switched when the first is done rather than at a fixed update
+/// (docs/method.md#control-law): λ constant; μ = `damped_mu` (ViSP's 0.01) while the damped steps
+/// make progress, and kLateMu (ViSP's 1e-4) from the update after the cost fell by less than
+/// kStallDecrease in each of kStallUpdates unsaturated updates in a row. A step held back by the
+/// speed limits says nothing about the damping, so saturated updates do not count. Each restart
+/// (a new scale-space stage) begins damped again.
 ///
-/// Why not the gain ratio from the first update: far from the goal the model predicts the undamped
-/// step well locally while its weakly observed part (a translation the image confuses with a
-/// rotation) leads away from the goal; the damped phase first removes the strongly observed error,
-/// and the camera then follows the valley the weak direction leaves (docs/wide-basin.md).
+/// The damped phase removes the strongly observed error first; once it only crawls along the
+/// weakly observed direction (a translation the image confuses with a rotation), the undamped step
+/// follows the valley that direction leaves. ViSP's fixed 90 updates spend most of that phase
+/// crawling (docs/wide-basin.md#time-to-converge). Starting undamped, or adapting μ to
+/// Levenberg–Marquardt's gain ratio from the first update, walks the weak direction away from the
+/// goal on far starts; adapting μ to the gain ratio after the switch freezes the camera under a
+/// moving light, whose cost changes whatever the step.
 class AdaptiveGains : public GainSchedule {
  public:
   static constexpr double kStallDecrease = 0.05;  // fraction of the cost per update
   static constexpr int kStallUpdates = 3;
-  static constexpr double kMinMu = 1e-4;  // ViSP's late μ
-  static constexpr double kMaxMu = 1e4;
+  static constexpr double kLateMu = VispGains::kLateMu;
 
-  AdaptiveGains(double lambda, double damped_mu) : lambda_(lambda), damped_mu_(damped_mu) {
-    Reset();
-  }
-  Gains At(double, int) const override { return {lambda_, mu_}; }
+  AdaptiveGains(double lambda, double damped_mu) : lambda_(lambda), damped_mu_(damped_mu) {}
+  Gains At(double, int) const override { return {lambda_, damped_ ? damped_mu_ : kLateMu}; }
   void Observe(const UpdateOutcome& outcome) override;
   void Reset() override {
-    mu_ = damped_mu_;
-    nu_ = 2.0;
     damped_ = true;
     slow_updates_ = 0;
   }
   bool adaptive() const override { return true; }
+  /// Whether the first, damped phase is in force.
+  bool damped() const { return damped_; }
 
  private:
   double lambda_;
   double damped_mu_;
-  double mu_ = 0.0;
-  double nu_ = 2.0;
-  bool damped_ = true;    // in the first phase
-  int slow_updates_ = 0;  // consecutive unsaturated first-phase updates that lowered the cost
-                          // too little
+  bool damped_ = true;
+  int slow_updates_ = 0;  // consecutive unsaturated damped updates that lowered the cost too little
 };
 
 /// v_c = −λ (H + μ·diag(H))⁻¹ g with g = Lᵀe, then saturated (docs/method.md#control-law);
@@ -127,11 +119,9 @@ class LevenbergMarquardtLaw : public ControlLaw {
   static constexpr double kMinGainScale = 1.0 / 16.0;
   static constexpr double kGainRecovery = 1.25;
 
-  /// @param gauss_newton forces μ = 0 whatever the schedule says; @param period the time (s) over
-  /// which a twist acts, which turns it into the step whose predicted decrease an adaptive schedule
-  /// is fed.
+  /// @param gauss_newton forces μ = 0 whatever the schedule says.
   LevenbergMarquardtLaw(std::unique_ptr<GainSchedule> schedule, bool gauss_newton,
-                        TwistLimits limits, bool chatter_damping = false, double period = 0.04);
+                        TwistLimits limits, bool chatter_damping = false);
 
   Vector6d ComputeTwist(const Matrix6d& H, const Vector6d& g, double error_norm,
                         int iteration) override;
@@ -152,12 +142,10 @@ class LevenbergMarquardtLaw : public ControlLaw {
   ControlStep last_step_;
   Vector6d previous_twist_ = Vector6d::Zero();
   double gain_scale_ = 1.0;  // in [kMinGainScale, 1]: the chatter damping's share of λ
-  double period_;
-  // The last update's model and step, for the gain ratio of an adaptive schedule.
+  // The last update, for an adaptive schedule.
   struct PreviousUpdate {
     bool valid = false;
     double cost = 0.0;  // ½‖e‖²
-    double predicted_decrease = 0.0;  // −(gᵀδ + ½δᵀHδ) for the step δ = v_c·period
     bool saturated = false;
   };
   PreviousUpdate previous_;

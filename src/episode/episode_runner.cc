@@ -69,6 +69,9 @@ Episode::Episode(const spec::EpisodeSpec& spec, const world::World& world,
   request_.gray = true;
   request_.depth = spec.features.depth == vision::DepthMode::kRendered;
   request_.psf_sigma_px = spec.camera.psf_sigma_px;
+  // A free-flying camera has no arm: the arm that follows it by IK (for outside views) lags it
+  // and would otherwise cross its view (a link covered 60 % of a thesis-2 frame).
+  if (spec.motion.mode == control::MotionMode::kCamera) request_.hidden_geoms = world.arm_geom_ids();
   // I* under the scene's nominal lighting (the World's model), at the desired joint angles.
   state_.SetJointPositions(world_, scenario_.desired.q);
   renderer_.Render(world_.model(), state_.data(), world_.camera_id(), request_, desired_);

@@ -388,6 +388,7 @@ void Renderer::Render(const mjModel* model, mjData* data, int camera_id,
   c.camera.type = mjCAMERA_FIXED;
   c.camera.fixedcamid = camera_id;
   mjv_updateScene(model, data, &c.option, nullptr, &c.camera, mjCAT_ALL, &c.scene);
+  if (!request.hidden_geoms.empty()) LeaveOut(request.hidden_geoms);
   culled_geoms_ = 0;
   const bool may_cull = HiddenGeomsStayHidden(c.scene);
   if (stencil_dropped_ && SceneReflects(c.scene)) {
@@ -467,6 +468,19 @@ void Renderer::ConvertDepth(const mjModel* model, int width, int height, DepthIm
       depth_row[u] = sum * weight;
     }
   }
+}
+
+void Renderer::LeaveOut(const std::vector<int>& sorted_geom_ids) {
+  mjvScene& scene = context_->scene;
+  int kept = 0;
+  for (int i = 0; i < scene.ngeom; ++i) {
+    const mjvGeom& geom = scene.geoms[i];
+    const bool hidden =
+        geom.objtype == mjOBJ_GEOM &&
+        std::binary_search(sorted_geom_ids.begin(), sorted_geom_ids.end(), geom.objid);
+    if (!hidden) scene.geoms[kept++] = geom;
+  }
+  scene.ngeom = kept;
 }
 
 void Renderer::CullOutsideFrustum(int width, int height) {

@@ -40,6 +40,9 @@ struct RenderRequest {
   /// the gray image after pixel-area integration, as a lens does; 0 (the renderer's default) leaves
   /// it sharp. The RGB image (videos, display) and depth are never blurred.
   double psf_sigma_px = 0.0;
+  /// Model geoms left out of the image, sorted (a free-flying camera's arm, which it does not
+  /// have): as if they were not in the model, their shadows and reflections gone with them.
+  std::vector<int> hidden_geoms;
 };
 
 /// How the camera turns the scene into pixels; fixed at construction because it sizes the GL
@@ -155,6 +158,8 @@ class Renderer {
   void MakeCurrent();
   void MakeMujocoContext(const mjModel* model, double min_plane_grid_m, int max_plane_cells,
                          mjrContext& mjr);
+  // Drops the scene's geoms of these model geoms (RenderRequest::hidden_geoms).
+  void LeaveOut(const std::vector<int>& sorted_geom_ids);
   void CullOutsideFrustum(int width, int height);
   // On the uniform-light grid only.
   void CullBehindCoveringPlanes(const mjModel* model, int width, int height);

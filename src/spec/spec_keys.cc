@@ -181,7 +181,7 @@ std::vector<KeyRow> ControlAndMotionKeys() {
                      "lm: Levenberg-Marquardt; gn: Gauss-Newton (mu = 0)"),
       PVSIM_SPEC_KEY(control.gains, Enum<GainScheduleKind>(),
                      "fixed: control.lambda/mu; visp: ViSP's schedule; thesis: the thesis's rule of "
-                     "|e|; adaptive: mu = control.mu until the cost stalls, then LM's gain ratio"),
+                     "|e|; adaptive: mu = control.mu until the cost stalls, then 1e-4"),
       PVSIM_SPEC_KEY(control.lambda, Real(positive), "gain lambda (1/s) of fixed gains"),
       PVSIM_SPEC_KEY(control.mu, Real(non_negative), "LM damping mu of fixed gains"),
       PVSIM_SPEC_KEY(control.period, Real(positive), "time between control updates/renders (s)"),

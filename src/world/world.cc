@@ -358,6 +358,13 @@ void World::FindArm(const std::string& scene) {
     upper_limits_[i] = m->jnt_range[2 * j + 1];
     velocity_limits_[i] = CustomNumeric(m, std::string(name ? name : "") + "_velocity_limit", M_PI);
   }
+  // MuJoCo numbers a body after its parent, so one pass marks every body below an arm joint.
+  std::vector<bool> moved(m->nbody, false);
+  for (const int j : joint_ids_) moved[m->jnt_bodyid[j]] = true;
+  for (int b = 1; b < m->nbody; ++b) moved[b] = moved[b] || moved[m->body_parentid[b]];
+  for (int g = 0; g < m->ngeom; ++g) {
+    if (moved[m->geom_bodyid[g]]) arm_geom_ids_.push_back(g);
+  }
 }
 
 void World::SetUpCollisionCheckAndHome(const std::vector<double>& scene_home_qpos) {

@@ -125,6 +125,9 @@ class World {
   const JointVector& velocity_limits() const { return velocity_limits_; }  // rad/s
   /// A collision-free configuration with the camera above the target, the IK's starting point.
   const JointVector& home() const { return home_; }
+  /// The geoms the arm's joints move (their bodies lie below an arm joint), sorted: what a
+  /// free-flying camera, which has no arm, leaves out of its images.
+  const std::vector<int>& arm_geom_ids() const { return arm_geom_ids_; }
   /// Target half-sizes along its x (width) and y (height) axes, m.
   const Eigen::Vector2d& target_half_size() const { return target_half_size_; }
 
@@ -155,6 +158,7 @@ class World {
   JointVector upper_limits_;         // N, rad
   JointVector velocity_limits_;      // N, rad/s
   JointVector home_;                 // N, rad
+  std::vector<int> arm_geom_ids_;    // sorted
   Eigen::Vector2d target_half_size_ = Eigen::Vector2d::Zero();
 };
 

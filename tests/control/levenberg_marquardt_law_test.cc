@@ -130,9 +130,8 @@ TEST(LevenbergMarquardtLawTest, ThesisScheduleFollowsPrintedFormula) {
   EXPECT_EQ(thesis.At(0.0, 0).lambda, 0.0);
 }
 
-UpdateOutcome Outcome(double gain_ratio, double cost_ratio, bool saturated = false) {
+UpdateOutcome Outcome(double cost_ratio, bool saturated = false) {
   UpdateOutcome outcome;
-  outcome.gain_ratio = gain_ratio;
   outcome.cost_ratio = cost_ratio;
   outcome.saturated = saturated;
   return outcome;
@@ -141,42 +140,32 @@ UpdateOutcome Outcome(double gain_ratio, double cost_ratio, bool saturated = fal
 TEST(LevenbergMarquardtLawTest, AdaptiveScheduleLeavesTheDampedPhaseWhenTheCostStalls) {
   AdaptiveGains gains(15.0, 0.01);
   EXPECT_EQ(gains.At(1.0, 0).mu, 0.01);
+  EXPECT_EQ(gains.At(1.0, 500).mu, 0.01);  // the update count plays no part
   EXPECT_EQ(gains.At(1.0, 0).lambda, 15.0);
-  // Two slow updates, then a fast one: the count starts again; the gain ratio is ignored while
-  // damped.
-  gains.Observe(Outcome(-5.0, 0.99));
-  gains.Observe(Outcome(-5.0, 0.97));
-  gains.Observe(Outcome(1.0, 0.5));
-  gains.Observe(Outcome(1.0, 1.0 - AdaptiveGains::kStallDecrease));  // the threshold: progress
-  EXPECT_EQ(gains.At(1.0, 0).mu, 0.01);
+  // Two slow updates, then a fast one: the count starts again.
+  gains.Observe(Outcome(0.99));
+  gains.Observe(Outcome(1.3));  // a cost that rose is slow too
+  gains.Observe(Outcome(0.5));
+  gains.Observe(Outcome(1.0 - AdaptiveGains::kStallDecrease));  // the threshold: progress
+  EXPECT_TRUE(gains.damped());
   // Saturated steps are held back by the speed limits, not by the damping: they never count.
-  for (int update = 0; update < 10; ++update) gains.Observe(Outcome(1.0, 0.999, true));
-  EXPECT_EQ(gains.At(1.0, 0).mu, 0.01);
+  for (int update = 0; update < 10; ++update) gains.Observe(Outcome(0.999, true));
+  gains.Observe(Outcome(std::nan("")));  // an undefined ratio changes nothing
+  EXPECT_TRUE(gains.damped());
   for (int update = 0; update < AdaptiveGains::kStallUpdates - 1; ++update) {
-    gains.Observe(Outcome(1.0, 0.999));
+    gains.Observe(Outcome(0.999));
     EXPECT_EQ(gains.At(1.0, 0).mu, 0.01) << update;
   }
-  gains.Observe(Outcome(1.0, 0.999));
-  EXPECT_EQ(gains.At(1.0, 0).mu, AdaptiveGains::kMinMu);
-  // Then Nielsen's rule: ρ ≤ 0 multiplies by ν = 2, 4, 8, ...; ρ > 0 by max(1/3, 1 − (2ρ − 1)³) and
-  // resets ν; μ never leaves [kMinMu, kMaxMu].
-  gains.Observe(Outcome(-0.1, 1.2));
-  EXPECT_DOUBLE_EQ(gains.At(1.0, 0).mu, 2e-4);
-  gains.Observe(Outcome(0.0, 1.0));
-  EXPECT_DOUBLE_EQ(gains.At(1.0, 0).mu, 8e-4);
-  gains.Observe(Outcome(0.75, 0.5));
-  EXPECT_DOUBLE_EQ(gains.At(1.0, 0).mu, 8e-4 * 0.875);
-  gains.Observe(Outcome(0.5, 0.5));  // 1 − 0³
-  EXPECT_DOUBLE_EQ(gains.At(1.0, 0).mu, 8e-4 * 0.875);
-  gains.Observe(Outcome(-1.0, 2.0));
-  EXPECT_DOUBLE_EQ(gains.At(1.0, 0).mu, 8e-4 * 0.875 * 2.0);
-  for (int update = 0; update < 10; ++update) gains.Observe(Outcome(1.0, 0.1));  // factor 1/3 each
-  EXPECT_EQ(gains.At(1.0, 0).mu, AdaptiveGains::kMinMu);
-  for (int update = 0; update < 40; ++update) gains.Observe(Outcome(-1.0, 2.0));
-  EXPECT_EQ(gains.At(1.0, 0).mu, AdaptiveGains::kMaxMu);
-  gains.Observe(Outcome(std::nan(""), 1.0));  // an undefined ratio changes nothing
-  EXPECT_EQ(gains.At(1.0, 0).mu, AdaptiveGains::kMaxMu);
+  gains.Observe(Outcome(0.999));
+  EXPECT_FALSE(gains.damped());
+  EXPECT_EQ(gains.At(1.0, 0).mu, VispGains::kLateMu);
+  EXPECT_EQ(gains.At(1.0, 0).lambda, 15.0);
+  // The late phase lasts until a restart, whatever the cost does.
+  gains.Observe(Outcome(0.1));
+  gains.Observe(Outcome(5.0));
+  EXPECT_EQ(gains.At(1.0, 0).mu, VispGains::kLateMu);
   gains.Reset();
+  EXPECT_TRUE(gains.damped());
   EXPECT_EQ(gains.At(1.0, 0).mu, 0.01);
 }
 
@@ -184,76 +173,39 @@ TEST(LevenbergMarquardtLawTest, AdaptiveScheduleLeavesTheDampedPhaseWhenTheCostS
 class RecordingGains : public GainSchedule {
  public:
   Gains At(double, int) const override { return {10.0, 0.05}; }
-  void Observe(const UpdateOutcome& outcome) override {
-    gain_ratios.push_back(outcome.gain_ratio);
-    cost_ratios.push_back(outcome.cost_ratio);
-    saturated.push_back(outcome.saturated);
-  }
+  void Observe(const UpdateOutcome& outcome) override { outcomes.push_back(outcome); }
   bool adaptive() const override { return true; }
-  std::vector<double> gain_ratios, cost_ratios;
-  std::vector<bool> saturated;
+  std::vector<UpdateOutcome> outcomes;
 };
 
-TEST(LevenbergMarquardtLawTest, LawFeedsTheGainRatioOfTheStepItTook) {
-  // Features e(x) = e₀ + L·x + c·‖x‖²·d of the camera displacement x: the law's model is the
-  // linear part. The gain ratio is checked against the model's cost evaluated directly,
-  // ½‖e + L·δ‖², not against the gᵀδ + ½δᵀHδ the law uses.
+TEST(LevenbergMarquardtLawTest, LawReportsEachUpdatesCostRatioAndSaturation) {
   std::mt19937 rng(8);
-  std::normal_distribution<double> normal(0.0, 1.0);
-  Eigen::Matrix<double, 30, 6> L;
-  Eigen::Matrix<double, 30, 1> e0, d;
-  for (int r = 0; r < 30; ++r) {
-    for (int c = 0; c < 6; ++c) L(r, c) = normal(rng);
-    e0(r) = normal(rng);
-    d(r) = normal(rng);
-  }
-  const double period = 0.04;
-  for (const double curvature : {0.0, 3.0}) {
+  const Matrix6d H = RandomHessian(rng);
+  const Vector6d g = RandomVector(rng);
+  for (const double limit : {kInf, 1e-6}) {
     auto recording = std::make_unique<RecordingGains>();
     RecordingGains& recorded = *recording;
-    LevenbergMarquardtLaw law(std::move(recording), false, TwistLimits{kInf, kInf}, false, period);
-    Vector6d x = Vector6d::Zero();
-    std::vector<double> expected_gain, expected_cost;
-    double cost = 0.0, model_cost = 0.0;
-    for (int update = 0; update < 5; ++update) {
-      const Eigen::Matrix<double, 30, 1> e = e0 + L * x + curvature * x.squaredNorm() * d;
-      const double new_cost = 0.5 * e.squaredNorm();
-      if (update > 0) {
-        expected_gain.push_back((cost - new_cost) / (cost - model_cost));
-        expected_cost.push_back(new_cost / cost);
-      }
-      const Matrix6d H = L.transpose() * L;
-      const Vector6d g = L.transpose() * e;
-      const Vector6d step = law.ComputeTwist(H, g, e.norm(), update) * period;
-      model_cost = 0.5 * (e + L * step).squaredNorm();
-      cost = new_cost;
-      x += step;
+    LevenbergMarquardtLaw law(std::move(recording), false, TwistLimits{limit, limit});
+    const std::vector<double> error_norms = {4.0, 3.0, 3.0, 6.0};
+    for (std::size_t update = 0; update < error_norms.size(); ++update) {
+      law.ComputeTwist(H, g, error_norms[update], static_cast<int>(update));
     }
-    ASSERT_EQ(recorded.gain_ratios.size(), 4u);
-    for (int i = 0; i < 4; ++i) {
-      EXPECT_NEAR(recorded.gain_ratios[i], expected_gain[i], 1e-9) << curvature << " " << i;
-      EXPECT_NEAR(recorded.cost_ratios[i], expected_cost[i], 1e-12) << curvature << " " << i;
-      if (curvature == 0.0) {
-        EXPECT_NEAR(recorded.gain_ratios[i], 1.0, 1e-9) << i;
-      }
+    // One outcome per update after the first: the ratio of the costs ½‖e‖², not of the norms.
+    ASSERT_EQ(recorded.outcomes.size(), 3u);
+    const std::vector<double> expected = {9.0 / 16.0, 1.0, 4.0};
+    for (std::size_t i = 0; i < expected.size(); ++i) {
+      EXPECT_DOUBLE_EQ(recorded.outcomes[i].cost_ratio, expected[i]) << i;
+      EXPECT_EQ(recorded.outcomes[i].saturated, limit < kInf) << i;
     }
-    if (curvature > 0.0) {
-      EXPECT_GT(std::abs(recorded.gain_ratios[0] - 1.0), 1e-3);
-    }
-    for (const bool saturated : recorded.saturated) EXPECT_FALSE(saturated);
-    // A restart forgets the last step: the next update feeds nothing.
+    // A restart forgets the last update: the next one reports nothing.
     law.Reset();
-    law.ComputeTwist(L.transpose() * L, L.transpose() * e0, e0.norm(), 0);
-    EXPECT_EQ(recorded.gain_ratios.size(), 4u);
+    law.ComputeTwist(H, g, 1.0, 0);
+    EXPECT_EQ(recorded.outcomes.size(), 3u);
+    // An update the law could not solve is not compared with the next.
+    law.ComputeTwist(Matrix6d::Zero(), g, 1.0, 1);
+    law.ComputeTwist(H, g, 1.0, 2);
+    EXPECT_EQ(recorded.outcomes.size(), 4u);
   }
-  // A twist scaled down to the speed limit is reported as saturated.
-  auto recording = std::make_unique<RecordingGains>();
-  RecordingGains& recorded = *recording;
-  LevenbergMarquardtLaw law(std::move(recording), false, TwistLimits{1e-6, 1e-6}, false, period);
-  law.ComputeTwist(L.transpose() * L, L.transpose() * e0, e0.norm(), 0);
-  law.ComputeTwist(L.transpose() * L, L.transpose() * e0, e0.norm(), 1);
-  ASSERT_EQ(recorded.saturated.size(), 1u);
-  EXPECT_TRUE(recorded.saturated[0]);
 }
 
 TEST(LevenbergMarquardtLawTest, SaturationScalesUniformlyAndKeepsDirection) {
