@@ -360,6 +360,27 @@ TEST_F(RendererTest, GeomsBehindAPlaneThatCoversTheViewAreLeftOut) {
   mj_kinematics(world_.model(), state_.data());
 }
 
+// Hidden geoms leave the image as if they were not in the model: against MuJoCo's own geom groups
+// (a copy of the model with the arm's geoms in group 3, which mjv_defaultOption does not draw),
+// from the outside camera, which sees the arm, under the nominal lights and their shadows.
+TEST_F(RendererTest, HiddenGeomsLeaveTheImageAsIfTheyWereNotInTheModel) {
+  const int outside = mj_name2id(world_.model(), mjOBJ_CAMERA, "outside");
+  ASSERT_GE(outside, 0);
+  RenderRequest hiding = Request(true, true, true);
+  hiding.hidden_geoms = world_.arm_geom_ids();
+  ASSERT_FALSE(hiding.hidden_geoms.empty());
+  world::UniqueMjModel grouped(mj_copyModel(nullptr, world_.model()));
+  for (const int g : hiding.hidden_geoms) grouped->geom_group[g] = 3;
+  Renderer reference_renderer(grouped.get());
+  RenderedImages reference(images_.width, images_.height), shown(images_.width, images_.height);
+  renderer_.Render(world_.model(), state_.data(), outside, hiding, images_);
+  reference_renderer.Render(grouped.get(), state_.data(), outside, Request(true, true, true),
+                            reference);
+  ExpectSameBits(images_, reference);
+  renderer_.Render(world_.model(), state_.data(), outside, Request(true, true, true), shown);
+  EXPECT_GT(CompareRgb(shown.rgb, images_.rgb).differing, 1000) << "the arm is not in the view";
+}
+
 // Random views around the desired pose, some past the target's edges (where MuJoCo's whole grid
 // cells end short of the plane's size), under the even light and under a spot (the fine grid, where
 // nothing is left out): leaving out what the covering planes hide changes no pixel.

@@ -6,6 +6,8 @@
 #include <gtest/gtest.h>
 #include <unistd.h>
 
+#include <algorithm>
+#include <cmath>
 #include <cstdint>
 #include <filesystem>
 #include <fstream>
@@ -70,6 +72,37 @@ TEST(WorldTest, SwappedInSevenJointArmReplacesTheScenesOwn) {
   EXPECT_GE(mj_name2id(world.model(), mjOBJ_CAMERA, "outside"), 0);
   WorldState state(world);
   EXPECT_EQ(state.JointPositions(world), world.home());
+}
+
+// The arm's geoms, against MuJoCo's kinematics: exactly the geoms whose world pose changes when
+// every arm joint turns, for the scene's UR10e and a swapped-in 7-joint arm.
+TEST(WorldTest, ArmGeomsAreTheGeomsTheJointsMove) {
+  const testing::PandaLikeArm panda;
+  for (const WorldOptions& options : {testing::ThesisWorldOptions(),
+                                      panda.In(testing::ThesisWorldOptions())}) {
+    const World world(options);
+    WorldState state(world);
+    const mjModel* m = world.model();
+    mjData* data = state.data();
+    mj_kinematics(m, data);
+    const std::vector<mjtNum> xpos(data->geom_xpos, data->geom_xpos + 3 * m->ngeom);
+    const std::vector<mjtNum> xmat(data->geom_xmat, data->geom_xmat + 9 * m->ngeom);
+    JointVector q = state.JointPositions(world);
+    for (int i = 0; i < world.arm_dof(); ++i) q[i] += 0.3;
+    state.SetJointPositions(world, q);
+    mj_kinematics(m, data);
+    std::vector<int> moved;
+    for (int g = 0; g < m->ngeom; ++g) {
+      double change = 0.0;
+      for (int k = 0; k < 3; ++k) change += std::abs(data->geom_xpos[3 * g + k] - xpos[3 * g + k]);
+      for (int k = 0; k < 9; ++k) change += std::abs(data->geom_xmat[9 * g + k] - xmat[9 * g + k]);
+      if (change > 1e-9) moved.push_back(g);
+    }
+    EXPECT_EQ(world.arm_geom_ids(), moved);
+    EXPECT_GT(moved.size(), 5u);
+    EXPECT_LT(moved.size(), static_cast<std::size_t>(m->ngeom));  // the target, floor, table stay
+    EXPECT_TRUE(std::is_sorted(moved.begin(), moved.end()));
+  }
 }
 
 TEST(WorldTest, SwappedInSixJointArmKeepsTheScenesHome) {
