@@ -59,12 +59,11 @@ controller_entry() {
   case $1 in
     lwt) echo "{name: lwt, set: {features.type: lwt}}" ;;
     pvs-scale-space) echo "{name: pvs-scale-space, set: {features.type: pvs}}" ;;
-    pvs) echo "{name: pvs, set: {features.type: pvs, schedule.blur_sigma_px: [0], features.interaction: current}}" ;;
+    pvs) echo "{name: pvs, set: {features.type: pvs, schedule.blur_sigma_px: [0], features.interaction: current, control.gains: visp}}" ;;
     # The default with contrast-normalised coarse stages (zero-mean normalised cost), not the default.
     lwt-normalized) echo "{name: lwt-normalized, set: {features.type: lwt, schedule.normalize_contrast: true}}" ;;
-    # ViSP's gain schedule, the default before control.gains=adaptive.
+    # The default with ViSP's gain schedule (its switch at the fixed update 90) in place of its own.
     lwt-visp) echo "{name: lwt-visp, set: {features.type: lwt, control.gains: visp}}" ;;
-    lwt-adaptive) echo "{name: lwt-adaptive, set: {features.type: lwt, control.gains: adaptive}}" ;;
     *) echo "$0: -c: unknown controller '$1' (expected lwt, pvs-scale-space, pvs, lwt-normalized or lwt-visp)" >&2; exit 2 ;;
   esac
 }

@@ -12,8 +12,9 @@ start:
 features:
   type: lwt
 control:
-  # ViSP's schedule at half its gain: λ·T = 0.6 per update keeps the arm's servos out of torque limits.
-  gains: visp
+  # pvsim's default gains: λ = 15/s at T = 0.04 s; μ = 0.01 until the damped phase stalls, then 1e-4,
+  # in each scale-space stage (docs/method.md#control-law).
+  gains: adaptive
   lambda: 15
 motion:
   mode: dynamic

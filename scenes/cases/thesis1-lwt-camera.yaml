@@ -12,9 +12,9 @@ start:
 features:
   type: lwt
 control:
-  # ViSP's schedule at half its gain (pvsim's default, every mode): λ = 15/s at T = 0.04 s, μ = 0.01
-  # then 1e-4 from update 90 of each phase.
-  gains: visp
+  # pvsim's default gains: λ = 15/s at T = 0.04 s; μ = 0.01 until the damped phase stalls, then 1e-4,
+  # in each scale-space stage (docs/method.md#control-law).
+  gains: adaptive
   lambda: 15
 motion:
   mode: camera

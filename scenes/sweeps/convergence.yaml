@@ -11,8 +11,6 @@ start:
   frame: object
 features:
   type: lwt
-control:
-  gains: visp
 motion:
   mode: camera
 lighting:
@@ -27,10 +25,10 @@ sweep:
     # Classical PVS and the thesis's plain LWT-PVS as ViSP and the thesis run them: the sharp image
     # only, L at the current image.
     - name: pvs
-      set: {features.type: pvs, schedule.blur_sigma_px: [0], features.interaction: current}
+      set: {features.type: pvs, schedule.blur_sigma_px: [0], features.interaction: current, control.gains: visp}
     - name: lwt-thesis
-      set: {features.type: lwt, schedule.blur_sigma_px: [0], features.interaction: current}
+      set: {features.type: lwt, schedule.blur_sigma_px: [0], features.interaction: current, control.gains: visp}
     # pvsim's default LWT-PVS: the same features annealed through the Gaussian scale space, L the
-    # mean of the current and desired images'.
+    # mean of the current and desired images', its adaptive gains.
     - name: lwt
       set: {features.type: lwt}

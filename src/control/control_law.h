@@ -14,7 +14,7 @@ namespace pvsim::control {
 /// Levenberg–Marquardt or Gauss–Newton (μ = 0 whatever the schedule).
 enum class ControlLawKind { kLm, kGn };
 /// How λ and μ evolve (docs/method.md#control-law): fixed, ViSP's schedule, the thesis's rule of
-/// ‖e‖, or ViSP's phases adapted to the servo.
+/// ‖e‖, or ViSP's two phases switched when the first stalls.
 enum class GainScheduleKind { kFixed, kVisp, kThesis, kAdaptive };
 
 }  // namespace pvsim::control
@@ -37,11 +37,12 @@ namespace pvsim::control {
 /// ones users run.
 struct ControlSpec {
   ControlLawKind law = ControlLawKind::kLm;
-  // ViSP's schedule by default, at half ViSP's λ = 30/s: λ·T = 0.6 per update keeps the arm's
-  // servos out of their torque limits in dynamic mode (the camera-mode cases set ViSP's 30).
-  GainScheduleKind gains = GainScheduleKind::kVisp;
-  double lambda = 15.0;  // 1/s; `fixed` and `visp` (its value before and after the switch)
-  double mu = 0.01;      // LM damping; `fixed`, and `visp` before update 90
+  // ViSP's two phases, switched when the damped one stalls (docs/time-to-converge.md), at half
+  // ViSP's λ = 30/s: λ·T = 0.6 per update keeps the arm's servos out of their torque limits in
+  // dynamic mode.
+  GainScheduleKind gains = GainScheduleKind::kAdaptive;
+  double lambda = 15.0;  // 1/s; `fixed`, `visp` and `adaptive` (before and after the switch)
+  double mu = 0.01;      // LM damping; `fixed`, and `visp` and `adaptive` before their switch
   double period = 0.04;  // s between control updates (and renders); gn needs λ·period < 2
   double max_linear_speed = 0.25;       // m/s, ‖v‖ saturation (+inf: none)
   double max_angular_speed_deg = 30.0;  // deg/s, ‖ω‖ saturation (+inf: none)

@@ -279,7 +279,7 @@ TEST(LevenbergMarquardtLawTest, DefaultsAreTheOnesUsersRun) {
   // The control block of every spec that does not set it (docs/wide-basin.md).
   const ControlSpec spec;
   EXPECT_EQ(spec.law, ControlLawKind::kLm);
-  EXPECT_EQ(spec.gains, GainScheduleKind::kVisp);
+  EXPECT_EQ(spec.gains, GainScheduleKind::kAdaptive);
   EXPECT_EQ(spec.lambda, 15.0);
   EXPECT_EQ(spec.max_linear_speed, 0.25);
   EXPECT_EQ(spec.max_angular_speed_deg, 30.0);
