@@ -23,9 +23,10 @@ struct ScheduleSpec {
   // G_σ − G_kσ with k this (0: G_σ alone): the light changes' smooth gain fields, which the one
   // gain divided out at those stages leaves, go with the surround.
   double surround_ratio = 3.0;
-  // The sharp stage after coarse ones starts in the gain schedule's late phase (ViSP's μ = 1e-4):
-  // the coarse stages leave the camera near the goal, where the damped phase only crawls (about
-  // 90 updates fewer, docs/wide-basin.md). Off until the sweeps are rerun with it.
+  // With control.gains: visp, the sharp stage after coarse ones starts in ViSP's late phase
+  // (μ = 1e-4): the coarse stages leave the camera near the goal, where the damped phase only
+  // crawls (about 90 updates fewer, docs/wide-basin.md). The default gains (adaptive) end that
+  // crawl themselves in every stage; other schedules ignore this.
   bool late_gains_when_sharp = false;
   // A blurred stage's features centred and scaled to unit RMS (a zero-mean normalised cost): a
   // loss of contrast, as when the camera backs away from a sparse texture, then lowers no cost.

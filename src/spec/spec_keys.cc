@@ -253,7 +253,8 @@ std::vector<KeyRow> ScheduleAndStopKeys() {
                      "with features.illumination on, a blurred stage subtracts a blur of this "
                      "times its sigma (a difference of Gaussians); 0: none, else above 1"),
       PVSIM_SPEC_KEY(schedule.late_gains_when_sharp, Bool(),
-                     "the sharp stage after coarse ones starts in the gain schedule's late phase"),
+                     "with control.gains visp, the sharp stage after coarse ones starts in its late "
+                     "phase"),
       PVSIM_SPEC_KEY(schedule.normalize_contrast, Bool(),
                      "a blurred stage's features centred and scaled to unit RMS (zero-mean "
                      "normalised cost), with the interaction matrix of that map"),

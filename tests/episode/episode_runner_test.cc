@@ -161,7 +161,7 @@ TEST(EpisodeRunnerTest, CrawlingCameraIsNotSettled) {
   const std::vector<std::string> start = {
       "start.translation=[-0.000224165, -0.000456858, 0.0000605167]",
       "start.rotation_deg=[-0.175685, -0.0710567, 0.0647597]", "start.rotation=thetau",
-      "features.type=pvs"};
+      "features.type=pvs", "control.gains=visp"};
   const EpisodeResult guarded = RunSpec("scenes/sweeps/convergence.yaml", start).result;
   EXPECT_TRUE(guarded.passed) << ToString(guarded.outcome) << ": " << guarded.detail;
   EXPECT_EQ(guarded.outcome, Outcome::kConverged);
@@ -201,12 +201,13 @@ TEST(EpisodeRunnerTest, Thesis2LwtCameraConvergesFromTheCoarsestStage) {
   EXPECT_GT(result.initial_error.translation_norm_mm, 800.0);
 }
 
-// With schedule.late_gains_when_sharp the sharp stage skips ViSP's damped phase (μ = 1e-4 from its
-// first update), and the small case converges as precisely in far fewer updates.
+// With ViSP's gains and schedule.late_gains_when_sharp the sharp stage skips ViSP's damped phase
+// (μ = 1e-4 from its first update), and the small case converges as precisely in far fewer updates.
 TEST(EpisodeRunnerTest, LateGainsWhenSharpSkipTheSharpStagesCrawl) {
-  const EpisodeResult damped = RunSpec("scenes/cases/small-lwt-camera.yaml").result;
+  const EpisodeResult damped =
+      RunSpec("scenes/cases/small-lwt-camera.yaml", {"control.gains=visp"}).result;
   LoadedEpisode loaded("scenes/cases/small-lwt-camera.yaml",
-                       {"schedule.late_gains_when_sharp=true"});
+                       {"control.gains=visp", "schedule.late_gains_when_sharp=true"});
   const EpisodeResult late = loaded.episode.Run();
   ExpectPassedWithin(late, 0.1, 0.01);
   EXPECT_LT(late.iterations + 50, damped.iterations);

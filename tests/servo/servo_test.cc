@@ -155,7 +155,9 @@ TEST(ServoTest, TheSharpStageCanStartInTheLatePhase) {
   const Views views(k, Translated(0.001, 0.0, 0.0));
   ScheduleSpec schedule = Stages({4.0, 0.0}, 2);
   schedule.late_gains_when_sharp = true;
-  const std::unique_ptr<Servo> made = views.MakeServo(schedule);
+  control::ControlSpec visp;
+  visp.gains = control::GainScheduleKind::kVisp;
+  const std::unique_ptr<Servo> made = views.MakeServo(schedule, visp);
   Servo& servo = *made;
   servo.Update(views.current_frame, kLargeStep);
   EXPECT_EQ(servo.law_iteration(), 0);
