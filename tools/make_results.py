@@ -19,6 +19,7 @@ import datetime
 import glob
 import json
 import os
+import re
 import platform
 import subprocess
 import sys
@@ -145,6 +146,21 @@ def plot_convergence(sweeps, controllers, levels, path):
     texture_results.save_figure(figure, path, 110)
 
 
+def gains_note(sweeps_dir, names):
+    """Which gain schedule the sweeps ran with, read from their own spec.yaml (the resolved spec): the
+    sweeps outlive a change of the default, and their folders, not today's default, say how they ran."""
+    gains = set()
+    for name in names:
+        with open(os.path.join(sweeps_dir, name, "spec.yaml")) as f:
+            found = re.search(r"^control:\n(?:  .*\n)*?  gains: (\w+)", f.read(), re.M)
+        gains.add(found.group(1) if found else "?")
+    if gains == {"adaptive"}:
+        return ""
+    return ("These sweeps ran with `control.gains: " + ", ".join(sorted(gains)) + "` for every "
+            "controller, the default gains when they were made; docs/time-to-converge.md compares them "
+            "with today's default on the same draws.")
+
+
 def convergence_section(sweeps_dir, out_path):
     """The markdown lines of the PVS / LWT-PVS convergence comparison, and writes its figure."""
     sweeps = []
@@ -170,7 +186,8 @@ def convergence_section(sweeps_dir, out_path):
         f"are under `{os.path.relpath(sweeps_dir, ROOT)}/` (trials.csv holds every episode with the "
         "`pvsim run` line that repeats it). Rate = passed (≤ 0.5 mm and ≤ 0.05° per axis) / episodes whose "
         "start the arm can reach, with its 95 % Wilson interval. Varying light: the thesis-variation preset "
-        "with pvsim's cubic illumination compensation for every controller; λ = 15 everywhere.",
+        "with pvsim's cubic illumination compensation for every controller; λ = 15 everywhere. "
+        + gains_note(sweeps_dir, [name for name, _, _ in sweeps]),
         "", f"![convergence rate]({relative_figure})", "",
     ]
     def title(controller):

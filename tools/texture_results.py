@@ -7,9 +7,10 @@ import math
 import os
 import statistics
 
-CONTROLLER_TITLES = {"pvs": "PVS", "pvs-scale-space": "PVS, scale space", "lwt": "LWT-PVS (default)",
+CONTROLLER_TITLES = {"pvs": "PVS", "pvs-scale-space": "PVS, scale space",
+                     "lwt-visp": "LWT-PVS, ViSP's gains", "lwt": "LWT-PVS (default)",
                      "lwt-normalized": "LWT-PVS, normalised coarse stages"}
-CONTROLLER_ORDER = ["pvs", "pvs-scale-space", "lwt", "lwt-normalized"]
+CONTROLLER_ORDER = ["pvs", "pvs-scale-space", "lwt-visp", "lwt", "lwt-normalized"]
 GROUP_TITLES = {"camera-nominal": "camera, nominal light", "camera-varying": "camera, varying light",
                 "dynamic-nominal": "dynamic arm, nominal light", "dynamic-varying": "dynamic arm, varying light"}
 # The benchmark's two levels are the convergence sweep's levels 3 and 4 (same ranges).

@@ -156,8 +156,8 @@ TEST(MakeResultsTest, TextureTablesRecountEveryRateFromTheTrials) {
   const fs::path benchmark = "docs/texture-benchmark";
   if (!fs::is_directory(benchmark)) GTEST_SKIP() << "no texture benchmark committed";
   const std::map<std::string, std::string> controllers = {
-      {"PVS", "pvs"}, {"PVS, scale space", "pvs-scale-space"}, {"LWT-PVS (default)", "lwt"},
-      {"LWT-PVS, normalised coarse stages", "lwt-normalized"}};
+      {"PVS", "pvs"}, {"PVS, scale space", "pvs-scale-space"}, {"LWT-PVS, ViSP's gains", "lwt-visp"},
+      {"LWT-PVS (default)", "lwt"}, {"LWT-PVS, normalised coarse stages", "lwt-normalized"}};
   const std::map<std::string, std::string> groups = {
       {"**camera, nominal light**", "camera-nominal"}, {"**camera, varying light**", "camera-varying"},
       {"**dynamic arm, nominal light**", "dynamic-nominal"},

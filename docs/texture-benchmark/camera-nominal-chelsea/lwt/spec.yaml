@@ -5,18 +5,28 @@
 # --set sweep.rotation_deg=[28.2,47]
 # --set target.texture=textures/chelsea.png
 # --set motion.mode=camera
-# --set sweep.controllers=[{name: lwt, set: {features.type: lwt}}]
+# --set sweep.controllers=[{name: lwt-adaptive, set: {features.type: lwt, control.gains: adaptive}}]
 seed: 1
-scene: "/work/wt-basin/scenes/ur10e_target.xml"
+scene: "/work/wt-conv/scenes/ur10e_target.xml"
 arm: ""
+arm_home: []
 camera:
   name: "wrist_camera"
   width: 320
   height: 240
   fovy_deg: 15.70662660395644
   psf_sigma_px: 2
+  full_well_e: 0
+  gain: 1
+  read_noise_gray: 0
+  quantize: false
+  latency_periods: 0
+  frame_every_periods: 1
+  distortion: [0, 0, 0, 0, 0]
+  desired_frames: 1
+  undistort: false
 target:
-  texture: "/work/wt-basin/textures/chelsea.png"
+  texture: "/work/wt-conv/textures/chelsea.png"
   depth: 0.8
 start:
   translation: [0.01, 0.01, 0.02]
@@ -73,6 +83,7 @@ schedule:
   block_per_sigma: 1
   surround_ratio: 3
   late_gains_when_sharp: false
+  normalize_contrast: false
 stop:
   max_iterations: 1000
   error_threshold: 0
@@ -98,6 +109,7 @@ sweep:
   levels: 2
   random_lighting: false
   controllers:
-    - name: "lwt"
+    - name: "lwt-adaptive"
       set:
+        control.gains: adaptive
         features.type: lwt
