@@ -5,7 +5,7 @@
 # --set sweep.rotation_deg=[28.2,47]
 # --set target.texture=textures/chelsea.png
 # --set motion.mode=camera
-# --set sweep.controllers=[{name: lwt-adaptive, set: {features.type: lwt, control.gains: adaptive}}]
+# --set sweep.controllers=[{name: lwt, set: {features.type: lwt, control.gains: adaptive}}]
 seed: 1
 scene: "/work/wt-conv/scenes/ur10e_target.xml"
 arm: ""
@@ -109,7 +109,7 @@ sweep:
   levels: 2
   random_lighting: false
   controllers:
-    - name: "lwt-adaptive"
+    - name: "lwt"
       set:
         control.gains: adaptive
         features.type: lwt
