@@ -98,9 +98,9 @@ endif()
 option(PVSIM_EXTENDED_TESTS "Add the extended tests (the sanitizer job, the Slurm cluster, the ViSP client) to ctest" OFF)
 
 # The sanitizer job: an ASan + UBSan tree of pvsim in build/sanitizers, built by the test
-# sanitizers.build and tested by sanitizers.tests.1 and .2, the two interleaved halves of its ctest.
-# The build uses every core (PROCESSORS 2) and, the longest test, is started first (COST); the halves
-# then run one core each beside the other extended tests.
+# sanitizers.build and tested by sanitizers.tests, one ctest of that tree on every core (its tests share
+# one temporary folder, so that tree's tests run in one ctest, never in two beside each other). The build,
+# the longest test, is started first (COST).
 if(PVSIM_EXTENDED_TESTS AND NOT PVSIM_SANITIZE)
   set(sanitizer_job ${CMAKE_CURRENT_SOURCE_DIR}/sanitizers/run_sanitizer_tests.sh)
   set(sanitizer_tree ${PROJECT_BINARY_DIR}/sanitizers)
@@ -108,12 +108,10 @@ if(PVSIM_EXTENDED_TESTS AND NOT PVSIM_SANITIZE)
     COMMAND bash ${sanitizer_job} build ${PROJECT_SOURCE_DIR} ${sanitizer_tree})
   set_tests_properties(sanitizers.build PROPERTIES LABELS extended-sanitizers FIXTURES_SETUP sanitizer_tree
     PROCESSORS 2 COST 100000 TIMEOUT 2700)
-  foreach(share 1 2)
-    add_test(NAME sanitizers.tests.${share}
-      COMMAND bash ${sanitizer_job} test ${PROJECT_SOURCE_DIR} ${sanitizer_tree} ${share} 2)
-    set_tests_properties(sanitizers.tests.${share} PROPERTIES LABELS extended-sanitizers
-      FIXTURES_REQUIRED sanitizer_tree COST 10000 TIMEOUT 2700)
-  endforeach()
+  add_test(NAME sanitizers.tests
+    COMMAND bash ${sanitizer_job} test ${PROJECT_SOURCE_DIR} ${sanitizer_tree})
+  set_tests_properties(sanitizers.tests PROPERTIES LABELS extended-sanitizers
+    FIXTURES_REQUIRED sanitizer_tree PROCESSORS 2 COST 10000 TIMEOUT 2700)
 endif()
 
 # The one-node Slurm cluster (tools/slurm/local_cluster.sh, as root): a sweep as array tasks of

@@ -1,12 +1,13 @@
 #!/usr/bin/env bash
-# The sanitizer job (ctest tests sanitizers.build and sanitizers.tests.K, label extended-sanitizers): an AddressSanitizer + UBSan
+# The sanitizer job (ctest tests sanitizers.build and sanitizers.tests, label extended-sanitizers): an AddressSanitizer + UBSan
 # tree of pvsim (-DPVSIM_SANITIZE=ON) in BUILD_DIR, and its unit tests and fuzz corpus replay run there.
 #   run_sanitizer_tests.sh build SOURCE_DIR BUILD_DIR
 #     configures and builds the tree: -O1, no benchmark, no Python module, and no closed-loop episode
 #     tests (-DPVSIM_EPISODE_TESTS=OFF; the Release tree runs those).
-#   run_sanitizer_tests.sh test SOURCE_DIR BUILD_DIR K N
-#     runs the K-th of N interleaved shares of that tree's tests (ctest -I K,,N), one at a time, so
-#     that the outer ctest -j schedules the N shares beside its other tests.
+#   run_sanitizer_tests.sh test SOURCE_DIR BUILD_DIR
+#     runs that tree's tests on every core in one ctest: its tests share one temporary folder, which
+#     that ctest empties before them and checks after them (two ctests on one tree would each see the
+#     other's files, and one's setup would remove files the other's tests were using).
 set -euo pipefail
 step=$1
 source_dir=$2
@@ -37,13 +38,11 @@ if [[ $step == build ]]; then
   exit 0
 fi
 
-[[ $step == test ]] || { echo "usage: run_sanitizer_tests.sh build|test SOURCE_DIR BUILD_DIR [K N]"; exit 2; }
-share=$4
-shares=$5
+[[ $step == test ]] || { echo "usage: run_sanitizer_tests.sh build|test SOURCE_DIR BUILD_DIR"; exit 2; }
 # Any finding ends the test that made it. Leaks are checked; the few inside third-party libraries
 # that pvsim cannot free are suppressed by name (tests/sanitizers/lsan.supp), never pvsim's own.
 export ASAN_OPTIONS=halt_on_error=1:abort_on_error=0:detect_leaks=1:detect_stack_use_after_return=0:strict_string_checks=1:check_initialization_order=1
 export UBSAN_OPTIONS=halt_on_error=1:print_stacktrace=1
 export LSAN_OPTIONS=suppressions=$source_dir/tests/sanitizers/lsan.supp:print_suppressions=0
-echo "sanitizers: share $share of $shares of the unit tests and the fuzz corpus under ASan + UBSan"
-ctest --test-dir "$build_dir" -I "$share,,$shares" --output-on-failure -j 1
+echo "sanitizers: the unit tests and the fuzz corpus under ASan + UBSan"
+ctest --test-dir "$build_dir" --output-on-failure -j "$(nproc)"
