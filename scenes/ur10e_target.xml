@@ -11,7 +11,8 @@
     <!-- Round geoms (the arm's capsules and cylinders, the pedestal) on 16 slices x 8 stacks
          instead of MuJoCo's 28 x 16: they were half the outside video view's cost (2.1 -> 1.2 ms a
          frame on llvmpipe). The wrist camera sees one only from far starts (the pedestal, from
-         thesis-2's), where the servo's outcomes stayed the same (docs/rendering.md §4). -->
+         thesis-2's), where the servo's outcomes stayed the same
+         (docs/rendering.md#round-geoms-on-16-slices-and-8-stacks). -->
     <quality offsamples="0" shadowsize="2048" numslices="16" numstacks="8"/>
     <!-- znear and zfar are relative to statistic/extent: 0.01·2 m and 5·2 m. -->
     <map znear="0.01" zfar="5"/>

@@ -92,6 +92,17 @@ if(NOT PVSIM_SANITIZE)
   set_tests_properties(install.stepping_law PROPERTIES LABELS install TIMEOUT 900)
 endif()
 
+# The docs against the repository (tools/check_docs.py): every relative link of README.md and docs/*.md
+# leads to a file and a heading that exist, and every repository path written in backticks exists. The
+# second test runs the checker on a fixture with one broken link, anchor and path of each kind.
+if(NOT PVSIM_SANITIZE)
+  set(docs_checker ${PROJECT_SOURCE_DIR}/tools/check_docs.py)
+  add_test(NAME docs.links COMMAND /usr/bin/python3 ${docs_checker} ${PROJECT_SOURCE_DIR})
+  add_test(NAME docs.checker_finds_broken_links
+    COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/docs/checker_test.sh ${PROJECT_SOURCE_DIR})
+  set_tests_properties(docs.links docs.checker_finds_broken_links PROPERTIES LABELS docs TIMEOUT 60)
+endif()
+
 # The extended tests (label extended-*, docs/reliability.md): `bash tools/setup.sh --extended` configures
 # with PVSIM_EXTENDED_TESTS=ON and installs what they need; `ctest -L extended` runs them alone. Off in
 # the README's test command, which stays within about ten minutes on a 2-core machine.

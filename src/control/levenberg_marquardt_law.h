@@ -78,7 +78,7 @@ class ThesisGains : public GainSchedule {
 /// The damped phase removes the strongly observed error first; once it only crawls along the
 /// weakly observed direction (a translation the image confuses with a rotation), the undamped step
 /// follows the valley that direction leaves. ViSP's fixed 90 updates spend most of that phase
-/// crawling (docs/wide-basin.md#time-to-converge). Starting undamped, or adapting μ to
+/// crawling (docs/time-to-converge.md). Starting undamped, or adapting μ to
 /// Levenberg–Marquardt's gain ratio from the first update, walks the weak direction away from the
 /// goal on far starts; adapting μ to the gain ratio after the switch freezes the camera under a
 /// moving light, whose cost changes whatever the step.

@@ -239,7 +239,8 @@ Renderer::Renderer(const mjModel* model, const RendererOptions& options)
   // llvmpipe reads LP_NUM_THREADS once, at the process's first context. A frame is now too little
   // work for the hand-off to rasteriser threads: rasterising in the calling thread makes the
   // closed-loop iteration 1.98 ms instead of 2.05-2.13 and a filmed run 1.31 s instead of 1.46
-  // (docs/rendering.md §4), so that is the default; a value the user set is kept.
+  // (docs/rendering.md#llvmpipe-in-the-calling-thread), so that is the default; a value the user
+  // set is kept.
   if (contexts_made.fetch_add(1) == 0 && std::getenv("LP_NUM_THREADS") == nullptr)
     ::setenv("LP_NUM_THREADS", "0", 0);
   c.osmesa = OSMesaCreateContextExt(OSMESA_RGBA, 24, 8, 0, nullptr);
@@ -399,7 +400,8 @@ void Renderer::Render(const mjModel* model, mjData* data, int camera_id,
   if (options_.cull_outside_frustum && may_cull) CullOutsideFrustum(out.width, out.height);
   last_frame_uniform_ = c.has_uniform_mjr && LightsAreUniformOnPlanes(c.scene);
   // Only on the uniform-light grid: on the fine one, the case logs of the thesis variation (its
-  // spot) changed, so a plane's drawn edge there is not where its cells say (docs/rendering.md §4).
+  // spot) changed, so a plane's drawn edge there is not where its cells say
+  // (docs/rendering.md#culling).
   if (options_.cull_behind_covering_planes && may_cull && last_frame_uniform_)
     CullBehindCoveringPlanes(model, out.width, out.height);
   if (options_.draw_front_to_back) SortFrontToBack();

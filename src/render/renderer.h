@@ -108,7 +108,8 @@ struct Marker {
 /// An OSMesa context and MuJoCo's off-screen renderer for one model; use each Renderer from one
 /// thread. Several renderers may live in one process, one per thread. The process's first
 /// renderer sets LP_NUM_THREADS=0 when it is unset, so that llvmpipe rasterises in the calling
-/// thread (faster than handing each frame to rasteriser threads; docs/rendering.md §4).
+/// thread (faster than handing each frame to rasteriser threads;
+/// docs/rendering.md#llvmpipe-in-the-calling-thread).
 class Renderer {
  public:
   /// Creates the GL context and uploads the model's meshes and textures.
