@@ -2,21 +2,11 @@
 #include "control/control_law.h"
 
 #include <cmath>
-#include <sstream>
 
 #include "control/levenberg_marquardt_law.h"
 #include "core/errors.h"
 
 namespace pvsim::control {
-namespace {
-
-std::string Got(double value) {
-  std::ostringstream text;
-  text << value;
-  return text.str();
-}
-
-}  // namespace
 
 double SaturateTwist(const TwistLimits& limits, Vector6d& v_c) {
   const double linear = v_c.head<3>().norm();
@@ -34,21 +24,25 @@ int GainPhaseSwitch(const ControlSpec& spec) {
 
 std::unique_ptr<ControlLaw> MakeControlLaw(const ControlSpec& spec, const std::string& file) {
   if (!(spec.lambda > 0.0) || !std::isfinite(spec.lambda)) {
-    throw InputError(file, "control.lambda", "must be > 0 and finite, got " + Got(spec.lambda));
+    throw InputError(file, "control.lambda",
+                     "must be > 0 and finite, got " + RefusedValueText(spec.lambda));
   }
   if (!(spec.mu >= 0.0) || !std::isfinite(spec.mu)) {
-    throw InputError(file, "control.mu", "must be >= 0 and finite, got " + Got(spec.mu));
+    throw InputError(file, "control.mu",
+                     "must be >= 0 and finite, got " + RefusedValueText(spec.mu));
   }
   if (!(spec.period > 0.0) || !std::isfinite(spec.period)) {
-    throw InputError(file, "control.period", "must be > 0 s, got " + Got(spec.period));
+    throw InputError(file, "control.period", "must be > 0 s, got " + RefusedValueText(spec.period));
   }
   if (!(spec.max_linear_speed > 0.0)) {
-    throw InputError(file, "control.max_linear_speed",
-                     "must be > 0 m/s (inf: no limit), got " + Got(spec.max_linear_speed));
+    throw InputError(
+        file, "control.max_linear_speed",
+        "must be > 0 m/s (inf: no limit), got " + RefusedValueText(spec.max_linear_speed));
   }
   if (!(spec.max_angular_speed_deg > 0.0)) {
-    throw InputError(file, "control.max_angular_speed_deg",
-                     "must be > 0 deg/s (inf: no limit), got " + Got(spec.max_angular_speed_deg));
+    throw InputError(
+        file, "control.max_angular_speed_deg",
+        "must be > 0 deg/s (inf: no limit), got " + RefusedValueText(spec.max_angular_speed_deg));
   }
 
   // Gauss–Newton shrinks the error by (1 − λ·Δt) per update in the linear regime: λ·Δt ≥ 2
@@ -56,7 +50,7 @@ std::unique_ptr<ControlLaw> MakeControlLaw(const ControlSpec& spec, const std::s
   const bool gauss_newton = spec.law == ControlLawKind::kGn;
   if (gauss_newton && spec.gains != GainScheduleKind::kThesis && spec.lambda * spec.period >= 2.0) {
     throw InputError(file, "control.lambda",
-                     "lambda * period = " + Got(spec.lambda * spec.period) +
+                     "lambda * period = " + RefusedValueText(spec.lambda * spec.period) +
                          " >= 2 makes Gauss-Newton updates diverge (lambda is per second)");
   }
 

@@ -33,6 +33,12 @@ std::string FormatInputError(const std::string& file, const std::string& field,
 
 }  // namespace
 
+std::string RefusedValueText(double value) {
+  std::ostringstream text;
+  text << value;
+  return text.str();
+}
+
 InputError::InputError(const std::string& file, const std::string& field,
                        const std::string& problem)
     : std::runtime_error(FormatInputError(file, field, problem)),

@@ -35,6 +35,10 @@ class InputError : public std::runtime_error {
   std::string problem_;
 };
 
+/// A number as an InputError's problem writes the value it refuses ("must be > 0, got -3"): the
+/// stream's default form, six significant digits.
+std::string RefusedValueText(double value);
+
 /// The file to name in an error about `field` of an input read from several sources: the file of
 /// the longest key of `files` (dotted key → file it was given in) that is `field` or its prefix
 /// ending at '.' or '[' ("lighting.changes" for "lighting.changes[0].light"), else `fallback`.

@@ -1,6 +1,5 @@
-// The world's options gathered from a spec: the one stage whose options come from several of the
-// spec's blocks (scene, arm, camera, target, motion.timestep); the other blocks are their stages'
-// own option types already.
+// The world's options gathered from a spec's scene, arm, camera, target and motion.timestep keys:
+// the one stage whose options come from several of the spec's blocks.
 #pragma once
 
 #include "spec/episode_spec.h"

@@ -4,8 +4,10 @@
 
 #include <cmath>
 #include <cstdio>
+#include <map>
 
 #include "core/errors.h"
+#include "spec/spec_loader.h"
 
 namespace pvsim::sweeps {
 namespace {
@@ -100,17 +102,6 @@ TrialDraw DrawTrial(const spec::SweepSpec& sweep, std::int64_t seed, int trial) 
   return draw;
 }
 
-spec::EpisodeSpec MakeTrialSpec(const spec::EpisodeSpec& controller_spec, std::int64_t seed,
-                                const TrialDraw& draw) {
-  spec::EpisodeSpec spec = controller_spec;
-  spec.seed = seed;
-  spec.start.translation = draw.translation_m;
-  spec.start.rotation_deg = draw.rotation_deg;
-  spec.start.rotation = world::RotationConvention::kThetaU;
-  if (draw.random_lighting) spec.lighting.randomize.seed_offset = draw.lighting_seed_offset;
-  return spec;
-}
-
 std::vector<std::string> TrialSetArguments(std::int64_t seed, const TrialDraw& draw) {
   std::vector<std::string> sets = {
       "seed=" + std::to_string(seed), "start.translation=" + VectorText(draw.translation_m),
@@ -119,6 +110,16 @@ std::vector<std::string> TrialSetArguments(std::int64_t seed, const TrialDraw& d
     sets.push_back("lighting.randomize.seed_offset=" + std::to_string(draw.lighting_seed_offset));
   }
   return sets;
+}
+
+spec::EpisodeSpec MakeTrialSpec(const spec::EpisodeSpec& controller_spec, std::int64_t seed,
+                                const TrialDraw& draw) {
+  // The keys a draw sets are written once, as the --set arguments that repeat the trial, and
+  // applied as `pvsim run --set` applies them; every number in them round-trips exactly.
+  std::map<std::string, YAML::Node> overrides;
+  for (const std::string& argument : TrialSetArguments(seed, draw))
+    overrides.insert(spec::ParseSetArgument(argument));
+  return spec::ApplyOverrides(controller_spec, overrides);
 }
 
 }  // namespace pvsim::sweeps

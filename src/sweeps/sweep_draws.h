@@ -43,14 +43,16 @@ struct TrialDraw {
 /// @throws InternalError when trial < 0.
 TrialDraw DrawTrial(const spec::SweepSpec& sweep, std::int64_t seed, int trial);
 
+/// The `--set` arguments that make `pvsim run` repeat a trial on the sweep's spec (controller keys
+/// not included), with every number written to round-trip exactly: seed = the sweep seed, the drawn
+/// start offset read as a θu rotation (start.rotation = thetau; start.frame is kept), and the drawn
+/// lighting seed offset when the draw has one.
+std::vector<std::string> TrialSetArguments(std::int64_t seed, const TrialDraw& draw);
+
 /// The episode spec of one trial: `controller_spec` (the sweep spec with a controller applied) with
-/// seed = the sweep seed, the drawn start offset read as a θu rotation (start.rotation = thetau;
-/// start.frame is kept), and the drawn lighting seed offset when the draw has one.
+/// TrialSetArguments(seed, draw) applied.
+/// @throws InputError when the spec refuses a drawn value.
 spec::EpisodeSpec MakeTrialSpec(const spec::EpisodeSpec& controller_spec, std::int64_t seed,
                                 const TrialDraw& draw);
-
-/// The `--set` arguments that make `pvsim run` repeat a trial on the sweep's spec (controller keys
-/// not included), with every number written to round-trip exactly.
-std::vector<std::string> TrialSetArguments(std::int64_t seed, const TrialDraw& draw);
 
 }  // namespace pvsim::sweeps

@@ -2,7 +2,6 @@
 #include "vision/feature_factory.h"
 
 #include <algorithm>
-#include <sstream>
 
 #include "core/errors.h"
 #include "vision/image_gradient.h"
@@ -18,12 +17,6 @@ constexpr const char* kSpecFile = "spec";
 
 [[noreturn]] void Fail(const std::string& field, const std::string& problem) {
   throw InputError(kSpecFile, "features." + field, problem);
-}
-
-std::string Got(double value) {
-  std::ostringstream text;
-  text << value;
-  return text.str();
 }
 
 LuminanceOptions LuminanceOf(const FeatureSpec& spec, const Intrinsics& intrinsics) {
@@ -59,8 +52,8 @@ void CheckSubbands(const FeatureSpec& spec) {
                            std::to_string(spec.levels) + " (A only at level J)");
     }
     if (!(spec.weights[i] > 0.0)) {
-      Fail("subbands",
-           "weight of " + SubbandName(subband) + " must be > 0, got " + Got(spec.weights[i]));
+      Fail("subbands", "weight of " + SubbandName(subband) + " must be > 0, got " +
+                           RefusedValueText(spec.weights[i]));
     }
   }
 }
@@ -91,7 +84,8 @@ LwtOptions LwtOf(const FeatureSpec& spec, const Intrinsics& intrinsics) {
 // Z* is the target's, not the feature's, but every kind's interaction matrix needs it.
 double DesiredDepth(double desired_depth) {
   if (!(desired_depth > 0.0)) {
-    throw InputError(kSpecFile, "target.depth", "must be > 0, got " + Got(desired_depth));
+    throw InputError(kSpecFile, "target.depth",
+                     "must be > 0, got " + RefusedValueText(desired_depth));
   }
   return desired_depth;
 }
