@@ -23,7 +23,10 @@ DynamicMotion::DynamicMotion(const world::World& world, const TwistToJointsOptio
       kp_(JointVector::Zero(world.arm_dof())),
       kv_(JointVector::Zero(world.arm_dof())),
       q_ref_(JointVector::Zero(world.arm_dof())),
-      qdot_cmd_(JointVector::Zero(world.arm_dof())) {
+      qdot_cmd_(JointVector::Zero(world.arm_dof())),
+      fed_qdot_cmd_(JointVector::Zero(world.arm_dof())),
+      command_change_(world.model()->nv, 0.0),
+      inertia_torque_(world.model()->nv, 0.0) {
   const mjModel* m = world.model();
   const std::string& scene = world.options().scene_path;
   if (m->opt.timestep > kMaxTimestep * (1.0 + 1e-9)) {
@@ -63,6 +66,7 @@ void DynamicMotion::Reset(const mjModel* model, mjData* data) {
     data->qfrc_applied[world_.dof_addresses()[i]] = 0.0;
   }
   qdot_cmd_.setZero();
+  fed_qdot_cmd_.setZero();
   mapping_.SetRestPosture(q_ref_);
   UpdateKinematics(model, data);
 }
@@ -81,6 +85,29 @@ JointVector DynamicMotion::GravityTorques(const mjModel* model, const mjData* da
     torques[i] = -model->body_subtreemass[body] * axis.dot((com - anchor).cross(gravity));
   }
   return torques;
+}
+
+void DynamicMotion::AddInertiaFeedforward(const mjModel* model, const mjData* data, double dt,
+                                          JointVector& torques) {
+  PVSIM_THROW_UNLESS(static_cast<int>(command_change_.size()) == model->nv, model->nv);
+  // data->qM is current: mj_step1 computed it at this step's positions.
+  for (int i = 0; i < world_.arm_dof(); ++i) {
+    command_change_[world_.dof_addresses()[i]] = (qdot_cmd_[i] - fed_qdot_cmd_[i]) / dt;
+  }
+  mj_mulM(model, data, inertia_torque_.data(), command_change_.data());
+  // A motor gives at most its effort: the whole torque is scaled down until no joint's exceeds
+  // it, which keeps the change's direction, and the part not fed yet is fed at the next steps.
+  double scale = 1.0;
+  for (int i = 0; i < world_.arm_dof(); ++i) {
+    const int a = actuators_[i];
+    const double torque = std::abs(inertia_torque_[world_.dof_addresses()[i]]);
+    const double effort = model->actuator_forcerange[2 * a + 1];
+    if (model->actuator_forcelimited[a] && torque > effort) scale = std::min(scale, effort / torque);
+  }
+  for (int i = 0; i < world_.arm_dof(); ++i) {
+    torques[i] += scale * inertia_torque_[world_.dof_addresses()[i]];
+    fed_qdot_cmd_[i] += scale * (qdot_cmd_[i] - fed_qdot_cmd_[i]);
+  }
 }
 
 MotionReport DynamicMotion::Advance(const mjModel* model, mjData* data, const Vector6d& v_c,
@@ -120,8 +147,9 @@ MotionReport DynamicMotion::Run(const mjModel* model, mjData* data, const Vector
       report.min_velocity_scale = std::min(report.min_velocity_scale, mapping.velocity_scale);
       report.joint_limit = report.joint_limit || mapping.blocked_joints > 0;
     }
-    JointVector gravity = JointVector::Zero(world_.arm_dof());
-    if (servo_.gravity_compensation) gravity = GravityTorques(model, data);
+    JointVector applied = JointVector::Zero(world_.arm_dof());
+    if (servo_.gravity_compensation) applied = GravityTorques(model, data);
+    if (servo_.inertia_feedforward) AddInertiaFeedforward(model, data, dt, applied);
     for (int i = 0; i < world_.arm_dof(); ++i) {
       const int qadr = world_.qpos_addresses()[i];
       const int dof = world_.dof_addresses()[i];
@@ -145,7 +173,7 @@ MotionReport DynamicMotion::Run(const mjModel* model, mjData* data, const Vector
       }
       data->ctrl[actuators_[i]] = q_ref_[i] + feedforward;
       data->qfrc_applied[dof] =
-          gravity[i] + (servo_.velocity_feedforward ? model->dof_damping[dof] * qdot : 0.0);
+          applied[i] + (servo_.velocity_feedforward ? model->dof_damping[dof] * qdot : 0.0);
       report.following_error = std::max(report.following_error, std::abs(q_ref_[i] - q));
       if (servo_.mode != ServoMode::kVelocity) {
         const double next = q_ref_[i] + qdot * dt;

@@ -21,7 +21,9 @@ inline constexpr int kMaxPhysicsStepsPerPeriod = 10000;
 ///   q_ref  ← clamp(q_ref + q̇_cmd·Δt, limits, q ± max_following_error),
 ///   ctrl   = q_ref + (kv/kp)·q̇_cmd        (position servo; the second term is the feed-forward),
 ///   ctrl   = q + (kv/kp)·q̇_cmd            (velocity servo),
-///   qfrc_applied = g(q) + damping·q̇_cmd   (gravity compensation, friction feed-forward),
+///   qfrc_applied = g(q) + damping·q̇_cmd   (gravity compensation, friction feed-forward)
+///                  + s·M(q)·(q̇_cmd − q̇_fed)/Δt, q̇_fed += s·(q̇_cmd − q̇_fed)   (inertia
+///                  feed-forward; s ≤ 1 keeps every joint's part within its effort),
 /// then mj_step2. With the feed-forward the servo has no steady-state lag at constant velocity;
 /// without it the lag is (kv + damping)·q̇/kp.
 class DynamicMotion : public Motion {
@@ -55,6 +57,10 @@ class DynamicMotion : public Motion {
  private:
   MotionReport Run(const mjModel* model, mjData* data, const Vector6d* v_c,
                    const JointVector* qdot_cmd, double period);
+  /// Adds M(q)·(q̇_cmd − q̇_fed)/Δt to `torques` (the arm joints' applied torques), scaled down
+  /// so that no joint's part exceeds its effort, and advances q̇_fed by the part fed.
+  void AddInertiaFeedforward(const mjModel* model, const mjData* data, double dt,
+                             JointVector& torques);
 
   const world::World& world_;
   TwistToJoints mapping_;
@@ -64,6 +70,9 @@ class DynamicMotion : public Motion {
   JointVector kv_;              // N, N·m·s/rad
   JointVector q_ref_;           // N, rad, integrated reference
   JointVector qdot_cmd_;        // N, rad/s, the current command
+  JointVector fed_qdot_cmd_;            // N, rad/s, the command the inertia feed-forward has fed
+  std::vector<mjtNum> command_change_;  // nv, (q̇_cmd − fed)/Δt on the arm's dofs, else 0
+  std::vector<mjtNum> inertia_torque_;  // nv, M(q)·command_change_
 };
 
 }  // namespace pvsim::control

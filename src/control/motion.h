@@ -42,6 +42,11 @@ struct ServoOptions {
   bool gravity_compensation = true;       // qfrc_applied = gravity torques from the model
   bool velocity_feedforward =
       true;  // kv·q̇_cmd in the servo and joint damping·q̇_cmd (friction comp.)
+  // M(q)·(q̇_cmd,k − q̇_cmd,k−1)/Δt added to the applied torques: the coupled torque that gives
+  // every joint the change of commanded velocity together, which the per-joint servos alone
+  // distribute by their own gains (an arm whose joints' inertias are strongly coupled then moves
+  // the camera off the commanded direction after a step of the twist)
+  bool inertia_feedforward = true;
   bool remap_every_step = true;  // re-map the twist at each physics step (a Cartesian speed servo)
   double max_following_error =
       0.2;  // rad: |q_ref − q| is kept below this (a servo's following limit)

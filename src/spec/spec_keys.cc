@@ -198,6 +198,8 @@ std::vector<KeyRow> ControlAndMotionKeys() {
                         "actuators track the integrated joint reference or the joint velocity"),
       PVSIM_SPEC_KEY_AT("motion.gravity_compensation", motion.joint_servo.gravity_compensation,
                         Bool(), "compensate gravity in the actuators"),
+      PVSIM_SPEC_KEY_AT("motion.inertia_feedforward", motion.joint_servo.inertia_feedforward,
+                        Bool(), "add M(q) times the change of commanded joint speed per step"),
       PVSIM_SPEC_KEY_AT("motion.dls_damping", motion.mapping.max_damping, Real(non_negative),
                         "rho of qdot = J^T (J J^T + rho^2 I)^-1 v_w"),
       PVSIM_SPEC_KEY_AT("motion.manipulability_threshold", motion.mapping.manipulability_threshold,

@@ -2,5 +2,6 @@
 # N-joint ones on an arm imported from URDF (tests/support/redundant_arm.h).
 set(motion_TIMEOUT 600)
 set(allocation_DEPS pvsim_import)
+set(motion_DEPS pvsim_import)
 set(twist_to_joints_DEPS pvsim_import)
 pvsim_stage_tests(control)

@@ -13,6 +13,7 @@
 #include "control/camera_motion.h"
 #include "control/dynamic_motion.h"
 #include "core/errors.h"
+#include "support/redundant_arm.h"
 
 namespace pvsim::control {
 namespace {
@@ -159,6 +160,88 @@ TEST_F(MotionTest, DynamicTwistMovesCameraInCommandedDirection) {
     EXPECT_GT(displacement.dot(expected), 0.95 * expected.squaredNorm()) << axis;
     EXPECT_LT(relative, 5e-3) << axis;
   }
+}
+
+/// The camera's motion over one period after the commanded twist steps from `before` (held for
+/// long enough to settle) to `after`, as the relative deviation of its displacement from the ideal
+/// ExpMap(after, period), on `world` at its working posture.
+double DeviationAfterTwistStep(const world::World& world, const ServoOptions& servo,
+                               const Vector6d& before, const Vector6d& after) {
+  world::WorldState state(world);
+  state.SetJointPositions(world, testing::WorkingConfiguration(world, state));
+  DynamicMotion motion(world, TwistToJointsOptions{}, servo);
+  motion.Reset(world.model(), state.data());
+  for (int k = 0; k < 10; ++k) motion.Advance(world.model(), state.data(), before, kPeriod);
+  const Eigen::Isometry3d start = state.CameraPose(world);
+  motion.Advance(world.model(), state.data(), after, kPeriod);
+  const Eigen::Isometry3d moved = start.inverse() * state.CameraPose(world);
+  const Eigen::Isometry3d ideal = ExpMap(after, kPeriod);
+  Vector6d displacement;
+  displacement << moved.translation(), ThetaUFromRotation(moved.linear());
+  Vector6d expected;
+  expected << ideal.translation(), ThetaUFromRotation(ideal.linear());
+  return (displacement - expected).norm() / expected.norm();
+}
+
+// The commanded twist jumps 35 times (as at the law's switch of mu): with the inertia feed-forward
+// the camera moves along the new twist from the first period on, on the UR10e and on a 7-joint arm
+// whose joints are strongly coupled; without it the per-joint servos spread the change unevenly.
+TEST(DynamicMotionStepTest, TwistStepMovesCameraAlongTheNewTwist) {
+  Vector6d after;
+  after << -0.05, 0.03, 0.0, 0.04, 0.06, 0.0015;
+  const Vector6d before = after / 35.0;
+  const world::World ur10e(testing::ArmWorldOptions());
+  const pvsim::testing::PandaLikeArm panda;
+  const world::World seven(panda.In(testing::ArmWorldOptions()));
+  for (const world::World* world : {&ur10e, &seven}) {
+    for (const bool feedforward : {true, false}) {
+      ServoOptions servo;
+      servo.inertia_feedforward = feedforward;
+      const double deviation = DeviationAfterTwistStep(*world, servo, before, after);
+      std::cout << world->arm_dof() << " joints, inertia feed-forward " << feedforward
+                << ": relative deviation from ExpMap " << deviation << "\n";
+      RecordProperty(std::to_string(world->arm_dof()) + "_joints_" +
+                         (feedforward ? "feedforward" : "servos_only") + "_relative_deviation",
+                     testing::Format(deviation));
+      if (feedforward) {
+        EXPECT_LT(deviation, 0.01) << world->arm_dof() << " joints";
+      } else {
+        // The step is one the servos alone do not follow: the check above can fail.
+        EXPECT_GT(deviation, 0.05) << world->arm_dof() << " joints";
+      }
+    }
+  }
+}
+
+// A joint-speed step larger than the efforts can give in one physics step: the feed-forward's
+// torque stays within every joint's effort, reaches it on one joint (scaled, not cut off), and the
+// rest of the step is fed at the next physics steps, so the arm reaches the new speed.
+TEST_F(MotionTest, InertiaFeedforwardStaysWithinTheEffortsAndFeedsTheRest) {
+  auto motion = MakeDynamic();
+  const mjModel* m = world_.model();
+  JointVector qdot_cmd(6);
+  qdot_cmd << 1.0, -1.0, 1.5, 2.0, -2.0, 2.5;
+  motion->AdvanceJoints(m, state_.data(), qdot_cmd, m->opt.timestep);
+  // qfrc_applied holds the last step's g(q) + damping·q̇_cmd + the feed-forward, g(q) at the
+  // positions before that step.
+  double largest_fraction = 0.0;
+  for (int i = 0; i < world_.arm_dof(); ++i) {
+    const int dof = world_.dof_addresses()[i];
+    const int a = world_.actuator_ids()[i];
+    ASSERT_TRUE(m->actuator_forcelimited[a]);
+    world::WorldState before(world_);
+    before.SetJointPositions(world_, working_);
+    const double gravity = motion->GravityTorques(m, before.data())[i];
+    const double feedforward =
+        state_.data()->qfrc_applied[dof] - gravity - m->dof_damping[dof] * qdot_cmd[i];
+    largest_fraction =
+        std::max(largest_fraction, std::abs(feedforward) / m->actuator_forcerange[2 * a + 1]);
+  }
+  EXPECT_LE(largest_fraction, 1.0 + 1e-9);
+  EXPECT_GT(largest_fraction, 1.0 - 1e-9);
+  for (int k = 0; k < 5; ++k) motion->AdvanceJoints(m, state_.data(), qdot_cmd, kPeriod);
+  const JointVector velocity_error = state_.JointVelocities(world_) - qdot_cmd;
+  EXPECT_LT(velocity_error.cwiseAbs().maxCoeff(), 1e-3 * qdot_cmd.cwiseAbs().maxCoeff());
 }
 
 TEST_F(MotionTest, CameraModeIntegratesExpMapAndPlacesTheRenderCamera) {

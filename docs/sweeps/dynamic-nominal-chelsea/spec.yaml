@@ -1,17 +1,28 @@
 # pvsim resolved episode spec: every key, defaults filled in, paths absolute.
 # source: scenes/sweeps/convergence.yaml
 # --set motion.mode=dynamic
+# --set control.gains=visp
 seed: 1
-scene: "/work/main/scenes/ur10e_target.xml"
+scene: "/work/wt-arm3/scenes/ur10e_target.xml"
 arm: ""
+arm_home: []
 camera:
   name: "wrist_camera"
   width: 320
   height: 240
   fovy_deg: 15.70662660395644
   psf_sigma_px: 2
+  full_well_e: 0
+  gain: 1
+  read_noise_gray: 0
+  quantize: false
+  latency_periods: 0
+  frame_every_periods: 1
+  distortion: [0, 0, 0, 0, 0]
+  desired_frames: 1
+  undistort: false
 target:
-  texture: "/work/main/textures/chelsea.png"
+  texture: "/work/wt-arm3/textures/chelsea.png"
   depth: 0.8
 start:
   translation: [0.01, 0.01, 0.02]
@@ -44,6 +55,7 @@ motion:
   timestep: 0.002
   servo: position
   gravity_compensation: true
+  inertia_feedforward: true
   dls_damping: 0.01
   manipulability_threshold: 0.01
 lighting:
@@ -68,6 +80,7 @@ schedule:
   block_per_sigma: 1
   surround_ratio: 3
   late_gains_when_sharp: false
+  normalize_contrast: false
 stop:
   max_iterations: 1000
   error_threshold: 0
@@ -95,8 +108,9 @@ sweep:
   controllers:
     - name: "pvs"
       set:
+        control.gains: visp
         features.interaction: current
         features.type: pvs
         schedule.blur_sigma_px: [0]
-    - {name: "lwt-thesis", set: {features.interaction: current, features.type: lwt, schedule.blur_sigma_px: [0]}}
+    - {name: "lwt-thesis", set: {control.gains: visp, features.interaction: current, features.type: lwt, schedule.blur_sigma_px: [0]}}
     - {name: "lwt", set: {features.type: lwt}}

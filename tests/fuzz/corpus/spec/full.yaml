@@ -50,6 +50,7 @@ motion:
   timestep: 0.001
   servo: velocity
   gravity_compensation: false
+  inertia_feedforward: false
   dls_damping: 0.05
   manipulability_threshold: 0.02
 lighting:
