@@ -20,7 +20,27 @@ Scenario SolveScenarioPoses(const spec::EpisodeSpec& spec, const world::World& w
   return scenario;
 }
 
+namespace {
+
+// "[x, y, z]" for a message.
+std::string Bracketed(const Eigen::Vector3d& v) {
+  std::ostringstream text;
+  text << '[' << v.x() << ", " << v.y() << ", " << v.z() << ']';
+  return text.str();
+}
+
+}  // namespace
+
 void RequireReachable(const spec::EpisodeSpec& spec, const Scenario& scenario) {
+  const world::ArmBaseOptions& base = spec.arm_base;
+  if ((!scenario.desired.converged || !scenario.desired.collision_free) && base.moves()) {
+    throw InputError(spec.source.FileOf("arm_base.translation"), "arm_base",
+                     "the arm with its base moved by " + Bracketed(base.translation) +
+                         " m and turned by " + Bracketed(base.rpy_deg) +
+                         " deg does not reach the desired pose " +
+                         std::to_string(spec.target.depth) +
+                         " m above the scene's target: " + scenario.desired.problem);
+  }
   if (!scenario.desired.converged || !scenario.desired.collision_free) {
     // An imported arm is what changed: name it and where it was given, the scene's target stays
     // where it was authored.
@@ -34,8 +54,11 @@ void RequireReachable(const spec::EpisodeSpec& spec, const Scenario& scenario) {
                      "desired pose unreachable: " + scenario.desired.problem);
   }
   if (!scenario.start.converged || !scenario.start.collision_free) {
+    // An arm of shorter reach than the scene's may reach it from elsewhere.
+    const bool other_arm = !spec.arm.empty() || base.moves();
     throw InputError(spec.source.FileOf("start.translation"), "start.translation",
-                     "start pose unreachable: " + scenario.start.problem);
+                     "start pose unreachable: " + scenario.start.problem +
+                         (other_arm ? " (arm_base.translation moves the arm's base)" : ""));
   }
 }
 

@@ -32,6 +32,7 @@ namespace spec {
 
 // The camera and target blocks are the world stage's own options; so are the start offset's frame
 // and rotation convention (docs/conventions.md).
+using world::ArmBaseOptions;
 using world::CameraOptions;
 using world::OffsetFrame;
 using world::RotationConvention;
@@ -154,6 +155,7 @@ struct EpisodeSpec {
   std::string scene = "scenes/ur10e_target.xml";  // absolute once loaded
   std::string arm;  // imported arm's MJCF replacing the scene's; empty: the scene's (absolute)
   std::vector<double> arm_home;  // rad, one per arm joint: where the IK starts; empty: the scene's
+  ArmBaseOptions arm_base;       // the arm's base moved from where its file puts it
   CameraOptions camera;
   // The camera's lens, sensor and timing (the `camera.*` keys after psf_sigma_px), the render
   // stage's own options.

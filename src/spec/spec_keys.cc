@@ -105,6 +105,10 @@ std::vector<KeyRow> SceneAndStartKeys() {
       PVSIM_SPEC_KEY(arm_home, NumbersOrNone(),
                      "joint angles (rad, one per arm joint) the IK of the desired pose starts "
                      "from; []: the scene's home key, else mid-range"),
+      PVSIM_SPEC_KEY(arm_base.translation, Vector3(),
+                     "the arm's base moved by this (m, world frame) from where its file puts it"),
+      PVSIM_SPEC_KEY(arm_base.rpy_deg, Vector3(),
+                     "and turned by roll, pitch, yaw (deg, about the world's x, y, z) first"),
       PVSIM_SPEC_KEY(camera.name, Name(), "MuJoCo camera rendered as the wrist view"),
       PVSIM_SPEC_KEY(camera.width, Int(16, 4096),
                      "image width (px), at most the scene's off-screen buffer (offwidth)"),

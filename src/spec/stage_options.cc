@@ -8,6 +8,7 @@ world::WorldOptions MakeWorldOptions(const EpisodeSpec& spec, int min_offscreen_
   options.scene_path = spec.scene;
   options.arm_path = spec.arm;
   options.arm_home = spec.arm_home;
+  options.arm_base = spec.arm_base;
   options.camera = spec.camera;
   options.target = spec.target;
   options.min_offscreen_width = min_offscreen_width;

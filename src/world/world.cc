@@ -237,7 +237,33 @@ World::World(const WorldOptions& options) : options_(options) {
   ConfigureModel(scene);
   FindTarget(scene);
   FindArm(scene);
+  PlaceArmBase();
   SetUpCollisionCheckAndHome(scene_home_qpos);
+}
+
+void World::PlaceArmBase() {
+  const ArmBaseOptions& base = options_.arm_base;
+  if (!base.moves()) return;
+  mjModel* m = model_.get();
+  const int root = m->body_rootid[m->jnt_bodyid[joint_ids_.front()]];
+  PVSIM_THROW_UNLESS(root > 0, root);
+  const Eigen::Vector3d rpy = base.rpy_deg * (M_PI / 180.0);
+  const Eigen::Quaterniond rotation(Eigen::AngleAxisd(rpy.z(), Eigen::Vector3d::UnitZ()) *
+                                    Eigen::AngleAxisd(rpy.y(), Eigen::Vector3d::UnitY()) *
+                                    Eigen::AngleAxisd(rpy.x(), Eigen::Vector3d::UnitX()));
+  Eigen::Map<Eigen::Vector3d> position(m->body_pos + 3 * root);
+  mjtNum* quat = m->body_quat + 4 * root;  // w, x, y, z
+  const Eigen::Quaterniond placed =
+      (rotation * Eigen::Quaterniond(quat[0], quat[1], quat[2], quat[3])).normalized();
+  position = rotation * position + base.translation;
+  quat[0] = placed.w();
+  quat[1] = placed.x();
+  quat[2] = placed.y();
+  quat[3] = placed.z();
+  // The compiled constants that depend on the bodies' poses at qpos0 (cameras' and lights'
+  // reference positions among them) follow the moved base.
+  const UniqueMjData data(mj_makeData(m));
+  mj_setConst(m, data.get());
 }
 
 void World::ConfigureModel(const std::string& scene) {

@@ -54,6 +54,17 @@ struct TargetOptions {
   double depth = 0.8;   // m, Z*
 };
 
+/// Where the arm's base goes: its top body (the one welded to the world) moved by this transform,
+/// in the world frame, from where the arm's file puts it.
+struct ArmBaseOptions {
+  Eigen::Vector3d translation = Eigen::Vector3d::Zero();  // m
+  // deg, roll, pitch, yaw about the world's fixed x, y, z axes (URDF's rpy): R = Rz·Ry·Rx, about
+  // the world's origin before the translation
+  Eigen::Vector3d rpy_deg = Eigen::Vector3d::Zero();
+
+  bool moves() const { return !translation.isZero(0.0) || !rpy_deg.isZero(0.0); }
+};
+
 /// What to load and how to adapt the scene: the arm, the camera to use and its image, the target's
 /// texture, the physics step.
 struct WorldOptions {
@@ -64,6 +75,7 @@ struct WorldOptions {
   /// Joint angles (rad, one per arm joint, within its limits) that replace the scene's home
   /// configuration, where the IK starts; empty keeps the scene's `home` key, else mid-range.
   std::vector<double> arm_home;
+  ArmBaseOptions arm_base;  // the arm's base placement (the scene's or the `arm` one)
   CameraOptions camera;
   TargetOptions target;
   double timestep = 0.0;                  // s, physics step (option.timestep); 0 keeps the scene's
@@ -142,6 +154,7 @@ class World {
   void ConfigureModel(const std::string& scene);
   void FindTarget(const std::string& scene);
   void FindArm(const std::string& scene);
+  void PlaceArmBase();
   void SetUpCollisionCheckAndHome(const std::vector<double>& scene_home_qpos);
 
   WorldOptions options_;

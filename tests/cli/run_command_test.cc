@@ -68,6 +68,9 @@ TEST_F(RunCommandTest, MalformedSpecsExitTwoNamingTheFieldAndLeaveNoRunDirectory
        "--set: camera.width: 640×480 exceeds the off-screen buffer"},
       {"unreachable start", "start:\n  frame: camera\n  translation: [0, 0, -1.5]\n", "",
        "start.translation: start pose unreachable"},
+      {"arm's base moved out of reach", "", "--set arm_base.translation=[5,0,0]",
+       "--set: arm_base: the arm with its base moved by [5, 0, 0] m and turned by [0, 0, 0] deg "
+       "does not reach the desired pose"},
       {"levels out of range", "features:\n  levels: 9\n", "", "features.levels:"},
       {"subband of a missing level", "features:\n  levels: 2\n  subbands: [A3]\n", "",
        "features.subbands:"},

@@ -12,6 +12,7 @@
 #include <filesystem>
 #include <fstream>
 #include <iterator>
+#include <sstream>
 #include <string>
 #include <vector>
 
@@ -102,6 +103,79 @@ TEST(WorldTest, ArmGeomsAreTheGeomsTheJointsMove) {
     EXPECT_GT(moved.size(), 5u);
     EXPECT_LT(moved.size(), static_cast<std::size_t>(m->ngeom));  // the target, floor, table stay
     EXPECT_TRUE(std::is_sorted(moved.begin(), moved.end()));
+  }
+}
+
+// The rotation about one axis by `degrees` as MJCF's xyaxes (the rotated x and y axes), written
+// from the geometry rather than composed the way World composes roll, pitch and yaw.
+std::string XyAxes(char axis, double degrees) {
+  const double c = std::cos(degrees * M_PI / 180.0);
+  const double s = std::sin(degrees * M_PI / 180.0);
+  std::ostringstream text;
+  text.precision(17);
+  if (axis == 'x') text << "1 0 0 0 " << c << ' ' << s;
+  if (axis == 'y') text << c << " 0 " << -s << " 0 1 0";
+  if (axis == 'z') text << c << ' ' << s << " 0 " << -s << ' ' << c << " 0";
+  return text.str();
+}
+
+// arm_base against MuJoCo's own kinematics of a moved model: the arm's file with its top body
+// inside bodies that translate, yaw, pitch and roll it, as MJCF composes nested frames. The camera
+// and every arm body are where that model puts them, at several postures.
+TEST(WorldTest, ArmBasePlacesTheArmAsAMovedModelDoes) {
+  const testing::PandaLikeArm panda;
+  const Eigen::Vector3d translation(0.35, 0.15, -0.05);
+  const Eigen::Vector3d rpy_deg(10.0, -20.0, 35.0);
+  std::string text;
+  {
+    std::ifstream in(panda.mjcf());
+    text.assign(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
+  }
+  const std::string root = "<body name=\"panda_link0\">";
+  const std::size_t at = text.find(root);
+  ASSERT_NE(at, std::string::npos);
+  std::ostringstream wrapper;
+  wrapper.precision(17);
+  wrapper << "<body pos=\"" << translation.x() << ' ' << translation.y() << ' ' << translation.z()
+          << "\" xyaxes=\"" << XyAxes('z', rpy_deg.z()) << "\"><body xyaxes=\""
+          << XyAxes('y', rpy_deg.y()) << "\"><body xyaxes=\"" << XyAxes('x', rpy_deg.x()) << "\">";
+  text.insert(at, wrapper.str());
+  const std::size_t end = text.find("</worldbody>");
+  ASSERT_NE(end, std::string::npos);
+  text.insert(end, "</body></body></body>");
+  const std::string moved_path =
+      (std::filesystem::path(panda.mjcf()).parent_path() / "panda_like_moved.xml").string();
+  std::ofstream(moved_path) << text;
+
+  WorldOptions options = panda.In(testing::ThesisWorldOptions());
+  options.arm_base.translation = translation;
+  options.arm_base.rpy_deg = rpy_deg;
+  const World placed(options);
+  options.arm_base = ArmBaseOptions{};
+  options.arm_path = moved_path;
+  const World moved(options);
+  WorldState placed_state(placed);
+  WorldState moved_state(moved);
+  for (int trial = 0; trial < 4; ++trial) {
+    JointVector q = placed.home();
+    for (int i = 0; i < placed.arm_dof(); ++i) q[i] += 0.2 * trial * (i % 2 == 0 ? 1.0 : -1.0);
+    placed_state.SetJointPositions(placed, q);
+    moved_state.SetJointPositions(moved, q);
+    const Eigen::Isometry3d camera = placed_state.CameraPose(placed);
+    const Eigen::Isometry3d expected = moved_state.CameraPose(moved);
+    EXPECT_LT((camera.matrix() - expected.matrix()).cwiseAbs().maxCoeff(), 1e-12) << trial;
+    for (int i = 1; i <= 7; ++i) {
+      const std::string link = "panda_link" + std::to_string(i);
+      const int a = mj_name2id(placed.model(), mjOBJ_BODY, link.c_str());
+      const int b = mj_name2id(moved.model(), mjOBJ_BODY, link.c_str());
+      ASSERT_GE(a, 0);
+      ASSERT_GE(b, 0);
+      for (int k = 0; k < 3; ++k) {
+        EXPECT_NEAR(placed_state.data()->xpos[3 * a + k], moved_state.data()->xpos[3 * b + k],
+                    1e-12)
+            << link;
+      }
+    }
   }
 }
 

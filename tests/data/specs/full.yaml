@@ -3,6 +3,9 @@ seed: 42
 scene: scenes/other_scene.xml     # not beside this file: found in the data directory
 arm: ../../../models/ur10e/ur10e.xml  # relative to this file
 arm_home: [-0.2945, -1.5959, 2.2021, -2.177, -1.5708, 1.2763]
+arm_base:
+  translation: [0.01, 0, 0]
+  rpy_deg: [0, 0, 1]
 camera:
   name: overview
   width: 640

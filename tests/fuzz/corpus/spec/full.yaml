@@ -1,6 +1,9 @@
 # Every spec key set to a value that differs from its default (spec loader tests).
 seed: 42
 scene: scenes/ur10e_target.xml     # not beside this file: found in the data directory
+arm_base:
+  translation: [0.01, 0, 0]
+  rpy_deg: [0, 0, 1]
 camera:
   name: overview
   width: 640
