@@ -101,8 +101,8 @@ Episode::Episode(const spec::EpisodeSpec& spec, const world::World& world,
 
 Episode::~Episode() = default;
 
-NearEvidence Episode::NearGoalEvidence() const {
-  NearEvidence near;
+servo::NearEvidence Episode::NearGoalEvidence() const {
+  servo::NearEvidence near;
   const Vector6d correction = servo_.GaussNewtonCorrection();
   near.correction_mm = correction.head<3>().norm() * 1e3;
   near.correction_deg = correction.tail<3>().norm() * kRadToDeg;
@@ -170,8 +170,8 @@ void Episode::Reset(EpisodeObserver* observer, const std::atomic<bool>* interrup
   loop_.result = EpisodeResult{};
   loop_.previous_pose = motion_->CameraPose(data);
   loop_.previous_step.setZero();
-  loop_.history = StopHistory{};
-  loop_.decision = StopDecision{};
+  loop_.history = servo::StopHistory{};
+  loop_.decision = servo::StopDecision{};
   Sense();
 }
 
@@ -204,7 +204,7 @@ void Episode::Sense() {
     loop_.result.initial_error = record.pose_error;
     loop_.result.initial_error_norm = record.error_norm;
   }
-  ServoSample sample;
+  servo::ServoSample sample;
   sample.iteration = k;
   sample.error_norm = record.error_norm;
   sample.error_rms = record.error_rms;
@@ -218,9 +218,9 @@ void Episode::Sense() {
   sample.final_stage = servo_.final_stage();
   sample.interrupted = loop_.interrupt && loop_.interrupt->load();
   loop_.previous_pose = w_T_cam;
-  UpdateStopHistory(spec_.stop, sample, loop_.history);
-  loop_.decision =
-      EvaluateStopRules(spec_.stop, loop_.history, sample, [this] { return NearGoalEvidence(); });
+  servo::UpdateStopHistory(spec_.stop, sample, loop_.history);
+  loop_.decision = servo::EvaluateStopRules(spec_.stop, loop_.history, sample,
+                                            [this] { return NearGoalEvidence(); });
   const Clock::time_point t3 = Clock::now();
   loop_.render_ms[k] = Milliseconds(t0, t1);
   loop_.features_ms[k] = Milliseconds(t1, t2);
@@ -257,7 +257,7 @@ bool Episode::Step(const Vector6d* v_c) {
   mjData* data = state_.data();
   const double period = spec_.control.period;
   IterationRecord& record = loop_.record;
-  StopDecision& decision = loop_.decision;
+  servo::StopDecision& decision = loop_.decision;
 
   // Phase 4: the law's twist (or the caller's), and the motion that follows it over one period.
   const Clock::time_point t3 = Clock::now();
@@ -294,7 +294,7 @@ void Episode::EndIteration(double control_ms, double physics_ms, double act_ms) 
   const Clock::time_point t5 = Clock::now();
   const int k = loop_.k;
   IterationRecord& record = loop_.record;
-  const StopDecision& decision = loop_.decision;
+  const servo::StopDecision& decision = loop_.decision;
   EpisodeResult& result = loop_.result;
   record.final = decision.stop;
   WriteLogRow(record);

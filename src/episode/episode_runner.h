@@ -13,10 +13,10 @@
 #include "episode/log_schema.h"
 #include "episode/outcome.h"
 #include "episode/scenario.h"
-#include "episode/stop_rules.h"
 #include "render/camera_model.h"
 #include "render/renderer.h"
 #include "servo/servo.h"
+#include "servo/stop_rules.h"
 #include "spec/episode_spec.h"
 #include "vision/frame.h"
 #include "world/lighting.h"
@@ -62,7 +62,7 @@ class EpisodeObserver {
 ///   2. Schedule (inside servo::Servo::Update): the scale space moves to its next stage when the
 ///      servo is done with this one; then s* and the features are recomputed and the law restarts.
 ///   3. Judge: what the servo knows (‖e‖, its own camera step, coverage, a blocked joint) goes
-///      into the StopHistory, and the stop rules (stop_rules.h, a pure function of it) decide
+///      into the StopHistory, and the stop rules (servo/stop_rules.h, a pure function of it) decide
 ///      whether to stop here, with which outcome.
 ///   4. Act (unless stopped): the servo's twist v_c (or the caller's), mapped to the joints by the
 ///      motion mode and applied over one control period T; a non-finite twist or state stops the
@@ -151,8 +151,8 @@ class Episode {
     IterationRecord record;  // of iteration k
     Eigen::Isometry3d previous_pose = Eigen::Isometry3d::Identity();
     Vector6d previous_step = Vector6d::Zero();
-    StopHistory history;
-    StopDecision decision;
+    servo::StopHistory history;
+    servo::StopDecision decision;
     double sense_ms = 0.0;  // phases 1–3 of iteration k
     EpisodeResult result;
     // Per iteration, ms (max_iterations + 1 each, allocated at construction).
@@ -168,7 +168,7 @@ class Episode {
   // Phase 5: the log row of iteration k, its timings, the result on a stop, the observer.
   void EndIteration(double control_ms, double physics_ms, double act_ms);
   // The servo's own evidence of being near the goal, from the last features.
-  NearEvidence NearGoalEvidence() const;
+  servo::NearEvidence NearGoalEvidence() const;
   void WriteLogRow(const IterationRecord& record);
   void Notify(EpisodeObserver& observer, const IterationRecord& record, Outcome outcome);
 

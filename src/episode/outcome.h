@@ -1,38 +1,16 @@
-// How an episode ended (docs/usage.md): its outcome, written out as the strings of the spec, and
-// its result (errors, timings), everything a sweep record needs without the loop or the stages.
+// How an episode ended (docs/usage.md): its result (the stop rules' outcome, the errors, the
+// timings), everything a sweep record needs without the loop or the stages.
 #pragma once
 
 #include <string>
 
-#include "core/enum_names.h"
 #include "core/types.h"
+#include "servo/stop_rules.h"
 
 namespace pvsim::episode {
 
-/// The reason an episode stopped; the servo's own view, independent of the pass criteria.
-enum class Outcome {
-  kConverged,         // the camera settled: its motion stayed below the step minima for the window
-  kMaxIterations,     // stop.max_iterations reached while still moving
-  kStalled,           // the error stopped decreasing while the camera kept moving (a limit cycle)
-  kDiverged,          // ‖e‖ grew past stop.divergence_factor times its start value
-  kTargetLost,        // the target covered less than stop.min_coverage of the image
-  kJointLimit,        // a joint stayed blocked at a position limit for the stagnation window
-  kNumericalFailure,  // NaN or infinity in the error, the twist or the state
-  kInterrupted,       // the user interrupted the run (SIGINT)
-};
-
-}  // namespace pvsim::episode
-
-/// The strings of the outcomes (docs/usage.md#outcomes): ToString(Outcome::kMaxIterations) ==
-/// "max_iterations".
-template <>
-struct pvsim::EnumNames<pvsim::episode::Outcome> {
-  static constexpr std::array<const char*, 8> kNames = {
-      "converged",   "max_iterations", "stalled",           "diverged",
-      "target_lost", "joint_limit",    "numerical_failure", "interrupted"};
-};
-
-namespace pvsim::episode {
+/// The reason an episode stopped, as the stop rules decide it (the servo stage's own type).
+using servo::Outcome;
 
 /// The pose error c*Tc in human units (docs/conventions.md#pose-error): translation in mm, θu
 /// rotation in degrees.

@@ -19,6 +19,7 @@
 #include "core/enum_names.h"
 #include "render/camera_model.h"
 #include "servo/scale_schedule.h"
+#include "servo/stop_rules.h"
 #include "vision/feature_factory.h"
 #include "world/camera_poses.h"
 #include "world/lighting.h"
@@ -58,8 +59,9 @@ using control::ControlLawKind;
 using control::GainScheduleKind;
 using control::MotionMode;
 using control::ServoMode;
-// The schedule block is the servo stage's own options.
+// The schedule and stop blocks are the servo stage's own options (docs/wide-basin.md).
 using servo::ScheduleSpec;
+using servo::StopSpec;
 
 /// True for the on/off fields (active, castshadow), whose values are 0 or 1.
 bool IsBooleanLightField(LightField field);
@@ -82,32 +84,6 @@ inline constexpr int kMaxIterationCount = 1000000;
 /// The most stages schedule.blur_sigma_px may list: each blurred stage keeps a feature of its own,
 /// the size of the image's buffers.
 inline constexpr int kMaxScaleStages = 16;
-
-/// When an episode stops and with which outcome.
-struct StopSpec {
-  int max_iterations = 1000;     // the scale space's stages take 250-450 updates from far starts
-  double error_threshold = 0.0;  // gray levels, RMS of e; converged at or below (0 = never)
-  double min_step_mm = 0.005;    // mm per iteration; camera steps below both minima: settled
-                                 // (10× them while the error stays put: its noise floor)
-  double min_step_deg = 0.0005;  // deg per iteration
-  int stagnation_window = 10;    // iterations the step must stay below the minima
-  // Iterations of a phase (a scale-space stage, or a phase of the gain schedule) in which the
-  // error may fail to improve by 0.5 % before the servo counts as stalled: a servo damped by LM
-  // crawls through its weakly observed directions for tens of updates before the error moves.
-  int stall_window = 100;
-  // Still steps mean converged only while s and s* correlate at least this well (zero-mean
-  // normalised): a camera at rest in a far local minimum sees another image. Every passed episode
-  // of the committed sweeps ended above 0.9995; far minima 500–680 mm away reached 0.95–0.964.
-  double min_similarity = 0.99;
-  // The servo's own estimate of the pose error left, the undamped Gauss–Newton correction H⁻¹Lᵀe,
-  // must be below both of these for still steps to count as converged: LM's damping can throttle
-  // a weakly observed direction (a translation the image confuses with a rotation) until the
-  // camera crawls, and a crawling camera has not settled.
-  double settle_correction_mm = 0.05;    // mm
-  double settle_correction_deg = 0.005;  // deg
-  double divergence_factor = 10.0;  // diverged when ‖e‖ exceeds this multiple of its start value
-  double min_coverage = 0.5;        // target_lost below this fraction of the image on the target
-};
 
 /// The pass criteria on the final pose error, per axis.
 struct PassSpec {

@@ -1,10 +1,11 @@
-#include "episode/stop_rules.h"
+// The stop rules: the progress bookkeeping of each iteration and the rules in their order.
+#include "servo/stop_rules.h"
 
 #include <algorithm>
 #include <cmath>
 #include <sstream>
 
-namespace pvsim::episode {
+namespace pvsim::servo {
 namespace {
 
 // The error must fall by this factor to count as progress.
@@ -19,16 +20,16 @@ StopDecision Stop(Outcome outcome, std::string detail) {
   return {true, outcome, std::move(detail)};
 }
 
-bool AtNoiseFloor(const spec::StopSpec& rules, const StopHistory& history) {
+bool AtNoiseFloor(const StopSpec& rules, const StopHistory& history) {
   return history.largest_step_since_best_mm < kNoiseFloorStepFactor * rules.min_step_mm &&
          history.largest_step_since_best_deg < kNoiseFloorStepFactor * rules.min_step_deg;
 }
 
-bool Settled(const spec::StopSpec& rules, const StopHistory& history) {
+bool Settled(const StopSpec& rules, const StopHistory& history) {
   return history.still_iterations >= rules.stagnation_window;
 }
 
-bool NoiseFloorReached(const spec::StopSpec& rules, const StopHistory& history) {
+bool NoiseFloorReached(const StopSpec& rules, const StopHistory& history) {
   return history.iterations_since_best >= kNoiseFloorWindows * rules.stagnation_window &&
          AtNoiseFloor(rules, history);
 }
@@ -43,7 +44,7 @@ std::string Describe(const NearEvidence& near) {
 
 }  // namespace
 
-void UpdateStopHistory(const spec::StopSpec& rules, const ServoSample& sample, StopHistory& history) {
+void UpdateStopHistory(const StopSpec& rules, const ServoSample& sample, StopHistory& history) {
   if (sample.iteration == 0 || sample.phase_began) {
     if (sample.iteration == 0) history = StopHistory{};
     history.phase_initial_error = sample.error_norm;
@@ -69,11 +70,11 @@ void UpdateStopHistory(const spec::StopSpec& rules, const ServoSample& sample, S
   history.blocked_iterations = sample.joint_blocked ? history.blocked_iterations + 1 : 0;
 }
 
-bool CameraAtRest(const spec::StopSpec& rules, const StopHistory& history) {
+bool CameraAtRest(const StopSpec& rules, const StopHistory& history) {
   return Settled(rules, history) || NoiseFloorReached(rules, history);
 }
 
-StopDecision EvaluateStopRules(const spec::StopSpec& rules, const StopHistory& history,
+StopDecision EvaluateStopRules(const StopSpec& rules, const StopHistory& history,
                                const ServoSample& sample, const NearEvidence* near) {
   if (!std::isfinite(sample.error_norm))
     return Stop(Outcome::kNumericalFailure, "the feature error is not finite");
@@ -124,4 +125,4 @@ StopDecision EvaluateStopRules(const spec::StopSpec& rules, const StopHistory& h
   return {};
 }
 
-}  // namespace pvsim::episode
+}  // namespace pvsim::servo

@@ -1,6 +1,6 @@
 // Tests of the stop rules, outcome by outcome, on synthetic servo histories: each rule fires on
 // the evidence it names and on nothing less.
-#include "episode/stop_rules.h"
+#include "servo/stop_rules.h"
 
 #include <gtest/gtest.h>
 
@@ -8,7 +8,7 @@
 #include <limits>
 #include <vector>
 
-namespace pvsim::episode {
+namespace pvsim::servo {
 namespace {
 
 // Evidence of a camera that has arrived: tiny Gauss–Newton correction, images alike.
@@ -22,7 +22,7 @@ struct Trace {
   int evidence_requests = 0;
 };
 
-Trace Replay(const spec::StopSpec& rules, std::vector<ServoSample> samples, NearEvidence near) {
+Trace Replay(const StopSpec& rules, std::vector<ServoSample> samples, NearEvidence near) {
   Trace trace;
   StopHistory history;
   for (std::size_t k = 0; k < samples.size(); ++k) {
@@ -55,7 +55,7 @@ std::vector<ServoSample> Moving(int count, double rate, double step_mm, double s
 }
 
 TEST(StopRulesTest, ProgressingServoRunsToTheIterationCap) {
-  spec::StopSpec rules;
+  StopSpec rules;
   rules.max_iterations = 50;
   const Trace trace = Replay(rules, Moving(100, 0.99, 1.0, 0.1), Arrived());
   EXPECT_EQ(trace.decision.outcome, Outcome::kMaxIterations);
@@ -64,7 +64,7 @@ TEST(StopRulesTest, ProgressingServoRunsToTheIterationCap) {
 }
 
 TEST(StopRulesTest, SettledCameraNearTheGoalConverges) {
-  spec::StopSpec rules;
+  StopSpec rules;
   std::vector<ServoSample> samples = Moving(40, 0.9, 1.0, 0.1);
   for (int k = 20; k < 40; ++k) samples[k].step_mm = samples[k].step_deg = 0.0;
   const Trace trace = Replay(rules, samples, Arrived());
@@ -73,7 +73,7 @@ TEST(StopRulesTest, SettledCameraNearTheGoalConverges) {
 }
 
 TEST(StopRulesTest, SettledCameraWithMuchLeftToCorrectKeepsGoing) {
-  spec::StopSpec rules;
+  StopSpec rules;
   rules.max_iterations = 60;
   std::vector<ServoSample> samples = Moving(80, 0.999, 0.0, 0.0);
   const NearEvidence crawling{3.0, 0.2, 0.99};  // LM damping throttled a weak direction
@@ -85,7 +85,7 @@ TEST(StopRulesTest, SettledCameraWithMuchLeftToCorrectKeepsGoing) {
 // The false `converged` of issue 12: a camera at rest in a far local minimum, where the cost's
 // gradient and hence the Gauss–Newton correction vanish, sees an image unlike I*.
 TEST(StopRulesTest, RestInAFarLocalMinimumIsNeverConverged) {
-  spec::StopSpec rules;
+  StopSpec rules;
   std::vector<ServoSample> samples = Moving(60, 0.99, 0.0, 0.0);
   const NearEvidence far_minimum{0.001, 0.0001, 0.35};
   const Trace trace = Replay(rules, samples, far_minimum);
@@ -99,7 +99,7 @@ TEST(StopRulesTest, RestInAFarLocalMinimumIsNeverConverged) {
 }
 
 TEST(StopRulesTest, JitterAtTheNoiseFloorNearTheGoalConverges) {
-  spec::StopSpec rules;
+  StopSpec rules;
   // Steps just above the still minima but below 10× them, error flat: the noise floor.
   std::vector<ServoSample> samples = Moving(200, 1.0, 2.0 * rules.min_step_mm, 0.0);
   const Trace trace = Replay(rules, samples, Arrived());
@@ -108,7 +108,7 @@ TEST(StopRulesTest, JitterAtTheNoiseFloorNearTheGoalConverges) {
 }
 
 TEST(StopRulesTest, MovingWithoutProgressStallsAfterTheStallWindow) {
-  spec::StopSpec rules;
+  StopSpec rules;
   const Trace trace = Replay(rules, Moving(500, 1.0, 2.0, 0.2), Arrived());
   EXPECT_EQ(trace.decision.outcome, Outcome::kStalled);
   EXPECT_EQ(trace.stopped_at, rules.stall_window);
@@ -117,7 +117,7 @@ TEST(StopRulesTest, MovingWithoutProgressStallsAfterTheStallWindow) {
 // The ViSP schedule's crawl: no progress for 90 updates, then the μ switch begins a new phase,
 // and progress resumes; the stall window counts from the phase start, not from the episode's.
 TEST(StopRulesTest, ANewPhaseRestartsTheStallWindow) {
-  spec::StopSpec rules;
+  StopSpec rules;
   rules.stall_window = 60;
   rules.max_iterations = 300;
   std::vector<ServoSample> samples = Moving(300, 1.0, 2.0, 0.2);
@@ -131,7 +131,7 @@ TEST(StopRulesTest, ANewPhaseRestartsTheStallWindow) {
 
 // A coarse stage of the scale space ends by the schedule, never by converging or stalling.
 TEST(StopRulesTest, CoarseStagesNeitherConvergeNorStall) {
-  spec::StopSpec rules;
+  StopSpec rules;
   rules.max_iterations = 300;
   std::vector<ServoSample> samples = Moving(300, 1.0, 0.0, 0.0);
   for (ServoSample& sample : samples) sample.final_stage = false;
@@ -141,7 +141,7 @@ TEST(StopRulesTest, CoarseStagesNeitherConvergeNorStall) {
 }
 
 TEST(StopRulesTest, GrowingErrorDiverges) {
-  spec::StopSpec rules;
+  StopSpec rules;
   const Trace trace = Replay(rules, Moving(100, 1.2, 2.0, 0.2), Arrived());
   EXPECT_EQ(trace.decision.outcome, Outcome::kDiverged);
   // 1.2^k > 10 from k = 13 on.
@@ -149,7 +149,7 @@ TEST(StopRulesTest, GrowingErrorDiverges) {
 }
 
 TEST(StopRulesTest, LostTargetStopsAtOnce) {
-  spec::StopSpec rules;
+  StopSpec rules;
   std::vector<ServoSample> samples = Moving(20, 0.9, 1.0, 0.1);
   samples[7].coverage = rules.min_coverage * 0.99;
   const Trace trace = Replay(rules, samples, Arrived());
@@ -158,7 +158,7 @@ TEST(StopRulesTest, LostTargetStopsAtOnce) {
 }
 
 TEST(StopRulesTest, NonFiniteErrorIsANumericalFailure) {
-  spec::StopSpec rules;
+  StopSpec rules;
   std::vector<ServoSample> samples = Moving(20, 0.9, 1.0, 0.1);
   samples[4].error_norm = std::numeric_limits<double>::quiet_NaN();
   const Trace trace = Replay(rules, samples, Arrived());
@@ -167,7 +167,7 @@ TEST(StopRulesTest, NonFiniteErrorIsANumericalFailure) {
 }
 
 TEST(StopRulesTest, JointBlockedForTheWindowIsAJointLimit) {
-  spec::StopSpec rules;
+  StopSpec rules;
   std::vector<ServoSample> samples = Moving(40, 0.999, 1.0, 0.1);
   for (int k = 5; k < 40; ++k) samples[k].joint_blocked = true;
   const Trace trace = Replay(rules, samples, Arrived());
@@ -176,7 +176,7 @@ TEST(StopRulesTest, JointBlockedForTheWindowIsAJointLimit) {
 }
 
 TEST(StopRulesTest, InterruptStopsTheNextIteration) {
-  spec::StopSpec rules;
+  StopSpec rules;
   std::vector<ServoSample> samples = Moving(20, 0.9, 1.0, 0.1);
   samples[3].interrupted = true;
   const Trace trace = Replay(rules, samples, Arrived());
@@ -185,7 +185,7 @@ TEST(StopRulesTest, InterruptStopsTheNextIteration) {
 }
 
 TEST(StopRulesTest, ErrorThresholdConvergesOnlyInTheFinalStage) {
-  spec::StopSpec rules;
+  StopSpec rules;
   rules.error_threshold = 5.0;  // RMS: Moving's rms is error/100, reached when error ≤ 500
   std::vector<ServoSample> samples = Moving(20, 0.9, 1.0, 0.1);
   const Trace trace = Replay(rules, samples, Arrived());
@@ -198,7 +198,7 @@ TEST(StopRulesTest, ErrorThresholdConvergesOnlyInTheFinalStage) {
 
 // Every Outcome comes out of some rule: an outcome added without one fails here.
 TEST(StopRulesTest, EveryOutcomeIsProducedByARule) {
-  spec::StopSpec rules;
+  StopSpec rules;
   rules.max_iterations = 30;
   std::vector<Outcome> produced;
   auto run = [&](std::vector<ServoSample> samples, NearEvidence near) {
@@ -230,4 +230,4 @@ TEST(StopRulesTest, EveryOutcomeIsProducedByARule) {
 }
 
 }  // namespace
-}  // namespace pvsim::episode
+}  // namespace pvsim::servo
