@@ -26,6 +26,25 @@ void PrintReachability(const char* label, const world::IkResult& result) {
   }
 }
 
+void PrintPathMargins(const world::World& world, const episode::PathMargins& path,
+                      double manipulability_threshold) {
+  const mjModel* m = world.model();
+  std::printf("path     the straight path from the start to the desired pose, by IK at %zu poses:\n",
+              path.q.size());
+  if (!path.followed) {
+    std::printf("         lost at %.0f %% of the way: %s\n", 100.0 * path.lost_at,
+                path.problem.c_str());
+  }
+  if (path.limit_joint >= 0) {
+    std::printf("         nearest joint limit %.1f deg (%s, at %.0f %%)\n",
+                path.limit_margin * 180.0 / M_PI,
+                mj_id2name(m, mjOBJ_JOINT, world.joint_ids()[path.limit_joint]),
+                100.0 * path.limit_at);
+    std::printf("         least manipulability %.3g (at %.0f %%; the mapping damps below %g)\n",
+                path.manipulability, 100.0 * path.manipulability_at, manipulability_threshold);
+  }
+}
+
 int RunInfo(const InfoArguments& arguments, const CommandContext& context) {
   const spec::EpisodeSpec spec =
       spec::LoadSpec(arguments.spec_path, arguments.sets, context.data_dir);
@@ -68,6 +87,15 @@ int RunInfo(const InfoArguments& arguments, const CommandContext& context) {
   PrintReachability("start", start);
   const bool reachable =
       desired.converged && desired.collision_free && start.converged && start.collision_free;
+  if (reachable) {
+    episode::Scenario scenario;
+    scenario.w_T_start = w_T_start;
+    scenario.w_T_desired = w_T_desired;
+    scenario.start = start;
+    scenario.desired = desired;
+    PrintPathMargins(world, episode::StraightPathMargins(world, state, scenario),
+                     spec.motion.mapping.manipulability_threshold);
+  }
   return reachable ? 0 : 2;  // as run and render refuse it: an input error
 }
 

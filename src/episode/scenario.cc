@@ -1,9 +1,12 @@
 // Building the world options of a spec and solving its desired and start poses by IK.
 #include "episode/scenario.h"
 
+#include <algorithm>
 #include <cmath>
+#include <limits>
 #include <sstream>
 
+#include "control/twist_to_joints.h"
 #include "core/errors.h"
 #include "spec/stage_options.h"
 
@@ -67,6 +70,63 @@ Scenario SolveScenario(const spec::EpisodeSpec& spec, const world::World& world,
   Scenario scenario = SolveScenarioPoses(spec, world, scratch);
   RequireReachable(spec, scenario);
   return scenario;
+}
+
+PathMargins StraightPathMargins(const world::World& world, world::WorldState& state,
+                                const Scenario& scenario, int intervals) {
+  PVSIM_THROW_UNLESS(intervals >= 1 && scenario.start.converged, intervals);
+  constexpr double kLargestJoint = 0.5;  // rad per sample: more is another IK branch
+  PathMargins margins;
+  const Eigen::Vector3d p0 = scenario.w_T_start.translation();
+  const Eigen::Vector3d p1 = scenario.w_T_desired.translation();
+  const Eigen::Matrix3d R0 = scenario.w_T_start.linear();
+  const Eigen::Vector3d turn = ThetaUFromRotation(R0.transpose() * scenario.w_T_desired.linear());
+  world::JacobianScratch scratch;
+  margins.limit_margin = std::numeric_limits<double>::infinity();
+  margins.manipulability = std::numeric_limits<double>::infinity();
+  world::JointVector q = scenario.start.q;
+  for (int k = 0; k <= intervals; ++k) {
+    const double s = static_cast<double>(k) / intervals;
+    if (k > 0) {
+      Eigen::Isometry3d pose = Eigen::Isometry3d::Identity();
+      pose.translation() = p0 + s * (p1 - p0);
+      pose.linear() = R0 * RotationFromThetaU(s * turn);
+      const world::IkResult step = world::SolveCameraPose(world, state, pose, q);
+      const double jump = step.converged ? (step.q - q).cwiseAbs().maxCoeff() : 0.0;
+      if (!step.converged || !step.collision_free || jump > kLargestJoint) {
+        margins.lost_at = s;
+        std::ostringstream why;
+        if (step.converged && step.collision_free) {
+          why << "the IK's nearest solution is in another branch (a joint moves " << jump
+              << " rad in one step of the path)";
+        } else {
+          why << step.problem;
+        }
+        margins.problem = why.str();
+        return margins;
+      }
+      q = step.q;
+    }
+    margins.q.push_back(q);
+    for (int i = 0; i < world.arm_dof(); ++i) {
+      const double margin =
+          std::min(q[i] - world.lower_limits()[i], world.upper_limits()[i] - q[i]);
+      if (margin < margins.limit_margin) {
+        margins.limit_margin = margin;
+        margins.limit_joint = i;
+        margins.limit_at = s;
+      }
+    }
+    state.SetJointPositions(world, q);
+    const double w =
+        control::Manipulability(world::CameraJacobian(world, world.model(), state.data(), scratch));
+    if (w < margins.manipulability) {
+      margins.manipulability = w;
+      margins.manipulability_at = s;
+    }
+  }
+  margins.followed = true;
+  return margins;
 }
 
 double TargetCoverage(const world::World& world, const Scenario& scenario,

@@ -1,6 +1,9 @@
 // The geometry an episode starts from: its desired and start poses, solved by IK.
 #pragma once
 
+#include <string>
+#include <vector>
+
 #include "spec/episode_spec.h"
 #include "world/camera_poses.h"
 #include "world/inverse_kinematics.h"
@@ -29,6 +32,28 @@ void RequireReachable(const spec::EpisodeSpec& spec, const Scenario& scenario);
 /// @throws InputError naming target.depth or start.* when a pose is unreachable or in collision.
 Scenario SolveScenario(const spec::EpisodeSpec& spec, const world::World& world,
                        world::WorldState& scratch);
+
+/// How close the straight camera path from the start to the desired pose comes to the arm's joint
+/// limits and to a singularity. The path (translation linear, rotation along its θu) is sampled at
+/// evenly spaced poses, each solved by IK from the previous sample's joints, the start's solution
+/// first. What the servo's own path does is another matter: this is the geometry between the two
+/// poses, for `pvsim info`.
+struct PathMargins {
+  std::vector<world::JointVector> q;  // the joints of each sample reached, start first
+  bool followed = false;  // every sample reached, none by a jump of more than 0.5 rad in a joint
+  double lost_at = 1.0;   // fraction of the path where the IK first failed or jumped
+  std::string problem;    // why, when not followed
+  double limit_margin = 0.0;      // rad, the least distance of a joint to its nearer limit
+  int limit_joint = -1;           // that joint's index
+  double limit_at = 0.0;          // fraction of the path where it is least
+  double manipulability = 0.0;    // the least √det(JJᵀ) of the camera Jacobian
+  double manipulability_at = 0.0;  // fraction of the path where it is least
+};
+
+/// The margins of the path from `scenario`'s start to its desired pose at `intervals` + 1 poses;
+/// the scenario's start must be reached. Uses `state`.
+PathMargins StraightPathMargins(const world::World& world, world::WorldState& state,
+                                const Scenario& scenario, int intervals = 50);
 
 /// The fraction of the image that shows the target, seen from `w_T_cam` (a coarse grid of rays
 /// intersected with the target's plane): the true geometry, which the stop rules' target_lost

@@ -183,6 +183,11 @@ TEST(ImportedArmKeyTest, SmallCasePassesOnTheSevenJointArm) {
   EXPECT_NE(info.out.find(" 7 joints, 7 actuators"), std::string::npos) << info.out;
   EXPECT_NE(info.out.find("panda_joint7"), std::string::npos) << info.out;
   EXPECT_NE(info.out.find("desired  reachable"), std::string::npos) << info.out;
+  EXPECT_NE(info.out.find("path     the straight path from the start to the desired pose, by IK "
+                          "at 51 poses:\n         nearest joint limit "),
+            std::string::npos)
+      << info.out;
+  EXPECT_NE(info.out.find("least manipulability "), std::string::npos) << info.out;
   const std::string header = ExpectSmallCasePasses(folder, spec, "panda", " --video");
   // The video, its outside view showing the 7-joint arm.
   EXPECT_GT(fs::file_size(folder / "run_panda/video.mp4"), 10000u);

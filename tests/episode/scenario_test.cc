@@ -6,6 +6,8 @@
 
 #include <unistd.h>
 
+#include <algorithm>
+#include <cmath>
 #include <filesystem>
 #include <fstream>
 #include <string>
@@ -17,6 +19,7 @@
 #include "render/renderer.h"
 #include "spec/spec_loader.h"
 #include "spec/stage_options.h"
+#include "support/finite_difference.h"
 #include "world/world.h"
 
 namespace pvsim::episode {
@@ -33,6 +36,66 @@ TEST(ScenarioTest, SpecTimestepIsThePhysicsStepOfTheEpisode) {
       motion.Advance(world.model(), state.data(), Vector6d::Zero(), spec.control.period);
   EXPECT_EQ(report.physics_steps, 80);  // 0.04 s of 0.5 ms steps, not the scene's 2 ms
   EXPECT_NEAR(report.time, spec.control.period, 1e-12);
+}
+
+// The straight path of thesis-2 on the UR10e against MuJoCo's kinematics: each sample's joints put
+// the camera on the path (Eigen's slerp for the rotation), the least limit margin is the least over
+// those joints, and the least manipulability is that of a finite-difference Jacobian, least at
+// the sample reported.
+TEST(ScenarioTest, StraightPathMarginsFollowThePathAndFindItsLeastMargins) {
+  const spec::EpisodeSpec spec = spec::LoadSpec(
+      std::string(PVSIM_SOURCE_DIR) + "/scenes/cases/thesis2-lwt-dynamic.yaml", {},
+      PVSIM_SOURCE_DIR);
+  const world::World world(spec::MakeWorldOptions(spec));
+  world::WorldState state(world);
+  const Scenario scenario = SolveScenario(spec, world, state);
+  constexpr int kIntervals = 20;
+  const PathMargins path = StraightPathMargins(world, state, scenario, kIntervals);
+  ASSERT_TRUE(path.followed) << path.problem;
+  ASSERT_EQ(path.q.size(), kIntervals + 1u);
+  const Eigen::Quaterniond r0(scenario.w_T_start.linear());
+  const Eigen::Quaterniond r1(scenario.w_T_desired.linear());
+  double least_margin = 1e9;
+  double least_manipulability = 1e9;
+  double least_at = -1.0;
+  for (int k = 0; k <= kIntervals; ++k) {
+    const double s = static_cast<double>(k) / kIntervals;
+    state.SetJointPositions(world, path.q[k]);
+    const Eigen::Isometry3d camera = state.CameraPose(world);
+    const Eigen::Vector3d position = (1.0 - s) * scenario.w_T_start.translation() +
+                                     s * scenario.w_T_desired.translation();
+    EXPECT_LT((camera.translation() - position).norm(), 1e-6) << k;
+    EXPECT_LT(Eigen::AngleAxisd(Eigen::Quaterniond(camera.linear()).inverse() * r0.slerp(s, r1))
+                  .angle(),
+              1e-6)
+        << k;
+    for (int i = 0; i < world.arm_dof(); ++i) {
+      least_margin = std::min({least_margin, path.q[k][i] - world.lower_limits()[i],
+                               world.upper_limits()[i] - path.q[k][i]});
+    }
+    const world::ArmJacobian J =
+        pvsim::testing::CameraJacobianByFiniteDifferences(world, state, path.q[k], 1e-6);
+    const double w = std::sqrt((J * J.transpose()).determinant());
+    if (w < least_manipulability) {
+      least_manipulability = w;
+      least_at = s;
+    }
+  }
+  EXPECT_DOUBLE_EQ(path.limit_margin, least_margin);
+  EXPECT_NEAR(path.manipulability, least_manipulability, 1e-6 * least_manipulability);
+  EXPECT_DOUBLE_EQ(path.manipulability_at, least_at);
+  RecordProperty("limit_margin_rad", std::to_string(path.limit_margin));
+  RecordProperty("least_manipulability", std::to_string(path.manipulability));
+
+  // A desired pose 3 m away: the path is lost part of the way, with the IK's reason.
+  Scenario far = scenario;
+  far.w_T_desired.translation() += Eigen::Vector3d(3.0, 0.0, 0.0);
+  const PathMargins lost = StraightPathMargins(world, state, far, kIntervals);
+  EXPECT_FALSE(lost.followed);
+  EXPECT_GT(lost.lost_at, 0.0);
+  EXPECT_LT(lost.lost_at, 1.0);
+  EXPECT_FALSE(lost.problem.empty());
+  EXPECT_EQ(lost.q.size(), static_cast<std::size_t>(std::lround(lost.lost_at * kIntervals)));
 }
 
 // The InputError that building `make` throws; fails the test when there is none.
