@@ -177,7 +177,7 @@ class SweepWorkers {
                [&send](const TrialRecord& record) { send(TrialJsonLine(record)); });
         },
         [this](const std::string& line) {
-          Record(ParseTrialJson(line, "a sweep worker's record", run_now_received_++));
+          AppendFinished(ParseTrialJson(line, "a sweep worker's record", run_now_received_++));
         },
         interrupt_);
     state = state_;
@@ -186,7 +186,8 @@ class SweepWorkers {
  private:
   void WorkOnThread() {
     try {
-      Work(next_, failed_, interrupt_, [this](const TrialRecord& record) { Record(record); });
+      Work(next_, failed_, interrupt_,
+           [this](const TrialRecord& record) { AppendFinished(record); });
     } catch (...) {
       const std::lock_guard<std::mutex> lock(error_mutex_);
       if (!first_error_) first_error_ = std::current_exception();
@@ -244,12 +245,13 @@ class SweepWorkers {
     return record;
   }
 
-  void Record(const TrialRecord& record) {
+  // Appends a finished trial to the sweep's log and counts it in the progress.
+  void AppendFinished(const TrialRecord& record) {
     directory_.Append(record);
-    Report(record.result.passed);
+    CountFinished(record.result.passed);
   }
 
-  void Report(bool passed) {
+  void CountFinished(bool passed) {
     const std::lock_guard<std::mutex> lock(progress_mutex_);
     ++state_.done;
     ++state_.run_now;
