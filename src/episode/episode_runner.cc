@@ -25,6 +25,19 @@ double Median(std::vector<double>& values, int count) {
   return *middle;
 }
 
+// control.noise_filter: auto filters when the camera adds shot or read noise.
+bool FiltersNoise(const spec::EpisodeSpec& spec) {
+  switch (spec.noise_filter) {
+    case servo::NoiseFilterMode::kOn:
+      return true;
+    case servo::NoiseFilterMode::kOff:
+      return false;
+    case servo::NoiseFilterMode::kAuto:
+      break;
+  }
+  return spec.camera_model.AddsNoise();
+}
+
 bool PassesCriteria(const PoseErrorReport& error, const spec::PassSpec& pass) {
   return (error.translation_mm.array().abs() <= pass.translation_mm).all() &&
          (error.rotation_deg.array().abs() <= pass.rotation_deg).all();
@@ -55,7 +68,7 @@ Episode::Episode(const spec::EpisodeSpec& spec, const world::World& world,
       lighting_(world, spec.lighting, spec.stop.max_iterations * spec.control.period,
                 static_cast<std::uint64_t>(spec.seed), spec.source.label()),
       servo_(spec.features, spec.control, spec.schedule, world.intrinsics(), spec.target.depth,
-             spec.source.label()),
+             spec.source.label(), FiltersNoise(spec)),
       motion_(control::MakeMotion(spec.motion, world, spec.source.label())),
       desired_(world.intrinsics().width, world.intrinsics().height),
       current_(world.intrinsics().width, world.intrinsics().height),
@@ -216,6 +229,7 @@ void Episode::Sense() {
   sample.joint_blocked = motion_report_.joint_limit;
   sample.phase_began = servo_.phase_began();
   sample.final_stage = servo_.final_stage();
+  sample.within_noise = servo_.CorrectionWithinNoise();
   sample.interrupted = loop_.interrupt && loop_.interrupt->load();
   loop_.previous_pose = w_T_cam;
   servo::UpdateStopHistory(spec_.stop, sample, loop_.history);

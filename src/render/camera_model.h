@@ -43,6 +43,8 @@ struct CameraModelOptions {
   /// True when the sensor changes gray levels (noise, gain or quantisation).
   bool HasSensorEffects() const;
   bool HasDistortion() const;
+  /// Shot or read noise: the images vary from one frame to the next.
+  bool AddsNoise() const { return full_well_e > 0.0 || read_noise_gray > 0.0; }
   bool DelaysFrames() const { return latency_periods > 0 || frame_every_periods > 1; }
   /// True when any part is on.
   bool Enabled() const { return HasSensorEffects() || HasDistortion() || DelaysFrames(); }

@@ -9,12 +9,13 @@ namespace pvsim::servo {
 
 Servo::Servo(const vision::FeatureSpec& features, const control::ControlSpec& control,
              const ScheduleSpec& schedule, const Intrinsics& intrinsics, double desired_depth,
-             const std::string& file)
+             const std::string& file, bool filter_noise)
     : feature_(vision::MakeFeature(features, intrinsics, desired_depth)),
       law_(control::MakeControlLaw(control, file)),
       schedule_(schedule),
       phase_switch_iteration_(control::GainPhaseSwitch(control)),
-      late_gains_when_sharp_(schedule.late_gains_when_sharp) {
+      late_gains_when_sharp_(schedule.late_gains_when_sharp),
+      filter_noise_(filter_noise) {
   // The surround is the blurred stages' defence against light changes; under constant light it
   // only narrows the basin (thesis-1 stalls with it), so it follows the compensation.
   const bool compensated = features.illumination != vision::IlluminationModel::kNone;
@@ -32,6 +33,7 @@ Servo::Servo(const vision::FeatureSpec& features, const control::ControlSpec& co
   // it every iteration.
   feature_->DeferInteraction(true);
   active_feature_ = feature_.get();
+  if (filter_noise_) filter_ = PoseFilter(feature_->dimension());
   if (compensated) {
     const int degree = vision::GainFieldDegree(features.illumination);
     compensation_ =
@@ -55,6 +57,7 @@ void Servo::SetDesired(const vision::Frame& desired) {
 void Servo::Reset() {
   law_->Reset();
   schedule_.Reset();
+  filter_.Reset();
   BeginStage();
 }
 
@@ -95,11 +98,19 @@ void Servo::Update(const vision::Frame& current, const Vector6d& previous_step) 
     law_iteration_ += phase_switch_iteration_;
   }
   phase_began_ = phase_began_ || (two_phases && law_iteration_ == phase_switch_iteration_);
+  if (Filtering()) {
+    if (phase_began_) filter_.Reset();
+    filter_.Update(active_feature_->features(), active_feature_->interaction(),
+                   active_feature_->hessian(), active_feature_->gradient(),
+                   error_norm_ * error_norm_, previous_step);
+  }
 }
 
 Vector6d Servo::ComputeTwist() {
-  return law_->ComputeTwist(active_feature_->hessian(), active_feature_->gradient(), error_norm_,
-                            law_iteration_);
+  const Matrix6d& H = active_feature_->hessian();
+  // The filtered correction x̂ stands for H⁻¹g: the law is given the g that H x̂ would be.
+  const Vector6d g = Filtering() ? Vector6d(H * filter_.estimate()) : active_feature_->gradient();
+  return law_->ComputeTwist(H, g, error_norm_, law_iteration_);
 }
 
 double Servo::error_rms() const {
@@ -107,6 +118,7 @@ double Servo::error_rms() const {
 }
 
 Vector6d Servo::GaussNewtonCorrection() const {
+  if (Filtering()) return filter_.estimate();
   return active_feature_->hessian().ldlt().solve(active_feature_->gradient());
 }
 
@@ -124,6 +136,19 @@ double Servo::ImageCorrelation() const {
     cross += a * b;
     own += a * a;
     star += b * b;
+  }
+  if (Filtering()) {
+    // Noise in s and s* lowers their correlation even at the goal; without it (Spearman's
+    // correction for attenuation) the variance of s loses the frame noise measured between frames,
+    // and that of s* what the fit's residual leaves beyond it (at most as much: I* is one exposure
+    // or the mean of several). A far local minimum's residual is mostly not noise, hence the bound.
+    const double count = static_cast<double>(s.size());
+    const double frame_noise = filter_.frame_noise_variance();
+    const double desired_noise =
+        std::clamp(filter_.residual_variance() - frame_noise, 0.0, frame_noise);
+    own -= std::min(count * frame_noise, 0.5 * own);
+    star -= std::min(count * desired_noise, 0.5 * star);
+    return own > 0.0 && star > 0.0 ? std::min(1.0, cross / std::sqrt(own * star)) : 0.0;
   }
   return own > 0.0 && star > 0.0 ? cross / std::sqrt(own * star) : 0.0;
 }

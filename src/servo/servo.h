@@ -9,6 +9,7 @@
 
 #include "control/control_law.h"
 #include "core/types.h"
+#include "servo/pose_filter.h"
 #include "servo/scale_schedule.h"
 #include "vision/blurred_feature.h"
 #include "vision/feature.h"
@@ -37,11 +38,13 @@ namespace pvsim::servo {
 class Servo {
  public:
   /// Builds the sharp features, the blurred ones of each stage, the compensation and the law.
-  /// `desired_depth` is Z* (m); `file` is named in the law's input errors.
+  /// `desired_depth` is Z* (m); `file` is named in the law's input errors. With `filter_noise`
+  /// the sharp stage's law acts on the PoseFilter's estimate of the correction rather than on
+  /// each frame's own (for a noisy camera).
   /// @throws InputError when a features, control or schedule value does not fit the camera.
   Servo(const vision::FeatureSpec& features, const control::ControlSpec& control,
         const ScheduleSpec& schedule, const Intrinsics& intrinsics, double desired_depth,
-        const std::string& file);
+        const std::string& file, bool filter_noise = false);
   ~Servo();
   Servo(const Servo&) = delete;
   Servo& operator=(const Servo&) = delete;
@@ -62,10 +65,18 @@ class Servo {
   double error_norm() const { return error_norm_; }
   double error_rms() const;
   /// The undamped Gauss–Newton correction H⁻¹Lᵀe of the last Update: the servo's own estimate of
-  /// the pose error left (m, rad).
+  /// the pose error left (m, rad); with the noise filter at work, its estimate over frames.
   Vector6d GaussNewtonCorrection() const;
+  /// The noise filter is at work (filter_noise, at the sharp stage), has settled, and its
+  /// estimate of the correction is indistinguishable from 0 at its own uncertainty.
+  bool CorrectionWithinNoise() const {
+    return Filtering() && filter_.settled() && filter_.EstimateWithinNoise();
+  }
+  /// The noise filter's gain at the last Update (1 when it is not at work).
+  double noise_filter_gain() const { return Filtering() ? filter_.gain() : 1.0; }
   /// Zero-mean normalised cross-correlation of s and s* (0 when either is flat): 1 when the
-  /// images match up to a gain and an offset of the light.
+  /// images match up to a gain and an offset of the light. With the noise filter at work, corrected
+  /// for the image noise's share of their variances.
   double ImageCorrelation() const;
 
   /// The features or the gains changed at the last Update (a scale-space stage or the gain
@@ -89,6 +100,9 @@ class Servo {
   void BeginStage();
   // s, e, L, H, g of `current` (compensated, then blurred as the stage says).
   void ComputeFeatures(const vision::Frame& current);
+  // The noise filter acts at the sharp stage only: the blurred stages see less noise, and their
+  // ends are judged on the steps the law commands.
+  bool Filtering() const { return filter_noise_ && schedule_.final_stage(); }
 
   std::unique_ptr<vision::Feature> feature_;  // the sharp stage's
   std::unique_ptr<control::ControlLaw> law_;
@@ -105,6 +119,8 @@ class Servo {
   // one phase only); the sharp stage after coarse ones starts there when the schedule says so.
   int phase_switch_iteration_;
   bool late_gains_when_sharp_;
+  bool filter_noise_;
+  PoseFilter filter_;
   double error_norm_ = 0.0;
   int law_iteration_ = 0;
   bool phase_began_ = false;

@@ -29,6 +29,10 @@ bool Settled(const StopSpec& rules, const StopHistory& history) {
   return history.still_iterations >= rules.stagnation_window;
 }
 
+bool FilterAtNoise(const StopSpec& rules, const StopHistory& history) {
+  return history.within_noise_iterations >= rules.stagnation_window;
+}
+
 bool NoiseFloorReached(const StopSpec& rules, const StopHistory& history) {
   return history.iterations_since_best >= kNoiseFloorWindows * rules.stagnation_window &&
          AtNoiseFloor(rules, history);
@@ -68,10 +72,12 @@ void UpdateStopHistory(const StopSpec& rules, const ServoSample& sample, StopHis
                      sample.step_deg < rules.min_step_deg;
   history.still_iterations = still ? history.still_iterations + 1 : 0;
   history.blocked_iterations = sample.joint_blocked ? history.blocked_iterations + 1 : 0;
+  history.within_noise_iterations = sample.within_noise ? history.within_noise_iterations + 1 : 0;
 }
 
 bool CameraAtRest(const StopSpec& rules, const StopHistory& history) {
-  return Settled(rules, history) || NoiseFloorReached(rules, history);
+  return Settled(rules, history) || NoiseFloorReached(rules, history) ||
+         FilterAtNoise(rules, history);
 }
 
 StopDecision EvaluateStopRules(const StopSpec& rules, const StopHistory& history,
@@ -112,6 +118,11 @@ StopDecision EvaluateStopRules(const StopSpec& rules, const StopHistory& history
   if (sample.final_stage && NoiseFloorReached(rules, history) && little_left && sees_the_goal) {
     return Stop(Outcome::kConverged,
                 "the error reached its noise floor (camera steps below 10x the step minima; " +
+                    Describe(*near) + ")");
+  }
+  if (sample.final_stage && FilterAtNoise(rules, history) && sees_the_goal) {
+    return Stop(Outcome::kConverged,
+                "the servo's pose estimate, filtered over frames, stayed within its noise (" +
                     Describe(*near) + ")");
   }
   if (sample.final_stage && history.iterations_since_best >= rules.stall_window &&

@@ -77,6 +77,10 @@ struct ServoSample {
   // A coarser stage of the scale space is in force: the servo cannot be done yet.
   bool final_stage = true;
   bool interrupted = false;
+  // The servo filters its pose-error estimate over frames (a noisy camera), the filter has
+  // settled, and its estimate cannot be told from 0 at its own uncertainty: the image noise
+  // leaves the servo nothing it could still correct.
+  bool within_noise = false;
 };
 
 /// The servo's evidence that it is near the goal, asked for only when its camera has stopped.
@@ -98,6 +102,7 @@ struct StopHistory {
   double largest_step_since_best_deg = 0.0;
   int still_iterations = 0;    // consecutive steps below stop.min_step_mm and min_step_deg
   int blocked_iterations = 0;  // consecutive iterations with a blocked joint
+  int within_noise_iterations = 0;  // consecutive iterations of ServoSample::within_noise
 };
 
 /// Why an episode stops; `stop` false while it runs on.
@@ -110,12 +115,14 @@ struct StopDecision {
 /// Folds one iteration's sample into the history.
 void UpdateStopHistory(const StopSpec& rules, const ServoSample& sample, StopHistory& history);
 
-/// The camera has stopped moving (still for the window), or sits at the error's noise floor: the
-/// only states in which `converged` is possible, and so the only ones that need NearEvidence.
+/// The camera has stopped moving (still for the window), sits at the error's noise floor, or the
+/// servo's filtered estimate stayed within its noise for the window: the only states in which
+/// `converged` is possible, and so the only ones that need NearEvidence.
 bool CameraAtRest(const StopSpec& rules, const StopHistory& history);
 
 /// The rules in order: numerical failure, target lost, divergence, the error threshold, settled,
-/// joint limit, noise floor, stall, interrupt, iteration cap. `near` is called only when
+/// joint limit, noise floor, the filtered estimate within its noise, stall, interrupt, iteration
+/// cap. `near` is called only when
 /// CameraAtRest. A pure function of its arguments.
 template <typename NearFn>
 StopDecision EvaluateStopRules(const StopSpec& rules, const StopHistory& history,

@@ -18,6 +18,7 @@
 #include "control/motion.h"
 #include "core/enum_names.h"
 #include "render/camera_model.h"
+#include "servo/pose_filter.h"
 #include "servo/scale_schedule.h"
 #include "servo/stop_rules.h"
 #include "vision/feature_factory.h"
@@ -60,6 +61,7 @@ using control::GainScheduleKind;
 using control::MotionMode;
 using control::ServoMode;
 // The schedule and stop blocks are the servo stage's own options (docs/wide-basin.md).
+using servo::NoiseFilterMode;
 using servo::ScheduleSpec;
 using servo::StopSpec;
 
@@ -144,6 +146,8 @@ struct EpisodeSpec {
   StartOffset start{Eigen::Vector3d(0.01, 0.01, 0.02), Eigen::Vector3d(5.0, 5.0, 5.0)};
   vision::FeatureSpec features;
   control::ControlSpec control;
+  // Whether the servo filters its pose-error estimate over frames (docs/camera.md); off by default.
+  servo::NoiseFilterMode noise_filter = servo::NoiseFilterMode::kOff;
   control::MotionOptions motion;
   LightingSpec lighting;
   ScheduleSpec schedule;

@@ -193,6 +193,9 @@ std::vector<KeyRow> ControlAndMotionKeys() {
       PVSIM_SPEC_KEY(control.max_angular_speed_deg, Real(positive), "saturation of |w| (deg/s)"),
       PVSIM_SPEC_KEY(control.chatter_damping, Bool(),
                      "halve lambda while the twist reverses from one update to the next"),
+      PVSIM_SPEC_KEY_AT("control.noise_filter", noise_filter, Enum<NoiseFilterMode>(),
+                        "the sharp stage's law acts on its pose-error estimate filtered over frames: "
+                        "auto (when the camera adds shot or read noise), on, off"),
       PVSIM_SPEC_KEY(motion.mode, Enum<MotionMode>(),
                      "camera: free-flying; kinematic: q += qdot*dt; dynamic: MuJoCo physics"),
       PVSIM_SPEC_KEY(motion.timestep, Real(Limits::AboveAtMost(0.0, 0.002)),

@@ -5,6 +5,7 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <memory>
 #include <utility>
@@ -40,9 +41,10 @@ struct Views {
   // A servo with I* set.
   std::unique_ptr<Servo> MakeServo(const ScheduleSpec& schedule,
                                    const control::ControlSpec& control = {},
-                                   const vision::FeatureSpec& features = {}) const {
+                                   const vision::FeatureSpec& features = {},
+                                   bool filter_noise = false) const {
     auto servo = std::make_unique<Servo>(features, control, schedule, desired_frame.intrinsics,
-                                         kDesiredDepth, "spec");
+                                         kDesiredDepth, "spec", filter_noise);
     servo->SetDesired(desired_frame);
     return servo;
   }
@@ -175,11 +177,14 @@ TEST(ServoTest, UpdatesAndTwistsAllocateNothing) {
   const Views views(k, Translated(0.002, 0.001, 0.0));
   for (const vision::IlluminationModel illumination :
        {vision::IlluminationModel::kNone, vision::IlluminationModel::kQuadratic}) {
-    for (const double sigma : {4.0, 0.0}) {
+    for (const double sigma : {4.0, 0.0, -1.0}) {
+      // σ = −1: the sharp stage with the noise filter (control.noise_filter), which also reads L.
+      const bool filter_noise = sigma < 0.0;
       vision::FeatureSpec features;
       features.illumination = illumination;
-      const std::unique_ptr<Servo> made = views.MakeServo(
-          sigma > 0.0 ? Stages({sigma, 0.0}) : Stages({0.0}), control::ControlSpec{}, features);
+      const std::unique_ptr<Servo> made =
+          views.MakeServo(sigma > 0.0 ? Stages({sigma, 0.0}) : Stages({0.0}),
+                          control::ControlSpec{}, features, filter_noise);
       Servo& servo = *made;
       servo.Update(views.current_frame, kLargeStep);  // warm-up
       servo.ComputeTwist();
@@ -191,7 +196,7 @@ TEST(ServoTest, UpdatesAndTwistsAllocateNothing) {
         servo.ImageCorrelation();
       }
       EXPECT_EQ(guard.allocations(), 0) << ToString(illumination) << " sigma " << sigma;
-      EXPECT_EQ(servo.blur_sigma_px(), sigma);
+      EXPECT_EQ(servo.blur_sigma_px(), std::max(sigma, 0.0));
     }
   }
 }

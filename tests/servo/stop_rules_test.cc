@@ -107,6 +107,23 @@ TEST(StopRulesTest, JitterAtTheNoiseFloorNearTheGoalConverges) {
   EXPECT_EQ(trace.stopped_at, 4 * rules.stagnation_window);
 }
 
+// A noisy camera's servo that filters its estimate (control.noise_filter): the camera keeps
+// jittering by more than 10x the step minima, but once the filtered estimate stays within its noise
+// for the stagnation window the servo is done; far from the goal's image it is not.
+TEST(StopRulesTest, AFilteredEstimateWithinItsNoiseForTheWindowConverges) {
+  StopSpec rules;
+  std::vector<ServoSample> samples = Moving(60, 1.0, 0.2, 0.02);
+  for (std::size_t k = 30; k < samples.size(); ++k) samples[k].within_noise = true;
+  samples[35].within_noise = false;  // the count starts again
+  const NearEvidence uncertain{0.3, 0.02, 0.999};  // a correction above the settle limits
+  const Trace trace = Replay(rules, samples, uncertain);
+  EXPECT_EQ(trace.decision.outcome, Outcome::kConverged);
+  EXPECT_EQ(trace.stopped_at, 35 + rules.stagnation_window);
+  const Trace far = Replay(rules, samples, NearEvidence{0.3, 0.02, 0.95});
+  EXPECT_NE(far.decision.outcome, Outcome::kConverged);
+  EXPECT_FALSE(far.decision.stop);
+}
+
 TEST(StopRulesTest, MovingWithoutProgressStallsAfterTheStallWindow) {
   StopSpec rules;
   const Trace trace = Replay(rules, Moving(500, 1.0, 2.0, 0.2), Arrived());
