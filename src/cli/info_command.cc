@@ -53,6 +53,13 @@ int RunInfo(const InfoArguments& arguments, const CommandContext& context) {
   std::printf("scene    %s\n", spec.scene.c_str());
   if (!spec.arm.empty())
     std::printf("arm      %s (in place of the scene's own)\n", spec.arm.c_str());
+  if (spec.arm_base.moves()) {
+    const Eigen::Vector3d& t = spec.arm_base.translation;
+    const Eigen::Vector3d& rpy = spec.arm_base.rpy_deg;
+    std::printf("base     moved by [%g, %g, %g] m and turned by roll, pitch, yaw [%g, %g, %g] deg "
+                "(arm_base)\n",
+                t.x(), t.y(), t.z(), rpy.x(), rpy.y(), rpy.z());
+  }
   std::printf(
       "model    %d bodies, %d joints, %d actuators, %d geoms, %d lights, %d cameras; timestep %g "
       "s\n",

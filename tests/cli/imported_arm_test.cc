@@ -188,6 +188,14 @@ TEST(ImportedArmKeyTest, SmallCasePassesOnTheSevenJointArm) {
             std::string::npos)
       << info.out;
   EXPECT_NE(info.out.find("least manipulability "), std::string::npos) << info.out;
+  EXPECT_EQ(info.out.find("base     "), std::string::npos) << info.out;
+  const CommandOutput moved =
+      RunCommand(PvsimBinary() + " info " + spec + " --set 'arm_base.translation=[0.05,0,0]'");
+  EXPECT_EQ(moved.exit_code, 0) << moved.err;
+  EXPECT_NE(moved.out.find("base     moved by [0.05, 0, 0] m and turned by roll, pitch, yaw [0, 0, "
+                           "0] deg (arm_base)\n"),
+            std::string::npos)
+      << moved.out;
   const std::string header = ExpectSmallCasePasses(folder, spec, "panda", " --video");
   // The video, its outside view showing the 7-joint arm.
   EXPECT_GT(fs::file_size(folder / "run_panda/video.mp4"), 10000u);
