@@ -54,7 +54,7 @@ namespace pvsim::servo {
 /// small but all of one sign.
 class PoseFilter {
  public:
-  static constexpr double kSteadyGain = 0.02;
+  static constexpr double kSteadyGain = 0.01;
   static constexpr double kRestartChiSquare = 50.0;
   static constexpr double kMeanWeight = 0.1;
 
@@ -76,7 +76,7 @@ class PoseFilter {
   const Vector6d& estimate() const { return estimate_; }
   /// The gain K of the last Update (1: that frame alone).
   double gain() const { return gain_; }
-  /// The gain has fallen to 1.5 times its steady state (about 40 frames since the start): x̂
+  /// The gain has fallen to 1.5 times its steady state (about 70 frames since the start): x̂
   /// averages enough frames for its uncertainty to say where the goal is.
   bool settled() const { return started_ && gain_ <= 1.5 * kSteadyGain; }
   /// Whether x̂ is indistinguishable from 0 at its own uncertainty p·R: x̂ᵀHx̂ / (σ² p) below the
