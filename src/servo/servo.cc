@@ -34,6 +34,12 @@ Servo::Servo(const vision::FeatureSpec& features, const control::ControlSpec& co
   feature_->DeferInteraction(true);
   active_feature_ = feature_.get();
   if (filter_noise_) filter_ = PoseFilter(feature_->dimension());
+  if (features.depth == vision::DepthMode::kEstimated) {
+    depth_estimator_ = std::make_unique<vision::PlaneDepthEstimator>(intrinsics, desired_depth);
+    estimated_depth_ = DepthImage::Constant(intrinsics.height, intrinsics.width, desired_depth);
+    // I* is taken at the desired pose, where the target is fronto-parallel at Z*.
+    desired_depth_ = estimated_depth_;
+  }
   if (compensated) {
     const int degree = vision::GainFieldDegree(features.illumination);
     compensation_ =
@@ -51,6 +57,7 @@ Servo::~Servo() = default;
 void Servo::SetDesired(const vision::Frame& desired) {
   PVSIM_THROW_UNLESS(desired.gray != nullptr, "SetDesired without an image");
   desired_ = desired;
+  if (depth_estimator_) desired_.depth = &desired_depth_;
   BeginStage();
 }
 
@@ -58,6 +65,7 @@ void Servo::Reset() {
   law_->Reset();
   schedule_.Reset();
   filter_.Reset();
+  if (depth_estimator_) depth_estimator_->Reset();
   BeginStage();
 }
 
@@ -70,6 +78,7 @@ void Servo::BeginStage() {
 
 void Servo::ComputeFeatures(const vision::Frame& current) {
   vision::Frame frame = current;
+  if (depth_estimator_) frame.depth = &estimated_depth_;
   if (compensation_) {
     vision::IlluminationCompensation& fit =
         schedule_.sigma_px() > 0.0 ? *blurred_compensation_ : *compensation_;
@@ -80,6 +89,10 @@ void Servo::ComputeFeatures(const vision::Frame& current) {
 }
 
 void Servo::Update(const vision::Frame& current, const Vector6d& previous_step) {
+  if (depth_estimator_) {
+    depth_estimator_->Update(*current.gray, previous_step);
+    depth_estimator_->FillDepth(estimated_depth_);
+  }
   ComputeFeatures(current);
   error_norm_ = active_feature_->error().norm();
   phase_began_ = false;

@@ -16,6 +16,7 @@
 #include "vision/feature_factory.h"
 #include "vision/frame.h"
 #include "vision/illumination_compensation.h"
+#include "vision/plane_depth_estimator.h"
 
 namespace pvsim::servo {
 
@@ -113,6 +114,10 @@ class Servo {
   std::unique_ptr<vision::IlluminationCompensation> compensation_;  // null: features see I itself
   std::unique_ptr<vision::IlluminationCompensation> blurred_compensation_;  // one gain
   GrayImage compensated_;  // height x width: I with the fitted gain field divided out
+  // features.depth: estimated: the plane, the depth it gives I (height x width), and I*'s (Z*).
+  std::unique_ptr<vision::PlaneDepthEstimator> depth_estimator_;
+  DepthImage estimated_depth_;
+  DepthImage desired_depth_;
   ScaleSchedule schedule_;
   vision::Frame desired_;
   // The gain schedule's late phase starts at this law iteration (control::GainPhaseSwitch; < 0:

@@ -159,7 +159,7 @@ std::vector<KeyRow> FeatureKeys() {
       PVSIM_SPEC_KEY(features.border, Int(0, 2048), "pixels cropped on each side of the image"),
       PVSIM_SPEC_KEY(features.gradient, Enum<vision::GradientFilter>(), "image derivative filter"),
       PVSIM_SPEC_KEY(features.depth, Enum<vision::DepthMode>(),
-                     "Z in the interaction matrix: constant Z* or rendered depth"),
+                     "Z in the interaction matrix: constant Z*, rendered depth, or a plane estimated from the image motion"),
       PVSIM_SPEC_KEY(features.interaction, Enum<vision::InteractionMode>(),
                      "image the interaction matrix is computed on: I*, I or both"),
       PVSIM_SPEC_KEY(features.levels, Int(1, 5), "J, levels of the lifting transform (lwt)"),

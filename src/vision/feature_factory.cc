@@ -22,7 +22,8 @@ constexpr const char* kSpecFile = "spec";
 LuminanceOptions LuminanceOf(const FeatureSpec& spec, const Intrinsics& intrinsics) {
   LuminanceOptions options;
   options.gradient = spec.gradient;
-  options.depth = spec.depth;
+  // An estimated depth reaches the features as the frame's depth image, which the servo fills.
+  options.depth = spec.depth == DepthMode::kEstimated ? DepthMode::kRendered : spec.depth;
   options.interaction = spec.interaction;
   const int radius = GradientRadius(options.gradient);
   if (spec.border < radius) {

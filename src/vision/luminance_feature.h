@@ -15,6 +15,9 @@ enum class DepthMode {
   kConstant,  ///< Z = Z* everywhere (thesis eq. 3.63)
   kRendered,  ///< the frame's per-pixel metric depth; pixels without a valid depth (≤ 0, not
               ///< finite) use Z*
+  kEstimated,  ///< a plane estimated online from the image motion of the commanded steps
+               ///< (PlaneDepthEstimator, run by the servo), starting at Z*; the features read it
+               ///< as the frame's depth
 };
 
 }  // namespace pvsim::vision
@@ -22,7 +25,7 @@ enum class DepthMode {
 /// The modes as specs name them (features.depth).
 template <>
 struct pvsim::EnumNames<pvsim::vision::DepthMode> {
-  static constexpr std::array<const char*, 2> kNames = {"constant", "rendered"};
+  static constexpr std::array<const char*, 3> kNames = {"constant", "rendered", "estimated"};
 };
 
 namespace pvsim::vision {

@@ -177,26 +177,31 @@ TEST(ServoTest, UpdatesAndTwistsAllocateNothing) {
   const Views views(k, Translated(0.002, 0.001, 0.0));
   for (const vision::IlluminationModel illumination :
        {vision::IlluminationModel::kNone, vision::IlluminationModel::kQuadratic}) {
-    for (const double sigma : {4.0, 0.0, -1.0}) {
-      // σ = −1: the sharp stage with the noise filter (control.noise_filter), which also reads L.
-      const bool filter_noise = sigma < 0.0;
-      vision::FeatureSpec features;
-      features.illumination = illumination;
-      const std::unique_ptr<Servo> made =
-          views.MakeServo(sigma > 0.0 ? Stages({sigma, 0.0}) : Stages({0.0}),
-                          control::ControlSpec{}, features, filter_noise);
-      Servo& servo = *made;
-      servo.Update(views.current_frame, kLargeStep);  // warm-up
-      servo.ComputeTwist();
-      pvsim::testing::AllocationGuard guard;
-      for (int update = 0; update < 3; ++update) {
-        servo.Update(views.current_frame, kLargeStep);
+    for (const vision::DepthMode depth :
+         {vision::DepthMode::kConstant, vision::DepthMode::kEstimated}) {
+      for (const double sigma : {4.0, 0.0, -1.0}) {
+        // σ = −1: the sharp stage with the noise filter (control.noise_filter), which also reads L.
+        const bool filter_noise = sigma < 0.0;
+        vision::FeatureSpec features;
+        features.illumination = illumination;
+        features.depth = depth;
+        const std::unique_ptr<Servo> made =
+            views.MakeServo(sigma > 0.0 ? Stages({sigma, 0.0}) : Stages({0.0}),
+                            control::ControlSpec{}, features, filter_noise);
+        Servo& servo = *made;
+        servo.Update(views.current_frame, kLargeStep);  // warm-up
         servo.ComputeTwist();
-        servo.GaussNewtonCorrection();
-        servo.ImageCorrelation();
+        pvsim::testing::AllocationGuard guard;
+        for (int update = 0; update < 3; ++update) {
+          servo.Update(views.current_frame, kLargeStep);
+          servo.ComputeTwist();
+          servo.GaussNewtonCorrection();
+          servo.ImageCorrelation();
+        }
+        EXPECT_EQ(guard.allocations(), 0)
+            << ToString(illumination) << " " << ToString(depth) << " sigma " << sigma;
+        EXPECT_EQ(servo.blur_sigma_px(), std::max(sigma, 0.0));
       }
-      EXPECT_EQ(guard.allocations(), 0) << ToString(illumination) << " sigma " << sigma;
-      EXPECT_EQ(servo.blur_sigma_px(), std::max(sigma, 0.0));
     }
   }
 }
