@@ -64,7 +64,10 @@ controller_entry() {
     lwt-normalized) echo "{name: lwt-normalized, set: {features.type: lwt, schedule.normalize_contrast: true}}" ;;
     # The default with ViSP's gain schedule (its switch at the fixed update 90) in place of its own.
     lwt-visp) echo "{name: lwt-visp, set: {features.type: lwt, control.gains: visp}}" ;;
-    *) echo "$0: -c: unknown controller '$1' (expected lwt, pvs-scale-space, pvs, lwt-normalized or lwt-visp)" >&2; exit 2 ;;
+    # The default with the plane estimated online for L's depth, and with the renderer's true depth.
+    lwt-estimated-depth) echo "{name: lwt-estimated-depth, set: {features.type: lwt, features.depth: estimated}}" ;;
+    lwt-rendered-depth) echo "{name: lwt-rendered-depth, set: {features.type: lwt, features.depth: rendered}}" ;;
+    *) echo "$0: -c: unknown controller '$1' (expected lwt, pvs-scale-space, pvs, lwt-normalized, lwt-visp, lwt-estimated-depth or lwt-rendered-depth)" >&2; exit 2 ;;
   esac
 }
 

@@ -9,8 +9,11 @@ import statistics
 
 CONTROLLER_TITLES = {"pvs": "PVS", "pvs-scale-space": "PVS, scale space",
                      "lwt-visp": "LWT-PVS, ViSP's gains", "lwt": "LWT-PVS (default)",
-                     "lwt-normalized": "LWT-PVS, normalised coarse stages"}
-CONTROLLER_ORDER = ["pvs", "pvs-scale-space", "lwt-visp", "lwt", "lwt-normalized"]
+                     "lwt-normalized": "LWT-PVS, normalised coarse stages",
+                     "lwt-estimated-depth": "LWT-PVS, estimated depth",
+                     "lwt-rendered-depth": "LWT-PVS, rendered depth"}
+CONTROLLER_ORDER = ["pvs", "pvs-scale-space", "lwt-visp", "lwt", "lwt-normalized", "lwt-estimated-depth",
+                    "lwt-rendered-depth"]
 GROUP_TITLES = {"camera-nominal": "camera, nominal light", "camera-varying": "camera, varying light",
                 "dynamic-nominal": "dynamic arm, nominal light", "dynamic-varying": "dynamic arm, varying light"}
 # The benchmark's two levels are the convergence sweep's levels 3 and 4 (same ranges).
@@ -202,7 +205,10 @@ def texture_section(folder, out_path, root):
         "the current and desired images' (`features.type: pvs`); *LWT-PVS (default)* pvsim's default "
         "controller; *LWT-PVS, normalised coarse stages* the default with "
         "`schedule.normalize_contrast: true` (a zero-mean normalised cost at the blurred stages; not the "
-        "default). A dash: not run. Varying light: the thesis-variation preset with cubic illumination compensation for "
+        "default); *LWT-PVS, estimated depth* the default with `features.depth: estimated` (the target plane "
+        "estimated online from the images and the commanded steps, docs/method.md; not the default); "
+        "*LWT-PVS, rendered depth* the default with the renderer's true depth in L (`features.depth: "
+        "rendered`: what a perfect depth gives, which a camera does not have). A dash: not run. Varying light: the thesis-variation preset with cubic illumination compensation for "
         "every controller. Rate in % (95 % Wilson interval) over the reachable starts, n per level; "
         "*iter.* is the median number of iterations of the passed episodes at both levels. The sweep folders "
         f"are under `{os.path.relpath(folder, root)}/<mode>-<light>-<texture>/<controller>/`, each "
