@@ -157,7 +157,9 @@ TEST(MakeResultsTest, TextureTablesRecountEveryRateFromTheTrials) {
   if (!fs::is_directory(benchmark)) GTEST_SKIP() << "no texture benchmark committed";
   const std::map<std::string, std::string> controllers = {
       {"PVS", "pvs"}, {"PVS, scale space", "pvs-scale-space"}, {"LWT-PVS, ViSP's gains", "lwt-visp"},
-      {"LWT-PVS (default)", "lwt"}, {"LWT-PVS, normalised coarse stages", "lwt-normalized"}};
+      {"LWT-PVS (default)", "lwt"}, {"LWT-PVS, normalised coarse stages", "lwt-normalized"},
+      {"LWT-PVS, estimated depth", "lwt-estimated-depth"},
+      {"LWT-PVS, rendered depth", "lwt-rendered-depth"}};
   const std::map<std::string, std::string> groups = {
       {"**camera, nominal light**", "camera-nominal"}, {"**camera, varying light**", "camera-varying"},
       {"**dynamic arm, nominal light**", "dynamic-nominal"},
