@@ -31,7 +31,7 @@ def wilson(passed, ran, z=1.96):
 
 
 def read_controller(folder):
-    """{level: (ran, passed, [iterations of passed episodes])} of one controller's sweep folder, with
+    """{level: (ran, passed, [(iterations, wall s) of passed episodes])} of one controller's sweep folder, with
     its sweep.json, or None when the folder holds no finished sweep (a sweep still running, or cut
     short, is left out until every trial is recorded)."""
     trials = os.path.join(folder, "trials.csv")
@@ -52,7 +52,7 @@ def read_controller(folder):
         tally[0] += 1
         if row["passed"] == "1":
             tally[1] += 1
-            tally[2].append(int(row["iterations"]))
+            tally[2].append((int(row["iterations"]), float(row["wall_time_s"])))
     return sweep, levels
 
 
@@ -82,18 +82,23 @@ def rate_text(ran, passed):
     return f"{100 * passed / ran:.0f} ({100 * low:.0f}–{100 * high:.0f})"
 
 
-def median_text(values):
-    return f"{statistics.median(values):.0f}" if values else "—"
+def median_text(episodes):
+    """Median iterations and median wall time (s) of passed episodes, as "iterations / seconds"."""
+    if not episodes:
+        return "—"
+    iterations = statistics.median(e[0] for e in episodes)
+    seconds = statistics.median(e[1] for e in episodes)
+    return f"{iterations:.0f} / {seconds:.1f}"
 
 
 def group_table(group, textures, benchmark, controllers):
     """The markdown rows of one (mode, light) group: per texture, each controller's rate at each level
-    and the median iterations of its passed episodes, and a row over all textures."""
+    and the median iterations and wall time of its passed episodes, and a row over all textures."""
     header = "| texture | n (L3 / L4) |"
     rule = "|---|---|"
     for controller in controllers:
         title = CONTROLLER_TITLES.get(controller, controller)
-        header += f" {title} L3 | {title} L4 | {title} iter. |"
+        header += f" {title} L3 | {title} L4 | {title} iter. / s |"
         rule += "---|---|---|"
     lines = [header, rule]
     totals = {c: {"0": [0, 0], "1": [0, 0], "iterations": []} for c in controllers}
@@ -210,7 +215,9 @@ def texture_section(folder, out_path, root):
         "*LWT-PVS, rendered depth* the default with the renderer's true depth in L (`features.depth: "
         "rendered`: what a perfect depth gives, which a camera does not have). A dash: not run. Varying light: the thesis-variation preset with cubic illumination compensation for "
         "every controller. Rate in % (95 % Wilson interval) over the reachable starts, n per level; "
-        "*iter.* is the median number of iterations of the passed episodes at both levels. The sweep folders "
+        "*iter. / s* is the median number of iterations and the median wall time (s, per episode, the "
+        "sweep's own clock: two episodes at a time on the 2-core machine, under the load of the day) of the "
+        "passed episodes at both levels. The sweep folders "
         f"are under `{os.path.relpath(folder, root)}/<mode>-<light>-<texture>/<controller>/`, each "
         "trials.csv with the `pvsim run` line that repeats every episode.",
         "", f"![texture benchmark]({relative_figure})", "",
