@@ -30,4 +30,17 @@ if(BUILD_TESTING)
     ENVIRONMENT
       "PYTHONPATH=${PROJECT_BINARY_DIR}/python;PVSIM_BINARY=${PROJECT_BINARY_DIR}/pvsim;TMPDIR=${PROJECT_BINARY_DIR}/test-tmp"
     FIXTURES_REQUIRED temporary_folder LABELS python-episode_run TIMEOUT 900)
+
+  # The fuzz target of the module's argument checks (fuzz/argument_fuzzer.py): every input of
+  # fuzz/corpus/ replayed as a test of its own, label fuzz, as the C++ targets' corpora are.
+  file(GLOB python_corpus CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/fuzz/corpus/*)
+  foreach(input ${python_corpus})
+    get_filename_component(input_name ${input} NAME)
+    add_test(NAME fuzz_python_arguments.${input_name}
+      COMMAND ${Python_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/fuzz/argument_fuzzer.py ${input}
+      WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
+    set_tests_properties(fuzz_python_arguments.${input_name} PROPERTIES
+      ENVIRONMENT "PYTHONPATH=${PROJECT_BINARY_DIR}/python;TMPDIR=${PROJECT_BINARY_DIR}/test-tmp"
+      FIXTURES_REQUIRED temporary_folder LABELS fuzz TIMEOUT 120)
+  endforeach()
 endif()

@@ -683,10 +683,18 @@ the attributes file, field and problem hold the parts.)doc",
     try {
       if (pointer) std::rethrow_exception(pointer);
     } catch (const InputError& error) {
-      py::object instance = py::reinterpret_borrow<py::object>(input_error)(error.what());
-      instance.attr("file") = error.file();
-      instance.attr("field") = error.field();
-      instance.attr("problem") = error.problem();
+      // The parts as an input gave them, which need not be UTF-8 (a library's message may quote
+      // one byte of a character): decoded with U+FFFD for what is not, as what() already is.
+      const auto text = [](const std::string& part) {
+        PyObject* decoded = PyUnicode_DecodeUTF8(part.data(), static_cast<Py_ssize_t>(part.size()),
+                                                 "replace");
+        if (decoded == nullptr) throw py::error_already_set();
+        return py::reinterpret_steal<py::str>(decoded);
+      };
+      py::object instance = py::reinterpret_borrow<py::object>(input_error)(text(error.what()));
+      instance.attr("file") = text(error.file());
+      instance.attr("field") = text(error.field());
+      instance.attr("problem") = text(error.problem());
       PyErr_SetObject(input_error, instance.ptr());
     }
   });

@@ -38,6 +38,20 @@ TEST(InputErrorTest, CutsALongPartAtACharacterBoundary) {
   EXPECT_EQ(message, "f: " + std::string(kMaxErrorFieldBytes - 1, 'a') + "…: p");
 }
 
+TEST(InputErrorTest, BytesOutsideUtf8BecomeTheReplacementCharacter) {
+  // yaml-cpp quotes one byte of a multi-byte character ("unknown escape character: \xEF"); the
+  // message must stay UTF-8 (Python cannot make an exception's text of it otherwise).
+  const std::string replacement = "\xEF\xBF\xBD";
+  EXPECT_EQ(std::string(InputError("f", "k", "escape \xEF").what()), "f: k: escape " + replacement);
+  EXPECT_EQ(std::string(InputError("f", "k", "a\xC3(b").what()), "f: k: a" + replacement + "(b");
+  EXPECT_EQ(std::string(InputError("f", "k", "\x80\xC0\xAF\xED\xA0\x80").what()),
+            "f: k: " + replacement + replacement + replacement + replacement + replacement +
+                replacement);
+  // Well-formed text of every length is kept as it is.
+  const std::string text = "θ €𝄞 é";
+  EXPECT_EQ(std::string(InputError("f", "k", text).what()), "f: k: " + text);
+}
+
 TEST(ThrowUnlessTest, ReportsConditionPlaceAndValues) {
   const int rows = 3;
   const int cols = 4;
