@@ -5,18 +5,28 @@
 # --set sweep.rotation_deg=[28.2,47]
 # --set target.texture=textures/gravel.png
 # --set motion.mode=camera
-# --set sweep.controllers=[{name: lwt, set: {features.type: lwt}}]
+# --set sweep.controllers=[{name: lwt-visp, set: {features.type: lwt, control.gains: visp}}]
 seed: 1
-scene: "/work/wt-basin/scenes/ur10e_target.xml"
+scene: "/work/main/scenes/ur10e_target.xml"
 arm: ""
+arm_home: []
 camera:
   name: "wrist_camera"
   width: 320
   height: 240
   fovy_deg: 15.70662660395644
   psf_sigma_px: 2
+  full_well_e: 0
+  gain: 1
+  read_noise_gray: 0
+  quantize: false
+  latency_periods: 0
+  frame_every_periods: 1
+  distortion: [0, 0, 0, 0, 0]
+  desired_frames: 1
+  undistort: false
 target:
-  texture: "/work/wt-basin/textures/gravel.png"
+  texture: "/work/main/textures/gravel.png"
   depth: 0.8
 start:
   translation: [0.01, 0.01, 0.02]
@@ -37,7 +47,7 @@ features:
   illumination: none
 control:
   law: lm
-  gains: visp
+  gains: adaptive
   lambda: 15
   mu: 0.01
   period: 0.04
@@ -73,6 +83,7 @@ schedule:
   block_per_sigma: 1
   surround_ratio: 3
   late_gains_when_sharp: false
+  normalize_contrast: false
 stop:
   max_iterations: 1000
   error_threshold: 0
@@ -98,6 +109,7 @@ sweep:
   levels: 2
   random_lighting: false
   controllers:
-    - name: "lwt"
+    - name: "lwt-visp"
       set:
+        control.gains: visp
         features.type: lwt
