@@ -389,13 +389,14 @@ class PyEpisode {
     const Eigen::Isometry3d w_T_cam = episode_->CameraPose();
     observation["camera_pose"] = Matrix(w_T_cam);
     observation["pose_error"] = Matrix(world::PoseError(episode_->scenario().w_T_desired, w_T_cam));
-    const episode::PoseErrorReport& report = episode_->pose_error();
+    const episode::IterationRecord& record = episode_->iteration_record();
+    const episode::PoseErrorReport& report = record.pose_error;
     observation["translation_error_mm"] = Eigen::Vector3d(report.translation_mm);
     observation["rotation_error_deg"] = Eigen::Vector3d(report.rotation_deg);
     observation["q"] = Eigen::VectorXd(episode_->state().JointPositions(*world_));
     observation["qdot"] = Eigen::VectorXd(episode_->state().JointVelocities(*world_));
-    observation["time"] = episode_->time();
-    observation["iteration"] = episode_->iteration();
+    observation["time"] = record.time_s;
+    observation["iteration"] = record.servo.iteration;
     return observation;
   }
 

@@ -33,12 +33,13 @@ class ProgressLine : public episode::EpisodeObserver {
  public:
   explicit ProgressLine(int max_iterations) : max_iterations_(max_iterations) {}
   void OnIteration(const episode::IterationView& view) override {
-    if (view.iteration % 5 != 0 && !view.final) return;
+    const episode::IterationRecord& record = *view.record;
+    if (record.servo.iteration % 5 != 0 && !record.final) return;
     std::fprintf(stderr,
                  "\r  iteration %4d/%d  t = %6.2f s  |e| = %10.4g  error %8.3f mm %7.3f deg ",
-                 view.iteration, max_iterations_, view.time, view.error_norm,
-                 view.pose_error.translation_norm_mm, view.pose_error.rotation_norm_deg);
-    if (view.final) std::fprintf(stderr, "\n");
+                 record.servo.iteration, max_iterations_, record.time_s, record.servo.error_norm,
+                 record.pose_error.translation_norm_mm, record.pose_error.rotation_norm_deg);
+    if (record.final) std::fprintf(stderr, "\n");
   }
 
  private:

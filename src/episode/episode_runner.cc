@@ -128,30 +128,13 @@ void Episode::WriteLogRow(const IterationRecord& record) {
   const world::JointVector qdot = state_.JointVelocities(world_);
   const world::JointVector& commanded = motion_report_.commanded_qdot;
   world::CurrentLightValues(lighting_.model(), state_.data(), light_values_);
-  LogRowValues values;
-  values.iteration = record.iteration;
-  values.time_s = record.time;
-  values.frame_time_s = frame_iteration_ * spec_.control.period;
-  values.error_norm = record.error_norm;
-  values.error_rms = record.error_rms;
-  values.lambda = servo_.last_step().lambda;
-  values.mu = servo_.last_step().mu;
-  values.blur_sigma_px = servo_.blur_sigma_px();
-  values.twist = record.twist;
-  values.q = q.data();
-  values.qdot_cmd =
+  LogRowArrays arrays;
+  arrays.q = q.data();
+  arrays.qdot_cmd =
       record.final || commanded.size() != world_.arm_dof() ? nullptr : commanded.data();
-  values.qdot = qdot.data();
-  values.translation_mm = record.pose_error.translation_mm;
-  values.translation_norm_mm = record.pose_error.translation_norm_mm;
-  values.rotation_deg = record.pose_error.rotation_deg;
-  values.rotation_norm_deg = record.pose_error.rotation_norm_deg;
-  values.coverage = record.coverage;
-  values.manipulability = motion_report_.mapping.manipulability;
-  values.velocity_scale = motion_report_.min_velocity_scale;
-  values.following_error = motion_report_.following_error;
-  values.light_values = light_values_.data();
-  log_schema_.Fill(values, log_.AppendRow());
+  arrays.qdot = qdot.data();
+  arrays.light_values = light_values_.data();
+  log_schema_.Fill(record, arrays, log_.AppendRow());
 }
 
 EpisodeResult Episode::Run(EpisodeObserver* observer, const std::atomic<bool>* interrupt) {
@@ -206,22 +189,19 @@ void Episode::Sense() {
   // Phase 3: what the servo knows, and the stop rules on it.
   IterationRecord& record = loop_.record;
   record = IterationRecord{};
-  record.iteration = k;
-  record.time = time;
-  record.error_norm = servo_.error_norm();
-  record.error_rms = servo_.error_rms();
+  record.time_s = time;
+  record.frame_time_s = frame_iteration_ * spec_.control.period;
+  servo::ServoSample& sample = record.servo;
+  sample.iteration = k;
+  sample.error_norm = servo_.error_norm();
+  sample.error_rms = servo_.error_rms();
   const Eigen::Isometry3d w_T_cam = motion_->CameraPose(data);
   record.pose_error = MakePoseErrorReport(scenario_.w_T_desired, w_T_cam);
-  record.coverage = TargetCoverage(world_, scenario_, w_T_cam);
+  sample.coverage = TargetCoverage(world_, scenario_, w_T_cam);
   if (k == 0) {
     loop_.result.initial_error = record.pose_error;
-    loop_.result.initial_error_norm = record.error_norm;
+    loop_.result.initial_error_norm = sample.error_norm;
   }
-  servo::ServoSample sample;
-  sample.iteration = k;
-  sample.error_norm = record.error_norm;
-  sample.error_rms = record.error_rms;
-  sample.coverage = record.coverage;
   const Eigen::Isometry3d& previous_pose = loop_.previous_pose;
   sample.step_mm = (w_T_cam.translation() - previous_pose.translation()).norm() * 1e3;
   sample.step_deg =
@@ -309,41 +289,43 @@ void Episode::EndIteration(double control_ms, double physics_ms, double act_ms) 
   const int k = loop_.k;
   IterationRecord& record = loop_.record;
   const servo::StopDecision& decision = loop_.decision;
-  EpisodeResult& result = loop_.result;
+  EpisodeResult& episode_result = loop_.result;
+  record.lambda = servo_.last_step().lambda;
+  record.mu = servo_.last_step().mu;
+  record.blur_sigma_px = servo_.blur_sigma_px();
+  record.manipulability = motion_report_.mapping.manipulability;
+  record.velocity_scale = motion_report_.min_velocity_scale;
+  record.following_error = motion_report_.following_error;
   record.final = decision.stop;
   WriteLogRow(record);
   loop_.control_ms[k] = control_ms;
   loop_.physics_ms[k] = physics_ms;
   loop_.total_ms[k] = loop_.sense_ms + act_ms + Milliseconds(t5, Clock::now());
   if (decision.stop) {
-    result.outcome = decision.outcome;
-    result.detail = decision.detail;
-    result.iterations = k;
-    result.final_error = record.pose_error;
-    result.final_error_norm = record.error_norm;
+    episode_result.outcome = decision.outcome;
+    episode_result.detail = decision.detail;
+    episode_result.iterations = k;
+    episode_result.final_error = record.pose_error;
+    episode_result.final_error_norm = record.servo.error_norm;
     // Medians over the iterations that ran every stage (the last one only rendered).
-    const int measured = std::max(1, result.iterations);
-    result.timing_ms.render = Median(loop_.render_ms, measured);
-    result.timing_ms.features = Median(loop_.features_ms, measured);
-    result.timing_ms.control = Median(loop_.control_ms, measured);
-    result.timing_ms.physics = Median(loop_.physics_ms, measured);
-    result.timing_ms.total = Median(loop_.total_ms, measured);
-    result.passed = PassesCriteria(result.final_error, spec_.pass);
-    result.wall_time_s = std::chrono::duration<double>(Clock::now() - loop_.start).count();
+    const int measured = std::max(1, episode_result.iterations);
+    episode_result.timing_ms.render = Median(loop_.render_ms, measured);
+    episode_result.timing_ms.features = Median(loop_.features_ms, measured);
+    episode_result.timing_ms.control = Median(loop_.control_ms, measured);
+    episode_result.timing_ms.physics = Median(loop_.physics_ms, measured);
+    episode_result.timing_ms.total = Median(loop_.total_ms, measured);
+    episode_result.passed = PassesCriteria(episode_result.final_error, spec_.pass);
+    episode_result.wall_time_s = std::chrono::duration<double>(Clock::now() - loop_.start).count();
   }
-  if (loop_.observer) Notify(*loop_.observer, record, result.outcome);
+  record.outcome = episode_result.outcome;
+  if (loop_.observer) Notify(*loop_.observer, record);
 }
 
-void Episode::Notify(EpisodeObserver& observer, const IterationRecord& record, Outcome outcome) {
+void Episode::Notify(EpisodeObserver& observer, const IterationRecord& record) {
   IterationView view;
-  view.iteration = record.iteration;
-  view.time = record.time;
+  view.record = &record;
   view.current = &current_;
   view.desired = &desired_.gray;
-  view.error_norm = record.error_norm;
-  view.pose_error = record.pose_error;
-  view.final = record.final;
-  view.outcome = outcome;
   view.model = lighting_.model();
   view.data = state_.data();
   observer.OnIteration(view);

@@ -10,6 +10,7 @@
 
 #include "control/motion.h"
 #include "episode/episode_log.h"
+#include "episode/iteration_record.h"
 #include "episode/log_schema.h"
 #include "episode/outcome.h"
 #include "episode/scenario.h"
@@ -28,17 +29,12 @@ namespace pvsim::episode {
 PoseErrorReport MakePoseErrorReport(const Eigen::Isometry3d& w_T_desired,
                                     const Eigen::Isometry3d& w_T_current);
 
-/// What observers (video, progress) see at the end of each iteration: its images and errors as
-/// rendered.
+/// What observers (video, progress) see at the end of each iteration: its record and images as
+/// rendered. Every pointer is valid during the OnIteration call only.
 struct IterationView {
-  int iteration = 0;
-  double time = 0.0;  // s of episode time
+  const IterationRecord* record = nullptr;  // the iteration as logged
   const render::RenderedImages* current = nullptr;
   const GrayImage* desired = nullptr;
-  double error_norm = 0.0;
-  PoseErrorReport pose_error;
-  bool final = false;  // the last view; `outcome` is set
-  Outcome outcome = Outcome::kMaxIterations;
   const mjModel* model = nullptr;  // the episode's model (lights as rendered)
   // The state after this iteration's motion, i.e. what the next iteration renders (the last view:
   // the final state). Observers must not change it.
@@ -107,12 +103,9 @@ class Episode {
   bool done() const { return !loop_.started || loop_.decision.stop; }
   /// The outcome, errors and timings; complete once done().
   const EpisodeResult& result() const { return loop_.result; }
-  /// The iteration sensed last (0 after Reset).
-  int iteration() const { return loop_.k; }
-  /// Episode time of the iteration sensed last, s.
-  double time() const { return loop_.record.time; }
-  /// The pose error of the camera at the iteration sensed last.
-  const PoseErrorReport& pose_error() const { return loop_.record.pose_error; }
+  /// The iteration sensed last (k 0 after Reset): its time, servo sample and pose error; its
+  /// twist and motion once Step() acted on it.
+  const IterationRecord& iteration_record() const { return loop_.record; }
   /// The images of the iteration sensed last (gray, and depth when the features use it).
   const render::RenderedImages& current_images() const { return current_; }
   /// The camera pose wTc (CV frame) of the episode's state, as rendered.
@@ -129,18 +122,6 @@ class Episode {
   const servo::Servo& servo() const { return servo_; }
 
  private:
-  // What one iteration logged and showed.
-  struct IterationRecord {
-    int iteration = 0;
-    double time = 0.0;
-    double error_norm = 0.0;
-    double error_rms = 0.0;
-    double coverage = 0.0;
-    PoseErrorReport pose_error;
-    Vector6d twist = Vector6d::Zero();
-    bool final = false;
-  };
-
   // The state of a loop between Reset() and its stop, kept across Step() calls.
   struct LoopState {
     bool started = false;
@@ -170,7 +151,7 @@ class Episode {
   // The servo's own evidence of being near the goal, from the last features.
   servo::NearEvidence NearGoalEvidence() const;
   void WriteLogRow(const IterationRecord& record);
-  void Notify(EpisodeObserver& observer, const IterationRecord& record, Outcome outcome);
+  void Notify(EpisodeObserver& observer, const IterationRecord& record);
 
   spec::EpisodeSpec spec_;
   const world::World& world_;

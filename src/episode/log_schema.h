@@ -7,6 +7,7 @@
 #include <vector>
 
 #include "core/types.h"
+#include "episode/iteration_record.h"
 
 namespace pvsim::episode {
 
@@ -49,30 +50,13 @@ enum class LogColumn {
 /// How many log columns one table entry stands for.
 enum class LogRepeat { kOnce, kPerJoint, kPerLightValue, kWhenFramesDelayed };
 
-/// What one logged row holds, gathered by the loop before the row is written; sizes are the arm's
-/// joint count and the scene's light value count (LogSchema's).
-struct LogRowValues {
-  int iteration = 0;
-  double time_s = 0.0;
-  double frame_time_s = 0.0;  // capture time of the frame the features came from
-  double error_norm = 0.0;  // ‖e‖
-  double error_rms = 0.0;   // ‖e‖/√N
-  double lambda = 0.0;      // 1/s, the law's last gain
-  double mu = 0.0;          // the law's last LM damping
-  double blur_sigma_px = 0.0;
-  Vector6d twist = Vector6d::Zero();  // v_c: m/s, rad/s, camera frame
-  const double* q = nullptr;          // rad (or m), arm_dof values
-  const double* qdot_cmd = nullptr;   // rad/s, arm_dof values; null: none commanded (zeros)
-  const double* qdot = nullptr;       // rad/s, arm_dof values
-  Eigen::Vector3d translation_mm = Eigen::Vector3d::Zero();  // c*Tc translation
-  double translation_norm_mm = 0.0;
-  Eigen::Vector3d rotation_deg = Eigen::Vector3d::Zero();  // c*Tc θu
-  double rotation_norm_deg = 0.0;
-  double coverage = 0.0;
-  double manipulability = 0.0;
-  double velocity_scale = 0.0;
-  double following_error = 0.0;
-  const double* light_values = nullptr;  // light value count values
+/// The per-joint and per-light values of one log row, read in place from the episode's state
+/// (sizes: the schema's arm_dof and light_value_count).
+struct LogRowArrays {
+  const double* q = nullptr;             // rad (or m)
+  const double* qdot_cmd = nullptr;      // rad/s; null: none commanded (zeros)
+  const double* qdot = nullptr;          // rad/s
+  const double* light_values = nullptr;  // the scalar light values in force
 };
 
 /// One entry of the column table.
@@ -83,7 +67,8 @@ struct LogColumnInfo {
   LogRepeat repeat;
   const char* unit;                                     // "" when unitless
   const char* meaning;                                  // one phrase
-  double (*value)(const LogRowValues& row, int index);  // index: joint or light value, else 0
+  // index: joint or light value, else 0
+  double (*value)(const IterationRecord& record, const LogRowArrays& arrays, int index);
 };
 
 /// The column table, in log order.
@@ -110,8 +95,8 @@ class LogSchema {
   const std::vector<std::string>& names() const { return names_; }
   /// The first column of an entry (its only one for LogRepeat::kOnce).
   int offset(LogColumn column) const { return offsets_[static_cast<std::size_t>(column)]; }
-  /// Writes `values` into `row` (names().size() doubles); allocates nothing.
-  void Fill(const LogRowValues& values, double* row) const;
+  /// Writes `record` and `arrays` into `row` (names().size() doubles); allocates nothing.
+  void Fill(const IterationRecord& record, const LogRowArrays& arrays, double* row) const;
 
  private:
   int Count(LogRepeat repeat) const;

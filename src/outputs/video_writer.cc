@@ -261,11 +261,14 @@ void VideoWriter::RenderOutside(const mjModel* model, mjData* data, int iteratio
 
 void VideoWriter::OnIteration(const episode::IterationView& view) {
   PVSIM_THROW_UNLESS(!closed_, "VideoWriter::OnIteration after Close");
-  PVSIM_THROW_UNLESS(view.current && view.desired && view.model && view.data, view.iteration);
-  if (view.iteration == 0) {
+  PVSIM_THROW_UNLESS(view.record && view.current && view.desired && view.model && view.data,
+                     "an incomplete view");
+  const episode::IterationRecord& record = *view.record;
+  const int iteration = record.servo.iteration;
+  if (iteration == 0) {
     // Frame 0 shows the start state: Run() has already advanced `view.data` past it (unless it
     // stopped).
-    if (view.final) {
+    if (record.final) {
       RenderOutside(view.model, view.data, 0);
     } else {
       mjData* start = start_state_.data();
@@ -279,11 +282,11 @@ void VideoWriter::OnIteration(const episode::IterationView& view) {
     }
     if (frames_written_ == 0) MatOf(*view.desired).copyTo(desired_);
   }
-  const bool due = view.final || view.iteration % video_.every == 0;
+  const bool due = record.final || iteration % video_.every == 0;
   if (due) {
     // Normally taken one call early; the fallback only runs when the last iteration is not a due
     // one.
-    if (outside_iteration_ != view.iteration) RenderOutside(view.model, view.data, view.iteration);
+    if (outside_iteration_ != iteration) RenderOutside(view.model, view.data, iteration);
     std::unique_lock<std::mutex> lock(mutex_);
     changed_.wait(lock, [this] { return filled_ - encoded_ < kVideoQueueLength; });
     FrameSlot& slot = slots_[filled_ % kVideoQueueLength];
@@ -291,12 +294,7 @@ void VideoWriter::OnIteration(const episode::IterationView& view) {
     MatOf(view.current->gray).copyTo(slot.current);
     const cv::Mat outside_rgb(outside_.height, outside_.width, CV_8UC3, outside_.rgb.data());
     outside_rgb.copyTo(slot.outside);
-    slot.iteration = view.iteration;
-    slot.time = view.time;
-    slot.error_norm = view.error_norm;
-    slot.pose_error = view.pose_error;
-    slot.final = view.final;
-    slot.outcome = view.outcome;
+    slot.record = record;
     lock.lock();
     ++filled_;
     lock.unlock();
@@ -305,8 +303,8 @@ void VideoWriter::OnIteration(const episode::IterationView& view) {
   }
   // `view.data` is now the state the next iteration renders: take its outside view if that frame is
   // due.
-  if (!view.final && (view.iteration + 1) % video_.every == 0) {
-    RenderOutside(view.model, view.data, view.iteration + 1);
+  if (!record.final && (iteration + 1) % video_.every == 0) {
+    RenderOutside(view.model, view.data, iteration + 1);
   }
 }
 
@@ -342,22 +340,23 @@ void VideoWriter::ComposeFrame(FrameSlot& slot) {
   const int thickness = std::max(1, static_cast<int>(std::lround(text_scale * 1.6)));
   const int margin = l.strip_height / 4;
   char line[256];
-  std::snprintf(line, sizeof line, "iteration %d   t = %.2f s   |e| = %.4g", slot.iteration,
-                slot.time, slot.error_norm);
+  const episode::IterationRecord& record = slot.record;
+  std::snprintf(line, sizeof line, "iteration %d   t = %.2f s   |e| = %.4g", record.servo.iteration,
+                record.time_s, record.servo.error_norm);
   cv::putText(frame, line, cv::Point(margin, strip_top + l.strip_height * 2 / 5), kFont, text_scale,
               kTextColour, thickness, cv::LINE_AA);
-  const episode::PoseErrorReport& pose = slot.pose_error;
+  const episode::PoseErrorReport& pose = record.pose_error;
   std::snprintf(line, sizeof line, "pose error %.3f mm  %.3f deg   t = [%.2f, %.2f, %.2f] mm",
                 pose.translation_norm_mm, pose.rotation_norm_deg, pose.translation_mm.x(),
                 pose.translation_mm.y(), pose.translation_mm.z());
   cv::putText(frame, line, cv::Point(margin, strip_top + l.strip_height * 17 / 20), kFont,
               text_scale, kTextColour, thickness, cv::LINE_AA);
-  if (slot.final) {
-    std::snprintf(line, sizeof line, "outcome: %s", ToString(slot.outcome));
+  if (record.final) {
+    std::snprintf(line, sizeof line, "outcome: %s", ToString(record.outcome));
     int baseline = 0;
     const cv::Size text = cv::getTextSize(line, kFont, text_scale, thickness + 1, &baseline);
     const cv::Scalar colour =
-        slot.outcome == episode::Outcome::kConverged ? kSuccessColour : kFailureColour;
+        record.outcome == episode::Outcome::kConverged ? kSuccessColour : kFailureColour;
     cv::putText(frame, line,
                 cv::Point(l.frame_width - margin - text.width, strip_top + l.strip_height * 2 / 5),
                 kFont, text_scale, colour, thickness + 1, cv::LINE_AA);

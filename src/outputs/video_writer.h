@@ -124,12 +124,7 @@ class VideoWriter : public episode::EpisodeObserver {
     cv::Mat frame;    // frame_height x frame_width, BGR 8-bit; the captions are drawn once
     cv::Mat current;  // camera height x width, double: the iteration's I
     cv::Mat outside;  // panel_height x panel_width, RGB 8-bit: the outside view
-    int iteration = 0;
-    double time = 0.0;
-    double error_norm = 0.0;
-    episode::PoseErrorReport pose_error;
-    bool final = false;
-    episode::Outcome outcome = episode::Outcome::kMaxIterations;
+    episode::IterationRecord record;  // the overlay's numbers, copied for the compose thread
   };
 
   void RenderOutside(const mjModel* model, mjData* data, int iteration);

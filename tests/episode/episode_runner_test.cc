@@ -404,7 +404,7 @@ TEST(EpisodeRunnerTest, SteppingWithAnOutsideLawRepeatsRun) {
   // The same law outside, fed from the public accessors alone: the same episode.
   const std::unique_ptr<control::ControlLaw> law = control::MakeControlLaw(loaded.spec.control);
   episode.Reset();
-  EXPECT_EQ(episode.iteration(), 0);
+  EXPECT_EQ(episode.iteration_record().servo.iteration, 0);
   int steps = 0;
   Vector6d v_c;
   do {
@@ -438,10 +438,11 @@ TEST(EpisodeRunnerTest, AZeroTwistFromOutsideLeavesTheCameraStill) {
   const Eigen::Isometry3d start = episode.CameraPose();
   const Vector6d zero = Vector6d::Zero();
   EXPECT_FALSE(episode.Step(&zero));
-  EXPECT_EQ(episode.iteration(), 1);
-  EXPECT_DOUBLE_EQ(episode.time(), loaded.spec.control.period);
+  EXPECT_EQ(episode.iteration_record().servo.iteration, 1);
+  EXPECT_DOUBLE_EQ(episode.iteration_record().time_s, loaded.spec.control.period);
   EXPECT_TRUE(episode.CameraPose().isApprox(start, 1e-12));
-  EXPECT_EQ(episode.pose_error().translation_mm, episode.result().initial_error.translation_mm);
+  EXPECT_EQ(episode.iteration_record().pose_error.translation_mm,
+            episode.result().initial_error.translation_mm);
 }
 
 }  // namespace

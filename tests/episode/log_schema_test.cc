@@ -21,32 +21,32 @@ constexpr int kArmDof = 7;
 // field.
 struct FilledRow {
   FilledRow() : schema(kArmDof, {"key.diffuse.r", "occluder.pos.z"}), row(schema.names().size()) {
-    values.iteration = 3;
-    values.time_s = 0.12;
-    values.error_norm = 4.0;  // cost ½‖e‖² = 8
-    values.error_rms = 0.5;
-    values.lambda = 15.0;
-    values.mu = 0.01;
-    values.blur_sigma_px = 24.0;
-    values.twist << 0.1, 0.2, 0.3, 0.4, 0.5, 0.6;
+    record.servo.iteration = 3;
+    record.time_s = 0.12;
+    record.servo.error_norm = 4.0;  // cost ½‖e‖² = 8
+    record.servo.error_rms = 0.5;
+    record.lambda = 15.0;
+    record.mu = 0.01;
+    record.blur_sigma_px = 24.0;
+    record.twist << 0.1, 0.2, 0.3, 0.4, 0.5, 0.6;
     for (int i = 0; i < kArmDof; ++i) {
       q[i] = 1.0 + i;
       qdot_cmd[i] = 10.0 + i;
       qdot[i] = 20.0 + i;
     }
-    values.q = q;
-    values.qdot_cmd = qdot_cmd;
-    values.qdot = qdot;
-    values.translation_mm << 31.0, 32.0, 33.0;
-    values.translation_norm_mm = 34.0;
-    values.rotation_deg << 41.0, 42.0, 43.0;
-    values.rotation_norm_deg = 44.0;
-    values.coverage = 0.75;
-    values.manipulability = 0.09;
-    values.velocity_scale = 0.8;
-    values.following_error = 0.003;
-    values.light_values = lights;
-    schema.Fill(values, row.data());
+    arrays.q = q;
+    arrays.qdot_cmd = qdot_cmd;
+    arrays.qdot = qdot;
+    record.pose_error.translation_mm << 31.0, 32.0, 33.0;
+    record.pose_error.translation_norm_mm = 34.0;
+    record.pose_error.rotation_deg << 41.0, 42.0, 43.0;
+    record.pose_error.rotation_norm_deg = 44.0;
+    record.servo.coverage = 0.75;
+    record.manipulability = 0.09;
+    record.velocity_scale = 0.8;
+    record.following_error = 0.003;
+    arrays.light_values = lights;
+    schema.Fill(record, arrays, row.data());
   }
 
   double at(const std::string& name) const {
@@ -59,7 +59,8 @@ struct FilledRow {
   }
 
   LogSchema schema;
-  LogRowValues values;
+  IterationRecord record;
+  LogRowArrays arrays;
   double q[kArmDof], qdot_cmd[kArmDof], qdot[kArmDof];
   double lights[2] = {0.7, 1.25};
   std::vector<double> row;
@@ -167,22 +168,23 @@ TEST(LogSchemaTest, ADelayedCameraAddsTheFramesCaptureTimeAfterTheTime) {
   EXPECT_EQ(delayed.names(), expected);
   EXPECT_EQ(delayed.offset(LogColumn::kFrameTime), 2);
   EXPECT_EQ(delayed.offset(LogColumn::kErrorNorm), 3);
-  LogRowValues values;
+  IterationRecord record;
+  LogRowArrays arrays;
   double zeros[6] = {};
-  values.q = zeros;
-  values.qdot = zeros;
-  values.time_s = 0.2;
-  values.frame_time_s = 0.12;
+  arrays.q = zeros;
+  arrays.qdot = zeros;
+  record.time_s = 0.2;
+  record.frame_time_s = 0.12;
   std::vector<double> row(delayed.names().size());
-  delayed.Fill(values, row.data());
+  delayed.Fill(record, arrays, row.data());
   EXPECT_EQ(row[1], 0.2);
   EXPECT_EQ(row[2], 0.12);
 }
 
 TEST(LogSchemaTest, NoCommandedVelocitiesLogZeros) {
   FilledRow filled;
-  filled.values.qdot_cmd = nullptr;
-  filled.schema.Fill(filled.values, filled.row.data());
+  filled.arrays.qdot_cmd = nullptr;
+  filled.schema.Fill(filled.record, filled.arrays, filled.row.data());
   for (int i = 1; i <= kArmDof; ++i) EXPECT_EQ(filled.at("qdot_cmd_" + std::to_string(i)), 0.0);
   EXPECT_EQ(filled.at("qdot_1"), 20.0);
 }

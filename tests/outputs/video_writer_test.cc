@@ -261,15 +261,17 @@ TEST_F(VideoWriterTest, TheOutsideViewIsRenderedAgainOnlyWhenTheSceneMoves) {
   world::UniqueMjModel lights(mj_copyModel(nullptr, world_->model()));
   world::WorldState state(*world_);
   state.SetJointPositions(*world_, q);
+  episode::IterationRecord record;
   episode::IterationView view;
+  view.record = &record;
   view.current = &current;
   view.desired = &desired;
   view.model = lights.get();
   view.data = state.data();
   // Each call composes a frame and takes the outside view of the next one from `state`.
   const auto frame = [&](int iteration) {
-    view.iteration = iteration;
-    view.final = iteration == 5;
+    record.servo.iteration = iteration;
+    record.final = iteration == 5;
     writer.OnIteration(view);
     return writer.outside_renders();
   };
