@@ -89,8 +89,9 @@ void LiftColumnsSymmetricTwice(double* t0, const double* s0, const double* s1, d
 }  // namespace avx2
 
 namespace avx512 {
-// The AVX-512F versions (kernels_avx512.cc); call only when simd::ActiveLevel() is kAvx512. All but
-// AccumulatePlanes give the AVX2 versions' bits. (The 7-tap gradient and the gather stay on AVX2:
+// The AVX-512F versions (kernels_avx512.cc; vector_kernels.h's, as the AVX2 versions of the same
+// four); call only when simd::ActiveLevel() is kAvx512. All but AccumulatePlanes give the AVX2
+// versions' bits. (The 7-tap gradient and the gather stay on AVX2:
 // 512-bit versions measured slower, from loads at ±1..3 px that split cache lines and from the
 // permutes of an 8 × 6 transposition.)
 void LuminanceRowsPlanar(const double* ix, const double* iy, const double* x,

@@ -1,5 +1,6 @@
 // AVX2 + FMA versions of the vision kernels (4 doubles per register), compiled for that target
-// only; vision/kernels.cc calls them when the CPU has both.
+// only; vision/kernels.cc calls them when the CPU has both. The kernels that also run at AVX-512
+// are vector_kernels.h's, instantiated here for four lanes; the others are AVX2's alone.
 #include "vision/kernels.h"
 
 #if defined(__x86_64__) || defined(__i386__)
@@ -7,45 +8,46 @@
 #include <immintrin.h>
 
 // Everything defined below is compiled for AVX2 + FMA; nothing from a header is instantiated after
-// this point, so no inline function of the baseline build gets an AVX2 body by accident.
+// this point (vector_kernels.h includes none and keeps its instances in this file), so no inline
+// function of the baseline build gets an AVX2 body by accident.
 #pragma GCC push_options
 #pragma GCC target("avx2,fma")
+
+#include "vision/vector_kernels.h"
 
 namespace pvsim::vision::kernels::avx2 {
 
 namespace {
 
-constexpr int Upper(int j, int k) { return j * 6 - j * (j - 1) / 2 + (k - j); }
-
-inline __m256d Load(const double* p) { return _mm256_loadu_pd(p); }
-
-// (v0 + v2) + (v1 + v3), a fixed order so that sums are reproducible.
-inline double Sum(__m256d v) {
-  const __m128d half = _mm_add_pd(_mm256_castpd256_pd128(v), _mm256_extractf128_pd(v, 1));
-  return _mm_cvtsd_f64(_mm_add_sd(half, _mm_unpackhi_pd(half, half)));
-}
-
-// The six L_I columns of four pixels (docs/method.md#features), shared by the row-major and planar
-// writers so that both give the same bits.
-struct Rows4 {
-  __m256d l[6];
+// The operations vector_kernels.h is written over, four doubles a register.
+struct Avx2Ops {
+  using Vector = __m256d;
+  static constexpr int kLanes = 4;
+  static constexpr bool kMaskedTail = false;
+  static Vector Load(const double* p) { return _mm256_loadu_pd(p); }
+  static void Store(double* p, Vector v) { _mm256_storeu_pd(p, v); }
+  static Vector Splat(double x) { return _mm256_set1_pd(x); }
+  static Vector Zero() { return _mm256_setzero_pd(); }
+  static Vector Add(Vector a, Vector b) { return _mm256_add_pd(a, b); }
+  static Vector Mul(Vector a, Vector b) { return _mm256_mul_pd(a, b); }
+  static Vector MulAdd(Vector a, Vector b, Vector c) { return _mm256_fmadd_pd(a, b, c); }
+  static Vector NegMulAdd(Vector a, Vector b, Vector c) { return _mm256_fnmadd_pd(a, b, c); }
+  static Vector MulSub(Vector a, Vector b, Vector c) { return _mm256_fmsub_pd(a, b, c); }
+  // (v0 + v2) + (v1 + v3), a fixed order so that sums are reproducible.
+  static double Sum(Vector v) {
+    const __m128d half = _mm_add_pd(_mm256_castpd256_pd128(v), _mm256_extractf128_pd(v, 1));
+    return _mm_cvtsd_f64(_mm_add_sd(half, _mm_unpackhi_pd(half, half)));
+  }
+  static Vector ShiftIn(Vector previous, Vector current) {
+    return _mm256_shuffle_pd(_mm256_permute2f128_pd(previous, current, 0x21), current, 0x5);
+  }
 };
 
-inline Rows4 BuildRows4(__m256d Ix, __m256d Iy, __m256d x, __m256d c, __m256d y, __m256d neg_Y) {
-  const __m256d one = _mm256_set1_pd(1.0);
-  const __m256d xy = _mm256_mul_pd(x, y);
-  Rows4 r;
-  r.l[0] = _mm256_mul_pd(Ix, c);
-  r.l[1] = _mm256_mul_pd(Iy, c);
-  r.l[2] = _mm256_fnmadd_pd(_mm256_fmadd_pd(x, Ix, _mm256_mul_pd(y, Iy)), c, _mm256_setzero_pd());
-  r.l[3] = _mm256_fnmadd_pd(xy, Ix, _mm256_mul_pd(neg_Y, Iy));
-  r.l[4] = _mm256_fmadd_pd(_mm256_fmadd_pd(x, x, one), Ix, _mm256_mul_pd(xy, Iy));
-  r.l[5] = _mm256_fmsub_pd(x, Iy, _mm256_mul_pd(y, Ix));
-  return r;
-}
+inline __m256d Load(const double* p) { return Avx2Ops::Load(p); }
+inline double Sum(__m256d v) { return Avx2Ops::Sum(v); }
 
 // Stores four 6-vectors, given column-wise, as 24 consecutive doubles (four rows of 6).
-inline void StoreRowMajor(const Rows4& r, double* out) {
+inline void StoreRowMajor(const wide::Rows<Avx2Ops>& r, double* out) {
   const __m256d a_lo = _mm256_unpacklo_pd(r.l[0], r.l[1]);  // p0l0 p0l1 p2l0 p2l1
   const __m256d a_hi = _mm256_unpackhi_pd(r.l[0], r.l[1]);  // p1l0 p1l1 p3l0 p3l1
   const __m256d b_lo = _mm256_unpacklo_pd(r.l[2], r.l[3]);
@@ -58,49 +60,6 @@ inline void StoreRowMajor(const Rows4& r, double* out) {
   _mm256_storeu_pd(out + 12, _mm256_permute2f128_pd(a_lo, b_lo, 0x31));
   _mm256_storeu_pd(out + 16, _mm256_permute2f128_pd(c_lo, a_hi, 0x31));
   _mm256_storeu_pd(out + 20, _mm256_permute2f128_pd(b_hi, c_hi, 0x31));
-}
-
-// The scalar form of BuildRows4 for the last n mod 4 pixels, with the same roundings.
-inline void BuildRow1(double Ix, double Iy, double x, double c, double y, double neg_Y, double* l) {
-  const double xy = x * y;
-  l[0] = Ix * c;
-  l[1] = Iy * c;
-  l[2] = -(__builtin_fma(x, Ix, y * Iy) * c);
-  l[3] = __builtin_fma(-xy, Ix, neg_Y * Iy);
-  l[4] = __builtin_fma(__builtin_fma(x, x, 1.0), Ix, xy * Iy);
-  l[5] = __builtin_fma(x, Iy, -(y * Ix));
-}
-
-// Sums of rows j ∈ [J0, J1) of H and g over n/4·4 plane rows; three passes keep each under the 16
-// registers of AVX2.
-template <int J0, int J1>
-void AccumulatePass(const double* column0, Eigen::Index plane, const double* e, int n4, double* H,
-                    double* g) {
-  __m256d acc[21];
-  __m256d acc_g[6];
-#pragma GCC unroll 21
-  for (int k = 0; k < 21; ++k) acc[k] = _mm256_setzero_pd();
-#pragma GCC unroll 6
-  for (int k = 0; k < 6; ++k) acc_g[k] = _mm256_setzero_pd();
-  for (int i = 0; i < n4; i += 4) {
-    __m256d col[6];
-#pragma GCC unroll 6
-    for (int k = J0; k < 6; ++k) col[k] = Load(column0 + k * plane + i);
-    const __m256d ev = Load(e + i);
-#pragma GCC unroll 6
-    for (int j = J0; j < J1; ++j) {
-#pragma GCC unroll 6
-      for (int k = j; k < 6; ++k)
-        acc[Upper(j, k)] = _mm256_fmadd_pd(col[j], col[k], acc[Upper(j, k)]);
-      acc_g[j] = _mm256_fmadd_pd(col[j], ev, acc_g[j]);
-    }
-  }
-#pragma GCC unroll 6
-  for (int j = J0; j < J1; ++j) {
-#pragma GCC unroll 6
-    for (int k = j; k < 6; ++k) H[Upper(j, k)] += Sum(acc[Upper(j, k)]);
-    g[j] += Sum(acc_g[j]);
-  }
 }
 
 }  // namespace
@@ -199,54 +158,32 @@ void LuminanceRowsRowMajor(const double* ix, const double* iy, const double* x,
   const __m256d cv = _mm256_set1_pd(c);
   for (int i = 0; i < n4; i += 4) {
     const __m256d ci = inverse_depth != nullptr ? Load(inverse_depth + i) : cv;
-    StoreRowMajor(BuildRows4(Load(ix + i), Load(iy + i), Load(x + i), ci, yv, neg_Y), out + 6 * i);
+    StoreRowMajor(wide::BuildRows<Avx2Ops>(Load(ix + i), Load(iy + i), Load(x + i), ci, yv, neg_Y),
+                  out + 6 * i);
   }
   for (int i = n4; i < n; ++i) {
-    BuildRow1(ix[i], iy[i], x[i], inverse_depth != nullptr ? inverse_depth[i] : c, y,
-              -(1.0 + y * y), out + 6 * i);
+    wide::BuildRow1(ix[i], iy[i], x[i], inverse_depth != nullptr ? inverse_depth[i] : c, y,
+                    -(1.0 + y * y), out + 6 * i);
   }
 }
 
 void LuminanceRowsPlanar(const double* ix, const double* iy, const double* x,
                          const double* inverse_depth, double c, double y, int n, double* out,
                          Eigen::Index plane) {
-  const int n4 = n & ~3;
-  const __m256d yv = _mm256_set1_pd(y), neg_Y = _mm256_set1_pd(-(1.0 + y * y));
-  const __m256d cv = _mm256_set1_pd(c);
-  for (int i = 0; i < n4; i += 4) {
-    const __m256d ci = inverse_depth != nullptr ? Load(inverse_depth + i) : cv;
-    const Rows4 r = BuildRows4(Load(ix + i), Load(iy + i), Load(x + i), ci, yv, neg_Y);
-    for (int k = 0; k < 6; ++k) _mm256_storeu_pd(out + k * plane + i, r.l[k]);
-  }
-  for (int i = n4; i < n; ++i) {
-    double l[6];
-    BuildRow1(ix[i], iy[i], x[i], inverse_depth != nullptr ? inverse_depth[i] : c, y,
-              -(1.0 + y * y), l);
-    for (int k = 0; k < 6; ++k) out[k * plane + i] = l[k];
-  }
+  wide::LuminanceRowsPlanar<Avx2Ops>(ix, iy, x, inverse_depth, c, y, n, out, plane);
 }
 
 void AccumulatePlanes(const double* column0, Eigen::Index plane, const double* e, int n, double* H,
                       double* g) {
-  const int n4 = n & ~3;
-  AccumulatePass<0, 1>(column0, plane, e, n4, H, g);
-  AccumulatePass<1, 3>(column0, plane, e, n4, H, g);
-  AccumulatePass<3, 6>(column0, plane, e, n4, H, g);
-  for (int i = n4; i < n; ++i) {
-    double l[6];
-    for (int k = 0; k < 6; ++k) l[k] = column0[k * plane + i];
-    for (int j = 0; j < 6; ++j) {
-      for (int k = j; k < 6; ++k) H[Upper(j, k)] += l[j] * l[k];
-      g[j] += l[j] * e[i];
-    }
-  }
+  // Three passes keep each under the 16 registers of AVX2.
+  wide::AccumulatePlanes<Avx2Ops, 0, 1, 3, 6>(column0, plane, e, n, H, g);
 }
 
 void GatherPlanes(const double* column0, Eigen::Index plane, int n, double weight, double* out) {
   const int n4 = n & ~3;
   const __m256d w = _mm256_set1_pd(weight);
   for (int i = 0; i < n4; i += 4) {
-    Rows4 r;
+    wide::Rows<Avx2Ops> r;
     for (int k = 0; k < 6; ++k) r.l[k] = _mm256_mul_pd(w, Load(column0 + k * plane + i));
     StoreRowMajor(r, out + 6 * i);
   }
@@ -256,56 +193,13 @@ void GatherPlanes(const double* column0, Eigen::Index plane, int n, double weigh
 }
 
 void LiftRowSymmetricOddFirst(double a0, double a1, double* e, int ne, double* o, int no) {
-  const int k_max = no < ne - 1 ? no : ne - 1;  // o[k] with both even neighbours inside
-  const double a1_twice = a1 + a1;
-  int k = 0;
-  if (k_max > 0) {
-    o[0] = __builtin_fma(a0, e[0] + e[1], o[0]);
-    e[0] = __builtin_fma(a1_twice, o[0], e[0]);
-    k = 1;
-    const __m256d A0 = _mm256_set1_pd(a0), A1 = _mm256_set1_pd(a1);
-    __m256d previous = _mm256_set1_pd(o[0]);  // lane 3: o[k − 1]
-    for (; k + 4 <= k_max; k += 4) {
-      const __m256d ev = Load(e + k);
-      const __m256d ov = _mm256_fmadd_pd(A0, _mm256_add_pd(ev, Load(e + k + 1)), Load(o + k));
-      _mm256_storeu_pd(o + k, ov);
-      // (o[k−1], o[k], o[k+1], o[k+2]) from the previous vector's last lane and this one.
-      const __m256d shifted =
-          _mm256_shuffle_pd(_mm256_permute2f128_pd(previous, ov, 0x21), ov, 0x5);
-      _mm256_storeu_pd(e + k, _mm256_fmadd_pd(A1, _mm256_add_pd(shifted, ov), ev));
-      previous = ov;
-    }
-  }
-  for (; k < ne; ++k) {
-    if (k < no) {
-      o[k] = k < k_max ? __builtin_fma(a0, e[k] + e[k + 1], o[k])
-                       : __builtin_fma(a0 + a0, e[ne - 1], o[k]);
-    }
-    if (k == 0) {
-      e[0] = __builtin_fma(a1_twice, o[0], e[0]);
-    } else if (k < ne && k < no) {
-      e[k] = __builtin_fma(a1, o[k - 1] + o[k], e[k]);
-    } else {
-      e[k] = __builtin_fma(a1_twice, o[no - 1], e[k]);
-    }
-  }
+  wide::LiftRowSymmetricOddFirst<Avx2Ops>(a0, a1, e, ne, o, no);
 }
 
 void LiftColumnsSymmetricTwice(double* t0, const double* s0, const double* s1, double a0,
                                double* t1, const double* u0, const double* u1, double a1,
                                int width) {
-  const __m256d A0 = _mm256_set1_pd(a0), A1 = _mm256_set1_pd(a1);
-  int c = 0;
-  for (; c + 4 <= width; c += 4) {
-    _mm256_storeu_pd(t0 + c,
-                     _mm256_fmadd_pd(A0, _mm256_add_pd(Load(s0 + c), Load(s1 + c)), Load(t0 + c)));
-    _mm256_storeu_pd(t1 + c,
-                     _mm256_fmadd_pd(A1, _mm256_add_pd(Load(u0 + c), Load(u1 + c)), Load(t1 + c)));
-  }
-  for (; c < width; ++c) {
-    t0[c] = __builtin_fma(a0, s0[c] + s1[c], t0[c]);
-    t1[c] = __builtin_fma(a1, u0[c] + u1[c], t1[c]);
-  }
+  wide::LiftColumnsSymmetricTwice<Avx2Ops>(t0, s0, s1, a0, t1, u0, u1, a1, width);
 }
 
 }  // namespace pvsim::vision::kernels::avx2
