@@ -262,8 +262,9 @@ def main():
         f"`{os.path.relpath(args.runs, ROOT)}/`; do not edit by hand.",
         "Errors are the final pose error c*Tc ([conventions.md](conventions.md#pose-error)): "
         "translation in mm and θu in degrees, per axis.",
-        "Cases are `scenes/cases/<case>-<features>-<mode>[-varying].yaml`; `-varying` runs the "
-        "thesis-variation lighting preset (key light ×1.3, a moving spot).",
+        "Cases are `scenes/cases/<case>-<features>-<mode>[-varying|-occluded].yaml`; `-varying` runs "
+        "the thesis-variation lighting preset (key light ×1.3, a moving spot), `-occluded` a moving "
+        "occluder over 30 % of the view.",
         "",
         "| case | passed | outcome | iterations | translation (mm) | rotation (deg) | wall (s) |",
         "|---|---|---|---|---|---|---|",

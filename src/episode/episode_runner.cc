@@ -26,16 +26,24 @@ double Median(std::vector<double>& values, int count) {
 }
 
 // control.noise_filter: auto filters when the camera adds shot or read noise.
+// The noise filter acts on the plain features' correction, so it is not combined with the robust
+// weighting: `auto` then leaves it off, `on` is refused.
 bool FiltersNoise(const spec::EpisodeSpec& spec) {
+  const bool robust = spec.features.robust != vision::RobustEstimator::kNone;
   switch (spec.noise_filter) {
     case servo::NoiseFilterMode::kOn:
+      if (robust) {
+        throw InputError(spec.source.FileOf("control.noise_filter"), "control.noise_filter",
+                         "on is not combined with features.robust (the filter acts on the "
+                         "unweighted correction); use off or auto");
+      }
       return true;
     case servo::NoiseFilterMode::kOff:
       return false;
     case servo::NoiseFilterMode::kAuto:
       break;
   }
-  return spec.camera_model.AddsNoise();
+  return !robust && spec.camera_model.AddsNoise();
 }
 
 bool PassesCriteria(const PoseErrorReport& error, const spec::PassSpec& pass) {
@@ -73,6 +81,8 @@ Episode::Episode(const spec::EpisodeSpec& spec, const world::World& world,
       desired_(world.intrinsics().width, world.intrinsics().height),
       current_(world.intrinsics().width, world.intrinsics().height),
       camera_model_(spec.camera_model, world.intrinsics(), static_cast<std::uint64_t>(spec.seed)),
+      occluder_(spec.occluder, world.intrinsics(), spec.target.depth, state_.TargetPose(world),
+                spec.source.label()),
       log_schema_(world.arm_dof(), world::LightValueNames(world.model()),
                   spec.camera_model.DelaysFrames()),
       log_(log_schema_.names(), spec.stop.max_iterations + 1) {
@@ -85,6 +95,7 @@ Episode::Episode(const spec::EpisodeSpec& spec, const world::World& world,
   // A free-flying camera has no arm: the arm that follows it by IK (for outside views) lags it
   // and would otherwise cross its view (a link covered 60 % of a thesis-2 frame).
   if (spec.motion.mode == control::MotionMode::kCamera) request_.hidden_geoms = world.arm_geom_ids();
+  request_.boxes.reserve(1);  // the occluder's, when it is in the scene: no allocation later
   // I* under the scene's nominal lighting (the World's model), at the desired joint angles.
   state_.SetJointPositions(world_, scenario_.desired.q);
   renderer_.Render(world_.model(), state_.data(), world_.camera_id(), request_, desired_);
@@ -224,10 +235,11 @@ void Episode::Sense() {
 
 void Episode::Capture(int k) {
   if (!frame_delay_) {
-    RenderThroughCamera(current_);
+    RenderThroughCamera(current_, k * spec_.control.period);
     frame_iteration_ = k;
   } else {
-    if (frame_delay_->CapturesAt(k)) RenderThroughCamera(frame_delay_->CaptureSlot(k));
+    if (frame_delay_->CapturesAt(k))
+      RenderThroughCamera(frame_delay_->CaptureSlot(k), k * spec_.control.period);
     const render::RenderedImages& delivered = frame_delay_->FrameFor(k);
     // Same sizes: the copies reuse current_'s storage.
     current_.gray = delivered.gray;
@@ -239,9 +251,15 @@ void Episode::Capture(int k) {
     camera_model_.UndistortImage(current_.gray, undistorted_current_);
 }
 
-void Episode::RenderThroughCamera(render::RenderedImages& frame) {
+void Episode::RenderThroughCamera(render::RenderedImages& frame, double time) {
   mjData* data = state_.data();
   motion_->PrepareRender(data);
+  request_.boxes.clear();
+  world::OccluderBox box;
+  if (occluder_.At(time, &box)) {
+    const auto gray = static_cast<float>(spec_.occluder.gray);
+    request_.boxes.push_back({box.w_T_box, box.half_size, Eigen::Vector4f(gray, gray, gray, 1.0f)});
+  }
   renderer_.Render(lighting_.model(), data, world_.camera_id(), request_, frame);
   camera_model_.Expose(frame.gray, request_.depth ? &frame.depth : nullptr);
 }

@@ -21,6 +21,7 @@
 #include "spec/episode_spec.h"
 #include "vision/frame.h"
 #include "world/lighting.h"
+#include "world/occluder.h"
 #include "world/world.h"
 
 namespace pvsim::episode {
@@ -144,8 +145,8 @@ class Episode {
   void Sense();
   // Phase 1's render through the camera model: current_ := the frame the features get at k.
   void Capture(int k);
-  // One exposure of the wrist camera at the current state into `frame`.
-  void RenderThroughCamera(render::RenderedImages& frame);
+  // One exposure of the wrist camera at the current state, episode time `time` (s), into `frame`.
+  void RenderThroughCamera(render::RenderedImages& frame, double time);
   // Phase 5: the log row of iteration k, its timings, the result on a stop, the observer.
   void EndIteration(double control_ms, double physics_ms, double act_ms);
   // The servo's own evidence of being near the goal, from the last features.
@@ -165,6 +166,7 @@ class Episode {
   render::RenderedImages desired_;  // I* and its depth, nominal light, as the camera gives it
   render::RenderedImages current_;  // I of the current iteration, as the camera gave it
   render::CameraModel camera_model_;  // lens, sensor and noise stream
+  world::MovingOccluder occluder_;    // inactive unless the spec sets occluder.share
   // The frames captured and not yet delivered (null: each iteration sees its own render).
   std::unique_ptr<render::FrameDelay> frame_delay_;
   int frame_iteration_ = 0;  // the iteration that captured current_

@@ -214,6 +214,25 @@ void AddMarkers(const std::vector<Marker>& markers, mjvScene& scene) {
   }
 }
 
+// Appends each box to the scene as a lit geom, as far as the scene has room.
+void AddBoxes(const std::vector<SceneBox>& boxes, mjvScene& scene) {
+  for (const SceneBox& box : boxes) {
+    if (scene.ngeom >= scene.maxgeom) break;
+    mjvGeom* geom = scene.geoms + scene.ngeom++;
+    const mjtNum size[3] = {box.half_size.x(), box.half_size.y(), box.half_size.z()};
+    const Eigen::Vector3d& p = box.w_T_box.translation();
+    const mjtNum position[3] = {p.x(), p.y(), p.z()};
+    // MuJoCo's orientation is row-major with the box's axes as columns, as xmat.
+    const Eigen::Matrix3d R = box.w_T_box.rotation();
+    mjtNum axes[9];
+    for (int row = 0; row < 3; ++row) {
+      for (int column = 0; column < 3; ++column) axes[3 * row + column] = R(row, column);
+    }
+    const float rgba[4] = {box.rgba[0], box.rgba[1], box.rgba[2], box.rgba[3]};
+    mjv_initGeom(geom, mjGEOM_BOX, size, position, axes, rgba);
+  }
+}
+
 std::atomic<int> contexts_made{0};
 std::atomic<bool> log_gl_renderer_name{true};
 }  // namespace
@@ -406,6 +425,7 @@ void Renderer::Render(const mjModel* model, mjData* data, int camera_id,
     CullBehindCoveringPlanes(model, out.width, out.height);
   if (options_.draw_front_to_back) SortFrontToBack();
   AddMarkers(markers, c.scene);
+  AddBoxes(request.boxes, c.scene);
   mjrContext& mjr = last_frame_uniform_ ? c.uniform_mjr : c.mjr;
   // mjr_render draws into the bound framebuffer, which is the other context's after a switch.
   if (c.has_uniform_mjr) mjr_setBuffer(mjFB_OFFSCREEN, &mjr);

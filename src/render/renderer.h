@@ -31,6 +31,14 @@ struct RenderedImages {
 /// docs/rendering.md has the measurements.
 inline constexpr double kDefaultCameraPsfSigmaPx = 2.0;
 
+/// A box added to the rendered scene only (not to the model): lit as the scene's geoms are, it
+/// casts no shadow and collides with nothing (the moving occluder, world/occluder.h).
+struct SceneBox {
+  Eigen::Isometry3d w_T_box = Eigen::Isometry3d::Identity();  // its centre and axes, world frame
+  Eigen::Vector3d half_size = Eigen::Vector3d::Zero();         // m, along its own axes
+  Eigen::Vector4f rgba = Eigen::Vector4f(0.3f, 0.3f, 0.3f, 1.0f);
+};
+
 /// What to read back after rendering; depth and colour readbacks each cost time.
 struct RenderRequest {
   bool gray = true;
@@ -43,6 +51,8 @@ struct RenderRequest {
   /// Model geoms left out of the image, sorted (a free-flying camera's arm, which it does not
   /// have): as if they were not in the model, their shadows and reflections gone with them.
   std::vector<int> hidden_geoms;
+  /// Boxes drawn besides the model's geoms, as far as the scene has room.
+  std::vector<SceneBox> boxes;
 };
 
 /// How the camera turns the scene into pixels; fixed at construction because it sizes the GL

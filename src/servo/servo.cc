@@ -40,6 +40,14 @@ Servo::Servo(const vision::FeatureSpec& features, const control::ControlSpec& co
     // I* is taken at the desired pose, where the target is fronto-parallel at Z*.
     desired_depth_ = estimated_depth_;
   }
+  if (features.robust == vision::RobustEstimator::kTukey) {
+    Eigen::Index largest = feature_->dimension();
+    for (const auto& stage : stage_features_) {
+      if (stage) largest = std::max<Eigen::Index>(largest, stage->dimension());
+    }
+    weighting_ = std::make_unique<vision::TukeyWeighting>(largest, features.robust_min_scale);
+    robust_refits_ = features.robust_refits;
+  }
   if (compensated) {
     const int degree = vision::GainFieldDegree(features.illumination);
     compensation_ =
@@ -86,6 +94,13 @@ void Servo::ComputeFeatures(const vision::Frame& current) {
     frame.gray = &compensated_;
   }
   active_feature_->Update(frame);
+  const Eigen::VectorXd& e = active_feature_->error();
+  if (!weighting_) {
+    error_norm_ = e.norm();
+    return;
+  }
+  weighting_->Fit(active_feature_->interaction(), e, robust_refits_, &weighted_H_, &weighted_g_);
+  error_norm_ = weighting_->WeightedNorm(e);
 }
 
 void Servo::Update(const vision::Frame& current, const Vector6d& previous_step) {
@@ -94,12 +109,10 @@ void Servo::Update(const vision::Frame& current, const Vector6d& previous_step) 
     depth_estimator_->FillDepth(estimated_depth_);
   }
   ComputeFeatures(current);
-  error_norm_ = active_feature_->error().norm();
   phase_began_ = false;
   if (schedule_.Advance(error_norm_, previous_step)) {
     BeginStage();
     ComputeFeatures(current);
-    error_norm_ = active_feature_->error().norm();
     schedule_.Advance(error_norm_, Vector6d::Zero());
     law_->Reset();
     phase_began_ = true;
@@ -120,9 +133,9 @@ void Servo::Update(const vision::Frame& current, const Vector6d& previous_step) 
 }
 
 Vector6d Servo::ComputeTwist() {
-  const Matrix6d& H = active_feature_->hessian();
+  const Matrix6d& H = hessian();
   // The filtered correction x̂ stands for H⁻¹g: the law is given the g that H x̂ would be.
-  const Vector6d g = Filtering() ? Vector6d(H * filter_.estimate()) : active_feature_->gradient();
+  const Vector6d g = Filtering() ? Vector6d(H * filter_.estimate()) : gradient();
   return law_->ComputeTwist(H, g, error_norm_, law_iteration_);
 }
 
@@ -132,7 +145,7 @@ double Servo::error_rms() const {
 
 Vector6d Servo::GaussNewtonCorrection() const {
   if (Filtering()) return filter_.estimate();
-  return active_feature_->hessian().ldlt().solve(active_feature_->gradient());
+  return hessian().ldlt().solve(gradient());
 }
 
 double Servo::ImageCorrelation() const {

@@ -17,6 +17,7 @@
 #include "vision/frame.h"
 #include "vision/illumination_compensation.h"
 #include "vision/plane_depth_estimator.h"
+#include "vision/robust_weighting.h"
 
 namespace pvsim::servo {
 
@@ -62,7 +63,8 @@ class Servo {
   /// The law's camera twist (v m/s, ω rad/s, camera frame) from the last Update.
   Vector6d ComputeTwist();
 
-  /// ‖e‖ of the last Update, and its RMS per feature (gray levels).
+  /// ‖e‖ of the last Update, and its RMS per feature (gray levels); with features.robust, the
+  /// weighted norm √(Σ wᵢeᵢ²), the error of the problem the servo solves.
   double error_norm() const { return error_norm_; }
   double error_rms() const;
   /// The undamped Gauss–Newton correction H⁻¹Lᵀe of the last Update: the servo's own estimate of
@@ -99,8 +101,12 @@ class Servo {
  private:
   // s* at the blur of the schedule's current stage.
   void BeginStage();
-  // s, e, L, H, g of `current` (compensated, then blurred as the stage says).
+  // s, e, L, H, g of `current` (compensated, then blurred as the stage says), error_norm_, and
+  // with the robust weighting its weights, H and g.
   void ComputeFeatures(const vision::Frame& current);
+  // H and g the law acts on: the weighted ones with features.robust, else the feature's.
+  const Matrix6d& hessian() const { return weighting_ ? weighted_H_ : active_feature_->hessian(); }
+  const Vector6d& gradient() const { return weighting_ ? weighted_g_ : active_feature_->gradient(); }
   // The noise filter acts at the sharp stage only: the blurred stages see less noise, and their
   // ends are judged on the steps the law commands.
   bool Filtering() const { return filter_noise_ && schedule_.final_stage(); }
@@ -118,6 +124,11 @@ class Servo {
   std::unique_ptr<vision::PlaneDepthEstimator> depth_estimator_;
   DepthImage estimated_depth_;
   DepthImage desired_depth_;
+  // features.robust: the weights of e and the H = LᵀWL, g = LᵀWe they give (null: none).
+  std::unique_ptr<vision::TukeyWeighting> weighting_;
+  Matrix6d weighted_H_ = Matrix6d::Zero();
+  Vector6d weighted_g_ = Vector6d::Zero();
+  int robust_refits_ = 0;
   ScaleSchedule schedule_;
   vision::Frame desired_;
   // The gain schedule's late phase starts at this law iteration (control::GainPhaseSwitch; < 0:

@@ -24,6 +24,7 @@
 #include "vision/feature_factory.h"
 #include "world/camera_poses.h"
 #include "world/lighting.h"
+#include "world/occluder.h"
 #include "world/world.h"
 
 namespace pvsim {
@@ -141,6 +142,8 @@ struct EpisodeSpec {
   // The world stage's default keeps the scene's flat gray texture; an episode images the thesis's
   // cat unless its spec names another (absolute once loaded).
   TargetOptions target{"textures/chelsea.png"};
+  // A plate that slides between the camera and the target during the episode; none by default.
+  world::OccluderOptions occluder;
   // The world stage's default is no offset; an episode starts from the "small" case of
   // docs/cases.md.
   StartOffset start{Eigen::Vector3d(0.01, 0.01, 0.02), Eigen::Vector3d(5.0, 5.0, 5.0)};

@@ -150,6 +150,26 @@ std::vector<KeyRow> SceneAndStartKeys() {
   };
 }
 
+// The moving occluder (docs/camera.md#the-moving-occluder).
+std::vector<KeyRow> OccluderKeys() {
+  const Limits positive = Limits::Positive();
+  const Limits non_negative = Limits::NonNegative();
+  return {
+      PVSIM_SPEC_KEY(occluder.share, Real(Limits::Closed(0.0, 0.95)),
+                     "share of the desired view a plate sliding in between camera and target "
+                     "covers once in; 0: none"),
+      PVSIM_SPEC_KEY(occluder.height_m, Real(positive),
+                     "height of the occluder's face above the target (m), below target.depth"),
+      PVSIM_SPEC_KEY(occluder.enter_s, Real(non_negative),
+                     "episode time when the occluder starts sliding in (s)"),
+      PVSIM_SPEC_KEY(occluder.slide_s, Real(positive), "time a slide in or out takes (s)"),
+      PVSIM_SPEC_KEY(occluder.leave_s, Real(non_negative),
+                     "episode time when it starts sliding out (s); 0: it stays"),
+      PVSIM_SPEC_KEY(occluder.gray, Real(Limits::Closed(0.0, 1.0)),
+                     "the occluder's colour (r = g = b, 0-1), lit as the scene is"),
+  };
+}
+
 // The visual features (docs/method.md#features).
 std::vector<KeyRow> FeatureKeys() {
   const Limits positive = Limits::Positive();
@@ -173,6 +193,14 @@ std::vector<KeyRow> FeatureKeys() {
       PVSIM_SPEC_KEY(
           features.illumination, Enum<IlluminationModel>(),
           "gain field I = g*I* divided out of I first: none, gain, planar, quadratic, cubic"),
+      PVSIM_SPEC_KEY(features.robust, Enum<vision::RobustEstimator>(),
+                     "M-estimator weighting of the error in H and g: none, or tukey (Tukey's "
+                     "biweight, MAD scale)"),
+      PVSIM_SPEC_KEY(features.robust_min_scale, Real(Limits::NonNegative()),
+                     "least scale sigma of the robust weighting, in the features' units"),
+      PVSIM_SPEC_KEY(features.robust_refits, Int(0, 20),
+                     "times the robust weights are recomputed from the residual e - L x of the "
+                     "weighted fit"),
   };
 }
 
@@ -321,7 +349,7 @@ std::vector<KeyRow> OutputAndSweepKeys() {
 
 std::vector<KeyRow> BuildTable() {
   std::vector<KeyRow> rows;
-  for (std::vector<KeyRow> (*section)() : {SceneAndStartKeys, FeatureKeys, ControlAndMotionKeys,
+  for (std::vector<KeyRow> (*section)() : {SceneAndStartKeys, OccluderKeys, FeatureKeys, ControlAndMotionKeys,
                                            LightingKeys, ScheduleAndStopKeys, OutputAndSweepKeys}) {
     for (KeyRow& row : section()) rows.push_back(std::move(row));
   }

@@ -13,6 +13,7 @@
 #include "vision/image_gradient.h"
 #include "vision/lifting_transform.h"
 #include "vision/luminance_feature.h"
+#include "vision/robust_weighting.h"
 
 namespace pvsim::vision {
 
@@ -45,6 +46,12 @@ struct FeatureSpec {
   std::vector<double> weights = std::vector<double>(7, 1.0);  // one per subband (> 0)
   bool normalize = false;                                     // z-score each subband (lwt)
   IlluminationModel illumination = IlluminationModel::kNone;  // gain field divided out first
+  // The servo's M-estimator weighting of e in H and g (vision/robust_weighting.h); none by default.
+  RobustEstimator robust = RobustEstimator::kNone;
+  // The weighting's least scale σ, in the features' units (gray levels for pvs and lwt), and how
+  // often it reweighs the residual e − L x̂ after the weights of e (docs/camera.md#robust-features).
+  double robust_min_scale = 0.1;
+  int robust_refits = 3;
 };
 
 /// Checks every field of the spec against the camera it will see.

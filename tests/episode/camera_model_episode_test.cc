@@ -1,6 +1,6 @@
 // The camera model in closed-loop episodes: a delayed camera's features are those of the frame its
-// log's frame_time_s names, noise is seeded, and the steady-state loop with every part on
-// allocates nothing.
+// log's frame_time_s names, noise is seeded, a moving occluder changes the image once it is in
+// view, and the steady-state loop with every part on allocates nothing.
 #define EIGEN_RUNTIME_NO_MALLOC
 #include "support/allocation_guard.h"
 
@@ -10,6 +10,7 @@
 #include <string>
 #include <vector>
 
+#include "core/errors.h"
 #include "episode/episode_runner.h"
 #include "support/loaded_episode.h"
 
@@ -93,6 +94,38 @@ TEST(CameraModelEpisodeTest, NoiseIsSeededAndChangesTheErrorByItsVariance) {
   EXPECT_LT(added, 20.0);
 }
 
+// The occluder enters at 0.2 s (iteration 5) a full view's width left of the desired view and
+// is in by 0.4 s: until it reaches the view the features are those without it, to the bit; once
+// in, they differ.
+TEST(CameraModelEpisodeTest, AnOccluderChangesTheImageOnlyOnceItIsInView) {
+  constexpr int kSteps = 14;
+  const EpisodeLog plain = RunWithFixedTwists({"control.period=0.04"}, kSteps);
+  const EpisodeLog occluded = RunWithFixedTwists(
+      {"control.period=0.04", "occluder.share=0.3", "occluder.enter_s=0.2",
+       "occluder.slide_s=0.2"},
+      kSteps);
+  ASSERT_EQ(occluded.rows(), plain.rows());
+  const int error = Column(plain, "error_norm");
+  for (int k = 0; k <= 6; ++k) EXPECT_EQ(occluded.value(k, error), plain.value(k, error)) << k;
+  for (int k = 10; k < occluded.rows(); ++k) {
+    EXPECT_NE(occluded.value(k, error), plain.value(k, error)) << k;
+  }
+}
+
+// The noise filter acts on the unweighted correction: `on` with the robust weighting is refused,
+// naming where the key was given; `auto` leaves the filter off.
+TEST(CameraModelEpisodeTest, TheNoiseFilterIsNotCombinedWithTheRobustWeighting) {
+  try {
+    testing::LoadedEpisode loaded(kSpec, {"features.robust=tukey", "control.noise_filter=on"});
+    FAIL() << "accepted";
+  } catch (const InputError& error) {
+    EXPECT_EQ(error.field(), "control.noise_filter");
+    EXPECT_EQ(error.file(), "--set");
+  }
+  EXPECT_NO_THROW(testing::LoadedEpisode(
+      kSpec, {"features.robust=tukey", "control.noise_filter=auto", "camera.read_noise_gray=2"}));
+}
+
 // Allocations over four steady-state steps with the same outside twist.
 int AllocationsOfFourSteps(const std::vector<std::string>& sets) {
   std::vector<std::string> all = sets;
@@ -108,8 +141,39 @@ int AllocationsOfFourSteps(const std::vector<std::string>& sets) {
   return guard.allocations();
 }
 
+// What the GL driver allocates to draw one box more, over four frames of the home view: llvmpipe
+// allocates inside each frame, and more inside a frame that draws an added box (how many depends
+// on what the box covers: 2 a frame here).
+int DriverAllocationsOfABoxInFourFrames() {
+  testing::LoadedEpisode loaded(kSpec, {});
+  render::RenderRequest request;
+  render::RenderedImages images(loaded.world.intrinsics().width, loaded.world.intrinsics().height);
+  request.boxes.reserve(1);
+  world::WorldState state(loaded.world);
+  int counts[2] = {0, 0};
+  for (const int boxes : {0, 1}) {
+    request.boxes.clear();
+    if (boxes == 1) {
+      render::SceneBox box;  // on the target, in the home camera's view
+      box.w_T_box.translation() = state.TargetPose(loaded.world).translation();
+      box.half_size = Eigen::Vector3d(0.05, 0.05, 0.05);
+      request.boxes.push_back(box);
+    }
+    const auto render = [&] {
+      loaded.renderer.Render(loaded.world.model(), state.data(), loaded.world.camera_id(),
+                             request, images);
+    };
+    render();
+    pvsim::testing::AllocationGuard guard;
+    for (int frame = 0; frame < 4; ++frame) render();
+    counts[boxes] = static_cast<int>(guard.allocations());
+  }
+  return counts[1] - counts[0];
+}
+
 // The renderer's GL driver (llvmpipe) allocates inside each frame, so the loop's count is not 0;
-// the camera model must add nothing to it.
+// the camera model and the robust weighting must add nothing to it, the occluder no more than the
+// driver allocates for its box (its own part allocates nothing: OccluderRenderTest).
 TEST(CameraModelEpisodeTest, TheCameraModelAddsNoAllocationToTheLoop) {
   ASSERT_TRUE(pvsim::testing::AllocationGuard::counter_installed());
   const int plain = AllocationsOfFourSteps({});
@@ -118,6 +182,11 @@ TEST(CameraModelEpisodeTest, TheCameraModelAddsNoAllocationToTheLoop) {
        "camera.latency_periods=2", "camera.distortion=[-0.2, 0.1, 0, 0, 0]",
        "camera.undistort=true"});
   EXPECT_EQ(with_camera, plain);
+  // Nor the occluder (in the scene from the start) and the robust weighting.
+  const int occluded = AllocationsOfFourSteps({"occluder.share=0.3", "occluder.enter_s=0"});
+  EXPECT_GT(occluded, plain);  // it is drawn
+  EXPECT_LE(occluded, plain + DriverAllocationsOfABoxInFourFrames());
+  EXPECT_EQ(AllocationsOfFourSteps({"features.robust=tukey"}), plain);
   // A camera that captures every other period renders half as often: fewer, never more.
   EXPECT_LT(AllocationsOfFourSteps({"camera.frame_every_periods=2"}), plain);
 }

@@ -179,12 +179,14 @@ TEST(ServoTest, UpdatesAndTwistsAllocateNothing) {
        {vision::IlluminationModel::kNone, vision::IlluminationModel::kQuadratic}) {
     for (const vision::DepthMode depth :
          {vision::DepthMode::kConstant, vision::DepthMode::kEstimated}) {
-      for (const double sigma : {4.0, 0.0, -1.0}) {
-        // σ = −1: the sharp stage with the noise filter (control.noise_filter), which also reads L.
-        const bool filter_noise = sigma < 0.0;
+      // σ = −1: the sharp stage with the noise filter (control.noise_filter), which also reads L;
+      // σ = −2: the sharp stage with the robust weighting (features.robust), which does too.
+      for (const double sigma : {4.0, 0.0, -1.0, -2.0}) {
+        const bool filter_noise = sigma == -1.0;
         vision::FeatureSpec features;
         features.illumination = illumination;
         features.depth = depth;
+        if (sigma == -2.0) features.robust = vision::RobustEstimator::kTukey;
         const std::unique_ptr<Servo> made =
             views.MakeServo(sigma > 0.0 ? Stages({sigma, 0.0}) : Stages({0.0}),
                             control::ControlSpec{}, features, filter_noise);

@@ -24,6 +24,13 @@ camera:
 target:
   texture: poster.png            # beside this file
   depth: 0.6
+occluder:
+  share: 0.25
+  height_m: 0.2
+  enter_s: 0.5
+  slide_s: 2
+  leave_s: 4
+  gray: 0.6
 start:
   translation: [0.03, 0.03, 0.10]
   rotation_deg: [-30, -25, 20]
@@ -41,6 +48,9 @@ features:
   weights: [2, 1, 0.5]
   normalize: true
   illumination: planar
+  robust: tukey
+  robust_min_scale: 0.5
+  robust_refits: 1
 control:
   law: gn
   gains: thesis
