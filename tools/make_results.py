@@ -262,9 +262,9 @@ def main():
         f"`{os.path.relpath(args.runs, ROOT)}/`; do not edit by hand.",
         "Errors are the final pose error c*Tc ([conventions.md](conventions.md#pose-error)): "
         "translation in mm and θu in degrees, per axis.",
-        "Cases are `scenes/cases/<case>-<features>-<mode>[-varying|-occluded].yaml`; `-varying` runs "
-        "the thesis-variation lighting preset (key light ×1.3, a moving spot), `-occluded` a moving "
-        "occluder over 30 % of the view.",
+        "Cases are `scenes/cases/<case>-<features>-<mode>[-varying|-occluded|-relief].yaml`; "
+        "`-varying` runs the thesis-variation lighting preset (key light ×1.3, a moving spot), "
+        "`-occluded` a moving occluder over 30 % of the view, `-relief` the relief scene.",
         "",
         "| case | passed | outcome | iterations | translation (mm) | rotation (deg) | wall (s) |",
         "|---|---|---|---|---|---|---|",
