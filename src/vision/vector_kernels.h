@@ -26,7 +26,8 @@ namespace {
 constexpr int Upper(int j, int k) { return j * 6 - j * (j - 1) / 2 + (k - j); }
 
 // One step of kLanes elements at p, of which `left` (≥ 1) are inside the row: masked when the
-// width masks its tail, else whole (the caller keeps partial steps for the scalar loop).
+// width masks its tail, else whole (the caller keeps partial steps for the scalar loop). Each load
+// checks for a whole step, which the compiler takes out of the loop.
 template <class Ops>
 inline typename Ops::Vector LoadStep(const double* p, int left) {
   if constexpr (Ops::kMaskedTail) {
@@ -85,6 +86,34 @@ inline void BuildRow1(double Ix, double Iy, double x, double c, double y, double
   l[5] = __builtin_fma(x, Iy, -(y * Ix));
 }
 
+// The loads and stores of a whole step.
+template <class Ops>
+struct WholeLanes {
+  typename Ops::Vector Load(const double* p) const { return Ops::Load(p); }
+  void Store(double* p, typename Ops::Vector v) const { Ops::Store(p, v); }
+};
+
+// The loads and stores of a row's last, partial step (the lanes outside load as zeros and are not
+// stored).
+template <class Ops>
+struct MaskedLanes {
+  typename Ops::Mask mask;
+  typename Ops::Vector Load(const double* p) const { return Ops::LoadTail(mask, p); }
+  void Store(double* p, typename Ops::Vector v) const { Ops::StoreTail(p, mask, v); }
+};
+
+// The L_I rows of the kLanes pixels from i, through `lanes`' loads and stores.
+template <class Ops, class Lanes>
+inline void PlanarRowsStep(const Lanes& lanes, int i, const double* ix, const double* iy,
+                           const double* x, const double* inverse_depth, typename Ops::Vector cv,
+                           typename Ops::Vector yv, typename Ops::Vector neg_Y, double* out,
+                           Eigen::Index plane) {
+  const typename Ops::Vector ci = inverse_depth != nullptr ? lanes.Load(inverse_depth + i) : cv;
+  const Rows<Ops> r =
+      BuildRows<Ops>(lanes.Load(ix + i), lanes.Load(iy + i), lanes.Load(x + i), ci, yv, neg_Y);
+  for (int k = 0; k < 6; ++k) lanes.Store(out + k * plane + i, r.l[k]);
+}
+
 template <class Ops>
 void LuminanceRowsPlanar(const double* ix, const double* iy, const double* x,
                          const double* inverse_depth, double c, double y, int n, double* out,
@@ -92,15 +121,18 @@ void LuminanceRowsPlanar(const double* ix, const double* iy, const double* x,
   using Vector = typename Ops::Vector;
   const Vector yv = Ops::Splat(y), neg_Y = Ops::Splat(-(1.0 + y * y));
   const Vector cv = Ops::Splat(c);
-  const int end = VectorEnd<Ops>(n);
-  for (int i = 0; i < end; i += Ops::kLanes) {
-    const int left = n - i;
-    const Vector ci = inverse_depth != nullptr ? LoadStep<Ops>(inverse_depth + i, left) : cv;
-    const Rows<Ops> r = BuildRows<Ops>(LoadStep<Ops>(ix + i, left), LoadStep<Ops>(iy + i, left),
-                                       LoadStep<Ops>(x + i, left), ci, yv, neg_Y);
-    for (int k = 0; k < 6; ++k) StoreStep<Ops>(out + k * plane + i, left, r.l[k]);
+  int i = 0;
+  for (; i + Ops::kLanes <= n; i += Ops::kLanes) {
+    PlanarRowsStep<Ops>(WholeLanes<Ops>{}, i, ix, iy, x, inverse_depth, cv, yv, neg_Y, out, plane);
   }
-  for (int i = end; i < n; ++i) {
+  if constexpr (Ops::kMaskedTail) {
+    if (i < n) {
+      const MaskedLanes<Ops> last{Ops::TailMask(n - i)};
+      PlanarRowsStep<Ops>(last, i, ix, iy, x, inverse_depth, cv, yv, neg_Y, out, plane);
+      i = n;
+    }
+  }
+  for (; i < n; ++i) {
     double l[6];
     BuildRow1(ix[i], iy[i], x[i], inverse_depth != nullptr ? inverse_depth[i] : c, y,
               -(1.0 + y * y), l);
