@@ -18,10 +18,22 @@ Gains ThesisGains::At(double error_norm, int) const {
 }
 
 void AdaptiveGains::Observe(const UpdateOutcome& outcome) {
-  if (!damped_ || !std::isfinite(outcome.cost_ratio)) return;
+  if (!std::isfinite(outcome.cost_ratio)) return;
+  if (!damped_) {
+    if (reverts_ >= kMaxReverts) return;
+    // The cost over its lowest since the switch, from the ratios: a new low resets it to 1.
+    rise_since_low_ = std::max(1.0, rise_since_low_ * outcome.cost_ratio);
+    if (rise_since_low_ > 1.0 + kRevertRise) {
+      damped_ = true;
+      slow_updates_ = 0;
+      ++reverts_;
+    }
+    return;
+  }
   const bool slow = !outcome.saturated && outcome.cost_ratio > 1.0 - kStallDecrease;
   slow_updates_ = slow ? slow_updates_ + 1 : 0;
-  damped_ = slow_updates_ < kStallUpdates;
+  damped_ = slow_updates_ < kStallUpdates * (1 + reverts_);
+  if (!damped_) rise_since_low_ = 1.0;
 }
 
 LevenbergMarquardtLaw::LevenbergMarquardtLaw(std::unique_ptr<GainSchedule> schedule,

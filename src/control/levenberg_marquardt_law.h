@@ -82,10 +82,19 @@ class ThesisGains : public GainSchedule {
 /// Levenberg–Marquardt's gain ratio from the first update, walks the weak direction away from the
 /// goal on far starts; adapting μ to the gain ratio after the switch freezes the camera under a
 /// moving light, whose cost changes whatever the step.
+///
+/// A switch can come too early: at the start of a coarse stage far from the goal the damped cost
+/// may fall slowly while the undamped step would climb it and walk the camera away. So once the
+/// cost rises kRevertRise above its lowest since the switch, the schedule goes back to the damped
+/// phase, which then needs kStallUpdates more slow updates per return before it switches again; at
+/// most kMaxReverts returns per stage, so that a cost that a moving light raises whatever the step
+/// cannot hold the camera damped (docs/time-to-converge.md).
 class AdaptiveGains : public GainSchedule {
  public:
   static constexpr double kStallDecrease = 0.05;  // fraction of the cost per update
   static constexpr int kStallUpdates = 3;
+  static constexpr double kRevertRise = 0.1;  // fraction of the lowest cost since the switch
+  static constexpr int kMaxReverts = 2;       // returns to the damped phase per stage
   static constexpr double kLateMu = VispGains::kLateMu;
 
   AdaptiveGains(double lambda, double damped_mu) : lambda_(lambda), damped_mu_(damped_mu) {}
@@ -94,6 +103,8 @@ class AdaptiveGains : public GainSchedule {
   void Reset() override {
     damped_ = true;
     slow_updates_ = 0;
+    rise_since_low_ = 1.0;
+    reverts_ = 0;
   }
   bool adaptive() const override { return true; }
   /// Whether the first, damped phase is in force.
@@ -104,6 +115,8 @@ class AdaptiveGains : public GainSchedule {
   double damped_mu_;
   bool damped_ = true;
   int slow_updates_ = 0;  // consecutive unsaturated damped updates that lowered the cost too little
+  double rise_since_low_ = 1.0;  // undamped phase: the cost over its lowest since the switch
+  int reverts_ = 0;              // returns to the damped phase in this stage
 };
 
 /// v_c = −λ (H + μ·diag(H))⁻¹ g with g = Lᵀe, then saturated (docs/method.md#control-law);

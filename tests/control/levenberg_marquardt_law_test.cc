@@ -160,13 +160,52 @@ TEST(LevenbergMarquardtLawTest, AdaptiveScheduleLeavesTheDampedPhaseWhenTheCostS
   EXPECT_FALSE(gains.damped());
   EXPECT_EQ(gains.At(1.0, 0).mu, VispGains::kLateMu);
   EXPECT_EQ(gains.At(1.0, 0).lambda, 15.0);
-  // The late phase lasts until a restart, whatever the cost does.
-  gains.Observe(Outcome(0.1));
-  gains.Observe(Outcome(5.0));
-  EXPECT_EQ(gains.At(1.0, 0).mu, VispGains::kLateMu);
   gains.Reset();
   EXPECT_TRUE(gains.damped());
   EXPECT_EQ(gains.At(1.0, 0).mu, 0.01);
+}
+
+// Observes `count` updates of one cost ratio.
+void ObserveRepeated(AdaptiveGains& gains, int count, double cost_ratio) {
+  for (int update = 0; update < count; ++update) gains.Observe(Outcome(cost_ratio));
+}
+
+TEST(LevenbergMarquardtLawTest, AdaptiveScheduleReturnsToTheDampedPhaseWhenTheCostClimbs) {
+  AdaptiveGains gains(15.0, 0.01);
+  ObserveRepeated(gains, AdaptiveGains::kStallUpdates, 0.999);
+  ASSERT_FALSE(gains.damped());
+  // The rise counts from the lowest cost since the switch: a fall first, then two rises of 5 %
+  // (1.1025 of the low, above 1 + kRevertRise = 1.1); one such rise alone is not enough.
+  gains.Observe(Outcome(0.5));
+  gains.Observe(Outcome(1.05));
+  EXPECT_FALSE(gains.damped());
+  gains.Observe(Outcome(0.9));  // a new low: the rise starts again
+  gains.Observe(Outcome(1.05));
+  EXPECT_FALSE(gains.damped());
+  gains.Observe(Outcome(1.05));
+  EXPECT_TRUE(gains.damped());
+  EXPECT_EQ(gains.At(1.0, 0).mu, 0.01);
+  // Back in the damped phase the switch needs kStallUpdates more slow updates per return.
+  ObserveRepeated(gains, 2 * AdaptiveGains::kStallUpdates - 1, 0.999);
+  EXPECT_TRUE(gains.damped());
+  gains.Observe(Outcome(0.999));
+  EXPECT_FALSE(gains.damped());
+  for (int revert = 1; revert < AdaptiveGains::kMaxReverts; ++revert) {
+    gains.Observe(Outcome(1.0 + 2.0 * AdaptiveGains::kRevertRise));
+    EXPECT_TRUE(gains.damped()) << revert;
+    ObserveRepeated(gains, (revert + 2) * AdaptiveGains::kStallUpdates, 0.999);
+    EXPECT_FALSE(gains.damped()) << revert;
+  }
+  // After kMaxReverts returns the late phase holds, whatever the cost does, until a restart.
+  gains.Observe(Outcome(5.0));
+  gains.Observe(Outcome(5.0));
+  EXPECT_FALSE(gains.damped());
+  EXPECT_EQ(gains.At(1.0, 0).mu, VispGains::kLateMu);
+  gains.Reset();
+  EXPECT_TRUE(gains.damped());
+  ObserveRepeated(gains, AdaptiveGains::kStallUpdates, 0.999);
+  gains.Observe(Outcome(1.0 + 2.0 * AdaptiveGains::kRevertRise));
+  EXPECT_TRUE(gains.damped());  // a restart gives back every return
 }
 
 // Records what the law feeds an adaptive schedule, with fixed gains.
