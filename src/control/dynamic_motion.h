@@ -37,6 +37,9 @@ class DynamicMotion : public Motion {
   MotionReport Advance(const mjModel* model, mjData* data, const Vector6d& v_c,
                        double period) override;
   Eigen::Isometry3d CameraPose(const mjData* data) const override;
+  void SetErrorGradient(const Vector6d& gradient) override {
+    mapping_.SetErrorGradient(gradient);
+  }
   const char* name() const override { return "dynamic"; }
 
   /// Advances `period` s commanding the joint velocities `qdot_cmd` (rad/s) directly, bypassing the

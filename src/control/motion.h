@@ -98,6 +98,10 @@ class Motion {
   virtual MotionReport Advance(const mjModel* model, mjData* data, const Vector6d& v_c,
                                double period) = 0;
 
+  /// The gradient Lᵀe (camera frame) of the task the next twists come from, for the arm modes'
+  /// clearance keeping (TwistToJoints::SetErrorGradient); a no-op for the free camera.
+  virtual void SetErrorGradient(const Vector6d& gradient) { (void)gradient; }
+
   /// Re-applies what rendering needs after anything recomputed the kinematics or mj_camlight (the
   /// free camera overwrites cam_xpos/cam_xmat); a no-op for the arm modes.
   virtual void PrepareRender(mjData* data) const { (void)data; }

@@ -1,5 +1,6 @@
 // Damped-least-squares twist mapping with manipulability-raised damping, limit blocking, speed
-// scaling, and a null-space posture and joint-limit avoidance term for redundant arms.
+// scaling, a null-space posture and joint-limit avoidance term for redundant arms, and clearance
+// keeping in the null space of the error norm for 6-joint arms.
 #include "control/twist_to_joints.h"
 
 #include <Eigen/Cholesky>
@@ -133,6 +134,16 @@ void NullSpaceVelocity(const JointVector& q, const JointVector& q_rest, const Jo
   }
 }
 
+// The large projection operator: keeps the part of `qdot` along J_n (the law's rate of ½‖e‖²),
+// fades the rest by (1 − activation), and adds `z` without its J_n component.
+Vector6d ProjectOnErrorNorm(const Vector6d& qdot, const Vector6d& J_n, double activation,
+                            const Vector6d& z) {
+  const double norm2 = J_n.squaredNorm();
+  if (norm2 <= 0.0) return qdot;
+  const Vector6d along = J_n * (J_n.dot(qdot) / norm2);
+  return along + (1.0 - activation) * (qdot - along) + z - J_n * (J_n.dot(z) / norm2);
+}
+
 }  // namespace
 
 double Manipulability(const ArmJacobian& J) {
@@ -159,7 +170,56 @@ TwistToJoints::TwistToJoints(const world::World& world, const TwistToJointsOptio
   PVSIM_THROW_UNLESS(options_.posture_gain >= 0.0, options_.posture_gain);
   PVSIM_THROW_UNLESS(options_.limit_zone >= 0.0 && options_.limit_zone < 0.5, options_.limit_zone);
   PVSIM_THROW_UNLESS(options_.limit_gain >= 0.0, options_.limit_gain);
+  PVSIM_THROW_UNLESS(options_.clearance >= 0.0 && options_.clearance_gain >= 0.0,
+                     options_.clearance, options_.clearance_gain);
   velocity_limits_ = options_.velocity_limit_fraction * world.velocity_limits();
+  if (options_.clearance > 0.0 && world.arm_dof() == 6) {
+    clearance_model_.reset(mj_copyModel(nullptr, world.model()), mj_deleteModel);
+    for (int g = 0; g < clearance_model_->ngeom; ++g)
+      clearance_model_->geom_margin[g] = options_.clearance;
+    clearance_data_.reset(mj_makeData(clearance_model_.get()), mj_deleteData);
+    point_jacobian_.resize(6, clearance_model_->nv);
+  }
+}
+
+double TwistToJoints::ClearanceVelocity(const mjData* data, Vector6d& z) {
+  const mjModel* m = clearance_model_.get();
+  mjData* d = clearance_data_.get();
+  mju_copy(d->qpos, data->qpos, m->nq);
+  mj_kinematics(m, d);
+  mj_collision(m, d);
+  z.setZero();
+  double activation = 0.0;
+  bool com_current = false;
+  for (int c = 0; c < d->ncon; ++c) {
+    const mjContact& contact = d->contact[c];
+    if (contact.dist >= options_.clearance) continue;
+    const int body1 = m->geom_bodyid[contact.geom1];
+    const int body2 = m->geom_bodyid[contact.geom2];
+    const bool moving1 = m->body_weldid[body1] != 0;
+    // Only a moving link against a static geom: the arm's own pairs are not obstacles here.
+    if (moving1 == (m->body_weldid[body2] != 0)) continue;
+    if (!com_current) {
+      mj_comPos(m, d);  // mj_jac reads cdof and subtree_com
+      com_current = true;
+    }
+    mj_jac(m, d, point_jacobian_.data(), nullptr, contact.pos, moving1 ? body1 : body2);
+    // The contact normal points from geom1 to geom2: away from the obstacle when the link is geom2.
+    const double sign = moving1 ? -1.0 : 1.0;
+    Vector6d away;  // ∂d/∂q over the arm's joints
+    for (int i = 0; i < 6; ++i) {
+      const int dof = world_.dof_addresses()[i];
+      away[i] = sign * (contact.frame[0] * point_jacobian_(0, dof) +
+                        contact.frame[1] * point_jacobian_(1, dof) +
+                        contact.frame[2] * point_jacobian_(2, dof));
+    }
+    const double away2 = away.squaredNorm();
+    if (away2 < 1e-12) continue;  // a link the joints cannot move off (the base)
+    const double depth = options_.clearance - contact.dist;
+    z += away * (options_.clearance_gain * depth / away2);
+    activation = std::max(activation, std::min(1.0, depth / options_.clearance));
+  }
+  return activation;
 }
 
 void TwistToJoints::SetRestPosture(const JointVector& q_rest) {
@@ -195,6 +255,20 @@ MappingReport TwistToJoints::Map(const mjModel* model, const mjData* data, const
   const JointProblem problem{q, lower, upper, options_.limit_margin, rho2};
   if (n == 6) {
     report.twist_residual = MapSquare(J_, v_w, problem, blocked, qdot);
+    Vector6d z;
+    const double activation =
+        clearance_model_ && !error_gradient_.isZero() ? ClearanceVelocity(data, z) : 0.0;
+    if (activation > 0.0) {
+      Vector6d g_w;
+      g_w.head<3>().noalias() = R_w_cam * error_gradient_.head<3>();
+      g_w.tail<3>().noalias() = R_w_cam * error_gradient_.tail<3>();
+      const Matrix6d J = J_;
+      const Vector6d J_n = J.transpose() * g_w;
+      Vector6d kept = ProjectOnErrorNorm(qdot, J_n, activation, z);
+      BlockJointsAtLimits(kept, q, lower, upper, options_.limit_margin, blocked);
+      for (int i = 0; i < n; ++i) qdot[i] = blocked[i] ? 0.0 : kept[i];
+      report.clearance_activation = activation;
+    }
   } else {
     JointVector secondary = JointVector::Zero(n);
     NullSpaceVelocity(q, q_rest_, lower, upper, options_, secondary);

@@ -5,6 +5,7 @@
 #include <mujoco/mujoco.h>
 
 #include <array>
+#include <memory>
 
 #include "core/types.h"
 #include "world/inverse_kinematics.h"
@@ -38,6 +39,15 @@ struct TwistToJointsOptions {
   /// control period of 0.04 s moves it back by a fifth of its depth (well inside stability).
   double limit_zone = 0.1;
   double limit_gain = 5.0;
+  /// Clearance keeping of a 6-joint arm (motion.clearance, m; 0 turns it off): an arm link nearer
+  /// than this to a static geom (a pedestal, a table) is pushed away along the contact normal at
+  /// clearance_gain·(clearance − d) (m/s), inside the null space of the error norm's Jacobian, so
+  /// that ‖e‖ still falls as the law commands while the link keeps off the obstacle (Marey and
+  /// Chaumette's large projection operator). 6 cm is about one link radius of margin.
+  double clearance = 0.06;
+  /// k (1/s) of the clearance keeping (motion.clearance_gain): a link at half the clearance is
+  /// pushed back at 6 cm/s at the defaults, a fifth of the period's reach at 0.25 m/s.
+  double clearance_gain = 2.0;
 };
 
 /// What one mapping did.
@@ -50,6 +60,7 @@ struct MappingReport {
   std::array<bool, kMaxArmDof> at_limit{};  // blocked: within limit_margin and commanded towards it
   std::array<bool, kMaxArmDof> near_limit{};  // within near_limit_margin of a limit
   int blocked_joints = 0;                     // count of at_limit
+  double clearance_activation = 0.0;  // a of the clearance keeping: 0 none near, 1 in contact
 };
 
 /// Maps a camera twist (camera frame) to arm joint velocities with damped least squares:
@@ -71,6 +82,15 @@ struct MappingReport {
 ///   z_i = posture_gain·(clamp(q_rest,i, ℓ_i, u_i) − q_i) + limit_gain·(ℓ_i − q_i)⁺ − limit_gain·(q_i − u_i)⁺,
 /// with ℓ_i = lower_i + limit_zone·range_i and u_i = upper_i − limit_zone·range_i: the twist is
 /// met as without it.
+///
+/// N = 6, with the task's error gradient g = Lᵀe given (SetErrorGradient) and clearance > 0: each
+/// arm link nearer than `clearance` to a static geom adds the least-norm joint velocity z_c that
+/// moves its nearest point away at clearance_gain·(clearance − d) along the contact normal. With
+/// J_n = Jᵀ R_w_cam g, the joint-space gradient of ½‖e‖², and a = (clearance − d)/clearance of
+/// the nearest link (in [0, 1]), the solution becomes (Marey & Chaumette, IROS 2010)
+///   q̇ ← P_n q̇ + (1 − a)(q̇ − P_n q̇) + (I − J_n J_nᵀ/‖J_n‖²) Σ z_c,  P_n = J_n J_nᵀ/‖J_n‖²,
+/// so the rate at which ½‖e‖² falls is the law's, the twist's other components fade out as the
+/// link nears the obstacle, and the obstacle term uses the five directions left.
 class TwistToJoints {
  public:
   /// Keeps a reference to `world` (which must outlive this) and sizes the Jacobian scratch.
@@ -79,6 +99,11 @@ class TwistToJoints {
   /// The posture the null-space term of a redundant arm pulls towards (rad, arm_dof() values); the
   /// motions set it to the episode's start posture at Reset.
   void SetRestPosture(const JointVector& q_rest);
+
+  /// g = Lᵀe (camera frame): the gradient of ½‖e‖² over the camera twist, of the task the next
+  /// twists come from. The clearance keeping of a 6-joint arm acts in the null space of its
+  /// joint-space form and stays off while g is zero (the default: a caller's own twists).
+  void SetErrorGradient(const Vector6d& gradient) { error_gradient_ = gradient; }
 
   /// Joint velocities (rad/s, arm order) realising v_c = (v m/s, ω rad/s, camera frame) at the
   /// state in `data`, whose kinematics must be current (mj_kinematics, mj_comPos). Allocates
@@ -100,6 +125,15 @@ class TwistToJoints {
   world::JacobianScratch scratch_;  // 6 x nv, mj_jac output
   ArmJacobian J_;                   // 6 x N, camera Jacobian over the arm joints
   ArmJacobian J_free_;              // 6 x N, J with the blocked joints' columns zeroed (N > 6)
+  Vector6d error_gradient_ = Vector6d::Zero();  // g = Lᵀe, camera frame
+  // The model with every geom's margin at `clearance`, and its collision scratch (N = 6 only).
+  std::shared_ptr<mjModel> clearance_model_;
+  std::shared_ptr<mjData> clearance_data_;
+  world::JacobianScratch point_jacobian_;  // 3 (of 6) x nv rows, mj_jac of a link's point
+
+  // Σ z_c over the links nearer than `clearance` to a static geom at the state in `data`; returns
+  // the activation a in [0, 1] (0: none near).
+  double ClearanceVelocity(const mjData* data, Vector6d& z);
 };
 
 /// Manipulability √det(JJᵀ) of a 6 × N Jacobian (|det J| when N = 6).

@@ -286,6 +286,7 @@ bool Episode::Step(const Vector6d* v_c) {
   }
   loop_.previous_step = record.twist * period;
   const Clock::time_point t4 = Clock::now();
+  motion_->SetErrorGradient(v_c ? Vector6d::Zero() : servo_.feature().gradient());
   if (!decision.stop)
     motion_report_ = motion_->Advance(lighting_.model(), data, record.twist, period);
   const Clock::time_point t5 = Clock::now();

@@ -239,6 +239,11 @@ std::vector<KeyRow> ControlAndMotionKeys() {
                         "rho of qdot = J^T (J J^T + rho^2 I)^-1 v_w"),
       PVSIM_SPEC_KEY_AT("motion.manipulability_threshold", motion.mapping.manipulability_threshold,
                         Real(positive), "sqrt(det(J J^T)) below which rho is raised"),
+      PVSIM_SPEC_KEY_AT("motion.clearance", motion.mapping.clearance, Real(non_negative),
+                        "m: a 6-joint arm's link nearer than this to a static geom is pushed off "
+                        "it in the null space of the error norm (0: off)"),
+      PVSIM_SPEC_KEY_AT("motion.clearance_gain", motion.mapping.clearance_gain,
+                        Real(non_negative), "1/s: speed of that push per metre inside clearance"),
   };
 }
 

@@ -212,6 +212,127 @@ TEST_F(TwistToJointsTest, JointAtLimitIsBlockedAndOthersResolved) {
 }
 
 // The 7-joint arm at the desired pose: redundancy resolved by minimum norm plus the posture term.
+// The least distance (m) between the pedestal and any arm link at q, by MuJoCo's collision
+// detection on a copy of the model whose geoms all have a 0.2 m margin (the mapper's own scratch
+// model is not used).
+double PedestalDistance(const world::World& world, const JointVector& q) {
+  world::UniqueMjModel model(mj_copyModel(nullptr, world.model()));
+  for (int g = 0; g < model->ngeom; ++g) model->geom_margin[g] = 0.2;
+  world::UniqueMjData data(mj_makeData(model.get()));
+  for (int i = 0; i < world.arm_dof(); ++i) data->qpos[world.qpos_addresses()[i]] = q[i];
+  mj_forward(model.get(), data.get());
+  const int pedestal = mj_name2id(model.get(), mjOBJ_GEOM, "pedestal");
+  double least = 1.0;
+  for (int c = 0; c < data->ncon; ++c) {
+    const mjContact& contact = data->contact[c];
+    if (contact.geom1 == pedestal || contact.geom2 == pedestal)
+      least = std::min(least, static_cast<double>(contact.dist));
+  }
+  return least;
+}
+
+// The camera's twist (camera frame) realised by moving the joints at qdot for h seconds.
+Vector6d RealisedTwist(const world::World& world, world::WorldState& state, const JointVector& q,
+                       const JointVector& qdot, double h) {
+  state.SetJointPositions(world, q);
+  const Eigen::Isometry3d before = state.CameraPose(world);
+  state.SetJointPositions(world, q + h * qdot);
+  const Eigen::Isometry3d step = before.inverse() * state.CameraPose(world);
+  Vector6d twist;
+  twist << step.translation() / h, ThetaUFromRotation(step.linear()) / h;
+  return twist;
+}
+
+// Update 35 of thesis-2 in dynamic mode without clearance keeping: the forearm is 3.1 cm above
+// the pedestal's rim.
+JointVector PostureNearThePedestal() {
+  JointVector q(6);
+  q << 1.132492228, -0.5416703745, 2.84891547, -3.919022468, -2.477078094, 2.619520906;
+  return q;
+}
+
+// An error gradient along which the logged twists descend (gᵀv < 0), turned off their direction.
+Vector6d ErrorGradient() {
+  Vector6d g;
+  g << -200.0, 150.0, -900.0, 40.0, -60.0, -300.0;
+  return g;
+}
+
+TwistToJointsOptions WithoutClearance() {
+  TwistToJointsOptions options;
+  options.clearance = 0.0;
+  return options;
+}
+
+// Two postures of thesis-2's start in dynamic mode without clearance keeping, updates 35 and 37:
+// the forearm is 3.1 and 0.7 cm above the pedestal's rim, and the law's twist there (logged)
+// drives it into the pedestal at 0.29 and 0.30 m/s.
+TEST_F(TwistToJointsTest, LinkNearThePedestalIsPushedOffWhileTheErrorNormFallsAsCommanded) {
+  JointVector postures[2] = {PostureNearThePedestal(), JointVector(6)};
+  postures[1] << 1.072787656, -0.4098946621, 2.838986944, -4.117134573, -2.470459271, 2.522453111;
+  Vector6d twists[2];
+  twists[0] << 0.01677960871, -0.01940508078, 0.2486802919, 0.005867845973, 0.01818520825,
+      0.1050101154;
+  twists[1] << 0.03518716516, -0.02246893392, 0.2464893718, -0.02987941314, 0.01809540743,
+      -0.09955899493;
+  const Vector6d g = ErrorGradient();
+  TwistToJoints plain(world_, WithoutClearance());
+  TwistToJoints keeping(world_);
+  keeping.SetErrorGradient(g);
+  const double h = 1e-5;
+  for (int k = 0; k < 2; ++k) {
+    const JointVector& q = postures[k];
+    const Vector6d& v_c = twists[k];
+    ASSERT_LT(g.dot(v_c), 0.0);
+    state_.SetJointPositions(world_, q);
+    JointVector qdot_plain, qdot_kept;
+    plain.Map(world_.model(), state_.data(), v_c, qdot_plain);
+    const MappingReport report = keeping.Map(world_.model(), state_.data(), v_c, qdot_kept);
+    const double d0 = PedestalDistance(world_, q);
+    ASSERT_GT(d0, 0.0) << k;
+    ASSERT_LT(d0, keeping.options().clearance) << k;
+    // MuJoCo's convex distance differs by ~0.3 mm between the two margins.
+    EXPECT_NEAR(report.clearance_activation, 1.0 - d0 / keeping.options().clearance, 0.01) << k;
+    const double rate_plain = (PedestalDistance(world_, q + h * qdot_plain) - d0) / h;
+    const double rate_kept = (PedestalDistance(world_, q + h * qdot_kept) - d0) / h;
+    RecordProperty("distance_rate_plain_" + std::to_string(k), testing::Format(rate_plain));
+    RecordProperty("distance_rate_kept_" + std::to_string(k), testing::Format(rate_kept));
+    EXPECT_LT(rate_plain, -0.25) << k;  // the law alone runs the arm into the pedestal
+    // Kept: the approach slows at 3.1 cm and turns into a retreat at 0.7 cm.
+    EXPECT_GT(rate_kept, rate_plain + 0.15) << k;
+    if (k == 1) {
+      EXPECT_GT(rate_kept, 0.0);
+    }
+    // ½‖e‖² falls at the law's rate gᵀv either way (finite differences of MuJoCo's camera pose).
+    const double law_rate = g.dot(RealisedTwist(world_, state_, q, qdot_plain, h));
+    const double kept_rate = g.dot(RealisedTwist(world_, state_, q, qdot_kept, h));
+    EXPECT_NEAR(kept_rate, law_rate, 1e-3 * std::abs(law_rate)) << k;
+    // The twist itself is not met: the other five directions went to the pedestal.
+    EXPECT_GT((RealisedTwist(world_, state_, q, qdot_kept, h) - v_c).norm(), 0.01) << k;
+  }
+}
+
+TEST_F(TwistToJointsTest, ClearanceKeepingIsOffWithoutAGradientOrAnObstacleNear) {
+  Vector6d v_c;
+  v_c << 0.02, -0.02, 0.25, 0.01, 0.02, 0.1;
+  TwistToJoints plain(world_, WithoutClearance());
+  TwistToJoints keeping(world_);
+  JointVector expected, qdot;
+  for (const JointVector& posture : {PostureNearThePedestal(), working_}) {
+    state_.SetJointPositions(world_, posture);
+    plain.Map(world_.model(), state_.data(), v_c, expected);
+    keeping.SetErrorGradient(Vector6d::Zero());  // a caller's own twist: no task to keep
+    keeping.Map(world_.model(), state_.data(), v_c, qdot);
+    EXPECT_EQ(qdot, expected);
+  }
+  // With the gradient, far from every static geom (the desired pose): unchanged too.
+  keeping.SetErrorGradient(ErrorGradient());
+  state_.SetJointPositions(world_, working_);
+  plain.Map(world_.model(), state_.data(), v_c, expected);
+  EXPECT_EQ(keeping.Map(world_.model(), state_.data(), v_c, qdot).clearance_activation, 0.0);
+  EXPECT_EQ(qdot, expected);
+}
+
 class RedundantTwistToJointsTest : public ::testing::Test {
  protected:
   RedundantTwistToJointsTest() : world_(panda_.In(testing::ArmWorldOptions())), state_(world_) {

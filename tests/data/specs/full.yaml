@@ -69,6 +69,8 @@ motion:
   inertia_feedforward: false
   dls_damping: 0.05
   manipulability_threshold: 0.02
+  clearance: 0.05
+  clearance_gain: 3
 lighting:
   preset: thesis-variation
   changes:
