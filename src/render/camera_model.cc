@@ -27,7 +27,7 @@ constexpr double kExactPoissonBelow = 30.0;
 }  // namespace
 
 bool CameraModelOptions::HasSensorEffects() const {
-  return full_well_e > 0.0 || gain != 1.0 || read_noise_gray > 0.0 || quantize;
+  return full_well_e > 0.0 || gain != 1.0 || read_noise_gray > 0.0 || quantize || HasAutoGain();
 }
 
 bool CameraModelOptions::HasDistortion() const {
@@ -39,7 +39,8 @@ bool operator==(const CameraModelOptions& a, const CameraModelOptions& b) {
          a.read_noise_gray == b.read_noise_gray && a.quantize == b.quantize &&
          a.latency_periods == b.latency_periods &&
          a.frame_every_periods == b.frame_every_periods && a.distortion == b.distortion &&
-         a.desired_frames == b.desired_frames && a.undistort == b.undistort;
+         a.desired_frames == b.desired_frames && a.undistort == b.undistort &&
+         a.auto_gain_target == b.auto_gain_target && a.auto_gain_frames == b.auto_gain_frames;
 }
 
 Eigen::Vector2d Distort(const std::array<double, 5>& c, const Eigen::Vector2d& xy) {
@@ -103,7 +104,8 @@ CameraModel::CameraModel(const CameraModelOptions& options, const Intrinsics& in
     : options_(options), intrinsics_(intrinsics) {
   PVSIM_THROW_UNLESS(options.full_well_e >= 0.0 && options.gain > 0.0 &&
                          options.read_noise_gray >= 0.0 && options.latency_periods >= 0 &&
-                         options.frame_every_periods >= 1 && options.desired_frames >= 1,
+                         options.frame_every_periods >= 1 && options.desired_frames >= 1 &&
+                         options.auto_gain_target >= 0.0 && options.auto_gain_frames > 0.0,
                      options.full_well_e, options.gain, options.read_noise_gray,
                      options.latency_periods, options.frame_every_periods);
   std::uint64_t mix = seed ^ 0x63616D6572614E5AULL;  // a stream of its own ("cameraNZ")
@@ -139,8 +141,12 @@ void CameraModel::Expose(GrayImage& gray, DepthImage* depth) {
 
 void CameraModel::ExposeMean(int frames, GrayImage& gray, DepthImage* depth) {
   PVSIM_THROW_UNLESS(frames >= 1, frames);
+  // I* is taken once the loop has settled on the desired view, and leaves it there.
+  const double settled = SettledAutoGain(gray);
+  auto_gain_ = settled;
   if (frames == 1) {
     Expose(gray, depth);
+    auto_gain_ = settled;
     return;
   }
   const GrayImage rendered = gray;
@@ -152,6 +158,29 @@ void CameraModel::ExposeMean(int frames, GrayImage& gray, DepthImage* depth) {
     gray += exposure;
   }
   gray /= frames;
+  auto_gain_ = settled;
+}
+
+double CameraModel::SettledAutoGain(const GrayImage& gray) const {
+  if (!options_.HasAutoGain()) return 1.0;
+  // The clipped mean grows with the gain, so the fixed point of G ← G·target/mean(G) is found by
+  // that iteration itself; 50 steps bring it to rounding where no pixel clips, and close where some do.
+  double factor = 1.0;
+  for (int step = 0; step < 50; ++step) {
+    const double scale = options_.gain * factor;
+    const double mean =
+        (scale * gray.array().max(0.0).min(255.0)).min(255.0).mean();
+    if (!(mean > 0.0)) return factor;
+    factor *= options_.auto_gain_target / mean;
+  }
+  return factor;
+}
+
+void CameraModel::MeterAutoGain(const GrayImage& gray) {
+  const double mean = gray.array().max(0.0).min(255.0).mean();
+  if (!(mean > 0.0)) return;
+  const double step = 1.0 - std::exp(-1.0 / options_.auto_gain_frames);
+  auto_gain_ *= std::pow(options_.auto_gain_target / mean, step);
 }
 
 void CameraModel::UndistortImage(const GrayImage& gray, GrayImage& out) const {
@@ -164,6 +193,7 @@ void CameraModel::UndistortImage(const GrayImage& gray, GrayImage& out) const {
 
 void CameraModel::Restart() {
   rng_state_ = restart_state_;
+  auto_gain_ = restart_auto_gain_;
   has_spare_normal_ = false;
 }
 
@@ -171,7 +201,7 @@ double CameraModel::OutputVariance(double g) const {
   const double electrons_per_gray =
       options_.full_well_e > 0.0 ? options_.full_well_e / 255.0 : 0.0;
   const double shot = electrons_per_gray > 0.0 ? std::max(g, 0.0) / electrons_per_gray : 0.0;
-  return options_.gain * options_.gain * shot +
+  return gain() * gain() * shot +
          options_.read_noise_gray * options_.read_noise_gray;
 }
 
@@ -227,7 +257,7 @@ double CameraModel::NextElectrons(double mean) {
 void CameraModel::ApplySensor(GrayImage& gray) {
   const double electrons_per_gray =
       options_.full_well_e > 0.0 ? options_.full_well_e / 255.0 : 0.0;
-  const double gain = options_.gain;
+  const double gain = this->gain();
   const double read_variance = options_.read_noise_gray * options_.read_noise_gray;
   // Above kExactPoissonBelow e⁻ the shot noise is normal, so shot and read noise are one normal
   // draw of their summed variance: gain²·g/(e⁻ per gray) + read².
@@ -250,6 +280,7 @@ void CameraModel::ApplySensor(GrayImage& gray) {
     if (options_.quantize) value = std::clamp(std::nearbyint(value), 0.0, 255.0);
     pixels[i] = value;
   }
+  if (options_.HasAutoGain()) MeterAutoGain(gray);
 }
 
 FrameDelay::FrameDelay(const CameraModelOptions& options, int width, int height)

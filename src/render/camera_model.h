@@ -39,8 +39,18 @@ struct CameraModelOptions {
   /// Resamples each distorted image back onto the pinhole grid before the features (the
   /// undistortion a calibrated pipeline applies); false: features on the image as the lens gives it.
   bool undistort = false;
+  /// The mean gray level an auto-gain loop holds the frames at, as webcams and industrial cameras
+  /// do (0: off, the gain stays `gain`). The loop meters each frame's output and sets the next
+  /// frame's gain; I* is taken at the gain it settles at on the desired view.
+  double auto_gain_target = 0.0;
+  /// The loop's time constant, in frames: after each frame its gain moves the fraction
+  /// 1 − exp(−1/auto_gain_frames) of the way, in log, to the gain that would have given that frame
+  /// the target mean.
+  double auto_gain_frames = 10.0;
 
-  /// True when the sensor changes gray levels (noise, gain or quantisation).
+  /// The auto-gain loop is on.
+  bool HasAutoGain() const { return auto_gain_target > 0.0; }
+  /// True when the sensor changes gray levels (noise, gain, auto gain or quantisation).
   bool HasSensorEffects() const;
   bool HasDistortion() const;
   /// Shot or read noise: the images vary from one frame to the next.
@@ -105,13 +115,23 @@ class CameraModel {
 
   /// The mean and variance (gray levels, gray levels²) of the sensor's output for a signal of g
   /// gray levels, before clipping and quantisation.
-  double OutputMean(double g) const { return options_.gain * g; }
+  double OutputMean(double g) const { return gain() * g; }
   double OutputVariance(double g) const;
 
-  /// Makes the noise stream's present position the one Restart returns to (an episode marks it
-  /// after I*, so that each Reset sees the same noise).
-  void MarkRestart() { restart_state_ = rng_state_; }
-  /// Returns the noise stream to the position MarkRestart saved (its seed's start without one).
+  /// The gain of the next exposure: `gain` times the auto-gain loop's factor (1 without it).
+  double gain() const { return options_.gain * auto_gain_; }
+  /// The auto-gain factor at which a noise-free exposure of `gray` (the rendered image) has the
+  /// target mean, output clipped at 255 (1 without the loop); ExposeMean takes I* at it.
+  double SettledAutoGain(const GrayImage& gray) const;
+
+  /// Makes the noise stream's present position and the auto gain the ones Restart returns to (an
+  /// episode marks them after I*, so that each Reset sees the same noise and gain).
+  void MarkRestart() {
+    restart_state_ = rng_state_;
+    restart_auto_gain_ = auto_gain_;
+  }
+  /// Returns the noise stream and the auto gain to where MarkRestart saved them (the seed's start
+  /// and 1 without one).
   void Restart();
 
   const CameraModelOptions& options() const { return options_; }
@@ -124,11 +144,15 @@ class CameraModel {
   // A Poisson count of mean `mean` e⁻ (small means: the loop runs about mean + 1 times).
   double NextElectrons(double mean);
   void ApplySensor(GrayImage& gray);
+  // The auto-gain loop's step after a frame whose output is `gray`.
+  void MeterAutoGain(const GrayImage& gray);
 
   CameraModelOptions options_;
   Intrinsics intrinsics_;
   std::array<std::uint64_t, 4> rng_state_{};
   std::array<std::uint64_t, 4> restart_state_{};
+  double auto_gain_ = 1.0;  // the auto-gain loop's factor on options_.gain
+  double restart_auto_gain_ = 1.0;
   double spare_normal_ = 0.0;
   bool has_spare_normal_ = false;
   PixelRemap distort_;    // distorted pixel ← pinhole position

@@ -180,7 +180,7 @@ TEST(CameraModelEpisodeTest, TheCameraModelAddsNoAllocationToTheLoop) {
   const int with_camera = AllocationsOfFourSteps(
       {"camera.full_well_e=10000", "camera.read_noise_gray=2", "camera.quantize=true",
        "camera.latency_periods=2", "camera.distortion=[-0.2, 0.1, 0, 0, 0]",
-       "camera.undistort=true"});
+       "camera.undistort=true", "camera.auto_gain_target=128"});
   EXPECT_EQ(with_camera, plain);
   // Nor the occluder (in the scene from the start) and the robust weighting.
   const int occluded = AllocationsOfFourSteps({"occluder.share=0.3", "occluder.enter_s=0"});

@@ -283,6 +283,63 @@ TEST(FrameDelayTest, EachIterationGetsTheNewestFrameOldEnough) {
   EXPECT_FALSE(delay.CapturesAt(5));
 }
 
+// The auto-gain loop against its first-order response: a uniform view of gray 64, a target of 128
+// and a time constant of τ frames. With a = 1 − exp(−1/τ), the gain factor G_k of frame k obeys
+// log G_{k+1} = log G_k + a·log(128 / (64 G_k)), so G_k = 2^(1 − (1 − a)^k): the frame means
+// 64·G_k rise to 128 with the lag of τ frames, 63 % of the way (in log) after τ frames.
+TEST(CameraModelTest, AutoGainFollowsItsFirstOrderLag) {
+  const Intrinsics k = ThesisIntrinsics();
+  CameraModelOptions options;
+  options.auto_gain_target = 128.0;
+  options.auto_gain_frames = 5.0;
+  CameraModel camera(options, k, 1);
+  const double a = 1.0 - std::exp(-1.0 / 5.0);
+  for (int frame = 0; frame < 30; ++frame) {
+    GrayImage image = GrayImage::Constant(k.height, k.width, 64.0);
+    camera.Expose(image);
+    EXPECT_NEAR(image.mean(), 64.0 * std::pow(2.0, 1.0 - std::pow(1.0 - a, frame)), 1e-9) << frame;
+  }
+  // After τ frames, 1 − 1/e of the way in log.
+  CameraModel fresh(options, k, 1);
+  GrayImage image;
+  for (int frame = 0; frame <= 5; ++frame) {
+    image = GrayImage::Constant(k.height, k.width, 64.0);
+    fresh.Expose(image);
+  }
+  EXPECT_NEAR(std::log2(image.mean() / 64.0), 1.0 - std::exp(-1.0), 1e-9);
+}
+
+// I* is taken at the gain the loop settles at on the desired view, which a Restart returns to; a
+// view of another brightness then moves the gain away, frame by frame, and a saturating view
+// settles where its clipped mean reaches the target.
+TEST(CameraModelTest, AutoGainTakesTheDesiredViewSettled) {
+  const Intrinsics k = ThesisIntrinsics();
+  CameraModelOptions options;
+  options.auto_gain_target = 100.0;
+  CameraModel camera(options, k, 1);
+  GrayImage ramp(k.height, k.width);
+  for (int u = 0; u < k.width; ++u) ramp.col(u).setConstant(40.0 + 0.5 * u);  // mean 119.75
+  GrayImage desired = ramp;
+  camera.ExposeMean(1, desired);
+  EXPECT_NEAR(desired.mean(), 100.0, 1e-9);
+  EXPECT_NEAR(camera.gain(), 100.0 / 119.75, 1e-12);
+  camera.MarkRestart();
+  GrayImage darker = ramp * 0.5;
+  camera.Expose(darker);
+  EXPECT_NEAR(darker.mean(), 50.0, 1e-9);  // the lag: this frame still has I*'s gain
+  EXPECT_GT(camera.gain(), 100.0 / 119.75);
+  camera.Restart();
+  EXPECT_NEAR(camera.gain(), 100.0 / 119.75, 1e-12);
+  // Half the pixels at 250 and half at 10, target 200: the bright half clips, so the settled gain
+  // puts the dark half at 145 (mean (255 + 145)/2 = 200), not the unclipped 200/130.
+  GrayImage halves(k.height, k.width);
+  halves.leftCols(k.width / 2).setConstant(250.0);
+  halves.rightCols(k.width / 2).setConstant(10.0);
+  options.auto_gain_target = 200.0;
+  CameraModel saturating(options, k, 1);
+  EXPECT_NEAR(saturating.SettledAutoGain(halves), 14.5, 1e-6);
+}
+
 TEST(CameraModelTest, ExposingAndDelayingAllocateNothing) {
   ASSERT_TRUE(pvsim::testing::AllocationGuard::counter_installed());
   const Intrinsics k = ThesisIntrinsics();
@@ -293,6 +350,7 @@ TEST(CameraModelTest, ExposingAndDelayingAllocateNothing) {
   options.distortion = kLens;
   options.undistort = true;
   options.latency_periods = 1;
+  options.auto_gain_target = 120.0;
   CameraModel camera(options, k, 1);
   FrameDelay delay(options, k.width, k.height);
   GrayImage undistorted = GrayImage::Zero(k.height, k.width);

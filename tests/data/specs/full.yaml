@@ -21,6 +21,8 @@ camera:
   distortion: [-0.2, 0.05, 0.001, -0.001, 0.01]
   desired_frames: 4
   undistort: true
+  auto_gain_target: 120
+  auto_gain_frames: 4
 target:
   texture: poster.png            # beside this file
   depth: 0.6
