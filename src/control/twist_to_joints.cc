@@ -182,15 +182,18 @@ TwistToJoints::TwistToJoints(const world::World& world, const TwistToJointsOptio
   }
 }
 
-double TwistToJoints::ClearanceVelocity(const mjData* data, Vector6d& z) {
+double TwistToJoints::ClearanceVelocity(const mjModel* model, const mjData* data, Vector6d& z) {
   const mjModel* m = clearance_model_.get();
   mjData* d = clearance_data_.get();
-  mju_copy(d->qpos, data->qpos, m->nq);
-  mj_kinematics(m, d);
+  // The state's own placement of bodies and geoms (its kinematics are current): only the
+  // collision pass runs again, with the margins.
+  mju_copy(d->xpos, data->xpos, 3 * m->nbody);
+  mju_copy(d->xmat, data->xmat, 9 * m->nbody);
+  mju_copy(d->geom_xpos, data->geom_xpos, 3 * m->ngeom);
+  mju_copy(d->geom_xmat, data->geom_xmat, 9 * m->ngeom);
   mj_collision(m, d);
   z.setZero();
   double activation = 0.0;
-  bool com_current = false;
   for (int c = 0; c < d->ncon; ++c) {
     const mjContact& contact = d->contact[c];
     if (contact.dist >= options_.clearance) continue;
@@ -199,11 +202,7 @@ double TwistToJoints::ClearanceVelocity(const mjData* data, Vector6d& z) {
     const bool moving1 = m->body_weldid[body1] != 0;
     // Only a moving link against a static geom: the arm's own pairs are not obstacles here.
     if (moving1 == (m->body_weldid[body2] != 0)) continue;
-    if (!com_current) {
-      mj_comPos(m, d);  // mj_jac reads cdof and subtree_com
-      com_current = true;
-    }
-    mj_jac(m, d, point_jacobian_.data(), nullptr, contact.pos, moving1 ? body1 : body2);
+    mj_jac(model, data, point_jacobian_.data(), nullptr, contact.pos, moving1 ? body1 : body2);
     // The contact normal points from geom1 to geom2: away from the obstacle when the link is geom2.
     const double sign = moving1 ? -1.0 : 1.0;
     Vector6d away;  // ∂d/∂q over the arm's joints
@@ -257,7 +256,7 @@ MappingReport TwistToJoints::Map(const mjModel* model, const mjData* data, const
     report.twist_residual = MapSquare(J_, v_w, problem, blocked, qdot);
     Vector6d z;
     const double activation =
-        clearance_model_ && !error_gradient_.isZero() ? ClearanceVelocity(data, z) : 0.0;
+        clearance_model_ && !error_gradient_.isZero() ? ClearanceVelocity(model, data, z) : 0.0;
     if (activation > 0.0) {
       Vector6d g_w;
       g_w.head<3>().noalias() = R_w_cam * error_gradient_.head<3>();

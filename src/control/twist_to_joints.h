@@ -131,9 +131,9 @@ class TwistToJoints {
   std::shared_ptr<mjData> clearance_data_;
   world::JacobianScratch point_jacobian_;  // 3 (of 6) x nv rows, mj_jac of a link's point
 
-  // Σ z_c over the links nearer than `clearance` to a static geom at the state in `data`; returns
-  // the activation a in [0, 1] (0: none near).
-  double ClearanceVelocity(const mjData* data, Vector6d& z);
+  // Σ z_c over the links nearer than `clearance` to a static geom at the state in `data` (whose
+  // kinematics are current); returns the activation a in [0, 1] (0: none near).
+  double ClearanceVelocity(const mjModel* model, const mjData* data, Vector6d& z);
 };
 
 /// Manipulability √det(JJᵀ) of a 6 × N Jacobian (|det J| when N = 6).
