@@ -51,7 +51,7 @@ struct FeatureSpec {
   // The weighting's least scale σ, in the features' units (gray levels for pvs and lwt), and how
   // often it reweighs the residual e − L x̂ after the weights of e (docs/camera.md#robust-features).
   double robust_min_scale = 0.1;
-  int robust_refits = 3;
+  int robust_refits = 0;
 };
 
 /// Checks every field of the spec against the camera it will see.
