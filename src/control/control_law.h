@@ -71,6 +71,10 @@ class ControlLaw {
   /// Forgets everything learnt from earlier calls (a new episode starts).
   virtual void Reset() = 0;
 
+  /// A new scale-space stage begins (the first included): the law restarts. @param final_stage
+  /// whether it is the last, sharp stage, for laws that treat it apart.
+  virtual void BeginStage(bool /*final_stage*/) { Reset(); }
+
   /// The gains and saturation used by the last ComputeTwist.
   virtual const ControlStep& last_step() const = 0;
 };

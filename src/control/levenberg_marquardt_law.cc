@@ -20,7 +20,7 @@ Gains ThesisGains::At(double error_norm, int) const {
 void AdaptiveGains::Observe(const UpdateOutcome& outcome) {
   if (!std::isfinite(outcome.cost_ratio)) return;
   if (!damped_) {
-    if (reverts_ >= kMaxReverts) return;
+    if (!returns_allowed_ || reverts_ >= kMaxReverts) return;
     // The cost over its lowest since the switch, from the ratios: a new low resets it to 1.
     rise_since_low_ = std::max(1.0, rise_since_low_ * outcome.cost_ratio);
     if (rise_since_low_ > 1.0 + kRevertRise) {

@@ -30,6 +30,8 @@ class GainSchedule {
   virtual void Observe(const UpdateOutcome& /*outcome*/) {}
   /// Back to the gains of a fresh start (the law restarts, e.g. at a new scale-space stage).
   virtual void Reset() {}
+  /// A new scale-space stage begins, after Reset(); `final_stage`: the last, sharp one.
+  virtual void BeginStage(bool /*final_stage*/) {}
   /// Whether At() depends on Observe(): the law then reports every update's outcome.
   virtual bool adaptive() const { return false; }
 };
@@ -83,12 +85,13 @@ class ThesisGains : public GainSchedule {
 /// goal on far starts; adapting μ to the gain ratio after the switch freezes the camera under a
 /// moving light, whose cost changes whatever the step.
 ///
-/// A switch can come too early: at the start of a coarse stage far from the goal the damped cost
-/// may fall slowly while the undamped step would climb it and walk the camera away. So once the
-/// cost rises kRevertRise above its lowest since the switch, the schedule goes back to the damped
-/// phase, which then needs kStallUpdates more slow updates per return before it switches again; at
-/// most kMaxReverts returns per stage, so that a cost that a moving light raises whatever the step
-/// cannot hold the camera damped (docs/time-to-converge.md).
+/// A switch can come too early: at the start of a blurred stage far from the goal the damped cost
+/// may fall slowly while the undamped step would climb it and walk the camera away. So on a stage
+/// that is not the last, once the cost rises kRevertRise above its lowest since the switch, the
+/// schedule goes back to the damped phase, which then needs kStallUpdates more slow updates per
+/// return before it switches again; at most kMaxReverts returns a stage. The last, sharp stage
+/// starts near the goal, where the cost's ripple (a sparse texture's, a moving light's) would hold
+/// the camera in the damped crawl: it switches for good (docs/time-to-converge.md).
 class AdaptiveGains : public GainSchedule {
  public:
   static constexpr double kStallDecrease = 0.05;  // fraction of the cost per update
@@ -106,6 +109,7 @@ class AdaptiveGains : public GainSchedule {
     rise_since_low_ = 1.0;
     reverts_ = 0;
   }
+  void BeginStage(bool final_stage) override { returns_allowed_ = !final_stage; }
   bool adaptive() const override { return true; }
   /// Whether the first, damped phase is in force.
   bool damped() const { return damped_; }
@@ -117,6 +121,7 @@ class AdaptiveGains : public GainSchedule {
   int slow_updates_ = 0;  // consecutive unsaturated damped updates that lowered the cost too little
   double rise_since_low_ = 1.0;  // undamped phase: the cost over its lowest since the switch
   int reverts_ = 0;              // returns to the damped phase in this stage
+  bool returns_allowed_ = true;  // false on the last stage
 };
 
 /// v_c = −λ (H + μ·diag(H))⁻¹ g with g = Lᵀe, then saturated (docs/method.md#control-law);
@@ -144,6 +149,10 @@ class LevenbergMarquardtLaw : public ControlLaw {
     gain_scale_ = 1.0;
     schedule_->Reset();
     previous_ = PreviousUpdate{};
+  }
+  void BeginStage(bool final_stage) override {
+    Reset();
+    schedule_->BeginStage(final_stage);
   }
   const ControlStep& last_step() const override { return last_step_; }
 

@@ -70,8 +70,8 @@ void Servo::SetDesired(const vision::Frame& desired) {
 }
 
 void Servo::Reset() {
-  law_->Reset();
   schedule_.Reset();
+  law_->BeginStage(schedule_.final_stage());
   filter_.Reset();
   if (depth_estimator_) depth_estimator_->Reset();
   BeginStage();
@@ -114,7 +114,7 @@ void Servo::Update(const vision::Frame& current, const Vector6d& previous_step) 
     BeginStage();
     ComputeFeatures(current);
     schedule_.Advance(error_norm_, Vector6d::Zero());
-    law_->Reset();
+    law_->BeginStage(schedule_.final_stage());
     phase_began_ = true;
   }
   const bool two_phases = phase_switch_iteration_ >= 0;

@@ -206,6 +206,38 @@ TEST(LevenbergMarquardtLawTest, AdaptiveScheduleReturnsToTheDampedPhaseWhenTheCo
   ObserveRepeated(gains, AdaptiveGains::kStallUpdates, 0.999);
   gains.Observe(Outcome(1.0 + 2.0 * AdaptiveGains::kRevertRise));
   EXPECT_TRUE(gains.damped());  // a restart gives back every return
+  // The last, sharp stage switches for good.
+  gains.Reset();
+  gains.BeginStage(/*final_stage=*/true);
+  ObserveRepeated(gains, AdaptiveGains::kStallUpdates, 0.999);
+  ASSERT_FALSE(gains.damped());
+  ObserveRepeated(gains, 3, 1.0 + 2.0 * AdaptiveGains::kRevertRise);
+  EXPECT_FALSE(gains.damped());
+  gains.Reset();
+  gains.BeginStage(/*final_stage=*/false);
+  ObserveRepeated(gains, AdaptiveGains::kStallUpdates, 0.999);
+  gains.Observe(Outcome(1.0 + 2.0 * AdaptiveGains::kRevertRise));
+  EXPECT_TRUE(gains.damped());
+}
+
+TEST(LevenbergMarquardtLawTest, LawTellsItsScheduleWhichStageBegins) {
+  auto schedule = std::make_unique<AdaptiveGains>(15.0, 0.01);
+  AdaptiveGains& gains = *schedule;
+  LevenbergMarquardtLaw law(std::move(schedule), false, TwistLimits{kInf, kInf});
+  const Matrix6d H = Matrix6d::Identity();
+  const Vector6d g = Vector6d::Ones();
+  for (const bool final_stage : {true, false}) {
+    law.BeginStage(final_stage);
+    // Slow updates switch to the late phase, then the cost climbs 21 % in one update.
+    double norm = 1.0;
+    for (int update = 0; update <= AdaptiveGains::kStallUpdates; ++update, norm *= 0.9995) {
+      law.ComputeTwist(H, g, norm, update);
+    }
+    ASSERT_FALSE(gains.damped()) << final_stage;
+    law.ComputeTwist(H, g, 1.1 * norm, AdaptiveGains::kStallUpdates + 1);
+    law.ComputeTwist(H, g, 1.1 * norm, AdaptiveGains::kStallUpdates + 2);
+    EXPECT_EQ(gains.damped(), !final_stage) << final_stage;
+  }
 }
 
 // Records what the law feeds an adaptive schedule, with fixed gains.
