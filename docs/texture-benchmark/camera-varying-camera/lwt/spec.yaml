@@ -9,9 +9,12 @@
 # --set lighting.preset=thesis-variation
 # --set features.illumination=cubic
 seed: 1
-scene: "/work/main/scenes/ur10e_target.xml"
+scene: "/work/wt-depth/scenes/ur10e_target.xml"
 arm: ""
 arm_home: []
+arm_base:
+  translation: [0, 0, 0]
+  rpy_deg: [0, 0, 0]
 camera:
   name: "wrist_camera"
   width: 320
@@ -27,14 +30,23 @@ camera:
   distortion: [0, 0, 0, 0, 0]
   desired_frames: 1
   undistort: false
+  auto_gain_target: 0
+  auto_gain_frames: 10
 target:
-  texture: "/work/main/textures/camera.png"
+  texture: "/work/wt-depth/textures/camera.png"
   depth: 0.8
 start:
   translation: [0.01, 0.01, 0.02]
   rotation_deg: [5, 5, 5]
   frame: object
   rotation: rxyz
+occluder:
+  share: 0
+  height_m: 0.3
+  enter_s: 1
+  slide_s: 1
+  leave_s: 0
+  gray: 0.3
 features:
   type: lwt
   border: 10
@@ -47,6 +59,9 @@ features:
   weights: [1, 1, 1, 1, 1, 1, 1]
   normalize: false
   illumination: cubic
+  robust: none
+  robust_min_scale: 0.1
+  robust_refits: 0
 control:
   law: lm
   gains: adaptive
@@ -56,13 +71,17 @@ control:
   max_linear_speed: 0.25
   max_angular_speed_deg: 30
   chatter_damping: false
+  noise_filter: off
 motion:
   mode: camera
   timestep: 0.002
   servo: position
   gravity_compensation: true
+  inertia_feedforward: true
   dls_damping: 0.01
   manipulability_threshold: 0.01
+  clearance: 0.06
+  clearance_gain: 2
 lighting:
   preset: thesis-variation
   changes: []
