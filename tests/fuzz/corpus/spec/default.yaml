@@ -1,4 +1,4 @@
-# The default episode: SPEC §7's small case with the thesis camera (320×240, fx = fy = 870 px), LWT-PVS,
+# The default episode: small case with the thesis camera (320×240, fx = fy = 870 px), LWT-PVS,
 # the arm in dynamic mode, nominal lighting. `pvsim run` without a spec runs the same episode.
 seed: 1
 scene: scenes/ur10e_target.xml

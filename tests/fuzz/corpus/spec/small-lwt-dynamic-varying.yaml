@@ -1,4 +1,4 @@
-# SPEC §7 case small: LWT-PVS (cdf53, J = 2, all subbands), the UR10e with joint dynamics, the thesis's lighting variation (key light ×1.3, a moving spot).
+# case small: LWT-PVS (cdf53, J = 2, all subbands), the UR10e with joint dynamics, the thesis's lighting variation (key light ×1.3, a moving spot).
 # The thesis camera (320×240, fx = fy = 870 px), Z* = 0.8 m, start offset in the object frame (rxyz).
 scene: scenes/ur10e_target.xml
 target:

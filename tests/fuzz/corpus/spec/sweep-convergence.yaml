@@ -1,6 +1,6 @@
 # Convergence sweep: classical PVS, the thesis's LWT-PVS and pvsim's default LWT-PVS on the same random start offsets, from zero up to
-# the thesis-1 magnitude (‖t‖ = 108.6 mm, rotation angle 46.4°, SPEC §7), in five equal levels.
-# The thesis camera (320×240, fx = fy = 870 px), Z* = 0.8 m; offsets in the object frame (SPEC §2),
+# the thesis-1 magnitude (‖t‖ = 108.6 mm, rotation angle 46.4°), in five equal levels.
+# The thesis camera (320×240, fx = fy = 870 px), Z* = 0.8 m; offsets in the object frame,
 # drawn rotations are θu vectors (pvsim sweep sets start.rotation = thetau). Free-flying camera and
 # nominal light here; docs/sweeps.md gives the --set lines for dynamic mode and the varying light.
 scene: scenes/ur10e_target.xml

@@ -1,4 +1,4 @@
-# SPEC §7 case thesis-1: classical PVS (raw luminance), a free-flying camera (the thesis and ViSP set-up), nominal lighting.
+# case thesis-1: classical PVS (raw luminance), a free-flying camera (the thesis and ViSP set-up), nominal lighting.
 # The thesis camera (320×240, fx = fy = 870 px), Z* = 0.8 m, start offset in the object frame (rxyz).
 scene: scenes/ur10e_target.xml
 target:
