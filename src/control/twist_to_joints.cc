@@ -134,6 +134,14 @@ void NullSpaceVelocity(const JointVector& q, const JointVector& q_rest, const Jo
   }
 }
 
+// A camera-frame 6-vector (a twist, or the gradient Lᵀe) in world axes: both halves rotated by R.
+Vector6d ToWorld(const Eigen::Matrix3d& R_w_cam, const Vector6d& v_cam) {
+  Vector6d v_w;
+  v_w.head<3>().noalias() = R_w_cam * v_cam.head<3>();
+  v_w.tail<3>().noalias() = R_w_cam * v_cam.tail<3>();
+  return v_w;
+}
+
 // The large projection operator: keeps the part of `qdot` along J_n (the law's rate of ½‖e‖²),
 // fades the rest by (1 − activation), and adds `z` without its J_n component.
 Vector6d ProjectOnErrorNorm(const Vector6d& qdot, const Vector6d& J_n, double activation,
@@ -232,9 +240,7 @@ MappingReport TwistToJoints::Map(const mjModel* model, const mjData* data, const
   J_ = world::CameraJacobian(world_, model, data, scratch_);
   const Eigen::Isometry3d w_T_cam = world::CvCameraPose(data, world_.camera_id());
   const Eigen::Matrix3d& R_w_cam = w_T_cam.linear();
-  Vector6d v_w;
-  v_w.head<3>().noalias() = R_w_cam * v_c.head<3>();
-  v_w.tail<3>().noalias() = R_w_cam * v_c.tail<3>();
+  const Vector6d v_w = ToWorld(R_w_cam, v_c);
 
   report.manipulability = Manipulability(J_);
   const double w0 = options_.manipulability_threshold;
@@ -258,11 +264,8 @@ MappingReport TwistToJoints::Map(const mjModel* model, const mjData* data, const
     const double activation =
         clearance_model_ && !error_gradient_.isZero() ? ClearanceVelocity(model, data, z) : 0.0;
     if (activation > 0.0) {
-      Vector6d g_w;
-      g_w.head<3>().noalias() = R_w_cam * error_gradient_.head<3>();
-      g_w.tail<3>().noalias() = R_w_cam * error_gradient_.tail<3>();
       const Matrix6d J = J_;
-      const Vector6d J_n = J.transpose() * g_w;
+      const Vector6d J_n = J.transpose() * ToWorld(R_w_cam, error_gradient_);
       Vector6d kept = ProjectOnErrorNorm(qdot, J_n, activation, z);
       BlockJointsAtLimits(kept, q, lower, upper, options_.limit_margin, blocked);
       for (int i = 0; i < n; ++i) qdot[i] = blocked[i] ? 0.0 : kept[i];
