@@ -16,6 +16,7 @@ void CameraMotion::Reset(const mjModel* model, mjData* data) {
   UpdateKinematics(model, data);
   mapping_.SetRestPosture(world::ArmJointPositions(world_, data));
   w_T_cam_ = world::CvCameraPose(data, world_.camera_id());
+  Trace(data, w_T_cam_);
 }
 
 MotionReport CameraMotion::Advance(const mjModel* model, mjData* data, const Vector6d& v_c,
@@ -59,16 +60,19 @@ MotionReport CameraMotion::Advance(const mjModel* model, mjData* data, const Vec
   report.commanded_qdot.setZero(n);
   report.time = period;
   data->time += period;
+  Trace(data, w_T_cam_, v_c);
   PrepareRender(data);
   return report;
 }
 
-void CameraMotion::PrepareRender(mjData* data) const {
+void CameraMotion::PrepareRender(mjData* data) const { PlaceCameraForRender(data, w_T_cam_); }
+
+void CameraMotion::PlaceCameraForRender(mjData* data, const Eigen::Isometry3d& w_T_cam) const {
   const int id = world_.camera_id();
-  Eigen::Map<Eigen::Vector3d>(data->cam_xpos + 3 * id) = w_T_cam_.translation();
+  Eigen::Map<Eigen::Vector3d>(data->cam_xpos + 3 * id) = w_T_cam.translation();
   // docs/conventions.md#frames: R_w_mjcam = R_w_cam · diag(1, −1, −1) (its own inverse).
   Eigen::Map<Eigen::Matrix<double, 3, 3, Eigen::RowMajor>>(data->cam_xmat + 9 * id) =
-      w_T_cam_.linear() * Eigen::Vector3d(1.0, -1.0, -1.0).asDiagonal();
+      w_T_cam.linear() * Eigen::Vector3d(1.0, -1.0, -1.0).asDiagonal();
 }
 
 }  // namespace pvsim::control

@@ -20,6 +20,7 @@ class CameraMotion : public Motion {
   MotionReport Advance(const mjModel* model, mjData* data, const Vector6d& v_c,
                        double period) override;
   void PrepareRender(mjData* data) const override;
+  void PlaceCameraForRender(mjData* data, const Eigen::Isometry3d& w_T_cam) const override;
   /// The free camera's pose (not the arm's camera).
   Eigen::Isometry3d CameraPose(const mjData*) const override { return w_T_cam_; }
   const char* name() const override { return "camera"; }

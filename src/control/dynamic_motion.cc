@@ -69,6 +69,7 @@ void DynamicMotion::Reset(const mjModel* model, mjData* data) {
   fed_qdot_cmd_.setZero();
   mapping_.SetRestPosture(q_ref_);
   UpdateKinematics(model, data);
+  Trace(data);
 }
 
 JointVector DynamicMotion::GravityTorques(const mjModel* model, const mjData* data) const {
@@ -182,14 +183,8 @@ MotionReport DynamicMotion::Run(const mjModel* model, mjData* data, const Vector
       }
     }
     mj_step2(model, data);
-    for (int i = 0; i < world_.arm_dof(); ++i) {
-      const int a = actuators_[i];
-      if (model->actuator_forcelimited[a] &&
-          (data->actuator_force[a] <= model->actuator_forcerange[2 * a] * (1.0 - 1e-9) ||
-           data->actuator_force[a] >= model->actuator_forcerange[2 * a + 1] * (1.0 - 1e-9))) {
-        report.force_saturated = true;
-      }
-    }
+    Trace(data);
+    report.force_saturated = report.force_saturated || ForceSaturated(model, data);
   }
   report.physics_steps = steps;
   report.time = steps * dt;
@@ -197,6 +192,18 @@ MotionReport DynamicMotion::Run(const mjModel* model, mjData* data, const Vector
   // date.
   UpdateKinematics(model, data);
   return report;
+}
+
+bool DynamicMotion::ForceSaturated(const mjModel* model, const mjData* data) const {
+  for (int i = 0; i < world_.arm_dof(); ++i) {
+    const int a = actuators_[i];
+    if (model->actuator_forcelimited[a] &&
+        (data->actuator_force[a] <= model->actuator_forcerange[2 * a] * (1.0 - 1e-9) ||
+         data->actuator_force[a] >= model->actuator_forcerange[2 * a + 1] * (1.0 - 1e-9))) {
+      return true;
+    }
+  }
+  return false;
 }
 
 Eigen::Isometry3d DynamicMotion::CameraPose(const mjData* data) const {

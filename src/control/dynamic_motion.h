@@ -64,6 +64,8 @@ class DynamicMotion : public Motion {
   /// so that no joint's part exceeds its effort, and advances q̇_fed by the part fed.
   void AddInertiaFeedforward(const mjModel* model, const mjData* data, double dt,
                              JointVector& torques);
+  /// Whether an arm joint's actuator is at its force limit after the step.
+  bool ForceSaturated(const mjModel* model, const mjData* data) const;
 
   const world::World& world_;
   TwistToJoints mapping_;

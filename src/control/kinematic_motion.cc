@@ -10,6 +10,7 @@ KinematicMotion::KinematicMotion(const world::World& world, const TwistToJointsO
 
 void KinematicMotion::Reset(const mjModel*, mjData* data) {
   mapping_.SetRestPosture(world::ArmJointPositions(world_, data));
+  Trace(data);
 }
 
 MotionReport KinematicMotion::Advance(const mjModel* model, mjData* data, const Vector6d& v_c,
@@ -32,6 +33,7 @@ MotionReport KinematicMotion::Advance(const mjModel* model, mjData* data, const 
   }
   data->time += period;
   report.time = period;
+  Trace(data);
   UpdateKinematics(model, data);
   return report;
 }

@@ -8,6 +8,7 @@
 #include <string>
 #include <vector>
 
+#include "control/motion_trace.h"
 #include "control/twist_to_joints.h"
 #include "core/enum_names.h"
 #include "core/types.h"
@@ -111,6 +112,26 @@ class Motion {
 
   /// The mode's spec string.
   virtual const char* name() const = 0;
+
+  /// Records into `trace` (null: nowhere) every state the motion passes through from the next
+  /// Reset on: the start, then each physics step (dynamic mode) or each period (the others).
+  void SetTrace(MotionTrace* trace) { trace_ = trace; }
+  /// Places the free camera at `w_T_cam` for rendering, as PrepareRender places it at its own
+  /// pose (a state of its trace); a no-op for the arm modes, whose camera follows the joints.
+  virtual void PlaceCameraForRender(mjData* data, const Eigen::Isometry3d& w_T_cam) const {
+    (void)data;
+    (void)w_T_cam;
+  }
+
+ protected:
+  // Appends `data`'s state to the trace, if any.
+  void Trace(const mjData* data, const Eigen::Isometry3d& w_T_cam = Eigen::Isometry3d::Identity(),
+             const Vector6d& twist = Vector6d::Zero()) {
+    if (trace_) trace_->Record(data, w_T_cam, twist);
+  }
+
+ private:
+  MotionTrace* trace_ = nullptr;
 };
 
 /// Recomputes what rendering and the Jacobian need from qpos: mj_kinematics, mj_comPos,

@@ -106,6 +106,19 @@ Episode::Episode(const spec::EpisodeSpec& spec, const world::World& world,
                                  world.intrinsics()};
   current_frame_ = vision::Frame{&current_.gray, request_.depth ? &current_.depth : nullptr,
                                  world.intrinsics()};
+  if (spec.camera_model.SpansTime()) {
+    const int height = world.intrinsics().height;
+    shutter_ = std::make_unique<render::ShutterSchedule>(spec.camera_model, height);
+    // Samples come every physics step in dynamic mode, every period in the others.
+    const double interval = spec.motion.mode == control::MotionMode::kDynamic
+                                ? std::min(world.model()->opt.timestep, spec.control.period)
+                                : spec.control.period;
+    trace_ = std::make_unique<control::MotionTrace>(
+        world, static_cast<int>(std::ceil(shutter_->span_s() / interval)) + 3);
+    motion_->SetTrace(trace_.get());
+    subframe_ = render::RenderedImages(world.intrinsics().width, height);
+    traced_state_.q = world::JointVector::Zero(world.arm_dof());
+  }
   if (spec.camera_model.DelaysFrames()) {
     frame_delay_ = std::make_unique<render::FrameDelay>(
         spec.camera_model, world.intrinsics().width, world.intrinsics().height);
@@ -162,6 +175,7 @@ void Episode::Reset(EpisodeObserver* observer, const std::atomic<bool>* interrup
 
   log_.Clear();
   state_.SetJointPositions(world_, scenario_.start.q);
+  if (trace_) trace_->Clear();
   motion_->Reset(lighting_.model(), data);
   motion_report_ = control::MotionReport{};
   camera_model_.Restart();
@@ -252,16 +266,46 @@ void Episode::Capture(int k) {
 }
 
 void Episode::RenderThroughCamera(render::RenderedImages& frame, double time) {
+  if (shutter_) {
+    RenderOverExposure(frame, time);
+  } else {
+    motion_->PrepareRender(state_.data());
+    RenderScene(frame, time);
+  }
+  camera_model_.Expose(frame.gray, request_.depth ? &frame.depth : nullptr);
+}
+
+void Episode::RenderOverExposure(render::RenderedImages& frame, double time) {
   mjData* data = state_.data();
+  const world::JointVector present = world::ArmJointPositions(world_, data);
+  const double now = trace_->newest_time();
+  const auto& renders = shutter_->renders();
+  for (int i = 0; i < static_cast<int>(renders.size()); ++i) {
+    const double age = renders[i].age_s;
+    trace_->StateAt(now - age, traced_state_);
+    for (int j = 0; j < world_.arm_dof(); ++j)
+      data->qpos[world_.qpos_addresses()[j]] = traced_state_.q[j];
+    // Before the episode the scene is as at its start, lights and occluder included.
+    const double then = std::max(0.0, time - age);
+    lighting_.Update(then, data);  // the lights then, and the kinematics of the joints
+    motion_->PlaceCameraForRender(data, traced_state_.w_T_cam);
+    RenderScene(subframe_, then);
+    shutter_->Accumulate(i, subframe_, request_.depth, frame);
+  }
+  for (int j = 0; j < world_.arm_dof(); ++j) data->qpos[world_.qpos_addresses()[j]] = present[j];
+  lighting_.Update(time, data);
   motion_->PrepareRender(data);
+}
+
+void Episode::RenderScene(render::RenderedImages& images, double time) {
+  mjData* data = state_.data();
   request_.boxes.clear();
   world::OccluderBox box;
   if (occluder_.At(time, &box)) {
     const auto gray = static_cast<float>(spec_.occluder.gray);
     request_.boxes.push_back({box.w_T_box, box.half_size, Eigen::Vector4f(gray, gray, gray, 1.0f)});
   }
-  renderer_.Render(lighting_.model(), data, world_.camera_id(), request_, frame);
-  camera_model_.Expose(frame.gray, request_.depth ? &frame.depth : nullptr);
+  renderer_.Render(lighting_.model(), data, world_.camera_id(), request_, images);
 }
 
 bool Episode::Step(const Vector6d* v_c) {

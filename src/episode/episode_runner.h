@@ -16,6 +16,7 @@
 #include "episode/scenario.h"
 #include "render/camera_model.h"
 #include "render/renderer.h"
+#include "render/shutter.h"
 #include "servo/servo.h"
 #include "servo/stop_rules.h"
 #include "spec/episode_spec.h"
@@ -147,6 +148,12 @@ class Episode {
   void Capture(int k);
   // One exposure of the wrist camera at the current state, episode time `time` (s), into `frame`.
   void RenderThroughCamera(render::RenderedImages& frame, double time);
+  // The render of the scene as it is in `data` at episode time `time` (the occluder's), into
+  // `images`.
+  void RenderScene(render::RenderedImages& images, double time);
+  // A frame exposed over time (camera.exposure_s, camera.readout_s): the shutter's renders at the
+  // traced states before `time`, combined into `frame`; the state is then the present's again.
+  void RenderOverExposure(render::RenderedImages& frame, double time);
   // Phase 5: the log row of iteration k, its timings, the result on a stop, the observer.
   void EndIteration(double control_ms, double physics_ms, double act_ms);
   // The servo's own evidence of being near the goal, from the last features.
@@ -170,6 +177,12 @@ class Episode {
   // The frames captured and not yet delivered (null: each iteration sees its own render).
   std::unique_ptr<render::FrameDelay> frame_delay_;
   int frame_iteration_ = 0;  // the iteration that captured current_
+  // A frame exposed over time: its renders, the camera's recent path they are placed on, one
+  // render's images and a state of the path (all empty or null for a frame of one instant).
+  std::unique_ptr<render::ShutterSchedule> shutter_;
+  std::unique_ptr<control::MotionTrace> trace_;
+  render::RenderedImages subframe_;
+  control::MotionTrace::Sample traced_state_;
   // I* and I resampled onto the pinhole grid (camera.undistort), the images the features see.
   GrayImage undistorted_desired_, undistorted_current_;  // height x width each, or empty
   // I* and I as the servo sees them: desired_ and current_ or their undistorted copies, with the

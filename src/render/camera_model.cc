@@ -40,7 +40,9 @@ bool operator==(const CameraModelOptions& a, const CameraModelOptions& b) {
          a.latency_periods == b.latency_periods &&
          a.frame_every_periods == b.frame_every_periods && a.distortion == b.distortion &&
          a.desired_frames == b.desired_frames && a.undistort == b.undistort &&
-         a.auto_gain_target == b.auto_gain_target && a.auto_gain_frames == b.auto_gain_frames;
+         a.auto_gain_target == b.auto_gain_target && a.auto_gain_frames == b.auto_gain_frames &&
+         a.exposure_s == b.exposure_s && a.exposure_subframes == b.exposure_subframes &&
+         a.readout_s == b.readout_s && a.readout_bands == b.readout_bands;
 }
 
 Eigen::Vector2d Distort(const std::array<double, 5>& c, const Eigen::Vector2d& xy) {

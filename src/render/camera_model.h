@@ -47,6 +47,16 @@ struct CameraModelOptions {
   /// 1 − exp(−1/auto_gain_frames) of the way, in log, to the gain that would have given that frame
   /// the target mean.
   double auto_gain_frames = 10.0;
+  /// Exposure time (s): each frame integrates the scene over this long before its capture, so a
+  /// camera that moves meanwhile blurs it (render::ShutterSchedule). 0: an instant.
+  double exposure_s = 0.0;
+  /// Renders averaged over the exposure, at the midpoints of equal parts of it.
+  int exposure_subframes = 8;
+  /// Rolling shutter: the time (s) from the top row's exposure to the bottom row's, the rows in
+  /// between evenly spaced; the bottom row's ends at the capture. 0: a global shutter.
+  double readout_s = 0.0;
+  /// Bands of rows the rolling shutter is rendered in, each at the time of its middle row.
+  int readout_bands = 8;
 
   /// The auto-gain loop is on.
   bool HasAutoGain() const { return auto_gain_target > 0.0; }
@@ -56,8 +66,12 @@ struct CameraModelOptions {
   /// Shot or read noise: the images vary from one frame to the next.
   bool AddsNoise() const { return full_well_e > 0.0 || read_noise_gray > 0.0; }
   bool DelaysFrames() const { return latency_periods > 0 || frame_every_periods > 1; }
+  /// A frame is made of renders at more than its capture instant (motion blur, rolling shutter).
+  bool SpansTime() const { return exposure_s > 0.0 || readout_s > 0.0; }
   /// True when any part is on.
-  bool Enabled() const { return HasSensorEffects() || HasDistortion() || DelaysFrames(); }
+  bool Enabled() const {
+    return HasSensorEffects() || HasDistortion() || DelaysFrames() || SpansTime();
+  }
 };
 bool operator==(const CameraModelOptions& a, const CameraModelOptions& b);
 inline bool operator!=(const CameraModelOptions& a, const CameraModelOptions& b) {

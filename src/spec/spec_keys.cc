@@ -92,10 +92,8 @@ Codec<std::vector<double>> NumbersOrNone() {
   return codec;
 }
 
-// The scene, the camera, the target and the start offset.
-std::vector<KeyRow> SceneAndStartKeys() {
-  const Limits positive = Limits::Positive();
-  const Limits non_negative = Limits::NonNegative();
+// The scene and the camera's optics.
+std::vector<KeyRow> SceneKeys() {
   return {
       PVSIM_SPEC_KEY(seed, Int64(0, kMaxInt64), "seed of every random draw of the episode"),
       PVSIM_SPEC_KEY(scene, ExistingFile(), "MJCF scene: arm, wrist camera, target and lights"),
@@ -118,6 +116,14 @@ std::vector<KeyRow> SceneAndStartKeys() {
                      "vertical field of view (deg); default: fy = 870 px at 240 rows"),
       PVSIM_SPEC_KEY(camera.psf_sigma_px, Real(Limits::Closed(0.0, 10.0)),
                      "std of the camera's Gaussian point-spread function (px); 0: sharp"),
+  };
+}
+
+// The camera model after the render (docs/camera.md), keys of the camera section still.
+std::vector<KeyRow> CameraModelKeys() {
+  const Limits positive = Limits::Positive();
+  const Limits non_negative = Limits::NonNegative();
+  return {
       PVSIM_SPEC_KEY_AT("camera.full_well_e", camera_model.full_well_e, Real(non_negative),
                         "electrons at saturation (gray 255); shot noise of g*full_well/255 e-; "
                         "0: none"),
@@ -142,6 +148,24 @@ std::vector<KeyRow> SceneAndStartKeys() {
                         "mean gray level an auto-gain loop holds the frames at; 0: fixed gain"),
       PVSIM_SPEC_KEY_AT("camera.auto_gain_frames", camera_model.auto_gain_frames, Real(positive),
                         "time constant of the auto-gain loop, in frames"),
+      PVSIM_SPEC_KEY_AT("camera.exposure_s", camera_model.exposure_s,
+                        Real(Limits::Closed(0.0, 1.0)),
+                        "exposure time (s): a moving camera's frame is blurred over it; 0: an "
+                        "instant"),
+      PVSIM_SPEC_KEY_AT("camera.exposure_subframes", camera_model.exposure_subframes, Int(1, 256),
+                        "renders averaged over the exposure"),
+      PVSIM_SPEC_KEY_AT("camera.readout_s", camera_model.readout_s, Real(Limits::Closed(0.0, 1.0)),
+                        "rolling shutter: time (s) from the top row's exposure to the bottom "
+                        "row's; 0: global shutter"),
+      PVSIM_SPEC_KEY_AT("camera.readout_bands", camera_model.readout_bands, Int(1, 4096),
+                        "row bands of the rolling shutter, each rendered at its middle row's time"),
+  };
+}
+
+// The target and the start offset.
+std::vector<KeyRow> TargetAndStartKeys() {
+  const Limits positive = Limits::Positive();
+  return {
       PVSIM_SPEC_KEY(target.texture, ExistingFile(), "image on the planar target"),
       PVSIM_SPEC_KEY(target.depth, Real(positive),
                      "Z*, depth of the target in the desired camera (m)"),
@@ -359,8 +383,9 @@ std::vector<KeyRow> OutputAndSweepKeys() {
 
 std::vector<KeyRow> BuildTable() {
   std::vector<KeyRow> rows;
-  for (std::vector<KeyRow> (*section)() : {SceneAndStartKeys, OccluderKeys, FeatureKeys, ControlAndMotionKeys,
-                                           LightingKeys, ScheduleAndStopKeys, OutputAndSweepKeys}) {
+  for (std::vector<KeyRow> (*section)() :
+       {SceneKeys, CameraModelKeys, TargetAndStartKeys, OccluderKeys, FeatureKeys,
+        ControlAndMotionKeys, LightingKeys, ScheduleAndStopKeys, OutputAndSweepKeys}) {
     for (KeyRow& row : section()) rows.push_back(std::move(row));
   }
   // The resolved writer opens each section once, so a section's keys must be contiguous.

@@ -114,7 +114,7 @@ BENCHMARK(BM_RenderOutside)
 // The camera model on one rendered 320×240 wrist frame (each iteration copies the frame first, as
 // part 0 alone measures); args: part (0: the copy only; 1: shot + read noise and 8-bit
 // quantisation; 2: lens distortion; 3: distortion and undistortion; 4: all of them; 5: a frame
-// delivered through a one-period FrameDelay).
+// delivered through a one-period FrameDelay; 6: the auto-gain loop, gain and metering).
 void BM_CameraModelPerFrame(benchmark::State& state) {
   BenchScene scene(320, 0);
   Renderer renderer(scene.world.model());
@@ -132,6 +132,7 @@ void BM_CameraModelPerFrame(benchmark::State& state) {
   if (part >= 2 && part <= 4) options.distortion = {-0.2, 0.1, 0.001, -0.001, 0.0};
   options.undistort = part == 3 || part == 4;
   if (part == 5) options.latency_periods = 1;
+  if (part == 6) options.auto_gain_target = 128.0;
   const Intrinsics& k = scene.world.intrinsics();
   CameraModel camera(options, k, 1);
   FrameDelay delay(options, k.width, k.height);
@@ -152,7 +153,7 @@ void BM_CameraModelPerFrame(benchmark::State& state) {
     benchmark::DoNotOptimize(undistorted.data());
   }
 }
-BENCHMARK(BM_CameraModelPerFrame)->DenseRange(0, 5)->Unit(benchmark::kMicrosecond)->UseRealTime();
+BENCHMARK(BM_CameraModelPerFrame)->DenseRange(0, 6)->Unit(benchmark::kMicrosecond)->UseRealTime();
 
 }  // namespace
 }  // namespace pvsim::render

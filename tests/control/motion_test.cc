@@ -324,5 +324,76 @@ TEST_F(MotionTest, FactoryBuildsEveryModeAndRejectsBadMappings) {
                   "spec: motion.dls_damping: must be >= the mapping's least damping")));
 }
 
+// The trace holds every physics step's state in dynamic mode: at the steps' times it gives them
+// back exactly, between two steps the joints linear in time, before the first the first, after
+// the newest the newest; a look back beyond a ring that dropped samples is refused.
+TEST_F(MotionTest, TheTraceRecordsEveryPhysicsStepAndInterpolatesBetween) {
+  constexpr int kSteps = 20;  // 0.04 s at 2 ms
+  const double dt = world_.model()->opt.timestep;
+  ASSERT_DOUBLE_EQ(dt, 0.002);
+  MotionTrace trace(world_, kSteps + 1);
+  auto motion = std::make_unique<DynamicMotion>(world_, TwistToJointsOptions{}, ServoOptions{});
+  motion->SetTrace(&trace);
+  motion->Reset(world_.model(), state_.data());
+  const double start = state_.data()->time;
+  Vector6d v_c;
+  v_c << 0.05, -0.02, 0.03, 0.2, -0.1, 0.15;
+  // A twin without a trace, one physics step at a time: the states the trace must hold.
+  world::WorldState twin(world_);
+  twin.SetJointPositions(world_, working_);
+  auto stepped = std::make_unique<DynamicMotion>(world_, TwistToJointsOptions{}, ServoOptions{});
+  stepped->Reset(world_.model(), twin.data());
+  std::vector<JointVector> states = {twin.JointPositions(world_)};
+  for (int step = 0; step < kSteps; ++step) {
+    stepped->Advance(world_.model(), twin.data(), v_c, dt);
+    states.push_back(twin.JointPositions(world_));
+  }
+  motion->Advance(world_.model(), state_.data(), v_c, kSteps * dt);
+  ASSERT_EQ(trace.size(), kSteps + 1);
+  MotionTrace::Sample state;
+  for (int step = 0; step <= kSteps; ++step) {
+    trace.StateAt(start + step * dt, state);
+    EXPECT_NEAR(trace.sample(step).time, start + step * dt, 1e-12);
+    EXPECT_EQ((state.q - states[step]).cwiseAbs().maxCoeff(), 0.0) << step;
+  }
+  trace.StateAt(start + 4.25 * dt, state);
+  EXPECT_LT((state.q - (0.75 * states[4] + 0.25 * states[5])).cwiseAbs().maxCoeff(), 1e-14);
+  EXPECT_GT((states[5] - states[4]).cwiseAbs().maxCoeff(), 1e-6);  // it moved
+  trace.StateAt(start - 1.0, state);
+  EXPECT_EQ(state.q, states[0]);
+  trace.StateAt(start + 1.0, state);
+  EXPECT_EQ(state.q, states[kSteps]);
+  // One step more: the start is dropped, and looking back to it is refused.
+  motion->Advance(world_.model(), state_.data(), v_c, dt);
+  EXPECT_THROW(trace.StateAt(start, state), InternalError);
+  EXPECT_NO_THROW(trace.StateAt(start + 1.5 * dt, state));
+}
+
+// The free camera between two periods is on the twist it followed: w_T(t_a + s) = w_T_a·exp(s v).
+TEST_F(MotionTest, TheTraceOfTheFreeCameraFollowsItsTwist) {
+  MotionTrace trace(world_, 4);
+  CameraMotion motion(world_, TwistToJointsOptions{}, 2);
+  motion.SetTrace(&trace);
+  motion.Reset(world_.model(), state_.data());
+  const Eigen::Isometry3d start_pose = state_.CameraPose(world_);
+  const double start = state_.data()->time;
+  Vector6d v_c;
+  v_c << 0.02, -0.01, 0.05, 0.1, -0.2, 0.3;
+  motion.Advance(world_.model(), state_.data(), v_c, kPeriod);
+  ASSERT_EQ(trace.size(), 2);
+  MotionTrace::Sample state;
+  for (const double s : {0.0, 0.01, 0.025, kPeriod}) {
+    trace.StateAt(start + s, state);
+    EXPECT_LT((state.w_T_cam.matrix() - (start_pose * ExpMap(v_c, s)).matrix()).norm(), 1e-14)
+        << s;
+  }
+  trace.StateAt(start + kPeriod, state);
+  EXPECT_EQ(state.w_T_cam.matrix(), motion.CameraPose(state_.data()).matrix());
+  // Placed for rendering at a state of the trace, the render camera is there.
+  trace.StateAt(start + 0.01, state);
+  motion.PlaceCameraForRender(state_.data(), state.w_T_cam);
+  EXPECT_LT((state_.CameraPose(world_).matrix() - state.w_T_cam.matrix()).norm(), 1e-12);
+}
+
 }  // namespace
 }  // namespace pvsim::control

@@ -112,6 +112,174 @@ TEST(CameraModelEpisodeTest, AnOccluderChangesTheImageOnlyOnceItIsInView) {
   }
 }
 
+// The wrist view of the free camera at `w_T_cam`, rendered apart from the episode: its model and
+// a copy of its state, the free camera's rendering (cam_xpos/cam_xmat, the arm left out) and the
+// spec's PSF.
+GrayImage RenderFreeCamera(testing::LoadedEpisode& loaded, const Eigen::Isometry3d& w_T_cam) {
+  const mjModel* model = loaded.episode.model();
+  mjData* data = mj_copyData(nullptr, model, loaded.episode.state().data());
+  const int id = loaded.world.camera_id();
+  Eigen::Map<Eigen::Vector3d>(data->cam_xpos + 3 * id) = w_T_cam.translation();
+  Eigen::Map<Eigen::Matrix<double, 3, 3, Eigen::RowMajor>>(data->cam_xmat + 9 * id) =
+      w_T_cam.linear() * Eigen::Vector3d(1.0, -1.0, -1.0).asDiagonal();
+  render::RenderRequest request;
+  request.psf_sigma_px = loaded.spec.camera.psf_sigma_px;
+  request.hidden_geoms = loaded.world.arm_geom_ids();
+  render::RenderedImages images(loaded.world.intrinsics().width,
+                                loaded.world.intrinsics().height);
+  loaded.renderer.Render(model, data, id, request, images);
+  mj_deleteData(data);
+  return images.gray;
+}
+
+// Drives a free-camera episode with `sets` for `steps` steps of the twist `v_c`; returns the
+// camera's pose before the last step (w_T at t_k − T).
+Eigen::Isometry3d StepFreeCamera(testing::LoadedEpisode& loaded, const Vector6d& v_c, int steps) {
+  Episode& episode = loaded.episode;
+  episode.Reset();
+  Eigen::Isometry3d before = episode.CameraPose();
+  for (int k = 0; k < steps; ++k) {
+    before = episode.CameraPose();
+    episode.Step(&v_c);
+  }
+  return before;
+}
+
+Vector6d FixedTwist() {
+  Vector6d v_c;
+  v_c << 0.04, -0.03, 0.05, 0.1, -0.08, 0.06;  // ten times the other tests': a visible blur
+  return v_c;
+}
+
+// A free camera under a constant twist v moves as w_T(t_k − a) = w_T(t_k − T)·exp((T − a) v):
+// the frame exposed over 30 ms is the mean of renders made here at the four subframes' instants
+// a = 30 ms·(j + ½)/4 before the capture, to the bit; and it differs from the instant's frame.
+TEST(CameraModelEpisodeTest, ABlurredFrameIsTheMeanOfRendersAlongTheMotion) {
+  constexpr int kSteps = 3;
+  constexpr double kPeriod = 0.04;
+  constexpr double kExposure = 0.03;
+  constexpr int kSubframes = 4;
+  testing::LoadedEpisode loaded(
+      kSpec, {"control.period=0.04", "camera.exposure_s=0.03", "camera.exposure_subframes=4",
+              "stop.max_iterations=10"});
+  const Vector6d v_c = FixedTwist();
+  const Eigen::Isometry3d before = StepFreeCamera(loaded, v_c, kSteps);
+  const GrayImage& frame = loaded.episode.current_images().gray;
+  GrayImage expected = GrayImage::Zero(frame.rows(), frame.cols());
+  for (int j = 0; j < kSubframes; ++j) {
+    const double age = kExposure * (j + 0.5) / kSubframes;
+    expected += RenderFreeCamera(loaded, before * ExpMap(v_c, kPeriod - age));
+  }
+  expected /= static_cast<double>(kSubframes);
+  EXPECT_EQ((frame - expected).cwiseAbs().maxCoeff(), 0.0);
+  const GrayImage instant = RenderFreeCamera(loaded, loaded.episode.CameraPose());
+  EXPECT_GT((frame - instant).cwiseAbs().mean(), 1.0);  // gray levels: the blur is visible
+}
+
+// A rolling shutter reading 240 rows in 30 ms, in six bands: each band of the frame is that band
+// of a render at its middle row's time, t_k − 30 ms·(239 − m)/239, to the bit.
+TEST(CameraModelEpisodeTest, ARollingShutterTakesEachBandAtItsTime) {
+  constexpr int kSteps = 3;
+  constexpr double kPeriod = 0.04;
+  constexpr double kReadout = 0.03;
+  constexpr int kBands = 6;
+  testing::LoadedEpisode loaded(
+      kSpec, {"control.period=0.04", "camera.readout_s=0.03", "camera.readout_bands=6",
+              "stop.max_iterations=10"});
+  const Vector6d v_c = FixedTwist();
+  const Eigen::Isometry3d before = StepFreeCamera(loaded, v_c, kSteps);
+  const GrayImage& frame = loaded.episode.current_images().gray;
+  const int height = static_cast<int>(frame.rows());
+  ASSERT_EQ(height % kBands, 0);
+  const int rows = height / kBands;
+  for (int band = 0; band < kBands; ++band) {
+    const double middle_row = band * rows + 0.5 * (rows - 1);
+    const double age = kReadout * (height - 1 - middle_row) / (height - 1);
+    const GrayImage render = RenderFreeCamera(loaded, before * ExpMap(v_c, kPeriod - age));
+    EXPECT_EQ((frame.middleRows(band * rows, rows) - render.middleRows(band * rows, rows))
+                  .cwiseAbs()
+                  .maxCoeff(),
+              0.0)
+        << "band " << band;
+  }
+}
+
+// With the camera still, exposure and readout change nothing: the renders are the instant's, to
+// the bit, and their mean is the instant's frame but for the rounding of the sum (8 subframes in
+// 8 bands); so are the log's errors, and its poses to the bit.
+TEST(CameraModelEpisodeTest, AStillCameraIsNotBlurred) {
+  const Vector6d still = Vector6d::Zero();
+  testing::LoadedEpisode plain(kSpec, {"stop.max_iterations=10"});
+  testing::LoadedEpisode exposed(kSpec, {"camera.exposure_s=0.02", "camera.readout_s=0.03",
+                                         "stop.max_iterations=10"});
+  StepFreeCamera(plain, still, 3);
+  StepFreeCamera(exposed, still, 3);
+  EXPECT_LT((plain.episode.current_images().gray - exposed.episode.current_images().gray)
+                .cwiseAbs()
+                .maxCoeff(),
+            1e-12);
+  const EpisodeLog& a = plain.episode.log();
+  const EpisodeLog& b = exposed.episode.log();
+  ASSERT_EQ(a.rows(), b.rows());
+  const int error = Column(a, "error_norm");
+  const int t_x = Column(a, "t_x_mm");
+  ASSERT_GE(t_x, 0);
+  for (int k = 0; k < a.rows(); ++k) {
+    EXPECT_NEAR(b.value(k, error), a.value(k, error), 1e-9 * a.value(k, error));
+    EXPECT_EQ(b.value(k, t_x), a.value(k, t_x));
+  }
+}
+
+// On the arm in dynamic mode the subframes sit on the physics steps' states: with a 2-ms step and
+// a 16-ms exposure in four subframes, at 2, 6, 10 and 14 ms before the capture. A twin episode
+// with a control period of one physics step, driven by the same twist, renders the arm at every
+// step on its own: the blurred frame is the mean of the twin's frames at those steps. Rendering
+// the past leaves the motion as it was: the joints logged are those of the episode without blur.
+TEST(CameraModelEpisodeTest, OnTheArmTheBlurFollowsThePhysicsSteps) {
+  constexpr int kSteps = 3;
+  constexpr int kStepsPerPeriod = 20;  // 0.04 s / 2 ms
+  const std::vector<std::string> dynamic = {"motion.mode=dynamic", "control.period=0.04",
+                                            "motion.timestep=0.002", "stop.max_iterations=10"};
+  std::vector<std::string> blurred_sets = dynamic;
+  blurred_sets.insert(blurred_sets.end(),
+                      {"camera.exposure_s=0.016", "camera.exposure_subframes=4"});
+  testing::LoadedEpisode blurred(kSpec, blurred_sets);
+  testing::LoadedEpisode plain(kSpec, dynamic);
+  testing::LoadedEpisode twin(kSpec, {"motion.mode=dynamic", "control.period=0.002",
+                                      "motion.timestep=0.002", "stop.max_iterations=1000"});
+  const Vector6d v_c = FixedTwist();
+  blurred.episode.Reset();
+  plain.episode.Reset();
+  twin.episode.Reset();
+  std::vector<GrayImage> twin_frames = {twin.episode.current_images().gray};
+  for (int k = 0; k < kSteps; ++k) {
+    blurred.episode.Step(&v_c);
+    plain.episode.Step(&v_c);
+    for (int step = 0; step < kStepsPerPeriod; ++step) {
+      twin.episode.Step(&v_c);
+      twin_frames.push_back(twin.episode.current_images().gray);
+    }
+  }
+  const int now = kSteps * kStepsPerPeriod;
+  GrayImage expected = GrayImage::Zero(twin_frames[0].rows(), twin_frames[0].cols());
+  for (const int age_steps : {1, 3, 5, 7}) expected += twin_frames[now - age_steps];
+  expected /= 4.0;
+  const GrayImage& frame = blurred.episode.current_images().gray;
+  EXPECT_LT((frame - expected).cwiseAbs().maxCoeff(), 1e-9);
+  EXPECT_GT((frame - plain.episode.current_images().gray).cwiseAbs().mean(), 0.5);
+  const EpisodeLog& with_blur = blurred.episode.log();
+  const EpisodeLog& without = plain.episode.log();
+  ASSERT_EQ(with_blur.rows(), without.rows());
+  int compared = 0;
+  for (int c = 0; c < static_cast<int>(without.columns().size()); ++c) {
+    const std::string& name = without.columns()[c];
+    if (name.rfind("q_", 0) != 0 && name.rfind("qdot_", 0) != 0) continue;
+    ++compared;
+    for (int k = 0; k < without.rows(); ++k) EXPECT_EQ(with_blur.value(k, c), without.value(k, c));
+  }
+  EXPECT_GE(compared, 12);
+}
+
 // The noise filter acts on the unweighted correction: `on` with the robust weighting is refused,
 // naming where the key was given; `auto` leaves the filter off.
 TEST(CameraModelEpisodeTest, TheNoiseFilterIsNotCombinedWithTheRobustWeighting) {
@@ -187,6 +355,11 @@ TEST(CameraModelEpisodeTest, TheCameraModelAddsNoAllocationToTheLoop) {
   EXPECT_GT(occluded, plain);  // it is drawn
   EXPECT_LE(occluded, plain + DriverAllocationsOfABoxInFourFrames());
   EXPECT_EQ(AllocationsOfFourSteps({"features.robust=tukey"}), plain);
+  // A frame exposed over time renders 4 times (2 subframes × 2 bands): the driver allocates for
+  // each render as for the plain one, and the shutter's own part adds nothing.
+  const int exposed = AllocationsOfFourSteps({"camera.exposure_s=0.02", "camera.exposure_subframes=2",
+                                              "camera.readout_s=0.02", "camera.readout_bands=2"});
+  EXPECT_EQ(exposed, 4 * plain);
   // A camera that captures every other period renders half as often: fewer, never more.
   EXPECT_LT(AllocationsOfFourSteps({"camera.frame_every_periods=2"}), plain);
 }

@@ -5,6 +5,7 @@
 #include "support/allocation_guard.h"
 
 #include "render/camera_model.h"
+#include "render/shutter.h"
 
 #include <gtest/gtest.h>
 
@@ -361,6 +362,85 @@ TEST(CameraModelTest, ExposingAndDelayingAllocateNothing) {
     camera.Expose(slot.gray, &slot.depth);
     camera.UndistortImage(delay.FrameFor(i).gray, undistorted);
   }
+  EXPECT_EQ(guard.allocations(), 0);
+}
+
+// The renders' instants and rows against the definitions: row r ends its exposure
+// readout·(H − 1 − r)/(H − 1) before the capture, a band at its middle row's time, the subframes
+// at the midpoints of the exposure's N equal parts before that.
+TEST(ShutterScheduleTest, RendersAreAtTheRowsAndSubframesTimes) {
+  constexpr int kHeight = 240;
+  CameraModelOptions blur;
+  blur.exposure_s = 0.02;
+  blur.exposure_subframes = 4;
+  const ShutterSchedule global(blur, kHeight);
+  ASSERT_EQ(global.renders().size(), 4U);
+  for (int j = 0; j < 4; ++j) {
+    const ShutterSchedule::SubRender& render = global.renders()[j];
+    EXPECT_DOUBLE_EQ(render.age_s, 0.005 * j + 0.0025);
+    EXPECT_EQ(render.row_begin, 0);
+    EXPECT_EQ(render.row_end, kHeight);
+  }
+  EXPECT_DOUBLE_EQ(global.span_s(), 0.0175);
+  EXPECT_EQ(global.depth_subframe(), 2);
+
+  CameraModelOptions rolling;
+  rolling.readout_s = 0.03;
+  rolling.readout_bands = 7;  // 240 rows: bands of 34 or 35 rows
+  rolling.exposure_subframes = 5;  // no exposure: one render a band
+  const ShutterSchedule bands(rolling, kHeight);
+  ASSERT_EQ(bands.renders().size(), 7U);
+  int next_row = 0;
+  for (const ShutterSchedule::SubRender& render : bands.renders()) {
+    EXPECT_EQ(render.row_begin, next_row);
+    EXPECT_GE(render.row_end - render.row_begin, 34);
+    EXPECT_LE(render.row_end - render.row_begin, 35);
+    const double middle = 0.5 * (render.row_begin + render.row_end - 1);
+    EXPECT_DOUBLE_EQ(render.age_s, 0.03 * (239.0 - middle) / 239.0);
+    next_row = render.row_end;
+  }
+  EXPECT_EQ(next_row, kHeight);
+
+  CameraModelOptions both = rolling;
+  both.exposure_s = 0.01;
+  both.exposure_subframes = 2;
+  const ShutterSchedule combined(both, kHeight);
+  ASSERT_EQ(combined.renders().size(), 14U);
+  for (int i = 0; i < 14; ++i) {
+    const ShutterSchedule::SubRender& band = bands.renders()[i / 2];
+    EXPECT_DOUBLE_EQ(combined.renders()[i].age_s, band.age_s + 0.005 * (i % 2) + 0.0025);
+    EXPECT_EQ(combined.renders()[i].row_begin, band.row_begin);
+  }
+}
+
+// Accumulate: a band's rows are the mean of its subframes, its depth the depth subframe's, and the
+// rows of other bands are left alone.
+TEST(ShutterScheduleTest, ABandIsTheMeanOfItsSubframes) {
+  CameraModelOptions options;
+  options.exposure_s = 0.02;
+  options.exposure_subframes = 3;
+  options.readout_s = 0.01;
+  options.readout_bands = 2;
+  const ShutterSchedule schedule(options, 4);
+  RenderedImages frame(3, 4);
+  frame.gray.setConstant(-1.0);
+  frame.depth.setConstant(-1.0);
+  RenderedImages rendered(3, 4);
+  const auto& renders = schedule.renders();
+  for (int i = 0; i < static_cast<int>(renders.size()); ++i) {
+    rendered.gray.setConstant(10.0 * (i + 1));
+    rendered.depth.setConstant(0.1 * (i + 1));
+    schedule.Accumulate(i, rendered, true, frame);
+  }
+  // Top band (rows 0–1): renders 0, 1, 2; bottom band: 3, 4, 5.
+  EXPECT_DOUBLE_EQ(frame.gray(0, 0), 20.0);
+  EXPECT_DOUBLE_EQ(frame.gray(1, 2), 20.0);
+  EXPECT_DOUBLE_EQ(frame.gray(2, 0), 50.0);
+  EXPECT_DOUBLE_EQ(frame.depth(0, 1), 0.2);  // subframe 1 of 3: the middle one
+  EXPECT_DOUBLE_EQ(frame.depth(3, 1), 0.5);
+  pvsim::testing::AllocationGuard guard;
+  for (int i = 0; i < static_cast<int>(renders.size()); ++i)
+    schedule.Accumulate(i, rendered, true, frame);
   EXPECT_EQ(guard.allocations(), 0);
 }
 

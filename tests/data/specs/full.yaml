@@ -23,6 +23,10 @@ camera:
   undistort: true
   auto_gain_target: 120
   auto_gain_frames: 4
+  exposure_s: 0.015
+  exposure_subframes: 4
+  readout_s: 0.02
+  readout_bands: 6
 target:
   texture: poster.png            # beside this file
   depth: 0.6
