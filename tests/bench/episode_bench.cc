@@ -1,6 +1,7 @@
 // The whole closed-loop iteration (render + features + control + physics) of the default episode.
 #include <benchmark/benchmark.h>
 
+#include <ctime>
 #include <string>
 #include <vector>
 
@@ -58,9 +59,10 @@ BENCHMARK(BM_ClosedLoopIteration)
 
 // What each part of the camera model adds to the closed-loop iteration: the default episode
 // (LWT-PVS through the scale space, the arm in dynamic mode) for 40 iterations with one part on;
-// the argument selects it (kCameraParts). ms_per_iteration, render_ms and features_ms are the
-// medians over the episode's iterations (its summary's timing_ms); a part's cost is its row less
-// the first's.
+// the argument selects it (CameraParts()). cpu_ms_per_iteration is the process's CPU time (every
+// thread's: llvmpipe renders in threads of its own) per iteration, so a part's cost is its row less
+// the first's, on a loaded machine too; ms_per_iteration, render_ms and features_ms are the wall
+// medians over the episode's iterations (its summary's timing_ms).
 struct CameraPart {
   const char* label;
   std::vector<std::string> sets;
@@ -95,16 +97,20 @@ void BM_CameraPartPerIteration(benchmark::State& state) {
   const world::World world(spec::MakeWorldOptions(spec));
   render::Renderer renderer(world.model());
   Episode episode(spec, world, renderer);
-  double render_ms = 0, features_ms = 0, total_ms = 0;
+  double render_ms = 0, features_ms = 0, total_ms = 0, iterations = 0;
+  const std::clock_t cpu_start = std::clock();
   for (auto _ : state) {
     const EpisodeResult result = episode.Run();
     benchmark::DoNotOptimize(result.final_error_norm);
     render_ms += result.timing_ms.render;
     features_ms += result.timing_ms.features;
     total_ms += result.timing_ms.total;
+    iterations += result.iterations + 1;  // the last one senses only
   }
+  const double cpu_ms = 1e3 * static_cast<double>(std::clock() - cpu_start) / CLOCKS_PER_SEC;
   const double runs = static_cast<double>(state.iterations());
   state.SetLabel(part.label);
+  state.counters["cpu_ms_per_iteration"] = cpu_ms / iterations;
   state.counters["ms_per_iteration"] = total_ms / runs;
   state.counters["render_ms"] = render_ms / runs;
   state.counters["features_ms"] = features_ms / runs;
