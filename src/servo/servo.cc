@@ -50,12 +50,15 @@ Servo::Servo(const vision::FeatureSpec& features, const control::ControlSpec& co
   }
   if (compensated) {
     const int degree = vision::GainFieldDegree(features.illumination);
-    compensation_ =
-        std::make_unique<vision::IlluminationCompensation>(intrinsics, degree, features.border);
+    // A robust servo fits its gain field robustly too: an occluder's pixels would otherwise bias
+    // the gain divided out of the whole view (docs/camera.md#auto-gain).
+    const int gain_refits = weighting_ ? kRobustGainFieldRefits : 0;
+    compensation_ = std::make_unique<vision::IlluminationCompensation>(
+        intrinsics, degree, features.border, gain_refits, features.robust_min_scale);
     // At a blurred stage a polynomial gain field would absorb the image itself (little but its
     // low frequencies is left), so those stages divide out one constant gain only.
-    blurred_compensation_ =
-        std::make_unique<vision::IlluminationCompensation>(intrinsics, 0, features.border);
+    blurred_compensation_ = std::make_unique<vision::IlluminationCompensation>(
+        intrinsics, 0, features.border, gain_refits, features.robust_min_scale);
     compensated_ = GrayImage::Zero(intrinsics.height, intrinsics.width);
   }
 }

@@ -39,6 +39,11 @@ namespace pvsim::servo {
 /// are then recomputed and the law restarts.
 class Servo {
  public:
+  /// The most weighted refits of the gain field a robust, compensated servo makes each frame: the
+  /// plain fit is biased by an occluder's pixels, and from that start a planar field under a 30 %
+  /// plate takes about ten to settle (tests/vision/illumination_compensation_test.cc).
+  static constexpr int kRobustGainFieldRefits = 10;
+
   /// Builds the sharp features, the blurred ones of each stage, the compensation and the law.
   /// `desired_depth` is Z* (m); `file` is named in the law's input errors. With `filter_noise`
   /// the sharp stage's law acts on the PoseFilter's estimate of the correction rather than on

@@ -294,6 +294,31 @@ TEST(CameraModelEpisodeTest, TheNoiseFilterIsNotCombinedWithTheRobustWeighting) 
       kSpec, {"features.robust=tukey", "control.noise_filter=auto", "camera.read_noise_gray=2"}));
 }
 
+// The occluded small case (a plate of gray 0.3 over 30 % of the view once in, at 2 s) with the robust
+// weighting and an auto-gain loop: the plate lowers the view's mean, the loop raises the gain of
+// the whole frame in answer, and the rest of the view no longer matches I*. The servo that does
+// not divide a global gain out ends off the goal (1.3 mm measured); the one that does reaches it
+// (0.042 mm), as both do without the loop.
+TEST(CameraModelEpisodeTest, OnlyAServoThatDividesOutAGainSurvivesAutoGainUnderAnOccluder) {
+  const auto run = [](const std::string& illumination, const std::string& auto_gain) {
+    testing::LoadedEpisode loaded("scenes/cases/small-lwt-camera-occluded.yaml",
+                                  {"features.robust=tukey", "features.illumination=" + illumination,
+                                   "camera.auto_gain_target=" + auto_gain});
+    return loaded.episode.Run();
+  };
+  const auto worst_mm = [](const EpisodeResult& result) {
+    return result.final_error.translation_mm.cwiseAbs().maxCoeff();
+  };
+  const EpisodeResult without_loop = run("none", "0");
+  EXPECT_TRUE(without_loop.passed);  // the default criteria, 0.5 mm and 0.05 deg per axis
+  const EpisodeResult uncompensated = run("none", "128");
+  EXPECT_FALSE(uncompensated.passed);
+  EXPECT_GT(worst_mm(uncompensated), 0.5);
+  const EpisodeResult compensated = run("gain", "128");
+  EXPECT_TRUE(compensated.passed);
+  EXPECT_LT(worst_mm(compensated), 0.1);
+}
+
 // Allocations over four steady-state steps with the same outside twist.
 int AllocationsOfFourSteps(const std::vector<std::string>& sets) {
   std::vector<std::string> all = sets;
@@ -360,6 +385,9 @@ TEST(CameraModelEpisodeTest, TheCameraModelAddsNoAllocationToTheLoop) {
   const int exposed = AllocationsOfFourSteps({"camera.exposure_s=0.02", "camera.exposure_subframes=2",
                                               "camera.readout_s=0.02", "camera.readout_bands=2"});
   EXPECT_EQ(exposed, 4 * plain);
+  // Nor the robust refits of a gain field.
+  EXPECT_EQ(AllocationsOfFourSteps({"features.robust=tukey", "features.illumination=cubic"}),
+            plain);
   // A camera that captures every other period renders half as often: fewer, never more.
   EXPECT_LT(AllocationsOfFourSteps({"camera.frame_every_periods=2"}), plain);
 }

@@ -103,5 +103,60 @@ TEST(IlluminationCompensationTest, CompensateAllocatesNothing) {
   EXPECT_EQ(guard.allocations(), 0);
 }
 
+// A global gain of 1.3 over a view whose left 30 % an occluder of constant gray covers: the plain
+// fit is pulled off by the plate's pixels, the robust refits find the gain of the rest of the view.
+GrayImage Occluded(const GrayImage& lit, double share, double gray) {
+  GrayImage occluded = lit;
+  const auto columns = static_cast<Eigen::Index>(share * static_cast<double>(lit.cols()));
+  occluded.leftCols(columns).setConstant(gray);
+  return occluded;
+}
+
+TEST(IlluminationCompensationTest, RobustRefitsIgnoreAnOccludersPixels) {
+  const Intrinsics k = TestCamera();
+  const GrayImage reference = RandomTexture(k, 5);
+  const double gain = 1.3;
+  const GrayImage current =
+      Occluded(Relit(reference, k, [gain](double, double) { return gain; }), 0.3, 60.0);
+  GrayImage compensated(k.height, k.width);
+  IlluminationCompensation plain(k, 0, 4);
+  plain.Compensate(current, reference, compensated);
+  EXPECT_GT(std::abs(plain.coefficients()[0] - gain), 0.05);
+  IlluminationCompensation robust(k, 0, 4, 3, 0.1);
+  robust.Compensate(current, reference, compensated);
+  EXPECT_NEAR(robust.coefficients()[0], gain, 1e-4);
+  // The uncovered part is the reference again.
+  const Eigen::Index covered = static_cast<Eigen::Index>(0.3 * k.width);
+  EXPECT_LT((compensated.rightCols(k.width - covered) - reference.rightCols(k.width - covered))
+                .cwiseAbs()
+                .maxCoeff(),
+            1e-3);
+  // A planar field under the same plate, refitted the same way.
+  const GrayImage sloped = Occluded(
+      Relit(reference, k, [](double x, double y) { return 1.2 + 0.8 * x - 0.5 * y; }), 0.3, 60.0);
+  IlluminationCompensation planar(k, 1, 4, 10, 0.1);
+  planar.Compensate(sloped, reference, compensated);
+  EXPECT_NEAR(planar.coefficients()[0], 1.2, 1e-4);
+  EXPECT_NEAR(planar.coefficients()[1], 0.8, 1e-3);
+  EXPECT_NEAR(planar.coefficients()[2], -0.5, 1e-3);
+  // Unchanged light and no occluder: the refits keep the plain answer.
+  robust.Compensate(reference, reference, compensated);
+  EXPECT_NEAR(robust.coefficients()[0], 1.0, 1e-12);
+}
+
+TEST(IlluminationCompensationTest, RobustRefitsAllocateNothing) {
+  const Intrinsics k = TestCamera();
+  const GrayImage reference = RandomTexture(k, 6);
+  const GrayImage current =
+      Occluded(Relit(reference, k, [](double x, double) { return 1.2 + x; }), 0.3, 60.0);
+  IlluminationCompensation compensation(k, 3, 4, 3, 0.1);
+  GrayImage compensated(k.height, k.width);
+  compensation.Compensate(current, reference, compensated);
+  ASSERT_TRUE(testing::AllocationGuard::counter_installed());
+  testing::AllocationGuard guard;
+  compensation.Compensate(current, reference, compensated);
+  EXPECT_EQ(guard.allocations(), 0);
+}
+
 }  // namespace
 }  // namespace pvsim::vision
