@@ -12,6 +12,7 @@
 #include "arm_setup.h"
 #include "control/camera_motion.h"
 #include "control/dynamic_motion.h"
+#include "control/kinematic_motion.h"
 #include "core/errors.h"
 #include "support/redundant_arm.h"
 
@@ -393,6 +394,28 @@ TEST_F(MotionTest, TheTraceOfTheFreeCameraFollowsItsTwist) {
   trace.StateAt(start + 0.01, state);
   motion.PlaceCameraForRender(state_.data(), state.w_T_cam);
   EXPECT_LT((state_.CameraPose(world_).matrix() - state.w_T_cam.matrix()).norm(), 1e-12);
+}
+
+// In kinematic mode the joints move at the mapped velocity over the period: the trace holds the
+// period's ends and is linear between them.
+TEST_F(MotionTest, TheTraceOfTheKinematicArmIsLinearOverThePeriod) {
+  MotionTrace trace(world_, 4);
+  KinematicMotion motion(world_, TwistToJointsOptions{});
+  motion.SetTrace(&trace);
+  motion.Reset(world_.model(), state_.data());
+  const double start = state_.data()->time;
+  const JointVector q0 = state_.JointPositions(world_);
+  Vector6d v_c;
+  v_c << 0.02, -0.01, 0.05, 0.1, -0.2, 0.3;
+  const MotionReport report = motion.Advance(world_.model(), state_.data(), v_c, kPeriod);
+  const JointVector q1 = state_.JointPositions(world_);
+  ASSERT_EQ(trace.size(), 2);
+  EXPECT_LT((q1 - (q0 + kPeriod * report.commanded_qdot)).cwiseAbs().maxCoeff(), 1e-15);
+  MotionTrace::Sample state;
+  trace.StateAt(start + 0.25 * kPeriod, state);
+  EXPECT_LT((state.q - (0.75 * q0 + 0.25 * q1)).cwiseAbs().maxCoeff(), 1e-15);
+  trace.StateAt(start + kPeriod, state);
+  EXPECT_EQ(state.q, q1);
 }
 
 }  // namespace

@@ -222,12 +222,16 @@ TEST(CameraModelEpisodeTest, AStillCameraIsNotBlurred) {
   const EpisodeLog& b = exposed.episode.log();
   ASSERT_EQ(a.rows(), b.rows());
   const int error = Column(a, "error_norm");
-  const int t_x = Column(a, "t_x_mm");
-  ASSERT_GE(t_x, 0);
-  for (int k = 0; k < a.rows(); ++k) {
-    EXPECT_NEAR(b.value(k, error), a.value(k, error), 1e-9 * a.value(k, error));
-    EXPECT_EQ(b.value(k, t_x), a.value(k, t_x));
+  int pose_columns = 0;
+  for (const char* name : {"t_x_mm", "t_y_mm", "t_z_mm", "r_x_deg", "r_y_deg", "r_z_deg"}) {
+    const int column = Column(a, name);
+    if (column < 0) continue;
+    ++pose_columns;
+    for (int k = 0; k < a.rows(); ++k) EXPECT_EQ(b.value(k, column), a.value(k, column)) << name;
   }
+  EXPECT_EQ(pose_columns, 6);
+  for (int k = 0; k < a.rows(); ++k)
+    EXPECT_NEAR(b.value(k, error), a.value(k, error), 1e-9 * a.value(k, error));
 }
 
 // On the arm in dynamic mode the subframes sit on the physics steps' states: with a 2-ms step and
