@@ -113,7 +113,7 @@ StopDecision EvaluateStopRules(const StopSpec& rules, const StopHistory& history
                 "stop.min_similarity (" +
                     Describe(*near) + ")");
   }
-  if (history.blocked_iterations >= rules.stagnation_window)
+  if (history.blocked_iterations >= rules.joint_limit_window)
     return Stop(Outcome::kJointLimit, "a joint stayed blocked at a position limit");
   if (sample.final_stage && NoiseFloorReached(rules, history) && little_left && sees_the_goal) {
     return Stop(Outcome::kConverged,

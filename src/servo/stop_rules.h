@@ -48,6 +48,12 @@ struct StopSpec {
   // error may fail to improve by 0.5 % before the servo counts as stalled: a servo damped by LM
   // crawls through its weakly observed directions for tens of updates before the error moves.
   int stall_window = 100;
+  // Consecutive iterations a joint may stay blocked at a position limit before the episode ends
+  // as joint_limit: a stall's patience, since the mapping re-solves the twist over the free joints
+  // and the arm may swing through a reconfiguration with the joint held at its limit (from
+  // thesis-2's start under the varying light the UR10e's elbow stays folded at 180° for 50
+  // updates while the shoulder turns over by 131°, and then converges).
+  int joint_limit_window = 100;
   // Still steps mean converged only while s and s* correlate at least this well (zero-mean
   // normalised): a camera at rest in a far local minimum sees another image. Every passed episode
   // of the committed sweeps ended above 0.9995; far minima 500–680 mm away reached 0.95–0.964.

@@ -340,6 +340,9 @@ std::vector<KeyRow> ScheduleAndStopKeys() {
                      "iterations of still steps that end the episode"),
       PVSIM_SPEC_KEY(stop.stall_window, Int(1, kMaxIterationCount),
                      "stalled after this many iterations of a phase without a 0.5 % better error"),
+      PVSIM_SPEC_KEY(stop.joint_limit_window, Int(1, kMaxIterationCount),
+                     "joint_limit after this many iterations with a joint blocked at a position "
+                     "limit"),
       PVSIM_SPEC_KEY(stop.min_similarity, Real(Limits::Closed(-1.0, 1.0)),
                      "still steps end the episode as converged only if s and s* correlate at "
                      "least this well (zero-mean normalised cross-correlation)"),

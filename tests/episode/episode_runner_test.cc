@@ -306,7 +306,8 @@ TEST(EpisodeRunnerTest, ANonFiniteTwistFromOutsideIsANumericalFailure) {
 // converges, but on its way the servo swings some joint far past both its start and goal angles.
 // With that joint's range ending 0.1 rad past the farther of the two (the IK keeps 0.05 rad from
 // each limit, so both poses stay reachable), the servo drives the joint into the limit and keeps
-// pushing it there: the episode ends as joint_limit.
+// pushing it there for 12 iterations: with stop.joint_limit_window at 10 the episode ends as
+// joint_limit (at the default 100 it runs on and stalls 300 mm from the goal).
 TEST(EpisodeRunnerTest, AJointRangeTheServoSwingsPastEndsAtTheJointLimit) {
   const std::string case_path = "scenes/cases/thesis1-pvs-camera.yaml";
   std::vector<std::string> sets = {"motion.mode=kinematic"};
@@ -356,6 +357,7 @@ TEST(EpisodeRunnerTest, AJointRangeTheServoSwingsPastEndsAtTheJointLimit) {
   std::ofstream(folder / "ur10e.xml") << arm;
 
   sets.push_back("arm=" + (folder / "ur10e.xml").string());
+  sets.push_back("stop.joint_limit_window=10");
   const EpisodeResult result = RunSpec(case_path, sets).result;
   std::filesystem::remove_all(folder);
   EXPECT_EQ(result.outcome, Outcome::kJointLimit)
@@ -363,6 +365,46 @@ TEST(EpisodeRunnerTest, AJointRangeTheServoSwingsPastEndsAtTheJointLimit) {
       << result.detail;
   EXPECT_EQ(result.detail, "a joint stayed blocked at a position limit");
   EXPECT_FALSE(result.passed);
+}
+
+// A joint held at its limit is not an end in itself: from thesis-2's start under the varying
+// light the UR10e folds its elbow onto its 180° limit and, with the elbow held there, swings its
+// shoulder over to the other side of the fold before unfolding to the goal. The episode must run
+// through that (a window of 10 blocked iterations ends it as joint_limit) and converge, with every
+// joint inside its range throughout (MuJoCo's limit constraint is soft: it lets a joint past by
+// 2e-5 rad here, within the mapping's 1e-3 rad limit margin).
+TEST(EpisodeRunnerTest, AnElbowHeldAtItsLimitWhileTheShoulderSwingsOverStillConverges) {
+  LoadedEpisode loaded("scenes/cases/thesis2-lwt-dynamic-varying.yaml", {});
+  const EpisodeResult result = loaded.episode.Run();
+  EXPECT_EQ(result.outcome, Outcome::kConverged) << result.detail;
+  EXPECT_TRUE(result.passed) << result.final_error.translation_norm_mm << " mm";
+  const EpisodeLog& log = loaded.episode.log();
+  const world::World& world = loaded.world;
+  const double elbow_limit = world.upper_limits()[2];
+  int longest = 0;
+  int run = 0;
+  int run_start = 0;
+  double shoulder_swing = 0.0;  // rad the shoulder lift turns during the longest stretch
+  for (int row = 0; row < log.rows(); ++row) {
+    for (int j = 0; j < world.arm_dof(); ++j) {
+      const double q = log.value(row, log.Column("q_" + std::to_string(j + 1)));
+      EXPECT_GE(q, world.lower_limits()[j] - 1e-4) << "joint " << j + 1 << " row " << row;
+      EXPECT_LE(q, world.upper_limits()[j] + 1e-4) << "joint " << j + 1 << " row " << row;
+    }
+    const bool at_limit = log.value(row, log.Column("q_3")) >= elbow_limit - 1e-3;
+    run = at_limit ? run + 1 : 0;
+    if (run == 1) run_start = row;
+    if (run > longest) {
+      longest = run;
+      shoulder_swing = std::abs(log.value(row, log.Column("q_2")) -
+                                log.value(run_start, log.Column("q_2")));
+    }
+  }
+  // Held for longer than a stagnation window, shorter than the joint-limit window, and the shoulder
+  // turned over by more than a radian meanwhile.
+  EXPECT_GT(longest, loaded.spec.stop.stagnation_window);
+  EXPECT_LT(longest, loaded.spec.stop.joint_limit_window);
+  EXPECT_GT(shoulder_swing, 1.0);
 }
 
 TEST(EpisodeRunnerTest, UnreachableStartIsAnInputError) {

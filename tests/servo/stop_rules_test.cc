@@ -185,11 +185,30 @@ TEST(StopRulesTest, NonFiniteErrorIsANumericalFailure) {
 
 TEST(StopRulesTest, JointBlockedForTheWindowIsAJointLimit) {
   StopSpec rules;
-  std::vector<ServoSample> samples = Moving(40, 0.999, 1.0, 0.1);
-  for (int k = 5; k < 40; ++k) samples[k].joint_blocked = true;
+  std::vector<ServoSample> samples = Moving(200, 0.999, 1.0, 0.1);
+  for (int k = 5; k < 200; ++k) samples[k].joint_blocked = true;
   const Trace trace = Replay(rules, samples, Arrived());
   EXPECT_EQ(trace.decision.outcome, Outcome::kJointLimit);
-  EXPECT_EQ(trace.stopped_at, 5 + rules.stagnation_window - 1);
+  EXPECT_EQ(trace.stopped_at, 5 + rules.joint_limit_window - 1);
+}
+
+// A joint held at its limit for less than the window, while the servo goes on (the arm
+// swings through a reconfiguration with the joint at its limit), does not end the episode; nor do
+// blocked stretches that add up to more than the window but are each shorter.
+TEST(StopRulesTest, JointBlockedForLessThanTheWindowRunsOn) {
+  StopSpec rules;
+  rules.max_iterations = 399;
+  std::vector<ServoSample> samples = Moving(400, 0.999, 1.0, 0.1);
+  for (int k = 5; k < 5 + rules.joint_limit_window - 1; ++k) samples[k].joint_blocked = true;
+  for (int k = 150; k < 150 + rules.joint_limit_window - 1; ++k) samples[k].joint_blocked = true;
+  const Trace trace = Replay(rules, samples, Arrived());
+  EXPECT_EQ(trace.decision.outcome, Outcome::kMaxIterations);
+  EXPECT_EQ(trace.stopped_at, 399);
+  // One more blocked iteration in the second stretch makes it a joint limit there.
+  samples[150 + rules.joint_limit_window - 1].joint_blocked = true;
+  const Trace blocked = Replay(rules, samples, Arrived());
+  EXPECT_EQ(blocked.decision.outcome, Outcome::kJointLimit);
+  EXPECT_EQ(blocked.stopped_at, 150 + rules.joint_limit_window - 1);
 }
 
 TEST(StopRulesTest, InterruptStopsTheNextIteration) {
@@ -233,7 +252,9 @@ TEST(StopRulesTest, EveryOutcomeIsProducedByARule) {
   run(nan, Arrived());  // numerical_failure
   std::vector<ServoSample> blocked = Moving(40, 0.999, 1.0, 0.1);
   for (ServoSample& sample : blocked) sample.joint_blocked = true;
-  run(blocked, Arrived());                            // joint_limit
+  rules.joint_limit_window = 10;
+  run(blocked, Arrived());  // joint_limit
+  rules.joint_limit_window = StopSpec{}.joint_limit_window;
   run(Moving(40, 0.999, 0.0, 0.0), {0.0, 0.0, 0.1});  // stalled (far local minimum)
   std::vector<ServoSample> interrupted = Moving(40, 0.9, 1.0, 0.1);
   interrupted[1].interrupted = true;

@@ -111,6 +111,7 @@ stop:
   min_step_deg: 0.002
   stagnation_window: 20
   stall_window: 150
+  joint_limit_window: 40
   min_similarity: 0.7
   settle_correction_mm: 0.08
   settle_correction_deg: 0.007
