@@ -5,12 +5,15 @@ The tables are generated from each run's summary.json and each sweep's results.c
 next to the thesis's published numbers (docs/cases.md). Usage:
 
   tools/make_results.py [--pvsim build/pvsim] [--runs runs/results] [--out docs/RESULTS.md]
-                        [--sweeps docs/sweeps] [--no-run] [--jobs 2] [SPEC.yaml ...]
+                        [--sweeps docs/sweeps] [--textures docs/texture-benchmark]
+                        [--camera docs/camera-benchmark] [--no-run] [--jobs 2] [SPEC.yaml ...]
 
 Without SPEC arguments it takes every scenes/cases/*.yaml. --no-run tabulates existing run directories.
 The convergence section comes from the sweep folders under --sweeps (tools/run_convergence_sweeps.sh
 makes them; they are kept in the repository because they take about 25 minutes to run); its figure is written
-beside the output as sweeps/convergence.png (docs/sweeps/convergence.png for docs/RESULTS.md).
+beside the output as sweeps/convergence.png (docs/sweeps/convergence.png for docs/RESULTS.md). The texture
+benchmark's section (tools/texture_results.py) and the camera benchmark's (tools/camera_results.py) come from
+the sweep folders of tools/run_texture_benchmark.sh and tools/run_camera_benchmark.sh.
 """
 import argparse
 import concurrent.futures
@@ -24,6 +27,7 @@ import platform
 import subprocess
 import sys
 
+import camera_results
 import texture_results
 
 ROOT = os.path.abspath(os.path.join(os.path.dirname(__file__), ".."))
@@ -236,6 +240,7 @@ def main():
     parser.add_argument("--out", default=os.path.join(ROOT, "docs", "RESULTS.md"))
     parser.add_argument("--sweeps", default=os.path.join(ROOT, "docs", "sweeps"))
     parser.add_argument("--textures", default=os.path.join(ROOT, "docs", "texture-benchmark"))
+    parser.add_argument("--camera", default=os.path.join(ROOT, "docs", "camera-benchmark"))
     parser.add_argument("--no-run", action="store_true")
     parser.add_argument("--jobs", type=int, default=1)
     args = parser.parse_args()
@@ -277,6 +282,7 @@ def main():
         lines.append(f"| {case} | {fmt_vector(t, 3)} | {fmt_vector(r, 3)} |")
     lines += convergence_section(args.sweeps, args.out)
     lines += texture_results.texture_section(args.textures, args.out, ROOT)
+    lines += camera_results.camera_section(args.camera, args.out, ROOT)
     os.makedirs(os.path.dirname(args.out), exist_ok=True)
     temporary = args.out + ".partial"
     with open(temporary, "w") as f:

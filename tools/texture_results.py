@@ -30,21 +30,30 @@ def wilson(passed, ran, z=1.96):
     return max(0.0, centre - half), min(1.0, centre + half)
 
 
-def read_controller(folder):
-    """{level: (ran, passed, [(iterations, wall s) of passed episodes])} of one controller's sweep folder, with
-    its sweep.json, or None when the folder holds no finished sweep (a sweep still running, or cut
-    short, is left out until every trial is recorded)."""
+def finished_sweep(folder):
+    """(sweep.json, trials.csv rows) of a sweep folder, or None when it holds no finished sweep (a sweep
+    still running, or cut short, is left out until every trial is recorded)."""
     trials = os.path.join(folder, "trials.csv")
     identity = os.path.join(folder, "sweep.json")
     if not (os.path.isfile(trials) and os.path.isfile(identity)):
         return None
     with open(identity) as f:
         sweep = json.load(f)
-    levels = {}
     with open(trials, newline="") as f:
         rows = list(csv.DictReader(f))
     if len(rows) != sweep["trials"] * len(sweep["controllers"]):
         return None
+    return sweep, rows
+
+
+def read_controller(folder):
+    """{level: (ran, passed, [(iterations, wall s) of passed episodes])} of one controller's sweep folder, with
+    its sweep.json, or None when the folder holds no finished sweep."""
+    finished = finished_sweep(folder)
+    if finished is None:
+        return None
+    sweep, rows = finished
+    levels = {}
     for row in rows:
         if row["outcome"] == "unreachable":
             continue

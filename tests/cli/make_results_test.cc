@@ -207,5 +207,52 @@ TEST(MakeResultsTest, TextureTablesRecountEveryRateFromTheTrials) {
   ExpectValidPng(folder.path() / "sweeps" / "textures.png");
 }
 
+// The camera benchmark's table (tools/camera_results.py): every n and rate, per level and over the
+// levels, recounted from the trials.csv of the sweep folder its row names.
+TEST(MakeResultsTest, CameraTableRecountsEveryRateFromTheTrials) {
+  const fs::path benchmark = "docs/camera-benchmark";
+  if (!fs::is_directory(benchmark)) GTEST_SKIP() << "no camera benchmark committed";
+  const std::map<std::string, std::string> controllers = {
+      {"LWT-PVS (default)", "lwt"}, {"PVS", "pvs"},
+      {"default, noise filter + I* of 16 exposures", "lwt-filtered"},
+      {"default dividing out a gain", "lwt-gain"}, {"default, robust", "lwt-robust"}};
+  TemporaryFolder folder("make_results_camera_test");
+  const fs::path out = folder.path() / "RESULTS.md";
+  const auto result = RunCommand("tools/make_results.py --no-run --runs " +
+                                 (folder.path() / "runs").string() + " --camera " +
+                                 benchmark.string() + " --out " + out.string());
+  ASSERT_EQ(result.exit_code, 0) << result.err;
+  std::stringstream lines(ReadFileText(out));
+  std::string line;
+  bool in_table = false;
+  int checked = 0;
+  while (std::getline(lines, line)) {
+    if (line.rfind("| effect | controller | n (L2/L3/L4) |", 0) == 0) {
+      in_table = true;
+    } else if (in_table && line.rfind("| ", 0) == 0) {
+      const std::vector<std::string> row = SplitTableRow(line);
+      ASSERT_GE(row.size(), 7u) << line;
+      ASSERT_EQ(controllers.count(row[1]), 1u) << "unknown controller " << row[1];
+      const std::string controller = controllers.at(row[1]);
+      const auto tallies = CountTrials(benchmark / row[0] / controller / "trials.csv");
+      SCOPED_TRACE(row[0] + " " + row[1]);
+      EXPECT_EQ(row[2], std::to_string(tallies.at({controller, "0"}).ran) + "/" +
+                            std::to_string(tallies.at({controller, "1"}).ran) + "/" +
+                            std::to_string(tallies.at({controller, "2"}).ran));
+      const std::vector<std::string> levels = {"0", "1", "2", "all"};
+      for (std::size_t index = 0; index < levels.size(); ++index) {
+        const std::string& cell = row[3 + index];
+        EXPECT_EQ(cell.substr(0, cell.find(' ')), RatePercent(tallies.at({controller, levels[index]})))
+            << "level " << levels[index];
+        ++checked;
+      }
+    } else if (in_table && line.rfind("|---", 0) != 0) {
+      in_table = false;
+    }
+  }
+  EXPECT_GE(checked, 4 * 2);  // one effect at least, two controllers, three levels and all
+  ExpectValidPng(folder.path() / "sweeps" / "camera.png");
+}
+
 }  // namespace
 }  // namespace pvsim::cli
