@@ -228,7 +228,8 @@ def texture_section(folder, out_path, root):
         "sweep's own clock: two episodes at a time on the 2-core machine, under the load of the day) of the "
         "passed episodes at both levels. The sweep folders "
         f"are under `{os.path.relpath(folder, root)}/<mode>-<light>-<texture>/<controller>/`, each "
-        "trials.csv with the `pvsim run` line that repeats every episode.",
+        "trials.csv with every episode's drawn offset and outcome; "
+        "[sweeps.md](sweeps.md#what-a-trial-draws) gives the `pvsim run` line that repeats one episode.",
         "", f"![texture benchmark]({relative_figure})", "",
     ]
     for group in groups:
