@@ -20,15 +20,6 @@ Gains ThesisGains::At(double error_norm, int) const {
 void AdaptiveGains::Observe(const UpdateOutcome& outcome) {
   if (!std::isfinite(outcome.cost_ratio)) return;
   if (!damped_) {
-    ++undamped_updates_;
-    ratio_since_switch_ *= outcome.cost_ratio;
-    if (returns_allowed_ && undamped_updates_ == kProbationUpdates &&
-        ratio_since_switch_ > std::pow(damped_pace_, kProbationUpdates)) {
-      damped_ = true;  // the undamped steps did worse than the damped ones they replaced
-      slow_updates_ = 0;
-      ++reverts_;
-      return;
-    }
     if (!returns_allowed_ || reverts_ >= kMaxReverts) return;
     // The cost over its lowest since the switch, from the ratios: a new low resets it to 1.
     rise_since_low_ = std::max(1.0, rise_since_low_ * outcome.cost_ratio);
@@ -41,17 +32,8 @@ void AdaptiveGains::Observe(const UpdateOutcome& outcome) {
   }
   const bool slow = !outcome.saturated && outcome.cost_ratio > 1.0 - kStallDecrease;
   slow_updates_ = slow ? slow_updates_ + 1 : 0;
-  if (slow) {
-    std::rotate(slow_ratios_.begin(), slow_ratios_.begin() + 1, slow_ratios_.end());
-    slow_ratios_.back() = outcome.cost_ratio;
-  }
   damped_ = slow_updates_ < kStallUpdates * (1 + reverts_);
-  if (!damped_) {
-    rise_since_low_ = 1.0;
-    undamped_updates_ = 0;
-    ratio_since_switch_ = 1.0;
-    damped_pace_ = std::cbrt(slow_ratios_[0] * slow_ratios_[1] * slow_ratios_[2]);
-  }
+  if (!damped_) rise_since_low_ = 1.0;
 }
 
 LevenbergMarquardtLaw::LevenbergMarquardtLaw(std::unique_ptr<GainSchedule> schedule,

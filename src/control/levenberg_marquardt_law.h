@@ -2,7 +2,6 @@
 // (docs/method.md#control-law).
 #pragma once
 
-#include <array>
 #include <memory>
 
 #include "control/control_law.h"
@@ -93,21 +92,12 @@ class ThesisGains : public GainSchedule {
 /// return before it switches again; at most kMaxReverts returns a stage. The last, sharp stage
 /// starts near the goal, where the cost's ripple (a sparse texture's, a moving light's) would hold
 /// the camera in the damped crawl: it switches for good (docs/time-to-converge.md).
-///
-/// Far from the goal a switch can also be wrong without the cost climbing: the undamped step runs
-/// at the speed limit along the weak direction while the cost stays level. So on a stage that is
-/// not the last the undamped phase is on probation: if its first kProbationUpdates updates lowered
-/// the cost less than the damped phase's last kStallUpdates did, at their pace, the schedule goes
-/// back to the damped phase (a return that, like the others, lengthens the next damped phase; not
-/// bounded by kMaxReverts, as each one waits kStallUpdates longer before the next switch).
 class AdaptiveGains : public GainSchedule {
  public:
   static constexpr double kStallDecrease = 0.05;  // fraction of the cost per update
   static constexpr int kStallUpdates = 3;
   static constexpr double kRevertRise = 0.1;  // fraction of the lowest cost since the switch
-  static constexpr int kMaxReverts = 2;       // returns to the damped phase per stage on a rise
-  static constexpr int kProbationUpdates = 5;
-  static_assert(kStallUpdates == 3, "the damped pace is the cube root of three ratios");
+  static constexpr int kMaxReverts = 2;       // returns to the damped phase per stage
   static constexpr double kLateMu = VispGains::kLateMu;
 
   AdaptiveGains(double lambda, double damped_mu) : lambda_(lambda), damped_mu_(damped_mu) {}
@@ -118,10 +108,6 @@ class AdaptiveGains : public GainSchedule {
     slow_updates_ = 0;
     rise_since_low_ = 1.0;
     reverts_ = 0;
-    slow_ratios_.fill(1.0);
-    damped_pace_ = 1.0;
-    undamped_updates_ = 0;
-    ratio_since_switch_ = 1.0;
   }
   void BeginStage(bool final_stage) override { returns_allowed_ = !final_stage; }
   bool adaptive() const override { return true; }
@@ -136,11 +122,6 @@ class AdaptiveGains : public GainSchedule {
   double rise_since_low_ = 1.0;  // undamped phase: the cost over its lowest since the switch
   int reverts_ = 0;              // returns to the damped phase in this stage
   bool returns_allowed_ = true;  // false on the last stage
-  // The cost ratios of the last kStallUpdates slow damped updates, oldest first.
-  std::array<double, kStallUpdates> slow_ratios_ = {1.0, 1.0, 1.0};
-  double damped_pace_ = 1.0;       // their geometric mean, at the switch
-  int undamped_updates_ = 0;       // since the switch
-  double ratio_since_switch_ = 1.0;  // the cost over the cost at the switch
 };
 
 /// v_c = −λ (H + μ·diag(H))⁻¹ g with g = Lᵀe, then saturated (docs/method.md#control-law);

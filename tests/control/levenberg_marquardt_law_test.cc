@@ -170,53 +170,6 @@ void ObserveRepeated(AdaptiveGains& gains, int count, double cost_ratio) {
   for (int update = 0; update < count; ++update) gains.Observe(Outcome(cost_ratio));
 }
 
-TEST(LevenbergMarquardtLawTest, AdaptiveScheduleReturnsWhenTheUndampedPhaseIsSlowerThanTheDamped) {
-  constexpr int kProbation = AdaptiveGains::kProbationUpdates;
-  // A damped pace of 0.99 an update: the geometric mean of the three slow ratios before the switch.
-  const auto switch_at_pace_099 = [](AdaptiveGains& gains) {
-    gains.Observe(Outcome(0.96));  // slow, but followed by a fast one: not part of the pace
-    gains.Observe(Outcome(0.5));
-    gains.Observe(Outcome(0.98));
-    gains.Observe(Outcome(0.99));
-    gains.Observe(Outcome(0.99 * 0.99 / 0.98));
-  };
-  AdaptiveGains gains(15.0, 0.01);
-  switch_at_pace_099(gains);
-  ASSERT_FALSE(gains.damped());
-  // The undamped updates lower the cost by 0.5 % each: 0.995^5 = 0.975 > 0.99^5 = 0.951.
-  ObserveRepeated(gains, kProbation - 1, 0.995);
-  EXPECT_FALSE(gains.damped());  // judged only after kProbationUpdates
-  gains.Observe(Outcome(0.995));
-  EXPECT_TRUE(gains.damped());
-  EXPECT_EQ(gains.At(1.0, 0).mu, 0.01);
-  // A return: the next switch needs kStallUpdates more slow updates.
-  ObserveRepeated(gains, 2 * AdaptiveGains::kStallUpdates - 1, 0.99);
-  EXPECT_TRUE(gains.damped());
-  gains.Observe(Outcome(0.99));
-  ASSERT_FALSE(gains.damped());
-  // Undamped updates at 1.5 % each beat the damped pace: the phase holds, and a slow update
-  // after the probation (1.01: no rise of kRevertRise) does not end it.
-  ObserveRepeated(gains, kProbation, 0.985);
-  gains.Observe(Outcome(1.01));
-  EXPECT_FALSE(gains.damped());
-
-  // Probation returns are not bounded by kMaxReverts.
-  AdaptiveGains slow_again(15.0, 0.01);
-  for (int revert = 0; revert < AdaptiveGains::kMaxReverts + 2; ++revert) {
-    ObserveRepeated(slow_again, (1 + revert) * AdaptiveGains::kStallUpdates, 0.99);
-    ASSERT_FALSE(slow_again.damped()) << revert;
-    ObserveRepeated(slow_again, kProbation, 1.0);
-    EXPECT_TRUE(slow_again.damped()) << revert;
-  }
-
-  // The last, sharp stage has no probation.
-  AdaptiveGains last(15.0, 0.01);
-  last.BeginStage(/*final_stage=*/true);
-  ObserveRepeated(last, AdaptiveGains::kStallUpdates, 0.99);
-  ObserveRepeated(last, kProbation, 1.0);
-  EXPECT_FALSE(last.damped());
-}
-
 TEST(LevenbergMarquardtLawTest, AdaptiveScheduleReturnsToTheDampedPhaseWhenTheCostClimbs) {
   AdaptiveGains gains(15.0, 0.01);
   ObserveRepeated(gains, AdaptiveGains::kStallUpdates, 0.999);
@@ -243,8 +196,7 @@ TEST(LevenbergMarquardtLawTest, AdaptiveScheduleReturnsToTheDampedPhaseWhenTheCo
     ObserveRepeated(gains, (revert + 2) * AdaptiveGains::kStallUpdates, 0.999);
     EXPECT_FALSE(gains.damped()) << revert;
   }
-  // After kMaxReverts returns the late phase holds against a rise (the probation aside: fewer
-  // than kProbationUpdates updates here), until a restart.
+  // After kMaxReverts returns the late phase holds, whatever the cost does, until a restart.
   gains.Observe(Outcome(5.0));
   gains.Observe(Outcome(5.0));
   EXPECT_FALSE(gains.damped());
