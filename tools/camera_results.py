@@ -170,14 +170,11 @@ def camera_section(folder, out_path, root):
     benchmark = read_benchmark(folder)
     if not benchmark:
         return []
-    present = {c for by_controller in benchmark.values() for c in by_controller}
-    controllers = [c for c in CONTROLLER_ORDER if c in present] + sorted(present - set(CONTROLLER_ORDER))
-    sweep = next(iter(next(iter(benchmark.values())).values()))[0]
+    controllers = texture_results.ordered_controllers(benchmark, CONTROLLER_ORDER)
+    sweep = texture_results.first_sweep(benchmark)
     starts = sorted({s["trials"] // 3 for by_controller in benchmark.values() for s, _ in by_controller.values()})
-    figure_path = os.path.join(os.path.dirname(os.path.abspath(out_path)), "sweeps", "camera.png")
-    os.makedirs(os.path.dirname(figure_path), exist_ok=True)
+    figure_path, relative_figure = texture_results.figure_paths(out_path, "camera.png")
     plot_camera(benchmark, controllers, figure_path)
-    relative_figure = os.path.relpath(figure_path, os.path.dirname(out_path))
     lines = [
         "", "## Camera benchmark (`tools/run_camera_benchmark.sh`)", "",
         f"Levels 2–4 of the convergence sweep (level 2: 44–66 mm, 18.8–28.2°; level 3: 66–88 mm, 28.2–37.6°; "

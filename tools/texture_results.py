@@ -190,6 +190,26 @@ def save_figure(figure, path, dpi):
     os.replace(temporary, path)
 
 
+def ordered_controllers(benchmark, order):
+    """The controllers present in a {key: {controller: ...}} benchmark: those of `order` first, in its
+    order, then the others by name."""
+    present = {c for by_controller in benchmark.values() for c in by_controller}
+    return [c for c in order if c in present] + sorted(present - set(order))
+
+
+def first_sweep(benchmark):
+    """The sweep.json of one folder of a {key: {controller: (sweep.json, ...)}} benchmark."""
+    return next(iter(next(iter(benchmark.values())).values()))[0]
+
+
+def figure_paths(out_path, name):
+    """(the path of docs/sweeps/NAME beside the page at out_path, created; that path relative to the
+    page)."""
+    path = os.path.join(os.path.dirname(os.path.abspath(out_path)), "sweeps", name)
+    os.makedirs(os.path.dirname(path), exist_ok=True)
+    return path, os.path.relpath(path, os.path.dirname(out_path))
+
+
 def texture_section(folder, out_path, root):
     """The markdown lines of the texture benchmark, and writes its figure beside the output as
     sweeps/textures.png. No lines when the folder holds no finished sweep."""
@@ -198,15 +218,12 @@ def texture_section(folder, out_path, root):
         return []
     groups = [g for g in GROUP_TITLES if any(key[0] == g for key in benchmark)]
     textures = sorted({key[1] for key in benchmark})
-    present = {c for by_controller in benchmark.values() for c in by_controller}
-    controllers = [c for c in CONTROLLER_ORDER if c in present] + sorted(present - set(CONTROLLER_ORDER))
-    sweep = next(iter(next(iter(benchmark.values())).values()))[0]
+    controllers = ordered_controllers(benchmark, CONTROLLER_ORDER)
+    sweep = first_sweep(benchmark)
     most_starts = max(s["trials"] for by_controller in benchmark.values()
                       for s, _ in by_controller.values()) // 2
-    figure_path = os.path.join(os.path.dirname(os.path.abspath(out_path)), "sweeps", "textures.png")
-    os.makedirs(os.path.dirname(figure_path), exist_ok=True)
+    figure_path, relative_figure = figure_paths(out_path, "textures.png")
     plot_benchmark(groups, textures, benchmark, controllers, figure_path)
-    relative_figure = os.path.relpath(figure_path, os.path.dirname(out_path))
     lines = [
         "", "## Texture benchmark (`tools/run_texture_benchmark.sh`)", "",
         f"The convergence sweep's two hardest levels (level 3: 66–88 mm, 28.2–37.6°; level 4: 88–110 mm, "
