@@ -68,6 +68,13 @@ class ControlLaw {
   virtual Vector6d ComputeTwist(const Matrix6d& H, const Vector6d& g, double error_norm,
                                 int iteration) = 0;
 
+  /// The twist for a correction that already estimates the pose error (a Gauss–Newton
+  /// correction averaged over frames, servo::PoseFilter): v_c = −λ·correction, saturated, with no
+  /// damping, since the damping's job of holding back the weakly observed directions far from the
+  /// goal is done by the averaging. The gains' schedule sees the update as ComputeTwist's.
+  virtual Vector6d ComputeTwistForCorrection(const Vector6d& correction, double error_norm,
+                                             int iteration) = 0;
+
   /// Forgets everything learnt from earlier calls (a new episode starts).
   virtual void Reset() = 0;
 

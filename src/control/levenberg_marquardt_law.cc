@@ -48,8 +48,7 @@ LevenbergMarquardtLaw::LevenbergMarquardtLaw(std::unique_ptr<GainSchedule> sched
                      limits_.max_linear_speed, limits_.max_angular_speed);
 }
 
-Vector6d LevenbergMarquardtLaw::ComputeTwist(const Matrix6d& H, const Vector6d& g,
-                                             double error_norm, int iteration) {
+void LevenbergMarquardtLaw::BeginUpdate(double error_norm, int iteration) {
   const double cost = 0.5 * error_norm * error_norm;
   if (schedule_->adaptive() && previous_.valid && previous_.cost > 0.0) {
     UpdateOutcome outcome;
@@ -60,17 +59,9 @@ Vector6d LevenbergMarquardtLaw::ComputeTwist(const Matrix6d& H, const Vector6d& 
   const Gains gains = schedule_->At(error_norm, iteration);
   last_step_.lambda = gains.lambda;
   last_step_.mu = gauss_newton_ ? 0.0 : gains.mu;
+}
 
-  // H + μ·diag(H): only the diagonal grows, by the factor (1 + μ).
-  Matrix6d damped = H;
-  damped.diagonal() *= 1.0 + last_step_.mu;
-  const Eigen::LDLT<Matrix6d> ldlt(damped);
-  Vector6d v_c = -last_step_.lambda * ldlt.solve(g);
-  // A singular or indefinite system (e.g. a texture-less image) must not command a random twist:
-  // the law reports it and stands still; the episode turns repeated failures into an outcome.
-  last_step_.solved = ldlt.info() == Eigen::Success && ldlt.isPositive() &&
-                      (ldlt.vectorD().array() > 0.0).all() && v_c.allFinite();
-  if (!last_step_.solved) v_c.setZero();
+Vector6d LevenbergMarquardtLaw::FinishUpdate(Vector6d v_c, double error_norm) {
   if (chatter_damping_) {
     gain_scale_ = v_c.dot(previous_twist_) < 0.0 ? std::max(kMinGainScale, 0.5 * gain_scale_)
                                                  : std::min(1.0, kGainRecovery * gain_scale_);
@@ -81,10 +72,36 @@ Vector6d LevenbergMarquardtLaw::ComputeTwist(const Matrix6d& H, const Vector6d& 
   previous_twist_ = v_c;
   if (schedule_->adaptive()) {
     previous_.valid = last_step_.solved;
-    previous_.cost = cost;
+    previous_.cost = 0.5 * error_norm * error_norm;
     previous_.saturated = last_step_.saturation_scale < 1.0;
   }
   return v_c;
+}
+
+Vector6d LevenbergMarquardtLaw::ComputeTwist(const Matrix6d& H, const Vector6d& g,
+                                             double error_norm, int iteration) {
+  BeginUpdate(error_norm, iteration);
+  // H + μ·diag(H): only the diagonal grows, by the factor (1 + μ).
+  Matrix6d damped = H;
+  damped.diagonal() *= 1.0 + last_step_.mu;
+  const Eigen::LDLT<Matrix6d> ldlt(damped);
+  Vector6d v_c = -last_step_.lambda * ldlt.solve(g);
+  // A singular or indefinite system (e.g. a texture-less image) must not command a random twist:
+  // the law reports it and stands still; the episode turns repeated failures into an outcome.
+  last_step_.solved = ldlt.info() == Eigen::Success && ldlt.isPositive() &&
+                      (ldlt.vectorD().array() > 0.0).all() && v_c.allFinite();
+  if (!last_step_.solved) v_c.setZero();
+  return FinishUpdate(v_c, error_norm);
+}
+
+Vector6d LevenbergMarquardtLaw::ComputeTwistForCorrection(const Vector6d& correction,
+                                                          double error_norm, int iteration) {
+  BeginUpdate(error_norm, iteration);
+  last_step_.mu = 0.0;
+  Vector6d v_c = -last_step_.lambda * correction;
+  last_step_.solved = v_c.allFinite();
+  if (!last_step_.solved) v_c.setZero();
+  return FinishUpdate(v_c, error_norm);
 }
 
 }  // namespace pvsim::control

@@ -143,6 +143,9 @@ class LevenbergMarquardtLaw : public ControlLaw {
 
   Vector6d ComputeTwist(const Matrix6d& H, const Vector6d& g, double error_norm,
                         int iteration) override;
+  /// μ = 0 for this update (logged so), λ as the schedule says.
+  Vector6d ComputeTwistForCorrection(const Vector6d& correction, double error_norm,
+                                     int iteration) override;
   void Reset() override {
     last_step_ = ControlStep{};
     previous_twist_.setZero();
@@ -157,6 +160,11 @@ class LevenbergMarquardtLaw : public ControlLaw {
   const ControlStep& last_step() const override { return last_step_; }
 
  private:
+  // The schedule's observation of the last update and the gains of this one (last_step_).
+  void BeginUpdate(double error_norm, int iteration);
+  // Chatter damping, saturation, and what the next update observes.
+  Vector6d FinishUpdate(Vector6d v_c, double error_norm);
+
   std::unique_ptr<GainSchedule> schedule_;
   bool gauss_newton_;
   TwistLimits limits_;

@@ -14,6 +14,15 @@ namespace {
 
 using Clock = std::chrono::steady_clock;
 
+// The camera's motion from pose `from` to pose `to` as a step of the law (v·T, ω·T in the camera
+// frame at `from`: m and θu in rad).
+Vector6d CameraStep(const Eigen::Isometry3d& from, const Eigen::Isometry3d& to) {
+  Vector6d step;
+  step.head<3>() = from.linear().transpose() * (to.translation() - from.translation());
+  step.tail<3>() = ThetaUFromRotation(from.linear().transpose() * to.linear());
+  return step;
+}
+
 double Milliseconds(Clock::time_point from, Clock::time_point to) {
   return std::chrono::duration<double, std::milli>(to - from).count();
 }
@@ -186,6 +195,8 @@ void Episode::Reset(EpisodeObserver* observer, const std::atomic<bool>* interrup
                                      &loop_.physics_ms, &loop_.total_ms}) {
     times->assign(spec_.stop.max_iterations + 1, 0.0);
   }
+  loop_.sensed_poses.assign(spec_.stop.max_iterations + 1, Eigen::Isometry3d::Identity());
+  loop_.previous_frame_iteration = 0;
   loop_.started = true;
   loop_.k = 0;
   loop_.result = EpisodeResult{};
@@ -208,7 +219,14 @@ void Episode::Sense() {
   Capture(k);
   const Clock::time_point t1 = Clock::now();
   // Phase 2 with it: the scale space moves to its next stage when the servo is done with this one.
-  servo_.Update(current_frame_, loop_.previous_step);
+  // The frame was captured at frame_iteration_ <= k; between its capture and the last frame's the
+  // camera moved as the arm's joints measure it, which is not the step just commanded when the
+  // frame is late or the arm lags its command.
+  loop_.sensed_poses[k] = motion_->CameraPose(data);
+  servo_.Update(current_frame_, loop_.previous_step,
+                CameraStep(loop_.sensed_poses[loop_.previous_frame_iteration],
+                           loop_.sensed_poses[frame_iteration_]));
+  loop_.previous_frame_iteration = frame_iteration_;
   const Clock::time_point t2 = Clock::now();
 
   // Phase 3: what the servo knows, and the stop rules on it.

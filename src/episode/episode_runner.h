@@ -134,6 +134,11 @@ class Episode {
     IterationRecord record;  // of iteration k
     Eigen::Isometry3d previous_pose = Eigen::Isometry3d::Identity();
     Vector6d previous_step = Vector6d::Zero();
+    // The camera's pose at each iteration's sensing (max_iterations + 1), as the arm's joints
+    // measure it, and the capture iteration of the frame the servo got last: the camera's motion
+    // between two frames' captures.
+    std::vector<Eigen::Isometry3d> sensed_poses;
+    int previous_frame_iteration = 0;
     servo::StopHistory history;
     servo::StopDecision decision;
     double sense_ms = 0.0;  // phases 1–3 of iteration k

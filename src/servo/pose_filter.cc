@@ -49,7 +49,12 @@ void PoseFilter::Update(const Eigen::VectorXd& features, const InteractionMatrix
   const bool solved = ldlt.info() == Eigen::Success && ldlt.isPositive() && correction.allFinite();
   hessian_ = H;
   const Vector6d predicted = estimate_ + previous_step;
-  const double prior = p_ + kProcessRatio;
+  // The step's share of the process noise, in units of R = σ²H⁻¹: kStepShare of the step, uᵀHu/σ².
+  const double step_noise =
+      variance_ > 0.0
+          ? kStepShare * kStepShare * previous_step.dot(H * previous_step) / variance_
+          : 0.0;
+  const double prior = p_ + kProcessRatio + step_noise;
   const Vector6d innovation = correction - predicted;
   const double innovation_variance = variance_ * (prior + 1.0);
   const double chi_square = innovation.dot(H * innovation) / innovation_variance;

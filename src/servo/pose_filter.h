@@ -30,11 +30,16 @@ namespace pvsim::servo {
 /// Model: c_k = x_k + n_k, with n_k of covariance R = σ² H⁻¹, σ² the variance per feature of the
 /// image noise, measured between consecutive frames (‖s_k − s_{k−1}‖² less the step's ‖L u‖² =
 /// uᵀHu is 2Nσ²; the fit's residual would count the model's error far from the goal as noise),
-/// and x_{k+1} = x_k + u_k + w_k, u_k the camera step commanded (v·T, ω·T) and w_k of covariance
-/// q·R: what the motion does that the step does not say (the arm's servos, the light). With P kept
-/// a multiple p·R of R the filter is scalar: K = (p + q)/(p + q + 1), x̂ ← x̂ + u + K (c − x̂ − u),
-/// p ← K. q is chosen for a steady-state gain kSteadyGain, q = K²/(1 − K): once the camera sits at
-/// the noise floor, x̂ averages about 1/kSteadyGain frames.
+/// and x_{k+1} = x_k + u_k + w_k, u_k the camera's step between the two frames' captures (v·T,
+/// ω·T, as the arm measures it) and w_k of covariance q·R: what the correction does that the step
+/// does not say. Two parts: q₀ for the light and whatever else moves, and (kStepShare·u)'s, since
+/// the correction moves by a step's worth only where the features are linear in the pose. Along
+/// the weakly observed direction a few millimetres from the goal it moves by less, and a filter
+/// that trusted the steps would reach x̂ = 0 before the camera reached the goal and then creep
+/// the rest of the way at the steady gain. With P kept a multiple p·R of R the filter is scalar:
+/// q = q₀ + kStepShare²·uᵀHu/σ², K = (p + q)/(p + q + 1), x̂ ← x̂ + u + K (c − x̂ − u), p ← K. q₀ is
+/// chosen for a steady-state gain kSteadyGain, q₀ = K²/(1 − K): once the camera sits still at the
+/// noise floor, x̂ averages about 1/kSteadyGain frames; while it moves, fewer.
 ///
 /// The correction of a frame is not H⁻¹g itself but H⁻¹g̃, g̃ = g − Lᵀ(s_k − s_{k−1}) + H u =
 /// Lᵀ(s_{k−1} − s*) + H u: the last frame's error seen through this frame's L, moved by the step
@@ -55,6 +60,9 @@ namespace pvsim::servo {
 class PoseFilter {
  public:
   static constexpr double kSteadyGain = 0.01;
+  /// The share of a step the correction may not follow (docs/camera.md: 0.25 and 0.6 passed 10 of
+  /// 18 realistic-camera runs, 0.4 14).
+  static constexpr double kStepShare = 0.4;
   static constexpr double kRestartChiSquare = 50.0;
   static constexpr double kMeanWeight = 0.1;
 
@@ -68,7 +76,7 @@ class PoseFilter {
   }
 
   /// One frame's features s (N), its L (N×6), its normal equations H = LᵀL, g = Lᵀe, ‖e‖², and
-  /// the step commanded since the last frame.
+  /// the camera's step since the last frame's capture.
   void Update(const Eigen::VectorXd& features, const InteractionMatrix& L, const Matrix6d& H,
               const Vector6d& g, double error_squared, const Vector6d& previous_step);
 

@@ -106,7 +106,8 @@ void Servo::ComputeFeatures(const vision::Frame& current) {
   error_norm_ = weighting_->WeightedNorm(e);
 }
 
-void Servo::Update(const vision::Frame& current, const Vector6d& previous_step) {
+void Servo::Update(const vision::Frame& current, const Vector6d& previous_step,
+                   const Vector6d& frame_step) {
   if (depth_estimator_) {
     depth_estimator_->Update(*current.gray, previous_step);
     depth_estimator_->FillDepth(estimated_depth_);
@@ -131,15 +132,13 @@ void Servo::Update(const vision::Frame& current, const Vector6d& previous_step) 
     if (phase_began_) filter_.Reset();
     filter_.Update(active_feature_->features(), active_feature_->interaction(),
                    active_feature_->hessian(), active_feature_->gradient(),
-                   error_norm_ * error_norm_, previous_step);
+                   error_norm_ * error_norm_, frame_step);
   }
 }
 
 Vector6d Servo::ComputeTwist() {
-  const Matrix6d& H = hessian();
-  // The filtered correction x̂ stands for H⁻¹g: the law is given the g that H x̂ would be.
-  const Vector6d g = Filtering() ? Vector6d(H * filter_.estimate()) : gradient();
-  return law_->ComputeTwist(H, g, error_norm_, law_iteration_);
+  if (Filtering()) return law_->ComputeTwistForCorrection(filter_.estimate(), error_norm_, law_iteration_);
+  return law_->ComputeTwist(hessian(), gradient(), error_norm_, law_iteration_);
 }
 
 double Servo::error_rms() const {

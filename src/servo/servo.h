@@ -63,8 +63,15 @@ class Servo {
   void Reset();
   /// The features of `current` at the stage in force, then the schedule: a stage the servo is
   /// done with gives way to the next. `previous_step` is the camera step commanded last (v·T in
-  /// m, ω·T in rad; zero at the start).
-  void Update(const vision::Frame& current, const Vector6d& previous_step);
+  /// m, ω·T in rad; zero at the start); `frame_step` the camera's motion between the last frame's
+  /// capture and this one's, as the arm measures it (the same as previous_step for a camera that
+  /// follows its twist and a frame captured the instant it is used; not with a frame delay).
+  /// The noise filter follows frame_step; the schedule and the depth estimate the commanded step.
+  void Update(const vision::Frame& current, const Vector6d& previous_step,
+              const Vector6d& frame_step);
+  void Update(const vision::Frame& current, const Vector6d& previous_step) {
+    Update(current, previous_step, previous_step);
+  }
   /// The law's camera twist (v m/s, ω rad/s, camera frame) from the last Update.
   Vector6d ComputeTwist();
 

@@ -279,6 +279,30 @@ TEST(LevenbergMarquardtLawTest, LawReportsEachUpdatesCostRatioAndSaturation) {
   }
 }
 
+// An averaged correction is applied undamped: −λ·c whatever the schedule's μ, logged as μ = 0,
+// while the schedule still observes the cost as for ComputeTwist.
+TEST(LevenbergMarquardtLawTest, ACorrectionIsAppliedUndampedAtTheSchedulesLambda) {
+  std::mt19937 rng(3);
+  ControlSpec spec = Unsaturated(ControlLawKind::kLm, GainScheduleKind::kFixed);
+  spec.lambda = 15.0;
+  spec.mu = 0.5;
+  const auto law = MakeControlLaw(spec);
+  for (int trial = 0; trial < 5; ++trial) {
+    const Vector6d correction = RandomVector(rng);
+    const Vector6d v = law->ComputeTwistForCorrection(correction, 1.0, trial);
+    EXPECT_LT((v + spec.lambda * correction).norm(), 1e-12 * correction.norm()) << trial;
+    EXPECT_EQ(law->last_step().mu, 0.0);
+    EXPECT_TRUE(law->last_step().solved);
+  }
+  auto recording = std::make_unique<RecordingGains>();
+  RecordingGains& recorded = *recording;
+  LevenbergMarquardtLaw recorded_law(std::move(recording), false, TwistLimits{kInf, kInf});
+  recorded_law.ComputeTwistForCorrection(RandomVector(rng), 4.0, 0);
+  recorded_law.ComputeTwistForCorrection(RandomVector(rng), 2.0, 1);
+  ASSERT_EQ(recorded.outcomes.size(), 1u);
+  EXPECT_DOUBLE_EQ(recorded.outcomes[0].cost_ratio, 0.25);
+}
+
 TEST(LevenbergMarquardtLawTest, SaturationScalesUniformlyAndKeepsDirection) {
   const TwistLimits limits{0.1, 0.5};
   Vector6d twist;

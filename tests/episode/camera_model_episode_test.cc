@@ -298,6 +298,23 @@ TEST(CameraModelEpisodeTest, TheNoiseFilterIsNotCombinedWithTheRobustWeighting) 
       kSpec, {"features.robust=tukey", "control.noise_filter=auto", "camera.read_noise_gray=2"}));
 }
 
+// The realistic camera (shot noise at 10 000 e-, read noise 2, 8 bits, one period of latency) with
+// the noise filter and a 16-exposure I*: the filter follows the camera's motion between the frames'
+// captures and the law acts on its estimate undamped, so the camera ends within a millimetre on
+// every seed (0.47-0.96 mm measured on seeds 1-3; 1.7-3.1 mm when the filter took the step just
+// commanded, held the law's damping and trusted each step whole).
+TEST(CameraModelEpisodeTest, UnderRealisticNoiseAndLatencyTheFilteredServoEndsWithinAMillimetre) {
+  for (const int seed : {1, 2, 3}) {
+    testing::LoadedEpisode loaded(
+        "scenes/cases/small-lwt-camera.yaml",
+        {"seed=" + std::to_string(seed), "camera.full_well_e=10000", "camera.read_noise_gray=2",
+         "camera.quantize=true", "camera.latency_periods=1", "control.noise_filter=on",
+         "camera.desired_frames=16"});
+    const EpisodeResult result = loaded.episode.Run();
+    EXPECT_LT(result.final_error.translation_mm.cwiseAbs().maxCoeff(), 1.0) << seed;
+  }
+}
+
 // The occluded small case (a plate of gray 0.3 over 30 % of the view once in, at 2 s) with the robust
 // weighting and an auto-gain loop: the plate lowers the view's mean, the loop raises the gain of
 // the whole frame in answer, and the rest of the view no longer matches I*. The servo that does

@@ -103,19 +103,28 @@ TEST(PoseFilterTest, StepsItIsToldOfMoveTheEstimateAndAJumpRestartsIt) {
   for (int k = 0; k < 100; ++k) model.Feed(filter, x, Vector6d::Zero());
   ASSERT_TRUE(filter.settled());
   EXPECT_TRUE(filter.EstimateWithinNoise() == false);  // 1 mm is far beyond the averaged noise
-  // Commanded steps that the motion follows: the filter keeps its low gain and tracks them.
+  // Steps that the motion follows: the filter tracks them. Each step leaves kStepShare of itself
+  // uncertain, so the gain rises to what that process noise gives, q = q₀ + share²·uᵀHu/σ² with
+  // K = (p + q)/(p + q + 1), p the last K, from the steady gain's q₀ = K²/(1 − K).
   Vector6d step;
   step << -1e-4, -1e-4, 0.0, 0.0, 0.0, 0.0;
+  const double steady = PoseFilter::kSteadyGain;
+  const double step_noise = PoseFilter::kStepShare * PoseFilter::kStepShare *
+                            step.dot(model.H * step) / (kSigma * kSigma);
+  double gain = filter.gain();
   for (int k = 0; k < 10; ++k) {
     x += step;
     model.Feed(filter, x, step);
-    EXPECT_LT(filter.gain(), 2.0 * PoseFilter::kSteadyGain);
+    const double prior = gain + steady * steady / (1.0 - steady) + step_noise;
+    gain = prior / (prior + 1.0);
+    // The noise variance is measured, not σ² itself: a few per cent off.
+    EXPECT_NEAR(filter.gain(), gain, 0.05 * gain) << k;
   }
+  EXPECT_GT(filter.gain(), 1.2 * steady);
   // Where the steps took the pose error, within the filter's own uncertainty (its H-metric error
   // over σ² below the 99 % χ² point times its p).
   const Vector6d tracking = filter.estimate() - x;
-  EXPECT_LT(tracking.dot(model.H * tracking) / (kSigma * kSigma),
-            16.81 * 2.0 * PoseFilter::kSteadyGain);
+  EXPECT_LT(tracking.dot(model.H * tracking) / (kSigma * kSigma), 16.81 * filter.gain());
   // A jump the filter is not told of, far beyond the noise: it starts again from a frame alone
   // once that frame's error is the one it reads through L, one frame later.
   x(0) += 20e-3;
