@@ -14,7 +14,8 @@
 #
 # The folders in docs/camera-benchmark came from, on the shared 2-core machine:
 #   nice -n 19 tools/run_camera_benchmark.sh -j 1 -e "clean noise-r2-latency-1 noise-r1"
-#   nice -n 19 tools/run_camera_benchmark.sh -j 1 -n 20 -e "noise-r2 noise-r4 latency-1 latency-2"
+#   tools/run_camera_benchmark.sh -j 2 -e "latency-1 latency-2 noise-r2-latency-1"
+#   nice -n 19 tools/run_camera_benchmark.sh -j 1 -n 20 -e "noise-r2 noise-r4"
 #   nice -n 19 tools/run_camera_benchmark.sh -j 1 -n 20 -e "auto-gain occluder-20 occluder-40 distortion-0.2 distortion-0.6 distortion-0.6-undistort"
 #   nice -n 19 tools/run_camera_benchmark.sh -j 1 -n 10 -e "motion-blur-20ms rolling-shutter-20ms"
 # (the draws of a folder of fewer starts are the first of the others': trial k's draw depends only on

@@ -47,6 +47,9 @@ struct ControlSpec {
   double max_linear_speed = 0.25;       // m/s, ‖v‖ saturation (+inf: none)
   double max_angular_speed_deg = 30.0;  // deg/s, ‖ω‖ saturation (+inf: none)
   bool chatter_damping = false;         // halve λ while the twist keeps reversing
+  // A frame older than the update (camera latency): the law's correction is moved by the camera's
+  // motion since the frame's capture, so that it acts on the pose of now (a Smith predictor).
+  bool latency_compensation = true;
 };
 
 /// The gains and saturation of the last ComputeTwist call, for logs.

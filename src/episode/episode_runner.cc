@@ -219,13 +219,14 @@ void Episode::Sense() {
   Capture(k);
   const Clock::time_point t1 = Clock::now();
   // Phase 2 with it: the scale space moves to its next stage when the servo is done with this one.
-  // The frame was captured at frame_iteration_ <= k; between its capture and the last frame's the
-  // camera moved as the arm's joints measure it, which is not the step just commanded when the
-  // frame is late or the arm lags its command.
+  // The frame was captured at frame_iteration_ <= k; between its capture and the last frame's, and
+  // since its capture, the camera moved as the arm's joints measure it, which is not the step just
+  // commanded when the frame is late or the arm lags its command.
   loop_.sensed_poses[k] = motion_->CameraPose(data);
   servo_.Update(current_frame_, loop_.previous_step,
                 CameraStep(loop_.sensed_poses[loop_.previous_frame_iteration],
-                           loop_.sensed_poses[frame_iteration_]));
+                           loop_.sensed_poses[frame_iteration_]),
+                CameraStep(loop_.sensed_poses[frame_iteration_], loop_.sensed_poses[k]));
   loop_.previous_frame_iteration = frame_iteration_;
   const Clock::time_point t2 = Clock::now();
 

@@ -60,8 +60,8 @@ namespace pvsim::servo {
 class PoseFilter {
  public:
   static constexpr double kSteadyGain = 0.01;
-  /// The share of a step the correction may not follow (docs/camera.md: 0.25 and 0.6 passed 10 of
-  /// 18 realistic-camera runs, 0.4 14).
+  /// The share of a step the correction may not follow (docs/camera.md: of 18 realistic-camera
+  /// runs, 0.25 and 0.6 passed 10, 0.4 15).
   static constexpr double kStepShare = 0.4;
   static constexpr double kRestartChiSquare = 50.0;
   static constexpr double kMeanWeight = 0.1;

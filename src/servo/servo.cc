@@ -15,6 +15,7 @@ Servo::Servo(const vision::FeatureSpec& features, const control::ControlSpec& co
       schedule_(schedule),
       phase_switch_iteration_(control::GainPhaseSwitch(control)),
       late_gains_when_sharp_(schedule.late_gains_when_sharp),
+      compensate_latency_(control.latency_compensation),
       filter_noise_(filter_noise) {
   // The surround is the blurred stages' defence against light changes; under constant light it
   // only narrows the basin (thesis-1 stalls with it), so it follows the compensation.
@@ -107,7 +108,8 @@ void Servo::ComputeFeatures(const vision::Frame& current) {
 }
 
 void Servo::Update(const vision::Frame& current, const Vector6d& previous_step,
-                   const Vector6d& frame_step) {
+                   const Vector6d& frame_step, const Vector6d& unseen_step) {
+  unseen_step_ = unseen_step;
   if (depth_estimator_) {
     depth_estimator_->Update(*current.gray, previous_step);
     depth_estimator_->FillDepth(estimated_depth_);
@@ -137,8 +139,13 @@ void Servo::Update(const vision::Frame& current, const Vector6d& previous_step,
 }
 
 Vector6d Servo::ComputeTwist() {
-  if (Filtering()) return law_->ComputeTwistForCorrection(filter_.estimate(), error_norm_, law_iteration_);
-  return law_->ComputeTwist(hessian(), gradient(), error_norm_, law_iteration_);
+  if (Filtering())
+    return law_->ComputeTwistForCorrection(filter_.estimate(), error_norm_, law_iteration_);
+  if (!compensate_latency_ || unseen_step_.isZero(0.0))
+    return law_->ComputeTwist(hessian(), gradient(), error_norm_, law_iteration_);
+  // c = H⁻¹g grows by a step u: the correction at the pose of now is H⁻¹(g + H u).
+  return law_->ComputeTwist(hessian(), Vector6d(gradient() + hessian() * unseen_step_), error_norm_,
+                            law_iteration_);
 }
 
 double Servo::error_rms() const {

@@ -67,10 +67,13 @@ class Servo {
   /// capture and this one's, as the arm measures it (the same as previous_step for a camera that
   /// follows its twist and a frame captured the instant it is used; not with a frame delay).
   /// The noise filter follows frame_step; the schedule and the depth estimate the commanded step.
+  /// `unseen_step` is the camera's motion since this frame's capture, which the frame does not
+  /// show yet (zero without latency): with control.latency_compensation the law's correction is
+  /// moved by it. (Moving the noise filter's estimate too was measured worse: docs/camera.md.)
   void Update(const vision::Frame& current, const Vector6d& previous_step,
-              const Vector6d& frame_step);
+              const Vector6d& frame_step, const Vector6d& unseen_step);
   void Update(const vision::Frame& current, const Vector6d& previous_step) {
-    Update(current, previous_step, previous_step);
+    Update(current, previous_step, previous_step, Vector6d::Zero());
   }
   /// The law's camera twist (v m/s, ω rad/s, camera frame) from the last Update.
   Vector6d ComputeTwist();
@@ -147,8 +150,10 @@ class Servo {
   // one phase only); the sharp stage after coarse ones starts there when the schedule says so.
   int phase_switch_iteration_;
   bool late_gains_when_sharp_;
+  bool compensate_latency_;
   bool filter_noise_;
   PoseFilter filter_;
+  Vector6d unseen_step_ = Vector6d::Zero();  // the camera's motion since the frame's capture
   double error_norm_ = 0.0;
   int law_iteration_ = 0;
   bool phase_began_ = false;

@@ -250,6 +250,9 @@ std::vector<KeyRow> ControlAndMotionKeys() {
       PVSIM_SPEC_KEY(control.max_angular_speed_deg, Real(positive), "saturation of |w| (deg/s)"),
       PVSIM_SPEC_KEY(control.chatter_damping, Bool(),
                      "halve lambda while the twist reverses from one update to the next"),
+      PVSIM_SPEC_KEY(control.latency_compensation, Bool(),
+                     "a late frame's correction is moved by the camera's motion since its capture "
+                     "(a Smith predictor; the noise filter's estimate is not)"),
       PVSIM_SPEC_KEY_AT("control.noise_filter", noise_filter, Enum<NoiseFilterMode>(),
                         "the sharp stage's law acts on its pose-error estimate filtered over frames: "
                         "auto (when the camera adds shot or read noise), on, off"),

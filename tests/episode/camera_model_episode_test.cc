@@ -298,10 +298,30 @@ TEST(CameraModelEpisodeTest, TheNoiseFilterIsNotCombinedWithTheRobustWeighting) 
       kSpec, {"features.robust=tukey", "control.noise_filter=auto", "camera.read_noise_gray=2"}));
 }
 
+// Frames two periods old: the law that acts on the late frame's correction as if it were now
+// overshoots and rings (62 mm from the goal after 150 updates, measured); moved by the camera's
+// motion since the capture, the correction brings the small case home as without latency (96
+// updates, 0.023 mm).
+TEST(CameraModelEpisodeTest, TheLawMovesALateFramesCorrectionByTheMotionSinceItsCapture) {
+  const auto run = [](bool compensated) {
+    testing::LoadedEpisode loaded(
+        "scenes/cases/small-lwt-camera.yaml",
+        {"camera.latency_periods=2", "stop.max_iterations=150",
+         std::string("control.latency_compensation=") + (compensated ? "true" : "false")});
+    return loaded.episode.Run();
+  };
+  const EpisodeResult compensated = run(true);
+  EXPECT_TRUE(compensated.passed);
+  EXPECT_EQ(compensated.outcome, Outcome::kConverged);
+  const EpisodeResult uncompensated = run(false);
+  EXPECT_FALSE(uncompensated.passed);
+  EXPECT_GT(uncompensated.final_error.translation_mm.norm(), 10.0);
+}
+
 // The realistic camera (shot noise at 10 000 e-, read noise 2, 8 bits, one period of latency) with
 // the noise filter and a 16-exposure I*: the filter follows the camera's motion between the frames'
 // captures and the law acts on its estimate undamped, so the camera ends within a millimetre on
-// every seed (0.47-0.96 mm measured on seeds 1-3; 1.7-3.1 mm when the filter took the step just
+// every seed (0.13-0.89 mm measured on seeds 1-3; 1.7-3.1 mm when the filter took the step just
 // commanded, held the law's damping and trusted each step whole).
 TEST(CameraModelEpisodeTest, UnderRealisticNoiseAndLatencyTheFilteredServoEndsWithinAMillimetre) {
   for (const int seed : {1, 2, 3}) {

@@ -66,6 +66,7 @@ control:
   max_linear_speed: 0.1
   max_angular_speed_deg: 15
   chatter_damping: true
+  latency_compensation: false
   noise_filter: auto
 motion:
   mode: kinematic

@@ -6,7 +6,7 @@
 # --set sweep.controllers=[{name: pvs, set: {features.type: pvs, schedule.blur_sigma_px: [0], features.interaction: current, control.gains: visp}}]
 # --set camera.latency_periods=2
 seed: 1
-scene: "/work/wt-camerabench5/scenes/ur10e_target.xml"
+scene: "/work/wt-depth/scenes/ur10e_target.xml"
 arm: ""
 arm_home: []
 arm_base:
@@ -34,7 +34,7 @@ camera:
   readout_s: 0
   readout_bands: 8
 target:
-  texture: "/work/wt-camerabench5/textures/chelsea.png"
+  texture: "/work/wt-depth/textures/chelsea.png"
   depth: 0.8
 start:
   translation: [0.01, 0.01, 0.02]
@@ -72,6 +72,7 @@ control:
   max_linear_speed: 0.25
   max_angular_speed_deg: 30
   chatter_damping: false
+  latency_compensation: true
   noise_filter: off
 motion:
   mode: camera
@@ -113,6 +114,7 @@ stop:
   min_step_deg: 0.0005
   stagnation_window: 10
   stall_window: 100
+  joint_limit_window: 100
   min_similarity: 0.99
   settle_correction_mm: 0.05
   settle_correction_deg: 0.005

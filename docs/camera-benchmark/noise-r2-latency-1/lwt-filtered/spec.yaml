@@ -75,6 +75,7 @@ control:
   max_linear_speed: 0.25
   max_angular_speed_deg: 30
   chatter_damping: false
+  latency_compensation: true
   noise_filter: off
 motion:
   mode: camera

@@ -9,7 +9,7 @@
 # --set camera.read_noise_gray=2
 # --set camera.latency_periods=1
 seed: 1
-scene: "/work/wt-camerabench5/scenes/ur10e_target.xml"
+scene: "/work/wt-depth/scenes/ur10e_target.xml"
 arm: ""
 arm_home: []
 arm_base:
@@ -32,8 +32,12 @@ camera:
   undistort: false
   auto_gain_target: 0
   auto_gain_frames: 10
+  exposure_s: 0
+  exposure_subframes: 8
+  readout_s: 0
+  readout_bands: 8
 target:
-  texture: "/work/wt-camerabench5/textures/chelsea.png"
+  texture: "/work/wt-depth/textures/chelsea.png"
   depth: 0.8
 start:
   translation: [0.01, 0.01, 0.02]
@@ -71,6 +75,7 @@ control:
   max_linear_speed: 0.25
   max_angular_speed_deg: 30
   chatter_damping: false
+  latency_compensation: true
   noise_filter: off
 motion:
   mode: camera
@@ -112,6 +117,7 @@ stop:
   min_step_deg: 0.0005
   stagnation_window: 10
   stall_window: 100
+  joint_limit_window: 100
   min_similarity: 0.99
   settle_correction_mm: 0.05
   settle_correction_deg: 0.005
