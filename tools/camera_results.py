@@ -28,9 +28,9 @@ EFFECTS = [
     ("rolling-shutter-20ms", "`camera.readout_s: 0.02`, `camera.readout_bands: 8`", {}),
 ]
 CONTROLLER_TITLES = {"lwt": "LWT-PVS (default)", "pvs": "PVS",
-                     "lwt-filtered": "default, noise filter + I* of 16 exposures",
+                     "lwt-unfiltered": "default without the noise filter, I* of one exposure",
                      "lwt-gain": "default dividing out a gain", "lwt-robust": "default, robust"}
-CONTROLLER_ORDER = ["lwt", "pvs", "lwt-filtered", "lwt-gain", "lwt-robust"]
+CONTROLLER_ORDER = ["lwt", "pvs", "lwt-unfiltered", "lwt-gain", "lwt-robust"]
 # The sweeps' three levels are the convergence sweep's levels 2, 3 and 4 (same ranges).
 LEVEL_NAMES = {"0": "2", "1": "3", "2": "4"}
 
@@ -184,9 +184,11 @@ def camera_section(folder, out_path, root):
         "the trial's number, so a folder of fewer starts holds the first of the others' starts; n: the "
         "reachable ones per level), every controller on the same draws, under each effect of the camera "
         "model ([camera.md](camera.md)). Controllers: *LWT-PVS (default)* pvsim's default; *PVS* classical "
-        "photometric visual servoing (the sharp image only, L at the current image, ViSP's gains); *default, "
-        "noise filter + I\\* of 16 exposures* the default with `control.noise_filter: on` and "
-        "`camera.desired_frames: 16` ([camera.md](camera.md#the-default-servo-under-realistic-noise-and-latency)); "
+        "photometric visual servoing (the sharp image only, L at the current image, ViSP's gains, no noise "
+        "filter); *default without the noise filter, I\\* of one exposure* the default with "
+        "`control.noise_filter: off` and `camera.desired_frames: 1` (with a camera that adds noise the "
+        "default filters its pose estimate over frames and takes I\\* as the mean of 16 exposures: "
+        "[camera.md](camera.md#the-default-servo-under-realistic-noise-and-latency)); "
         "*default dividing out a gain* with `features.illumination: gain`; *default, robust* with "
         "`features.robust: tukey`. Pass: at most 0.5 mm and 0.05° per axis. Rate in % (95 % Wilson "
         "interval) per level and over the three, and over the three with the looser bounds of 5 mm and 0.5° per "

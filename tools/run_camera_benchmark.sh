@@ -3,7 +3,7 @@
 # (44-110 mm, 18.8-47 deg: `--set sweep.levels=3` over those ranges of scenes/sweeps/convergence.yaml)
 # under each effect of the camera model (docs/camera.md) at one to three strengths, for the default
 # LWT-PVS (`lwt`) and classical PVS (`pvs`) and, where an effect has one, the default with its remedy
-# (`lwt-filtered`, `lwt-gain`, `lwt-robust`). Each (effect, controller) is a sweep folder of its own,
+# (`lwt-gain`, `lwt-robust`) or, under sensor noise, without the one it has (`lwt-unfiltered`). Each (effect, controller) is a sweep folder of its own,
 # OUT/<effect>/<controller>/; the draws depend only on the seed, the ranges and the trial, so every
 # folder holds the same starts. Rerunning resumes.
 #
@@ -13,9 +13,9 @@
 #        them, in the order below); OUT defaults to docs/camera-benchmark.
 #
 # The folders in docs/camera-benchmark came from, on the shared 2-core machine:
-#   nice -n 19 tools/run_camera_benchmark.sh -j 1 -e "clean noise-r2-latency-1 noise-r1"
-#   tools/run_camera_benchmark.sh -j 2 -e "latency-1 latency-2 noise-r2-latency-1"
-#   nice -n 19 tools/run_camera_benchmark.sh -j 1 -n 20 -e "noise-r2 noise-r4"
+#   nice -n 19 tools/run_camera_benchmark.sh -j 1 -e "clean"
+#   tools/run_camera_benchmark.sh -j 2 -e "latency-1 latency-2 noise-r2-latency-1 noise-r1"
+#   tools/run_camera_benchmark.sh -j 2 -n 20 -e "noise-r2 noise-r4"
 #   nice -n 19 tools/run_camera_benchmark.sh -j 1 -n 20 -e "auto-gain occluder-20 occluder-40 distortion-0.2 distortion-0.6 distortion-0.6-undistort"
 #   nice -n 19 tools/run_camera_benchmark.sh -j 1 -n 10 -e "motion-blur-20ms rolling-shutter-20ms"
 # (the draws of a folder of fewer starts are the first of the others': trial k's draw depends only on
@@ -53,9 +53,9 @@ sensor="--set camera.full_well_e=10000 --set camera.quantize=true --set camera.r
 controller_entry() {
   case $1 in
     lwt) echo "{name: lwt, set: {features.type: lwt}}" ;;
-    pvs) echo "{name: pvs, set: {features.type: pvs, schedule.blur_sigma_px: [0], features.interaction: current, control.gains: visp}}" ;;
-    # The default with the pose-error filter and I* averaged over 16 exposures (docs/camera.md).
-    lwt-filtered) echo "{name: lwt-filtered, set: {features.type: lwt, control.noise_filter: on, camera.desired_frames: 16}}" ;;
+    pvs) echo "{name: pvs, set: {features.type: pvs, schedule.blur_sigma_px: [0], features.interaction: current, control.gains: visp, control.noise_filter: off}}" ;;
+    # The default without its pose-error filter and with I* of one exposure (docs/camera.md).
+    lwt-unfiltered) echo "{name: lwt-unfiltered, set: {features.type: lwt, control.noise_filter: off, camera.desired_frames: 1}}" ;;
     # The default dividing a global gain out of each image.
     lwt-gain) echo "{name: lwt-gain, set: {features.type: lwt, features.illumination: gain}}" ;;
     # The default with Tukey's weighting of the error.
@@ -68,12 +68,12 @@ controller_entry() {
 effect_settings() {
   case $1 in
     clean) echo "| lwt pvs lwt-gain" ;;
-    noise-r1) echo "${sensor}1 | lwt pvs" ;;
-    noise-r2) echo "${sensor}2 | lwt pvs" ;;
-    noise-r4) echo "${sensor}4 | lwt pvs" ;;
+    noise-r1) echo "${sensor}1 | lwt pvs lwt-unfiltered" ;;
+    noise-r2) echo "${sensor}2 | lwt pvs lwt-unfiltered" ;;
+    noise-r4) echo "${sensor}4 | lwt pvs lwt-unfiltered" ;;
     latency-1) echo "--set camera.latency_periods=1 | lwt pvs" ;;
     latency-2) echo "--set camera.latency_periods=2 | lwt pvs" ;;
-    noise-r2-latency-1) echo "${sensor}2 --set camera.latency_periods=1 | lwt pvs lwt-filtered" ;;
+    noise-r2-latency-1) echo "${sensor}2 --set camera.latency_periods=1 | lwt pvs lwt-unfiltered" ;;
     distortion-0.2) echo "--set camera.distortion=[-0.2,0,0,0,0] | lwt pvs" ;;
     distortion-0.6) echo "--set camera.distortion=[-0.6,0,0,0,0] | lwt pvs" ;;
     distortion-0.6-undistort) echo "--set camera.distortion=[-0.6,0,0,0,0] --set camera.undistort=true | lwt pvs" ;;

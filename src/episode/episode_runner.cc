@@ -108,7 +108,7 @@ Episode::Episode(const spec::EpisodeSpec& spec, const world::World& world,
   // I* under the scene's nominal lighting (the World's model), at the desired joint angles.
   state_.SetJointPositions(world_, scenario_.desired.q);
   renderer_.Render(world_.model(), state_.data(), world_.camera_id(), request_, desired_);
-  camera_model_.ExposeMean(spec.camera_model.desired_frames, desired_.gray,
+  camera_model_.ExposeMean(spec.camera_model.DesiredExposures(), desired_.gray,
                            request_.depth ? &desired_.depth : nullptr);
   camera_model_.MarkRestart();
   desired_frame_ = vision::Frame{&desired_.gray, request_.depth ? &desired_.depth : nullptr,
@@ -254,6 +254,7 @@ void Episode::Sense() {
   sample.phase_began = servo_.phase_began();
   sample.final_stage = servo_.final_stage();
   sample.within_noise = servo_.CorrectionWithinNoise();
+  sample.filter_settling = servo_.NoiseFilterSettling();
   sample.interrupted = loop_.interrupt && loop_.interrupt->load();
   loop_.previous_pose = w_T_cam;
   servo::UpdateStopHistory(spec_.stop, sample, loop_.history);

@@ -106,7 +106,7 @@ CameraModel::CameraModel(const CameraModelOptions& options, const Intrinsics& in
     : options_(options), intrinsics_(intrinsics) {
   PVSIM_THROW_UNLESS(options.full_well_e >= 0.0 && options.gain > 0.0 &&
                          options.read_noise_gray >= 0.0 && options.latency_periods >= 0 &&
-                         options.frame_every_periods >= 1 && options.desired_frames >= 1 &&
+                         options.frame_every_periods >= 1 && options.desired_frames >= 0 &&
                          options.auto_gain_target >= 0.0 && options.auto_gain_frames > 0.0,
                      options.full_well_e, options.gain, options.read_noise_gray,
                      options.latency_periods, options.frame_every_periods);

@@ -34,8 +34,15 @@ struct CameraModelOptions {
   /// normalised coordinates of the spec's pinhole intrinsics. All 0: a pinhole lens.
   std::array<double, 5> distortion = {0.0, 0.0, 0.0, 0.0, 0.0};
   /// I* is the mean of this many exposures of the desired view (each with its own noise), as a
-  /// reference image is often taught: its noise variance is the sensor's over this number.
-  int desired_frames = 1;
+  /// reference image is often taught: its noise variance is the sensor's over this number. 0:
+  /// kAutoDesiredFrames when the sensor adds noise, else one.
+  int desired_frames = 0;
+  static constexpr int kAutoDesiredFrames = 16;
+  /// The exposures I* is the mean of.
+  int DesiredExposures() const {
+    if (desired_frames > 0) return desired_frames;
+    return AddsNoise() ? kAutoDesiredFrames : 1;
+  }
   /// Resamples each distorted image back onto the pinhole grid before the features (the
   /// undistortion a calibrated pipeline applies); false: features on the image as the lens gives it.
   bool undistort = false;

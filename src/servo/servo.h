@@ -90,6 +90,8 @@ class Servo {
   bool CorrectionWithinNoise() const {
     return Filtering() && filter_.settled() && filter_.EstimateWithinNoise();
   }
+  /// The noise filter is at work and has not settled yet.
+  bool NoiseFilterSettling() const { return Filtering() && !filter_.settled(); }
   /// The noise filter's gain at the last Update (1 when it is not at work).
   double noise_filter_gain() const { return Filtering() ? filter_.gain() : 1.0; }
   /// Zero-mean normalised cross-correlation of s and s* (0 when either is flat): 1 when the

@@ -125,8 +125,10 @@ StopDecision EvaluateStopRules(const StopSpec& rules, const StopHistory& history
                 "the servo's pose estimate, filtered over frames, stayed within its noise (" +
                     Describe(*near) + ")");
   }
+  // A settling noise filter still averages towards the goal, a few frames' worth a frame, while
+  // the noise holds the error's norm up: no stall until it has settled.
   if (sample.final_stage && history.iterations_since_best >= rules.stall_window &&
-      !AtNoiseFloor(rules, history)) {
+      !AtNoiseFloor(rules, history) && !sample.filter_settling) {
     return Stop(Outcome::kStalled,
                 "the error stopped decreasing while the camera kept moving (stop.stall_window)");
   }

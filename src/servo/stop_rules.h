@@ -87,6 +87,9 @@ struct ServoSample {
   // settled, and its estimate cannot be told from 0 at its own uncertainty: the image noise
   // leaves the servo nothing it could still correct.
   bool within_noise = false;
+  // The noise filter is at work and has not settled: it still averages towards where the goal is,
+  // and the error's norm, held up by the noise, says nothing of the progress.
+  bool filter_settling = false;
 };
 
 /// The servo's evidence that it is near the goal, asked for only when its camera has stopped.

@@ -149,8 +149,9 @@ struct EpisodeSpec {
   StartOffset start{Eigen::Vector3d(0.01, 0.01, 0.02), Eigen::Vector3d(5.0, 5.0, 5.0)};
   vision::FeatureSpec features;
   control::ControlSpec control;
-  // Whether the servo filters its pose-error estimate over frames (docs/camera.md); off by default.
-  servo::NoiseFilterMode noise_filter = servo::NoiseFilterMode::kOff;
+  // Whether the servo filters its pose-error estimate over frames (docs/camera.md): by default
+  // when the camera adds noise.
+  servo::NoiseFilterMode noise_filter = servo::NoiseFilterMode::kAuto;
   control::MotionOptions motion;
   LightingSpec lighting;
   ScheduleSpec schedule;

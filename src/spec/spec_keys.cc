@@ -139,8 +139,9 @@ std::vector<KeyRow> CameraModelKeys() {
                         Int(1, 100), "control periods between two captures (the frame period)"),
       PVSIM_SPEC_KEY_AT("camera.distortion", camera_model.distortion, Distortion(),
                         "Brown-Conrady lens distortion, OpenCV's model; all 0: pinhole"),
-      PVSIM_SPEC_KEY_AT("camera.desired_frames", camera_model.desired_frames, Int(1, 1000),
-                        "I* is the mean of this many exposures (noise variance / this)"),
+      PVSIM_SPEC_KEY_AT("camera.desired_frames", camera_model.desired_frames, Int(0, 1000),
+                        "I* is the mean of this many exposures (noise variance / this); 0: 16 "
+                        "when the camera adds shot or read noise, else 1"),
       PVSIM_SPEC_KEY_AT("camera.undistort", camera_model.undistort, Bool(),
                         "resample the distorted image onto the pinhole grid before the features"),
       PVSIM_SPEC_KEY_AT("camera.auto_gain_target", camera_model.auto_gain_target,

@@ -214,7 +214,7 @@ TEST(MakeResultsTest, CameraTableRecountsEveryRateFromTheTrials) {
   if (!fs::is_directory(benchmark)) GTEST_SKIP() << "no camera benchmark committed";
   const std::map<std::string, std::string> controllers = {
       {"LWT-PVS (default)", "lwt"}, {"PVS", "pvs"},
-      {"default, noise filter + I* of 16 exposures", "lwt-filtered"},
+      {"default without the noise filter, I* of one exposure", "lwt-unfiltered"},
       {"default dividing out a gain", "lwt-gain"}, {"default, robust", "lwt-robust"}};
   TemporaryFolder folder("make_results_camera_test");
   const fs::path out = folder.path() / "RESULTS.md";

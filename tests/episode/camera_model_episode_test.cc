@@ -69,8 +69,9 @@ TEST(CameraModelEpisodeTest, ADelayedCameraServesTheFrameItsLogNames) {
 }
 
 TEST(CameraModelEpisodeTest, NoiseIsSeededAndChangesTheErrorByItsVariance) {
+  // I* of one exposure (with noise the default takes the mean of 16), for the variance below.
   const std::vector<std::string> noise = {"camera.full_well_e=10000", "camera.read_noise_gray=2",
-                                          "camera.quantize=true"};
+                                          "camera.quantize=true", "camera.desired_frames=1"};
   const EpisodeLog plain = RunWithFixedTwists({}, 2);
   const EpisodeLog a = RunWithFixedTwists(noise, 2);
   const EpisodeLog b = RunWithFixedTwists(noise, 2);
@@ -319,19 +320,21 @@ TEST(CameraModelEpisodeTest, TheLawMovesALateFramesCorrectionByTheMotionSinceIts
 }
 
 // The realistic camera (shot noise at 10 000 e-, read noise 2, 8 bits, one period of latency) with
-// the noise filter and a 16-exposure I*: the filter follows the camera's motion between the frames'
-// captures and the law acts on its estimate undamped, so the camera ends within a millimetre on
-// every seed (0.13-0.89 mm measured on seeds 1-3; 1.7-3.1 mm when the filter took the step just
-// commanded, held the law's damping and trusted each step whole).
-TEST(CameraModelEpisodeTest, UnderRealisticNoiseAndLatencyTheFilteredServoEndsWithinAMillimetre) {
+// the default servo, which then filters its pose-error estimate over frames and takes I* as the
+// mean of 16 exposures: the filter follows the camera's motion between the frames' captures, the
+// law acts on its estimate undamped, and the stall rule waits for it to settle. The small case
+// passes 0.5 mm / 0.05 deg per axis on every seed (0.21-0.34 mm measured on seeds 1-3); with the
+// filter as first built, 1.7-3.1 mm, and without it (noise_filter off, one exposure of I*) 0.6-1.6.
+TEST(CameraModelEpisodeTest, UnderRealisticNoiseAndLatencyTheDefaultServoPasses) {
   for (const int seed : {1, 2, 3}) {
     testing::LoadedEpisode loaded(
         "scenes/cases/small-lwt-camera.yaml",
         {"seed=" + std::to_string(seed), "camera.full_well_e=10000", "camera.read_noise_gray=2",
-         "camera.quantize=true", "camera.latency_periods=1", "control.noise_filter=on",
-         "camera.desired_frames=16"});
+         "camera.quantize=true", "camera.latency_periods=1", "pass.translation_mm=0.5",
+         "pass.rotation_deg=0.05"});
     const EpisodeResult result = loaded.episode.Run();
-    EXPECT_LT(result.final_error.translation_mm.cwiseAbs().maxCoeff(), 1.0) << seed;
+    EXPECT_TRUE(result.passed) << seed << ": " << result.final_error.translation_mm.transpose()
+                               << " mm, " << result.final_error.rotation_deg.transpose() << " deg";
   }
 }
 

@@ -28,7 +28,7 @@ camera:
   latency_periods: 1
   frame_every_periods: 1
   distortion: [0, 0, 0, 0, 0]
-  desired_frames: 1
+  desired_frames: 0
   undistort: false
   auto_gain_target: 0
   auto_gain_frames: 10
@@ -76,7 +76,7 @@ control:
   max_angular_speed_deg: 30
   chatter_damping: false
   latency_compensation: true
-  noise_filter: off
+  noise_filter: auto
 motion:
   mode: camera
   timestep: 0.002

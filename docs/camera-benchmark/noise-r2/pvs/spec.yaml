@@ -3,12 +3,12 @@
 # --set sweep.levels=3
 # --set sweep.translation_mm=[44,110]
 # --set sweep.rotation_deg=[18.8,47]
-# --set sweep.controllers=[{name: pvs, set: {features.type: pvs, schedule.blur_sigma_px: [0], features.interaction: current, control.gains: visp}}]
+# --set sweep.controllers=[{name: pvs, set: {features.type: pvs, schedule.blur_sigma_px: [0], features.interaction: current, control.gains: visp, control.noise_filter: off}}]
 # --set camera.full_well_e=10000
 # --set camera.quantize=true
 # --set camera.read_noise_gray=2
 seed: 1
-scene: "/work/wt-camerabench5/scenes/ur10e_target.xml"
+scene: "/work/wt-depth/scenes/ur10e_target.xml"
 arm: ""
 arm_home: []
 arm_base:
@@ -27,12 +27,16 @@ camera:
   latency_periods: 0
   frame_every_periods: 1
   distortion: [0, 0, 0, 0, 0]
-  desired_frames: 1
+  desired_frames: 0
   undistort: false
   auto_gain_target: 0
   auto_gain_frames: 10
+  exposure_s: 0
+  exposure_subframes: 8
+  readout_s: 0
+  readout_bands: 8
 target:
-  texture: "/work/wt-camerabench5/textures/chelsea.png"
+  texture: "/work/wt-depth/textures/chelsea.png"
   depth: 0.8
 start:
   translation: [0.01, 0.01, 0.02]
@@ -70,7 +74,8 @@ control:
   max_linear_speed: 0.25
   max_angular_speed_deg: 30
   chatter_damping: false
-  noise_filter: off
+  latency_compensation: true
+  noise_filter: auto
 motion:
   mode: camera
   timestep: 0.002
@@ -111,6 +116,7 @@ stop:
   min_step_deg: 0.0005
   stagnation_window: 10
   stall_window: 100
+  joint_limit_window: 100
   min_similarity: 0.99
   settle_correction_mm: 0.05
   settle_correction_deg: 0.005
@@ -132,6 +138,7 @@ sweep:
     - name: "pvs"
       set:
         control.gains: visp
+        control.noise_filter: off
         features.interaction: current
         features.type: pvs
         schedule.blur_sigma_px: [0]

@@ -49,7 +49,7 @@ control:
   max_angular_speed_deg: 15
   chatter_damping: true
   latency_compensation: false
-  noise_filter: auto
+  noise_filter: off
 motion:
   mode: kinematic
   timestep: 0.001

@@ -3,7 +3,7 @@
 # --set sweep.levels=3
 # --set sweep.translation_mm=[44,110]
 # --set sweep.rotation_deg=[18.8,47]
-# --set sweep.controllers=[{name: lwt-filtered, set: {features.type: lwt, control.noise_filter: on, camera.desired_frames: 16}}]
+# --set sweep.controllers=[{name: lwt-unfiltered, set: {features.type: lwt, control.noise_filter: off, camera.desired_frames: 1}}]
 # --set camera.full_well_e=10000
 # --set camera.quantize=true
 # --set camera.read_noise_gray=2
@@ -28,7 +28,7 @@ camera:
   latency_periods: 1
   frame_every_periods: 1
   distortion: [0, 0, 0, 0, 0]
-  desired_frames: 1
+  desired_frames: 0
   undistort: false
   auto_gain_target: 0
   auto_gain_frames: 10
@@ -76,7 +76,7 @@ control:
   max_angular_speed_deg: 30
   chatter_damping: false
   latency_compensation: true
-  noise_filter: off
+  noise_filter: auto
 motion:
   mode: camera
   timestep: 0.002
@@ -136,8 +136,8 @@ sweep:
   levels: 3
   random_lighting: false
   controllers:
-    - name: "lwt-filtered"
+    - name: "lwt-unfiltered"
       set:
-        camera.desired_frames: 16
-        control.noise_filter: on
+        camera.desired_frames: 1
+        control.noise_filter: off
         features.type: lwt
