@@ -200,7 +200,6 @@ void Episode::Reset(EpisodeObserver* observer, const std::atomic<bool>* interrup
   loop_.started = true;
   loop_.k = 0;
   loop_.result = EpisodeResult{};
-  loop_.previous_pose = motion_->CameraPose(data);
   loop_.previous_step.setZero();
   loop_.history = servo::StopHistory{};
   loop_.decision = servo::StopDecision{};
@@ -239,14 +238,14 @@ void Episode::Sense() {
   sample.iteration = k;
   sample.error_norm = servo_.error_norm();
   sample.error_rms = servo_.error_rms();
-  const Eigen::Isometry3d w_T_cam = motion_->CameraPose(data);
+  const Eigen::Isometry3d& w_T_cam = loop_.sensed_poses[k];
   record.pose_error = MakePoseErrorReport(scenario_.w_T_desired, w_T_cam);
   sample.coverage = TargetCoverage(world_, scenario_, w_T_cam);
   if (k == 0) {
     loop_.result.initial_error = record.pose_error;
     loop_.result.initial_error_norm = sample.error_norm;
   }
-  const Eigen::Isometry3d& previous_pose = loop_.previous_pose;
+  const Eigen::Isometry3d& previous_pose = loop_.sensed_poses[k > 0 ? k - 1 : 0];
   sample.step_mm = (w_T_cam.translation() - previous_pose.translation()).norm() * 1e3;
   sample.step_deg =
       ThetaUFromRotation(previous_pose.linear().transpose() * w_T_cam.linear()).norm() * kRadToDeg;
@@ -256,7 +255,6 @@ void Episode::Sense() {
   sample.within_noise = servo_.CorrectionWithinNoise();
   sample.filter_settling = servo_.NoiseFilterSettling();
   sample.interrupted = loop_.interrupt && loop_.interrupt->load();
-  loop_.previous_pose = w_T_cam;
   servo::UpdateStopHistory(spec_.stop, sample, loop_.history);
   loop_.decision = servo::EvaluateStopRules(spec_.stop, loop_.history, sample,
                                             [this] { return NearGoalEvidence(); });

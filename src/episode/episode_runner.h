@@ -132,11 +132,10 @@ class Episode {
     const std::atomic<bool>* interrupt = nullptr;
     int k = 0;               // the iteration sensed last
     IterationRecord record;  // of iteration k
-    Eigen::Isometry3d previous_pose = Eigen::Isometry3d::Identity();
     Vector6d previous_step = Vector6d::Zero();
     // The camera's pose at each iteration's sensing (max_iterations + 1), as the arm's joints
-    // measure it, and the capture iteration of the frame the servo got last: the camera's motion
-    // between two frames' captures.
+    // measure it, and the capture iteration of the frame the servo got last: the camera's step
+    // between two iterations (the log's step_mm, step_deg) and between two frames' captures.
     std::vector<Eigen::Isometry3d> sensed_poses;
     int previous_frame_iteration = 0;
     servo::StopHistory history;
