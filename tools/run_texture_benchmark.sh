@@ -74,7 +74,7 @@ controller_entry() {
 light_args() {
   case $1 in
     nominal) ;;
-    varying) echo "--set lighting.preset=thesis-variation --set features.illumination=cubic" ;;
+    varying) echo "--set lighting.preset=thesis-variation --set features.illumination=quintic" ;;
     *) echo "$0: -l: unknown light '$1' (expected nominal or varying)" >&2; exit 2 ;;
   esac
 }

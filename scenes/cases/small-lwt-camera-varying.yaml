@@ -11,9 +11,9 @@ start:
   rotation: rxyz
 features:
   type: lwt
-  # pvsim's illumination compensation (beyond the thesis): a cubic gain field I ≈ g·I* is fitted and
-  # divided out of each image first; without it every varying case fails (docs/RESULTS.md).
-  illumination: cubic
+  # pvsim's illumination compensation (beyond the thesis): a quintic gain field I ≈ g·I* is fitted
+  # and divided out of each image first; without it every varying case fails (docs/RESULTS.md).
+  illumination: quintic
 control:
   # pvsim's default gains: λ = 15/s at T = 0.04 s; μ = 0.01 until the damped phase stalls, then 1e-4,
   # in each scale-space stage (docs/method.md#control-law).

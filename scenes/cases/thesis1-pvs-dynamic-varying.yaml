@@ -13,9 +13,9 @@ features:
   type: pvs
   # ViSP's classical PVS: L at the current image (pvsim's default is the mean of I's and I*'s).
   interaction: current
-  # pvsim's illumination compensation (beyond the thesis): a cubic gain field I ≈ g·I* is fitted and
-  # divided out of each image first; without it every varying case fails (docs/RESULTS.md).
-  illumination: cubic
+  # pvsim's illumination compensation (beyond the thesis): a quintic gain field I ≈ g·I* is fitted
+  # and divided out of each image first; without it every varying case fails (docs/RESULTS.md).
+  illumination: quintic
 control:
   # ViSP's schedule at half its gain: λ·T = 0.6 per update keeps the arm's servos out of torque limits.
   gains: visp

@@ -222,7 +222,8 @@ std::vector<KeyRow> FeatureKeys() {
                      "z-score each subband (cancels light gain/offset)"),
       PVSIM_SPEC_KEY(
           features.illumination, Enum<IlluminationModel>(),
-          "gain field I = g*I* divided out of I first: none, gain, planar, quadratic, cubic"),
+          "gain field I = g*I* divided out of I at the sharp stage (one gain at the blurred "
+          "ones): none, gain, planar, quadratic, cubic, quartic, quintic (polynomial degree 0-5)"),
       PVSIM_SPEC_KEY(features.robust, Enum<vision::RobustEstimator>(),
                      "M-estimator weighting of the error in H and g: none, or tukey (Tukey's "
                      "biweight, MAD scale)"),

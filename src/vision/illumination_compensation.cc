@@ -1,9 +1,8 @@
 // Least-squares fit of a polynomial gain field between two images, and its division.
 #include "vision/illumination_compensation.h"
 
-#include <Eigen/Cholesky>
-
 #include <algorithm>
+#include <cmath>
 
 #include "core/errors.h"
 #include "vision/robust_weighting.h"
@@ -11,30 +10,43 @@
 namespace pvsim::vision {
 namespace {
 
-// The monomials of degree ≤ 3 in x, y at one point, by degree; only the first `terms` are used.
-inline void Basis(double x, double y, double* phi) {
-  phi[0] = 1.0;
-  phi[1] = x;
-  phi[2] = y;
-  phi[3] = x * x;
-  phi[4] = x * y;
-  phi[5] = y * y;
-  phi[6] = x * x * x;
-  phi[7] = x * x * y;
-  phi[8] = x * y * y;
-  phi[9] = y * y * y;
-}
+constexpr int kMaxMomentPower = 2 * IlluminationCompensation::kMaxDegree;
+
+// The index of the monomial x^i y^j among the basis's terms: by degree i + j and, within a degree,
+// by falling powers of x (1, x, y, x², xy, y², …).
+constexpr int Monomial(int i, int j) { return (i + j) * (i + j + 1) / 2 + j; }
 
 // The refits sample every kRefitStride-th pixel of every kRefitStride-th row of the region: a
-// field of at most ten terms needs far fewer pixels than the region has, and the weighting's
+// field of at most 21 terms needs far fewer pixels than the region has, and the weighting's
 // medians are the refits' main cost (a full-resolution refit took about 3 ms a frame).
 constexpr int kRefitStride = 4;
 
 Eigen::Index RefitSamples(int extent) { return (extent + kRefitStride - 1) / kRefitStride; }
 
 int TermsOfDegree(int degree) {
-  PVSIM_THROW_UNLESS(degree >= 0 && degree <= 3, degree);
+  PVSIM_THROW_UNLESS(degree >= 0 && degree <= IlluminationCompensation::kMaxDegree, degree);
   return (degree + 1) * (degree + 2) / 2;
+}
+
+// Rows 0 … powers of `coordinates`' powers 0 … powers - 1, one column per coordinate.
+Eigen::MatrixXd Powers(const Eigen::VectorXd& coordinates, int powers) {
+  Eigen::MatrixXd table(powers, coordinates.size());
+  for (Eigen::Index c = 0; c < coordinates.size(); ++c) {
+    table(0, c) = 1.0;
+    for (int p = 1; p < powers; ++p) table(p, c) = table(p - 1, c) * coordinates[c];
+  }
+  return table;
+}
+
+// Unused terms get an identity row so that one fixed-size solve serves every degree.
+void PadUnusedTerms(int terms, IlluminationCompensation::GainMatrix& A,
+                    IlluminationCompensation::GainVector& b) {
+  for (int i = terms; i < IlluminationCompensation::kMaxTerms; ++i) {
+    A.row(i).setZero();
+    A.col(i).setZero();
+    A(i, i) = 1.0;
+    b[i] = 0.0;
+  }
 }
 
 }  // namespace
@@ -49,11 +61,22 @@ IlluminationCompensation::IlluminationCompensation(const Intrinsics& intrinsics,
                                                    int border, int robust_refits,
                                                    double min_scale)
     : intrinsics_(intrinsics),
+      degree_(degree),
       terms_(TermsOfDegree(degree)),
       border_(border),
-      robust_refits_(robust_refits) {
+      robust_refits_(robust_refits),
+      scale_(std::max(0.5 * intrinsics.width / intrinsics.fx,
+                      0.5 * intrinsics.height / intrinsics.fy)),
+      row_moments_(Eigen::VectorXd::Zero(degree + 1)),
+      row_gain_(Eigen::VectorXd::Zero(degree + 1)) {
   PVSIM_THROW_UNLESS(2 * border < intrinsics.width && 2 * border < intrinsics.height, border);
   PVSIM_THROW_UNLESS(robust_refits >= 0, robust_refits);
+  const Intrinsics& k = intrinsics_;
+  Eigen::VectorXd x(k.width), y(k.height);
+  for (int u = 0; u < k.width; ++u) x[u] = (u - k.cx) / k.fx / scale_;
+  for (int v = 0; v < k.height; ++v) y[v] = (v - k.cy) / k.fy / scale_;
+  x_powers_ = Powers(x, 2 * degree + 1);
+  y_powers_ = Powers(y, 2 * degree + 1);
   coefficients_[0] = 1.0;
   if (robust_refits_ > 0) {
     const Eigen::Index pixels = RefitSamples(intrinsics.width - 2 * border) *
@@ -65,30 +88,84 @@ IlluminationCompensation::IlluminationCompensation(const Intrinsics& intrinsics,
 
 IlluminationCompensation::~IlluminationCompensation() = default;
 
-double IlluminationCompensation::GainAt(double x, double y) const {
-  double phi[kMaxTerms];
-  Basis(x, y, phi);
-  double gain = 0.0;
-  for (int i = 0; i < terms_; ++i) gain += coefficients_[i] * phi[i];
-  return gain;
+IlluminationCompensation::GainVector IlluminationCompensation::coefficients() const {
+  GainVector normalised = coefficients_;
+  for (int i = 0; i <= degree_; ++i) {
+    for (int j = 0; i + j <= degree_; ++j) normalised[Monomial(i, j)] /= std::pow(scale_, i + j);
+  }
+  return normalised;
 }
 
-void IlluminationCompensation::FitGainField(const GrayImage& current, const GrayImage& desired,
-                                            const TukeyWeighting* weighting) {
-  const Intrinsics& k = intrinsics_;
+void IlluminationCompensation::PrepareDesired(const GrayImage& desired) {
+  if (desired_.rows() == desired.rows() && desired_.cols() == desired.cols() &&
+      desired_ == desired) {
+    return;
+  }
+  desired_ = desired;
+  // Σ I*² x^p y^q over the region for p, q ≤ 2·degree, through each row's moments in x.
+  Eigen::Matrix<double, kMaxMomentPower + 1, kMaxMomentPower + 1> moments;
+  moments.setZero();
+  Eigen::Matrix<double, kMaxMomentPower + 1, 1> row;
+  const int powers = 2 * degree_ + 1;
+  for (Eigen::Index v = border_; v < desired.rows() - border_; ++v) {
+    row.setZero();
+    for (Eigen::Index u = border_; u < desired.cols() - border_; ++u) {
+      const double weight = desired(v, u) * desired(v, u);
+      for (int p = 0; p < powers; ++p) row[p] += x_powers_(p, u) * weight;
+    }
+    for (int p = 0; p < powers; ++p) {
+      for (int q = 0; q < powers; ++q) moments(p, q) += y_powers_(q, v) * row[p];
+    }
+  }
+  GainMatrix A = GainMatrix::Zero();
+  GainVector unused = GainVector::Zero();
+  for (int i = 0; i <= degree_; ++i) {
+    for (int j = 0; i + j <= degree_; ++j) {
+      for (int k = 0; k <= degree_; ++k) {
+        for (int l = 0; k + l <= degree_; ++l) A(Monomial(i, j), Monomial(k, l)) = moments(i + k, j + l);
+      }
+    }
+  }
+  PadUnusedTerms(terms_, A, unused);
+  plain_solver_.compute(A);
+  plain_fit_ok_ = plain_solver_.info() == Eigen::Success && A(0, 0) > 0.0;
+}
+
+void IlluminationCompensation::FitGainField(const GrayImage& current) {
+  GainVector b = GainVector::Zero();
+  for (Eigen::Index v = border_; v < current.rows() - border_; ++v) {
+    row_moments_.setZero();
+    for (Eigen::Index u = border_; u < current.cols() - border_; ++u) {
+      const double product = desired_(v, u) * current(v, u);
+      for (int i = 0; i <= degree_; ++i) row_moments_[i] += x_powers_(i, u) * product;
+    }
+    for (int i = 0; i <= degree_; ++i) {
+      for (int j = 0; i + j <= degree_; ++j) b[Monomial(i, j)] += y_powers_(j, v) * row_moments_[i];
+    }
+  }
+  if (plain_fit_ok_) {
+    coefficients_ = plain_solver_.solve(b);
+  } else {
+    coefficients_.setZero();
+    coefficients_[0] = 1.0;
+  }
+}
+
+void IlluminationCompensation::RefitGainField(const GrayImage& current,
+                                              const TukeyWeighting& weighting) {
   GainMatrix A = GainMatrix::Zero();
   GainVector b = GainVector::Zero();
   double phi[kMaxTerms];
-  const double* weights = weighting ? weighting->weights().data() : nullptr;
-  const int stride = weighting ? kRefitStride : 1;
+  const double* weights = weighting.weights().data();
   Eigen::Index pixel = 0;
-  for (Eigen::Index v = border_; v < current.rows() - border_; v += stride) {
-    const double y = (v - k.cy) / k.fy;
-    for (Eigen::Index u = border_; u < current.cols() - border_; u += stride, ++pixel) {
-      const double weight = weights ? weights[pixel] : 1.0;
+  for (Eigen::Index v = border_; v < current.rows() - border_; v += kRefitStride) {
+    for (Eigen::Index u = border_; u < current.cols() - border_; u += kRefitStride, ++pixel) {
+      const double weight = weights[pixel];
       if (weight == 0.0) continue;
-      Basis((u - k.cx) / k.fx, y, phi);
-      const double reference = desired(v, u);
+      for (int i = 0; i <= degree_; ++i) {
+        for (int j = 0; i + j <= degree_; ++j) phi[Monomial(i, j)] = x_powers_(i, u) * y_powers_(j, v);
+      }
+      const double reference = desired_(v, u);
       for (int i = 0; i < terms_; ++i) {
         const double a_i = weight * phi[i] * reference;
         b[i] += a_i * current(v, u);
@@ -97,13 +174,7 @@ void IlluminationCompensation::FitGainField(const GrayImage& current, const Gray
     }
   }
   A = A.selfadjointView<Eigen::Lower>();
-  // Unused terms get an identity row so that one fixed-size solve serves every degree.
-  for (int i = terms_; i < kMaxTerms; ++i) {
-    A.row(i).setZero();
-    A.col(i).setZero();
-    A(i, i) = 1.0;
-    b[i] = 0.0;
-  }
+  PadUnusedTerms(terms_, A, b);
   const Eigen::LDLT<GainMatrix> solver(A);
   if (solver.info() == Eigen::Success && A(0, 0) > 0.0) {
     coefficients_ = solver.solve(b);
@@ -113,14 +184,28 @@ void IlluminationCompensation::FitGainField(const GrayImage& current, const Gray
   }
 }
 
-void IlluminationCompensation::ComputeResidual(const GrayImage& current,
-                                               const GrayImage& desired) {
-  const Intrinsics& k = intrinsics_;
+void IlluminationCompensation::RowPolynomial(Eigen::Index v) {
+  for (int i = 0; i <= degree_; ++i) {
+    double sum = 0.0;
+    for (int j = 0; i + j <= degree_; ++j) sum += coefficients_[Monomial(i, j)] * y_powers_(j, v);
+    row_gain_[i] = sum;
+  }
+}
+
+double IlluminationCompensation::RowGainAt(Eigen::Index u) const {
+  if (degree_ == 0) return row_gain_[0];
+  const double x = x_powers_(1, u);
+  double gain = row_gain_[degree_];
+  for (int i = degree_ - 1; i >= 0; --i) gain = gain * x + row_gain_[i];
+  return gain;
+}
+
+void IlluminationCompensation::ComputeResidual(const GrayImage& current) {
   Eigen::Index pixel = 0;
   for (Eigen::Index v = border_; v < current.rows() - border_; v += kRefitStride) {
-    const double y = (v - k.cy) / k.fy;
+    RowPolynomial(v);
     for (Eigen::Index u = border_; u < current.cols() - border_; u += kRefitStride, ++pixel) {
-      residual_[pixel] = current(v, u) - GainAt((u - k.cx) / k.fx, y) * desired(v, u);
+      residual_[pixel] = current(v, u) - RowGainAt(u) * desired_(v, u);
     }
   }
 }
@@ -131,26 +216,25 @@ void IlluminationCompensation::Compensate(const GrayImage& current, const GrayIm
                      current.rows(), desired.rows(), current.cols(), desired.cols());
   PVSIM_THROW_UNLESS(compensated.rows() == current.rows() && compensated.cols() == current.cols(),
                      compensated.rows(), compensated.cols());
-  PVSIM_THROW_UNLESS(!weighting_ || (current.rows() == intrinsics_.height &&
-                                      current.cols() == intrinsics_.width),
+  PVSIM_THROW_UNLESS(current.rows() == intrinsics_.height && current.cols() == intrinsics_.width,
                      current.rows(), current.cols());
-  FitGainField(current, desired, nullptr);
+  PrepareDesired(desired);
+  FitGainField(current);
   // The refits stop early once the field no longer moves.
   constexpr double kSettledChange = 1e-7;
   for (int refit = 0; refit < robust_refits_; ++refit) {
     const GainVector previous = coefficients_;
-    ComputeResidual(current, desired);
+    ComputeResidual(current);
     weighting_->Compute(residual_);
-    FitGainField(current, desired, weighting_.get());
+    RefitGainField(current, *weighting_);
     if ((coefficients_ - previous).cwiseAbs().maxCoeff() < kSettledChange) break;
   }
   // Gains below this are not lighting but a fit gone wrong (e.g. a dark image); they are clamped.
   constexpr double kMinimumGain = 0.2;
-  const Intrinsics& k = intrinsics_;
   for (Eigen::Index v = 0; v < current.rows(); ++v) {
-    const double y = (v - k.cy) / k.fy;
+    RowPolynomial(v);
     for (Eigen::Index u = 0; u < current.cols(); ++u) {
-      compensated(v, u) = current(v, u) / std::max(GainAt((u - k.cx) / k.fx, y), kMinimumGain);
+      compensated(v, u) = current(v, u) / std::max(RowGainAt(u), kMinimumGain);
     }
   }
 }

@@ -53,8 +53,15 @@ TEST(IlluminationCompensationTest, EachDegreeUndoesItsOwnGainField) {
       },
       [](double x, double y) {
         return 1.0 + 0.2 * x + 3.0 * x * x * y - 4.0 * y * y * y + 2.0 * x * y * y;
+      },
+      [](double x, double y) {
+        return 1.0 - 0.3 * y + 1.5 * x * x - 6.0 * x * x * x * y + 8.0 * y * y * y * y;
+      },
+      [](double x, double y) {
+        return 1.1 + 0.4 * x * y + 20.0 * std::pow(x, 5) - 12.0 * x * x * std::pow(y, 3) +
+               9.0 * x * std::pow(y, 4);
       }};
-  for (int degree = 0; degree <= 3; ++degree) {
+  for (int degree = 0; degree <= IlluminationCompensation::kMaxDegree; ++degree) {
     IlluminationCompensation compensation(k, degree, 4);
     GrayImage compensated(k.height, k.width);
     compensation.Compensate(Relit(reference, k, gains[degree]), reference, compensated);
@@ -80,13 +87,40 @@ TEST(IlluminationCompensationTest, HigherDegreesTrackASpotLikeBumpBetter) {
   };
   const GrayImage lit = Relit(reference, k, spot);
   double previous = RmsDifference(lit, reference, 4);
-  for (int degree = 0; degree <= 3; ++degree) {
+  for (int degree = 0; degree <= IlluminationCompensation::kMaxDegree; ++degree) {
     IlluminationCompensation compensation(k, degree, 4);
     GrayImage compensated(k.height, k.width);
     compensation.Compensate(lit, reference, compensated);
     const double residual = RmsDifference(compensated, reference, 4);
     EXPECT_LT(residual, previous) << "degree " << degree;
     previous = residual;
+  }
+}
+
+// The scenes' wrist camera: 320 × 240 px over 15.7° vertically, where the normalised coordinates
+// span only ±0.18 and x⁵ ≈ 2e-4 at the edges. The field is recovered term by term all the same, and
+// a new I* replaces the old one's factorisation.
+TEST(IlluminationCompensationTest, AQuinticFieldIsRecoveredOverANarrowFieldOfView) {
+  const Intrinsics k = Intrinsics::FromFovy(320, 240, 15.70662660395644 * M_PI / 180.0);
+  const auto quintic = [](double x, double y) {
+    return 1.2 + 0.5 * x - 0.7 * y + 3.0 * x * y + 40.0 * std::pow(x, 3) +
+           2000.0 * std::pow(x, 4) * y - 1500.0 * std::pow(y, 5);
+  };
+  IlluminationCompensation compensation(k, 5, 10);
+  GrayImage compensated(k.height, k.width);
+  for (unsigned seed : {7u, 8u}) {
+    const GrayImage reference = RandomTexture(k, seed);
+    compensation.Compensate(Relit(reference, k, quintic), reference, compensated);
+    EXPECT_LT(RmsDifference(compensated, reference, 0), 1e-8) << "I* of seed " << seed;
+    const IlluminationCompensation::GainVector c = compensation.coefficients();
+    EXPECT_NEAR(c[0], 1.2, 1e-9);
+    EXPECT_NEAR(c[1], 0.5, 1e-7);   // x
+    EXPECT_NEAR(c[2], -0.7, 1e-7);  // y
+    EXPECT_NEAR(c[4], 3.0, 1e-5);   // x·y
+    EXPECT_NEAR(c[6], 40.0, 1e-3);  // x³
+    EXPECT_NEAR(c[16], 2000.0, 1.0);   // x⁴y
+    EXPECT_NEAR(c[20], -1500.0, 1.0);  // y⁵
+    EXPECT_NEAR(c[3], 0.0, 1e-5);      // x², absent
   }
 }
 
