@@ -239,7 +239,7 @@ def texture_section(folder, out_path, root):
         "default); *LWT-PVS, estimated depth* the default with `features.depth: estimated` (the target plane "
         "estimated online from the images and the commanded steps, docs/method.md; not the default); "
         "*LWT-PVS, rendered depth* the default with the renderer's true depth in L (`features.depth: "
-        "rendered`: what a perfect depth gives, which a camera does not have). A dash: not run. Varying light: the thesis-variation preset with cubic illumination compensation for "
+        "rendered`: what a perfect depth gives, which a camera does not have). A dash: not run. Varying light: the thesis-variation preset with quintic illumination compensation for "
         "every controller. Rate in % (95 % Wilson interval) over the reachable starts, n per level; "
         "*iter. / s* is the median number of iterations and the median wall time (s, per episode, the "
         "sweep's own clock: two episodes at a time on the 2-core machine, under the load of the day) of the "

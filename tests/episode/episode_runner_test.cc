@@ -148,6 +148,18 @@ TEST(EpisodeRunnerTest, SmallCasesUnderVaryingLightPassWithCompensation) {
   }
 }
 
+// Under the moving spot a cubic gain field leaves a smooth misfit that correlates with the image's
+// gradients, and the camera settles off the goal along the weakly observed direction (0.34 mm
+// here); the case's quintic field fits the spot down to the rendering's quantisation, and thesis-1
+// ends within the nominal tolerance.
+TEST(EpisodeRunnerTest, AQuinticGainFieldRemovesTheSpotsBiasFromThesis1) {
+  const std::string spec = "scenes/cases/thesis1-lwt-camera-varying.yaml";
+  const EpisodeResult quintic = RunSpec(spec).result;
+  ExpectPassedWithin(quintic, 0.1, 0.01);
+  const EpisodeResult cubic = RunSpec(spec, {"features.illumination=cubic"}).result;
+  EXPECT_GT(cubic.final_error.translation_mm.cwiseAbs().maxCoeff(), 0.2);
+}
+
 TEST(EpisodeRunnerTest, VaryingLightWithoutCompensationFails) {
   const EpisodeResult result =
       RunSpec("scenes/cases/small-lwt-camera-varying.yaml", {"features.illumination=none"}).result;

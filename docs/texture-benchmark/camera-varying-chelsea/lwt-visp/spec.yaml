@@ -5,26 +5,52 @@
 # --set sweep.rotation_deg=[28.2,47]
 # --set target.texture=textures/chelsea.png
 # --set motion.mode=camera
-# --set sweep.controllers=[{name: lwt, set: {features.type: lwt}}]
+# --set sweep.controllers=[{name: lwt-visp, set: {features.type: lwt, control.gains: visp}}]
 # --set lighting.preset=thesis-variation
-# --set features.illumination=cubic
+# --set features.illumination=quintic
 seed: 1
-scene: "/work/wt-basin/scenes/ur10e_target.xml"
+scene: "/work/wt-depth/scenes/ur10e_target.xml"
 arm: ""
+arm_home: []
+arm_base:
+  translation: [0, 0, 0]
+  rpy_deg: [0, 0, 0]
 camera:
   name: "wrist_camera"
   width: 320
   height: 240
   fovy_deg: 15.70662660395644
   psf_sigma_px: 2
+  full_well_e: 0
+  gain: 1
+  read_noise_gray: 0
+  quantize: false
+  latency_periods: 0
+  frame_every_periods: 1
+  distortion: [0, 0, 0, 0, 0]
+  desired_frames: 0
+  undistort: false
+  auto_gain_target: 0
+  auto_gain_frames: 10
+  exposure_s: 0
+  exposure_subframes: 8
+  readout_s: 0
+  readout_bands: 8
 target:
-  texture: "/work/wt-basin/textures/chelsea.png"
+  texture: "/work/wt-depth/textures/chelsea.png"
   depth: 0.8
 start:
   translation: [0.01, 0.01, 0.02]
   rotation_deg: [5, 5, 5]
   frame: object
   rotation: rxyz
+occluder:
+  share: 0
+  height_m: 0.3
+  enter_s: 1
+  slide_s: 1
+  leave_s: 0
+  gray: 0.3
 features:
   type: lwt
   border: 10
@@ -36,23 +62,31 @@ features:
   subbands: [A2, H2, V2, D2, H1, V1, D1]
   weights: [1, 1, 1, 1, 1, 1, 1]
   normalize: false
-  illumination: cubic
+  illumination: quintic
+  robust: none
+  robust_min_scale: 0.1
+  robust_refits: 0
 control:
   law: lm
-  gains: visp
+  gains: adaptive
   lambda: 15
   mu: 0.01
   period: 0.04
   max_linear_speed: 0.25
   max_angular_speed_deg: 30
   chatter_damping: false
+  latency_compensation: true
+  noise_filter: auto
 motion:
   mode: camera
   timestep: 0.002
   servo: position
   gravity_compensation: true
+  inertia_feedforward: true
   dls_damping: 0.01
   manipulability_threshold: 0.01
+  clearance: 0.06
+  clearance_gain: 2
 lighting:
   preset: thesis-variation
   changes: []
@@ -75,6 +109,7 @@ schedule:
   block_per_sigma: 1
   surround_ratio: 3
   late_gains_when_sharp: false
+  normalize_contrast: false
 stop:
   max_iterations: 1000
   error_threshold: 0
@@ -82,6 +117,7 @@ stop:
   min_step_deg: 0.0005
   stagnation_window: 10
   stall_window: 100
+  joint_limit_window: 100
   min_similarity: 0.99
   settle_correction_mm: 0.05
   settle_correction_deg: 0.005
@@ -100,6 +136,7 @@ sweep:
   levels: 2
   random_lighting: false
   controllers:
-    - name: "lwt"
+    - name: "lwt-visp"
       set:
+        control.gains: visp
         features.type: lwt

@@ -7,7 +7,7 @@
 # --set motion.mode=camera
 # --set sweep.controllers=[{name: lwt, set: {features.type: lwt}}]
 # --set lighting.preset=thesis-variation
-# --set features.illumination=cubic
+# --set features.illumination=quintic
 seed: 1
 scene: "/work/wt-depth/scenes/ur10e_target.xml"
 arm: ""
@@ -28,10 +28,14 @@ camera:
   latency_periods: 0
   frame_every_periods: 1
   distortion: [0, 0, 0, 0, 0]
-  desired_frames: 1
+  desired_frames: 0
   undistort: false
   auto_gain_target: 0
   auto_gain_frames: 10
+  exposure_s: 0
+  exposure_subframes: 8
+  readout_s: 0
+  readout_bands: 8
 target:
   texture: "/work/wt-depth/textures/rocket.png"
   depth: 0.8
@@ -58,7 +62,7 @@ features:
   subbands: [A2, H2, V2, D2, H1, V1, D1]
   weights: [1, 1, 1, 1, 1, 1, 1]
   normalize: false
-  illumination: cubic
+  illumination: quintic
   robust: none
   robust_min_scale: 0.1
   robust_refits: 0
@@ -71,7 +75,8 @@ control:
   max_linear_speed: 0.25
   max_angular_speed_deg: 30
   chatter_damping: false
-  noise_filter: off
+  latency_compensation: true
+  noise_filter: auto
 motion:
   mode: camera
   timestep: 0.002
@@ -112,6 +117,7 @@ stop:
   min_step_deg: 0.0005
   stagnation_window: 10
   stall_window: 100
+  joint_limit_window: 100
   min_similarity: 0.99
   settle_correction_mm: 0.05
   settle_correction_deg: 0.005
