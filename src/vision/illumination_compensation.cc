@@ -67,6 +67,7 @@ IlluminationCompensation::IlluminationCompensation(const Intrinsics& intrinsics,
       robust_refits_(robust_refits),
       scale_(std::max(0.5 * intrinsics.width / intrinsics.fx,
                       0.5 * intrinsics.height / intrinsics.fy)),
+      desired_(GrayImage::Zero(intrinsics.height, intrinsics.width)),
       row_moments_(Eigen::VectorXd::Zero(degree + 1)),
       row_gain_(Eigen::VectorXd::Zero(degree + 1)) {
   PVSIM_THROW_UNLESS(2 * border < intrinsics.width && 2 * border < intrinsics.height, border);

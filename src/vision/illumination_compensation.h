@@ -97,7 +97,7 @@ class IlluminationCompensation {
   double scale_;
   Eigen::MatrixXd x_powers_;  // (2·degree + 1) × width: column u holds 1, x_u, x_u², …
   Eigen::MatrixXd y_powers_;  // (2·degree + 1) × height
-  GrayImage desired_;         // the I* the plain fit's factorisation belongs to
+  GrayImage desired_;         // the I* the plain fit's factorisation belongs to (black at first)
   bool plain_fit_ok_ = false;
   Eigen::LDLT<GainMatrix> plain_solver_;
   Eigen::VectorXd row_moments_;  // degree + 1

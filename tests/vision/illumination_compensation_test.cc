@@ -128,11 +128,13 @@ TEST(IlluminationCompensationTest, CompensateAllocatesNothing) {
   const Intrinsics k = TestCamera();
   const GrayImage reference = RandomTexture(k, 4);
   const GrayImage lit = Relit(reference, k, [](double x, double) { return 1.2 + x; });
-  IlluminationCompensation compensation(k, 3, 4);
+  IlluminationCompensation compensation(k, 5, 4);
   GrayImage compensated(k.height, k.width);
-  compensation.Compensate(lit, reference, compensated);
   ASSERT_TRUE(testing::AllocationGuard::counter_installed());
+  // The first call takes the new I* and factors its normal matrix, the second reuses them: neither
+  // allocates, as the servo's first frame and every later one do not.
   testing::AllocationGuard guard;
+  compensation.Compensate(lit, reference, compensated);
   compensation.Compensate(lit, reference, compensated);
   EXPECT_EQ(guard.allocations(), 0);
 }
