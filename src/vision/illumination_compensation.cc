@@ -38,15 +38,10 @@ Eigen::MatrixXd Powers(const Eigen::VectorXd& coordinates, int powers) {
   return table;
 }
 
-// Unused terms get an identity row so that one fixed-size solve serves every degree.
-void PadUnusedTerms(int terms, IlluminationCompensation::GainMatrix& A,
-                    IlluminationCompensation::GainVector& b) {
-  for (int i = terms; i < IlluminationCompensation::kMaxTerms; ++i) {
-    A.row(i).setZero();
-    A.col(i).setZero();
-    A(i, i) = 1.0;
-    b[i] = 0.0;
-  }
+// Unused terms get a unit diagonal so that one fixed-size solve serves every degree; their rows
+// and columns of A, and their entries of b, are left at 0 by the fits, so they solve to 0.
+void PadUnusedTerms(int terms, IlluminationCompensation::GainMatrix& A) {
+  A.diagonal().tail(IlluminationCompensation::kMaxTerms - terms).setOnes();
 }
 
 }  // namespace
@@ -78,7 +73,7 @@ IlluminationCompensation::IlluminationCompensation(const Intrinsics& intrinsics,
   for (int v = 0; v < k.height; ++v) y[v] = (v - k.cy) / k.fy / scale_;
   x_powers_ = Powers(x, 2 * degree + 1);
   y_powers_ = Powers(y, 2 * degree + 1);
-  coefficients_[0] = 1.0;
+  SetUnitGain();
   if (robust_refits_ > 0) {
     const Eigen::Index pixels = RefitSamples(intrinsics.width - 2 * border) *
                                 RefitSamples(intrinsics.height - 2 * border);
@@ -98,10 +93,8 @@ IlluminationCompensation::GainVector IlluminationCompensation::coefficients() co
 }
 
 void IlluminationCompensation::PrepareDesired(const GrayImage& desired) {
-  if (desired_.rows() == desired.rows() && desired_.cols() == desired.cols() &&
-      desired_ == desired) {
-    return;
-  }
+  // Compensate has checked that desired is of the camera's size, as desired_ is.
+  if (desired_ == desired) return;
   desired_ = desired;
   // Σ I*² x^p y^q over the region for p, q ≤ 2·degree, through each row's moments in x.
   Eigen::Matrix<double, kMaxMomentPower + 1, kMaxMomentPower + 1> moments;
@@ -119,7 +112,6 @@ void IlluminationCompensation::PrepareDesired(const GrayImage& desired) {
     }
   }
   GainMatrix A = GainMatrix::Zero();
-  GainVector unused = GainVector::Zero();
   for (int i = 0; i <= degree_; ++i) {
     for (int j = 0; i + j <= degree_; ++j) {
       for (int k = 0; k <= degree_; ++k) {
@@ -127,7 +119,7 @@ void IlluminationCompensation::PrepareDesired(const GrayImage& desired) {
       }
     }
   }
-  PadUnusedTerms(terms_, A, unused);
+  PadUnusedTerms(terms_, A);
   plain_solver_.compute(A);
   plain_fit_ok_ = plain_solver_.info() == Eigen::Success && A(0, 0) > 0.0;
 }
@@ -147,8 +139,7 @@ void IlluminationCompensation::FitGainField(const GrayImage& current) {
   if (plain_fit_ok_) {
     coefficients_ = plain_solver_.solve(b);
   } else {
-    coefficients_.setZero();
-    coefficients_[0] = 1.0;
+    SetUnitGain();
   }
 }
 
@@ -156,7 +147,7 @@ void IlluminationCompensation::RefitGainField(const GrayImage& current,
                                               const TukeyWeighting& weighting) {
   GainMatrix A = GainMatrix::Zero();
   GainVector b = GainVector::Zero();
-  double phi[kMaxTerms];
+  double phi[kMaxTerms] = {};  // the first terms_ are set at each sample
   const double* weights = weighting.weights().data();
   Eigen::Index pixel = 0;
   for (Eigen::Index v = border_; v < current.rows() - border_; v += kRefitStride) {
@@ -175,14 +166,18 @@ void IlluminationCompensation::RefitGainField(const GrayImage& current,
     }
   }
   A = A.selfadjointView<Eigen::Lower>();
-  PadUnusedTerms(terms_, A, b);
+  PadUnusedTerms(terms_, A);
   const Eigen::LDLT<GainMatrix> solver(A);
   if (solver.info() == Eigen::Success && A(0, 0) > 0.0) {
     coefficients_ = solver.solve(b);
   } else {
-    coefficients_.setZero();
-    coefficients_[0] = 1.0;
+    SetUnitGain();
   }
+}
+
+void IlluminationCompensation::SetUnitGain() {
+  coefficients_.setZero();
+  coefficients_[0] = 1.0;
 }
 
 void IlluminationCompensation::RowPolynomial(Eigen::Index v) {

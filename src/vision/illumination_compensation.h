@@ -83,6 +83,8 @@ class IlluminationCompensation {
   void RefitGainField(const GrayImage& current, const TukeyWeighting& weighting);
   // residual_ = I − g ⊙ I* under coefficients_, at the refits' samples in row-major order.
   void ComputeResidual(const GrayImage& current);
+  // g = 1: the field when nothing was fitted, or when a fit has no solution (e.g. a black I*).
+  void SetUnitGain();
   // row_gain_ = the field along row v as a polynomial of the column's coordinate.
   void RowPolynomial(Eigen::Index v);
   double RowGainAt(Eigen::Index u) const;
