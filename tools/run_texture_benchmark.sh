@@ -67,7 +67,9 @@ controller_entry() {
     # The default with the plane estimated online for L's depth, and with the renderer's true depth.
     lwt-estimated-depth) echo "{name: lwt-estimated-depth, set: {features.type: lwt, features.depth: estimated}}" ;;
     lwt-rendered-depth) echo "{name: lwt-rendered-depth, set: {features.type: lwt, features.depth: rendered}}" ;;
-    *) echo "$0: -c: unknown controller '$1' (expected lwt, pvs-scale-space, pvs, lwt-normalized, lwt-visp, lwt-estimated-depth or lwt-rendered-depth)" >&2; exit 2 ;;
+    # The default after a global registration of the start image and a pose-based move to it.
+    lwt-registered) echo "{name: lwt-registered, set: {features.type: lwt, schedule.registration: true}}" ;;
+    *) echo "$0: -c: unknown controller '$1' (expected lwt, pvs-scale-space, pvs, lwt-normalized, lwt-visp, lwt-estimated-depth, lwt-rendered-depth or lwt-registered)" >&2; exit 2 ;;
   esac
 }
 

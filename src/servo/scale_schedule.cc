@@ -24,6 +24,12 @@ void ScaleSchedule::Reset() {
   updates_since_best_ = 0;
 }
 
+void ScaleSchedule::SkipTo(int stage) {
+  PVSIM_THROW_UNLESS(stage >= 0 && stage < stage_count(), stage);
+  Reset();
+  stage_ = stage;
+}
+
 bool ScaleSchedule::Advance(double error_norm, const Vector6d& previous_step) {
   const double cost = 0.5 * error_norm * error_norm;
   if (stage_iteration_ == 0 || cost < kCostProgressFactor * best_cost_) {

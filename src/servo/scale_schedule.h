@@ -31,6 +31,10 @@ struct ScheduleSpec {
   // A blurred stage's features centred and scaled to unit RMS (a zero-mean normalised cost): a
   // loss of contrast, as when the camera backs away from a sparse texture, then lowers no cost.
   bool normalize_contrast = false;
+  // Before the schedule, the servo registers I with I* globally (vision::PlaneRegistration) and
+  // moves the camera to the registered pose, then hands over to the first stage of σ at most
+  // Servo::kHandoverSigmaPx; a registration that does not correlate hands over to the first stage.
+  bool registration = false;
 };
 
 /// Walks schedule.blur_sigma_px from its first σ to 0. A stage that is not the last ends when the
@@ -43,6 +47,8 @@ class ScaleSchedule {
 
   /// Back to the first stage.
   void Reset();
+  /// To `stage` (its first update next), as if the stages before it had ended.
+  void SkipTo(int stage);
 
   /// Feeds the error of the current update; true when the stage just ended and the next began:
   /// the caller then blurs both images anew, recomputes the error and feeds it again (a stage's

@@ -16,7 +16,10 @@ Servo::Servo(const vision::FeatureSpec& features, const control::ControlSpec& co
       phase_switch_iteration_(control::GainPhaseSwitch(control)),
       late_gains_when_sharp_(schedule.late_gains_when_sharp),
       compensate_latency_(control.latency_compensation),
-      filter_noise_(filter_noise) {
+      filter_noise_(filter_noise),
+      max_linear_speed_(control.max_linear_speed),
+      max_angular_speed_(control.max_angular_speed_deg / kRadToDeg),
+      desired_depth_value_(desired_depth) {
   // The surround is the blurred stages' defence against light changes; under constant light it
   // only narrows the basin (thesis-1 stalls with it), so it follows the compensation.
   const bool compensated = features.illumination != vision::IlluminationModel::kNone;
@@ -62,6 +65,11 @@ Servo::Servo(const vision::FeatureSpec& features, const control::ControlSpec& co
         intrinsics, 0, features.border, gain_refits, features.robust_min_scale);
     compensated_ = GrayImage::Zero(intrinsics.height, intrinsics.width);
   }
+  if (schedule.registration) {
+    registrar_ = std::make_unique<vision::PlaneRegistration>(intrinsics, desired_depth);
+    registering_ = true;
+    while (schedule.blur_sigma_px[handover_stage_] > kHandoverSigmaPx) ++handover_stage_;
+  }
 }
 
 Servo::~Servo() = default;
@@ -70,6 +78,7 @@ void Servo::SetDesired(const vision::Frame& desired) {
   PVSIM_THROW_UNLESS(desired.gray != nullptr, "SetDesired without an image");
   desired_ = desired;
   if (depth_estimator_) desired_.depth = &desired_depth_;
+  if (registrar_) registrar_->SetDesired(*desired.gray);
   BeginStage();
 }
 
@@ -78,7 +87,75 @@ void Servo::Reset() {
   law_->BeginStage(schedule_.final_stage());
   filter_.Reset();
   if (depth_estimator_) depth_estimator_->Reset();
+  registering_ = registrar_ != nullptr;
+  registrations_ = 0;
+  registration_ = vision::PlaneRegistrationResult{};
   BeginStage();
+}
+
+namespace {
+// The transform of a camera step (translation, θu) from one frame to the next.
+Eigen::Isometry3d StepTransform(const Vector6d& step) {
+  Eigen::Isometry3d motion = Eigen::Isometry3d::Identity();
+  motion.linear() = RotationFromThetaU(step.tail<3>());
+  motion.translation() = step.head<3>();
+  return motion;
+}
+
+bool Within(const Eigen::Isometry3d& pose, double metres, double radians) {
+  return pose.translation().norm() < metres &&
+         ThetaUFromRotation(pose.linear()).norm() < radians;
+}
+}  // namespace
+
+bool Servo::UpdateRegistration(const vision::Frame& current, const Vector6d& frame_step) {
+  if (registrations_ > 0) current_T_goal_ = StepTransform(frame_step).inverse() * current_T_goal_;
+  if (registrations_ > 0 && !Within(current_T_goal_, kArrivedM, kArrivedRad)) return true;
+  if (registrations_ == kMaxRegistrations) {
+    HandOver(handover_stage_);
+    return false;
+  }
+  // Arrived: what is left is small, so a refinement from the pose followed suffices unless the
+  // motion went astray.
+  if (registrations_ > 0) registration_ = registrar_->Refine(*current.gray, current_T_goal_);
+  if (registrations_ == 0 || registration_.correlation < kMinRegistrationCorrelation)
+    registration_ = registrar_->Register(*current.gray);
+  ++registrations_;
+  if (registration_.correlation < kMinRegistrationCorrelation) {
+    // Not found: from the start, the whole schedule; later, the pose reached is kept.
+    HandOver(registrations_ == 1 ? 0 : handover_stage_);
+    return false;
+  }
+  current_T_goal_ = registration_.current_T_desired;
+  if (Within(current_T_goal_, kHandoverM, kHandoverRad)) {
+    HandOver(handover_stage_);
+    return false;
+  }
+  return true;
+}
+
+void Servo::HandOver(int stage) {
+  registering_ = false;
+  schedule_.SkipTo(stage);
+  law_->BeginStage(schedule_.final_stage());
+  BeginStage();
+}
+
+Vector6d Servo::ApproachTwist() const {
+  // The goal where the camera is now: it moved by unseen_step_ since the frame.
+  const Eigen::Isometry3d goal = StepTransform(unseen_step_).inverse() * current_T_goal_;
+  // The point the desired camera looks at, P* = (0, 0, Z*) of its frame, is seen here at P; the
+  // twist moves P along a straight line to (0, 0, Z*) of this frame (Ṗ = −v − ω × P = −g (P − P*))
+  // while the camera turns to the desired orientation: a line between two points of the view
+  // keeps the target's middle in view, where a straight path of the camera may lose it.
+  const Eigen::Vector3d ahead(0.0, 0.0, desired_depth_value_);
+  const Eigen::Vector3d seen = goal * ahead;
+  Vector6d twist;
+  twist.tail<3>() = kApproachGain * ThetaUFromRotation(goal.linear());
+  twist.head<3>() = kApproachGain * (seen - ahead) - twist.tail<3>().cross(seen);
+  const double scale = std::max({1.0, twist.head<3>().norm() / max_linear_speed_,
+                                 twist.tail<3>().norm() / max_angular_speed_});
+  return twist / scale;
 }
 
 void Servo::BeginStage() {
@@ -114,9 +191,20 @@ void Servo::Update(const vision::Frame& current, const Vector6d& previous_step,
     depth_estimator_->Update(*current.gray, previous_step);
     depth_estimator_->FillDepth(estimated_depth_);
   }
+  const bool was_registering = registering_;
+  if (registering_ && UpdateRegistration(current, frame_step)) {
+    // On the move: the features of the first stage for the log and the stop rules, whose
+    // progress is judged anew every update until the stages take over.
+    ComputeFeatures(current);
+    phase_began_ = true;
+    law_iteration_ = 0;
+    return;
+  }
   ComputeFeatures(current);
-  phase_began_ = false;
-  if (schedule_.Advance(error_norm_, previous_step)) {
+  phase_began_ = was_registering;
+  if (was_registering) {
+    schedule_.Advance(error_norm_, Vector6d::Zero());  // the handover stage's first update
+  } else if (schedule_.Advance(error_norm_, previous_step)) {
     BeginStage();
     ComputeFeatures(current);
     schedule_.Advance(error_norm_, Vector6d::Zero());
@@ -139,6 +227,7 @@ void Servo::Update(const vision::Frame& current, const Vector6d& previous_step,
 }
 
 Vector6d Servo::ComputeTwist() {
+  if (registering_) return ApproachTwist();
   if (Filtering())
     return law_->ComputeTwistForCorrection(filter_.estimate(), error_norm_, law_iteration_);
   if (!compensate_latency_ || unseen_step_.isZero(0.0))

@@ -17,6 +17,7 @@
 #include "vision/frame.h"
 #include "vision/illumination_compensation.h"
 #include "vision/plane_depth_estimator.h"
+#include "vision/plane_registration.h"
 #include "vision/robust_weighting.h"
 
 namespace pvsim::servo {
@@ -43,6 +44,22 @@ class Servo {
   /// plain fit is biased by an occluder's pixels, and from that start a planar field under a 30 %
   /// plate takes about ten to settle (tests/vision/illumination_compensation_test.cc).
   static constexpr int kRobustGainFieldRefits = 10;
+  /// schedule.registration: the stages take over from the registered pose at the first of σ at
+  /// most this (px), whose basin holds the registration's error.
+  static constexpr double kHandoverSigmaPx = 4.0;
+  /// The pose-based move to the registered pose at this rate (1/s): ω = g·θu, and the target's
+  /// middle moves straight to the image centre; saturated as the law's twists.
+  static constexpr double kApproachGain = 5.0;
+  /// The camera has arrived at the registered pose when the step left is below these; it then
+  /// registers again from there.
+  static constexpr double kArrivedM = 2e-3;
+  static constexpr double kArrivedRad = 0.2 / kRadToDeg;
+  /// A registration that leaves less than these to move hands over at once.
+  static constexpr double kHandoverM = 5e-3;
+  static constexpr double kHandoverRad = 0.5 / kRadToDeg;
+  /// Registrations at most an episode; a registration below this correlation is not followed.
+  static constexpr int kMaxRegistrations = 3;
+  static constexpr double kMinRegistrationCorrelation = 0.8;
 
   /// Builds the sharp features, the blurred ones of each stage, the compensation and the law.
   /// `desired_depth` is Z* (m); `file` is named in the law's input errors. With `filter_noise`
@@ -102,8 +119,13 @@ class Servo {
   /// The features or the gains changed at the last Update (a scale-space stage or the gain
   /// schedule's phase began), so progress is judged anew from there.
   bool phase_began() const { return phase_began_; }
-  /// The sharp stage, the last, is in force.
-  bool final_stage() const { return schedule_.final_stage(); }
+  /// The sharp stage, the last, is in force (not during the registration's move).
+  bool final_stage() const { return !registering_ && schedule_.final_stage(); }
+  /// schedule.registration: the camera is on its pose-based move to a registered pose.
+  bool registering() const { return registering_; }
+  /// The registrations made since the episode began, and the last one's result.
+  int registrations() const { return registrations_; }
+  const vision::PlaneRegistrationResult& last_registration() const { return registration_; }
   /// The blur of the stage in force, px (0: the sharp image).
   double blur_sigma_px() const { return schedule_.sigma_px(); }
   /// The iteration of the gain schedule in the current phase (what the law is given).
@@ -126,7 +148,14 @@ class Servo {
   const Vector6d& gradient() const { return weighting_ ? weighted_g_ : active_feature_->gradient(); }
   // The noise filter acts at the sharp stage only: the blurred stages see less noise, and their
   // ends are judged on the steps the law commands.
-  bool Filtering() const { return filter_noise_ && schedule_.final_stage(); }
+  bool Filtering() const { return filter_noise_ && final_stage(); }
+  // schedule.registration: follows the registered pose with the camera's measured motion, and
+  // registers anew when the camera has arrived; false once the stages take over.
+  bool UpdateRegistration(const vision::Frame& current, const Vector6d& frame_step);
+  // The stages take over at `stage`.
+  void HandOver(int stage);
+  // The pose-based twist towards the registered pose.
+  Vector6d ApproachTwist() const;
 
   std::unique_ptr<vision::Feature> feature_;  // the sharp stage's
   std::unique_ptr<control::ControlLaw> law_;
@@ -156,6 +185,17 @@ class Servo {
   bool filter_noise_;
   PoseFilter filter_;
   Vector6d unseen_step_ = Vector6d::Zero();  // the camera's motion since the frame's capture
+  // schedule.registration (null: off), the desired camera's registered pose in the frame of the
+  // last image, the handover stage and the speed limits of the move.
+  std::unique_ptr<vision::PlaneRegistration> registrar_;
+  vision::PlaneRegistrationResult registration_;
+  Eigen::Isometry3d current_T_goal_ = Eigen::Isometry3d::Identity();
+  int handover_stage_ = 0;
+  bool registering_ = false;
+  int registrations_ = 0;
+  double max_linear_speed_;
+  double max_angular_speed_;
+  double desired_depth_value_;  // Z* (m)
   double error_norm_ = 0.0;
   int law_iteration_ = 0;
   bool phase_began_ = false;

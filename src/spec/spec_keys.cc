@@ -334,6 +334,9 @@ std::vector<KeyRow> ScheduleAndStopKeys() {
       PVSIM_SPEC_KEY(schedule.normalize_contrast, Bool(),
                      "a blurred stage's features centred and scaled to unit RMS (zero-mean "
                      "normalised cost), with the interaction matrix of that map"),
+      PVSIM_SPEC_KEY(schedule.registration, Bool(),
+                     "before the stages, a global registration of I with I* and a pose-based "
+                     "move to the registered pose, then the stages from sigma <= 4 px"),
       PVSIM_SPEC_KEY(stop.max_iterations, Int(1, kMaxIterationCount), "control iterations at most"),
       PVSIM_SPEC_KEY(stop.error_threshold, Real(non_negative),
                      "converged when the RMS gray level of e is at or below this (0: never)"),

@@ -1,4 +1,4 @@
-pvsim_stage(vision DEPS pvsim_core INTERNAL_HEADERS lwt_feature.h normal_equations.h simd.h
+pvsim_stage(vision DEPS pvsim_core ${OpenCV_LIBS} INTERNAL_HEADERS lwt_feature.h normal_equations.h simd.h
   vector_kernels.h)
 # The vision code picks instruction sets with `#pragma GCC target` and passes GCC vector types
 # between always-inline functions, which clang (the fuzz build) accepts only with AVX on: the clang

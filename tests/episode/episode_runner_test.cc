@@ -204,6 +204,38 @@ TEST(EpisodeRunnerTest, Thesis1LwtCameraConvergesThroughTheScaleSpace) {
   EXPECT_FALSE(plain.passed) << "plain LWT-PVS converged: the test lost its meaning";
 }
 
+// A brick wall from a level-4 start of the texture benchmark's draws (74 mm, 33°; the camera 378 mm
+// and 33° from its goal): the stages' blur leaves nothing of the pattern, and they stall hundreds of
+// millimetres away. Registered first (schedule.registration), the camera moves to the registered
+// pose, and the stages take over from σ = 4 px: the log's blur goes from the first stage's straight
+// to 4 and 0.
+TEST(EpisodeRunnerTest, ARegisteredStartBringsABrickWallHomeWhereTheStagesStall) {
+  const std::vector<std::string> start = {
+      "target.texture=textures/brick.png", "start.translation=[-0.03035, 0.01758, -0.06562]",
+      "start.rotation_deg=[-16.81, 21.72, 18.43]", "start.rotation=thetau"};
+  std::vector<std::string> registered_sets = start;
+  registered_sets.emplace_back("schedule.registration=true");
+  const RunOutput registered = RunSpec("scenes/sweeps/convergence.yaml", registered_sets);
+  ExpectPassedWithin(registered.result, 0.1, 0.01);
+  EXPECT_GT(registered.result.initial_error.translation_norm_mm, 350.0);
+  EXPECT_LT(registered.result.iterations, 150);
+  std::vector<double> blurs;
+  std::istringstream log(registered.log_csv);
+  std::string line;
+  std::getline(log, line);  // the header
+  while (std::getline(log, line)) {
+    std::istringstream row(line);
+    std::string cell;
+    for (int column = 0; column <= 7; ++column) std::getline(row, cell, ',');  // blur_sigma_px
+    const double blur = std::stod(cell);
+    if (blurs.empty() || blurs.back() != blur) blurs.push_back(blur);
+  }
+  EXPECT_EQ(blurs, (std::vector<double>{48.0, 4.0, 0.0}));
+  const EpisodeResult staged = RunSpec("scenes/sweeps/convergence.yaml", start).result;
+  EXPECT_FALSE(staged.passed) << "the stages converged alone: the test lost its meaning";
+  EXPECT_GT(staged.final_error.translation_norm_mm, 100.0);
+}
+
 // Thesis-2 (5, -5, 30 cm / -40, 35, 30 deg: 864 mm and 54 deg seen from the camera) needs the
 // coarsest stages: from sigma = 24 px its coarse stages ended 477 mm away and the sharp one
 // stalled.

@@ -129,6 +129,31 @@ TEST(ServoTest, AStageAtItsCapGivesWayToTheNextWithAFreshLaw) {
   EXPECT_EQ(servo.law_iteration(), 0);
 }
 
+// schedule.registration with a view that does not correlate with I* (a uniform image): the servo
+// does not follow the registration and hands over to the whole schedule from its first stage.
+TEST(ServoTest, AnImageThatDoesNotRegisterHandsOverToTheFirstStage) {
+  const Intrinsics k = SmallCamera();
+  const Views views(k, Translated(0.002, 0.001, 0.0));
+  ScheduleSpec schedule = Stages({8.0, 4.0, 0.0});
+  schedule.registration = true;
+  const std::unique_ptr<Servo> made = views.MakeServo(schedule);
+  Servo& servo = *made;
+  EXPECT_TRUE(servo.registering());
+  EXPECT_FALSE(servo.final_stage());
+  const GrayImage uniform = GrayImage::Constant(k.height, k.width, 128.0);
+  servo.Update(vision::Frame{&uniform, nullptr, k}, Vector6d::Zero());
+  EXPECT_FALSE(servo.registering());
+  EXPECT_EQ(servo.registrations(), 1);
+  EXPECT_LT(servo.last_registration().correlation, Servo::kMinRegistrationCorrelation);
+  EXPECT_EQ(servo.blur_sigma_px(), 8.0);
+  EXPECT_TRUE(servo.phase_began());
+  EXPECT_EQ(servo.law_iteration(), 0);
+  // Reset: registering again.
+  servo.Reset();
+  EXPECT_TRUE(servo.registering());
+  EXPECT_EQ(servo.registrations(), 0);
+}
+
 TEST(ServoTest, ViSPsGainsBeginTheirLatePhaseAtUpdate90) {
   const Intrinsics k = SmallCamera();
   const Views views(k, Translated(0.001, 0.0, 0.0));

@@ -1,0 +1,545 @@
+#include "vision/plane_registration.h"
+
+#include <algorithm>
+#include <cmath>
+#include <utility>
+#include <vector>
+
+#include <Eigen/Dense>
+#include <opencv2/core.hpp>
+#include <opencv2/imgproc.hpp>
+
+#include "core/errors.h"
+
+namespace pvsim::vision {
+namespace {
+
+// The spectra: images zero-padded to kSpectrumSize², their log-magnitude resampled on a log-polar
+// grid of kAngles angles over 180° (the magnitude of a real image's spectrum is symmetric) and
+// kRadii radii from kMinRadius to kMaxRadius frequency bins (the lowest bins hold the window's
+// own spectrum, the highest the aliasing).
+constexpr int kSpectrumSize = 256;
+constexpr int kAngles = 360;
+constexpr int kRadii = 128;
+constexpr double kMinRadius = 3.0;
+constexpr double kMaxRadius = 100.0;
+// Warped pixels outside the source image get this value; bilinear samples that mix it in are
+// negative and so fall outside the mask.
+constexpr double kOutside = -1e4;
+// The refinement: blurs of the downsampled images (px), coarse to fine, and its iterations.
+constexpr double kRefineSigmas[] = {2.0, 1.0};
+constexpr int kRefineIterations = 25;
+constexpr int kRefineAttempts = 6;          // damping increases before an iteration gives up
+constexpr double kRefineTolerance = 1e-6;   // a ZNCC gain below this ends a blur's iterations
+constexpr int kRefineBorder = 2;  // px of I* left out at its edges
+
+using Matx33 = cv::Matx33d;
+
+Matx33 Translation(double x, double y) { return Matx33(1, 0, x, 0, 1, y, 0, 0, 1); }
+
+// Sums of the moments of two signals a, b over the pixels both see.
+struct PairMoments {
+  double sa = 0.0, sb = 0.0, saa = 0.0, sbb = 0.0, sab = 0.0;
+  int n = 0;
+
+  void Add(double a, double b) {
+    sa += a;
+    sb += b;
+    saa += a * a;
+    sbb += b * b;
+    sab += a * b;
+    ++n;
+  }
+  // Zero-mean normalised cross-correlation; -1 with fewer than min_pixels or a flat signal.
+  double Correlation(double min_pixels) const {
+    if (n == 0 || n < min_pixels) return -1.0;
+    const double cov = sab - sa * sb / n;
+    const double va = saa - sa * sa / n;
+    const double vb = sbb - sb * sb / n;
+    return va > 0.0 && vb > 0.0 ? cov / std::sqrt(va * vb) : -1.0;
+  }
+  // a ≈ gain·b + offset, least squares.
+  double Gain() const {
+    const double vb = sbb - sb * sb / n;
+    return vb > 0.0 ? (sab - sa * sb / n) / vb : 1.0;
+  }
+  double Offset(double gain) const { return (sa - gain * sb) / n; }
+};
+
+// ZNCC of a and b over mask (non-zero).
+double MaskedCorrelation(const cv::Mat& a, const cv::Mat& b, const cv::Mat& mask, int min_pixels) {
+  PairMoments moments;
+  for (int r = 0; r < a.rows; ++r) {
+    const float* pa = a.ptr<float>(r);
+    const float* pb = b.ptr<float>(r);
+    const unsigned char* pm = mask.ptr<unsigned char>(r);
+    for (int c = 0; c < a.cols; ++c) {
+      if (pm[c]) moments.Add(pa[c], pb[c]);
+    }
+  }
+  return moments.Correlation(min_pixels);
+}
+
+// A camera pose c T c*: X = R X* + t.
+struct Pose {
+  Eigen::Matrix3d rotation = Eigen::Matrix3d::Identity();
+  Eigen::Vector3d translation = Eigen::Vector3d::Zero();
+};
+
+Eigen::Matrix3d ToEigen(const Matx33& m) {
+  Eigen::Matrix3d e;
+  for (int r = 0; r < 3; ++r)
+    for (int c = 0; c < 3; ++c) e(r, c) = m(r, c);
+  return e;
+}
+
+Matx33 ToCv(const Eigen::Matrix3d& e) {
+  Matx33 m;
+  for (int r = 0; r < 3; ++r)
+    for (int c = 0; c < 3; ++c) m(r, c) = e(r, c);
+  return m;
+}
+
+// The pose of a plane-induced homography x̄ ~ H x̄* (normalised coordinates) with the plane
+// Z* = depth of the desired frame: H = s(R + t e₃ᵀ/Z*).
+Pose PoseOfHomography(const Eigen::Matrix3d& homography, double depth) {
+  Eigen::Matrix3d h = homography;
+  const double scale = 0.5 * (h.col(0).norm() + h.col(1).norm());
+  h /= scale;
+  if (h(2, 2) < 0.0) h = -h;  // I*'s centre is in front of the camera
+  Eigen::Matrix3d basis;
+  basis.col(0) = h.col(0);
+  basis.col(1) = h.col(1);
+  basis.col(2) = h.col(0).cross(h.col(1));
+  const Eigen::JacobiSVD<Eigen::Matrix3d> svd(basis, Eigen::ComputeFullU | Eigen::ComputeFullV);
+  Pose pose;
+  pose.rotation = svd.matrixU() * svd.matrixV().transpose();
+  if (pose.rotation.determinant() < 0.0) pose.rotation = -pose.rotation;
+  pose.translation = depth * (h.col(2) - pose.rotation.col(2));
+  return pose;
+}
+
+// The pose that sees the plane tilted the other way about the line of sight to I*'s centre, with
+// that centre where it was: through a narrow field of view the two images differ only by a slight
+// perspective (under an affine camera they are the same), so the search may find either. It is
+// R' = Rot(d, π) R Rot(e₃, π), d the direction to the centre P = R (0, 0, Z*) + t, and
+// t' = P − R' (0, 0, Z*).
+Pose MirroredTilt(const Pose& pose, double depth) {
+  const Eigen::Vector3d ahead(0.0, 0.0, depth);
+  const Eigen::Vector3d centre = pose.rotation * ahead + pose.translation;
+  Pose mirrored;
+  mirrored.rotation = Eigen::AngleAxisd(M_PI, centre.normalized()).toRotationMatrix() *
+                      pose.rotation *
+                      Eigen::AngleAxisd(M_PI, Eigen::Vector3d::UnitZ()).toRotationMatrix();
+  mirrored.translation = centre - mirrored.rotation * ahead;
+  return mirrored;
+}
+
+// Bilinear sample of a float image at (u, v), inside [0, cols-1) × [0, rows-1).
+inline double Sample(const cv::Mat& image, double u, double v) {
+  const int u0 = static_cast<int>(u);
+  const int v0 = static_cast<int>(v);
+  const double fu = u - u0;
+  const double fv = v - v0;
+  const float* row0 = image.ptr<float>(v0) + u0;
+  const float* row1 = image.ptr<float>(v0 + 1) + u0;
+  return (1.0 - fv) * ((1.0 - fu) * row0[0] + fu * row0[1]) +
+         fv * ((1.0 - fu) * row1[0] + fu * row1[1]);
+}
+
+}  // namespace
+
+struct PlaneRegistration::Impl {
+  Impl(const Intrinsics& full, double desired_depth);
+
+  static void Downsample(const GrayImage& image, const Intrinsics& to, cv::Mat& out);
+  // `image`, the refinement's blurs of it and their gradients.
+  void PrepareCurrent(const GrayImage& current);
+  // out(p) = source(M p) for M mapping out's pixels to source's, and the mask of those inside.
+  void Warp(const cv::Mat& source, const Matx33& map, cv::Mat& out, cv::Mat& mask) const;
+  // (image − its windowed mean over mask)·window·mask into out; false when mask is empty.
+  bool WindowCentred(const cv::Mat& image, const cv::Mat& mask, cv::Mat& out) const;
+  // The log-polar log-magnitude spectrum of image over mask (windowed).
+  void LogPolarSpectrum(const cv::Mat& image, const cv::Mat& mask, cv::Mat& out);
+  // The hypotheses of the tilt search, best first: (correlation, pixel homography I* -> I).
+  std::vector<std::pair<double, Matx33>> Search(const cv::Mat& current);
+  // Levenberg–Marquardt on the pose; returns the ZNCC at the finest blur (-1: lost).
+  double Refine(Pose& pose, double& overlap);
+  // ZNCC of the current image at `level` warped by `pose` onto I*'s, and the overlap.
+  double PoseCorrelation(const Pose& pose, int level, double* overlap) const;
+  // visit(u, v, uc, vc, x, y, 1/Z) for every pixel (u, v) of I* (but a border) that `pose` puts
+  // inside `image`, at (uc, vc) there, (x, y) normalised; returns the pixels looked at.
+  template <typename Visit>
+  int ForEachSeenPixel(const Pose& pose, const cv::Mat& image, Visit&& visit) const;
+
+  Intrinsics intrinsics;  // of the downsampled images
+  double depth;
+  Matx33 k;
+  Matx33 k_inverse;
+  cv::Mat window;          // Hann window, rows × cols
+  cv::Mat high_pass;       // kSpectrumSize², emphasis of the spectra's high frequencies
+  cv::Mat polar_x;         // log-polar sampling maps of the shifted spectrum
+  cv::Mat polar_y;
+  cv::Mat radial_window;   // kAngles × kRadii
+  double log_radius_per_column;
+  cv::Mat desired;                // downsampled I*
+  cv::Mat desired_windowed;       // (I* - mean)·window
+  cv::Mat desired_spectrum;       // its log-polar spectrum
+  cv::Mat full_mask;              // every pixel
+  cv::Mat image;                  // downsampled I
+  // The refinement's images per blur: I*, I and I's gradients.
+  std::vector<cv::Mat> desired_levels;
+  std::vector<cv::Mat> current_levels;
+  std::vector<cv::Mat> gradient_u;
+  std::vector<cv::Mat> gradient_v;
+  // Scratch.
+  cv::Mat padded, complex_spectrum, magnitude, derotated, derotated_mask, warped, warped_mask;
+};
+
+PlaneRegistration::Impl::Impl(const Intrinsics& full, double desired_depth)
+    : depth(desired_depth) {
+  intrinsics.width = full.width / kDownsample;
+  intrinsics.height = full.height / kDownsample;
+  PVSIM_THROW_UNLESS(intrinsics.width >= 16 && intrinsics.height >= 16, full.width, full.height);
+  PVSIM_THROW_UNLESS(intrinsics.width <= kSpectrumSize && intrinsics.height <= kSpectrumSize,
+                     full.width, full.height);
+  // Pixel centres at integers: a block of kDownsample pixels has its centre at their mean.
+  intrinsics.fx = full.fx / kDownsample;
+  intrinsics.fy = full.fy / kDownsample;
+  intrinsics.cx = (full.cx + 0.5) / kDownsample - 0.5;
+  intrinsics.cy = (full.cy + 0.5) / kDownsample - 0.5;
+  k = ToCv(intrinsics.K());
+  k_inverse = k.inv();
+  cv::createHanningWindow(window, cv::Size(intrinsics.width, intrinsics.height), CV_32F);
+  full_mask = cv::Mat(intrinsics.height, intrinsics.width, CV_8U, cv::Scalar(1));
+
+  high_pass.create(kSpectrumSize, kSpectrumSize, CV_32F);
+  for (int r = 0; r < kSpectrumSize; ++r) {
+    for (int c = 0; c < kSpectrumSize; ++c) {
+      const double y = (r - kSpectrumSize / 2) / static_cast<double>(kSpectrumSize);
+      const double x = (c - kSpectrumSize / 2) / static_cast<double>(kSpectrumSize);
+      const double low = std::cos(M_PI * x) * std::cos(M_PI * y);
+      high_pass.at<float>(r, c) = static_cast<float>((1.0 - low) * (2.0 - low));
+    }
+  }
+  polar_x.create(kAngles, kRadii, CV_32F);
+  polar_y.create(kAngles, kRadii, CV_32F);
+  radial_window.create(kAngles, kRadii, CV_32F);
+  const double log_min = std::log(kMinRadius);
+  const double log_step = (std::log(kMaxRadius) - log_min) / kRadii;
+  log_radius_per_column = log_step;
+  for (int a = 0; a < kAngles; ++a) {
+    const double angle = M_PI * a / kAngles;
+    for (int i = 0; i < kRadii; ++i) {
+      const double radius = std::exp(log_min + i * log_step);
+      polar_x.at<float>(a, i) = static_cast<float>(kSpectrumSize / 2 + radius * std::cos(angle));
+      polar_y.at<float>(a, i) = static_cast<float>(kSpectrumSize / 2 + radius * std::sin(angle));
+      radial_window.at<float>(a, i) =
+          static_cast<float>(0.5 - 0.5 * std::cos(2.0 * M_PI * i / (kRadii - 1)));
+    }
+  }
+}
+
+void PlaneRegistration::Impl::Downsample(const GrayImage& image, const Intrinsics& to,
+                                         cv::Mat& out) {
+  // cv::Mat views the row-major Eigen image without copying; resize does not write its source.
+  const cv::Mat view(static_cast<int>(image.rows()), static_cast<int>(image.cols()), CV_64F,
+                     const_cast<double*>(image.data()));
+  cv::Mat area;
+  cv::resize(view, area, cv::Size(to.width, to.height), 0, 0, cv::INTER_AREA);
+  area.convertTo(out, CV_32F);
+}
+
+void PlaneRegistration::Impl::Warp(const cv::Mat& source, const Matx33& map, cv::Mat& out,
+                                   cv::Mat& mask) const {
+  cv::warpPerspective(source, out, cv::Mat(map), cv::Size(intrinsics.width, intrinsics.height),
+                      cv::INTER_LINEAR | cv::WARP_INVERSE_MAP, cv::BORDER_CONSTANT,
+                      cv::Scalar(kOutside));
+  cv::compare(out, 0.0, mask, cv::CMP_GE);
+  mask.setTo(1, mask);
+  out.setTo(0.0f, mask == 0);
+}
+
+bool PlaneRegistration::Impl::WindowCentred(const cv::Mat& image, const cv::Mat& mask,
+                                            cv::Mat& out) const {
+  cv::Mat weight;
+  window.copyTo(weight);
+  weight.setTo(0.0f, mask == 0);
+  const double total = cv::sum(weight)[0];
+  if (total <= 0.0) return false;
+  cv::subtract(image, cv::Scalar(image.dot(weight) / total), out);
+  cv::multiply(out, weight, out);
+  return true;
+}
+
+void PlaneRegistration::Impl::LogPolarSpectrum(const cv::Mat& image, const cv::Mat& mask,
+                                               cv::Mat& out) {
+  padded = cv::Mat::zeros(kSpectrumSize, kSpectrumSize, CV_32F);
+  cv::Mat top_left = padded(cv::Rect(0, 0, image.cols, image.rows));
+  WindowCentred(image, mask, top_left);
+  cv::dft(padded, complex_spectrum, cv::DFT_COMPLEX_OUTPUT);
+  std::vector<cv::Mat> parts;
+  cv::split(complex_spectrum, parts);
+  cv::magnitude(parts[0], parts[1], magnitude);
+  // fftshift: the zero frequency to the centre (kSpectrumSize is even).
+  const int half = kSpectrumSize / 2;
+  cv::Mat shifted(kSpectrumSize, kSpectrumSize, CV_32F);
+  magnitude(cv::Rect(half, half, half, half)).copyTo(shifted(cv::Rect(0, 0, half, half)));
+  magnitude(cv::Rect(0, 0, half, half)).copyTo(shifted(cv::Rect(half, half, half, half)));
+  magnitude(cv::Rect(half, 0, half, half)).copyTo(shifted(cv::Rect(0, half, half, half)));
+  magnitude(cv::Rect(0, half, half, half)).copyTo(shifted(cv::Rect(half, 0, half, half)));
+  cv::log(shifted + 1.0f, shifted);
+  cv::multiply(shifted, high_pass, shifted);
+  cv::remap(shifted, out, polar_x, polar_y, cv::INTER_LINEAR);
+  // Each angle's row zero-mean, the radii windowed: phase correlation then matches the spectra's
+  // shape, not their overall level.
+  for (int a = 0; a < out.rows; ++a) {
+    cv::Mat row = out.row(a);
+    row -= cv::mean(row)[0];
+  }
+  cv::multiply(out, radial_window, out);
+  out.convertTo(out, CV_64F);
+}
+
+std::vector<std::pair<double, Matx33>> PlaneRegistration::Impl::Search(const cv::Mat& current) {
+  std::vector<std::pair<double, Matx33>> hypotheses;
+  const int pixels = intrinsics.width * intrinsics.height;
+  const int min_pixels = static_cast<int>(kMinOverlap * pixels);
+  const int steps = static_cast<int>(kMaxTiltDeg / kTiltStepDeg);
+  const Eigen::Vector3d centre(intrinsics.cx, intrinsics.cy, 1.0);
+  const Eigen::Matrix3d k_e = ToEigen(k);
+  const Eigen::Matrix3d k_inverse_e = ToEigen(k_inverse);
+  cv::Mat spectrum, shifted_image, shifted_mask, centred;
+  for (int i = -steps; i <= steps; ++i) {
+    for (int j = -steps; j <= steps; ++j) {
+      const double a = i * kTiltStepDeg / kRadToDeg;
+      const double b = j * kTiltStepDeg / kRadToDeg;
+      if (std::hypot(a, b) > kMaxTiltDeg / kRadToDeg + 1e-9) continue;
+      const Eigen::Matrix3d tilt = RotationFromThetaU(Eigen::Vector3d(a, b, 0.0));
+      // The derotated view is recentred on where I's centre goes, so that it stays on the canvas.
+      const Eigen::Vector3d moved = k_e * tilt.transpose() * k_inverse_e * centre;
+      const double offset_u = moved.x() / moved.z() - intrinsics.cx;
+      const double offset_v = moved.y() / moved.z() - intrinsics.cy;
+      if (moved.z() <= 0.0) continue;
+      const Matx33 derotation = ToCv(k_e * tilt * k_inverse_e) * Translation(offset_u, offset_v);
+      Warp(current, derotation, derotated, derotated_mask);
+      if (cv::countNonZero(derotated_mask) < min_pixels) continue;
+      LogPolarSpectrum(derotated, derotated_mask, spectrum);
+      const cv::Point2d polar_shift = cv::phaseCorrelate(desired_spectrum, spectrum);
+      const double angle = polar_shift.y * M_PI / kAngles;
+      const double scale = std::exp(-polar_shift.x * log_radius_per_column);
+      for (const double theta : {angle, angle + M_PI}) {
+        const double c = std::cos(theta) * scale;
+        const double s = std::sin(theta) * scale;
+        const Matx33 similarity = Translation(intrinsics.cx, intrinsics.cy) *
+                                  Matx33(c, -s, 0, s, c, 0, 0, 0, 1) *
+                                  Translation(-intrinsics.cx, -intrinsics.cy);
+        Warp(derotated, similarity, shifted_image, shifted_mask);
+        if (!WindowCentred(shifted_image, shifted_mask, centred)) continue;
+        centred.convertTo(centred, CV_64F);
+        // shifted(p) ≈ I*(p − d): I*'s pixel p is the shifted image's p + d.
+        const cv::Point2d d = cv::phaseCorrelate(desired_windowed, centred);
+        const Matx33 homography = derotation * similarity * Translation(d.x, d.y);
+        Warp(current, homography, warped, warped_mask);
+        hypotheses.emplace_back(MaskedCorrelation(warped, desired, warped_mask, min_pixels),
+                                homography);
+      }
+    }
+  }
+  std::sort(hypotheses.begin(), hypotheses.end(),
+            [](const auto& x, const auto& y) { return x.first > y.first; });
+  return hypotheses;
+}
+
+template <typename Visit>
+int PlaneRegistration::Impl::ForEachSeenPixel(const Pose& pose, const cv::Mat& image,
+                                              Visit&& visit) const {
+  const double fx = intrinsics.fx, fy = intrinsics.fy, cx = intrinsics.cx, cy = intrinsics.cy;
+  int pixels = 0;
+  for (int v = kRefineBorder; v < intrinsics.height - kRefineBorder; ++v) {
+    for (int u = kRefineBorder; u < intrinsics.width - kRefineBorder; ++u) {
+      ++pixels;
+      const Eigen::Vector3d point =
+          pose.rotation * Eigen::Vector3d((u - cx) / fx * depth, (v - cy) / fy * depth, depth) +
+          pose.translation;
+      if (point.z() <= 1e-6) continue;
+      const double inverse_z = 1.0 / point.z();
+      const double x = point.x() * inverse_z;
+      const double y = point.y() * inverse_z;
+      const double uc = fx * x + cx;
+      const double vc = fy * y + cy;
+      if (!(uc >= 0.0 && vc >= 0.0 && uc < image.cols - 1 && vc < image.rows - 1)) continue;
+      visit(u, v, uc, vc, x, y, inverse_z);
+    }
+  }
+  return pixels;
+}
+
+double PlaneRegistration::Impl::PoseCorrelation(const Pose& pose, int level,
+                                                double* overlap) const {
+  const cv::Mat& image = current_levels[level];
+  const cv::Mat& target = desired_levels[level];
+  PairMoments moments;
+  const int pixels = ForEachSeenPixel(
+      pose, image, [&](int u, int v, double uc, double vc, double, double, double) {
+        moments.Add(Sample(image, uc, vc), target.at<float>(v, u));
+      });
+  if (overlap) *overlap = pixels > 0 ? static_cast<double>(moments.n) / pixels : 0.0;
+  return moments.Correlation(kMinOverlap * pixels);
+}
+
+double PlaneRegistration::Impl::Refine(Pose& pose, double& overlap) {
+  const double fx = intrinsics.fx, fy = intrinsics.fy;
+  const int levels = static_cast<int>(std::size(kRefineSigmas));
+  double correlation = -1.0;
+  for (int level = 0; level < levels; ++level) {
+    const cv::Mat& image = current_levels[level];
+    const cv::Mat& target = desired_levels[level];
+    const cv::Mat& du = gradient_u[level];
+    const cv::Mat& dv = gradient_v[level];
+    correlation = PoseCorrelation(pose, level, nullptr);
+    if (correlation <= -1.0) return -1.0;
+    double damping = 1e-3;
+    for (int iteration = 0; iteration < kRefineIterations; ++iteration) {
+      // The light's gain and offset at this pose, I(w(p)) ≈ α I*(p) + β, then the normal
+      // equations of the residual I(w(p)) − α I*(p) − β.
+      PairMoments moments;
+      ForEachSeenPixel(pose, image, [&](int u, int v, double uc, double vc, double, double, double) {
+        moments.Add(Sample(image, uc, vc), target.at<float>(v, u));
+      });
+      if (moments.n < 6) return -1.0;
+      const double alpha = moments.Gain();
+      const double beta = moments.Offset(alpha);
+      Matrix6d hessian = Matrix6d::Zero();
+      Vector6d gradient = Vector6d::Zero();
+      ForEachSeenPixel(pose, image, [&](int u, int v, double uc, double vc, double x, double y,
+                                        double inverse_z) {
+        const double residual = Sample(image, uc, vc) - alpha * target.at<float>(v, u) - beta;
+        const double gu = fx * Sample(du, uc, vc);
+        const double gv = fy * Sample(dv, uc, vc);
+        // The image motion of a point of the plane when the pose moves by δ = (δv, δω) in the
+        // current frame (X → X + δv + δω × X): the point's interaction matrix, sign flipped.
+        Vector6d jacobian;
+        jacobian << gu * inverse_z, gv * inverse_z, -(gu * x + gv * y) * inverse_z,
+            -gu * x * y - gv * (1.0 + y * y), gu * (1.0 + x * x) + gv * x * y, -gu * y + gv * x;
+        hessian.selfadjointView<Eigen::Lower>().rankUpdate(jacobian);
+        gradient += jacobian * residual;
+      });
+      const Matrix6d normal = hessian.selfadjointView<Eigen::Lower>();
+      bool improved = false;
+      bool converged = false;
+      for (int attempt = 0; attempt < kRefineAttempts && !improved; ++attempt) {
+        Matrix6d damped = normal;
+        damped.diagonal() *= 1.0 + damping;
+        const Vector6d delta = -damped.ldlt().solve(gradient);
+        if (!delta.allFinite()) return -1.0;
+        Pose trial = pose;
+        const Eigen::Matrix3d step = RotationFromThetaU(delta.tail<3>());
+        trial.rotation = step * pose.rotation;
+        trial.translation = step * pose.translation + delta.head<3>();
+        const double trial_correlation = PoseCorrelation(trial, level, nullptr);
+        if (trial_correlation > correlation) {
+          pose = trial;
+          converged = trial_correlation - correlation < kRefineTolerance;
+          correlation = trial_correlation;
+          damping = std::max(1e-6, damping * 0.3);
+          improved = true;
+        } else {
+          damping *= 10.0;
+        }
+      }
+      if (!improved || converged) break;
+    }
+  }
+  correlation = PoseCorrelation(pose, levels - 1, &overlap);
+  return correlation;
+}
+
+PlaneRegistration::PlaneRegistration(const Intrinsics& intrinsics, double desired_depth)
+    : impl_(std::make_unique<Impl>(intrinsics, desired_depth)) {}
+
+PlaneRegistration::~PlaneRegistration() = default;
+
+void PlaneRegistration::SetDesired(const GrayImage& desired) {
+  Impl& im = *impl_;
+  Impl::Downsample(desired, im.intrinsics, im.desired);
+  const double mean = cv::mean(im.desired)[0];
+  cv::subtract(im.desired, cv::Scalar(mean), im.desired_windowed);
+  cv::multiply(im.desired_windowed, im.window, im.desired_windowed);
+  im.desired_windowed.convertTo(im.desired_windowed, CV_64F);
+  im.LogPolarSpectrum(im.desired, im.full_mask, im.desired_spectrum);
+  im.desired_levels.clear();
+  for (const double sigma : kRefineSigmas) {
+    cv::Mat blurred;
+    cv::GaussianBlur(im.desired, blurred, cv::Size(0, 0), sigma, sigma, cv::BORDER_REPLICATE);
+    im.desired_levels.push_back(blurred);
+  }
+}
+
+void PlaneRegistration::Impl::PrepareCurrent(const GrayImage& current) {
+  PVSIM_THROW_UNLESS(!desired.empty(), "registration before SetDesired");
+  Downsample(current, intrinsics, image);
+  current_levels.clear();
+  gradient_u.clear();
+  gradient_v.clear();
+  for (const double sigma : kRefineSigmas) {
+    cv::Mat blurred, du, dv;
+    cv::GaussianBlur(image, blurred, cv::Size(0, 0), sigma, sigma, cv::BORDER_REPLICATE);
+    // Central differences: (I(u+1) - I(u-1)) / 2.
+    cv::Sobel(blurred, du, CV_32F, 1, 0, 1, 0.5, 0.0, cv::BORDER_REPLICATE);
+    cv::Sobel(blurred, dv, CV_32F, 0, 1, 1, 0.5, 0.0, cv::BORDER_REPLICATE);
+    current_levels.push_back(blurred);
+    gradient_u.push_back(du);
+    gradient_v.push_back(dv);
+  }
+}
+
+namespace {
+PlaneRegistrationResult ResultOf(const Pose& pose, double correlation, double overlap) {
+  PlaneRegistrationResult result;
+  result.correlation = correlation;
+  result.overlap = overlap;
+  result.current_T_desired.linear() = pose.rotation;
+  result.current_T_desired.translation() = pose.translation;
+  return result;
+}
+}  // namespace
+
+PlaneRegistrationResult PlaneRegistration::Refine(const GrayImage& current,
+                                                  const Eigen::Isometry3d& guess) {
+  Impl& im = *impl_;
+  im.PrepareCurrent(current);
+  Pose pose;
+  pose.rotation = guess.linear();
+  pose.translation = guess.translation();
+  double overlap = 0.0;
+  const double correlation = im.Refine(pose, overlap);
+  return ResultOf(pose, correlation, overlap);
+}
+
+PlaneRegistrationResult PlaneRegistration::Register(const GrayImage& current) {
+  Impl& im = *impl_;
+  im.PrepareCurrent(current);
+  const auto hypotheses = im.Search(im.image);
+  PlaneRegistrationResult best;
+  const Eigen::Matrix3d k = ToEigen(im.k);
+  const Eigen::Matrix3d k_inverse = ToEigen(im.k_inverse);
+  const int refined = std::min<int>(kRefinedCandidates, static_cast<int>(hypotheses.size()));
+  for (int h = 0; h < refined; ++h) {
+    if (hypotheses[h].first <= -1.0) break;
+    // The hypothesis refined, then its mirror (refined too): the refinement sharpens the tilt the
+    // mirror is made from.
+    Pose pose = PoseOfHomography(k_inverse * ToEigen(hypotheses[h].second) * k, im.depth);
+    for (int mirror = 0; mirror < 2; ++mirror) {
+      if (mirror == 1) pose = MirroredTilt(pose, im.depth);
+      double overlap = 0.0;
+      const double correlation = im.Refine(pose, overlap);
+      if (correlation > best.correlation) best = ResultOf(pose, correlation, overlap);
+      if (correlation <= -1.0) break;
+    }
+    if (best.correlation >= kConfidentCorrelation) break;
+  }
+  return best;
+}
+
+}  // namespace pvsim::vision

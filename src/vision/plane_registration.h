@@ -1,0 +1,79 @@
+// PlaneRegistration: where the desired camera is, seen from the current one, from I and I* alone.
+// A global search over the homographies a planar target induces, for a servo that starts beyond
+// the basin of any descent on the image (a texture with no coarse structure: bricks, gravel, text).
+#pragma once
+
+#include <memory>
+
+#include <Eigen/Geometry>
+
+#include "core/types.h"
+
+namespace pvsim::vision {
+
+/// The registration of one image I with I*.
+struct PlaneRegistrationResult {
+  /// c T c*: the desired camera's pose in the current camera's frame, so that a point X* of the
+  /// desired frame is X = R X* + t here (t in m).
+  Eigen::Isometry3d current_T_desired = Eigen::Isometry3d::Identity();
+  /// Zero-mean normalised cross-correlation of I, warped onto I*'s pixels by the registered
+  /// homography, with I* over the pixels both see (−1: no hypothesis overlapped enough).
+  double correlation = -1.0;
+  /// The share of I*'s pixels that the registered homography puts inside I.
+  double overlap = 0.0;
+};
+
+/// I* is taken at the desired pose, where the target is the plane Z = Z* (the thesis's set-up, and
+/// the constant depth of its interaction matrix), so a point of I* at normalised coordinates x̄*
+/// is seen in I at x̄ ~ (R + t e₃ᵀ/Z*) x̄*: a homography with the pose's six parameters.
+///
+/// The search, on both images area-downsampled by kDownsample:
+///   1. For every tilt of the optical axis on a grid (kTiltStepDeg apart, up to kMaxTiltDeg), I is
+///      rotated back by that tilt (a pure rotation's homography K R K⁻¹ needs no depth). If the
+///      tilt is right, what is left between I and I* is a rotation about the optical axis, a scale
+///      and a shift: a similarity.
+///   2. The similarity by Fourier–Mellin: the rotation and the scale from the phase correlation of
+///      the log-polar magnitude spectra (which a shift does not change), then the shift from the
+///      phase correlation of the images (both angles θ and θ + 180°, which the spectra cannot tell
+///      apart). Each hypothesis is scored by the ZNCC of I warped onto I*.
+///   3. The best kRefinedCandidates hypotheses are refined by Levenberg–Marquardt on the pose's six
+///      parameters (the photometric error of I warped onto I*, with a gain and an offset of the
+///      light fitted each iteration, on blurred images, coarse to fine); the best ZNCC wins.
+/// Phase correlation whitens the spectra and ZNCC ignores a gain and an offset, so the light's
+/// level matters little; a light that changes the image locally lowers the correlation.
+///
+/// Register allocates (OpenCV's transforms): it is meant for a few calls an episode, not every
+/// iteration.
+class PlaneRegistration {
+ public:
+  static constexpr int kDownsample = 2;
+  /// The tilt grid: about 150 hypotheses. A tilt 3.5° off leaves a perspective distortion of about
+  /// 1 px at the image's edge, which phase correlation tolerates.
+  static constexpr double kTiltStepDeg = 7.0;
+  static constexpr double kMaxTiltDeg = 52.0;
+  static constexpr int kRefinedCandidates = 6;
+  /// A refined hypothesis that correlates this well ends the refinement of the others.
+  static constexpr double kConfidentCorrelation = 0.95;
+  /// A hypothesis whose homography puts fewer of I*'s pixels inside I is not scored.
+  static constexpr double kMinOverlap = 0.25;
+
+  /// `intrinsics` of both images; `desired_depth` Z* (m).
+  PlaneRegistration(const Intrinsics& intrinsics, double desired_depth);
+  ~PlaneRegistration();
+  PlaneRegistration(const PlaneRegistration&) = delete;
+  PlaneRegistration& operator=(const PlaneRegistration&) = delete;
+
+  /// I* (H×W gray levels): its spectra and blurs, kept for every later Register.
+  void SetDesired(const GrayImage& desired);
+  /// The pose of I* seen from `current` (H×W gray levels).
+  PlaneRegistrationResult Register(const GrayImage& current);
+  /// Step 3 alone, from `guess` (c T c*): for a camera that moved to a registered pose, where what
+  /// is left is small. About as costly as one hypothesis of the search.
+  PlaneRegistrationResult Refine(const GrayImage& current, const Eigen::Isometry3d& guess);
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
+}  // namespace pvsim::vision

@@ -1,0 +1,117 @@
+// The global registration against the renderer: starts as far as the convergence sweep's hardest
+// level, on textures where a descent on the image fails from there (a repetitive pattern, fine
+// random texture, a text page), rendered through the arm and OSMesa; the registered pose is
+// compared with the true one, c T c* = (c*Tc)⁻¹ from the camera poses the arm reaches.
+#include "vision/plane_registration.h"
+
+#include <gtest/gtest.h>
+
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "render/renderer.h"
+#include "support/scene.h"
+#include "world/camera_poses.h"
+#include "world/inverse_kinematics.h"
+
+namespace pvsim::vision {
+namespace {
+
+struct RenderedPair {
+  GrayImage desired;
+  GrayImage current;
+  Eigen::Isometry3d current_T_desired;  // the truth
+};
+
+// I* and the start image of `offset` (frame: object, θu), through the arm and the default camera.
+RenderedPair RenderPair(const std::string& texture, const world::StartOffset& offset) {
+  world::WorldOptions options = pvsim::testing::ThesisWorldOptions();
+  options.target.texture = pvsim::testing::SourcePath("textures/" + texture + ".png");
+  const world::World world(options);
+  world::WorldState state(world);
+  render::Renderer renderer(world.model());
+  render::RenderedImages images(world.intrinsics().width, world.intrinsics().height);
+  const Eigen::Isometry3d w_T_o = state.TargetPose(world);
+  const Eigen::Isometry3d w_T_desired =
+      world::DesiredCameraPose(w_T_o, pvsim::testing::kThesisDepth);
+  const Eigen::Isometry3d w_T_start =
+      world::StartCameraPose(w_T_o, pvsim::testing::kThesisDepth, offset);
+  RenderedPair pair;
+  auto render_at = [&](const Eigen::Isometry3d& w_T_c, GrayImage& gray) {
+    const world::IkResult ik = world::SolveCameraPose(world, state, w_T_c, world.home());
+    EXPECT_TRUE(ik.converged) << ik.problem;
+    render::RenderRequest request;
+    request.psf_sigma_px = render::kDefaultCameraPsfSigmaPx;
+    // As camera mode renders: the arm that carries the camera is left out of the view.
+    request.hidden_geoms = world.arm_geom_ids();
+    renderer.Render(world.model(), state.data(), world.camera_id(), request, images);
+    gray = images.gray;
+  };
+  render_at(w_T_desired, pair.desired);
+  render_at(w_T_start, pair.current);
+  pair.current_T_desired = w_T_start.inverse() * w_T_desired;
+
+  return pair;
+}
+
+world::StartOffset ThetaUOffset(Eigen::Vector3d t_mm, Eigen::Vector3d theta_u_deg) {
+  world::StartOffset offset;
+  offset.translation = t_mm / 1000.0;
+  offset.rotation_deg = theta_u_deg;
+  offset.frame = world::OffsetFrame::kObject;
+  offset.rotation = world::RotationConvention::kThetaU;
+  return offset;
+}
+
+struct HardStart {
+  std::string texture;
+  world::StartOffset offset;
+};
+
+// Starts of the texture benchmark's draws (seed 2612) from which the default servo stalls
+// hundreds of millimetres away: 74–96 mm and 33–45° offsets, the camera 280–440 mm from its goal.
+std::vector<HardStart> HardStarts() {
+  return {
+      {"brick", ThetaUOffset({-30.35, 17.58, -65.62}, {-16.81, 21.72, 18.43})},
+      {"brick", ThetaUOffset({-33.95, -46.96, 76.60}, {12.63, -23.51, 36.28})},
+      {"gravel", ThetaUOffset({-30.35, 17.58, -65.62}, {-16.81, 21.72, 18.43})},
+      {"text-page", ThetaUOffset({-33.95, -46.96, 76.60}, {12.63, -23.51, 36.28})},
+  };
+}
+
+TEST(PlaneRegistrationTest, FindsFarStartsOnTexturesWithoutCoarseStructure) {
+  for (const HardStart& start : HardStarts()) {
+    SCOPED_TRACE(start.texture);
+    const RenderedPair pair = RenderPair(start.texture, start.offset);
+    const world::World world(pvsim::testing::ThesisWorldOptions());
+    PlaneRegistration registration(world.intrinsics(), pvsim::testing::kThesisDepth);
+    registration.SetDesired(pair.desired);
+    const PlaneRegistrationResult result = registration.Register(pair.current);
+    const Eigen::Isometry3d error = result.current_T_desired.inverse() * pair.current_T_desired;
+    // The camera starts 280–440 mm and 33–45° from its goal; the registration leaves a few mm.
+    EXPECT_GT(pair.current_T_desired.translation().norm(), 0.25);
+    EXPECT_LT(error.translation().norm(), 5e-3);
+    EXPECT_LT(Eigen::AngleAxisd(error.linear()).angle() * kRadToDeg, 0.5);
+    EXPECT_GT(result.correlation, 0.8);
+    EXPECT_GT(result.overlap, 0.3);
+  }
+}
+
+TEST(PlaneRegistrationTest, ReportsNoMatchForAnImageOfSomethingElse) {
+  const RenderedPair pair = RenderPair("brick", HardStarts()[0].offset);
+  const world::World world(pvsim::testing::ThesisWorldOptions());
+  PlaneRegistration registration(world.intrinsics(), pvsim::testing::kThesisDepth);
+  registration.SetDesired(pair.desired);
+  // A uniform image: nothing correlates.
+  const PlaneRegistrationResult flat =
+      registration.Register(GrayImage::Constant(pair.current.rows(), pair.current.cols(), 128.0));
+  EXPECT_LT(flat.correlation, 0.1);
+  // Another texture's view: the best homography correlates far less than the true match does.
+  const RenderedPair other = RenderPair("gravel", HardStarts()[0].offset);
+  const PlaneRegistrationResult unrelated = registration.Register(other.current);
+  EXPECT_LT(unrelated.correlation, 0.5);
+}
+
+}  // namespace
+}  // namespace pvsim::vision
