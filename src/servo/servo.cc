@@ -108,6 +108,11 @@ bool Within(const Eigen::Isometry3d& pose, double metres, double radians) {
 }
 }  // namespace
 
+bool Servo::Followable(const vision::PlaneRegistrationResult& registration) {
+  return registration.correlation >= kMinRegistrationCorrelation &&
+         registration.overlap >= kMinRegistrationOverlap;
+}
+
 bool Servo::UpdateRegistration(const vision::Frame& current, const Vector6d& frame_step) {
   if (registrations_ > 0) current_T_goal_ = StepTransform(frame_step).inverse() * current_T_goal_;
   if (registrations_ > 0 && !Within(current_T_goal_, kArrivedM, kArrivedRad)) return true;
@@ -118,10 +123,10 @@ bool Servo::UpdateRegistration(const vision::Frame& current, const Vector6d& fra
   // Arrived: what is left is small, so a refinement from the pose followed suffices unless the
   // motion went astray.
   if (registrations_ > 0) registration_ = registrar_->Refine(*current.gray, current_T_goal_);
-  if (registrations_ == 0 || registration_.correlation < kMinRegistrationCorrelation)
+  if (registrations_ == 0 || !Followable(registration_))
     registration_ = registrar_->Register(*current.gray);
   ++registrations_;
-  if (registration_.correlation < kMinRegistrationCorrelation) {
+  if (!Followable(registration_)) {
     // Not found: from the start, the whole schedule; later, the pose reached is kept.
     HandOver(registrations_ == 1 ? 0 : handover_stage_);
     return false;

@@ -57,9 +57,12 @@ class Servo {
   /// A registration that leaves less than these to move hands over at once.
   static constexpr double kHandoverM = 5e-3;
   static constexpr double kHandoverRad = 0.5 / kRadToDeg;
-  /// Registrations at most an episode; a registration below this correlation is not followed.
+  /// Registrations at most an episode; a registration below this correlation, or seeing less of
+  /// I* than this share, is not followed (correct ones correlate above 0.97 over 55-94 % of I* from
+  /// the texture benchmark's hardest starts).
   static constexpr int kMaxRegistrations = 3;
-  static constexpr double kMinRegistrationCorrelation = 0.8;
+  static constexpr double kMinRegistrationCorrelation = 0.9;
+  static constexpr double kMinRegistrationOverlap = 0.5;
 
   /// Builds the sharp features, the blurred ones of each stage, the compensation and the law.
   /// `desired_depth` is Z* (m); `file` is named in the law's input errors. With `filter_noise`
@@ -152,6 +155,8 @@ class Servo {
   // schedule.registration: follows the registered pose with the camera's measured motion, and
   // registers anew when the camera has arrived; false once the stages take over.
   bool UpdateRegistration(const vision::Frame& current, const Vector6d& frame_step);
+  // The registration correlates and overlaps enough to be followed.
+  static bool Followable(const vision::PlaneRegistrationResult& registration);
   // The stages take over at `stage`.
   void HandOver(int stage);
   // The pose-based twist towards the registered pose.

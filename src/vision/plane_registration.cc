@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <utility>
 #include <vector>
 
@@ -80,6 +81,14 @@ double MaskedCorrelation(const cv::Mat& a, const cv::Mat& b, const cv::Mat& mask
   return moments.Correlation(min_pixels);
 }
 
+// A registration's evidence: the share of I*'s variance it explains, over the share of I*'s
+// pixels it sees. The correlation alone favours matches of a small part of I*: on a sparse
+// texture, a wrong homography that lays a disc or two of I on I*'s own correlates at 0.99 over
+// 40 % of I*, where the true one correlates as well over 75 %.
+double Score(double correlation, double overlap) {
+  return correlation > 0.0 ? correlation * correlation * overlap : correlation;
+}
+
 // A camera pose c T c*: X = R X* + t.
 struct Pose {
   Eigen::Matrix3d rotation = Eigen::Matrix3d::Identity();
@@ -147,6 +156,59 @@ inline double Sample(const cv::Mat& image, double u, double v) {
          fv * ((1.0 - fu) * row1[0] + fu * row1[1]);
 }
 
+// cv::phaseCorrelate(reference, image) with the reference's spectrum kept and the buffers reused:
+// the search correlates every hypothesis with the same two references, and cv::phaseCorrelate's
+// own buffers, allocated anew each call, cost as much as its transforms. Sizes must be even.
+class PhaseCorrelator {
+ public:
+  void SetReference(const cv::Mat& reference) {
+    PVSIM_THROW_UNLESS(reference.rows % 2 == 0 && reference.cols % 2 == 0, reference.rows,
+                       reference.cols);
+    cv::dft(reference, reference_spectrum_, cv::DFT_COMPLEX_OUTPUT);
+  }
+
+  // The shift d with image(p) ≈ reference(p − d) (px).
+  cv::Point2d Shift(const cv::Mat& image) {
+    cv::dft(image, spectrum_, cv::DFT_COMPLEX_OUTPUT);
+    cv::mulSpectrums(reference_spectrum_, spectrum_, cross_, 0, true);
+    // The cross-power spectrum normalised to unit magnitude: its inverse is a peak at the shift.
+    for (int r = 0; r < cross_.rows; ++r) {
+      auto* row = cross_.ptr<cv::Vec2d>(r);
+      for (int c = 0; c < cross_.cols; ++c) {
+        const double magnitude = std::hypot(row[c][0], row[c][1]) + 1e-300;
+        row[c][0] /= magnitude;
+        row[c][1] /= magnitude;
+      }
+    }
+    cv::idft(cross_, correlation_, cv::DFT_REAL_OUTPUT);
+    const int half_rows = correlation_.rows / 2;
+    const int half_cols = correlation_.cols / 2;
+    // The zero shift to the centre (fftshift), then the peak's centroid over 5 × 5 samples.
+    shifted_.create(correlation_.size(), correlation_.type());
+    for (int r = 0; r < correlation_.rows; ++r) {
+      const double* in = correlation_.ptr<double>(r);
+      double* out = shifted_.ptr<double>((r + half_rows) % correlation_.rows);
+      for (int c = 0; c < correlation_.cols; ++c) out[(c + half_cols) % correlation_.cols] = in[c];
+    }
+    cv::Point peak;
+    cv::minMaxLoc(shifted_, nullptr, nullptr, nullptr, &peak);
+    double sum = 0.0, x = 0.0, y = 0.0;
+    for (int r = std::max(0, peak.y - 2); r <= std::min(shifted_.rows - 1, peak.y + 2); ++r) {
+      const double* row = shifted_.ptr<double>(r);
+      for (int c = std::max(0, peak.x - 2); c <= std::min(shifted_.cols - 1, peak.x + 2); ++c) {
+        x += c * row[c];
+        y += r * row[c];
+        sum += row[c];
+      }
+    }
+    sum += std::numeric_limits<double>::epsilon();
+    return {half_cols - x / sum, half_rows - y / sum};
+  }
+
+ private:
+  cv::Mat reference_spectrum_, spectrum_, cross_, correlation_, shifted_;
+};
+
 }  // namespace
 
 struct PlaneRegistration::Impl {
@@ -158,10 +220,10 @@ struct PlaneRegistration::Impl {
   // out(p) = source(M p) for M mapping out's pixels to source's, and the mask of those inside.
   void Warp(const cv::Mat& source, const Matx33& map, cv::Mat& out, cv::Mat& mask) const;
   // (image − its windowed mean over mask)·window·mask into out; false when mask is empty.
-  bool WindowCentred(const cv::Mat& image, const cv::Mat& mask, cv::Mat& out) const;
+  bool WindowCentred(const cv::Mat& image, const cv::Mat& mask, cv::Mat& out);
   // The log-polar log-magnitude spectrum of image over mask (windowed).
   void LogPolarSpectrum(const cv::Mat& image, const cv::Mat& mask, cv::Mat& out);
-  // The hypotheses of the tilt search, best first: (correlation, pixel homography I* -> I).
+  // The hypotheses of the tilt search, best first: (Score, pixel homography I* -> I).
   std::vector<std::pair<double, Matx33>> Search(const cv::Mat& current);
   // Levenberg–Marquardt on the pose; returns the ZNCC at the finest blur (-1: lost).
   double Refine(Pose& pose, double& overlap);
@@ -185,6 +247,8 @@ struct PlaneRegistration::Impl {
   cv::Mat desired;                // downsampled I*
   cv::Mat desired_windowed;       // (I* - mean)·window
   cv::Mat desired_spectrum;       // its log-polar spectrum
+  PhaseCorrelator spectrum_correlator;  // with desired_spectrum
+  PhaseCorrelator image_correlator;     // with desired_windowed
   cv::Mat full_mask;              // every pixel
   cv::Mat image;                  // downsampled I
   // The refinement's images per blur: I*, I and I's gradients.
@@ -193,7 +257,9 @@ struct PlaneRegistration::Impl {
   std::vector<cv::Mat> gradient_u;
   std::vector<cv::Mat> gradient_v;
   // Scratch.
-  cv::Mat padded, complex_spectrum, magnitude, derotated, derotated_mask, warped, warped_mask;
+  cv::Mat padded, complex_spectrum, magnitude, shifted, polar, weight, derotated, derotated_mask,
+      warped, warped_mask;
+  std::vector<cv::Mat> parts;
 };
 
 PlaneRegistration::Impl::Impl(const Intrinsics& full, double desired_depth)
@@ -211,7 +277,7 @@ PlaneRegistration::Impl::Impl(const Intrinsics& full, double desired_depth)
   k = ToCv(intrinsics.K());
   k_inverse = k.inv();
   cv::createHanningWindow(window, cv::Size(intrinsics.width, intrinsics.height), CV_32F);
-  full_mask = cv::Mat(intrinsics.height, intrinsics.width, CV_8U, cv::Scalar(1));
+  full_mask = cv::Mat(intrinsics.height, intrinsics.width, CV_8U, cv::Scalar(255));
 
   high_pass.create(kSpectrumSize, kSpectrumSize, CV_32F);
   for (int r = 0; r < kSpectrumSize; ++r) {
@@ -255,16 +321,14 @@ void PlaneRegistration::Impl::Warp(const cv::Mat& source, const Matx33& map, cv:
   cv::warpPerspective(source, out, cv::Mat(map), cv::Size(intrinsics.width, intrinsics.height),
                       cv::INTER_LINEAR | cv::WARP_INVERSE_MAP, cv::BORDER_CONSTANT,
                       cv::Scalar(kOutside));
-  cv::compare(out, 0.0, mask, cv::CMP_GE);
-  mask.setTo(1, mask);
-  out.setTo(0.0f, mask == 0);
+  cv::compare(out, 0.0, mask, cv::CMP_GE);  // 255 inside
+  cv::max(out, 0.0, out);
 }
 
 bool PlaneRegistration::Impl::WindowCentred(const cv::Mat& image, const cv::Mat& mask,
-                                            cv::Mat& out) const {
-  cv::Mat weight;
-  window.copyTo(weight);
-  weight.setTo(0.0f, mask == 0);
+                                            cv::Mat& out) {
+  mask.convertTo(weight, CV_32F, 1.0 / 255.0);
+  cv::multiply(weight, window, weight);
   const double total = cv::sum(weight)[0];
   if (total <= 0.0) return false;
   cv::subtract(image, cv::Scalar(image.dot(weight) / total), out);
@@ -274,31 +338,32 @@ bool PlaneRegistration::Impl::WindowCentred(const cv::Mat& image, const cv::Mat&
 
 void PlaneRegistration::Impl::LogPolarSpectrum(const cv::Mat& image, const cv::Mat& mask,
                                                cv::Mat& out) {
-  padded = cv::Mat::zeros(kSpectrumSize, kSpectrumSize, CV_32F);
+  padded.create(kSpectrumSize, kSpectrumSize, CV_32F);
+  padded.setTo(0.0f);
   cv::Mat top_left = padded(cv::Rect(0, 0, image.cols, image.rows));
   WindowCentred(image, mask, top_left);
   cv::dft(padded, complex_spectrum, cv::DFT_COMPLEX_OUTPUT);
-  std::vector<cv::Mat> parts;
   cv::split(complex_spectrum, parts);
   cv::magnitude(parts[0], parts[1], magnitude);
   // fftshift: the zero frequency to the centre (kSpectrumSize is even).
   const int half = kSpectrumSize / 2;
-  cv::Mat shifted(kSpectrumSize, kSpectrumSize, CV_32F);
+  shifted.create(kSpectrumSize, kSpectrumSize, CV_32F);
   magnitude(cv::Rect(half, half, half, half)).copyTo(shifted(cv::Rect(0, 0, half, half)));
   magnitude(cv::Rect(0, 0, half, half)).copyTo(shifted(cv::Rect(half, half, half, half)));
   magnitude(cv::Rect(half, 0, half, half)).copyTo(shifted(cv::Rect(0, half, half, half)));
   magnitude(cv::Rect(0, half, half, half)).copyTo(shifted(cv::Rect(half, 0, half, half)));
-  cv::log(shifted + 1.0f, shifted);
+  shifted += 1.0f;
+  cv::log(shifted, shifted);
   cv::multiply(shifted, high_pass, shifted);
-  cv::remap(shifted, out, polar_x, polar_y, cv::INTER_LINEAR);
+  cv::remap(shifted, polar, polar_x, polar_y, cv::INTER_LINEAR);
   // Each angle's row zero-mean, the radii windowed: phase correlation then matches the spectra's
   // shape, not their overall level.
-  for (int a = 0; a < out.rows; ++a) {
-    cv::Mat row = out.row(a);
+  for (int a = 0; a < polar.rows; ++a) {
+    cv::Mat row = polar.row(a);
     row -= cv::mean(row)[0];
   }
-  cv::multiply(out, radial_window, out);
-  out.convertTo(out, CV_64F);
+  cv::multiply(polar, radial_window, polar);
+  polar.convertTo(out, CV_64F);
 }
 
 std::vector<std::pair<double, Matx33>> PlaneRegistration::Impl::Search(const cv::Mat& current) {
@@ -309,7 +374,7 @@ std::vector<std::pair<double, Matx33>> PlaneRegistration::Impl::Search(const cv:
   const Eigen::Vector3d centre(intrinsics.cx, intrinsics.cy, 1.0);
   const Eigen::Matrix3d k_e = ToEigen(k);
   const Eigen::Matrix3d k_inverse_e = ToEigen(k_inverse);
-  cv::Mat spectrum, shifted_image, shifted_mask, centred;
+  cv::Mat spectrum, shifted_image, shifted_mask, centred, centred_64;
   for (int i = -steps; i <= steps; ++i) {
     for (int j = -steps; j <= steps; ++j) {
       const double a = i * kTiltStepDeg / kRadToDeg;
@@ -325,7 +390,7 @@ std::vector<std::pair<double, Matx33>> PlaneRegistration::Impl::Search(const cv:
       Warp(current, derotation, derotated, derotated_mask);
       if (cv::countNonZero(derotated_mask) < min_pixels) continue;
       LogPolarSpectrum(derotated, derotated_mask, spectrum);
-      const cv::Point2d polar_shift = cv::phaseCorrelate(desired_spectrum, spectrum);
+      const cv::Point2d polar_shift = spectrum_correlator.Shift(spectrum);
       const double angle = polar_shift.y * M_PI / kAngles;
       const double scale = std::exp(-polar_shift.x * log_radius_per_column);
       for (const double theta : {angle, angle + M_PI}) {
@@ -336,13 +401,15 @@ std::vector<std::pair<double, Matx33>> PlaneRegistration::Impl::Search(const cv:
                                   Translation(-intrinsics.cx, -intrinsics.cy);
         Warp(derotated, similarity, shifted_image, shifted_mask);
         if (!WindowCentred(shifted_image, shifted_mask, centred)) continue;
-        centred.convertTo(centred, CV_64F);
+        centred.convertTo(centred_64, CV_64F);
         // shifted(p) ≈ I*(p − d): I*'s pixel p is the shifted image's p + d.
-        const cv::Point2d d = cv::phaseCorrelate(desired_windowed, centred);
+        const cv::Point2d d = image_correlator.Shift(centred_64);
         const Matx33 homography = derotation * similarity * Translation(d.x, d.y);
         Warp(current, homography, warped, warped_mask);
-        hypotheses.emplace_back(MaskedCorrelation(warped, desired, warped_mask, min_pixels),
-                                homography);
+        const double overlap = static_cast<double>(cv::countNonZero(warped_mask)) / pixels;
+        hypotheses.emplace_back(
+            Score(MaskedCorrelation(warped, desired, warped_mask, min_pixels), overlap),
+            homography);
       }
     }
   }
@@ -468,6 +535,8 @@ void PlaneRegistration::SetDesired(const GrayImage& desired) {
   cv::multiply(im.desired_windowed, im.window, im.desired_windowed);
   im.desired_windowed.convertTo(im.desired_windowed, CV_64F);
   im.LogPolarSpectrum(im.desired, im.full_mask, im.desired_spectrum);
+  im.spectrum_correlator.SetReference(im.desired_spectrum);
+  im.image_correlator.SetReference(im.desired_windowed);
   im.desired_levels.clear();
   for (const double sigma : kRefineSigmas) {
     cv::Mat blurred;
@@ -526,7 +595,7 @@ PlaneRegistrationResult PlaneRegistration::Register(const GrayImage& current) {
   const Eigen::Matrix3d k_inverse = ToEigen(im.k_inverse);
   const int refined = std::min<int>(kRefinedCandidates, static_cast<int>(hypotheses.size()));
   for (int h = 0; h < refined; ++h) {
-    if (hypotheses[h].first <= -1.0) break;
+    if (hypotheses[h].first <= -1.0) break;  // no overlap
     // The hypothesis refined, then its mirror (refined too): the refinement sharpens the tilt the
     // mirror is made from.
     Pose pose = PoseOfHomography(k_inverse * ToEigen(hypotheses[h].second) * k, im.depth);
@@ -534,10 +603,11 @@ PlaneRegistrationResult PlaneRegistration::Register(const GrayImage& current) {
       if (mirror == 1) pose = MirroredTilt(pose, im.depth);
       double overlap = 0.0;
       const double correlation = im.Refine(pose, overlap);
-      if (correlation > best.correlation) best = ResultOf(pose, correlation, overlap);
+      if (Score(correlation, overlap) > Score(best.correlation, best.overlap))
+        best = ResultOf(pose, correlation, overlap);
       if (correlation <= -1.0) break;
     }
-    if (best.correlation >= kConfidentCorrelation) break;
+    if (best.correlation >= kConfidentCorrelation && best.overlap >= kConfidentOverlap) break;
   }
   return best;
 }

@@ -38,7 +38,10 @@ struct PlaneRegistrationResult {
 ///      apart). Each hypothesis is scored by the ZNCC of I warped onto I*.
 ///   3. The best kRefinedCandidates hypotheses are refined by Levenberg–Marquardt on the pose's six
 ///      parameters (the photometric error of I warped onto I*, with a gain and an offset of the
-///      light fitted each iteration, on blurred images, coarse to fine); the best ZNCC wins.
+///      light fitted each iteration, on blurred images, coarse to fine), each from the hypothesis
+///      and from its mirror (the plane tilted the other way about the line of sight, which a
+///      narrow field of view hardly tells apart). The one that explains most of I* wins: the
+///      largest ZNCC² × overlap.
 /// Phase correlation whitens the spectra and ZNCC ignores a gain and an offset, so the light's
 /// level matters little; a light that changes the image locally lowers the correlation.
 ///
@@ -52,8 +55,10 @@ class PlaneRegistration {
   static constexpr double kTiltStepDeg = 7.0;
   static constexpr double kMaxTiltDeg = 52.0;
   static constexpr int kRefinedCandidates = 6;
-  /// A refined hypothesis that correlates this well ends the refinement of the others.
+  /// A refined hypothesis that correlates this well over this much of I* ends the refinement of
+  /// the others.
   static constexpr double kConfidentCorrelation = 0.95;
+  static constexpr double kConfidentOverlap = 0.5;
   /// A hypothesis whose homography puts fewer of I*'s pixels inside I is not scored.
   static constexpr double kMinOverlap = 0.25;
 
