@@ -11,9 +11,10 @@ CONTROLLER_TITLES = {"pvs": "PVS", "pvs-scale-space": "PVS, scale space",
                      "lwt-visp": "LWT-PVS, ViSP's gains", "lwt": "LWT-PVS (default)",
                      "lwt-normalized": "LWT-PVS, normalised coarse stages",
                      "lwt-estimated-depth": "LWT-PVS, estimated depth",
-                     "lwt-rendered-depth": "LWT-PVS, rendered depth"}
+                     "lwt-rendered-depth": "LWT-PVS, rendered depth",
+                     "lwt-registered": "LWT-PVS, registered start"}
 CONTROLLER_ORDER = ["pvs", "pvs-scale-space", "lwt-visp", "lwt", "lwt-normalized", "lwt-estimated-depth",
-                    "lwt-rendered-depth"]
+                    "lwt-rendered-depth", "lwt-registered"]
 GROUP_TITLES = {"camera-nominal": "camera, nominal light", "camera-varying": "camera, varying light",
                 "dynamic-nominal": "dynamic arm, nominal light", "dynamic-varying": "dynamic arm, varying light"}
 # The benchmark's two levels are the convergence sweep's levels 3 and 4 (same ranges).
@@ -239,7 +240,9 @@ def texture_section(folder, out_path, root):
         "default); *LWT-PVS, estimated depth* the default with `features.depth: estimated` (the target plane "
         "estimated online from the images and the commanded steps, docs/method.md; not the default); "
         "*LWT-PVS, rendered depth* the default with the renderer's true depth in L (`features.depth: "
-        "rendered`: what a perfect depth gives, which a camera does not have). A dash: not run. Varying light: the thesis-variation preset with quintic illumination compensation for "
+        "rendered`: what a perfect depth gives, which a camera does not have); *LWT-PVS, registered start* the "
+        "default after a global registration of the start image with I* and a pose-based move to the "
+        "registered pose (`schedule.registration: true`, docs/registration.md; not the default). A dash: not run. Varying light: the thesis-variation preset with quintic illumination compensation for "
         "every controller. Rate in % (95 % Wilson interval) over the reachable starts, n per level; "
         "*iter. / s* is the median number of iterations and the median wall time (s, per episode, the "
         "sweep's own clock: two episodes at a time on the 2-core machine, under the load of the day) of the "

@@ -58,10 +58,11 @@ class Servo {
   static constexpr double kHandoverM = 5e-3;
   static constexpr double kHandoverRad = 0.5 / kRadToDeg;
   /// Registrations at most an episode; a registration below this correlation, or seeing less of
-  /// I* than this share, is not followed (correct ones correlate above 0.97 over 55-94 % of I* from
-  /// the texture benchmark's hardest starts).
+  /// I* than this share, is not followed. From the texture benchmark's hardest starts the right
+  /// ones correlate above 0.97 over 55-94 % of I*; one that is roughly right (0.8-0.9) still
+  /// brings the camera near enough for the next registration to be right.
   static constexpr int kMaxRegistrations = 3;
-  static constexpr double kMinRegistrationCorrelation = 0.9;
+  static constexpr double kMinRegistrationCorrelation = 0.8;
   static constexpr double kMinRegistrationOverlap = 0.5;
 
   /// Builds the sharp features, the blurred ones of each stage, the compensation and the law.

@@ -81,12 +81,12 @@ double MaskedCorrelation(const cv::Mat& a, const cv::Mat& b, const cv::Mat& mask
   return moments.Correlation(min_pixels);
 }
 
-// A registration's evidence: the share of I*'s variance it explains, over the share of I*'s
-// pixels it sees. The correlation alone favours matches of a small part of I*: on a sparse
-// texture, a wrong homography that lays a disc or two of I on I*'s own correlates at 0.99 over
-// 40 % of I*, where the true one correlates as well over 75 %.
-double Score(double correlation, double overlap) {
-  return correlation > 0.0 ? correlation * correlation * overlap : correlation;
+// A registration's rank: its ZNCC, and any that sees at least kConfidentOverlap of I* before
+// any that sees less. The correlation alone favours matches of a small part of I*: on a sparse
+// texture a wrong homography that lays a disc or two of I on I*'s own correlates at 0.99 over 40 %
+// of I*, where the true one correlates as well over 75 %.
+double Rank(double correlation, double overlap) {
+  return overlap >= PlaneRegistration::kConfidentOverlap ? correlation + 2.0 : correlation;
 }
 
 // A camera pose c T c*: X = R X* + t.
@@ -223,7 +223,7 @@ struct PlaneRegistration::Impl {
   bool WindowCentred(const cv::Mat& image, const cv::Mat& mask, cv::Mat& out);
   // The log-polar log-magnitude spectrum of image over mask (windowed).
   void LogPolarSpectrum(const cv::Mat& image, const cv::Mat& mask, cv::Mat& out);
-  // The hypotheses of the tilt search, best first: (Score, pixel homography I* -> I).
+  // The hypotheses of the tilt search, best first: (ZNCC, pixel homography I* -> I).
   std::vector<std::pair<double, Matx33>> Search(const cv::Mat& current);
   // Levenberg–Marquardt on the pose; returns the ZNCC at the finest blur (-1: lost).
   double Refine(Pose& pose, double& overlap);
@@ -406,10 +406,8 @@ std::vector<std::pair<double, Matx33>> PlaneRegistration::Impl::Search(const cv:
         const cv::Point2d d = image_correlator.Shift(centred_64);
         const Matx33 homography = derotation * similarity * Translation(d.x, d.y);
         Warp(current, homography, warped, warped_mask);
-        const double overlap = static_cast<double>(cv::countNonZero(warped_mask)) / pixels;
-        hypotheses.emplace_back(
-            Score(MaskedCorrelation(warped, desired, warped_mask, min_pixels), overlap),
-            homography);
+        hypotheses.emplace_back(MaskedCorrelation(warped, desired, warped_mask, min_pixels),
+                                homography);
       }
     }
   }
@@ -603,7 +601,7 @@ PlaneRegistrationResult PlaneRegistration::Register(const GrayImage& current) {
       if (mirror == 1) pose = MirroredTilt(pose, im.depth);
       double overlap = 0.0;
       const double correlation = im.Refine(pose, overlap);
-      if (Score(correlation, overlap) > Score(best.correlation, best.overlap))
+      if (Rank(correlation, overlap) > Rank(best.correlation, best.overlap))
         best = ResultOf(pose, correlation, overlap);
       if (correlation <= -1.0) break;
     }

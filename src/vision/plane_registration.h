@@ -40,8 +40,8 @@ struct PlaneRegistrationResult {
 ///      parameters (the photometric error of I warped onto I*, with a gain and an offset of the
 ///      light fitted each iteration, on blurred images, coarse to fine), each from the hypothesis
 ///      and from its mirror (the plane tilted the other way about the line of sight, which a
-///      narrow field of view hardly tells apart). The one that explains most of I* wins: the
-///      largest ZNCC² × overlap.
+///      narrow field of view hardly tells apart). The best ZNCC among those that see at least
+///      kConfidentOverlap of I* wins (any that sees less only when none does).
 /// Phase correlation whitens the spectra and ZNCC ignores a gain and an offset, so the light's
 /// level matters little; a light that changes the image locally lowers the correlation.
 ///
@@ -56,7 +56,7 @@ class PlaneRegistration {
   static constexpr double kMaxTiltDeg = 52.0;
   static constexpr int kRefinedCandidates = 6;
   /// A refined hypothesis that correlates this well over this much of I* ends the refinement of
-  /// the others.
+  /// the others; one that sees less of I* ranks below every one that sees this much.
   static constexpr double kConfidentCorrelation = 0.95;
   static constexpr double kConfidentOverlap = 0.5;
   /// A hypothesis whose homography puts fewer of I*'s pixels inside I is not scored.
