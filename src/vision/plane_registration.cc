@@ -215,16 +215,16 @@ struct PlaneRegistration::Impl {
   Impl(const Intrinsics& full, double desired_depth);
 
   static void Downsample(const GrayImage& image, const Intrinsics& to, cv::Mat& out);
-  // `image`, the refinement's blurs of it and their gradients.
-  void PrepareCurrent(const GrayImage& current);
+  // `current` from `image`, the refinement's blurs of it and their gradients.
+  void PrepareCurrent(const GrayImage& image);
   // out(p) = source(M p) for M mapping out's pixels to source's, and the mask of those inside.
   void Warp(const cv::Mat& source, const Matx33& map, cv::Mat& out, cv::Mat& mask) const;
   // (image − its windowed mean over mask)·window·mask into out; false when mask is empty.
   bool WindowCentred(const cv::Mat& image, const cv::Mat& mask, cv::Mat& out);
   // The log-polar log-magnitude spectrum of image over mask (windowed).
   void LogPolarSpectrum(const cv::Mat& image, const cv::Mat& mask, cv::Mat& out);
-  // The hypotheses of the tilt search, best first: (ZNCC, pixel homography I* -> I).
-  std::vector<std::pair<double, Matx33>> Search(const cv::Mat& current);
+  // The hypotheses of the tilt search on `current`, best first: (ZNCC, pixel homography I* -> I).
+  std::vector<std::pair<double, Matx33>> Search();
   // Levenberg–Marquardt on the pose; returns the ZNCC at the finest blur (-1: lost).
   double Refine(Pose& pose, double& overlap);
   // ZNCC of the current image at `level` warped by `pose` onto I*'s, and the overlap.
@@ -250,7 +250,7 @@ struct PlaneRegistration::Impl {
   PhaseCorrelator spectrum_correlator;  // with desired_spectrum
   PhaseCorrelator image_correlator;     // with desired_windowed
   cv::Mat full_mask;              // every pixel
-  cv::Mat image;                  // downsampled I
+  cv::Mat current;                // downsampled I
   // The refinement's images per blur: I*, I and I's gradients.
   std::vector<cv::Mat> desired_levels;
   std::vector<cv::Mat> current_levels;
@@ -282,8 +282,8 @@ PlaneRegistration::Impl::Impl(const Intrinsics& full, double desired_depth)
   high_pass.create(kSpectrumSize, kSpectrumSize, CV_32F);
   for (int r = 0; r < kSpectrumSize; ++r) {
     for (int c = 0; c < kSpectrumSize; ++c) {
-      const double y = (r - kSpectrumSize / 2) / static_cast<double>(kSpectrumSize);
-      const double x = (c - kSpectrumSize / 2) / static_cast<double>(kSpectrumSize);
+      const double y = (r - 0.5 * kSpectrumSize) / kSpectrumSize;
+      const double x = (c - 0.5 * kSpectrumSize) / kSpectrumSize;
       const double low = std::cos(M_PI * x) * std::cos(M_PI * y);
       high_pass.at<float>(r, c) = static_cast<float>((1.0 - low) * (2.0 - low));
     }
@@ -298,8 +298,8 @@ PlaneRegistration::Impl::Impl(const Intrinsics& full, double desired_depth)
     const double angle = M_PI * a / kAngles;
     for (int i = 0; i < kRadii; ++i) {
       const double radius = std::exp(log_min + i * log_step);
-      polar_x.at<float>(a, i) = static_cast<float>(kSpectrumSize / 2 + radius * std::cos(angle));
-      polar_y.at<float>(a, i) = static_cast<float>(kSpectrumSize / 2 + radius * std::sin(angle));
+      polar_x.at<float>(a, i) = static_cast<float>(0.5 * kSpectrumSize + radius * std::cos(angle));
+      polar_y.at<float>(a, i) = static_cast<float>(0.5 * kSpectrumSize + radius * std::sin(angle));
       radial_window.at<float>(a, i) =
           static_cast<float>(0.5 - 0.5 * std::cos(2.0 * M_PI * i / (kRadii - 1)));
     }
@@ -366,7 +366,7 @@ void PlaneRegistration::Impl::LogPolarSpectrum(const cv::Mat& image, const cv::M
   polar.convertTo(out, CV_64F);
 }
 
-std::vector<std::pair<double, Matx33>> PlaneRegistration::Impl::Search(const cv::Mat& current) {
+std::vector<std::pair<double, Matx33>> PlaneRegistration::Impl::Search() {
   std::vector<std::pair<double, Matx33>> hypotheses;
   const int pixels = intrinsics.width * intrinsics.height;
   const int min_pixels = static_cast<int>(kMinOverlap * pixels);
@@ -487,14 +487,13 @@ double PlaneRegistration::Impl::Refine(Pose& pose, double& overlap) {
         Vector6d jacobian;
         jacobian << gu * inverse_z, gv * inverse_z, -(gu * x + gv * y) * inverse_z,
             -gu * x * y - gv * (1.0 + y * y), gu * (1.0 + x * x) + gv * x * y, -gu * y + gv * x;
-        hessian.selfadjointView<Eigen::Lower>().rankUpdate(jacobian);
+        hessian.noalias() += jacobian * jacobian.transpose();
         gradient += jacobian * residual;
       });
-      const Matrix6d normal = hessian.selfadjointView<Eigen::Lower>();
       bool improved = false;
       bool converged = false;
       for (int attempt = 0; attempt < kRefineAttempts && !improved; ++attempt) {
-        Matrix6d damped = normal;
+        Matrix6d damped = hessian;
         damped.diagonal() *= 1.0 + damping;
         const Vector6d delta = -damped.ldlt().solve(gradient);
         if (!delta.allFinite()) return -1.0;
@@ -543,15 +542,15 @@ void PlaneRegistration::SetDesired(const GrayImage& desired) {
   }
 }
 
-void PlaneRegistration::Impl::PrepareCurrent(const GrayImage& current) {
+void PlaneRegistration::Impl::PrepareCurrent(const GrayImage& image) {
   PVSIM_THROW_UNLESS(!desired.empty(), "registration before SetDesired");
-  Downsample(current, intrinsics, image);
+  Downsample(image, intrinsics, current);
   current_levels.clear();
   gradient_u.clear();
   gradient_v.clear();
   for (const double sigma : kRefineSigmas) {
     cv::Mat blurred, du, dv;
-    cv::GaussianBlur(image, blurred, cv::Size(0, 0), sigma, sigma, cv::BORDER_REPLICATE);
+    cv::GaussianBlur(current, blurred, cv::Size(0, 0), sigma, sigma, cv::BORDER_REPLICATE);
     // Central differences: (I(u+1) - I(u-1)) / 2.
     cv::Sobel(blurred, du, CV_32F, 1, 0, 1, 0.5, 0.0, cv::BORDER_REPLICATE);
     cv::Sobel(blurred, dv, CV_32F, 0, 1, 1, 0.5, 0.0, cv::BORDER_REPLICATE);
@@ -587,7 +586,7 @@ PlaneRegistrationResult PlaneRegistration::Refine(const GrayImage& current,
 PlaneRegistrationResult PlaneRegistration::Register(const GrayImage& current) {
   Impl& im = *impl_;
   im.PrepareCurrent(current);
-  const auto hypotheses = im.Search(im.image);
+  const auto hypotheses = im.Search();
   PlaneRegistrationResult best;
   const Eigen::Matrix3d k = ToEigen(im.k);
   const Eigen::Matrix3d k_inverse = ToEigen(im.k_inverse);

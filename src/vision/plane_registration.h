@@ -50,7 +50,7 @@ struct PlaneRegistrationResult {
 class PlaneRegistration {
  public:
   static constexpr int kDownsample = 2;
-  /// The tilt grid: about 150 hypotheses. A tilt 3.5° off leaves a perspective distortion of about
+  /// The tilt grid: 177 hypotheses. A tilt 3.5° off leaves a perspective distortion of about
   /// 1 px at the image's edge, which phase correlation tolerates.
   static constexpr double kTiltStepDeg = 7.0;
   static constexpr double kMaxTiltDeg = 52.0;
