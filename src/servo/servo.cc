@@ -66,7 +66,9 @@ Servo::Servo(const vision::FeatureSpec& features, const control::ControlSpec& co
     compensated_ = GrayImage::Zero(intrinsics.height, intrinsics.width);
   }
   if (schedule.registration) {
-    registrar_ = std::make_unique<vision::PlaneRegistration>(intrinsics, desired_depth);
+    // Under compensated light the registration divides out the light's smooth gain field too.
+    registrar_ =
+        std::make_unique<vision::PlaneRegistration>(intrinsics, desired_depth, compensated);
     registering_ = true;
     while (schedule.blur_sigma_px[handover_stage_] > kHandoverSigmaPx) ++handover_stage_;
   }

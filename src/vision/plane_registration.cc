@@ -27,6 +27,10 @@ constexpr double kMaxRadius = 100.0;
 // Warped pixels outside the source image get this value; bilinear samples that mix it in are
 // negative and so fall outside the mask.
 constexpr double kOutside = -1e4;
+// normalize_light: the local mean's blur (px of the downsampled images), and the scale of I/G(I)
+// (so that the images stay in the gray levels' range, for the refinement's thresholds).
+constexpr double kLightNormalizationSigma = 8.0;
+constexpr double kNormalizedScale = 128.0;
 // The refinement: blurs of the downsampled images (px), coarse to fine, and its iterations.
 constexpr double kRefineSigmas[] = {2.0, 1.0};
 constexpr int kRefineIterations = 25;
@@ -212,9 +216,10 @@ class PhaseCorrelator {
 }  // namespace
 
 struct PlaneRegistration::Impl {
-  Impl(const Intrinsics& full, double desired_depth);
+  Impl(const Intrinsics& full, double desired_depth, bool normalize);
 
-  static void Downsample(const GrayImage& image, const Intrinsics& to, cv::Mat& out);
+  // `image` area-downsampled to `intrinsics`, divided by its local mean with normalize_light.
+  void Downsample(const GrayImage& image, cv::Mat& out) const;
   // `current` from `image`, the refinement's blurs of it and their gradients.
   void PrepareCurrent(const GrayImage& image);
   // out(p) = source(M p) for M mapping out's pixels to source's, and the mask of those inside.
@@ -236,6 +241,7 @@ struct PlaneRegistration::Impl {
 
   Intrinsics intrinsics;  // of the downsampled images
   double depth;
+  bool normalize_light;
   Matx33 k;
   Matx33 k_inverse;
   cv::Mat window;          // Hann window, rows × cols
@@ -262,8 +268,8 @@ struct PlaneRegistration::Impl {
   std::vector<cv::Mat> parts;
 };
 
-PlaneRegistration::Impl::Impl(const Intrinsics& full, double desired_depth)
-    : depth(desired_depth) {
+PlaneRegistration::Impl::Impl(const Intrinsics& full, double desired_depth, bool normalize)
+    : depth(desired_depth), normalize_light(normalize) {
   intrinsics.width = full.width / kDownsample;
   intrinsics.height = full.height / kDownsample;
   PVSIM_THROW_UNLESS(intrinsics.width >= 16 && intrinsics.height >= 16, full.width, full.height);
@@ -306,14 +312,20 @@ PlaneRegistration::Impl::Impl(const Intrinsics& full, double desired_depth)
   }
 }
 
-void PlaneRegistration::Impl::Downsample(const GrayImage& image, const Intrinsics& to,
-                                         cv::Mat& out) {
+void PlaneRegistration::Impl::Downsample(const GrayImage& image, cv::Mat& out) const {
   // cv::Mat views the row-major Eigen image without copying; resize does not write its source.
   const cv::Mat view(static_cast<int>(image.rows()), static_cast<int>(image.cols()), CV_64F,
                      const_cast<double*>(image.data()));
   cv::Mat area;
-  cv::resize(view, area, cv::Size(to.width, to.height), 0, 0, cv::INTER_AREA);
+  cv::resize(view, area, cv::Size(intrinsics.width, intrinsics.height), 0, 0, cv::INTER_AREA);
   area.convertTo(out, CV_32F);
+  if (!normalize_light) return;
+  // A gain field g smooth at the scale of the blur cancels in I / G(I) = g I* / (g G(I*)).
+  cv::Mat local_mean;
+  cv::GaussianBlur(out, local_mean, cv::Size(0, 0), kLightNormalizationSigma,
+                   kLightNormalizationSigma, cv::BORDER_REPLICATE);
+  cv::max(local_mean, 1.0, local_mean);
+  cv::divide(out, local_mean, out, kNormalizedScale);
 }
 
 void PlaneRegistration::Impl::Warp(const cv::Mat& source, const Matx33& map, cv::Mat& out,
@@ -519,14 +531,15 @@ double PlaneRegistration::Impl::Refine(Pose& pose, double& overlap) {
   return correlation;
 }
 
-PlaneRegistration::PlaneRegistration(const Intrinsics& intrinsics, double desired_depth)
-    : impl_(std::make_unique<Impl>(intrinsics, desired_depth)) {}
+PlaneRegistration::PlaneRegistration(const Intrinsics& intrinsics, double desired_depth,
+                                     bool normalize_light)
+    : impl_(std::make_unique<Impl>(intrinsics, desired_depth, normalize_light)) {}
 
 PlaneRegistration::~PlaneRegistration() = default;
 
 void PlaneRegistration::SetDesired(const GrayImage& desired) {
   Impl& im = *impl_;
-  Impl::Downsample(desired, im.intrinsics, im.desired);
+  im.Downsample(desired, im.desired);
   const double mean = cv::mean(im.desired)[0];
   cv::subtract(im.desired, cv::Scalar(mean), im.desired_windowed);
   cv::multiply(im.desired_windowed, im.window, im.desired_windowed);
@@ -544,7 +557,7 @@ void PlaneRegistration::SetDesired(const GrayImage& desired) {
 
 void PlaneRegistration::Impl::PrepareCurrent(const GrayImage& image) {
   PVSIM_THROW_UNLESS(!desired.empty(), "registration before SetDesired");
-  Downsample(image, intrinsics, current);
+  Downsample(image, current);
   current_levels.clear();
   gradient_u.clear();
   gradient_v.clear();

@@ -62,8 +62,11 @@ class PlaneRegistration {
   /// A hypothesis whose homography puts fewer of I*'s pixels inside I is not scored.
   static constexpr double kMinOverlap = 0.25;
 
-  /// `intrinsics` of both images; `desired_depth` Z* (m).
-  PlaneRegistration(const Intrinsics& intrinsics, double desired_depth);
+  /// `intrinsics` of both images; `desired_depth` Z* (m). With `normalize_light` both images are
+  /// divided by their local mean (a Gaussian of 16 px at full resolution) first, so that a gain
+  /// field of the light smooth at that scale, such as a spot's, cancels.
+  PlaneRegistration(const Intrinsics& intrinsics, double desired_depth,
+                    bool normalize_light = false);
   ~PlaneRegistration();
   PlaneRegistration(const PlaneRegistration&) = delete;
   PlaneRegistration& operator=(const PlaneRegistration&) = delete;

@@ -6,6 +6,8 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <cmath>
 #include <memory>
 #include <string>
 #include <vector>
@@ -96,6 +98,35 @@ TEST(PlaneRegistrationTest, FindsFarStartsOnTexturesWithoutCoarseStructure) {
     EXPECT_GT(result.correlation, 0.8);
     EXPECT_GT(result.overlap, 0.3);
   }
+}
+
+// A spot of light on the start view (the image multiplied by 1 + 1.5 exp(−r²/2s²), s = 80 px,
+// off-centre, as the thesis variation's spot brightens part of the view): a low-contrast texture's
+// match then correlates poorly as a whole, and without the normalisation the servo would not follow
+// it; divided by their local means, both images match again.
+TEST(PlaneRegistrationTest, NormalisedLightFindsAStartUnderASpot) {
+  const HardStart start = {"grass-low-contrast", HardStarts()[0].offset};
+  const RenderedPair pair = RenderPair(start.texture, start.offset);
+  GrayImage lit = pair.current;
+  for (Eigen::Index v = 0; v < lit.rows(); ++v) {
+    for (Eigen::Index u = 0; u < lit.cols(); ++u) {
+      const double r2 = std::pow(u - 220.0, 2) + std::pow(v - 80.0, 2);
+      lit(v, u) *= 1.0 + 1.5 * std::exp(-r2 / (2.0 * 80.0 * 80.0));
+    }
+  }
+  const world::World world(pvsim::testing::ThesisWorldOptions());
+  PlaneRegistration plain(world.intrinsics(), pvsim::testing::kThesisDepth);
+  plain.SetDesired(pair.desired);
+  const double plain_correlation = plain.Register(lit).correlation;
+  EXPECT_LT(plain_correlation, 0.8);
+  PlaneRegistration normalised(world.intrinsics(), pvsim::testing::kThesisDepth, true);
+  normalised.SetDesired(pair.desired);
+  const PlaneRegistrationResult result = normalised.Register(lit);
+  const Eigen::Isometry3d error = result.current_T_desired.inverse() * pair.current_T_desired;
+  EXPECT_LT(error.translation().norm(), 5e-3);
+  EXPECT_LT(Eigen::AngleAxisd(error.linear()).angle() * kRadToDeg, 0.5);
+  EXPECT_GT(result.correlation, 0.8);
+  EXPECT_GT(result.correlation, plain_correlation + 0.1);
 }
 
 TEST(PlaneRegistrationTest, ReportsNoMatchForAnImageOfSomethingElse) {
