@@ -192,7 +192,8 @@ class PhaseCorrelator {
     for (int r = 0; r < correlation_.rows; ++r) {
       const double* in = correlation_.ptr<double>(r);
       double* out = shifted_.ptr<double>((r + half_rows) % correlation_.rows);
-      for (int c = 0; c < correlation_.cols; ++c) out[(c + half_cols) % correlation_.cols] = in[c];
+      std::copy(in, in + half_cols, out + half_cols);
+      std::copy(in + half_cols, in + correlation_.cols, out);
     }
     cv::Point peak;
     cv::minMaxLoc(shifted_, nullptr, nullptr, nullptr, &peak);

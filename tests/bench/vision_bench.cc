@@ -9,6 +9,8 @@
 #include "vision/feature_factory.h"
 #include "vision/lifting_transform.h"
 #include "vision/planar_texture.h"
+#include "support/rendered_pair.h"
+#include "vision/plane_registration.h"
 #include "vision/scale_space.h"
 #include "vision/simd.h"
 
@@ -185,6 +187,30 @@ void BM_VisionLiftingForwardJ2(benchmark::State& state) {
     benchmark::ClobberMemory();
   }
 }
+
+// schedule.registration's cost at the thesis camera (320×240), on a brick wall rendered through the
+// arm and OSMesa 378 mm and 33° from the goal (a start of the texture benchmark): Arg 0 the whole
+// search (the first registration of an episode), Arg 1 the refinement alone from the true pose
+// moved by 2 mm and 0.2° (the check on arrival).
+void BM_PlaneRegistration(benchmark::State& state) {
+  static const pvsim::testing::RenderedPair pair = pvsim::testing::RenderPair(
+      "brick", pvsim::testing::ThetaUOffset({-30.35, 17.58, -65.62}, {-16.81, 21.72, 18.43}));
+  PlaneRegistration registration(Camera(320), kDepth);
+  registration.SetDesired(pair.desired);
+  Vector6d near;
+  near << 0.002, 0.0, 0.0, 0.0, 0.2 / kRadToDeg, 0.0;
+  const Eigen::Isometry3d guess = ExpMap(near, 1.0) * pair.current_T_desired;
+  PlaneRegistrationResult result;
+  for (auto _ : state) {
+    result = state.range(0) == 0 ? registration.Register(pair.current)
+                                 : registration.Refine(pair.current, guess);
+    benchmark::DoNotOptimize(result.correlation);
+  }
+  const Eigen::Isometry3d error = result.current_T_desired.inverse() * pair.current_T_desired;
+  state.counters["correlation"] = result.correlation;
+  state.counters["error_mm"] = error.translation().norm() * 1e3;
+}
+BENCHMARK(BM_PlaneRegistration)->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond);
 
 BENCHMARK(BM_VisionPvsCurrent)
     ->Arg(160)

@@ -12,59 +12,15 @@
 #include <string>
 #include <vector>
 
-#include "render/renderer.h"
+#include "support/rendered_pair.h"
 #include "support/scene.h"
-#include "world/camera_poses.h"
-#include "world/inverse_kinematics.h"
 
 namespace pvsim::vision {
 namespace {
 
-struct RenderedPair {
-  GrayImage desired;
-  GrayImage current;
-  Eigen::Isometry3d current_T_desired;  // the truth
-};
-
-// I* and the start image of `offset` (frame: object, θu), through the arm and the default camera.
-RenderedPair RenderPair(const std::string& texture, const world::StartOffset& offset) {
-  world::WorldOptions options = pvsim::testing::ThesisWorldOptions();
-  options.target.texture = pvsim::testing::SourcePath("textures/" + texture + ".png");
-  const world::World world(options);
-  world::WorldState state(world);
-  render::Renderer renderer(world.model());
-  render::RenderedImages images(world.intrinsics().width, world.intrinsics().height);
-  const Eigen::Isometry3d w_T_o = state.TargetPose(world);
-  const Eigen::Isometry3d w_T_desired =
-      world::DesiredCameraPose(w_T_o, pvsim::testing::kThesisDepth);
-  const Eigen::Isometry3d w_T_start =
-      world::StartCameraPose(w_T_o, pvsim::testing::kThesisDepth, offset);
-  RenderedPair pair;
-  auto render_at = [&](const Eigen::Isometry3d& w_T_c, GrayImage& gray) {
-    const world::IkResult ik = world::SolveCameraPose(world, state, w_T_c, world.home());
-    EXPECT_TRUE(ik.converged) << ik.problem;
-    render::RenderRequest request;
-    request.psf_sigma_px = render::kDefaultCameraPsfSigmaPx;
-    // As camera mode renders: the arm that carries the camera is left out of the view.
-    request.hidden_geoms = world.arm_geom_ids();
-    renderer.Render(world.model(), state.data(), world.camera_id(), request, images);
-    gray = images.gray;
-  };
-  render_at(w_T_desired, pair.desired);
-  render_at(w_T_start, pair.current);
-  pair.current_T_desired = w_T_start.inverse() * w_T_desired;
-
-  return pair;
-}
-
-world::StartOffset ThetaUOffset(Eigen::Vector3d t_mm, Eigen::Vector3d theta_u_deg) {
-  world::StartOffset offset;
-  offset.translation = t_mm / 1000.0;
-  offset.rotation_deg = theta_u_deg;
-  offset.frame = world::OffsetFrame::kObject;
-  offset.rotation = world::RotationConvention::kThetaU;
-  return offset;
-}
+using pvsim::testing::RenderedPair;
+using pvsim::testing::RenderPair;
+using pvsim::testing::ThetaUOffset;
 
 struct HardStart {
   std::string texture;
@@ -127,6 +83,23 @@ TEST(PlaneRegistrationTest, NormalisedLightFindsAStartUnderASpot) {
   EXPECT_LT(Eigen::AngleAxisd(error.linear()).angle() * kRadToDeg, 0.5);
   EXPECT_GT(result.correlation, 0.8);
   EXPECT_GT(result.correlation, plain_correlation + 0.1);
+}
+
+// The check on arrival: the refinement alone, from a pose 3 mm and 0.3° off the true one, returns
+// the true one.
+TEST(PlaneRegistrationTest, RefinementFromANearbyPoseFindsTheTrueOne) {
+  const RenderedPair pair = RenderPair("gravel", HardStarts()[1].offset);
+  const world::World world(pvsim::testing::ThesisWorldOptions());
+  PlaneRegistration registration(world.intrinsics(), pvsim::testing::kThesisDepth);
+  registration.SetDesired(pair.desired);
+  Vector6d near;
+  near << 0.002, -0.002, 0.001, 0.2 / kRadToDeg, 0.0, -0.2 / kRadToDeg;
+  const Eigen::Isometry3d guess = ExpMap(near, 1.0) * pair.current_T_desired;
+  const PlaneRegistrationResult result = registration.Refine(pair.current, guess);
+  const Eigen::Isometry3d error = result.current_T_desired.inverse() * pair.current_T_desired;
+  EXPECT_LT(error.translation().norm(), 1e-3);
+  EXPECT_LT(Eigen::AngleAxisd(error.linear()).angle() * kRadToDeg, 0.1);
+  EXPECT_GT(result.correlation, 0.95);
 }
 
 TEST(PlaneRegistrationTest, ReportsNoMatchForAnImageOfSomethingElse) {
