@@ -33,7 +33,8 @@ struct ScheduleSpec {
   bool normalize_contrast = false;
   // Before the schedule, the servo registers I with I* globally (vision::PlaneRegistration) and
   // moves the camera to the registered pose, then hands over to the first stage of σ at most
-  // Servo::kHandoverSigmaPx; a registration that does not correlate hands over to the first stage.
+  // Servo::kHandoverSigmaPx; a first registration that does not correlate hands over to the first
+  // stage, a later one to that stage of σ at most kHandoverSigmaPx.
   bool registration = false;
 };
 

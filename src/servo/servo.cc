@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <string>
 
 #include "core/errors.h"
 
@@ -19,7 +20,10 @@ Servo::Servo(const vision::FeatureSpec& features, const control::ControlSpec& co
       filter_noise_(filter_noise),
       max_linear_speed_(control.max_linear_speed),
       max_angular_speed_(control.max_angular_speed_deg / kRadToDeg),
-      desired_depth_value_(desired_depth) {
+      desired_depth_value_(desired_depth),
+      // At most half the way each period: a rate beyond 2/T would overshoot.
+      approach_rate_(std::min(kApproachGain, 0.5 / control.period)),
+      approach_update_cap_(schedule.stage_max_iterations) {
   // The surround is the blurred stages' defence against light changes; under constant light it
   // only narrows the basin (thesis-1 stalls with it), so it follows the compensation.
   const bool compensated = features.illumination != vision::IlluminationModel::kNone;
@@ -66,6 +70,12 @@ Servo::Servo(const vision::FeatureSpec& features, const control::ControlSpec& co
     compensated_ = GrayImage::Zero(intrinsics.height, intrinsics.width);
   }
   if (schedule.registration) {
+    if (!vision::PlaneRegistration::SupportedCamera(intrinsics)) {
+      throw InputError(file, "schedule.registration",
+                       "needs a camera whose width and height are multiples of 4 from 32 to 512 px "
+                       "(this one is " + std::to_string(intrinsics.width) + "x" +
+                           std::to_string(intrinsics.height) + ")");
+    }
     // Under compensated light the registration divides out the light's smooth gain field too.
     registrar_ =
         std::make_unique<vision::PlaneRegistration>(intrinsics, desired_depth, compensated);
@@ -91,6 +101,7 @@ void Servo::Reset() {
   if (depth_estimator_) depth_estimator_->Reset();
   registering_ = registrar_ != nullptr;
   registrations_ = 0;
+  approach_updates_ = 0;
   registration_ = vision::PlaneRegistrationResult{};
   BeginStage();
 }
@@ -117,7 +128,14 @@ bool Servo::Followable(const vision::PlaneRegistrationResult& registration) {
 
 bool Servo::UpdateRegistration(const vision::Frame& current, const Vector6d& frame_step) {
   if (registrations_ > 0) current_T_goal_ = StepTransform(frame_step).inverse() * current_T_goal_;
-  if (registrations_ > 0 && !Within(current_T_goal_, kArrivedM, kArrivedRad)) return true;
+  if (registrations_ > 0 && !Within(current_T_goal_, kArrivedM, kArrivedRad)) {
+    // A move the arm cannot finish (out of reach, held by a limit or a singularity) gives way to
+    // the stages after a stage's cap of updates; the stop rules judge it from there.
+    if (++approach_updates_ < approach_update_cap_) return true;
+    HandOver(handover_stage_);
+    return false;
+  }
+  approach_updates_ = 0;
   if (registrations_ == kMaxRegistrations) {
     HandOver(handover_stage_);
     return false;
@@ -158,8 +176,8 @@ Vector6d Servo::ApproachTwist() const {
   const Eigen::Vector3d ahead(0.0, 0.0, desired_depth_value_);
   const Eigen::Vector3d seen = goal * ahead;
   Vector6d twist;
-  twist.tail<3>() = kApproachGain * ThetaUFromRotation(goal.linear());
-  twist.head<3>() = kApproachGain * (seen - ahead) - twist.tail<3>().cross(seen);
+  twist.tail<3>() = approach_rate_ * ThetaUFromRotation(goal.linear());
+  twist.head<3>() = approach_rate_ * (seen - ahead) - twist.tail<3>().cross(seen);
   const double scale = std::max({1.0, twist.head<3>().norm() / max_linear_speed_,
                                  twist.tail<3>().norm() / max_angular_speed_});
   return twist / scale;

@@ -47,8 +47,9 @@ class Servo {
   /// schedule.registration: the stages take over from the registered pose at the first of σ at
   /// most this (px), whose basin holds the registration's error.
   static constexpr double kHandoverSigmaPx = 4.0;
-  /// The pose-based move to the registered pose at this rate (1/s): ω = g·θu, and the target's
-  /// middle moves straight to the image centre; saturated as the law's twists.
+  /// The pose-based move to the registered pose at this rate (1/s; at most 0.5/control.period):
+  /// ω = g·θu, and the target's middle moves straight to the image centre; saturated as the law's
+  /// twists. A move not done after schedule.stage_max_iterations updates hands over.
   static constexpr double kApproachGain = 5.0;
   /// The camera has arrived at the registered pose when the step left is below these; it then
   /// registers again from there.
@@ -202,6 +203,9 @@ class Servo {
   double max_linear_speed_;
   double max_angular_speed_;
   double desired_depth_value_;  // Z* (m)
+  double approach_rate_;        // kApproachGain, at most 0.5 / control.period
+  int approach_update_cap_;     // schedule.stage_max_iterations
+  int approach_updates_ = 0;    // since the last registration
   double error_norm_ = 0.0;
   int law_iteration_ = 0;
   bool phase_began_ = false;

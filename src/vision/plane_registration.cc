@@ -24,8 +24,9 @@ constexpr int kAngles = 360;
 constexpr int kRadii = 128;
 constexpr double kMinRadius = 3.0;
 constexpr double kMaxRadius = 100.0;
-// Warped pixels outside the source image get this value; bilinear samples that mix it in are
-// negative and so fall outside the mask.
+// Warped pixels outside the source image get this value, so that bilinear samples mixing in more
+// than about 2 % of it are negative and fall outside the mask (a rim of samples that mix in less
+// stays inside, a few percent dark).
 constexpr double kOutside = -1e4;
 // normalize_light: the local mean's blur (px of the downsampled images), and the scale of I/G(I)
 // (so that the images stay in the gray levels' range, for the refinement's thresholds).
@@ -273,9 +274,7 @@ PlaneRegistration::Impl::Impl(const Intrinsics& full, double desired_depth, bool
     : depth(desired_depth), normalize_light(normalize) {
   intrinsics.width = full.width / kDownsample;
   intrinsics.height = full.height / kDownsample;
-  PVSIM_THROW_UNLESS(intrinsics.width >= 16 && intrinsics.height >= 16, full.width, full.height);
-  PVSIM_THROW_UNLESS(intrinsics.width <= kSpectrumSize && intrinsics.height <= kSpectrumSize,
-                     full.width, full.height);
+  PVSIM_THROW_UNLESS(SupportedCamera(full), full.width, full.height);
   // Pixel centres at integers: a block of kDownsample pixels has its centre at their mean.
   intrinsics.fx = full.fx / kDownsample;
   intrinsics.fy = full.fy / kDownsample;

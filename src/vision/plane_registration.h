@@ -50,7 +50,7 @@ struct PlaneRegistrationResult {
 class PlaneRegistration {
  public:
   static constexpr int kDownsample = 2;
-  /// The tilt grid: 177 hypotheses. A tilt 3.5° off leaves a perspective distortion of about
+  /// The tilt grid: 177 tilts, each with two hypotheses (θ and θ + 180°). A tilt 3.5° off leaves a perspective distortion of about
   /// 1 px at the image's edge, which phase correlation tolerates.
   static constexpr double kTiltStepDeg = 7.0;
   static constexpr double kMaxTiltDeg = 52.0;
@@ -62,7 +62,14 @@ class PlaneRegistration {
   /// A hypothesis whose homography puts fewer of I*'s pixels inside I is not scored.
   static constexpr double kMinOverlap = 0.25;
 
-  /// `intrinsics` of both images; `desired_depth` Z* (m). With `normalize_light` both images are
+  /// The camera sizes the search works at: each side a multiple of 4, from 32 to 512 px (the
+  /// downsampled images' spectra are 256² and their phase correlation needs even sides).
+  static bool SupportedCamera(const Intrinsics& intrinsics) {
+    auto fits = [](int side) { return side % 4 == 0 && side >= 32 && side <= 512; };
+    return fits(intrinsics.width) && fits(intrinsics.height);
+  }
+
+  /// `intrinsics` of both images (SupportedCamera); `desired_depth` Z* (m). With `normalize_light` both images are
   /// divided by their local mean (a Gaussian of 16 px at full resolution) first, so that a gain
   /// field of the light smooth at that scale, such as a spot's, cancels.
   PlaneRegistration(const Intrinsics& intrinsics, double desired_depth,

@@ -215,19 +215,15 @@ TEST(EpisodeRunnerTest, ARegisteredStartBringsABrickWallHomeWhereTheStagesStall)
       "start.rotation_deg=[-16.81, 21.72, 18.43]", "start.rotation=thetau"};
   std::vector<std::string> registered_sets = start;
   registered_sets.emplace_back("schedule.registration=true");
-  const RunOutput registered = RunSpec("scenes/sweeps/convergence.yaml", registered_sets);
-  ExpectPassedWithin(registered.result, 0.1, 0.01);
-  EXPECT_GT(registered.result.initial_error.translation_norm_mm, 350.0);
-  EXPECT_LT(registered.result.iterations, 150);
+  LoadedEpisode loaded("scenes/sweeps/convergence.yaml", registered_sets);
+  const EpisodeResult registered = loaded.episode.Run();
+  ExpectPassedWithin(registered, 0.1, 0.01);
+  EXPECT_GT(registered.initial_error.translation_norm_mm, 350.0);
+  EXPECT_LT(registered.iterations, 150);
+  const EpisodeLog& log = loaded.episode.log();
   std::vector<double> blurs;
-  std::istringstream log(registered.log_csv);
-  std::string line;
-  std::getline(log, line);  // the header
-  while (std::getline(log, line)) {
-    std::istringstream row(line);
-    std::string cell;
-    for (int column = 0; column <= 7; ++column) std::getline(row, cell, ',');  // blur_sigma_px
-    const double blur = std::stod(cell);
+  for (int row = 0; row < log.rows(); ++row) {
+    const double blur = log.value(row, log.Column("blur_sigma_px"));
     if (blurs.empty() || blurs.back() != blur) blurs.push_back(blur);
   }
   EXPECT_EQ(blurs, (std::vector<double>{48.0, 4.0, 0.0}));

@@ -8,9 +8,11 @@
 #include <algorithm>
 #include <cmath>
 #include <memory>
+#include <string>
 #include <utility>
 #include <vector>
 
+#include "core/errors.h"
 #include "core/types.h"
 #include "support/allocation_guard.h"
 #include "vision/planar_texture.h"
@@ -152,6 +154,21 @@ TEST(ServoTest, AnImageThatDoesNotRegisterHandsOverToTheFirstStage) {
   servo.Reset();
   EXPECT_TRUE(servo.registering());
   EXPECT_EQ(servo.registrations(), 0);
+}
+
+// schedule.registration on a camera whose size the search does not take: an input error naming
+// the key, not an internal one.
+TEST(ServoTest, RegistrationOnAnUnsupportedCameraIsAnInputError) {
+  ScheduleSpec schedule = Stages({4.0, 0.0});
+  schedule.registration = true;
+  const Intrinsics odd = Intrinsics::FromFovy(162, 120, 2.0 * std::atan(60.0 / 435.0));
+  try {
+    Servo servo(vision::FeatureSpec{}, control::ControlSpec{}, schedule, odd, kDesiredDepth, "spec");
+    FAIL() << "no error";
+  } catch (const InputError& error) {
+    EXPECT_EQ(error.field(), "schedule.registration");
+    EXPECT_NE(std::string(error.what()).find("162x120"), std::string::npos) << error.what();
+  }
 }
 
 TEST(ServoTest, ViSPsGainsBeginTheirLatePhaseAtUpdate90) {

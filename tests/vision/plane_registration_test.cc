@@ -52,7 +52,7 @@ TEST(PlaneRegistrationTest, FindsFarStartsOnTexturesWithoutCoarseStructure) {
     EXPECT_LT(error.translation().norm(), 5e-3);
     EXPECT_LT(Eigen::AngleAxisd(error.linear()).angle() * kRadToDeg, 0.5);
     EXPECT_GT(result.correlation, 0.8);
-    EXPECT_GT(result.overlap, 0.3);
+    EXPECT_GT(result.overlap, 0.5);  // the servo follows from 0.5
   }
 }
 
@@ -82,6 +82,7 @@ TEST(PlaneRegistrationTest, NormalisedLightFindsAStartUnderASpot) {
   EXPECT_LT(error.translation().norm(), 5e-3);
   EXPECT_LT(Eigen::AngleAxisd(error.linear()).angle() * kRadToDeg, 0.5);
   EXPECT_GT(result.correlation, 0.8);
+  EXPECT_GT(result.overlap, 0.5);
   EXPECT_GT(result.correlation, plain_correlation + 0.1);
 }
 
@@ -107,7 +108,7 @@ TEST(PlaneRegistrationTest, ReportsNoMatchForAnImageOfSomethingElse) {
   const world::World world(pvsim::testing::ThesisWorldOptions());
   PlaneRegistration registration(world.intrinsics(), pvsim::testing::kThesisDepth);
   registration.SetDesired(pair.desired);
-  // A uniform image: nothing correlates.
+  // A uniform image: nothing correlates (the zero-variance guard's −1).
   const PlaneRegistrationResult flat =
       registration.Register(GrayImage::Constant(pair.current.rows(), pair.current.cols(), 128.0));
   EXPECT_LT(flat.correlation, 0.1);
