@@ -159,7 +159,8 @@ TEST(MakeResultsTest, TextureTablesRecountEveryRateFromTheTrials) {
       {"PVS", "pvs"}, {"PVS, scale space", "pvs-scale-space"}, {"LWT-PVS, ViSP's gains", "lwt-visp"},
       {"LWT-PVS (default)", "lwt"}, {"LWT-PVS, normalised coarse stages", "lwt-normalized"},
       {"LWT-PVS, estimated depth", "lwt-estimated-depth"},
-      {"LWT-PVS, rendered depth", "lwt-rendered-depth"}};
+      {"LWT-PVS, rendered depth", "lwt-rendered-depth"},
+      {"LWT-PVS, registered start", "lwt-registered"}};
   const std::map<std::string, std::string> groups = {
       {"**camera, nominal light**", "camera-nominal"}, {"**camera, varying light**", "camera-varying"},
       {"**dynamic arm, nominal light**", "dynamic-nominal"},
