@@ -234,15 +234,16 @@ struct PlaneRegistration::Impl {
   std::vector<std::pair<double, Matx33>> Search();
   // Levenberg–Marquardt on the pose; returns the ZNCC at the finest blur (-1: lost).
   double Refine(Pose& pose, double& overlap);
-  // ZNCC of the current image at `level` warped by `pose` onto I*'s, and the overlap.
-  double PoseCorrelation(const Pose& pose, int level, double* overlap) const;
+  // The moments of the current image at `level` warped by `pose` onto I*'s, over the pixels seen.
+  PairMoments PoseMoments(const Pose& pose, int level) const;
   // visit(u, v, uc, vc, x, y, 1/Z) for every pixel (u, v) of I* (but a border) that `pose` puts
-  // inside `image`, at (uc, vc) there, (x, y) normalised; returns the pixels looked at.
+  // inside `image`, at (uc, vc) there, (x, y) normalised.
   template <typename Visit>
-  int ForEachSeenPixel(const Pose& pose, const cv::Mat& image, Visit&& visit) const;
+  void ForEachSeenPixel(const Pose& pose, const cv::Mat& image, Visit&& visit) const;
 
   Intrinsics intrinsics;  // of the downsampled images
   double depth;
+  int refined_pixels;     // of I* but a border: what ForEachSeenPixel looks at
   bool normalize_light;
   Matx33 k;
   Matx33 k_inverse;
@@ -280,6 +281,8 @@ PlaneRegistration::Impl::Impl(const Intrinsics& full, double desired_depth, bool
   intrinsics.fy = full.fy / kDownsample;
   intrinsics.cx = (full.cx + 0.5) / kDownsample - 0.5;
   intrinsics.cy = (full.cy + 0.5) / kDownsample - 0.5;
+  refined_pixels =
+      (intrinsics.width - 2 * kRefineBorder) * (intrinsics.height - 2 * kRefineBorder);
   k = ToCv(intrinsics.K());
   k_inverse = k.inv();
   cv::createHanningWindow(window, cv::Size(intrinsics.width, intrinsics.height), CV_32F);
@@ -429,13 +432,11 @@ std::vector<std::pair<double, Matx33>> PlaneRegistration::Impl::Search() {
 }
 
 template <typename Visit>
-int PlaneRegistration::Impl::ForEachSeenPixel(const Pose& pose, const cv::Mat& image,
-                                              Visit&& visit) const {
+void PlaneRegistration::Impl::ForEachSeenPixel(const Pose& pose, const cv::Mat& image,
+                                               Visit&& visit) const {
   const double fx = intrinsics.fx, fy = intrinsics.fy, cx = intrinsics.cx, cy = intrinsics.cy;
-  int pixels = 0;
   for (int v = kRefineBorder; v < intrinsics.height - kRefineBorder; ++v) {
     for (int u = kRefineBorder; u < intrinsics.width - kRefineBorder; ++u) {
-      ++pixels;
       const Eigen::Vector3d point =
           pose.rotation * Eigen::Vector3d((u - cx) / fx * depth, (v - cy) / fy * depth, depth) +
           pose.translation;
@@ -449,42 +450,35 @@ int PlaneRegistration::Impl::ForEachSeenPixel(const Pose& pose, const cv::Mat& i
       visit(u, v, uc, vc, x, y, inverse_z);
     }
   }
-  return pixels;
 }
 
-double PlaneRegistration::Impl::PoseCorrelation(const Pose& pose, int level,
-                                                double* overlap) const {
+PairMoments PlaneRegistration::Impl::PoseMoments(const Pose& pose, int level) const {
   const cv::Mat& image = current_levels[level];
   const cv::Mat& target = desired_levels[level];
   PairMoments moments;
-  const int pixels = ForEachSeenPixel(
-      pose, image, [&](int u, int v, double uc, double vc, double, double, double) {
-        moments.Add(Sample(image, uc, vc), target.at<float>(v, u));
-      });
-  if (overlap) *overlap = pixels > 0 ? static_cast<double>(moments.n) / pixels : 0.0;
-  return moments.Correlation(kMinOverlap * pixels);
+  ForEachSeenPixel(pose, image, [&](int u, int v, double uc, double vc, double, double, double) {
+    moments.Add(Sample(image, uc, vc), target.at<float>(v, u));
+  });
+  return moments;
 }
 
 double PlaneRegistration::Impl::Refine(Pose& pose, double& overlap) {
   const double fx = intrinsics.fx, fy = intrinsics.fy;
   const int levels = static_cast<int>(std::size(kRefineSigmas));
-  double correlation = -1.0;
+  const double min_pixels = kMinOverlap * refined_pixels;
+  PairMoments moments;  // of the pose in force, at the level in force
   for (int level = 0; level < levels; ++level) {
     const cv::Mat& image = current_levels[level];
     const cv::Mat& target = desired_levels[level];
     const cv::Mat& du = gradient_u[level];
     const cv::Mat& dv = gradient_v[level];
-    correlation = PoseCorrelation(pose, level, nullptr);
+    moments = PoseMoments(pose, level);
+    double correlation = moments.Correlation(min_pixels);
     if (correlation <= -1.0) return -1.0;
     double damping = 1e-3;
     for (int iteration = 0; iteration < kRefineIterations; ++iteration) {
       // The light's gain and offset at this pose, I(w(p)) ≈ α I*(p) + β, then the normal
       // equations of the residual I(w(p)) − α I*(p) − β.
-      PairMoments moments;
-      ForEachSeenPixel(pose, image, [&](int u, int v, double uc, double vc, double, double, double) {
-        moments.Add(Sample(image, uc, vc), target.at<float>(v, u));
-      });
-      if (moments.n < 6) return -1.0;
       const double alpha = moments.Gain();
       const double beta = moments.Offset(alpha);
       Matrix6d hessian = Matrix6d::Zero();
@@ -513,9 +507,11 @@ double PlaneRegistration::Impl::Refine(Pose& pose, double& overlap) {
         const Eigen::Matrix3d step = RotationFromThetaU(delta.tail<3>());
         trial.rotation = step * pose.rotation;
         trial.translation = step * pose.translation + delta.head<3>();
-        const double trial_correlation = PoseCorrelation(trial, level, nullptr);
+        const PairMoments trial_moments = PoseMoments(trial, level);
+        const double trial_correlation = trial_moments.Correlation(min_pixels);
         if (trial_correlation > correlation) {
           pose = trial;
+          moments = trial_moments;  // the next iteration's gain and offset
           converged = trial_correlation - correlation < kRefineTolerance;
           correlation = trial_correlation;
           damping = std::max(1e-6, damping * 0.3);
@@ -527,8 +523,9 @@ double PlaneRegistration::Impl::Refine(Pose& pose, double& overlap) {
       if (!improved || converged) break;
     }
   }
-  correlation = PoseCorrelation(pose, levels - 1, &overlap);
-  return correlation;
+  // `moments` are the final pose's at the finest blur.
+  overlap = static_cast<double>(moments.n) / refined_pixels;
+  return moments.Correlation(min_pixels);
 }
 
 PlaneRegistration::PlaneRegistration(const Intrinsics& intrinsics, double desired_depth,
