@@ -27,9 +27,9 @@ EFFECTS = [
     ("motion-blur-20ms", "`camera.exposure_s: 0.02`, `camera.exposure_subframes: 4`", {}),
     ("rolling-shutter-20ms", "`camera.readout_s: 0.02`, `camera.readout_bands: 8`", {}),
 ]
-CONTROLLER_TITLES = {"lwt": "LWT-PVS (default)", "pvs": "PVS",
-                     "lwt-unfiltered": "default without the noise filter, I* of one exposure",
-                     "lwt-gain": "default dividing out a gain", "lwt-robust": "default, robust"}
+CONTROLLER_TITLES = {"lwt": "LWT-PVS, stages only", "pvs": "PVS",
+                     "lwt-unfiltered": "stages without the noise filter, I* of one exposure",
+                     "lwt-gain": "stages dividing out a gain", "lwt-robust": "stages, robust"}
 CONTROLLER_ORDER = ["lwt", "pvs", "lwt-unfiltered", "lwt-gain", "lwt-robust"]
 # The sweeps' three levels are the convergence sweep's levels 2, 3 and 4 (same ranges).
 LEVEL_NAMES = {"0": "2", "1": "3", "2": "4"}
@@ -183,13 +183,15 @@ def camera_section(folder, out_path, root):
         + ", ".join(str(s) for s in starts) + " starts a level (the draws depend only on the seed and "
         "the trial's number, so a folder of fewer starts holds the first of the others' starts; n: the "
         "reachable ones per level), every controller on the same draws, under each effect of the camera "
-        "model ([camera.md](camera.md)). Controllers: *LWT-PVS (default)* pvsim's default; *PVS* classical "
+        "model ([camera.md](camera.md)). Controllers: *LWT-PVS, stages only* pvsim's default scale space "
+        "without its registered start (`schedule.registration: false`: what the camera effects do to the "
+        "stages; the registered start is not in this benchmark); *PVS* classical "
         "photometric visual servoing (the sharp image only, L at the current image, ViSP's gains, no noise "
-        "filter); *default without the noise filter, I\\* of one exposure* the default with "
+        "filter); *stages without the noise filter, I\\* of one exposure* the stages with "
         "`control.noise_filter: off` and `camera.desired_frames: 1` (with a camera that adds noise the "
         "default filters its pose estimate over frames and takes I\\* as the mean of 16 exposures: "
         "[camera.md](camera.md#the-default-servo-under-realistic-noise-and-latency)); "
-        "*default dividing out a gain* with `features.illumination: gain`; *default, robust* with "
+        "*stages dividing out a gain* with `features.illumination: gain`; *stages, robust* with "
         "`features.robust: tukey`. Pass: at most 0.5 mm and 0.05° per axis. Rate in % (95 % Wilson "
         "interval) per level and over the three, and over the three with the looser bounds of 5 mm and 0.5° per "
         "axis (the servo ended near the goal: what noise leaves of the basin); final errors are medians of ‖t‖ and ‖θu‖ over the "

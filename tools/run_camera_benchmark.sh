@@ -2,8 +2,9 @@
 # The camera benchmark behind docs/RESULTS.md's camera section: levels 2-4 of the convergence sweep
 # (44-110 mm, 18.8-47 deg: `--set sweep.levels=3` over those ranges of scenes/sweeps/convergence.yaml)
 # under each effect of the camera model (docs/camera.md) at one to three strengths, for the default
-# LWT-PVS (`lwt`) and classical PVS (`pvs`) and, where an effect has one, the default with its remedy
-# (`lwt-gain`, `lwt-robust`) or, under sensor noise, without the one it has (`lwt-unfiltered`). Each (effect, controller) is a sweep folder of its own,
+# LWT-PVS's scale space alone, without the registered start (`lwt`), and classical PVS (`pvs`) and,
+# where an effect has one, the stages with its remedy (`lwt-gain`, `lwt-robust`) or, under sensor
+# noise, without the one they have (`lwt-unfiltered`). Each (effect, controller) is a sweep folder of its own,
 # OUT/<effect>/<controller>/; the draws depend only on the seed, the ranges and the trial, so every
 # folder holds the same starts. Rerunning resumes.
 #
@@ -52,14 +53,14 @@ sensor="--set camera.full_well_e=10000 --set camera.quantize=true --set camera.r
 # One controller's settings on top of the spec, as a sweep.controllers entry.
 controller_entry() {
   case $1 in
-    lwt) echo "{name: lwt, set: {features.type: lwt}}" ;;
-    pvs) echo "{name: pvs, set: {features.type: pvs, schedule.blur_sigma_px: [0], features.interaction: current, control.gains: visp, control.noise_filter: off}}" ;;
-    # The default without its pose-error filter and with I* of one exposure (docs/camera.md).
-    lwt-unfiltered) echo "{name: lwt-unfiltered, set: {features.type: lwt, control.noise_filter: off, camera.desired_frames: 1}}" ;;
-    # The default dividing a global gain out of each image.
-    lwt-gain) echo "{name: lwt-gain, set: {features.type: lwt, features.illumination: gain}}" ;;
-    # The default with Tukey's weighting of the error.
-    lwt-robust) echo "{name: lwt-robust, set: {features.type: lwt, features.robust: tukey}}" ;;
+    lwt) echo "{name: lwt, set: {features.type: lwt, schedule.registration: false}}" ;;
+    pvs) echo "{name: pvs, set: {features.type: pvs, schedule.blur_sigma_px: [0], features.interaction: current, control.gains: visp, control.noise_filter: off, schedule.registration: false}}" ;;
+    # The stages without their pose-error filter and with I* of one exposure (docs/camera.md).
+    lwt-unfiltered) echo "{name: lwt-unfiltered, set: {features.type: lwt, control.noise_filter: off, camera.desired_frames: 1, schedule.registration: false}}" ;;
+    # The stages dividing a global gain out of each image.
+    lwt-gain) echo "{name: lwt-gain, set: {features.type: lwt, features.illumination: gain, schedule.registration: false}}" ;;
+    # The stages with Tukey's weighting of the error.
+    lwt-robust) echo "{name: lwt-robust, set: {features.type: lwt, features.robust: tukey, schedule.registration: false}}" ;;
     *) echo "$0: unknown controller '$1'" >&2; exit 2 ;;
   esac
 }

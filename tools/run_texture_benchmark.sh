@@ -2,8 +2,10 @@
 # The texture benchmark behind docs/RESULTS.md's per-texture table: the convergence sweep's two hardest
 # levels (66-110 mm, 28.2-47 deg: levels 3 and 4 of scenes/sweeps/convergence.yaml) on every committed
 # target texture, under nominal and varying light, in camera mode (and dynamic mode on a subset), with up
-# to three controllers on the same draws: classical PVS (`pvs`), PVS through the default scale space
-# (`pvs-scale-space`) and the default LWT-PVS (`lwt`). Each (mode, light, texture, controller) is a sweep
+# with four controllers on the same draws: the default LWT-PVS (`lwt`: a registered start, then the
+# scale space), PVS's pixels through the same (`pvs-scale-space`), the default's scale space alone
+# without the registered start (`lwt-stages`) and classical PVS (`pvs`); more with -c. Each (mode,
+# light, texture, controller) is a sweep
 # folder of its own, OUT/<mode>-<light>-<texture>/<controller>/; the draws depend only on the seed, the
 # ranges and the trial, so the folders of one texture hold the same starts. Rerunning resumes.
 #
@@ -13,7 +15,7 @@
 #
 #   -n   starts a level (default 40), -s the draws' seed (default 2612), -l lights (default
 #        "nominal varying"), -m modes (default "camera dynamic"), -c controllers (default
-#        "lwt pvs-scale-space pvs"), -t textures (default: every textures/*.png), -d the dynamic mode's
+#        "lwt pvs-scale-space lwt-stages pvs"), -t textures (default: every textures/*.png), -d the dynamic mode's
 #        textures (default "chelsea text-page brick"), -e the dynamic mode's starts a level (default 20);
 #        OUT defaults to docs/texture-benchmark. Nice it: `nice -n 19 tools/run_texture_benchmark.sh`.
 #
@@ -26,7 +28,7 @@ starts=40
 seed=2612
 lights="nominal varying"
 modes="camera dynamic"
-controllers="lwt pvs-scale-space pvs"
+controllers="lwt pvs-scale-space lwt-stages pvs"
 textures=""
 dynamic_textures="chelsea text-page brick"
 dynamic_starts=20
@@ -42,7 +44,7 @@ while getopts "p:j:n:s:l:m:c:t:d:e:" option; do
     t) textures=$OPTARG ;;
     d) dynamic_textures=$OPTARG ;;
     e) dynamic_starts=$OPTARG ;;
-    *) sed -n '9,11p' "$0" >&2; exit 2 ;;
+    *) sed -n '12,14p' "$0" >&2; exit 2 ;;
   esac
 done
 shift $((OPTIND - 1))
@@ -57,19 +59,21 @@ hard_levels=(--set sweep.levels=2 --set 'sweep.translation_mm=[66,110]' --set 's
 # One controller's settings on top of the spec, as a sweep.controllers entry.
 controller_entry() {
   case $1 in
+    # The default: a registered start, then the scale space; and PVS's pixels through the same.
     lwt) echo "{name: lwt, set: {features.type: lwt}}" ;;
     pvs-scale-space) echo "{name: pvs-scale-space, set: {features.type: pvs}}" ;;
-    pvs) echo "{name: pvs, set: {features.type: pvs, schedule.blur_sigma_px: [0], features.interaction: current, control.gains: visp}}" ;;
-    # The default with contrast-normalised coarse stages (zero-mean normalised cost), not the default.
-    lwt-normalized) echo "{name: lwt-normalized, set: {features.type: lwt, schedule.normalize_contrast: true}}" ;;
-    # The default with ViSP's gain schedule (its switch at the fixed update 90) in place of its own.
-    lwt-visp) echo "{name: lwt-visp, set: {features.type: lwt, control.gains: visp}}" ;;
-    # The default with the plane estimated online for L's depth, and with the renderer's true depth.
-    lwt-estimated-depth) echo "{name: lwt-estimated-depth, set: {features.type: lwt, features.depth: estimated}}" ;;
-    lwt-rendered-depth) echo "{name: lwt-rendered-depth, set: {features.type: lwt, features.depth: rendered}}" ;;
-    # The default after a global registration of the start image and a pose-based move to it.
-    lwt-registered) echo "{name: lwt-registered, set: {features.type: lwt, schedule.registration: true}}" ;;
-    *) echo "$0: -c: unknown controller '$1' (expected lwt, pvs-scale-space, pvs, lwt-normalized, lwt-visp, lwt-estimated-depth, lwt-rendered-depth or lwt-registered)" >&2; exit 2 ;;
+    # The default's scale space alone, from its first stage, without the registered start.
+    lwt-stages) echo "{name: lwt-stages, set: {features.type: lwt, schedule.registration: false}}" ;;
+    pvs) echo "{name: pvs, set: {features.type: pvs, schedule.blur_sigma_px: [0], features.interaction: current, control.gains: visp, schedule.registration: false}}" ;;
+    # The scale space alone with contrast-normalised coarse stages (zero-mean normalised cost).
+    lwt-normalized) echo "{name: lwt-normalized, set: {features.type: lwt, schedule.normalize_contrast: true, schedule.registration: false}}" ;;
+    # The scale space alone with ViSP's gain schedule (its switch at the fixed update 90).
+    lwt-visp) echo "{name: lwt-visp, set: {features.type: lwt, control.gains: visp, schedule.registration: false}}" ;;
+    # The scale space alone with the plane estimated online for L's depth, and with the renderer's
+    # true depth.
+    lwt-estimated-depth) echo "{name: lwt-estimated-depth, set: {features.type: lwt, features.depth: estimated, schedule.registration: false}}" ;;
+    lwt-rendered-depth) echo "{name: lwt-rendered-depth, set: {features.type: lwt, features.depth: rendered, schedule.registration: false}}" ;;
+    *) echo "$0: -c: unknown controller '$1' (expected lwt, pvs-scale-space, lwt-stages, pvs, lwt-normalized, lwt-visp, lwt-estimated-depth or lwt-rendered-depth)" >&2; exit 2 ;;
   esac
 }
 

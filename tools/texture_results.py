@@ -7,14 +7,14 @@ import math
 import os
 import statistics
 
-CONTROLLER_TITLES = {"pvs": "PVS", "pvs-scale-space": "PVS, scale space",
-                     "lwt-visp": "LWT-PVS, ViSP's gains", "lwt": "LWT-PVS (default)",
-                     "lwt-normalized": "LWT-PVS, normalised coarse stages",
-                     "lwt-estimated-depth": "LWT-PVS, estimated depth",
-                     "lwt-rendered-depth": "LWT-PVS, rendered depth",
-                     "lwt-registered": "LWT-PVS, registered start"}
-CONTROLLER_ORDER = ["pvs", "pvs-scale-space", "lwt-visp", "lwt", "lwt-normalized", "lwt-estimated-depth",
-                    "lwt-rendered-depth", "lwt-registered"]
+CONTROLLER_TITLES = {"pvs": "PVS", "pvs-scale-space": "PVS, default pipeline",
+                     "lwt-visp": "LWT-PVS, stages, ViSP's gains", "lwt": "LWT-PVS (default)",
+                     "lwt-stages": "LWT-PVS, stages only",
+                     "lwt-normalized": "LWT-PVS, stages, normalised coarse stages",
+                     "lwt-estimated-depth": "LWT-PVS, stages, estimated depth",
+                     "lwt-rendered-depth": "LWT-PVS, stages, rendered depth"}
+CONTROLLER_ORDER = ["pvs", "pvs-scale-space", "lwt", "lwt-stages", "lwt-visp", "lwt-normalized",
+                    "lwt-estimated-depth", "lwt-rendered-depth"]
 GROUP_TITLES = {"camera-nominal": "camera, nominal light", "camera-varying": "camera, varying light",
                 "dynamic-nominal": "dynamic arm, nominal light", "dynamic-varying": "dynamic arm, varying light"}
 # The benchmark's two levels are the convergence sweep's levels 3 and 4 (same ranges).
@@ -233,16 +233,17 @@ def texture_section(folder, out_path, root):
         f"up to {most_starts} starts a level (n: the reachable ones of each row), every controller on the "
         "same draws. "
         "Controllers: *PVS* is classical photometric visual servoing (the sharp image only, L at the current "
-        "image); *PVS, scale space* the same pixels through the default Gaussian schedule with L the mean of "
-        "the current and desired images' (`features.type: pvs`); *LWT-PVS (default)* pvsim's default "
-        "controller; *LWT-PVS, normalised coarse stages* the default with "
-        "`schedule.normalize_contrast: true` (a zero-mean normalised cost at the blurred stages; not the "
-        "default); *LWT-PVS, estimated depth* the default with `features.depth: estimated` (the target plane "
-        "estimated online from the images and the commanded steps, docs/method.md; not the default); "
-        "*LWT-PVS, rendered depth* the default with the renderer's true depth in L (`features.depth: "
-        "rendered`: what a perfect depth gives, which a camera does not have); *LWT-PVS, registered start* the "
-        "default after a global registration of the start image with I* and a pose-based move to the "
-        "registered pose (`schedule.registration: true`, docs/registration.md; not the default). A dash: not run. Varying light: the thesis-variation preset with quintic illumination compensation for "
+        "image, no registered start); *LWT-PVS (default)* pvsim's default controller: a registered start "
+        "(a global registration of the start image with I* and a pose-based move to the registered pose, "
+        "docs/registration.md), then the Gaussian scale space from σ = 4 px, L the mean of the current and "
+        "desired images'; *PVS, default pipeline* the same with the pixels as features (`features.type: "
+        "pvs`); *LWT-PVS, stages only* the default's scale space alone, from its first stage "
+        "(`schedule.registration: false`). The stages-only variants: *ViSP's gains* with `control.gains: "
+        "visp`; *normalised coarse stages* with `schedule.normalize_contrast: true` (a zero-mean normalised "
+        "cost at the blurred stages); *estimated depth* with `features.depth: estimated` (the target plane "
+        "estimated online from the images and the commanded steps, docs/method.md); *rendered depth* with "
+        "the renderer's true depth in L (`features.depth: rendered`: what a perfect depth gives, which a "
+        "camera does not have). A dash: not run. Varying light: the thesis-variation preset with quintic illumination compensation for "
         "every controller. Rate in % (95 % Wilson interval) over the reachable starts, n per level; "
         "*iter. / s* is the median number of iterations and the median wall time (s, per episode, the "
         "sweep's own clock: two episodes at a time on the 2-core machine, under the load of the day) of the "

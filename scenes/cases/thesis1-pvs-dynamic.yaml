@@ -18,8 +18,9 @@ control:
   gains: visp
   lambda: 15
 schedule:
-  # Classical PVS: the sharp image only, no scale space.
+  # Classical PVS: the sharp image only, no scale space and no registered start.
   blur_sigma_px: [0]
+  registration: false
 motion:
   mode: dynamic
 lighting:

@@ -23,12 +23,12 @@ sweep:
   levels: 5
   controllers:
     # Classical PVS and the thesis's plain LWT-PVS as ViSP and the thesis run them: the sharp image
-    # only, L at the current image.
+    # only, L at the current image, no registered start.
     - name: pvs
-      set: {features.type: pvs, schedule.blur_sigma_px: [0], features.interaction: current, control.gains: visp}
+      set: {features.type: pvs, schedule.blur_sigma_px: [0], features.interaction: current, control.gains: visp, schedule.registration: false}
     - name: lwt-thesis
-      set: {features.type: lwt, schedule.blur_sigma_px: [0], features.interaction: current, control.gains: visp}
-    # pvsim's default LWT-PVS: the same features annealed through the Gaussian scale space, L the
-    # mean of the current and desired images', its adaptive gains.
+      set: {features.type: lwt, schedule.blur_sigma_px: [0], features.interaction: current, control.gains: visp, schedule.registration: false}
+    # pvsim's default LWT-PVS: a registered start, then the same features annealed through the
+    # Gaussian scale space, L the mean of the current and desired images', its adaptive gains.
     - name: lwt
       set: {features.type: lwt}

@@ -34,8 +34,9 @@ struct ScheduleSpec {
   // Before the schedule, the servo registers I with I* globally (vision::PlaneRegistration) and
   // moves the camera to the registered pose, then hands over to the first stage of σ at most
   // Servo::kHandoverSigmaPx; a first registration that does not correlate hands over to the first
-  // stage, a later one to that stage of σ at most kHandoverSigmaPx.
-  bool registration = false;
+  // stage, a later one to that stage of σ at most kHandoverSigmaPx. False: the stages alone, from
+  // the first.
+  bool registration = true;
 };
 
 /// Walks schedule.blur_sigma_px from its first σ to 0. A stage that is not the last ends when the

@@ -72,9 +72,10 @@ Servo::Servo(const vision::FeatureSpec& features, const control::ControlSpec& co
   if (schedule.registration) {
     if (!vision::PlaneRegistration::SupportedCamera(intrinsics)) {
       throw InputError(file, "schedule.registration",
-                       "needs a camera whose width and height are multiples of 4 from 32 to 512 px "
-                       "(this one is " + std::to_string(intrinsics.width) + "x" +
-                           std::to_string(intrinsics.height) + ")");
+                       "needs a camera of at least 32 px a side, and of 16 px once downsampled by " +
+                           std::to_string(vision::PlaneRegistration::DownsampleFactor(intrinsics)) +
+                           " (this one is " + std::to_string(intrinsics.width) + "x" +
+                           std::to_string(intrinsics.height) + "); set it false for this camera");
     }
     // Under compensated light the registration divides out the light's smooth gain field too.
     registrar_ =
@@ -136,13 +137,18 @@ bool Servo::UpdateRegistration(const vision::Frame& current, const Vector6d& fra
     return false;
   }
   approach_updates_ = 0;
-  if (registrations_ == kMaxRegistrations) {
-    HandOver(handover_stage_);
-    return false;
-  }
   // Arrived: what is left is small, so a refinement from the pose followed suffices unless the
   // motion went astray.
   if (registrations_ > 0) registration_ = registrar_->Refine(*current.gray, current_T_goal_);
+  if (registrations_ == kMaxRegistrations) {
+    // The last check: near enough, the fine stages; else registrations that keep moving the goal
+    // (a target that is not the plane they model, as a relief) are not trusted to have brought
+    // the camera into the fine stages' basin, and the whole schedule runs.
+    const bool near = Followable(registration_) &&
+                      Within(registration_.current_T_desired, kHandoverM, kHandoverRad);
+    HandOver(near ? handover_stage_ : 0);
+    return false;
+  }
   if (registrations_ == 0 || !Followable(registration_))
     registration_ = registrar_->Register(*current.gray);
   ++registrations_;

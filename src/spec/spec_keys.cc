@@ -336,7 +336,8 @@ std::vector<KeyRow> ScheduleAndStopKeys() {
                      "normalised cost), with the interaction matrix of that map"),
       PVSIM_SPEC_KEY(schedule.registration, Bool(),
                      "before the stages, a global registration of I with I* and a pose-based "
-                     "move to the registered pose, then the stages from sigma <= 4 px"),
+                     "move to the registered pose, then the stages from sigma <= 4 px (false: "
+                     "the stages alone, from the first)"),
       PVSIM_SPEC_KEY(stop.max_iterations, Int(1, kMaxIterationCount), "control iterations at most"),
       PVSIM_SPEC_KEY(stop.error_threshold, Real(non_negative),
                      "converged when the RMS gray level of e is at or below this (0: never)"),

@@ -273,14 +273,18 @@ struct PlaneRegistration::Impl {
 
 PlaneRegistration::Impl::Impl(const Intrinsics& full, double desired_depth, bool normalize)
     : depth(desired_depth), normalize_light(normalize) {
-  intrinsics.width = full.width / kDownsample;
-  intrinsics.height = full.height / kDownsample;
   PVSIM_THROW_UNLESS(SupportedCamera(full), full.width, full.height);
-  // Pixel centres at integers: a block of kDownsample pixels has its centre at their mean.
-  intrinsics.fx = full.fx / kDownsample;
-  intrinsics.fy = full.fy / kDownsample;
-  intrinsics.cx = (full.cx + 0.5) / kDownsample - 0.5;
-  intrinsics.cy = (full.cy + 0.5) / kDownsample - 0.5;
+  // Even sides (phase correlation's), each at most 1/factor of the camera's.
+  const int factor = DownsampleFactor(full);
+  intrinsics.width = 2 * (full.width / (2 * factor));
+  intrinsics.height = 2 * (full.height / (2 * factor));
+  // Pixel centres at integers: the area resampling maps the edges of the images onto each other.
+  const double scale_u = static_cast<double>(intrinsics.width) / full.width;
+  const double scale_v = static_cast<double>(intrinsics.height) / full.height;
+  intrinsics.fx = full.fx * scale_u;
+  intrinsics.fy = full.fy * scale_v;
+  intrinsics.cx = (full.cx + 0.5) * scale_u - 0.5;
+  intrinsics.cy = (full.cy + 0.5) * scale_v - 0.5;
   refined_pixels =
       (intrinsics.width - 2 * kRefineBorder) * (intrinsics.height - 2 * kRefineBorder);
   k = ToCv(intrinsics.K());
@@ -596,8 +600,17 @@ PlaneRegistrationResult PlaneRegistration::Refine(const GrayImage& current,
 PlaneRegistrationResult PlaneRegistration::Register(const GrayImage& current) {
   Impl& im = *impl_;
   im.PrepareCurrent(current);
-  const auto hypotheses = im.Search();
   PlaneRegistrationResult best;
+  // The start itself first: a camera that is already near its goal needs no search.
+  {
+    Pose start;
+    double overlap = 0.0;
+    const double correlation = im.Refine(start, overlap);
+    best = ResultOf(start, correlation, overlap);
+    if (best.correlation >= kConfidentCorrelation && best.overlap >= kConfidentOverlap) return best;
+  }
+  const auto hypotheses = im.Search();
+  best.searched = true;
   const Eigen::Matrix3d k = ToEigen(im.k);
   const Eigen::Matrix3d k_inverse = ToEigen(im.k_inverse);
   const int refined = std::min<int>(kRefinedCandidates, static_cast<int>(hypotheses.size()));
@@ -610,8 +623,10 @@ PlaneRegistrationResult PlaneRegistration::Register(const GrayImage& current) {
       if (mirror == 1) pose = MirroredTilt(pose, im.depth);
       double overlap = 0.0;
       const double correlation = im.Refine(pose, overlap);
-      if (Rank(correlation, overlap) > Rank(best.correlation, best.overlap))
+      if (Rank(correlation, overlap) > Rank(best.correlation, best.overlap)) {
         best = ResultOf(pose, correlation, overlap);
+        best.searched = true;
+      }
       if (correlation <= -1.0) break;
     }
     if (best.correlation >= kConfidentCorrelation && best.overlap >= kConfidentOverlap) break;

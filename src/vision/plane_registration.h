@@ -3,6 +3,7 @@
 // the basin of any descent on the image (a texture with no coarse structure: bricks, gravel, text).
 #pragma once
 
+#include <algorithm>
 #include <memory>
 
 #include <Eigen/Geometry>
@@ -21,13 +22,18 @@ struct PlaneRegistrationResult {
   double correlation = -1.0;
   /// The share of I*'s pixels that the registered homography puts inside I.
   double overlap = 0.0;
+  /// Register ran the tilt search (false: the refined start was confident, or Refine alone).
+  bool searched = false;
 };
 
 /// I* is taken at the desired pose, where the target is the plane Z = Z* (the thesis's set-up, and
 /// the constant depth of its interaction matrix), so a point of I* at normalised coordinates x̄*
 /// is seen in I at x̄ ~ (R + t e₃ᵀ/Z*) x̄*: a homography with the pose's six parameters.
 ///
-/// The search, on both images area-downsampled by kDownsample:
+/// The search, on both images area-downsampled by DownsampleFactor, begins with the start itself: the
+/// identity pose refined as in step 3. If that correlates confidently (kConfidentCorrelation over
+/// kConfidentOverlap), the camera is already near its goal and the search ends there; else the
+/// refined start stays a candidate beside the search's:
 ///   1. For every tilt of the optical axis on a grid (kTiltStepDeg apart, up to kMaxTiltDeg), I is
 ///      rotated back by that tilt (a pure rotation's homography K R K⁻¹ needs no depth). If the
 ///      tilt is right, what is left between I and I* is a rotation about the optical axis, a scale
@@ -49,28 +55,34 @@ struct PlaneRegistrationResult {
 /// iteration.
 class PlaneRegistration {
  public:
-  static constexpr int kDownsample = 2;
   /// The tilt grid: 177 tilts, each with two hypotheses (θ and θ + 180°). A tilt 3.5° off leaves a perspective distortion of about
   /// 1 px at the image's edge, which phase correlation tolerates.
   static constexpr double kTiltStepDeg = 7.0;
   static constexpr double kMaxTiltDeg = 52.0;
   static constexpr int kRefinedCandidates = 6;
-  /// A refined hypothesis that correlates this well over this much of I* ends the refinement of
-  /// the others; one that sees less of I* ranks below every one that sees this much.
+  /// A refined hypothesis (or the refined start) that correlates this well over this much of I*
+  /// ends the search; one that sees less of I* ranks below every one that sees this much.
   static constexpr double kConfidentCorrelation = 0.95;
   static constexpr double kConfidentOverlap = 0.5;
   /// A hypothesis whose homography puts fewer of I*'s pixels inside I is not scored.
   static constexpr double kMinOverlap = 0.25;
 
-  /// The camera sizes the search works at: each side a multiple of 4, from 32 to 512 px (the
-  /// downsampled images' spectra are 256² and their phase correlation needs even sides).
+  /// The search's images are the camera's area-downsampled by this (2, or more for a camera wider
+  /// than 512 px: the downsampled images' spectra are 256²), with their sides rounded down to even
+  /// numbers (phase correlation's).
+  static int DownsampleFactor(const Intrinsics& intrinsics) {
+    const int side = std::max(intrinsics.width, intrinsics.height);
+    return std::max(2, (side + 255) / 256);
+  }
+  /// The camera sizes the search works at: downsampled, each side at least 16 px (every camera of
+  /// at least 32 px a side up to 512 px).
   static bool SupportedCamera(const Intrinsics& intrinsics) {
-    auto fits = [](int side) { return side % 4 == 0 && side >= 32 && side <= 512; };
-    return fits(intrinsics.width) && fits(intrinsics.height);
+    return std::min(intrinsics.width, intrinsics.height) >= 16 * DownsampleFactor(intrinsics);
   }
 
   /// `intrinsics` of both images (SupportedCamera); `desired_depth` Z* (m). With `normalize_light` both images are
-  /// divided by their local mean (a Gaussian of 16 px at full resolution) first, so that a gain
+  /// divided by their local mean (a Gaussian of 8 px of the downsampled images: 16 px of a camera up
+  /// to 512 px) first, so that a gain
   /// field of the light smooth at that scale, such as a spot's, cancels.
   PlaneRegistration(const Intrinsics& intrinsics, double desired_depth,
                     bool normalize_light = false);

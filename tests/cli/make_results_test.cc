@@ -156,11 +156,12 @@ TEST(MakeResultsTest, TextureTablesRecountEveryRateFromTheTrials) {
   const fs::path benchmark = "docs/texture-benchmark";
   if (!fs::is_directory(benchmark)) GTEST_SKIP() << "no texture benchmark committed";
   const std::map<std::string, std::string> controllers = {
-      {"PVS", "pvs"}, {"PVS, scale space", "pvs-scale-space"}, {"LWT-PVS, ViSP's gains", "lwt-visp"},
-      {"LWT-PVS (default)", "lwt"}, {"LWT-PVS, normalised coarse stages", "lwt-normalized"},
-      {"LWT-PVS, estimated depth", "lwt-estimated-depth"},
-      {"LWT-PVS, rendered depth", "lwt-rendered-depth"},
-      {"LWT-PVS, registered start", "lwt-registered"}};
+      {"PVS", "pvs"}, {"PVS, default pipeline", "pvs-scale-space"},
+      {"LWT-PVS (default)", "lwt"}, {"LWT-PVS, stages only", "lwt-stages"},
+      {"LWT-PVS, stages, ViSP's gains", "lwt-visp"},
+      {"LWT-PVS, stages, normalised coarse stages", "lwt-normalized"},
+      {"LWT-PVS, stages, estimated depth", "lwt-estimated-depth"},
+      {"LWT-PVS, stages, rendered depth", "lwt-rendered-depth"}};
   const std::map<std::string, std::string> groups = {
       {"**camera, nominal light**", "camera-nominal"}, {"**camera, varying light**", "camera-varying"},
       {"**dynamic arm, nominal light**", "dynamic-nominal"},
@@ -214,9 +215,9 @@ TEST(MakeResultsTest, CameraTableRecountsEveryRateFromTheTrials) {
   const fs::path benchmark = "docs/camera-benchmark";
   if (!fs::is_directory(benchmark)) GTEST_SKIP() << "no camera benchmark committed";
   const std::map<std::string, std::string> controllers = {
-      {"LWT-PVS (default)", "lwt"}, {"PVS", "pvs"},
-      {"default without the noise filter, I* of one exposure", "lwt-unfiltered"},
-      {"default dividing out a gain", "lwt-gain"}, {"default, robust", "lwt-robust"}};
+      {"LWT-PVS, stages only", "lwt"}, {"PVS", "pvs"},
+      {"stages without the noise filter, I* of one exposure", "lwt-unfiltered"},
+      {"stages dividing out a gain", "lwt-gain"}, {"stages, robust", "lwt-robust"}};
   TemporaryFolder folder("make_results_camera_test");
   const fs::path out = folder.path() / "RESULTS.md";
   const auto result = RunCommand("tools/make_results.py --no-run --runs " +

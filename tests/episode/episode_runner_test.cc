@@ -60,7 +60,10 @@ void ExpectPassedWithin(const EpisodeResult& result, double translation_mm, doub
 // The log's columns come from one table (episode/log_schema.h, unit-tested there): in a real
 // episode every column must hold what its name says, checked against the result and each other.
 TEST(EpisodeRunnerTest, LogColumnsHoldWhatTheirNamesSay) {
-  LoadedEpisode loaded("scenes/cases/small-lwt-dynamic.yaml", {"stop.max_iterations=30"});
+  // The stages alone, so that the law acts from the first update (during a registered start's
+  // move λ and μ are 0: ARegisteredStartBringsABrickWallHomeWhereTheStagesStall).
+  LoadedEpisode loaded("scenes/cases/small-lwt-dynamic.yaml",
+                       {"stop.max_iterations=30", "schedule.registration=false"});
   const EpisodeResult result = loaded.episode.Run();
   const EpisodeLog& log = loaded.episode.log();
   ASSERT_EQ(log.rows(), result.iterations + 1);
@@ -151,12 +154,15 @@ TEST(EpisodeRunnerTest, SmallCasesUnderVaryingLightPassWithCompensation) {
 // Under the moving spot a cubic gain field leaves a smooth misfit that correlates with the image's
 // gradients, and the camera settles off the goal along the weakly observed direction (0.34 mm
 // here); the case's quintic field fits the spot down to the rendering's quantisation, and thesis-1
-// ends within the nominal tolerance.
+// ends within the nominal tolerance. The stages alone: the bias left depends on where the spot is
+// when the camera settles, and so on the path's length (the registered default ends at 5.6 s,
+// 0.14 mm off, within the varying light's tolerance).
 TEST(EpisodeRunnerTest, AQuinticGainFieldRemovesTheSpotsBiasFromThesis1) {
   const std::string spec = "scenes/cases/thesis1-lwt-camera-varying.yaml";
-  const EpisodeResult quintic = RunSpec(spec).result;
+  const EpisodeResult quintic = RunSpec(spec, {"schedule.registration=false"}).result;
   ExpectPassedWithin(quintic, 0.1, 0.01);
-  const EpisodeResult cubic = RunSpec(spec, {"features.illumination=cubic"}).result;
+  const EpisodeResult cubic =
+      RunSpec(spec, {"schedule.registration=false", "features.illumination=cubic"}).result;
   EXPECT_GT(cubic.final_error.translation_mm.cwiseAbs().maxCoeff(), 0.2);
 }
 
@@ -190,32 +196,37 @@ TEST(EpisodeRunnerTest, CrawlingCameraIsNotSettled) {
 }
 
 // The thesis-1 start (3, 3, 10 cm / -30, -25, 20 deg in the object frame: 566 mm and 46 deg seen
-// from the camera): the default LWT-PVS anneals its scale space within the one episode and
-// converges to the thesis's precision; the thesis's plain LWT-PVS (sharp image, L at the current
-// one) from the same start does not.
+// from the camera): the default LWT-PVS (a registered start, then the fine stages) converges to
+// the thesis's precision in at most 300 iterations, and so does its scale space alone, annealed
+// from the coarsest stage within the one episode; the thesis's plain LWT-PVS (sharp image, L at
+// the current one) from the same start does not.
 TEST(EpisodeRunnerTest, Thesis1LwtCameraConvergesThroughTheScaleSpace) {
   const EpisodeResult result = RunSpec("scenes/cases/thesis1-lwt-camera.yaml").result;
   ExpectPassedWithin(result, 0.1, 0.01);
   EXPECT_GT(result.initial_error.translation_norm_mm, 500.0);
+  EXPECT_LE(result.iterations, 300);
+  ExpectPassedWithin(
+      RunSpec("scenes/cases/thesis1-lwt-camera.yaml", {"schedule.registration=false"}).result, 0.1,
+      0.01);
   const EpisodeResult plain =
       RunSpec("scenes/cases/thesis1-lwt-camera.yaml",
-              {"schedule.blur_sigma_px=[0]", "features.interaction=current"})
+              {"schedule.blur_sigma_px=[0]", "features.interaction=current",
+               "schedule.registration=false"})
           .result;
   EXPECT_FALSE(plain.passed) << "plain LWT-PVS converged: the test lost its meaning";
 }
 
 // A brick wall from a level-4 start of the texture benchmark's draws (74 mm, 33°; the camera 378 mm
-// and 33° from its goal): the stages' blur leaves nothing of the pattern, and they stall hundreds of
-// millimetres away. Registered first (schedule.registration), the camera moves to the registered
-// pose, and the stages take over from σ = 4 px: the log's blur goes from the first stage's straight
-// to 4 and 0.
+// and 33° from its goal): the stages' blur leaves nothing of the pattern, and alone
+// (schedule.registration false) they stall hundreds of millimetres away. Registered first (the
+// default), the camera moves to the registered pose, and the stages take over from σ = 4 px: the
+// log's blur goes from the first stage's straight to 4 and 0, and during the move the law is idle
+// (λ and μ 0 in the log).
 TEST(EpisodeRunnerTest, ARegisteredStartBringsABrickWallHomeWhereTheStagesStall) {
   const std::vector<std::string> start = {
       "target.texture=textures/brick.png", "start.translation=[-0.03035, 0.01758, -0.06562]",
       "start.rotation_deg=[-16.81, 21.72, 18.43]", "start.rotation=thetau"};
-  std::vector<std::string> registered_sets = start;
-  registered_sets.emplace_back("schedule.registration=true");
-  LoadedEpisode loaded("scenes/sweeps/convergence.yaml", registered_sets);
+  LoadedEpisode loaded("scenes/sweeps/convergence.yaml", start);
   const EpisodeResult registered = loaded.episode.Run();
   ExpectPassedWithin(registered, 0.1, 0.01);
   EXPECT_GT(registered.initial_error.translation_norm_mm, 350.0);
@@ -225,9 +236,15 @@ TEST(EpisodeRunnerTest, ARegisteredStartBringsABrickWallHomeWhereTheStagesStall)
   for (int row = 0; row < log.rows(); ++row) {
     const double blur = log.value(row, log.Column("blur_sigma_px"));
     if (blurs.empty() || blurs.back() != blur) blurs.push_back(blur);
+    if (blur == 48.0) {
+      EXPECT_EQ(log.value(row, log.Column("lambda")), 0.0) << row;
+      EXPECT_EQ(log.value(row, log.Column("mu")), 0.0) << row;
+    }
   }
   EXPECT_EQ(blurs, (std::vector<double>{48.0, 4.0, 0.0}));
-  const EpisodeResult staged = RunSpec("scenes/sweeps/convergence.yaml", start).result;
+  std::vector<std::string> staged_sets = start;
+  staged_sets.emplace_back("schedule.registration=false");
+  const EpisodeResult staged = RunSpec("scenes/sweeps/convergence.yaml", staged_sets).result;
   EXPECT_FALSE(staged.passed) << "the stages converged alone: the test lost its meaning";
   EXPECT_GT(staged.final_error.translation_norm_mm, 100.0);
 }
@@ -244,10 +261,12 @@ TEST(EpisodeRunnerTest, Thesis2LwtCameraConvergesFromTheCoarsestStage) {
 // With ViSP's gains and schedule.late_gains_when_sharp the sharp stage skips ViSP's damped phase
 // (μ = 1e-4 from its first update), and the small case converges as precisely in far fewer updates.
 TEST(EpisodeRunnerTest, LateGainsWhenSharpSkipTheSharpStagesCrawl) {
-  const EpisodeResult damped =
-      RunSpec("scenes/cases/small-lwt-camera.yaml", {"control.gains=visp"}).result;
+  const EpisodeResult damped = RunSpec("scenes/cases/small-lwt-camera.yaml",
+                                       {"control.gains=visp", "schedule.registration=false"})
+                                   .result;
   LoadedEpisode loaded("scenes/cases/small-lwt-camera.yaml",
-                       {"control.gains=visp", "schedule.late_gains_when_sharp=true"});
+                       {"control.gains=visp", "schedule.late_gains_when_sharp=true",
+                        "schedule.registration=false"});
   const EpisodeResult late = loaded.episode.Run();
   ExpectPassedWithin(late, 0.1, 0.01);
   EXPECT_LT(late.iterations + 50, damped.iterations);
@@ -408,13 +427,15 @@ TEST(EpisodeRunnerTest, AJointRangeTheServoSwingsPastEndsAtTheJointLimit) {
 }
 
 // A joint held at its limit is not an end in itself: from thesis-2's start under the varying
-// light the UR10e folds its elbow onto its 180° limit and, with the elbow held there, swings its
+// light the UR10e, driven by the stages alone (the registered default's straighter move does not
+// fold it), folds its elbow onto its 180° limit and, with the elbow held there, swings its
 // shoulder over to the other side of the fold before unfolding to the goal. The episode must run
 // through that (a window of 10 blocked iterations ends it as joint_limit) and converge, with every
 // joint inside its range throughout (MuJoCo's limit constraint is soft: it lets a joint past by
 // 2e-5 rad here, within the mapping's 1e-3 rad limit margin).
 TEST(EpisodeRunnerTest, AnElbowHeldAtItsLimitWhileTheShoulderSwingsOverStillConverges) {
-  LoadedEpisode loaded("scenes/cases/thesis2-lwt-dynamic-varying.yaml", {});
+  LoadedEpisode loaded("scenes/cases/thesis2-lwt-dynamic-varying.yaml",
+                       {"schedule.registration=false"});
   const EpisodeResult result = loaded.episode.Run();
   EXPECT_EQ(result.outcome, Outcome::kConverged) << result.detail;
   EXPECT_TRUE(result.passed) << result.final_error.translation_norm_mm << " mm";

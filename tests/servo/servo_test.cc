@@ -53,8 +53,10 @@ struct Views {
 };
 
 // The stages of `blur_sigma_px`, each but the last ended after `stage_max_iterations` updates.
+// The stages alone (registration tests turn it on).
 ScheduleSpec Stages(std::vector<double> blur_sigma_px, int stage_max_iterations = 250) {
   ScheduleSpec schedule;
+  schedule.registration = false;
   schedule.blur_sigma_px = std::move(blur_sigma_px);
   schedule.stage_max_iterations = stage_max_iterations;
   return schedule;
@@ -161,13 +163,13 @@ TEST(ServoTest, AnImageThatDoesNotRegisterHandsOverToTheFirstStage) {
 TEST(ServoTest, RegistrationOnAnUnsupportedCameraIsAnInputError) {
   ScheduleSpec schedule = Stages({4.0, 0.0});
   schedule.registration = true;
-  const Intrinsics odd = Intrinsics::FromFovy(162, 120, 2.0 * std::atan(60.0 / 435.0));
+  const Intrinsics odd = Intrinsics::FromFovy(162, 24, 2.0 * std::atan(12.0 / 435.0));
   try {
     Servo servo(vision::FeatureSpec{}, control::ControlSpec{}, schedule, odd, kDesiredDepth, "spec");
     FAIL() << "no error";
   } catch (const InputError& error) {
     EXPECT_EQ(error.field(), "schedule.registration");
-    EXPECT_NE(std::string(error.what()).find("162x120"), std::string::npos) << error.what();
+    EXPECT_NE(std::string(error.what()).find("162x24"), std::string::npos) << error.what();
   }
 }
 

@@ -53,7 +53,25 @@ TEST(PlaneRegistrationTest, FindsFarStartsOnTexturesWithoutCoarseStructure) {
     EXPECT_LT(Eigen::AngleAxisd(error.linear()).angle() * kRadToDeg, 0.5);
     EXPECT_GT(result.correlation, 0.8);
     EXPECT_GT(result.overlap, 0.5);  // the servo follows from 0.5
+    EXPECT_TRUE(result.searched);
   }
+}
+
+// A start near its goal (the convergence sweep's level 1: 30 mm, 12°) on a repetitive pattern, where
+// a shifted copy of the pattern also correlates: the refined start is confident, so Register ends
+// without the tilt search and returns the true pose, not an alias.
+TEST(PlaneRegistrationTest, ANearStartIsTheStartRefinedWithoutASearch) {
+  const RenderedPair pair = RenderPair("brick", ThetaUOffset({12.0, -20.0, 19.0}, {6.0, -8.0, 6.0}));
+  const world::World world(pvsim::testing::ThesisWorldOptions());
+  PlaneRegistration registration(world.intrinsics(), pvsim::testing::kThesisDepth);
+  registration.SetDesired(pair.desired);
+  const PlaneRegistrationResult result = registration.Register(pair.current);
+  const Eigen::Isometry3d error = result.current_T_desired.inverse() * pair.current_T_desired;
+  EXPECT_GT(pair.current_T_desired.translation().norm(), 0.02);
+  EXPECT_LT(error.translation().norm(), 1e-3);
+  EXPECT_LT(Eigen::AngleAxisd(error.linear()).angle() * kRadToDeg, 0.1);
+  EXPECT_GE(result.correlation, PlaneRegistration::kConfidentCorrelation);
+  EXPECT_FALSE(result.searched);
 }
 
 // A spot of light on the start view (the image multiplied by 1 + 1.5 exp(−r²/2s²), s = 80 px,

@@ -105,7 +105,7 @@ schedule:
   surround_ratio: 2.5
   late_gains_when_sharp: true
   normalize_contrast: true
-  registration: true
+  registration: false
 stop:
   max_iterations: 250
   error_threshold: 0.5
