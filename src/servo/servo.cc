@@ -69,14 +69,9 @@ Servo::Servo(const vision::FeatureSpec& features, const control::ControlSpec& co
         intrinsics, 0, features.border, gain_refits, features.robust_min_scale);
     compensated_ = GrayImage::Zero(intrinsics.height, intrinsics.width);
   }
-  if (schedule.registration) {
-    if (!vision::PlaneRegistration::SupportedCamera(intrinsics)) {
-      throw InputError(file, "schedule.registration",
-                       "needs a camera of at least 32 px a side, and of 16 px once downsampled by " +
-                           std::to_string(vision::PlaneRegistration::DownsampleFactor(intrinsics)) +
-                           " (this one is " + std::to_string(intrinsics.width) + "x" +
-                           std::to_string(intrinsics.height) + "); set it false for this camera");
-    }
+  // A camera too small for the search is as a view the registration finds nothing in: the whole
+  // schedule runs.
+  if (schedule.registration && vision::PlaneRegistration::SupportedCamera(intrinsics)) {
     // Under compensated light the registration divides out the light's smooth gain field too.
     registrar_ =
         std::make_unique<vision::PlaneRegistration>(intrinsics, desired_depth, compensated);

@@ -158,19 +158,21 @@ TEST(ServoTest, AnImageThatDoesNotRegisterHandsOverToTheFirstStage) {
   EXPECT_EQ(servo.registrations(), 0);
 }
 
-// schedule.registration on a camera whose size the search does not take: an input error naming
-// the key, not an internal one.
-TEST(ServoTest, RegistrationOnAnUnsupportedCameraIsAnInputError) {
+// schedule.registration on a camera too small for the search (24 px high): as with a view that
+// does not register, the stages run from the first; a camera of 32 px a side registers.
+TEST(ServoTest, ACameraTooSmallForTheSearchRunsTheStagesAlone) {
   ScheduleSpec schedule = Stages({4.0, 0.0});
   schedule.registration = true;
-  const Intrinsics odd = Intrinsics::FromFovy(162, 24, 2.0 * std::atan(12.0 / 435.0));
-  try {
-    Servo servo(vision::FeatureSpec{}, control::ControlSpec{}, schedule, odd, kDesiredDepth, "spec");
-    FAIL() << "no error";
-  } catch (const InputError& error) {
-    EXPECT_EQ(error.field(), "schedule.registration");
-    EXPECT_NE(std::string(error.what()).find("162x24"), std::string::npos) << error.what();
-  }
+  const Intrinsics small = Intrinsics::FromFovy(162, 24, 2.0 * std::atan(12.0 / 435.0));
+  EXPECT_FALSE(vision::PlaneRegistration::SupportedCamera(small));
+  const Servo stages(vision::FeatureSpec{}, control::ControlSpec{}, schedule, small, kDesiredDepth,
+                     "spec");
+  EXPECT_FALSE(stages.registering());
+  const Intrinsics smallest = Intrinsics::FromFovy(32, 32, 2.0 * std::atan(16.0 / 435.0));
+  EXPECT_TRUE(vision::PlaneRegistration::SupportedCamera(smallest));
+  const Servo registering(vision::FeatureSpec{}, control::ControlSpec{}, schedule, smallest,
+                          kDesiredDepth, "spec");
+  EXPECT_TRUE(registering.registering());
 }
 
 TEST(ServoTest, ViSPsGainsBeginTheirLatePhaseAtUpdate90) {

@@ -31,9 +31,9 @@ inline world::StartOffset ThetaUOffset(const Eigen::Vector3d& t_mm, const Eigen:
   return offset;
 }
 
-/// I* and the start image of `offset` on textures/<texture>.png.
-inline RenderedPair RenderPair(const std::string& texture, const world::StartOffset& offset) {
-  world::WorldOptions options = ThesisWorldOptions();
+/// I* and the start image of `offset` on textures/<texture>.png, through the camera of `options`.
+inline RenderedPair RenderPair(const std::string& texture, const world::StartOffset& offset,
+                               world::WorldOptions options = ThesisWorldOptions()) {
   options.target.texture = SourcePath("textures/" + texture + ".png");
   const world::World world(options);
   world::WorldState state(world);

@@ -57,6 +57,39 @@ TEST(PlaneRegistrationTest, FindsFarStartsOnTexturesWithoutCoarseStructure) {
   }
 }
 
+// Cameras whose sides are not multiples of 4 (318×238 and 250×190, downsampled to 158×118 and
+// 124×94: the sides rounded down to even, the intrinsics scaled by the exact ratio), with the thesis
+// camera's 15.7° vertical field of view, from a far brick start. The scene's off-screen buffer
+// (320×240) holds no camera wide enough to be downsampled by more than 2; the factor is checked
+// alone.
+TEST(PlaneRegistrationTest, FindsAFarStartThroughCamerasOfOtherSizes) {
+  for (const auto& [width, height] : {std::pair{318, 238}, std::pair{250, 190}}) {
+    SCOPED_TRACE(std::to_string(width) + "x" + std::to_string(height));
+    world::WorldOptions options = pvsim::testing::ThesisWorldOptions();
+    options.camera.width = width;
+    options.camera.height = height;
+    const RenderedPair pair = RenderPair("brick", HardStarts()[0].offset, options);
+    const world::World world(options);
+    PlaneRegistration registration(world.intrinsics(), pvsim::testing::kThesisDepth);
+    registration.SetDesired(pair.desired);
+    const PlaneRegistrationResult result = registration.Register(pair.current);
+    const Eigen::Isometry3d error = result.current_T_desired.inverse() * pair.current_T_desired;
+    EXPECT_LT(error.translation().norm(), 5e-3);
+    EXPECT_LT(Eigen::AngleAxisd(error.linear()).angle() * kRadToDeg, 0.5);
+    EXPECT_GT(result.correlation, 0.8);
+  }
+  const auto camera = [](int width, int height) {
+    return Intrinsics::FromFovy(width, height, 0.27);
+  };
+  EXPECT_EQ(PlaneRegistration::DownsampleFactor(camera(320, 240)), 2);
+  EXPECT_EQ(PlaneRegistration::DownsampleFactor(camera(512, 384)), 2);
+  EXPECT_EQ(PlaneRegistration::DownsampleFactor(camera(660, 500)), 3);
+  EXPECT_EQ(PlaneRegistration::DownsampleFactor(camera(1920, 1080)), 8);
+  EXPECT_TRUE(PlaneRegistration::SupportedCamera(camera(1920, 1080)));  // 240×134
+  EXPECT_FALSE(PlaneRegistration::SupportedCamera(camera(4096, 64)));   // 16 × 4: too thin
+  EXPECT_FALSE(PlaneRegistration::SupportedCamera(camera(31, 240)));
+}
+
 // A start near its goal (the convergence sweep's level 1: 30 mm, 12°) on a repetitive pattern, where
 // a shifted copy of the pattern also correlates: the refined start is confident, so Register ends
 // without the tilt search and returns the true pose, not an alias.
