@@ -7,7 +7,7 @@
 # --set motion.mode=camera
 # --set sweep.controllers=[{name: lwt, set: {features.type: lwt}}]
 seed: 1
-scene: "/work/wt-depth/scenes/ur10e_target.xml"
+scene: "/work/main/scenes/ur10e_target.xml"
 arm: ""
 arm_home: []
 arm_base:
@@ -26,12 +26,16 @@ camera:
   latency_periods: 0
   frame_every_periods: 1
   distortion: [0, 0, 0, 0, 0]
-  desired_frames: 1
+  desired_frames: 0
   undistort: false
   auto_gain_target: 0
   auto_gain_frames: 10
+  exposure_s: 0
+  exposure_subframes: 8
+  readout_s: 0
+  readout_bands: 8
 target:
-  texture: "/work/wt-depth/textures/coffee.png"
+  texture: "/work/main/textures/coffee.png"
   depth: 0.8
 start:
   translation: [0.01, 0.01, 0.02]
@@ -69,7 +73,8 @@ control:
   max_linear_speed: 0.25
   max_angular_speed_deg: 30
   chatter_damping: false
-  noise_filter: off
+  latency_compensation: true
+  noise_filter: auto
 motion:
   mode: camera
   timestep: 0.002
@@ -103,6 +108,7 @@ schedule:
   surround_ratio: 3
   late_gains_when_sharp: false
   normalize_contrast: false
+  registration: true
 stop:
   max_iterations: 1000
   error_threshold: 0
@@ -110,6 +116,7 @@ stop:
   min_step_deg: 0.0005
   stagnation_window: 10
   stall_window: 100
+  joint_limit_window: 100
   min_similarity: 0.99
   settle_correction_mm: 0.05
   settle_correction_deg: 0.005

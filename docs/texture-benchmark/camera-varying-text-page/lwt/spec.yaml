@@ -9,7 +9,7 @@
 # --set lighting.preset=thesis-variation
 # --set features.illumination=quintic
 seed: 1
-scene: "/work/wt-depth/scenes/ur10e_target.xml"
+scene: "/work/main/scenes/ur10e_target.xml"
 arm: ""
 arm_home: []
 arm_base:
@@ -37,7 +37,7 @@ camera:
   readout_s: 0
   readout_bands: 8
 target:
-  texture: "/work/wt-depth/textures/text-page.png"
+  texture: "/work/main/textures/text-page.png"
   depth: 0.8
 start:
   translation: [0.01, 0.01, 0.02]
@@ -110,6 +110,7 @@ schedule:
   surround_ratio: 3
   late_gains_when_sharp: false
   normalize_contrast: false
+  registration: true
 stop:
   max_iterations: 1000
   error_threshold: 0
