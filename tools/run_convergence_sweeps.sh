@@ -1,8 +1,9 @@
 #!/bin/bash
 # Runs the convergence sweeps behind docs/RESULTS.md (PVS, the thesis's LWT-PVS and the default LWT-PVS on the
-# same draws): camera mode on chelsea at 100 trials per level under nominal and under varying light, on
-# astronaut and procedural at 10, the dynamic arm on chelsea at 5; into OUT/<mode>-<light>-<texture>/.
-# Rerunning resumes them. ~25 min on 2 cores (2026-12-23; the varying-light sweep is 19 of them).
+# same draws): camera mode on chelsea at 100 trials per level under nominal light and 20 under varying
+# light, on astronaut and procedural at 10, the dynamic arm on chelsea at 5; into
+# OUT/<mode>-<light>-<texture>/. Rerunning resumes them. About 25 min on 2 cores, 10 of them the
+# varying light's 100 trials.
 #
 #   tools/run_convergence_sweeps.sh [-p PVSIM] [-j JOBS] [OUT]      (OUT defaults to docs/sweeps)
 #
@@ -32,5 +33,5 @@ cd "$root"
 sweep camera-nominal-chelsea 500
 sweep camera-nominal-astronaut 50 --set target.texture=textures/astronaut.png
 sweep camera-nominal-procedural 50 --set target.texture=textures/procedural.png
-sweep camera-varying-chelsea 500 "${varying[@]}"
+sweep camera-varying-chelsea 100 "${varying[@]}"
 sweep dynamic-nominal-chelsea 25 --set motion.mode=dynamic

@@ -5,12 +5,31 @@
 seed: 1
 scene: "/work/main/scenes/ur10e_target.xml"
 arm: ""
+arm_home: []
+arm_base:
+  translation: [0, 0, 0]
+  rpy_deg: [0, 0, 0]
 camera:
   name: "wrist_camera"
   width: 320
   height: 240
   fovy_deg: 15.70662660395644
   psf_sigma_px: 2
+  full_well_e: 0
+  gain: 1
+  read_noise_gray: 0
+  quantize: false
+  latency_periods: 0
+  frame_every_periods: 1
+  distortion: [0, 0, 0, 0, 0]
+  desired_frames: 0
+  undistort: false
+  auto_gain_target: 0
+  auto_gain_frames: 10
+  exposure_s: 0
+  exposure_subframes: 8
+  readout_s: 0
+  readout_bands: 8
 target:
   texture: "/work/main/textures/chelsea.png"
   depth: 0.8
@@ -19,6 +38,13 @@ start:
   rotation_deg: [5, 5, 5]
   frame: object
   rotation: rxyz
+occluder:
+  share: 0
+  height_m: 0.3
+  enter_s: 1
+  slide_s: 1
+  leave_s: 0
+  gray: 0.3
 features:
   type: lwt
   border: 10
@@ -31,22 +57,30 @@ features:
   weights: [1, 1, 1, 1, 1, 1, 1]
   normalize: false
   illumination: cubic
+  robust: none
+  robust_min_scale: 0.1
+  robust_refits: 0
 control:
   law: lm
-  gains: visp
+  gains: adaptive
   lambda: 15
   mu: 0.01
   period: 0.04
   max_linear_speed: 0.25
   max_angular_speed_deg: 30
   chatter_damping: false
+  latency_compensation: true
+  noise_filter: auto
 motion:
   mode: camera
   timestep: 0.002
   servo: position
   gravity_compensation: true
+  inertia_feedforward: true
   dls_damping: 0.01
   manipulability_threshold: 0.01
+  clearance: 0.06
+  clearance_gain: 2
 lighting:
   preset: thesis-variation
   changes: []
@@ -69,6 +103,8 @@ schedule:
   block_per_sigma: 1
   surround_ratio: 3
   late_gains_when_sharp: false
+  normalize_contrast: false
+  registration: true
 stop:
   max_iterations: 1000
   error_threshold: 0
@@ -76,6 +112,7 @@ stop:
   min_step_deg: 0.0005
   stagnation_window: 10
   stall_window: 100
+  joint_limit_window: 100
   min_similarity: 0.99
   settle_correction_mm: 0.05
   settle_correction_deg: 0.005
@@ -96,8 +133,10 @@ sweep:
   controllers:
     - name: "pvs"
       set:
+        control.gains: visp
         features.interaction: current
         features.type: pvs
         schedule.blur_sigma_px: [0]
-    - {name: "lwt-thesis", set: {features.interaction: current, features.type: lwt, schedule.blur_sigma_px: [0]}}
+        schedule.registration: false
+    - {name: "lwt-thesis", set: {control.gains: visp, features.interaction: current, features.type: lwt, schedule.blur_sigma_px: [0], schedule.registration: false}}
     - {name: "lwt", set: {features.type: lwt}}

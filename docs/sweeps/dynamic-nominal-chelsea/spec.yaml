@@ -1,11 +1,13 @@
 # pvsim resolved episode spec: every key, defaults filled in, paths absolute.
 # source: scenes/sweeps/convergence.yaml
 # --set motion.mode=dynamic
-# --set control.gains=visp
 seed: 1
-scene: "/work/wt-arm3/scenes/ur10e_target.xml"
+scene: "/work/main/scenes/ur10e_target.xml"
 arm: ""
 arm_home: []
+arm_base:
+  translation: [0, 0, 0]
+  rpy_deg: [0, 0, 0]
 camera:
   name: "wrist_camera"
   width: 320
@@ -19,16 +21,29 @@ camera:
   latency_periods: 0
   frame_every_periods: 1
   distortion: [0, 0, 0, 0, 0]
-  desired_frames: 1
+  desired_frames: 0
   undistort: false
+  auto_gain_target: 0
+  auto_gain_frames: 10
+  exposure_s: 0
+  exposure_subframes: 8
+  readout_s: 0
+  readout_bands: 8
 target:
-  texture: "/work/wt-arm3/textures/chelsea.png"
+  texture: "/work/main/textures/chelsea.png"
   depth: 0.8
 start:
   translation: [0.01, 0.01, 0.02]
   rotation_deg: [5, 5, 5]
   frame: object
   rotation: rxyz
+occluder:
+  share: 0
+  height_m: 0.3
+  enter_s: 1
+  slide_s: 1
+  leave_s: 0
+  gray: 0.3
 features:
   type: lwt
   border: 10
@@ -41,15 +56,20 @@ features:
   weights: [1, 1, 1, 1, 1, 1, 1]
   normalize: false
   illumination: none
+  robust: none
+  robust_min_scale: 0.1
+  robust_refits: 0
 control:
   law: lm
-  gains: visp
+  gains: adaptive
   lambda: 15
   mu: 0.01
   period: 0.04
   max_linear_speed: 0.25
   max_angular_speed_deg: 30
   chatter_damping: false
+  latency_compensation: true
+  noise_filter: auto
 motion:
   mode: dynamic
   timestep: 0.002
@@ -58,6 +78,8 @@ motion:
   inertia_feedforward: true
   dls_damping: 0.01
   manipulability_threshold: 0.01
+  clearance: 0.06
+  clearance_gain: 2
 lighting:
   preset: nominal
   changes: []
@@ -81,6 +103,7 @@ schedule:
   surround_ratio: 3
   late_gains_when_sharp: false
   normalize_contrast: false
+  registration: true
 stop:
   max_iterations: 1000
   error_threshold: 0
@@ -88,6 +111,7 @@ stop:
   min_step_deg: 0.0005
   stagnation_window: 10
   stall_window: 100
+  joint_limit_window: 100
   min_similarity: 0.99
   settle_correction_mm: 0.05
   settle_correction_deg: 0.005
@@ -112,5 +136,6 @@ sweep:
         features.interaction: current
         features.type: pvs
         schedule.blur_sigma_px: [0]
-    - {name: "lwt-thesis", set: {control.gains: visp, features.interaction: current, features.type: lwt, schedule.blur_sigma_px: [0]}}
+        schedule.registration: false
+    - {name: "lwt-thesis", set: {control.gains: visp, features.interaction: current, features.type: lwt, schedule.blur_sigma_px: [0], schedule.registration: false}}
     - {name: "lwt", set: {features.type: lwt}}
