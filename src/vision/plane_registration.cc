@@ -94,6 +94,12 @@ double Rank(double correlation, double overlap) {
   return overlap >= PlaneRegistration::kConfidentOverlap ? correlation + 2.0 : correlation;
 }
 
+// A registration that correlates well enough over enough of I* to end the search.
+bool Confident(const PlaneRegistrationResult& result) {
+  return result.correlation >= PlaneRegistration::kConfidentCorrelation &&
+         result.overlap >= PlaneRegistration::kConfidentOverlap;
+}
+
 // A camera pose c T c*: X = R X* + t.
 struct Pose {
   Eigen::Matrix3d rotation = Eigen::Matrix3d::Identity();
@@ -607,10 +613,9 @@ PlaneRegistrationResult PlaneRegistration::Register(const GrayImage& current) {
     double overlap = 0.0;
     const double correlation = im.Refine(start, overlap);
     best = ResultOf(start, correlation, overlap);
-    if (best.correlation >= kConfidentCorrelation && best.overlap >= kConfidentOverlap) return best;
+    if (Confident(best)) return best;
   }
   const auto hypotheses = im.Search();
-  best.searched = true;
   const Eigen::Matrix3d k = ToEigen(im.k);
   const Eigen::Matrix3d k_inverse = ToEigen(im.k_inverse);
   const int refined = std::min<int>(kRefinedCandidates, static_cast<int>(hypotheses.size()));
@@ -623,14 +628,13 @@ PlaneRegistrationResult PlaneRegistration::Register(const GrayImage& current) {
       if (mirror == 1) pose = MirroredTilt(pose, im.depth);
       double overlap = 0.0;
       const double correlation = im.Refine(pose, overlap);
-      if (Rank(correlation, overlap) > Rank(best.correlation, best.overlap)) {
+      if (Rank(correlation, overlap) > Rank(best.correlation, best.overlap))
         best = ResultOf(pose, correlation, overlap);
-        best.searched = true;
-      }
       if (correlation <= -1.0) break;
     }
-    if (best.correlation >= kConfidentCorrelation && best.overlap >= kConfidentOverlap) break;
+    if (Confident(best)) break;
   }
+  best.searched = true;
   return best;
 }
 

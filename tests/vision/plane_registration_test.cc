@@ -38,6 +38,14 @@ std::vector<HardStart> HardStarts() {
   };
 }
 
+// The registered pose within `metres` and `degrees` of the true c T c*.
+void ExpectPoseWithin(const PlaneRegistrationResult& result, const RenderedPair& pair,
+                      double metres, double degrees) {
+  const Eigen::Isometry3d error = result.current_T_desired.inverse() * pair.current_T_desired;
+  EXPECT_LT(error.translation().norm(), metres);
+  EXPECT_LT(Eigen::AngleAxisd(error.linear()).angle() * kRadToDeg, degrees);
+}
+
 TEST(PlaneRegistrationTest, FindsFarStartsOnTexturesWithoutCoarseStructure) {
   for (const HardStart& start : HardStarts()) {
     SCOPED_TRACE(start.texture);
@@ -46,11 +54,9 @@ TEST(PlaneRegistrationTest, FindsFarStartsOnTexturesWithoutCoarseStructure) {
     PlaneRegistration registration(world.intrinsics(), pvsim::testing::kThesisDepth);
     registration.SetDesired(pair.desired);
     const PlaneRegistrationResult result = registration.Register(pair.current);
-    const Eigen::Isometry3d error = result.current_T_desired.inverse() * pair.current_T_desired;
     // The camera starts 280–440 mm and 33–45° from its goal; the registration leaves a few mm.
     EXPECT_GT(pair.current_T_desired.translation().norm(), 0.25);
-    EXPECT_LT(error.translation().norm(), 5e-3);
-    EXPECT_LT(Eigen::AngleAxisd(error.linear()).angle() * kRadToDeg, 0.5);
+    ExpectPoseWithin(result, pair, 5e-3, 0.5);
     EXPECT_GT(result.correlation, 0.8);
     EXPECT_GT(result.overlap, 0.5);  // the servo follows from 0.5
     EXPECT_TRUE(result.searched);
@@ -73,9 +79,7 @@ TEST(PlaneRegistrationTest, FindsAFarStartThroughCamerasOfOtherSizes) {
     PlaneRegistration registration(world.intrinsics(), pvsim::testing::kThesisDepth);
     registration.SetDesired(pair.desired);
     const PlaneRegistrationResult result = registration.Register(pair.current);
-    const Eigen::Isometry3d error = result.current_T_desired.inverse() * pair.current_T_desired;
-    EXPECT_LT(error.translation().norm(), 5e-3);
-    EXPECT_LT(Eigen::AngleAxisd(error.linear()).angle() * kRadToDeg, 0.5);
+    ExpectPoseWithin(result, pair, 5e-3, 0.5);
     EXPECT_GT(result.correlation, 0.8);
   }
   const auto camera = [](int width, int height) {
@@ -99,10 +103,8 @@ TEST(PlaneRegistrationTest, ANearStartIsTheStartRefinedWithoutASearch) {
   PlaneRegistration registration(world.intrinsics(), pvsim::testing::kThesisDepth);
   registration.SetDesired(pair.desired);
   const PlaneRegistrationResult result = registration.Register(pair.current);
-  const Eigen::Isometry3d error = result.current_T_desired.inverse() * pair.current_T_desired;
   EXPECT_GT(pair.current_T_desired.translation().norm(), 0.02);
-  EXPECT_LT(error.translation().norm(), 1e-3);
-  EXPECT_LT(Eigen::AngleAxisd(error.linear()).angle() * kRadToDeg, 0.1);
+  ExpectPoseWithin(result, pair, 1e-3, 0.1);
   EXPECT_GE(result.correlation, PlaneRegistration::kConfidentCorrelation);
   EXPECT_FALSE(result.searched);
 }
@@ -129,9 +131,7 @@ TEST(PlaneRegistrationTest, NormalisedLightFindsAStartUnderASpot) {
   PlaneRegistration normalised(world.intrinsics(), pvsim::testing::kThesisDepth, true);
   normalised.SetDesired(pair.desired);
   const PlaneRegistrationResult result = normalised.Register(lit);
-  const Eigen::Isometry3d error = result.current_T_desired.inverse() * pair.current_T_desired;
-  EXPECT_LT(error.translation().norm(), 5e-3);
-  EXPECT_LT(Eigen::AngleAxisd(error.linear()).angle() * kRadToDeg, 0.5);
+  ExpectPoseWithin(result, pair, 5e-3, 0.5);
   EXPECT_GT(result.correlation, 0.8);
   EXPECT_GT(result.overlap, 0.5);
   EXPECT_GT(result.correlation, plain_correlation + 0.1);
@@ -148,9 +148,7 @@ TEST(PlaneRegistrationTest, RefinementFromANearbyPoseFindsTheTrueOne) {
   near << 0.002, -0.002, 0.001, 0.2 / kRadToDeg, 0.0, -0.2 / kRadToDeg;
   const Eigen::Isometry3d guess = ExpMap(near, 1.0) * pair.current_T_desired;
   const PlaneRegistrationResult result = registration.Refine(pair.current, guess);
-  const Eigen::Isometry3d error = result.current_T_desired.inverse() * pair.current_T_desired;
-  EXPECT_LT(error.translation().norm(), 1e-3);
-  EXPECT_LT(Eigen::AngleAxisd(error.linear()).angle() * kRadToDeg, 0.1);
+  ExpectPoseWithin(result, pair, 1e-3, 0.1);
   EXPECT_GT(result.correlation, 0.95);
 }
 
