@@ -127,9 +127,11 @@ bool Servo::UpdateRegistration(const vision::Frame& current, const Vector6d& fra
   if (registrations_ > 0 && !Within(current_T_goal_, kArrivedM, kArrivedRad)) {
     // A move the arm cannot finish (out of reach, held by a limit or a singularity) gives way to
     // the stages after a stage's cap of updates; the stop rules judge it from there.
-    if (++approach_updates_ < approach_update_cap_) return true;
-    HandOver(handover_stage_);
-    return false;
+    if (++approach_updates_ >= approach_update_cap_) {
+      HandOver(handover_stage_);
+      return false;
+    }
+    return approach_updates_ != kGoalCheckUpdate || CheckGoal(current);
   }
   approach_updates_ = 0;
   // Arrived: what is left is small, so a refinement from the pose followed suffices unless the
@@ -144,15 +146,45 @@ bool Servo::UpdateRegistration(const vision::Frame& current, const Vector6d& fra
     HandOver(near ? handover_stage_ : 0);
     return false;
   }
-  if (registrations_ == 0 || !Followable(registration_))
-    registration_ = registrar_->Register(*current.gray);
+  // Not found from the start: the whole schedule; not found again on arrival: the pose reached
+  // is kept.
+  if (registrations_ == 0) return RegisterAnew(current, 0);
+  if (!Followable(registration_)) return RegisterAnew(current, handover_stage_);
   ++registrations_;
-  if (!Followable(registration_)) {
-    // Not found: from the start, the whole schedule; later, the pose reached is kept.
-    HandOver(registrations_ == 1 ? 0 : handover_stage_);
+  return FollowRegistration();
+}
+
+bool Servo::CheckGoal(const vision::Frame& current) {
+  const vision::PlaneRegistrationResult check =
+      registrar_->Refine(*current.gray, current_T_goal_);
+  const double shift_m =
+      (check.current_T_desired.translation() - current_T_goal_.translation()).norm();
+  const double allowed_m =
+      std::max(kMaxGoalShiftShare * current_T_goal_.translation().norm(), kMinGoalShiftM);
+  // The goal holds: the camera keeps following it as the steps moved it.
+  if (Followable(check) && shift_m <= allowed_m) return true;
+  // It does not, and the path to it was not the way to I*: the whole schedule runs if the search,
+  // or a search again, finds nothing.
+  if (registrations_ == kMaxRegistrations) {
+    HandOver(0);
     return false;
   }
+  return RegisterAnew(current, 0);
+}
+
+bool Servo::RegisterAnew(const vision::Frame& current, int stage_if_not_found) {
+  registration_ = registrar_->Register(*current.gray);
+  ++registrations_;
+  if (!Followable(registration_)) {
+    HandOver(stage_if_not_found);
+    return false;
+  }
+  return FollowRegistration();
+}
+
+bool Servo::FollowRegistration() {
   current_T_goal_ = registration_.current_T_desired;
+  approach_updates_ = 0;
   if (Within(current_T_goal_, kHandoverM, kHandoverRad)) {
     HandOver(handover_stage_);
     return false;

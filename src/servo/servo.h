@@ -65,6 +65,17 @@ class Servo {
   static constexpr int kMaxRegistrations = 3;
   static constexpr double kMinRegistrationCorrelation = 0.8;
   static constexpr double kMinRegistrationOverlap = 0.5;
+  /// On the move, at this update after a registration, the goal followed is refined from the
+  /// view where the steps put it. The goal holds when that refinement follows and moves it by at
+  /// most kMaxGoalShiftShare of the distance left (kMinGoalShiftM at least); the camera then keeps
+  /// following the goal as it was. Otherwise the registration matched a part of I* that the views
+  /// on its path do not, and the search runs again from the view there. Once: on a repeating
+  /// pattern (brick) a roughly right goal's refinements wander by tens of millimetres as the camera
+  /// nears it, and following it to the end is what brings the camera near enough for the next
+  /// registration to be right.
+  static constexpr int kGoalCheckUpdate = 8;
+  static constexpr double kMaxGoalShiftShare = 0.1;
+  static constexpr double kMinGoalShiftM = 0.01;
 
   /// Builds the sharp features, the blurred ones of each stage, the compensation and the law.
   /// `desired_depth` is Z* (m); `file` is named in the law's input errors. With `filter_noise`
@@ -157,6 +168,13 @@ class Servo {
   // schedule.registration: follows the registered pose with the camera's measured motion, and
   // registers anew when the camera has arrived; false once the stages take over.
   bool UpdateRegistration(const vision::Frame& current, const Vector6d& frame_step);
+  // The check on the move (kGoalCheckUpdate); false when it handed over to the stages.
+  bool CheckGoal(const vision::Frame& current);
+  // A new search from the view `current`; false when it handed over to the stages, at
+  // `stage_if_not_found` if the search found nothing to follow.
+  bool RegisterAnew(const vision::Frame& current, int stage_if_not_found);
+  // Moves to registration_'s pose; false when that is near enough to hand over at once.
+  bool FollowRegistration();
   // The registration correlates and overlaps enough to be followed.
   static bool Followable(const vision::PlaneRegistrationResult& registration);
   // The stages take over at `stage`.

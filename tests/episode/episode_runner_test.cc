@@ -249,6 +249,20 @@ TEST(EpisodeRunnerTest, ARegisteredStartBringsABrickWallHomeWhereTheStagesStall)
   EXPECT_GT(staged.final_error.translation_norm_mm, 100.0);
 }
 
+// Astronaut from a level-4 start of the same draws (106 mm, 45.5°): the first registration is wrong
+// (0.86 ZNCC over 59 % of I*, above the following threshold) and following it to the end took the
+// target out of view. Refined on the move, that goal no longer holds; the search from there finds
+// the right pose and the episode converges.
+TEST(EpisodeRunnerTest, AWrongFirstRegistrationIsCaughtOnTheMove) {
+  LoadedEpisode loaded("scenes/sweeps/convergence.yaml",
+                       {"target.texture=textures/astronaut.png",
+                        "start.translation=[0.020955, 0.093275, -0.045798]",
+                        "start.rotation_deg=[35.5225, 27.4980, 7.3093]", "start.rotation=thetau"});
+  const EpisodeResult result = loaded.episode.Run();
+  ExpectPassedWithin(result, 0.1, 0.01);
+  EXPECT_GE(loaded.episode.servo().registrations(), 2);
+}
+
 // Thesis-2 (5, -5, 30 cm / -40, 35, 30 deg: 864 mm and 54 deg seen from the camera) needs the
 // coarsest stages: from sigma = 24 px its coarse stages ended 477 mm away and the sharp one
 // stalled.

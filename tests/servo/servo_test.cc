@@ -31,8 +31,9 @@ struct Views {
   GrayImage desired, current;
   DepthImage desired_depth, current_depth;
   vision::Frame desired_frame, current_frame;
+  Eigen::Isometry3d cstar_T_c;
 
-  Views(const Intrinsics& k, const Eigen::Isometry3d& cstar_T_c) {
+  Views(const Intrinsics& k, const Eigen::Isometry3d& cstar_T_c) : cstar_T_c(cstar_T_c) {
     vision::testing::RenderPlanarTexture(k, kDesiredDepth, Eigen::Isometry3d::Identity(), &desired,
                                          &desired_depth);
     vision::testing::RenderPlanarTexture(k, kDesiredDepth, cstar_T_c, &current, &current_depth);
@@ -156,6 +157,45 @@ TEST(ServoTest, AnImageThatDoesNotRegisterHandsOverToTheFirstStage) {
   servo.Reset();
   EXPECT_TRUE(servo.registering());
   EXPECT_EQ(servo.registrations(), 0);
+}
+
+// schedule.registration on the move: at update Servo::kGoalCheckUpdate after a registration the
+// goal followed is refined from the view there. A camera that did not move (steps of zero) sees the
+// same view: the goal holds, and the servo follows on without searching again. A view where it does
+// not hold (a uniform image) makes the servo search anew, and with nothing found there it hands over
+// to the whole schedule.
+TEST(ServoTest, OnTheMoveAGoalThatNoLongerHoldsIsSearchedForAnew) {
+  const Intrinsics k = SmallCamera();
+  const Views views(k, Translated(0.01, -0.01, 0.02));
+  ScheduleSpec schedule = Stages({8.0, 4.0, 0.0});
+  schedule.registration = true;
+  const GrayImage uniform = GrayImage::Constant(k.height, k.width, 128.0);
+  const vision::Frame lost{&uniform, nullptr, k};
+  for (const bool goal_holds : {true, false}) {
+    const std::unique_ptr<Servo> made = views.MakeServo(schedule);
+    Servo& servo = *made;
+    servo.Update(views.current_frame, Vector6d::Zero());
+    ASSERT_TRUE(servo.registering());
+    ASSERT_EQ(servo.registrations(), 1);
+    EXPECT_GT(servo.last_registration().correlation, 0.99);
+    // The goal: the camera's pose error (c T c*), 24 mm and no rotation.
+    EXPECT_NEAR(servo.last_registration().current_T_desired.translation().norm(),
+                views.cstar_T_c.translation().norm(), 2e-3);
+    for (int update = 1; update < Servo::kGoalCheckUpdate; ++update) {
+      servo.Update(goal_holds ? views.current_frame : lost, Vector6d::Zero());
+      ASSERT_TRUE(servo.registering()) << "checked before update " << Servo::kGoalCheckUpdate;
+    }
+    servo.Update(goal_holds ? views.current_frame : lost, Vector6d::Zero());
+    if (goal_holds) {
+      EXPECT_TRUE(servo.registering());
+      EXPECT_EQ(servo.registrations(), 1) << "the goal held, yet the servo searched again";
+    } else {
+      EXPECT_FALSE(servo.registering());
+      EXPECT_EQ(servo.registrations(), 2);
+      EXPECT_LT(servo.last_registration().correlation, Servo::kMinRegistrationCorrelation);
+      EXPECT_EQ(servo.blur_sigma_px(), 8.0);
+    }
+  }
 }
 
 // schedule.registration on a camera too small for the search (24 px high): as with a view that
