@@ -155,6 +155,7 @@ bool Servo::UpdateRegistration(const vision::Frame& current, const Vector6d& fra
 }
 
 bool Servo::CheckGoal(const vision::Frame& current) {
+  if (registrations_ == kMaxRegistrations) return true;
   const vision::PlaneRegistrationResult check =
       registrar_->Refine(*current.gray, current_T_goal_);
   const double shift_m =
@@ -163,13 +164,15 @@ bool Servo::CheckGoal(const vision::Frame& current) {
       std::max(kMaxGoalShiftShare * current_T_goal_.translation().norm(), kMinGoalShiftM);
   // The goal holds: the camera keeps following it as the steps moved it.
   if (Followable(check) && shift_m <= allowed_m) return true;
-  // It does not, and the path to it was not the way to I*: the whole schedule runs if the search,
-  // or a search again, finds nothing.
-  if (registrations_ == kMaxRegistrations) {
-    HandOver(0);
-    return false;
-  }
-  return RegisterAnew(current, 0);
+  // It does not: a search from this view replaces it when it finds a pose that correlates better
+  // than the registration followed. Else the camera follows on: on a repeating pattern or a sparse
+  // one, a roughly right goal's refinement can wander or fail from a view on the way, and following
+  // the goal to the end brings the camera near enough for the next registration to be right.
+  const vision::PlaneRegistrationResult found = registrar_->Register(*current.gray);
+  if (!Followable(found) || found.correlation <= registration_.correlation) return true;
+  registration_ = found;
+  ++registrations_;
+  return FollowRegistration();
 }
 
 bool Servo::RegisterAnew(const vision::Frame& current, int stage_if_not_found) {

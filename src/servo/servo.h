@@ -65,14 +65,12 @@ class Servo {
   static constexpr int kMaxRegistrations = 3;
   static constexpr double kMinRegistrationCorrelation = 0.8;
   static constexpr double kMinRegistrationOverlap = 0.5;
-  /// On the move, at this update after a registration, the goal followed is refined from the
-  /// view where the steps put it. The goal holds when that refinement follows and moves it by at
-  /// most kMaxGoalShiftShare of the distance left (kMinGoalShiftM at least); the camera then keeps
-  /// following the goal as it was. Otherwise the registration matched a part of I* that the views
-  /// on its path do not, and the search runs again from the view there. Once: on a repeating
-  /// pattern (brick) a roughly right goal's refinements wander by tens of millimetres as the camera
-  /// nears it, and following it to the end is what brings the camera near enough for the next
-  /// registration to be right.
+  /// On the move, at this update after a registration (but the last an episode allows), the goal
+  /// followed is refined from the view where the steps put it. The goal holds when that
+  /// refinement follows and moves it by at most kMaxGoalShiftShare of the distance left
+  /// (kMinGoalShiftM at least). When it does not, the registration may have matched a part of I*
+  /// that the views on its path do not: the search runs from the view there, and a pose it finds
+  /// that correlates better than the registration followed becomes the goal.
   static constexpr int kGoalCheckUpdate = 8;
   static constexpr double kMaxGoalShiftShare = 0.1;
   static constexpr double kMinGoalShiftM = 0.01;
@@ -139,7 +137,8 @@ class Servo {
   bool final_stage() const { return !registering_ && schedule_.final_stage(); }
   /// schedule.registration: the camera is on its pose-based move to a registered pose.
   bool registering() const { return registering_; }
-  /// The registrations made since the episode began, and the last one's result.
+  /// The registrations counted against kMaxRegistrations since the episode began (a search after a
+  /// failed check counts when its pose becomes the goal), and the last one's result.
   int registrations() const { return registrations_; }
   const vision::PlaneRegistrationResult& last_registration() const { return registration_; }
   /// The blur of the stage in force, px (0: the sharp image).
@@ -168,7 +167,7 @@ class Servo {
   // schedule.registration: follows the registered pose with the camera's measured motion, and
   // registers anew when the camera has arrived; false once the stages take over.
   bool UpdateRegistration(const vision::Frame& current, const Vector6d& frame_step);
-  // The check on the move (kGoalCheckUpdate); false when it handed over to the stages.
+  // The check on the move (kGoalCheckUpdate); false when the new goal is near enough to hand over.
   bool CheckGoal(const vision::Frame& current);
   // A new search from the view `current`; false when it handed over to the stages, at
   // `stage_if_not_found` if the search found nothing to follow.

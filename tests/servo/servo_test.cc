@@ -160,40 +160,48 @@ TEST(ServoTest, AnImageThatDoesNotRegisterHandsOverToTheFirstStage) {
 }
 
 // schedule.registration on the move: at update Servo::kGoalCheckUpdate after a registration the
-// goal followed is refined from the view there. A camera that did not move (steps of zero) sees the
-// same view: the goal holds, and the servo follows on without searching again. A view where it does
-// not hold (a uniform image) makes the servo search anew, and with nothing found there it hands over
-// to the whole schedule.
-TEST(ServoTest, OnTheMoveAGoalThatNoLongerHoldsIsSearchedForAnew) {
+// goal followed is refined from the view there; the camera does not move (steps of zero), so the
+// goal should stay the first view's pose error. Seen again from the same view, it holds and the
+// servo follows on without searching. A view from elsewhere (the camera nearer its goal) moves it
+// too far: the search from there finds the nearer pose, which correlates better, and that becomes
+// the goal. From a view where nothing is found (a uniform image) the goal is kept.
+TEST(ServoTest, OnTheMoveAGoalThatDoesNotHoldGivesWayToABetterSearch) {
   const Intrinsics k = SmallCamera();
-  const Views views(k, Translated(0.01, -0.01, 0.02));
+  const Views far(k, Translated(0.03, -0.02, 0.04));
+  const Views near(k, Translated(0.01, -0.01, 0.02));
   ScheduleSpec schedule = Stages({8.0, 4.0, 0.0});
   schedule.registration = true;
   const GrayImage uniform = GrayImage::Constant(k.height, k.width, 128.0);
-  const vision::Frame lost{&uniform, nullptr, k};
-  for (const bool goal_holds : {true, false}) {
-    const std::unique_ptr<Servo> made = views.MakeServo(schedule);
+  const vision::Frame blank{&uniform, nullptr, k};
+  enum class Then { kSameView, kNearerView, kBlankView };
+  for (const Then then : {Then::kSameView, Then::kNearerView, Then::kBlankView}) {
+    const std::unique_ptr<Servo> made = far.MakeServo(schedule);
     Servo& servo = *made;
-    servo.Update(views.current_frame, Vector6d::Zero());
+    servo.Update(far.current_frame, Vector6d::Zero());
     ASSERT_TRUE(servo.registering());
     ASSERT_EQ(servo.registrations(), 1);
-    EXPECT_GT(servo.last_registration().correlation, 0.99);
-    // The goal: the camera's pose error (c T c*), 24 mm and no rotation.
-    EXPECT_NEAR(servo.last_registration().current_T_desired.translation().norm(),
-                views.cstar_T_c.translation().norm(), 2e-3);
+    const double first_correlation = servo.last_registration().correlation;
+    const double first_goal_m = servo.last_registration().current_T_desired.translation().norm();
+    // The goal: the camera's pose error (c T c*), 54 mm and no rotation.
+    EXPECT_NEAR(first_goal_m, far.cstar_T_c.translation().norm(), 0.015);
+    const vision::Frame& view = then == Then::kSameView     ? far.current_frame
+                                : then == Then::kNearerView ? near.current_frame
+                                                            : blank;
     for (int update = 1; update < Servo::kGoalCheckUpdate; ++update) {
-      servo.Update(goal_holds ? views.current_frame : lost, Vector6d::Zero());
-      ASSERT_TRUE(servo.registering()) << "checked before update " << Servo::kGoalCheckUpdate;
+      servo.Update(view, Vector6d::Zero());
+      ASSERT_EQ(servo.registrations(), 1) << "checked before update " << Servo::kGoalCheckUpdate;
     }
-    servo.Update(goal_holds ? views.current_frame : lost, Vector6d::Zero());
-    if (goal_holds) {
-      EXPECT_TRUE(servo.registering());
-      EXPECT_EQ(servo.registrations(), 1) << "the goal held, yet the servo searched again";
-    } else {
-      EXPECT_FALSE(servo.registering());
+    servo.Update(view, Vector6d::Zero());
+    EXPECT_TRUE(servo.registering());
+    if (then == Then::kNearerView) {
       EXPECT_EQ(servo.registrations(), 2);
-      EXPECT_LT(servo.last_registration().correlation, Servo::kMinRegistrationCorrelation);
-      EXPECT_EQ(servo.blur_sigma_px(), 8.0);
+      EXPECT_GT(servo.last_registration().correlation, first_correlation);
+      EXPECT_NEAR(servo.last_registration().current_T_desired.translation().norm(),
+                  near.cstar_T_c.translation().norm(), 2e-3);
+    } else {
+      EXPECT_EQ(servo.registrations(), 1) << "the goal was replaced";
+      EXPECT_EQ(servo.last_registration().correlation, first_correlation);
+      EXPECT_EQ(servo.last_registration().current_T_desired.translation().norm(), first_goal_m);
     }
   }
 }
