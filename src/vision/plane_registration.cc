@@ -180,6 +180,26 @@ class PhaseCorrelator {
 
   // The shift d with image(p) ≈ reference(p − d) (px).
   cv::Point2d Shift(const cv::Mat& image) {
+    Correlate(image);
+    return Peak();
+  }
+
+  // Up to `count` shifts, the highest peak's first: each next peak is the highest outside 5 × 5
+  // samples of those before. A repetitive texture (lines of text, bricks) correlates almost as well
+  // at a period's shift as at the true one, which may be the second peak.
+  void Shifts(const cv::Mat& image, int count, std::vector<cv::Point2d>& shifts) {
+    Correlate(image);
+    shifts.clear();
+    for (int k = 0; k < count; ++k) {
+      shifts.push_back(Peak());
+      cv::Mat around = shifted_(Window(last_peak_));
+      around.setTo(-std::numeric_limits<double>::infinity());
+    }
+  }
+
+ private:
+  // The phase correlation of image with the reference, its zero shift at the centre, into shifted_.
+  void Correlate(const cv::Mat& image) {
     cv::dft(image, spectrum_, cv::DFT_COMPLEX_OUTPUT);
     cv::mulSpectrums(reference_spectrum_, spectrum_, cross_, 0, true);
     // The cross-power spectrum normalised to unit magnitude: its inverse is a peak at the shift.
@@ -194,7 +214,7 @@ class PhaseCorrelator {
     cv::idft(cross_, correlation_, cv::DFT_REAL_OUTPUT);
     const int half_rows = correlation_.rows / 2;
     const int half_cols = correlation_.cols / 2;
-    // The zero shift to the centre (fftshift), then the peak's centroid over 5 × 5 samples.
+    // The zero shift to the centre (fftshift).
     shifted_.create(correlation_.size(), correlation_.type());
     for (int r = 0; r < correlation_.rows; ++r) {
       const double* in = correlation_.ptr<double>(r);
@@ -202,23 +222,35 @@ class PhaseCorrelator {
       std::copy(in, in + half_cols, out + half_cols);
       std::copy(in + half_cols, in + correlation_.cols, out);
     }
-    cv::Point peak;
-    cv::minMaxLoc(shifted_, nullptr, nullptr, nullptr, &peak);
+  }
+
+  // The 5 × 5 samples around `peak` that lie inside shifted_.
+  cv::Rect Window(const cv::Point& peak) const {
+    const cv::Rect around(peak.x - 2, peak.y - 2, 5, 5);
+    return around & cv::Rect(0, 0, shifted_.cols, shifted_.rows);
+  }
+
+  // The highest sample of shifted_ and the shift of its centroid over the 5 × 5 samples around it.
+  cv::Point2d Peak() {
+    cv::minMaxLoc(shifted_, nullptr, nullptr, nullptr, &last_peak_);
+    const cv::Rect window = Window(last_peak_);
     double sum = 0.0, x = 0.0, y = 0.0;
-    for (int r = std::max(0, peak.y - 2); r <= std::min(shifted_.rows - 1, peak.y + 2); ++r) {
+    for (int r = window.y; r < window.y + window.height; ++r) {
       const double* row = shifted_.ptr<double>(r);
-      for (int c = std::max(0, peak.x - 2); c <= std::min(shifted_.cols - 1, peak.x + 2); ++c) {
+      for (int c = window.x; c < window.x + window.width; ++c) {
+        // A sample already taken by an earlier peak does not weigh.
+        if (!std::isfinite(row[c])) continue;
         x += c * row[c];
         y += r * row[c];
         sum += row[c];
       }
     }
     sum += std::numeric_limits<double>::epsilon();
-    return {half_cols - x / sum, half_rows - y / sum};
+    return {shifted_.cols / 2 - x / sum, shifted_.rows / 2 - y / sum};
   }
 
- private:
   cv::Mat reference_spectrum_, spectrum_, cross_, correlation_, shifted_;
+  cv::Point last_peak_;
 };
 
 }  // namespace
@@ -237,7 +269,7 @@ struct PlaneRegistration::Impl {
   // The log-polar log-magnitude spectrum of image over mask (windowed).
   void LogPolarSpectrum(const cv::Mat& image, const cv::Mat& mask, cv::Mat& out);
   // The hypotheses of the tilt search on `current`, best first: (ZNCC, pixel homography I* -> I).
-  std::vector<std::pair<double, Matx33>> Search();
+  std::vector<std::pair<double, Matx33>> Search(bool fine);
   // Levenberg–Marquardt on the pose; returns the ZNCC at the finest blur (-1: lost).
   double Refine(Pose& pose, double& overlap);
   // The moments of the current image at `level` warped by `pose` onto I*'s, over the pixels seen.
@@ -391,19 +423,26 @@ void PlaneRegistration::Impl::LogPolarSpectrum(const cv::Mat& image, const cv::M
   polar.convertTo(out, CV_64F);
 }
 
-std::vector<std::pair<double, Matx33>> PlaneRegistration::Impl::Search() {
+std::vector<std::pair<double, Matx33>> PlaneRegistration::Impl::Search(bool fine) {
   std::vector<std::pair<double, Matx33>> hypotheses;
   const int pixels = intrinsics.width * intrinsics.height;
   const int min_pixels = static_cast<int>(kMinOverlap * pixels);
-  const int steps = static_cast<int>(kMaxTiltDeg / kTiltStepDeg);
+  // The grid: kTiltStepDeg apart with the phase correlation's highest peak; fine, half as far apart
+  // with its kFineShiftPeaks highest, without the hypotheses the grid had (the highest peak at the
+  // tilts whose indices are both even).
+  const double step_deg = fine ? 0.5 * kTiltStepDeg : kTiltStepDeg;
+  const int peaks = fine ? kFineShiftPeaks : 1;
+  const int steps = static_cast<int>(kMaxTiltDeg / step_deg);
   const Eigen::Vector3d centre(intrinsics.cx, intrinsics.cy, 1.0);
   const Eigen::Matrix3d k_e = ToEigen(k);
   const Eigen::Matrix3d k_inverse_e = ToEigen(k_inverse);
   cv::Mat spectrum, shifted_image, shifted_mask, centred, centred_64;
+  std::vector<cv::Point2d> shifts;
   for (int i = -steps; i <= steps; ++i) {
     for (int j = -steps; j <= steps; ++j) {
-      const double a = i * kTiltStepDeg / kRadToDeg;
-      const double b = j * kTiltStepDeg / kRadToDeg;
+      const bool on_grid = fine && i % 2 == 0 && j % 2 == 0;
+      const double a = i * step_deg / kRadToDeg;
+      const double b = j * step_deg / kRadToDeg;
       if (std::hypot(a, b) > kMaxTiltDeg / kRadToDeg + 1e-9) continue;
       const Eigen::Matrix3d tilt = RotationFromThetaU(Eigen::Vector3d(a, b, 0.0));
       // The derotated view is recentred on where I's centre goes, so that it stays on the canvas.
@@ -428,11 +467,14 @@ std::vector<std::pair<double, Matx33>> PlaneRegistration::Impl::Search() {
         if (!WindowCentred(shifted_image, shifted_mask, centred)) continue;
         centred.convertTo(centred_64, CV_64F);
         // shifted(p) ≈ I*(p − d): I*'s pixel p is the shifted image's p + d.
-        const cv::Point2d d = image_correlator.Shift(centred_64);
-        const Matx33 homography = derotation * similarity * Translation(d.x, d.y);
-        Warp(current, homography, warped, warped_mask);
-        hypotheses.emplace_back(MaskedCorrelation(warped, desired, warped_mask, min_pixels),
-                                homography);
+        image_correlator.Shifts(centred_64, peaks, shifts);
+        for (int peak = on_grid ? 1 : 0; peak < peaks; ++peak) {
+          const cv::Point2d d = shifts[peak];
+          const Matx33 homography = derotation * similarity * Translation(d.x, d.y);
+          Warp(current, homography, warped, warped_mask);
+          hypotheses.emplace_back(MaskedCorrelation(warped, desired, warped_mask, min_pixels),
+                                  homography);
+        }
       }
     }
   }
@@ -615,22 +657,28 @@ PlaneRegistrationResult PlaneRegistration::Register(const GrayImage& current) {
     best = ResultOf(start, correlation, overlap);
     if (Confident(best)) return best;
   }
-  const auto hypotheses = im.Search();
   const Eigen::Matrix3d k = ToEigen(im.k);
   const Eigen::Matrix3d k_inverse = ToEigen(im.k_inverse);
-  const int refined = std::min<int>(kRefinedCandidates, static_cast<int>(hypotheses.size()));
-  for (int h = 0; h < refined; ++h) {
-    if (hypotheses[h].first <= -1.0) break;  // no overlap
-    // The hypothesis refined, then its mirror (refined too): the refinement sharpens the tilt the
-    // mirror is made from.
-    Pose pose = PoseOfHomography(k_inverse * ToEigen(hypotheses[h].second) * k, im.depth);
-    for (int mirror = 0; mirror < 2; ++mirror) {
-      if (mirror == 1) pose = MirroredTilt(pose, im.depth);
-      double overlap = 0.0;
-      const double correlation = im.Refine(pose, overlap);
-      if (Rank(correlation, overlap) > Rank(best.correlation, best.overlap))
-        best = ResultOf(pose, correlation, overlap);
-      if (correlation <= -1.0) break;
+  // The grid, then, if none of its hypotheses refines to a confident registration, the tilts
+  // between its points: at 35–46° of tilt with little more than half of I* in view, a tilt 3.5° off
+  // leaves the similarity too far from the view for phase correlation to find it.
+  for (const bool fine : {false, true}) {
+    const auto hypotheses = im.Search(fine);
+    const int refined = std::min<int>(kRefinedCandidates, static_cast<int>(hypotheses.size()));
+    for (int h = 0; h < refined; ++h) {
+      if (hypotheses[h].first <= -1.0) break;  // no overlap
+      // The hypothesis refined, then its mirror (refined too): the refinement sharpens the tilt the
+      // mirror is made from.
+      Pose pose = PoseOfHomography(k_inverse * ToEigen(hypotheses[h].second) * k, im.depth);
+      for (int mirror = 0; mirror < 2; ++mirror) {
+        if (mirror == 1) pose = MirroredTilt(pose, im.depth);
+        double overlap = 0.0;
+        const double correlation = im.Refine(pose, overlap);
+        if (Rank(correlation, overlap) > Rank(best.correlation, best.overlap))
+          best = ResultOf(pose, correlation, overlap);
+        if (correlation <= -1.0) break;
+      }
+      if (Confident(best)) break;
     }
     if (Confident(best)) break;
   }

@@ -60,6 +60,7 @@ class PlaneRegistration {
   static constexpr double kTiltStepDeg = 7.0;
   static constexpr double kMaxTiltDeg = 52.0;
   static constexpr int kRefinedCandidates = 6;
+  static constexpr int kFineShiftPeaks = 3;
   /// A refined hypothesis (or the refined start) that correlates this well over this much of I*
   /// ends the search; one that sees less of I* ranks below every one that sees this much.
   static constexpr double kConfidentCorrelation = 0.95;
