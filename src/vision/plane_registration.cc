@@ -246,7 +246,10 @@ class PhaseCorrelator {
       }
     }
     sum += std::numeric_limits<double>::epsilon();
-    return {shifted_.cols / 2 - x / sum, shifted_.rows / 2 - y / sum};
+    // The zero shift sits at the centre sample (fftshift's).
+    const int half_cols = shifted_.cols / 2;
+    const int half_rows = shifted_.rows / 2;
+    return {half_cols - x / sum, half_rows - y / sum};
   }
 
   cv::Mat reference_spectrum_, spectrum_, cross_, correlation_, shifted_;

@@ -191,10 +191,15 @@ void BM_VisionLiftingForwardJ2(benchmark::State& state) {
 // schedule.registration's cost at the thesis camera (320×240), on a brick wall rendered through the
 // arm and OSMesa 378 mm and 33° from the goal (a start of the texture benchmark): Arg 0 the whole
 // search (the first registration of an episode), Arg 1 the refinement alone from the true pose
-// moved by 2 mm and 0.2° (the check on arrival).
+// moved by 2 mm and 0.2° (the check on arrival); Arg 2 the whole search on gravel tilted 45.5° with
+// 59 % of I* in view (another start of the benchmark), where the grid finds nothing confident and
+// the finer pass runs.
 void BM_PlaneRegistration(benchmark::State& state) {
-  static const pvsim::testing::RenderedPair pair = pvsim::testing::RenderPair(
+  static const pvsim::testing::RenderedPair brick = pvsim::testing::RenderPair(
       "brick", pvsim::testing::ThetaUOffset({-30.35, 17.58, -65.62}, {-16.81, 21.72, 18.43}));
+  static const pvsim::testing::RenderedPair gravel = pvsim::testing::RenderPair(
+      "gravel", pvsim::testing::ThetaUOffset({63.83, -77.23, 28.58}, {45.25, -5.08, 8.41}));
+  const pvsim::testing::RenderedPair& pair = state.range(0) == 2 ? gravel : brick;
   PlaneRegistration registration(Camera(320), kDepth);
   registration.SetDesired(pair.desired);
   Vector6d near;
@@ -202,15 +207,15 @@ void BM_PlaneRegistration(benchmark::State& state) {
   const Eigen::Isometry3d guess = ExpMap(near, 1.0) * pair.current_T_desired;
   PlaneRegistrationResult result;
   for (auto _ : state) {
-    result = state.range(0) == 0 ? registration.Register(pair.current)
-                                 : registration.Refine(pair.current, guess);
+    result = state.range(0) == 1 ? registration.Refine(pair.current, guess)
+                                 : registration.Register(pair.current);
     benchmark::DoNotOptimize(result.correlation);
   }
   const Eigen::Isometry3d error = result.current_T_desired.inverse() * pair.current_T_desired;
   state.counters["correlation"] = result.correlation;
   state.counters["error_mm"] = error.translation().norm() * 1e3;
 }
-BENCHMARK(BM_PlaneRegistration)->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_PlaneRegistration)->Arg(0)->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond);
 
 BENCHMARK(BM_VisionPvsCurrent)
     ->Arg(160)

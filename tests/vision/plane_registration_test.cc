@@ -63,6 +63,28 @@ TEST(PlaneRegistrationTest, FindsFarStartsOnTexturesWithoutCoarseStructure) {
   }
 }
 
+// A start of the benchmark's hardest level that the grid alone misses: the target tilted 45.5° in
+// view, 59 % of I* seen. No hypothesis of the 7° grid comes near it (on gravel the best refines to
+// 0.23 and 380 mm off, on text-page to 0.75 and 130 mm off with the rotation turned by 180°); the
+// finer pass finds it, on gravel from the tilts between the grid's, on text-page from a second
+// shift peak of the repeated lines.
+TEST(PlaneRegistrationTest, AFinerPassFindsATiltedStartTheGridMisses) {
+  const world::StartOffset offset = ThetaUOffset({63.83, -77.23, 28.58}, {45.25, -5.08, 8.41});
+  for (const std::string texture : {"gravel", "text-page"}) {
+    SCOPED_TRACE(texture);
+    const RenderedPair pair = RenderPair(texture, offset);
+    const world::World world(pvsim::testing::ThesisWorldOptions());
+    PlaneRegistration registration(world.intrinsics(), pvsim::testing::kThesisDepth);
+    registration.SetDesired(pair.desired);
+    const PlaneRegistrationResult result = registration.Register(pair.current);
+    const double tilt_deg = std::acos(pair.current_T_desired.linear()(2, 2)) * kRadToDeg;
+    EXPECT_GT(tilt_deg, 45.0);
+    ExpectPoseWithin(result, pair, 5e-3, 0.5);
+    EXPECT_GT(result.correlation, 0.95);
+    EXPECT_TRUE(result.searched);
+  }
+}
+
 // Cameras whose sides are not multiples of 4 (318×238 and 250×190, downsampled to 158×118 and
 // 124×94: the sides rounded down to even, the intrinsics scaled by the exact ratio), with the thesis
 // camera's 15.7° vertical field of view, from a far brick start. The scene's off-screen buffer
