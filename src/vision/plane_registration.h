@@ -48,6 +48,12 @@ struct PlaneRegistrationResult {
 ///      and from its mirror (the plane tilted the other way about the line of sight, which a
 ///      narrow field of view hardly tells apart). The best ZNCC among those that see at least
 ///      kConfidentOverlap of I* wins (any that sees less only when none does).
+///   4. When no refinement is confident, steps 1–3 once more on the finer pass: the tilts halfway
+///      between the grid's (and the grid's own), each with the kFineShiftPeaks highest peaks of the
+///      images' phase correlation, less the hypotheses step 1 had. A start tilted 35–46° that sees
+///      little more than half of I* is missed by the grid (a tilt 3.5° off leaves a similarity that
+///      phase correlation no longer finds), and on a repeated pattern the true shift can be a lower
+///      peak. A search that the grid ends is the same as without this pass.
 /// Phase correlation whitens the spectra and ZNCC ignores a gain and an offset, so the light's
 /// level matters little; a light that changes the image locally lowers the correlation.
 ///
@@ -55,11 +61,13 @@ struct PlaneRegistrationResult {
 /// iteration.
 class PlaneRegistration {
  public:
-  /// The tilt grid: 177 tilts, each with two hypotheses (θ and θ + 180°). A tilt 3.5° off leaves a perspective distortion of about
-  /// 1 px at the image's edge, which phase correlation tolerates.
+  /// The tilt grid: 177 tilts, each with two hypotheses (θ and θ + 180°). A tilt 3.5° off leaves a
+  /// perspective distortion of about 1 px at the image's edge, which phase correlation tolerates
+  /// when most of I* is in view; the finer pass halves the step.
   static constexpr double kTiltStepDeg = 7.0;
   static constexpr double kMaxTiltDeg = 52.0;
   static constexpr int kRefinedCandidates = 6;
+  /// The finer pass's shifts a similarity: the phase correlation's highest peaks.
   static constexpr int kFineShiftPeaks = 3;
   /// A refined hypothesis (or the refined start) that correlates this well over this much of I*
   /// ends the search; one that sees less of I* ranks below every one that sees this much.
