@@ -45,6 +45,36 @@ void PrintPathMargins(const world::World& world, const episode::PathMargins& pat
   }
 }
 
+void PrintStartBranch(const episode::StartBranch& branch, int arm_dof) {
+  if (branch.same) {
+    std::printf(
+        "branch   the start is on the desired pose's branch (the straight path from the "
+        "desired joints ends at the start's)\n");
+    return;
+  }
+  if (branch.reached && arm_dof > 6) {
+    // A redundant arm's postures of one pose are not isolated: other joints need not be another
+    // branch.
+    std::printf(
+        "branch   the straight path from the desired joints reaches the start, at other "
+        "joints than the start's\n         (%d joints: the postures of one pose are not "
+        "isolated)\n",
+        arm_dof);
+    return;
+  }
+  std::printf(
+      "branch   the start's joints are on another branch than the desired's: the straight "
+      "path from the\n");
+  if (branch.reached) {
+    std::printf("         desired joints reaches the start at other joints\n");
+  } else {
+    std::printf("         desired joints does not reach the start (%s);\n", branch.problem.c_str());
+  }
+  std::printf(
+      "         the servo reaches the desired pose, if at all, in another posture than "
+      "I*'s\n");
+}
+
 int RunInfo(const InfoArguments& arguments, const CommandContext& context) {
   const spec::EpisodeSpec spec =
       spec::LoadSpec(arguments.spec_path, arguments.sets, context.data_dir);
@@ -102,6 +132,7 @@ int RunInfo(const InfoArguments& arguments, const CommandContext& context) {
     scenario.desired = desired;
     PrintPathMargins(world, episode::StraightPathMargins(world, state, scenario),
                      spec.motion.mapping.manipulability_threshold);
+    PrintStartBranch(episode::CheckStartBranch(world, state, scenario), world.arm_dof());
   }
   return reachable ? 0 : 2;  // as run and render refuse it: an input error
 }

@@ -11,6 +11,13 @@
 #include "spec/stage_options.h"
 
 namespace pvsim::episode {
+namespace {
+
+// The most a joint may move between two samples of a path before the IK is taken to have changed
+// branch, rad.
+constexpr double kLargestJointStepRad = 0.5;
+
+}  // namespace
 
 Scenario SolveScenarioPoses(const spec::EpisodeSpec& spec, const world::World& world,
                             world::WorldState& scratch) {
@@ -75,12 +82,8 @@ Scenario SolveScenario(const spec::EpisodeSpec& spec, const world::World& world,
 PathMargins StraightPathMargins(const world::World& world, world::WorldState& state,
                                 const Scenario& scenario, int intervals) {
   PVSIM_THROW_UNLESS(intervals >= 1 && scenario.start.converged, intervals);
-  constexpr double kLargestJoint = 0.5;  // rad per sample: more is another IK branch
   PathMargins margins;
-  const Eigen::Vector3d p0 = scenario.w_T_start.translation();
-  const Eigen::Vector3d p1 = scenario.w_T_desired.translation();
-  const Eigen::Matrix3d R0 = scenario.w_T_start.linear();
-  const Eigen::Vector3d turn = ThetaUFromRotation(R0.transpose() * scenario.w_T_desired.linear());
+  const world::StraightCameraPath path(scenario.w_T_start, scenario.w_T_desired);
   world::JacobianScratch scratch;
   margins.limit_margin = std::numeric_limits<double>::infinity();
   margins.manipulability = std::numeric_limits<double>::infinity();
@@ -88,12 +91,9 @@ PathMargins StraightPathMargins(const world::World& world, world::WorldState& st
   for (int k = 0; k <= intervals; ++k) {
     const double s = static_cast<double>(k) / intervals;
     if (k > 0) {
-      Eigen::Isometry3d pose = Eigen::Isometry3d::Identity();
-      pose.translation() = p0 + s * (p1 - p0);
-      pose.linear() = R0 * RotationFromThetaU(s * turn);
-      const world::IkResult step = world::SolveCameraPose(world, state, pose, q);
+      const world::IkResult step = world::SolveCameraPose(world, state, path.At(s), q);
       const double jump = step.converged ? (step.q - q).cwiseAbs().maxCoeff() : 0.0;
-      if (!step.converged || !step.collision_free || jump > kLargestJoint) {
+      if (!step.converged || !step.collision_free || jump > kLargestJointStepRad) {
         margins.lost_at = s;
         std::ostringstream why;
         if (step.converged && step.collision_free) {
@@ -127,6 +127,22 @@ PathMargins StraightPathMargins(const world::World& world, world::WorldState& st
   }
   margins.followed = true;
   return margins;
+}
+
+StartBranch CheckStartBranch(const world::World& world, world::WorldState& state,
+                             const Scenario& scenario, int intervals) {
+  PVSIM_THROW_UNLESS(scenario.desired.converged && scenario.start.converged, intervals);
+  const world::IkResult along = world::SolveCameraPoseAlongPath(
+      world, state, scenario.w_T_start, scenario.desired.q, intervals, kLargestJointStepRad);
+  StartBranch branch;
+  branch.reached = along.converged && along.collision_free;
+  branch.q = along.q;
+  branch.problem = along.problem;
+  constexpr double kSameJointsRad = 1e-6;
+  branch.same =
+      branch.reached && (along.q - scenario.start.q).cwiseAbs().maxCoeff() <= kSameJointsRad;
+  state.SetJointPositions(world, scenario.start.q);
+  return branch;
 }
 
 double TargetCoverage(const world::World& world, const Scenario& scenario,

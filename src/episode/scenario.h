@@ -55,6 +55,25 @@ struct PathMargins {
 PathMargins StraightPathMargins(const world::World& world, world::WorldState& state,
                                 const Scenario& scenario, int intervals = 50);
 
+/// Whether the start's joints are on the desired joints' branch. The start pose is solved again
+/// from the desired joints along the straight camera path (world::SolveCameraPoseAlongPath): the
+/// posture the arm has when it moved there from I*'s posture without changing branch. A start the
+/// IK reached only in another posture (the shoulder or elbow the other way) is one the servo cannot
+/// bring back to I*'s posture: it reaches the desired camera pose, if at all, with the arm placed
+/// otherwise, where its own links may be in view. An arm of more than six joints has a continuum of
+/// postures for one pose, so `same` is rarely true of it; `reached` tells there.
+struct StartBranch {
+  bool reached = false;  // the path from the desired joints reached the start, collision-free
+  bool same = false;     // and at the start's joints (within 1e-6 rad)
+  world::JointVector q;  // the joints the path ended at (where it was lost when not reached)
+  std::string problem;   // why the path did not reach the start
+};
+
+/// The start's branch against the desired's, by `intervals` steps from the desired joints; both
+/// poses must be reached. Uses `state` and leaves it at the start's joints.
+StartBranch CheckStartBranch(const world::World& world, world::WorldState& state,
+                             const Scenario& scenario, int intervals = 50);
+
 /// The fraction of the image that shows the target, seen from `w_T_cam` (a coarse grid of rays
 /// intersected with the target's plane): the true geometry, which the stop rules' target_lost
 /// reads.

@@ -37,4 +37,18 @@ Eigen::Isometry3d PoseError(const Eigen::Isometry3d& w_T_desired,
   return w_T_desired.inverse() * w_T_current;
 }
 
+StraightCameraPath::StraightCameraPath(const Eigen::Isometry3d& w_T_from,
+                                       const Eigen::Isometry3d& w_T_to)
+    : from_position_(w_T_from.translation()),
+      to_position_(w_T_to.translation()),
+      from_rotation_(w_T_from.linear()),
+      turn_(ThetaUFromRotation(w_T_from.linear().transpose() * w_T_to.linear())) {}
+
+Eigen::Isometry3d StraightCameraPath::At(double s) const {
+  Eigen::Isometry3d pose = Eigen::Isometry3d::Identity();
+  pose.translation() = from_position_ + s * (to_position_ - from_position_);
+  pose.linear() = from_rotation_ * RotationFromThetaU(s * turn_);
+  return pose;
+}
+
 }  // namespace pvsim::world

@@ -46,6 +46,21 @@ Eigen::Isometry3d DesiredCameraPose(const Eigen::Isometry3d& w_T_o, double depth
 Eigen::Isometry3d StartCameraPose(const Eigen::Isometry3d& w_T_o, double depth,
                                   const StartOffset& offset);
 
+/// The straight camera path from one pose to another: the translation linear, the rotation along
+/// the θu of the turn between them.
+class StraightCameraPath {
+ public:
+  StraightCameraPath(const Eigen::Isometry3d& w_T_from, const Eigen::Isometry3d& w_T_to);
+  /// The pose a share `s` of the way (0: from, 1: to).
+  Eigen::Isometry3d At(double s) const;
+
+ private:
+  Eigen::Vector3d from_position_;
+  Eigen::Vector3d to_position_;
+  Eigen::Matrix3d from_rotation_;
+  Eigen::Vector3d turn_;  // θu of from_rotation_ᵀ · the final rotation
+};
+
 /// The pose error c*Tc = c*Tw · wTc (docs/conventions.md#pose-error).
 Eigen::Isometry3d PoseError(const Eigen::Isometry3d& w_T_desired,
                             const Eigen::Isometry3d& w_T_current);

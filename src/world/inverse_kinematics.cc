@@ -5,6 +5,10 @@
 #include <cmath>
 #include <random>
 #include <sstream>
+#include <string>
+
+#include "core/errors.h"
+#include "world/camera_poses.h"
 
 namespace pvsim::world {
 namespace {
@@ -143,6 +147,42 @@ IkResult SolveCameraPose(const World& world, WorldState& state, const Eigen::Iso
   if (best.converged && !best.collision_free) best.problem = "collision at the solution: " + pair;
   state.SetJointPositions(world, best.q);
   return best;
+}
+
+IkResult SolveCameraPoseAlongPath(const World& world, WorldState& state,
+                                  const Eigen::Isometry3d& w_T_cam, const JointVector& q_from,
+                                  int intervals, double largest_joint_step,
+                                  const IkOptions& options) {
+  PVSIM_THROW_UNLESS(intervals >= 1 && largest_joint_step > 0.0, intervals, largest_joint_step);
+  JacobianScratch scratch;
+  state.SetJointPositions(world, q_from);
+  const StraightCameraPath path(state.CameraPose(world), w_T_cam);
+  IkResult result;
+  result.q = q_from;
+  for (int k = 1; k <= intervals; ++k) {
+    const double s = static_cast<double>(k) / intervals;
+    IkResult step = SolveFrom(world, state, path.At(s), result.q, options, scratch);
+    const double jump = (step.q - result.q).cwiseAbs().maxCoeff();
+    if (!step.converged || jump > largest_joint_step) {
+      std::ostringstream problem;
+      problem << "lost at " << 100.0 * s << " % of the way: ";
+      if (step.converged) {
+        problem << "a joint moves " << jump << " rad in one step (another branch)";
+      } else {
+        problem << step.problem;
+      }
+      step.converged = false;
+      step.problem = problem.str();
+      return step;
+    }
+    step.iterations += result.iterations;
+    result = step;
+  }
+  std::string pair;
+  result.collision_free = CountPenetrations(world, state, &pair) == 0;
+  if (!result.collision_free) result.problem = "collision at the end: " + pair;
+  state.SetJointPositions(world, result.q);
+  return result;
 }
 
 }  // namespace pvsim::world

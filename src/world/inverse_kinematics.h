@@ -34,6 +34,17 @@ struct IkResult {
 IkResult SolveCameraPose(const World& world, WorldState& state, const Eigen::Isometry3d& w_T_cam,
                          const JointVector& q_start, const IkOptions& options = {});
 
+/// Finds joint angles that put the camera at `w_T_cam` on the branch of `q_from`: the camera is
+/// walked from its pose at `q_from` along the straight path (world::StraightCameraPath) in
+/// `intervals` equal steps, each solved from the previous step's joints without restarts. Fails
+/// (converged false, `problem` says where) when a step does not converge or a joint moves more than
+/// `largest_joint_step` (rad) in one step, which is another branch. Collision is checked at the end
+/// only. Uses `state` as scratch and leaves it at the last joints solved.
+IkResult SolveCameraPoseAlongPath(const World& world, WorldState& state,
+                                  const Eigen::Isometry3d& w_T_cam, const JointVector& q_from,
+                                  int intervals, double largest_joint_step,
+                                  const IkOptions& options = {});
+
 /// Storage for MuJoCo's full 6 × nv camera Jacobian, kept by the caller so repeated calls allocate
 /// nothing.
 using JacobianScratch = Eigen::Matrix<double, 6, Eigen::Dynamic, Eigen::RowMajor>;

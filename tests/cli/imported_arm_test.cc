@@ -188,6 +188,10 @@ TEST(ImportedArmKeyTest, SmallCasePassesOnTheSevenJointArm) {
             std::string::npos)
       << info.out;
   EXPECT_NE(info.out.find("least manipulability "), std::string::npos) << info.out;
+  EXPECT_NE(info.out.find("\nbranch   the straight path from the desired joints reaches the start, "
+                          "at other joints than the start's\n         (7 joints"),
+            std::string::npos)
+      << info.out;
   EXPECT_EQ(info.out.find("base     "), std::string::npos) << info.out;
   const CommandOutput moved =
       RunCommand(PvsimBinary() + " info " + spec + " --set 'arm_base.translation=[0.05,0,0]'");

@@ -98,6 +98,51 @@ TEST(ScenarioTest, StraightPathMarginsFollowThePathAndFindItsLeastMargins) {
   EXPECT_EQ(lost.q.size(), static_cast<std::size_t>(std::lround(lost.lost_at * kIntervals)));
 }
 
+// A start the direct IK solve reaches in another posture than I*'s: the texture benchmark's trial
+// 14 (seed 2612, level 3), 470 mm and 36° from the goal. From the desired joints along the straight
+// camera path the forearm runs into the shoulder link; from the start's own joints the path ends at
+// the desired camera pose in another posture. The thesis-1 start is on the desired's branch.
+TEST(ScenarioTest, AStartReachedOnlyInAnotherPostureIsOnAnotherBranch) {
+  const std::string thesis1 =
+      std::string(PVSIM_SOURCE_DIR) + "/scenes/cases/thesis1-lwt-dynamic.yaml";
+  {
+    const spec::EpisodeSpec spec = spec::LoadSpec(thesis1, {}, PVSIM_SOURCE_DIR);
+    const world::World world(spec::MakeWorldOptions(spec));
+    world::WorldState state(world);
+    const Scenario scenario = SolveScenario(spec, world, state);
+    const StartBranch branch = CheckStartBranch(world, state, scenario);
+    EXPECT_TRUE(branch.reached) << branch.problem;
+    EXPECT_TRUE(branch.same);
+    state.SetJointPositions(world, branch.q);  // MuJoCo's kinematics of the path's end
+    EXPECT_LT((state.CameraPose(world).translation() - scenario.w_T_start.translation()).norm(),
+              1e-6);
+  }
+  const spec::EpisodeSpec spec =
+      spec::LoadSpec(thesis1,
+                     {"start.translation=[-0.03880021172, -0.05581621316, -0.01711388076]",
+                      "start.rotation_deg=[-4.226919257, 31.44674338, -18.0260789]",
+                      "start.rotation=thetau", "start.frame=object"},
+                     PVSIM_SOURCE_DIR);
+  const world::World world(spec::MakeWorldOptions(spec));
+  world::WorldState state(world);
+  const Scenario scenario = SolveScenario(spec, world, state);  // reachable: the restarts find it
+  const StartBranch branch = CheckStartBranch(world, state, scenario);
+  EXPECT_FALSE(branch.reached);
+  EXPECT_FALSE(branch.same);
+  EXPECT_NE(branch.problem.find("forearm"), std::string::npos) << branch.problem;
+  state.SetJointPositions(world, branch.q);
+  EXPECT_GT(world::CountPenetrations(world, state), 0);
+
+  const PathMargins back = StraightPathMargins(world, state, scenario);
+  ASSERT_TRUE(back.followed) << back.problem;
+  state.SetJointPositions(world, back.q.back());
+  const Eigen::Isometry3d reached = state.CameraPose(world);
+  EXPECT_LT((reached.translation() - scenario.w_T_desired.translation()).norm(), 1e-6);
+  EXPECT_LT(Eigen::AngleAxisd(reached.linear().transpose() * scenario.w_T_desired.linear()).angle(),
+            1e-6);
+  EXPECT_GT((back.q.back() - scenario.desired.q).cwiseAbs().maxCoeff(), 1.0);  // another posture
+}
+
 // The InputError that building `make` throws; fails the test when there is none.
 template <typename Make>
 InputError ErrorOf(Make make) {
