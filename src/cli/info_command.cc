@@ -45,7 +45,7 @@ void PrintPathMargins(const world::World& world, const episode::PathMargins& pat
   }
 }
 
-void PrintStartBranch(const episode::StartBranch& branch, int arm_dof) {
+void PrintStartBranch(const episode::StartBranchCheck& branch, int arm_dof) {
   if (branch.same) {
     std::printf(
         "branch   the start is on the desired pose's branch (the straight path from the "

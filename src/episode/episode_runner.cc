@@ -104,6 +104,16 @@ Episode::Episode(const spec::EpisodeSpec& spec, const world::World& world,
   // A free-flying camera has no arm: the arm that follows it by IK (for outside views) lags it
   // and would otherwise cross its view (a link covered 60 % of a thesis-2 frame).
   if (spec.motion.mode == control::MotionMode::kCamera) request_.hidden_geoms = world.arm_geom_ids();
+  if (spec.motion.mode != control::MotionMode::kCamera) {
+    // Where the arm carries the camera, a start in another posture than I*'s reaches the goal, if
+    // at all, with the arm placed otherwise and its links possibly in view. Its own state: state_
+    // stays as the IK left it.
+    world::WorldState scratch(world);
+    const StartBranchCheck branch = CheckStartBranch(world, scratch, scenario_);
+    const bool redundant = world.arm_dof() > 6;  // other joints need not be another branch
+    start_branch_ =
+        branch.same || (branch.reached && redundant) ? StartBranch::kDesired : StartBranch::kOther;
+  }
   request_.boxes.reserve(1);  // the occluder's, when it is in the scene: no allocation later
   // I* under the scene's nominal lighting (the World's model), at the desired joint angles.
   state_.SetJointPositions(world_, scenario_.desired.q);
@@ -200,6 +210,7 @@ void Episode::Reset(EpisodeObserver* observer, const std::atomic<bool>* interrup
   loop_.started = true;
   loop_.k = 0;
   loop_.result = EpisodeResult{};
+  loop_.result.start_branch = start_branch_;
   loop_.previous_step.setZero();
   loop_.history = servo::StopHistory{};
   loop_.decision = servo::StopDecision{};

@@ -4,6 +4,7 @@
 
 #include <string>
 
+#include "core/enum_names.h"
 #include "core/types.h"
 #include "servo/stop_rules.h"
 
@@ -20,6 +21,11 @@ struct PoseErrorReport {
   double translation_norm_mm = 0.0;
   double rotation_norm_deg = 0.0;
 };
+
+/// The arm's start posture against I*'s (docs/arms.md#the-start-posture): on the desired joints'
+/// branch when the straight camera path from them reaches the start. Unchecked in camera mode,
+/// whose arm is hidden from the wrist camera and does not carry it.
+enum class StartBranch { kUnchecked, kDesired, kOther };
 
 /// Per-iteration medians of the loop's stages, ms.
 struct StageTimings {
@@ -43,6 +49,14 @@ struct EpisodeResult {
   StageTimings timing_ms;
   double wall_time_s = 0.0;
   std::string detail;  // one sentence on why the episode stopped
+  StartBranch start_branch = StartBranch::kUnchecked;
 };
 
 }  // namespace pvsim::episode
+
+/// The branches as summaries and sweep records name them ("" for unchecked: null in JSON, an empty
+/// CSV field).
+template <>
+struct pvsim::EnumNames<pvsim::episode::StartBranch> {
+  static constexpr std::array<const char*, 3> kNames = {"", "desired", "other"};
+};

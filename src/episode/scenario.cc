@@ -129,12 +129,12 @@ PathMargins StraightPathMargins(const world::World& world, world::WorldState& st
   return margins;
 }
 
-StartBranch CheckStartBranch(const world::World& world, world::WorldState& state,
-                             const Scenario& scenario, int intervals) {
+StartBranchCheck CheckStartBranch(const world::World& world, world::WorldState& state,
+                                  const Scenario& scenario, int intervals) {
   PVSIM_THROW_UNLESS(scenario.desired.converged && scenario.start.converged, intervals);
   const world::IkResult along = world::SolveCameraPoseAlongPath(
       world, state, scenario.w_T_start, scenario.desired.q, intervals, kLargestJointStepRad);
-  StartBranch branch;
+  StartBranchCheck branch;
   branch.reached = along.converged && along.collision_free;
   branch.q = along.q;
   branch.problem = along.problem;

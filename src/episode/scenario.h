@@ -62,7 +62,7 @@ PathMargins StraightPathMargins(const world::World& world, world::WorldState& st
 /// bring back to I*'s posture: it reaches the desired camera pose, if at all, with the arm placed
 /// otherwise, where its own links may be in view. An arm of more than six joints has a continuum of
 /// postures for one pose, so `same` is rarely true of it; `reached` tells there.
-struct StartBranch {
+struct StartBranchCheck {
   bool reached = false;  // the path from the desired joints reached the start, collision-free
   bool same = false;     // and at the start's joints (within 1e-6 rad)
   world::JointVector q;  // the joints the path ended at (where it was lost when not reached)
@@ -71,8 +71,8 @@ struct StartBranch {
 
 /// The start's branch against the desired's, by `intervals` steps from the desired joints; both
 /// poses must be reached. Uses `state` and leaves it at the start's joints.
-StartBranch CheckStartBranch(const world::World& world, world::WorldState& state,
-                             const Scenario& scenario, int intervals = 50);
+StartBranchCheck CheckStartBranch(const world::World& world, world::WorldState& state,
+                                  const Scenario& scenario, int intervals = 50);
 
 /// The fraction of the image that shows the target, seen from `w_T_cam` (a coarse grid of rays
 /// intersected with the target's plane): the true geometry, which the stop rules' target_lost

@@ -155,6 +155,9 @@ std::string SummaryJson(const spec::EpisodeSpec& spec, const episode::EpisodeRes
   summary["passed"] = result.passed;
   summary["outcome"] = ToString(result.outcome);
   summary["detail"] = result.detail;
+  summary["start_branch"] = result.start_branch == episode::StartBranch::kUnchecked
+                                ? nlohmann::json(nullptr)
+                                : nlohmann::json(ToString(result.start_branch));
   summary["iterations"] = result.iterations;
   summary["final_error"] = PoseErrorJson(result.final_error);
   summary["initial_error"] = PoseErrorJson(result.initial_error);

@@ -95,7 +95,8 @@ bool SameEpisodeResult(const episode::EpisodeResult& a, const episode::EpisodeRe
          SamePoseError(a.initial_error, b.initial_error) &&
          SamePoseError(a.final_error, b.final_error) &&
          SameNumber(a.initial_error_norm, b.initial_error_norm) &&
-         SameNumber(a.final_error_norm, b.final_error_norm) && a.detail == b.detail;
+         SameNumber(a.final_error_norm, b.final_error_norm) && a.detail == b.detail &&
+         a.start_branch == b.start_branch;
 }
 
 }  // namespace
@@ -162,6 +163,9 @@ std::string TrialJsonLine(const TrialRecord& record) {
                        {"physics", result.timing_ms.physics},
                        {"total", result.timing_ms.total}};
   line["detail"] = result.detail;
+  line["start_branch"] = result.start_branch == episode::StartBranch::kUnchecked
+                             ? json(nullptr)
+                             : json(ToString(result.start_branch));
   line["run_set"] = record.run_sets;
   return line.dump() + "\n";
 }
@@ -204,6 +208,15 @@ TrialRecord ParseTrialJson(const std::string& line, const std::string& file, int
     result.timing_ms.physics = ReadNumber(timing.at("physics"));
     result.timing_ms.total = ReadNumber(timing.at("total"));
     result.detail = value.at("detail").get<std::string>();
+    // Records written before the field existed have none: unchecked.
+    if (value.contains("start_branch") && !value.at("start_branch").is_null()) {
+      const std::string branch = value.at("start_branch").get<std::string>();
+      const std::optional<episode::StartBranch> parsed = ParseEnum<episode::StartBranch>(branch);
+      if (!parsed || *parsed == episode::StartBranch::kUnchecked) {
+        throw RecordError("unknown start_branch \"" + branch + "\"");
+      }
+      result.start_branch = *parsed;
+    }
     if (value.contains("run_set"))
       record.run_sets = value.at("run_set").get<std::vector<std::string>>();
     if (draw.trial < 0) throw InputError(file, field, "negative trial index");
@@ -231,7 +244,7 @@ std::string TrialCsvHeader() {
          "outcome,"
          "passed,iterations,t_x_mm,t_y_mm,t_z_mm,t_norm_mm,r_x_deg,r_y_deg,r_z_deg,r_norm_deg,"
          "initial_t_norm_mm,initial_r_norm_deg,initial_error_norm,final_error_norm,wall_time_s,"
-         "iteration_ms,render_ms,detail\n";
+         "iteration_ms,render_ms,start_branch,detail\n";
 }
 
 std::string TrialCsvRow(const TrialRecord& record) {
@@ -258,7 +271,7 @@ std::string TrialCsvRow(const TrialRecord& record) {
   add(result.wall_time_s);
   add(result.timing_ms.total);
   add(result.timing_ms.render);
-  return row + "," + CsvField(result.detail, true) + "\n";
+  return row + "," + ToString(result.start_branch) + "," + CsvField(result.detail, true) + "\n";
 }
 
 bool SameResult(const TrialRecord& a, const TrialRecord& b) {

@@ -158,6 +158,7 @@ std::string ExpectSmallCasePasses(const TemporaryFolder& folder, const std::stri
   const std::string summary = ReadFileText(run + "/summary.json");
   EXPECT_NE(summary.find("\"passed\": true"), std::string::npos) << summary;
   EXPECT_NE(summary.find("\"outcome\": \"converged\""), std::string::npos) << summary;
+  EXPECT_NE(summary.find("\"start_branch\": \"desired\""), std::string::npos) << summary;
   // The resolved spec names the arm by its absolute path, so that it runs again from anywhere.
   EXPECT_NE(
       ReadFileText(run + "/spec.yaml").find("arm: \"" + (folder / (name + "/" + name + ".xml"))),

@@ -174,6 +174,22 @@ TEST_F(RunCommandTest, EarlierRunWithItsVideoAndPlotsIsReplaced) {
   EXPECT_TRUE(EntriesStartingWith(scratch_.path(), ".").empty());
 }
 
+// The arm's start posture is checked where the arm carries the camera (docs/arms.md).
+TEST_F(RunCommandTest, TheSummaryRecordsTheStartBranchInTheArmModesOnly) {
+  for (const auto& [mode, expected] : std::vector<std::pair<std::string, std::string>>{
+           {"dynamic", "\"start_branch\": \"desired\""},
+           {"kinematic", "\"start_branch\": \"desired\""},
+           {"camera", "\"start_branch\": null"}}) {
+    const fs::path run = scratch_ / mode;
+    const CommandOutput result =
+        RunPvsim("run --set stop.max_iterations=1 --set motion.mode=" + mode + " --quiet --out " +
+                 run.string());
+    EXPECT_EQ(result.exit_code, 1) << result.err;
+    const std::string summary = ReadFileText(run / "summary.json");
+    EXPECT_NE(summary.find(expected), std::string::npos) << mode << summary;
+  }
+}
+
 TEST_F(RunCommandTest, SecondRunOnTheSameOutIsRefusedWhileTheFirstHoldsIt) {
   const fs::path run = scratch_ / "run";
   // What a run in progress holds (see RunDirectory): the lock beside its --out.

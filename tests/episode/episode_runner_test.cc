@@ -14,6 +14,7 @@
 #include <memory>
 #include <sstream>
 #include <string>
+#include <vector>
 
 #include "control/levenberg_marquardt_law.h"
 #include "core/errors.h"
@@ -261,6 +262,31 @@ TEST(EpisodeRunnerTest, AWrongFirstRegistrationIsCaughtOnTheMove) {
   const EpisodeResult result = loaded.episode.Run();
   ExpectPassedWithin(result, 0.1, 0.01);
   EXPECT_GE(loaded.episode.servo().registrations(), 2);
+}
+
+// Where the arm carries the camera, the episode records whether it starts on the branch of I*'s
+// posture: the thesis-1 start is; the texture benchmark's trial 14 (seed 2612), which the IK
+// reaches only with the shoulder the other way, is not. Camera mode hides the arm and checks
+// nothing.
+TEST(EpisodeRunnerTest, TheStartPostureIsRecordedInTheArmModes) {
+  const std::vector<std::string> trial14 = {
+      "start.translation=[-0.03880021172, -0.05581621316, -0.01711388076]",
+      "start.rotation_deg=[-4.226919257, 31.44674338, -18.0260789]", "start.rotation=thetau"};
+  const auto start_branch = [](const std::string& spec, std::vector<std::string> sets,
+                               const std::string& mode) {
+    sets.push_back("motion.mode=" + mode);
+    LoadedEpisode loaded(spec, sets);
+    loaded.episode.Reset();
+    return loaded.episode.result().start_branch;
+  };
+  EXPECT_EQ(start_branch("scenes/cases/thesis1-lwt-dynamic.yaml", {}, "dynamic"),
+            StartBranch::kDesired);
+  EXPECT_EQ(start_branch("scenes/cases/thesis1-lwt-dynamic.yaml", trial14, "dynamic"),
+            StartBranch::kOther);
+  EXPECT_EQ(start_branch("scenes/cases/thesis1-lwt-dynamic.yaml", trial14, "kinematic"),
+            StartBranch::kOther);
+  EXPECT_EQ(start_branch("scenes/cases/thesis1-lwt-dynamic.yaml", trial14, "camera"),
+            StartBranch::kUnchecked);
 }
 
 // Thesis-2 (5, -5, 30 cm / -40, 35, 30 deg: 864 mm and 54 deg seen from the camera) needs the

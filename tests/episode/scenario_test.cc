@@ -110,7 +110,7 @@ TEST(ScenarioTest, AStartReachedOnlyInAnotherPostureIsOnAnotherBranch) {
     const world::World world(spec::MakeWorldOptions(spec));
     world::WorldState state(world);
     const Scenario scenario = SolveScenario(spec, world, state);
-    const StartBranch branch = CheckStartBranch(world, state, scenario);
+    const StartBranchCheck branch = CheckStartBranch(world, state, scenario);
     EXPECT_TRUE(branch.reached) << branch.problem;
     EXPECT_TRUE(branch.same);
     state.SetJointPositions(world, branch.q);  // MuJoCo's kinematics of the path's end
@@ -126,7 +126,7 @@ TEST(ScenarioTest, AStartReachedOnlyInAnotherPostureIsOnAnotherBranch) {
   const world::World world(spec::MakeWorldOptions(spec));
   world::WorldState state(world);
   const Scenario scenario = SolveScenario(spec, world, state);  // reachable: the restarts find it
-  const StartBranch branch = CheckStartBranch(world, state, scenario);
+  const StartBranchCheck branch = CheckStartBranch(world, state, scenario);
   EXPECT_FALSE(branch.reached);
   EXPECT_FALSE(branch.same);
   EXPECT_NE(branch.problem.find("forearm"), std::string::npos) << branch.problem;

@@ -155,6 +155,37 @@ TEST_F(SweepDirectoryTest, OutcomesRoundTripAndAnUnknownOneIsRefused) {
   }
 }
 
+TEST_F(SweepDirectoryTest, TheStartBranchRoundTripsAndARecordWithoutItIsUnchecked) {
+  TrialRecord record = ExampleRecord(1, "lwt");
+  EXPECT_NE(TrialJsonLine(record).find("\"start_branch\":null"), std::string::npos);
+  EXPECT_NE(TrialCsvRow(record).find(",6.5,,\""), std::string::npos) << TrialCsvRow(record);
+  record.result.start_branch = episode::StartBranch::kOther;
+  const std::string line = TrialJsonLine(record);
+  EXPECT_EQ(ParseTrialJson(line, "t", 1).result.start_branch, episode::StartBranch::kOther);
+  EXPECT_NE(TrialCsvRow(record).find(",6.5,other,\""), std::string::npos) << TrialCsvRow(record);
+  TrialRecord desired = record;
+  desired.result.start_branch = episode::StartBranch::kDesired;
+  EXPECT_FALSE(SameResult(record, desired));
+
+  // A record written before the field existed.
+  std::string older = line;
+  const std::string field = ",\"start_branch\":\"other\"";
+  const std::string::size_type at = older.find(field);
+  ASSERT_NE(at, std::string::npos) << older;
+  older.erase(at, field.size());
+  EXPECT_EQ(ParseTrialJson(older, "t", 1).result.start_branch, episode::StartBranch::kUnchecked);
+
+  std::string unknown = line;
+  unknown.replace(unknown.find("\"other\""), 7, "\"elbow\"");
+  try {
+    ParseTrialJson(unknown, "out/trials.jsonl", 2);
+    FAIL() << "no error";
+  } catch (const InputError& error) {
+    EXPECT_EQ(std::string(error.what()),
+              "out/trials.jsonl: line 2: not a trial record: unknown start_branch \"elbow\"");
+  }
+}
+
 TEST_F(SweepDirectoryTest, CsvRowsHaveTheHeaderColumnsAndQuoteText) {
   const std::string header = TrialCsvHeader();
   const std::string row = TrialCsvRow(ExampleRecord(2, "pvs"));
