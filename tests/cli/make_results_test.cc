@@ -3,6 +3,7 @@
 // figure is a real PNG.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cstdio>
 #include <filesystem>
 #include <map>
@@ -207,6 +208,81 @@ TEST(MakeResultsTest, TextureTablesRecountEveryRateFromTheTrials) {
   }
   EXPECT_GE(checked, 10 * 2);  // ten textures or more, two levels, one controller at least
   ExpectValidPng(folder.path() / "sweeps" / "textures.png");
+}
+
+// {trial: {column: value}} of a sweep's trials.csv.
+std::map<std::string, std::map<std::string, std::string>> TrialRows(const fs::path& trials_csv) {
+  std::stringstream text(ReadFileText(trials_csv));
+  std::string line;
+  std::getline(text, line);
+  const std::vector<std::string> header = SplitCsvLine(line);
+  std::map<std::string, std::map<std::string, std::string>> rows;
+  while (std::getline(text, line)) {
+    const std::vector<std::string> fields = SplitCsvLine(line);
+    if (fields.size() != header.size()) continue;
+    std::map<std::string, std::string> row;
+    for (std::size_t i = 0; i < header.size(); ++i) row[header[i]] = fields[i];
+    rows[row.at("trial")] = row;
+  }
+  return rows;
+}
+
+// The dynamic groups' tables of the starts on I*'s branch: each count recounted from the dynamic
+// and camera sweeps' trials.csv (start_branch, outcome, passed).
+TEST(MakeResultsTest, StartBranchTablesRecountTheDynamicAndCameraTrials) {
+  const fs::path benchmark = "docs/texture-benchmark";
+  if (!fs::is_directory(benchmark)) GTEST_SKIP() << "no texture benchmark committed";
+  TemporaryFolder folder("make_results_branch_test");
+  const fs::path out = folder.path() / "RESULTS.md";
+  const auto result =
+      RunCommand("tools/make_results.py --no-run --runs " + (folder.path() / "runs").string() +
+                 " --textures " + benchmark.string() + " --out " + out.string());
+  ASSERT_EQ(result.exit_code, 0) << result.err;
+  std::stringstream lines(ReadFileText(out));
+  std::string line;
+  std::string light;
+  int checked = 0;
+  while (std::getline(lines, line)) {
+    if (!line.empty() && line[0] != '|') light.clear();  // a table's title or the text after it
+    for (const char* name : {"nominal", "varying"}) {
+      if (line.rfind(std::string("*dynamic arm, ") + name + " light, the starts the arm began",
+                     0) == 0)
+        light = name;
+    }
+    if (light.empty() || line.rfind("| ", 0) != 0 || line.rfind("| texture |", 0) == 0) continue;
+    const std::vector<std::string> row = SplitTableRow(line);
+    ASSERT_EQ(row.size(), 8u) << line;
+    const auto dynamic =
+        TrialRows(benchmark / ("dynamic-" + light + "-" + row[0]) / "lwt" / "trials.csv");
+    const auto camera =
+        TrialRows(benchmark / ("camera-" + light + "-" + row[0]) / "lwt" / "trials.csv");
+    std::vector<std::string> other;
+    for (int level = 0; level < 2; ++level) {
+      int reached = 0, on_branch = 0, dynamic_passed = 0, camera_passed = 0;
+      for (const auto& [trial, fields] : dynamic) {
+        if (fields.at("level") != std::to_string(level) || fields.at("outcome") == "unreachable")
+          continue;
+        ++reached;
+        if (fields.at("start_branch") == "other") other.push_back(trial);
+        if (fields.at("start_branch") != "desired") continue;
+        ++on_branch;
+        dynamic_passed += fields.at("passed") == "1" ? 1 : 0;
+        camera_passed += camera.at(trial).at("passed") == "1" ? 1 : 0;
+      }
+      SCOPED_TRACE(light + " " + row[0] + " level " + std::to_string(level));
+      EXPECT_EQ(row[1 + 3 * level], std::to_string(on_branch) + " of " + std::to_string(reached));
+      EXPECT_EQ(row[2 + 3 * level], std::to_string(dynamic_passed));
+      EXPECT_EQ(row[3 + 3 * level], std::to_string(camera_passed));
+      ++checked;
+    }
+    std::sort(other.begin(), other.end(), [](const std::string& a, const std::string& b) {
+      return std::stoi(a) < std::stoi(b);
+    });
+    std::string listed;
+    for (const std::string& trial : other) listed += (listed.empty() ? "" : ", ") + trial;
+    EXPECT_EQ(row[7], listed.empty() ? "—" : listed);
+  }
+  EXPECT_GE(checked, 2 * 3 * 2);  // two lights, three textures, two levels
 }
 
 // The camera benchmark's table (tools/camera_results.py): every n and rate, per level and over the
