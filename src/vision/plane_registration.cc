@@ -272,7 +272,9 @@ struct PlaneRegistration::Impl {
   // The log-polar log-magnitude spectrum of image over mask (windowed).
   void LogPolarSpectrum(const cv::Mat& image, const cv::Mat& mask, cv::Mat& out);
   // The hypotheses of the tilt search on `current`, best first: (ZNCC, pixel homography I* -> I).
-  std::vector<std::pair<double, Matx33>> Search(bool fine);
+  // The passes of the search (PlaneRegistration's steps 1, 4 and 5).
+  enum class Pass { kGrid, kFiner, kRotations };
+  std::vector<std::pair<double, Matx33>> Search(Pass pass);
   // Levenberg–Marquardt on the pose; returns the ZNCC at the finest blur (-1: lost).
   double Refine(Pose& pose, double& overlap);
   // The moments of the current image at `level` warped by `pose` onto I*'s, over the pixels seen.
@@ -426,21 +428,26 @@ void PlaneRegistration::Impl::LogPolarSpectrum(const cv::Mat& image, const cv::M
   polar.convertTo(out, CV_64F);
 }
 
-std::vector<std::pair<double, Matx33>> PlaneRegistration::Impl::Search(bool fine) {
+std::vector<std::pair<double, Matx33>> PlaneRegistration::Impl::Search(Pass pass) {
+  const bool fine = pass == Pass::kFiner;
+  const bool rotations = pass == Pass::kRotations;
   std::vector<std::pair<double, Matx33>> hypotheses;
   const int pixels = intrinsics.width * intrinsics.height;
   const int min_pixels = static_cast<int>(kMinOverlap * pixels);
-  // The grid: kTiltStepDeg apart with the phase correlation's highest peak; fine, half as far apart
-  // with its kFineShiftPeaks highest, without the hypotheses the grid had (the highest peak at the
-  // tilts whose indices are both even).
+  // The grid: kTiltStepDeg apart with the phase correlations' highest peaks; fine, half as far
+  // apart with the images' kFineShiftPeaks highest, without the hypotheses the grid had (the
+  // highest peak at the tilts whose indices are both even); rotations, the grid's tilts with the
+  // spectra's next kRotationPeaks − 1 peaks, each with the images' kFineShiftPeaks highest.
   const double step_deg = fine ? 0.5 * kTiltStepDeg : kTiltStepDeg;
-  const int peaks = fine ? kFineShiftPeaks : 1;
+  const int peaks = fine || rotations ? kFineShiftPeaks : 1;
+  const int rotation_peaks = rotations ? kRotationPeaks : 1;
   const int steps = static_cast<int>(kMaxTiltDeg / step_deg);
   const Eigen::Vector3d centre(intrinsics.cx, intrinsics.cy, 1.0);
   const Eigen::Matrix3d k_e = ToEigen(k);
   const Eigen::Matrix3d k_inverse_e = ToEigen(k_inverse);
   cv::Mat spectrum, shifted_image, shifted_mask, centred, centred_64;
   std::vector<cv::Point2d> shifts;
+  std::vector<cv::Point2d> polar_shifts;
   for (int i = -steps; i <= steps; ++i) {
     for (int j = -steps; j <= steps; ++j) {
       const bool on_grid = fine && i % 2 == 0 && j % 2 == 0;
@@ -457,26 +464,30 @@ std::vector<std::pair<double, Matx33>> PlaneRegistration::Impl::Search(bool fine
       Warp(current, derotation, derotated, derotated_mask);
       if (cv::countNonZero(derotated_mask) < min_pixels) continue;
       LogPolarSpectrum(derotated, derotated_mask, spectrum);
-      const cv::Point2d polar_shift = spectrum_correlator.Shift(spectrum);
-      const double angle = polar_shift.y * M_PI / kAngles;
-      const double scale = std::exp(-polar_shift.x * log_radius_per_column);
-      for (const double theta : {angle, angle + M_PI}) {
-        const double c = std::cos(theta) * scale;
-        const double s = std::sin(theta) * scale;
-        const Matx33 similarity = Translation(intrinsics.cx, intrinsics.cy) *
-                                  Matx33(c, -s, 0, s, c, 0, 0, 0, 1) *
-                                  Translation(-intrinsics.cx, -intrinsics.cy);
-        Warp(derotated, similarity, shifted_image, shifted_mask);
-        if (!WindowCentred(shifted_image, shifted_mask, centred)) continue;
-        centred.convertTo(centred_64, CV_64F);
-        // shifted(p) ≈ I*(p − d): I*'s pixel p is the shifted image's p + d.
-        image_correlator.Shifts(centred_64, peaks, shifts);
-        for (int peak = on_grid ? 1 : 0; peak < peaks; ++peak) {
-          const cv::Point2d d = shifts[peak];
-          const Matx33 homography = derotation * similarity * Translation(d.x, d.y);
-          Warp(current, homography, warped, warped_mask);
-          hypotheses.emplace_back(MaskedCorrelation(warped, desired, warped_mask, min_pixels),
-                                  homography);
+      spectrum_correlator.Shifts(spectrum, rotation_peaks, polar_shifts);
+      // The rotations pass has the grid's hypotheses of the highest spectral peak.
+      for (int rotation = rotations ? 1 : 0; rotation < rotation_peaks; ++rotation) {
+        const cv::Point2d& polar_shift = polar_shifts[rotation];
+        const double angle = polar_shift.y * M_PI / kAngles;
+        const double scale = std::exp(-polar_shift.x * log_radius_per_column);
+        for (const double theta : {angle, angle + M_PI}) {
+          const double c = std::cos(theta) * scale;
+          const double s = std::sin(theta) * scale;
+          const Matx33 similarity = Translation(intrinsics.cx, intrinsics.cy) *
+                                    Matx33(c, -s, 0, s, c, 0, 0, 0, 1) *
+                                    Translation(-intrinsics.cx, -intrinsics.cy);
+          Warp(derotated, similarity, shifted_image, shifted_mask);
+          if (!WindowCentred(shifted_image, shifted_mask, centred)) continue;
+          centred.convertTo(centred_64, CV_64F);
+          // shifted(p) ≈ I*(p − d): I*'s pixel p is the shifted image's p + d.
+          image_correlator.Shifts(centred_64, peaks, shifts);
+          for (int peak = on_grid ? 1 : 0; peak < peaks; ++peak) {
+            const cv::Point2d d = shifts[peak];
+            const Matx33 homography = derotation * similarity * Translation(d.x, d.y);
+            Warp(current, homography, warped, warped_mask);
+            hypotheses.emplace_back(MaskedCorrelation(warped, desired, warped_mask, min_pixels),
+                                    homography);
+          }
         }
       }
     }
@@ -664,9 +675,10 @@ PlaneRegistrationResult PlaneRegistration::Register(const GrayImage& current) {
   const Eigen::Matrix3d k_inverse = ToEigen(im.k_inverse);
   // The grid, then, if none of its hypotheses refines to a confident registration, the tilts
   // between its points: at 35–46° of tilt with little more than half of I* in view, a tilt 3.5° off
-  // leaves the similarity too far from the view for phase correlation to find it.
-  for (const bool fine : {false, true}) {
-    const auto hypotheses = im.Search(fine);
+  // leaves the similarity too far from the view for phase correlation to find it. Then the grid's
+  // tilts with the spectra's lower peaks: a few round details give nearly round spectra.
+  for (const Impl::Pass pass : {Impl::Pass::kGrid, Impl::Pass::kFiner, Impl::Pass::kRotations}) {
+    const auto hypotheses = im.Search(pass);
     const int refined = std::min<int>(kRefinedCandidates, static_cast<int>(hypotheses.size()));
     for (int h = 0; h < refined; ++h) {
       if (hypotheses[h].first <= -1.0) break;  // no overlap

@@ -54,6 +54,12 @@ struct PlaneRegistrationResult {
 ///      little more than half of I* is missed by the grid (a tilt 3.5° off leaves a similarity that
 ///      phase correlation no longer finds), and on a repeated pattern the true shift can be a lower
 ///      peak. A search that the grid ends is the same as without this pass.
+///   5. When none of those is confident either, steps 1–3 on the rotations pass: the grid's tilts,
+///      each with the next kRotationPeaks − 1 peaks of the spectra's phase correlation (the
+///      rotation and scale), each with the kFineShiftPeaks highest shift peaks. A target of a few
+///      round details on a uniform field (sparse discs) has nearly round spectra whose highest
+///      peak can be the wrong rotation. A search that the earlier passes end is the same as
+///      without this pass.
 /// Phase correlation whitens the spectra and ZNCC ignores a gain and an offset, so the light's
 /// level matters little; a light that changes the image locally lowers the correlation.
 ///
@@ -69,6 +75,9 @@ class PlaneRegistration {
   static constexpr int kRefinedCandidates = 6;
   /// The finer pass's shifts a similarity: the phase correlation's highest peaks.
   static constexpr int kFineShiftPeaks = 3;
+  /// The rotations pass's rotations and scales of a tilt: the spectra's phase correlation's highest
+  /// peaks.
+  static constexpr int kRotationPeaks = 4;
   /// A refined hypothesis (or the refined start) that correlates this well over this much of I*
   /// ends the search; one that sees less of I* ranks below every one that sees this much.
   static constexpr double kConfidentCorrelation = 0.95;

@@ -193,13 +193,17 @@ void BM_VisionLiftingForwardJ2(benchmark::State& state) {
 // search (the first registration of an episode), Arg 1 the refinement alone from the true pose
 // moved by 2 mm and 0.2° (the check on arrival); Arg 2 the whole search on gravel tilted 45.5° with
 // 59 % of I* in view (another start of the benchmark), where the grid finds nothing confident and
-// the finer pass runs.
+// the finer pass runs; Arg 3 the whole search on a sparse start tilted 36°, which only the
+// rotations pass registers.
 void BM_PlaneRegistration(benchmark::State& state) {
   static const pvsim::testing::RenderedPair brick = pvsim::testing::RenderPair(
       "brick", pvsim::testing::ThetaUOffset({-30.35, 17.58, -65.62}, {-16.81, 21.72, 18.43}));
   static const pvsim::testing::RenderedPair gravel = pvsim::testing::RenderPair(
       "gravel", pvsim::testing::ThetaUOffset({63.83, -77.23, 28.58}, {45.25, -5.08, 8.41}));
-  const pvsim::testing::RenderedPair& pair = state.range(0) == 2 ? gravel : brick;
+  static const pvsim::testing::RenderedPair sparse = pvsim::testing::RenderPair(
+      "sparse", pvsim::testing::ThetaUOffset({-6.441, 54.071, 70.232}, {14.374, -33.330, 21.188}));
+  const pvsim::testing::RenderedPair& pair =
+      state.range(0) == 3 ? sparse : state.range(0) == 2 ? gravel : brick;
   PlaneRegistration registration(Camera(320), kDepth);
   registration.SetDesired(pair.desired);
   Vector6d near;
@@ -215,7 +219,12 @@ void BM_PlaneRegistration(benchmark::State& state) {
   state.counters["correlation"] = result.correlation;
   state.counters["error_mm"] = error.translation().norm() * 1e3;
 }
-BENCHMARK(BM_PlaneRegistration)->Arg(0)->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_PlaneRegistration)
+    ->Arg(0)
+    ->Arg(1)
+    ->Arg(2)
+    ->Arg(3)
+    ->Unit(benchmark::kMillisecond);
 
 BENCHMARK(BM_VisionPvsCurrent)
     ->Arg(160)

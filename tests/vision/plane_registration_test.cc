@@ -85,6 +85,24 @@ TEST(PlaneRegistrationTest, AFinerPassFindsATiltedStartTheGridMisses) {
   }
 }
 
+// A start of sparse (a mid-gray field with a few discs), tilted 36°, 84 % of I* in view, that the
+// grid and the finer pass both miss: the discs' spectra are nearly round, so the highest peak of
+// the log-polar correlation is the wrong rotation (the best refinement of both passes ends at ZNCC
+// 0.00, 291 mm off). The rotations pass's lower peaks hold the right one.
+TEST(PlaneRegistrationTest, ARotationsPassFindsASparseStartWhoseSpectraMislead) {
+  const world::StartOffset offset =
+      ThetaUOffset({-6.441, 54.071, 70.232}, {14.374, -33.330, 21.188});
+  const RenderedPair pair = RenderPair("sparse", offset);
+  const world::World world(pvsim::testing::ThesisWorldOptions());
+  PlaneRegistration registration(world.intrinsics(), pvsim::testing::kThesisDepth);
+  registration.SetDesired(pair.desired);
+  const PlaneRegistrationResult result = registration.Register(pair.current);
+  ExpectPoseWithin(result, pair, 5e-3, 0.5);
+  EXPECT_GT(result.correlation, 0.95);
+  EXPECT_GT(result.overlap, 0.8);
+  EXPECT_TRUE(result.searched);
+}
+
 // Cameras whose sides are not multiples of 4 (318×238 and 250×190, downsampled to 158×118 and
 // 124×94: the sides rounded down to even, the intrinsics scaled by the exact ratio), with the thesis
 // camera's 15.7° vertical field of view, from a far brick start. The scene's off-screen buffer
