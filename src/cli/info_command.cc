@@ -46,15 +46,14 @@ void PrintPathMargins(const world::World& world, const episode::PathMargins& pat
 }
 
 void PrintStartBranch(const episode::StartBranchCheck& branch, int arm_dof) {
+  // The wording follows CheckStartBranch's verdict (on_desired_branch) case by case.
   if (branch.same) {
     std::printf(
         "branch   the start is on the desired pose's branch (the straight path from the "
         "desired joints ends at the start's)\n");
     return;
   }
-  if (branch.reached && arm_dof > 6) {
-    // A redundant arm's postures of one pose are not isolated: other joints need not be another
-    // branch.
+  if (branch.on_desired_branch) {  // a redundant arm, reached at other joints
     std::printf(
         "branch   the straight path from the desired joints reaches the start, at other "
         "joints than the start's\n         (%d joints: the postures of one pose are not "

@@ -109,10 +109,9 @@ Episode::Episode(const spec::EpisodeSpec& spec, const world::World& world,
     // at all, with the arm placed otherwise and its links possibly in view. Its own state: state_
     // stays as the IK left it.
     world::WorldState scratch(world);
-    const StartBranchCheck branch = CheckStartBranch(world, scratch, scenario_);
-    const bool redundant = world.arm_dof() > 6;  // other joints need not be another branch
-    start_branch_ =
-        branch.same || (branch.reached && redundant) ? StartBranch::kDesired : StartBranch::kOther;
+    start_branch_ = CheckStartBranch(world, scratch, scenario_).on_desired_branch
+                        ? StartBranch::kDesired
+                        : StartBranch::kOther;
   }
   request_.boxes.reserve(1);  // the occluder's, when it is in the scene: no allocation later
   // I* under the scene's nominal lighting (the World's model), at the desired joint angles.

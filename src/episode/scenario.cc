@@ -141,6 +141,8 @@ StartBranchCheck CheckStartBranch(const world::World& world, world::WorldState& 
   constexpr double kSameJointsRad = 1e-6;
   branch.same =
       branch.reached && (along.q - scenario.start.q).cwiseAbs().maxCoeff() <= kSameJointsRad;
+  const bool redundant = world.arm_dof() > 6;  // other joints need not be another branch
+  branch.on_desired_branch = branch.same || (branch.reached && redundant);
   state.SetJointPositions(world, scenario.start.q);
   return branch;
 }

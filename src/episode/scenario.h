@@ -65,6 +65,8 @@ PathMargins StraightPathMargins(const world::World& world, world::WorldState& st
 struct StartBranchCheck {
   bool reached = false;  // the path from the desired joints reached the start, collision-free
   bool same = false;     // and at the start's joints (within 1e-6 rad)
+  // The start is in I*'s posture: `same`, or for an arm of more than six joints `reached`.
+  bool on_desired_branch = false;
   world::JointVector q;  // the joints the path ended at (where it was lost when not reached)
   std::string problem;   // why the path did not reach the start
 };
