@@ -147,41 +147,44 @@ def group_table(group, textures, benchmark, controllers):
     return lines
 
 
-def branch_rows(folder, group, texture, controller="lwt"):
-    """The markdown row comparing a dynamic group's controller with camera mode's on the starts the arm
-    began on the branch of I*'s posture (trials.csv's start_branch, docs/arms.md#the-start-posture), or
-    None when the dynamic sweep does not record it or camera mode did not run the texture."""
+def same_start_rows(folder, group, texture, controller="lwt"):
+    """The markdown row comparing a dynamic group's controller with camera mode's on the starts both
+    ran with the arm in I*'s posture, and the trials camera mode ran that the arm did not start in
+    I*'s posture (refused: docs/arms.md#the-start-posture; or, in records written before the refusal,
+    start_branch other); None when camera mode did not run the texture."""
     light = group.split("-", 1)[1]
     dynamic = finished_sweep(os.path.join(folder, f"{group}-{texture}", controller))
     camera = finished_sweep(os.path.join(folder, f"camera-{light}-{texture}", controller))
-    if dynamic is None or camera is None or "start_branch" not in dynamic[1][0]:
+    if dynamic is None or camera is None:
         return None
     camera_passed = {row["trial"]: row["passed"] == "1" for row in camera[1]
                      if row["outcome"] != "unreachable"}
     row = f"| {texture} |"
     other = []
     for level in ("0", "1"):
-        reached = [r for r in dynamic[1] if r["level"] == level and r["outcome"] != "unreachable"]
-        on_branch = [r for r in reached if r["start_branch"] == "desired" and r["trial"] in camera_passed]
-        other += [r["trial"] for r in reached if r["start_branch"] == "other"]
-        dynamic_rate = sum(r["passed"] == "1" for r in on_branch)
-        camera_rate = sum(camera_passed[r["trial"]] for r in on_branch)
-        row += f" {len(on_branch)} of {len(reached)} | {dynamic_rate} | {camera_rate} |"
+        both = [r for r in dynamic[1] if r["level"] == level and r["trial"] in camera_passed]
+        refused = [r for r in both
+                   if r["outcome"] == "unreachable" or r.get("start_branch", "") == "other"]
+        other += [r["trial"] for r in refused]
+        ran = [r for r in both if r not in refused]
+        dynamic_rate = sum(r["passed"] == "1" for r in ran)
+        camera_rate = sum(camera_passed[r["trial"]] for r in ran)
+        row += f" {len(ran)} | {dynamic_rate} | {camera_rate} |"
     row += f" {', '.join(other) if other else '—'} |"
     return row
 
 
-def branch_table(folder, group, textures):
-    """The markdown lines of a dynamic group's comparison on the starts on I*'s branch (branch_rows)."""
-    rows = [r for r in (branch_rows(folder, group, t) for t in textures) if r is not None]
+def same_start_table(folder, group, textures):
+    """The markdown lines of a dynamic group's comparison with camera mode (same_start_rows)."""
+    rows = [r for r in (same_start_rows(folder, group, t) for t in textures) if r is not None]
     if not rows:
         return []
-    return [f"*{GROUP_TITLES.get(group, group)}, the starts the arm began on the branch of I*'s posture "
-            "(`start_branch: desired`; the others the IK reached only in another posture, whose view at "
-            "the goal may hold the arm's own links: [arms.md](arms.md#the-start-posture)): LWT-PVS (default) "
-            "passed, in dynamic mode and in camera mode from the same starts*", "",
-            "| texture | L3: on the branch | L3: dynamic | L3: camera | L4: on the branch | L4: dynamic | "
-            "L4: camera | trials on another branch |",
+    return [f"*{GROUP_TITLES.get(group, group)}, against camera mode from the same starts (the arm's modes "
+            "start in I*'s posture and refuse a start the IK reaches only in another posture, whose view at "
+            "the goal holds the arm's own links: [arms.md](arms.md#the-start-posture)): LWT-PVS (default) "
+            "passed*", "",
+            "| texture | L3: starts | L3: dynamic | L3: camera | L4: starts | L4: dynamic | "
+            "L4: camera | trials camera mode ran and the arm refused |",
             "|---|---|---|---|---|---|---|---|"] + rows + [""]
 
 
@@ -296,5 +299,5 @@ def texture_section(folder, out_path, root):
         lines += group_table(group, textures, benchmark, controllers)
         lines.append("")
         if group.startswith("dynamic-"):
-            lines += branch_table(folder, group, textures)
+            lines += same_start_table(folder, group, textures)
     return lines

@@ -45,13 +45,15 @@ void PrintPathMargins(const world::World& world, const episode::PathMargins& pat
   }
 }
 
-void PrintStartBranch(const episode::StartBranchCheck& branch, int arm_dof) {
+// Whether an episode of `mode` may start: in the arm's modes only in I*'s posture.
+bool PrintStartBranch(const episode::StartBranchCheck& branch, int arm_dof,
+                      control::MotionMode mode) {
   // The wording follows CheckStartBranch's verdict (on_desired_branch) case by case.
   if (branch.same) {
     std::printf(
         "branch   the start is on the desired pose's branch (the straight path from the "
         "desired joints ends at the start's)\n");
-    return;
+    return true;
   }
   if (branch.on_desired_branch) {  // a redundant arm, reached at other joints
     std::printf(
@@ -59,19 +61,26 @@ void PrintStartBranch(const episode::StartBranchCheck& branch, int arm_dof) {
         "joints than the start's\n         (%d joints: the postures of one pose are not "
         "isolated)\n",
         arm_dof);
-    return;
+    return true;
   }
-  std::printf(
-      "branch   the start's joints are on another branch than the desired's: the straight "
-      "path from the\n");
+  const bool arm_carries = mode != control::MotionMode::kCamera;
+  std::printf("branch   the IK's start joints are in another posture than the desired's: ");
   if (branch.reached) {
-    std::printf("         desired joints reaches the start at other joints\n");
-  } else {
-    std::printf("         desired joints does not reach the start (%s);\n", branch.problem.c_str());
+    std::printf(
+        "the straight path\n         from the desired joints reaches the start in I*'s "
+        "posture%s\n",
+        arm_carries ? ", where the episode starts" : "");
+    return true;
   }
-  std::printf(
-      "         the servo reaches the desired pose, if at all, in another posture than "
-      "I*'s\n");
+  std::printf("the straight path\n         from the desired joints does not reach the start (%s)",
+              branch.path_end.problem.c_str());
+  if (arm_carries) {
+    std::printf(
+        ";\n         run and sweep refuse it in the arm's modes (camera mode has no arm)\n");
+  } else {
+    std::printf("\n");
+  }
+  return !arm_carries;
 }
 
 int RunInfo(const InfoArguments& arguments, const CommandContext& context) {
@@ -131,9 +140,11 @@ int RunInfo(const InfoArguments& arguments, const CommandContext& context) {
     scenario.desired = desired;
     PrintPathMargins(world, episode::StraightPathMargins(world, state, scenario),
                      spec.motion.mapping.manipulability_threshold);
-    PrintStartBranch(episode::CheckStartBranch(world, state, scenario), world.arm_dof());
+    const bool starts = PrintStartBranch(episode::CheckStartBranch(world, state, scenario),
+                                         world.arm_dof(), spec.motion.mode);
+    return starts ? 0 : 2;  // as run refuses it: an input error
   }
-  return reachable ? 0 : 2;  // as run and render refuse it: an input error
+  return 2;  // as run and render refuse it
 }
 
 }  // namespace

@@ -42,9 +42,10 @@ int RunRender(const RenderArguments& arguments, const CommandContext& context) {
     }
   }
   world::WorldState state(world);
-  const episode::Scenario scenario = episode::SolveScenarioPoses(spec, world, state);
+  episode::Scenario scenario = episode::SolveScenarioPoses(spec, world, state);
   try {
     episode::RequireReachable(spec, scenario);
+    episode::TakeStartInDesiredPosture(spec, world, scenario);  // where the episode starts
   } catch (const InputError& unreachable) {
     // The picture of the arm where the IK left it is the one that shows why.
     std::fprintf(stderr, "pvsim render: warning: %s; drawn where the IK stopped\n",

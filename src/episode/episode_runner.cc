@@ -104,15 +104,8 @@ Episode::Episode(const spec::EpisodeSpec& spec, const world::World& world,
   // A free-flying camera has no arm: the arm that follows it by IK (for outside views) lags it
   // and would otherwise cross its view (a link covered 60 % of a thesis-2 frame).
   if (spec.motion.mode == control::MotionMode::kCamera) request_.hidden_geoms = world.arm_geom_ids();
-  if (spec.motion.mode != control::MotionMode::kCamera) {
-    // Where the arm carries the camera, a start in another posture than I*'s reaches the goal, if
-    // at all, with the arm placed otherwise and its links possibly in view. Its own state: state_
-    // stays as the IK left it.
-    world::WorldState scratch(world);
-    start_branch_ = CheckStartBranch(world, scratch, scenario_).on_desired_branch
-                        ? StartBranch::kDesired
-                        : StartBranch::kOther;
-  }
+  // Where the arm carries the camera, SolveScenario took the start in I*'s posture.
+  if (spec.motion.mode != control::MotionMode::kCamera) start_branch_ = StartBranch::kDesired;
   request_.boxes.reserve(1);  // the occluder's, when it is in the scene: no allocation later
   // I* under the scene's nominal lighting (the World's model), at the desired joint angles.
   state_.SetJointPositions(world_, scenario_.desired.q);

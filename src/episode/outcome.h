@@ -24,7 +24,8 @@ struct PoseErrorReport {
 
 /// The arm's start posture against I*'s (docs/arms.md#the-start-posture): on the desired joints'
 /// branch when the straight camera path from them reaches the start. Unchecked in camera mode,
-/// whose arm is hidden from the wrist camera and does not carry it.
+/// whose arm is hidden from the wrist camera and does not carry it. The arm's modes now start every
+/// episode in I*'s posture or refuse the start; kOther is read from records written before.
 enum class StartBranch { kUnchecked, kDesired, kOther };
 
 /// Per-iteration medians of the loop's stages, ms.

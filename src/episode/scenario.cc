@@ -72,10 +72,31 @@ void RequireReachable(const spec::EpisodeSpec& spec, const Scenario& scenario) {
   }
 }
 
+void TakeStartInDesiredPosture(const spec::EpisodeSpec& spec, const world::World& world,
+                               Scenario& scenario) {
+  if (spec.motion.mode == control::MotionMode::kCamera) return;  // no arm carries the camera
+  // From a start in another posture the servo reaches the goal, if at all, with the arm placed
+  // otherwise, and there its links can fill the view (73 % of it on a benchmark start): no image
+  // servo matches I* there.
+  world::WorldState scratch(world);
+  const StartBranchCheck branch = CheckStartBranch(world, scratch, scenario);
+  if (branch.on_desired_branch) return;
+  if (!branch.reached) {
+    throw InputError(spec.source.FileOf("start.translation"), "start.translation",
+                     "start pose reached only in another posture than I*'s: from the desired "
+                     "joints along the straight camera path, " +
+                         branch.path_end.problem +
+                         " (the arm would reach the goal, if at all, placed otherwise)");
+  }
+  scenario.start = branch.path_end;
+}
+
 Scenario SolveScenario(const spec::EpisodeSpec& spec, const world::World& world,
                        world::WorldState& scratch) {
   Scenario scenario = SolveScenarioPoses(spec, world, scratch);
   RequireReachable(spec, scenario);
+  TakeStartInDesiredPosture(spec, world,
+                            scenario);  // its own state: `scratch` stays as the IK left it
   return scenario;
 }
 
@@ -136,11 +157,10 @@ StartBranchCheck CheckStartBranch(const world::World& world, world::WorldState& 
       world, state, scenario.w_T_start, scenario.desired.q, intervals, kLargestJointStepRad);
   StartBranchCheck branch;
   branch.reached = along.converged && along.collision_free;
-  branch.q = along.q;
-  branch.problem = along.problem;
   constexpr double kSameJointsRad = 1e-6;
   branch.same =
       branch.reached && (along.q - scenario.start.q).cwiseAbs().maxCoeff() <= kSameJointsRad;
+  branch.path_end = along;
   const bool redundant = world.arm_dof() > 6;  // other joints need not be another branch
   branch.on_desired_branch = branch.same || (branch.reached && redundant);
   state.SetJointPositions(world, scenario.start.q);

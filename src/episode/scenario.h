@@ -28,8 +28,19 @@ Scenario SolveScenarioPoses(const spec::EpisodeSpec& spec, const world::World& w
 /// unreachable or in collision.
 void RequireReachable(const spec::EpisodeSpec& spec, const Scenario& scenario);
 
-/// Solves the desired and start poses by IK (the start from the desired solution).
-/// @throws InputError naming target.depth or start.* when a pose is unreachable or in collision.
+/// Where the arm carries the camera (the kinematic and dynamic modes), takes the start in I*'s
+/// posture, as on a real arm jogged there from the goal: when the IK's start joints are another
+/// posture's, the joints the straight camera path from the desired joints ends at
+/// (CheckStartBranch). Both poses must be reached.
+/// @throws InputError naming start.translation, in those modes, when the start is reached only in
+/// another posture than I*'s.
+void TakeStartInDesiredPosture(const spec::EpisodeSpec& spec, const world::World& world,
+                               Scenario& scenario);
+
+/// Solves the desired and start poses by IK (the start from the desired solution), then
+/// TakeStartInDesiredPosture.
+/// @throws InputError naming target.depth or start.* when a pose is unreachable or in collision,
+/// or reached only in another posture than I*'s where the arm carries the camera.
 Scenario SolveScenario(const spec::EpisodeSpec& spec, const world::World& world,
                        world::WorldState& scratch);
 
@@ -67,8 +78,8 @@ struct StartBranchCheck {
   bool same = false;     // and at the start's joints (within 1e-6 rad)
   // The start is in I*'s posture: `same`, or for an arm of more than six joints `reached`.
   bool on_desired_branch = false;
-  world::JointVector q;  // the joints the path ended at (where it was lost when not reached)
-  std::string problem;   // why the path did not reach the start
+  // The path's end: its joints (where it was lost when not reached) and why it did not reach.
+  world::IkResult path_end;
 };
 
 /// The start's branch against the desired's, by `intervals` steps from the desired joints; both

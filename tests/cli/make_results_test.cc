@@ -227,9 +227,9 @@ std::map<std::string, std::map<std::string, std::string>> TrialRows(const fs::pa
   return rows;
 }
 
-// The dynamic groups' tables of the starts on I*'s branch: each count recounted from the dynamic
-// and camera sweeps' trials.csv (start_branch, outcome, passed).
-TEST(MakeResultsTest, StartBranchTablesRecountTheDynamicAndCameraTrials) {
+// The dynamic groups' tables against camera mode: each count recounted from the dynamic and camera
+// sweeps' trials.csv (outcome, passed, start_branch).
+TEST(MakeResultsTest, SameStartTablesRecountTheDynamicAndCameraTrials) {
   const fs::path benchmark = "docs/texture-benchmark";
   if (!fs::is_directory(benchmark)) GTEST_SKIP() << "no texture benchmark committed";
   TemporaryFolder folder("make_results_branch_test");
@@ -245,8 +245,7 @@ TEST(MakeResultsTest, StartBranchTablesRecountTheDynamicAndCameraTrials) {
   while (std::getline(lines, line)) {
     if (!line.empty() && line[0] != '|') light.clear();  // a table's title or the text after it
     for (const char* name : {"nominal", "varying"}) {
-      if (line.rfind(std::string("*dynamic arm, ") + name + " light, the starts the arm began",
-                     0) == 0)
+      if (line.rfind(std::string("*dynamic arm, ") + name + " light, against camera mode", 0) == 0)
         light = name;
     }
     if (light.empty() || line.rfind("| ", 0) != 0 || line.rfind("| texture |", 0) == 0) continue;
@@ -256,30 +255,31 @@ TEST(MakeResultsTest, StartBranchTablesRecountTheDynamicAndCameraTrials) {
         TrialRows(benchmark / ("dynamic-" + light + "-" + row[0]) / "lwt" / "trials.csv");
     const auto camera =
         TrialRows(benchmark / ("camera-" + light + "-" + row[0]) / "lwt" / "trials.csv");
-    std::vector<std::string> other;
+    std::vector<std::string> refused;
     for (int level = 0; level < 2; ++level) {
-      int reached = 0, on_branch = 0, dynamic_passed = 0, camera_passed = 0;
+      int ran = 0, dynamic_passed = 0, camera_passed = 0;
       for (const auto& [trial, fields] : dynamic) {
-        if (fields.at("level") != std::to_string(level) || fields.at("outcome") == "unreachable")
+        if (fields.at("level") != std::to_string(level)) continue;
+        if (camera.at(trial).at("outcome") == "unreachable") continue;
+        if (fields.at("outcome") == "unreachable" || fields.at("start_branch") == "other") {
+          refused.push_back(trial);
           continue;
-        ++reached;
-        if (fields.at("start_branch") == "other") other.push_back(trial);
-        if (fields.at("start_branch") != "desired") continue;
-        ++on_branch;
+        }
+        ++ran;
         dynamic_passed += fields.at("passed") == "1" ? 1 : 0;
         camera_passed += camera.at(trial).at("passed") == "1" ? 1 : 0;
       }
       SCOPED_TRACE(light + " " + row[0] + " level " + std::to_string(level));
-      EXPECT_EQ(row[1 + 3 * level], std::to_string(on_branch) + " of " + std::to_string(reached));
+      EXPECT_EQ(row[1 + 3 * level], std::to_string(ran));
       EXPECT_EQ(row[2 + 3 * level], std::to_string(dynamic_passed));
       EXPECT_EQ(row[3 + 3 * level], std::to_string(camera_passed));
       ++checked;
     }
-    std::sort(other.begin(), other.end(), [](const std::string& a, const std::string& b) {
+    std::sort(refused.begin(), refused.end(), [](const std::string& a, const std::string& b) {
       return std::stoi(a) < std::stoi(b);
     });
     std::string listed;
-    for (const std::string& trial : other) listed += (listed.empty() ? "" : ", ") + trial;
+    for (const std::string& trial : refused) listed += (listed.empty() ? "" : ", ") + trial;
     EXPECT_EQ(row[7], listed.empty() ? "—" : listed);
   }
   EXPECT_GE(checked, 2 * 3 * 2);  // two lights, three textures, two levels

@@ -68,6 +68,11 @@ TEST_F(RunCommandTest, MalformedSpecsExitTwoNamingTheFieldAndLeaveNoRunDirectory
        "--set: camera.width: 640×480 exceeds the off-screen buffer"},
       {"unreachable start", "start:\n  frame: camera\n  translation: [0, 0, -1.5]\n", "",
        "start.translation: start pose unreachable"},
+      {"start reached only in another posture than I*'s (trial 14 of the texture benchmark)",
+       "start:\n  frame: object\n  rotation: thetau\n"
+       "  translation: [-0.03880021172, -0.05581621316, -0.01711388076]\n"
+       "  rotation_deg: [-4.226919257, 31.44674338, -18.0260789]\n",
+       "", "start.translation: start pose reached only in another posture than I*'s"},
       {"arm's base moved out of reach", "", "--set arm_base.translation=[5,0,0]",
        "--set: arm_base: the arm with its base moved by [5, 0, 0] m and turned by [0, 0, 0] deg "
        "does not reach the desired pose"},
@@ -188,6 +193,22 @@ TEST_F(RunCommandTest, TheSummaryRecordsTheStartBranchInTheArmModesOnly) {
     const std::string summary = ReadFileText(run / "summary.json");
     EXPECT_NE(summary.find(expected), std::string::npos) << mode << summary;
   }
+}
+
+// `pvsim info` exits 2 on a start the arm's modes refuse (docs/arms.md#the-start-posture), as run
+// does, and 0 on it in camera mode, which runs it.
+TEST_F(RunCommandTest, InfoExitsTwoWhereRunRefusesAStartInAnotherPosture) {
+  const std::string trial14 =
+      " --set start.frame=object --set start.rotation=thetau"
+      " --set 'start.translation=[-0.03880021172, -0.05581621316, -0.01711388076]'"
+      " --set 'start.rotation_deg=[-4.226919257, 31.44674338, -18.0260789]'";
+  const CommandOutput dynamic = RunPvsim("info" + trial14);
+  EXPECT_EQ(dynamic.exit_code, 2) << dynamic.err;
+  EXPECT_NE(dynamic.out.find("run and sweep refuse it"), std::string::npos) << dynamic.out;
+  const CommandOutput camera = RunPvsim("info" + trial14 + " --set motion.mode=camera");
+  EXPECT_EQ(camera.exit_code, 0) << camera.err;
+  EXPECT_NE(camera.out.find("does not reach the start"), std::string::npos) << camera.out;
+  EXPECT_EQ(camera.out.find("refuse"), std::string::npos) << camera.out;
 }
 
 TEST_F(RunCommandTest, SecondRunOnTheSameOutIsRefusedWhileTheFirstHoldsIt) {

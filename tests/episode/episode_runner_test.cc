@@ -264,10 +264,10 @@ TEST(EpisodeRunnerTest, AWrongFirstRegistrationIsCaughtOnTheMove) {
   EXPECT_GE(loaded.episode.servo().registrations(), 2);
 }
 
-// Where the arm carries the camera, the episode records whether it starts on the branch of I*'s
-// posture: the thesis-1 start is; the texture benchmark's trial 14 (seed 2612), which the IK
-// reaches only with the shoulder the other way, is not. Camera mode hides the arm and checks
-// nothing.
+// Where the arm carries the camera, the episode records that it starts on the branch of I*'s
+// posture, the only one it starts in there. Camera mode hides the arm and checks nothing, and runs
+// the texture benchmark's trial 14 (seed 2612), which the IK reaches only with the shoulder the
+// other way.
 TEST(EpisodeRunnerTest, TheStartPostureIsRecordedInTheArmModes) {
   const std::vector<std::string> trial14 = {
       "start.translation=[-0.03880021172, -0.05581621316, -0.01711388076]",
@@ -281,10 +281,9 @@ TEST(EpisodeRunnerTest, TheStartPostureIsRecordedInTheArmModes) {
   };
   EXPECT_EQ(start_branch("scenes/cases/thesis1-lwt-dynamic.yaml", {}, "dynamic"),
             StartBranch::kDesired);
-  EXPECT_EQ(start_branch("scenes/cases/thesis1-lwt-dynamic.yaml", trial14, "dynamic"),
-            StartBranch::kOther);
-  EXPECT_EQ(start_branch("scenes/cases/thesis1-lwt-dynamic.yaml", trial14, "kinematic"),
-            StartBranch::kOther);
+  EXPECT_EQ(start_branch("scenes/cases/thesis1-lwt-dynamic.yaml", {}, "kinematic"),
+            StartBranch::kDesired);
+  // Reached only in another posture: the arm's modes refuse it (ScenarioTest), camera mode runs it.
   EXPECT_EQ(start_branch("scenes/cases/thesis1-lwt-dynamic.yaml", trial14, "camera"),
             StartBranch::kUnchecked);
 }

@@ -111,9 +111,9 @@ TEST(ScenarioTest, AStartReachedOnlyInAnotherPostureIsOnAnotherBranch) {
     world::WorldState state(world);
     const Scenario scenario = SolveScenario(spec, world, state);
     const StartBranchCheck branch = CheckStartBranch(world, state, scenario);
-    EXPECT_TRUE(branch.reached) << branch.problem;
+    EXPECT_TRUE(branch.reached) << branch.path_end.problem;
     EXPECT_TRUE(branch.same);
-    state.SetJointPositions(world, branch.q);  // MuJoCo's kinematics of the path's end
+    state.SetJointPositions(world, branch.path_end.q);  // MuJoCo's kinematics of the path's end
     EXPECT_LT((state.CameraPose(world).translation() - scenario.w_T_start.translation()).norm(),
               1e-6);
   }
@@ -125,12 +125,13 @@ TEST(ScenarioTest, AStartReachedOnlyInAnotherPostureIsOnAnotherBranch) {
                      PVSIM_SOURCE_DIR);
   const world::World world(spec::MakeWorldOptions(spec));
   world::WorldState state(world);
-  const Scenario scenario = SolveScenario(spec, world, state);  // reachable: the restarts find it
+  const Scenario scenario = SolveScenarioPoses(spec, world, state);
+  RequireReachable(spec, scenario);  // the IK's restarts find it
   const StartBranchCheck branch = CheckStartBranch(world, state, scenario);
   EXPECT_FALSE(branch.reached);
   EXPECT_FALSE(branch.same);
-  EXPECT_NE(branch.problem.find("forearm"), std::string::npos) << branch.problem;
-  state.SetJointPositions(world, branch.q);
+  EXPECT_NE(branch.path_end.problem.find("forearm"), std::string::npos) << branch.path_end.problem;
+  state.SetJointPositions(world, branch.path_end.q);
   EXPECT_GT(world::CountPenetrations(world, state), 0);
 
   const PathMargins back = StraightPathMargins(world, state, scenario);
@@ -153,6 +154,62 @@ InputError ErrorOf(Make make) {
   }
   ADD_FAILURE() << "no InputError";
   return InputError("", "", "");
+}
+
+// Where the arm carries the camera, that start is refused as a start (naming start.translation, as
+// a start out of reach is: a sweep counts it unreachable); camera mode, whose arm does not carry
+// the camera, runs it.
+TEST(ScenarioTest, TheArmsModesRefuseAStartReachedOnlyInAnotherPosture) {
+  const std::string thesis1 =
+      std::string(PVSIM_SOURCE_DIR) + "/scenes/cases/thesis1-lwt-dynamic.yaml";
+  const std::vector<std::string> trial14 = {
+      "start.translation=[-0.03880021172, -0.05581621316, -0.01711388076]",
+      "start.rotation_deg=[-4.226919257, 31.44674338, -18.0260789]", "start.rotation=thetau",
+      "start.frame=object"};
+  for (const char* mode : {"dynamic", "kinematic", "camera"}) {
+    std::vector<std::string> sets = trial14;
+    sets.push_back(std::string("motion.mode=") + mode);
+    const spec::EpisodeSpec spec = spec::LoadSpec(thesis1, sets, PVSIM_SOURCE_DIR);
+    const world::World world(spec::MakeWorldOptions(spec));
+    world::WorldState state(world);
+    if (std::string(mode) == "camera") {
+      const Scenario scenario = SolveScenario(spec, world, state);
+      EXPECT_TRUE(scenario.start.converged && scenario.start.collision_free);
+      continue;
+    }
+    const InputError error = ErrorOf([&] { SolveScenario(spec, world, state); });
+    EXPECT_EQ(error.field(), "start.translation") << mode;
+    EXPECT_NE(error.problem().find("another posture"), std::string::npos) << error.problem();
+    EXPECT_NE(error.problem().find("forearm"), std::string::npos) << error.problem();
+  }
+}
+
+// A start the IK solved in another posture, from which the straight path from the desired joints
+// still reaches it: the episode starts at the path's end, I*'s posture. The other posture is the
+// thesis-1 start solved from the desired joints with the elbow turned the other way; MuJoCo's
+// kinematics put the camera at the start pose from both.
+TEST(ScenarioTest, AStartSolvedInAnotherPostureIsTakenInTheDesiredOne) {
+  const spec::EpisodeSpec spec =
+      spec::LoadSpec(std::string(PVSIM_SOURCE_DIR) + "/scenes/cases/thesis1-lwt-dynamic.yaml", {},
+                     PVSIM_SOURCE_DIR);
+  const world::World world(spec::MakeWorldOptions(spec));
+  world::WorldState state(world);
+  const Scenario solved = SolveScenario(spec, world, state);
+  Scenario scenario = solved;
+  world::JointVector seed = solved.start.q;
+  seed[2] = -seed[2];  // the elbow the other way
+  scenario.start = world::SolveCameraPose(world, state, scenario.w_T_start, seed);
+  ASSERT_TRUE(scenario.start.converged && scenario.start.collision_free) << scenario.start.problem;
+  ASSERT_GT((scenario.start.q - solved.start.q).cwiseAbs().maxCoeff(), 0.5);  // another posture
+  EXPECT_FALSE(CheckStartBranch(world, state, scenario).on_desired_branch);
+
+  TakeStartInDesiredPosture(spec, world, scenario);
+  EXPECT_LT((scenario.start.q - solved.start.q).cwiseAbs().maxCoeff(), 1e-6);
+  state.SetJointPositions(world, scenario.start.q);
+  const Eigen::Isometry3d reached = state.CameraPose(world);
+  EXPECT_LT((reached.translation() - scenario.w_T_start.translation()).norm(), 1e-6);
+  EXPECT_LT(Eigen::AngleAxisd(reached.linear().transpose() * scenario.w_T_start.linear()).angle(),
+            1e-6);
 }
 
 // Errors found after loading (the scene's buffer, its lights) name where the key was given: `--set`
