@@ -4,6 +4,7 @@
 #include <memory>
 
 #include "cli/commands.h"
+#include "core/errors.h"
 #include "episode/scenario.h"
 #include "spec/spec_loader.h"
 #include "spec/stage_options.h"
@@ -45,15 +46,14 @@ void PrintPathMargins(const world::World& world, const episode::PathMargins& pat
   }
 }
 
-// Whether an episode of `mode` may start: in the arm's modes only in I*'s posture.
-bool PrintStartBranch(const episode::StartBranchCheck& branch, int arm_dof,
+void PrintStartBranch(const episode::StartBranchCheck& branch, int arm_dof,
                       control::MotionMode mode) {
   // The wording follows CheckStartBranch's verdict (on_desired_branch) case by case.
   if (branch.same) {
     std::printf(
         "branch   the start is on the desired pose's branch (the straight path from the "
         "desired joints ends at the start's)\n");
-    return true;
+    return;
   }
   if (branch.on_desired_branch) {  // a redundant arm, reached at other joints
     std::printf(
@@ -61,7 +61,7 @@ bool PrintStartBranch(const episode::StartBranchCheck& branch, int arm_dof,
         "joints than the start's\n         (%d joints: the postures of one pose are not "
         "isolated)\n",
         arm_dof);
-    return true;
+    return;
   }
   const bool arm_carries = mode != control::MotionMode::kCamera;
   std::printf("branch   the IK's start joints are in another posture than the desired's: ");
@@ -70,7 +70,7 @@ bool PrintStartBranch(const episode::StartBranchCheck& branch, int arm_dof,
         "the straight path\n         from the desired joints reaches the start in I*'s "
         "posture%s\n",
         arm_carries ? ", where the episode starts" : "");
-    return true;
+    return;
   }
   std::printf("the straight path\n         from the desired joints does not reach the start (%s)",
               branch.path_end.problem.c_str());
@@ -80,7 +80,6 @@ bool PrintStartBranch(const episode::StartBranchCheck& branch, int arm_dof,
   } else {
     std::printf("\n");
   }
-  return !arm_carries;
 }
 
 int RunInfo(const InfoArguments& arguments, const CommandContext& context) {
@@ -138,11 +137,18 @@ int RunInfo(const InfoArguments& arguments, const CommandContext& context) {
     scenario.w_T_desired = w_T_desired;
     scenario.start = start;
     scenario.desired = desired;
+    const episode::StartBranchCheck branch = episode::CheckStartBranch(world, state, scenario);
+    // The path's margins from where the episode starts (TakeStartInDesiredPosture's choice).
+    bool starts = true;
+    try {
+      episode::TakeStartInDesiredPosture(spec, world, scenario);
+    } catch (const InputError&) {
+      starts = false;  // as run refuses it: an input error
+    }
     PrintPathMargins(world, episode::StraightPathMargins(world, state, scenario),
                      spec.motion.mapping.manipulability_threshold);
-    const bool starts = PrintStartBranch(episode::CheckStartBranch(world, state, scenario),
-                                         world.arm_dof(), spec.motion.mode);
-    return starts ? 0 : 2;  // as run refuses it: an input error
+    PrintStartBranch(branch, world.arm_dof(), spec.motion.mode);
+    return starts ? 0 : 2;
   }
   return 2;  // as run and render refuse it
 }

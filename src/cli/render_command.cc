@@ -48,7 +48,7 @@ int RunRender(const RenderArguments& arguments, const CommandContext& context) {
     episode::TakeStartInDesiredPosture(spec, world, scenario);  // where the episode starts
   } catch (const InputError& unreachable) {
     // The picture of the arm where the IK left it is the one that shows why.
-    std::fprintf(stderr, "pvsim render: warning: %s; drawn where the IK stopped\n",
+    std::fprintf(stderr, "pvsim render: warning: %s; drawn at the joints the IK ended at\n",
                  unreachable.what());
   }
   state.SetJointPositions(world, arguments.pose == "start" ? scenario.start.q : scenario.desired.q);
