@@ -141,7 +141,7 @@ int RunInfo(const InfoArguments& arguments, const CommandContext& context) {
     // The path's margins from where the episode starts (TakeStartInDesiredPosture's choice).
     bool starts = true;
     try {
-      episode::TakeStartInDesiredPosture(spec, world, scenario);
+      episode::TakeStartInDesiredPosture(spec, branch, scenario);
     } catch (const InputError&) {
       starts = false;  // as run refuses it: an input error
     }

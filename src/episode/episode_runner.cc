@@ -103,9 +103,8 @@ Episode::Episode(const spec::EpisodeSpec& spec, const world::World& world,
   request_.psf_sigma_px = spec.camera.psf_sigma_px;
   // A free-flying camera has no arm: the arm that follows it by IK (for outside views) lags it
   // and would otherwise cross its view (a link covered 60 % of a thesis-2 frame).
-  if (spec.motion.mode == control::MotionMode::kCamera) request_.hidden_geoms = world.arm_geom_ids();
-  // Where the arm carries the camera, SolveScenario took the start in I*'s posture.
-  if (spec.motion.mode != control::MotionMode::kCamera) start_branch_ = StartBranch::kDesired;
+  if (spec.motion.mode == control::MotionMode::kCamera)
+    request_.hidden_geoms = world.arm_geom_ids();
   request_.boxes.reserve(1);  // the occluder's, when it is in the scene: no allocation later
   // I* under the scene's nominal lighting (the World's model), at the desired joint angles.
   state_.SetJointPositions(world_, scenario_.desired.q);
@@ -202,7 +201,10 @@ void Episode::Reset(EpisodeObserver* observer, const std::atomic<bool>* interrup
   loop_.started = true;
   loop_.k = 0;
   loop_.result = EpisodeResult{};
-  loop_.result.start_branch = start_branch_;
+  // Where the arm carries the camera, SolveScenario took the start in I*'s posture.
+  loop_.result.start_branch = spec_.motion.mode == control::MotionMode::kCamera
+                                  ? StartBranch::kUnchecked
+                                  : StartBranch::kDesired;
   loop_.previous_step.setZero();
   loop_.history = servo::StopHistory{};
   loop_.decision = servo::StopDecision{};

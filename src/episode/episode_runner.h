@@ -170,7 +170,6 @@ class Episode {
   render::Renderer& renderer_;
   world::WorldState state_;
   Scenario scenario_;
-  StartBranch start_branch_ = StartBranch::kUnchecked;  // in the arm's motion modes
   world::EpisodeLighting
       lighting_;  // owns the episode's model copy: light edits never reach the World
   servo::Servo servo_;  // features per stage, compensation, scale schedule, law

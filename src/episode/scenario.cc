@@ -72,14 +72,12 @@ void RequireReachable(const spec::EpisodeSpec& spec, const Scenario& scenario) {
   }
 }
 
-void TakeStartInDesiredPosture(const spec::EpisodeSpec& spec, const world::World& world,
+void TakeStartInDesiredPosture(const spec::EpisodeSpec& spec, const StartBranchCheck& branch,
                                Scenario& scenario) {
   if (spec.motion.mode == control::MotionMode::kCamera) return;  // no arm carries the camera
   // From a start in another posture the servo reaches the goal, if at all, with the arm placed
   // otherwise, and there its links can fill the view (73 % of it on a benchmark start): no image
   // servo matches I* there.
-  world::WorldState scratch(world);
-  const StartBranchCheck branch = CheckStartBranch(world, scratch, scenario);
   if (branch.on_desired_branch) return;
   if (!branch.reached) {
     throw InputError(spec.source.FileOf("start.translation"), "start.translation",
@@ -91,12 +89,18 @@ void TakeStartInDesiredPosture(const spec::EpisodeSpec& spec, const world::World
   scenario.start = branch.path_end;
 }
 
+void TakeStartInDesiredPosture(const spec::EpisodeSpec& spec, const world::World& world,
+                               Scenario& scenario) {
+  if (spec.motion.mode == control::MotionMode::kCamera) return;
+  world::WorldState scratch(world);  // its own: the caller's state stays as the IK left it
+  TakeStartInDesiredPosture(spec, CheckStartBranch(world, scratch, scenario), scenario);
+}
+
 Scenario SolveScenario(const spec::EpisodeSpec& spec, const world::World& world,
                        world::WorldState& scratch) {
   Scenario scenario = SolveScenarioPoses(spec, world, scratch);
   RequireReachable(spec, scenario);
-  TakeStartInDesiredPosture(spec, world,
-                            scenario);  // its own state: `scratch` stays as the IK left it
+  TakeStartInDesiredPosture(spec, world, scenario);
   return scenario;
 }
 

@@ -28,15 +28,6 @@ Scenario SolveScenarioPoses(const spec::EpisodeSpec& spec, const world::World& w
 /// unreachable or in collision.
 void RequireReachable(const spec::EpisodeSpec& spec, const Scenario& scenario);
 
-/// Where the arm carries the camera (the kinematic and dynamic modes), takes the start in I*'s
-/// posture, as on a real arm jogged there from the goal: when the IK's start joints are another
-/// posture's, the joints the straight camera path from the desired joints ends at
-/// (CheckStartBranch). Both poses must be reached.
-/// @throws InputError naming start.translation, in those modes, when the start is reached only in
-/// another posture than I*'s.
-void TakeStartInDesiredPosture(const spec::EpisodeSpec& spec, const world::World& world,
-                               Scenario& scenario);
-
 /// Solves the desired and start poses by IK (the start from the desired solution), then
 /// TakeStartInDesiredPosture.
 /// @throws InputError naming target.depth or start.* when a pose is unreachable or in collision,
@@ -86,6 +77,19 @@ struct StartBranchCheck {
 /// poses must be reached. Uses `state` and leaves it at the start's joints.
 StartBranchCheck CheckStartBranch(const world::World& world, world::WorldState& state,
                                   const Scenario& scenario, int intervals = 50);
+
+/// Where the arm carries the camera (the kinematic and dynamic modes), takes the start in I*'s
+/// posture, as on a real arm jogged there from the goal: when `branch` (CheckStartBranch of
+/// `scenario`) finds the IK's start joints another posture's, the joints the straight camera path
+/// from the desired joints ends at.
+/// @throws InputError naming start.translation, in those modes, when the start is reached only in
+/// another posture than I*'s.
+void TakeStartInDesiredPosture(const spec::EpisodeSpec& spec, const StartBranchCheck& branch,
+                               Scenario& scenario);
+
+/// The same, checking the branch on a state of its own; both poses must be reached.
+void TakeStartInDesiredPosture(const spec::EpisodeSpec& spec, const world::World& world,
+                               Scenario& scenario);
 
 /// The fraction of the image that shows the target, seen from `w_T_cam` (a coarse grid of rays
 /// intersected with the target's plane): the true geometry, which the stop rules' target_lost
