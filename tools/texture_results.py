@@ -291,7 +291,10 @@ def texture_section(folder, out_path, root):
         "passed episodes at both levels. The sweep folders "
         f"are under `{os.path.relpath(folder, root)}/<mode>-<light>-<texture>/<controller>/`, each "
         "trials.csv with every episode's drawn offset and outcome; "
-        "[sweeps.md](sweeps.md#what-a-trial-draws) gives the `pvsim run` line that repeats one episode.",
+        "[sweeps.md](sweeps.md#what-a-trial-draws) gives the `pvsim run` line that repeats one episode. "
+        "Why starts fail where they do (a periodic pattern's aliases, a few details on a uniform field, a "
+        "view that holds too little for the varying light's bounds), measured: "
+        "[registration.md](registration.md#where-it-does-not-help).",
         "", f"![texture benchmark]({relative_figure})", "",
     ]
     for group in groups:
