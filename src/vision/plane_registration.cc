@@ -2,7 +2,9 @@
 
 #include <algorithm>
 #include <cmath>
+#include <functional>
 #include <limits>
+#include <numeric>
 #include <utility>
 #include <vector>
 
@@ -90,8 +92,12 @@ double MaskedCorrelation(const cv::Mat& a, const cv::Mat& b, const cv::Mat& mask
 // any that sees less. The correlation alone favours matches of a small part of I*: on a sparse
 // texture a wrong homography that lays a disc or two of I on I*'s own correlates at 0.99 over 40 %
 // of I*, where the true one correlates as well over 75 %.
-double Rank(double correlation, double overlap) {
-  return overlap >= PlaneRegistration::kConfidentOverlap ? correlation + 2.0 : correlation;
+// On an I* of sparse detail, where wrong poses correlate within a few thousandths of the true one,
+// the overlap breaks the tie as well: a tenth more of I* in view outweighs a ZNCC lower by 0.001.
+double Rank(double correlation, double overlap, bool sparse_detail) {
+  const double rank =
+      overlap >= PlaneRegistration::kConfidentOverlap ? correlation + 2.0 : correlation;
+  return sparse_detail ? rank + PlaneRegistration::kSparseOverlapWeight * overlap : rank;
 }
 
 // A registration that correlates well enough over enough of I* to end the search.
@@ -299,6 +305,7 @@ struct PlaneRegistration::Impl {
   cv::Mat desired;                // downsampled I*
   cv::Mat desired_windowed;       // (I* - mean)·window
   cv::Mat desired_spectrum;       // its log-polar spectrum
+  bool sparse_detail = false;     // PlaneRegistration::kSparseDetailShare
   PhaseCorrelator spectrum_correlator;  // with desired_spectrum
   PhaseCorrelator image_correlator;     // with desired_windowed
   cv::Mat full_mask;              // every pixel
@@ -600,9 +607,35 @@ PlaneRegistration::PlaneRegistration(const Intrinsics& intrinsics, double desire
 
 PlaneRegistration::~PlaneRegistration() = default;
 
+namespace {
+// The share of `image`'s pixels, the fewest, whose squared deviations from its mean hold `energy`
+// of their sum (1 for a uniform image).
+double DetailShare(const cv::Mat& image, double energy) {
+  const double mean = cv::mean(image)[0];
+  std::vector<double> squares;
+  squares.reserve(image.total());
+  for (int r = 0; r < image.rows; ++r) {
+    const float* row = image.ptr<float>(r);
+    for (int c = 0; c < image.cols; ++c) squares.push_back((row[c] - mean) * (row[c] - mean));
+  }
+  std::sort(squares.begin(), squares.end(), std::greater<>());
+  const double total = std::accumulate(squares.begin(), squares.end(), 0.0);
+  if (!(total > 0.0)) return 1.0;
+  double held = 0.0;
+  for (std::size_t i = 0; i < squares.size(); ++i) {
+    held += squares[i];
+    if (held >= energy * total) return static_cast<double>(i + 1) / squares.size();
+  }
+  return 1.0;
+}
+}  // namespace
+
+bool PlaneRegistration::SparseDetail() const { return impl_->sparse_detail; }
+
 void PlaneRegistration::SetDesired(const GrayImage& desired) {
   Impl& im = *impl_;
   im.Downsample(desired, im.desired);
+  im.sparse_detail = DetailShare(im.desired, kDetailEnergy) < kSparseDetailShare;
   const double mean = cv::mean(im.desired)[0];
   cv::subtract(im.desired, cv::Scalar(mean), im.desired_windowed);
   cv::multiply(im.desired_windowed, im.window, im.desired_windowed);
@@ -677,9 +710,13 @@ PlaneRegistrationResult PlaneRegistration::Register(const GrayImage& current) {
   // between its points: at 35–46° of tilt with little more than half of I* in view, a tilt 3.5° off
   // leaves the similarity too far from the view for phase correlation to find it. Then the grid's
   // tilts with the spectra's lower peaks: a few round details give nearly round spectra.
+  // On an I* of sparse detail a confident refinement can be wrong: every pass runs, each refining
+  // more hypotheses, and the best of them all wins.
+  const bool end_when_confident = !im.sparse_detail;
+  const int candidates = im.sparse_detail ? kSparseRefinedCandidates : kRefinedCandidates;
   for (const Impl::Pass pass : {Impl::Pass::kGrid, Impl::Pass::kFiner, Impl::Pass::kRotations}) {
     const auto hypotheses = im.Search(pass);
-    const int refined = std::min<int>(kRefinedCandidates, static_cast<int>(hypotheses.size()));
+    const int refined = std::min<int>(candidates, static_cast<int>(hypotheses.size()));
     for (int h = 0; h < refined; ++h) {
       if (hypotheses[h].first <= -1.0) break;  // no overlap
       // The hypothesis refined, then its mirror (refined too): the refinement sharpens the tilt the
@@ -689,13 +726,14 @@ PlaneRegistrationResult PlaneRegistration::Register(const GrayImage& current) {
         if (mirror == 1) pose = MirroredTilt(pose, im.depth);
         double overlap = 0.0;
         const double correlation = im.Refine(pose, overlap);
-        if (Rank(correlation, overlap) > Rank(best.correlation, best.overlap))
+        if (Rank(correlation, overlap, im.sparse_detail) >
+            Rank(best.correlation, best.overlap, im.sparse_detail))
           best = ResultOf(pose, correlation, overlap);
         if (correlation <= -1.0) break;
       }
-      if (Confident(best)) break;
+      if (end_when_confident && Confident(best)) break;
     }
-    if (Confident(best)) break;
+    if (end_when_confident && Confident(best)) break;
   }
   best.searched = true;
   return best;

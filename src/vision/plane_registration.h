@@ -30,9 +30,9 @@ struct PlaneRegistrationResult {
 /// the constant depth of its interaction matrix), so a point of I* at normalised coordinates x̄*
 /// is seen in I at x̄ ~ (R + t e₃ᵀ/Z*) x̄*: a homography with the pose's six parameters.
 ///
-/// The search, on both images area-downsampled by DownsampleFactor, begins with the start itself: the
-/// identity pose refined as in step 3. If that correlates confidently (kConfidentCorrelation over
-/// kConfidentOverlap), the camera is already near its goal and the search ends there; else the
+/// The search, on both images area-downsampled by DownsampleFactor, begins with the start itself:
+/// the identity pose refined as in step 3. If that correlates confidently (kConfidentCorrelation
+/// over kConfidentOverlap), the camera is already near its goal and the search ends there; else the
 /// refined start stays a candidate beside the search's:
 ///   1. For every tilt of the optical axis on a grid (kTiltStepDeg apart, up to kMaxTiltDeg), I is
 ///      rotated back by that tilt (a pure rotation's homography K R K⁻¹ needs no depth). If the
@@ -60,6 +60,8 @@ struct PlaneRegistrationResult {
 ///      round details on a uniform field (sparse discs) has nearly round spectra whose highest
 ///      peak can be the wrong rotation. A search that the earlier passes end is the same as
 ///      without this pass.
+/// On an I* of sparse detail (kSparseDetailShare) every pass runs, each refines its
+/// kSparseRefinedCandidates best hypotheses, and the best of them all wins.
 /// Phase correlation whitens the spectra and ZNCC ignores a gain and an offset, so the light's
 /// level matters little; a light that changes the image locally lowers the correlation.
 ///
@@ -84,6 +86,19 @@ class PlaneRegistration {
   static constexpr double kConfidentOverlap = 0.5;
   /// A hypothesis whose homography puts fewer of I*'s pixels inside I is not scored.
   static constexpr double kMinOverlap = 0.25;
+  /// A target of sparse detail: the fewest of I*'s pixels that hold kDetailEnergy of its squared
+  /// deviations from its mean are fewer than kSparseDetailShare of them (a few marks on a plain
+  /// field; on the texture benchmark's images 1.2 % for sparse's discs, 19–57 % for the others,
+  /// 9–41 % once the light is normalised). Over half of such an I*, a wrong pose that lays one of
+  /// its few details on another correlates above kConfidentCorrelation as the true pose does, and
+  /// the hypotheses' own ZNCC does not rank the true one among the first: its search refines the
+  /// kSparseRefinedCandidates best of every pass and keeps the best, instead of ending at the first
+  /// confident refinement; the overlap, weighted by kSparseOverlapWeight, counts in the ranking
+  /// beside the ZNCC.
+  static constexpr double kDetailEnergy = 0.8;
+  static constexpr double kSparseDetailShare = 0.05;
+  static constexpr int kSparseRefinedCandidates = 120;
+  static constexpr double kSparseOverlapWeight = 0.01;
 
   /// The search's images are the camera's area-downsampled by this (2, or more for a camera wider
   /// than 512 px: the downsampled images' spectra are 256²), with their sides rounded down to even
@@ -110,6 +125,8 @@ class PlaneRegistration {
 
   /// I* (H×W gray levels): its spectra and blurs, kept for every later Register.
   void SetDesired(const GrayImage& desired);
+  /// Whether the I* of SetDesired is of sparse detail (kSparseDetailShare).
+  bool SparseDetail() const;
   /// The pose of I* seen from `current` (H×W gray levels).
   PlaneRegistrationResult Register(const GrayImage& current);
   /// Step 3 alone, from `guess` (c T c*): for a camera that moved to a registered pose, where what

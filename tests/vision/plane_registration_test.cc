@@ -103,6 +103,29 @@ TEST(PlaneRegistrationTest, ARotationsPassFindsASparseStartWhoseSpectraMislead) 
   EXPECT_TRUE(result.searched);
 }
 
+// A start of sparse tilted 29°, 70 % of I* in view (the texture benchmark's trial 62), where over
+// half of I* wrong poses that lay a disc on one of I*'s correlate above the confidence rule's 0.95:
+// from the first of them the servo stalled 792 mm away. The true pose's hypothesis ranks 97th of
+// the grid's, and refined it correlates above every wrong one. 80 % of I*'s squared deviations are
+// held by 1.2 % of its pixels; gravel's by a third.
+TEST(PlaneRegistrationTest, ASparseTargetRefinesEveryPassAndKeepsTheBest) {
+  const RenderedPair pair =
+      RenderPair("sparse", ThetaUOffset({16.614, 58.017, -61.395}, {-12.027, -26.302, 22.975}));
+  const world::World world(pvsim::testing::ThesisWorldOptions());
+  PlaneRegistration registration(world.intrinsics(), pvsim::testing::kThesisDepth);
+  registration.SetDesired(pair.desired);
+  EXPECT_TRUE(registration.SparseDetail());
+  const PlaneRegistrationResult result = registration.Register(pair.current);
+  EXPECT_GT(pair.current_T_desired.translation().norm(), 0.25);
+  ExpectPoseWithin(result, pair, 5e-3, 0.5);
+  EXPECT_GT(result.correlation, 0.99);
+  EXPECT_TRUE(result.searched);
+
+  PlaneRegistration detailed(world.intrinsics(), pvsim::testing::kThesisDepth);
+  detailed.SetDesired(RenderPair("gravel", HardStarts()[0].offset).desired);
+  EXPECT_FALSE(detailed.SparseDetail());
+}
+
 // Cameras whose sides are not multiples of 4 (318×238 and 250×190, downsampled to 158×118 and
 // 124×94: the sides rounded down to even, the intrinsics scaled by the exact ratio), with the thesis
 // camera's 15.7° vertical field of view, from a far brick start. The scene's off-screen buffer
